@@ -101,9 +101,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="skip the 1M-face mesh")
     args = parser.parse_args()
 
-    from render import Scene
-    from render.context import offscreen_context
-    from render.models import torus
+    from tamgen.render import Scene
+    from tamgen.render.context import offscreen_context
+    from tamgen.render.models import torus
 
     ctx = offscreen_context()
     info = {"case": "machine", "renderer": ctx.info.get("GL_RENDERER"),

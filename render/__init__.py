@@ -2,7 +2,7 @@
 
 ::
 
-    from render import Scene
+    from tamgen.render import Scene
     scene = Scene(width=1024, height=768)
     scene.set_mesh("goblet")          # a bundled model, a mesh file or a trimesh.Trimesh
     scene.set_pack("pencil")          # a bundled pack, a pack folder or a tamgen.Pack
@@ -27,4 +27,4 @@ def __getattr__(name: str):
     if name == "Scene":
         from .scene import Scene
         return Scene
-    raise AttributeError(f"module 'render' has no attribute {name!r}")
+    raise AttributeError(f"module 'tamgen.render' has no attribute {name!r}")

@@ -21,7 +21,7 @@ _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
 @functools.cache
 def shader_source(name: str) -> str:
     """The text of ``shaders/<name>``."""
-    return resources.files("shaders").joinpath(name).read_text(encoding="utf-8")
+    return resources.files("tamgen.shaders").joinpath(name).read_text(encoding="utf-8")
 
 
 def preprocess(source: str, defines: dict[str, int | float | str] | None = None) -> str:

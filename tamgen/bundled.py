@@ -15,7 +15,7 @@ def bundled_pack_path(name: str) -> Path:
     if name not in BUNDLED_PACKS:
         raise PackError(f"no bundled pack named {name!r}; choose one of "
                         + ", ".join(BUNDLED_PACKS))
-    return Path(str(resources.files("tams") / name))
+    return Path(str(resources.files("tamgen.tams") / name))
 
 
 def resolve_pack(spec: str) -> Path:

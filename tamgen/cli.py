@@ -19,9 +19,9 @@ COMMANDS = {
     "generate": "tamgen.commands:generate_cmd",
     "inspect": "tamgen.commands:inspect_cmd",
     "bake": "tamgen.commands:bake_cmd",
-    "render": "render.cli:render_cmd",
-    "view": "render.cli:view_cmd",
-    "models": "render.cli:models_cmd",
+    "render": "tamgen.render.cli:render_cmd",
+    "view": "tamgen.render.cli:view_cmd",
+    "models": "tamgen.render.cli:models_cmd",
     "export": "tamgen.export.cli:export_cmd",
     "demo": "tamgen.demo:demo_cmd",
 }

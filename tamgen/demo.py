@@ -87,8 +87,8 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
     dict
         ``index``, ``overview`` and ``turntable`` paths inside ``out``.
     """
-    from render import Scene
-    from render.models import list_models
+    from tamgen.render import Scene
+    from tamgen.render.models import list_models
 
     out = check_target(out, force)
     models = list_models()
@@ -124,7 +124,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
 
 
 def _turntable(scene, path: Path, bar) -> Path:
-    from render.turntable import save_gif, turntable_frames
+    from tamgen.render.turntable import save_gif, turntable_frames
 
     scene.set_mesh("goblet")
     scene.mode, scene.light, scene.rotation = "sketch", LIGHT, ROTATION

@@ -22,7 +22,7 @@ def gallery(tmp_path_factory):
 
 
 def test_gallery_has_every_model_in_every_view(gallery):
-    from render.models import list_models
+    from tamgen.render.models import list_models
 
     models = list_models()
     assert len(models) == 5

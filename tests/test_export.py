@@ -131,7 +131,7 @@ def test_manifest_describes_the_export(tmp_path, pack_dir, fmt):
     assert manifest["colour_space"] == "linear"
     assert "not sRGB" in manifest["colour_space_note"]
     assert manifest["targets"] == pack.manifest["targets"]
-    glsl = (resources.files("shaders") / "tam_sampling.glsl").read_bytes()
+    glsl = (resources.files("tamgen.shaders") / "tam_sampling.glsl").read_bytes()
     assert (out / manifest["glsl_reference"]).read_bytes() == glsl  # the reference, verbatim
     assert "#define TAM_TONES 6" in (out / manifest["glsl"]).read_text()
     # Every file the manifest names exists, and nothing else was written.
@@ -319,8 +319,7 @@ def test_export_api_errors_are_tamgen_errors(tmp_path, pack_dir):
 @pytest.fixture
 def gl():
     import moderngl
-
-    from render.context import offscreen_context
+    from tamgen.render.context import offscreen_context
 
     # The project's one shared context; the tests render for real.
     yield moderngl, offscreen_context()

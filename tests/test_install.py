@@ -35,7 +35,10 @@ def run_installed(target: Path, cwd: Path, *code: str) -> subprocess.CompletedPr
 def test_installed_package_finds_presets_packs_and_shaders(installed, tmp_path):
     result = run_installed(
         installed, tmp_path,
-        "import tamgen, shaders, render",
+        "import tamgen, tamgen.shaders, tamgen.render, tamgen.tams",
+        "import importlib.util",
+        "for name in ('render', 'shaders', 'tams'):",
+        "    assert importlib.util.find_spec(name) is None, name",
         "from importlib import resources",
         f"assert tamgen.__file__.startswith({str(installed)!r}), tamgen.__file__",
         "pack = tamgen.load_pack(tamgen.bundled_pack_path('pencil'))",
@@ -43,7 +46,7 @@ def test_installed_package_finds_presets_packs_and_shaders(installed, tmp_path):
         "assert tamgen.load_pack(tamgen.bundled_pack_path('ink')).n_levels == 6",
         "from tamgen.params import make_params",
         "for name in ('pencil', 'ink', 'crosshatch'): make_params(name)",
-        "glsl = [p.name for p in resources.files('shaders').iterdir()]",
+        "glsl = [p.name for p in resources.files('tamgen.shaders').iterdir()]",
         "assert any(n.endswith(('.frag', '.glsl')) for n in glsl), glsl",
         "print('ok')",
     )

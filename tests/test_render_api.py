@@ -8,9 +8,10 @@ from test_render_helpers import assert_not_blank, synthetic_pack
 
 
 def test_scene_api_round_trip(tmp_path):
+    from tamgen.render import Scene
+    from tamgen.render.models import list_models, load_model
+
     import tamgen
-    from render import Scene
-    from render.models import list_models, load_model
 
     scene = Scene(width=120, height=90)
     pack_dir = tamgen.write_pack(synthetic_pack(size=32, n_levels=3), tmp_path / "p")
@@ -35,7 +36,7 @@ def test_scene_api_round_trip(tmp_path):
 
 
 def test_one_shared_offscreen_context():
-    from render import Scene
+    from tamgen.render import Scene
 
     a, b = Scene(width=32, height=32), Scene(width=32, height=32)
     assert a.ctx is b.ctx
@@ -44,8 +45,9 @@ def test_one_shared_offscreen_context():
 
 
 def test_bad_settings_raise_tamgen_errors():
+    from tamgen.render import Scene
+
     import tamgen
-    from render import Scene
 
     scene = Scene(width=32, height=32)
     scene.set_mesh("cross")

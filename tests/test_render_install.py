@@ -19,9 +19,9 @@ def test_installed_package_renders_every_mode(tmp_path):
     result = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=build)
     assert result.returncode == 0, result.stderr[-2000:]
     code = "\n".join([
-        "import render, numpy as np",
-        f"assert render.__file__.startswith({str(target)!r}), render.__file__",
-        "from render import Scene",
+        "import tamgen.render, numpy as np",
+        f"assert tamgen.render.__file__.startswith({str(target)!r}), tamgen.render.__file__",
+        "from tamgen.render import Scene",
         "s = Scene(width=64, height=48)",
         "s.set_mesh('goblet')",
         "for mode, pp in (('sketch', False), ('sketch', True), ('toon', False),",

@@ -9,7 +9,7 @@ from test_render_helpers import assert_not_blank, sphere
 
 @pytest.mark.parametrize("suffix", [".obj", ".ply", ".stl", ".off", ".glb"])
 def test_every_format_loads_centred_and_scaled(tmp_path, suffix):
-    from render.meshes import resolve_mesh
+    from tamgen.render.meshes import resolve_mesh
 
     mesh = sphere(2)
     mesh.apply_scale(7.0)
@@ -28,8 +28,7 @@ def test_every_format_loads_centred_and_scaled(tmp_path, suffix):
 
 def test_gltf_scene_is_concatenated_with_its_transforms(tmp_path):
     import trimesh
-
-    from render.meshes import resolve_mesh
+    from tamgen.render.meshes import resolve_mesh
 
     a, b = sphere(1), sphere(1)
     scene = trimesh.Scene()
@@ -47,8 +46,7 @@ def test_gltf_scene_is_concatenated_with_its_transforms(tmp_path):
 def test_messy_scan_renders(tmp_path):
     """Several components, a hole, a non-manifold fin, degenerate and duplicate faces."""
     import trimesh
-
-    from render import Scene
+    from tamgen.render import Scene
 
     ball = sphere(3)
     holed = trimesh.Trimesh(ball.vertices, ball.faces[20:], process=False)  # a hole
@@ -72,7 +70,7 @@ def test_messy_scan_renders(tmp_path):
 
 
 def test_callers_mesh_is_not_modified():
-    from render import Scene
+    from tamgen.render import Scene
 
     mesh = sphere(2)
     mesh.apply_scale(5.0)
@@ -86,8 +84,8 @@ def test_callers_mesh_is_not_modified():
 
 
 def test_a_million_faces():
-    from render import Scene
-    from render.models import torus as make_torus
+    from tamgen.render import Scene
+    from tamgen.render.models import torus as make_torus
 
     torus = make_torus(1000, 500, minor=0.3)  # 1,000,000 triangles
     sc = Scene(width=96, height=96)
@@ -106,8 +104,8 @@ def test_a_million_faces():
     (b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "no faces|no triangle"),
 ])
 def test_unreadable_empty_and_faceless_files(tmp_path, content, match):
-    from render.errors import MeshError
-    from render.meshes import resolve_mesh
+    from tamgen.render.errors import MeshError
+    from tamgen.render.meshes import resolve_mesh
 
     path = tmp_path / "bad.obj"
     path.write_bytes(content)
@@ -116,8 +114,8 @@ def test_unreadable_empty_and_faceless_files(tmp_path, content, match):
 
 
 def test_corrupt_binary_file(tmp_path):
-    from render.errors import MeshError
-    from render.meshes import resolve_mesh
+    from tamgen.render.errors import MeshError
+    from tamgen.render.meshes import resolve_mesh
 
     path = tmp_path / "broken.glb"
     path.write_bytes(b"glTF\x02\x00\x00\x00" + bytes(range(200)))

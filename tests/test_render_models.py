@@ -10,8 +10,7 @@ from test_render_helpers import assert_not_blank
 @pytest.mark.parametrize("name", ["goblet", "spring", "cross", "cc-cube", "fractal"])
 def test_models_are_closed_consistent_and_small(name):
     import trimesh
-
-    from render.models import load_model
+    from tamgen.render.models import load_model
 
     mesh = load_model(name)
     assert 2000 <= len(mesh.faces) <= 10000
@@ -21,7 +20,7 @@ def test_models_are_closed_consistent_and_small(name):
 
 
 def test_goblet_is_about_3k_triangles_and_a_surface_of_revolution():
-    from render.models import load_model
+    from tamgen.render.models import load_model
 
     mesh = load_model("goblet")
     assert 2500 <= len(mesh.faces) <= 3500
@@ -32,7 +31,7 @@ def test_goblet_is_about_3k_triangles_and_a_surface_of_revolution():
 
 
 def test_load_model_returns_copies():
-    from render.models import load_model
+    from tamgen.render.models import load_model
 
     a = load_model("cross")
     a.vertices[:] = 0.0
@@ -40,7 +39,7 @@ def test_load_model_returns_copies():
 
 
 def test_catmull_clark_on_a_cube():
-    from render.models import catmull_clark
+    from tamgen.render.models import catmull_clark
 
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
     quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1],
@@ -57,7 +56,7 @@ def test_catmull_clark_on_a_cube():
     # The model: the cube as 2 x 2 quads a face (24), three steps → 24 * 4^3 quads,
     # two triangles each; the limit is a rounded cube: corners well out beyond
     # the face centres, yet no sharp edges left.
-    from render.models import load_model
+    from tamgen.render.models import load_model
 
     cc = load_model("cc-cube")
     assert len(cc.faces) == 2 * 24 * 4 ** 3
@@ -68,11 +67,11 @@ def test_catmull_clark_on_a_cube():
 
 
 def test_every_model_renders_in_both_modes():
+    from tamgen.render import Scene
+    from tamgen.render.models import list_models
     from test_render_helpers import synthetic_pack
 
     import tamgen
-    from render import Scene
-    from render.models import list_models
 
     sc = Scene(width=96, height=96)
     sc.set_pack(tamgen.Pack(images=synthetic_pack(size=32, n_levels=3).images))
@@ -86,7 +85,7 @@ def test_every_model_renders_in_both_modes():
 
 
 def test_fractal_has_many_silhouette_edges():
-    from render import Scene
+    from tamgen.render import Scene
 
     sc = Scene(width=64, height=64)
     sc.set_mesh("fractal")

@@ -17,7 +17,7 @@ SIZE = 192
 
 @pytest.fixture(scope="module")
 def scene():
-    from render import Scene
+    from tamgen.render import Scene
 
     sc = Scene(width=SIZE, height=SIZE)
     sc.set_mesh(sphere())
@@ -134,7 +134,7 @@ def test_paper_and_ink_colours(scene):
 
 @pytest.mark.parametrize("n_tones", [2, 3, 9])
 def test_packs_with_any_number_of_tones(n_tones):
-    from render import Scene
+    from tamgen.render import Scene
 
     sc = Scene(width=128, height=128)
     sc.set_mesh(sphere(2))
@@ -150,9 +150,8 @@ def test_packs_with_any_number_of_tones(n_tones):
 
 def test_mesh_uv_option_uses_the_mesh_coordinates():
     import trimesh
-
-    from render import Scene
-    from render.errors import RenderError
+    from tamgen.render import Scene
+    from tamgen.render.errors import RenderError
 
     plane = trimesh.Trimesh(vertices=[[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]],
                             faces=[[0, 1, 2], [0, 2, 3]], process=False)

@@ -13,7 +13,7 @@ CYAN = (0, 255, 255)
 
 
 def _scene(mesh, **kw):
-    from render import Scene
+    from tamgen.render import Scene
 
     sc = Scene(width=SIZE, height=SIZE, samples=0)
     sc.set_mesh(mesh)
@@ -77,7 +77,7 @@ def test_hidden_silhouettes_stay_hidden():
     assert _is(lined, RED)[interior].sum() == 0
     # ... while the depth test is what hides it: lines drawn without it do show.
     et = sc.edges
-    from render import camera
+    from tamgen.render import camera
 
     mv, proj, eye, _ = camera.view_setup(SIZE, SIZE, 0.0, 0.0, 1.0)
     ends = et.points[et.edges[et.silhouettes(eye)]].reshape(-1, 3)
@@ -90,7 +90,7 @@ def test_hidden_silhouettes_stay_hidden():
 
 
 def test_silhouette_edges_of_a_sphere_are_on_the_tangent_cone():
-    from render.edges import build_edge_table
+    from tamgen.render.edges import build_edge_table
 
     mesh = sphere(4)
     et = build_edge_table(mesh.vertices, mesh.faces)
@@ -106,7 +106,7 @@ def test_silhouette_edges_of_a_sphere_are_on_the_tangent_cone():
 
 
 def test_edge_table_keeps_boundary_and_non_manifold_edges():
-    from render.edges import build_edge_table
+    from tamgen.render.edges import build_edge_table
 
     # Three triangles on one edge (non-manifold), one of them duplicated, one
     # degenerate; split vertices that must be welded.

@@ -9,14 +9,14 @@ from test_render_helpers import constant_pack, luminance, sphere, synthetic_pack
 
 @pytest.fixture(scope="module")
 def ctx():
-    from render.context import offscreen_context
+    from tamgen.render.context import offscreen_context
 
     return offscreen_context()
 
 
 @pytest.mark.parametrize("n_tones", [3, 6, 7])
 def test_every_level_on_the_gpu_is_the_packs_own(ctx, n_tones):
-    from render.textures import read_level, upload_pack
+    from tamgen.render.textures import read_level, upload_pack
 
     pack = synthetic_pack(n_tones=n_tones, size=64, n_levels=4, seed=n_tones)
     gpu = upload_pack(ctx, pack)
@@ -34,8 +34,7 @@ def test_every_level_on_the_gpu_is_the_packs_own(ctx, n_tones):
 
 def test_texture_state_is_trilinear_and_repeating(ctx):
     import moderngl
-
-    from render.textures import upload_pack
+    from tamgen.render.textures import upload_pack
 
     gpu = upload_pack(ctx, synthetic_pack(size=32, n_levels=3))
     for tex in gpu.textures:
@@ -45,7 +44,7 @@ def test_texture_state_is_trilinear_and_repeating(ctx):
 
 
 def test_sampling_never_goes_below_the_coarsest_pack_level():
-    from render import Scene
+    from tamgen.render import Scene
 
     # Every level a different flat grey; the coarsest pack level is 8 px, far
     # from a full chain's 1 px. Tiny strokes (very high minification) must read
@@ -64,7 +63,7 @@ def test_sampling_never_goes_below_the_coarsest_pack_level():
 
 
 def test_a_pack_tile_wraps_seamlessly_across_the_screen():
-    from render import Scene
+    from tamgen.render import Scene
 
     # A tile that is white except for its first column: with REPEAT it shows as
     # evenly spaced lines one tile apart, never a clamped smear.
@@ -87,8 +86,8 @@ def test_a_pack_tile_wraps_seamlessly_across_the_screen():
 
 
 def test_packs_with_one_tone_or_too_many_are_refused(ctx):
-    from render.errors import RenderError
-    from render.textures import upload_pack
+    from tamgen.render.errors import RenderError
+    from tamgen.render.textures import upload_pack
 
     with pytest.raises(RenderError, match="at least 2"):
         upload_pack(ctx, constant_pack([[128, 128]]))
@@ -99,8 +98,7 @@ def test_packs_with_one_tone_or_too_many_are_refused(ctx):
 @pytest.mark.parametrize("scale", [1.0, 1.7, 3.0])
 def test_level0_shortcut_gives_the_same_pixels_as_trilinear(scale):
     import moderngl
-
-    from render import Scene
+    from tamgen.render import Scene
 
     sc = Scene(width=128, height=96)
     sc.set_mesh("goblet")
@@ -120,7 +118,7 @@ def test_level0_shortcut_gives_the_same_pixels_as_trilinear(scale):
 
 
 def test_zooming_out_hands_over_to_the_packs_coarser_levels():
-    from render import Scene
+    from tamgen.render import Scene
 
     # Screen-space coordinates scale with the model's distance: twice as far,
     # twice as dense, one level coarser.  Each level is a different flat grey.

@@ -13,7 +13,7 @@ LINE = (255, 0, 0)
 
 @pytest.fixture(scope="module")
 def scene():
-    from render import Scene
+    from tamgen.render import Scene
 
     # No multisampling: every pixel must then be exactly one of the colours.
     sc = Scene(width=SIZE, height=SIZE, samples=0)
@@ -39,7 +39,7 @@ def test_only_ramp_colours_and_line_colour(scene):
 
 
 def test_multisampled_toon_is_still_banded():
-    from render import Scene
+    from tamgen.render import Scene
 
     sc = Scene(width=SIZE, height=SIZE)  # 4x MSAA: edges blend, bands must not
     sc.set_mesh(sphere())
@@ -70,7 +70,7 @@ def test_n_band_ramp_shows_every_band(scene):
     scene.ramp, scene.silhouettes = ",".join(bands), False
     scene.light = (90.0, 0.0)
     img = scene.render()
-    from render.colors import parse_color
+    from tamgen.render.colors import parse_color
 
     assert _colors(img) == {parse_color(c) for c in bands} | {BACKGROUND}
     scene.ramp, scene.silhouettes, scene.light = None, True, (60.0, 20.0)
@@ -103,8 +103,7 @@ def test_material_colour_from_the_command_line_and_from_the_mesh(scene):
 
 def test_glb_scene_keeps_each_material_colour(tmp_path):
     import trimesh
-
-    from render import Scene
+    from tamgen.render import Scene
 
     a = trimesh.creation.box(extents=(1, 1, 1))
     a.apply_translation((-0.8, 0, 0))
@@ -128,8 +127,7 @@ def test_glb_scene_keeps_each_material_colour(tmp_path):
 
 def test_face_colours_stay_exact(tmp_path):
     import trimesh
-
-    from render import Scene
+    from tamgen.render import Scene
 
     box = trimesh.creation.box()
     colours = np.tile([50, 50, 50, 255], (len(box.faces), 1))

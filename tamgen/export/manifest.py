@@ -43,7 +43,7 @@ MIP_NOTE = ("the levels are the generator's own drawings (constant stroke width 
 def glsl_snippet() -> bytes:
     """The reference GLSL sampling snippet shipped in ``shaders/``."""
     try:
-        return (resources.files("shaders") / GLSL_NAME).read_bytes()
+        return (resources.files("tamgen.shaders") / GLSL_NAME).read_bytes()
     except (OSError, ModuleNotFoundError) as exc:
         raise TamgenError(f"the GLSL snippet shaders/{GLSL_NAME} is missing ({exc}); "
                           "reinstall tamgen") from None
