@@ -1,0 +1,518 @@
+"""``tamgen batch SPEC -o DIR``: many packs from one spec, on a pool of processes.
+
+The spec (:mod:`tamgen.batch_spec`) is read, expanded and checked before
+anything runs.  Each pack is generated in a worker process and written
+atomically to ``DIR/NAME``; a pack that fails is reported by name and leaves
+nothing behind, and the others carry on.  A pack already in ``DIR`` that was
+made from the same entry (same preset, seed, parameters, stroke image and
+tamgen version: its manifest's ``batch.fingerprint``) is skipped unless
+``force``.  At the end ``DIR/index.json`` lists every pack and
+``DIR/index.png`` shows them all, one row each, to pick a variant from.
+
+A pack's bytes depend only on its entry, never on the number of jobs or the
+order in which workers finish, and so do the index and its contact sheet.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import queue as queue_module
+import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+
+from . import __version__
+from .atomic import atomic_file
+from .batch_spec import BatchJob, read_spec
+from .errors import PackError, TamgenError
+from .pack import FORMAT_NAME, image_name, write_json, write_pack
+
+INDEX_FORMAT = "tamgen-batch"
+INDEX_VERSION = 1
+INDEX_JSON = "index.json"
+INDEX_PNG = "index.png"
+# Thumbnails show the pack's own level of this size (strokes keep their pixel
+# width, so every pack is seen at the same scale).
+THUMB = 128
+
+
+@dataclass
+class BatchResult:
+    """What a batch run did.
+
+    Attributes
+    ----------
+    generated, skipped : list of str
+        Names of the packs written now, and of those already complete.
+    failed : dict of str to str
+        Name of every pack that failed, with its one-line reason.
+    index : Path
+        The written ``index.json``.
+    """
+
+    generated: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: dict[str, str] = field(default_factory=dict)
+    index: Path | None = None
+
+
+def default_jobs() -> int:
+    """The CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
+              force: bool = False, progress: Callable[[int], None] | None = None,
+              on_failure: Callable[[str, str], None] | None = None,
+              spec_name: str | None = None) -> BatchResult:
+    """Generate every pack of ``jobs`` into the folder ``out``.
+
+    Parameters
+    ----------
+    jobs : list of BatchJob
+        From :func:`tamgen.batch_spec.read_spec`.
+    out : path-like
+        The batch folder: created when missing; an existing one must be empty
+        or a batch folder.
+    n_jobs : int
+        Worker processes; 1 runs in this process.
+    force : bool
+        Regenerate packs that are already complete, and replace packs in
+        ``out`` that were made with other parameters.
+    progress : callable, optional
+        Called with a step count as work completes;
+        :func:`batch_steps` of the packs to run in all.
+    on_failure : callable, optional
+        Called with a pack's name and reason as soon as it fails.
+    spec_name : str, optional
+        Recorded in the index.
+
+    Returns
+    -------
+    BatchResult
+    """
+    out = _prepare_folder(Path(out))
+    progress = progress or (lambda n: None)
+    on_failure = on_failure or (lambda name, why: None)
+    result = BatchResult()
+    todo, replace = [], set()
+    stale = []
+    for job in jobs:
+        state = pack_state(out / job.name, job)
+        if state == "complete" and not force:
+            result.skipped.append(job.name)
+            continue
+        if state == "stale" and not force:
+            stale.append(job.name)
+        if state != "missing":
+            replace.add(job.name)
+        todo.append(job)
+    if stale:
+        names = ", ".join(stale[:3]) + (", ..." if len(stale) > 3 else "")
+        raise TamgenError(f"{len(stale)} pack(s) in {out} were made with other parameters "
+                          f"({names}); pass --force to regenerate them")
+    _write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
+
+    def finished(job: BatchJob, error: str | None) -> None:
+        if error is None:
+            result.generated.append(job.name)
+        else:
+            result.failed[job.name] = error
+            on_failure(job.name, error)
+
+    if n_jobs <= 1 or len(todo) <= 1:
+        from .generator import progress_steps
+
+        for job in todo:
+            tally = _Tally(progress, progress_steps(job.params))
+            finished(job, _run_one(job.to_worker(), str(out), job.name in replace, tally))
+            tally.finish()
+    else:
+        _run_pool(todo, out, replace, min(n_jobs, len(todo)), progress, finished)
+    order = {job.name: i for i, job in enumerate(jobs)}
+    result.generated.sort(key=order.get)
+    result.index = _write_index(out, jobs, result.failed, spec_name)
+    return result
+
+
+def batch_steps(jobs: list[BatchJob]) -> int:
+    """How many progress steps generating ``jobs`` reports."""
+    from .generator import progress_steps
+
+    return sum(progress_steps(job.params) for job in jobs)
+
+
+def pack_state(folder: Path, job: BatchJob) -> str:
+    """``missing``, ``complete`` (made from this job), or ``stale`` (another tamgen pack).
+
+    Raises
+    ------
+    TamgenError
+        When something that is not a tamgen pack is in the way.
+    """
+    if not folder.exists() and not folder.is_symlink():
+        return "missing"
+    manifest = _manifest(folder)
+    if manifest is None:
+        raise TamgenError(f"{folder} exists and is not a tamgen pack; move it away or "
+                          "rename the entry")
+    batch = manifest.get("batch")
+    complete = (isinstance(batch, dict) and batch.get("fingerprint") == job.fingerprint()
+                and all((folder / name).is_file() for row in manifest.get("files", [])
+                        for name in row))
+    return "complete" if complete else "stale"
+
+
+def _manifest(folder: Path) -> dict[str, Any] | None:
+    import json
+
+    try:
+        data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if folder.is_symlink() or not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
+        return None
+    return data
+
+
+def _prepare_folder(out: Path) -> Path:
+    """Create the batch folder, or check that an existing one is empty or a batch folder."""
+    if out.exists() and not out.is_dir():
+        raise TamgenError(f"{out} is a file; give a folder for the batch")
+    if out.is_dir():
+        index = out / INDEX_JSON
+        if any(out.iterdir()) and _read_index(index) is None:
+            raise TamgenError(f"{out} is not empty and holds no tamgen batch index; "
+                              "choose a new or empty folder")
+        return out
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise TamgenError(f"the folder {parent} does not exist; create it first")
+    out.mkdir()
+    return out
+
+
+def _read_index(path: Path) -> dict[str, Any] | None:
+    import json
+
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("format") == INDEX_FORMAT else None
+
+
+# -- running one pack (in a worker or in this process) ------------------------
+
+_progress_queue = None
+# A worker reports at most this many times per pack, so the pipe stays quiet.
+_REPORTS_PER_PACK = 200
+
+
+def _init_worker(progress_queue) -> None:
+    global _progress_queue
+    _progress_queue = progress_queue
+
+
+def _run_one(data: dict[str, Any], out: str, replace: bool,
+             progress: Callable[[int], None] | None = None) -> str | None:
+    """Generate and write one pack; ``None`` on success, else the reason it failed."""
+    from .generator import generate, progress_steps
+
+    try:
+        job = BatchJob.from_json(data)
+        if progress is None:
+            progress = _QueueProgress(job.name, progress_steps(job.params))
+        pack = generate(preset=job.preset, seed=job.seed, params=job.params,
+                        progress=progress)
+        pack.manifest["name"] = job.name
+        pack.manifest["batch"] = {"entry": job.entry, "swept": job.swept,
+                                  "fingerprint": job.fingerprint()}
+        write_pack(pack, Path(out) / job.name, force=replace)
+        if isinstance(progress, _QueueProgress):
+            progress.flush()
+        return None
+    except TamgenError as exc:
+        return str(exc)
+    except MemoryError:
+        return "out of memory; lower size or candidates, or run fewer --jobs"
+    except OSError as exc:
+        return f"could not write the pack ({exc.strerror or exc})"
+    except Exception as exc:  # a bug: still report it by name, never stop the batch
+        return f"internal error {type(exc).__name__}: {exc}"
+
+
+class _Tally:
+    """Passes progress on, and tops it up to the pack's share when the pack ends early."""
+
+    def __init__(self, progress: Callable[[int], None], total: int):
+        self.progress, self.left = progress, total
+
+    def __call__(self, n: int) -> None:
+        n = min(n, self.left)
+        if n > 0:
+            self.left -= n
+            self.progress(n)
+
+    def finish(self) -> None:
+        self(self.left)
+
+
+class _QueueProgress:
+    """Forwards a worker's progress to the parent, a few hundred times per pack at most."""
+
+    def __init__(self, name: str, total: int):
+        self.name, self.pending = name, 0
+        self.chunk = max(1, total // _REPORTS_PER_PACK)
+
+    def __call__(self, n: int) -> None:
+        self.pending += n
+        if self.pending >= self.chunk:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.pending and _progress_queue is not None:
+            _progress_queue.put((self.name, self.pending))
+        self.pending = 0
+
+
+def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
+              progress: Callable[[int], None],
+              finished: Callable[[BatchJob, str | None], None]) -> None:
+    from .generator import progress_steps
+
+    # spawn: workers start clean whatever threads this process has (fork is unsafe
+    # with threads, and is not the default everywhere).
+    context = multiprocessing.get_context("spawn")
+    progress_queue = context.Queue()
+    totals = {job.name: progress_steps(job.params) for job in todo}
+    reported = dict.fromkeys(totals, 0)
+
+    def report(name: str, n: int) -> None:
+        n = min(n, totals[name] - reported[name])
+        if n > 0:
+            reported[name] += n
+            progress(n)
+
+    def drain() -> None:
+        while True:
+            try:
+                name, n = progress_queue.get_nowait()
+            except (queue_module.Empty, OSError, EOFError):
+                return
+            report(name, n)
+
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                               initializer=_init_worker, initargs=(progress_queue,))
+    try:
+        futures = {pool.submit(_run_one, job.to_worker(), str(out), job.name in replace): job
+                   for job in todo}
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            drain()
+            for future in sorted(done, key=lambda f: todo.index(futures[f])):
+                job = futures[future]
+                try:
+                    error = future.result()
+                except BrokenProcessPool:
+                    error = "its worker process died (out of memory?); run fewer --jobs"
+                report(job.name, totals[job.name])
+                finished(job, error)
+    except BaseException:
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    with contextlib.suppress(Exception):
+        progress_queue.close()
+
+
+# -- the index -----------------------------------------------------------------
+
+def _write_index(out: Path, jobs: list[BatchJob], failed: dict[str, str],
+                 spec_name: str | None, pending: set[str] | None = None) -> Path:
+    """Write ``index.json`` and ``index.png`` from what is in ``out`` now."""
+    entries = []
+    for job in jobs:
+        entry = job.to_json()
+        entry["path"] = job.name
+        manifest = None if pending and job.name in pending else _manifest(out / job.name)
+        batch = (manifest or {}).get("batch", {})
+        if manifest is not None and batch.get("fingerprint") == job.fingerprint():
+            entry.update(status="ok", **_summary(manifest))
+        elif pending and job.name in pending:
+            entry["status"] = "pending"
+        else:
+            entry["status"] = "failed"
+            entry["error"] = failed.get(job.name, "not generated")
+        entries.append(entry)
+    index = {
+        "format": INDEX_FORMAT,
+        "format_version": INDEX_VERSION,
+        "generator": f"tamgen {__version__}",
+        "spec": spec_name,
+        "contact_sheet": INDEX_PNG,
+        "ok": sum(e["status"] == "ok" for e in entries),
+        "failed": sum(e["status"] == "failed" for e in entries),
+        "packs": entries,
+    }
+    if pending is None:
+        with atomic_file(out / INDEX_PNG, force=True) as tmp:
+            _save_png(contact_sheet(out, entries), tmp)
+    with atomic_file(out / INDEX_JSON, force=True) as tmp:
+        write_json(index, tmp)
+    return out / INDEX_JSON
+
+
+def _summary(manifest: dict[str, Any]) -> dict[str, Any]:
+    targets = manifest.get("targets") or []
+    measured = manifest.get("measured") or []
+    worst = max((abs(v - targets[t]) for t, row in enumerate(measured) for v in row
+                 if t < len(targets)), default=None)
+    return {"tones": manifest.get("tones"), "sizes": manifest.get("sizes"),
+            "targets": targets, "worst_tone_error": None if worst is None else round(worst, 4),
+            "contact": f"{manifest.get('name')}/{manifest.get('contact_sheet', 'contact.png')}"}
+
+
+def _thumbnail(folder: Path, tone: int, sizes: list[int]) -> np.ndarray:
+    """The pack's own drawing at THUMB px: its level of that size, else the nearest."""
+    from PIL import Image
+
+    level = min(range(len(sizes)), key=lambda m: (abs(np.log2(sizes[m] / THUMB)), m))
+    with Image.open(folder / image_name(tone, level)) as im:
+        img = np.asarray(im.convert("L"))
+    size = sizes[level]
+    if size < THUMB:
+        reps = THUMB // size
+        return np.tile(img, (reps, reps))
+    if size > THUMB:
+        f = size // THUMB
+        return img.reshape(THUMB, f, THUMB, f).mean(axis=(1, 3)).round().astype(np.uint8)
+    return img
+
+
+LABEL_WIDTH = 240
+MARGIN = 8
+
+
+def contact_sheet(out: Path, entries: list[dict[str, Any]]) -> np.ndarray:
+    """One row per pack: its name, preset, seed and swept values, then every tone.
+
+    Parameters
+    ----------
+    out : Path
+        The batch folder.
+    entries : list of dict
+        The index's ``packs``.
+
+    Returns
+    -------
+    ndarray
+        ``uint8`` greyscale sheet.
+    """
+    from PIL import Image, ImageDraw, ImageFont
+
+    columns = max([e.get("tones") or 1 for e in entries] + [1])
+    row_h = THUMB + MARGIN
+    width = LABEL_WIDTH + columns * (THUMB + MARGIN) + MARGIN
+    sheet = Image.new("L", (width, MARGIN + len(entries) * row_h), 200)
+    draw = ImageDraw.Draw(sheet)
+    font = ImageFont.load_default()
+    for row, entry in enumerate(entries):
+        y = MARGIN + row * row_h
+        lines = [entry["name"], f"{entry['preset']}, seed {entry['seed']}"]
+        lines += [f"{k} = {v}" for k, v in entry["swept"].items() if k != "seed"]
+        if entry["status"] == "ok":
+            lines.append(f"{entry['sizes'][0]} px, tone error {entry['worst_tone_error']}")
+            for t in range(entry["tones"]):
+                try:
+                    thumb = _thumbnail(out / entry["path"], t, entry["sizes"])
+                except (OSError, ValueError):
+                    continue
+                sheet.paste(Image.fromarray(thumb, mode="L"),
+                            (LABEL_WIDTH + MARGIN + t * (THUMB + MARGIN), y))
+        else:
+            lines.append(f"{entry['status']}: {entry.get('error', '')}")
+        for i, line in enumerate(lines):
+            draw.text((MARGIN, y + 4 + 14 * i), _fit(draw, font, line), fill=0, font=font)
+    return np.asarray(sheet)
+
+
+def _fit(draw, font, text: str) -> str:
+    """``text`` cut to the label column."""
+    limit = LABEL_WIDTH - 2 * MARGIN
+    if draw.textlength(text, font=font) <= limit:
+        return text
+    while text and draw.textlength(text + "...", font=font) > limit:
+        text = text[:-1]
+    return text + "..."
+
+
+def _save_png(array: np.ndarray, path: Path) -> None:
+    from PIL import Image
+
+    Image.fromarray(array, mode="L").save(path, format="PNG", optimize=False, compress_level=6)
+
+
+# -- the command ---------------------------------------------------------------
+
+@click.command("batch")
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
+              help="Batch folder: one pack folder per entry, plus index.json and index.png.")
+@click.option("-j", "--jobs", type=click.IntRange(1, None), default=default_jobs,
+              show_default="the number of CPUs", help="Packs generated at once, one process each.")
+@click.option("--force", is_flag=True,
+              help="Regenerate packs that are already complete, and replace packs in the "
+                   "folder made with other parameters.")
+@click.option("-q", "--quiet", is_flag=True,
+              help="No progress bar or summary (failures still show).")
+def batch_cmd(spec, output, jobs, force, quiet):
+    """Generate every pack listed in SPEC (TOML or JSON) into OUTPUT.
+
+    Each entry names a pack and gives its preset, seed and parameter
+    overrides (`set`); a range of seeds or values expands into several packs.
+    Packs already complete in OUTPUT are skipped.  A pack that fails is
+    reported by name and the others carry on; the exit code is then 1.
+    OUTPUT/index.json lists every pack and OUTPUT/index.png shows them all.
+    See the README for the spec's format.
+    """
+    from .progress import progress_bar
+
+    spec_path = Path(spec)
+    batch = read_spec(spec_path)
+    start = time.perf_counter()
+    todo = [job for job in batch
+            if force or pack_state(Path(output) / job.name, job) != "complete"]
+
+    def on_failure(name: str, why: str) -> None:
+        click.echo(f"tamgen: batch: pack {name} failed: {why}", err=True)
+
+    with progress_bar(batch_steps(todo), f"batch ({len(todo)} packs)", quiet) as bar:
+        result = run_batch(batch, output, n_jobs=jobs, force=force, progress=bar.update,
+                           on_failure=on_failure, spec_name=spec_path.name)
+    if not quiet:
+        done = f"{len(result.generated)} generated"
+        if result.skipped:
+            done += f", {len(result.skipped)} already complete"
+        if result.failed:
+            done += f", {len(result.failed)} failed"
+        click.echo(f"wrote {output}: {len(batch)} packs ({done}) in "
+                   f"{time.perf_counter() - start:.1f} s; pick one from "
+                   f"{Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)")
+    if result.failed:
+        raise PackError(f"{len(result.failed)} of {len(batch)} packs failed: "
+                        + ", ".join(result.failed) + f"; the others are in {output}")
+    return 0
