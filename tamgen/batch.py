@@ -19,6 +19,7 @@ import contextlib
 import multiprocessing
 import os
 import queue as queue_module
+import signal
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -217,6 +218,8 @@ def _read_index(path: Path) -> dict[str, Any] | None:
 # -- running one pack (in a worker or in this process) ------------------------
 
 _progress_queue = None
+# Set in a worker once Ctrl-C reached it: the packs still queued are not started.
+_interrupted = False
 # A worker reports at most this many times per pack, so the pipe stays quiet.
 _REPORTS_PER_PACK = 200
 
@@ -224,6 +227,16 @@ _REPORTS_PER_PACK = 200
 def _init_worker(progress_queue) -> None:
     global _progress_queue
     _progress_queue = progress_queue
+    signal.signal(signal.SIGINT, _on_interrupt)
+
+
+def _on_interrupt(signum, frame) -> None:
+    # Ctrl-C reaches the workers from the terminal and again from the parent:
+    # only the first may interrupt, so that a pack's clean-up is never cut short.
+    global _interrupted
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _interrupted = True
+    raise KeyboardInterrupt
 
 
 def _run_one(data: dict[str, Any], out: str, replace: bool,
@@ -231,6 +244,8 @@ def _run_one(data: dict[str, Any], out: str, replace: bool,
     """Generate and write one pack; ``None`` on success, else the reason it failed."""
     from .generator import generate, progress_steps
 
+    if _interrupted:
+        return "interrupted"
     try:
         job = BatchJob.from_json(data)
         if progress is None:
@@ -332,6 +347,11 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
                 report(job.name, totals[job.name])
                 finished(job, error)
     except BaseException:
+        # Interrupt the workers too (they may not share our terminal), and wait for
+        # them to clean up their half-written packs.
+        for pid in list(getattr(pool, "_processes", None) or {}):
+            with contextlib.suppress(Exception):
+                os.kill(pid, signal.SIGINT)
         pool.shutdown(wait=True, cancel_futures=True)
         raise
     pool.shutdown(wait=True)
