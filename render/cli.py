@@ -204,7 +204,7 @@ def render_cmd(**opts: Any) -> None:
     if opts["turntable"] is not None and suffix != ".gif":
         raise click.BadParameter(f"a turntable is an animated GIF; name it .gif, not {out}",
                                  param_hint="'-o'")
-    check_target(out, opts["force"])  # fail before the (slow) rendering, not after
+    check_target(out, opts["force"], folder=False)  # fail before the (slow) rendering, not after
 
     scene = _make_scene(opts, opts["size"])
     if opts["turntable"] is None:
@@ -242,9 +242,10 @@ def _write_png(image: Any, out: Path, force: bool) -> None:
     from PIL import Image
 
     from tamgen.atomic import atomic_file
+    from tamgen.ownership import png_info
 
     with atomic_file(out, force) as tmp:
-        Image.fromarray(image, mode="RGB").save(tmp, format="PNG")
+        Image.fromarray(image, mode="RGB").save(tmp, format="PNG", pnginfo=png_info())
 
 
 def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:

@@ -49,7 +49,9 @@ def save_gif(frames: list[np.ndarray], path: str | os.PathLike, fps: float = 20.
     """Write RGB frames as a looping animated GIF (256 colours, median cut)."""
     from PIL import Image
 
+    from tamgen.ownership import SIGNATURE
+
     pics = [Image.fromarray(f, mode="RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT)
             for f in frames]
     pics[0].save(path, format="GIF", save_all=True, append_images=pics[1:],
-                 duration=round(1000.0 / fps), loop=0)
+                 duration=round(1000.0 / fps), loop=0, comment=SIGNATURE)

@@ -52,7 +52,8 @@ def _summary(pack, seconds: float | None = None) -> str:
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
 @click.option("--force", is_flag=True, help="Replace an existing output.")
-@click.option("--quiet", is_flag=True, help="No progress bar or summary.")
+@click.option("-q", "--quiet", is_flag=True,
+              help="No progress bar or summary (warnings still go to stderr).")
 def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path, seed, sets,
                  output, force, quiet):
     """Generate a tonal art map pack into OUTPUT, after Praun, Hoppe, Webb, Finkelstein 2001.
@@ -77,7 +78,7 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
         overrides["style"] = "image"
         overrides["stroke_image"] = str(stroke_path)
     params = make_params(preset, overrides)
-    check_target(output, force)
+    check_target(output, force, folder=True)
     start = time.perf_counter()
     with progress_bar(progress_steps(params), "generating", quiet) as bar:
         pack = generate(preset=preset, seed=seed, params=params, progress=bar.update)
@@ -114,7 +115,8 @@ def inspect_cmd(pack, as_json, tolerance):
 @click.option("--size", type=int, help="Finest level in px; defaults to the pack's own.")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False))
 @click.option("--force", is_flag=True, help="Replace an existing output.")
-@click.option("--quiet", is_flag=True, help="No progress bar or summary.")
+@click.option("-q", "--quiet", is_flag=True,
+              help="No progress bar or summary (warnings still go to stderr).")
 def bake_cmd(pack, size, output, force, quiet):
     """Re-render PACK from its strokes.json into OUTPUT.
 
@@ -124,7 +126,7 @@ def bake_cmd(pack, size, output, force, quiet):
     from .baking import bake
 
     source = load_pack(resolve_pack(pack))
-    check_target(output, force)
+    check_target(output, force, folder=True)
     start = time.perf_counter()
     with progress_bar(source.n_tones, "baking", quiet) as bar:
         baked = bake(source, size=size, progress=bar.update)

@@ -90,12 +90,12 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
     from tamgen.render import Scene
     from tamgen.render.models import list_models
 
-    out = check_target(out, force)
+    out = check_target(out, force, folder=True)
     models = list_models()
     steps = len(models) * len(VIEWS) + TURNTABLE_FRAMES + 2
     entries: list[dict] = []
-    with atomic_dir(out, force=force) as tmp, progress_bar(steps, "rendering gallery",
-                                                             quiet) as bar:
+    with atomic_dir(out, force=force, kind="gallery") as tmp, \
+            progress_bar(steps, "rendering gallery", quiet) as bar:
         packs = _packs(tmp, quiet)
         scene = Scene(width=size[0], height=size[1])
         scene.set_pack(packs["pencil"])

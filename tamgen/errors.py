@@ -22,3 +22,7 @@ class ParameterError(TamgenError):
     """A generator parameter is out of range or unknown: a usage mistake (exit 2)."""
 
     exit_code = 2
+
+
+class NotOwnedError(OutputExistsError):
+    """``force`` was given, but the output holds something tamgen did not write."""

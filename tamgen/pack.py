@@ -284,7 +284,7 @@ def write_pack(pack: Pack, out: str | os.PathLike, force: bool = False) -> Path:
                          for t in range(pack.n_tones)]
     manifest["contact_sheet"] = "contact.png"
     manifest.setdefault("colour_space", "linear coverage (not sRGB): 255 = paper, 0 = full ink")
-    with atomic_dir(out, force=force) as tmp:
+    with atomic_dir(out, force=force, kind="pack") as tmp:
         for t in range(pack.n_tones):
             for m in range(pack.n_levels):
                 _write_png(pack.images[t][m], tmp / image_name(t, m))

@@ -176,9 +176,15 @@ def test_existing_output_is_refused_without_force(tmp_path, capsys):
     assert code == 1 and "--force" in err
     assert_one_line_error(err)
     assert (out / "keep.txt").read_text() == "mine"
+    # --force replaces only what tamgen wrote: a user's folder stays (tests/test_force_safety.py).
+    code, _, err = run(["generate", *SMALL, "-o", str(out), "--force"], capsys)
+    assert code == 1 and "keep.txt" in err
+    assert (out / "keep.txt").read_text() == "mine"
+    (out / "keep.txt").unlink()
     code, _, _ = run(["generate", *SMALL, "-o", str(out), "--force"], capsys)
-    assert code == 0
-    assert not (out / "keep.txt").exists() and (out / "manifest.json").exists()
+    assert code == 0 and (out / "manifest.json").exists()
+    code, _, _ = run(["generate", *SMALL, "--seed", "2", "-o", str(out), "--force"], capsys)
+    assert code == 0 and json.loads((out / "manifest.json").read_text())["seed"] == 2
 
 
 def test_a_failed_write_leaves_nothing_half_written(tmp_path, monkeypatch):

@@ -28,6 +28,7 @@ from tamgen.export import (
 )
 from tamgen.export import array as array_format
 from tamgen.export.dds import full_chain
+from tamgen.ownership import RECORD_NAME
 
 SIZES = (64, 32, 16, 8)
 
@@ -140,7 +141,7 @@ def test_manifest_describes_the_export(tmp_path, pack_dir, fmt):
         named |= {f for image in manifest["images"] for f in image["files"]}
     else:
         named |= {f["file"] for f in manifest["files"]}
-    assert named == {p.name for p in out.iterdir()}
+    assert named | {RECORD_NAME} == {p.name for p in out.iterdir()}  # + what --force checks
 
 
 def test_packed_rgb_layout_follows_praun(tmp_path):

@@ -132,13 +132,13 @@ def test_existing_output_is_refused_and_untouched(tmp_path, pack_dir, capsys, fm
 
 def test_force_replaces_the_output(tmp_path, pack_dir, capsys):
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "old.txt").write_text("old")
+    run(["export", str(pack_dir), "-f", "array", "-o", str(out), "--quiet"], capsys)
+    assert (out / "tam_array_mip0.png").exists()
     code, stdout, stderr = run(["export", str(pack_dir), "-f", "dds", "-o", str(out), "--force",
                                 "--quiet"], capsys)
     assert code == 0, stderr
     assert stdout == "" and stderr == ""  # --quiet: no bar, no summary
-    assert not (out / "old.txt").exists()
+    assert not (out / "tam_array_mip0.png").exists()
     assert len(read_dds(out)) == 4
 
 

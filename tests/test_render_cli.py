@@ -127,6 +127,13 @@ def test_existing_output_is_kept_and_force_replaces_it(capsys, tmp_path, pack_di
     out.write_bytes(b"keep me")
     code, _, _ = run(capsys, "render", "--size", "32x32", "--tam", str(pack_dir), "-o", str(out))
     assert code == 1 and out.read_bytes() == b"keep me"
+    # Not even with --force: tamgen did not write it.
+    code, _, _ = run(capsys, "render", "--size", "32x32", "--tam", str(pack_dir), "-o", str(out),
+                     "--force")
+    assert code == 1 and out.read_bytes() == b"keep me"
+    out.unlink()
+    assert run(capsys, "render", "--size", "16x16", "--tam", str(pack_dir), "-o", str(out),
+               "-q")[0] == 0
     code, _, err = run(capsys, "render", "--size", "32x32", "--tam", str(pack_dir),
                        "-o", str(out), "--force", "-q")
     assert code == 0, err

@@ -15,6 +15,7 @@ written atomically and are byte-identical for the same pack.
 
 from __future__ import annotations
 
+import errno
 import os
 from pathlib import Path
 from typing import Any
@@ -131,7 +132,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
                           + ", ".join(FORMATS))
     out = Path(out)
     # Refuse an existing output before loading anything, so the mistake costs nothing.
-    check_target(out, force)
+    check_target(out, force, folder=format != "zip")
     pack = resolve(pack_or_path)
     validate(pack)
     bar = progress if progress is not None else _NoProgress()
@@ -141,12 +142,13 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
             with atomic_file(out, force=force) as tmp:
                 module.write_zip_file(pack, tmp, bar)
         else:
-            with atomic_dir(out, force=force) as tmp:
+            with atomic_dir(out, force=force, kind=f"export {format}") as tmp:
                 module.write_into(pack, tmp, bar)
     except OSError as exc:
         reason = exc.strerror or str(exc)
-        raise TamgenError(f"could not write {out} ({reason}); nothing was written, "
-                          "free some space or choose another output") from None
+        fix = ("free some space or choose another output"
+               if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "choose another output")
+        raise TamgenError(f"could not write {out} ({reason}); nothing was written, {fix}") from None
     return out
 
 

@@ -20,6 +20,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from ..errors import PackError, TamgenError
+from ..ownership import RECORD_NAME, SIGNATURE
 from ..pack import Pack, load_pack, write_pack
 from ..progress import Progress
 from .manifest import GLSL_NAME, glsl_snippet
@@ -58,11 +59,13 @@ def write_zip_file(pack: Pack, target: Path, progress: Progress) -> dict[str, An
     top = folder_name(pack)
     with tempfile.TemporaryDirectory(prefix="tamgen-zip-") as tmp:
         staged = write_pack(pack, Path(tmp) / top)
-        files = {p.name: p.read_bytes() for p in staged.iterdir() if p.is_file()}
+        files = {p.name: p.read_bytes() for p in staged.iterdir()
+                 if p.is_file() and p.name != RECORD_NAME}
     progress.update(1)
     files[GLSL_NAME] = glsl_snippet()
     names = sorted(files)
     with zipfile.ZipFile(target, "w") as zf:
+        zf.comment = SIGNATURE.encode()  # lets --force tell tamgen's archive from others
         zf.writestr(_info(top + "/", is_dir=True), b"")
         for name in names:
             zf.writestr(_info(f"{top}/{name}"), files[name], compresslevel=9)

@@ -29,7 +29,7 @@ def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
     from ..atomic import check_target
 
     # Refuse an existing output before loading the pack: the cheap mistake first.
-    target = check_target(out, force)
+    target = check_target(out, force, folder=fmt != "zip")
     loaded = resolve(pack)
     # A bar only helps a person watching; in logs and pipes it is one more line of noise.
     show_bar = not quiet and sys.stderr.isatty()
