@@ -20,6 +20,7 @@ CONVENTIONS = (
     "+90 = from the viewer's right, -90 = from the left, elevation up from the "
     "horizontal (negative values: --light=-90,20). --rotate YAW,PITCH in degrees turns "
     "the model (yaw about the vertical axis, pitch tips the top towards you). "
+    "Up is +y, as glTF's spec has it; --up z turns a Z-up scan or CAD file upright. "
     "Colours are #RRGGBB or a CSS name (black, steelblue, ...)."
 )
 VIEW_KEYS = (
@@ -97,6 +98,10 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      show_default=True, help="Light direction in degrees (see conventions)."),
         click.option("--rotate", callback=parse_rotate, metavar="YAW,PITCH", default="20,15",
                      show_default=True, help="Model rotation in degrees."),
+        click.option("--up", type=click.Choice(["y", "z", "x", "-y", "-z", "-x"]), default="y",
+                     show_default=True,
+                     help="The model axis that points up. y is glTF's convention and most "
+                          "game assets'; scans and CAD files (STL, PLY) are often z."),
         click.option("--zoom", type=click.FloatRange(min=0.05, max=50.0), default=1.0,
                      show_default=True, help="Camera zoom; 1 fits the model."),
         click.option("--no-silhouettes", is_flag=True, help="Do not draw silhouette edges."),
@@ -147,6 +152,7 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.mode = opts["mode"]
     scene.light = opts["light"]
     scene.rotation = opts["rotate"]
+    scene.up = opts["up"]
     scene.zoom = opts["zoom"]
     scene.silhouettes = not opts["no_silhouettes"]
     scene.boundaries = opts["boundaries"]

@@ -7,7 +7,7 @@ so that a caller's trimesh object is never modified.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,6 +19,18 @@ if TYPE_CHECKING:
     import trimesh
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+
+# Which model axis points up on screen.  The previewer draws +y up, as glTF's
+# spec fixes; scans and CAD files (STL, many PLYs) are often +z up.
+UP_AXES = ("y", "z", "x", "-y", "-z", "-x")
+_UP_ROTATIONS = {  # proper rotations (det +1) taking the named axis to +y
+    "y": ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+    "-y": ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+    "z": ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+    "-z": ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+    "x": ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+    "-x": ((0, 1, 0), (-1, 0, 0), (0, 0, 1)),
+}
 
 
 @dataclass(frozen=True)
@@ -198,6 +210,38 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         colors=None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
         name=name,
     )
+
+
+def check_up(up: str) -> str:
+    """``up`` if it names an axis of :data:`UP_AXES`, else a ValueError saying which do."""
+    if up not in _UP_ROTATIONS:
+        raise ValueError(f"up must be one of {', '.join(UP_AXES)}, not {up!r}")
+    return up
+
+
+def orient(mesh: MeshData, up: str) -> MeshData:
+    """A copy of ``mesh`` turned so that its axis ``up`` points up (+y).
+
+    Parameters
+    ----------
+    mesh : MeshData
+        Not modified.
+    up : {"y", "z", "x", "-y", "-z", "-x"}
+        The model axis that is up: ``"y"`` for glTF and most game assets,
+        ``"z"`` for most scans and CAD exports.
+
+    Returns
+    -------
+    MeshData
+        ``mesh`` itself for ``"y"``; otherwise a rotated copy (a proper
+        rotation, so winding and facing are kept).
+    """
+    check_up(up)
+    if up == "y":
+        return mesh
+    rot = np.array(_UP_ROTATIONS[up], dtype=np.float32)
+    return replace(mesh, positions=np.ascontiguousarray(mesh.positions @ rot.T),
+                   normals=np.ascontiguousarray(mesh.normals @ rot.T))
 
 
 def resolve_mesh(spec: object) -> MeshData:

@@ -19,7 +19,7 @@ from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
-from .meshes import MeshData, resolve_mesh
+from .meshes import MeshData, check_up, orient, resolve_mesh
 from .programs import build_program
 from .textures import PackTextures, ramp_texture, upload_pack
 
@@ -71,6 +71,9 @@ class Scene:
         +90 = from the viewer's right; elevation up from the horizontal.
     rotation : (float, float)
         Model (yaw, pitch) in degrees.
+    up : {"y", "z", "x", "-y", "-z", "-x"}
+        The model axis drawn pointing up (default ``"y"``, glTF's convention;
+        scans and CAD files are often ``"z"``).
     zoom : float
         Camera zoom; 1 fits the model's bounding sphere in the frame.
     silhouettes, boundaries : bool
@@ -114,6 +117,8 @@ class Scene:
         self._programs: dict[tuple, moderngl.Program] = {}
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self._mesh: MeshData | None = None
+        self._mesh_as_given: MeshData | None = None
+        self._up = "y"
         self._gpu: dict[str, Any] = {}
         self._edges: EdgeTable | None = None
         self._crease_cache: tuple[float, np.ndarray] | None = None
@@ -160,6 +165,20 @@ class Scene:
         return self._edges
 
     @property
+    def up(self) -> str:
+        """The model axis drawn pointing up: ``y`` (glTF's convention, the default),
+        ``z`` (most scans and CAD files), ``x``, ``-y``, ``-z`` or ``-x``."""
+        return self._up
+
+    @up.setter
+    def up(self, value: str) -> None:
+        if check_up(value) == self._up:
+            return
+        self._up = value
+        if self._mesh_as_given is not None:
+            self.set_mesh(self._mesh_as_given)
+
+    @property
     def pack(self) -> Pack | None:
         """The current pack, or None."""
         return self._pack
@@ -170,14 +189,16 @@ class Scene:
         Parameters
         ----------
         mesh : trimesh.Trimesh, trimesh.Scene, str, path-like or MeshData
-            Not modified; it is copied, centred and scaled into the unit sphere.
+            Not modified; it is copied, centred and scaled into the unit sphere,
+            and turned so that its :attr:`up` axis points up.
 
         Returns
         -------
         MeshData
             The prepared copy.
         """
-        data = resolve_mesh(mesh)
+        self._mesh_as_given = resolve_mesh(mesh)
+        data = orient(self._mesh_as_given, self._up)
         self._release_mesh()
         ctx = self.ctx
         n = len(data.positions)

@@ -48,6 +48,8 @@ VIEWS = (
     View("toon-rotated", "cartoon, rotated", "toon", LIGHT, ROTATED),
 )
 TURNTABLE_FRAMES = 36
+# Not a surface of revolution: a spinning goblet looks frozen (its outline never changes).
+TURNTABLE_MODEL = "x29"
 THUMB = (256, 192)
 
 
@@ -115,7 +117,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
         for pack_name, path in packs.items():
             shutil.copyfile(path / "contact.png", tmp / f"contact-{pack_name}.png")
             bar.update(1)
-        turntable = _turntable(scene, tmp / "turntable-goblet.gif", bar)
+        turntable = _turntable(scene, tmp / f"turntable-{TURNTABLE_MODEL}.gif", bar)
         scene.release()
         _overview(tmp, models, entries)
         _index(tmp, models, entries, list(packs), turntable.name)
@@ -126,7 +128,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
 def _turntable(scene, path: Path, bar) -> Path:
     from tamgen.render.turntable import save_gif, turntable_frames
 
-    scene.set_mesh("goblet")
+    scene.set_mesh(TURNTABLE_MODEL)
     scene.mode, scene.light, scene.rotation = "sketch", LIGHT, ROTATION
     size = (scene.width, scene.height)
     scene.resize(480, 360)
@@ -185,8 +187,8 @@ figcaption {{ font-size: 0.85em; color: #555; }}
 silhouette edges, rendered on the CPU through Mesa's llvmpipe. Generated {time.strftime(
         "%Y-%m-%d")}. <a href="overview.png">All in one picture</a>.</p>
 <h2>Turntable</h2>
-<figure><img src="{esc(turntable)}" alt="goblet turntable"><figcaption>goblet, sketch shading,
-model turning under a fixed light</figcaption></figure>
+<figure><img src="{esc(turntable)}" alt="{TURNTABLE_MODEL} turntable"><figcaption>
+{TURNTABLE_MODEL}, sketch shading, model turning under a fixed light</figcaption></figure>
 {chr(10).join(rows)}
 <h2>The packs</h2>
 <div class=row>{contacts}</div>

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 from PIL import Image
 
 from tamgen.cli import main
-from tamgen.demo import TURNTABLE_FRAMES, VIEWS
+from tamgen.demo import TURNTABLE_FRAMES, TURNTABLE_MODEL, VIEWS
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +26,8 @@ def test_gallery_has_every_model_in_every_view(gallery):
     from tamgen.render.models import list_models
 
     models = list_models()
-    assert len(models) == 5
+    # The seed's seven: goblet, X29, fractal, Catmull-Clark cube, cross, VW, spring.
+    assert models == ["goblet", "x29", "fractal", "cc-cube", "cross", "vw", "spring"]
     for model in models:
         for view in VIEWS:
             path = gallery / f"{model}-{view.key}.png"
@@ -52,8 +54,16 @@ def test_views_differ_as_their_captions_say(gallery):
 
 
 def test_turntable_contact_sheets_and_overview(gallery):
-    with Image.open(gallery / "turntable-goblet.gif") as gif:
+    with Image.open(gallery / f"turntable-{TURNTABLE_MODEL}.gif") as gif:
         assert gif.n_frames == TURNTABLE_FRAMES
+        frames = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            frames.append(np.asarray(gif.convert("L"), dtype=np.int16))
+    # The turntable visibly turns: consecutive frames differ over a good share of the
+    # model (the goblet's changed at most 588 of 172,800 pixels).
+    changed = [np.mean(np.abs(a - b) > 40) for a, b in itertools.pairwise(frames)]
+    assert min(changed) > 0.01, min(changed)
     for pack in ("pencil", "ink"):
         assert (gallery / f"contact-{pack}.png").stat().st_size > 10_000
     with Image.open(gallery / "overview.png") as overview:

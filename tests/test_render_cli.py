@@ -63,7 +63,7 @@ def test_models_lists_every_model(capsys):
     code, out, _ = run(capsys, "models")
     assert code == 0
     names = [line.split()[0] for line in out.splitlines()]
-    assert names == ["goblet", "spring", "cross", "cc-cube", "fractal"]
+    assert names == ["goblet", "x29", "fractal", "cc-cube", "cross", "vw", "spring"]
 
 
 @pytest.fixture()
@@ -161,3 +161,21 @@ def test_a_missing_file_with_an_unknown_suffix_is_not_called_a_model(capsys, tmp
     code, _, err = run(capsys, "render", str(tmp_path / "scan.xyz"), "-o",
                        str(tmp_path / "a.png"))
     assert code == 1 and "does not exist" in err and "unknown model" not in err
+
+
+def test_render_up_option_and_its_help(tmp_path, capsys):
+    import trimesh
+
+    stl = tmp_path / "cone.stl"
+    trimesh.creation.cone(radius=0.4, height=2.0).export(stl)
+    out = tmp_path / "cone.png"
+    code, _, err = run(capsys, "render", str(stl), "--up", "z", "--mode", "toon",
+                       "--rotate", "0,0", "--size", "64x64", "-o", str(out))
+    assert code == 0, err
+    ink = np.asarray(Image.open(out).convert("L")) < 200
+    rows, cols = np.nonzero(ink)
+    assert np.ptp(rows) > 2 * np.ptp(cols)
+    code, _, err = run(capsys, "render", "--up", "w", "-o", str(out))
+    assert code == 2 and "--up" in err
+    code, help_text, _ = run(capsys, "render", "--help")
+    assert code == 0 and "glTF" in help_text and "--up z" in " ".join(help_text.split())

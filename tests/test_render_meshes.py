@@ -121,3 +121,61 @@ def test_corrupt_binary_file(tmp_path):
     path.write_bytes(b"glTF\x02\x00\x00\x00" + bytes(range(200)))
     with pytest.raises(MeshError, match="cannot read mesh"):
         resolve_mesh(str(path))
+
+
+def _cone_z_up():
+    import trimesh
+
+    return trimesh.creation.cone(radius=0.4, height=2.0, sections=32)  # tip at +z
+
+
+def test_up_turns_a_z_up_scan_upright():
+    from tamgen.render import Scene
+
+    sc = Scene(width=96, height=96)
+    sc.mode, sc.rotation = "toon", (0.0, 0.0)
+    sc.set_mesh(_cone_z_up())
+    lying = sc.render()[..., 0] < 200
+    sc.up = "z"
+    standing = sc.render()[..., 0] < 200
+    rows, cols = np.nonzero(standing)
+    assert np.ptp(rows) > 2 * np.ptp(cols)  # tall and narrow now
+    # The tip (narrowest rows) is at the top of the frame: +z became up.
+    width = standing.sum(axis=1)
+    drawn = np.nonzero(width)[0]
+    assert width[drawn[:5]].mean() < width[drawn[-5:]].mean()
+    # Without --up the cone points at the viewer: a round outline, not a tall one.
+    assert np.ptp(np.nonzero(lying)[0]) < 1.2 * np.ptp(np.nonzero(lying)[1])
+    sc.up = "-z"
+    width = (sc.render()[..., 0] < 200).sum(axis=1)
+    drawn = np.nonzero(width)[0]
+    assert width[drawn[:5]].mean() > width[drawn[-5:]].mean()  # tip at the bottom now
+    sc.release()
+
+
+def test_up_keeps_the_mesh_a_proper_rotation():
+    from tamgen.render.meshes import UP_AXES, orient, resolve_mesh
+
+    data = resolve_mesh(_cone_z_up())
+    for up in UP_AXES:
+        turned = orient(data, up)
+        assert turned.positions is not data.positions or up == "y"
+        # Lengths and the triangle winding's sense (signed volume) are unchanged.
+        assert np.allclose(np.linalg.norm(turned.positions, axis=1),
+                           np.linalg.norm(data.positions, axis=1), atol=1e-6)
+        tri = turned.positions[turned.faces.astype(np.int64)]
+        ref = data.positions[data.faces.astype(np.int64)]
+        vol = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum()
+        ref_vol = np.einsum("ij,ij->i", ref[:, 0], np.cross(ref[:, 1], ref[:, 2])).sum()
+        assert np.isclose(vol, ref_vol, rtol=1e-4)
+    assert np.array_equal(data.positions, resolve_mesh(_cone_z_up()).positions)  # no aliasing
+
+
+def test_up_refuses_what_is_not_an_axis():
+    from tamgen.render import Scene
+
+    sc = Scene(width=16, height=16)
+    with pytest.raises(ValueError, match="up must be one of y, z, x"):
+        sc.up = "north"
+    assert sc.up == "y"
+    sc.release()

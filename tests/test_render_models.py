@@ -7,7 +7,8 @@ import pytest
 from test_render_helpers import assert_not_blank
 
 
-@pytest.mark.parametrize("name", ["goblet", "spring", "cross", "cc-cube", "fractal"])
+@pytest.mark.parametrize("name", ["goblet", "x29", "fractal", "cc-cube", "cross", "vw",
+                                  "spring"])
 def test_models_are_closed_consistent_and_small(name):
     import trimesh
     from tamgen.render.models import load_model
@@ -15,8 +16,87 @@ def test_models_are_closed_consistent_and_small(name):
     mesh = load_model(name)
     assert 2000 <= len(mesh.faces) <= 10000
     welded = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
-    assert welded.is_watertight and welded.is_winding_consistent
-    assert welded.volume > 0  # outward normals, so silhouettes and lighting agree
+    # The vehicles are assemblies of closed parts: check each part.
+    for part in welded.split(only_watertight=False):
+        assert part.is_watertight and part.is_winding_consistent
+        assert part.volume > 0  # outward normals, so silhouettes and lighting agree
+
+
+def _silhouette_from(name: str, rotation: tuple[float, float]) -> np.ndarray:
+    """Where the model covers a toon frame (flat colour, no lines), as a bool mask."""
+    from tamgen.render import Scene
+
+    with_lines = Scene(width=200, height=200)
+    with_lines.set_mesh(name)
+    with_lines.mode, with_lines.silhouettes = "toon", False
+    with_lines.rotation, with_lines.color, with_lines.background = rotation, "#000000", "#ffffff"
+    img = with_lines.render()
+    with_lines.release()
+    return img[..., 0] < 128
+
+
+def test_x29_has_forward_swept_wings_canards_and_one_fin():
+    from tamgen.render.meshes import resolve_mesh
+
+    mesh = resolve_mesh("x29")
+    p = mesh.positions  # nose at +x, span along z, y up
+    span = np.abs(p[:, 2]).max()
+    tips = p[np.abs(p[:, 2]) > 0.9 * span]
+    roots = p[(np.abs(p[:, 2]) > 0.25 * span) & (np.abs(p[:, 2]) < 0.35 * span) & (p[:, 0] < 0.1)]
+    # Forward sweep: the wing tips sit ahead of the middle of the wing roots.
+    assert tips[:, 0].mean() > roots[:, 0].mean() + 0.1
+    # Canards: a second, smaller lifting surface ahead of the wings.
+    ahead = p[(p[:, 0] > tips[:, 0].max() + 0.05) & (np.abs(p[:, 2]) > 0.3 * span)]
+    assert len(ahead) > 20 and np.abs(ahead[:, 2]).max() < 0.8 * span
+    # One fin: the only tall part stands on the centre line, at the tail.
+    tall = p[p[:, 1] > 0.6 * p[:, 1].max()]
+    assert np.abs(tall[:, 2]).max() < 0.05 and tall[:, 0].max() < -0.3
+    # From above the jet is far wider (wings) than from the front it is tall.
+    top = _silhouette_from("x29", (0.0, 90.0))
+    assert top.sum() > 2.5 * _silhouette_from("x29", (90.0, 0.0)).sum()
+
+
+def test_vw_has_a_round_body_fenders_and_four_wheels():
+    from tamgen.render.meshes import resolve_mesh
+
+    mesh = resolve_mesh("vw")
+    p = mesh.positions  # front at +x, y up
+    length = np.ptp(p[:, 0])
+    assert 2.0 < length / np.ptp(p[:, 2]) < 3.2 and 1.8 < length / np.ptp(p[:, 1]) < 3.2
+    # Seen from the side: a domed roof (highest near the middle, low at both ends)
+    # and four wheels, each a ring of pixels at the bottom of the outline.
+    side = _silhouette_from("vw", (0.0, 0.0))
+    cols = np.nonzero(side.any(axis=0))[0]
+    top = np.array([np.nonzero(side[:, c])[0].min() for c in cols])
+    third = len(cols) // 3
+    assert top[third:2 * third].mean() + 15 < min(top[:third // 2].mean(),
+                                                  top[-third // 2:].mean())
+    import trimesh
+
+    parts = trimesh.Trimesh(mesh.positions, mesh.faces, process=True).split(
+        only_watertight=False)
+    # Tyres: parts that are rings around the z axis (their centre is empty).
+    tyres = [q for q in parts if q.euler_number == 0]
+    assert len(tyres) == 4
+
+
+@pytest.mark.parametrize("name", ["x29", "vw"])
+def test_vehicles_have_creases_where_the_real_ones_do(name):
+    import trimesh
+    from tamgen.render.edges import build_edge_table
+    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.models import load_model
+
+    # Wing, canard and fin edges; running boards, bumpers, tyre and hub-cap rims:
+    # the previewer's crease line set finds them...
+    data = resolve_mesh(name)
+    assert len(build_edge_table(data.positions, data.faces).creases(40.0)) > 100
+    # ...and the normals are split there, so flat parts do not shade as one gradient,
+    # while the rounded bodies stay smooth (most edges stay shallow).
+    mesh = load_model(name)
+    welded = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
+    assert len(mesh.vertices) > len(welded.vertices)
+    assert np.median(np.degrees(welded.face_adjacency_angles)) < 15
 
 
 def test_goblet_is_about_3k_triangles_and_a_surface_of_revolution():
