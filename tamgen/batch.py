@@ -20,6 +20,7 @@ import multiprocessing
 import os
 import queue as queue_module
 import signal
+import tempfile
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -104,26 +105,13 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
     -------
     BatchResult
     """
-    out = _prepare_folder(Path(out))
+    out = Path(out)
+    todo, replace, skipped = plan_batch(jobs, out, force)
+    if not out.is_dir():
+        out.mkdir()
     progress = progress or (lambda n: None)
     on_failure = on_failure or (lambda name, why: None)
-    result = BatchResult()
-    todo, replace = [], set()
-    stale = []
-    for job in jobs:
-        state = pack_state(out / job.name, job)
-        if state == "complete" and not force:
-            result.skipped.append(job.name)
-            continue
-        if state == "stale" and not force:
-            stale.append(job.name)
-        if state != "missing":
-            replace.add(job.name)
-        todo.append(job)
-    if stale:
-        names = ", ".join(stale[:3]) + (", ..." if len(stale) > 3 else "")
-        raise TamgenError(f"{len(stale)} pack(s) in {out} were made with other parameters "
-                          f"({names}); pass --force to regenerate them")
+    result = BatchResult(skipped=skipped)
     _write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
 
     def finished(job: BatchJob, error: str | None) -> None:
@@ -148,6 +136,45 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
     return result
 
 
+def plan_batch(jobs: list[BatchJob], out: str | os.PathLike, force: bool = False
+               ) -> tuple[list[BatchJob], set[str], list[str]]:
+    """What a run would do, checked before any work.
+
+    Returns
+    -------
+    todo : list of BatchJob
+        The packs to generate.
+    replace : set of str
+        Names among them whose folder exists (tamgen's own, to be replaced).
+    skipped : list of str
+        Names of the packs already complete.
+
+    Raises
+    ------
+    TamgenError
+        The folder is not a batch folder, a pack's folder holds something tamgen
+        did not write, or packs made with other parameters are in the way
+        without ``force``.
+    """
+    out = _check_folder(Path(out))
+    todo, replace, skipped, stale = [], set(), [], []
+    for job in jobs:
+        state = pack_state(out / job.name, job, force)
+        if state == "complete" and not force:
+            skipped.append(job.name)
+            continue
+        if state == "stale" and not force:
+            stale.append(job.name)
+        if state != "missing":
+            replace.add(job.name)
+        todo.append(job)
+    if stale:
+        names = ", ".join(stale[:3]) + (", ..." if len(stale) > 3 else "")
+        raise TamgenError(f"{len(stale)} pack(s) in {out} were made with other parameters "
+                          f"({names}); pass --force to regenerate them")
+    return todo, replace, skipped
+
+
 def batch_steps(jobs: list[BatchJob]) -> int:
     """How many progress steps generating ``jobs`` reports."""
     from .generator import progress_steps
@@ -155,25 +182,31 @@ def batch_steps(jobs: list[BatchJob]) -> int:
     return sum(progress_steps(job.params) for job in jobs)
 
 
-def pack_state(folder: Path, job: BatchJob) -> str:
+def pack_state(folder: Path, job: BatchJob, force: bool = False) -> str:
     """``missing``, ``complete`` (made from this job), or ``stale`` (another tamgen pack).
 
     Raises
     ------
     TamgenError
-        When something that is not a tamgen pack is in the way.
+        When the pack would be replaced (``stale``, or ``complete`` with ``force``)
+        but holds something tamgen did not write.
     """
+    from .ownership import not_owned_reason
+
     if not folder.exists() and not folder.is_symlink():
         return "missing"
     manifest = _manifest(folder)
-    if manifest is None:
-        raise TamgenError(f"{folder} exists and is not a tamgen pack; move it away or "
-                          "rename the entry")
-    batch = manifest.get("batch")
+    batch = (manifest or {}).get("batch")
     complete = (isinstance(batch, dict) and batch.get("fingerprint") == job.fingerprint()
                 and all((folder / name).is_file() for row in manifest.get("files", [])
                         for name in row))
-    return "complete" if complete else "stale"
+    state = "complete" if complete else "stale"
+    if state == "stale" or force:
+        reason = "is not a tamgen pack" if manifest is None else not_owned_reason(folder)
+        if reason is not None:
+            raise TamgenError(f"{folder} {reason}; move it (or those files) away or rename "
+                              "the entry")
+    return state
 
 
 def _manifest(folder: Path) -> dict[str, Any] | None:
@@ -188,20 +221,18 @@ def _manifest(folder: Path) -> dict[str, Any] | None:
     return data
 
 
-def _prepare_folder(out: Path) -> Path:
-    """Create the batch folder, or check that an existing one is empty or a batch folder."""
+def _check_folder(out: Path) -> Path:
+    """Refuse a batch folder that is a file, another folder's content, or has no parent."""
     if out.exists() and not out.is_dir():
         raise TamgenError(f"{out} is a file; give a folder for the batch")
     if out.is_dir():
-        index = out / INDEX_JSON
-        if any(out.iterdir()) and _read_index(index) is None:
+        if any(out.iterdir()) and _read_index(out / INDEX_JSON) is None:
             raise TamgenError(f"{out} is not empty and holds no tamgen batch index; "
                               "choose a new or empty folder")
         return out
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
         raise TamgenError(f"the folder {parent} does not exist; create it first")
-    out.mkdir()
     return out
 
 
@@ -391,8 +422,18 @@ def _write_index(out: Path, jobs: list[BatchJob], failed: dict[str, str],
     if pending is None:
         with atomic_file(out / INDEX_PNG, force=True) as tmp:
             _save_png(contact_sheet(out, entries), tmp)
-    with atomic_file(out / INDEX_JSON, force=True) as tmp:
-        write_json(index, tmp)
+    # JSON carries no signature: the index is tamgen's when it reads as one
+    # (_prepare_folder refused any other folder), so replace it directly.
+    fd, name = tempfile.mkstemp(prefix=f".{INDEX_JSON}.tmp-", dir=out)
+    os.close(fd)
+    try:
+        write_json(index, Path(name))
+        os.chmod(name, 0o644)
+        os.replace(name, out / INDEX_JSON)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(name)
+        raise
     return out / INDEX_JSON
 
 
@@ -483,7 +524,10 @@ def _fit(draw, font, text: str) -> str:
 def _save_png(array: np.ndarray, path: Path) -> None:
     from PIL import Image
 
-    Image.fromarray(array, mode="L").save(path, format="PNG", optimize=False, compress_level=6)
+    from .ownership import png_info
+
+    Image.fromarray(array, mode="L").save(path, format="PNG", optimize=False, compress_level=6,
+                                          pnginfo=png_info())
 
 
 # -- the command ---------------------------------------------------------------
@@ -514,8 +558,7 @@ def batch_cmd(spec, output, jobs, force, quiet):
     spec_path = Path(spec)
     batch = read_spec(spec_path)
     start = time.perf_counter()
-    todo = [job for job in batch
-            if force or pack_state(Path(output) / job.name, job) != "complete"]
+    todo, _, _ = plan_batch(batch, output, force)
 
     def on_failure(name: str, why: str) -> None:
         click.echo(f"tamgen: batch: pack {name} failed: {why}", err=True)

@@ -217,5 +217,14 @@ def test_the_batch_folder_must_be_new_empty_or_a_batch(tmp_path, spec, capsys):
     (out / "wood" / "notes.txt").write_text("mine")
     (out / "index.json").write_text(json.dumps({"format": "tamgen-batch"}))
     code, _, err = run(["batch", str(spec), "-o", str(out), "--force"], capsys)
-    assert code == 1 and "wood exists and is not a tamgen pack" in err
+    assert code == 1 and "wood is not a tamgen pack" in err
     assert (out / "wood" / "notes.txt").read_text() == "mine"
+
+    # A finished batch, then a user's file inside one pack: --force keeps its hands off.
+    out = tmp_path / "out3"
+    assert run(["batch", str(spec), "-o", str(out), "-j", "1", "-q"], capsys)[0] == 0
+    (out / "ink-1" / "notes.txt").write_text("mine")
+    before = files(out)
+    code, _, err = run(["batch", str(spec), "-o", str(out), "-j", "1", "--force"], capsys)
+    assert code == 1 and "ink-1 holds files tamgen did not write: notes.txt" in err
+    assert files(out) == before
