@@ -1,9 +1,9 @@
 """Re-render a pack from its ``strokes.json``.
 
 At the pack's own size this repeats the generator's drawing exactly and so
-reproduces every image bit for bit.  At another size the whole tile scales,
-stroke width included, so tones are kept; within the baked pack the width is
-still the same number of pixels at every level.
+reproduces every image bit for bit.  At another size the strokes are redrawn
+and every level re-fitted to its tone (:mod:`tamgen.resize`), with levels down
+to the pack's minimum size.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def load_strokes(pack: Pack, n_tones: int, n_levels: int) -> list[Stroke]:
 
 
 def bake(pack: Pack | str | Path, size: int | None = None,
-         progress: Callable[[int], None] | None = None) -> Pack:
+         progress: Callable[[int], None] | None = None, mode: str = "scale") -> Pack:
     """Re-render ``pack`` from its strokes.
 
     Parameters
@@ -60,9 +60,16 @@ def bake(pack: Pack | str | Path, size: int | None = None,
     pack : Pack or path-like
         A pack made by ``tamgen generate``.
     size : int, optional
-        Edge of the finest level; defaults to the pack's own.
+        Edge of the finest level; defaults to the pack's own.  At another
+        size every level keeps its tone (within the generator's tolerance)
+        and the levels run down to the pack's ``min_size``.
     progress : callable, optional
         Called with 1 after each tone column.
+    mode : str
+        At another size: ``scale`` (the tile scales, stroke width included:
+        the same picture at another resolution) or ``keep-width`` (strokes keep
+        their width in pixels: the pack's levels of the new sizes are kept,
+        finer ones added with new strokes).
 
     Returns
     -------
@@ -74,13 +81,12 @@ def bake(pack: Pack | str | Path, size: int | None = None,
     params = pack_params(pack)
     own = params.size
     size = own if size is None else int(size)
+    from .resize import MODES
+
     if size < 1 or size & (size - 1) or not 32 <= size <= 2048:
         raise ParameterError(f"size: {size} is not a power of two from 32 to 2048")
-    if size // (own // params.min_size) < 1:
-        raise ParameterError(f"size: {size} px is too small for the pack's "
-                             f"{len(params.level_sizes())} levels")
-    sizes = params.level_sizes(size)
-    seed = int(pack.manifest.get("seed", 0))
+    if mode not in MODES:
+        raise ParameterError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
     image = None
     if params.style == "image":
         if pack.path is None or not pack.manifest.get("stroke_image"):
@@ -88,9 +94,27 @@ def bake(pack: Pack | str | Path, size: int | None = None,
                             "not carry; regenerate it")
         image = load_stroke_image(Path(pack.path) / pack.manifest["stroke_image"])
     n_tones = int(pack.manifest.get("tones", pack.n_tones))
-    strokes = load_strokes(pack, n_tones, len(sizes))
-    stack = LevelStack.for_params(params, sizes, seed, stroke_image=image,
-                                  width_scale=size / own)
+    strokes = load_strokes(pack, n_tones, len(params.level_sizes()))
+    if size != own:
+        from .resize import rebake_at_size
+
+        baked = rebake_at_size(pack, params, strokes, size, mode=mode, stroke_image=image,
+                               progress=progress)
+    else:
+        baked = _replay(pack, params, strokes, n_tones, image, progress)
+    attachments = {}
+    if image is not None and pack.path is not None:
+        name = pack.manifest["stroke_image"]
+        attachments[name] = (Path(pack.path) / name).read_bytes()
+    baked.attachments = attachments
+    return baked
+
+
+def _replay(pack: Pack, params: Params, strokes: list[Stroke], n_tones: int,
+            image: np.ndarray | None, progress: Callable[[int], None] | None) -> Pack:
+    """The pack redrawn at its own size, stroke by stroke: bit for bit the same."""
+    seed = int(pack.manifest.get("seed", 0))
+    stack = LevelStack.for_params(params, params.level_sizes(), seed, stroke_image=image)
     columns: list[list[np.ndarray]] = []
     i = 0
     for tone in range(n_tones):
@@ -103,22 +127,4 @@ def bake(pack: Pack | str | Path, size: int | None = None,
     manifest = copy.deepcopy(pack.manifest)
     for key in ("measured", "files", "sizes"):
         manifest.pop(key, None)
-    if size != own:
-        manifest["params"]["size"] = size
-        manifest["params"]["min_size"] = sizes[-1]
-        manifest["params"]["width"] = params.width * size / own
-        manifest["baked_from_size"] = own
-        scaled = []
-        for s in pack.strokes or []:
-            s = dict(s)
-            s["width"] = s["width"] * size / own
-            scaled.append(s)
-        strokes_json = scaled
-    else:
-        strokes_json = copy.deepcopy(pack.strokes)
-    attachments = {}
-    if image is not None and pack.path is not None:
-        name = pack.manifest["stroke_image"]
-        attachments[name] = (Path(pack.path) / name).read_bytes()
-    return Pack(images=columns, manifest=manifest, strokes=strokes_json,
-                attachments=attachments)
+    return Pack(images=columns, manifest=manifest, strokes=copy.deepcopy(pack.strokes))

@@ -113,15 +113,20 @@ def inspect_cmd(pack, as_json, tolerance):
 @click.command("bake")
 @click.argument("pack")
 @click.option("--size", type=int, help="Finest level in px; defaults to the pack's own.")
+@click.option("--keep-width", is_flag=True,
+              help="At another size keep the strokes' width in px (the pack's levels of the "
+                   "new sizes stay as they are) instead of scaling the whole tile.")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False))
 @click.option("--force", is_flag=True, help="Replace an existing output.")
 @click.option("-q", "--quiet", is_flag=True,
               help="No progress bar or summary (warnings still go to stderr).")
-def bake_cmd(pack, size, output, force, quiet):
+def bake_cmd(pack, size, keep_width, output, force, quiet):
     """Re-render PACK from its strokes.json into OUTPUT.
 
     At the pack's own size every image is reproduced bit for bit.  At another
-    size the tile scales, stroke width included, so the tones are kept.
+    size the tile scales, stroke width included (or, with --keep-width, strokes
+    keep their pixel width), and every level is re-fitted to its tone with the
+    generator's own placement; the levels run down to the pack's minimum size.
     """
     from .baking import bake
 
@@ -129,15 +134,17 @@ def bake_cmd(pack, size, output, force, quiet):
     check_target(output, force, folder=True)
     start = time.perf_counter()
     with progress_bar(source.n_tones, "baking", quiet) as bar:
-        baked = bake(source, size=size, progress=bar.update)
+        baked = bake(source, size=size, progress=bar.update,
+                     mode="keep-width" if keep_width else "scale")
     baked.manifest["name"] = Path(output).resolve().name
     write_pack(baked, output, force=force)
     if not quiet:
         click.echo(f"wrote {output}: {_summary(baked, time.perf_counter() - start)}")
-        targets = baked.targets or []
-        worst = max((abs(v - targets[t]) for t, row in enumerate(baked.measured())
-                     for v in row), default=0.0) if len(targets) == baked.n_tones else 0.0
-        if worst > 0.02:
-            # Strokes that were apart share pixels at a smaller size and overlap saturates.
-            click.echo(f"note: at {baked.sizes[0]} px some levels are off their target by up "
-                       f"to {worst:.3f}; generate at this size for exact tones", err=True)
+    targets = baked.targets or []
+    worst = max((abs(v - targets[t]) for t, row in enumerate(baked.measured())
+                 for v in row), default=0.0) if len(targets) == baked.n_tones else 0.0
+    if worst > 0.02:
+        # A warning, so never silenced by --quiet.
+        click.echo(f"tamgen: warning: at {baked.sizes[0]} px some levels are off their "
+                   f"target by up to {worst:.3f}; generate at this size for exact tones",
+                   err=True)

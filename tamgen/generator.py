@@ -264,3 +264,35 @@ def stroke_image_path(pack_path: str | os.PathLike, manifest: dict[str, Any]) ->
     """The stroke image a pack was made with, inside the pack folder."""
     name = manifest.get("stroke_image")
     return None if not name else Path(pack_path) / name
+
+
+# -- the same placement for re-baking at another size (tamgen.resize) --------------
+
+def land_stroke(stack: LevelStack, stroke: Stroke, level: int, tones: list[float],
+                target: float, overshoot: float, strokes: list[Stroke]) -> bool:
+    """Draw ``stroke`` into ``level`` and every finer one as generation would land it.
+
+    Shortened or lightened so that no level goes past ``target`` (see
+    :func:`_land_on_target`); ``tones`` is brought up to date and the stroke
+    drawn is appended to ``strokes``.  Returns False, drawing nothing, when
+    leaving the level as it is lands closer to target.
+    """
+    landed = _land_on_target(stack, stroke, level, tones, target, overshoot)
+    if landed is None:
+        return False
+    stroke, stamps, gains = landed
+    stack.draw_stamps(stamps)
+    strokes.append(stroke)
+    for i in range(level + 1):
+        tones[i] += gains[i]
+    return True
+
+
+def fill_to_target(stack: LevelStack, params: Params, rng: np.random.Generator, tone: int,
+                   level: int, target: float, strokes: list[Stroke]) -> None:
+    """Add best-of-K strokes to ``level`` until it reaches ``target``, as :func:`generate` does.
+
+    New strokes get ids from ``len(strokes)`` on and are appended to ``strokes``.
+    """
+    _fill_level(stack, params, rng, tone, level, target, strokes,
+                _LevelProgress(lambda n: None, 1))

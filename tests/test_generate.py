@@ -114,9 +114,9 @@ def test_rebake_at_own_size_is_bit_identical(small_pack_dir):
 
 def test_rebake_at_twice_the_size_keeps_tones(pencil_small):
     baked = bake(pencil_small, size=128)
-    assert baked.sizes == [128, 64, 32, 16]
+    assert baked.sizes == [128, 64, 32, 16, 8]
     for t, target in enumerate(pencil_small.targets):
-        assert abs(baked.darkness(t, 0).mean() - target) < 0.04
+        assert abs(baked.darkness(t, 0).mean() - target) <= 0.02
 
 
 def test_more_candidates_and_pyramid_make_hatching_more_even():
