@@ -41,7 +41,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
-from .errors import ParameterError
+from .errors import ParameterError, TamgenError
 from .params import FIELD_NAMES, PRESETS, Params, make_params
 
 if sys.version_info >= (3, 11):
@@ -99,14 +99,19 @@ class BatchJob:
         """A digest of everything that decides the pack's bytes.
 
         A stroke image counts by its content, not its path, so moving the spec
-        does not make finished packs look stale.
+        does not make finished packs look stale; a new generator version
+        (bytes that would differ) does.
         """
         params = self.params.to_json()
         if params.get("stroke_image"):
             params["stroke_image"] = hashlib.sha256(
                 Path(params["stroke_image"]).read_bytes()).hexdigest()
+        from . import generator
+
         blob = json.dumps({"preset": self.preset, "seed": self.seed, "params": params,
-                           "tamgen": __version__}, sort_keys=True)
+                           "tamgen": __version__,
+                           "generator": getattr(generator, "GENERATOR_VERSION", None)},
+                          sort_keys=True)
         return hashlib.sha256(blob.encode("utf-8")).hexdigest()
 
     def to_json(self) -> dict[str, Any]:
@@ -259,6 +264,8 @@ def _expand(entry: Any, defaults: dict[str, Any], label: str, base: Path,
             params = make_params(preset, overrides)
         except ParameterError as exc:
             raise fail(f"{where}: {_as_set_key(str(exc))}") from None
+        except TamgenError as exc:  # the stroke image, read for its aspect ratio
+            raise fail(f"{where}: set.stroke_image: {exc}") from None
         if params.style == "image":
             _check_stroke_image(params.stroke_image, where, fail)
         jobs.append(BatchJob(name=pack_name, entry=name, preset=preset, seed=int(seed),
@@ -362,7 +369,6 @@ def _stroke_path(value: Any, base: Path, label: str, fail) -> str:
 
 
 def _check_stroke_image(path: str | None, where: str, fail) -> None:
-    from .errors import TamgenError
     from .strokes import load_stroke_image
 
     try:

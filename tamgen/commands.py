@@ -45,7 +45,10 @@ def _summary(pack, seconds: float | None = None) -> str:
 @click.option("--candidates", type=click.IntRange(1, None),
               help="Random candidates per stroke (best of K).")
 @click.option("--stroke", "stroke_path", type=click.Path(dir_okay=False),
-              help="Your own stroke image (a dark stroke on white), stretched to length.")
+              help="Your own stroke image (a dark stroke on white, running left to right), "
+                   "stretched to each stroke's length; its width keeps the image's aspect "
+                   "ratio at the mean stroke length (600x30 px at 256 px: 8.3 px); "
+                   "--set width=PX sets it yourself.")
 @click.option("--seed", type=click.IntRange(0, None), default=0, show_default=True)
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override any preset field; VALUE is JSON (e.g. width=2.0).")

@@ -224,7 +224,38 @@ def make_params(preset: str = "pencil", overrides: dict[str, Any] | None = None)
         data[key] = value
     params = Params(**data)
     _coerce(params)
+    given = {key.replace("-", "_") for key in (overrides or {})}
+    if params.style == "image" and params.stroke_image and "width" not in given:
+        params.validate()
+        params.width = width_from_stroke_image(params.stroke_image, params.length_range,
+                                               params.size)
     return params.validate()
+
+
+def width_from_stroke_image(path: str, length_range: list[float], size: int) -> float:
+    """Stroke width in px that keeps a stroke image's aspect ratio.
+
+    The image (cropped to its ink, running left to right) is stretched to each
+    stroke's length while the width is the same for every stroke, so the width
+    is the image's height / width times the mean stroke length at the finest
+    level: a 600 x 30 px pen stroke at 256 px with lengths 0.3-1.0 of the tile
+    is 0.05 * 0.65 * 256 = 8.3 px wide.  Clamped to the valid 0.1-32 px.
+
+    Parameters
+    ----------
+    path : str
+        The stroke image.
+    length_range : list of float
+        Shortest and longest stroke, as fractions of the tile.
+    size : int
+        The finest level in px.
+    """
+    from .strokes import load_stroke_image
+
+    cover = load_stroke_image(path)
+    rows, cols = cover.shape
+    width = rows / cols * 0.5 * (length_range[0] + length_range[1]) * size
+    return float(min(32.0, max(0.1, round(width, 3))))
 
 
 def _coerce(params: Params) -> None:

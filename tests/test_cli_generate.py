@@ -226,3 +226,38 @@ def test_bundled_packs_pass_inspect(capsys):
         assert report["evenness"]["mean"] <= 0.030
         assert report["tone"]["max_error"] <= 0.02
         assert report["seams"]["max"] <= 2.0
+
+
+def _stroke_image(path, height, length, tall=False):
+    stroke = np.full((height + 8, length + 8), 255, np.uint8)
+    stroke[4:4 + height, 4:4 + length] = 20
+    Image.fromarray(stroke.T.copy() if tall else stroke).save(path)
+    return path
+
+
+def test_a_stroke_image_keeps_its_aspect_ratio_unless_a_width_is_set(tmp_path, capsys):
+    # 6 x 60 px of ink: 1:10; at 64 px with lengths 0.3-1.0 the mean stroke is
+    # 0.65 * 64 px long, so 4.16 px wide.
+    thin = _stroke_image(tmp_path / "thin.png", 6, 60)
+    fat = _stroke_image(tmp_path / "fat.png", 12, 60, tall=True)  # 1:5, drawn upright
+
+    def widths(*args):
+        out = tmp_path / f"p{len(list(tmp_path.iterdir()))}"
+        code, _, err = run(["generate", *SMALL, "--tones", "2", *args, "-o", str(out)], capsys)
+        assert code == 0, err
+        strokes = json.loads((out / "strokes.json").read_text())["strokes"]
+        manifest = json.loads((out / "manifest.json").read_text())
+        assert {s["width"] for s in strokes} == {manifest["params"]["width"]}
+        return manifest["params"]["width"]
+
+    assert widths("--stroke", str(thin)) == pytest.approx(0.1 * 0.65 * 64, abs=1e-3)
+    assert widths("--stroke", str(fat)) == pytest.approx(0.2 * 0.65 * 64, abs=1e-3)
+    assert widths("--stroke", str(fat), "--set", "width=1.5") == 1.5
+    # The Python API derives it the same way.
+    pack = tamgen.generate("ink", overrides={"size": 64, "candidates": 16, "tones": 2,
+                                             "style": "image", "stroke_image": str(thin)})
+    assert pack.manifest["params"]["width"] == pytest.approx(4.16, abs=1e-3)
+
+    code, text, _ = run(["generate", "--help"], capsys)
+    assert code == 0
+    assert "aspect" in text and "--set width=PX" in " ".join(text.split())
