@@ -15,6 +15,8 @@ import click
 
 from tamgen.errors import TamgenError
 
+from .tone_options import configure_tone, tone_options
+
 CONVENTIONS = (
     "Conventions: --light AZ,EL in degrees, azimuth 0 = light from the viewer, "
     "+90 = from the viewer's right, -90 = from the left, elevation up from the "
@@ -121,6 +123,7 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--ambient", type=click.FloatRange(0.0, 1.0), default=0.1,
                      show_default=True, help="Light on faces turned away from the light."),
         click.option("--per-pixel", is_flag=True, help="Sketch: light per pixel, not per vertex."),
+        *tone_options(),
         click.option("--uv", type=click.Choice(["screen", "mesh"]), default="screen",
                      show_default=True,
                      help="Sketch: screen-space texture coordinates or the mesh's own UVs."),
@@ -159,6 +162,7 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.ink = opts["ink"]
     scene.ambient = opts["ambient"]
     scene.per_pixel = opts["per_pixel"]
+    configure_tone(scene, opts)
     scene.uv = opts["uv"]
     scene.stroke_scale = opts["stroke_scale"]
     scene.ramp = opts["ramp"]

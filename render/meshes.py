@@ -37,6 +37,9 @@ class MeshData:
         Linear 0..1 material colour per vertex (vertex, face or material
         colour of the file), ``None`` when the file has none.
     name : str
+    base_color : ndarray, uint8 (H, W, 3) or None
+        The base-colour texture (top row first) that ``uv`` maps onto the
+        surface, when the file has one (one texture per mesh).
     """
 
     positions: np.ndarray
@@ -45,6 +48,7 @@ class MeshData:
     uv: np.ndarray | None
     colors: np.ndarray | None
     name: str
+    base_color: np.ndarray | None = None
 
     @property
     def n_faces(self) -> int:
@@ -72,6 +76,19 @@ def _visual_arrays(geom: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray
         if len(vc) == n:
             colors = vc[:, :3].astype(np.float32) / 255.0
     return uv, colors
+
+
+def _base_color_image(geom: trimesh.Trimesh) -> np.ndarray | None:
+    """The base-colour texture of a textured geometry as (H, W, 3) uint8, else None."""
+    visual = getattr(geom, "visual", None)
+    if getattr(visual, "kind", None) != "texture" or getattr(visual, "uv", None) is None:
+        return None
+    material = getattr(visual, "material", None)
+    # glTF PBR materials keep it as baseColorTexture, OBJ/MTL ones as image.
+    image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
+    if image is None:
+        return None
+    return np.asarray(image.convert("RGB"), dtype=np.uint8)
 
 
 def _geometries(loaded: object, label: str) -> list[trimesh.Trimesh]:
@@ -132,6 +149,7 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
     if not isinstance(geoms, list | tuple):
         geoms = [geoms]
     pos_parts, nrm_parts, face_parts, uv_parts, col_parts = [], [], [], [], []
+    textures = []
     offset = 0
     for geom in geoms:
         verts = np.asarray(geom.vertices, dtype=np.float64)
@@ -145,6 +163,7 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         # trimesh returns the file's normals when present, else area-weighted smooth ones.
         normals = np.asarray(geom.vertex_normals, dtype=np.float64)
         uv, colors = _visual_arrays(geom)
+        textures.append(_base_color_image(geom))
         visual = getattr(geom, "visual", None)
         if getattr(visual, "kind", None) == "face" and len(visual.face_colors) == len(face_ok):
             # Face colours stay exact: every face gets its own three vertices
@@ -197,7 +216,18 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         uv=None if uv is None else np.ascontiguousarray(uv, dtype=np.float32),
         colors=None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
         name=name,
+        base_color=_one_texture(textures),
     )
+
+
+def _one_texture(textures: list[np.ndarray | None]) -> np.ndarray | None:
+    """The mesh's base-colour texture when every part shares one (the GPU binds one)."""
+    found = [t for t in textures if t is not None]
+    if not found or len(found) != len(textures):
+        return None
+    first = found[0]
+    return first if all(t.shape == first.shape and np.array_equal(t, first) for t in found) \
+        else None
 
 
 def resolve_mesh(spec: object) -> MeshData:

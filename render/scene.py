@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from tamgen.threshold import DEFAULT_RAMP
+
 from . import camera
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
@@ -21,7 +23,14 @@ from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
 from .meshes import MeshData, resolve_mesh
 from .programs import build_program
-from .textures import PackTextures, ramp_texture, upload_pack
+from .textures import (
+    PackTextures,
+    ramp_texture,
+    upload_base_color,
+    upload_pack,
+    upload_thresholds,
+)
+from .tone_map import DEFAULT_TONE, TONE_MODES, ToneMap
 
 if TYPE_CHECKING:
     import moderngl
@@ -31,7 +40,7 @@ if TYPE_CHECKING:
 MODES = ("sketch", "toon", "lambert")
 UV_MODES = ("screen", "mesh")
 DEFAULT_TOON_COLOR = "#e0a040"
-_TAM_UNIT0, _RAMP_UNIT, _DEPTH_UNIT = 0, 10, 11
+_TAM_UNIT0, _BASE_UNIT, _RAMP_UNIT, _DEPTH_UNIT = 0, 9, 10, 11
 _CORNERS = np.array([[0, -1], [0, 1], [1, -1], [1, 1]], dtype=np.float32)
 
 
@@ -88,6 +97,16 @@ class Scene:
         Light intensity of surfaces turned away from the light (0..1).
     per_pixel : bool
         Sketch: light per pixel instead of per vertex.
+    tone : {"threshold", "blend"}
+        Sketch: one fetch of the pack's threshold map per pixel (Webb et al.
+        2002: continuous tone, crisp strokes) or Praun's blend of the two
+        bracketing tones.
+    contrast : float
+        Sketch: exponent on the light intensity before it becomes darkness
+        (1 = linear; above 1 for darker shadows).
+    texture_tone : bool
+        Sketch: the mesh's vertex colours and base-colour texture darken the
+        tone by their luminance, per pixel.
     uv : {"screen", "mesh"}
         Sketch: screen-space planar texture coordinates or the mesh's own UVs.
     stroke_scale : float
@@ -121,6 +140,8 @@ class Scene:
         self._pack_tex: PackTextures | None = None
         self._ramp_tex: moderngl.Texture | None = None
         self._ramp_key: Any = None
+        self._threshold_tex: moderngl.Texture | None = None
+        self._base_tex: moderngl.Texture | None = None
         self._lines: dict[str, Any] = {}
         self.last_line_count = 0
 
@@ -139,6 +160,9 @@ class Scene:
         self.ink: ColorLike = "#000000"
         self.ambient = 0.1
         self.per_pixel = False
+        self.tone = DEFAULT_TONE
+        self.contrast = 1.0
+        self.texture_tone = True
         self.uv = "screen"
         self.stroke_scale = 1.0
         self.uv_repeat = 4.0
@@ -190,6 +214,8 @@ class Scene:
             "in_color": (ctx.buffer(np.ascontiguousarray(colors).tobytes()), "3f"),
             "index": ctx.buffer(data.faces.tobytes()),
         }
+        if data.base_color is not None:
+            self._base_tex = upload_base_color(ctx, data.base_color)
         self._mesh = data
         self._edges = build_edge_table(data.positions, data.faces)
         self._crease_cache = None
@@ -217,6 +243,7 @@ class Scene:
         textures = upload_pack(self.ctx, pack)
         if self._pack_tex is not None:
             self._pack_tex.release()
+        self._release_thresholds()
         self._pack, self._pack_tex = pack, textures
         return pack
 
@@ -350,7 +377,20 @@ class Scene:
                 raise RenderError(f"stroke scale {scale} must be positive")
             scale *= self.depth_scale()
             filt = self._tam_filter(scale)
-            for k, t in enumerate(tex.textures):
+            tone_map = ToneMap.from_pack(self._pack, float(self.contrast))
+            for name, value in tone_map.uniforms().items():
+                _set(prog, name, value)
+            if self._base_tex is not None:
+                self._base_tex.use(location=_BASE_UNIT)
+                _set(prog, "u_base_color", _BASE_UNIT)
+            if self.tone == "threshold":
+                thresholds = self._thresholds()
+                if thresholds.filter != filt:
+                    thresholds.filter = filt
+                thresholds.use(location=_TAM_UNIT0)
+                _set(prog, "u_thresholds", _TAM_UNIT0)
+                _set(prog, "u_tam_ramp", DEFAULT_RAMP)
+            for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
                 if t.filter != filt:
                     t.filter = filt
                 t.use(location=_TAM_UNIT0 + k)
@@ -446,14 +486,42 @@ class Scene:
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
                                   "use screen-space coordinates (drop --uv mesh)")
-            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv)
+            if self.tone not in TONE_MODES:
+                raise RenderError(f"unknown tone mode {self.tone!r}; choose threshold or blend")
+            modulate = self._modulation()
+            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv, self.tone,
+                   modulate)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
-                       "MESH_UV": int(mesh_uv)}
+                       "MESH_UV": int(mesh_uv), "TONE_THRESHOLD": int(self.tone == "threshold"),
+                       "MODULATE": modulate}
         else:
             key, defines = (self.mode,), {}
         if key not in self._programs:
             self._programs[key] = build_program(self.ctx, key[0], defines)
         return self._programs[key]
+
+    def _modulation(self) -> int:
+        """MODULATE define: 0 off, 1 vertex colours, 2 vertex colours and base-colour texture."""
+        mesh = self._mesh
+        if not self.texture_tone or mesh is None:
+            return 0
+        if self._base_tex is not None and mesh.uv is not None:
+            return 2
+        return 1 if mesh.colors is not None else 0
+
+    def _thresholds(self) -> moderngl.Texture:
+        """The current pack's threshold map on the GPU, derived on first use."""
+        if self._threshold_tex is None:
+            from tamgen.threshold import derive_threshold
+
+            assert self._pack is not None
+            self._threshold_tex = upload_thresholds(self.ctx, derive_threshold(self._pack))
+        return self._threshold_tex
+
+    def _release_thresholds(self) -> None:
+        if self._threshold_tex is not None:
+            self._threshold_tex.release()
+            self._threshold_tex = None
 
     def _vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
         vao = self._vaos.get(prog.glo)
@@ -548,6 +616,9 @@ class Scene:
         for name, value in self._gpu.items():
             (value if name == "index" else value[0]).release()
         self._gpu = {}
+        if self._base_tex is not None:
+            self._base_tex.release()
+            self._base_tex = None
 
     def release(self) -> None:
         """Free the scene's GPU objects (the shared context stays)."""
@@ -556,6 +627,7 @@ class Scene:
         if self._pack_tex is not None:
             self._pack_tex.release()
             self._pack_tex = None
+        self._release_thresholds()
         if self._ramp_tex is not None:
             self._ramp_tex.release()
             self._ramp_tex = None

@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     import moderngl
 
     from tamgen.pack import Pack
+    from tamgen.threshold import ThresholdMap
 
 TONES_PER_TEXTURE = 3  # Praun's layout: three tones in the R, G, B of one texture
 MAX_TAM_TEXTURES = 8  # tam_sampling.glsl unrolls up to 8 textures = 24 tones
@@ -83,6 +84,37 @@ def upload_pack(ctx: moderngl.Context, pack: Pack) -> PackTextures:
         textures.append(tex)
     return PackTextures(textures=textures, n_tones=pack.n_tones, n_levels=pack.n_levels,
                         tile_px=size0)
+
+
+def upload_thresholds(ctx: moderngl.Context, tmap: ThresholdMap) -> moderngl.Texture:
+    """Upload a threshold map as one 16-bit texture whose mip chain is the pack's levels."""
+    import moderngl
+
+    def texels(level: np.ndarray) -> bytes:
+        # 16 bits: every texel of a 256 px level keeps its own threshold step.
+        quantised = np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype(np.uint16)
+        return np.ascontiguousarray(quantised[::-1]).tobytes()
+
+    size0 = tmap.sizes[0]
+    tex = ctx.texture((size0, size0), 1, data=texels(tmap.levels[0]), dtype="nu2")
+    tex.build_mipmaps(base=0, max_level=len(tmap.levels) - 1)  # allocate; see upload_pack
+    for m, level in enumerate(tmap.levels):
+        tex.write(texels(level), level=m)
+    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    tex.repeat_x = tex.repeat_y = True
+    return tex
+
+
+def upload_base_color(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
+    """Upload a mesh's base-colour texture (H, W, 3) uint8, top row first, with mipmaps."""
+    import moderngl
+
+    rgb = np.ascontiguousarray(image[::-1, :, :3], dtype=np.uint8)
+    tex = ctx.texture((rgb.shape[1], rgb.shape[0]), 3, data=rgb.tobytes(), alignment=1)
+    tex.build_mipmaps()
+    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    tex.repeat_x = tex.repeat_y = True
+    return tex
 
 
 def read_level(tex: moderngl.Texture, level: int) -> np.ndarray:

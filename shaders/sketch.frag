@@ -1,9 +1,19 @@
 #version 330
-// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1).
+// Defines: see sketch.vert.
 #include "lighting.glsl"
+// Included here, outside the #if: #include expands every file once, textually.
+#include "tone_map.glsl"
+#if TONE_THRESHOLD
+#include "tam_threshold.glsl"
+#else
 #include "tam_sampling.glsl"
+#endif
 
+#if TONE_THRESHOLD
+uniform sampler2D u_thresholds;
+#else
 uniform sampler2D u_tam[TAM_TEXTURES];
+#endif
 uniform vec3 u_paper;
 uniform vec3 u_ink;
 
@@ -19,25 +29,62 @@ in vec2 v_uv;
 uniform float u_tile_px;    // on-screen pixels per repeat of the TAM tile
 uniform vec2 u_uv_origin;   // window position the scaling is centred on
 #endif
+#if MODULATE
+in vec3 v_color;
+#endif
+#if MODULATE == 2
+uniform sampler2D u_base_color;
+in vec2 v_base_uv;
+#endif
 #if PER_PIXEL
 in vec3 v_normal;
+#elif MODULATE
+in float v_intensity;
+#elif TONE_THRESHOLD
+in float v_darkness;
 #else
 in vec3 v_w[TAM_TEXTURES];
 #endif
 
 out vec4 f_color;
 
+// Texture modulation (Webb et al.'s globe): the surface's own lightness (luma of
+// its colour, as displayed) scales the light, so the hatching draws the texture.
+float surfaceLightness() {
+#if MODULATE
+    vec3 albedo = v_color;
+#if MODULATE == 2
+    albedo *= texture(u_base_color, v_base_uv).rgb;
+#endif
+    return dot(albedo, vec3(0.2126, 0.7152, 0.0722));
+#else
+    return 1.0;
+#endif
+}
+
 void main() {
 #if !MESH_UV
     vec2 v_uv = (gl_FragCoord.xy - u_uv_origin) / u_tile_px;
 #endif
+#if PER_PIXEL || MODULATE
 #if PER_PIXEL
+    float intensity = diffuseIntensity(v_normal);
+#else
+    float intensity = v_intensity;
+#endif
+    intensity *= surfaceLightness();
+#if TONE_THRESHOLD
+    float paper = tamSampleThreshold(u_thresholds, tamDarkness(intensity), v_uv);
+#else
     vec3 w[TAM_TEXTURES];
-    float tone = tamTone(diffuseIntensity(v_normal));
+    float tone = tamTone(intensity);
     for (int k = 0; k < TAM_TEXTURES; ++k) {
         w[k] = tamWeights(tone, k);
     }
     float paper = tamSample(u_tam, w, v_uv);
+#endif
+#elif TONE_THRESHOLD
+    float paper = tamSampleThreshold(u_thresholds, v_darkness, v_uv);
 #else
     float paper = tamSample(u_tam, v_w, v_uv);
 #endif

@@ -1,8 +1,16 @@
 #version 330
 // Pen-and-ink / pencil sketch shading with a tonal art map.
-// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1).
+// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1),
+// TONE_THRESHOLD (0 = Praun's blend of tones, 1 = Webb's threshold map),
+// MODULATE (0, 1 = the mesh's colours darken the tone, 2 = and its base-colour texture).
 #include "lighting.glsl"
+// Included here, outside the #if: #include expands every file once, textually.
+#include "tone_map.glsl"
+#if TONE_THRESHOLD
+#include "tam_threshold.glsl"
+#else
 #include "tam_sampling.glsl"
+#endif
 
 uniform mat4 u_mv;
 uniform mat4 u_proj;
@@ -11,12 +19,27 @@ uniform float u_uv_repeat;  // repeats of the tile per unit of mesh UV
 
 in vec3 in_position;
 in vec3 in_normal;
-#if MESH_UV
+#if MESH_UV || MODULATE == 2
 in vec2 in_uv;
+#endif
+#if MESH_UV
 out vec2 v_uv;
 #endif
+#if MODULATE
+in vec3 in_color;
+out vec3 v_color;
+#endif
+#if MODULATE == 2
+out vec2 v_base_uv;
+#endif
+// The tone is found per fragment when the light is (PER_PIXEL) or when the
+// surface colour varies per fragment (MODULATE); else per vertex.
 #if PER_PIXEL
 out vec3 v_normal;
+#elif MODULATE
+out float v_intensity;
+#elif TONE_THRESHOLD
+out float v_darkness;
 #else
 out vec3 v_w[TAM_TEXTURES];
 #endif
@@ -28,8 +51,18 @@ void main() {
 #if MESH_UV
     v_uv = in_uv * u_uv_repeat;
 #endif
+#if MODULATE
+    v_color = in_color;
+#endif
+#if MODULATE == 2
+    v_base_uv = in_uv;
+#endif
 #if PER_PIXEL
     v_normal = normal_eye;
+#elif MODULATE
+    v_intensity = diffuseIntensity(normal_eye);
+#elif TONE_THRESHOLD
+    v_darkness = tamDarkness(diffuseIntensity(normal_eye));
 #else
     float tone = tamTone(diffuseIntensity(normal_eye));
     for (int k = 0; k < TAM_TEXTURES; ++k) {
