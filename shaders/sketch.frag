@@ -29,7 +29,7 @@ in vec2 v_uv;
 uniform float u_tile_px;    // on-screen pixels per repeat of the TAM tile
 uniform vec2 u_uv_origin;   // window position the scaling is centred on
 #endif
-#if MODULATE
+#if MODULATE == 1
 in vec3 v_color;
 #endif
 #if MODULATE == 2
@@ -51,11 +51,13 @@ out vec4 f_color;
 // Texture modulation (Webb et al.'s globe): the surface's own lightness (luma of
 // its colour, as displayed) scales the light, so the hatching draws the texture.
 float surfaceLightness() {
-#if MODULATE
-    vec3 albedo = v_color;
 #if MODULATE == 2
-    albedo *= texture(u_base_color, v_base_uv).rgb;
+    // The texture alone: OBJ/MTL files pair it with any diffuse colour.
+    vec3 albedo = texture(u_base_color, v_base_uv).rgb;
+#elif MODULATE
+    vec3 albedo = v_color;
 #endif
+#if MODULATE
     return dot(albedo, vec3(0.2126, 0.7152, 0.0722));
 #else
     return 1.0;

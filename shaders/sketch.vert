@@ -2,7 +2,7 @@
 // Pen-and-ink / pencil sketch shading with a tonal art map.
 // Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1),
 // TONE_THRESHOLD (0 = Praun's blend of tones, 1 = Webb's threshold map),
-// MODULATE (0, 1 = the mesh's colours darken the tone, 2 = and its base-colour texture).
+// MODULATE (0; 1 = the mesh's colours darken the tone; 2 = its base-colour texture does).
 #include "lighting.glsl"
 // Included here, outside the #if: #include expands every file once, textually.
 #include "tone_map.glsl"
@@ -25,7 +25,7 @@ in vec2 in_uv;
 #if MESH_UV
 out vec2 v_uv;
 #endif
-#if MODULATE
+#if MODULATE == 1
 in vec3 in_color;
 out vec3 v_color;
 #endif
@@ -51,7 +51,7 @@ void main() {
 #if MESH_UV
     v_uv = in_uv * u_uv_repeat;
 #endif
-#if MODULATE
+#if MODULATE == 1
     v_color = in_color;
 #endif
 #if MODULATE == 2

@@ -14,14 +14,14 @@ void main() { gl_Position = vec4(in_pos, 0.0, 1.0); }
 @pytest.mark.parametrize("n_tones", [2, 3, 5, 6, 9, 24])
 def test_snippet_compiles_alone_and_blends_floor_and_ceiling(n_tones):
     from tamgen.render.context import offscreen_context
-    from tamgen.render.programs import shader_source
+    from tamgen.render.programs import preprocess, shader_source
 
     ctx = offscreen_context()
     k = (n_tones + 2) // 3
     frag = "\n".join([
         "#version 330",
         f"#define TAM_TONES {n_tones}",
-        shader_source("tam_sampling.glsl"),
+        preprocess(shader_source("tam_sampling.glsl")),
         "uniform float u_tone;",
         "out vec4 f;",
         "void main() {",
@@ -38,7 +38,8 @@ def test_snippet_compiles_alone_and_blends_floor_and_ceiling(n_tones):
     fbo = ctx.framebuffer(color_attachments=[ctx.texture((3 * k, 1), 4, dtype="f4")])
     fbo.use()
     for tone, expect in ((0.0, {0: 1.0}), (n_tones - 1.0, {n_tones - 1: 1.0}),
-                         (min(1.25, n_tones - 1.0), None), (n_tones + 3.0, {n_tones - 1: 1.0})):
+                         (min(1.25, n_tones - 1.0), None), (n_tones + 3.0, {n_tones - 1: 1.0}),
+                         (-0.25, {0: 0.75}), (-1.0, {}), (-4.0, {})):  # below 0: paper's share
         prog["u_tone"].value = tone
         vao.render(mode=5)  # TRIANGLE_STRIP
         w = np.frombuffer(fbo.read(components=4, dtype="f4"), "f4").reshape(-1, 4)[:, 0]
@@ -55,6 +56,9 @@ def test_snippet_compiles_alone_and_blends_floor_and_ceiling(n_tones):
 def test_the_sketch_shader_uses_the_snippet_verbatim():
     from tamgen.render.programs import preprocess, shader_source
 
-    snippet = shader_source("tam_sampling.glsl")
+    snippet = preprocess(shader_source("tam_sampling.glsl"))
     for stage in ("sketch.vert", "sketch.frag"):
-        assert snippet in preprocess(shader_source(stage), {"TAM_TONES": 6})
+        source = preprocess(shader_source(stage), {"TAM_TONES": 6, "TONE_THRESHOLD": 0})
+        assert shader_source("tone_map.glsl") in source
+        for part in snippet.split(shader_source("tone_map.glsl")):
+            assert part in source

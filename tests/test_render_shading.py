@@ -23,13 +23,17 @@ def scene():
     sc.set_mesh(sphere())
     sc.set_pack(synthetic_pack())
     sc.rotation = (0.0, 0.0)
+    sc.background = "#ff0000"
     yield sc
     sc.release()
 
 
-def _halves(img: np.ndarray, background: int = 255) -> tuple[float, float]:
+BACKGROUND = (255, 0, 0)  # not paper: lit surfaces reach paper white
+
+
+def _halves(img: np.ndarray, background=BACKGROUND) -> tuple[float, float]:
     lum = luminance(img)
-    mask = (np.abs(img.astype(int) - background) > 0).any(axis=2)
+    mask = (np.abs(img.astype(int) - np.asarray(background)) > 0).any(axis=2)
     _, xs = np.nonzero(mask)
     cx = xs.mean()
     left = mask & (np.arange(img.shape[1])[None, :] < cx - 10)
@@ -67,10 +71,10 @@ def test_tones_blend_smoothly_without_binary_jumps(scene):
     # sphere changes in small steps, never in a jump of a whole tone.
     greys = [255, 204, 153, 102, 51, 0]
     scene.set_pack(constant_pack([[g] * 3 for g in greys]))
-    scene.mode, scene.silhouettes = "sketch", False
+    scene.mode, scene.silhouettes, scene.tone = "sketch", False, "blend"
     scene.light, scene.background = (90.0, 0.0), "#ff0000"
     frame = scene.render()
-    scene.background = None
+    scene.background = "#ff0000"
     inside_mask = ~(frame == (255, 0, 0)).all(axis=2)[SIZE // 2]
     cols = np.flatnonzero(inside_mask)
     row = luminance(frame)[SIZE // 2]
@@ -80,6 +84,7 @@ def test_tones_blend_smoothly_without_binary_jumps(scene):
     assert steps.max() < 51 * 0.75, steps.max()  # no whole-tone jump between pixels
     assert len(np.unique(np.round(inside))) > 12  # many in-between values, not 6 bands
     scene.set_pack(synthetic_pack())
+    scene.tone = "threshold"
 
 
 def _period(img: np.ndarray) -> float:
@@ -103,7 +108,9 @@ def test_strokes_keep_their_screen_size_when_zooming(scene):
     import tamgen
 
     scene.set_pack(tamgen.Pack(images=[levels] * 3))
-    scene.mode, scene.silhouettes, scene.light = "sketch", False, (0.0, 0.0)
+    # Blend, unlit: the darkest tone everywhere, a pure read-out of the stripes.
+    scene.mode, scene.silhouettes, scene.light = "sketch", False, (180.0, 0.0)
+    scene.tone, scene.ambient = "blend", 0.0
     periods = {}
     for zoom in (1.0, 1.8):
         scene.zoom = zoom
@@ -116,6 +123,7 @@ def test_strokes_keep_their_screen_size_when_zooming(scene):
     assert _period(scene.render()) == pytest.approx(16.0, rel=0.15)
     scene.stroke_scale = 1.0
     scene.set_pack(synthetic_pack())
+    scene.tone, scene.ambient = "threshold", 0.1
 
 
 def test_paper_and_ink_colours(scene):

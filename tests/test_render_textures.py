@@ -43,6 +43,11 @@ def test_texture_state_is_trilinear_and_repeating(ctx):
     gpu.release()
 
 
+def unlit(sc):
+    """Blend mode with no light: every pixel is the darkest tone, a pure texture read-out."""
+    sc.tone, sc.light, sc.ambient = "blend", (180.0, 0.0), 0.0
+
+
 def test_sampling_never_goes_below_the_coarsest_pack_level():
     from tamgen.render import Scene
 
@@ -54,7 +59,8 @@ def test_sampling_never_goes_below_the_coarsest_pack_level():
     sc = Scene(width=96, height=96, samples=0)
     sc.set_mesh(sphere(2))
     sc.set_pack(constant_pack([greys, greys], size=64))
-    sc.silhouettes, sc.rotation, sc.light = False, (0, 0), (0, 0)
+    sc.silhouettes, sc.rotation = False, (0, 0)
+    unlit(sc)
     for scale, expect in ((1.0, 60), (0.5, 120), (0.25, 180), (1.0 / 64, 240)):
         sc.stroke_scale = scale
         centre = luminance(sc.render())[40:56, 40:56]
@@ -76,7 +82,8 @@ def test_a_pack_tile_wraps_seamlessly_across_the_screen():
     sc = Scene(width=128, height=128, samples=0)
     sc.set_mesh(sphere(2))
     sc.set_pack(pack)
-    sc.silhouettes, sc.rotation, sc.light, sc.ambient = False, (0, 0), (0, 0), 1.0
+    sc.silhouettes, sc.rotation = False, (0, 0)
+    unlit(sc)
     sc.ink = "black"
     row = luminance(sc.render())[64, 20:108]
     dark = np.flatnonzero(row < 128)
@@ -95,25 +102,30 @@ def test_packs_with_one_tone_or_too_many_are_refused(ctx):
         upload_pack(ctx, constant_pack([[128, 128]] * 25))
 
 
+@pytest.mark.parametrize("tone", ["blend", "threshold"])
 @pytest.mark.parametrize("scale", [1.0, 1.7, 3.0])
-def test_level0_shortcut_gives_the_same_pixels_as_trilinear(scale):
+def test_level0_shortcut_gives_the_same_pixels_as_trilinear(scale, tone):
     import moderngl
     from tamgen.render import Scene
 
     sc = Scene(width=128, height=96)
     sc.set_mesh("goblet")
     sc.set_pack(synthetic_pack(size=64, n_levels=4))
+    sc.tone = tone
     sc.stroke_scale = scale
     fast = sc.render()
-    assert sc.pack_textures().textures[0].filter == (moderngl.LINEAR, moderngl.LINEAR)
+
+    def texture():
+        return sc.pack_textures().textures[0] if tone == "blend" else sc._thresholds()
+
+    assert texture().filter == (moderngl.LINEAR, moderngl.LINEAR)
     # Force trilinear for this frame by bypassing the shortcut.
     sc._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     assert np.array_equal(sc.render(), fast)
     del sc._tam_filter
     sc.stroke_scale = 0.5  # minification: the pack's levels are needed, trilinear
     sc.render()
-    assert sc.pack_textures().textures[0].filter == (
-        moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    assert texture().filter == (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     sc.release()
 
 
@@ -126,7 +138,8 @@ def test_zooming_out_hands_over_to_the_packs_coarser_levels():
     sc = Scene(width=128, height=128, samples=0)
     sc.set_mesh(sphere(2))
     sc.set_pack(constant_pack([greys, greys], size=64))
-    sc.silhouettes, sc.rotation, sc.light = False, (0, 0), (0, 0)
+    sc.silhouettes, sc.rotation = False, (0, 0)
+    unlit(sc)
     for zoom, expect in ((2.0, 60), (1.0, 60), (0.5, 120), (0.25, 180)):
         sc.zoom = zoom
         centre = luminance(sc.render())[60:68, 60:68]
