@@ -131,8 +131,13 @@ def test_manifest_describes_the_export(tmp_path, pack_dir, fmt):
     assert manifest["colour_space"] == "linear"
     assert "not sRGB" in manifest["colour_space_note"]
     assert manifest["targets"] == pack.manifest["targets"]
-    glsl = (resources.files("tamgen.shaders") / "tam_sampling.glsl").read_bytes()
-    assert (out / manifest["glsl_reference"]).read_bytes() == glsl  # the reference, verbatim
+    glsl = (resources.files("tamgen.shaders") / "tam_sampling.glsl").read_text()
+    tone_map = (resources.files("tamgen.shaders") / "tone_map.glsl").read_text()
+    # The reference, with its tone-map include written out: self-contained.
+    reference = (out / manifest["glsl_reference"]).read_text()
+    assert "#include" not in reference and tone_map.strip() in reference
+    for part in glsl.split('#include "tone_map.glsl"'):
+        assert part.strip() in reference
     assert "#define TAM_TONES 6" in (out / manifest["glsl"]).read_text()
     # Every file the manifest names exists, and nothing else was written.
     named = {"manifest.json", manifest["glsl"], manifest["glsl_reference"]}

@@ -40,12 +40,15 @@ MIP_NOTE = ("the levels are the generator's own drawings (constant stroke width 
             "use the dds export (padded) or append levels down to 1 px")
 
 
-def glsl_snippet() -> bytes:
-    """The reference GLSL sampling snippet shipped in ``shaders/``."""
+def glsl_snippet(name: str = GLSL_NAME) -> bytes:
+    """A GLSL snippet shipped in ``shaders/``, its includes expanded (self-contained)."""
+    from ..render.programs import preprocess
+
     try:
-        return (resources.files("tamgen.shaders") / GLSL_NAME).read_bytes()
+        source = (resources.files("tamgen.shaders") / name).read_text(encoding="utf-8")
+        return preprocess(source).encode("utf-8")
     except (OSError, ModuleNotFoundError) as exc:
-        raise TamgenError(f"the GLSL snippet shaders/{GLSL_NAME} is missing ({exc}); "
+        raise TamgenError(f"the GLSL snippet shaders/{name} is missing ({exc}); "
                           "reinstall tamgen") from None
 
 
