@@ -22,6 +22,7 @@ CONVENTIONS = (
     "+90 = from the viewer's right, -90 = from the left, elevation up from the "
     "horizontal (negative values: --light=-90,20). --rotate YAW,PITCH in degrees turns "
     "the model (yaw about the vertical axis, pitch tips the top towards you). "
+    "Up is +y, as glTF's spec has it; --up z turns a Z-up scan or CAD file upright. "
     "Colours are #RRGGBB or a CSS name (black, steelblue, ...)."
 )
 VIEW_KEYS = (
@@ -99,6 +100,10 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      show_default=True, help="Light direction in degrees (see conventions)."),
         click.option("--rotate", callback=parse_rotate, metavar="YAW,PITCH", default="20,15",
                      show_default=True, help="Model rotation in degrees."),
+        click.option("--up", type=click.Choice(["y", "z", "x", "-y", "-z", "-x"]), default="y",
+                     show_default=True,
+                     help="The model axis that points up. y is glTF's convention and most "
+                          "game assets'; scans and CAD files (STL, PLY) are often z."),
         click.option("--zoom", type=click.FloatRange(min=0.05, max=50.0), default=1.0,
                      show_default=True, help="Camera zoom; 1 fits the model."),
         click.option("--no-silhouettes", is_flag=True, help="Do not draw silhouette edges."),
@@ -150,6 +155,7 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.mode = opts["mode"]
     scene.light = opts["light"]
     scene.rotation = opts["rotate"]
+    scene.up = opts["up"]
     scene.zoom = opts["zoom"]
     scene.silhouettes = not opts["no_silhouettes"]
     scene.boundaries = opts["boundaries"]
@@ -208,7 +214,7 @@ def render_cmd(**opts: Any) -> None:
     if opts["turntable"] is not None and suffix != ".gif":
         raise click.BadParameter(f"a turntable is an animated GIF; name it .gif, not {out}",
                                  param_hint="'-o'")
-    check_target(out, opts["force"])  # fail before the (slow) rendering, not after
+    check_target(out, opts["force"], folder=False)  # fail before the (slow) rendering, not after
 
     scene = _make_scene(opts, opts["size"])
     if opts["turntable"] is None:
@@ -246,9 +252,10 @@ def _write_png(image: Any, out: Path, force: bool) -> None:
     from PIL import Image
 
     from tamgen.atomic import atomic_file
+    from tamgen.ownership import png_info
 
     with atomic_file(out, force) as tmp:
-        Image.fromarray(image, mode="RGB").save(tmp, format="PNG")
+        Image.fromarray(image, mode="RGB").save(tmp, format="PNG", pnginfo=png_info())
 
 
 def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
