@@ -228,3 +228,20 @@ def test_the_batch_folder_must_be_new_empty_or_a_batch(tmp_path, spec, capsys):
     code, _, err = run(["batch", str(spec), "-o", str(out), "-j", "1", "--force"], capsys)
     assert code == 1 and "ink-1 holds files tamgen did not write: notes.txt" in err
     assert files(out) == before
+
+
+def test_the_readme_spec_reads_as_documented(tmp_path):
+    from pathlib import Path
+
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    section = readme[readme.index("### Batches of variants"):]
+    spec = section[section.index("```toml\n") + 8:section.index("```\n", section.index("```toml"))]
+    (tmp_path / "spec.toml").write_text(spec)
+    stroke = np.full((20, 200), 255, np.uint8)
+    stroke[5:15, 5:195] = 30
+    Image.fromarray(stroke).save(tmp_path / "pen.png")
+    jobs = read_spec(tmp_path / "spec.toml")
+    assert [j.name for j in jobs] == ["wood", "ink-1", "ink-2", "ink-3", "ink-4",
+                                      "soft-width1.2", "soft-width1.6", "soft-width2"]
+    assert jobs[0].params.tones == 8 and jobs[0].params.size == 256
+    assert jobs[-1].params.style == "image" and jobs[-1].params.width == 2.0
