@@ -26,6 +26,7 @@ VIEW_KEYS = (
     "Mouse: left drag rotates the model, right drag (or shift + left drag) moves the light, "
     "wheel zooms. Keys: arrows move the light, T toggles sketch/toon, S silhouettes on/off, "
     "C creases on/off, B boundary edges on/off, P next pack, L per-pixel lighting, "
+    "U screen/surface texture coordinates, "
     "+/- zoom, R reset the view, F12 or X screenshot (PNG in the current folder), "
     "Q or Esc quits."
 )
@@ -81,6 +82,15 @@ def _option_parser(name: str) -> Callable[..., Any]:
     return callback
 
 
+def parse_direction_option(ctx: click.Context, param: click.Parameter, value: str | None):
+    from .direction_field import parse_direction
+
+    try:
+        return parse_direction(value)
+    except TamgenError as exc:
+        raise click.BadParameter(str(exc)) from None
+
+
 parse_color_option = _option_parser("parse_color")
 parse_ramp_option = _option_parser("parse_ramp")
 
@@ -121,9 +131,18 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--ambient", type=click.FloatRange(0.0, 1.0), default=0.1,
                      show_default=True, help="Light on faces turned away from the light."),
         click.option("--per-pixel", is_flag=True, help="Sketch: light per pixel, not per vertex."),
-        click.option("--uv", type=click.Choice(["screen", "mesh"]), default="screen",
+        click.option("--uv", type=click.Choice(["screen", "mesh", "surface"]), default="screen",
                      show_default=True,
-                     help="Sketch: screen-space texture coordinates or the mesh's own UVs."),
+                     help="Sketch: screen-space texture coordinates, the mesh's own UVs, or "
+                          "surface coordinates along a direction field (lapped patches, "
+                          "cached in $XDG_CACHE_HOME/tamgen)."),
+        click.option("--direction", callback=parse_direction_option, default="curvature",
+                     show_default=True, metavar="curvature|X,Y,Z",
+                     help="Sketch, --uv surface: strokes follow the direction of largest "
+                          "curvature, or a fixed model-space direction (0,1,0 = vertical)."),
+        click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
+                     metavar="N", help="Sketch, --uv surface: TAM tiles across the model "
+                     "[default: one texel about one pixel at zoom 1 and 1024x768]."),
         click.option("--stroke-scale", type=click.FloatRange(min=0.01, max=100.0),
                      default=1.0, show_default=True,
                      help="Sketch, screen UVs: screen pixels per texel of the pack."),
@@ -160,6 +179,8 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.ambient = opts["ambient"]
     scene.per_pixel = opts["per_pixel"]
     scene.uv = opts["uv"]
+    scene.direction = opts["direction"]
+    scene.tiles = opts["tiles"]
     scene.stroke_scale = opts["stroke_scale"]
     scene.ramp = opts["ramp"]
     scene.color = opts["color"]
@@ -226,7 +247,22 @@ def _make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) ->
     configure(scene, opts)
     if opts["mode"] == "sketch":
         scene.set_pack(opts["tam"])
+        if opts["uv"] == "surface":
+            prepare_surface(scene, opts.get("quiet", False))
     return scene
+
+
+def prepare_surface(scene: Any, quiet: bool) -> None:
+    """Compute (or read from the cache) the surface coordinates, with a progress bar and notes."""
+    from tamgen.progress import progress_bar
+
+    from .surface import STAGES
+
+    with progress_bar(STAGES, "preparing surface coordinates", quiet) as bar:
+        scene.surface_map(progress=bar.update)
+    for note in scene.notes:
+        click.echo(note, err=True)
+    scene.notes.clear()
 
 
 def _turntable(scene: Any, n: int, orbit: str, quiet: bool) -> list[Any]:

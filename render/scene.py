@@ -21,6 +21,7 @@ from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
 from .meshes import MeshData, resolve_mesh
 from .programs import build_program
+from .surface import SurfaceDraw, SurfaceMap
 from .textures import PackTextures, ramp_texture, upload_pack
 
 if TYPE_CHECKING:
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
     from tamgen.pack import Pack
 
 MODES = ("sketch", "toon", "lambert")
-UV_MODES = ("screen", "mesh")
+UV_MODES = ("screen", "mesh", "surface")
 DEFAULT_TOON_COLOR = "#e0a040"
 _TAM_UNIT0, _RAMP_UNIT, _DEPTH_UNIT = 0, 10, 11
 _CORNERS = np.array([[0, -1], [0, 1], [1, -1], [1, 1]], dtype=np.float32)
@@ -88,8 +89,16 @@ class Scene:
         Light intensity of surfaces turned away from the light (0..1).
     per_pixel : bool
         Sketch: light per pixel instead of per vertex.
-    uv : {"screen", "mesh"}
-        Sketch: screen-space planar texture coordinates or the mesh's own UVs.
+    uv : {"screen", "mesh", "surface"}
+        Sketch: screen-space planar texture coordinates, the mesh's own UVs, or
+        lapped-texture surface coordinates along a direction field (computed
+        once per mesh and cached on disk; see :meth:`surface_map`).
+    direction : "curvature" or (x, y, z)
+        Sketch, surface UVs: strokes follow the principal direction of largest
+        curvature, or a fixed model-space direction (``(0, 1, 0)`` = vertical).
+    tiles : float or None
+        Sketch, surface UVs: TAM tiles across the model's bounding-sphere
+        diameter; None makes one texel about one pixel at zoom 1 and 1024x768.
     stroke_scale : float
         Sketch, screen UVs: on-screen pixels per texel of the pack's finest level.
     uv_repeat : float
@@ -122,7 +131,9 @@ class Scene:
         self._ramp_tex: moderngl.Texture | None = None
         self._ramp_key: Any = None
         self._lines: dict[str, Any] = {}
+        self._surface: SurfaceDraw | None = None
         self.last_line_count = 0
+        self.notes: list[str] = []  # things a user should know, e.g. a fallback taken
 
         self.mode = "sketch"
         self.light: tuple[float, float] = (30.0, 30.0)
@@ -142,6 +153,8 @@ class Scene:
         self.uv = "screen"
         self.stroke_scale = 1.0
         self.uv_repeat = 4.0
+        self.direction: Any = "curvature"
+        self.tiles: float | None = None
         self.ramp: Any = None
         self.color: ColorLike | None = None
         self.threshold = 0.5
@@ -223,6 +236,32 @@ class Scene:
     def pack_textures(self) -> PackTextures | None:
         """The GPU textures of the current pack (for inspection and tests)."""
         return self._pack_tex
+
+    def surface_map(self, progress: Any = None) -> SurfaceMap:
+        """The current mesh's direction field and surface coordinates for ``direction``.
+
+        Computed on first use (or read from the on-disk cache) and kept until
+        the mesh or the direction changes.  ``progress`` is called with step
+        counts (:data:`render.surface.STAGES` in all).
+        """
+        from .direction_field import DEFAULT_DIRECTION, parse_direction
+        from .surface import surface_map
+
+        if self._mesh is None:
+            self.set_mesh("goblet")
+        assert self._mesh is not None
+        spec = parse_direction(self.direction)
+        if self._surface is None or self._surface.map.direction != spec:
+            smap = surface_map(self._mesh, spec, progress=progress)
+            if self._surface is not None:
+                self._surface.release()
+            self._surface = SurfaceDraw(self.ctx, self._mesh, smap)
+            if not smap.estimated:
+                axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
+                self.notes.append(f"note: the curvature of {self._mesh.name} cannot be "
+                                  "estimated (flat, degenerate or too few faces); strokes "
+                                  f"follow the fixed direction {axis}")
+        return self._surface.map
 
     def resize(self, width: int, height: int) -> None:
         """Change the frame size."""
@@ -318,7 +357,12 @@ class Scene:
             raise RenderError(f"ambient {ambient} is outside 0..1")
         _set(prog, "u_ambient", ambient)
         self._mode_uniforms(prog, paper)
-        self._vao(prog).render(moderngl.TRIANGLES)
+        if self.mode == "sketch" and self.uv == "surface":
+            self.surface_map()
+            assert self._surface is not None
+            self._surface.render(prog)
+        else:
+            self._vao(prog).render(moderngl.TRIANGLES)
 
         segments = self.line_segments(eye)
         self.last_line_count = len(segments)
@@ -350,9 +394,13 @@ class Scene:
                 raise RenderError(f"stroke scale {scale} must be positive")
             scale *= self.depth_scale()
             filt = self._tam_filter(scale)
+            # Surfaces seen at a grazing angle are sampled anisotropically.
+            aniso = 16.0 if self.uv == "surface" else 1.0
             for k, t in enumerate(tex.textures):
                 if t.filter != filt:
                     t.filter = filt
+                if t.anisotropy != aniso:
+                    t.anisotropy = aniso
                 t.use(location=_TAM_UNIT0 + k)
             if "u_tam" in prog:
                 member = prog["u_tam"]
@@ -366,6 +414,8 @@ class Scene:
             # zooming shrinks the hatching with the model instead of sliding it.
             _set(prog, "u_uv_origin", (0.5 * self.width, 0.5 * self.height))
             _set(prog, "u_uv_repeat", float(self.uv_repeat))
+            if self.uv == "surface":
+                self._surface_uniforms(prog, tex.tile_px)
             _set(prog, "u_paper", _unit(paper))
             _set(prog, "u_ink", _unit(parse_color(self.ink)))
         elif self.mode == "toon":
@@ -389,6 +439,20 @@ class Scene:
         else:
             _set(prog, "u_paper", _unit(paper))
             _set(prog, "u_ink", _unit(parse_color(self.ink)))
+
+    def _surface_uniforms(self, prog: moderngl.Program, tile_px: int) -> None:
+        import math
+
+        from .lapped import BLEND_WIDTH
+        from .surface import default_tiles, first_hatch_angle
+
+        tiles = default_tiles(tile_px) if self.tiles is None else float(self.tiles)
+        if not tiles > 0:
+            raise RenderError(f"tiles {self.tiles} must be positive")
+        angle = math.radians(first_hatch_angle(self._pack))
+        _set(prog, "u_uv_scale", 0.5 * tiles)  # the model's diameter is 2 units
+        _set(prog, "u_hatch_axis", (math.cos(angle), math.sin(angle)))
+        _set(prog, "u_blend", BLEND_WIDTH)
 
     def depth_scale(self) -> float:
         """How much the screen-space hatching shrinks with the model's distance.
@@ -441,14 +505,15 @@ class Scene:
                 self.set_pack("pencil")
             assert self._pack_tex is not None
             if self.uv not in UV_MODES:
-                raise RenderError(f"unknown uv mode {self.uv!r}; choose screen or mesh")
+                raise RenderError(f"unknown uv mode {self.uv!r}; choose screen, mesh or surface")
             mesh_uv = self.uv == "mesh"
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
                                   "use screen-space coordinates (drop --uv mesh)")
-            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv)
+            surface_uv = self.uv == "surface"
+            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv, surface_uv)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
-                       "MESH_UV": int(mesh_uv)}
+                       "MESH_UV": int(mesh_uv), "SURFACE_UV": int(surface_uv)}
         else:
             key, defines = (self.mode,), {}
         if key not in self._programs:
@@ -542,6 +607,9 @@ class Scene:
             self._targets = None
 
     def _release_mesh(self) -> None:
+        if self._surface is not None:
+            self._surface.release()
+            self._surface = None
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()

@@ -90,7 +90,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
     """
     import glfw
 
-    from .cli import configure
+    from .cli import configure, prepare_surface
     from .context import window_context
     from .scene import Scene
 
@@ -102,6 +102,8 @@ def run_viewer(opts: dict[str, Any]) -> None:
         scene = Scene(width=fb_w, height=fb_h, ctx=ctx)
         scene.set_mesh(opts["mesh"])
         configure(scene, opts)
+        if opts["uv"] == "surface":
+            prepare_surface(scene, quiet=False)
         packs = _pack_list(opts)
         state = _Input()
         watcher = _load_pack(scene, packs, state, first=True,
@@ -184,6 +186,18 @@ def _screenshot(scene: Any, state: _Input) -> None:
     click.echo(f"tamgen view: wrote {out}", err=True)
 
 
+def toggle_surface(scene: Any) -> None:
+    """The U key: screen-space <-> surface texture coordinates (mesh UVs go to screen)."""
+    from .cli import prepare_surface
+
+    if scene.uv == "surface":
+        scene.uv = "screen"
+        return
+    scene.uv = "surface"
+    prepare_surface(scene, quiet=True)
+    click.echo("tamgen view: surface texture coordinates", err=True)
+
+
 def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
                        opts: dict[str, Any], set_watcher: Any) -> None:
     import glfw
@@ -218,6 +232,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             scene.boundaries = not scene.boundaries
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
+        elif key == glfw.KEY_U:
+            toggle_surface(scene)
         elif key == glfw.KEY_P:
             state.pack_index = (state.pack_index + 1) % len(packs)
             set_watcher(_load_pack(scene, packs, state, first=False, required=False))

@@ -1,5 +1,5 @@
 #version 330
-// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1).
+// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1), SURFACE_UV (0 or 1).
 #include "lighting.glsl"
 #include "tam_sampling.glsl"
 
@@ -7,9 +7,18 @@ uniform sampler2D u_tam[TAM_TEXTURES];
 uniform vec3 u_paper;
 uniform vec3 u_ink;
 
+#if SURFACE_UV
+#include "surface_sampling.glsl"
+in vec2 v_uv0;
+in vec2 v_uv1;
+in float v_delta;
+#define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_delta)
+#else
+#define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
+#endif
 #if MESH_UV
 in vec2 v_uv;
-#else
+#elif !SURFACE_UV
 // Planar projection in screen space (the window position), scaled with the
 // model's depth: u_tile_px shrinks as the model recedes, so the coordinates
 // get denser and GL's trilinear filter moves to the pack's coarser levels,
@@ -28,7 +37,7 @@ in vec3 v_w[TAM_TEXTURES];
 out vec4 f_color;
 
 void main() {
-#if !MESH_UV
+#if !MESH_UV && !SURFACE_UV
     vec2 v_uv = (gl_FragCoord.xy - u_uv_origin) / u_tile_px;
 #endif
 #if PER_PIXEL
@@ -37,9 +46,9 @@ void main() {
     for (int k = 0; k < TAM_TEXTURES; ++k) {
         w[k] = tamWeights(tone, k);
     }
-    float paper = tamSample(u_tam, w, v_uv);
+    float paper = TAM_SAMPLE(w);
 #else
-    float paper = tamSample(u_tam, v_w, v_uv);
+    float paper = TAM_SAMPLE(v_w);
 #endif
     f_color = vec4(mix(u_ink, u_paper, clamp(paper, 0.0, 1.0)), 1.0);
 }

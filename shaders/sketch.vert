@@ -1,6 +1,6 @@
 #version 330
 // Pen-and-ink / pencil sketch shading with a tonal art map.
-// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1).
+// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1), SURFACE_UV (0 or 1).
 #include "lighting.glsl"
 #include "tam_sampling.glsl"
 
@@ -15,6 +15,15 @@ in vec3 in_normal;
 in vec2 in_uv;
 out vec2 v_uv;
 #endif
+#if SURFACE_UV
+#include "surface_uv.glsl"
+in vec2 in_uv0;
+in vec2 in_uv1;
+in float in_delta;
+out vec2 v_uv0;
+out vec2 v_uv1;
+out float v_delta;
+#endif
 #if PER_PIXEL
 out vec3 v_normal;
 #else
@@ -27,6 +36,11 @@ void main() {
     vec3 normal_eye = u_normal_matrix * in_normal;
 #if MESH_UV
     v_uv = in_uv * u_uv_repeat;
+#endif
+#if SURFACE_UV
+    v_uv0 = surfaceTileUV(in_uv0);
+    v_uv1 = surfaceTileUV(in_uv1);
+    v_delta = in_delta;
 #endif
 #if PER_PIXEL
     v_normal = normal_eye;

@@ -24,6 +24,7 @@ COMMANDS = {
     "models": "tamgen.render.cli:models_cmd",
     "export": "tamgen.export.cli:export_cmd",
     "demo": "tamgen.demo:demo_cmd",
+    "cache": "tamgen.cache_cli:cache_cmd",
 }
 
 

@@ -1,0 +1,345 @@
+"""A per-vertex tangent line field for hatching: curvature directions or a fixed axis.
+
+``curvature`` (the default) follows Rusinkiewicz, "Estimating curvatures and
+their derivatives on triangle meshes" (3DPVT 2004): every face fits its
+second fundamental form to the change of the vertex normals along its three
+edges (least squares in the face's own frame); the per-face tensors are
+accumulated at the vertices with area weights and projected onto each
+vertex's tangent plane.  The strokes follow the principal direction of
+*largest* absolute curvature: the direction in which the surface bends away,
+around a cylinder rather than along it.  That is cross-contour hatching,
+which is how artists usually hatch a form ("across the form"): the strokes'
+own curvature on screen then shows the shape, while strokes along the axis
+of a cylinder would be straight lines that say nothing about its roundness.
+
+The estimate is only trusted where the two curvatures differ clearly: a
+vertex's reliability is ``a^2 / (a^2 + s^2)`` with ``a = | |k1| - |k2| |``
+and ``s`` a noise level (a quarter of the mesh's median curvature, at least
+0.05 in unit-sphere units), so umbilic and flat regions (a sphere, a cube
+face) count for nothing.  The field is then smoothed as a *line* field: each
+direction ``d`` is held as the tensor ``d d^T`` (sign-free; averaging these
+tensors is averaging in doubled-angle form), and a screened Poisson problem
+
+    (W + mu L + eps A) T = W T_curv + eps A T_default
+
+blends the reliable directions into their neighbourhood (``L`` a
+length-weighted graph Laplacian, ``A`` vertex areas, ``W = A * reliability``).
+Far from anything reliable, the weak ``eps`` term hands over to the fixed
+default direction projected onto the tangent plane.
+
+``direction=(x, y, z)`` skips the curvature and projects that model-space
+direction onto each tangent plane (with a perpendicular axis taking over
+where the surface faces along it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import RenderError
+
+DEFAULT_DIRECTION = (0.0, 1.0, 0.0)
+_NOISE_FLOOR = 0.05       # curvature noise floor (unit-sphere units: a unit sphere has 1)
+_SMOOTH_LENGTH = 0.04     # how far reliable directions are averaged (model units)
+_FILL_LENGTH = 0.6        # how far they reach into unreliable regions before the default
+_RELIABLE = 0.5           # reliability above which a vertex counts as estimated
+
+
+@dataclass(frozen=True)
+class DirectionField:
+    """A unit tangent line field per vertex.
+
+    Attributes
+    ----------
+    directions : ndarray, float32 (V, 3)
+        Unit vectors in each vertex's tangent plane; the sign carries no meaning.
+    reliability : ndarray, float32 (V,)
+        How much the curvature estimate at each vertex was trusted (0..1);
+        zeros for a fixed direction.
+    curvature : ndarray, float32 (V,)
+        Largest absolute principal curvature (0 for a fixed direction).
+    estimated : bool
+        False when no vertex had a reliable curvature estimate (a plane, a
+        single triangle, degenerate faces), so the fixed default was used.
+    """
+
+    directions: np.ndarray
+    reliability: np.ndarray
+    curvature: np.ndarray
+    estimated: bool
+
+
+def parse_direction(value: str | Sequence[float] | None) -> str | tuple[float, float, float]:
+    """``"curvature"`` or a non-zero 3-vector from a string like ``0,1,0`` or a sequence.
+
+    Raises
+    ------
+    RenderError
+        For anything else, with the fix in the message.
+    """
+    if value is None:
+        return "curvature"
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text == "curvature":
+            return "curvature"
+        parts = text.replace(" ", "").split(",")
+    else:
+        parts = list(value)
+    try:
+        vec = tuple(float(p) for p in parts)
+    except (TypeError, ValueError):
+        vec = ()
+    if len(vec) != 3 or not all(np.isfinite(vec)):
+        raise RenderError(f"direction {value!r} is not 'curvature' or three numbers X,Y,Z "
+                          "(e.g. 0,1,0 for vertical)")
+    if float(np.linalg.norm(vec)) < 1e-9:
+        raise RenderError("direction 0,0,0 has no direction; give a non-zero X,Y,Z "
+                          "(e.g. 0,1,0) or 'curvature'")
+    return vec  # type: ignore[return-value]
+
+
+def face_geometry(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(unit face normals (F, 3), face areas (F,)); degenerate faces get normal 0."""
+    p = positions[faces]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    length = np.linalg.norm(cross, axis=1)
+    normals = np.divide(cross, length[:, None], out=np.zeros_like(cross),
+                        where=length[:, None] > 1e-20)
+    return normals, 0.5 * length
+
+
+def tangent_frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents (t1, t2) per normal, each (n, 3)."""
+    axis = np.zeros_like(normals)
+    pick = np.argmin(np.abs(normals), axis=1)
+    axis[np.arange(len(normals)), pick] = 1.0
+    t1 = axis - normals * np.sum(axis * normals, axis=1, keepdims=True)
+    t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-30)
+    return t1, np.cross(normals, t1)
+
+
+def principal_axis(tensors: np.ndarray, t1: np.ndarray, t2: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Major axis of the symmetric (n, 3, 3) tensors restricted to the planes (t1, t2).
+
+    Returns
+    -------
+    axis : ndarray (n, 3)
+        Unit vector along the larger eigenvalue (a line: sign arbitrary).
+    gap : ndarray (n,)
+        Difference of the two eigenvalues (0 when isotropic).
+    """
+    a = np.einsum("ni,nij,nj->n", t1, tensors, t1)
+    b = np.einsum("ni,nij,nj->n", t1, tensors, t2)
+    c = np.einsum("ni,nij,nj->n", t2, tensors, t2)
+    phi = 0.5 * np.arctan2(2.0 * b, a - c)
+    axis = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
+    return axis, np.hypot(a - c, 2.0 * b)
+
+
+def _vertex_areas(faces: np.ndarray, areas: np.ndarray, n: int) -> np.ndarray:
+    return np.bincount(faces.ravel(), weights=np.repeat(areas / 3.0, 3), minlength=n)
+
+
+def curvature_tensors(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Per-vertex shape operators (V, 3, 3) in model space and vertex areas (V,).
+
+    Each face solves, in its own frame (u, v), for the second fundamental form
+    ``[[e, f], [f, g]]`` that best maps its three edge vectors onto the
+    differences of the vertex normals along them (Rusinkiewicz 2004).
+    """
+    n_vert = len(positions)
+    fn, area = face_geometry(positions, faces)
+    ok = area > 1e-14
+    f = faces[ok]
+    fn_ok = fn[ok]
+    p = positions[f]
+    nv = normals[f]
+    edges = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    dn = np.stack([nv[:, 2] - nv[:, 1], nv[:, 0] - nv[:, 2], nv[:, 1] - nv[:, 0]], axis=1)
+    u = edges[:, 2] / np.linalg.norm(edges[:, 2], axis=1, keepdims=True)
+    v = np.cross(fn_ok, u)
+    eu = np.einsum("fki,fi->fk", edges, u)
+    ev = np.einsum("fki,fi->fk", edges, v)
+    du = np.einsum("fki,fi->fk", dn, u)
+    dv = np.einsum("fki,fi->fk", dn, v)
+    # Unknowns (e, f, g): rows  eu*e + ev*f = du  and  eu*f + ev*g = dv  per edge.
+    ata = np.zeros((len(f), 3, 3))
+    ata[:, 0, 0] = np.sum(eu * eu, axis=1)
+    ata[:, 0, 1] = ata[:, 1, 0] = np.sum(eu * ev, axis=1)
+    ata[:, 1, 1] = np.sum(ev * ev + eu * eu, axis=1)
+    ata[:, 1, 2] = ata[:, 2, 1] = np.sum(eu * ev, axis=1)
+    ata[:, 2, 2] = np.sum(ev * ev, axis=1)
+    atb = np.stack([np.sum(eu * du, axis=1), np.sum(ev * du + eu * dv, axis=1),
+                    np.sum(ev * dv, axis=1)], axis=1)
+    scale = np.trace(ata, axis1=1, axis2=2)[:, None, None]
+    ata += 1e-9 * scale * np.eye(3)
+    efg = np.linalg.solve(ata, atb[..., None])[..., 0]
+    uu = u[:, :, None] * u[:, None, :]
+    vv = v[:, :, None] * v[:, None, :]
+    uv = u[:, :, None] * v[:, None, :]
+    face_s = (efg[:, 0, None, None] * uu + efg[:, 2, None, None] * vv
+              + efg[:, 1, None, None] * (uv + uv.transpose(0, 2, 1)))
+    w = np.repeat(area[ok] / 3.0, 3)
+    flat = f.ravel()
+    tensor = np.empty((n_vert, 3, 3))
+    rep = np.repeat(face_s.reshape(-1, 9), 3, axis=0)
+    for k in range(9):
+        tensor.reshape(-1, 9)[:, k] = np.bincount(flat, weights=rep[:, k] * w, minlength=n_vert)
+    varea = _vertex_areas(faces, area, n_vert)
+    wsum = np.bincount(flat, weights=w, minlength=n_vert)
+    tensor /= np.maximum(wsum, 1e-30)[:, None, None]
+    proj = np.eye(3) - normals[:, :, None] * normals[:, None, :]
+    return proj @ tensor @ proj, varea
+
+
+def _default_tensors(normals: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """``g g^T`` of the direction projected onto each tangent plane, plus a weak
+    perpendicular axis so that faces looking along the direction still get one."""
+    g = direction / np.linalg.norm(direction)
+    h = np.cross(g, np.eye(3)[int(np.argmin(np.abs(g)))])
+    h /= np.linalg.norm(h)
+    gp = g - normals * (normals @ g)[:, None]
+    hp = h - normals * (normals @ h)[:, None]
+    return gp[:, :, None] * gp[:, None, :] + 1e-3 * hp[:, :, None] * hp[:, None, :]
+
+
+def edge_list(faces: np.ndarray) -> np.ndarray:
+    """Unique undirected edges (E, 2) of a triangle list."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    e.sort(axis=1)
+    return np.unique(e, axis=0)
+
+
+def smoothing_matrix(positions: np.ndarray, edges: np.ndarray, areas: np.ndarray):
+    """The graph Laplacian with weights ``(A_i + A_j) / (2 |e|^2)`` (a discrete Dirichlet energy)."""
+    import scipy.sparse as sp
+
+    n = len(positions)
+    length2 = np.sum((positions[edges[:, 0]] - positions[edges[:, 1]]) ** 2, axis=1)
+    w = 0.5 * (areas[edges[:, 0]] + areas[edges[:, 1]]) / np.maximum(length2, 1e-18)
+    w = np.where(length2 > 1e-18, w, 0.0)
+    i, j = edges[:, 0], edges[:, 1]
+    off = sp.coo_matrix((np.concatenate([-w, -w]), (np.concatenate([i, j]),
+                                                    np.concatenate([j, i]))), shape=(n, n))
+    diag = np.bincount(i, weights=w, minlength=n) + np.bincount(j, weights=w, minlength=n)
+    return (off + sp.diags(diag)).tocsr()
+
+
+def conjugate_gradient(matrix, rhs: np.ndarray, x0: np.ndarray, tol: float = 1e-6,
+                       maxiter: int = 500) -> np.ndarray:
+    """Jacobi-preconditioned CG for an SPD sparse matrix and several right-hand sides at once.
+
+    Parameters
+    ----------
+    matrix : scipy.sparse matrix (n, n)
+    rhs, x0 : ndarray (n, k)
+        Right-hand sides and the starting guess, one column per system.
+    """
+    inv_diag = 1.0 / np.maximum(matrix.diagonal(), 1e-300)[:, None]
+    x = x0.copy()
+    r = rhs - matrix @ x
+    z = r * inv_diag
+    p = z.copy()
+    rz = np.sum(r * z, axis=0)
+    stop = tol * np.maximum(np.linalg.norm(rhs, axis=0), 1e-300)
+    for _ in range(maxiter):
+        if np.all(np.linalg.norm(r, axis=0) <= stop):
+            break
+        ap = matrix @ p
+        alpha = rz / np.where(np.sum(p * ap, axis=0) != 0, np.sum(p * ap, axis=0), 1.0)
+        x += alpha * p
+        r -= alpha * ap
+        z = r * inv_diag
+        rz_new = np.sum(r * z, axis=0)
+        beta = rz_new / np.where(rz != 0, rz, 1.0)
+        p = z + beta * p
+        rz = rz_new
+    return x
+
+
+def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
+                    direction: str | Sequence[float] = "curvature") -> DirectionField:
+    """The hatching line field of a (welded) mesh.
+
+    Parameters
+    ----------
+    positions, normals : ndarray (V, 3)
+        Vertex positions and unit normals; not modified.
+    faces : ndarray (F, 3) of int
+    direction : "curvature" or (x, y, z)
+        Principal curvature directions (smoothed), or a fixed model-space
+        direction projected onto the tangent planes.
+
+    Returns
+    -------
+    DirectionField
+    """
+    spec = parse_direction(direction) if not isinstance(direction, str) or \
+        direction != "curvature" else "curvature"
+    pos = np.asarray(positions, dtype=np.float64)
+    nrm = np.asarray(normals, dtype=np.float64)
+    fcs = np.asarray(faces, dtype=np.int64)
+    t1, t2 = tangent_frames(nrm)
+    n = len(pos)
+    if spec != "curvature":
+        axis, _ = principal_axis(_default_tensors(nrm, np.asarray(spec, float)), t1, t2)
+        zeros = np.zeros(n, np.float32)
+        return DirectionField(axis.astype(np.float32), zeros, zeros, True)
+
+    default = _default_tensors(nrm, np.asarray(DEFAULT_DIRECTION, float))
+    shape_op, areas = curvature_tensors(pos, nrm, fcs)
+    # Eigen-decomposition in the tangent plane: the principal curvatures k1 >= k2.
+    a = np.einsum("ni,nij,nj->n", t1, shape_op, t1)
+    b = np.einsum("ni,nij,nj->n", t1, shape_op, t2)
+    c = np.einsum("ni,nij,nj->n", t2, shape_op, t2)
+    mean, half_gap = 0.5 * (a + c), 0.5 * np.hypot(a - c, 2.0 * b)
+    k1, k2 = mean + half_gap, mean - half_gap
+    phi = 0.5 * np.arctan2(2.0 * b, a - c)
+    # The direction of largest |k|: k1's where the mean curvature is >= 0, else k2's.
+    phi = np.where(mean >= 0.0, phi, phi + 0.5 * np.pi)
+    d = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
+    aniso = np.abs(np.abs(k1) - np.abs(k2))
+    kmax = np.maximum(np.abs(k1), np.abs(k2))
+    used = areas > 0
+    typical = float(np.median(kmax[used])) if used.any() else 0.0
+    noise = max(_NOISE_FLOOR, 0.25 * typical)
+    reliability = np.where(used & np.isfinite(aniso), aniso**2 / (aniso**2 + noise**2), 0.0)
+    estimated = bool(np.any(reliability > _RELIABLE))
+    if not estimated:
+        axis, _ = principal_axis(default, t1, t2)
+        return DirectionField(axis.astype(np.float32), reliability.astype(np.float32),
+                              np.nan_to_num(kmax).astype(np.float32), False)
+
+    import scipy.sparse as sp
+
+    edges = edge_list(fcs)
+    lap = smoothing_matrix(pos, edges, areas)
+    mu = _SMOOTH_LENGTH**2
+    eps = (_SMOOTH_LENGTH / _FILL_LENGTH) ** 2
+    data_w = areas * reliability
+    matrix = (sp.diags(data_w + eps * areas + 1e-12) + mu * lap).tocsr()
+    curv_t = d[:, :, None] * d[:, None, :]
+    rhs_t = data_w[:, None, None] * curv_t + (eps * areas)[:, None, None] * default
+    sym = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
+    rhs = np.stack([rhs_t[:, i, j] for i, j in sym], axis=1)
+    x0 = np.stack([(reliability[:, None, None] * curv_t
+                    + (1 - reliability)[:, None, None] * default)[:, i, j] for i, j in sym],
+                  axis=1)
+    sol = conjugate_gradient(matrix, rhs, x0, tol=1e-5, maxiter=400)
+    smooth = np.empty((n, 3, 3))
+    for k, (i, j) in enumerate(sym):
+        smooth[:, i, j] = smooth[:, j, i] = sol[:, k]
+    axis, gap = principal_axis(smooth, t1, t2)
+    fallback, _ = principal_axis(default, t1, t2)
+    axis = np.where((gap > 1e-9)[:, None], axis, fallback)
+    return DirectionField(axis.astype(np.float32), reliability.astype(np.float32),
+                          np.nan_to_num(kmax).astype(np.float32), True)
+
+
+__all__ = ["DEFAULT_DIRECTION", "DirectionField", "direction_field", "parse_direction"]

@@ -1,0 +1,330 @@
+"""Lapped-texture surface coordinates (after Praun, Finkelstein, Hoppe, SIGGRAPH 2000).
+
+The TAM tile is the patch texture.  Patches grow from random seed vertices
+(a fixed seed) outwards over the surface, vertex by vertex in order of
+distance along the mesh (multi-source Dijkstra), until every vertex is
+within a patch radius of a seed; seeds are added where the surface is still
+uncovered, so every connected component gets its own.  The distance metric
+is stretched where the surface is strongly curved, so patches stay small on
+thin stems and tubes and never wrap all the way around them.
+
+Each patch is parametrised on its own region with a least-squares fit: the
+texture's u axis follows the direction field, v its perpendicular in the
+tangent plane, at one uniform scale (one unit of uv = one model unit), i.e.
+``sum_f area_f (|grad u - d_f|^2 + |grad v - n_f x d_f|^2)`` is minimised,
+lightly pinned to the seed's tangent-plane projection so each patch keeps
+its place.  Every patch gets a random offset, so the tile's repeats never
+line up into a lattice.
+
+Patches overlap where they meet: every face carries two layers, its nearest
+patch and the runner-up, with the difference of their (perturbed) distances
+at each corner.  The shader turns that difference into the blend weight
+with a narrow smoothstep, so borders are soft and drawn per pixel whatever
+the tessellation, and the distances are perturbed by a smooth per-patch
+noise so that borders are splotch-shaped rather than straight bisectors.
+Neighbouring patches are given different "colours" and Dijkstra is run once
+per colour, which yields every vertex's nearest patch of each colour (hence
+its two nearest patches) in a few vectorised passes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .direction_field import conjugate_gradient, edge_list, face_geometry, principal_axis
+
+PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
+BLEND_WIDTH = 0.025       # half-width of the soft border, model units
+_SPLOTCH = 0.25           # relative amplitude of the border's wobble
+_CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
+_PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
+_CAP = 1.0                # distance difference that means "the other layer is absent"
+
+
+@dataclass(frozen=True)
+class LappedCoordinates:
+    """Two texture layers per face corner.
+
+    Attributes
+    ----------
+    uv : ndarray, float32 (F, 3, 2, 2)
+        ``uv[f, corner, layer]``: texture coordinates in model units of the
+        face's nearest patch (layer 0) and the runner-up (layer 1); scale by
+        tiles per model unit to sample the TAM.
+    delta : ndarray, float32 (F, 3)
+        Distance to layer 0's patch minus distance to layer 1's at each corner
+        (model units, perturbed): negative where layer 0 dominates; the blend
+        weight of layer 0 is ``smoothstep(BLEND_WIDTH, -BLEND_WIDTH, delta)``.
+    patch : ndarray, int32 (F, 2)
+        The patch of each layer.
+    n_patches : int
+    """
+
+    uv: np.ndarray
+    delta: np.ndarray
+    patch: np.ndarray
+    n_patches: int
+
+
+def _vertex_graph(positions: np.ndarray, faces: np.ndarray, stretch: np.ndarray):
+    import scipy.sparse as sp
+
+    edges = edge_list(faces)
+    length = np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)
+    length = length * 0.5 * (stretch[edges[:, 0]] + stretch[edges[:, 1]])
+    # csgraph drops explicit zeros: zero-length edges still connect.
+    length = np.maximum(length, 1e-9)
+    n = len(positions)
+    graph = sp.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+    return graph, edges
+
+
+def _grow_seeds(graph, positions: np.ndarray, areas: np.ndarray, rng: np.random.Generator,
+                radius: float, used: np.ndarray) -> np.ndarray:
+    """Seed vertices such that every used vertex is within ``radius`` of one.
+
+    A first, well spread set: one random vertex per occupied cell of a
+    randomly shifted grid (and one per connected component), thinned so no
+    two seeds are closer than ``radius / 2``.  Then rounds of growth from
+    all seeds: random vertices still farther than ``radius`` become seeds.
+    """
+    from scipy.sparse.csgraph import connected_components, dijkstra
+    from scipy.spatial import cKDTree
+
+    _, label = connected_components(graph, directed=False)
+    candidates = rng.permutation(np.flatnonzero(used))
+    cell = radius / 1.2
+    shift = rng.uniform(0.0, cell, size=3)
+    voxel = np.floor((positions[candidates] + shift) / cell).astype(np.int64)
+    first = np.unique(voxel, axis=0, return_index=True)[1]
+    per_component = np.unique(label[candidates], return_index=True)[1]
+    seeds = candidates[np.union1d(first, per_component)]
+    seeds = seeds[rng.permutation(len(seeds))]
+    tree = cKDTree(positions[seeds])
+    drop = set()
+    for i, j in sorted(tree.query_pairs(0.5 * radius)):
+        if i not in drop and j not in drop and label[seeds[i]] == label[seeds[j]]:
+            drop.add(j)
+    seeds = np.delete(seeds, sorted(drop)).tolist()
+    disc = np.pi * radius * radius
+    for _ in range(64):
+        dist = dijkstra(graph, directed=False, indices=np.asarray(seeds), min_only=True,
+                        limit=2.0 * radius)
+        open_ = np.flatnonzero(used & ~(dist <= radius))
+        if len(open_) == 0:
+            break
+        w = areas[open_]
+        k = max(1, int(0.25 * w.sum() / disc))
+        prob = w / w.sum() if w.sum() > 0 else None
+        seeds.extend(rng.choice(open_, size=min(k, len(open_)), replace=False, p=prob).tolist())
+    return np.asarray(seeds, dtype=np.int64)
+
+
+def _colour_patches(owner: np.ndarray, edges: np.ndarray, n_patches: int) -> np.ndarray:
+    """Greedy colouring of the patch adjacency graph (patches sharing an edge differ)."""
+    a, b = owner[edges[:, 0]], owner[edges[:, 1]]
+    cross = (a != b) & (a >= 0) & (b >= 0)
+    pairs = np.unique(np.sort(np.stack([a[cross], b[cross]], axis=1), axis=1), axis=0)
+    neighbours: list[list[int]] = [[] for _ in range(n_patches)]
+    for i, j in pairs.tolist():
+        neighbours[i].append(j)
+        neighbours[j].append(i)
+    colour = np.full(n_patches, -1, dtype=np.int64)
+    for p in np.argsort([-len(nb) for nb in neighbours], kind="stable"):
+        taken = {colour[q] for q in neighbours[p]}
+        c = 0
+        while c in taken:
+            c += 1
+        colour[p] = c
+    return colour
+
+
+def _splotch(positions: np.ndarray, patch: np.ndarray, phases: np.ndarray,
+             waves: np.ndarray) -> np.ndarray:
+    """A smooth per-patch noise in [-1, 1] at ``positions`` (broadcast with ``patch``)."""
+    # Three plane waves per patch with random directions and phases.
+    arg = np.einsum("...i,...ki->...k", positions, waves[patch]) + phases[patch]
+    return np.sin(arg).mean(axis=-1)
+
+
+def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
+                       directions: np.ndarray, curvature: np.ndarray, seed: int = 0,
+                       radius: float = PATCH_RADIUS,
+                       progress: Callable[[int], None] | None = None) -> LappedCoordinates:
+    """Patches, their least-squares parametrisations and the per-corner layers.
+
+    Parameters
+    ----------
+    positions, normals : ndarray (V, 3)
+        A welded mesh (one vertex per position), unit normals; not modified.
+    faces : ndarray (F, 3) of int
+    directions : ndarray (V, 3)
+        The line field (unit tangents).
+    curvature : ndarray (V,)
+        Largest absolute principal curvature per vertex (stretches distances).
+    seed : int
+        Seed of the random patch placement and offsets.
+    radius : float
+        Patch radius in model units.
+    progress : callable, optional
+        Called with 1 after each of 4 stages.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    tick = progress or (lambda n: None)
+    rng = np.random.default_rng(seed)
+    pos = np.asarray(positions, dtype=np.float64)
+    nrm = np.asarray(normals, dtype=np.float64)
+    fcs = np.asarray(faces, dtype=np.int64)
+    n_vert, n_face = len(pos), len(fcs)
+    fnormal, farea = face_geometry(pos, fcs)
+    varea = np.bincount(fcs.ravel(), weights=np.repeat(farea / 3.0, 3), minlength=n_vert)
+    used = np.zeros(n_vert, dtype=bool)
+    used[fcs.ravel()] = True
+    kappa = np.where(np.isfinite(curvature), curvature, 0.0)
+    stretch = np.minimum(1.0 + radius * kappa, _CURVE_STRETCH)
+    graph, edges = _vertex_graph(pos, fcs, stretch)
+    seeds = _grow_seeds(graph, pos, varea, rng, radius, used)
+    n_patches = len(seeds)
+    tick(1)
+
+    dist, _, owner_seed = dijkstra(graph, directed=False, indices=seeds, min_only=True,
+                                   return_predecessors=True, limit=np.inf)
+    seed_index = np.full(n_vert, -1, dtype=np.int64)
+    seed_index[seeds] = np.arange(n_patches)
+    owner = np.where(owner_seed >= 0, seed_index[np.maximum(owner_seed, 0)], -1)
+    colour = _colour_patches(owner, edges, n_patches)
+    n_colours = int(colour.max()) + 1
+    limit = 2.5 * radius
+    cand_d = np.full((n_vert, n_colours), np.inf)
+    cand_p = np.full((n_vert, n_colours), -1, dtype=np.int64)
+    for c in range(n_colours):
+        members = seeds[colour == c]
+        d_c, _, src = dijkstra(graph, directed=False, indices=members, min_only=True,
+                               return_predecessors=True, limit=limit)
+        ok = src >= 0
+        cand_d[ok, c] = d_c[ok]
+        cand_p[ok, c] = seed_index[src[ok]]
+    tick(1)
+
+    # Splotch-shaped borders: distances scaled by a smooth per-patch noise.
+    waves = rng.normal(size=(n_patches, 3, 3))
+    waves *= (2.0 * np.pi / (1.3 * radius)) / np.linalg.norm(waves, axis=2, keepdims=True)
+    phases = rng.uniform(0.0, 2.0 * np.pi, size=(n_patches, 3))
+    safe_p = np.maximum(cand_p, 0)
+    noise = _splotch(pos[:, None, :], safe_p, phases, waves)
+    cand_d = np.where(cand_p >= 0, cand_d * (1.0 + _SPLOTCH * noise), np.inf)
+
+    # Per face and colour: the colour's patch nearest any corner, and its corner distances.
+    fd = cand_d[fcs]                      # (F, 3, C)
+    fp = cand_p[fcs]
+    nearest_corner = np.argmin(fd, axis=1)  # (F, C)
+    q = np.take_along_axis(fp, nearest_corner[:, None, :], axis=1)[:, 0, :]  # (F, C)
+    qd = np.where(fp == q[:, None, :], fd, np.inf)           # (F, 3, C)
+    score = qd.min(axis=1)                                   # (F, C)
+    order = np.argsort(score, axis=1, kind="stable")
+    ca, cb = order[:, 0], order[:, 1] if n_colours > 1 else order[:, 0]
+    rows = np.arange(n_face)
+    patch_a, patch_b = q[rows, ca], q[rows, cb]
+    da, db = qd[rows, :, ca], qd[rows, :, cb]                # (F, 3)
+    delta = np.clip(np.nan_to_num(da - db, nan=_CAP, posinf=_CAP, neginf=-_CAP), -_CAP, _CAP)
+    # A runner-up that is nowhere within reach of the border is not drawn.
+    single = (patch_b < 0) | (delta.max(axis=1) < -3.0 * BLEND_WIDTH)
+    lone = patch_a < 0  # unreachable (should not happen): fall back to the owner
+    patch_a = np.where(lone, np.maximum(owner[fcs[:, 0]], 0), patch_a)
+    patch_b = np.where(single | lone, patch_a, patch_b)
+    delta = np.where((single | lone)[:, None], -_CAP, delta)
+    tick(1)
+
+    uv = _fit_patches(pos, nrm, fcs, fnormal, farea, directions, seeds,
+                      np.stack([patch_a, patch_b], axis=1), rng)
+    tick(1)
+    return LappedCoordinates(uv=uv.astype(np.float32), delta=delta.astype(np.float32),
+                             patch=np.stack([patch_a, patch_b], axis=1).astype(np.int32),
+                             n_patches=n_patches)
+
+
+def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.ndarray,
+                 farea: np.ndarray, directions: np.ndarray, seeds: np.ndarray,
+                 layers: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Least-squares field-aligned (u, v) of every patch on its faces: (F, 3, 2, 2)."""
+    import scipy.sparse as sp
+
+    n_vert, n_face = len(pos), len(fcs)
+    n_patches = len(seeds)
+    # The field per face: the major axis of its corners' d d^T in the face plane.
+    d = np.asarray(directions, dtype=np.float64)
+    corner_t = d[fcs][..., :, None] * d[fcs][..., None, :]
+    face_t = corner_t.sum(axis=1)
+    e0 = pos[fcs[:, 1]] - pos[fcs[:, 0]]
+    t1 = e0 / np.maximum(np.linalg.norm(e0, axis=1, keepdims=True), 1e-30)
+    t2 = np.cross(fnormal, t1)
+    fdir, _ = principal_axis(face_t, t1, t2)
+
+    # Seed frames: the field at the seed and its perpendicular.
+    s_pos, s_nrm, s_dir = pos[seeds], nrm[seeds], d[seeds]
+    s_perp = np.cross(s_nrm, s_dir)
+    offset = rng.uniform(0.0, 16.0, size=(n_patches, 2))
+
+    # (patch, face) pairs: every face in each of its layers' patches.
+    pair_patch = np.concatenate([layers[:, 0], layers[:, 1]])
+    pair_face = np.concatenate([np.arange(n_face), np.arange(n_face)])
+    key = np.unique(pair_patch * n_face + pair_face)
+    pair_patch, pair_face = key // n_face, key % n_face
+    ok = farea[pair_face] > 1e-14
+    corner_v = fcs[pair_face]                                   # (P, 3)
+    unk_key = pair_patch[:, None] * n_vert + corner_v
+    unk, unk_index = np.unique(unk_key, return_inverse=True)
+    unk_index = unk_index.reshape(-1, 3)
+    n_unk = len(unk)
+    unk_patch, unk_vert = unk // n_vert, unk % n_vert
+
+    # Gradients of the hat functions on each face: grad phi_i = n x e_i / (2 A).
+    p = pos[fcs[pair_face]]
+    fn = fnormal[pair_face]
+    area = farea[pair_face]
+    opp = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    grad = np.cross(fn[:, None, :], opp) / np.maximum(2.0 * area, 1e-30)[:, None, None]
+    fd = fdir[pair_face]
+    # Sign of the line field within a patch: agree with the seed's direction.
+    sign = np.where(np.sum(fd * s_dir[pair_patch], axis=1) >= 0.0, 1.0, -1.0)
+    fd = fd * sign[:, None]
+    fb = np.cross(fn, fd)
+    sw = np.sqrt(area) * ok
+    gu = np.einsum("pki,pi->pk", grad, fd) * sw[:, None]        # rows for d/d(field)
+    gv = np.einsum("pki,pi->pk", grad, fb) * sw[:, None]        # rows for d/d(perpendicular)
+    n_pair = len(pair_face)
+    row = np.repeat(np.arange(2 * n_pair), 3)
+    col = np.concatenate([unk_index, unk_index]).ravel()
+    val = np.concatenate([gu, gv]).ravel()
+    g = sp.csr_matrix((val, (row, col)), shape=(2 * n_pair, n_unk))
+    # u wants grad.d = 1, grad.b = 0; v wants grad.d = 0, grad.b = 1.
+    b = np.zeros((2 * n_pair, 2))
+    b[:n_pair, 0] = sw
+    b[n_pair:, 1] = sw
+    mass = np.bincount(unk_index.ravel(), weights=np.repeat(area / 3.0, 3), minlength=n_unk)
+    mass = np.maximum(mass, 1e-12)
+    rel = pos[unk_vert] - s_pos[unk_patch]
+    guess = np.stack([np.sum(rel * s_dir[unk_patch], axis=1),
+                      np.sum(rel * s_perp[unk_patch], axis=1)], axis=1)
+    matrix = (g.T @ g + sp.diags(_PIN * mass)).tocsr()
+    rhs = g.T @ b + _PIN * mass[:, None] * guess
+    sol = conjugate_gradient(matrix, rhs, guess, tol=1e-6, maxiter=600)
+    sol += offset[unk_patch]
+
+    # Gather each face's corners in its two layers.
+    pair_of = np.full((n_face, 2), -1, dtype=np.int64)
+    pair_key = pair_patch * n_face + pair_face
+    for layer in range(2):
+        pos_in = np.searchsorted(pair_key, layers[:, layer] * n_face + np.arange(n_face))
+        pair_of[:, layer] = pos_in
+    uv = np.empty((n_face, 3, 2, 2))
+    for layer in range(2):
+        uv[:, :, layer, :] = sol[unk_index[pair_of[:, layer]]]
+    return uv
+
+
+__all__ = ["BLEND_WIDTH", "PATCH_RADIUS", "LappedCoordinates", "lapped_coordinates"]

@@ -1,0 +1,33 @@
+"""``tamgen cache info`` and ``tamgen cache clear``."""
+
+from __future__ import annotations
+
+import click
+
+from . import cache
+
+
+@click.group("cache")
+def cache_cmd() -> None:
+    """The on-disk cache of surface direction fields and coordinates ($XDG_CACHE_HOME/tamgen)."""
+
+
+@cache_cmd.command("info")
+def info_cmd() -> None:
+    """Print where the cache is, its number of entries and their size."""
+    report = cache.info()
+    click.echo(f"{report['path']}: {report['entries']} entries, "
+               f"{cache.human_size(report['bytes'])}")
+
+
+@cache_cmd.command("clear")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing.")
+def clear_cmd(quiet: bool) -> None:
+    """Delete every cache entry tamgen wrote (they are recomputed when needed)."""
+    count, size = cache.clear()
+    if not quiet:
+        click.echo(f"removed {count} cache entries ({cache.human_size(size)}) from "
+                   f"{cache.cache_dir()}", err=True)
+
+
+__all__ = ["cache_cmd"]
