@@ -217,7 +217,7 @@ def edge_list(faces: np.ndarray) -> np.ndarray:
 
 
 def smoothing_matrix(positions: np.ndarray, edges: np.ndarray, areas: np.ndarray):
-    """The graph Laplacian with weights ``(A_i + A_j) / (2 |e|^2)`` (a discrete Dirichlet energy)."""
+    """Graph Laplacian with weights ``(A_i + A_j) / (2 |e|^2)`` (a discrete Dirichlet energy)."""
     import scipy.sparse as sp
 
     n = len(positions)

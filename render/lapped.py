@@ -191,8 +191,8 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     n_patches = len(seeds)
     tick(1)
 
-    dist, _, owner_seed = dijkstra(graph, directed=False, indices=seeds, min_only=True,
-                                   return_predecessors=True, limit=np.inf)
+    _, _, owner_seed = dijkstra(graph, directed=False, indices=seeds, min_only=True,
+                                return_predecessors=True, limit=np.inf)
     seed_index = np.full(n_vert, -1, dtype=np.int64)
     seed_index[seeds] = np.arange(n_patches)
     owner = np.where(owner_seed >= 0, seed_index[np.maximum(owner_seed, 0)], -1)
@@ -230,7 +230,9 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     rows = np.arange(n_face)
     patch_a, patch_b = q[rows, ca], q[rows, cb]
     da, db = qd[rows, :, ca], qd[rows, :, cb]                # (F, 3)
-    delta = np.clip(np.nan_to_num(da - db, nan=_CAP, posinf=_CAP, neginf=-_CAP), -_CAP, _CAP)
+    # Where a layer's patch is out of reach of a corner, the other layer has it all.
+    delta = np.clip(np.where(np.isinf(da), _CAP, np.where(np.isinf(db), -_CAP, da - db)),
+                    -_CAP, _CAP)
     # A runner-up that is nowhere within reach of the border is not drawn.
     single = (patch_b < 0) | (delta.max(axis=1) < -3.0 * BLEND_WIDTH)
     lone = patch_a < 0  # unreachable (should not happen): fall back to the owner

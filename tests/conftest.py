@@ -15,6 +15,15 @@ def small_pack(preset: str = "pencil", seed: int = 3, **overrides):
     return tamgen.generate(preset, seed=seed, overrides={**SMALL, **overrides})
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _private_cache(tmp_path_factory):
+    """Every test caches into its own folder, never the user's ~/.cache/tamgen."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
+    yield
+    mp.undo()
+
+
 @pytest.fixture(scope="session", params=["pencil", "ink", "crosshatch"])
 def any_small_pack(request):
     return small_pack(request.param)

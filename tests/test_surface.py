@@ -1,0 +1,348 @@
+"""Hatching on the surface: direction field, lapped coordinates, cache, and rendered pixels."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from surface_meshes import cylinder, messy_scan, plane
+
+# ------------------------------------------------------------------ helpers
+
+def phase_shift(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Sub-pixel (dy, dx) by which ``b`` is ``a`` moved, by phase correlation."""
+    wy, wx = np.hanning(a.shape[0])[:, None], np.hanning(a.shape[1])[None, :]
+    fa = np.fft.fft2((a - a.mean()) * wy * wx)
+    fb = np.fft.fft2((b - b.mean()) * wy * wx)
+    r = fb * np.conj(fa)
+    r = np.fft.ifft2(r / (np.abs(r) + 1e-9)).real
+    peak = np.array(np.unravel_index(np.argmax(r), r.shape))
+    shift = []
+    for axis, n in enumerate(r.shape):
+        # Parabolic refinement around the peak.
+        idx = [peak.copy(), peak.copy(), peak.copy()]
+        idx[0][axis] = (peak[axis] - 1) % n
+        idx[2][axis] = (peak[axis] + 1) % n
+        y0, y1, y2 = (r[tuple(i)] for i in idx)
+        den = y0 - 2 * y1 + y2
+        frac = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+        p = peak[axis] + frac
+        shift.append(p - n if p > n / 2 else p)
+    return np.array(shift)
+
+
+def stroke_angle(gray: np.ndarray) -> float:
+    """Dominant stroke direction in degrees (0 = horizontal, 90 = vertical), from the
+    structure tensor: strokes run across the dominant gradient."""
+    g = gray.astype(float)
+    gy, gx = np.gradient(g)
+    jxx, jyy, jxy = (gx * gx).sum(), (gy * gy).sum(), (gx * gy).sum()
+    grad_angle = 0.5 * np.degrees(np.arctan2(2 * jxy, jxx - jyy))
+    return float((grad_angle + 90.0) % 180.0)
+
+
+def angle_off(a: float, b: float) -> float:
+    d = abs(a - b) % 180.0
+    return min(d, 180.0 - d)
+
+
+def run_widths(dark: np.ndarray) -> np.ndarray:
+    """Lengths of horizontal runs of dark pixels."""
+    widths = []
+    for row in dark:
+        padded = np.concatenate([[0], row.astype(np.int8), [0]])
+        edges = np.flatnonzero(np.diff(padded))
+        widths.extend((edges[1::2] - edges[::2]).tolist())
+    return np.asarray(widths)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    from tamgen.render import Scene
+
+    s = Scene(width=512, height=384)
+    s.set_pack("pencil")
+    s.silhouettes = False
+    yield s
+    s.release()
+
+
+# ------------------------------------------------------------------ direction field
+
+def test_curvature_field_runs_around_a_cylinder():
+    from tamgen.render.direction_field import direction_field
+
+    m = cylinder()
+    field = direction_field(m.vertices, m.vertex_normals, m.faces)
+    assert field.estimated
+    assert np.abs(field.directions[:, 1]).max() < 0.05  # around, not along the axis
+    tangency = np.abs(np.sum(field.directions * m.vertex_normals, axis=1))
+    assert tangency.max() < 1e-4
+
+
+def test_fixed_direction_is_projected_onto_the_tangent_planes():
+    import trimesh
+    from tamgen.render.direction_field import direction_field
+
+    s = trimesh.creation.icosphere(subdivisions=3)
+    field = direction_field(s.vertices, s.vertex_normals, s.faces, (0, 1, 0))
+    n = s.vertex_normals
+    expect = np.array([0, 1, 0]) - n * n[:, 1:2]
+    ok = np.linalg.norm(expect, axis=1) > 0.3
+    expect = expect[ok] / np.linalg.norm(expect[ok], axis=1, keepdims=True)
+    assert np.abs(np.sum(expect * field.directions[ok], axis=1)).min() > 0.999
+
+
+def test_a_sphere_is_umbilic_and_takes_the_default_direction():
+    import trimesh
+    from tamgen.render.direction_field import direction_field
+
+    s = trimesh.creation.icosphere(subdivisions=4)
+    field = direction_field(s.vertices, s.vertex_normals, s.faces)
+    assert field.reliability.max() < 0.5
+    assert not field.estimated
+
+
+@pytest.mark.parametrize("bad", ["0,0,0", "a,b,c", "1,2", "1,2,3,4", "nan,0,1", ""])
+def test_bad_directions_are_refused(bad):
+    from tamgen.render.direction_field import parse_direction
+    from tamgen.render.errors import RenderError
+
+    with pytest.raises(RenderError, match="direction"):
+        parse_direction(bad)
+
+
+# ------------------------------------------------------------------ coordinates
+
+def _gradients(data, smap, layer=0):
+    p = data.positions[data.faces].astype(float)
+    uv = smap.uv[:, :, layer, :].astype(float)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    n = np.cross(e1, e2)
+    ok = np.linalg.norm(n, axis=1) > 1e-9
+    a = np.stack([e1, e2, n], axis=1)[ok]
+    out = []
+    for k in range(2):
+        b = np.stack([uv[ok, 1, k] - uv[ok, 0, k], uv[ok, 2, k] - uv[ok, 0, k],
+                      np.zeros(ok.sum())], axis=1)
+        out.append(np.linalg.solve(a, b[..., None])[..., 0])
+    return out
+
+
+def test_plane_coordinates_follow_the_direction_at_unit_scale():
+    from tamgen.render.meshes import prepare
+    from tamgen.render.surface import surface_map
+
+    data = prepare(plane())
+    smap = surface_map(data, (0, 1, 0), use_cache=False)
+    gu, gv = _gradients(data, smap)
+    assert np.allclose(np.abs(gu[:, 1]), 1.0, atol=1e-3)       # u along y at 1 per unit
+    assert np.allclose(np.abs(gv[:, 0]), 1.0, atol=1e-3)       # v across it
+    assert smap.n_patches > 3                                   # lapped, not one chart
+
+
+@pytest.mark.parametrize("which", ["two faces", "messy scan", "spring"])
+def test_coordinates_cover_awkward_meshes(which):
+    import trimesh
+    from tamgen.render.meshes import prepare, resolve_mesh
+    from tamgen.render.surface import surface_map
+
+    if which == "two faces":
+        data = prepare(trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
+                                       [[0, 1, 2], [0, 2, 3]], process=False))
+    elif which == "messy scan":
+        data = prepare(messy_scan(), name="scan")
+    else:
+        data = resolve_mesh("spring")
+    smap = surface_map(data, use_cache=False)
+    assert smap.uv.shape == (data.n_faces, 3, 2, 2)
+    assert np.isfinite(smap.uv).all() and np.isfinite(smap.delta).all()
+    assert (smap.patch >= 0).all()
+    gu, _ = _gradients(data, smap)
+    scale = np.median(np.linalg.norm(gu, axis=1))
+    assert 0.8 < scale < 1.2
+
+
+def test_same_seed_same_coordinates_and_another_seed_differs():
+    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.surface import surface_map
+
+    data = resolve_mesh("cc-cube")
+    a = surface_map(data, seed=3, use_cache=False)
+    b = surface_map(data, seed=3, use_cache=False)
+    c = surface_map(data, seed=4, use_cache=False)
+    assert a.uv.tobytes() == b.uv.tobytes() and a.delta.tobytes() == b.delta.tobytes()
+    assert a.uv.tobytes() != c.uv.tobytes()
+
+
+# ------------------------------------------------------------------ cache
+
+def test_cache_is_reused_keyed_by_content_and_recomputed_when_corrupt(tmp_path, monkeypatch):
+    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.surface import surface_map
+
+    from tamgen import cache
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    data = resolve_mesh("cross")
+    first = surface_map(data)
+    assert not first.from_cache
+    files = cache.entries()
+    assert len(files) == 1 and files[0].parent == tmp_path / "xdg" / "tamgen"
+    again = surface_map(data)
+    assert again.from_cache and again.uv.tobytes() == first.uv.tobytes()
+    assert not surface_map(data, (0, 1, 0)).from_cache   # other parameters, other entry
+    assert len(cache.entries()) == 2
+
+    files[0].write_bytes(files[0].read_bytes()[:100])     # torn write
+    healed = surface_map(data)
+    assert not healed.from_cache and healed.uv.tobytes() == first.uv.tobytes()
+    assert surface_map(data).from_cache
+
+
+def test_cache_clear_and_info_commands(tmp_path, monkeypatch, capsys):
+    from tamgen.render.surface import surface_map
+
+    from tamgen.cli import main
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    surface_map("cross")
+    (tmp_path / "xdg" / "tamgen" / "keep.txt").write_text("not ours")
+    with pytest.raises(SystemExit) as exit_:
+        main(["cache", "info"])
+    assert exit_.value.code == 0
+    assert "1 entries" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["cache", "clear"])
+    assert exit_.value.code == 0
+    assert "removed 1 cache entries" in capsys.readouterr().err
+    assert [p.name for p in (tmp_path / "xdg" / "tamgen").iterdir()] == ["keep.txt"]
+
+
+def test_cache_defaults_to_home_cache(monkeypatch, tmp_path):
+    from tamgen import cache
+
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert cache.cache_dir() == tmp_path / ".cache" / "tamgen"
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/path")  # not absolute: ignored (XDG spec)
+    assert cache.cache_dir() == tmp_path / ".cache" / "tamgen"
+
+
+# ------------------------------------------------------------------ rendered pixels
+
+def _front(scene, mesh, uv, yaw, direction="curvature"):
+    scene.set_mesh(mesh)
+    scene.uv, scene.direction = uv, direction
+    scene.rotation, scene.light, scene.zoom = (yaw, 0.0), (0.0, 0.0), 1.0
+    img = scene.render()[..., 0].astype(float)
+    cy, cx = img.shape[0] // 2, img.shape[1] // 2
+    return img[cy - 48:cy + 48, cx - 48:cx + 48]
+
+
+def test_hatching_moves_with_a_turning_cylinder(scene):
+    """Turned 5 degrees, surface hatching moves as far as a texture on the cylinder's own UVs."""
+    from tamgen.render.meshes import prepare
+
+    textured = prepare(cylinder(with_uv=True), name="uv-cylinder")
+    bare = prepare(cylinder(), name="cylinder")
+    shifts = {}
+    for key, mesh, uv in (("mesh", textured, "mesh"), ("surface", bare, "surface"),
+                          ("screen", bare, "screen")):
+        if uv == "mesh":
+            scene.uv_repeat = 1.0
+        a = _front(scene, mesh, uv, 0.0)
+        b = _front(scene, mesh, uv, 5.0)
+        shifts[key] = phase_shift(a, b)
+    reference = shifts["mesh"][1]
+    assert abs(reference) > 8.0                                # the surface really moved
+    assert abs(shifts["mesh"][0]) < 1.0
+    assert abs(shifts["surface"][1] - reference) <= 0.25 * abs(reference), shifts
+    assert abs(shifts["screen"][1]) < 1.0                      # the shower door
+
+
+@pytest.mark.parametrize(("direction", "expect"), [("curvature", (0.0, 90.0)),
+                                                   ((0, 1, 0), (90.0,))])
+def test_strokes_follow_the_direction_field(scene, direction, expect):
+    from tamgen.render.meshes import prepare
+
+    bare = prepare(cylinder(), name="cylinder")
+    window = _front(scene, bare, "surface", 0.0, direction)    # lit from the viewer: light tone
+    assert 0.75 < window.mean() / 255.0 < 0.97
+    angle = stroke_angle(window)
+    assert min(angle_off(angle, e) for e in expect) <= 15.0, angle
+
+
+def test_zooming_out_keeps_stroke_width_and_tone(scene):
+    """The pack's coarser levels take over: same pixel width, same tone, on a plane."""
+    from tamgen.render.meshes import prepare
+
+    scene.set_mesh(prepare(plane(), name="plane"))
+    scene.uv, scene.direction = "surface", (0, 1, 0)
+    scene.rotation, scene.light = (0.0, 0.0), (0.0, 55.0)
+    results = []
+    for zoom in (1.0, 0.25):
+        scene.zoom = zoom
+        img = scene.render()[..., 0].astype(float) / 255.0
+        half = int(0.5 * 0.7 * 343.4 * 1.414 * zoom * scene.height / 768)  # 70% of the plane
+        cy, cx = img.shape[0] // 2, img.shape[1] // 2
+        window = img[cy - half:cy + half, cx - half:cx + half]
+        widths = run_widths(window < 0.5)
+        results.append((float(np.median(widths)), float(window.mean())))
+    (w1, t1), (w4, t4) = results
+    assert abs(w1 - w4) <= 0.5, results
+    assert abs(t1 - t4) <= 0.03, results
+    scene.zoom = 1.0
+
+
+def test_surface_render_is_deterministic_and_differs_from_screen(scene):
+    scene.set_mesh("spring")
+    scene.rotation, scene.light = (20.0, 15.0), (35.0, 30.0)
+    scene.uv, scene.direction = "surface", "curvature"
+    a = scene.render()
+    b = scene.render()
+    scene.uv = "screen"
+    c = scene.render()
+    assert a.tobytes() == b.tobytes()
+    assert np.abs(a.astype(int) - c.astype(int)).mean() > 5
+
+
+def test_cli_degenerate_mesh_renders_with_a_note(tmp_path, capsys):
+    from tamgen.cli import main
+
+    obj = tmp_path / "tri.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 2\n")
+    out = tmp_path / "tri.png"
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", str(obj), "--uv", "surface", "--size", "160x120", "-o", str(out)])
+    assert exit_.value.code == 0
+    err = capsys.readouterr().err
+    assert "note: the curvature of tri.obj cannot be estimated" in err
+    assert "fixed direction 0,1,0" in err
+    assert out.is_file()
+
+
+@pytest.mark.parametrize("bad", ["0,0,0", "up", "1,2"])
+def test_cli_bad_direction_is_one_line_exit_2(tmp_path, capsys, bad):
+    from tamgen.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", "cross", "--uv", "surface", f"--direction={bad}", "-o",
+              str(tmp_path / "x.png")])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--direction" in err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_cli_surface_with_tiles(tmp_path, capsys):
+    from PIL import Image
+
+    from tamgen.cli import main
+
+    out = tmp_path / "s.png"
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", "cc-cube", "--uv", "surface", "--direction", "0,1,0", "--tiles", "4",
+              "--size", "200x150", "-q", "-o", str(out)])
+    assert exit_.value.code == 0
+    img = np.asarray(Image.open(out))
+    assert img.shape == (150, 200, 3) and img.std() > 10
