@@ -231,8 +231,9 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     patch_a, patch_b = q[rows, ca], q[rows, cb]
     da, db = qd[rows, :, ca], qd[rows, :, cb]                # (F, 3)
     # Where a layer's patch is out of reach of a corner, the other layer has it all.
-    delta = np.clip(np.where(np.isinf(da), _CAP, np.where(np.isinf(db), -_CAP, da - db)),
-                    -_CAP, _CAP)
+    with np.errstate(invalid="ignore"):
+        delta = np.clip(np.where(np.isinf(da), _CAP, np.where(np.isinf(db), -_CAP, da - db)),
+                        -_CAP, _CAP)
     # A runner-up that is nowhere within reach of the border is not drawn.
     single = (patch_b < 0) | (delta.max(axis=1) < -3.0 * BLEND_WIDTH)
     lone = patch_a < 0  # unreachable (should not happen): fall back to the owner

@@ -7,7 +7,7 @@ so that a caller's trimesh object is never modified.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,6 +19,18 @@ if TYPE_CHECKING:
     import trimesh
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+
+# Which model axis points up on screen.  The previewer draws +y up, as glTF's
+# spec fixes; scans and CAD files (STL, many PLYs) are often +z up.
+UP_AXES = ("y", "z", "x", "-y", "-z", "-x")
+_UP_ROTATIONS = {  # proper rotations (det +1) taking the named axis to +y
+    "y": ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+    "-y": ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+    "z": ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+    "-z": ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+    "x": ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+    "-x": ((0, 1, 0), (-1, 0, 0), (0, 0, 1)),
+}
 
 
 @dataclass(frozen=True)
@@ -37,6 +49,9 @@ class MeshData:
         Linear 0..1 material colour per vertex (vertex, face or material
         colour of the file), ``None`` when the file has none.
     name : str
+    base_color : ndarray, uint8 (H, W, 3) or None
+        The base-colour texture (top row first) that ``uv`` maps onto the
+        surface, when the file has one (one texture per mesh).
     """
 
     positions: np.ndarray
@@ -45,6 +60,7 @@ class MeshData:
     uv: np.ndarray | None
     colors: np.ndarray | None
     name: str
+    base_color: np.ndarray | None = None
 
     @property
     def n_faces(self) -> int:
@@ -72,6 +88,19 @@ def _visual_arrays(geom: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray
         if len(vc) == n:
             colors = vc[:, :3].astype(np.float32) / 255.0
     return uv, colors
+
+
+def _base_color_image(geom: trimesh.Trimesh) -> np.ndarray | None:
+    """The base-colour texture of a textured geometry as (H, W, 3) uint8, else None."""
+    visual = getattr(geom, "visual", None)
+    if getattr(visual, "kind", None) != "texture" or getattr(visual, "uv", None) is None:
+        return None
+    material = getattr(visual, "material", None)
+    # glTF PBR materials keep it as baseColorTexture, OBJ/MTL ones as image.
+    image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
+    if image is None:
+        return None
+    return np.asarray(image.convert("RGB"), dtype=np.uint8)
 
 
 def _geometries(loaded: object, label: str) -> list[trimesh.Trimesh]:
@@ -132,6 +161,7 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
     if not isinstance(geoms, list | tuple):
         geoms = [geoms]
     pos_parts, nrm_parts, face_parts, uv_parts, col_parts = [], [], [], [], []
+    textures = []
     offset = 0
     for geom in geoms:
         verts = np.asarray(geom.vertices, dtype=np.float64)
@@ -145,6 +175,7 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         # trimesh returns the file's normals when present, else area-weighted smooth ones.
         normals = np.asarray(geom.vertex_normals, dtype=np.float64)
         uv, colors = _visual_arrays(geom)
+        textures.append(_base_color_image(geom))
         visual = getattr(geom, "visual", None)
         if getattr(visual, "kind", None) == "face" and len(visual.face_colors) == len(face_ok):
             # Face colours stay exact: every face gets its own three vertices
@@ -197,7 +228,50 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         uv=None if uv is None else np.ascontiguousarray(uv, dtype=np.float32),
         colors=None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
         name=name,
+        base_color=_one_texture(textures),
     )
+
+
+def _one_texture(textures: list[np.ndarray | None]) -> np.ndarray | None:
+    """The mesh's base-colour texture when every part shares one (the GPU binds one)."""
+    found = [t for t in textures if t is not None]
+    if not found or len(found) != len(textures):
+        return None
+    first = found[0]
+    return first if all(t.shape == first.shape and np.array_equal(t, first) for t in found) \
+        else None
+
+
+def check_up(up: str) -> str:
+    """``up`` if it names an axis of :data:`UP_AXES`, else a ValueError saying which do."""
+    if up not in _UP_ROTATIONS:
+        raise ValueError(f"up must be one of {', '.join(UP_AXES)}, not {up!r}")
+    return up
+
+
+def orient(mesh: MeshData, up: str) -> MeshData:
+    """A copy of ``mesh`` turned so that its axis ``up`` points up (+y).
+
+    Parameters
+    ----------
+    mesh : MeshData
+        Not modified.
+    up : {"y", "z", "x", "-y", "-z", "-x"}
+        The model axis that is up: ``"y"`` for glTF and most game assets,
+        ``"z"`` for most scans and CAD exports.
+
+    Returns
+    -------
+    MeshData
+        ``mesh`` itself for ``"y"``; otherwise a rotated copy (a proper
+        rotation, so winding and facing are kept).
+    """
+    check_up(up)
+    if up == "y":
+        return mesh
+    rot = np.array(_UP_ROTATIONS[up], dtype=np.float32)
+    return replace(mesh, positions=np.ascontiguousarray(mesh.positions @ rot.T),
+                   normals=np.ascontiguousarray(mesh.normals @ rot.T))
 
 
 def resolve_mesh(spec: object) -> MeshData:

@@ -232,9 +232,14 @@ class SurfaceDraw:
         self.map = smap
         corners = data.faces.reshape(-1)
         n = len(corners)
+        uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
+        colors = data.colors if data.colors is not None else \
+            np.ones((len(data.positions), 3), np.float32)
         arrays = {
             "in_position": (data.positions[corners], "3f"),
             "in_normal": (data.normals[corners], "3f"),
+            "in_uv": (uv[corners], "2f"),          # base-colour texture modulation
+            "in_color": (colors[corners], "3f"),
             "in_uv0": (smap.uv[:, :, 0, :].reshape(n, 2), "2f"),
             "in_uv1": (smap.uv[:, :, 1, :].reshape(n, 2), "2f"),
             "in_delta": (smap.delta.reshape(n), "1f"),

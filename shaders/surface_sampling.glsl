@@ -4,7 +4,7 @@
 // enabled); a layer or a texture with no weight is skipped, so away from
 // patch borders a pixel costs no more than screen-space hatching.
 //
-// Include after tam_sampling.glsl (needs TAM_TEXTURES).
+// Include after tam_sampling.glsl (needs TAM_TEXTURES) or tam_threshold.glsl.
 
 uniform float u_blend;      // half-width of the soft patch border, model units
 
@@ -13,6 +13,23 @@ float surfaceLayerWeight(float delta) {
     return smoothstep(u_blend, -u_blend, delta);
 }
 
+#if TONE_THRESHOLD
+// The threshold map's value (1 = paper) of the two layers.
+float surfaceSampleThreshold(sampler2D thresholds, float darkness, vec2 uv0, vec2 uv1,
+                             float delta) {
+    vec2 dx0 = dFdx(uv0);
+    vec2 dy0 = dFdy(uv0);
+    vec2 dx1 = dFdx(uv1);
+    vec2 dy1 = dFdy(uv1);
+    float w0 = surfaceLayerWeight(delta);
+    float ink = 0.0;
+    if (w0 > 0.0) ink += w0 * tamThresholdInk(textureGrad(thresholds, uv0, dx0, dy0).r, darkness);
+    if (w0 < 1.0) {
+        ink += (1.0 - w0) * tamThresholdInk(textureGrad(thresholds, uv1, dx1, dy1).r, darkness);
+    }
+    return 1.0 - ink;
+}
+#else
 // tamSample() with explicit derivatives, skipping textures with no weight
 // (allowed in non-uniform control flow, unlike implicit derivatives).
 float tamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
@@ -56,3 +73,4 @@ float surfaceSample(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv0,
     if (w0 < 1.0) v += (1.0 - w0) * tamSampleGrad(tam, w, uv1, dx1, dy1);
     return v;
 }
+#endif

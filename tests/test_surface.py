@@ -233,7 +233,7 @@ def test_cache_defaults_to_home_cache(monkeypatch, tmp_path):
 def _front(scene, mesh, uv, yaw, direction="curvature"):
     scene.set_mesh(mesh)
     scene.uv, scene.direction = uv, direction
-    scene.rotation, scene.light, scene.zoom = (yaw, 0.0), (0.0, 0.0), 1.0
+    scene.rotation, scene.light, scene.zoom = (yaw, 0.0), (0.0, 55.0), 1.0
     img = scene.render()[..., 0].astype(float)
     cy, cx = img.shape[0] // 2, img.shape[1] // 2
     return img[cy - 48:cy + 48, cx - 48:cx + 48]
@@ -266,7 +266,7 @@ def test_strokes_follow_the_direction_field(scene, direction, expect):
     from tamgen.render.meshes import prepare
 
     bare = prepare(cylinder(), name="cylinder")
-    window = _front(scene, bare, "surface", 0.0, direction)    # lit from the viewer: light tone
+    window = _front(scene, bare, "surface", 0.0, direction)    # lit from above the viewer: a light tone
     assert 0.75 < window.mean() / 255.0 < 0.97
     angle = stroke_angle(window)
     assert min(angle_off(angle, e) for e in expect) <= 15.0, angle
