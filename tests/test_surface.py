@@ -266,7 +266,7 @@ def test_strokes_follow_the_direction_field(scene, direction, expect):
     from tamgen.render.meshes import prepare
 
     bare = prepare(cylinder(), name="cylinder")
-    window = _front(scene, bare, "surface", 0.0, direction)    # lit from above the viewer: a light tone
+    window = _front(scene, bare, "surface", 0.0, direction)  # lit from above: a light tone
     assert 0.75 < window.mean() / 255.0 < 0.97
     angle = stroke_angle(window)
     assert min(angle_off(angle, e) for e in expect) <= 15.0, angle
