@@ -118,7 +118,8 @@ def inspect_cmd(pack, as_json, tolerance):
 @click.option("--size", type=int, help="Finest level in px; defaults to the pack's own.")
 @click.option("--keep-width", is_flag=True,
               help="At another size keep the strokes' width in px (the pack's levels of the "
-                   "new sizes stay as they are) instead of scaling the whole tile.")
+                   "new sizes stay as they are) instead of scaling the whole tile; best "
+                   "for shrinking.")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False))
 @click.option("--force", is_flag=True, help="Replace an existing output.")
 @click.option("-q", "--quiet", is_flag=True,
