@@ -16,6 +16,7 @@ order in which workers finish, and so do the index and its contact sheet.
 from __future__ import annotations
 
 import contextlib
+import json
 import multiprocessing
 import os
 import queue as queue_module
@@ -210,8 +211,6 @@ def pack_state(folder: Path, job: BatchJob, force: bool = False) -> str:
 
 
 def _manifest(folder: Path) -> dict[str, Any] | None:
-    import json
-
     try:
         data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError):
@@ -237,8 +236,6 @@ def _check_folder(out: Path) -> Path:
 
 
 def _read_index(path: Path) -> dict[str, Any] | None:
-    import json
-
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError):
