@@ -103,6 +103,9 @@ def bake(pack: Pack | str | Path, size: int | None = None,
     manifest = copy.deepcopy(pack.manifest)
     for key in ("measured", "files", "sizes"):
         manifest.pop(key, None)
+    # The images are now drawn by this tamgen's generator.
+    from .generator import GENERATOR_VERSION
+    manifest["generator_version"] = GENERATOR_VERSION
     if size != own:
         manifest["params"]["size"] = size
         manifest["params"]["min_size"] = sizes[-1]

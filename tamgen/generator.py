@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from . import __version__, kernels
 from .errors import ParameterError
 from .levels import LevelStack
 from .pack import Pack
@@ -27,6 +27,12 @@ from .strokes import Stroke, load_stroke_image, tone_gain
 # A level that cannot reach its target (e.g. asked for more darkness than the
 # strokes can give) stops after this many strokes instead of looping forever.
 MAX_STROKES_PER_LEVEL = 200_000
+
+# The version of the generator's output, recorded in every manifest.  Bump it
+# with every change that changes the bytes of a pack made from the same seed
+# and parameters (tests/test_determinism.py holds the checksum it must match).
+# 2: compiled kernels, CPU-independent geometry (tamgen.detmath), uniform paper tooth.
+GENERATOR_VERSION = 2
 
 
 def generate(preset: str = "pencil", seed: int = 0, params: Params | None = None,
@@ -71,6 +77,7 @@ def generate(preset: str = "pencil", seed: int = 0, params: Params | None = None
         "format": "tamgen-pack",
         "name": preset,
         "generator": f"tamgen {__version__}",
+        "generator_version": GENERATOR_VERSION,
         "preset": preset,
         "seed": seed,
         "params": params.to_json(),
@@ -114,12 +121,14 @@ def _fill(params: Params, seed: int, stroke_image: np.ndarray | None,
     n_levels = len(sizes)
     targets = params.resolved_targets()
     stack = LevelStack.for_params(params, sizes, seed, stroke_image=stroke_image)
+    fields = ScoreFields(stack.papers, sizes, [False] * n_levels, params.pyramid_min,
+                         params.pyramid_weight)
     strokes: list[Stroke] = []
     columns: list[list[np.ndarray]] = []
     steps = _level_steps(params)
     for tone, target in enumerate(targets):
         for level in range(n_levels - 1, -1, -1):
-            done = _fill_level(stack, params, rng, tone, level, target, strokes,
+            done = _fill_level(stack, fields, params, rng, tone, level, target, strokes,
                                _LevelProgress(progress, steps[level]))
             if steps[level] > done:
                 progress(steps[level] - done)
@@ -145,9 +154,9 @@ class _LevelProgress:
             self.done = now
 
 
-def _fill_level(stack: LevelStack, params: Params, rng: np.random.Generator, tone: int,
-                level: int, target: float, strokes: list[Stroke],
-                report: _LevelProgress) -> int:
+def _fill_level(stack: LevelStack, fields: ScoreFields, params: Params,
+                rng: np.random.Generator, tone: int, level: int, target: float,
+                strokes: list[Stroke], report: _LevelProgress) -> int:
     """Add strokes to ``level`` until it reaches ``target``; returns progress reported."""
     sizes = stack.sizes
     k = params.candidates_for(tone)
@@ -156,23 +165,18 @@ def _fill_level(stack: LevelStack, params: Params, rng: np.random.Generator, ton
     tones = [stack.darkness(i) for i in range(len(sizes))]
     added = 0
     report(tones[level], target)
-    fields = None
     while tones[level] < target and added < MAX_STROKES_PER_LEVEL:
         active = [i <= level and tones[i] < target for i in range(len(sizes))]
-        if fields is None or fields.active != active:
-            fields = ScoreFields(stack.papers, sizes, active, params.pyramid_min,
-                                 params.pyramid_weight)
-        x = rng.random(k)
-        y = rng.random(k)
-        which = rng.integers(len(angles), size=k)
-        angle = angles[which] + rng.normal(0.0, params.angle_jitter, k)
-        length = rng.uniform(lmin, lmax, k)
-        rad = np.radians(angle)
-        dx = length * np.cos(rad)
-        dy = length * np.sin(rad)
+        if fields.active != active:
+            fields.retarget(stack.papers, active)
+        # One draw per stroke: k candidates (x, y, hatch pick, two for the angle's
+        # jitter, length), then the chosen stroke's style.
+        draws = rng.random(6 * k + len(_STYLE_DRAWS))
+        x, y, angle, length, dx, dy = kernels.candidates(
+            draws[:6 * k], angles, float(params.angle_jitter), float(lmin), float(lmax))
         best = int(np.argmax(fields.score(x, y, dx, dy)))
-        stroke = _styled(params, rng, len(strokes), tone, level, float(x[best]), float(y[best]),
-                         float(angle[best]), float(length[best]))
+        stroke = _styled(params, draws[6 * k:], len(strokes), tone, level, float(x[best]),
+                         float(y[best]), float(angle[best]), float(length[best]))
         landed = _land_on_target(stack, stroke, level, tones, target, params.overshoot)
         if landed is None:
             break
@@ -188,23 +192,26 @@ def _fill_level(stack: LevelStack, params: Params, rng: np.random.Generator, ton
     return report.done
 
 
-def _styled(params: Params, rng: np.random.Generator, sid: int, tone: int, level: int,
+_STYLE_DRAWS = ("darkness", "taper", "slope", "curve", "bend", "bend", "wobble", "cycles",
+                "phase")
+
+
+def _styled(params: Params, draws: np.ndarray, sid: int, tone: int, level: int,
             x: float, y: float, angle: float, length: float) -> Stroke:
-    """A stroke at the chosen place with its own style parameters drawn."""
+    """A stroke at the chosen place with its own style parameters from ``draws``."""
     dmin, dmax = params.darkness_range
     tmin, tmax = params.taper_range
     p = params.pressure
-    draws = rng.random(9)
+    draws = [float(d) for d in draws]
     return Stroke(
         id=sid, tone=tone, level=level, x=x, y=y, angle=angle, length=length,
         width=float(params.width), style=params.style,
-        darkness=float(dmin + (dmax - dmin) * draws[0]),
-        taper=float(tmin + (tmax - tmin) * draws[1]),
-        pressure=(float(p * (2 * draws[2] - 1)), float(p * draws[3])),
-        bend=float(params.bend * math.sqrt(-2 * math.log(max(draws[4], 1e-12)))
-                   * math.cos(2 * math.pi * draws[5])),
-        wobble=(float(params.wobble * (0.5 + 0.5 * draws[6])),
-                float(1.0 + 2.0 * draws[7]), float(2 * math.pi * draws[8])),
+        darkness=dmin + (dmax - dmin) * draws[0],
+        taper=tmin + (tmax - tmin) * draws[1],
+        pressure=(p * (2 * draws[2] - 1), p * draws[3]),
+        bend=params.bend * kernels.normal(draws[4], draws[5]),
+        wobble=(params.wobble * (0.5 + 0.5 * draws[6]), 1.0 + 2.0 * draws[7],
+                2 * math.pi * draws[8]),
     )
 
 

@@ -32,7 +32,11 @@ class LevelStack:
     def __init__(self, sizes: list[int], seed: int, grain: float = 0.0,
                  stroke_image: np.ndarray | None = None, width_scale: float = 1.0):
         self.sizes = list(sizes)
-        self.papers = [np.ones((s, s), dtype=np.float64) for s in self.sizes]
+        # One buffer, every level a view of it: the score-field kernels take it whole.
+        self.buffer = np.ones(sum(s * s for s in self.sizes), dtype=np.float64)
+        starts = np.cumsum([0] + [s * s for s in self.sizes])
+        self.papers = [self.buffer[a:a + s * s].reshape(s, s)
+                       for a, s in zip(starts, self.sizes)]
         self.grain = float(grain)
         self.tooth = [paper_tooth(seed, s) for s in self.sizes] if grain > 0 else None
         self.stroke_image = stroke_image
@@ -70,8 +74,11 @@ class LevelStack:
             composite(self.papers[level], *stamps[level])
 
     def darkness(self, level: int) -> float:
-        """Mean darkness of ``level``."""
-        return 1.0 - float(self.papers[level].mean())
+        """Mean darkness of ``level`` (summed in a fixed order, the same on every CPU)."""
+        from . import kernels
+
+        paper = self.papers[level]
+        return 1.0 - kernels.sum(paper.reshape(-1)) / paper.size
 
     def snapshot(self) -> list[np.ndarray]:
         """The column as 8-bit images (255 = paper), finest first."""

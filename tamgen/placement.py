@@ -25,45 +25,25 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def down2(a: np.ndarray) -> np.ndarray:
-    """Box-filter an image to half its size."""
-    return 0.25 * (a[0::2, 0::2] + a[1::2, 0::2] + a[0::2, 1::2] + a[1::2, 1::2])
+from . import kernels
 
 
-def _span(index: np.ndarray, r: int, other: tuple[int, int] | None = None) -> tuple[int, int]:
-    """Smallest circular interval ``(start, length)`` of [0, r) holding ``index``, ``other``."""
-    index = np.unique(index)
-    if other is not None:
-        start, length = other
-        index = np.union1d(index, (start + np.arange(length)) % r)
-    if len(index) == 1:
-        return int(index[0]), 1
-    gaps = np.diff(index, append=index[0] + r)
-    j = int(np.argmax(gaps))
-    if gaps[j] <= 1:
-        return 0, r
-    start = int(index[(j + 1) % len(index)])
-    return start, int(r - gaps[j] + 1)
+def flat_levels(papers: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The levels as one flat buffer and the offset of each level in it.
 
-
-def _halve(span: tuple[int, int], r: int) -> tuple[int, int]:
-    """The interval at half the resolution ``2 r`` -> ``r`` covering ``span``."""
-    start, length = span
-    if length >= 2 * r:
-        return 0, r
-    lo, hi = start // 2, (start + length - 1) // 2
-    return lo % r, min(r, hi - lo + 1)
-
-
-def _slices(span: tuple[int, int], r: int) -> list[slice]:
-    """A circular interval as one or two ordinary slices."""
-    start, length = span
-    if length >= r:
-        return [slice(0, r)]
-    if start + length <= r:
-        return [slice(start, start + length)]
-    return [slice(start, r), slice(0, start + length - r)]
+    A :class:`tamgen.levels.LevelStack` keeps its papers as views of one buffer,
+    which is then returned as it is; other papers are copied.
+    """
+    base = papers[0].base if papers else None
+    if (base is not None and base.ndim == 1 and base.dtype == np.float64
+            and base.flags.c_contiguous and all(p.base is base and p.flags.c_contiguous
+                                                for p in papers)):
+        start = base.__array_interface__["data"][0]
+        offsets = [(p.__array_interface__["data"][0] - start) // 8 for p in papers]
+        return base, np.array(offsets, dtype=np.int64)
+    flat = np.concatenate([np.ascontiguousarray(p, dtype=np.float64).ravel() for p in papers])
+    offsets = np.cumsum([0] + [p.size for p in papers[:-1]], dtype=np.int64)
+    return flat, offsets
 
 
 class ScoreFields:
@@ -81,72 +61,94 @@ class ScoreFields:
         Coarsest resolution of the pyramid.
     pyramid_weight : float
         Weight of each pyramid step relative to the one above.
+
+    Attributes
+    ----------
+    resolutions : list of int
+        Edge of every field, finest first.
+    fields : list of ndarray
+        The fields, views of one buffer the kernels work on.
     """
 
     def __init__(self, papers: list[np.ndarray], sizes: list[int], active: list[bool],
                  pyramid_min: int, pyramid_weight: float):
+        self.sizes = list(sizes)
+        self.pyramid_min = pyramid_min
+        self.pyramid_weight = float(pyramid_weight)
+        self._flat_key: tuple | None = None
+        self.active: list[bool] = []
         self.resolutions: list[int] = []
         self.fields: list[np.ndarray] = []
-        self.active = list(active)
-        self.pyramid_weight = pyramid_weight
-        self._by_size = by_size = {s: i for i, s in enumerate(sizes)}
+        self._levels = np.empty(0, dtype=np.int64)
+        self.retarget(papers, active)
+
+    def _chain(self, active: list[bool]) -> list[int]:
         finest = next((i for i, a in enumerate(active) if a), None)
         if finest is None:
-            return
-        field = None
-        r = sizes[finest]
-        while r >= max(1, pyramid_min):
-            if field is not None:
-                field = down2(field)
-                if pyramid_weight != 1.0:
-                    field *= pyramid_weight
-            level = by_size.get(r)
-            if level is not None and active[level]:
-                term = papers[level] * (1.0 / r)
-                field = term if field is None else field + term
-            if field is not None:
-                self.resolutions.append(r)
-                self.fields.append(field)
-            r //= 2
+            return []
+        top = self.sizes[finest]
+        return [top >> j for j in range(top.bit_length())
+                if top >> j >= max(1, self.pyramid_min)]
+
+    def retarget(self, papers: list[np.ndarray], active: list[bool]) -> None:
+        """Count only the levels ``active`` from now on.
+
+        Recomputes the fields from the first resolution whose level changed
+        (all of them when the finest active level changed), which gives the
+        same bits as building anew.
+        """
+        active = list(active)
+        by_size = {s: i for i, s in enumerate(self.sizes)}
+        chain = self._chain(active)
+        levels = np.array([by_size.get(r, -1) for r in chain], dtype=np.int64)
+        levels = np.array([m if m >= 0 and active[m] else -1 for m in levels], dtype=np.int64)
+        if chain != self.resolutions:
+            self.resolutions = chain
+            self._res = np.array(chain, dtype=np.int64)
+            self._offsets = np.cumsum([0] + [r * r for r in chain[:-1]], dtype=np.int64)
+            self._buffer = np.empty(sum(r * r for r in chain))
+            self._marks = np.zeros(len(self._buffer), dtype=np.uint8)
+            self.fields = [self._buffer[o:o + r * r].reshape(r, r)
+                           for o, r in zip(self._offsets, chain)]
+            first = 0
+        else:
+            changed = np.flatnonzero(levels != self._levels)
+            first = int(changed[0]) if len(changed) else len(chain)
+        self.active = active
+        self._levels = levels
+        if first < len(chain):
+            flat, offsets = self._flat(papers)
+            kernels.build(self._buffer, self._offsets, self._res, self._levels, flat, offsets,
+                          self.pyramid_weight, first)
+
+    def _flat(self, papers: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        key = tuple(map(id, papers))
+        if key != self._flat_key or self._flat_copied:
+            self._flat_levels = flat_levels(papers)
+            self._flat_key = key
+            self._flat_copied = self._flat_levels[0] is not papers[0].base
+        return self._flat_levels
 
     def update(self, papers: list[np.ndarray],
                stamps: list[tuple[np.ndarray, np.ndarray]]) -> None:
         """Bring the fields up to date after ``stamps[i]`` was drawn into level ``i``.
 
-        Only the (toroidal) band of rows and columns the stroke touched is
-        recomputed, as at most four rectangular blocks, with the same
-        arithmetic as a full rebuild, so the fields stay bit-identical to one.
-        Rebuild instead when the set of active levels changes.
+        Only the field pixels over the pixels the stroke touched are
+        recomputed, with the same arithmetic as a full rebuild, so the fields
+        stay bit-identical to one.  Call :meth:`retarget` when the set of
+        active levels changes.
         """
-        rows = cols = None
-        for idx, r in enumerate(self.resolutions):
-            if rows is not None:
-                rows, cols = _halve(rows, r), _halve(cols, r)
-            level = self._by_size.get(r)
-            if level is not None and level < len(stamps) and len(stamps[level][0]):
-                lr, lc = np.divmod(stamps[level][0], r)
-                rows = _span(lr, r, rows)
-                cols = _span(lc, r, cols)
-            if rows is None:
-                continue
-            field = self.fields[idx]
-            paper = papers[level] if level is not None and self.active[level] else None
-            for rs in _slices(rows, r):
-                for cs in _slices(cols, r):
-                    term = None if paper is None else paper[rs, cs] * (1.0 / r)
-                    if idx == 0:
-                        field[rs, cs] = term
-                        continue
-                    prev = self.fields[idx - 1]
-                    e_r, o_r = slice(2 * rs.start, 2 * rs.stop, 2), slice(2 * rs.start + 1,
-                                                                       2 * rs.stop, 2)
-                    e_c, o_c = slice(2 * cs.start, 2 * cs.stop, 2), slice(2 * cs.start + 1,
-                                                                       2 * cs.stop, 2)
-                    new = 0.25 * (prev[e_r, e_c] + prev[o_r, e_c] + prev[e_r, o_c]
-                                  + prev[o_r, o_c])
-                    if self.pyramid_weight != 1.0:
-                        new *= self.pyramid_weight
-                    field[rs, cs] = new if term is None else new + term
+        if not self.resolutions:
+            return
+        flat, offsets = self._flat(papers)
+        index = np.concatenate([s[0] for s in stamps] + [np.empty(0, np.int64)])
+        starts = np.zeros(len(offsets) + 1, dtype=np.int64)
+        np.cumsum([len(s[0]) for s in stamps], out=starts[1:len(stamps) + 1])
+        # Levels past the stamps' did not change: empty spans.
+        starts[len(stamps) + 1:] = starts[len(stamps)]
+        kernels.update(self._buffer, self._offsets, self._res, self._levels, flat, offsets,
+                       self.pyramid_weight, index.astype(np.int64, copy=False), starts,
+                       self._marks)
 
     def score(self, x: np.ndarray, y: np.ndarray, dx: np.ndarray, dy: np.ndarray,
               max_samples: int = 96) -> np.ndarray:
@@ -155,12 +157,8 @@ class ScoreFields:
         All in tile units; the axis vector spans the whole stroke.  Returns one
         score per candidate, higher is better.
         """
-        total = np.zeros(len(x))
-        longest = float(np.max(np.hypot(dx, dy))) if len(x) else 0.0
-        for r, field in zip(self.resolutions, self.fields):
-            n = int(min(max_samples, max(2, np.ceil(longest * r))))
-            t = (np.arange(n) + 0.5) / n - 0.5
-            px = np.floor((x[:, None] + t[None, :] * dx[:, None]) * r).astype(np.int64) & (r - 1)
-            py = np.floor((y[:, None] + t[None, :] * dy[:, None]) * r).astype(np.int64) & (r - 1)
-            total += field.ravel()[py * r + px].mean(axis=1)
-        return total
+        if not self.resolutions:
+            return np.zeros(len(x))
+        as_f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        return kernels.score(self._buffer, self._offsets, self._res, as_f64(x), as_f64(y),
+                             as_f64(dx), as_f64(dy), int(max_samples))

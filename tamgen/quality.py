@@ -72,7 +72,14 @@ def level_nesting(pack: Pack) -> dict[str, Any]:
         return {"checked": False, "ok": None,
                 "reason": "no strokes.json (hand-made pack): nesting across levels not checked"}
     from .baking import bake
+    from .generator import GENERATOR_VERSION
 
+    made_by = pack.manifest.get("generator_version", 1)
+    if made_by != GENERATOR_VERSION:
+        return {"checked": False, "ok": None,
+                "reason": f"made by generator version {made_by}, this tamgen draws strokes as "
+                          f"version {GENERATOR_VERSION}: nesting across levels not checked "
+                          "bit for bit (regenerate the pack to check it)"}
     try:
         baked = bake(pack)
     except TamgenError as exc:

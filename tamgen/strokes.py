@@ -94,50 +94,7 @@ class Stroke:
         return copy
 
 
-def _footprint(cx: float, cy: float, c: float, s: float, half: float, reach: float):
-    """Integer pixel coordinates of a band around the stroke's axis.
-
-    The band is enumerated along the stroke's major axis with a fixed count
-    across, so it is one rectangular array and costs ~length x width rather
-    than the stroke's bounding box.  Returns ``(xs, ys, n_major, n_minor)``.
-    """
-    x_major = abs(c) >= abs(s)
-    # Work in (major, minor) axes: x and y, or swapped for a steep stroke.
-    a, b, ca, cb = (cx, cy, c, s) if x_major else (cy, cx, s, c)
-    lo = math.floor(a - half * abs(ca) - reach)
-    hi = math.ceil(a + half * abs(ca) + reach)
-    major = np.arange(lo, hi + 1, dtype=np.int64)
-    centre = b + (major + 0.5 - a) * (cb / ca)
-    across = reach / abs(ca) + 1.0
-    n = int(math.ceil(2.0 * across)) + 1
-    minor = np.floor(centre - across).astype(np.int64)[:, None] + np.arange(n)[None, :]
-    majors = np.broadcast_to(major[:, None], minor.shape)
-    if x_major:
-        return majors, minor, len(major), n
-    return minor, majors, len(major), n
-
-
-def _overlap(centre: np.ndarray, half_width: np.ndarray | float) -> np.ndarray:
-    """Length of [centre - hw, centre + hw] inside the pixel [-0.5, 0.5]: box-filtered AA."""
-    return np.clip(np.minimum(centre + half_width, 0.5) - np.maximum(centre - half_width, -0.5),
-                   0.0, 1.0)
-
-
-def _sample_image(image: np.ndarray, row: np.ndarray, col: np.ndarray) -> np.ndarray:
-    """Bilinear lookup in ``image`` at fractional pixel positions; zero outside."""
-    h, w = image.shape
-    inside = (row >= 0) & (row <= h - 1) & (col >= 0) & (col <= w - 1)
-    r = np.clip(row, 0, h - 1)
-    q = np.clip(col, 0, w - 1)
-    r0 = np.minimum(np.floor(r).astype(np.int64), h - 2 if h > 1 else 0)
-    q0 = np.minimum(np.floor(q).astype(np.int64), w - 2 if w > 1 else 0)
-    fr = r - r0
-    fq = q - q0
-    r1 = np.minimum(r0 + 1, h - 1)
-    q1 = np.minimum(q0 + 1, w - 1)
-    top = image[r0, q0] * (1 - fq) + image[r0, q1] * fq
-    bottom = image[r1, q0] * (1 - fq) + image[r1, q1] * fq
-    return np.where(inside, top * (1 - fr) + bottom * fr, 0.0)
+_NO_IMAGE = np.zeros((1, 1))
 
 
 def rasterize(stroke: Stroke, size: int, tooth: np.ndarray | None = None,
@@ -166,57 +123,27 @@ def rasterize(stroke: Stroke, size: int, tooth: np.ndarray | None = None,
     coverage : ndarray of float64
         Coverage in (0, 1] at those pixels.
     """
-    theta = math.radians(stroke.angle)
-    c, s = math.cos(theta), math.sin(theta)
-    length_px = stroke.length * size
-    half = 0.5 * length_px
-    half_width = 0.5 * stroke.width
-    bend_px = stroke.bend * length_px
-    wobble_amp, wobble_cycles, wobble_phase = stroke.wobble
-    reach = half_width + abs(bend_px) + abs(wobble_amp) + 1.0
-    cx, cy = stroke.x * size, stroke.y * size
+    from . import kernels
 
-    xs, ys, n_major, n_minor = _footprint(cx, cy, c, s, half, reach)
-    rx = xs + 0.5 - cx
-    ry = ys + 0.5 - cy
-    u = rx * c + ry * s
-    v = ry * c - rx * s
-    along = np.clip(u / half, -1.0, 1.0) if half > 0 else np.zeros_like(u)
-
-    offset = bend_px * (1.0 - along * along)
-    if wobble_amp:
-        phase = 2.0 * math.pi * wobble_cycles * (u / max(length_px, 1e-9)) + wobble_phase
-        offset = offset + wobble_amp * np.sin(phase)
-    dv = v - offset
-
-    if stroke.style == "image":
-        if image is None:
-            raise ValueError("an image stroke needs its stroke image")
-        h, w = image.shape
-        row = (dv / max(stroke.width, 1e-9) + 0.5) * (h - 1)
-        col = (u / max(length_px, 1e-9) + 0.5) * (w - 1)
-        cover = _sample_image(image, row, col) * stroke.darkness
-    else:
-        # Ends narrow to a point over the taper fraction of the half-length.
-        end = np.clip((1.0 - np.abs(along)) / max(stroke.taper, 1e-6), 0.0, 1.0)
-        shape = np.sqrt(end)
-        cover = _overlap(dv, half_width * shape) * _overlap(u, half)
-        slope, curve = stroke.pressure
-        press = np.clip(1.0 + slope * along - curve * along * along, 0.3, 1.0)
-        if stroke.style == "pencil":
-            # A pencil lifts off towards its ends.
-            press = press * (0.55 + 0.45 * shape)
-        cover = cover * (press * stroke.darkness)
-
-    keep = cover > 1e-4
-    mask = size - 1
-    flat = ((ys[keep] & mask) * size + (xs[keep] & mask)).astype(np.int64)
-    cover = cover[keep]
-    if tooth is not None and grain > 0 and stroke.style == "pencil":
-        cover = cover * (1.0 - grain * (1.0 - tooth.ravel()[flat]))
-    if n_major > size or n_minor > size:
+    if stroke.style == "image" and image is None:
+        raise ValueError("an image stroke needs its stroke image")
+    if tooth is None or grain <= 0 or stroke.style != "pencil":
+        tooth, grain = _NO_IMAGE, 0.0
+    slope, curve = stroke.pressure
+    amp, cycles, phase = stroke.wobble
+    flat, cover, wrapped = kernels.rasterize(
+        float(stroke.x), float(stroke.y), float(stroke.angle), float(stroke.length),
+        float(stroke.width), kernels.STYLE_CODES[stroke.style], float(stroke.darkness),
+        float(stroke.taper), float(slope), float(curve), float(stroke.bend), float(amp),
+        float(cycles), float(phase), int(size), _c_array(tooth), float(grain),
+        _NO_IMAGE if image is None else _c_array(image), 0.0)
+    if wrapped:
         flat, cover = _fold(flat, cover)
     return flat, cover
+
+
+def _c_array(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def _fold(flat: np.ndarray, cover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -233,27 +160,45 @@ def _fold(flat: np.ndarray, cover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def composite(paper: np.ndarray, flat: np.ndarray, cover: np.ndarray) -> None:
     """Draw coverage into ``paper`` (1 = white) in place, saturating."""
-    view = paper.reshape(-1)
-    view[flat] *= 1.0 - cover
+    from . import kernels
+
+    if not (paper.flags.c_contiguous and paper.dtype == np.float64):
+        raise ValueError("composite draws into a C-contiguous float64 paper")
+    kernels.composite(paper.reshape(-1), flat, cover)
 
 
 def tone_gain(paper: np.ndarray, flat: np.ndarray, cover: np.ndarray) -> float:
-    """Mean darkness the stroke would add to ``paper``, without drawing it."""
-    return float(np.dot(paper.reshape(-1)[flat], cover)) / paper.size
+    """Mean darkness the stroke would add to ``paper``, without drawing it.
+
+    Summed in pixel order by a compiled loop (not BLAS, whose kernels differ by CPU).
+    """
+    from . import kernels
+
+    return kernels.gain(_c_array(paper).reshape(-1), flat, cover) / paper.size
+
+
+# A Gaussian of sigma 0.7 px out to 3 px (scipy's gaussian_filter taps), written out:
+# computing them would take exp(), whose last bit may differ between CPUs.
+TOOTH_TAPS = np.array([0.5698457838579462, 0.20539965263338855, 0.009618930814198498,
+                       5.85246234399088e-05])
 
 
 def paper_tooth(seed: int, size: int) -> np.ndarray:
     """The paper's tooth at one level: toroidal, fine-grained, in [0, 1].
 
-    The same seed and size always give the same tooth, so a re-bake reproduces
-    the grain exactly.
+    Blurred white noise, scaled to unit deviation.  The same seed and size
+    always give the same tooth, on any CPU, so a re-bake reproduces the grain
+    exactly.
     """
-    from scipy import ndimage
+    from . import kernels
 
     rng = np.random.default_rng([int(seed), int(size), 0x7007])
-    noise = rng.standard_normal((size, size))
-    noise = ndimage.gaussian_filter(noise, sigma=0.7, mode="wrap")
-    noise /= max(float(noise.std()), 1e-12)
+    # Uniform noise: blurred, it is as good as Gaussian and needs no transcendental.
+    noise = kernels.blur_wrap(rng.random((size, size)) - 0.5, TOOTH_TAPS)
+    flat = noise.reshape(-1)
+    mean = kernels.sum(flat) / flat.size
+    deviation = math.sqrt(kernels.sum((flat - mean) * (flat - mean)) / flat.size)
+    noise *= 1.0 / max(deviation, 1e-12)
     return np.clip(0.5 + 0.3 * noise, 0.0, 1.0)
 
 

@@ -1,0 +1,415 @@
+"""Compiled inner loops of the generator: scoring, score-field upkeep, rasterising.
+
+Placing one stroke used to cost a few thousand small numpy calls; these numba
+kernels do the same work in a handful of calls (the generator is about ten
+times faster at 1024 and 2048 px, see ``benchmarks/bench_generate.py``).
+
+They are compiled for fixed signatures when this module is first imported and
+cached under ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default
+``~/.cache/tamgen``), never inside the installed package.  The key hashes the
+source of this module and of :mod:`tamgen.detmath`, and the numba and Python
+versions, so a changed kernel is recompiled; a cache that fails to load is
+deleted and rebuilt.
+
+Determinism: no ``fastmath``, so LLVM neither reorders sums nor fuses
+multiply-adds, and every loop runs in a fixed order.  The only
+transcendentals are :mod:`tamgen.detmath`'s, built from exactly rounded
+operations, so the kernels give the same bits on any x86-64 CPU.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import detmath
+
+STYLE_CODES = {"pencil": 0, "ink": 1, "image": 2}
+
+
+def cache_dir() -> Path:
+    """Where the compiled kernels are cached, keyed by their source and toolchain."""
+    import numba
+
+    base = os.environ.get("XDG_CACHE_HOME", "")
+    root = Path(base) if os.path.isabs(base) else Path.home() / ".cache"
+    digest = hashlib.sha256()
+    for module in (__file__, detmath.__file__):
+        digest.update(Path(module).read_bytes())
+    digest.update(f"{numba.__version__} {sys.version}".encode())
+    return root / "tamgen" / "kernels" / digest.hexdigest()[:16]
+
+
+# -- kernels (plain Python, compiled below) -----------------------------------
+
+def _down(buf, top, r2, weight):
+    """Box filter of the four finer pixels from ``top``, weighted: one pyramid step."""
+    value = 0.25 * (((buf[top] + buf[top + r2]) + buf[top + 1]) + buf[top + r2 + 1])
+    if weight != 1.0:
+        value = value * weight
+    return value
+
+
+def _build(buf, off, res, lvl, papers, poff, weight, first):
+    """Fields ``first ..`` from the papers: ``H[r] = weight * down2(H[2r]) + paper / r``."""
+    for j in range(first, len(res)):
+        r = res[j]
+        base = off[j]
+        level = lvl[j]
+        inv = 1.0 / r
+        paper = poff[level] if level >= 0 else 0
+        prev = off[j - 1] if j > 0 else 0
+        for row in range(r):
+            for col in range(r):
+                p = row * r + col
+                if j == 0:
+                    buf[base + p] = papers[paper + p] * inv
+                elif level >= 0:
+                    buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight) \
+                        + papers[paper + p] * inv
+                else:
+                    buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight)
+
+
+def _update(buf, off, res, lvl, papers, poff, weight, idx, start, marks):
+    """Recompute the field pixels over the pixels ``idx[start[l]:start[l+1]]`` of level ``l``.
+
+    The same arithmetic as :func:`_build`, so the fields stay bit-identical to a
+    rebuild.  ``marks`` (zeros, one per field pixel) is left as it was found.
+    """
+    cap = len(idx)
+    changed = np.empty(cap, np.int64)
+    parents = np.empty(cap, np.int64)
+    n = 0
+    for j in range(len(res)):
+        r = res[j]
+        base = off[j]
+        level = lvl[j]
+        inv = 1.0 / r
+        paper = poff[level] if level >= 0 else 0
+        prev = off[j - 1] if j > 0 else 0
+        shift = _log2(r)
+        m = 0
+        # Parents of the pixels that changed one resolution up ...
+        for i in range(n):
+            child = changed[i]
+            p = ((child >> (shift + 2)) << shift) + ((child & (2 * r - 1)) >> 1)
+            if marks[base + p] == 0:
+                marks[base + p] = 1
+                parents[m] = p
+                m += 1
+        # ... and the pixels the stroke touched at this resolution's level.
+        if level >= 0:
+            for i in range(start[level], start[level + 1]):
+                p = idx[i]
+                if marks[base + p] == 0:
+                    marks[base + p] = 1
+                    parents[m] = p
+                    m += 1
+        for i in range(m):
+            p = parents[i]
+            marks[base + p] = 0
+            row, col = p >> shift, p & (r - 1)
+            if j == 0:
+                buf[base + p] = papers[paper + p] * inv
+            elif level >= 0:
+                buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight) \
+                    + papers[paper + p] * inv
+            else:
+                buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight)
+        changed, parents = parents, changed
+        n = m
+
+
+def _log2(r):
+    shift = 0
+    while (1 << (shift + 1)) <= r:
+        shift += 1
+    return shift
+
+
+def _score(buf, off, res, x, y, dx, dy, max_samples):
+    """Sum over resolutions of the mean field along each candidate's axis."""
+    k = len(x)
+    total = np.zeros(k)
+    longest = 0.0
+    for i in range(k):
+        longest = max(longest, math.sqrt(dx[i] * dx[i] + dy[i] * dy[i]))
+    frac = np.empty(max(max_samples, 2))
+    for j in range(len(res)):
+        r = res[j]
+        n = int(min(max_samples, max(2.0, math.ceil(longest * r))))
+        for t in range(n):
+            frac[t] = (t + 0.5) / n - 0.5
+        base = off[j]
+        mask = r - 1
+        scale = float(r)
+        for i in range(k):
+            acc = 0.0
+            xi, yi, dxi, dyi = x[i], y[i], dx[i], dy[i]
+            for t in range(n):
+                px = int(math.floor((xi + frac[t] * dxi) * scale)) & mask
+                py = int(math.floor((yi + frac[t] * dyi) * scale)) & mask
+                acc += buf[base + py * r + px]
+            total[i] += acc / n
+    return total
+
+
+def _normal(u1, u2):
+    """A standard normal draw by Box-Muller from two uniforms in [0, 1)."""
+    return math.sqrt(-2.0 * _log(1.0 - u1)) * _sin_cos(detmath.TWO_PI * u2)[1]
+
+
+def _candidates(u, angles, jitter, lmin, lmax):
+    """``k`` candidate strokes from ``6 k`` uniforms: centre, angle, length, axis vector.
+
+    ``u`` holds, ``k`` each: x, y, the hatching angle's pick, two for the
+    angle's jitter, the length.
+    """
+    k = len(u) // 6
+    out = np.empty((6, k))
+    n_angles = len(angles)
+    for i in range(k):
+        pick = min(int(math.floor(u[2 * k + i] * n_angles)), n_angles - 1)
+        angle = angles[pick] + jitter * _normal(u[3 * k + i], u[4 * k + i])
+        length = lmin + (lmax - lmin) * u[5 * k + i]
+        s, c = _sin_cos(angle * detmath.DEG)
+        out[0, i] = u[i]
+        out[1, i] = u[k + i]
+        out[2, i] = angle
+        out[3, i] = length
+        out[4, i] = length * c
+        out[5, i] = length * s
+    return out
+
+
+def _sum(a):
+    """Sum in a fixed order (eight interleaved partial sums), fast and CPU-independent."""
+    acc = np.zeros(8)
+    n = len(a) // 8 * 8
+    for i in range(0, n, 8):
+        for lane in range(8):
+            acc[lane] += a[i + lane]
+    total = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+    for i in range(n, len(a)):
+        total += a[i]
+    return total
+
+
+def _blur_wrap(a, weights):
+    """Separable blur of a square image with wrap-around, taps ``-w+1 .. w-1``."""
+    size = a.shape[0]
+    reach = len(weights) - 1
+    rows = np.empty_like(a)
+    for y in range(size):
+        for x in range(size):
+            acc = weights[0] * a[y, x]
+            for d in range(1, reach + 1):
+                acc += weights[d] * (a[y, (x - d) % size] + a[y, (x + d) % size])
+            rows[y, x] = acc
+    out = np.empty_like(a)
+    for y in range(size):
+        for x in range(size):
+            acc = weights[0] * rows[y, x]
+            for d in range(1, reach + 1):
+                acc += weights[d] * (rows[(y - d) % size, x] + rows[(y + d) % size, x])
+            out[y, x] = acc
+    return out
+
+
+def _overlap(centre, half_width):
+    """Length of [centre - hw, centre + hw] inside the pixel [-0.5, 0.5]: box-filtered AA."""
+    return min(max(min(centre + half_width, 0.5) - max(centre - half_width, -0.5), 0.0), 1.0)
+
+
+def _sample_image(image, row, col):
+    """Bilinear lookup in ``image`` at a fractional pixel position; zero outside."""
+    h, w = image.shape
+    if row < 0 or row > h - 1 or col < 0 or col > w - 1:
+        return 0.0
+    r0 = min(int(math.floor(row)), h - 2 if h > 1 else 0)
+    q0 = min(int(math.floor(col)), w - 2 if w > 1 else 0)
+    fr = row - r0
+    fq = col - q0
+    r1 = min(r0 + 1, h - 1)
+    q1 = min(q0 + 1, w - 1)
+    top = image[r0, q0] * (1 - fq) + image[r0, q1] * fq
+    bottom = image[r1, q0] * (1 - fq) + image[r1, q1] * fq
+    return top * (1 - fr) + bottom * fr
+
+
+def _rasterize(x, y, angle, length, width, style, darkness, taper, slope, curve, bend,
+               wobble_amp, wobble_cycles, wobble_phase, size, tooth, grain, image, slack):
+    s, c = _sin_cos(angle * detmath.DEG)
+    length_px = length * size
+    half = 0.5 * length_px
+    half_width = 0.5 * width
+    bend_px = bend * length_px
+    cx, cy = x * size, y * size
+    x_major = abs(c) >= abs(s)
+    # (major, minor) axes: x and y, or swapped for a steep stroke.
+    if x_major:
+        a, b, ca, cb = cx, cy, c, s
+    else:
+        a, b, ca, cb = cy, cx, s, c
+    # Each major column is searched in a window around the stroke's centreline at the
+    # arc's offset (found by two fixed-point steps: the arc's slope is small), as wide as
+    # the band at the centreline's steepest tilt.  A strongly bent stroke takes a window
+    # around the straight axis instead, wide enough for the whole arc.
+    inv_length = 1.0 / max(length_px, 1e-9)
+    band = half_width + abs(wobble_amp) + 1.0 + slack
+    reach = band + abs(bend_px)
+    tilt = 4.0 * abs(bend) + detmath.TWO_PI * abs(wobble_amp) * wobble_cycles * inv_length
+    follow = tilt <= 0.5
+    lo = int(math.floor(a - half * abs(ca) - reach))
+    hi = int(math.ceil(a + half * abs(ca) + reach))
+    if follow:
+        across = band / max(abs(ca) * (1.0 - 0.5 * tilt * tilt) - abs(cb) * tilt, 0.25) + 1.0
+    else:
+        across = reach / abs(ca) + 1.0
+    n_minor = int(math.ceil(2.0 * across)) + 1
+    n_major = hi - lo + 1
+    slope_minor = cb / ca
+    normal_minor = ca if x_major else -ca  # minor component of the normal (-s, c)
+    normal_major = -cb if x_major else cb
+    flats = np.empty(n_major * n_minor, np.int64)
+    covers = np.empty(n_major * n_minor)
+    mask = size - 1
+    count = 0
+    inv_half = 1.0 / half if half > 0 else 0.0
+    inv_taper = 1.0 / max(taper, 1e-6)
+    wobble_rate = detmath.TWO_PI * wobble_cycles * inv_length
+    band_cut = half_width + 0.5
+    for i in range(n_major):
+        major = lo + i
+        d_major = major + 0.5 - a
+        u0 = d_major / ca
+        for _ in range(2):
+            along0 = min(max(u0 * inv_half, -1.0), 1.0)
+            off0 = bend_px * (1.0 - along0 * along0)
+            u0 = (d_major - off0 * normal_major) / ca
+        along0 = min(max(u0 * inv_half, -1.0), 1.0)
+        off0 = bend_px * (1.0 - along0 * along0) if follow else 0.0
+        centre = b + (d_major - off0 * normal_major) * slope_minor + off0 * normal_minor
+        first = int(math.floor(centre - across))
+        for jm in range(n_minor):
+            minor = first + jm
+            if x_major:
+                xs, ys = major, minor
+            else:
+                xs, ys = minor, major
+            rx = xs + 0.5 - cx
+            ry = ys + 0.5 - cy
+            u = rx * c + ry * s
+            v = ry * c - rx * s
+            along = min(max(u * inv_half, -1.0), 1.0)
+            offset = bend_px * (1.0 - along * along)
+            if wobble_amp != 0.0:
+                offset = offset + wobble_amp * _sin_cos(wobble_rate * u + wobble_phase)[0]
+            dv = v - offset
+            if abs(dv) >= band_cut:
+                continue
+            if style == 2:
+                rows = (dv / max(width, 1e-9) + 0.5) * (image.shape[0] - 1)
+                cols = (u * inv_length + 0.5) * (image.shape[1] - 1)
+                cover = _sample_image(image, rows, cols) * darkness
+            else:
+                # Ends narrow to a point over the taper fraction of the half-length.
+                end = min(max((1.0 - abs(along)) * inv_taper, 0.0), 1.0)
+                shape = math.sqrt(end)
+                cover = _overlap(dv, half_width * shape) * _overlap(u, half)
+                press = min(max(1.0 + slope * along - curve * along * along, 0.3), 1.0)
+                if style == 0:
+                    # A pencil lifts off towards its ends.
+                    press = press * (0.55 + 0.45 * shape)
+                cover = cover * (press * darkness)
+            if cover > 1e-4:
+                flat = (ys & mask) * size + (xs & mask)
+                if grain > 0.0 and style == 0:
+                    cover = cover * (1.0 - grain * (1.0 - tooth[ys & mask, xs & mask]))
+                flats[count] = flat
+                covers[count] = cover
+                count += 1
+    wrapped = n_major > size or n_minor > size
+    return flats[:count].copy(), covers[:count].copy(), wrapped
+
+
+def _gain(paper, flat, cover):
+    """Sum of ``paper[flat] * cover`` in index order."""
+    acc = 0.0
+    for i in range(len(flat)):
+        acc += paper[flat[i]] * cover[i]
+    return acc
+
+
+def _composite(paper, flat, cover):
+    for i in range(len(flat)):
+        paper[flat[i]] *= 1.0 - cover[i]
+
+
+# -- compilation ---------------------------------------------------------------
+
+_F1 = "float64[::1]"
+_I1 = "int64[::1]"
+_F2 = "float64[:, ::1]"
+_SIGNATURES = {
+    "_build": f"void({_F1}, {_I1}, {_I1}, {_I1}, {_F1}, {_I1}, float64, int64)",
+    "_update": f"void({_F1}, {_I1}, {_I1}, {_I1}, {_F1}, {_I1}, float64, {_I1}, {_I1}, "
+               "uint8[::1])",
+    "_score": f"{_F1}({_F1}, {_I1}, {_I1}, {_F1}, {_F1}, {_F1}, {_F1}, int64)",
+    "_candidates": f"{_F2}({_F1}, {_F1}, float64, float64, float64)",
+    "_normal": "float64(float64, float64)",
+    "_rasterize": f"Tuple(({_I1}, {_F1}, boolean))(" + ", ".join(["float64"] * 5)
+                  + ", int64, " + ", ".join(["float64"] * 8)
+                  + f", int64, {_F2}, float64, {_F2}, float64)",
+    "_gain": f"float64({_F1}, {_I1}, {_F1})",
+    "_composite": f"void({_F1}, {_I1}, {_F1})",
+    "_sum": f"float64({_F1})",
+    "_blur_wrap": f"{_F2}({_F2}, {_F1})",
+}
+_HELPERS = ("_down", "_log2", "_overlap", "_sample_image")
+
+
+def _compile(directory: Path) -> None:
+    import numba
+
+    module = sys.modules[__name__]
+    saved = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(directory)
+    try:
+        # Helpers are inlined into each kernel, so the kernels' cache holds them too.
+        module._sin_cos = numba.njit(inline="always")(detmath.sin_cos)
+        module._log = numba.njit(inline="always")(detmath.log)
+        for name in _HELPERS:
+            setattr(module, name, numba.njit(inline="always")(_PYTHON[name]))
+        # _normal is both a kernel of its own and inlined into _candidates.
+        module._normal = numba.njit(inline="always")(_PYTHON["_normal"])
+        for name, signature in _SIGNATURES.items():
+            setattr(module, name.lstrip("_"),
+                    numba.njit(signature, cache=True, nogil=True)(_PYTHON[name]))
+    finally:
+        numba.config.CACHE_DIR = saved
+
+
+_PYTHON = {name: globals()[name] for name in (*_SIGNATURES, *_HELPERS)}
+_sin_cos = detmath.sin_cos
+_log = detmath.log
+
+
+def _load() -> None:
+    directory = cache_dir()
+    try:
+        _compile(directory)
+    except Exception:
+        # A cache another version left half-written, or corrupt: rebuild it once.
+        shutil.rmtree(directory, ignore_errors=True)
+        _compile(directory)
+
+
+_load()
