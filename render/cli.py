@@ -15,17 +15,21 @@ import click
 
 from tamgen.errors import TamgenError
 
+from .tone_options import configure_tone, tone_options
+
 CONVENTIONS = (
     "Conventions: --light AZ,EL in degrees, azimuth 0 = light from the viewer, "
     "+90 = from the viewer's right, -90 = from the left, elevation up from the "
     "horizontal (negative values: --light=-90,20). --rotate YAW,PITCH in degrees turns "
     "the model (yaw about the vertical axis, pitch tips the top towards you). "
+    "Up is +y, as glTF's spec has it; --up z turns a Z-up scan or CAD file upright. "
     "Colours are #RRGGBB or a CSS name (black, steelblue, ...)."
 )
 VIEW_KEYS = (
     "Mouse: left drag rotates the model, right drag (or shift + left drag) moves the light, "
     "wheel zooms. Keys: arrows move the light, T toggles sketch/toon, S silhouettes on/off, "
     "C creases on/off, B boundary edges on/off, P next pack, L per-pixel lighting, "
+    "U screen/surface texture coordinates, "
     "+/- zoom, R reset the view, F12 or X screenshot (PNG in the current folder), "
     "Q or Esc quits."
 )
@@ -81,6 +85,15 @@ def _option_parser(name: str) -> Callable[..., Any]:
     return callback
 
 
+def parse_direction_option(ctx: click.Context, param: click.Parameter, value: str | None):
+    from .direction_field import parse_direction
+
+    try:
+        return parse_direction(value)
+    except TamgenError as exc:
+        raise click.BadParameter(str(exc)) from None
+
+
 parse_color_option = _option_parser("parse_color")
 parse_ramp_option = _option_parser("parse_ramp")
 
@@ -97,6 +110,10 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      show_default=True, help="Light direction in degrees (see conventions)."),
         click.option("--rotate", callback=parse_rotate, metavar="YAW,PITCH", default="20,15",
                      show_default=True, help="Model rotation in degrees."),
+        click.option("--up", type=click.Choice(["y", "z", "x", "-y", "-z", "-x"]), default="y",
+                     show_default=True,
+                     help="The model axis that points up. y is glTF's convention and most "
+                          "game assets'; scans and CAD files (STL, PLY) are often z."),
         click.option("--zoom", type=click.FloatRange(min=0.05, max=50.0), default=1.0,
                      show_default=True, help="Camera zoom; 1 fits the model."),
         click.option("--no-silhouettes", is_flag=True, help="Do not draw silhouette edges."),
@@ -121,9 +138,19 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--ambient", type=click.FloatRange(0.0, 1.0), default=0.1,
                      show_default=True, help="Light on faces turned away from the light."),
         click.option("--per-pixel", is_flag=True, help="Sketch: light per pixel, not per vertex."),
-        click.option("--uv", type=click.Choice(["screen", "mesh"]), default="screen",
+        *tone_options(),
+        click.option("--uv", type=click.Choice(["screen", "mesh", "surface"]), default="screen",
                      show_default=True,
-                     help="Sketch: screen-space texture coordinates or the mesh's own UVs."),
+                     help="Sketch: screen-space texture coordinates, the mesh's own UVs, or "
+                          "surface coordinates along a direction field (lapped patches, "
+                          "cached in $XDG_CACHE_HOME/tamgen)."),
+        click.option("--direction", callback=parse_direction_option, default="curvature",
+                     show_default=True, metavar="curvature|X,Y,Z",
+                     help="Sketch, --uv surface: strokes follow the direction of largest "
+                          "curvature, or a fixed model-space direction (0,1,0 = vertical)."),
+        click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
+                     metavar="N", help="Sketch, --uv surface: TAM tiles across the model "
+                     "[default: one texel about one pixel at zoom 1 and 1024x768]."),
         click.option("--stroke-scale", type=click.FloatRange(min=0.01, max=100.0),
                      default=1.0, show_default=True,
                      help="Sketch, screen UVs: screen pixels per texel of the pack."),
@@ -147,6 +174,7 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.mode = opts["mode"]
     scene.light = opts["light"]
     scene.rotation = opts["rotate"]
+    scene.up = opts["up"]
     scene.zoom = opts["zoom"]
     scene.silhouettes = not opts["no_silhouettes"]
     scene.boundaries = opts["boundaries"]
@@ -159,7 +187,10 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.ink = opts["ink"]
     scene.ambient = opts["ambient"]
     scene.per_pixel = opts["per_pixel"]
+    configure_tone(scene, opts)
     scene.uv = opts["uv"]
+    scene.direction = opts["direction"]
+    scene.tiles = opts["tiles"]
     scene.stroke_scale = opts["stroke_scale"]
     scene.ramp = opts["ramp"]
     scene.color = opts["color"]
@@ -204,7 +235,7 @@ def render_cmd(**opts: Any) -> None:
     if opts["turntable"] is not None and suffix != ".gif":
         raise click.BadParameter(f"a turntable is an animated GIF; name it .gif, not {out}",
                                  param_hint="'-o'")
-    check_target(out, opts["force"])  # fail before the (slow) rendering, not after
+    check_target(out, opts["force"], folder=False)  # fail before the (slow) rendering, not after
 
     scene = _make_scene(opts, opts["size"])
     if opts["turntable"] is None:
@@ -226,7 +257,22 @@ def _make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) ->
     configure(scene, opts)
     if opts["mode"] == "sketch":
         scene.set_pack(opts["tam"])
+        if opts["uv"] == "surface":
+            prepare_surface(scene, opts.get("quiet", False))
     return scene
+
+
+def prepare_surface(scene: Any, quiet: bool) -> None:
+    """Compute (or read from the cache) the surface coordinates, with a progress bar and notes."""
+    from tamgen.progress import progress_bar
+
+    from .surface import STAGES
+
+    with progress_bar(STAGES, "preparing surface coordinates", quiet) as bar:
+        scene.surface_map(progress=bar.update)
+    for note in scene.notes:
+        click.echo(note, err=True)
+    scene.notes.clear()
 
 
 def _turntable(scene: Any, n: int, orbit: str, quiet: bool) -> list[Any]:
@@ -242,9 +288,10 @@ def _write_png(image: Any, out: Path, force: bool) -> None:
     from PIL import Image
 
     from tamgen.atomic import atomic_file
+    from tamgen.ownership import png_info
 
     with atomic_file(out, force) as tmp:
-        Image.fromarray(image, mode="RGB").save(tmp, format="PNG")
+        Image.fromarray(image, mode="RGB").save(tmp, format="PNG", pnginfo=png_info())
 
 
 def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:

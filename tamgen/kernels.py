@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import shutil
 import sys
 from pathlib import Path
@@ -37,13 +36,13 @@ def cache_dir() -> Path:
     """Where the compiled kernels are cached, keyed by their source and toolchain."""
     import numba
 
-    base = os.environ.get("XDG_CACHE_HOME", "")
-    root = Path(base) if os.path.isabs(base) else Path.home() / ".cache"
+    from . import cache
+
     digest = hashlib.sha256()
     for module in (__file__, detmath.__file__):
         digest.update(Path(module).read_bytes())
     digest.update(f"{numba.__version__} {sys.version}".encode())
-    return root / "tamgen" / "kernels" / digest.hexdigest()[:16]
+    return cache.cache_dir() / "kernels" / digest.hexdigest()[:16]
 
 
 # -- kernels (plain Python, compiled below) -----------------------------------
