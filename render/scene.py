@@ -3,7 +3,8 @@
 A frame is two passes into a multisampled framebuffer: the shaded mesh
 (sketch, toon or plain Lambert), then the edge lines as screen-space quads,
 hidden-line tested against the mesh's depth.  Silhouettes are found on the
-CPU each frame by a brute-force walk of the mesh's edge table.
+CPU each frame by a brute-force walk of the mesh's edge table and chained
+into polylines with mitred joints (render/chains.py).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import camera
+from . import camera, chains
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
@@ -240,24 +241,37 @@ class Scene:
                                          float(self.zoom))
         return self._edges.silhouettes(eye)
 
-    def line_segments(self, eye: np.ndarray) -> np.ndarray:
-        """End points (n, 6) of every edge to draw this frame, seen from ``eye``."""
+    def line_sets(self, eye: np.ndarray) -> dict[str, np.ndarray]:
+        """Edge indices of every line set drawn this frame, seen from ``eye``.
+
+        Keys ``silhouettes``, ``creases``, ``boundaries`` (those switched on);
+        an edge in several sets is kept only in the first of them.
+        """
         et = self._edges
         assert et is not None
-        parts = []
+        sets: dict[str, np.ndarray] = {}
         if self.silhouettes:
-            parts.append(et.silhouettes(eye))
-        if self.boundaries and len(et.boundary):
-            parts.append(et.boundary)
+            sets["silhouettes"] = et.silhouettes(eye)
         if self.creases is not None:
             angle = float(self.creases)
             if self._crease_cache is None or self._crease_cache[0] != angle:
                 self._crease_cache = (angle, et.creases(angle))
-            parts.append(self._crease_cache[1])
-        if not parts:
+            sets["creases"] = self._crease_cache[1]
+        if self.boundaries and len(et.boundary):
+            sets["boundaries"] = et.boundary
+        seen = np.zeros(0, np.int64)
+        for name, ids in sets.items():
+            sets[name] = np.setdiff1d(ids, seen) if len(seen) else ids
+            seen = np.union1d(seen, ids)
+        return sets
+
+    def line_segments(self, eye: np.ndarray) -> np.ndarray:
+        """End points (n, 6) of every edge to draw this frame, seen from ``eye``."""
+        sets = self.line_sets(eye)
+        if not sets:
             return np.zeros((0, 6), np.float32)
-        ids = parts[0] if len(parts) == 1 else np.unique(np.concatenate(parts))
-        return et.segments(ids)
+        assert self._edges is not None
+        return self._edges.segments(np.sort(np.concatenate(list(sets.values()))))
 
     def render(self) -> np.ndarray:
         """Draw one frame and read it back.
@@ -320,10 +334,15 @@ class Scene:
         self._mode_uniforms(prog, paper)
         self._vao(prog).render(moderngl.TRIANGLES)
 
-        segments = self.line_segments(eye)
-        self.last_line_count = len(segments)
-        if len(segments):
-            self._draw_lines(segments, mv, proj)
+        et = self._edges
+        assert et is not None
+        sets = self.line_sets(eye)
+        ids = np.concatenate(list(sets.values())) if sets else np.zeros(0, np.int64)
+        self.last_line_count = len(ids)
+        if len(ids):
+            # One chain set over every line kind, so a silhouette running into a crease joins.
+            self._draw_lines(chains.gl_instances(et.points, chains.chain_edges(et.edges[ids])),
+                             mv, proj)
         if screen is not None:
             ctx.copy_framebuffer(screen, targets["fbo"])
         return targets
@@ -466,6 +485,7 @@ class Scene:
         return vao
 
     def _draw_lines(self, segments: np.ndarray, mv: np.ndarray, proj: np.ndarray) -> None:
+        """Draw chained segments, (n, 12) ``prev, p0, p1, next`` (see render/chains.py)."""
         import moderngl
 
         ctx = self.ctx
@@ -487,7 +507,7 @@ class Scene:
             lines["inst"] = ctx.buffer(reserve=capacity, dynamic=True)
             lines["vao"] = ctx.vertex_array(prog, [
                 (lines["corners"], "2f", "in_corner"),
-                (lines["inst"], "3f 3f/i", "in_p0", "in_p1"),
+                (lines["inst"], "3f 3f 3f 3f/i", "in_prev", "in_p0", "in_p1", "in_next"),
             ])
             lines["capacity"], lines["prog"] = capacity, prog
         lines["inst"].write(segments.tobytes())
