@@ -85,6 +85,20 @@ parse_color_option = _option_parser("parse_color")
 parse_ramp_option = _option_parser("parse_ramp")
 
 
+def parse_paper_option(ctx: click.Context, param: click.Parameter, value: str | None):
+    """A paper colour (an RGB triple), or a paper size for SVG output (kept as text)."""
+    from tamgen.svg.document import is_paper_size
+
+    if value is not None and is_paper_size(value):
+        return value
+    try:
+        return parse_color_option(ctx, param, value)
+    except click.BadParameter:
+        raise click.BadParameter(f"{value!r} is neither a colour (#RRGGBB or a CSS name) nor "
+                                 "a paper size (A5, A4, A3, A2, letter, legal, tabloid or "
+                                 "WxHmm)") from None
+
+
 # ------------------------------------------------------------------ shared options
 
 def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -114,8 +128,10 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      help="Background colour [default: the paper colour, white]."),
         click.option("--tam", "tam", default="pencil", show_default=True, metavar="PACK",
                      help="Pack folder, or a bundled pack: pencil, ink."),
-        click.option("--paper", callback=parse_color_option, default="white", metavar="C",
-                     show_default=True, help="Sketch: paper colour."),
+        click.option("--paper", callback=parse_paper_option, default="white",
+                     metavar="C|A4|A3|letter|WxHmm", show_default=True,
+                     help="Sketch: paper colour; for an .svg output also the paper size "
+                          "(turned to the frame; default: the frame at 96 px per inch)."),
         click.option("--ink", callback=parse_color_option, default="black", metavar="C",
                      show_default=True, help="Sketch: ink colour."),
         click.option("--ambient", type=click.FloatRange(0.0, 1.0), default=0.1,
@@ -155,7 +171,8 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.depth_scaled_lines = opts["depth_lines"]
     scene.line_color = opts["line_color"]
     scene.background = opts["background"]
-    scene.paper = opts["paper"]
+    if not isinstance(opts["paper"], str):  # a paper size is the SVG writer's business
+        scene.paper = opts["paper"]
     scene.ink = opts["ink"]
     scene.ambient = opts["ambient"]
     scene.per_pixel = opts["per_pixel"]
@@ -180,26 +197,39 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
 @click.option("--size", callback=parse_size, default="1024x768", show_default=True,
               metavar="WxH", help="Frame size in pixels.")
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
-              help="Output .png (or .gif with --turntable).")
+              help="Output .png, .svg (a vector drawing) or .gif (with --turntable).")
 @click.option("--turntable", type=click.IntRange(min=2, max=720), default=None, metavar="N",
               help="Write an animated GIF of N frames of a full orbit.")
 @click.option("--orbit", type=click.Choice(["model", "light"]), default="model",
               show_default=True, help="Turntable: spin the model or orbit the light.")
 @click.option("--fps", type=click.FloatRange(min=1.0, max=60.0), default=20.0,
               show_default=True, help="Turntable: frames per second of the GIF.")
+@click.option("--margin", type=float, default=None, metavar="MM",
+              help="SVG: blank border in millimetres [default: 10 on paper, else 0].")
+@click.option("--plotter", is_flag=True,
+              help="SVG: centrelines only, no fills, every path at the line width.")
 @click.option("--force", is_flag=True, help="Replace an existing output.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 @_command_help(
     "Render MESH (a mesh file: OBJ, PLY, STL, OFF, GLB, glTF) or a bundled MODEL "
-    "(see `tamgen models`; default goblet) to a PNG, or a turntable GIF.\n\n"
+    "(see `tamgen models`; default goblet) to a PNG, an SVG drawing (-o x.svg: "
+    "hatching and lines as vector paths, one Inkscape layer per tone and line set), "
+    "or a turntable GIF.\n\n"
     + CONVENTIONS)
 def render_cmd(**opts: Any) -> None:
     from tamgen.atomic import check_target
 
     out: Path = opts["output"]
     suffix = out.suffix.lower()
+    if suffix == ".svg" and opts["turntable"] is None:
+        from tamgen.svg.cli import write_svg
+
+        return write_svg(opts, _make_scene)
+    if isinstance(opts["paper"], str):
+        raise click.BadParameter(f"a paper size ({opts['paper']}) is for .svg output; "
+                                 "give a colour, or write a .svg", param_hint="'--paper'")
     if opts["turntable"] is None and suffix != ".png":
-        raise click.BadParameter(f"{out} must end in .png (use --turntable N for a .gif)",
+        raise click.BadParameter(f"{out} must end in .png or .svg (--turntable N: .gif)",
                                  param_hint="'-o'")
     if opts["turntable"] is not None and suffix != ".gif":
         raise click.BadParameter(f"a turntable is an animated GIF; name it .gif, not {out}",
@@ -270,6 +300,9 @@ def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
 def view_cmd(**opts: Any) -> None:
     from .window import run_viewer
 
+    if isinstance(opts["paper"], str):
+        raise click.BadParameter(f"a paper size ({opts['paper']}) is for `tamgen render -o "
+                                 "x.svg`; give a colour", param_hint="'--paper'")
     run_viewer(opts)
 
 

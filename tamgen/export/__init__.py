@@ -1,4 +1,4 @@
-"""Export packs to engine-ready formats (packed-rgb, array, dds, zip).
+"""Export packs to engine-ready formats (packed-rgb, array, dds, zip) and as SVG.
 
 ::
 
@@ -26,7 +26,7 @@ from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
 from ..progress import Progress
-from . import archive, array, dds, packed_rgb
+from . import archive, array, dds, packed_rgb, svg
 from .archive import read_zip
 from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
@@ -39,6 +39,7 @@ FORMATS = {
     "array": array,
     "dds": dds,
     "zip": archive,
+    "svg": svg,
 }
 
 __all__ = [
@@ -109,7 +110,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     out : path-like
         The folder to create (the archive file for ``zip``).
     format : str
-        ``"packed-rgb"``, ``"array"``, ``"dds"`` or ``"zip"``.
+        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"`` or ``"svg"``.
     force : bool
         Replace an existing ``out``.
     progress : Progress, optional
@@ -160,6 +161,7 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                  "{}x{} slices".format(*array.grid_shape(pack.n_tones, pack.sizes[0])),
         "dds": f"{pack.n_tones} DDS files",
         "zip": "one archive",
+        "svg": f"{svg.n_files(pack)} SVG tiles and layered sheets",
     }
     extra = " + manifest.json + GLSL snippets" if format != "zip" else ""
     return (f"exported {pack.name} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "

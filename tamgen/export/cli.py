@@ -15,7 +15,9 @@ from . import FORMATS, describe, export_pack, n_steps, resolve
 @click.option("--format", "-f", "fmt", required=True, type=click.Choice(list(FORMATS)),
               help="packed-rgb: 3 tones per RGB image (Praun); array: one strip of all "
                    "tones per level; dds: one L8 DDS per tone with the mip chain; "
-                   "zip: the pack folder as one archive.")
+                   "zip: the pack folder as one archive; svg: every image as a seamless "
+                   "vector tile from strokes.json, and a sheet per level with a layer per "
+                   "tone.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the .zip file for --format zip).")
 @click.option("--force", is_flag=True, help="Replace an existing output.")

@@ -1,0 +1,138 @@
+"""A frame's per-pixel tone and depth, read back for drawing it in vector form.
+
+The SVG writer clips the pack's strokes against the tone the sketch shader
+would blend at every pixel, and the lines against the depth the line pass
+tests, so a vector drawing has the PNG's tones and visibility by
+construction.  Both come from one single-sampled pass over the scene's mesh
+with the scene's own camera and light (``shaders/tone.*``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import camera
+from .errors import RenderError
+from .programs import build_program
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+
+@dataclass(frozen=True)
+class FrameBuffers:
+    """One frame's view and its per-pixel buffers, top row first (as the PNG).
+
+    Attributes
+    ----------
+    width, height : int
+        Frame size in pixels.
+    tone : ndarray float32 (height, width)
+        Continuous tone column (0 = lightest .. n_tones - 1) where the mesh
+        is, NaN over the background.
+    depth : ndarray float32 (height, width)
+        Window depth (0 = near plane, 1 = far plane / background).
+    mv, proj : ndarray (4, 4)
+        The frame's model-view and projection matrices (row-major).
+    eye : ndarray (3,)
+        The camera position in model space.
+    """
+
+    width: int
+    height: int
+    tone: np.ndarray
+    depth: np.ndarray
+    mv: np.ndarray
+    proj: np.ndarray
+    eye: np.ndarray
+
+    def project(self, points: np.ndarray, pull: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Screen position (top-down pixels) and window depth of model-space points.
+
+        Parameters
+        ----------
+        points : ndarray (n, 3)
+            Not modified.
+        pull : float
+            Model units each point moves towards the eye first (the line pass's pull).
+
+        Returns
+        -------
+        xy : ndarray float64 (n, 2)
+        z : ndarray float64 (n,)
+            NaN for points at or behind the eye.
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        eye = p @ self.mv[:3, :3].T + self.mv[:3, 3]
+        if pull:
+            norm = np.linalg.norm(eye, axis=1, keepdims=True)
+            eye = eye - eye / np.maximum(norm, 1e-12) * pull
+        clip = np.c_[eye, np.ones(len(eye))] @ self.proj.T
+        w = clip[:, 3]
+        ok = w > 1e-4
+        w = np.where(ok, w, np.nan)
+        ndc = clip[:, :3] / w[:, None]
+        x = (ndc[:, 0] * 0.5 + 0.5) * self.width
+        y = (0.5 - ndc[:, 1] * 0.5) * self.height  # top-down, as the image rows
+        return np.stack([x, y], axis=1), ndc[:, 2] * 0.5 + 0.5
+
+
+def read_frame_buffers(scene: Scene) -> FrameBuffers:
+    """Render ``scene``'s mesh once more as tone and depth and read both back.
+
+    Parameters
+    ----------
+    scene : Scene
+        Its mesh, camera, light, ambient and per-pixel setting are used; its
+        pack sets the number of tones.  Not modified.
+
+    Returns
+    -------
+    FrameBuffers
+    """
+    import moderngl
+
+    mesh, pack = scene.mesh, scene.pack
+    if mesh is None or pack is None:
+        raise RenderError("the scene needs a mesh and a pack; call set_mesh and set_pack")
+    ctx = scene.ctx
+    w, h = scene.width, scene.height
+    yaw, pitch = (float(v) for v in scene.rotation)
+    mv, proj, eye, _ = camera.view_setup(w, h, yaw, pitch, float(scene.zoom))
+    prog = build_program(ctx, "tone", {"TAM_TONES": pack.n_tones,
+                                       "PER_PIXEL": int(bool(scene.per_pixel))})
+    buffers = [ctx.buffer(np.ascontiguousarray(mesh.positions, np.float32).tobytes()),
+               ctx.buffer(np.ascontiguousarray(mesh.normals, np.float32).tobytes()),
+               ctx.buffer(np.ascontiguousarray(mesh.faces, np.uint32).tobytes())]
+    color = ctx.texture((w, h), 4, dtype="f4")
+    depth = ctx.depth_texture((w, h))
+    fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+    vao = ctx.vertex_array(prog, [(buffers[0], "3f", "in_position"),
+                                  (buffers[1], "3f", "in_normal")],
+                           buffers[2], index_element_size=4)
+    try:
+        fbo.use()
+        ctx.viewport = (0, 0, w, h)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        ctx.enable_only(moderngl.DEPTH_TEST)
+        for name, value in (("u_mv", camera.gl_matrix(mv)), ("u_proj", camera.gl_matrix(proj)),
+                            ("u_normal_matrix", camera.gl_matrix(mv[:3, :3]))):
+            if name in prog:
+                prog[name].write(value)
+        light = camera.light_direction(*(float(v) for v in scene.light))
+        if "u_light" in prog:
+            prog["u_light"].value = tuple(light)
+        if "u_ambient" in prog:
+            prog["u_ambient"].value = float(scene.ambient)
+        vao.render(moderngl.TRIANGLES)
+        rgba = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
+        z = np.frombuffer(depth.read(), dtype=np.float32).reshape(h, w)[::-1]
+    finally:
+        for obj in (vao, fbo, color, depth, prog, *buffers):
+            obj.release()
+    tone = np.where(rgba[:, :, 1] > 0.5, rgba[:, :, 0], np.nan).astype(np.float32)
+    return FrameBuffers(width=w, height=h, tone=tone, depth=z.copy(), mv=mv, proj=proj,
+                        eye=np.asarray(eye, dtype=np.float64))

@@ -1,0 +1,48 @@
+"""``tamgen render MESH -o drawing.svg``: the command-line side of the SVG drawing."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+
+def write_svg(opts: dict[str, Any], make_scene: Callable[[dict[str, Any], tuple[int, int]], Any]
+              ) -> None:
+    """Check the options, draw the frame as SVG and write it atomically.
+
+    Parameters
+    ----------
+    opts : dict
+        ``tamgen render``'s options.
+    make_scene : callable
+        Builds the configured Scene from the options and the frame size.
+    """
+    from tamgen.atomic import atomic_file, check_target
+
+    from .document import SvgOptionError, layout
+    from .drawing import render_svg
+
+    out: Path = opts["output"]
+    if opts["mode"] != "sketch":
+        raise click.BadParameter(f"SVG output draws sketch mode only, not {opts['mode']}; "
+                                 "use --mode sketch, or write a .png", param_hint="'-o'")
+    paper = opts["paper"] if isinstance(opts["paper"], str) else None  # else a colour
+    try:
+        layout(*opts["size"], paper, opts["margin"])  # refuse bad paper before drawing
+    except SvgOptionError as exc:
+        hint = "'--margin'" if "margin" in str(exc) else "'--paper'"
+        raise click.BadParameter(str(exc), param_hint=hint) from None
+    check_target(out, opts["force"])
+    scene = make_scene(opts, opts["size"])
+    drawing = render_svg(scene, paper=paper, margin_mm=opts["margin"],
+                         plotter=opts["plotter"])
+    with atomic_file(out, opts["force"]) as tmp:
+        tmp.write_text(drawing.svg, encoding="utf-8", newline="\n")
+    if not opts["quiet"]:
+        st = drawing.stats
+        click.echo(f"wrote {out} ({st['paths']} paths: {st['hatching_paths']} hatching, "
+                   f"{st['line_paths']} lines; pen-up travel {st['travel_before_mm']:g} -> "
+                   f"{st['travel_after_mm']:g} mm after ordering)", err=True)

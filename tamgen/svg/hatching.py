@@ -1,0 +1,353 @@
+"""A pack's strokes (``strokes.json``) as vector outlines and centrelines.
+
+A stroke is the same curve the generator rasterises (tamgen/strokes.py): an
+arc of sagitta ``bend``, a small sideways ``wobble``, ends narrowing over the
+``taper`` fraction, pressure along it.  As a vector it is either a filled
+outline whose width carries taper and pressure and whose ``fill-opacity`` is
+the stroke's darkness (the same multiplicative ink as the raster: paper
+``p`` under a stroke of coverage ``c`` becomes ``p * (1 - c)``), or, for a
+plotter, its centreline.
+
+Strokes are handled as a batch (:class:`StrokeBatch`, one row per placed
+stroke) so that sampling, clipping and outlining are array operations.
+Pieces of a stroke are ranges of its axis parameter ``u`` (level pixels from
+the centre): clipping never shortens the taper of what remains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..strokes import Stroke, paper_tooth
+
+MAX_POINTS = 24  # outline points per side of a whole stroke
+POINT_SPACING_PX = 3.0  # outline points at most this far apart (drawing pixels)
+
+
+@dataclass(frozen=True)
+class StrokeBatch:
+    """Placed strokes in drawing coordinates (pixels, y down), one row each.
+
+    Attributes
+    ----------
+    cx, cy : ndarray
+        Centre.
+    c, s : ndarray
+        Direction cosine and sine (y down).
+    half : ndarray
+        Half length in drawing pixels.
+    length : ndarray
+        Full length in drawing pixels.
+    hw : ndarray
+        Half width in drawing pixels.
+    bend, wob_amp, wob_cycles, wob_phase : ndarray
+        Curve shape in drawing pixels (the amplitude and sagitta) and cycles.
+    taper, slope, curve : ndarray
+        Width profile and pressure.
+    pencil, image : ndarray of bool
+        Style flags (pencil lifts off at its ends; image strokes keep their width).
+    alpha : ndarray
+        Fill opacity of the outline.
+    tone : ndarray of int
+        The tone column that introduced the stroke.
+    rank : ndarray
+        Where the stroke falls among its tone's strokes, by ink: (0, 1].
+    """
+
+    cx: np.ndarray
+    cy: np.ndarray
+    c: np.ndarray
+    s: np.ndarray
+    half: np.ndarray
+    length: np.ndarray
+    hw: np.ndarray
+    bend: np.ndarray
+    wob_amp: np.ndarray
+    wob_cycles: np.ndarray
+    wob_phase: np.ndarray
+    taper: np.ndarray
+    slope: np.ndarray
+    curve: np.ndarray
+    pencil: np.ndarray
+    image: np.ndarray
+    alpha: np.ndarray
+    tone: np.ndarray
+    rank: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.cx)
+
+    def take(self, index: np.ndarray) -> StrokeBatch:
+        """The rows ``index`` (a new batch)."""
+        return StrokeBatch(**{k: v[index] for k, v in self.__dict__.items()})
+
+    def axis(self, row: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points of the centreline of strokes ``row`` at axis parameters ``u``."""
+        half = self.half[row]
+        along = np.clip(u / np.maximum(half, 1e-9), -1.0, 1.0)
+        offset = self.bend[row] * (1.0 - along * along)
+        phase = 2.0 * np.pi * self.wob_cycles[row] * (u / np.maximum(self.length[row], 1e-9))
+        offset = offset + self.wob_amp[row] * np.sin(phase + self.wob_phase[row])
+        c, s = self.c[row], self.s[row]
+        return (self.cx[row] + u * c - offset * s, self.cy[row] + u * s + offset * c)
+
+    def half_width(self, row: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Half width of strokes ``row`` at ``u``: taper times pressure (as the raster's ink)."""
+        along = np.clip(u / np.maximum(self.half[row], 1e-9), -1.0, 1.0)
+        end = np.clip((1.0 - np.abs(along)) / np.maximum(self.taper[row], 1e-6), 0.0, 1.0)
+        shape = np.sqrt(end)
+        press = np.clip(1.0 + self.slope[row] * along - self.curve[row] * along * along,
+                        0.3, 1.0)
+        press = np.where(self.pencil[row], press * (0.55 + 0.45 * shape), press)
+        return np.where(self.image[row], self.hw[row], self.hw[row] * shape * press)
+
+
+def pack_strokes(pack) -> list[Stroke]:
+    """The pack's strokes in drawing order (as ``bake`` reads them)."""
+    from ..baking import load_strokes
+    from ..errors import PackError
+
+    if not pack.strokes:
+        raise PackError(f"pack {pack.name} has no strokes.json; vector output draws the "
+                        "pack's strokes, so use a pack made by `tamgen generate`")
+    return load_strokes(pack, pack.n_tones, pack.n_levels)
+
+
+def ink_factor(pack, level: int) -> float:
+    """How much of a stroke's darkness reaches the paper at ``level``.
+
+    Pencil strokes lose ink where the paper's tooth is low
+    (``1 - grain * (1 - tooth)``); a vector fill has one opacity, so it takes
+    the tooth's mean.  Image strokes take their image's mean coverage.
+    """
+    params = pack.manifest.get("params") or {}
+    style = params.get("style", "pencil")
+    if style == "pencil" and float(params.get("grain", 0.0)) > 0:
+        tooth = paper_tooth(int(pack.manifest.get("seed", 0)), pack.sizes[level])
+        return float(1.0 - float(params["grain"]) * (1.0 - tooth.mean()))
+    if style == "image" and pack.path is not None and pack.manifest.get("stroke_image"):
+        from ..strokes import load_stroke_image
+
+        return float(load_stroke_image(pack.path / pack.manifest["stroke_image"]).mean())
+    return 1.0
+
+
+def level_strokes(strokes: list[Stroke], level: int, max_tone: int) -> list[Stroke]:
+    """Strokes drawn into ``level`` of tones up to ``max_tone`` (nesting)."""
+    return [s for s in strokes if s.level >= level and s.tone <= max_tone]
+
+
+def ink_ranks(strokes: list[Stroke]) -> np.ndarray:
+    """Each stroke's place among its tone's strokes by cumulative ink, in (0, 1].
+
+    The generator added a tone's strokes in id order until the tone reached
+    its target, so between two columns the tone grows through them in that
+    order; a stroke of rank r in tone t shows where the local tone is at least
+    ``t - 1 + r``.
+    """
+    tone = np.array([s.tone for s in strokes], dtype=np.int64)
+    ink = np.array([s.length * s.width * s.darkness for s in strokes], dtype=np.float64)
+    rank = np.ones(len(strokes))
+    for t in np.unique(tone):
+        sel = np.flatnonzero(tone == t)
+        cum = np.cumsum(ink[sel])
+        rank[sel] = cum / max(cum[-1], 1e-12)
+    return rank
+
+
+def place(strokes: list[Stroke], level_size: int, tile_px: float,
+          origin: tuple[float, float], offsets: np.ndarray, alpha_scale: float) -> StrokeBatch:
+    """Place strokes of one level at tile ``offsets`` (k, 2) in drawing coordinates.
+
+    Parameters
+    ----------
+    strokes : list of Stroke
+    level_size : int
+        The level's size in pixels (stroke widths are level pixels).
+    tile_px : float
+        Drawing pixels per repeat of the tile.
+    origin : (float, float)
+        Drawing position of the tile's (0, 0) corner for offset (0, 0).
+    offsets : ndarray of int (k, 2)
+        Tile repeats to place, each stroke at every one.
+    alpha_scale : float
+        Multiplies every stroke's darkness (see :func:`ink_factor`).
+    """
+    k = tile_px / level_size  # drawing pixels per level pixel
+    rank = ink_ranks(strokes) if strokes else np.zeros(0)
+    cols = np.array([[s.x, s.y, s.angle, s.length, s.width, s.bend, s.wobble[0], s.wobble[1],
+                      s.wobble[2], s.taper, s.pressure[0], s.pressure[1], s.darkness, s.tone]
+                     for s in strokes], dtype=np.float64).reshape(-1, 14)
+    style = np.array([s.style for s in strokes], dtype=object)
+    n, m = len(strokes), len(offsets)
+    rep = np.tile(np.arange(n), m)
+    off = np.repeat(np.asarray(offsets, dtype=np.float64).reshape(-1, 2), n, axis=0)
+    col = cols[rep]
+    theta = np.radians(col[:, 2])
+    length = col[:, 3] * level_size * k
+    return StrokeBatch(
+        cx=origin[0] + (col[:, 0] + off[:, 0]) * tile_px,
+        cy=origin[1] + (col[:, 1] + off[:, 1]) * tile_px,
+        c=np.cos(theta), s=np.sin(theta),
+        half=0.5 * length, length=length,
+        hw=0.5 * col[:, 4] * k,
+        bend=col[:, 5] * length, wob_amp=col[:, 6] * k, wob_cycles=col[:, 7],
+        wob_phase=col[:, 8], taper=col[:, 9], slope=col[:, 10], curve=col[:, 11],
+        pencil=(style == "pencil")[rep], image=(style == "image")[rep],
+        alpha=np.clip(col[:, 12] * alpha_scale, 0.0, 1.0),
+        tone=col[:, 13].astype(np.int64), rank=rank[rep],
+    )
+
+
+def reach(batch: StrokeBatch) -> np.ndarray:
+    """A radius around each centre that holds the whole stroke (drawing pixels)."""
+    return batch.half + np.abs(batch.bend) + np.abs(batch.wob_amp) + batch.hw + 1.0
+
+
+@dataclass(frozen=True)
+class Pieces:
+    """Ranges ``[u0, u1]`` of stroke axes to draw: ``row`` indexes a StrokeBatch."""
+
+    row: np.ndarray
+    u0: np.ndarray
+    u1: np.ndarray
+
+    @classmethod
+    def whole(cls, batch: StrokeBatch) -> Pieces:
+        return cls(np.arange(len(batch)), -batch.half.copy(), batch.half.copy())
+
+
+def clip_to_tone(batch: StrokeBatch, tone: np.ndarray, step: float = 0.5) -> Pieces:
+    """Cut strokes to where the frame's tone reaches each stroke's own tone.
+
+    The tone image is sampled along every stroke's centreline every ``step``
+    pixels; a stroke of tone ``t`` and rank ``r`` (:func:`ink_ranks`) is kept where
+    the tone is at least ``t - 1 + r`` (tone 0 wherever the mesh is, NaN
+    being background) and cut half way between the last sample in and the
+    first one out.
+
+    Parameters
+    ----------
+    batch : StrokeBatch
+    tone : ndarray float (H, W)
+        The frame's tone, top row first (see render/frame_buffers.py).
+    step : float
+        Sampling distance along the stroke in pixels.
+    """
+    h, w = tone.shape
+    n_samples = np.maximum(np.ceil(2.0 * batch.half / step).astype(np.int64) + 1, 2)
+    row = np.repeat(np.arange(len(batch)), n_samples)
+    first = np.r_[0, np.cumsum(n_samples)[:-1]]
+    j = np.arange(len(row)) - np.repeat(first, n_samples)
+    span = 2.0 * batch.half / (n_samples - 1)
+    u = -batch.half[row] + j * span[row]
+    x, y = batch.axis(row, u)
+    ix, iy = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
+    inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    local = np.full(len(row), np.nan, dtype=np.float32)
+    local[inside] = tone[iy[inside], ix[inside]]
+    threshold = np.where(batch.tone == 0, -np.inf, batch.tone - 1.0 + batch.rank)
+    with np.errstate(invalid="ignore"):
+        keep = local >= threshold[row]  # NaN (background) never reaches a tone
+    # Runs of kept samples that do not cross from one stroke to the next.
+    starts = np.r_[True, row[1:] != row[:-1]]
+    begin = keep & (starts | ~np.r_[False, keep[:-1]])
+    ends = np.r_[row[1:] != row[:-1], True]
+    finish = keep & (ends | ~np.r_[keep[1:], False])
+    b, f = np.flatnonzero(begin), np.flatnonzero(finish)
+    r = row[b]
+    u0 = np.where(starts[b], u[b], u[b] - 0.5 * span[r])
+    u1 = np.where(ends[f], u[f], u[f] + 0.5 * span[r])
+    long_enough = (u1 - u0) >= min(step, 1.0)
+    return Pieces(r[long_enough], u0[long_enough], u1[long_enough])
+
+
+def _piece_params(batch: StrokeBatch, pieces: Pieces) -> tuple[np.ndarray, np.ndarray,
+                                                                np.ndarray]:
+    """(piece per point, u per point, points per piece) along every piece."""
+    full = np.maximum(batch.length[pieces.row], 1e-9)
+    frac = (pieces.u1 - pieces.u0) / full
+    per = np.maximum(np.ceil(np.maximum(frac * MAX_POINTS,
+                                        (pieces.u1 - pieces.u0) / POINT_SPACING_PX)), 1)
+    n_pts = per.astype(np.int64) + 1
+    piece = np.repeat(np.arange(len(pieces.row)), n_pts)
+    first = np.r_[0, np.cumsum(n_pts)[:-1]]
+    j = np.arange(len(piece)) - np.repeat(first, n_pts)
+    t = j / (n_pts[piece] - 1)
+    u = pieces.u0[piece] + t * (pieces.u1 - pieces.u0)[piece]
+    return piece, u, n_pts
+
+
+def centrelines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
+    """Every piece's centreline as an (n, 2) float array in drawing pixels."""
+    if len(pieces.row) == 0:
+        return []
+    piece, u, n_pts = _piece_params(batch, pieces)
+    x, y = batch.axis(pieces.row[piece], u)
+    return np.split(np.stack([x, y], axis=1), np.cumsum(n_pts)[:-1])
+
+
+def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
+    """Every piece's outline as a closed (2n, 2) polygon (left side, then right back)."""
+    if len(pieces.row) == 0:
+        return []
+    piece, u, n_pts = _piece_params(batch, pieces)
+    row = pieces.row[piece]
+    x, y = batch.axis(row, u)
+    # The normal of the curve itself, from the neighbouring points of the same piece.
+    dx, dy = np.gradient(x), np.gradient(y)
+    bounds = np.cumsum(n_pts)
+    first = np.r_[0, bounds[:-1]]
+    last = bounds - 1
+    dx[first], dy[first] = x[first + 1] - x[first], y[first + 1] - y[first]
+    dx[last], dy[last] = x[last] - x[last - 1], y[last] - y[last - 1]
+    norm = np.maximum(np.hypot(dx, dy), 1e-12)
+    nx, ny = -dy / norm, dx / norm
+    hw = batch.half_width(row, u)
+    left = np.stack([x + nx * hw, y + ny * hw], axis=1)
+    right = np.stack([x - nx * hw, y - ny * hw], axis=1)
+    out = []
+    for a, b in zip(first.tolist(), bounds.tolist()):
+        out.append(np.concatenate([left[a:b], right[a:b][::-1]]))
+    return out
+
+
+def clip_polygon_to_box(poly: np.ndarray, size: float) -> np.ndarray:
+    """Sutherland-Hodgman clip of a polygon (n, 2) to the square [0, size]^2."""
+    pts = poly
+    for axis, bound, keep_below in ((0, 0.0, False), (0, size, True),
+                                    (1, 0.0, False), (1, size, True)):
+        if len(pts) == 0:
+            break
+        v = pts[:, axis] - bound
+        inside = v <= 0 if keep_below else v >= 0
+        nxt = np.roll(pts, -1, axis=0)
+        vn = np.roll(v, -1)
+        inn = np.roll(inside, -1)
+        out = []
+        for i in range(len(pts)):
+            if inside[i]:
+                out.append(pts[i])
+            if inside[i] != inn[i]:
+                t = v[i] / (v[i] - vn[i])
+                out.append(pts[i] + t * (nxt[i] - pts[i]))
+        pts = np.array(out).reshape(-1, 2)
+    return pts
+
+
+def tile_offsets(batch_cx: np.ndarray, batch_cy: np.ndarray, radius: np.ndarray,
+                 size: float) -> np.ndarray:
+    """Which of the 3x3 wrapped copies of each stroke touch the tile [0, size]^2.
+
+    Returns a bool (n, 9) array, copies ordered (dx, dy) in row-major -1..1.
+    """
+    hits = []
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            x, y = batch_cx + dx * size, batch_cy + dy * size
+            hits.append((x + radius > 0) & (x - radius < size) & (y + radius > 0)
+                        & (y - radius < size))
+    return np.stack(hits, axis=1)
+

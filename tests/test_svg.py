@@ -1,0 +1,239 @@
+"""SVG output: `tamgen render -o x.svg` and `tamgen export --format svg`, rasterised for real.
+
+The SVGs are rasterised with resvg (the ``resvg-py`` wheel, self-contained)
+and compared with the PNG the previewer renders from the same view.
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from scipy import ndimage
+
+import tamgen
+from tamgen.cli import main
+
+resvg_py = pytest.importorskip("resvg_py", reason="resvg-py (a dev extra) is not installed")
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+INK_NS = "{http://www.inkscape.org/namespaces/inkscape}"
+
+
+def rasterise(svg: str, width: int, height: int) -> np.ndarray:
+    """Grey 0..1 (1 = paper) of ``svg`` at ``width`` x ``height`` pixels, on white."""
+    png = resvg_py.svg_to_bytes(svg_string=svg, width=width, height=height,
+                                background="#ffffff", dpi=96)
+    return np.asarray(Image.open(io.BytesIO(bytes(png))).convert("L"), dtype=np.float64) / 255
+
+
+def run(capsys, *args: str) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as exc:
+        main(list(args))
+    out, err = capsys.readouterr()
+    return int(exc.value.code or 0), out, err
+
+
+@pytest.fixture(scope="module")
+def goblet():
+    from tamgen.render import Scene
+
+    sc = Scene(1024, 768)
+    sc.set_mesh("goblet")
+    sc.set_pack("pencil")
+    sc.rotation, sc.light = (20.0, 15.0), (30.0, 30.0)
+    yield sc
+    sc.release()
+
+
+def grey(image: np.ndarray) -> np.ndarray:
+    return image.astype(np.float64).mean(axis=2) / 255
+
+
+def test_goblet_svg_matches_the_png(goblet):
+    from tamgen.render.frame_buffers import read_frame_buffers
+
+    from tamgen.svg import render_svg
+
+    png = grey(goblet.render())
+    drawing = render_svg(goblet)
+    svg = rasterise(drawing.svg, 1024, 768)
+    model = np.isfinite(read_frame_buffers(goblet).tone)
+    assert model.mean() > 0.1
+    dark_png, dark_svg = 1 - png[model].mean(), 1 - svg[model].mean()
+    assert dark_png > 0.3
+    assert abs(dark_png - dark_svg) < 0.05, (dark_png, dark_svg)
+    # Nothing is drawn off the model (clipped in geometry, not hidden by fills).
+    off = ~ndimage.binary_dilation(model, iterations=3)
+    assert (svg[off] > 0.9).mean() > 0.999
+    assert drawing.stats["hatching_paths"] > 500 and drawing.stats["line_paths"] >= 1
+    assert drawing.stats["travel_after_mm"] < 0.5 * drawing.stats["travel_before_mm"]
+
+
+def test_goblet_outline_matches_the_png(goblet):
+    """With white ink the frame is lines only: 90% of the PNG's line pixels have SVG ink
+    within 2 px, and the SVG has no line the PNG lacks."""
+    from tamgen.svg import render_svg
+
+    goblet.ink = "white"
+    try:
+        png_lines = grey(goblet.render()) < 0.5
+        svg_lines = rasterise(render_svg(goblet).svg, 1024, 768) < 0.5
+    finally:
+        goblet.ink = "black"
+    assert png_lines.sum() > 1000
+    near_svg = ndimage.binary_dilation(svg_lines, iterations=2)
+    assert near_svg[png_lines].mean() >= 0.9
+    near_png = ndimage.binary_dilation(png_lines, iterations=2)
+    assert near_png[svg_lines].mean() >= 0.9
+
+
+def test_document_is_plain_svg_with_layers_and_units(goblet):
+    from tamgen.svg import render_svg
+
+    text = render_svg(goblet, paper="A4").svg
+    root = ET.fromstring(text)  # valid XML
+    assert root.get("width") == "297mm" and root.get("height") == "210mm"  # landscape frame
+    assert root.get("viewBox") == "0 0 29700 21000"
+    for banned in ("image", "clipPath", "mask", "rect", "pattern"):
+        assert not list(root.iter(SVG_NS + banned)), banned
+    labels = [g.get(INK_NS + "label") for g in root.iter(SVG_NS + "g")
+              if g.get(INK_NS + "groupmode") == "layer"]
+    assert labels == [f"tone {t}" for t in range(6)] + ["silhouettes"]
+    # Every path lies on the paper inside the 10 mm margin.
+    coords = []
+    for p in root.iter(SVG_NS + "path"):
+        coords.extend(float(v) for v in p.get("d").replace("M", " ").replace("L", " ")
+                      .replace("Z", " ").split())
+    xy = np.array(coords).reshape(-1, 2) / 100
+    assert xy[:, 0].min() >= 9.9 and xy[:, 0].max() <= 297 - 9.9
+    assert xy[:, 1].min() >= 9.9 and xy[:, 1].max() <= 210 - 9.9
+
+
+def test_plotter_writes_centrelines_at_one_width(goblet):
+    from tamgen.svg import render_svg
+
+    root = ET.fromstring(render_svg(goblet, plotter=True).svg)
+    layers = [g for g in root.iter(SVG_NS + "g") if g.get(INK_NS + "groupmode") == "layer"]
+    assert {g.get("fill") for g in layers} == {"none"}
+    assert len({g.get("stroke-width") for g in layers}) == 1
+    paths = list(root.iter(SVG_NS + "path"))
+    assert paths and not any("Z" in p.get("d") or p.get("fill-opacity") for p in paths)
+
+
+def test_same_input_same_bytes(goblet):
+    from tamgen.svg import render_svg
+
+    assert render_svg(goblet).svg == render_svg(goblet).svg
+
+
+def test_render_cli_writes_svg(capsys, tmp_path):
+    out = tmp_path / "goblet.svg"
+    code, _, err = run(capsys, "render", "goblet", "--size", "320x240", "--paper", "A4",
+                       "--margin", "15", "-o", str(out))
+    assert code == 0, err
+    assert "wrote" in err and "pen-up travel" in err
+    root = ET.fromstring(out.read_text())
+    assert root.get("width") == "297mm"
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--mode", "toon"], "sketch mode only"),
+    (["--paper", "B7"], "paper size"),
+    (["--paper", "A4", "--margin", "150"], "leaves no room"),
+    (["--paper", "A4", "--margin=-3"], "zero or more"),
+    (["--uv", "mesh"], "screen-space"),
+])
+def test_render_svg_bad_input_one_line_nothing_written(capsys, tmp_path, args, words):
+    out = tmp_path / "x.svg"
+    code, _, err = run(capsys, "render", "goblet", "--size", "64x48", "-o", str(out), *args)
+    assert code != 0
+    assert words in err and len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_paper_size_with_png_is_refused(capsys, tmp_path):
+    code, _, err = run(capsys, "render", "goblet", "--paper", "A4", "-o", str(tmp_path / "x.png"))
+    assert code == 2 and "for .svg output" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+VPYPE = shutil.which("vpype", path=str(Path(sys.executable).parent)) or shutil.which("vpype")
+
+
+@pytest.mark.skipif(VPYPE is None, reason="vpype is not installed (pip install vpype)")
+def test_vpype_reads_the_drawing(tmp_path, goblet):
+    from tamgen.svg import render_svg
+
+    path = tmp_path / "drawing.svg"
+    path.write_text(render_svg(goblet, paper="A4", plotter=True).svg)
+    exe = VPYPE
+    result = subprocess.run([exe, "read", str(path), "stat"], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "Layer 1" in result.stdout or "layer" in result.stdout.lower()
+    assert "Total" in result.stdout or "total" in result.stdout.lower()
+
+
+# ------------------------------------------------------------------ export
+
+@pytest.fixture(scope="module")
+def pencil_export(tmp_path_factory):
+    from tamgen.export import export_pack
+
+    out = tmp_path_factory.mktemp("svg") / "pencil-svg"
+    export_pack("pencil", out, "svg")
+    return out
+
+
+def test_export_round_trip_tone3(pencil_export):
+    pack = tamgen.load_pack(tamgen.bundled.resolve_pack("pencil"))
+    for t, m in ((3, 0), (0, 0), (5, 1), (2, 3)):
+        size = pack.sizes[m]
+        svg = rasterise((pencil_export / f"tone{t}_mip{m}.svg").read_text(), size, size)
+        png = pack.images[t][m] / 255
+        assert abs(svg.mean() - png.mean()) < 0.03, (t, m, svg.mean(), png.mean())
+
+
+def test_export_tiles_seamlessly(pencil_export):
+    """Across the wrap edge the SVG tile continues like its own interior, as the PNG does."""
+    svg = rasterise((pencil_export / "tone3_mip0.svg").read_text(), 256, 256)
+    wrap_cols = np.abs(svg[:, 0] - svg[:, -1]).mean()
+    wrap_rows = np.abs(svg[0] - svg[-1]).mean()
+    interior = np.abs(np.diff(svg, axis=1)).mean()
+    assert wrap_cols < 1.5 * interior and wrap_rows < 1.5 * interior
+    # Strokes were cut at the edge, not dropped: the border is as dark as the middle.
+    border = np.r_[svg[:, :4].ravel(), svg[:, -4:].ravel()]
+    assert abs(border.mean() - svg.mean()) < 0.05
+
+
+def test_export_layers_and_manifest(pencil_export):
+    from tamgen.export import read_manifest
+
+    manifest = read_manifest(pencil_export, expect="svg")
+    assert manifest["files"][3][0] == "tone3_mip0.svg"
+    assert manifest["layers"][0] == "layers_mip0.svg"
+    root = ET.fromstring((pencil_export / "layers_mip0.svg").read_text())
+    layers = [g for g in root.iter(SVG_NS + "g") if g.get(INK_NS + "groupmode") == "layer"]
+    assert [g.get(INK_NS + "label") for g in layers] == [f"tone {t}" for t in range(6)]
+    # Showing layers 0..3 draws tone 3: the same paths as tone3_mip0.svg.
+    tile = ET.fromstring((pencil_export / "tone3_mip0.svg").read_text())
+    shown = sorted(p.get("d") for g in layers[:4] for p in g.iter(SVG_NS + "path"))
+    assert shown == sorted(p.get("d") for p in tile.iter(SVG_NS + "path"))
+
+
+def test_export_svg_needs_strokes(capsys, tmp_path, pencil_small):
+    from test_render_helpers import synthetic_pack
+
+    src = tamgen.write_pack(synthetic_pack(size=32, n_levels=2), tmp_path / "hand")
+    code, _, err = run(capsys, "export", str(src), "--format", "svg", "-o", str(tmp_path / "o"))
+    assert code == 1 and "strokes.json" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
