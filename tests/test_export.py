@@ -15,7 +15,7 @@ from PIL import Image
 import tamgen
 from tamgen.errors import TamgenError
 from tamgen.export import (
-    FORMATS,
+    IMAGE_FORMATS,
     decode_dds,
     encode_dds,
     export_pack,
@@ -88,7 +88,7 @@ def out_path(tmp_path: Path, fmt: str, tag: str = "out") -> Path:
 
 
 @pytest.mark.parametrize("n_tones", [1, 2, 4, 6, 7])
-@pytest.mark.parametrize("fmt", list(FORMATS))
+@pytest.mark.parametrize("fmt", IMAGE_FORMATS)
 def test_every_format_round_trips_level_by_level(tmp_path, fmt, n_tones):
     pack_path = tamgen.write_pack(synthetic_pack(n_tones, seed=n_tones), tmp_path / "pack")
     pack = tamgen.load_pack(pack_path)
@@ -107,7 +107,7 @@ def test_the_test_pack_has_distinct_real_levels():
     assert len({lv[0].tobytes() for lv in pack.images}) == pack.n_tones
 
 
-@pytest.mark.parametrize("fmt", list(FORMATS))
+@pytest.mark.parametrize("fmt", IMAGE_FORMATS)
 def test_exports_are_byte_identical_for_the_same_pack(tmp_path, pack_dir, fmt):
     a = export_pack(pack_dir, out_path(tmp_path, fmt, "a"), fmt)
     b = export_pack(pack_dir, out_path(tmp_path, fmt, "b"), fmt)
@@ -290,7 +290,7 @@ def test_zip_is_the_pack_folder_deterministically(tmp_path, pack_dir):
 def test_export_takes_a_pack_object_and_leaves_its_arrays_alone(tmp_path):
     pack = synthetic_pack(3)
     before = [[img.copy() for img in lv] for lv in pack.images]
-    for fmt in FORMATS:
+    for fmt in IMAGE_FORMATS:
         export_pack(pack, out_path(tmp_path, fmt), fmt)
     for t in range(3):
         for m in range(4):

@@ -13,7 +13,7 @@ import pytest
 import tamgen
 import tamgen.bundled
 from tamgen.cli import main
-from tamgen.export import FORMATS, array, dds, packed_rgb, read_dds
+from tamgen.export import FORMATS, IMAGE_FORMATS, array, dds, packed_rgb, read_dds
 
 
 def tiny_pack(n_tones: int = 4, seed: int = 3) -> tamgen.Pack:
@@ -63,7 +63,7 @@ def out_for(tmp_path: Path, fmt: str) -> Path:
     return tmp_path / ("out.zip" if fmt == "zip" else "out")
 
 
-@pytest.mark.parametrize("fmt", list(FORMATS))
+@pytest.mark.parametrize("fmt", IMAGE_FORMATS)  # svg: tests/test_svg.py (needs strokes)
 def test_export_prints_one_summary_line(tmp_path, pack_dir, capsys, fmt):
     out = out_for(tmp_path, fmt)
     code, stdout, stderr = run(["export", str(pack_dir), "--format", fmt, "-o", str(out)],
@@ -176,7 +176,7 @@ def _break_writer(monkeypatch, fmt: str) -> None:
                             _fail_on_second_call(zipfile.ZipFile.writestr))
 
 
-@pytest.mark.parametrize("fmt", list(FORMATS))
+@pytest.mark.parametrize("fmt", IMAGE_FORMATS)  # svg: tests/test_svg.py
 def test_failure_mid_write_leaves_nothing_behind(tmp_path, pack_dir, capsys, monkeypatch, fmt):
     _break_writer(monkeypatch, fmt)
     out = out_for(tmp_path, fmt)

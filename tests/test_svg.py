@@ -237,3 +237,51 @@ def test_export_svg_needs_strokes(capsys, tmp_path, pencil_small):
     code, _, err = run(capsys, "export", str(src), "--format", "svg", "-o", str(tmp_path / "o"))
     assert code == 1 and "strokes.json" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_export_svg_cli_summary_deterministic_and_untouched_pack(capsys, tmp_path,
+                                                                 small_pack_dir):
+    pack = tamgen.load_pack(small_pack_dir)
+    before = [[img.copy() for img in lv] for lv in pack.images]
+    outs = []
+    for tag in ("a", "b"):
+        out = tmp_path / tag
+        code, stdout, stderr = run(capsys, "export", str(small_pack_dir), "--format", "svg",
+                                   "-o", str(out))
+        assert code == 0 and stderr == "", stderr
+        assert len(stdout.strip().splitlines()) == 1 and "svg" in stdout
+        outs.append(out)
+    names = sorted(p.name for p in outs[0].iterdir())
+    assert f"tone{pack.n_tones - 1}_mip{pack.n_levels - 1}.svg" in names
+    for name in names:
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+    from tamgen.export import export_pack
+
+    export_pack(pack, tmp_path / "c", "svg")
+    assert all(np.array_equal(pack.images[t][m], before[t][m])
+               for t in range(pack.n_tones) for m in range(pack.n_levels))
+
+
+def test_export_svg_failure_mid_write_leaves_nothing(capsys, tmp_path, monkeypatch,
+                                                     small_pack_dir):
+    import errno
+    import os
+
+    from tamgen.export import svg as svg_format
+
+    real, calls = svg_format.write_text, {"n": 0}
+
+    def failing(path, text):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(path, text)
+
+    monkeypatch.setattr(svg_format, "write_text", failing)
+    out = tmp_path / "out"
+    before = sorted(p.name for p in tmp_path.iterdir())
+    code, stdout, stderr = run(capsys, "export", str(small_pack_dir), "--format", "svg",
+                               "-o", str(out))
+    assert code == 1 and stdout == "" and "No space left" in stderr
+    assert len(stderr.strip().splitlines()) == 1
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == before

@@ -42,9 +42,12 @@ FORMATS = {
     "zip": archive,
     "svg": svg,
 }
+# The formats that hold any pack's images bit for bit; svg draws from strokes.json instead.
+IMAGE_FORMATS = ("packed-rgb", "array", "dds", "zip")
 
 __all__ = [
     "FORMATS",
+    "IMAGE_FORMATS",
     "decode_dds",
     "encode_dds",
     "export_pack",

@@ -34,13 +34,11 @@ def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
         pieces = level_pieces(pack, strokes, m)
         for t in range(pack.n_tones):
             name = TILE_NAME.format(t=t, m=m)
-            (folder / name).write_text(tone_tile(pack, m, t, pieces), encoding="utf-8",
-                                       newline="\n")
+            write_text(folder / name, tone_tile(pack, m, t, pieces))
             tiles[t][m] = name
             progress.update(1)
         name = LAYERS_NAME.format(m=m)
-        (folder / name).write_text(layers_tile(pack, m, pieces), encoding="utf-8",
-                                   newline="\n")
+        write_text(folder / name, layers_tile(pack, m, pieces))
         layers.append(name)
         progress.update(1)
     manifest = base_manifest(pack, FORMAT)
@@ -54,6 +52,11 @@ def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
                           "layers 0..t for tone t")
     write_manifest(manifest, folder)
     return manifest
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write one SVG file ("\\n" line ends on every platform: the same bytes everywhere)."""
+    path.write_text(text, encoding="utf-8", newline="\n")
 
 
 def n_files(pack: Pack) -> int:
