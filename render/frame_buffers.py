@@ -31,8 +31,9 @@ class FrameBuffers:
     width, height : int
         Frame size in pixels.
     tone : ndarray float32 (height, width)
-        Continuous tone column (0 = lightest .. n_tones - 1) where the mesh
-        is, NaN over the background.
+        Continuous tone index (-1 = paper, 0 = the lightest tone .. n_tones - 1)
+        where the mesh is, NaN over the background: the sketch shader's tone
+        map, contrast, modulation and per-pixel setting.
     depth : ndarray float32 (height, width)
         Window depth (0 = near plane, 1 = far plane / background).
     mv, proj : ndarray (4, 4)
@@ -86,14 +87,16 @@ def read_frame_buffers(scene: Scene) -> FrameBuffers:
     Parameters
     ----------
     scene : Scene
-        Its mesh, camera, light, ambient and per-pixel setting are used; its
-        pack sets the number of tones.  Not modified.
+        Its mesh, camera, light, ambient, per-pixel, tone mode, contrast and
+        texture-tone settings are used, and its pack's measured tones.  Not modified.
 
     Returns
     -------
     FrameBuffers
     """
     import moderngl
+
+    from .tone_map import ToneMap
 
     mesh, pack = scene.mesh, scene.pack
     if mesh is None or pack is None:
@@ -102,36 +105,52 @@ def read_frame_buffers(scene: Scene) -> FrameBuffers:
     w, h = scene.width, scene.height
     yaw, pitch = (float(v) for v in scene.rotation)
     mv, proj, eye, _ = camera.view_setup(w, h, yaw, pitch, float(scene.zoom))
+    modulate, base_texture = scene.tone_inputs()
     prog = build_program(ctx, "tone", {"TAM_TONES": pack.n_tones,
-                                       "PER_PIXEL": int(bool(scene.per_pixel))})
-    buffers = [ctx.buffer(np.ascontiguousarray(mesh.positions, np.float32).tobytes()),
-               ctx.buffer(np.ascontiguousarray(mesh.normals, np.float32).tobytes()),
-               ctx.buffer(np.ascontiguousarray(mesh.faces, np.uint32).tobytes())]
+                                       "PER_PIXEL": int(bool(scene.per_pixel)),
+                                       "TONE_THRESHOLD": int(scene.tone == "threshold"),
+                                       "MODULATE": modulate})
+    n = len(mesh.positions)
+    arrays = {
+        "in_position": (mesh.positions, "3f"),
+        "in_normal": (mesh.normals, "3f"),
+        "in_color": (mesh.colors if mesh.colors is not None else np.ones((n, 3)), "3f"),
+        "in_uv": (mesh.uv if mesh.uv is not None else np.zeros((n, 2)), "2f"),
+    }
+    buffers = {name: ctx.buffer(np.ascontiguousarray(a, np.float32).tobytes())
+               for name, (a, _) in arrays.items() if name in prog}
+    index = ctx.buffer(np.ascontiguousarray(mesh.faces, np.uint32).tobytes())
     color = ctx.texture((w, h), 4, dtype="f4")
     depth = ctx.depth_texture((w, h))
     fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
-    vao = ctx.vertex_array(prog, [(buffers[0], "3f", "in_position"),
-                                  (buffers[1], "3f", "in_normal")],
-                           buffers[2], index_element_size=4)
+    vao = ctx.vertex_array(prog, [(buf, arrays[name][1], name) for name, buf in buffers.items()],
+                           index, index_element_size=4)
+    uniforms: dict[str, object] = {
+        "u_mv": camera.gl_matrix(mv), "u_proj": camera.gl_matrix(proj),
+        "u_normal_matrix": camera.gl_matrix(mv[:3, :3]),
+        "u_light": tuple(camera.light_direction(*(float(v) for v in scene.light))),
+        "u_ambient": float(scene.ambient),
+        **ToneMap.from_pack(pack, float(scene.contrast)).uniforms(),
+    }
     try:
         fbo.use()
         ctx.viewport = (0, 0, w, h)
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         ctx.enable_only(moderngl.DEPTH_TEST)
-        for name, value in (("u_mv", camera.gl_matrix(mv)), ("u_proj", camera.gl_matrix(proj)),
-                            ("u_normal_matrix", camera.gl_matrix(mv[:3, :3]))):
+        for name, value in uniforms.items():
             if name in prog:
-                prog[name].write(value)
-        light = camera.light_direction(*(float(v) for v in scene.light))
-        if "u_light" in prog:
-            prog["u_light"].value = tuple(light)
-        if "u_ambient" in prog:
-            prog["u_ambient"].value = float(scene.ambient)
+                if isinstance(value, bytes):
+                    prog[name].write(value)
+                else:
+                    prog[name].value = value
+        if base_texture is not None and "u_base_color" in prog:
+            base_texture.use(location=0)
+            prog["u_base_color"].value = 0
         vao.render(moderngl.TRIANGLES)
         rgba = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
         z = np.frombuffer(depth.read(), dtype=np.float32).reshape(h, w)[::-1]
     finally:
-        for obj in (vao, fbo, color, depth, prog, *buffers):
+        for obj in (vao, fbo, color, depth, prog, index, *buffers.values()):
             obj.release()
     tone = np.where(rgba[:, :, 1] > 0.5, rgba[:, :, 0], np.nan).astype(np.float32)
     return FrameBuffers(width=w, height=h, tone=tone, depth=z.copy(), mv=mv, proj=proj,

@@ -143,9 +143,10 @@ def ink_ranks(strokes: list[Stroke]) -> np.ndarray:
     """Each stroke's place among its tone's strokes by cumulative ink, in (0, 1].
 
     The generator added a tone's strokes in id order until the tone reached
-    its target, so between two columns the tone grows through them in that
-    order; a stroke of rank r in tone t shows where the local tone is at least
-    ``t - 1 + r``.
+    its target, so between two tones (or paper and the lightest) the darkness
+    grows through them in that order; a stroke of rank r in tone t shows where
+    the tone index is at least ``t - 1 + r`` (render/tone_map.py: index -1 is
+    paper), which gives the mean darkness of the PNG's blend or threshold map.
     """
     tone = np.array([s.tone for s in strokes], dtype=np.int64)
     ink = np.array([s.length * s.width * s.darkness for s in strokes], dtype=np.float64)
@@ -224,9 +225,8 @@ def clip_to_tone(batch: StrokeBatch, tone: np.ndarray, step: float = 0.5) -> Pie
 
     The tone image is sampled along every stroke's centreline every ``step``
     pixels; a stroke of tone ``t`` and rank ``r`` (:func:`ink_ranks`) is kept where
-    the tone is at least ``t - 1 + r`` (tone 0 wherever the mesh is, NaN
-    being background) and cut half way between the last sample in and the
-    first one out.
+    the tone index is at least ``t - 1 + r`` (index -1 is blank paper, NaN the
+    background) and cut half way between the last sample in and the first one out.
 
     Parameters
     ----------
@@ -248,7 +248,7 @@ def clip_to_tone(batch: StrokeBatch, tone: np.ndarray, step: float = 0.5) -> Pie
     inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
     local = np.full(len(row), np.nan, dtype=np.float32)
     local[inside] = tone[iy[inside], ix[inside]]
-    threshold = np.where(batch.tone == 0, -np.inf, batch.tone - 1.0 + batch.rank)
+    threshold = batch.tone - 1.0 + batch.rank
     with np.errstate(invalid="ignore"):
         keep = local >= threshold[row]  # NaN (background) never reaches a tone
     # Runs of kept samples that do not cross from one stroke to the next.
