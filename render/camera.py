@@ -69,3 +69,38 @@ def view_setup(width: int, height: int, yaw: float, pitch: float,
 def gl_matrix(m: np.ndarray) -> bytes:
     """A numpy (row-major) matrix as the column-major float32 bytes GL expects."""
     return np.ascontiguousarray(m.T, dtype=np.float32).tobytes()
+
+
+def to_window(points: np.ndarray, mv: np.ndarray, proj: np.ndarray, width: int, height: int,
+              pull: float = 0.0) -> np.ndarray:
+    """Model-space points to window coordinates, as GL rasterises them.
+
+    Parameters
+    ----------
+    points : ndarray (n, 3)
+        Not modified.
+    mv, proj : ndarray (4, 4)
+        Model-view and projection (row-major, as :func:`view_setup` returns them).
+    width, height : int
+        The frame in pixels.
+    pull : float
+        Model units each point first moves towards the eye along its view ray
+        (the line pass's pull: same pixel, nearer).
+
+    Returns
+    -------
+    ndarray float64 (n, 4)
+        ``x, y`` in pixels with y down (image rows), window depth ``z`` (0 near,
+        1 far) and the clip ``w`` (the eye distance); all NaN for points at or
+        behind the eye.
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    eye = p @ mv[:3, :3].T + mv[:3, 3]
+    if pull:
+        norm = np.linalg.norm(eye, axis=1, keepdims=True)
+        eye = eye - eye / np.maximum(norm, 1e-12) * pull
+    clip = np.c_[eye, np.ones(len(eye))] @ proj.T
+    w = np.where(clip[:, 3] > 1e-4, clip[:, 3], np.nan)
+    ndc = clip[:, :3] / w[:, None]
+    return np.stack([(ndc[:, 0] * 0.5 + 0.5) * width, (0.5 - ndc[:, 1] * 0.5) * height,
+                     ndc[:, 2] * 0.5 + 0.5, w], axis=1)

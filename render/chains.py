@@ -1,17 +1,27 @@
-"""Edge sets chained into long polylines, for the GL line pass and the SVG writer.
+"""A frame's line sets as visible polylines, for the GL line pass and the SVG writer.
 
 A frame's silhouette, crease and boundary edges arrive as an unordered set of
 mesh edges.  Drawn one quad per edge they overlap at every joint, poke past
 their ends and have no mitres; written to SVG they make thousands of
-two-point paths.  Here the set is walked into chains: a chain runs through
-every vertex where exactly two edges of the set meet and ends at a vertex
-where one, three or more meet (an open end or a junction); closed loops are
-kept closed.
+two-point paths.  Here, once per frame:
 
-The GL pass draws a chain as quads whose shared corners sit on the mitre of
-the two segments (:func:`gl_instances`); the SVG writer cuts chains where
-their visibility changes (:func:`true_runs`) and trims the hooks a contour
-makes where it turns away just before it disappears (:func:`trim_hooks`).
+1. :func:`chain_edges` walks each set into chains: a chain runs through every
+   vertex where exactly two edges of the set meet and ends where one, three or
+   more meet; closed loops stay closed.
+2. :func:`visible_runs` cuts the chains where the frame's depth hides them:
+   the line is kept where its depth (pulled slightly towards the eye) is no
+   farther than the farthest surface at its centre pixel and one pixel to
+   either side across it, tested every half pixel (depth is linear along a
+   segment on screen, as GL interpolates it).
+3. :func:`clean_runs` removes what reads as hooks: back-and-forth spurs where
+   a contour zigzags across a mesh's triangles, and the tail a contour draws
+   past the line it meets at a T-junction (the goblet's stem on its base, the
+   inner rim) before it disappears.
+4. :func:`gl_instances` turns the runs into per-segment quads whose shared
+   corners sit on the mitre of the joint, with butt ends at the ends.
+
+The GL pass (render/scene.py) draws exactly these runs and the SVG writer
+writes them (tamgen/svg/drawing.py), so both show the same lines.
 """
 
 from __future__ import annotations
@@ -19,6 +29,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+LINE_PULL = 0.01  # model units a line moves towards the eye before the depth test
+SPUR_TURN_DEG = 150.0  # a turn this sharp, on a short segment, is a zigzag spur
+SPUR_WIDTHS = 5.0  # ... when one of its segments is shorter than this many widths
+TAIL_WIDTHS = 10.0  # tails up to this many widths past a junction are trimmed
+JOINT_WIDTHS = 1.5  # ends this close to another line meet it at a joint
+MIN_RUN_WIDTHS = 2.0  # visible runs shorter than this are dropped
 
 
 @dataclass(frozen=True)
@@ -44,6 +61,28 @@ class Chains:
     def n_segments(self) -> int:
         """Number of edges the chains hold (each edge exactly once)."""
         return int(sum(len(p) - 1 for p in self.paths))
+
+
+@dataclass(frozen=True)
+class Run:
+    """A visible piece of a chain on screen.
+
+    Attributes
+    ----------
+    points : ndarray float64 (n, 4)
+        ``x, y`` in pixels (y down, as image rows), window depth ``z`` (pulled
+        towards the eye) and clip ``w`` (eye distance) of every point.
+    closed : bool
+        A whole visible loop (the last point repeats the first).
+    """
+
+    points: np.ndarray
+    closed: bool = False
+
+    @property
+    def length(self) -> float:
+        d = np.diff(self.points[:, :2], axis=0)
+        return float(np.hypot(d[:, 0], d[:, 1]).sum())
 
 
 def chain_edges(edges: np.ndarray) -> Chains:
@@ -110,96 +149,316 @@ def chain_edges(edges: np.ndarray) -> Chains:
     return Chains(paths, closed)
 
 
-def gl_instances(points: np.ndarray, chains: Chains) -> np.ndarray:
-    """Per-segment instance data for the mitred line pass.
+def visible_runs(window: np.ndarray, chains: Chains, depth: np.ndarray,
+                 step: float = 0.5) -> list[Run]:
+    """The visible pieces of ``chains`` against a frame's depth buffer.
+
+    Parameters
+    ----------
+    window : ndarray (V, 4)
+        Window coordinates of every vertex the chains index (see
+        :func:`render.camera.to_window`, with the line pull); NaN rows are
+        behind the eye and drop their chains, as the GL pass dropped such edges.
+    chains : Chains
+    depth : ndarray float (H, W)
+        Window depth of the frame's surfaces, top row first; 1 = background.
+    step : float
+        Test spacing along the lines in pixels.
+
+    Returns
+    -------
+    list of Run
+        Through the chains' own vertices, cut where they are hidden.
+    """
+    keep = [k for k, p in enumerate(chains.paths) if not np.isnan(window[p]).any()]
+    if not keep:
+        return []
+    paths = [chains.paths[k] for k in keep]
+    verts = np.concatenate(paths)
+    chain_of = np.repeat(np.arange(len(paths)), [len(p) for p in paths])
+    pts = window[verts]
+    seg = np.flatnonzero(chain_of[1:] == chain_of[:-1])  # segment i: vertex i -> i + 1
+    d = pts[seg + 1] - pts[seg]
+    length = np.hypot(d[:, 0], d[:, 1])
+    n = np.maximum(np.ceil(length / step).astype(np.int64), 1)
+    # Samples: each segment's start and interior steps, then each chain's last vertex.
+    owner = np.repeat(np.arange(len(seg)), n)
+    first = np.r_[0, np.cumsum(n)[:-1]]
+    t = (np.arange(len(owner)) - np.repeat(first, n)) / n[owner]
+    samples = pts[seg[owner]] + t[:, None] * d[owner]
+    sample_vertex = np.full(len(owner), -1, dtype=np.int64)
+    sample_vertex[first] = seg
+    sample_chain = chain_of[seg[owner]]
+    # Perspective: 1/w is what is linear on screen.
+    w0, w1 = pts[seg[owner], 3], pts[seg[owner] + 1, 3]
+    samples[:, 3] = 1.0 / (1.0 / w0 + t * (1.0 / w1 - 1.0 / w0))
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.maximum(length, 1e-9)[:, None]
+    sample_normal = normal[owner]
+    last = np.r_[np.flatnonzero(chain_of[1:] != chain_of[:-1]), len(verts) - 1]
+    # Insert every chain's last vertex after its last sample.
+    at = np.searchsorted(sample_chain, np.arange(len(paths)), side="right")
+    samples = np.insert(samples, at, pts[last], axis=0)
+    sample_vertex = np.insert(sample_vertex, at, last)
+    sample_chain = np.insert(sample_chain, at, np.arange(len(paths)))
+    sample_normal = np.insert(sample_normal, at, normal[np.searchsorted(seg, last - 1)], axis=0)
+    visible = _visible(samples, sample_normal, depth)
+
+    runs: list[Run] = []
+    starts = np.r_[True, sample_chain[1:] != sample_chain[:-1]]
+    ends = np.r_[sample_chain[1:] != sample_chain[:-1], True]
+    begin = np.flatnonzero(visible & (starts | ~np.r_[False, visible[:-1]]))
+    finish = np.flatnonzero(visible & (ends | ~np.r_[visible[1:], False]))
+    by_chain: dict[int, list[tuple[int, int]]] = {}
+    for a, b in zip(begin.tolist(), finish.tolist()):
+        by_chain.setdefault(int(sample_chain[a]), []).append((a, b + 1))
+    for c, spans in by_chain.items():
+        closed_chain = chains.closed[keep[c]]
+        if closed_chain and len(spans) > 1 and starts[spans[0][0]] and ends[spans[-1][1] - 1]:
+            # The loop's seam is not a visibility change: join its first and last runs.
+            (a0, b0), (a1, b1) = spans[0], spans[-1]
+            joined = np.r_[np.arange(a1, b1), np.arange(a0 + 1, b0)]
+            spans = spans[1:-1]
+            if len(joined) >= 2:
+                runs.append(_run(samples, sample_vertex, joined, False))
+        whole = closed_chain and len(spans) == 1 and starts[spans[0][0]] and \
+            ends[spans[0][1] - 1]
+        for a, b in spans:
+            if b - a >= 2:
+                runs.append(_run(samples, sample_vertex, np.arange(a, b), whole))
+    return runs
+
+
+def _visible(samples: np.ndarray, normal: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """The hidden-line test of shaders/lines.frag at every sample."""
+    h, w = depth.shape
+    farthest = np.zeros(len(samples))
+    for k in (-1.0, 0.0, 1.0):
+        ix = np.clip(np.floor(samples[:, 0] + k * normal[:, 0]).astype(np.int64), 0, w - 1)
+        iy = np.clip(np.floor(samples[:, 1] + k * normal[:, 1]).astype(np.int64), 0, h - 1)
+        farthest = np.maximum(farthest, depth[iy, ix])
+    on_screen = ((samples[:, 0] >= 0) & (samples[:, 0] < w) & (samples[:, 1] >= 0)
+                 & (samples[:, 1] < h))
+    return (samples[:, 2] <= farthest) & on_screen
+
+
+def _run(samples: np.ndarray, vertex: np.ndarray, index: np.ndarray, closed: bool) -> Run:
+    """A run through the chain vertices among ``samples[index]``, keeping its two ends."""
+    keep = vertex[index] >= 0
+    keep[0] = keep[-1] = True
+    return Run(samples[index[keep]].copy(), closed)
+
+
+def clean_runs(runs: list[Run], line_width: float) -> list[Run]:
+    """Remove zigzag spurs, trim tails past T-junctions and drop specks.
+
+    Parameters
+    ----------
+    runs : list of Run
+        Every visible run of the frame (all line sets: a tail is trimmed at
+        whatever line it meets).
+    line_width : float
+        Line width in pixels; the thresholds are multiples of it.
+
+    Returns
+    -------
+    list of Run
+        In the same order; some shorter, specks removed.
+    """
+    return [r for r in clean_runs_keep_slots(runs, line_width) if r is not None]
+
+
+def _remove_spurs(points: np.ndarray, lw: float) -> np.ndarray:
+    """Drop interior points where the polyline doubles back over a short segment."""
+    pts = points
+    cos_limit = np.cos(np.radians(SPUR_TURN_DEG))
+    while len(pts) > 2:
+        d = np.diff(pts[:, :2], axis=0)
+        length = np.hypot(d[:, 0], d[:, 1])
+        unit = d / np.maximum(length, 1e-12)[:, None]
+        cos = np.einsum("ij,ij->i", unit[:-1], unit[1:])
+        short = np.minimum(length[:-1], length[1:]) < SPUR_WIDTHS * lw
+        tips = np.flatnonzero((cos < cos_limit) & short) + 1
+        if len(tips) == 0:
+            break
+        # Drop non-adjacent tips this round (the worst first), then look again.
+        tips = tips[np.argsort(cos[tips - 1], kind="stable")]
+        taken: set[int] = set()
+        drop = []
+        for i in tips.tolist():
+            if i - 1 not in taken and i + 1 not in taken:
+                taken.add(i)
+                drop.append(i)
+        pts = np.delete(pts, drop, axis=0)
+    return pts
+
+
+def _trim_tails(runs: list[Run], lw: float) -> list[Run | None]:
+    """Cut each open end that runs on past another line at a T-junction.
+
+    Only lines at least a tail long count as what a tail meets (the specks a
+    contour leaves as it zigzags out of sight do not), and specks shorter than
+    a tail near a cut are dropped with the tail (None in their place).
+    """
+    from scipy.spatial import cKDTree
+
+    joint, tail = JOINT_WIDTHS * lw, TAIL_WIDTHS * lw
+    lengths = [r.length for r in runs]
+    dense = [_resample(r.points[:, :2], 0.5) for r in runs]
+    solid = [k for k in range(len(runs)) if lengths[k] >= tail]
+    if not solid:
+        return list(runs)
+    all_xy = np.concatenate([dense[k][0] for k in solid])
+    all_owner = np.concatenate([np.full(len(dense[k][0]), k) for k in solid])
+    all_arc = np.concatenate([dense[k][1] for k in solid])
+    tree = cKDTree(all_xy)
+    out: list[Run | None] = []
+    cuts = []
+    for k, r in enumerate(runs):
+        if r.closed or lengths[k] < tail:
+            out.append(r)
+            continue
+        total = lengths[k]
+        xy, s = dense[k]
+        lo, hi = 0.0, total
+        for at_start in (True, False):
+            end = xy[0] if at_start else xy[-1]
+            from_end = s if at_start else total - s
+            if _touches_other(tree, end, joint, k, all_owner, all_arc,
+                              0.0 if at_start else total, 3 * joint):
+                continue  # the end meets another line: a corner or a junction
+            for i in np.flatnonzero((from_end > joint) & (from_end <= min(tail, 0.5 * total))
+                                    )[::1 if not at_start else -1].tolist():
+                if np.hypot(*(xy[i] - end)) <= tail and _touches_other(
+                        tree, xy[i], 0.5 * joint, k, all_owner, all_arc, s[i], 2 * tail):
+                    if at_start:
+                        lo = s[i]
+                    else:
+                        hi = s[i]
+                    cuts.append(xy[i])
+                    break
+        out.append(r if (lo, hi) == (0.0, total) else Run(_cut(r.points, lo, hi), False))
+    if cuts:
+        marks = cKDTree(np.array(cuts))
+        for k, r in enumerate(out):
+            if r is not None and not r.closed and lengths[k] < tail:
+                near, _ = marks.query(dense[k][0], k=1)
+                if float(np.min(near)) <= tail:
+                    out[k] = None
+    return out
+
+
+def _touches_other(tree, point: np.ndarray, radius: float, k: int, owner: np.ndarray,
+                   arc: np.ndarray, own_arc: float, own_gap: float) -> bool:
+    """Whether another run (or a far part of run ``k``) passes within ``radius`` of ``point``."""
+    hits = np.asarray(tree.query_ball_point(point, radius), dtype=np.int64)
+    if len(hits) == 0:
+        return False
+    other = owner[hits] != k
+    far_self = (owner[hits] == k) & (np.abs(arc[hits] - own_arc) > own_gap)
+    return bool((other | far_self).any())
+
+
+def _resample(xy: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points every ``step`` along a polyline (ends included) and their arc lengths."""
+    d = np.diff(xy, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    cum = np.r_[0.0, np.cumsum(length)]
+    s = np.r_[np.arange(0.0, cum[-1], step), cum[-1]]
+    i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(d) - 1)
+    t = (s - cum[i]) / np.maximum(length[i], 1e-12)
+    return xy[i] + t[:, None] * d[i], s
+
+
+def _cut(points: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """The part of a polyline between arc lengths ``lo`` and ``hi`` (all columns)."""
+    d = np.diff(points[:, :2], axis=0)
+    cum = np.r_[0.0, np.cumsum(np.hypot(d[:, 0], d[:, 1]))]
+
+    def at(s: float) -> np.ndarray:
+        i = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(points) - 2))
+        t = (s - cum[i]) / max(cum[i + 1] - cum[i], 1e-12)
+        return points[i] + t * (points[i + 1] - points[i])
+
+    inner = points[(cum > lo) & (cum < hi)]
+    return np.vstack([at(lo), inner, at(hi)])
+
+
+def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray],
+               mv: np.ndarray, proj: np.ndarray, depth: np.ndarray,
+               line_width: float) -> dict[str, list[Run]]:
+    """Every line set of a frame as cleaned visible runs.
 
     Parameters
     ----------
     points : ndarray (V, 3)
-        Vertex positions the chains index.  Not modified.
-    chains : Chains
+        The edge table's vertices (model space).  Not modified.
+    edges : ndarray (E, 2)
+        The edge table's vertex pairs.
+    sets : dict of str to ndarray
+        Edge indices of each line set (see ``Scene.line_sets``).
+    mv, proj : ndarray (4, 4)
+        The frame's camera.
+    depth : ndarray (H, W)
+        The frame's depth, top row first.
+    line_width : float
+        In pixels.
 
     Returns
     -------
-    ndarray float32 (n_segments, 12)
-        ``prev, p0, p1, next`` of every segment.  ``prev == p0`` marks a chain's
-        start (a butt end, no mitre) and ``next == p1`` its end; a closed
-        chain's first and last segments see each other.
+    dict of str to list of Run
+        The same keys as ``sets``.
     """
-    if not chains.paths:
-        return np.zeros((0, 12), np.float32)
-    rows = []
-    for path, is_closed in zip(chains.paths, chains.closed):
-        p0, p1 = path[:-1], path[1:]
-        if is_closed and len(path) > 2:
-            prev = np.r_[path[-2], path[:-2]]
-            nxt = np.r_[path[2:], path[1]]
-        else:
-            prev = np.r_[path[0], path[:-2]]
-            nxt = np.r_[path[2:], path[-1]]
-        rows.append(np.stack([prev, p0, p1, nxt], axis=1))
-    idx = np.concatenate(rows)
-    pts = np.asarray(points, dtype=np.float32)
-    return np.ascontiguousarray(pts[idx].reshape(-1, 12))
+    from .camera import to_window
+
+    h, w = depth.shape
+    window = to_window(points, mv, proj, w, h, pull=LINE_PULL)
+    raw = {name: visible_runs(window, chain_edges(edges[ids]), depth)
+           for name, ids in sets.items()}
+    flat = [r for runs in raw.values() for r in runs]
+    cleaned = iter(clean_runs_keep_slots(flat, line_width))
+    out: dict[str, list[Run]] = {}
+    for name, runs in raw.items():
+        out[name] = [r for r in (next(cleaned) for _ in runs) if r is not None]
+    return out
 
 
-def true_runs(mask: np.ndarray) -> np.ndarray:
-    """``(start, stop)`` index pairs (stop exclusive) of the runs of True in ``mask``."""
-    m = np.asarray(mask, dtype=bool).ravel()
-    if m.size == 0:
-        return np.zeros((0, 2), np.int64)
-    d = np.diff(np.r_[0, m.view(np.int8), 0])
-    return np.stack([np.flatnonzero(d == 1), np.flatnonzero(d == -1)], axis=1)
+def clean_runs_keep_slots(runs: list[Run], line_width: float) -> list[Run | None]:
+    """:func:`clean_runs`, with None in the place of every run it drops."""
+    lw = max(float(line_width), 1.0)
+    spurless = [Run(_remove_spurs(r.points, lw), r.closed) for r in runs]
+    trimmed = _trim_tails(spurless, lw)
+    return [r if r is not None and len(r.points) >= 2 and r.length >= MIN_RUN_WIDTHS * lw
+            else None for r in trimmed]
 
 
-def trim_hooks(xy: np.ndarray, max_length: float, min_turn_deg: float = 50.0) -> np.ndarray:
-    """Drop a short tail that turns sharply away at either end of a polyline.
-
-    A contour of a smooth mesh that slips behind an occluder usually turns
-    away over its last few pixels before it is hidden (the goblet's stem on
-    its base, the inner rim); drawn, that tail reads as a hook on the line.
+def gl_instances(runs: list[Run], height: int) -> np.ndarray:
+    """Per-segment instance data for the mitred line pass.
 
     Parameters
     ----------
-    xy : ndarray (n, 2)
-        Screen-space points of one visible run.  Not modified.
-    max_length : float
-        Only tails at most this long (in the points' units) are dropped.
-    min_turn_deg : float
-        The turn, in degrees, between the tail and the rest that makes a hook.
+    runs : list of Run
+    height : int
+        Frame height (GL's window y runs up).
 
     Returns
     -------
-    ndarray (m, 2)
-        The run without its hooks (a copy; a run that is all hook is kept whole).
+    ndarray float32 (n_segments, 16)
+        ``prev, p0, p1, next`` of every segment as window ``x, y`` (y up), ``z``
+        and ``w``.  ``prev == p0`` marks a run's start (a butt end, no mitre)
+        and ``next == p1`` its end; a closed run's first and last segments see
+        each other.
     """
-    pts = np.asarray(xy, dtype=np.float64)
-    if len(pts) < 3:
-        return pts.copy()
-    lo, hi = _hook_end(pts, max_length, min_turn_deg), len(pts)
-    hi -= _hook_end(pts[::-1], max_length, min_turn_deg)
-    if hi - lo < 2:
-        return pts.copy()
-    return pts[lo:hi].copy()
-
-
-def _hook_end(pts: np.ndarray, max_length: float, min_turn_deg: float) -> int:
-    """How many leading points of ``pts`` form a hook (0 if none)."""
-    seg = np.diff(pts, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    arc = np.cumsum(length)
-    total = arc[-1]
-    # Compare each short tail with the direction of the next stretch of line.
-    cos_limit = np.cos(np.radians(min_turn_deg))
-    hook = 0
-    for j in range(1, len(seg)):
-        tail = arc[j - 1]
-        if tail > max_length or total - tail < 2.0 * tail:
-            break
-        ahead = np.searchsorted(arc, tail + max(tail, max_length))
-        d_tail = pts[j] - pts[0]
-        d_rest = pts[min(ahead + 1, len(pts) - 1)] - pts[j]
-        nt, nr = np.hypot(*d_tail), np.hypot(*d_rest)
-        if nt > 0 and nr > 0 and float(d_tail @ d_rest) / (nt * nr) < cos_limit:
-            hook = j  # keep looking: the farthest turn within reach ends the hook
-    return hook
+    rows = []
+    for r in runs:
+        p = r.points.copy()
+        p[:, 1] = height - p[:, 1]
+        if r.closed and len(p) > 3:
+            prev = np.vstack([p[-2:-1], p[:-2]])
+            nxt = np.vstack([p[2:], p[1:2]])
+        else:
+            prev = np.vstack([p[:1], p[:-2]])
+            nxt = np.vstack([p[2:], p[-1:]])
+        rows.append(np.hstack([prev, p[:-1], p[1:], nxt]))
+    if not rows:
+        return np.zeros((0, 16), np.float32)
+    return np.ascontiguousarray(np.concatenate(rows), dtype=np.float32)

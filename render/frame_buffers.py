@@ -50,36 +50,6 @@ class FrameBuffers:
     proj: np.ndarray
     eye: np.ndarray
 
-    def project(self, points: np.ndarray, pull: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Screen position (top-down pixels) and window depth of model-space points.
-
-        Parameters
-        ----------
-        points : ndarray (n, 3)
-            Not modified.
-        pull : float
-            Model units each point moves towards the eye first (the line pass's pull).
-
-        Returns
-        -------
-        xy : ndarray float64 (n, 2)
-        z : ndarray float64 (n,)
-            NaN for points at or behind the eye.
-        """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        eye = p @ self.mv[:3, :3].T + self.mv[:3, 3]
-        if pull:
-            norm = np.linalg.norm(eye, axis=1, keepdims=True)
-            eye = eye - eye / np.maximum(norm, 1e-12) * pull
-        clip = np.c_[eye, np.ones(len(eye))] @ self.proj.T
-        w = clip[:, 3]
-        ok = w > 1e-4
-        w = np.where(ok, w, np.nan)
-        ndc = clip[:, :3] / w[:, None]
-        x = (ndc[:, 0] * 0.5 + 0.5) * self.width
-        y = (0.5 - ndc[:, 1] * 0.5) * self.height  # top-down, as the image rows
-        return np.stack([x, y], axis=1), ndc[:, 2] * 0.5 + 0.5
-
 
 def read_frame_buffers(scene: Scene) -> FrameBuffers:
     """Render ``scene``'s mesh once more as tone and depth and read both back.

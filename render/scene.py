@@ -126,6 +126,12 @@ class Scene:
         Toon, 2-band ramps: light intensity where lit turns into shadow.
     shadow : float
         Toon: brightness of the shadow band relative to the lit colour.
+    last_line_count : int
+        Read only: edges in the line sets of the last frame drawn.
+    last_line_runs : dict of str to list of chains.Run
+        Read only: the visible, chained and cleaned lines of each set
+        (``silhouettes``, ``creases``, ``boundaries``) of the last frame, in
+        window pixels: exactly what the line pass drew (the SVG writer's lines).
     """
 
     def __init__(self, width: int = 1024, height: int = 768, *, samples: int = 4,
@@ -150,6 +156,7 @@ class Scene:
         self._base_tex: moderngl.Texture | None = None
         self._lines: dict[str, Any] = {}
         self.last_line_count = 0
+        self.last_line_runs: dict[str, list[chains.Run]] = {}
 
         self.mode = "sketch"
         self.light: tuple[float, float] = (30.0, 30.0)
@@ -385,12 +392,16 @@ class Scene:
         et = self._edges
         assert et is not None
         sets = self.line_sets(eye)
-        ids = np.concatenate(list(sets.values())) if sets else np.zeros(0, np.int64)
-        self.last_line_count = len(ids)
-        if len(ids):
-            # One chain set over every line kind, so a silhouette running into a crease joins.
-            self._draw_lines(chains.gl_instances(et.points, chains.chain_edges(et.edges[ids])),
-                             mv, proj)
+        self.last_line_count = int(sum(len(ids) for ids in sets.values()))
+        self.last_line_runs = {}
+        if self.last_line_count:
+            # Chained, cut to what the depth shows and cleaned of hooks (render/chains.py).
+            self.last_line_runs = chains.frame_runs(et.points, et.edges, sets, mv, proj,
+                                                    self._frame_depth(targets),
+                                                    float(self.line_width))
+            runs = [r for per_set in self.last_line_runs.values() for r in per_set]
+            if runs:
+                self._draw_lines(chains.gl_instances(runs, h))
         if screen is not None:
             ctx.copy_framebuffer(screen, targets["fbo"])
         return targets
@@ -577,8 +588,14 @@ class Scene:
             self._vaos[prog.glo] = vao
         return vao
 
-    def _draw_lines(self, segments: np.ndarray, mv: np.ndarray, proj: np.ndarray) -> None:
-        """Draw chained segments, (n, 12) ``prev, p0, p1, next`` (see render/chains.py)."""
+    def _frame_depth(self, targets: dict[str, Any]) -> np.ndarray:
+        """The frame's surface depth on the CPU, top row first (one sample per pixel)."""
+        self.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
+        raw = targets["resolve_depth"].read()
+        return np.frombuffer(raw, np.float32).reshape(self.height, self.width)[::-1]
+
+    def _draw_lines(self, segments: np.ndarray) -> None:
+        """Draw run segments, (n, 16) window ``prev, p0, p1, next`` (render/chains.py)."""
         import moderngl
 
         ctx = self.ctx
@@ -600,7 +617,7 @@ class Scene:
             lines["inst"] = ctx.buffer(reserve=capacity, dynamic=True)
             lines["vao"] = ctx.vertex_array(prog, [
                 (lines["corners"], "2f", "in_corner"),
-                (lines["inst"], "3f 3f 3f 3f/i", "in_prev", "in_p0", "in_p1", "in_next"),
+                (lines["inst"], "4f 4f 4f 4f/i", "in_prev", "in_p0", "in_p1", "in_next"),
             ])
             lines["capacity"], lines["prog"] = capacity, prog
         lines["inst"].write(segments.tobytes())
@@ -612,11 +629,8 @@ class Scene:
         ctx.enable_only(moderngl.NOTHING)  # the hidden-line test is in the shader
         targets["depth"].use(location=_DEPTH_UNIT)
         _set(prog, "u_depth", _DEPTH_UNIT)
-        _set(prog, "u_mv", camera.gl_matrix(mv))
-        _set(prog, "u_proj", camera.gl_matrix(proj))
         _set(prog, "u_viewport", (float(self.width), float(self.height)))
         _set(prog, "u_half_width", width / 2.0)
-        _set(prog, "u_pull", 0.01)
         # Nominal width at the distance where zoom 1 puts the model's centre.
         _set(prog, "u_ref_depth", camera.camera_distance(self.width, self.height, 1.0))
         _set(prog, "u_depth_scale", 1.0 if self.depth_scaled_lines else 0.0)
@@ -636,6 +650,7 @@ class Scene:
         if samples == 0:
             depth.compare_func = ""  # read raw depth with texelFetch, not as a shadow map
         resolve_rb = ctx.renderbuffer(size, 4)
+        resolve_depth = ctx.depth_texture(size)
         self._targets = {
             "samples": samples,
             "color": color,
@@ -644,13 +659,16 @@ class Scene:
             # Same colour buffer, no depth: the lines read the depth as a texture.
             "lines": ctx.framebuffer(color_attachments=[color]),
             "resolve_rb": resolve_rb,
-            "resolve": ctx.framebuffer(color_attachments=[resolve_rb]),
+            "resolve_depth": resolve_depth,  # the depth the line runs are cut against
+            "resolve": ctx.framebuffer(color_attachments=[resolve_rb],
+                                       depth_attachment=resolve_depth),
         }
         return self._targets
 
     def _release_targets(self) -> None:
         if self._targets is not None:
-            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb"):
+            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb",
+                        "resolve_depth"):
                 self._targets[key].release()
             self._targets = None
 

@@ -7,7 +7,9 @@
 // outline always has background or the far side of the fold beside it.
 // Looking only across (not along) the line keeps a line that runs behind an
 // occluder from showing a pixel past the occluder's outline.
-// The SVG writer repeats this test on the CPU (tamgen/svg/lines.py).
+// render/chains.py has already cut the lines to their visible runs with this
+// same test on the CPU; repeating it here costs little and keeps every
+// fragment honest against the multisampled depth.
 // Defines: MSAA (0 or 1).
 #if MSAA
 uniform sampler2DMS u_depth;

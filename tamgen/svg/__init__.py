@@ -10,9 +10,9 @@
     open("goblet.svg", "w").write(drawing.svg)
 
 Modules: ``document`` (SVG text, layers, paper and units), ``hatching`` (pack
-strokes as outlines and centrelines, clipped in geometry), ``lines`` (line
-visibility as the GL pass decides it), ``ordering`` (pen-up travel),
-``drawing`` (a scene's frame) and ``tiles`` (pack tiles for the export).
+strokes as outlines and centrelines, clipped in geometry), ``ordering``
+(pen-up travel), ``drawing`` (a scene's frame: its lines are the scene's own
+visible runs, render/chains.py) and ``tiles`` (pack tiles for the export).
 """
 
 from __future__ import annotations

@@ -1,11 +1,13 @@
 """A scene's sketch frame as an SVG drawing (``tamgen render MESH -o drawing.svg``).
 
-The frame is rendered once more on the GPU as per-pixel tone and depth
-(render/frame_buffers.py).  The pack's strokes are laid over the frame as the
-sketch shader maps the texture (screen-space coordinates, the mip level the
-frame's scale selects) and cut, in geometry, to where the tone reaches each
-stroke's tone; the line chains are cut where the depth hides them.  The SVG
-therefore shows the PNG's tones and visibility by construction.  Every
+The scene draws its frame as for the PNG, which leaves the frame's lines
+chained, cut to what its depth shows and cleaned of hooks (render/chains.py):
+those runs are the drawing's lines.  The frame is then rendered once more as
+per-pixel tone (render/frame_buffers.py); the pack's strokes are laid over it
+as the sketch shader maps the texture (screen-space coordinates, the mip level
+the frame's scale selects) and cut, in geometry, to where the tone reaches
+each stroke's tone.  The SVG therefore shows the PNG's tones and visibility
+by construction.  Every
 hatching tone and every line set is its own Inkscape layer (one pen each),
 and each layer's paths are ordered to cut pen-up travel.
 """
@@ -18,14 +20,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from tamgen.render.chains import chain_edges
 from tamgen.render.colors import parse_color
 from tamgen.render.errors import RenderError
 from tamgen.render.frame_buffers import FrameBuffers, read_frame_buffers
 
 from . import hatching
 from .document import Layer, Page, layout, path_data, to_subunits, width_attr, write_document
-from .lines import visible_runs
 from .ordering import order_paths, pen_up_travel
 
 if TYPE_CHECKING:
@@ -93,6 +93,8 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
         scene.set_mesh("goblet")
     if scene.pack is None:
         scene.set_pack("pencil")
+    scene.draw()  # the PNG's own frame: its line runs are the drawing's lines
+    line_runs = scene.last_line_runs
     frame = read_frame_buffers(scene)
     ink = _hex(parse_color(scene.ink))
     pen_mm = float(scene.line_width) * page.scale
@@ -115,16 +117,12 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
         stats["hatching_paths"] += len(layer.paths)
         layers.append(layer)
 
-    et = scene.edges
-    assert et is not None
-    sets = scene.line_sets(frame.eye)
     line_colour = _hex(parse_color(scene.line_color))
     width_mm = pen_mm
     for name in LINE_SETS:
-        if name not in sets:
+        if name not in line_runs:
             continue
-        runs = visible_runs(frame, et.points, chain_edges(et.edges[sets[name]]),
-                            float(scene.line_width))
+        runs = [r.points[:, :2] for r in line_runs[name]]
         style = {"fill": "none", "stroke": line_colour, "stroke-width": width_attr(width_mm),
                  "stroke-linecap": "butt", "stroke-linejoin": "miter",
                  "stroke-miterlimit": "2"}
@@ -210,7 +208,7 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     j1 = math.ceil((rows[-1] + 1 - origin[1] + reach) / tile_px)
     offsets = np.array([(i, j) for j in range(j0, j1 + 1) for i in range(i0, i1 + 1)])
     batch = hatching.place(chosen, pack.sizes[level], tile_px, origin, offsets,
-                           hatching.ink_factor(pack, level))
+                           hatching.ink_factor(pack, level), opaque=scene.tone == "threshold")
     r = hatching.reach(batch)
     near = ((batch.cx + r >= cols[0]) & (batch.cx - r <= cols[-1] + 1)
             & (batch.cy + r >= rows[0]) & (batch.cy - r <= rows[-1] + 1)

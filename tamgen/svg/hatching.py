@@ -159,7 +159,8 @@ def ink_ranks(strokes: list[Stroke]) -> np.ndarray:
 
 
 def place(strokes: list[Stroke], level_size: int, tile_px: float,
-          origin: tuple[float, float], offsets: np.ndarray, alpha_scale: float) -> StrokeBatch:
+          origin: tuple[float, float], offsets: np.ndarray, alpha_scale: float,
+          opaque: bool = False) -> StrokeBatch:
     """Place strokes of one level at tile ``offsets`` (k, 2) in drawing coordinates.
 
     Parameters
@@ -175,6 +176,10 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
         Tile repeats to place, each stroke at every one.
     alpha_scale : float
         Multiplies every stroke's darkness (see :func:`ink_factor`).
+    opaque : bool
+        Full ink (opacity 1) with the width thinned by the darkness, so each
+        stroke keeps its ink: the look of a threshold map, whose texels are
+        either paper or ink.
     """
     k = tile_px / level_size  # drawing pixels per level pixel
     rank = ink_ranks(strokes) if strokes else np.zeros(0)
@@ -188,16 +193,18 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
     col = cols[rep]
     theta = np.radians(col[:, 2])
     length = col[:, 3] * level_size * k
+    alpha = np.clip(col[:, 12] * alpha_scale, 0.0, 1.0)
+    thin = alpha if opaque else np.ones_like(alpha)
     return StrokeBatch(
         cx=origin[0] + (col[:, 0] + off[:, 0]) * tile_px,
         cy=origin[1] + (col[:, 1] + off[:, 1]) * tile_px,
         c=np.cos(theta), s=np.sin(theta),
         half=0.5 * length, length=length,
-        hw=0.5 * col[:, 4] * k,
+        hw=0.5 * col[:, 4] * k * thin,
         bend=col[:, 5] * length, wob_amp=col[:, 6] * k, wob_cycles=col[:, 7],
         wob_phase=col[:, 8], taper=col[:, 9], slope=col[:, 10], curve=col[:, 11],
         pencil=(style == "pencil")[rep], image=(style == "image")[rep],
-        alpha=np.clip(col[:, 12] * alpha_scale, 0.0, 1.0),
+        alpha=alpha / thin,
         tone=col[:, 13].astype(np.int64), rank=rank[rep],
     )
 

@@ -1,0 +1,148 @@
+"""Line chains: walking edge sets, visibility runs, hook removal, mitred GL quads."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from tamgen.render import chains
+from tamgen.render.chains import Run, chain_edges, clean_runs, gl_instances
+
+
+def test_chains_hold_every_edge_once_and_stop_at_junctions():
+    # A path 0-1-2-3 with a branch 2-4 (a T at vertex 2), and a separate square loop.
+    edges = np.array([[1, 2], [0, 1], [2, 3], [4, 2], [10, 11], [11, 12], [12, 13], [13, 10]])
+    before = edges.copy()
+    ch = chain_edges(edges)
+    assert np.array_equal(edges, before)
+    assert ch.n_segments == len(edges)
+    walked = sorted(tuple(sorted(map(int, pair)))
+                    for p in ch.paths for pair in itertools.pairwise(p))
+    assert walked == sorted(tuple(sorted(map(int, e))) for e in edges)
+    open_paths = [p.tolist() for p, c in zip(ch.paths, ch.closed) if not c]
+    assert sorted(open_paths) == [[0, 1, 2], [2, 3], [2, 4]]
+    loops = [p.tolist() for p, c in zip(ch.paths, ch.closed) if c]
+    assert len(loops) == 1 and loops[0][0] == loops[0][-1] and len(loops[0]) == 5
+    assert chain_edges(edges).paths[0].tolist() == ch.paths[0].tolist()  # deterministic
+
+
+def run(*xy) -> Run:
+    pts = np.array(xy, dtype=np.float64)
+    return Run(np.c_[pts, np.full(len(pts), 0.5), np.ones(len(pts))])
+
+
+def test_a_tail_past_a_t_junction_is_trimmed():
+    bar = run((0, 50), (200, 50))
+    stem = run((100, 0), (100, 30), (101, 62))  # 12 px past the bar
+    bar2, stem2 = clean_runs([bar, stem], line_width=2.0)
+    assert np.array_equal(bar2.points, bar.points)
+    assert stem2.points[0, 1] == 0 and abs(stem2.points[-1, 1] - 50) < 1.5
+
+
+def test_corners_and_long_crossings_are_kept():
+    a = run((0, 0), (50, 0))
+    b = run((50, 0), (80, 25))  # an L: both end at the same point
+    c = run((30, -40), (30, 60))  # crosses a 15 widths from its free end: not a tail
+    out = clean_runs([a, b, c], line_width=2.0)
+    for before, after in zip((a, b, c), out):
+        assert np.array_equal(before.points, after.points)
+
+
+def test_zigzag_spurs_and_specks_are_removed():
+    zig = run((0, 0), (40, 0), (43, 1), (38, 0.5), (80, 0))  # doubles back over 5 px
+    speck = run((300, 300), (301, 300))
+    out = clean_runs([zig, speck], line_width=2.0)
+    assert len(out) == 1
+    xs = out[0].points[:, 0]
+    assert np.all(np.diff(xs) > 0)
+
+
+def test_gl_instances_mark_ends_and_close_loops():
+    open_run = run((0, 0), (10, 0), (20, 5))
+    inst = gl_instances([open_run], height=100)
+    assert inst.shape == (2, 16)
+    prev, p0, p1, nxt = inst[:, 0:4], inst[:, 4:8], inst[:, 8:12], inst[:, 12:16]
+    assert np.array_equal(prev[0], p0[0]) and np.array_equal(nxt[-1], p1[-1])  # butt ends
+    assert np.array_equal(nxt[0], p1[1]) and np.array_equal(prev[1], p0[0])
+    assert p0[0, 1] == 100  # y up for GL
+    loop = Run(np.array([[0, 0, .5, 1], [10, 0, .5, 1], [10, 10, .5, 1], [0, 0, .5, 1.]]),
+               closed=True)
+    inst = gl_instances([loop], height=100)
+    assert np.array_equal(inst[0, 0:4], inst[-1, 4:8]) and np.array_equal(inst[-1, 12:16],
+                                                                           inst[0, 8:12])
+
+
+@pytest.fixture(scope="module")
+def goblet_lines():
+    from tamgen.render import Scene
+
+    sc = Scene(512, 384)
+    sc.set_mesh("goblet")
+    sc.set_pack("pencil")
+    sc.rotation, sc.line_width = (20.0, 15.0), 2.0
+    sc.ink = "white"  # the lines alone
+    image = sc.render()
+    yield sc, image
+    sc.release()
+
+
+def test_the_goblet_has_long_chains_and_no_hooks(goblet_lines):
+    """Every visible run ends at another line (a joint) or stops clear of the lines:
+    none runs on for a few pixels past a line it meets (the stem on the base)."""
+    sc, _ = goblet_lines
+    runs = sc.last_line_runs["silhouettes"]
+    assert 1 <= len(runs) < sc.last_line_count / 10  # chains, not two-point segments
+    lw = sc.line_width
+    from scipy.spatial import cKDTree
+
+    for k, r in enumerate(runs):
+        others = [chains._resample(o.points[:, :2], 0.5)[0] for j, o in enumerate(runs)
+                  if j != k]
+        if not others:
+            continue
+        tree = cKDTree(np.concatenate(others))
+        xy, s = chains._resample(r.points[:, :2], 0.5)
+        for end, from_end in ((xy[0], s), (xy[-1], s[-1] - s)):
+            if tree.query(end)[0] <= chains.JOINT_WIDTHS * lw:
+                continue
+            tail = (from_end > chains.JOINT_WIDTHS * lw) & (from_end <= 5 * lw)
+            assert tree.query(xy[tail])[0].min() > 0.5 * lw, (k, end)
+
+
+def test_the_gl_pass_draws_the_runs_and_nothing_past_them(goblet_lines):
+    from scipy.spatial import cKDTree
+
+    sc, image = goblet_lines
+    ink = image.mean(axis=2) < 128
+    runs = [r for per in sc.last_line_runs.values() for r in per]
+    dense = np.concatenate([chains._resample(r.points[:, :2], 0.25)[0] for r in runs])
+    ys, xs = np.nonzero(ink)
+    dist, _ = cKDTree(dense).query(np.c_[xs + 0.5, ys + 0.5])
+    hw = sc.line_width / 2
+    assert np.quantile(dist, 0.999) <= hw + 1.0  # no ink past a run's end or side
+    iy = np.clip(dense[:, 1].astype(int), 0, image.shape[0] - 1)
+    ix = np.clip(dense[:, 0].astype(int), 0, image.shape[1] - 1)
+    assert ink[iy, ix].mean() > 0.97  # and the runs are drawn
+
+
+def test_joints_are_mitred():
+    """A thick outline of a cube seen corner-on: the outer corner of every joint is ink."""
+    import trimesh
+    from tamgen.render import Scene
+
+    sc = Scene(256, 256)
+    sc.set_mesh(trimesh.creation.box())
+    sc.mode, sc.rotation, sc.line_width = "toon", (45.0, 35.26), 14.0
+    sc.color, sc.background = "white", "white"
+    ink = sc.render().mean(axis=2) < 128
+    (loop,) = sc.last_line_runs["silhouettes"]
+    pts = loop.points[:, :2]
+    assert loop.closed and len(pts) == 7  # a hexagon, one closed chain
+    hw = sc.line_width / 2
+    centre = pts[:-1].mean(axis=0)
+    for p in pts[:-1]:
+        out = (p - centre) / np.linalg.norm(p - centre)
+        tip = p + out * hw * 0.85  # butt-ended quads leave the outer bisector bare
+        assert ink[int(tip[1]), int(tip[0])], p
+    sc.release()
