@@ -107,6 +107,9 @@ def bake(pack: Pack | str | Path, size: int | None = None,
         name = pack.manifest["stroke_image"]
         attachments[name] = (Path(pack.path) / name).read_bytes()
     baked.attachments = attachments
+    # The images are now drawn by this tamgen's generator.
+    from .generator import GENERATOR_VERSION
+    baked.manifest["generator_version"] = GENERATOR_VERSION
     return baked
 
 
