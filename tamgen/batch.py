@@ -90,7 +90,10 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
         The batch folder: created when missing; an existing one must be empty
         or a batch folder.
     n_jobs : int
-        Worker processes; 1 runs in this process.
+        Worker processes; 1 runs in this process.  Workers import the
+        calling script as ``__main__`` (Python's multiprocessing), so a script
+        that runs a batch with ``n_jobs > 1`` needs the
+        ``if __name__ == "__main__":`` guard.
     force : bool
         Regenerate packs that are already complete, and replace packs in
         ``out`` that were made with other parameters.
@@ -331,14 +334,27 @@ class _QueueProgress:
         self.pending = 0
 
 
+def _pool_context():
+    """Where workers come from: a fork server that has imported the generator once.
+
+    Workers never fork from this process (unsafe once it has threads); the fork
+    server is a fresh process, and preloading the generator there (numpy, scipy,
+    the compiled kernels) spares every worker that start-up.  Where there is no
+    fork server (Windows), workers are spawned.
+    """
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(["tamgen.generator", "tamgen.batch"])
+        return context
+    return multiprocessing.get_context("spawn")
+
+
 def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
               progress: Callable[[int], None],
               finished: Callable[[BatchJob, str | None], None]) -> None:
     from .generator import progress_steps
 
-    # spawn: workers start clean whatever threads this process has (fork is unsafe
-    # with threads, and is not the default everywhere).
-    context = multiprocessing.get_context("spawn")
+    context = _pool_context()
     progress_queue = context.Queue()
     totals = {job.name: progress_steps(job.params) for job in todo}
     reported = dict.fromkeys(totals, 0)
@@ -359,9 +375,16 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                initializer=_init_worker, initargs=(progress_queue,))
+    died = "its worker process died (out of memory?); run fewer --jobs"
     try:
-        futures = {pool.submit(_run_one, job.to_worker(), str(out), job.name in replace): job
-                   for job in todo}
+        futures = {}
+        for job in todo:
+            try:
+                futures[pool.submit(_run_one, job.to_worker(), str(out),
+                                    job.name in replace)] = job
+            except BrokenProcessPool:
+                report(job.name, totals[job.name])
+                finished(job, died)
         pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
@@ -371,7 +394,7 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
                 try:
                     error = future.result()
                 except BrokenProcessPool:
-                    error = "its worker process died (out of memory?); run fewer --jobs"
+                    error = died
                 report(job.name, totals[job.name])
                 finished(job, error)
     except BaseException:
