@@ -22,6 +22,7 @@ import os
 import queue as queue_module
 import signal
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -249,7 +250,8 @@ def _read_index(path: Path) -> dict[str, Any] | None:
 # -- running one pack (in a worker or in this process) ------------------------
 
 _progress_queue = None
-# Set in a worker once Ctrl-C reached it: the packs still queued are not started.
+# Set in a worker once Ctrl-C reached it: the pack being drawn stops at its next
+# progress report, and the packs still queued are not started.
 _interrupted = False
 # A worker reports at most this many times per pack, so the pipe stays quiet.
 _REPORTS_PER_PACK = 200
@@ -259,15 +261,15 @@ def _init_worker(progress_queue) -> None:
     global _progress_queue
     _progress_queue = progress_queue
     signal.signal(signal.SIGINT, _on_interrupt)
+    progress_queue.put((None, os.getpid()))  # up: Ctrl-C may now reach it
 
 
 def _on_interrupt(signum, frame) -> None:
-    # Ctrl-C reaches the workers from the terminal and again from the parent:
-    # only the first may interrupt, so that a pack's clean-up is never cut short.
+    # Only a flag: an exception raised at an arbitrary point could strike inside
+    # the queue's locks and hang the worker.  The generator stops at its next
+    # progress report (_QueueProgress), a safe point between strokes.
     global _interrupted
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _interrupted = True
-    raise KeyboardInterrupt
 
 
 def _run_one(data: dict[str, Any], out: str, replace: bool,
@@ -290,6 +292,8 @@ def _run_one(data: dict[str, Any], out: str, replace: bool,
         if isinstance(progress, _QueueProgress):
             progress.flush()
         return None
+    except KeyboardInterrupt:
+        return "interrupted"
     except TamgenError as exc:
         return str(exc)
     except MemoryError:
@@ -324,6 +328,8 @@ class _QueueProgress:
         self.chunk = max(1, total // _REPORTS_PER_PACK)
 
     def __call__(self, n: int) -> None:
+        if _interrupted:
+            raise KeyboardInterrupt
         self.pending += n
         if self.pending >= self.chunk:
             self.flush()
@@ -342,11 +348,41 @@ def _pool_context():
     the compiled kernels) spares every worker that start-up.  Where there is no
     fork server (Windows), workers are spawned.
     """
-    if "forkserver" in multiprocessing.get_all_start_methods():
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["tamgen.generator", "tamgen.batch"])
-        return context
-    return multiprocessing.get_context("spawn")
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    from multiprocessing import forkserver
+
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["tamgen.generator", "tamgen.batch"])
+    if threading.current_thread() is threading.main_thread():
+        # The server inherits an ignored SIGINT, so a Ctrl-C during its preload
+        # does not print its traceback (its workers install their own handler).
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.signal(signal.SIGINT, previous)
+    return context
+
+
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold a Ctrl-C back until the block ends, then raise it (main thread only).
+
+    Masking the signal would not do: any thread (numpy's among them) may take
+    it and Python raises it in the main thread regardless.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
 
 
 def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
@@ -358,6 +394,7 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
     progress_queue = context.Queue()
     totals = {job.name: progress_steps(job.params) for job in todo}
     reported = dict.fromkeys(totals, 0)
+    ready = set()
 
     def report(name: str, n: int) -> None:
         n = min(n, totals[name] - reported[name])
@@ -371,20 +408,32 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
                 name, n = progress_queue.get_nowait()
             except (queue_module.Empty, OSError, EOFError):
                 return
-            report(name, n)
+            if name is None:
+                ready.add(n)
+            else:
+                report(name, n)
 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                initializer=_init_worker, initargs=(progress_queue,))
     died = "its worker process died (out of memory?); run fewer --jobs"
     try:
         futures = {}
-        for job in todo:
-            try:
-                futures[pool.submit(_run_one, job.to_worker(), str(out),
-                                    job.name in replace)] = job
-            except BrokenProcessPool:
-                report(job.name, totals[job.name])
-                finished(job, died)
+        # Submitting starts the workers.  A Ctrl-C before a worker is up (forked
+        # and its handler installed) would leave it starting against queues this
+        # process is tearing down, so Ctrl-C waits until every worker is up.
+        with _sigint_deferred():
+            for job in todo:
+                try:
+                    futures[pool.submit(_run_one, job.to_worker(), str(out),
+                                        job.name in replace)] = job
+                except BrokenProcessPool:
+                    report(job.name, totals[job.name])
+                    finished(job, died)
+            deadline = time.monotonic() + 300
+            while (len(ready) < workers and time.monotonic() < deadline
+                   and not all(f.done() for f in futures)):
+                drain()
+                time.sleep(0.02)
         pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
@@ -399,11 +448,15 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
                 finished(job, error)
     except BaseException:
         # Interrupt the workers too (they may not share our terminal), and wait for
-        # them to clean up their half-written packs.
-        for pid in list(getattr(pool, "_processes", None) or {}):
+        # them to stop and clean up their half-written packs.
+        workers = list((getattr(pool, "_processes", None) or {}).values())
+        for process in workers:
             with contextlib.suppress(Exception):
-                os.kill(pid, signal.SIGINT)
+                os.kill(process.pid, signal.SIGINT)
         pool.shutdown(wait=True, cancel_futures=True)
+        for process in workers:
+            # A worker still starting needs this process (and its queues) alive.
+            process.join(timeout=30)
         raise
     pool.shutdown(wait=True)
     with contextlib.suppress(Exception):

@@ -245,3 +245,37 @@ def test_the_readme_spec_reads_as_documented(tmp_path):
                                       "soft-width1.2", "soft-width1.6", "soft-width2"]
     assert jobs[0].params.tones == 8 and jobs[0].params.size == 256
     assert jobs[-1].params.style == "image" and jobs[-1].params.width == 2.0
+
+
+def test_ctrl_c_stops_the_workers_and_leaves_no_half_written_pack(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[[packs]]\nname = "p{seed}"\nseed = { from = 1, to = 6 }\n'
+                    'set = { size = 512 }\n')
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "tamgen.cli", "batch", str(spec), "-o",
+                             str(out), "-j", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / "index.json").exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(2.0)  # the workers are drawing
+        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: every process
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode != 0
+    assert b"Traceback" not in err
+    leftovers = [p.name for p in out.iterdir() if p.name.startswith(".")]
+    assert leftovers == []
+    for pack in out.iterdir():
+        if pack.is_dir():
+            assert tamgen.load_pack(pack).sizes[0] == 512  # whole packs only
