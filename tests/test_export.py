@@ -88,7 +88,7 @@ def out_path(tmp_path: Path, fmt: str, tag: str = "out") -> Path:
 
 
 @pytest.mark.parametrize("n_tones", [1, 2, 4, 6, 7])
-@pytest.mark.parametrize("fmt", list(FORMATS))
+@pytest.mark.parametrize("fmt", list(READERS))  # formats holding the tone images
 def test_every_format_round_trips_level_by_level(tmp_path, fmt, n_tones):
     pack_path = tamgen.write_pack(synthetic_pack(n_tones, seed=n_tones), tmp_path / "pack")
     pack = tamgen.load_pack(pack_path)

@@ -13,18 +13,20 @@ import pytest
 import tamgen
 import tamgen.bundled
 from tamgen.cli import main
-from tamgen.export import FORMATS, array, dds, packed_rgb, read_dds
+from tamgen.export import FORMATS, array, dds, packed_rgb, read_dds, threshold
 
 
 def tiny_pack(n_tones: int = 4, seed: int = 3) -> tamgen.Pack:
     """Nested random tones, levels 32 -> 8 px drawn independently."""
     rng = np.random.default_rng(seed)
+    # One random field per level, thresholded deeper for darker tones: nested.
+    fields = {s: rng.random((s, s)) for s in (32, 16, 8)}
     images = []
     for t in range(n_tones):
         levels = []
         for s in (32, 16, 8):
             coverage = (t + 1) / (n_tones + 1)
-            ink = rng.random((s, s)) < coverage
+            ink = fields[s] < coverage
             levels.append(np.where(ink, 40, 255).astype(np.uint8))
         images.append(levels)
     return tamgen.Pack(images=images)
@@ -171,6 +173,8 @@ def _break_writer(monkeypatch, fmt: str) -> None:
             return real(levels)
 
         monkeypatch.setattr(dds, "encode_dds", encode)
+    elif fmt == "threshold":
+        monkeypatch.setattr(threshold, "_write_png", _fail_on_second_call(threshold._write_png))
     else:
         monkeypatch.setattr(zipfile.ZipFile, "writestr",
                             _fail_on_second_call(zipfile.ZipFile.writestr))

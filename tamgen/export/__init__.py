@@ -1,4 +1,4 @@
-"""Export packs to engine-ready formats (packed-rgb, array, dds, zip).
+"""Export packs to engine-ready formats (packed-rgb, array, dds, zip, threshold).
 
 ::
 
@@ -27,12 +27,13 @@ from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
 from ..progress import Progress
-from . import archive, array, dds, packed_rgb
+from . import archive, array, dds, packed_rgb, threshold
 from .archive import read_zip
 from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
 from .manifest import read_manifest
 from .packed_rgb import read_packed_rgb
+from .threshold import read_threshold, read_threshold_dds
 
 # Format name -> module; ``zip`` writes one file, the others a folder.
 FORMATS = {
@@ -40,6 +41,7 @@ FORMATS = {
     "array": array,
     "dds": dds,
     "zip": archive,
+    "threshold": threshold,
 }
 
 __all__ = [
@@ -53,6 +55,8 @@ __all__ = [
     "read_dds_file",
     "read_manifest",
     "read_packed_rgb",
+    "read_threshold",
+    "read_threshold_dds",
     "read_zip",
     "resolve",
     "validate",
@@ -162,6 +166,8 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                  "{}x{} slices".format(*array.grid_shape(pack.n_tones, pack.sizes[0])),
         "dds": f"{pack.n_tones} DDS files",
         "zip": "one archive",
+        "threshold": f"{pack.n_levels} single-channel threshold PNGs (16-bit above 16 px, "
+                     "8-bit at 16 px and below) + a 16-bit DDS with the mip chain",
     }
     extra = " + manifest.json + GLSL snippets" if format != "zip" else ""
     return (f"exported {pack.name} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "

@@ -15,7 +15,8 @@ from . import FORMATS, describe, export_pack, n_steps, resolve
 @click.option("--format", "-f", "fmt", required=True, type=click.Choice(list(FORMATS)),
               help="packed-rgb: 3 tones per RGB image (Praun); array: one strip of all "
                    "tones per level; dds: one L8 DDS per tone with the mip chain; "
-                   "zip: the pack folder as one archive.")
+                   "zip: the pack folder as one archive; threshold: the pack's threshold map "
+                   "(Webb et al. 2002), one single-channel PNG per level and a DDS.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the .zip file for --format zip).")
 @click.option("--force", is_flag=True, help="Replace an existing output.")

@@ -59,15 +59,19 @@ DDSCAPS_MIPMAP = 0x400000
 
 PIXEL_FORMAT = ("L8: legacy D3DFMT_L8 header (DDPF_LUMINANCE, 8 bits, R mask 0xFF), "
                 "the same bytes as DXGI_FORMAT_R8_UNORM; one channel, linear")
+PIXEL_FORMAT_16 = ("L16: legacy D3DFMT_L16 header (DDPF_LUMINANCE, 16 bits, R mask 0xFFFF), "
+                   "the header DirectXTex writes for DXGI_FORMAT_R16_UNORM; one channel, "
+                   "little-endian, linear")
+_MASKS = {1: 0xFF, 2: 0xFFFF}
 
 
 def downsample(image: np.ndarray) -> np.ndarray:
-    """2x2 box average, rounded, of a (2n, 2n) ``uint8`` image (used only for padding)."""
+    """2x2 box average, rounded, of a (2n, 2n) ``uint8``/``uint16`` image (only for padding)."""
     h, w = image.shape
     if h % 2 or w % 2:
         raise ValueError(f"cannot halve a {w}x{h} level")
-    blocks = image.astype(np.uint16).reshape(h // 2, 2, w // 2, 2)
-    return ((blocks.sum(axis=(1, 3)) + 2) // 4).astype(np.uint8)
+    blocks = image.astype(np.uint32).reshape(h // 2, 2, w // 2, 2)
+    return ((blocks.sum(axis=(1, 3)) + 2) // 4).astype(image.dtype)
 
 
 def full_chain(levels: list[np.ndarray]) -> list[np.ndarray]:
@@ -79,13 +83,14 @@ def full_chain(levels: list[np.ndarray]) -> list[np.ndarray]:
 
 
 def encode_dds(levels: list[np.ndarray]) -> bytes:
-    """Encode a mip chain as an uncompressed L8 DDS file.
+    """Encode a mip chain as an uncompressed L8 (or L16) DDS file.
 
     Parameters
     ----------
     levels : list of ndarray
-        ``uint8`` (h, w) arrays, finest first, each half the size of the one
-        above (any count: a short chain is legal DDS).
+        ``uint8`` (L8) or ``uint16`` (L16) (h, w) arrays of one type, finest
+        first, each half the size of the one above (any count: a short chain
+        is legal DDS).
 
     Returns
     -------
@@ -95,27 +100,31 @@ def encode_dds(levels: list[np.ndarray]) -> bytes:
     if not levels:
         raise ValueError("a DDS needs at least one level")
     height, width = levels[0].shape
+    dtype = levels[0].dtype if levels[0].dtype in (np.uint8, np.uint16) else np.dtype(np.uint8)
     for m, level in enumerate(levels):
         expect = (max(1, height >> m), max(1, width >> m))
-        if level.shape != expect or level.dtype != np.uint8:
-            raise ValueError(f"level {m} is {level.dtype} {level.shape}, expected uint8 {expect}")
+        if level.shape != expect or level.dtype != dtype:
+            raise ValueError(f"level {m} is {level.dtype} {level.shape}, expected {dtype} "
+                             f"{expect}")
+    size = dtype.itemsize
     count = len(levels)
     flags = DDSD_CAPS | DDSD_HEIGHT | DDSD_WIDTH | DDSD_PIXELFORMAT | DDSD_PITCH
     caps = DDSCAPS_TEXTURE
     if count > 1:
         flags |= DDSD_MIPMAPCOUNT
         caps |= DDSCAPS_COMPLEX | DDSCAPS_MIPMAP
-    pitch = width  # (width * 8 bits + 7) // 8
-    pixel_format = struct.pack("<8I", PIXELFORMAT_SIZE, DDPF_LUMINANCE, 0, 8,
-                               0xFF, 0, 0, 0)
+    pitch = width * size  # (width * bits + 7) // 8
+    pixel_format = struct.pack("<8I", PIXELFORMAT_SIZE, DDPF_LUMINANCE, 0, 8 * size,
+                               _MASKS[size], 0, 0, 0)
     header = (struct.pack("<7I", HEADER_SIZE, flags, height, width, pitch, 0, count)
               + bytes(4 * 11) + pixel_format + struct.pack("<5I", caps, 0, 0, 0, 0))
     assert len(header) == HEADER_SIZE
-    return DDS_MAGIC + header + b"".join(np.ascontiguousarray(lv).tobytes() for lv in levels)
+    return DDS_MAGIC + header + b"".join(np.ascontiguousarray(lv, dtype=dtype.newbyteorder("<"))
+                                         .tobytes() for lv in levels)
 
 
 def decode_dds(data: bytes) -> list[np.ndarray]:
-    """Parse an uncompressed 8-bit single-channel DDS into its mip levels.
+    """Parse an uncompressed 8- or 16-bit single-channel DDS into its mip levels.
 
     Parameters
     ----------
@@ -125,7 +134,8 @@ def decode_dds(data: bytes) -> list[np.ndarray]:
     Returns
     -------
     list of ndarray
-        ``uint8`` (h, w) arrays, finest first, as many as the header's mip count.
+        ``uint8`` (8-bit) or ``uint16`` (16-bit) (h, w) arrays, finest first, as
+        many as the header's mip count.
 
     Raises
     ------
@@ -138,23 +148,26 @@ def decode_dds(data: bytes) -> list[np.ndarray]:
     pf_size, pf_flags, fourcc, bits, rmask = struct.unpack_from("<5I", data, 4 + 72)
     if size != HEADER_SIZE or pf_size != PIXELFORMAT_SIZE:
         raise TamgenError(f"unsupported DDS header size {size}/{pf_size}")
-    if pf_flags & (DDPF_FOURCC | DDPF_RGB | DDPF_ALPHAPIXELS) or bits != 8 or rmask != 0xFF:
+    size = bits // 8
+    if (pf_flags & (DDPF_FOURCC | DDPF_RGB | DDPF_ALPHAPIXELS) or bits not in (8, 16)
+            or rmask != _MASKS[size]):
         raise TamgenError(f"unsupported DDS pixel format (flags {pf_flags:#x}, fourcc {fourcc:#x},"
-                          f" {bits} bits); this reader takes uncompressed L8/R8")
+                          f" {bits} bits); this reader takes uncompressed L8/R8 and L16/R16")
+    dtype = np.dtype("<u1" if size == 1 else "<u2")
     if not flags & DDSD_MIPMAPCOUNT or count == 0:
         count = 1
-    row = pitch if flags & DDSD_PITCH and pitch >= width else width
+    row = pitch // size if flags & DDSD_PITCH and pitch >= width * size else width
     offset = 4 + HEADER_SIZE
     levels = []
     for m in range(count):
         h, w = max(1, height >> m), max(1, width >> m)
         # The header's pitch describes the top level; smaller levels are packed rows.
         stride = row if m == 0 else w
-        end = offset + h * stride
+        end = offset + h * stride * size
         if end > len(data):
             raise TamgenError(f"DDS file is truncated at mip level {m}")
-        level = np.frombuffer(data, dtype=np.uint8, count=h * stride, offset=offset)
-        levels.append(level.reshape(h, stride)[:, :w].copy())
+        level = np.frombuffer(data, dtype=dtype, count=h * stride, offset=offset)
+        levels.append(level.reshape(h, stride)[:, :w].astype(dtype.newbyteorder("=")))
         offset = end
     return levels
 

@@ -52,6 +52,20 @@ def glsl_snippet(name: str = GLSL_NAME) -> bytes:
                           "reinstall tamgen") from None
 
 
+def tone_map_fields(pack: Pack) -> dict[str, Any]:
+    """The uniforms of the snippets' tone map (measured tones at the finest level)."""
+    from ..render.tone_map import ToneMap
+
+    tones = ToneMap.from_pack(pack)
+    return {
+        "u_tam_tones": [round(v, 6) for v in tones.tones],
+        "u_tam_contrast": 1.0,
+        "note": ("set these uniforms of the GLSL snippet: tamTone(intensity) draws darkness "
+                 "(1 - intensity^u_tam_contrast) * u_tam_tones[last], between the two measured "
+                 "tones that bracket it; blank paper is tone -1, so full light is paper white"),
+    }
+
+
 def base_manifest(pack: Pack, export_format: str) -> dict[str, Any]:
     """The fields every export's manifest shares.
 
@@ -85,6 +99,7 @@ def base_manifest(pack: Pack, export_format: str) -> dict[str, Any]:
         "glsl": GLSL_NAME,
         "glsl_reference": GLSL_NAME,
         "measured": [[round(v, 6) for v in row] for row in pack.measured()],
+        "tone_map": tone_map_fields(pack),
     }
     # Provenance, when the pack has it: enough to regenerate the same pack.
     for key in ("generator", "preset", "seed", "targets", "params"):
