@@ -7,6 +7,19 @@ by frame; a frame is timed up to the pixels being read back, so the GPU (or
 llvmpipe) work is really done.  Silhouette extraction alone (the per-frame
 CPU walk of the edge table) is timed separately.
 
+Each frame is timed twice: wall clock (``ms_per_frame``) and the process's
+CPU time (``cpu_ms_per_frame``, llvmpipe's threads included), whose ratio
+stays meaningful when other work shares the cores.
+
+"forced-trilinear" cases set the minification filter to LINEAR_MIPMAP_LINEAR
+whatever the scene would choose (the level-0 shortcut of Scene._tam_filter
+off); "minified" cases draw strokes at 0.7 of their size, so GL really blends
+two of the pack's levels at every pixel.
+
+Deriving the threshold map (``tamgen.threshold``) of 256, 512 and 1024 px
+packs is timed too, against one pass over every texel of the same pack
+(``Pack.measured``) as the baseline.
+
     python benchmarks/bench_render.py [--frames N] [--quick]
 """
 
@@ -28,17 +41,22 @@ WIDTH, HEIGHT = 1024, 768
 
 
 CASES = {
-    # name: (mode, silhouettes, force trilinear)
-    "lambert": ("lambert", False, False),
-    "sketch+silhouettes": ("sketch", True, False),
-    "toon+silhouettes": ("toon", True, False),
-    # The same sketch frame with the level-0 shortcut off (see Scene._tam_filter).
-    "sketch+silhouettes+forced-trilinear": ("sketch", True, True),
+    # name: (mode, silhouettes, force trilinear, sketch tone, stroke scale)
+    "lambert": ("lambert", False, False, None, 1.0),
+    "threshold+silhouettes": ("sketch", True, False, "threshold", 1.0),
+    "blend+silhouettes": ("sketch", True, False, "blend", 1.0),
+    "toon+silhouettes": ("toon", True, False, None, 1.0),
+    # The same sketch frames with the level-0 shortcut off (see Scene._tam_filter).
+    "threshold+silhouettes+forced-trilinear": ("sketch", True, True, "threshold", 1.0),
+    "blend+silhouettes+forced-trilinear": ("sketch", True, True, "blend", 1.0),
+    # Strokes at 0.7 of their size: trilinear really blends two levels everywhere.
+    "threshold+silhouettes+minified": ("sketch", True, False, "threshold", 0.7),
+    "blend+silhouettes+minified": ("sketch", True, False, "blend", 0.7),
 }
 
 
-def time_cases(scene, frames: int) -> dict[str, float]:
-    """Median milliseconds per frame of every case, the model turning.
+def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
+    """Median (wall, CPU) milliseconds per frame of every case, the model turning.
 
     The cases take turns frame by frame, so that a busy machine slows all of
     them alike and the ratios to the baseline stay fair.
@@ -46,39 +64,49 @@ def time_cases(scene, frames: int) -> dict[str, float]:
     import moderngl
 
     def setup(name: str) -> None:
-        mode, silhouettes, trilinear = CASES[name]
-        scene.mode, scene.silhouettes = mode, silhouettes
+        mode, silhouettes, trilinear, tone, stroke_scale = CASES[name]
+        scene.mode, scene.silhouettes, scene.stroke_scale = mode, silhouettes, stroke_scale
+        if tone is not None:
+            scene.tone = tone
         scene.__dict__.pop("_tam_filter", None)
         if trilinear:
-            scene._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            # Minification trilinear; magnification as the scene picks it.
+            scene._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR,
+                                           scene.tam_mag_filter(s))
 
     for name in CASES:
         setup(name)
         scene.render()  # compile shaders, upload, warm caches
     yaw0, pitch = scene.rotation
     times: dict[str, list[float]] = {name: [] for name in CASES}
+    cpu: dict[str, list[float]] = {name: [] for name in CASES}
     for i in range(frames):
         for name in CASES:
             setup(name)
             scene.rotation = (yaw0 + 7.0 * i, pitch)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             scene.render()  # ends with a framebuffer read: the frame is finished
             times[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
     setup("lambert")
     scene.rotation = (yaw0, pitch)
-    return {name: 1000.0 * statistics.median(v) for name, v in times.items()}
+    return {name: (1000.0 * statistics.median(times[name]), 1000.0 * statistics.median(cpu[name]))
+            for name in CASES}
 
 
 def bench_mesh(scene, label: str, mesh, frames: int) -> list[dict]:
     data = scene.set_mesh(mesh)
     ms = time_cases(scene, frames)
-    baseline = ms.pop("lambert")
+    baseline, baseline_cpu = ms.pop("lambert")
     rows = []
-    for name, value in ms.items():
+    for name, (value, value_cpu) in ms.items():
         rows.append({"case": f"{name}/{label}", "faces": data.n_faces,
                      "width": WIDTH, "height": HEIGHT, "ms_per_frame": round(value, 2),
                      "baseline_ms_per_frame": round(baseline, 2),
-                     "ratio": round(value / baseline, 2), "fps": round(1000.0 / value, 1)})
+                     "ratio": round(value / baseline, 2), "fps": round(1000.0 / value, 1),
+                     "cpu_ms_per_frame": round(value_cpu, 2),
+                     "baseline_cpu_ms_per_frame": round(baseline_cpu, 2),
+                     "cpu_ratio": round(value_cpu / baseline_cpu, 2)})
     # Silhouette extraction alone: the brute-force walk plus gathering end points.
     et = scene.edges
     times = []
@@ -92,6 +120,39 @@ def bench_mesh(scene, label: str, mesh, frames: int) -> list[dict]:
                  "edges": et.n_edges, "silhouette_edges": len(seg),
                  "ms_per_frame": round(1000.0 * statistics.median(times), 3),
                  "baseline_ms_per_frame": None})
+    return rows
+
+
+def bench_threshold_derivation(repeats: int = 3) -> list[dict]:
+    """Threshold-map derivation of baked 256/512/1024 px packs, against Pack.measured."""
+    import tamgen
+    from tamgen.bundled import resolve_pack
+    from tamgen.threshold import derive_threshold
+
+    rows = []
+    for name in ("pencil", "ink"):
+        pack = tamgen.load_pack(resolve_pack(name))
+        derive_threshold(pack)  # imports scipy once, outside the timing
+        for size in (256, 512, 1024):
+            sized = pack if size == pack.sizes[0] else tamgen.bake(pack, size=size)
+            texels = sum(s * s for s in sized.sizes) * sized.n_tones
+
+            def best(work) -> float:
+                times = []
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    work()
+                    times.append(time.perf_counter() - t0)
+                return 1000.0 * min(times)
+
+            ms = best(lambda p=sized: derive_threshold(p))
+            base = best(sized.measured)
+            rows.append({"case": f"threshold-derivation/{name}-{size}", "size": size,
+                         "tones": sized.n_tones, "levels": sized.n_levels, "texels": texels,
+                         "ms": round(ms, 1), "baseline_ms": round(base, 1),
+                         "baseline": "Pack.measured (one pass over every texel)",
+                         "ratio": round(ms / base, 2),
+                         "ms_per_mtexel": round(ms / (texels / 1e6), 1)})
     return rows
 
 
@@ -119,6 +180,8 @@ def main() -> None:
         frames = args.frames if "1m" not in label else max(5, args.frames // 3)
         for row in bench_mesh(scene, label, mesh, frames):
             print(json.dumps(row), flush=True)
+    for row in bench_threshold_derivation():
+        print(json.dumps(row), flush=True)
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@ from .textures import (
     upload_pack,
     upload_thresholds,
 )
-from .tone_map import DEFAULT_TONE, TONE_MODES, ToneMap
+from .tone_map import DEFAULT_TONE, TONE_MODES, ToneMap, measured_tones
 
 if TYPE_CHECKING:
     import moderngl
@@ -147,6 +147,7 @@ class Scene:
         self._ramp_key: Any = None
         self._threshold_tex: moderngl.Texture | None = None
         self._base_tex: moderngl.Texture | None = None
+        self._pack_tones: tuple[float, ...] = ()
         self._lines: dict[str, Any] = {}
         self.last_line_count = 0
 
@@ -266,6 +267,7 @@ class Scene:
             self._pack_tex.release()
         self._release_thresholds()
         self._pack, self._pack_tex = pack, textures
+        self._pack_tones = tuple(measured_tones(pack))  # once, not every frame
         return pack
 
     def pack_textures(self) -> PackTextures | None:
@@ -398,7 +400,7 @@ class Scene:
                 raise RenderError(f"stroke scale {scale} must be positive")
             scale *= self.depth_scale()
             filt = self._tam_filter(scale)
-            tone_map = ToneMap.from_pack(self._pack, float(self.contrast))
+            tone_map = ToneMap(self._pack_tones, float(self.contrast))
             for name, value in tone_map.uniforms().items():
                 _set(prog, name, value)
             if self._base_tex is not None:
@@ -481,8 +483,23 @@ class Scene:
         import moderngl
 
         if self.uv == "screen" and scale >= 1.0:
-            return (moderngl.LINEAR, moderngl.LINEAR)
-        return (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            return (moderngl.LINEAR, self.tam_mag_filter(scale))
+        return (moderngl.LINEAR_MIPMAP_LINEAR, self.tam_mag_filter(scale))
+
+    def tam_mag_filter(self, scale: float) -> int:
+        """NEAREST where every pixel samples a texel centre of level 0, else LINEAR.
+
+        At ``scale == 1`` with screen coordinates centred on an even frame, pixel
+        ``i`` reads texel ``i - width / 2`` at its centre, where LINEAR returns
+        that texel alone: NEAREST gives the same pixels (tested) with a quarter
+        of the texel reads, about a tenth of a frame on llvmpipe.
+        """
+        import moderngl
+
+        centred = self.width % 2 == 0 and self.height % 2 == 0
+        if self.uv == "screen" and scale == 1.0 and centred:
+            return moderngl.NEAREST
+        return moderngl.LINEAR
 
     def _ramp_colors(self) -> tuple[np.ndarray, bool]:
         """(ramp colours lit first, whether the mesh's colours tint it)."""

@@ -41,7 +41,7 @@ in vec3 v_normal;
 #elif MODULATE
 in float v_intensity;
 #elif TONE_THRESHOLD
-in float v_darkness;
+in float v_ramp_centre;
 #else
 in vec3 v_w[TAM_TEXTURES];
 #endif
@@ -76,7 +76,8 @@ void main() {
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
-    float paper = tamSampleThreshold(u_thresholds, tamDarkness(intensity), v_uv);
+    float centre = tamRampCentre(tamDarkness(intensity));
+    float paper = tamSampleThreshold(u_thresholds, centre, v_uv);
 #else
     vec3 w[TAM_TEXTURES];
     float tone = tamTone(intensity);
@@ -86,7 +87,7 @@ void main() {
     float paper = tamSample(u_tam, w, v_uv);
 #endif
 #elif TONE_THRESHOLD
-    float paper = tamSampleThreshold(u_thresholds, v_darkness, v_uv);
+    float paper = tamSampleThreshold(u_thresholds, v_ramp_centre, v_uv);
 #else
     float paper = tamSample(u_tam, v_w, v_uv);
 #endif

@@ -39,7 +39,7 @@ out vec3 v_normal;
 #elif MODULATE
 out float v_intensity;
 #elif TONE_THRESHOLD
-out float v_darkness;
+out float v_ramp_centre;
 #else
 out vec3 v_w[TAM_TEXTURES];
 #endif
@@ -62,7 +62,7 @@ void main() {
 #elif MODULATE
     v_intensity = diffuseIntensity(normal_eye);
 #elif TONE_THRESHOLD
-    v_darkness = tamDarkness(diffuseIntensity(normal_eye));
+    v_ramp_centre = tamRampCentre(tamDarkness(diffuseIntensity(normal_eye)));
 #else
     float tone = tamTone(diffuseIntensity(normal_eye));
     for (int k = 0; k < TAM_TEXTURES; ++k) {

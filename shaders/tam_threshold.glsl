@@ -9,7 +9,9 @@
 // wrap REPEAT, linear data (no sRGB decode).
 //
 // A narrow linear ramp of width u_tam_ramp around the threshold keeps stroke
-// edges soft; tamThresholdInk() centres it so the mean ink stays exactly D.
+// edges soft; tamRampCentre() places it so the mean ink stays exactly D.
+// Vertex stage: centre = tamRampCentre(tamDarkness(intensity)), to a varying.
+// Fragment stage: tamSampleThreshold(map, centre, uv), one fetch.
 // Define TAM_TONES before including this file.
 
 #ifndef TAM_TONES
@@ -19,15 +21,20 @@
 
 uniform float u_tam_ramp;  // width of the soft ramp, in darkness (e.g. 0.03)
 
-// Ink coverage (0 = paper, 1 = ink) of a texel with this threshold at darkness D.
-float tamThresholdInk(float threshold, float darkness) {
+// Where to centre the ramp so that the mean ink over an even spread of
+// thresholds is exactly the darkness D (no ink at all at D = 0).  Computed
+// per vertex; it is linear in D except below D = ramp / 2.
+float tamRampCentre(float darkness) {
     float w = u_tam_ramp;
-    // Inverse of the mean ink of an even spread of thresholds under the ramp.
-    float s = darkness < 0.5 * w ? sqrt(2.0 * w * max(darkness, 0.0)) : darkness + 0.5 * w;
-    return clamp((s - threshold) / w, 0.0, 1.0);
+    return darkness < 0.5 * w ? sqrt(2.0 * w * max(darkness, 0.0)) : darkness + 0.5 * w;
 }
 
-// The TAM value (1 = paper, 0 = ink) at uv for darkness D (from tamDarkness).
-float tamSampleThreshold(sampler2D thresholds, float darkness, vec2 uv) {
-    return 1.0 - tamThresholdInk(texture(thresholds, uv).r, darkness);
+// Ink coverage (0 = paper, 1 = ink) of a texel with this threshold.
+float tamThresholdInk(float threshold, float centre) {
+    return clamp((centre - threshold) / u_tam_ramp, 0.0, 1.0);
+}
+
+// The TAM value (1 = paper, 0 = ink) at uv, for centre = tamRampCentre(darkness).
+float tamSampleThreshold(sampler2D thresholds, float centre, vec2 uv) {
+    return 1.0 - tamThresholdInk(texture(thresholds, uv).r, centre);
 }

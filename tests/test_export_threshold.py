@@ -79,7 +79,6 @@ def _draw(ctx, prog, size):
 @pytest.mark.parametrize("intensity", [1.0, 0.87, 0.5, 0.17])
 def test_threshold_snippet_reproduces_the_measured_tone(export, intensity):
     import moderngl
-
     from tamgen.render.context import offscreen_context
 
     ctx = offscreen_context()
@@ -97,7 +96,7 @@ uniform float intensity;
 out vec4 color;
 void main() {{
     vec2 uv = gl_FragCoord.xy / {float(size)};
-    color = vec4(tamSampleThreshold(thresholds, tamDarkness(intensity), uv));
+    color = vec4(tamSampleThreshold(thresholds, tamRampCentre(tamDarkness(intensity)), uv));
 }}
 """)
     prog["thresholds"].value = 0
@@ -153,8 +152,9 @@ void main() {{
 
 
 def test_blend_snippets_give_paper_its_share_below_the_lightest_tone(tmp_path):
-    from tamgen.export.glsl import PACKED_RGB_NAME
     from tamgen.render.context import offscreen_context
+
+    from tamgen.export.glsl import PACKED_RGB_NAME
 
     greys = [200, 150, 100, 50]
     pack = tamgen.Pack(images=[[np.full((s, s), g, np.uint8) for s in (4, 2, 1)] for g in greys])

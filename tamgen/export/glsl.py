@@ -146,8 +146,8 @@ def dds_snippet(n_tones: int) -> str:
 _THRESHOLD = """
 // The `threshold` export: one single-channel texture, its mip levels the pack's
 // levels (threshold_mip{m}.png or threshold.dds); texel = the darkness at which
-// the texel turns to ink. Vertex stage: darkness = tamDarkness(intensity), to a
-// varying. Fragment stage: tamSampleThreshold(map, darkness, uv), one fetch.
+// the texel turns to ink. Vertex stage: centre = tamRampCentre(tamDarkness(I)),
+// to a varying. Fragment stage: tamSampleThreshold(map, centre, uv), one fetch.
 // Set u_tam_ramp to the manifest's threshold.u_tam_ramp.
 """
 
