@@ -87,19 +87,24 @@ def upload_pack(ctx: moderngl.Context, pack: Pack) -> PackTextures:
 
 
 def upload_thresholds(ctx: moderngl.Context, tmap: ThresholdMap) -> moderngl.Texture:
-    """Upload a threshold map as one 16-bit texture whose mip chain is the pack's levels."""
+    """Upload a threshold map as one 16-bit RG texture whose mip chain is the pack's levels.
+
+    R is the threshold, G the ink value (see :mod:`tamgen.threshold`): one fetch
+    reads both.
+    """
     import moderngl
 
-    def texels(level: np.ndarray) -> bytes:
+    def texels(m: int) -> bytes:
         # 16 bits: every texel of a 256 px level keeps its own threshold step.
-        quantised = np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype(np.uint16)
+        rg = np.stack([tmap.levels[m], tmap.ink[m]], axis=-1)
+        quantised = np.round(np.clip(rg, 0.0, 1.0) * 65535.0).astype(np.uint16)
         return np.ascontiguousarray(quantised[::-1]).tobytes()
 
     size0 = tmap.sizes[0]
-    tex = ctx.texture((size0, size0), 1, data=texels(tmap.levels[0]), dtype="nu2")
+    tex = ctx.texture((size0, size0), 2, data=texels(0), dtype="nu2")
     tex.build_mipmaps(base=0, max_level=len(tmap.levels) - 1)  # allocate; see upload_pack
-    for m, level in enumerate(tmap.levels):
-        tex.write(texels(level), level=m)
+    for m in range(len(tmap.levels)):
+        tex.write(texels(m), level=m)
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     tex.repeat_x = tex.repeat_y = True
     return tex

@@ -1,15 +1,18 @@
 // Sampling a threshold TAM (Webb, Praun, Finkelstein, Hoppe: "Fine Tone Control
 // in Hardware Hatching", NPAR 2002): one texture fetch per pixel.
 //
-// Texture layout: one single-channel texture whose mip levels are the pack's
-// levels (`tamgen export --format threshold`, or the previewer's upload); the
-// texel value is the darkness (0..1) at which the texel turns to ink.  The
-// thresholds of a level are spread evenly over 0..1, so inking every texel
-// below D gives mean darkness D at every level; filter LINEAR_MIPMAP_LINEAR,
-// wrap REPEAT, linear data (no sRGB decode).
+// Texture layout: one two-channel texture whose mip levels are the pack's
+// levels (the previewer's upload; `tamgen export --format threshold` writes
+// the two channels as threshold_mip{m}.png and ink_mip{m}.png):
+//   R = threshold: the darkness (0..1) at which the texel turns to ink;
+//   G = ink value: the darkness the texel shows once on (its darkness in the
+//       pack's darkest tone: the strokes keep their grain and soft edges).
+// Thresholds spread the ink evenly, so turning on every texel below darkness D
+// gives mean darkness D at every level.  Filter LINEAR_MIPMAP_LINEAR, wrap
+// REPEAT, linear data (no sRGB decode).
 //
-// A narrow linear ramp of width u_tam_ramp around the threshold keeps stroke
-// edges soft; tamRampCentre() places it so the mean ink stays exactly D.
+// A narrow linear ramp of width u_tam_ramp around the threshold keeps the
+// switch soft; tamRampCentre() places it so the mean stays exactly D.
 // Vertex stage: centre = tamRampCentre(tamDarkness(intensity)), to a varying.
 // Fragment stage: tamSampleThreshold(map, centre, uv), one fetch.
 // Define TAM_TONES before including this file.
@@ -29,12 +32,17 @@ float tamRampCentre(float darkness) {
     return darkness < 0.5 * w ? sqrt(2.0 * w * max(darkness, 0.0)) : darkness + 0.5 * w;
 }
 
-// Ink coverage (0 = paper, 1 = ink) of a texel with this threshold.
-float tamThresholdInk(float threshold, float centre) {
+// How far the texel is on (0 = paper, 1 = its full ink value).
+float tamThresholdOn(float threshold, float centre) {
     return clamp((centre - threshold) / u_tam_ramp, 0.0, 1.0);
 }
 
-// The TAM value (1 = paper, 0 = ink) at uv, for centre = tamRampCentre(darkness).
-float tamSampleThreshold(sampler2D thresholds, float centre, vec2 uv) {
-    return 1.0 - tamThresholdInk(texture(thresholds, uv).r, centre);
+// The TAM value (1 = paper, 0 = full ink) of a texel (threshold, ink value).
+float tamThresholdPaper(vec2 thresholdInk, float centre) {
+    return 1.0 - tamThresholdOn(thresholdInk.x, centre) * thresholdInk.y;
+}
+
+// The TAM value at uv, for centre = tamRampCentre(darkness).
+float tamSampleThreshold(sampler2D thresholdInk, float centre, vec2 uv) {
+    return tamThresholdPaper(texture(thresholdInk, uv).rg, centre);
 }

@@ -7,24 +7,32 @@ wanted darkness exceeds its threshold, with one texture fetch, and the tone
 becomes continuous instead of N blended steps, with no half-grey ghosts of
 the next tone's strokes.
 
+What a texel shows once it is on is its *ink value*: its darkness in the
+pack's darkest tone.  So the strokes keep their own look at every tone --
+pencil's graphite grain and pressure, the anti-aliased edges of ink -- and the
+darkest tone is reproduced exactly.  The previewer keeps both maps in one
+two-channel texture (threshold in R, ink value in G), one fetch per pixel.
+
 How the map is derived from the images alone (any nesting pack, hand-made
 ones too):
 
-1. A texel *turns on* in the first tone where it is at least half as dark as
-   a full stroke: the 50% contour of the anti-aliased strokes.
+1. A texel *turns on* in the first tone where it reaches a quarter of its
+   darkness in the darkest tone (texels that stay near paper never turn on): a
+   stroke's core and its anti-aliased edge turn on with the stroke.
 2. The texels that turn on in one tone are grouped into strokes (8-connected
-   components, joined across the toroidal wrap), and the strokes of a tone get
-   a staggered order, spread evenly over the tile, so that between two tones
-   whole strokes appear one after another instead of all fading in together.
-3. Ordering every texel by (tone it turns on in, stroke order, darker first;
-   texels never on last, darker first) and replacing the order by its rank gives thresholds
-   spread evenly over 0..1: the fraction of texels with a threshold below ``D``
-   is ``D``, so full ink on those texels has mean darkness exactly ``D``, at
-   every level.
+   components, pieces cut apart by older strokes they cross joined again, and
+   joined across the toroidal wrap).  The strokes of a tone get a staggered
+   order, spread evenly over the tile, so that between two tones whole strokes
+   appear one after another instead of all fading in together.
+3. Every texel is ordered by (the tone it turns on in, its stroke's order,
+   darker first; texels never on last), and its threshold is the ink of all
+   texels before it: the cumulative ink value over that order, per texel of
+   the level.  Inking every texel below ``D`` then gives mean darkness exactly
+   ``D``, at every level, up to the darkest tone.
 
 A renderer keeps edges soft with a narrow linear ramp around the threshold
-(:func:`ramp_darkness` and ``shaders/tam_threshold.glsl``), offset so that the
-mean darkness stays exactly ``D``.
+(:func:`ramp_centre` and ``shaders/tam_threshold.glsl``), placed so that the
+mean darkness stays ``D``.
 """
 
 from __future__ import annotations
@@ -38,6 +46,10 @@ from .pack import Pack
 
 # A texel whose darkest tone stays below this never turns to ink (paper grain).
 FAINT = 0.04
+# A texel turns on in the first tone where it has this share of its darkest-tone
+# darkness: low enough that a thin line split over two rows of texels turns on
+# in both (at one half, it breaks into dashes where it crosses between rows).
+TURN_ON = 0.25
 # Width of the soft ramp around the threshold, in darkness (see ramp_darkness).
 DEFAULT_RAMP = 0.03
 # Pieces of one new stroke separated by up to twice this many texels of older
@@ -53,23 +65,19 @@ class ThresholdMap:
     ----------
     levels : list of ndarray
         ``float32`` (size_m, size_m) arrays, finest first: the darkness (0..1)
-        at which the texel turns to ink.  Thresholds are spread evenly, so the
-        fraction of texels below ``D`` is ``D``.
-    tones : list of float
-        The pack's measured darkness of every tone at its finest level,
-        lightest first (``tones[-1]`` is the darkest a render reaches).
+        at which the texel turns to ink.  Inking every texel below ``D`` (with
+        its ink value) gives mean darkness ``D``, up to the darkest tone.
+    ink : list of ndarray
+        ``float32`` (size_m, size_m) arrays: the darkness a texel shows once on
+        (its darkness in the pack's darkest tone).
     """
 
     levels: list[np.ndarray]
-    tones: list[float]
+    ink: list[np.ndarray]
 
     @property
     def sizes(self) -> list[int]:
         return [int(lv.shape[0]) for lv in self.levels]
-
-    @property
-    def darkest(self) -> float:
-        return float(self.tones[-1])
 
 
 def check_nesting(pack: Pack) -> None:
@@ -158,8 +166,8 @@ def _stroke_order(labels: np.ndarray, n: int, rng: np.random.Generator) -> np.nd
     return order
 
 
-def derive_level(stack: np.ndarray, seed: int = 0) -> np.ndarray:
-    """The threshold map of one level.
+def derive_level(stack: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The threshold map and ink values of one level.
 
     Parameters
     ----------
@@ -171,21 +179,16 @@ def derive_level(stack: np.ndarray, seed: int = 0) -> np.ndarray:
 
     Returns
     -------
-    ndarray
-        ``float32`` (size, size) thresholds, evenly spread over (0, 1).
+    (ndarray, ndarray)
+        ``float32`` (size, size) thresholds and ink values.
     """
     n_tones, size, _ = stack.shape
     rng = np.random.default_rng(seed)
     dark = 1.0 - stack.astype(np.float32) / np.float32(255.0)
     final = dark[-1]
-    # A texel is on where it is at least half as dark as a full stroke (the
-    # pack's near-darkest texels): the 50% contour of an anti-aliased stroke,
-    # for ink and for pencil's lighter graphite alike.
-    full = max(float(np.percentile(final, 98.0)), FAINT)
-    on = dark >= 0.5 * full
+    on = (dark >= TURN_ON * final) & (final > FAINT)
     # First tone a texel is on in (nesting makes `on` monotone); n_tones = never.
     turn_on = np.where(on.any(axis=0), on.argmax(axis=0), n_tones)
-    at_turn_on = np.take_along_axis(dark, np.minimum(turn_on, n_tones - 1)[None], axis=0)[0]
 
     stroke = np.zeros((size, size))
     for t in range(n_tones):
@@ -194,15 +197,15 @@ def derive_level(stack: np.ndarray, seed: int = 0) -> np.ndarray:
         if n:
             stroke = np.where(mask, _stroke_order(labels, n, rng)[labels], stroke)
     # One sortable key: the tone a texel turns on in, then its stroke's order,
-    # then darker first (a stroke's core before its edge).  Texels that are
-    # never on come last, darkest first.
-    key = turn_on.astype(np.float64) * 2.0 + stroke + (1.0 - at_turn_on) * 1e-3
-    never = turn_on == n_tones
-    key[never] = n_tones * 2.0 + (1.0 - final[never])
+    # then darker first (a stroke's core before its edge); never-on texels last.
+    key = turn_on.astype(np.float64) * 2.0 + stroke + (1.0 - final) * 1e-3
     order = np.argsort(key.ravel(), kind="stable")
-    rank = np.empty(size * size, dtype=np.float64)
-    rank[order] = np.arange(size * size)
-    return ((rank + 0.5) / (size * size)).astype(np.float32).reshape(size, size)
+    value = final.ravel().astype(np.float64)[order]
+    # Threshold = the ink of every texel before this one, plus half its own.
+    before = np.cumsum(value) - 0.5 * value
+    thresholds = np.empty(size * size, dtype=np.float64)
+    thresholds[order] = before / (size * size)
+    return thresholds.astype(np.float32).reshape(size, size), final.copy()
 
 
 def derive_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
@@ -225,30 +228,29 @@ def derive_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
         When the tones do not nest (naming the first tone pair that breaks it).
     """
     check_nesting(pack)
-    levels = [derive_level(np.stack([pack.images[t][m] for t in range(pack.n_tones)]),
-                           seed=seed + m) for m in range(pack.n_levels)]
-    tones = [float(v) for v in measured_tones(pack)]
-    return ThresholdMap(levels=levels, tones=tones)
+    levels, ink = [], []
+    for m in range(pack.n_levels):
+        thresholds, values = derive_level(
+            np.stack([pack.images[t][m] for t in range(pack.n_tones)]), seed=seed + m)
+        levels.append(thresholds)
+        ink.append(values)
+    return ThresholdMap(levels=levels, ink=ink)
 
 
-def measured_tones(pack: Pack) -> np.ndarray:
-    """Mean darkness of every tone at the finest level, lightest first (float64)."""
-    return np.array([float(pack.darkness(t, 0).mean()) for t in range(pack.n_tones)])
+def ramp_centre(darkness: np.ndarray | float, ramp: float = DEFAULT_RAMP) -> np.ndarray:
+    """Where to centre the soft ramp so that the mean darkness is ``darkness``.
 
-
-def ramp_darkness(darkness: np.ndarray | float, ramp: float = DEFAULT_RAMP) -> np.ndarray:
-    """Where to centre the soft ramp so that mean ink equals ``darkness``.
-
-    A texel with threshold ``h`` gets ink ``clamp((s - h) / ramp, 0, 1)``.  With
-    thresholds spread evenly over 0..1 the mean ink is ``s - ramp / 2`` once
-    ``s >= ramp`` and ``s**2 / (2 ramp)`` below, so ``s`` is the inverse of that:
-    exact tone, no ink at darkness 0.  The shader does the same.
+    A texel with threshold ``h`` is on by ``clamp((s - h) / ramp, 0, 1)``.
+    Thresholds spread ink evenly over 0..darkest, so the mean darkness is
+    ``s - ramp / 2`` once ``s >= ramp`` and ``s**2 / (2 ramp)`` below; ``s`` is
+    the inverse of that (no ink at darkness 0).  The shader does the same.
     """
     d = np.asarray(darkness, dtype=np.float64)
     return np.where(d < 0.5 * ramp, np.sqrt(2.0 * ramp * np.maximum(d, 0.0)), d + 0.5 * ramp)
 
 
-def ink(thresholds: np.ndarray, darkness: float, ramp: float = DEFAULT_RAMP) -> np.ndarray:
-    """Ink coverage (0 = paper, 1 = ink) of every texel at ``darkness`` (CPU reference)."""
-    s = ramp_darkness(darkness, ramp)
-    return np.clip((s - thresholds) / ramp, 0.0, 1.0)
+def render_level(thresholds: np.ndarray, ink: np.ndarray, darkness: float,
+                 ramp: float = DEFAULT_RAMP) -> np.ndarray:
+    """Darkness of every texel of a level drawn at ``darkness`` (the CPU reference)."""
+    s = ramp_centre(darkness, ramp)
+    return np.clip((s - thresholds) / ramp, 0.0, 1.0) * ink

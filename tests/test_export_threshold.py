@@ -9,7 +9,7 @@ from PIL import Image
 import tamgen
 from tamgen.bundled import resolve_pack
 from tamgen.export import export_pack, read_manifest, read_threshold, read_threshold_dds
-from tamgen.threshold import derive_threshold, ink
+from tamgen.threshold import derive_threshold, render_level
 
 QUAD = np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype="f4")
 
@@ -26,16 +26,19 @@ def export(ink_pack, tmp_path_factory):
 
 def test_levels_round_trip_at_their_bit_depth(export, ink_pack):
     manifest = read_manifest(export)
-    derived = derive_threshold(ink_pack).levels
+    derived = derive_threshold(ink_pack)
+    thresholds, ink = read_threshold(export)
     assert [f["bits"] for f in manifest["files"]] == [16, 16, 16, 16, 8, 8]
-    for entry, got, want in zip(manifest["files"], read_threshold(export), derived):
+    for m, (entry, got, want) in enumerate(zip(manifest["files"], thresholds, derived.levels)):
         with Image.open(export / entry["file"]) as im:
             assert im.mode == ("L" if entry["bits"] == 8 else "I;16"), entry
         step = 1.0 / ((1 << entry["bits"]) - 1)
         assert got.shape == want.shape
         assert np.abs(got - want).max() <= 0.5 * step + 1e-6
+        # The ink map is the darkest tone, as darkness.
+        assert np.array_equal(np.round(ink[m] * 255), 255 - ink_pack.images[-1][m].astype(float))
     # The DDS carries the same levels (8-bit ones widened exactly) plus the padding to 1 px.
-    for a, b in zip(read_threshold(export), read_threshold_dds(export)):
+    for a, b in zip(thresholds, read_threshold_dds(export)):
         assert np.abs(a - b).max() < 1e-9
     assert manifest["dds"]["mip_levels_in_file"] == 9  # 256 .. 1 px
     assert manifest["tone_map"]["u_tam_tones"][-1] == pytest.approx(
@@ -84,22 +87,30 @@ def test_threshold_snippet_reproduces_the_measured_tone(export, intensity):
     ctx = offscreen_context()
     manifest = read_manifest(export)
     snippet = (export / manifest["glsl"]).read_text()
-    with Image.open(export / "threshold_mip0.png") as im:  # the exported file, as an engine would
+    # The exported files themselves, as an engine would load them.
+    with Image.open(export / "threshold_mip0.png") as im:
         texels = np.asarray(im, dtype=np.uint16)
+    with Image.open(export / "ink_mip0.png") as im:
+        ink_texels = np.asarray(im, dtype=np.uint8)
     size = texels.shape[0]
     tex = ctx.texture((size, size), 1, texels.tobytes(), dtype="nu2")
-    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-    tex.use(0)
+    ink_tex = ctx.texture((size, size), 1, ink_texels.tobytes())
+    for unit, t in enumerate((tex, ink_tex)):
+        t.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        t.use(unit)
     prog = _program(ctx, snippet, f"""
 uniform sampler2D thresholds;
+uniform sampler2D ink;
 uniform float intensity;
 out vec4 color;
 void main() {{
     vec2 uv = gl_FragCoord.xy / {float(size)};
-    color = vec4(tamSampleThreshold(thresholds, tamRampCentre(tamDarkness(intensity)), uv));
+    float centre = tamRampCentre(tamDarkness(intensity));
+    color = vec4(tamSampleThresholdInk(thresholds, ink, centre, uv));
 }}
 """)
     prog["thresholds"].value = 0
+    prog["ink"].value = 1
     prog["intensity"].value = intensity
     prog["u_tam_tones"].value = manifest["tone_map"]["u_tam_tones"]
     prog["u_tam_contrast"].value = manifest["tone_map"]["u_tam_contrast"]
@@ -110,9 +121,11 @@ void main() {{
     want = (1.0 - intensity) * darkest
     assert 1.0 - paper.mean() == pytest.approx(want, abs=0.005)
     # Pixel for pixel what the CPU reference computes from the exported thresholds.
-    ref = 1.0 - ink(read_threshold(export)[0], want, manifest["threshold"]["u_tam_ramp"])
+    thresholds, ink = read_threshold(export)
+    ref = 1.0 - render_level(thresholds[0], ink[0], want, manifest["threshold"]["u_tam_ramp"])
     assert np.abs(paper - ref).max() < 2e-3
     tex.release()
+    ink_tex.release()
     prog.release()
 
 

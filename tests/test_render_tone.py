@@ -187,21 +187,23 @@ def test_render_refuses_a_non_nesting_pack_in_threshold_mode_in_one_line(capsys,
     assert code == 0, err
 
 
-def test_threshold_map_is_even_nested_and_deterministic():
-    from tamgen.threshold import derive_threshold, ink
+def test_threshold_map_reproduces_every_darkness_and_is_deterministic():
+    from tamgen.threshold import derive_threshold, render_level
 
     pack = load_bundled("ink")
     first, second = derive_threshold(pack), derive_threshold(pack)
-    for a, b, size in zip(first.levels, second.levels, pack.sizes):
+    for m, size in enumerate(pack.sizes):
+        a, ink = first.levels[m], first.ink[m]
         assert a.dtype == np.float32 and a.shape == (size, size)
-        assert np.array_equal(a, b)
-        for d in (0.1, 0.37, 0.8):
-            assert abs(float((a < d).mean()) - d) <= 1.0 / a.size + 1e-9
-            assert abs(float(ink(a, d).mean()) - d) <= 2e-3
-    # At a tone's own darkness most of the ink is that tone's strokes.
-    level = first.levels[0]
+        assert np.array_equal(a, second.levels[m]) and np.array_equal(ink, second.ink[m])
+        darkest = float(pack.darkness(pack.n_tones - 1, m).mean())
+        for d in (0.05, 0.1, 0.37, 0.6, darkest - 0.02):
+            assert abs(float(render_level(a, ink, d).mean()) - d) <= 2e-3, (m, d)
+        # Unlit, it is the darkest tone itself (the ramp's last half-width aside).
+        assert abs(float(render_level(a, ink, darkest).mean()) - darkest) <= 0.005
+    # At a tone's own darkness, the ink drawn lies on that tone's strokes.
     for t in (1, 3, 5):
         d = float(pack.darkness(t, 0).mean())
-        on = ink(level, d) > 0.5
-        strokes = pack.darkness(t, 0) >= 0.5
-        assert (on & strokes).sum() / on.sum() > 0.9
+        drawn = render_level(first.levels[0], first.ink[0], d)
+        on_strokes = drawn[pack.darkness(t, 0) > 0.1].sum() / drawn.sum()
+        assert on_strokes > 0.9, (t, on_strokes)

@@ -167,7 +167,8 @@ def describe(pack: Pack, format: str, out: Path) -> str:
         "dds": f"{pack.n_tones} DDS files",
         "zip": "one archive",
         "threshold": f"{pack.n_levels} single-channel threshold PNGs (16-bit above 16 px, "
-                     "8-bit at 16 px and below) + a 16-bit DDS with the mip chain",
+                     f"8-bit at 16 px and below) and {pack.n_levels} 8-bit ink PNGs + "
+                     "threshold.dds (L16) and ink.dds (L8) with the mip chain",
     }
     extra = " + manifest.json + GLSL snippets" if format != "zip" else ""
     return (f"exported {pack.name} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "

@@ -144,11 +144,20 @@ def dds_snippet(n_tones: int) -> str:
 
 
 _THRESHOLD = """
-// The `threshold` export: one single-channel texture, its mip levels the pack's
-// levels (threshold_mip{m}.png or threshold.dds); texel = the darkness at which
-// the texel turns to ink. Vertex stage: centre = tamRampCentre(tamDarkness(I)),
-// to a varying. Fragment stage: tamSampleThreshold(map, centre, uv), one fetch.
+// The `threshold` export: two single-channel textures whose mip levels are the
+// pack's levels: threshold_mip{m}.png / threshold.dds (the darkness at which a
+// texel turns on) and ink_mip{m}.png / ink.dds (the darkness it then shows).
+// Vertex stage: centre = tamRampCentre(tamDarkness(intensity)), to a varying.
+// Fragment stage: tamSampleThresholdInk(thresholds, ink, centre, uv); or, with
+// the two maps packed as R and G of one texture, tamSampleThreshold (one fetch).
 // Set u_tam_ramp to the manifest's threshold.u_tam_ramp.
+"""
+
+_THRESHOLD_TWO = """
+// The TAM value (1 = paper) from the two exported maps bound separately.
+float tamSampleThresholdInk(sampler2D thresholds, sampler2D ink, float centre, vec2 uv) {
+    return tamThresholdPaper(vec2(texture(thresholds, uv).r, texture(ink, uv).r), centre);
+}
 """
 
 
@@ -157,4 +166,4 @@ def threshold_snippet(n_tones: int) -> str:
     body = glsl_snippet("tam_threshold.glsl").decode("utf-8")
     # The header already carries the tone map; the sampler's own copy would repeat it.
     body = body.replace(glsl_snippet("tone_map.glsl").decode("utf-8"), "")
-    return header("threshold", n_tones) + _THRESHOLD + "\n" + body
+    return header("threshold", n_tones) + _THRESHOLD + "\n" + body + _THRESHOLD_TWO
