@@ -137,19 +137,21 @@ def bench_threshold_derivation(repeats: int = 3) -> list[dict]:
             sized = pack if size == pack.sizes[0] else tamgen.bake(pack, size=size)
             texels = sum(s * s for s in sized.sizes) * sized.n_tones
 
-            def best(work) -> float:
-                times = []
+            def best(work) -> tuple[float, float]:
+                wall, cpu = [], []
                 for _ in range(repeats):
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     work()
-                    times.append(time.perf_counter() - t0)
-                return 1000.0 * min(times)
+                    wall.append(time.perf_counter() - t0)
+                    cpu.append(time.process_time() - c0)
+                return 1000.0 * min(wall), 1000.0 * min(cpu)
 
-            ms = best(lambda p=sized: derive_threshold(p))
-            base = best(sized.measured)
+            ms, cpu_ms = best(lambda p=sized: derive_threshold(p))
+            base, _ = best(sized.measured)
             rows.append({"case": f"threshold-derivation/{name}-{size}", "size": size,
                          "tones": sized.n_tones, "levels": sized.n_levels, "texels": texels,
-                         "ms": round(ms, 1), "baseline_ms": round(base, 1),
+                         "ms": round(ms, 1), "cpu_ms": round(cpu_ms, 1),
+                         "baseline_ms": round(base, 1),
                          "baseline": "Pack.measured (one pass over every texel)",
                          "ratio": round(ms / base, 2),
                          "ms_per_mtexel": round(ms / (texels / 1e6), 1)})

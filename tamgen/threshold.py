@@ -136,6 +136,35 @@ def _wrapped_labels(mask: np.ndarray, through: np.ndarray | None = None,
     return np.where(mask, joined[labels], 0), count - 1
 
 
+def _stroke_labels(mask: np.ndarray, core: np.ndarray,
+                   older: np.ndarray) -> tuple[np.ndarray, int]:
+    """Strokes among the texels ``mask`` that turn on in one tone: (labels, count).
+
+    Strokes are the components of their cores (the texels at least half as dark
+    as they end up); the faint edge texels join the core next to them, so two
+    parallel strokes whose edges touch stay two strokes.
+    """
+    labels, n = _wrapped_labels(mask & core, through=older, reach=STROKE_GAP)
+    rows, cols = np.nonzero(mask & (labels == 0))
+    if n and len(rows):
+        # An edge texel joins the core label found within two texels (the
+        # largest, to be deterministic), wrapping around the tile.
+        size = mask.shape[0]
+        near = np.zeros(len(rows), dtype=labels.dtype)
+        for dr in range(-2, 3):
+            for dc in range(-2, 3):
+                np.maximum(near, labels[(rows + dr) % size, (cols + dc) % size], out=near)
+        labels = labels.copy()
+        labels[rows, cols] = near
+    # Edge texels with no core near them are strokes of their own.
+    stray = mask & (labels == 0)
+    if stray.any():
+        extra, k = _wrapped_labels(stray)
+        labels = np.where(stray, extra + n, labels)
+        n += k
+    return labels, n
+
+
 def _stroke_order(labels: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     """Order in [0, 1) of components 1..n (index 0 unused), spread evenly over the tile.
 
@@ -149,12 +178,13 @@ def _stroke_order(labels: np.ndarray, n: int, rng: np.random.Generator) -> np.nd
         return order
     size = labels.shape[0]
     grid = int(np.clip(np.sqrt(n / 4.0), 1, 16))
-    index = np.arange(size)
-    rows = np.bincount(labels.ravel(), weights=np.repeat(index, size), minlength=n + 1)
-    cols = np.bincount(labels.ravel(), weights=np.tile(index, size), minlength=n + 1)
-    area = np.maximum(np.bincount(labels.ravel(), minlength=n + 1), 1)
-    cell = ((rows / area * grid // size).astype(np.int64) * grid
-            + (cols / area * grid // size).astype(np.int64))[1:]
+    rows, cols = np.nonzero(labels)
+    ids = labels[rows, cols]
+    area = np.maximum(np.bincount(ids, minlength=n + 1), 1)
+    mean_row = np.bincount(ids, weights=rows, minlength=n + 1) / area
+    mean_col = np.bincount(ids, weights=cols, minlength=n + 1) / area
+    cell = ((mean_row * grid // size).astype(np.int64) * grid
+            + (mean_col * grid // size).astype(np.int64))[1:]
     jitter = rng.random(n)
     # Rank of every stroke within its cell, as a fraction of the cell's strokes.
     by_cell = np.lexsort((jitter, cell))
@@ -193,7 +223,7 @@ def derive_level(stack: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarr
     stroke = np.zeros((size, size))
     for t in range(n_tones):
         mask = turn_on == t
-        labels, n = _wrapped_labels(mask, through=turn_on < t, reach=STROKE_GAP)
+        labels, n = _stroke_labels(mask, dark[t] >= 0.5 * final, turn_on < t)
         if n:
             stroke = np.where(mask, _stroke_order(labels, n, rng)[labels], stroke)
     # One sortable key: the tone a texel turns on in, then its stroke's order,
