@@ -3,7 +3,8 @@
 A frame is two passes into a multisampled framebuffer: the shaded mesh
 (sketch, toon or plain Lambert), then the edge lines as screen-space quads,
 hidden-line tested against the mesh's depth.  Silhouettes are found on the
-CPU each frame by a brute-force walk of the mesh's edge table.
+CPU each frame by a brute-force walk of the mesh's edge table and chained
+into polylines with mitred joints (render/chains.py).
 """
 
 from __future__ import annotations
@@ -16,13 +17,14 @@ import numpy as np
 
 from tamgen.threshold import DEFAULT_RAMP
 
-from . import camera
+from . import camera, chains
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
 from .meshes import MeshData, check_up, orient, resolve_mesh
 from .programs import build_program
+from .surface import SurfaceDraw, SurfaceMap
 from .textures import (
     PackTextures,
     ramp_texture,
@@ -38,7 +40,7 @@ if TYPE_CHECKING:
     from tamgen.pack import Pack
 
 MODES = ("sketch", "toon", "lambert")
-UV_MODES = ("screen", "mesh")
+UV_MODES = ("screen", "mesh", "surface")
 DEFAULT_TOON_COLOR = "#e0a040"
 _TAM_UNIT0, _BASE_UNIT, _RAMP_UNIT, _DEPTH_UNIT = 0, 9, 10, 11
 _CORNERS = np.array([[0, -1], [0, 1], [1, -1], [1, 1]], dtype=np.float32)
@@ -110,8 +112,16 @@ class Scene:
     texture_tone : bool
         Sketch: the mesh's vertex colours and base-colour texture darken the
         tone by their luminance, per pixel.
-    uv : {"screen", "mesh"}
-        Sketch: screen-space planar texture coordinates or the mesh's own UVs.
+    uv : {"screen", "mesh", "surface"}
+        Sketch: screen-space planar texture coordinates, the mesh's own UVs, or
+        lapped-texture surface coordinates along a direction field (computed
+        once per mesh and cached on disk; see :meth:`surface_map`).
+    direction : "curvature" or (x, y, z)
+        Sketch, surface UVs: strokes follow the principal direction of largest
+        curvature, or a fixed model-space direction (``(0, 1, 0)`` = vertical).
+    tiles : float or None
+        Sketch, surface UVs: TAM tiles across the model's bounding-sphere
+        diameter; None makes one texel about one pixel at zoom 1 and 1024x768.
     stroke_scale : float
         Sketch, screen UVs: on-screen pixels per texel of the pack's finest level.
     uv_repeat : float
@@ -125,6 +135,12 @@ class Scene:
         Toon, 2-band ramps: light intensity where lit turns into shadow.
     shadow : float
         Toon: brightness of the shadow band relative to the lit colour.
+    last_line_count : int
+        Read only: edges in the line sets of the last frame drawn.
+    last_line_runs : dict of str to list of chains.Run
+        Read only: the visible, chained and cleaned lines of each set
+        (``silhouettes``, ``creases``, ``boundaries``) of the last frame, in
+        window pixels: exactly what the line pass drew (the SVG writer's lines).
     """
 
     def __init__(self, width: int = 1024, height: int = 768, *, samples: int = 4,
@@ -149,7 +165,10 @@ class Scene:
         self._base_tex: moderngl.Texture | None = None
         self._pack_tones: tuple[float, ...] = ()
         self._lines: dict[str, Any] = {}
+        self._surface: SurfaceDraw | None = None
         self.last_line_count = 0
+        self.last_line_runs: dict[str, list[chains.Run]] = {}
+        self.notes: list[str] = []  # things a user should know, e.g. a fallback taken
 
         self.mode = "sketch"
         self.light: tuple[float, float] = (30.0, 30.0)
@@ -172,6 +191,8 @@ class Scene:
         self.uv = "screen"
         self.stroke_scale = 1.0
         self.uv_repeat = 4.0
+        self.direction: Any = "curvature"
+        self.tiles: float | None = None
         self.ramp: Any = None
         self.color: ColorLike | None = None
         self.threshold = 0.5
@@ -274,6 +295,32 @@ class Scene:
         """The GPU textures of the current pack (for inspection and tests)."""
         return self._pack_tex
 
+    def surface_map(self, progress: Any = None) -> SurfaceMap:
+        """The current mesh's direction field and surface coordinates for ``direction``.
+
+        Computed on first use (or read from the on-disk cache) and kept until
+        the mesh or the direction changes.  ``progress`` is called with step
+        counts (:data:`render.surface.STAGES` in all).
+        """
+        from .direction_field import DEFAULT_DIRECTION, parse_direction
+        from .surface import surface_map
+
+        if self._mesh is None:
+            self.set_mesh("goblet")
+        assert self._mesh is not None
+        spec = parse_direction(self.direction)
+        if self._surface is None or self._surface.map.direction != spec:
+            smap = surface_map(self._mesh, spec, progress=progress)
+            if self._surface is not None:
+                self._surface.release()
+            self._surface = SurfaceDraw(self.ctx, self._mesh, smap)
+            if not smap.estimated:
+                axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
+                self.notes.append(f"note: the curvature of {self._mesh.name} cannot be "
+                                  "estimated (flat, degenerate or too few faces); strokes "
+                                  f"follow the fixed direction {axis}")
+        return self._surface.map
+
     def resize(self, width: int, height: int) -> None:
         """Change the frame size."""
         if (int(width), int(height)) != (self.width, self.height):
@@ -290,24 +337,37 @@ class Scene:
                                          float(self.zoom))
         return self._edges.silhouettes(eye)
 
-    def line_segments(self, eye: np.ndarray) -> np.ndarray:
-        """End points (n, 6) of every edge to draw this frame, seen from ``eye``."""
+    def line_sets(self, eye: np.ndarray) -> dict[str, np.ndarray]:
+        """Edge indices of every line set drawn this frame, seen from ``eye``.
+
+        Keys ``silhouettes``, ``creases``, ``boundaries`` (those switched on);
+        an edge in several sets is kept only in the first of them.
+        """
         et = self._edges
         assert et is not None
-        parts = []
+        sets: dict[str, np.ndarray] = {}
         if self.silhouettes:
-            parts.append(et.silhouettes(eye))
-        if self.boundaries and len(et.boundary):
-            parts.append(et.boundary)
+            sets["silhouettes"] = et.silhouettes(eye)
         if self.creases is not None:
             angle = float(self.creases)
             if self._crease_cache is None or self._crease_cache[0] != angle:
                 self._crease_cache = (angle, et.creases(angle))
-            parts.append(self._crease_cache[1])
-        if not parts:
+            sets["creases"] = self._crease_cache[1]
+        if self.boundaries and len(et.boundary):
+            sets["boundaries"] = et.boundary
+        seen = np.zeros(0, np.int64)
+        for name, ids in sets.items():
+            sets[name] = np.setdiff1d(ids, seen) if len(seen) else ids
+            seen = np.union1d(seen, ids)
+        return sets
+
+    def line_segments(self, eye: np.ndarray) -> np.ndarray:
+        """End points (n, 6) of every edge to draw this frame, seen from ``eye``."""
+        sets = self.line_sets(eye)
+        if not sets:
             return np.zeros((0, 6), np.float32)
-        ids = parts[0] if len(parts) == 1 else np.unique(np.concatenate(parts))
-        return et.segments(ids)
+        assert self._edges is not None
+        return self._edges.segments(np.sort(np.concatenate(list(sets.values()))))
 
     def render(self) -> np.ndarray:
         """Draw one frame and read it back.
@@ -368,12 +428,26 @@ class Scene:
             raise RenderError(f"ambient {ambient} is outside 0..1")
         _set(prog, "u_ambient", ambient)
         self._mode_uniforms(prog, paper)
-        self._vao(prog).render(moderngl.TRIANGLES)
+        if self.mode == "sketch" and self.uv == "surface":
+            self.surface_map()
+            assert self._surface is not None
+            self._surface.render(prog)
+        else:
+            self._vao(prog).render(moderngl.TRIANGLES)
 
-        segments = self.line_segments(eye)
-        self.last_line_count = len(segments)
-        if len(segments):
-            self._draw_lines(segments, mv, proj)
+        et = self._edges
+        assert et is not None
+        sets = self.line_sets(eye)
+        self.last_line_count = int(sum(len(ids) for ids in sets.values()))
+        self.last_line_runs = {}
+        if self.last_line_count:
+            # Chained, cut to what the depth shows and cleaned of hooks (render/chains.py).
+            self.last_line_runs = chains.frame_runs(et.points, et.edges, sets, mv, proj,
+                                                    self._frame_depth(targets),
+                                                    float(self.line_width))
+            runs = [r for per_set in self.last_line_runs.values() for r in per_set]
+            if runs:
+                self._draw_lines(chains.gl_instances(runs, h))
         if screen is not None:
             ctx.copy_framebuffer(screen, targets["fbo"])
         return targets
@@ -400,6 +474,8 @@ class Scene:
                 raise RenderError(f"stroke scale {scale} must be positive")
             scale *= self.depth_scale()
             filt = self._tam_filter(scale)
+            # Surfaces seen at a grazing angle are sampled anisotropically.
+            aniso = 16.0 if self.uv == "surface" else 1.0
             tone_map = ToneMap(self._pack_tones, float(self.contrast))
             for name, value in tone_map.uniforms().items():
                 _set(prog, name, value)
@@ -410,12 +486,16 @@ class Scene:
                 thresholds = self._thresholds()
                 if thresholds.filter != filt:
                     thresholds.filter = filt
+                if thresholds.anisotropy != aniso:
+                    thresholds.anisotropy = aniso
                 thresholds.use(location=_TAM_UNIT0)
                 _set(prog, "u_thresholds", _TAM_UNIT0)
                 _set(prog, "u_tam_ramp", DEFAULT_RAMP)
             for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
                 if t.filter != filt:
                     t.filter = filt
+                if t.anisotropy != aniso:
+                    t.anisotropy = aniso
                 t.use(location=_TAM_UNIT0 + k)
             if "u_tam" in prog:
                 member = prog["u_tam"]
@@ -429,6 +509,8 @@ class Scene:
             # zooming shrinks the hatching with the model instead of sliding it.
             _set(prog, "u_uv_origin", (0.5 * self.width, 0.5 * self.height))
             _set(prog, "u_uv_repeat", float(self.uv_repeat))
+            if self.uv == "surface":
+                self._surface_uniforms(prog, tex.tile_px)
             _set(prog, "u_paper", _unit(paper))
             _set(prog, "u_ink", _unit(parse_color(self.ink)))
         elif self.mode == "toon":
@@ -452,6 +534,20 @@ class Scene:
         else:
             _set(prog, "u_paper", _unit(paper))
             _set(prog, "u_ink", _unit(parse_color(self.ink)))
+
+    def _surface_uniforms(self, prog: moderngl.Program, tile_px: int) -> None:
+        import math
+
+        from .lapped import BLEND_WIDTH
+        from .surface import default_tiles, first_hatch_angle
+
+        tiles = default_tiles(tile_px) if self.tiles is None else float(self.tiles)
+        if not tiles > 0:
+            raise RenderError(f"tiles {self.tiles} must be positive")
+        angle = math.radians(first_hatch_angle(self._pack))
+        _set(prog, "u_uv_scale", 0.5 * tiles)  # the model's diameter is 2 units
+        _set(prog, "u_hatch_axis", (math.cos(angle), math.sin(angle)))
+        _set(prog, "u_blend", BLEND_WIDTH)
 
     def depth_scale(self) -> float:
         """How much the screen-space hatching shrinks with the model's distance.
@@ -519,7 +615,7 @@ class Scene:
                 self.set_pack("pencil")
             assert self._pack_tex is not None
             if self.uv not in UV_MODES:
-                raise RenderError(f"unknown uv mode {self.uv!r}; choose screen or mesh")
+                raise RenderError(f"unknown uv mode {self.uv!r}; choose screen, mesh or surface")
             mesh_uv = self.uv == "mesh"
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
@@ -527,16 +623,21 @@ class Scene:
             if self.tone not in TONE_MODES:
                 raise RenderError(f"unknown tone mode {self.tone!r}; choose threshold or blend")
             modulate = self._modulation()
+            surface_uv = self.uv == "surface"
             key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv, self.tone,
-                   modulate)
+                   modulate, surface_uv)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
                        "MESH_UV": int(mesh_uv), "TONE_THRESHOLD": int(self.tone == "threshold"),
-                       "MODULATE": modulate}
+                       "MODULATE": modulate, "SURFACE_UV": int(surface_uv)}
         else:
             key, defines = (self.mode,), {}
         if key not in self._programs:
             self._programs[key] = build_program(self.ctx, key[0], defines)
         return self._programs[key]
+
+    def tone_inputs(self) -> tuple[int, moderngl.Texture | None]:
+        """(MODULATE define, base-colour texture): what a pass repeating the sketch tone needs."""
+        return self._modulation(), self._base_tex
 
     def _modulation(self) -> int:
         """MODULATE define: 0 off, 1 vertex colours, 2 vertex colours and base-colour texture."""
@@ -571,7 +672,14 @@ class Scene:
             self._vaos[prog.glo] = vao
         return vao
 
-    def _draw_lines(self, segments: np.ndarray, mv: np.ndarray, proj: np.ndarray) -> None:
+    def _frame_depth(self, targets: dict[str, Any]) -> np.ndarray:
+        """The frame's surface depth on the CPU, top row first (one sample per pixel)."""
+        self.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
+        raw = targets["resolve_depth"].read()
+        return np.frombuffer(raw, np.float32).reshape(self.height, self.width)[::-1]
+
+    def _draw_lines(self, segments: np.ndarray) -> None:
+        """Draw run segments, (n, 16) window ``prev, p0, p1, next`` (render/chains.py)."""
         import moderngl
 
         ctx = self.ctx
@@ -593,7 +701,7 @@ class Scene:
             lines["inst"] = ctx.buffer(reserve=capacity, dynamic=True)
             lines["vao"] = ctx.vertex_array(prog, [
                 (lines["corners"], "2f", "in_corner"),
-                (lines["inst"], "3f 3f/i", "in_p0", "in_p1"),
+                (lines["inst"], "4f 4f 4f 4f/i", "in_prev", "in_p0", "in_p1", "in_next"),
             ])
             lines["capacity"], lines["prog"] = capacity, prog
         lines["inst"].write(segments.tobytes())
@@ -605,11 +713,8 @@ class Scene:
         ctx.enable_only(moderngl.NOTHING)  # the hidden-line test is in the shader
         targets["depth"].use(location=_DEPTH_UNIT)
         _set(prog, "u_depth", _DEPTH_UNIT)
-        _set(prog, "u_mv", camera.gl_matrix(mv))
-        _set(prog, "u_proj", camera.gl_matrix(proj))
         _set(prog, "u_viewport", (float(self.width), float(self.height)))
         _set(prog, "u_half_width", width / 2.0)
-        _set(prog, "u_pull", 0.01)
         # Nominal width at the distance where zoom 1 puts the model's centre.
         _set(prog, "u_ref_depth", camera.camera_distance(self.width, self.height, 1.0))
         _set(prog, "u_depth_scale", 1.0 if self.depth_scaled_lines else 0.0)
@@ -629,6 +734,7 @@ class Scene:
         if samples == 0:
             depth.compare_func = ""  # read raw depth with texelFetch, not as a shadow map
         resolve_rb = ctx.renderbuffer(size, 4)
+        resolve_depth = ctx.depth_texture(size)
         self._targets = {
             "samples": samples,
             "color": color,
@@ -637,17 +743,23 @@ class Scene:
             # Same colour buffer, no depth: the lines read the depth as a texture.
             "lines": ctx.framebuffer(color_attachments=[color]),
             "resolve_rb": resolve_rb,
-            "resolve": ctx.framebuffer(color_attachments=[resolve_rb]),
+            "resolve_depth": resolve_depth,  # the depth the line runs are cut against
+            "resolve": ctx.framebuffer(color_attachments=[resolve_rb],
+                                       depth_attachment=resolve_depth),
         }
         return self._targets
 
     def _release_targets(self) -> None:
         if self._targets is not None:
-            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb"):
+            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb",
+                        "resolve_depth"):
                 self._targets[key].release()
             self._targets = None
 
     def _release_mesh(self) -> None:
+        if self._surface is not None:
+            self._surface.release()
+            self._surface = None
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()

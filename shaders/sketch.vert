@@ -1,6 +1,6 @@
 #version 330
 // Pen-and-ink / pencil sketch shading with a tonal art map.
-// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1),
+// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1), SURFACE_UV (0 or 1),
 // TONE_THRESHOLD (0 = Praun's blend of tones, 1 = Webb's threshold map),
 // MODULATE (0; 1 = the mesh's colours darken the tone; 2 = its base-colour texture does).
 #include "lighting.glsl"
@@ -24,6 +24,15 @@ in vec2 in_uv;
 #endif
 #if MESH_UV
 out vec2 v_uv;
+#endif
+#if SURFACE_UV
+#include "surface_uv.glsl"
+in vec2 in_uv0;
+in vec2 in_uv1;
+in float in_delta;
+out vec2 v_uv0;
+out vec2 v_uv1;
+out float v_delta;
 #endif
 #if MODULATE == 1
 in vec3 in_color;
@@ -50,6 +59,11 @@ void main() {
     vec3 normal_eye = u_normal_matrix * in_normal;
 #if MESH_UV
     v_uv = in_uv * u_uv_repeat;
+#endif
+#if SURFACE_UV
+    v_uv0 = surfaceTileUV(in_uv0);
+    v_uv1 = surfaceTileUV(in_uv1);
+    v_delta = in_delta;
 #endif
 #if MODULATE == 1
     v_color = in_color;
