@@ -172,7 +172,9 @@ def test_mesh_uv_option_uses_the_mesh_coordinates():
     sc = Scene(width=SIZE, height=SIZE)
     sc.set_mesh(plane)
     sc.set_pack(tamgen.Pack(images=[levels] * 2))
-    sc.mode, sc.silhouettes, sc.rotation, sc.light = "sketch", False, (0, 0), (0, 0)
+    sc.mode, sc.silhouettes, sc.rotation = "sketch", False, (0, 0)
+    # Blend, unlit: the darkest tone everywhere, a pure read-out of the stripes.
+    sc.tone, sc.light, sc.ambient = "blend", (180.0, 0.0), 0.0
     sc.uv, sc.uv_repeat = "mesh", 2.0
     near = _period(sc.render())
     sc.zoom = 0.5
