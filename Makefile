@@ -7,16 +7,18 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 1
 
-.PHONY: demo test lint bench packs docs clean
+.PHONY: demo test lint bench packs docs readme clean
 
+# PYTHONWARNINGS: setuptools prints an "Editable installation" notice even with --quiet.
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/tamgen demo -o gallery --force
+	@echo "tamgen is installed in $(VENV), not on your PATH: run $(BIN)/tamgen --help, or activate it with . $(BIN)/activate"
 
 test: $(STAMP)
 	$(BIN)/ruff check .
@@ -35,6 +37,10 @@ packs: $(STAMP)
 	$(BIN)/tamgen generate --preset ink --seed $(SEED) -o tams/ink --force --quiet
 	$(BIN)/tamgen inspect tams/pencil
 	$(BIN)/tamgen inspect tams/ink
+
+# Regenerate the README's sections that show real output (tests/test_readme.py checks them).
+readme: $(STAMP)
+	$(BIN)/python docs/update_readme.py
 
 # Refresh the overview picture the README shows.
 docs: demo

@@ -14,6 +14,7 @@ from typing import Any
 import click
 
 from tamgen.errors import TamgenError
+from tamgen.messages import say
 
 CONVENTIONS = (
     "Conventions: --light AZ,EL in degrees, azimuth 0 = light from the viewer, "
@@ -108,7 +109,8 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--boundaries", is_flag=True, help="Also draw open boundary edges."),
         click.option("--creases", type=click.FloatRange(min=0.0, max=180.0, min_open=True),
                      metavar="DEG", default=None,
-                     help="Also draw edges whose dihedral angle exceeds DEG degrees."),
+                     help="Also draw edges whose dihedral angle exceeds DEG degrees "
+                          "[default: no crease lines]."),
         click.option("--line-width", type=click.FloatRange(min=0.0, max=64.0, min_open=True),
                      default=2.0, show_default=True, metavar="PX", help="Line width in pixels."),
         click.option("--depth-lines", is_flag=True,
@@ -188,13 +190,16 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
               help="Output .png (or .gif with --turntable).")
 @click.option("--turntable", type=click.IntRange(min=2, max=720), default=None, metavar="N",
-              help="Write an animated GIF of N frames of a full orbit.")
+              help="Write an animated GIF of N frames of a full orbit "
+                   "[default: one PNG, no turntable].")
 @click.option("--orbit", type=click.Choice(["model", "light"]), default="model",
               show_default=True, help="Turntable: spin the model or orbit the light.")
 @click.option("--fps", type=click.FloatRange(min=1.0, max=60.0), default=20.0,
               show_default=True, help="Turntable: frames per second of the GIF.")
-@click.option("--force", is_flag=True, help="Replace an existing output.")
-@click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
+@click.option("--force", is_flag=True,
+              help="Replace an existing output, if tamgen wrote it.")
+@click.option("-q", "--quiet", is_flag=True,
+              help="No progress bar or summary (warnings still go to stderr).")
 @_command_help(
     "Render MESH (a mesh file: OBJ, PLY, STL, OFF, GLB, glTF) or a bundled MODEL "
     "(see `tamgen models`; default goblet) to a PNG, or a turntable GIF.\n\n"
@@ -204,6 +209,12 @@ def render_cmd(**opts: Any) -> None:
 
     out: Path = opts["output"]
     suffix = out.suffix.lower()
+    if opts["turntable"] is None:
+        source = click.get_current_context().get_parameter_source
+        for name in ("orbit", "fps"):
+            if source(name) == click.core.ParameterSource.COMMANDLINE:
+                raise click.UsageError(f"--{name} only applies to a turntable; add "
+                                       "--turntable N (and -o NAME.gif) or drop it")
     if opts["turntable"] is None and suffix != ".png":
         raise click.BadParameter(f"{out} must end in .png (use --turntable N for a .gif)",
                                  param_hint="'-o'")
@@ -215,13 +226,11 @@ def render_cmd(**opts: Any) -> None:
     scene = _make_scene(opts, opts["size"])
     if opts["turntable"] is None:
         _write_png(scene.render(), out, opts["force"])
-        if not opts["quiet"]:
-            click.echo(f"wrote {out}", err=True)
+        say(f"wrote {out}", opts["quiet"])
         return
     frames = _turntable(scene, opts["turntable"], opts["orbit"], opts["quiet"])
     _write_gif(frames, out, opts["fps"], opts["force"])
-    if not opts["quiet"]:
-        click.echo(f"wrote {out} ({len(frames)} frames)", err=True)
+    say(f"wrote {out} ({len(frames)} frames)", opts["quiet"])
 
 
 def _make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) -> Any:
@@ -270,7 +279,10 @@ def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
 @click.option("--extra-tam", "extra_tams", multiple=True, metavar="PACK",
               help="More packs for the P key to cycle through (repeatable).")
 @click.option("--frames", type=click.IntRange(min=1), default=None, metavar="N",
-              help="Close after N frames and print the frame rate (scripted checks).")
+              help="Close after N frames and print the frame rate (scripted checks) "
+                   "[default: run until closed].")
+@click.option("-q", "--quiet", is_flag=True,
+              help="No status messages (warnings still go to stderr).")
 @_command_help(
     "Open a window showing MESH or a bundled MODEL (default goblet) with a pack; the "
     "pack is reloaded when it changes on disk.\n\n" + VIEW_KEYS + "\n\n" + CONVENTIONS)
@@ -281,11 +293,15 @@ def view_cmd(**opts: Any) -> None:
 
 
 @click.command("models")
-def models_cmd() -> None:
+@click.option("-q", "--quiet", is_flag=True, help="Only the names, one per line.")
+def models_cmd(quiet: bool) -> None:
     """List the bundled models (use a name wherever a mesh is asked for)."""
     from .models import describe_model, list_models, load_model
 
     for name in list_models():
+        if quiet:
+            click.echo(name)
+            continue
         faces = len(load_model(name).faces)
         click.echo(f"{name:<8} {faces:>6} triangles  {describe_model(name)}")
 

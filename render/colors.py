@@ -11,6 +11,8 @@ import numpy as np
 from .errors import RenderError
 
 RGB = tuple[int, int, int]
+# A --ramp value ending in one of these is a file name, never a colour.
+_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".bmp", ".tif", ".tiff", ".webp")
 ColorLike = str | Sequence[int]
 
 
@@ -73,6 +75,10 @@ def parse_ramp(value: str | os.PathLike | Sequence[ColorLike] | np.ndarray) -> n
         if len(row) < 2:
             raise RenderError(f"ramp image {value} is narrower than 2 pixels")
         return row[::-1].copy()
+    if isinstance(value, str) and "," not in value and (
+            Path(value).suffix.lower() in _IMAGE_SUFFIXES or os.sep in value):
+        raise RenderError(f"ramp image {value} does not exist; give an image file, or colours "
+                          "lit first such as '#f0c080,#805020'")
     parts = value.split(",") if isinstance(value, str) else list(value)
     colors = [parse_color(p) for p in parts if not (isinstance(p, str) and not p.strip())]
     if len(colors) < 2:

@@ -17,8 +17,10 @@ if TYPE_CHECKING:
     import moderngl
 
 REQUIRED_GL = 330
-_INSTALL_HINT = ("install Mesa's EGL/GL drivers (Debian/Ubuntu: apt-get install libegl1 "
-                 "libgl1-mesa-dri) or run on a machine with a GPU driver")
+# The README names the same packages (tests/test_readme.py checks it).
+SYSTEM_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
+_INSTALL_HINT = (f"install Mesa's EGL/GL drivers (Debian/Ubuntu: apt-get install "
+                 f"{SYSTEM_PACKAGES}) or run on a machine with a GPU driver")
 
 _offscreen: moderngl.Context | None = None
 

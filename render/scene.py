@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import camera
+from . import camera, settings
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
@@ -106,7 +106,24 @@ class Scene:
         Toon, 2-band ramps: light intensity where lit turns into shadow.
     shadow : float
         Toon: brightness of the shadow band relative to the lit colour.
+
+    A value an attribute cannot take raises ``ValueError`` where it is assigned.
+    A Scene is a context manager: ``with Scene() as scene:`` releases it at the end.
     """
+
+    # Checked on assignment (render/settings.py), so a mistake fails where it is made.
+    mode = settings.choice(MODES)
+    uv = settings.choice(UV_MODES)
+    light = settings.pair()
+    rotation = settings.pair()
+    zoom = settings.number(0.0, low_open=True)
+    line_width = settings.number(0.0, low_open=True)
+    stroke_scale = settings.number(0.0, low_open=True)
+    ambient = settings.number(0.0, 1.0)
+    threshold = settings.number(0.0, 1.0, low_open=True, high_open=True)
+    creases = settings.number(0.0, 180.0, optional=True)
+    line_color, paper, ink = settings.color(), settings.color(), settings.color()
+    background, color = settings.color(optional=True), settings.color(optional=True)
 
     def __init__(self, width: int = 1024, height: int = 768, *, samples: int = 4,
                  ctx: moderngl.Context | None = None) -> None:
@@ -127,6 +144,7 @@ class Scene:
         self._ramp_tex: moderngl.Texture | None = None
         self._ramp_key: Any = None
         self._lines: dict[str, Any] = {}
+        self._released = False
         self.last_line_count = 0
 
         self.mode = "sketch"
@@ -197,6 +215,7 @@ class Scene:
         MeshData
             The prepared copy.
         """
+        self._check_alive()
         self._mesh_as_given = resolve_mesh(mesh)
         data = orient(self._mesh_as_given, self._up)
         self._release_mesh()
@@ -230,6 +249,7 @@ class Scene:
         """
         from tamgen.pack import Pack as PackType
 
+        self._check_alive()
         if not isinstance(pack, PackType):
             from tamgen.bundled import resolve_pack
             from tamgen.pack import load_pack
@@ -309,6 +329,7 @@ class Scene:
         """
         import moderngl
 
+        self._check_alive()
         if self._mesh is None:
             self.set_mesh("goblet")
         if self.mode not in MODES:
@@ -466,7 +487,7 @@ class Scene:
             mesh_uv = self.uv == "mesh"
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
-                                  "use screen-space coordinates (drop --uv mesh)")
+                                  "use uv 'screen' (screen-space coordinates)")
             key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
                        "MESH_UV": int(mesh_uv)}
@@ -570,8 +591,20 @@ class Scene:
             (value if name == "index" else value[0]).release()
         self._gpu = {}
 
+    def _check_alive(self) -> None:
+        if self._released:
+            raise RuntimeError("this Scene was released (its GPU objects are freed); "
+                               "create a new Scene")
+
+    def __enter__(self) -> Scene:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.release()
+
     def release(self) -> None:
-        """Free the scene's GPU objects (the shared context stays)."""
+        """Free the scene's GPU objects (the shared context stays); the scene is then unusable."""
+        self._released = True
         self._release_mesh()
         self._release_targets()
         if self._pack_tex is not None:

@@ -39,6 +39,19 @@ def pack_level_rgb(pack: Pack, k: int, level: int) -> np.ndarray:
     return channel_image(pack, level, TONES_PER_TEXTURE * k, TONES_PER_TEXTURE)
 
 
+def with_paper_tone(pack: Pack) -> Pack:
+    """A one-tone pack as two tones: blank paper first, then its tone.
+
+    Sketch shading blends between tones; with one tone, lit surfaces get paper
+    and unlit ones the pack's tone, blended in between. ``pack`` is not modified.
+    """
+    from tamgen.pack import Pack as PackType
+
+    paper = [np.full_like(img, 255) for img in pack.images[0]]
+    return PackType(images=[paper, list(pack.images[0])], manifest=pack.manifest,
+                    strokes=pack.strokes, path=pack.path)
+
+
 def upload_pack(ctx: moderngl.Context, pack: Pack) -> PackTextures:
     """Upload every tone of ``pack`` with the pack's levels as the explicit mip chain.
 
@@ -54,10 +67,9 @@ def upload_pack(ctx: moderngl.Context, pack: Pack) -> PackTextures:
     """
     import moderngl
 
+    if pack.n_tones == 1:
+        pack = with_paper_tone(pack)
     n_tex = -(-pack.n_tones // TONES_PER_TEXTURE)
-    if pack.n_tones < 2:
-        raise RenderError(f"pack {pack.name} has {pack.n_tones} tone; sketch shading needs "
-                          "at least 2 (regenerate it with more tones)")
     if n_tex > MAX_TAM_TEXTURES:
         raise RenderError(f"pack {pack.name} has {pack.n_tones} tones; the previewer draws "
                           f"at most {TONES_PER_TEXTURE * MAX_TAM_TEXTURES}")

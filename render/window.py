@@ -16,6 +16,7 @@ from typing import Any
 import click
 
 from tamgen.errors import TamgenError
+from tamgen.messages import say
 
 _DRAG_DEG_PER_PX = 0.5
 _KEY_STEP_DEG = 5.0
@@ -63,6 +64,7 @@ class _Input:
     last: tuple[float, float] = (0.0, 0.0)
     pack_index: int = 0
     shots: int = 0
+    quiet: bool = False
     messages: list[str] = field(default_factory=list)
 
 
@@ -88,22 +90,32 @@ def run_viewer(opts: dict[str, Any]) -> None:
     opts : dict
         The options of ``tamgen view`` (see :func:`render.cli.look_options`).
     """
-    import glfw
+    from tamgen.bundled import resolve_pack
+    from tamgen.pack import load_pack
 
     from .cli import configure
     from .context import window_context
+    from .meshes import resolve_mesh
     from .scene import Scene
 
+    # The user's inputs first: a missing mesh or pack is the mistake to report,
+    # not a missing display.
+    mesh = resolve_mesh(opts["mesh"])
+    if opts["mode"] == "sketch":
+        load_pack(resolve_pack(opts["tam"]))
+    import glfw
+
+    quiet = bool(opts.get("quiet"))
     width, height = opts["size"]
     # The scene multisamples offscreen and blits; the window itself needs none.
     window, ctx = window_context(width, height, "tamgen view", samples=0)
     try:
         fb_w, fb_h = glfw.get_framebuffer_size(window)
         scene = Scene(width=fb_w, height=fb_h, ctx=ctx)
-        scene.set_mesh(opts["mesh"])
+        scene.set_mesh(mesh)
         configure(scene, opts)
         packs = _pack_list(opts)
-        state = _Input()
+        state = _Input(quiet=quiet)
         watcher = _load_pack(scene, packs, state, first=True,
                              required=opts["mode"] == "sketch")
         holder = {"watcher": watcher}
@@ -113,8 +125,8 @@ def run_viewer(opts: dict[str, Any]) -> None:
 
         _install_callbacks(window, scene, packs, state, opts, _set_watcher)
         pack_name = scene.pack.name if scene.pack is not None else "no pack"
-        click.echo(f"tamgen view: {scene.mesh.name} ({scene.mesh.n_faces} faces), pack "
-                   f"{pack_name}; keys and mouse: `tamgen view --help`", err=True)
+        say(f"tamgen view: {scene.mesh.name} ({scene.mesh.n_faces} faces), pack "
+            f"{pack_name}; keys and mouse: `tamgen view --help`", quiet)
         frames_wanted = opts.get("frames")
         frames = 0
         start = time.perf_counter()
@@ -125,7 +137,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
             now = time.perf_counter()
             if now >= next_poll:
                 next_poll = now + _POLL_S
-                _maybe_reload(scene, holder["watcher"])
+                _maybe_reload(scene, holder["watcher"], quiet)
             scene.draw(screen=ctx.screen)
             glfw.swap_buffers(window)
             frames += 1
@@ -161,12 +173,12 @@ def _load_pack(scene: Any, packs: list[str], state: _Input, first: bool,
     return PackWatcher(_pack_path(spec))
 
 
-def _maybe_reload(scene: Any, watcher: PackWatcher) -> None:
+def _maybe_reload(scene: Any, watcher: PackWatcher, quiet: bool = False) -> None:
     if watcher.path is None or not watcher.changed():
         return
     try:
         scene.set_pack(watcher.path)
-        click.echo(f"tamgen view: reloaded {watcher.path}", err=True)
+        say(f"tamgen view: reloaded {watcher.path}", quiet)
     except TamgenError as exc:  # half-written or broken: keep drawing the old pack
         click.echo(f"tamgen view: kept the previous pack ({exc})", err=True)
 
@@ -181,7 +193,7 @@ def _screenshot(scene: Any, state: _Input) -> None:
         if not out.exists():
             break
     _write_png(scene.render(), out, force=False)
-    click.echo(f"tamgen view: wrote {out}", err=True)
+    say(f"tamgen view: wrote {out}", state.quiet)
 
 
 def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,

@@ -73,8 +73,8 @@ def check_target(target: str | os.PathLike, force: bool, folder: bool | None = N
         raise TamgenError(f"{target} is a folder; give a file name for the output")
     if target.exists() or target.is_symlink():
         if not force:
-            raise OutputExistsError(f"{target} already exists; choose another output or "
-                                    "pass --force")
+            raise OutputExistsError(f"{target} already exists; choose another output, or "
+                                    "replace it with --force (force=True in Python)")
         reason = not_owned_reason(target)
         if reason is not None:
             raise NotOwnedError(f"{target} {reason}; force replaces only tamgen's own output, "

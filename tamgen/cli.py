@@ -7,6 +7,7 @@ used, so that ``tamgen generate`` never loads OpenGL.
 from __future__ import annotations
 
 import importlib
+import re
 import sys
 
 import click
@@ -40,33 +41,59 @@ class LazyGroup(click.Group):
         module_name, attr = target.split(":")
         return getattr(importlib.import_module(module_name), attr)
 
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        # Click cuts each description to the terminal width with "..."; show the
+        # whole first sentence and let the formatter wrap it instead.
+        rows = [(name, self.get_command(ctx, name).get_short_help_str(limit=10_000))
+                for name in self.list_commands(ctx)]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
-@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+
+@click.group(cls=LazyGroup, invoke_without_command=True,
+             context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="tamgen")
-def cli() -> None:
-    """Tonal art maps for real-time hatching: generate, inspect, bake, render, view, export."""
+@click.pass_context
+def cli(ctx: click.Context) -> None:
+    """Tonal art maps for real-time hatching: generate, inspect, bake, render, view, export.
+
+    Every command takes -q/--quiet; what a command wrote is reported on stderr,
+    so stdout carries only data (inspect's report, the model list).
+    """
+    if ctx.invoked_subcommand is None:
+        # Bare `tamgen` is a request for help, not a mistake.
+        click.echo(ctx.get_help())
+
+
+def _one_line(text: str) -> str:
+    """Messages (click's choice lists among them) folded onto one line."""
+    return re.sub(r"\s*\n\s*", " ", str(text)).strip()
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Run the command line; a user's mistake ends in one line, never a traceback."""
+    """Run the command line; a user's mistake ends in one line, never a traceback.
+
+    Exit codes: 0 done, 1 a failure, 2 a usage mistake, 130 interrupted (Ctrl-C).
+    """
     try:
         rv = cli.main(args=argv, prog_name="tamgen", standalone_mode=False)
     except click.exceptions.Abort:
-        click.echo("tamgen: aborted", err=True)
-        sys.exit(1)
+        # Click turns Ctrl-C (and end of input at a prompt) into Abort.
+        click.echo("tamgen: interrupted", err=True)
+        sys.exit(130)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
     except click.UsageError as exc:
         hint = ""
         if exc.ctx is not None:
             hint = f" (see `{exc.ctx.command_path} --help`)"
-        click.echo(f"tamgen: error: {exc.format_message()}{hint}", err=True)
+        click.echo(f"tamgen: error: {_one_line(exc.format_message())}{hint}", err=True)
         sys.exit(exc.exit_code)
     except click.ClickException as exc:
-        click.echo(f"tamgen: error: {exc.format_message()}", err=True)
+        click.echo(f"tamgen: error: {_one_line(exc.format_message())}", err=True)
         sys.exit(exc.exit_code)
     except TamgenError as exc:
-        click.echo(f"tamgen: error: {exc}", err=True)
+        click.echo(f"tamgen: error: {_one_line(exc)}", err=True)
         sys.exit(getattr(exc, "exit_code", 1))
     except KeyboardInterrupt:
         click.echo("tamgen: interrupted", err=True)

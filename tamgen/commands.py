@@ -10,10 +10,19 @@ import click
 
 from .atomic import check_target
 from .bundled import resolve_pack
-from .errors import ParameterError
+from .errors import ParameterError, TamgenError
+from .messages import say
 from .pack import load_pack, write_pack
-from .params import PRESETS, make_params, parse_set
+from .params import PRESETS, load_preset, make_params, parse_set
 from .progress import progress_bar
+
+
+def _preset_default(key: str) -> str:
+    """``--help``'s default of an option the preset sets: "  [default: 6, from the preset]"."""
+    values = {name: load_preset(name)["params"][key] for name in PRESETS}
+    if len(set(values.values())) == 1:
+        return f"  [default: {next(iter(values.values()))}, from the preset]"
+    return "  [default: from the preset: " + ", ".join(f"{k} {v}" for k, v in values.items()) + "]"
 
 
 def _targets(text: str | None) -> list[float] | None:
@@ -38,24 +47,34 @@ def _summary(pack, seconds: float | None = None) -> str:
 @click.command("generate")
 @click.option("--preset", type=click.Choice(PRESETS), default="pencil", show_default=True,
               help="Starting parameters (a data file per preset).")
-@click.option("--tones", type=click.IntRange(1, 64), help="Number of evenly spaced tones.")
-@click.option("--targets", help="Explicit increasing darknesses, e.g. 0.1,0.25,0.4.")
-@click.option("--size", type=int, help="Finest level in px: a power of two, 32..2048.")
-@click.option("--min-size", type=int, help="Coarsest level in px (power of two).")
+@click.option("--tones", type=click.IntRange(1, 64),
+              help="Number of evenly spaced tones." + _preset_default("tones"))
+@click.option("--targets", help="Explicit increasing darknesses, e.g. 0.1,0.25,0.4.  "
+                   "[default: --tones spaced evenly over the preset's tone_range]")
+@click.option("--size", type=int,
+              help="Finest level in px: a power of two, 32..2048." + _preset_default("size"))
+@click.option("--min-size", type=int,
+              help="Coarsest level in px (power of two)." + _preset_default("min_size"))
 @click.option("--candidates", type=click.IntRange(1, None),
-              help="Random candidates per stroke (best of K).")
+              help="Random candidates per stroke (best of K)." + _preset_default("candidates"))
 @click.option("--stroke", "stroke_path", type=click.Path(dir_okay=False),
-              help="Your own stroke image (a dark stroke on white), stretched to length.")
-@click.option("--seed", type=click.IntRange(0, None), default=0, show_default=True)
+              help="Your own stroke image (a dark stroke on white), stretched to length.  "
+                   "[default: the preset's drawn strokes]")
+@click.option("--seed", type=click.IntRange(0, None), default=0, show_default=True,
+              help="Random seed: the same seed and parameters give a byte-identical pack.")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="Override any preset field; VALUE is JSON (e.g. width=2.0).")
+              help="Override any preset field; VALUE is JSON (e.g. width=2.0). Repeatable.")
+@click.option("--name", help="The pack's name, kept in its manifest (not taken from the folder, "
+                             "so the bytes do not depend on where it is written).  "
+                             "[default: the preset's name]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
-@click.option("--force", is_flag=True, help="Replace an existing output.")
+@click.option("--force", is_flag=True,
+              help="Replace an existing output, if tamgen wrote it (or it is empty).")
 @click.option("-q", "--quiet", is_flag=True,
               help="No progress bar or summary (warnings still go to stderr).")
 def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path, seed, sets,
-                 output, force, quiet):
+                 name, output, force, quiet):
     """Generate a tonal art map pack into OUTPUT, after Praun, Hoppe, Webb, Finkelstein 2001.
 
     Columns are tones light to dark, rows mip levels fine to coarse; every
@@ -75,6 +94,12 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
         if not Path(stroke_path).is_file():
             raise ParameterError(f"--stroke: {stroke_path} does not exist; give a PNG or JPEG "
                                  "of a dark stroke on white")
+        from .strokes import load_stroke_image
+
+        try:  # unreadable or blank is the same usage mistake as missing (exit 2)
+            load_stroke_image(stroke_path)
+        except TamgenError as exc:
+            raise ParameterError(f"--stroke: {exc}") from None
         overrides["style"] = "image"
         overrides["stroke_image"] = str(stroke_path)
     params = make_params(preset, overrides)
@@ -82,19 +107,20 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
     start = time.perf_counter()
     with progress_bar(progress_steps(params), "generating", quiet) as bar:
         pack = generate(preset=preset, seed=seed, params=params, progress=bar.update)
-    pack.manifest["name"] = Path(output).resolve().name
+    pack.manifest["name"] = name or preset
     write_pack(pack, output, force=force)
-    if not quiet:
-        click.echo(f"wrote {output}: {_summary(pack, time.perf_counter() - start)}; "
-                   f"check it with `tamgen inspect {output}`")
+    say(f"wrote {output}: {_summary(pack, time.perf_counter() - start)}; "
+        f"check it with `tamgen inspect {output}`", quiet)
 
 
 @click.command("inspect")
 @click.argument("pack")
-@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON (on stdout).")
 @click.option("--tolerance", type=click.FloatRange(0, 1), default=0.02, show_default=True,
               help="Largest accepted tone error at any level.")
-def inspect_cmd(pack, as_json, tolerance):
+@click.option("-q", "--quiet", is_flag=True,
+              help="Print nothing; the exit status alone says whether the pack passes.")
+def inspect_cmd(pack, as_json, tolerance, quiet):
     """Quality report of PACK (a folder or a bundled pack name).
 
     Exits with 1 when the pack breaks nesting or wrapping or misses a target
@@ -103,7 +129,9 @@ def inspect_cmd(pack, as_json, tolerance):
     from .quality import format_report, inspect_pack
 
     report = inspect_pack(load_pack(resolve_pack(pack)), tolerance=tolerance)
-    if as_json:
+    if quiet:
+        pass
+    elif as_json:
         click.echo(json.dumps(report, indent=1))
     else:
         click.echo(format_report(report))
@@ -112,12 +140,17 @@ def inspect_cmd(pack, as_json, tolerance):
 
 @click.command("bake")
 @click.argument("pack")
-@click.option("--size", type=int, help="Finest level in px; defaults to the pack's own.")
-@click.option("-o", "--output", required=True, type=click.Path(file_okay=False))
-@click.option("--force", is_flag=True, help="Replace an existing output.")
+@click.option("--size", type=int,
+              help="Finest level in px (a power of two).  [default: the pack's own]")
+@click.option("--name", help="The baked pack's name, kept in its manifest.  "
+                             "[default: the source pack's name]")
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
+              help="Pack folder to write.")
+@click.option("--force", is_flag=True,
+              help="Replace an existing output, if tamgen wrote it (or it is empty).")
 @click.option("-q", "--quiet", is_flag=True,
               help="No progress bar or summary (warnings still go to stderr).")
-def bake_cmd(pack, size, output, force, quiet):
+def bake_cmd(pack, size, name, output, force, quiet):
     """Re-render PACK from its strokes.json into OUTPUT.
 
     At the pack's own size every image is reproduced bit for bit.  At another
@@ -130,10 +163,10 @@ def bake_cmd(pack, size, output, force, quiet):
     start = time.perf_counter()
     with progress_bar(source.n_tones, "baking", quiet) as bar:
         baked = bake(source, size=size, progress=bar.update)
-    baked.manifest["name"] = Path(output).resolve().name
+    baked.manifest["name"] = name or source.name
     write_pack(baked, output, force=force)
+    say(f"wrote {output}: {_summary(baked, time.perf_counter() - start)}", quiet)
     if not quiet:
-        click.echo(f"wrote {output}: {_summary(baked, time.perf_counter() - start)}")
         targets = baked.targets or []
         worst = max((abs(v - targets[t]) for t, row in enumerate(baked.measured())
                      for v in row), default=0.0) if len(targets) == baked.n_tones else 0.0

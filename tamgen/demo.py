@@ -19,6 +19,7 @@ from PIL import Image, ImageDraw
 
 from .atomic import atomic_dir, check_target
 from .bundled import BUNDLED_PACKS, bundled_pack_path
+from .messages import say, warn
 from .pack import load_pack, write_pack
 from .progress import progress_bar
 
@@ -61,8 +62,7 @@ def _packs(tmp: Path, quiet: bool) -> dict[str, Path]:
     for name in BUNDLED_PACKS:
         path = bundled_pack_path(name)
         if not (path / "manifest.json").exists():
-            if not quiet:
-                click.echo(f"bundled pack {name} is missing; generating it", err=True)
+            warn(f"bundled pack {name} is missing; generating it")
             path = write_pack(generate(name, seed=1), tmp / "packs" / name)
         load_pack(path)  # refuse a broken bundled pack here, in one line
         packs[name] = path
@@ -118,9 +118,10 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
             shutil.copyfile(path / "contact.png", tmp / f"contact-{pack_name}.png")
             bar.update(1)
         turntable = _turntable(scene, tmp / f"turntable-{TURNTABLE_MODEL}.gif", bar)
+        renderer = str(scene.ctx.info.get("GL_RENDERER", "an unknown OpenGL renderer"))
         scene.release()
         _overview(tmp, models, entries)
-        _index(tmp, models, entries, list(packs), turntable.name)
+        _index(tmp, models, entries, list(packs), turntable.name, renderer)
     return {"index": out / "index.html", "overview": out / "overview.png",
             "turntable": out / turntable.name}
 
@@ -156,7 +157,7 @@ def _overview(tmp: Path, models: list[str], entries: list[dict]) -> None:
 
 
 def _index(tmp: Path, models: list[str], entries: list[dict], packs: list[str],
-           turntable: str) -> None:
+           turntable: str, renderer: str) -> None:
     esc = html.escape
     rows = []
     for model in models:
@@ -184,7 +185,7 @@ figcaption {{ font-size: 0.85em; color: #555; }}
 </style>
 <h1>tamgen demo gallery</h1>
 <p>Real-time hatching (Praun et al. 2001) and cartoon shading (Lake et al. 2000) with
-silhouette edges, rendered on the CPU through Mesa's llvmpipe. Generated {time.strftime(
+silhouette edges, rendered through OpenGL by {esc(renderer)}. Generated {time.strftime(
         "%Y-%m-%d")}. <a href="overview.png">All in one picture</a>.</p>
 <h2>Turntable</h2>
 <figure><img src="{esc(turntable)}" alt="{TURNTABLE_MODEL} turntable"><figcaption>
@@ -212,8 +213,10 @@ def _parse_size(ctx, param, value: str) -> tuple[int, int]:
               type=click.Path(file_okay=False), help="Folder to write the gallery into.")
 @click.option("--size", default="1024x768", show_default=True, callback=_parse_size,
               metavar="WxH", help="Size of every picture.")
-@click.option("--force", is_flag=True, help="Replace an existing output folder.")
-@click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
+@click.option("--force", is_flag=True,
+              help="Replace an existing output folder, if tamgen wrote it (or it is empty).")
+@click.option("-q", "--quiet", is_flag=True,
+              help="No progress bar or summary (warnings still go to stderr).")
 def demo_cmd(output, size, force, quiet):
     """Render the demo gallery: every bundled model in sketch and cartoon shading.
 
@@ -223,6 +226,6 @@ def demo_cmd(output, size, force, quiet):
     """
     start = time.perf_counter()
     paths = build_gallery(output, force=force, quiet=quiet, size=size)
-    click.echo(f"gallery written in {time.perf_counter() - start:.0f} s")
-    for key in ("index", "overview", "turntable"):
-        click.echo(f"  {key:<9} {paths[key]}")
+    lines = [f"wrote {output} in {time.perf_counter() - start:.0f} s:"]
+    lines += [f"  {key:<9} {paths[key]}" for key in ("index", "overview", "turntable")]
+    say("\n".join(lines), quiet)

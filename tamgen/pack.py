@@ -131,8 +131,9 @@ def load_pack(path: str | os.PathLike) -> Pack:
     Parameters
     ----------
     path : path-like
-        A folder written by ``tamgen generate`` or a hand-made folder of
-        ``tone{t}_mip{m}.png`` images.
+        A folder written by ``tamgen generate``, a hand-made folder of
+        ``tone{t}_mip{m}.png`` images, or the name of a bundled pack
+        (``"pencil"``, ``"ink"``; a folder of that name in the current folder wins).
 
     Returns
     -------
@@ -143,9 +144,12 @@ def load_pack(path: str | os.PathLike) -> Pack:
     PackError
         With one line listing what is missing or inconsistent.
     """
-    path = Path(path)
+    from .bundled import resolve_pack
+
+    path = resolve_pack(os.fspath(path))
     if not path.exists():
-        raise PackError(f"pack {path} does not exist; make one with `tamgen generate -o {path}`")
+        raise PackError(f"pack {path} does not exist; make one with `tamgen generate -o {path}` "
+                        "(or tamgen.write_pack)")
     if not path.is_dir():
         raise PackError(f"pack {path} is not a folder; a pack is a folder of "
                         "tone{t}_mip{m}.png images")

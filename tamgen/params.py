@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import itertools
 import json
 from dataclasses import asdict, dataclass, field, fields
@@ -139,11 +140,12 @@ class Params:
         if self.style not in STYLES:
             bad("style", f"unknown style {self.style!r}; choose one of {', '.join(STYLES)}")
         if self.style == "image" and not self.stroke_image:
-            bad("style", "the image style needs a stroke image; pass --stroke PATH")
+            bad("style", "the image style needs a stroke image: set stroke_image to its path "
+                "(--stroke PATH on the command line)")
         if not _is_pow2(self.size) or not 32 <= self.size <= 2048:
             bad("size", f"{self.size} is not a power of two from 32 to 2048 (try 256)")
         if not _is_pow2(self.min_size) or not 1 <= self.min_size <= self.size:
-            bad("min-size", f"{self.min_size} must be a power of two from 1 to the size "
+            bad("min_size", f"{self.min_size} must be a power of two from 1 to the size "
                 f"({self.size}); try 8")
         if self.targets is not None:
             t = self.targets
@@ -194,7 +196,7 @@ def _is_pow2(n: Any) -> bool:
 def _pair(value: Any, name: str) -> tuple[float, float]:
     if (not isinstance(value, (list, tuple)) or len(value) != 2
             or not all(isinstance(v, (int, float)) for v in value)):
-        raise ParameterError(f"{name}: give two numbers, e.g. --set {name}=[0.3,1.0]")
+        raise ParameterError(f"{name}: give two numbers, e.g. [0.3, 1.0]")
     return float(value[0]), float(value[1])
 
 
@@ -219,7 +221,9 @@ def make_params(preset: str = "pencil", overrides: dict[str, Any] | None = None)
     for key, value in (overrides or {}).items():
         key = key.replace("-", "_")
         if key not in FIELD_NAMES:
-            raise ParameterError(f"--set {key}: unknown parameter; known: "
+            near = difflib.get_close_matches(key, FIELD_NAMES, n=1)
+            hint = f"did you mean {near[0]!r}? " if near else ""
+            raise ParameterError(f"unknown parameter {key!r}; {hint}known: "
                                  + ", ".join(FIELD_NAMES))
         data[key] = value
     params = Params(**data)

@@ -171,13 +171,20 @@ def format_report(report: dict[str, Any]) -> str:
     if report.get("preset"):
         head += f", preset {report['preset']}, seed {report['seed']}"
     lines.append(head)
+    judged = report["seams"]["judged_levels"]
+    seam_sizes = f"{sizes[judged[0]]}..{sizes[judged[-1]]} px"
     lines.append("measured darkness per level (target in the second column)")
+    lines.append(f"seam r/c: worst of rows / columns over levels {seam_sizes}; "
+                 "even: evenness of the finest level")
     cols = "".join(f"{s:>7}" for s in sizes)
     lines.append(f"tone  target{cols}   seam r/c  even")
     for t in range(report["tones"]):
         target = tone["targets"][t] if tone["targets"] is not None else None
         cells = "".join(f"{v:7.3f}" for v in tone["measured"][t])
-        seam = f"{report['seams']['rows'][t][0]:4.2f}/{report['seams']['cols'][t][0]:4.2f}"
+        # The same levels as the summary's worst seam, so the column's largest value is it.
+        row_seam = max(report["seams"]["rows"][t][m] for m in judged)
+        col_seam = max(report["seams"]["cols"][t][m] for m in judged)
+        seam = f"{row_seam:4.2f}/{col_seam:4.2f}"
         even = report["evenness"]["per_tone"][t]
         tgt = f"{target:6.3f}" if target is not None else "     -"
         lines.append(f"{t:>4}  {tgt}{cells}  {seam:>9}  {even:.3f}")
@@ -187,7 +194,7 @@ def format_report(report: dict[str, Any]) -> str:
     err = tone["max_error"]
     err_txt = "no targets" if err is None else f"{err:.3f} (tolerance {tone['tolerance']:.3f})"
     lines.append(f"worst tone error {err_txt};  worst seam {report['seams']['max']:.2f} "
-                 f"(limit {SEAM_LIMIT});  evenness {report['evenness']['mean']:.3f} "
+                 f"({seam_sizes}, limit {SEAM_LIMIT});  evenness {report['evenness']['mean']:.3f} "
                  f"(goal {EVENNESS_GOAL})")
     if report["ok"]:
         lines.append("OK")

@@ -116,7 +116,7 @@ def test_hand_made_pack_of_pngs_loads(tmp_path, capsys):
 @pytest.mark.parametrize("argv,needle", [
     (["generate", "--size", "100", "-o", "X"], "size"),
     (["generate", "--size", "4096", "-o", "X"], "size"),
-    (["generate", "--min-size", "6", "-o", "X"], "min-size"),
+    (["generate", "--min-size", "6", "-o", "X"], "min_size"),
     (["generate", "--targets", "0.5,0.3", "-o", "X"], "targets"),
     (["generate", "--targets", "a,b", "-o", "X"], "targets"),
     (["generate", "--tones", "3", "--targets", "0.2,0.4", "-o", "X"], "--tones or --targets"),

@@ -69,8 +69,8 @@ def test_export_prints_one_summary_line(tmp_path, pack_dir, capsys, fmt):
     code, stdout, stderr = run(["export", str(pack_dir), "--format", fmt, "-o", str(out)],
                                capsys)
     assert code == 0, stderr
-    assert stderr == ""
-    lines = stdout.strip().splitlines()
+    assert stdout == ""  # "wrote X" goes to stderr, as for every command
+    lines = stderr.strip().splitlines()
     assert len(lines) == 1
     assert fmt in lines[0] and str(out) in lines[0] and "4 tones" in lines[0]
     assert out.exists()

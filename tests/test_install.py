@@ -23,7 +23,16 @@ def installed(tmp_path_factory):
     env = dict(os.environ, PIP_NO_INPUT="1", TMPDIR=str(build))
     result = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=build)
     assert result.returncode == 0, result.stderr[-2000:]
+    INSTALL_OUTPUT["stderr"] = result.stderr
     return target
+
+
+INSTALL_OUTPUT: dict[str, str] = {}
+
+
+def test_install_prints_no_deprecation_warnings(installed):
+    # license = {text = ...} once made setuptools print ~60 lines of these (issue 12, item 6).
+    assert "deprecat" not in INSTALL_OUTPUT["stderr"].lower(), INSTALL_OUTPUT["stderr"][-2000:]
 
 
 def run_installed(target: Path, cwd: Path, *code: str) -> subprocess.CompletedProcess:

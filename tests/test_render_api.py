@@ -51,13 +51,12 @@ def test_bad_settings_raise_tamgen_errors():
 
     scene = Scene(width=32, height=32)
     scene.set_mesh("cross")
-    scene.mode = "watercolour"
-    with pytest.raises(tamgen.TamgenError, match="unknown mode"):
-        scene.render()
-    scene.mode, scene.light = "toon", (1.0,)
+    # Refused where the mistake is made, not at the next render() (tests/test_api_errors.py).
+    with pytest.raises(tamgen.TamgenError, match=r"Scene\.mode must be one of"):
+        scene.mode = "watercolour"
     with pytest.raises(tamgen.TamgenError, match="light must be two numbers"):
-        scene.render()
-    scene.light, scene.line_color = (0.0, 0.0), "nocolour"
+        scene.light = (1.0,)
     with pytest.raises(tamgen.TamgenError, match="unknown colour"):
-        scene.render()
+        scene.line_color = "nocolour"
+    assert scene.render().shape == (32, 32, 3)  # the scene is unharmed
     scene.release()

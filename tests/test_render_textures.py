@@ -85,12 +85,10 @@ def test_a_pack_tile_wraps_seamlessly_across_the_screen():
     sc.release()
 
 
-def test_packs_with_one_tone_or_too_many_are_refused(ctx):
+def test_packs_with_too_many_tones_are_refused(ctx):
     from tamgen.render.errors import RenderError
     from tamgen.render.textures import upload_pack
 
-    with pytest.raises(RenderError, match="at least 2"):
-        upload_pack(ctx, constant_pack([[128, 128]]))
     with pytest.raises(RenderError, match="at most 24"):
         upload_pack(ctx, constant_pack([[128, 128]] * 25))
 

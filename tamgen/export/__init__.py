@@ -48,6 +48,7 @@ __all__ = [
     "encode_dds",
     "export_pack",
     "n_steps",
+    "output_path",
     "read_array",
     "read_dds",
     "read_dds_file",
@@ -99,6 +100,14 @@ def n_steps(pack: Pack, format: str) -> int:
     return FORMATS[format].n_files(pack)
 
 
+def output_path(out: str | os.PathLike, format: str) -> Path:
+    """Where :func:`export_pack` writes ``format``: ``out``, with ``.zip`` added for a zip."""
+    out = Path(out)
+    if format == "zip" and out.suffix.lower() != ".zip":
+        out = out.with_name(out.name + ".zip")
+    return out
+
+
 def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, format: str,
                 force: bool = False, progress: Progress | None = None) -> Path:
     """Export a pack in one of :data:`FORMATS`.
@@ -108,7 +117,8 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     pack_or_path : Pack, str or path-like
         The pack, its folder, or the name of a bundled pack (``pencil``, ``ink``).
     out : path-like
-        The folder to create (the archive file for ``zip``).
+        The folder to create (the archive file for ``zip``: ``.zip`` is appended
+        when ``out`` does not end in it).
     format : str
         ``"packed-rgb"``, ``"array"``, ``"dds"`` or ``"zip"``.
     force : bool
@@ -119,7 +129,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     Returns
     -------
     Path
-        ``out``.
+        What was written: ``out``, or ``out`` + ``.zip``.
 
     Raises
     ------
@@ -130,7 +140,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     if format not in FORMATS:
         raise TamgenError(f"unknown export format {format!r}; choose one of "
                           + ", ".join(FORMATS))
-    out = Path(out)
+    out = output_path(out, format)
     # Refuse an existing output before loading anything, so the mistake costs nothing.
     check_target(out, force, folder=format != "zip")
     pack = resolve(pack_or_path)
@@ -164,5 +174,7 @@ def describe(pack: Pack, format: str, out: Path) -> str:
         "zip": "one archive",
     }
     extra = " + manifest.json + GLSL snippets" if format != "zip" else ""
-    return (f"exported {pack.name} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
+    # The folder the user named (a pack's own name is its preset's unless --name set it).
+    source = pack.path.name if pack.path is not None else pack.name
+    return (f"exported {source} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
             f"as {format} to {out}: {what[format]}{extra}")

@@ -6,8 +6,9 @@ import sys
 
 import click
 
+from ..messages import say
 from ..progress import progress_bar
-from . import FORMATS, describe, export_pack, n_steps, resolve
+from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
 
 
 @click.command("export")
@@ -17,9 +18,12 @@ from . import FORMATS, describe, export_pack, n_steps, resolve
                    "tones per level; dds: one L8 DDS per tone with the mip chain; "
                    "zip: the pack folder as one archive.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
-              help="Folder to create (the .zip file for --format zip).")
-@click.option("--force", is_flag=True, help="Replace an existing output.")
-@click.option("--quiet", "-q", is_flag=True, help="No progress bar or summary.")
+              help="Folder to create (the archive for --format zip; .zip is added when "
+                   "missing).")
+@click.option("--force", is_flag=True,
+              help="Replace an existing output, if tamgen wrote it (or it is empty).")
+@click.option("--quiet", "-q", is_flag=True,
+              help="No progress bar or summary (warnings still go to stderr).")
 def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.
 
@@ -29,11 +33,10 @@ def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
     from ..atomic import check_target
 
     # Refuse an existing output before loading the pack: the cheap mistake first.
-    target = check_target(out, force, folder=fmt != "zip")
+    target = check_target(output_path(out, fmt), force, folder=fmt != "zip")
     loaded = resolve(pack)
     # A bar only helps a person watching; in logs and pipes it is one more line of noise.
     show_bar = not quiet and sys.stderr.isatty()
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet=not show_bar) as bar:
         path = export_pack(loaded, target, fmt, force=force, progress=bar)
-    if not quiet:
-        click.echo(describe(loaded, fmt, path))
+    say(describe(loaded, fmt, path), quiet)

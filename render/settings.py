@@ -1,0 +1,94 @@
+"""Checked attributes of :class:`tamgen.render.Scene`: a bad value fails where it is set.
+
+``scene.mode = "cartoon"`` raises at once, with the allowed values, instead of
+at the next ``render()``. The error is a :class:`SettingError`: a ``ValueError``
+for Python code, and a :class:`tamgen.TamgenError` so that the command line
+reports it in one line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from .colors import parse_color
+from .errors import RenderError
+
+
+class SettingError(RenderError, ValueError):
+    """A Scene attribute was given a value it cannot take; the message lists what it can."""
+
+
+class Checked:
+    """A data descriptor that passes every assigned value through ``check(name, value)``."""
+
+    def __init__(self, check: Callable[[str, Any], Any]) -> None:
+        self.check = check
+        self.name = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: Any, owner: type | None = None) -> Any:
+        if obj is None:
+            return self
+        return obj.__dict__[self.name]
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        obj.__dict__[self.name] = self.check(self.name, value)
+
+
+def choice(values: Sequence[str]) -> Checked:
+    """One of ``values``."""
+    def check(name: str, value: Any) -> Any:
+        if value not in values:
+            allowed = ", ".join(repr(v) for v in values)
+            raise SettingError(f"Scene.{name} must be one of {allowed}, not {value!r}")
+        return value
+    return Checked(check)
+
+
+def pair() -> Checked:
+    """Two numbers, kept as a tuple of floats."""
+    def check(name: str, value: Any) -> tuple[float, float]:
+        try:
+            a, b = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise SettingError(f"Scene.{name} must be two numbers, e.g. (30.0, 20.0), "
+                               f"not {value!r}") from None
+        return a, b
+    return Checked(check)
+
+
+def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
+           high_open: bool = False, optional: bool = False) -> Checked:
+    """A number within ``low``..``high`` (open ends excluded), or None if ``optional``."""
+    def check(name: str, value: Any) -> Any:
+        if value is None and optional:
+            return None
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            x = float("nan")
+        below = low is not None and (x <= low if low_open else x < low)
+        above = high is not None and (x >= high if high_open else x > high)
+        if x != x or below or above:
+            lo = "" if low is None else f"{'>' if low_open else '>='} {low:g}"
+            hi = "" if high is None else f"{'<' if high_open else '<='} {high:g}"
+            rule = " and ".join(p for p in (lo, hi) if p)
+            raise SettingError(f"Scene.{name} must be a number {rule}, not {value!r}")
+        return value
+    return Checked(check)
+
+
+def color(optional: bool = False) -> Checked:
+    """A colour (``#RRGGBB``, a CSS name or an (r, g, b) triple), or None if ``optional``."""
+    def check(name: str, value: Any) -> Any:
+        if value is None and optional:
+            return None
+        try:
+            parse_color(value)
+        except RenderError as exc:
+            raise SettingError(f"Scene.{name}: {exc}") from None
+        return value
+    return Checked(check)
