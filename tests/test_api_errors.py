@@ -31,6 +31,7 @@ def test_an_unknown_mode_fails_on_assignment_naming_the_allowed_values(scene):
 
 @pytest.mark.parametrize("attribute,value,words", [
     ("uv", "sphere", ["'screen'", "'mesh'"]),
+    ("tone", "dither", ["'threshold'", "'blend'"]),
     ("light", "left", ["two numbers"]),
     ("rotation", (1.0, 2.0, 3.0), ["two numbers"]),
     ("zoom", 0, ["> 0"]),

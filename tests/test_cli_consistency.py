@@ -213,13 +213,14 @@ def test_pack_bytes_do_not_depend_on_the_folder_name(capsys, tmp_path):
 
 # ------------------------------------------------------------------ 18: one tone
 
-def test_a_one_tone_pack_renders_from_paper_to_its_tone(capsys, tmp_path):
+@pytest.mark.parametrize("tone", ["threshold", "blend"])
+def test_a_one_tone_pack_renders_from_paper_to_its_tone(capsys, tmp_path, tone):
     pack = tmp_path / "one"
     code, _, err = run(["generate", "--tones", "1", "--size", "64", "--candidates", "16", "-q",
                         "-o", pack], capsys)
     assert code == 0, err
     out = tmp_path / "one.png"
-    code, _, err = run(["render", "cc-cube", "--tam", pack, "--size", "160x120",
+    code, _, err = run(["render", "cc-cube", "--tam", pack, "--tone", tone, "--size", "160x120",
                         "--light=-90,0", "--rotate", "0,0", "--no-silhouettes", "-q",
                         "-o", out], capsys)
     assert code == 0, err
