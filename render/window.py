@@ -93,7 +93,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
     from tamgen.bundled import resolve_pack
     from tamgen.pack import load_pack
 
-    from .cli import configure
+    from .cli import configure, prepare_surface
     from .context import window_context
     from .meshes import resolve_mesh
     from .scene import Scene
@@ -114,6 +114,8 @@ def run_viewer(opts: dict[str, Any]) -> None:
         scene = Scene(width=fb_w, height=fb_h, ctx=ctx)
         scene.set_mesh(mesh)
         configure(scene, opts)
+        if opts["uv"] == "surface":
+            prepare_surface(scene, quiet=False)
         packs = _pack_list(opts)
         state = _Input(quiet=quiet)
         watcher = _load_pack(scene, packs, state, first=True,
@@ -196,6 +198,18 @@ def _screenshot(scene: Any, state: _Input) -> None:
     say(f"tamgen view: wrote {out}", state.quiet)
 
 
+def toggle_surface(scene: Any) -> None:
+    """The U key: screen-space <-> surface texture coordinates (mesh UVs go to screen)."""
+    from .cli import prepare_surface
+
+    if scene.uv == "surface":
+        scene.uv = "screen"
+        return
+    scene.uv = "surface"
+    prepare_surface(scene, quiet=True)
+    click.echo("tamgen view: surface texture coordinates", err=True)
+
+
 def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
                        opts: dict[str, Any], set_watcher: Any) -> None:
     import glfw
@@ -230,6 +244,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             scene.boundaries = not scene.boundaries
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
+        elif key == glfw.KEY_U:
+            toggle_surface(scene)
         elif key == glfw.KEY_P:
             state.pack_index = (state.pack_index + 1) % len(packs)
             set_watcher(_load_pack(scene, packs, state, first=False, required=False))

@@ -574,7 +574,7 @@ def batch_cmd(spec, output, jobs, force, quiet):
             done += f", {len(result.failed)} failed"
         click.echo(f"wrote {output}: {len(batch)} packs ({done}) in "
                    f"{time.perf_counter() - start:.1f} s; pick one from "
-                   f"{Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)")
+                   f"{Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)", err=True)
     if result.failed:
         raise PackError(f"{len(result.failed)} of {len(batch)} packs failed: "
                         + ", ".join(result.failed) + f"; the others are in {output}")

@@ -11,7 +11,7 @@ import click
 from .atomic import check_target
 from .bundled import resolve_pack
 from .errors import ParameterError, TamgenError
-from .messages import say
+from .messages import say, warn
 from .pack import load_pack, write_pack
 from .params import PRESETS, load_preset, make_params, parse_set
 from .progress import progress_bar
@@ -58,8 +58,10 @@ def _summary(pack, seconds: float | None = None) -> str:
 @click.option("--candidates", type=click.IntRange(1, None),
               help="Random candidates per stroke (best of K)." + _preset_default("candidates"))
 @click.option("--stroke", "stroke_path", type=click.Path(dir_okay=False),
-              help="Your own stroke image (a dark stroke on white), stretched to length.  "
-                   "[default: the preset's drawn strokes]")
+              help="Your own stroke image (a dark stroke on white, running left to right), "
+                   "stretched to each stroke's length; its width keeps the image's aspect "
+                   "ratio at the mean stroke length (600x30 px at 256 px: 8.3 px); "
+                   "--set width=PX sets it yourself.  [default: the preset's drawn strokes]")
 @click.option("--seed", type=click.IntRange(0, None), default=0, show_default=True,
               help="Random seed: the same seed and parameters give a byte-identical pack.")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
@@ -142,6 +144,9 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
 @click.argument("pack")
 @click.option("--size", type=int,
               help="Finest level in px (a power of two).  [default: the pack's own]")
+@click.option("--keep-width", is_flag=True,
+              help="At another size keep the strokes' width in px (the pack's levels of the "
+                   "new sizes stay as they are) instead of scaling the whole tile.")
 @click.option("--name", help="The baked pack's name, kept in its manifest.  "
                              "[default: the source pack's name]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
@@ -150,11 +155,13 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
               help="Replace an existing output, if tamgen wrote it (or it is empty).")
 @click.option("-q", "--quiet", is_flag=True,
               help="No progress bar or summary (warnings still go to stderr).")
-def bake_cmd(pack, size, name, output, force, quiet):
+def bake_cmd(pack, size, keep_width, name, output, force, quiet):
     """Re-render PACK from its strokes.json into OUTPUT.
 
     At the pack's own size every image is reproduced bit for bit.  At another
-    size the tile scales, stroke width included, so the tones are kept.
+    size the tile scales, stroke width included (or, with --keep-width, strokes
+    keep their pixel width), and every level is re-fitted to its tone with the
+    generator's own placement; the levels run down to the pack's minimum size.
     """
     from .baking import bake
 
@@ -162,15 +169,15 @@ def bake_cmd(pack, size, name, output, force, quiet):
     check_target(output, force, folder=True)
     start = time.perf_counter()
     with progress_bar(source.n_tones, "baking", quiet) as bar:
-        baked = bake(source, size=size, progress=bar.update)
+        baked = bake(source, size=size, progress=bar.update,
+                     mode="keep-width" if keep_width else "scale")
     baked.manifest["name"] = name or source.name
     write_pack(baked, output, force=force)
     say(f"wrote {output}: {_summary(baked, time.perf_counter() - start)}", quiet)
-    if not quiet:
-        targets = baked.targets or []
-        worst = max((abs(v - targets[t]) for t, row in enumerate(baked.measured())
-                     for v in row), default=0.0) if len(targets) == baked.n_tones else 0.0
-        if worst > 0.02:
-            # Strokes that were apart share pixels at a smaller size and overlap saturates.
-            click.echo(f"note: at {baked.sizes[0]} px some levels are off their target by up "
-                       f"to {worst:.3f}; generate at this size for exact tones", err=True)
+    targets = baked.targets or []
+    worst = max((abs(v - targets[t]) for t, row in enumerate(baked.measured())
+                 for v in row), default=0.0) if len(targets) == baked.n_tones else 0.0
+    if worst > 0.02:
+        # A warning, so never silenced by --quiet.
+        warn(f"at {baked.sizes[0]} px some levels are off their target by up to {worst:.3f}; "
+             "generate at this size for exact tones")

@@ -47,24 +47,34 @@ def pack_dir(tmp_path_factory):
 
 # ------------------------------------------------------------------ 7, 8: options
 
+def leaf_commands(name: str) -> list[tuple[str, click.Command]]:
+    """A command, or every sub-command of a group (``cache info``, ``cache clear``)."""
+    cmd = command(name)
+    if isinstance(cmd, click.Group):
+        return [(f"{name} {sub}", cmd.commands[sub]) for sub in cmd.commands]
+    return [(name, cmd)]
+
+
 @pytest.mark.parametrize("name", list(COMMANDS))
 def test_every_command_takes_q_and_quiet(name):
-    opts = {o for p in command(name).params if isinstance(p, click.Option) for o in p.opts}
-    assert {"-q", "--quiet"} <= opts, name
+    for path, cmd in leaf_commands(name):
+        opts = {o for p in cmd.params if isinstance(p, click.Option) for o in p.opts}
+        assert {"-q", "--quiet"} <= opts, path
 
 
 @pytest.mark.parametrize("name", list(COMMANDS))
 def test_every_option_has_help_and_shows_its_default(name):
-    ctx = click.Context(command(name), info_name=name)
-    for param in command(name).params:
-        if not isinstance(param, click.Option):
-            continue
-        assert param.help, f"{name} {param.opts[0]} has no help"
-        if param.is_flag or param.required or param.multiple:
-            continue
-        record = param.get_help_record(ctx)
-        assert record is not None and "[default:" in record[1], \
-            f"{name} {param.opts[0]} shows no default: {record}"
+    for path, cmd in leaf_commands(name):
+        ctx = click.Context(cmd, info_name=path)
+        for param in cmd.params:
+            if not isinstance(param, click.Option):
+                continue
+            assert param.help, f"{path} {param.opts[0]} has no help"
+            if param.is_flag or param.required or param.multiple:
+                continue
+            record = param.get_help_record(ctx)
+            assert record is not None and "[default:" in record[1], \
+                f"{path} {param.opts[0]} shows no default: {record}"
 
 
 def test_top_level_help_cuts_nothing_short(capsys):
