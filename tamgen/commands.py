@@ -146,7 +146,8 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
               help="Finest level in px (a power of two).  [default: the pack's own]")
 @click.option("--keep-width", is_flag=True,
               help="At another size keep the strokes' width in px (the pack's levels of the "
-                   "new sizes stay as they are) instead of scaling the whole tile.")
+                   "new sizes stay as they are) instead of scaling the whole tile; best "
+                   "for shrinking.")
 @click.option("--name", help="The baked pack's name, kept in its manifest.  "
                              "[default: the source pack's name]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
