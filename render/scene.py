@@ -17,7 +17,7 @@ import numpy as np
 
 from tamgen.threshold import DEFAULT_RAMP
 
-from . import camera, chains
+from . import camera, chains, settings
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
@@ -52,6 +52,8 @@ def _set(prog: moderngl.Program, name: str, value: Any) -> None:
         member = prog[name]
         if isinstance(value, bytes):
             member.write(value)
+        elif isinstance(value, tuple) and len(value) == 1 and member.array_length == 1:
+            member.value = value[0]  # a one-element array (a one-tone pack) takes a scalar
         else:
             member.value = value
 
@@ -141,7 +143,25 @@ class Scene:
         Read only: the visible, chained and cleaned lines of each set
         (``silhouettes``, ``creases``, ``boundaries``) of the last frame, in
         window pixels: exactly what the line pass drew (the SVG writer's lines).
+
+    A value an attribute cannot take raises ``ValueError`` where it is assigned.
+    A Scene is a context manager: ``with Scene() as scene:`` releases it at the end.
     """
+
+    # Checked on assignment (render/settings.py), so a mistake fails where it is made.
+    mode = settings.choice(MODES)
+    uv = settings.choice(UV_MODES)
+    tone = settings.choice(TONE_MODES)
+    light = settings.pair()
+    rotation = settings.pair()
+    zoom = settings.number(0.0, low_open=True)
+    line_width = settings.number(0.0, low_open=True)
+    stroke_scale = settings.number(0.0, low_open=True)
+    ambient = settings.number(0.0, 1.0)
+    threshold = settings.number(0.0, 1.0, low_open=True, high_open=True)
+    creases = settings.number(0.0, 180.0, optional=True)
+    line_color, paper, ink = settings.color(), settings.color(), settings.color()
+    background, color = settings.color(optional=True), settings.color(optional=True)
 
     def __init__(self, width: int = 1024, height: int = 768, *, samples: int = 4,
                  ctx: moderngl.Context | None = None) -> None:
@@ -165,6 +185,7 @@ class Scene:
         self._base_tex: moderngl.Texture | None = None
         self._pack_tones: tuple[float, ...] = ()
         self._lines: dict[str, Any] = {}
+        self._released = False
         self._surface: SurfaceDraw | None = None
         self.last_line_count = 0
         self.last_line_runs: dict[str, list[chains.Run]] = {}
@@ -243,6 +264,7 @@ class Scene:
         MeshData
             The prepared copy.
         """
+        self._check_alive()
         self._mesh_as_given = resolve_mesh(mesh)
         data = orient(self._mesh_as_given, self._up)
         self._release_mesh()
@@ -278,6 +300,7 @@ class Scene:
         """
         from tamgen.pack import Pack as PackType
 
+        self._check_alive()
         if not isinstance(pack, PackType):
             from tamgen.bundled import resolve_pack
             from tamgen.pack import load_pack
@@ -398,6 +421,7 @@ class Scene:
         """
         import moderngl
 
+        self._check_alive()
         if self._mesh is None:
             self.set_mesh("goblet")
         if self.mode not in MODES:
@@ -619,7 +643,7 @@ class Scene:
             mesh_uv = self.uv == "mesh"
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
-                                  "use screen-space coordinates (drop --uv mesh)")
+                                  "use uv 'screen' (screen-space coordinates)")
             if self.tone not in TONE_MODES:
                 raise RenderError(f"unknown tone mode {self.tone!r}; choose threshold or blend")
             modulate = self._modulation()
@@ -770,8 +794,20 @@ class Scene:
             self._base_tex.release()
             self._base_tex = None
 
+    def _check_alive(self) -> None:
+        if self._released:
+            raise RuntimeError("this Scene was released (its GPU objects are freed); "
+                               "create a new Scene")
+
+    def __enter__(self) -> Scene:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.release()
+
     def release(self) -> None:
-        """Free the scene's GPU objects (the shared context stays)."""
+        """Free the scene's GPU objects (the shared context stays); the scene is then unusable."""
+        self._released = True
         self._release_mesh()
         self._release_targets()
         if self._pack_tex is not None:

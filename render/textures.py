@@ -56,9 +56,6 @@ def upload_pack(ctx: moderngl.Context, pack: Pack) -> PackTextures:
     import moderngl
 
     n_tex = -(-pack.n_tones // TONES_PER_TEXTURE)
-    if pack.n_tones < 2:
-        raise RenderError(f"pack {pack.name} has {pack.n_tones} tone; sketch shading needs "
-                          "at least 2 (regenerate it with more tones)")
     if n_tex > MAX_TAM_TEXTURES:
         raise RenderError(f"pack {pack.name} has {pack.n_tones} tones; the previewer draws "
                           f"at most {TONES_PER_TEXTURE * MAX_TAM_TEXTURES}")

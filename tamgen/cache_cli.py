@@ -13,9 +13,13 @@ def cache_cmd() -> None:
 
 
 @cache_cmd.command("info")
-def info_cmd() -> None:
+@click.option("-q", "--quiet", is_flag=True, help="Only the size in bytes (for scripts).")
+def info_cmd(quiet: bool) -> None:
     """Print where the cache is, its number of entries and their size."""
     report = cache.info()
+    if quiet:
+        click.echo(str(report["bytes"]))
+        return
     click.echo(f"{report['path']}: {report['entries']} entries, "
                f"{cache.human_size(report['bytes'])}")
 

@@ -231,3 +231,16 @@ def test_export_over_a_file_says_what_is_wrong(capsys, tmp_path, pack_dir):
     assert code == 1
     line = one_line(err)
     assert "a-file is a file" in line and "does not exist" not in line
+
+
+def test_force_replaces_tamgens_svg_but_not_a_users(capsys, tmp_path, pack_dir):
+    drawing = tmp_path / "d.svg"
+    argv = ["render", "--size", "48x32", "--tam", pack_dir, "-o", drawing, "--force", "-q"]
+    for _ in range(2):
+        code, _, err = run(argv, capsys)
+        assert code == 0, err
+    mine = tmp_path / "mine.svg"
+    mine.write_text('<svg xmlns="http://www.w3.org/2000/svg"><title>my logo</title></svg>')
+    code, _, err = run([*argv[:-3], mine, "--force", "-q"], capsys)
+    assert code == 1 and "was not written by tamgen" in one_line(err)
+    assert "my logo" in mine.read_text()
