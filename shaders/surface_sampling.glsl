@@ -14,8 +14,9 @@ float surfaceLayerWeight(float delta) {
 }
 
 #if TONE_THRESHOLD
-// The threshold map's value (1 = paper) of the two layers.
-float surfaceSampleThreshold(sampler2D thresholds, float darkness, vec2 uv0, vec2 uv1,
+// The threshold map's value (1 = paper) of the two layers; centre is
+// tamRampCentre(darkness), the map holds (threshold, ink value) in R and G.
+float surfaceSampleThreshold(sampler2D thresholds, float centre, vec2 uv0, vec2 uv1,
                              float delta) {
     vec2 dx0 = dFdx(uv0);
     vec2 dy0 = dFdy(uv0);
@@ -23,9 +24,12 @@ float surfaceSampleThreshold(sampler2D thresholds, float darkness, vec2 uv0, vec
     vec2 dy1 = dFdy(uv1);
     float w0 = surfaceLayerWeight(delta);
     float ink = 0.0;
-    if (w0 > 0.0) ink += w0 * tamThresholdInk(textureGrad(thresholds, uv0, dx0, dy0).r, darkness);
+    if (w0 > 0.0) {
+        ink += w0 * (1.0 - tamThresholdPaper(textureGrad(thresholds, uv0, dx0, dy0).rg, centre));
+    }
     if (w0 < 1.0) {
-        ink += (1.0 - w0) * tamThresholdInk(textureGrad(thresholds, uv1, dx1, dy1).r, darkness);
+        ink += (1.0 - w0)
+             * (1.0 - tamThresholdPaper(textureGrad(thresholds, uv1, dx1, dy1).rg, centre));
     }
     return 1.0 - ink;
 }
@@ -34,7 +38,10 @@ float surfaceSampleThreshold(sampler2D thresholds, float darkness, vec2 uv0, vec
 // (allowed in non-uniform control flow, unlike implicit derivatives).
 float tamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
                     vec2 dx, vec2 dy) {
-    float v = 0.0;
+    float v = 1.0;  // paper gets what the tones leave (tone index below 0)
+    for (int k = 0; k < TAM_TEXTURES; ++k) {
+        v -= w[k].x + w[k].y + w[k].z;
+    }
     if (any(greaterThan(w[0], vec3(0.0)))) v += dot(textureGrad(tam[0], uv, dx, dy).rgb, w[0]);
 #if TAM_TEXTURES > 1
     if (any(greaterThan(w[1], vec3(0.0)))) v += dot(textureGrad(tam[1], uv, dx, dy).rgb, w[1]);

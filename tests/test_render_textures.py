@@ -92,12 +92,10 @@ def test_a_pack_tile_wraps_seamlessly_across_the_screen():
     sc.release()
 
 
-def test_packs_with_one_tone_or_too_many_are_refused(ctx):
+def test_packs_with_too_many_tones_are_refused(ctx):
     from tamgen.render.errors import RenderError
     from tamgen.render.textures import upload_pack
 
-    with pytest.raises(RenderError, match="at least 2"):
-        upload_pack(ctx, constant_pack([[128, 128]]))
     with pytest.raises(RenderError, match="at most 24"):
         upload_pack(ctx, constant_pack([[128, 128]] * 25))
 
@@ -118,8 +116,10 @@ def test_level0_shortcut_gives_the_same_pixels_as_trilinear(scale, tone):
     def texture():
         return sc.pack_textures().textures[0] if tone == "blend" else sc._thresholds()
 
-    assert texture().filter == (moderngl.LINEAR, moderngl.LINEAR)
-    # Force trilinear for this frame by bypassing the shortcut.
+    # At exactly one texel per pixel every pixel reads a texel centre: NEAREST.
+    mag = moderngl.NEAREST if scale == 1.0 else moderngl.LINEAR
+    assert texture().filter == (moderngl.LINEAR, mag)
+    # Force trilinear (and LINEAR magnification) for this frame by bypassing the shortcut.
     sc._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     assert np.array_equal(sc.render(), fast)
     del sc._tam_filter

@@ -16,6 +16,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..errors import TamgenError
+from ..ownership import XML_SIGNATURE
 
 SUBUNITS = 100  # integer coordinates per document unit
 PX_MM = 25.4 / 96.0  # CSS pixel in millimetres (Inkscape's default resolution)
@@ -188,6 +189,7 @@ def write_document(layers: list[Layer], width: float, height: float, unit: str,
     """
     vw, vh = round(width * SUBUNITS), round(height * SUBUNITS)
     out = ['<?xml version="1.0" encoding="UTF-8" standalone="no"?>',
+           XML_SIGNATURE,  # lets --force tell tamgen's drawing from a user's file
            '<svg xmlns="http://www.w3.org/2000/svg" '
            'xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
            f'version="1.1" width="{_fmt(width)}{unit}" height="{_fmt(height)}{unit}" '
