@@ -1,0 +1,127 @@
+"""SVG drawing cost against the PNG render of the same frame, and how it grows with the mesh.
+
+Prints one JSON object per line: for each mesh (the goblet, a 100k-face
+torus) at 1024x768, the median seconds of the PNG render (the baseline:
+the same scene, frame and lines, read back as pixels) and of the SVG drawing
+(the frame, the tone pass, clipping the pack's strokes, ordering, writing
+the text), with the drawing's path count, file size, line-set edge count and
+pen-up travel in the generated and the optimised order; then the pack export
+to SVG against the packed-rgb export of the same pack.  The SVG's stages are
+timed once more on their own.
+
+    python benchmarks/bench_svg.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+WIDTH, HEIGHT = 1024, 768
+
+
+def median_seconds(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def bench_mesh(label: str, mesh, repeats: int) -> dict:
+    from tamgen.render import Scene
+
+    from tamgen.svg import render_svg
+
+    scene = Scene(WIDTH, HEIGHT)
+    scene.set_mesh(mesh)
+    scene.set_pack("pencil")
+    scene.rotation = (20.0, 15.0)
+    scene.render()
+    render_svg(scene)  # warm: shaders, strokes, caches
+    png_s = median_seconds(scene.render, repeats)
+    drawing = None
+
+    def draw():
+        nonlocal drawing
+        drawing = render_svg(scene)
+
+    svg_s = median_seconds(draw, repeats)
+    plotter = render_svg(scene, plotter=True)
+    stats = drawing.stats
+    row = {
+        "case": f"svg-{label}", "faces": scene.mesh.n_faces, "size": f"{WIDTH}x{HEIGHT}",
+        "png_render_s": round(png_s, 3), "svg_s": round(svg_s, 3),
+        "svg_over_png": round(svg_s / png_s, 2), "budget_s": 3.0,
+        "line_edges": scene.last_line_count,
+        "paths": stats["paths"], "hatching_paths": stats["hatching_paths"],
+        "line_paths": stats["line_paths"], "bytes": stats["bytes"],
+        "travel_before_mm": stats["travel_before_mm"], "travel_after_mm": stats["travel_after_mm"],
+        "plotter_bytes": plotter.stats["bytes"],
+        "plotter_travel_before_mm": plotter.stats["travel_before_mm"],
+        "plotter_travel_after_mm": plotter.stats["travel_after_mm"],
+    }
+    scene.release()
+    return row
+
+
+def bench_stages(repeats: int) -> dict:
+    """Where the goblet's SVG time goes."""
+    from tamgen.render import Scene
+    from tamgen.render.frame_buffers import read_frame_buffers
+
+    from tamgen.svg import drawing
+
+    scene = Scene(WIDTH, HEIGHT)
+    scene.set_mesh("goblet")
+    scene.set_pack("pencil")
+    scene.rotation = (20.0, 15.0)
+    scene.draw()
+    frame = read_frame_buffers(scene)
+    row = {"case": "svg-goblet-stages",
+           "frame_draw_s": median_seconds(scene.draw, repeats),
+           "tone_pass_s": median_seconds(lambda: read_frame_buffers(scene), repeats),
+           "hatching_s": median_seconds(lambda: drawing._hatching(scene, frame, False), repeats)}
+    scene.release()
+    return {k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}
+
+
+def bench_export(repeats: int) -> dict:
+    from tamgen.export import export_pack
+
+    def export(fmt: str):
+        with tempfile.TemporaryDirectory() as tmp:
+            export_pack("pencil", Path(tmp) / "out", fmt)
+
+    rgb = median_seconds(lambda: export("packed-rgb"), repeats)
+    svg = median_seconds(lambda: export("svg"), repeats)
+    return {"case": "export-pencil", "packed_rgb_s": round(rgb, 3), "svg_s": round(svg, 3),
+            "svg_over_packed_rgb": round(svg / rgb, 2)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="timed runs per case")
+    args = parser.parse_args()
+
+    from tamgen.render.context import offscreen_context
+    from tamgen.render.models import torus
+
+    ctx = offscreen_context()
+    print(json.dumps({"case": "machine", "renderer": ctx.info.get("GL_RENDERER")}), flush=True)
+    for label, mesh in (("goblet", "goblet"), ("torus-100k", torus(250, 200))):
+        print(json.dumps(bench_mesh(label, mesh, args.repeats)), flush=True)
+    print(json.dumps(bench_stages(args.repeats)), flush=True)
+    print(json.dumps(bench_export(max(1, args.repeats // 2))), flush=True)
+
+
+if __name__ == "__main__":
+    main()
