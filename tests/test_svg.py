@@ -285,3 +285,21 @@ def test_export_svg_failure_mid_write_leaves_nothing(capsys, tmp_path, monkeypat
     assert code == 1 and stdout == "" and "No space left" in stderr
     assert len(stderr.strip().splitlines()) == 1
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("zoom, tone, level", [(0.5, "threshold", 1), (0.3, "blend", 2)])
+def test_a_farther_model_draws_the_coarser_level_like_the_png(goblet, zoom, tone, level):
+    from tamgen.render.frame_buffers import read_frame_buffers
+
+    from tamgen.svg import render_svg
+
+    goblet.zoom, goblet.tone = zoom, tone
+    try:
+        png = grey(goblet.render())
+        drawing = render_svg(goblet)
+        model = np.isfinite(read_frame_buffers(goblet).tone)
+    finally:
+        goblet.zoom, goblet.tone = 1.0, "threshold"
+    assert drawing.stats["level"] == level
+    svg = rasterise(drawing.svg, 1024, 768)
+    assert abs((1 - png[model].mean()) - (1 - svg[model].mean())) < 0.05
