@@ -26,6 +26,7 @@ writes them (tamgen/svg/drawing.py), so both show the same lines.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -267,6 +268,23 @@ def clean_runs(runs: list[Run], line_width: float) -> list[Run]:
     return [r for r in clean_runs_keep_slots(runs, line_width) if r is not None]
 
 
+def _may_have_spurs(runs: list[Run], lw: float) -> np.ndarray:
+    """Which runs have a vertex :func:`_remove_spurs` would drop (one pass over all)."""
+    if not runs:
+        return np.zeros(0, dtype=bool)
+    pts = np.concatenate([r.points[:, :2] for r in runs])
+    owner = np.repeat(np.arange(len(runs)), [len(r.points) for r in runs])
+    d = np.diff(pts, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    unit = d / np.maximum(length, 1e-12)[:, None]
+    cos = np.einsum("ij,ij->i", unit[:-1], unit[1:])
+    short = np.minimum(length[:-1], length[1:]) < SPUR_WIDTHS * lw
+    # Vertex i + 1 is interior when it and both neighbours belong to one run.
+    inside = (owner[:-2] == owner[1:-1]) & (owner[1:-1] == owner[2:])
+    tip = inside & short & (cos < np.cos(np.radians(SPUR_TURN_DEG)))
+    return np.bincount(owner[1:-1][tip], minlength=len(runs)) > 0
+
+
 def _remove_spurs(points: np.ndarray, lw: float) -> np.ndarray:
     """Drop interior points where the polyline doubles back over a short segment."""
     pts = points
@@ -302,71 +320,111 @@ def _trim_tails(runs: list[Run], lw: float) -> list[Run | None]:
     from scipy.spatial import cKDTree
 
     joint, tail = JOINT_WIDTHS * lw, TAIL_WIDTHS * lw
-    lengths = [r.length for r in runs]
-    dense = [_resample(r.points[:, :2], 0.5) for r in runs]
-    solid = [k for k in range(len(runs)) if lengths[k] >= tail]
-    if not solid:
-        return list(runs)
-    all_xy = np.concatenate([dense[k][0] for k in solid])
-    all_owner = np.concatenate([np.full(len(dense[k][0]), k) for k in solid])
-    all_arc = np.concatenate([dense[k][1] for k in solid])
-    tree = cKDTree(all_xy)
-    out: list[Run | None] = []
-    cuts = []
-    for k, r in enumerate(runs):
-        if r.closed or lengths[k] < tail:
-            out.append(r)
-            continue
-        total = lengths[k]
-        xy, s = dense[k]
-        lo, hi = 0.0, total
-        for at_start in (True, False):
-            end = xy[0] if at_start else xy[-1]
-            from_end = s if at_start else total - s
-            if _touches_other(tree, end, joint, k, all_owner, all_arc,
-                              0.0 if at_start else total, 3 * joint):
-                continue  # the end meets another line: a corner or a junction
-            for i in np.flatnonzero((from_end > joint) & (from_end <= min(tail, 0.5 * total))
-                                    )[::1 if not at_start else -1].tolist():
-                if np.hypot(*(xy[i] - end)) <= tail and _touches_other(
-                        tree, xy[i], 0.5 * joint, k, all_owner, all_arc, s[i], 2 * tail):
-                    if at_start:
-                        lo = s[i]
-                    else:
-                        hi = s[i]
-                    cuts.append(xy[i])
-                    break
-        out.append(r if (lo, hi) == (0.0, total) else Run(_cut(r.points, lo, hi), False))
+    out: list[Run | None] = list(runs)
+    if not runs:
+        return out
+    xy, owner, arc, first = resample_runs([r.points[:, :2] for r in runs], 0.5)
+    lengths = np.array([r.length for r in runs])
+    solid = lengths >= tail
+    if not solid.any():
+        return out
+    in_tree = solid[owner]
+    tree = cKDTree(xy[in_tree])
+    t_owner, t_arc = owner[in_tree], arc[in_tree]
+
+    def touches(points: np.ndarray, radius: float, k: np.ndarray, own_arc: np.ndarray,
+                gap: float) -> np.ndarray:
+        """Per point i: another solid run than k[i], or a far part of k[i], passes within radius."""
+        hits = tree.query_ball_point(points, radius)
+        counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
+        flat = np.fromiter(itertools.chain.from_iterable(hits), dtype=np.int64,
+                           count=int(counts.sum()))
+        point = np.repeat(np.arange(len(points)), counts)
+        other = (t_owner[flat] != k[point]) | (np.abs(t_arc[flat] - own_arc[point]) > gap)
+        return np.bincount(point[other], minlength=len(points)) > 0
+
+    candidates = [k for k in np.flatnonzero(solid).tolist() if not runs[k].closed]
+    if not candidates:
+        return out
+    ends = np.array([[xy[first[k]], xy[first[k + 1] - 1]] for k in candidates]).reshape(-1, 2)
+    end_arc = np.array([[0.0, lengths[k]] for k in candidates]).ravel()
+    owners = np.repeat(candidates, 2)
+    joined = touches(ends, joint, owners, end_arc, 3 * joint)
+    # Every free end's tail samples at once: the farthest contact from the end is the cut.
+    free = np.flatnonzero(~joined)
+    k_of = owners[free]
+    at_start = free % 2 == 0
+    size = first[k_of + 1] - first[k_of]
+    end_of = np.repeat(np.arange(len(free)), size)
+    idx = np.repeat(first[k_of], size) + (np.arange(len(end_of))
+                                          - np.repeat(np.r_[0, np.cumsum(size)[:-1]], size))
+    total = lengths[k_of][end_of]
+    from_end = np.where(at_start[end_of], arc[idx], total - arc[idx])
+    near = (from_end > joint) & (from_end <= np.minimum(tail, 0.5 * total))
+    near &= np.hypot(*(xy[idx] - ends[free][end_of]).T) <= tail
+    idx, end_of, from_end = idx[near], end_of[near], from_end[near]
+    hit = touches(xy[idx], 0.5 * joint, k_of[end_of], arc[idx], 2 * tail)
+    idx, end_of, from_end = idx[hit], end_of[hit], from_end[hit]
+    order = np.lexsort((-from_end, end_of))
+    best = order[np.r_[True, end_of[order][1:] != end_of[order][:-1]]] if len(order) else order
+    cuts = [(int(k_of[end_of[i]]), bool(at_start[end_of[i]]), float(arc[idx[i]])) for i in best]
+    bounds = {k: [0.0, lengths[k]] for k, _, _ in cuts}
+    for k, at_start, cut in cuts:
+        bounds[k][0 if at_start else 1] = cut
+    for k, (lo, hi) in bounds.items():
+        out[k] = Run(_cut(runs[k].points, lo, hi), False)
     if cuts:
-        marks = cKDTree(np.array(cuts))
-        for k, r in enumerate(out):
-            if r is not None and not r.closed and lengths[k] < tail:
-                near, _ = marks.query(dense[k][0], k=1)
+        marks = cKDTree(np.array([_point_at(runs[k].points[:, :2], c) for k, _, c in cuts]))
+        for k in np.flatnonzero(~solid).tolist():
+            if not runs[k].closed:
+                near, _ = marks.query(xy[first[k]:first[k + 1]], k=1)
                 if float(np.min(near)) <= tail:
                     out[k] = None
     return out
 
 
-def _touches_other(tree, point: np.ndarray, radius: float, k: int, owner: np.ndarray,
-                   arc: np.ndarray, own_arc: float, own_gap: float) -> bool:
-    """Whether another run (or a far part of run ``k``) passes within ``radius`` of ``point``."""
-    hits = np.asarray(tree.query_ball_point(point, radius), dtype=np.int64)
-    if len(hits) == 0:
-        return False
-    other = owner[hits] != k
-    far_self = (owner[hits] == k) & (np.abs(arc[hits] - own_arc) > own_gap)
-    return bool((other | far_self).any())
+def resample_runs(polylines: list[np.ndarray], step: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Points every ``step`` along each polyline (ends included), all at once.
+
+    Returns
+    -------
+    xy : ndarray (n, 2)
+    owner : ndarray of int
+        The polyline of each point.
+    arc : ndarray
+        Arc length of each point along its polyline.
+    first : ndarray of int (len(polylines) + 1,)
+        Polyline k's points are ``xy[first[k]:first[k + 1]]``.
+    """
+    pts = np.concatenate(polylines)
+    sizes = np.array([len(p) for p in polylines])
+    pt_owner = np.repeat(np.arange(len(polylines)), sizes)
+    seg_len = np.hypot(*np.diff(pts, axis=0).T)
+    seg_len[pt_owner[1:] != pt_owner[:-1]] = 0.0  # no segment between two polylines
+    cum = np.r_[0.0, np.cumsum(seg_len)]  # arc along the concatenation
+    start = np.r_[0, np.cumsum(sizes)[:-1]]
+    base, total = cum[start], cum[start + sizes - 1] - cum[start]
+    count = np.floor(total / step).astype(np.int64) + 1  # samples below the end...
+    count += (total - (count - 1) * step) > 1e-9  # ...and the end itself
+    owner = np.repeat(np.arange(len(polylines)), count)
+    local = np.arange(len(owner)) - np.repeat(np.r_[0, np.cumsum(count)[:-1]], count)
+    arc = np.minimum(local * step, total[owner])
+    arc[np.r_[np.cumsum(count)[:-1], len(owner)] - 1] = total
+    where = base[owner] + arc
+    seg = np.searchsorted(cum, where, side="right") - 1
+    lo, hi = start[owner], start[owner] + sizes[owner] - 2
+    seg = np.clip(seg, lo, np.maximum(hi, lo))
+    t = np.clip((where - cum[seg]) / np.maximum(seg_len[np.minimum(seg, len(seg_len) - 1)],
+                                                1e-12), 0.0, 1.0)
+    nxt = np.minimum(seg + 1, len(pts) - 1)
+    xy = pts[seg] + t[:, None] * (pts[nxt] - pts[seg])
+    return xy, owner, arc, np.r_[0, np.cumsum(count)]
 
 
-def _resample(xy: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
-    """Points every ``step`` along a polyline (ends included) and their arc lengths."""
-    d = np.diff(xy, axis=0)
-    length = np.hypot(d[:, 0], d[:, 1])
-    cum = np.r_[0.0, np.cumsum(length)]
-    s = np.r_[np.arange(0.0, cum[-1], step), cum[-1]]
-    i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(d) - 1)
-    t = (s - cum[i]) / np.maximum(length[i], 1e-12)
-    return xy[i] + t[:, None] * d[i], s
+def _point_at(xy: np.ndarray, s: float) -> np.ndarray:
+    """The point at arc length ``s`` along a polyline."""
+    return _cut(xy, s, s)[0]
 
 
 def _cut(points: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -411,7 +469,10 @@ def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray
     from .camera import to_window
 
     h, w = depth.shape
-    window = to_window(points, mv, proj, w, h, pull=LINE_PULL)
+    # Only the vertices the lines use: a 100k-face mesh has ~1% of them on lines.
+    used = np.unique(edges[np.concatenate(list(sets.values()))]) if sets else []
+    window = np.full((len(points), 4), np.nan)
+    window[used] = to_window(points[used], mv, proj, w, h, pull=LINE_PULL)
     raw = {name: visible_runs(window, chain_edges(edges[ids]), depth)
            for name, ids in sets.items()}
     flat = [r for runs in raw.values() for r in runs]
@@ -425,7 +486,9 @@ def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray
 def clean_runs_keep_slots(runs: list[Run], line_width: float) -> list[Run | None]:
     """:func:`clean_runs`, with None in the place of every run it drops."""
     lw = max(float(line_width), 1.0)
-    spurless = [Run(_remove_spurs(r.points, lw), r.closed) for r in runs]
+    spiky = _may_have_spurs(runs, lw)
+    spurless = [Run(_remove_spurs(r.points, lw), r.closed) if spiky[k] else r
+                for k, r in enumerate(runs)]
     trimmed = _trim_tails(spurless, lw)
     return [r if r is not None and len(r.points) >= 2 and r.length >= MIN_RUN_WIDTHS * lw
             else None for r in trimmed]

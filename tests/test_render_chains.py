@@ -73,6 +73,10 @@ def test_gl_instances_mark_ends_and_close_loops():
                                                                            inst[0, 8:12])
 
 
+def dense(r: Run) -> np.ndarray:
+    return chains.resample_runs([r.points[:, :2]], 0.5)[0]
+
+
 @pytest.fixture(scope="module")
 def goblet_lines():
     from tamgen.render import Scene
@@ -97,12 +101,11 @@ def test_the_goblet_has_long_chains_and_no_hooks(goblet_lines):
     from scipy.spatial import cKDTree
 
     for k, r in enumerate(runs):
-        others = [chains._resample(o.points[:, :2], 0.5)[0] for j, o in enumerate(runs)
-                  if j != k]
+        others = [dense(o) for j, o in enumerate(runs) if j != k]
         if not others:
             continue
         tree = cKDTree(np.concatenate(others))
-        xy, s = chains._resample(r.points[:, :2], 0.5)
+        xy, _, s, _ = chains.resample_runs([r.points[:, :2]], 0.5)
         for end, from_end in ((xy[0], s), (xy[-1], s[-1] - s)):
             if tree.query(end)[0] <= chains.JOINT_WIDTHS * lw:
                 continue
@@ -116,7 +119,7 @@ def test_the_gl_pass_draws_the_runs_and_nothing_past_them(goblet_lines):
     sc, image = goblet_lines
     ink = image.mean(axis=2) < 128
     runs = [r for per in sc.last_line_runs.values() for r in per]
-    dense = np.concatenate([chains._resample(r.points[:, :2], 0.25)[0] for r in runs])
+    dense = chains.resample_runs([r.points[:, :2] for r in runs], 0.25)[0]
     ys, xs = np.nonzero(ink)
     dist, _ = cKDTree(dense).query(np.c_[xs + 0.5, ys + 0.5])
     hw = sc.line_width / 2
