@@ -352,6 +352,8 @@ def _trim_tails(runs: list[Run], lw: float) -> list[Run | None]:
     joined = touches(ends, joint, owners, end_arc, 3 * joint)
     # Every free end's tail samples at once: the farthest contact from the end is the cut.
     free = np.flatnonzero(~joined)
+    if len(free) == 0:
+        return out
     k_of = owners[free]
     at_start = free % 2 == 0
     size = first[k_of + 1] - first[k_of]

@@ -149,3 +149,10 @@ def test_joints_are_mitred():
         tip = p + out * hw * 0.85  # butt-ended quads leave the outer bisector bare
         assert ink[int(tip[1]), int(tip[0])], p
     sc.release()
+
+
+def test_runs_that_all_meet_at_joints_are_kept():
+    # A triangle drawn as three open runs: every end is a joint, no tail to trim.
+    sides = [run((0, 0), (60, 0)), run((60, 0), (30, 50)), run((30, 50), (0, 0))]
+    out = clean_runs(sides, line_width=2.0)
+    assert all(np.array_equal(a.points, b.points) for a, b in zip(sides, out))
