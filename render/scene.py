@@ -17,7 +17,7 @@ import numpy as np
 
 from tamgen.threshold import DEFAULT_RAMP
 
-from . import camera, chains
+from . import camera, chains, settings
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
@@ -32,7 +32,7 @@ from .textures import (
     upload_pack,
     upload_thresholds,
 )
-from .tone_map import DEFAULT_TONE, TONE_MODES, ToneMap
+from .tone_map import DEFAULT_TONE, TONE_MODES, ToneMap, measured_tones
 
 if TYPE_CHECKING:
     import moderngl
@@ -52,6 +52,8 @@ def _set(prog: moderngl.Program, name: str, value: Any) -> None:
         member = prog[name]
         if isinstance(value, bytes):
             member.write(value)
+        elif isinstance(value, tuple) and len(value) == 1 and member.array_length == 1:
+            member.value = value[0]  # a one-element array (a one-tone pack) takes a scalar
         else:
             member.value = value
 
@@ -141,7 +143,25 @@ class Scene:
         Read only: the visible, chained and cleaned lines of each set
         (``silhouettes``, ``creases``, ``boundaries``) of the last frame, in
         window pixels: exactly what the line pass drew (the SVG writer's lines).
+
+    A value an attribute cannot take raises ``ValueError`` where it is assigned.
+    A Scene is a context manager: ``with Scene() as scene:`` releases it at the end.
     """
+
+    # Checked on assignment (render/settings.py), so a mistake fails where it is made.
+    mode = settings.choice(MODES)
+    uv = settings.choice(UV_MODES)
+    tone = settings.choice(TONE_MODES)
+    light = settings.pair()
+    rotation = settings.pair()
+    zoom = settings.number(0.0, low_open=True)
+    line_width = settings.number(0.0, low_open=True)
+    stroke_scale = settings.number(0.0, low_open=True)
+    ambient = settings.number(0.0, 1.0)
+    threshold = settings.number(0.0, 1.0, low_open=True, high_open=True)
+    creases = settings.number(0.0, 180.0, optional=True)
+    line_color, paper, ink = settings.color(), settings.color(), settings.color()
+    background, color = settings.color(optional=True), settings.color(optional=True)
 
     def __init__(self, width: int = 1024, height: int = 768, *, samples: int = 4,
                  ctx: moderngl.Context | None = None) -> None:
@@ -163,7 +183,9 @@ class Scene:
         self._ramp_key: Any = None
         self._threshold_tex: moderngl.Texture | None = None
         self._base_tex: moderngl.Texture | None = None
+        self._pack_tones: tuple[float, ...] = ()
         self._lines: dict[str, Any] = {}
+        self._released = False
         self._surface: SurfaceDraw | None = None
         self.last_line_count = 0
         self.last_line_runs: dict[str, list[chains.Run]] = {}
@@ -242,6 +264,7 @@ class Scene:
         MeshData
             The prepared copy.
         """
+        self._check_alive()
         self._mesh_as_given = resolve_mesh(mesh)
         data = orient(self._mesh_as_given, self._up)
         self._release_mesh()
@@ -277,6 +300,7 @@ class Scene:
         """
         from tamgen.pack import Pack as PackType
 
+        self._check_alive()
         if not isinstance(pack, PackType):
             from tamgen.bundled import resolve_pack
             from tamgen.pack import load_pack
@@ -287,6 +311,7 @@ class Scene:
             self._pack_tex.release()
         self._release_thresholds()
         self._pack, self._pack_tex = pack, textures
+        self._pack_tones = tuple(measured_tones(pack))  # once, not every frame
         return pack
 
     def pack_textures(self) -> PackTextures | None:
@@ -396,6 +421,7 @@ class Scene:
         """
         import moderngl
 
+        self._check_alive()
         if self._mesh is None:
             self.set_mesh("goblet")
         if self.mode not in MODES:
@@ -474,7 +500,7 @@ class Scene:
             filt = self._tam_filter(scale)
             # Surfaces seen at a grazing angle are sampled anisotropically.
             aniso = 16.0 if self.uv == "surface" else 1.0
-            tone_map = ToneMap.from_pack(self._pack, float(self.contrast))
+            tone_map = ToneMap(self._pack_tones, float(self.contrast))
             for name, value in tone_map.uniforms().items():
                 _set(prog, name, value)
             if self._base_tex is not None:
@@ -577,8 +603,23 @@ class Scene:
         import moderngl
 
         if self.uv == "screen" and scale >= 1.0:
-            return (moderngl.LINEAR, moderngl.LINEAR)
-        return (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            return (moderngl.LINEAR, self.tam_mag_filter(scale))
+        return (moderngl.LINEAR_MIPMAP_LINEAR, self.tam_mag_filter(scale))
+
+    def tam_mag_filter(self, scale: float) -> int:
+        """NEAREST where every pixel samples a texel centre of level 0, else LINEAR.
+
+        At ``scale == 1`` with screen coordinates centred on an even frame, pixel
+        ``i`` reads texel ``i - width / 2`` at its centre, where LINEAR returns
+        that texel alone: NEAREST gives the same pixels (tested) with a quarter
+        of the texel reads, about a tenth of a frame on llvmpipe.
+        """
+        import moderngl
+
+        centred = self.width % 2 == 0 and self.height % 2 == 0
+        if self.uv == "screen" and scale == 1.0 and centred:
+            return moderngl.NEAREST
+        return moderngl.LINEAR
 
     def _ramp_colors(self) -> tuple[np.ndarray, bool]:
         """(ramp colours lit first, whether the mesh's colours tint it)."""
@@ -602,7 +643,7 @@ class Scene:
             mesh_uv = self.uv == "mesh"
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
-                                  "use screen-space coordinates (drop --uv mesh)")
+                                  "use uv 'screen' (screen-space coordinates)")
             if self.tone not in TONE_MODES:
                 raise RenderError(f"unknown tone mode {self.tone!r}; choose threshold or blend")
             modulate = self._modulation()
@@ -753,8 +794,20 @@ class Scene:
             self._base_tex.release()
             self._base_tex = None
 
+    def _check_alive(self) -> None:
+        if self._released:
+            raise RuntimeError("this Scene was released (its GPU objects are freed); "
+                               "create a new Scene")
+
+    def __enter__(self) -> Scene:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.release()
+
     def release(self) -> None:
-        """Free the scene's GPU objects (the shared context stays)."""
+        """Free the scene's GPU objects (the shared context stays); the scene is then unusable."""
+        self._released = True
         self._release_mesh()
         self._release_targets()
         if self._pack_tex is not None:

@@ -3,9 +3,10 @@
 Every folder tamgen writes (a pack, an export, a gallery, any future output
 folder written through :func:`tamgen.atomic.atomic_dir`) carries a record,
 :data:`RECORD_NAME`, listing every file in it with its size and SHA-256.
-Every single file tamgen writes (a PNG, a GIF, a zip) carries a signature in
-its own format's metadata (:data:`SIGNATURE`: a PNG ``Software`` text chunk,
-a GIF comment, a zip comment).
+Every single file tamgen writes (a PNG, a GIF, a zip, an SVG) carries a
+signature in its own format's metadata (:data:`SIGNATURE`: a PNG ``Software``
+text chunk, a GIF comment, a zip comment; :data:`XML_SIGNATURE`, an XML/HTML
+comment within the first KiB, for SVG and other text formats).
 
 An existing output may be replaced only when :func:`owned_by_tamgen` says so:
 
@@ -42,6 +43,7 @@ from typing import Any
 RECORD_NAME = ".tamgen-written.json"
 RECORD_FORMAT = "tamgen-written"
 SIGNATURE = "tamgen"
+XML_SIGNATURE = "<!-- written by tamgen -->"
 # Files a pack carries beside those its manifest names (written by every tamgen).
 _PACK_FILES = {"manifest.json", "strokes.json", "contact.png", "stroke.png"}
 _LINK_RE = re.compile(r'(?:src|href)="([^"]+)"')
@@ -214,6 +216,8 @@ def _file_signed(path: Path) -> bool:
         if magic.startswith(b"PK"):
             with zipfile.ZipFile(path) as zf:
                 return zf.comment == SIGNATURE.encode()
+        with open(path, "rb") as fh:
+            return XML_SIGNATURE.encode() in fh.read(1024)
     except (OSError, ValueError, zipfile.BadZipFile, struct.error):
         return False
     return False

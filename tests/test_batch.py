@@ -59,7 +59,7 @@ def test_a_spec_expands_into_packs_identical_whatever_the_jobs(tmp_path, spec, c
     one, two = tmp_path / "one", tmp_path / "two"
     code, out, err = run(["batch", str(spec), "-o", str(one), "--jobs", "1"], capsys)
     assert code == 0, err
-    assert "6 packs (6 generated)" in out
+    assert "6 packs (6 generated)" in err and out == ""  # "wrote X" goes to stderr
     code, _, err = run(["batch", str(spec), "-o", str(two), "--jobs", "2", "-q"], capsys)
     assert code == 0, err
     a, b = files(one), files(two)
@@ -97,7 +97,7 @@ def test_finished_packs_are_skipped_and_changed_entries_need_force(tmp_path, spe
     assert run(["batch", str(spec), "-o", str(out), "-j", "1", "-q"], capsys)[0] == 0
     before = files(out)
     stamp = (out / "wood" / "manifest.json").stat().st_mtime_ns
-    code, text, _ = run(["batch", str(spec), "-o", str(out), "-j", "1"], capsys)
+    code, _, text = run(["batch", str(spec), "-o", str(out), "-j", "1"], capsys)
     assert code == 0 and "0 generated, 6 already complete" in text
     assert (out / "wood" / "manifest.json").stat().st_mtime_ns == stamp
     assert files(out) == before
