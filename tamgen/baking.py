@@ -87,12 +87,7 @@ def bake(pack: Pack | str | Path, size: int | None = None,
         raise ParameterError(f"size: {size} is not a power of two from 32 to 2048")
     if mode not in MODES:
         raise ParameterError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
-    image = None
-    if params.style == "image":
-        if pack.path is None or not pack.manifest.get("stroke_image"):
-            raise PackError(f"pack {pack.name} was drawn with a stroke image that it does "
-                            "not carry; regenerate it")
-        image = load_stroke_image(Path(pack.path) / pack.manifest["stroke_image"])
+    image = _stroke_image(pack, params)
     n_tones = int(pack.manifest.get("tones", pack.n_tones))
     strokes = load_strokes(pack, n_tones, len(params.level_sizes()))
     if size != own:
@@ -113,9 +108,29 @@ def bake(pack: Pack | str | Path, size: int | None = None,
     return baked
 
 
-def _replay(pack: Pack, params: Params, strokes: list[Stroke], n_tones: int,
-            image: np.ndarray | None, progress: Callable[[int], None] | None) -> Pack:
-    """The pack redrawn at its own size, stroke by stroke: bit for bit the same."""
+def _stroke_image(pack: Pack, params: Params) -> np.ndarray | None:
+    """The user's stroke image an image-style pack carries."""
+    if params.style != "image":
+        return None
+    if pack.path is None or not pack.manifest.get("stroke_image"):
+        raise PackError(f"pack {pack.name} was drawn with a stroke image that it does "
+                        "not carry; regenerate it")
+    return load_stroke_image(Path(pack.path) / pack.manifest["stroke_image"])
+
+
+def replay_columns(pack: Pack) -> list[list[np.ndarray]]:
+    """The pack's images redrawn from its strokes at its own size (what :func:`bake`
+    draws, without building a pack): bit for bit the generator's."""
+    params = pack_params(pack)
+    image = _stroke_image(pack, params)
+    n_tones = int(pack.manifest.get("tones", pack.n_tones))
+    strokes = load_strokes(pack, n_tones, len(params.level_sizes()))
+    return _draw_columns(pack, params, strokes, n_tones, image, None)
+
+
+def _draw_columns(pack: Pack, params: Params, strokes: list[Stroke], n_tones: int,
+                  image: np.ndarray | None,
+                  progress: Callable[[int], None] | None) -> list[list[np.ndarray]]:
     seed = int(pack.manifest.get("seed", 0))
     stack = LevelStack.for_params(params, params.level_sizes(), seed, stroke_image=image)
     columns: list[list[np.ndarray]] = []
@@ -127,6 +142,13 @@ def _replay(pack: Pack, params: Params, strokes: list[Stroke], n_tones: int,
         columns.append(stack.snapshot())
         if progress is not None:
             progress(1)
+    return columns
+
+
+def _replay(pack: Pack, params: Params, strokes: list[Stroke], n_tones: int,
+            image: np.ndarray | None, progress: Callable[[int], None] | None) -> Pack:
+    """The pack redrawn at its own size, stroke by stroke: bit for bit the same."""
+    columns = _draw_columns(pack, params, strokes, n_tones, image, progress)
     manifest = copy.deepcopy(pack.manifest)
     for key in ("measured", "files", "sizes"):
         manifest.pop(key, None)

@@ -32,7 +32,8 @@ MAX_STROKES_PER_LEVEL = 200_000
 # with every change that changes the bytes of a pack made from the same seed
 # and parameters (tests/test_determinism.py holds the checksum it must match).
 # 2: compiled kernels, CPU-independent geometry (tamgen.detmath), uniform paper tooth.
-GENERATOR_VERSION = 2
+# 3: scores summed coarsest resolution first (so most candidates skip the fine fields).
+GENERATOR_VERSION = 3
 
 
 def generate(preset: str = "pencil", seed: int = 0, params: Params | None = None,
@@ -174,7 +175,7 @@ def _fill_level(stack: LevelStack, fields: ScoreFields, params: Params,
         draws = rng.random(6 * k + len(_STYLE_DRAWS))
         x, y, angle, length, dx, dy = kernels.candidates(
             draws[:6 * k], angles, float(params.angle_jitter), float(lmin), float(lmax))
-        best = int(np.argmax(fields.score(x, y, dx, dy)))
+        best = fields.best(x, y, dx, dy)
         stroke = _styled(params, draws[6 * k:], len(strokes), tone, level, float(x[best]),
                          float(y[best]), float(angle[best]), float(length[best]))
         landed = _land_on_target(stack, stroke, level, tones, target, params.overshoot)

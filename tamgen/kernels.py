@@ -133,31 +133,82 @@ def _log2(r):
     return shift
 
 
-def _score(buf, off, res, x, y, dx, dy, max_samples):
-    """Sum over resolutions of the mean field along each candidate's axis."""
-    k = len(x)
-    total = np.zeros(k)
+def _mean_along(buf, base, r, frac, n, x, y, dx, dy):
+    """Mean of the ``r`` x ``r`` field at ``buf[base:]`` at ``n`` points along an axis."""
+    mask = r - 1
+    scale = float(r)
+    acc = 0.0
+    for t in range(n):
+        px = int(math.floor((x + frac[t] * dx) * scale)) & mask
+        py = int(math.floor((y + frac[t] * dy) * scale)) & mask
+        acc += buf[base + py * r + px]
+    return acc / n
+
+
+def _sample_fractions(res, dx, dy, max_samples):
+    """Where along the axis each resolution samples: ``frac[j, :counts[j]]``."""
     longest = 0.0
-    for i in range(k):
+    for i in range(len(dx)):
         longest = max(longest, math.sqrt(dx[i] * dx[i] + dy[i] * dy[i]))
-    frac = np.empty(max(max_samples, 2))
+    frac = np.empty((len(res), max(max_samples, 2)))
+    counts = np.empty(len(res), np.int64)
     for j in range(len(res)):
-        r = res[j]
-        n = int(min(max_samples, max(2.0, math.ceil(longest * r))))
+        n = int(min(max_samples, max(2.0, math.ceil(longest * res[j]))))
+        counts[j] = n
         for t in range(n):
-            frac[t] = (t + 0.5) / n - 0.5
-        base = off[j]
-        mask = r - 1
-        scale = float(r)
-        for i in range(k):
-            acc = 0.0
-            xi, yi, dxi, dyi = x[i], y[i], dx[i], dy[i]
-            for t in range(n):
-                px = int(math.floor((xi + frac[t] * dxi) * scale)) & mask
-                py = int(math.floor((yi + frac[t] * dyi) * scale)) & mask
-                acc += buf[base + py * r + px]
-            total[i] += acc / n
+            frac[j, t] = (t + 0.5) / n - 0.5
+    return frac, counts
+
+
+def _score(buf, off, res, x, y, dx, dy, max_samples):
+    """Sum over resolutions, coarsest first, of the mean field along each candidate's axis."""
+    frac, counts = _sample_fractions(res, dx, dy, max_samples)
+    total = np.zeros(len(x))
+    # A field at a time, for every candidate, keeps one field in cache.
+    for j in range(len(res) - 1, -1, -1):
+        for i in range(len(x)):
+            total[i] += _mean_along(buf, off[j], res[j], frac[j], counts[j], x[i], y[i], dx[i],
+                                    dy[i])
     return total
+
+
+def _best(buf, off, res, x, y, dx, dy, max_samples, bounds, fine):
+    """The index of the highest :func:`_score` (the first of equals), computed sparingly.
+
+    The ``fine`` finest fields are the large ones, out of cache.  Every candidate
+    is scored on the others first; then, best first, each takes the fine fields
+    only while it can still win: ``bounds[j]`` bounds the sum of fields ``0 .. j``
+    (paper is at most white), and a candidate whose partial score plus that bound
+    falls short of the best complete score is dropped.  The margin dwarfs any
+    rounding, so the answer is exactly the argmax of :func:`_score`.
+    """
+    k = len(x)
+    frac, counts = _sample_fractions(res, dx, dy, max_samples)
+    fine = min(fine, len(res))
+    partial = np.zeros(k)
+    for j in range(len(res) - 1, fine - 1, -1):
+        for i in range(k):
+            partial[i] += _mean_along(buf, off[j], res[j], frac[j], counts[j], x[i], y[i],
+                                      dx[i], dy[i])
+    margin = 1e-9
+    best = -np.inf
+    full = np.full(k, -np.inf)
+    for i in np.argsort(-partial, kind="mergesort"):
+        if fine > 0 and partial[i] + bounds[fine - 1] + margin < best:
+            break
+        acc = partial[i]
+        for j in range(fine - 1, -1, -1):
+            if acc + bounds[j] + margin < best:
+                acc = -np.inf
+                break
+            acc += _mean_along(buf, off[j], res[j], frac[j], counts[j], x[i], y[i], dx[i],
+                               dy[i])
+        full[i] = acc
+        best = max(best, acc)
+    for i in range(k):
+        if full[i] == best:
+            return i
+    return 0
 
 
 def _normal(u1, u2):
@@ -222,6 +273,45 @@ def _blur_wrap(a, weights):
     return out
 
 
+def _box_deviation(a, w):
+    """Standard deviation of the ``w`` x ``w`` box mean of ``a``, wrapping around.
+
+    Running sums, rows then columns; on 8-bit images (whole numbers) every box
+    sum is exact.
+    """
+    h, n = a.shape
+    rows = np.empty((h, n))
+    for y in range(h):
+        acc = 0.0
+        for x in range(w):
+            acc += a[y, x % n]
+        for x in range(n):
+            rows[y, x] = acc
+            acc += a[y, (x + w) % n] - a[y, x]
+    box = np.empty((h, n))
+    col = np.empty(n)
+    col[:] = 0.0
+    for y in range(w):
+        for x in range(n):
+            col[x] += rows[y % h, x]
+    for y in range(h):
+        for x in range(n):
+            box[y, x] = col[x]
+            col[x] += rows[(y + w) % h, x] - rows[y, x]
+    scale = 1.0 / (w * w)
+    total = 0.0
+    for y in range(h):
+        for x in range(n):
+            total += box[y, x]
+    mean = total / (h * n)
+    spread = 0.0
+    for y in range(h):
+        for x in range(n):
+            d = box[y, x] - mean
+            spread += d * d
+    return math.sqrt(spread / (h * n)) * scale
+
+
 def _overlap(centre, half_width):
     """Length of [centre - hw, centre + hw] inside the pixel [-0.5, 0.5]: box-filtered AA."""
     return min(max(min(centre + half_width, 0.5) - max(centre - half_width, -0.5), 0.0), 1.0)
@@ -243,6 +333,18 @@ def _sample_image(image, row, col):
     return top * (1 - fr) + bottom * fr
 
 
+def _stroke_frame(minor, b, d_major, ca, cb, flip, inv_half, bend_px, wobble_amp,
+                  wobble_rate, wobble_phase):
+    """A pixel's position along the stroke (``u``), off its arc (``dv``) and ``u / half``."""
+    d_minor = minor + 0.5 - b
+    u = d_major * ca + d_minor * cb
+    v = flip * (d_minor * ca - d_major * cb)
+    along = min(max(u * inv_half, -1.0), 1.0)
+    offset = bend_px * (1.0 - along * along) \
+        + wobble_amp * _sin_cos(wobble_rate * u + wobble_phase)[0]
+    return u, v - offset, along
+
+
 def _rasterize(x, y, angle, length, width, style, darkness, taper, slope, curve, bend,
                wobble_amp, wobble_cycles, wobble_phase, size, tooth, grain, image, slack):
     s, c = _sin_cos(angle * detmath.DEG)
@@ -262,7 +364,8 @@ def _rasterize(x, y, angle, length, width, style, darkness, taper, slope, curve,
     # the band at the centreline's steepest tilt.  A strongly bent stroke takes a window
     # around the straight axis instead, wide enough for the whole arc.
     inv_length = 1.0 / max(length_px, 1e-9)
-    band = half_width + abs(wobble_amp) + 1.0 + slack
+    # Coverage is zero past half_width + 0.5 off the arc; 0.25 more for the centre estimate.
+    band = half_width + 0.75 + abs(wobble_amp) + slack
     reach = band + abs(bend_px)
     tilt = 4.0 * abs(bend) + detmath.TWO_PI * abs(wobble_amp) * wobble_cycles * inv_length
     follow = tilt <= 0.5
@@ -284,57 +387,67 @@ def _rasterize(x, y, angle, length, width, style, darkness, taper, slope, curve,
     inv_half = 1.0 / half if half > 0 else 0.0
     inv_taper = 1.0 / max(taper, 1e-6)
     wobble_rate = detmath.TWO_PI * wobble_cycles * inv_length
-    band_cut = half_width + 0.5
+    # A pencil lifts off towards its ends; ink keeps its pressure (times 1 + 0, exactly).
+    lift, lift_shape = (0.55, 0.45) if style == 0 else (1.0, 0.0)
+    # In (major, minor) offsets from the centre, u = d_major ca + d_minor cb and
+    # v = +-(d_minor ca - d_major cb): the same bits as x and y offsets would give.
+    flip = 1.0 if x_major else -1.0
+    d_majors = np.empty(n_major)
+    firsts = np.empty(n_major, np.int64)
+    inv_ca = 1.0 / ca
+    arc = bend_px if follow else 0.0
     for i in range(n_major):
-        major = lo + i
-        d_major = major + 0.5 - a
-        u0 = d_major / ca
-        for _ in range(2):
+        d_major = (lo + i) + 0.5 - a
+        # Only where the window goes depends on this, not any pixel's coverage.
+        u0 = d_major * inv_ca
+        off0 = 0.0
+        for _ in range(3):
             along0 = min(max(u0 * inv_half, -1.0), 1.0)
-            off0 = bend_px * (1.0 - along0 * along0)
-            u0 = (d_major - off0 * normal_major) / ca
-        along0 = min(max(u0 * inv_half, -1.0), 1.0)
-        off0 = bend_px * (1.0 - along0 * along0) if follow else 0.0
+            off0 = arc * (1.0 - along0 * along0)
+            u0 = (d_major - off0 * normal_major) * inv_ca
         centre = b + (d_major - off0 * normal_major) * slope_minor + off0 * normal_minor
-        first = int(math.floor(centre - across))
-        for jm in range(n_minor):
-            minor = first + jm
-            if x_major:
-                xs, ys = major, minor
-            else:
-                xs, ys = minor, major
-            rx = xs + 0.5 - cx
-            ry = ys + 0.5 - cy
-            u = rx * c + ry * s
-            v = ry * c - rx * s
-            along = min(max(u * inv_half, -1.0), 1.0)
-            offset = bend_px * (1.0 - along * along)
-            if wobble_amp != 0.0:
-                offset = offset + wobble_amp * _sin_cos(wobble_rate * u + wobble_phase)[0]
-            dv = v - offset
-            if abs(dv) >= band_cut:
-                continue
-            if style == 2:
+        d_majors[i] = d_major
+        firsts[i] = int(math.floor(centre - across))
+    # Coverage of every pixel of the window, a row of the window (one step across
+    # the stroke, all along it) at a time: long branch-free loops the compiler vectorises.
+    grid = np.empty((n_minor, n_major))
+    for jm in range(n_minor):
+        row_cover = grid[jm]
+        if style == 2:
+            for i in range(n_major):
+                u, dv, along = _stroke_frame(firsts[i] + jm, b, d_majors[i], ca, cb, flip,
+                                             inv_half, bend_px, wobble_amp, wobble_rate,
+                                             wobble_phase)
                 rows = (dv / max(width, 1e-9) + 0.5) * (image.shape[0] - 1)
                 cols = (u * inv_length + 0.5) * (image.shape[1] - 1)
-                cover = _sample_image(image, rows, cols) * darkness
-            else:
+                row_cover[i] = _sample_image(image, rows, cols) * darkness
+        else:
+            for i in range(n_major):
+                u, dv, along = _stroke_frame(firsts[i] + jm, b, d_majors[i], ca, cb, flip,
+                                             inv_half, bend_px, wobble_amp, wobble_rate,
+                                             wobble_phase)
                 # Ends narrow to a point over the taper fraction of the half-length.
-                end = min(max((1.0 - abs(along)) * inv_taper, 0.0), 1.0)
+                end = min(max((1.0 - math.fabs(along)) * inv_taper, 0.0), 1.0)
                 shape = math.sqrt(end)
-                cover = _overlap(dv, half_width * shape) * _overlap(u, half)
-                press = min(max(1.0 + slope * along - curve * along * along, 0.3), 1.0)
-                if style == 0:
-                    # A pencil lifts off towards its ends.
-                    press = press * (0.55 + 0.45 * shape)
-                cover = cover * (press * darkness)
-            if cover > 1e-4:
-                flat = (ys & mask) * size + (xs & mask)
-                if grain > 0.0 and style == 0:
-                    cover = cover * (1.0 - grain * (1.0 - tooth[ys & mask, xs & mask]))
-                flats[count] = flat
-                covers[count] = cover
-                count += 1
+                press = min(max(1.0 + slope * along - curve * along * along, 0.3), 1.0) \
+                    * (lift + lift_shape * shape)
+                row_cover[i] = _overlap(dv, half_width * shape) * _overlap(u, half) \
+                    * (press * darkness)
+    # Kept pixels in column order (major, then minor): the order tone gains are summed in.
+    # Branch-free: every pixel is written, the count only moves past kept ones.  The
+    # rasteriser's caller passes grain 0 (times 1, exactly) and a 1 x 1 tooth unless grained.
+    tooth_mask = tooth.shape[0] - 1
+    for i in range(n_major):
+        major = (lo + i) & mask
+        for jm in range(n_minor):
+            cover = grid[jm, i]
+            minor = (firsts[i] + jm) & mask
+            row = minor if x_major else major
+            col = major if x_major else minor
+            flats[count] = row * size + col
+            covers[count] = cover * (1.0 - grain * (1.0 - tooth[row & tooth_mask,
+                                                               col & tooth_mask]))
+            count += cover > 1e-4
     wrapped = n_major > size or n_minor > size
     return flats[:count].copy(), covers[:count].copy(), wrapped
 
@@ -362,6 +475,7 @@ _SIGNATURES = {
     "_update": f"void({_F1}, {_I1}, {_I1}, {_I1}, {_F1}, {_I1}, float64, {_I1}, {_I1}, "
                "uint8[::1])",
     "_score": f"{_F1}({_F1}, {_I1}, {_I1}, {_F1}, {_F1}, {_F1}, {_F1}, int64)",
+    "_best": f"int64({_F1}, {_I1}, {_I1}, {_F1}, {_F1}, {_F1}, {_F1}, int64, {_F1}, int64)",
     "_candidates": f"{_F2}({_F1}, {_F1}, float64, float64, float64)",
     "_normal": "float64(float64, float64)",
     "_rasterize": f"Tuple(({_I1}, {_F1}, boolean))(" + ", ".join(["float64"] * 5)
@@ -371,8 +485,10 @@ _SIGNATURES = {
     "_composite": f"void({_F1}, {_I1}, {_F1})",
     "_sum": f"float64({_F1})",
     "_blur_wrap": f"{_F2}({_F2}, {_F1})",
+    "_box_deviation": f"float64({_F2}, int64)",
 }
-_HELPERS = ("_down", "_log2", "_overlap", "_sample_image")
+_HELPERS = ("_mean_along", "_sample_fractions", "_down", "_log2", "_overlap", "_sample_image",
+            "_stroke_frame")
 
 
 def _compile(directory: Path) -> None:

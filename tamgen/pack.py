@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -87,8 +88,9 @@ class Pack:
 
     def measured(self) -> list[list[float]]:
         """Mean darkness of every (tone, level)."""
-        return [[float(self.darkness(t, m).mean()) for m in range(self.n_levels)]
-                for t in range(self.n_tones)]
+        # Summed as whole numbers: exact, so the same on every machine.
+        return [[1.0 - float(img.sum(dtype=np.int64)) / (255.0 * img.size) for img in column]
+                for column in self.images]
 
     @property
     def name(self) -> str:
@@ -226,23 +228,35 @@ def channel_image(pack: Pack, level: int, first_tone: int, channels: int) -> np.
     return out
 
 
+# Contact-sheet cells are at most this many pixels a side: a 2048 px pack's full-size
+# sheet would be 12,300 x 18,500 pixels, too large to look at or to compress quickly.
+CONTACT_CELL = 512
+
+
 def contact_sheet(pack: Pack, margin: int = 8) -> np.ndarray:
     """All tones (columns, light to dark) x levels (rows, fine to coarse) on one sheet.
 
-    Each level is tiled up to the finest size so that its stroke density reads
-    as it does on screen, and so that a seam would show.
+    Each level is shown at one texel per pixel, tiled up to the cell size
+    (the finest size, at most :data:`CONTACT_CELL`) so that its stroke density
+    reads as it does on screen and a seam would show.  A level larger than the
+    cell shows the cell around its corner, where the tile wraps.
     """
-    size = pack.sizes[0]
+    cell = min(pack.sizes[0], CONTACT_CELL)
     rows, cols = pack.n_levels, pack.n_tones
-    sheet = np.full((margin + rows * (size + margin), margin + cols * (size + margin)),
+    sheet = np.full((margin + rows * (cell + margin), margin + cols * (cell + margin)),
                     200, dtype=np.uint8)
     for t in range(cols):
         for m in range(rows):
             img = pack.images[t][m]
-            reps = size // img.shape[0]
-            y = margin + m * (size + margin)
-            x = margin + t * (size + margin)
-            sheet[y:y + size, x:x + size] = np.tile(img, (reps, reps))
+            size = img.shape[0]
+            if size > cell:
+                around = (np.arange(cell) - cell // 2) % size
+                view = img[np.ix_(around, around)]
+            else:
+                view = np.tile(img, (cell // size, cell // size))
+            y = margin + m * (cell + margin)
+            x = margin + t * (cell + margin)
+            sheet[y:y + cell, x:x + cell] = view
     return sheet
 
 
@@ -285,14 +299,17 @@ def write_pack(pack: Pack, out: str | os.PathLike, force: bool = False) -> Path:
     manifest["contact_sheet"] = "contact.png"
     manifest.setdefault("colour_space", "linear coverage (not sRGB): 255 = paper, 0 = full ink")
     with atomic_dir(out, force=force, kind="pack") as tmp:
-        for t in range(pack.n_tones):
-            for m in range(pack.n_levels):
-                _write_png(pack.images[t][m], tmp / image_name(t, m))
+        images = [(pack.images[t][m], tmp / image_name(t, m))
+                  for t in range(pack.n_tones) for m in range(pack.n_levels)]
+        images.append((contact_sheet(pack), tmp / "contact.png"))
+        # zlib releases the GIL: both cores compress.  Each file is the same either way.
+        with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
+            for _ in pool.map(lambda job: _write_png(*job), images):
+                pass
         write_json(manifest, tmp / "manifest.json")
         if pack.strokes is not None:
             write_json({"format": FORMAT_NAME + "-strokes", "format_version": FORMAT_VERSION,
                         "strokes": pack.strokes}, tmp / "strokes.json")
-        _write_png(contact_sheet(pack), tmp / "contact.png")
         for name, data in sorted(pack.attachments.items()):
             (tmp / name).write_bytes(data)
     return out

@@ -116,6 +116,12 @@ class ScoreFields:
             first = int(changed[0]) if len(changed) else len(chain)
         self.active = active
         self._levels = levels
+        # Upper bounds of the fields (paper at most white) and of their running sums.
+        most = np.zeros(len(chain))
+        for j, r in enumerate(chain):
+            most[j] = (self.pyramid_weight * most[j - 1] if j else 0.0) \
+                + (1.0 / r if levels[j] >= 0 else 0.0)
+        self._bounds = np.cumsum(most)
         if first < len(chain):
             flat, offsets = self._flat(papers)
             kernels.build(self._buffer, self._offsets, self._res, self._levels, flat, offsets,
@@ -159,6 +165,23 @@ class ScoreFields:
         """
         if not self.resolutions:
             return np.zeros(len(x))
-        as_f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
-        return kernels.score(self._buffer, self._offsets, self._res, as_f64(x), as_f64(y),
-                             as_f64(dx), as_f64(dy), int(max_samples))
+        return kernels.score(self._buffer, self._offsets, self._res, *_f64(x, y, dx, dy),
+                             int(max_samples))
+
+    def best(self, x: np.ndarray, y: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+             max_samples: int = 96) -> int:
+        """``argmax(score(...))``, the first of equals, without scoring every candidate
+        on the large fine fields (those that cannot win are dropped first)."""
+        if not self.resolutions:
+            return 0
+        return int(kernels.best(self._buffer, self._offsets, self._res, *_f64(x, y, dx, dy),
+                                int(max_samples), self._bounds, FINE_FIELDS))
+
+
+# Fields scored only for candidates that can still win: the two finest (at 2048 px,
+# 32 and 8 MB, out of cache) decide between the few best of the coarser scores.
+FINE_FIELDS = 2
+
+
+def _f64(*arrays: np.ndarray) -> list[np.ndarray]:
+    return [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]

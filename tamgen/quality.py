@@ -50,11 +50,21 @@ def seam_ratio(darkness: np.ndarray, axis: int = 0) -> float:
 
 def evenness(darkness: np.ndarray) -> float:
     """Standard deviation of darkness after a wrap-around box blur over 1/8 of the tile."""
-    from scipy import ndimage
+    from . import kernels
 
-    d = np.asarray(darkness, dtype=np.float64)
-    window = max(1, d.shape[0] // 8)
-    return float(ndimage.uniform_filter(d, size=window, mode="wrap").std())
+    d = np.ascontiguousarray(darkness, dtype=np.float64)
+    return kernels.box_deviation(d, max(1, d.shape[0] // 8))
+
+
+def _image_figures(image: np.ndarray) -> tuple[float, float, float, float]:
+    """Mean darkness, row and column seam ratios and evenness of one 8-bit image."""
+    from . import kernels
+
+    grey = image.astype(np.float64)
+    mean = 1.0 - float(image.sum(dtype=np.int64)) / (255.0 * image.size)
+    # Darkness is 1 - grey / 255: the ratios are the same on grey, the spread 255 times.
+    even = kernels.box_deviation(grey, max(1, image.shape[0] // 8)) / 255.0
+    return mean, seam_ratio(grey, 0), seam_ratio(grey, 1), even
 
 
 def tone_nesting_violations(pack: Pack) -> list[list[int]]:
@@ -71,21 +81,22 @@ def level_nesting(pack: Pack) -> dict[str, Any]:
     if pack.strokes is None:
         return {"checked": False, "ok": None,
                 "reason": "no strokes.json (hand-made pack): nesting across levels not checked"}
-    from .baking import bake
+    from .baking import replay_columns
     from .generator import GENERATOR_VERSION
 
-    made_by = pack.manifest.get("generator_version", 1)
-    if made_by != GENERATOR_VERSION:
-        return {"checked": False, "ok": None,
-                "reason": f"made by generator version {made_by}, this tamgen draws strokes as "
-                          f"version {GENERATOR_VERSION}: nesting across levels not checked "
-                          "bit for bit (regenerate the pack to check it)"}
     try:
-        baked = bake(pack)
+        columns = replay_columns(pack)
     except TamgenError as exc:
         return {"checked": True, "ok": False, "reason": str(exc), "mismatched": []}
     mismatched = [[t, m] for t in range(pack.n_tones) for m in range(pack.n_levels)
-                  if not np.array_equal(baked.images[t][m], pack.images[t][m])]
+                  if t >= len(columns) or not np.array_equal(columns[t][m], pack.images[t][m])]
+    made_by = pack.manifest.get("generator_version", 1)
+    if mismatched and made_by != GENERATOR_VERSION:
+        # Another generator version may draw the same strokes a last bit differently.
+        return {"checked": False, "ok": None,
+                "reason": f"made by generator version {made_by}, which this tamgen (version "
+                          f"{GENERATOR_VERSION}) does not redraw bit for bit: nesting across "
+                          "levels not checked (regenerate the pack to check it)"}
     return {"checked": True, "ok": not mismatched, "strokes": len(pack.strokes),
             "mismatched": mismatched,
             "reason": ("re-bake from strokes.json is identical" if not mismatched else
@@ -108,7 +119,9 @@ def inspect_pack(pack: Pack, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, 
         ``ok`` is False when the pack breaks nesting or wrapping, or misses a
         target by more than ``tolerance``; ``problems`` says why.
     """
-    measured = pack.measured()
+    figures = [[_image_figures(pack.images[t][m]) for m in range(pack.n_levels)]
+               for t in range(pack.n_tones)]
+    measured = [[f[0] for f in row] for row in figures]
     targets = pack.targets
     problems: list[str] = []
 
@@ -136,10 +149,8 @@ def inspect_pack(pack: Pack, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, 
     if nest_levels["ok"] is False:
         problems.append("nesting across levels: " + nest_levels["reason"])
 
-    rows = [[seam_ratio(pack.darkness(t, m), 0) for m in range(pack.n_levels)]
-            for t in range(pack.n_tones)]
-    cols = [[seam_ratio(pack.darkness(t, m), 1) for m in range(pack.n_levels)]
-            for t in range(pack.n_tones)]
+    rows = [[f[1] for f in row] for row in figures]
+    cols = [[f[2] for f in row] for row in figures]
     judged = [m for m, s in enumerate(pack.sizes) if s >= SEAM_MIN_SIZE] or [0]
     worst_seam = max(max(rows[t][m], cols[t][m]) for t in range(pack.n_tones) for m in judged)
     seams = {"rows": rows, "cols": cols, "limit": SEAM_LIMIT, "judged_levels": judged,
@@ -147,10 +158,10 @@ def inspect_pack(pack: Pack, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, 
     if worst_seam > SEAM_LIMIT:
         problems.append(f"a tile does not wrap: seam ratio {worst_seam:.2f} > {SEAM_LIMIT}")
 
-    even = [evenness(pack.darkness(t, 0)) for t in range(pack.n_tones)]
+    levels = [[f[3] for f in row] for row in figures]
+    even = [row[0] for row in levels]
     evenness_report = {"per_tone": even, "mean": float(np.mean(even)), "goal": EVENNESS_GOAL,
-                       "levels": [[evenness(pack.darkness(t, m)) for m in range(pack.n_levels)]
-                                  for t in range(pack.n_tones)]}
+                       "levels": levels}
 
     return {
         "pack": str(pack.path) if pack.path is not None else pack.name,

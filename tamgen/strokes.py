@@ -13,8 +13,9 @@ overlap costs what it costs on paper.
 
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -72,10 +73,12 @@ class Stroke:
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
-        data = asdict(self)
+        data = {f.name: getattr(self, f.name) for f in _FIELDS}
         data["pressure"] = list(self.pressure)
         data["wobble"] = list(self.wobble)
-        if not data["extra"]:
+        if self.extra:
+            data["extra"] = copy.deepcopy(self.extra)
+        else:
             del data["extra"]
         return data
 
@@ -89,11 +92,10 @@ class Stroke:
 
     def with_length(self, length: float) -> Stroke:
         """A copy with another length (used to land a coarse level on its target)."""
-        copy = Stroke.from_json(self.to_json())
-        copy.length = length
-        return copy
+        return replace(self, length=length, extra=copy.deepcopy(self.extra))
 
 
+_FIELDS = fields(Stroke)
 _NO_IMAGE = np.zeros((1, 1))
 
 
@@ -155,7 +157,9 @@ def _fold(flat: np.ndarray, cover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     cover = cover[order]
     starts = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
     remain = np.multiply.reduceat(1.0 - cover, starts)
-    return flat[starts], 1.0 - remain
+    # A pixel covered once keeps its coverage exactly (1 - (1 - c) may differ from c).
+    single = np.diff(np.r_[starts, len(flat)]) == 1
+    return flat[starts], np.where(single, cover[starts], 1.0 - remain)
 
 
 def composite(paper: np.ndarray, flat: np.ndarray, cover: np.ndarray) -> None:

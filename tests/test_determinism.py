@@ -17,15 +17,15 @@ import pytest
 import tamgen
 from tamgen import detmath, kernels
 from tamgen.generator import GENERATOR_VERSION
-from tamgen.strokes import Stroke, rasterize
+from tamgen.strokes import Stroke, _fold, rasterize
 
 # The content checksum of SMALL packs, by generator version.  When a change to the
 # generator changes it, bump GENERATOR_VERSION (tamgen/generator.py), regenerate the
 # bundled packs (`make packs`) and record the new checksum under the new version.
 CHECKSUMS = {
-    2: {
-        "pencil": "b5f3bab67cb22102a2c8c08aaae7473d31d399e966d75f9a44d3e8ba22b44ea1",
-        "ink": "524f0354b4ecbacd84d7f7f572fab2bc72fb43fc7df31041e70e59e16b295a33",
+    3: {
+        "pencil": "d30c816172ebf0f192e29881abb5576157203b1971bba15d10619fac14c4b7d9",
+        "ink": "df8bd37d3f5ed3227ca240d6fad0e4ca413c642bb46e3a8e2c99c24f79345959",
     },
 }
 SMALL = {"size": 64, "min_size": 8, "candidates": 32, "tones": 4}
@@ -139,11 +139,14 @@ def test_the_search_window_misses_no_pixel_of_a_bent_wobbly_stroke():
                         taper=float(rng.uniform(0.05, 0.4)),
                         bend=float(rng.normal(0, 0.05)),
                         wobble=(float(rng.uniform(0, 1)), float(rng.uniform(1, 3)), 1.0))
-        size = int(rng.choice([64, 256, 1024]))
+        size = int(rng.choice([16, 64, 256, 1024]))
         flat, cover = rasterize(stroke, size)
         wide = kernels.rasterize(stroke.x, stroke.y, stroke.angle, stroke.length, stroke.width,
                                  kernels.STYLE_CODES[stroke.style], 1.0, stroke.taper, 0.0,
                                  0.0, stroke.bend, *stroke.wobble, size, blank, 0.0, blank,
                                  40.0)
-        if not wide[2]:
-            assert np.array_equal(flat, wide[0]) and np.array_equal(cover, wide[1]), i
+        wide_flat, wide_cover = _fold(*wide[:2]) if wide[2] else wide[:2]
+        # A wider window may wrap where this one does not: compare pixel by pixel.
+        mine, wide_order = np.argsort(flat), np.argsort(wide_flat)
+        assert np.array_equal(flat[mine], wide_flat[wide_order]), i
+        assert np.array_equal(cover[mine], wide_cover[wide_order]), i
