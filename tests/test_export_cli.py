@@ -13,18 +13,20 @@ import pytest
 import tamgen
 import tamgen.bundled
 from tamgen.cli import main
-from tamgen.export import FORMATS, IMAGE_FORMATS, array, dds, packed_rgb, read_dds
+from tamgen.export import FORMATS, IMAGE_FORMATS, array, dds, packed_rgb, read_dds, threshold
 
 
 def tiny_pack(n_tones: int = 4, seed: int = 3) -> tamgen.Pack:
     """Nested random tones, levels 32 -> 8 px drawn independently."""
     rng = np.random.default_rng(seed)
+    # One random field per level, thresholded deeper for darker tones: nested.
+    fields = {s: rng.random((s, s)) for s in (32, 16, 8)}
     images = []
     for t in range(n_tones):
         levels = []
         for s in (32, 16, 8):
             coverage = (t + 1) / (n_tones + 1)
-            ink = rng.random((s, s)) < coverage
+            ink = fields[s] < coverage
             levels.append(np.where(ink, 40, 255).astype(np.uint8))
         images.append(levels)
     return tamgen.Pack(images=images)
@@ -63,14 +65,14 @@ def out_for(tmp_path: Path, fmt: str) -> Path:
     return tmp_path / ("out.zip" if fmt == "zip" else "out")
 
 
-@pytest.mark.parametrize("fmt", IMAGE_FORMATS)  # svg: tests/test_svg.py (needs strokes)
+@pytest.mark.parametrize("fmt", [*IMAGE_FORMATS, "threshold"])  # svg: tests/test_svg.py
 def test_export_prints_one_summary_line(tmp_path, pack_dir, capsys, fmt):
     out = out_for(tmp_path, fmt)
     code, stdout, stderr = run(["export", str(pack_dir), "--format", fmt, "-o", str(out)],
                                capsys)
     assert code == 0, stderr
-    assert stderr == ""
-    lines = stdout.strip().splitlines()
+    assert stdout == ""  # "wrote X" goes to stderr, as for every command
+    lines = stderr.strip().splitlines()
     assert len(lines) == 1
     assert fmt in lines[0] and str(out) in lines[0] and "4 tones" in lines[0]
     assert out.exists()
@@ -171,12 +173,14 @@ def _break_writer(monkeypatch, fmt: str) -> None:
             return real(levels)
 
         monkeypatch.setattr(dds, "encode_dds", encode)
+    elif fmt == "threshold":
+        monkeypatch.setattr(threshold, "_write_png", _fail_on_second_call(threshold._write_png))
     else:
         monkeypatch.setattr(zipfile.ZipFile, "writestr",
                             _fail_on_second_call(zipfile.ZipFile.writestr))
 
 
-@pytest.mark.parametrize("fmt", IMAGE_FORMATS)  # svg: tests/test_svg.py
+@pytest.mark.parametrize("fmt", [*IMAGE_FORMATS, "threshold"])  # svg: tests/test_svg.py
 def test_failure_mid_write_leaves_nothing_behind(tmp_path, pack_dir, capsys, monkeypatch, fmt):
     _break_writer(monkeypatch, fmt)
     out = out_for(tmp_path, fmt)

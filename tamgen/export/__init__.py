@@ -1,4 +1,4 @@
-"""Export packs to engine-ready formats (packed-rgb, array, dds, zip) and as SVG.
+"""Export packs to engine-ready formats (packed-rgb, array, dds, zip, threshold) and as SVG.
 
 ::
 
@@ -27,12 +27,13 @@ from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
 from ..progress import Progress
-from . import archive, array, dds, packed_rgb, svg
+from . import archive, array, dds, packed_rgb, svg, threshold
 from .archive import read_zip
 from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
 from .manifest import read_manifest
 from .packed_rgb import read_packed_rgb
+from .threshold import read_threshold, read_threshold_dds
 
 # Format name -> module; ``zip`` writes one file, the others a folder.
 FORMATS = {
@@ -40,6 +41,7 @@ FORMATS = {
     "array": array,
     "dds": dds,
     "zip": archive,
+    "threshold": threshold,
     "svg": svg,
 }
 # The formats that hold any pack's images bit for bit; svg draws from strokes.json instead.
@@ -52,11 +54,14 @@ __all__ = [
     "encode_dds",
     "export_pack",
     "n_steps",
+    "output_path",
     "read_array",
     "read_dds",
     "read_dds_file",
     "read_manifest",
     "read_packed_rgb",
+    "read_threshold",
+    "read_threshold_dds",
     "read_zip",
     "resolve",
     "validate",
@@ -103,6 +108,14 @@ def n_steps(pack: Pack, format: str) -> int:
     return FORMATS[format].n_files(pack)
 
 
+def output_path(out: str | os.PathLike, format: str) -> Path:
+    """Where :func:`export_pack` writes ``format``: ``out``, with ``.zip`` added for a zip."""
+    out = Path(out)
+    if format == "zip" and out.suffix.lower() != ".zip":
+        out = out.with_name(out.name + ".zip")
+    return out
+
+
 def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, format: str,
                 force: bool = False, progress: Progress | None = None) -> Path:
     """Export a pack in one of :data:`FORMATS`.
@@ -112,7 +125,8 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     pack_or_path : Pack, str or path-like
         The pack, its folder, or the name of a bundled pack (``pencil``, ``ink``).
     out : path-like
-        The folder to create (the archive file for ``zip``).
+        The folder to create (the archive file for ``zip``: ``.zip`` is appended
+        when ``out`` does not end in it).
     format : str
         ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"`` or ``"svg"``.
     force : bool
@@ -123,7 +137,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     Returns
     -------
     Path
-        ``out``.
+        What was written: ``out``, or ``out`` + ``.zip``.
 
     Raises
     ------
@@ -134,7 +148,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     if format not in FORMATS:
         raise TamgenError(f"unknown export format {format!r}; choose one of "
                           + ", ".join(FORMATS))
-    out = Path(out)
+    out = output_path(out, format)
     # Refuse an existing output before loading anything, so the mistake costs nothing.
     check_target(out, force, folder=format != "zip")
     pack = resolve(pack_or_path)
@@ -166,8 +180,13 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                  "{}x{} slices".format(*array.grid_shape(pack.n_tones, pack.sizes[0])),
         "dds": f"{pack.n_tones} DDS files",
         "zip": "one archive",
+        "threshold": f"{pack.n_levels} single-channel threshold PNGs (16-bit above 16 px, "
+                     f"8-bit at 16 px and below) and {pack.n_levels} 8-bit ink PNGs + "
+                     "threshold.dds (L16) and ink.dds (L8) with the mip chain",
         "svg": f"{svg.n_files(pack)} SVG tiles and layered sheets",
     }
     extra = " + manifest.json + GLSL snippets" if format != "zip" else ""
-    return (f"exported {pack.name} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
+    # The folder the user named (a pack's own name is its preset's unless --name set it).
+    source = pack.path.name if pack.path is not None else pack.name
+    return (f"exported {source} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
             f"as {format} to {out}: {what[format]}{extra}")
