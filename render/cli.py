@@ -26,6 +26,7 @@ VIEW_KEYS = (
     "Mouse: left drag rotates the model, right drag (or shift + left drag) moves the light, "
     "wheel zooms. Keys: arrows move the light, T toggles sketch/toon, S silhouettes on/off, "
     "C creases on/off, B boundary edges on/off, P next pack, L per-pixel lighting, "
+    "N normals: as asked, flat, smooth, "
     "+/- zoom, R reset the view, F12 or X screenshot (PNG in the current folder), "
     "Q or Esc quits."
 )
@@ -53,6 +54,17 @@ def parse_light(ctx: click.Context, param: click.Parameter, value: str | None):
 
 def parse_rotate(ctx: click.Context, param: click.Parameter, value: str | None):
     return _pair(value, "YAW,PITCH")
+
+
+def parse_smooth_angle(ctx: click.Context, param: click.Parameter, value: str | None):
+    if value is None:
+        return None
+    from .normals import check_smooth_angle
+
+    try:
+        return check_smooth_angle(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc)) from None
 
 
 def parse_size(ctx: click.Context, param: click.Parameter, value: str | None):
@@ -120,7 +132,15 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      show_default=True, help="Sketch: ink colour."),
         click.option("--ambient", type=click.FloatRange(0.0, 1.0), default=0.1,
                      show_default=True, help="Light on faces turned away from the light."),
-        click.option("--per-pixel", is_flag=True, help="Sketch: light per pixel, not per vertex."),
+        click.option("--per-pixel", is_flag=True,
+                     help="Light per pixel, not per vertex (toon: shadow edges follow smooth "
+                          "curves, not the triangles)."),
+        click.option("--smooth-angle", callback=parse_smooth_angle, default=None,
+                     metavar="DEG",
+                     help="Split normals at edges sharper than DEG degrees, replacing a file's "
+                          "own normals [default: the file's, else 30, Blender's auto smooth]."),
+        click.option("--flat", is_flag=True, help="Flat faces: every face its own normal."),
+        click.option("--smooth", is_flag=True, help="Smooth normals across every edge."),
         click.option("--uv", type=click.Choice(["screen", "mesh"]), default="screen",
                      show_default=True,
                      help="Sketch: screen-space texture coordinates or the mesh's own UVs."),
@@ -159,11 +179,42 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.ink = opts["ink"]
     scene.ambient = opts["ambient"]
     scene.per_pixel = opts["per_pixel"]
+    scene.smooth_angle = smooth_angle(opts)
     scene.uv = opts["uv"]
     scene.stroke_scale = opts["stroke_scale"]
     scene.ramp = opts["ramp"]
     scene.color = opts["color"]
     scene.threshold = opts["threshold"]
+
+
+def smooth_angle(opts: dict[str, Any]) -> float | None:
+    """The smoothing angle that --smooth-angle, --flat or --smooth ask for (one at most)."""
+    given = [name for name in ("smooth_angle", "flat", "smooth")
+             if opts.get(name) not in (None, False)]
+    if len(given) > 1:
+        names = " and ".join("--" + name.replace("_", "-") for name in given)
+        raise click.UsageError(f"{names} contradict each other; give one")
+    if opts.get("flat"):
+        return 0.0
+    if opts.get("smooth"):
+        return 180.0
+    return opts.get("smooth_angle")
+
+
+def set_mesh_with_notes(scene: Any, mesh: Any) -> None:
+    """``scene.set_mesh(mesh)``, printing each repair made on reading as one stderr line."""
+    import warnings
+
+    from .errors import MeshWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshWarning)
+        scene.set_mesh(mesh)
+    for w in caught:
+        if issubclass(w.category, MeshWarning):
+            click.echo(f"tamgen: note: {w.message}", err=True)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
 def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
@@ -222,8 +273,8 @@ def _make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) ->
     from .scene import Scene
 
     scene = Scene(width=size[0], height=size[1], ctx=ctx)
-    scene.set_mesh(opts["mesh"])
-    configure(scene, opts)
+    configure(scene, opts)  # option mistakes end before the mesh is read
+    set_mesh_with_notes(scene, opts["mesh"])
     if opts["mode"] == "sketch":
         scene.set_pack(opts["tam"])
     return scene

@@ -15,3 +15,7 @@ class GLUnavailableError(RenderError):
 
 class MeshError(RenderError):
     """A mesh file or model name cannot be turned into triangles."""
+
+
+class MeshWarning(UserWarning):
+    """A mesh was repaired on reading (e.g. an inside-out shell flipped); the CLI prints it."""

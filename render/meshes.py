@@ -7,16 +7,20 @@ so that a caller's trimesh object is never modified.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import MeshError
+from . import normals as shading
+from .errors import MeshError, MeshWarning
 
 if TYPE_CHECKING:
     import trimesh
+
+    from .normals import Topology
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
@@ -29,7 +33,8 @@ class MeshData:
     ----------
     positions : ndarray, float32 (V, 3)
     normals : ndarray, float32 (V, 3)
-        Unit vertex normals (the file's, or area-weighted smooth ones).
+        Unit vertex normals (the file's, or corner-angle weighted smooth ones),
+        pointing the way the faces wind.
     faces : ndarray, uint32 (F, 3)
     uv : ndarray, float32 (V, 2) or None
         The mesh's own texture coordinates, when it has them.
@@ -37,6 +42,12 @@ class MeshData:
         Linear 0..1 material colour per vertex (vertex, face or material
         colour of the file), ``None`` when the file has none.
     name : str
+    normals_given : ndarray of bool (V,) or None
+        Vertices whose normals the file (or trimesh object) carried; the
+        others have smooth ones and are split by the scene's smoothing angle
+        (:mod:`render.normals`).  ``None`` when no vertex has its own.
+    topology : render.normals.Topology or None
+        Welded connectivity, computed once for orientation and normal splitting.
     """
 
     positions: np.ndarray
@@ -45,6 +56,8 @@ class MeshData:
     uv: np.ndarray | None
     colors: np.ndarray | None
     name: str
+    normals_given: np.ndarray | None = None
+    topology: Topology | None = field(default=None, repr=False, compare=False)
 
     @property
     def n_faces(self) -> int:
@@ -142,16 +155,16 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
             raise MeshError(f"{name} has faces that index missing vertices; re-export it")
         face_ok = np.isfinite(verts).all(axis=1)[faces].all(axis=1)
         faces = faces[face_ok]
-        # trimesh returns the file's normals when present, else area-weighted smooth ones.
-        normals = np.asarray(geom.vertex_normals, dtype=np.float64)
+        normals = _carried_normals(geom)
         uv, colors = _visual_arrays(geom)
         visual = getattr(geom, "visual", None)
         if getattr(visual, "kind", None) == "face" and len(visual.face_colors) == len(face_ok):
             # Face colours stay exact: every face gets its own three vertices
-            # (smooth normals kept; the edge table re-welds them by position).
+            # (normals and the edge table work on the mesh re-welded by position).
             face_rgb = np.asarray(visual.face_colors)[face_ok, :3].astype(np.float32) / 255.0
             flat = faces.ravel()
-            verts, normals = verts[flat], normals[flat]
+            verts = verts[flat]
+            normals = None if normals is None else normals[flat]
             uv = None if uv is None else uv[flat]
             colors = np.repeat(face_rgb, 3, axis=0)
             faces = np.arange(len(flat), dtype=np.int64).reshape(-1, 3)
@@ -176,11 +189,8 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         raise MeshError(f"{name} has no extent (all vertices at one point); check the file")
     positions = np.where(np.isfinite(positions), (positions - centre) / radius, 0.0)
 
-    normals = np.concatenate(nrm_parts)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    bad = ~np.isfinite(length[:, 0]) | (length[:, 0] < 1e-12)
-    normals = np.divide(normals, length, out=np.zeros_like(normals), where=~bad[:, None])
-    normals[bad] = (0.0, 0.0, 1.0)  # isolated or degenerate vertices: any unit vector
+    positions = positions.astype(np.float32)
+    oriented, normals, given = _orient_and_smooth(positions, faces, pos_parts, nrm_parts, name)
 
     uv = None
     if any(u is not None for u in uv_parts):
@@ -193,11 +203,63 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
     return MeshData(
         positions=np.ascontiguousarray(positions, dtype=np.float32),
         normals=np.ascontiguousarray(normals, dtype=np.float32),
-        faces=np.ascontiguousarray(faces, dtype=np.uint32),
+        faces=np.ascontiguousarray(oriented.faces, dtype=np.uint32),
         uv=None if uv is None else np.ascontiguousarray(uv, dtype=np.float32),
         colors=None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
         name=name,
+        normals_given=given,
+        topology=oriented.topology,
     )
+
+
+def _carried_normals(geom: trimesh.Trimesh) -> np.ndarray | None:
+    """The vertex normals a geometry carries (read from its file or set on it), or None.
+
+    trimesh keeps loaded or assigned normals in its cache and computes smooth
+    ones on first access, so the cache is asked without computing.  (A
+    trimesh object whose ``vertex_normals`` were read before carries those.)
+    """
+    cache = getattr(getattr(geom, "_cache", None), "cache", None)
+    if not isinstance(cache, dict) or "vertex_normals" not in cache:
+        return None
+    normals = np.asarray(cache["vertex_normals"], dtype=np.float64)
+    if normals.shape != (len(geom.vertices), 3):
+        return None
+    return normals
+
+
+def _orient_and_smooth(positions: np.ndarray, faces: np.ndarray, pos_parts: list,
+                       nrm_parts: list, name: str) -> tuple[shading.Orientation, np.ndarray,
+                                                           np.ndarray | None]:
+    """Flip inside-out shells (with a warning) and settle every vertex's normal.
+
+    Returns the orientation (faces and topology), unit normals and which
+    vertices carry their own (``None`` when none do).
+    """
+    topo = shading.build_topology(positions, faces)
+    oriented = shading.orient(positions, faces, topo)
+    if oriented.inverted:
+        shells = len(oriented.topology.open_shell)
+        what = (f"{name} is inside out (negative volume); flipped its faces" if shells == 1
+                else f"{oriented.inverted} of the {shells} pieces of {name} are inside out "
+                "(negative volume); flipped their faces")
+        warnings.warn(f"{what} to face outward", MeshWarning, stacklevel=2)
+    topo = oriented.topology
+    normals = shading.vertex_normals(oriented.faces, topo, len(positions))
+    given = np.zeros(len(positions), dtype=bool)
+    start = 0
+    for part, carried in zip(pos_parts, nrm_parts, strict=True):
+        stop = start + len(part)
+        if carried is not None:
+            size = np.linalg.norm(carried, axis=1)
+            ok = np.isfinite(size) & (size > 1e-12)
+            given[start:stop] = ok
+            normals[start:stop][ok] = carried[ok] / size[ok, None]
+        start = stop
+    if given.any():
+        normals = shading.agree_with_winding(oriented.faces, topo, normals, given)
+    normals[~normals.any(axis=1)] = (0.0, 0.0, 1.0)  # unused or zero-area: any unit vector
+    return oriented, normals, (given if given.any() else None)
 
 
 def resolve_mesh(spec: object) -> MeshData:

@@ -377,4 +377,10 @@ def load_model(name: str) -> trimesh.Trimesh:
     if name not in _MODELS:
         raise MeshError(f"unknown model {name!r}; choose one of {', '.join(_MODELS)} "
                         "or give a mesh file")
-    return _cached(name).copy()
+    model = _cached(name)
+    copy = model.copy()
+    if "vertex_normals" in model._cache.cache:
+        # trimesh keeps given normals only in its cache, which copy() drops;
+        # the models that give normals (flat pieces, smooth terrain) mean them.
+        copy.vertex_normals = np.array(model.vertex_normals)
+    return copy

@@ -20,6 +20,7 @@ from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
 from .meshes import MeshData, resolve_mesh
+from .normals import check_smooth_angle, shading_mesh
 from .programs import build_program
 from .textures import PackTextures, ramp_texture, upload_pack
 
@@ -87,7 +88,14 @@ class Scene:
     ambient : float
         Light intensity of surfaces turned away from the light (0..1).
     per_pixel : bool
-        Sketch: light per pixel instead of per vertex.
+        Sketch and toon: light per pixel instead of per vertex (toon shadow
+        edges then follow smooth curves instead of triangle edges).
+    smooth_angle : float or None
+        Split normals at edges sharper than this many degrees: 0 = flat
+        faces, 180 = smooth everywhere.  None (default) keeps the normals a
+        mesh file carries and splits the rest at 30 degrees, Blender's auto
+        smooth default.  Inside-out closed meshes are flipped on reading and
+        faces seen from behind are lit from the viewer's side.
     uv : {"screen", "mesh"}
         Sketch: screen-space planar texture coordinates or the mesh's own UVs.
     stroke_scale : float
@@ -114,6 +122,8 @@ class Scene:
         self._programs: dict[tuple, moderngl.Program] = {}
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self._mesh: MeshData | None = None
+        self._shaded: MeshData | None = None
+        self._gpu_angle: float | None = None
         self._gpu: dict[str, Any] = {}
         self._edges: EdgeTable | None = None
         self._crease_cache: tuple[float, np.ndarray] | None = None
@@ -139,6 +149,7 @@ class Scene:
         self.ink: ColorLike = "#000000"
         self.ambient = 0.1
         self.per_pixel = False
+        self.smooth_angle: float | None = None
         self.uv = "screen"
         self.stroke_scale = 1.0
         self.uv_repeat = 4.0
@@ -179,6 +190,31 @@ class Scene:
         """
         data = resolve_mesh(mesh)
         self._release_mesh()
+        self._mesh = data
+        self._edges = build_edge_table(data.positions, data.faces)
+        self._crease_cache = None
+        return data
+
+    @property
+    def shaded_mesh(self) -> MeshData | None:
+        """The mesh as drawn: vertices split by :attr:`smooth_angle` (see render.normals)."""
+        if self._mesh is None:
+            return None
+        return self._upload_mesh()
+
+    def _upload_mesh(self) -> MeshData:
+        """Upload the mesh split for the current smoothing angle, once per angle."""
+        assert self._mesh is not None
+        angle = self.smooth_angle
+        if angle is not None:
+            try:
+                angle = check_smooth_angle(angle)
+            except ValueError as exc:
+                raise RenderError(str(exc)) from None
+        if self._gpu and self._gpu_angle == angle:
+            return self._shaded
+        data = shading_mesh(self._mesh, angle)
+        self._release_mesh()
         ctx = self.ctx
         n = len(data.positions)
         colors = data.colors if data.colors is not None else np.ones((n, 3), np.float32)
@@ -190,9 +226,7 @@ class Scene:
             "in_color": (ctx.buffer(np.ascontiguousarray(colors).tobytes()), "3f"),
             "index": ctx.buffer(data.faces.tobytes()),
         }
-        self._mesh = data
-        self._edges = build_edge_table(data.positions, data.faces)
-        self._crease_cache = None
+        self._shaded, self._gpu_angle = data, angle
         return data
 
     def set_pack(self, pack: Pack | str | os.PathLike) -> Pack:
@@ -290,6 +324,7 @@ class Scene:
 
         if self._mesh is None:
             self.set_mesh("goblet")
+        self._upload_mesh()
         if self.mode not in MODES:
             raise RenderError(f"unknown mode {self.mode!r}; choose one of {', '.join(MODES)}")
         ctx = self.ctx
@@ -446,9 +481,15 @@ class Scene:
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
                                   "use screen-space coordinates (drop --uv mesh)")
-            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv)
+            # Back-side tone weights only for meshes whose back faces can show.
+            topo = self._mesh.topology if self._mesh is not None else None
+            two_sided = topo is None or not topo.closed
+            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv, two_sided)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
-                       "MESH_UV": int(mesh_uv)}
+                       "MESH_UV": int(mesh_uv), "TWO_SIDED": int(two_sided)}
+        elif self.mode == "toon":
+            key = ("toon", bool(self.per_pixel))
+            defines = {"PER_PIXEL": int(bool(self.per_pixel))}
         else:
             key, defines = (self.mode,), {}
         if key not in self._programs:
@@ -547,7 +588,7 @@ class Scene:
         self._vaos.clear()
         for name, value in self._gpu.items():
             (value if name == "index" else value[0]).release()
-        self._gpu = {}
+        self._gpu, self._shaded = {}, None
 
     def release(self) -> None:
         """Free the scene's GPU objects (the shared context stays)."""

@@ -90,7 +90,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
     """
     import glfw
 
-    from .cli import configure
+    from .cli import configure, set_mesh_with_notes
     from .context import window_context
     from .scene import Scene
 
@@ -100,8 +100,8 @@ def run_viewer(opts: dict[str, Any]) -> None:
     try:
         fb_w, fb_h = glfw.get_framebuffer_size(window)
         scene = Scene(width=fb_w, height=fb_h, ctx=ctx)
-        scene.set_mesh(opts["mesh"])
         configure(scene, opts)
+        set_mesh_with_notes(scene, opts["mesh"])
         packs = _pack_list(opts)
         state = _Input()
         watcher = _load_pack(scene, packs, state, first=True,
@@ -188,6 +188,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
                        opts: dict[str, Any], set_watcher: Any) -> None:
     import glfw
 
+    normals_at_start = scene.smooth_angle
+
     def light_by(d_az: float, d_el: float) -> None:
         az, el = scene.light
         scene.light = (az + d_az, max(-90.0, min(90.0, el + d_el)))
@@ -218,6 +220,11 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             scene.boundaries = not scene.boundaries
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
+        elif key == glfw.KEY_N:
+            # The asked-for normals, then flat, then smooth, and round again.
+            cycle = list(dict.fromkeys([normals_at_start, 0.0, 180.0]))
+            at = cycle.index(scene.smooth_angle) if scene.smooth_angle in cycle else -1
+            scene.smooth_angle = cycle[(at + 1) % len(cycle)]
         elif key == glfw.KEY_P:
             state.pack_index = (state.pack_index + 1) % len(packs)
             set_watcher(_load_pack(scene, packs, state, first=False, required=False))

@@ -1,5 +1,8 @@
 #version 330
-// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1).
+// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1), TWO_SIDED (0 or 1).
+#ifndef TWO_SIDED
+#define TWO_SIDED 1
+#endif
 #include "lighting.glsl"
 #include "tam_sampling.glsl"
 
@@ -23,6 +26,9 @@ uniform vec2 u_uv_origin;   // window position the scaling is centred on
 in vec3 v_normal;
 #else
 in vec3 v_w[TAM_TEXTURES];
+#if TWO_SIDED
+in vec3 v_w_back[TAM_TEXTURES];
+#endif
 #endif
 
 out vec4 f_color;
@@ -33,9 +39,15 @@ void main() {
 #endif
 #if PER_PIXEL
     vec3 w[TAM_TEXTURES];
-    float tone = tamTone(diffuseIntensity(v_normal));
+    float tone = tamTone(diffuseIntensity(viewerSideNormal(v_normal, gl_FrontFacing)));
     for (int k = 0; k < TAM_TEXTURES; ++k) {
         w[k] = tamWeights(tone, k);
+    }
+    float paper = tamSample(u_tam, w, v_uv);
+#elif TWO_SIDED
+    vec3 w[TAM_TEXTURES];
+    for (int k = 0; k < TAM_TEXTURES; ++k) {
+        w[k] = gl_FrontFacing ? v_w[k] : v_w_back[k];
     }
     float paper = tamSample(u_tam, w, v_uv);
 #else

@@ -1,6 +1,10 @@
 #version 330
 // Pen-and-ink / pencil sketch shading with a tonal art map.
-// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1).
+// Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1), TWO_SIDED (0 or 1: also
+// weights for the back side, for meshes whose back faces can show; lighting.glsl).
+#ifndef TWO_SIDED
+#define TWO_SIDED 1
+#endif
 #include "lighting.glsl"
 #include "tam_sampling.glsl"
 
@@ -19,6 +23,9 @@ out vec2 v_uv;
 out vec3 v_normal;
 #else
 out vec3 v_w[TAM_TEXTURES];
+#if TWO_SIDED
+out vec3 v_w_back[TAM_TEXTURES];
+#endif
 #endif
 
 void main() {
@@ -35,5 +42,11 @@ void main() {
     for (int k = 0; k < TAM_TEXTURES; ++k) {
         v_w[k] = tamWeights(tone, k);
     }
+#if TWO_SIDED
+    float tone_back = tamTone(diffuseIntensity(-normal_eye));
+    for (int k = 0; k < TAM_TEXTURES; ++k) {
+        v_w_back[k] = tamWeights(tone_back, k);
+    }
+#endif
 #endif
 }

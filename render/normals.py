@@ -1,0 +1,411 @@
+"""Shading normals and orientation: smoothing angle, flat/smooth, winding repair.
+
+STL and CAD exports share one vertex between faces that meet at a sharp edge,
+so a smooth per-vertex normal there shades a cube as one gradient.  Here the
+faces around every vertex are split into *smoothing fans*: two faces that
+share an edge stay in one fan when the angle between their normals is at most
+the smoothing angle; each fan gets its own vertex and its own normal (the
+corner-angle weighted mean of its faces' normals, so the result does not
+depend on how a face was triangulated).  The topology used is the mesh welded
+by position, so UV seams and exploded face-colour meshes are split the same
+way as shared vertices, and every new vertex keeps the attributes of the
+vertex it was copied from.
+
+Orientation: a closed, consistently wound shell with negative signed volume
+is inside out (its winding says "outward" for the inside), and is flipped.
+Open shells have no inside; their back faces are lit two-sided in the shaders
+(``shaders/lighting.glsl``).
+
+Everything is vectorised over corners (three per face): one weld, one sort of
+the half-edges and scipy's connected components, computed once per mesh in a
+:class:`Topology`; a new smoothing angle only re-runs the fan grouping.  Cost
+grows as F log F (see ``benchmarks/bench_render.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .edges import weld
+
+if TYPE_CHECKING:
+    from .meshes import MeshData
+
+# Blender's auto smooth ("Smooth by Angle") default.  Tessellated curved
+# surfaces stay under it (a 16-sided cylinder turns 22.5 deg per facet; the
+# smooth bundled models at most 19 deg), while designed edges (a cube's 90 deg,
+# 45 deg chamfers) are well over it.
+DEFAULT_SMOOTH_ANGLE = 30.0
+
+
+def check_smooth_angle(angle: object) -> float:
+    """``angle`` as a float, or a one-line ``ValueError`` when it is not 0..180 degrees."""
+    try:
+        value = float(angle)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"smooth angle {angle!r} is not a number of degrees") from None
+    if not 0.0 <= value <= 180.0:
+        raise ValueError(f"smooth angle {value:g} is outside 0..180 degrees "
+                         "(0 = flat faces, 180 = smooth everywhere)")
+    return value
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Connected-component label (0..k-1) of each of ``n`` nodes joined by pairs (a, b)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n)).tocsr()
+    return connected_components(graph, directed=False)[1]
+
+
+@dataclass(frozen=True)
+class Topology:
+    """The welded connectivity of a mesh and its per-face geometry.
+
+    Attributes
+    ----------
+    n_points : int
+        Vertices after welding by position.
+    tri : ndarray, int64 (F, 3)
+        Faces in welded vertex ids.
+    unit : ndarray, float64 (F, 3)
+        Unit face normals by winding (zero for zero-area faces).
+    angles : ndarray, float64 (F, 3)
+        Interior angle at every corner (the weight of a face in a vertex normal).
+    first, second : ndarray, int64 (P,)
+        Half-edges (``3 * face + k`` runs from corner ``k`` to corner
+        ``k + 1``) of every edge with exactly two faces wound against each
+        other, as in a consistently wound surface.
+    shell : ndarray, int64 (F,)
+        Connected piece of every face.
+    open_shell : ndarray of bool (S,)
+        Shells with a boundary, non-manifold or inconsistently wound edge.
+    """
+
+    n_points: int
+    tri: np.ndarray
+    unit: np.ndarray
+    angles: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+    shell: np.ndarray
+    open_shell: np.ndarray
+
+    @property
+    def closed(self) -> bool:
+        """Every shell closed and consistently wound: no back face shows from outside."""
+        return not bool(self.open_shell.any())
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (N, 3) arrays (column arithmetic: ~10x np.cross here)."""
+    out = np.empty_like(u)
+    out[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
+    out[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
+    out[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    return out
+
+
+def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``table[index]`` for an index array of any shape (np.take: several times faster)."""
+    return np.take(table, index.ravel(), axis=0).reshape(*index.shape, *table.shape[1:])
+
+
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.einsum("ij,ij->i", u, v)
+
+
+def _face_geometry(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit face normals and corner angles."""
+    corners = _rows(points.astype(np.float64), tri)
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    ab, bc, ca = b - a, c - b, a - c
+    normal = _cross(ab, -ca)
+    twice_area = np.sqrt(_dot(normal, normal))
+    unit = normal / np.where(twice_area > 0, twice_area, 1.0)[:, None]
+    # |e1 x e2| is twice the area at every corner, so one norm serves all three.
+    angles = np.stack([np.arctan2(twice_area, -_dot(ab, ca)),
+                       np.arctan2(twice_area, -_dot(bc, ab)),
+                       np.arctan2(twice_area, -_dot(ca, bc))], axis=1)
+    return unit, angles
+
+
+def _pair_half_edges(tri: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray,
+                                                              np.ndarray]:
+    """(first, second, faces of bad edges): see :class:`Topology`."""
+    start = tri.ravel()
+    end = tri[:, [1, 2, 0]].ravel()
+    key = np.minimum(start, end) * np.int64(n_points) + np.maximum(start, end)
+    order = np.argsort(key)
+    key = key[order]
+    new = np.r_[True, key[1:] != key[:-1]]
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.r_[starts, len(key)])
+    two = starts[counts == 2]
+    first, second = order[two], order[two + 1]
+    consistent = start[first] == end[second]
+    lonely = order[np.repeat(counts != 2, counts)]
+    bad_faces = np.r_[lonely, first[~consistent], second[~consistent]] // 3
+    first, second = first[consistent], second[consistent]
+    # Sorting by the edge key made the order depend on the sort's tie handling
+    # only within an edge; order each pair by half-edge id so results are exact.
+    lo, hi = np.minimum(first, second), np.maximum(first, second)
+    return lo, hi, bad_faces
+
+
+def build_topology(positions: np.ndarray, faces: np.ndarray) -> Topology:
+    """Weld ``positions`` and pair the half-edges of ``faces``.
+
+    Parameters
+    ----------
+    positions : ndarray (V, 3)
+        Not modified.
+    faces : ndarray of int (F, 3)
+        Not modified.
+
+    Returns
+    -------
+    Topology
+    """
+    points, remap = weld(positions)
+    tri = remap[np.asarray(faces, dtype=np.int64)]
+    n_points = len(points)
+    unit, angles = _face_geometry(points, tri)
+    first, second, bad_faces = _pair_half_edges(tri, n_points)
+    shell = _components(n_points, np.r_[tri[:, 0], tri[:, 1]],
+                        np.r_[tri[:, 1], tri[:, 2]])[tri[:, 0]].astype(np.int64)
+    n_shells = int(shell.max()) + 1 if len(shell) else 0
+    open_shell = np.zeros(n_shells, dtype=bool)
+    open_shell[shell[bad_faces]] = True
+    return Topology(n_points=n_points, tri=tri, unit=unit, angles=angles, first=first,
+                    second=second, shell=shell, open_shell=open_shell)
+
+
+@dataclass(frozen=True)
+class Orientation:
+    """The result of :func:`orient`.
+
+    Attributes
+    ----------
+    faces : ndarray, int64 (F, 3)
+        The faces, those of inside-out shells with their winding reversed.
+    topology : Topology
+        The topology of the new faces.
+    flipped : ndarray of bool (F,)
+        Which faces were reversed.
+    inverted : int
+        Closed shells that were inside out.
+    """
+
+    faces: np.ndarray
+    topology: Topology
+    flipped: np.ndarray
+    inverted: int
+
+
+def orient(positions: np.ndarray, faces: np.ndarray, topo: Topology) -> Orientation:
+    """Flip every closed, consistently wound shell whose signed volume is negative.
+
+    Parameters
+    ----------
+    positions : ndarray (V, 3)
+        Not modified.
+    faces : ndarray of int (F, 3)
+        Not modified.
+    topo : Topology
+        Of ``positions`` and ``faces``.
+
+    Returns
+    -------
+    Orientation
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    p = np.asarray(positions, dtype=np.float64)
+    p = p - p.mean(axis=0)  # about the centroid: large offsets do not cancel
+    corners = _rows(p, faces)
+    six_vol = _dot(corners[:, 0], _cross(corners[:, 1], corners[:, 2]))
+    n_shells = len(topo.open_shell)
+    volume = np.bincount(topo.shell, weights=six_vol, minlength=n_shells)
+    extent = float(np.ptp(p, axis=0).max()) if len(p) else 0.0
+    inverted = ~topo.open_shell & (volume < -1e-9 * extent ** 3)
+    flipped = inverted[topo.shell]
+    if not flipped.any():
+        return Orientation(faces=faces.copy(), topology=topo, flipped=flipped, inverted=0)
+    swap = [0, 2, 1]
+    out = faces.copy()
+    out[flipped] = out[flipped][:, swap]
+    tri = topo.tri.copy()
+    tri[flipped] = tri[flipped][:, swap]
+    unit = np.where(flipped[:, None], -topo.unit, topo.unit)
+    angles = np.where(flipped[:, None], topo.angles[:, swap], topo.angles)
+    first, second, _ = _pair_half_edges(tri, topo.n_points)  # opposite shells stay open
+    new = replace(topo, tri=tri, unit=unit, angles=angles, first=first, second=second)
+    return Orientation(faces=out, topology=new, flipped=flipped, inverted=int(inverted.sum()))
+
+
+def vertex_normals(faces: np.ndarray, topo: Topology, n_vertices: int) -> np.ndarray:
+    """Smooth unit normals of every vertex index (corner-angle weighted; not welded).
+
+    Vertices used by no face with area get ``(0, 0, 0)``.
+    """
+    vertex = np.asarray(faces, dtype=np.int64).ravel()
+    weighted = (topo.unit[:, None, :] * topo.angles[:, :, None]).reshape(-1, 3)
+    summed = np.stack([np.bincount(vertex, weights=weighted[:, k], minlength=n_vertices)
+                       for k in range(3)], axis=1)
+    return _normalised(summed)
+
+
+def _normalised(v: np.ndarray) -> np.ndarray:
+    size = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.divide(v, size, out=np.zeros_like(v), where=size > 1e-12)
+
+
+def agree_with_winding(faces: np.ndarray, topo: Topology, normals: np.ndarray,
+                       given: np.ndarray) -> np.ndarray:
+    """``normals`` negated on every shell where the given ones point against the winding.
+
+    A file's normals and its winding can disagree (one of them was exported
+    inverted).  Two-sided lighting picks the side by winding, so the normals
+    are made to agree with it, shell by shell.  Returns a new array.
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    n = np.asarray(normals, dtype=np.float64) * np.asarray(given, dtype=bool)[:, None]
+    agreement = _dot(topo.unit, n[faces].sum(axis=1))
+    against = np.bincount(topo.shell, weights=agreement,
+                          minlength=len(topo.open_shell)) < 0.0
+    out = np.array(normals, copy=True)
+    if against.any():
+        flip = np.zeros(len(out), dtype=bool)
+        flip[faces[against[topo.shell]].ravel()] = True
+        out[flip & given] *= -1.0
+    return out
+
+
+@dataclass(frozen=True)
+class SplitNormals:
+    """Vertices split along sharp edges.
+
+    Attributes
+    ----------
+    source : ndarray, int64 (V2,)
+        For every new vertex, the vertex it copies (gather positions, UVs and
+        colours with it).
+    faces : ndarray, int64 (F, 3)
+        The faces, indexing the new vertices.
+    normals : ndarray, float32 (V2, 3)
+        Unit shading normals.
+    """
+
+    source: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray
+
+
+def split_normals(faces: np.ndarray, topo: Topology, angle_deg: float,
+                  normals: np.ndarray, keep: np.ndarray | None = None) -> SplitNormals:
+    """Split vertices where faces meet at more than ``angle_deg`` and give each fan a normal.
+
+    Parameters
+    ----------
+    faces : ndarray of int (F, 3)
+        Not modified.
+    topo : Topology
+        Of the mesh's positions and ``faces``.
+    angle_deg : float
+        0..180: 0 gives every face its own normal (flat shading), 180 keeps
+        every vertex smooth.  Edges with other than two faces, and edges
+        where the two faces are wound against each other, are always sharp.
+    normals : ndarray (V, 3)
+        Per-vertex normals, used where ``keep`` says and for vertices whose
+        faces all have zero area.
+    keep : ndarray of bool (V,), optional
+        Vertices whose normal is kept as it is and never split (a file's own).
+
+    Returns
+    -------
+    SplitNormals
+    """
+    angle = check_smooth_angle(angle_deg)
+    faces = np.asarray(faces, dtype=np.int64)
+    n_corners = 3 * len(faces)
+    h1, h2 = topo.first, topo.second
+    fa, fb = h1 // 3, h2 // 3
+    unit_a, unit_b = _rows(topo.unit, fa), _rows(topo.unit, fb)
+    cos = _dot(unit_a, unit_b)
+    # A hair of slack: coplanar faces are 0 degrees apart and 180 joins every pair.
+    smooth = cos >= np.cos(np.radians(angle)) - 1e-9
+    smooth &= unit_a.any(axis=1) & unit_b.any(axis=1)
+    h1, h2 = h1[smooth], h2[smooth]
+    # A half-edge starts at its own corner and ends at the next corner of its
+    # face; across a consistent edge one's start is the other's end.
+    end1 = h1 - h1 % 3 + (h1 % 3 + 1) % 3
+    end2 = h2 - h2 % 3 + (h2 % 3 + 1) % 3
+    fan = _components(n_corners, np.r_[h1, end1], np.r_[end2, h2]).astype(np.int64)
+
+    weighted = (topo.unit[:, None, :] * topo.angles[:, :, None]).reshape(-1, 3)
+    n_fans = int(fan.max()) + 1 if n_corners else 0
+    summed = np.stack([np.bincount(fan, weights=weighted[:, k], minlength=n_fans)
+                       for k in range(3)], axis=1)
+
+    vertex = faces.ravel()
+    n_vertices = len(normals)
+    group = fan
+    if keep is not None:
+        kept_corner = np.asarray(keep, dtype=bool)[vertex]
+        group = np.where(kept_corner, n_fans + vertex, fan)  # one group per kept vertex
+    key = group * np.int64(max(n_vertices, 1)) + vertex
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    source = vertex[first]
+    result = _normalised(summed[fan[first]])
+    given = np.asarray(normals, dtype=np.float64)[source]
+    use_given = ~result.any(axis=1)  # zero-area fans
+    if keep is not None:
+        use_given |= np.asarray(keep, dtype=bool)[source]
+    result[use_given] = _normalised(given[use_given])
+    result[~result.any(axis=1)] = (0.0, 0.0, 1.0)  # nothing to go by: any unit vector
+    return SplitNormals(source=source, faces=inverse.reshape(-1, 3).astype(np.int64),
+                        normals=np.ascontiguousarray(result, dtype=np.float32))
+
+
+def shading_mesh(mesh: MeshData, smooth_angle: float | None = None) -> MeshData:
+    """``mesh`` with its vertices split along edges sharper than ``smooth_angle``.
+
+    Parameters
+    ----------
+    mesh : MeshData
+        Not modified.
+    smooth_angle : float or None
+        Degrees, 0..180 (0 = flat, 180 = smooth); this replaces the normals
+        a file carries.  ``None`` keeps a file's own normals and splits the
+        rest at :data:`DEFAULT_SMOOTH_ANGLE`.
+
+    Returns
+    -------
+    MeshData
+        A new mesh whose positions, UVs and colours are gathered from the
+        source vertices; ``mesh`` itself when nothing would change.
+    """
+    given = mesh.normals_given
+    if smooth_angle is None:
+        if given is not None and given.all():
+            return mesh
+        angle, keep = DEFAULT_SMOOTH_ANGLE, given
+    else:
+        angle, keep = check_smooth_angle(smooth_angle), None
+    topo = mesh.topology
+    if topo is None:
+        topo = build_topology(mesh.positions, mesh.faces)
+    split = split_normals(mesh.faces, topo, angle, mesh.normals, keep)
+    src = split.source
+
+    def gather(a: np.ndarray | None) -> np.ndarray | None:
+        return None if a is None else np.ascontiguousarray(_rows(a, src))
+
+    return replace(mesh, positions=gather(mesh.positions), normals=split.normals,
+                   faces=np.ascontiguousarray(split.faces, dtype=np.uint32),
+                   uv=gather(mesh.uv), colors=gather(mesh.colors), normals_given=None,
+                   topology=None)
