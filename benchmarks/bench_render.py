@@ -5,7 +5,8 @@ per-vertex Lambert baseline (no lines) of the same mesh in the same run and
 the same 1024x768, 4x multisampled framebuffer, the cases taking turns frame
 by frame; a frame is timed up to the pixels being read back, so the GPU (or
 llvmpipe) work is really done.  Silhouette extraction alone (the per-frame
-CPU walk of the edge table) is timed separately.
+CPU walk of the edge table) is timed separately, and so is mesh preparation
+(topology, orientation and normal splitting) against the edge-table build.
 
     python benchmarks/bench_render.py [--frames N] [--quick]
 """
@@ -95,6 +96,49 @@ def bench_mesh(scene, label: str, mesh, frames: int) -> list[dict]:
     return rows
 
 
+def bench_preparation(label: str, mesh, repeats: int) -> dict:
+    """Mesh preparation on the CPU, median CPU milliseconds over ``repeats``.
+
+    CPU time (``time.process_time``; the work is single-threaded numpy and
+    scipy) rather than wall time, so that other processes on a shared machine
+    do not inflate it.
+
+    ``prepare`` reads the trimesh into MeshData (welded topology, orientation,
+    smooth normals); ``split`` splits the normals at the default smoothing
+    angle (what the scene uploads); ``edge_table`` is the silhouette edge
+    table every mesh has always needed: the baseline.  ``trimesh_normals`` is
+    the smooth-normal computation ``prepare`` used to delegate to trimesh.
+    """
+    from tamgen.render.edges import build_edge_table
+    from tamgen.render.meshes import prepare
+    from tamgen.render.normals import DEFAULT_SMOOTH_ANGLE, shading_mesh
+
+    parts: dict[str, list[float]] = {"prepare": [], "split": [], "edge_table": [],
+                                     "trimesh_normals": []}
+    for _ in range(repeats):
+        copy = mesh.copy()
+        t0 = time.process_time()
+        data = prepare(copy, label)
+        t1 = time.process_time()
+        split = shading_mesh(data, DEFAULT_SMOOTH_ANGLE)
+        t2 = time.process_time()
+        build_edge_table(data.positions, data.faces)
+        t3 = time.process_time()
+        fresh = mesh.copy()
+        t4 = time.process_time()
+        fresh.vertex_normals  # noqa: B018 (computed on access)
+        t5 = time.process_time()
+        for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t5 - t4), strict=True):
+            parts[key].append(dt)
+    ms = {key: round(1000.0 * statistics.median(v), 1) for key, v in parts.items()}
+    return {"case": f"mesh-preparation/{label}", "faces": data.n_faces,
+            "vertices": len(data.positions), "split_vertices": len(split.positions),
+            "prepare_cpu_ms": ms["prepare"], "split_cpu_ms": ms["split"],
+            "trimesh_normals_cpu_ms": ms["trimesh_normals"],
+            "baseline_cpu_ms": ms["edge_table"],
+            "ratio": round((ms["prepare"] + ms["split"]) / max(ms["edge_table"], 1e-3), 2)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=30, help="timed frames per case")
@@ -115,7 +159,12 @@ def main() -> None:
     meshes = [("goblet", "goblet"), ("torus-100k", torus(250, 200))]
     if not args.quick:
         meshes.append(("torus-1m", torus(1000, 500)))
+    from tamgen.render.models import load_model
+
     for label, mesh in meshes:
+        trimesh_mesh = load_model(mesh) if isinstance(mesh, str) else mesh
+        print(json.dumps(bench_preparation(label, trimesh_mesh, 3 if "1m" in label else 5)),
+              flush=True)
         frames = args.frames if "1m" not in label else max(5, args.frames // 3)
         for row in bench_mesh(scene, label, mesh, frames):
             print(json.dumps(row), flush=True)

@@ -80,6 +80,9 @@ class Topology:
         Half-edges (``3 * face + k`` runs from corner ``k`` to corner
         ``k + 1``) of every edge with exactly two faces wound against each
         other, as in a consistently wound surface.
+    unpaired : ndarray, int64
+        Every other half-edge: boundary, non-manifold or wound against its
+        neighbour.  Faces never join across them.
     shell : ndarray, int64 (F,)
         Connected piece of every face.
     open_shell : ndarray of bool (S,)
@@ -92,6 +95,7 @@ class Topology:
     angles: np.ndarray
     first: np.ndarray
     second: np.ndarray
+    unpaired: np.ndarray
     shell: np.ndarray
     open_shell: np.ndarray
 
@@ -136,25 +140,29 @@ def _face_geometry(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.
 
 def _pair_half_edges(tri: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray,
                                                               np.ndarray]:
-    """(first, second, faces of bad edges): see :class:`Topology`."""
+    """(first, second, unpaired): see :class:`Topology`."""
     start = tri.ravel()
     end = tri[:, [1, 2, 0]].ravel()
     key = np.minimum(start, end) * np.int64(n_points) + np.maximum(start, end)
     order = np.argsort(key)
     key = key[order]
-    new = np.r_[True, key[1:] != key[:-1]]
-    starts = np.flatnonzero(new)
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
     counts = np.diff(np.r_[starts, len(key)])
     two = starts[counts == 2]
     first, second = order[two], order[two + 1]
     consistent = start[first] == end[second]
-    lonely = order[np.repeat(counts != 2, counts)]
-    bad_faces = np.r_[lonely, first[~consistent], second[~consistent]] // 3
+    unpaired = np.r_[order[np.repeat(counts != 2, counts)], first[~consistent],
+                     second[~consistent]]
     first, second = first[consistent], second[consistent]
-    # Sorting by the edge key made the order depend on the sort's tie handling
-    # only within an edge; order each pair by half-edge id so results are exact.
+    # The sort's tie order decided which of a pair came first: order each pair
+    # by half-edge id so that results never depend on the sort.
     lo, hi = np.minimum(first, second), np.maximum(first, second)
-    return lo, hi, bad_faces
+    return lo, hi, np.sort(unpaired)
+
+
+def _next_corner(half_edge: np.ndarray) -> np.ndarray:
+    """The corner a half-edge ends at (the next corner of its face)."""
+    return half_edge - half_edge % 3 + (half_edge % 3 + 1) % 3
 
 
 def build_topology(positions: np.ndarray, faces: np.ndarray) -> Topology:
@@ -175,14 +183,14 @@ def build_topology(positions: np.ndarray, faces: np.ndarray) -> Topology:
     tri = remap[np.asarray(faces, dtype=np.int64)]
     n_points = len(points)
     unit, angles = _face_geometry(points, tri)
-    first, second, bad_faces = _pair_half_edges(tri, n_points)
+    first, second, unpaired = _pair_half_edges(tri, n_points)
     shell = _components(n_points, np.r_[tri[:, 0], tri[:, 1]],
                         np.r_[tri[:, 1], tri[:, 2]])[tri[:, 0]].astype(np.int64)
     n_shells = int(shell.max()) + 1 if len(shell) else 0
     open_shell = np.zeros(n_shells, dtype=bool)
-    open_shell[shell[bad_faces]] = True
+    open_shell[shell[unpaired // 3]] = True
     return Topology(n_points=n_points, tri=tri, unit=unit, angles=angles, first=first,
-                    second=second, shell=shell, open_shell=open_shell)
+                    second=second, unpaired=unpaired, shell=shell, open_shell=open_shell)
 
 
 @dataclass(frozen=True)
@@ -242,8 +250,9 @@ def orient(positions: np.ndarray, faces: np.ndarray, topo: Topology) -> Orientat
     tri[flipped] = tri[flipped][:, swap]
     unit = np.where(flipped[:, None], -topo.unit, topo.unit)
     angles = np.where(flipped[:, None], topo.angles[:, swap], topo.angles)
-    first, second, _ = _pair_half_edges(tri, topo.n_points)  # opposite shells stay open
-    new = replace(topo, tri=tri, unit=unit, angles=angles, first=first, second=second)
+    first, second, unpaired = _pair_half_edges(tri, topo.n_points)
+    new = replace(topo, tri=tri, unit=unit, angles=angles, first=first, second=second,
+                  unpaired=unpaired)
     return Orientation(faces=out, topology=new, flipped=flipped, inverted=int(inverted.sum()))
 
 
@@ -330,44 +339,70 @@ def split_normals(faces: np.ndarray, topo: Topology, angle_deg: float,
     SplitNormals
     """
     angle = check_smooth_angle(angle_deg)
-    faces = np.asarray(faces, dtype=np.int64)
-    n_corners = 3 * len(faces)
+    vertex = np.asarray(faces, dtype=np.int64).ravel()  # original vertex of every corner
+    point = topo.tri.ravel()                             # welded point of every corner
+    n_points, n_vertices = topo.n_points, len(normals)
     h1, h2 = topo.first, topo.second
-    fa, fb = h1 // 3, h2 // 3
-    unit_a, unit_b = _rows(topo.unit, fa), _rows(topo.unit, fb)
-    cos = _dot(unit_a, unit_b)
+    unit_a, unit_b = _rows(topo.unit, h1 // 3), _rows(topo.unit, h2 // 3)
     # A hair of slack: coplanar faces are 0 degrees apart and 180 joins every pair.
-    smooth = cos >= np.cos(np.radians(angle)) - 1e-9
-    smooth &= unit_a.any(axis=1) & unit_b.any(axis=1)
-    h1, h2 = h1[smooth], h2[smooth]
-    # A half-edge starts at its own corner and ends at the next corner of its
-    # face; across a consistent edge one's start is the other's end.
-    end1 = h1 - h1 % 3 + (h1 % 3 + 1) % 3
-    end2 = h2 - h2 % 3 + (h2 % 3 + 1) % 3
-    fan = _components(n_corners, np.r_[h1, end1], np.r_[end2, h2]).astype(np.int64)
+    smooth = _dot(unit_a, unit_b) >= np.cos(np.radians(angle)) - 1e-9
+    has_area = topo.unit[:, 0] ** 2 + topo.unit[:, 1] ** 2 + topo.unit[:, 2] ** 2 > 0.5
+    smooth &= has_area[h1 // 3] & has_area[h2 // 3]  # zero-area faces join nothing
 
+    # Only points on an edge that does not join (sharp, boundary, non-manifold)
+    # can have more than one fan; every other point is one fan, so the corner
+    # grouping runs on the few corners around touched points.
+    cut = np.r_[h1[~smooth], h2[~smooth], topo.unpaired]
+    touched = np.zeros(n_points, dtype=bool)
+    touched[point[cut]] = True
+    touched[point[_next_corner(cut)]] = True
+    fan = point.copy()
+    at_touched = np.flatnonzero(touched[point])
+    n_fans = n_points
+    if len(at_touched):
+        compact = np.full(len(point), -1, dtype=np.int64)
+        compact[at_touched] = np.arange(len(at_touched))
+        j1, j2 = h1[smooth], h2[smooth]
+        # Across a consistent edge one half-edge's start is the other's end.
+        a = np.r_[j1, _next_corner(j1)]
+        b = np.r_[_next_corner(j2), j2]
+        joins = touched[point[a]]
+        labels = _components(len(at_touched), compact[a[joins]], compact[b[joins]])
+        fan[at_touched] = n_points + labels
+        n_fans += int(labels.max()) + 1
     weighted = (topo.unit[:, None, :] * topo.angles[:, :, None]).reshape(-1, 3)
-    n_fans = int(fan.max()) + 1 if n_corners else 0
     summed = np.stack([np.bincount(fan, weights=weighted[:, k], minlength=n_fans)
                        for k in range(3)], axis=1)
 
-    vertex = faces.ravel()
-    n_vertices = len(normals)
-    group = fan
+    # A vertex stays whole (one new vertex) unless its point is touched; a
+    # file's kept normals never split.  Whole vertices come first, in order.
+    point_of = np.zeros(n_vertices, dtype=np.int64)
+    point_of[vertex] = point
+    whole = ~touched[point_of]
     if keep is not None:
-        kept_corner = np.asarray(keep, dtype=bool)[vertex]
-        group = np.where(kept_corner, n_fans + vertex, fan)  # one group per kept vertex
-    key = group * np.int64(max(n_vertices, 1)) + vertex
+        whole |= np.asarray(keep, dtype=bool)
+    used = np.zeros(n_vertices, dtype=bool)
+    used[vertex] = True
+    whole_ids = np.flatnonzero(whole & used)
+    new_id = np.full(n_vertices, -1, dtype=np.int64)
+    new_id[whole_ids] = np.arange(len(whole_ids))
+    corner_id = new_id[vertex]
+    parted = np.flatnonzero(corner_id < 0)
+    key = fan[parted] * np.int64(max(n_vertices, 1)) + vertex[parted]
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    source = vertex[first]
-    result = _normalised(summed[fan[first]])
+    corner_id[parted] = len(whole_ids) + inverse.ravel()
+    parted_src = vertex[parted[first]]
+    source = np.r_[whole_ids, parted_src]
+
+    result = np.concatenate([summed[point_of[whole_ids]], summed[fan[parted[first]]]])
+    result = _normalised(result)
     given = np.asarray(normals, dtype=np.float64)[source]
     use_given = ~result.any(axis=1)  # zero-area fans
     if keep is not None:
         use_given |= np.asarray(keep, dtype=bool)[source]
     result[use_given] = _normalised(given[use_given])
     result[~result.any(axis=1)] = (0.0, 0.0, 1.0)  # nothing to go by: any unit vector
-    return SplitNormals(source=source, faces=inverse.reshape(-1, 3).astype(np.int64),
+    return SplitNormals(source=source, faces=corner_id.reshape(-1, 3),
                         normals=np.ascontiguousarray(result, dtype=np.float32))
 
 
