@@ -34,11 +34,14 @@ from .edges import weld
 if TYPE_CHECKING:
     from .meshes import MeshData
 
-# Blender's auto smooth ("Smooth by Angle") default.  Tessellated curved
-# surfaces stay under it (a 16-sided cylinder turns 22.5 deg per facet; the
-# smooth bundled models at most 19 deg), while designed edges (a cube's 90 deg,
-# 45 deg chamfers) are well over it.
+# Blender's auto smooth ("Smooth by Angle") default, so meshes look as they did
+# in the modeller.  Tessellated curved surfaces stay at or under it (a 12-sided
+# cylinder turns exactly 30 deg per facet and stays smooth, since only edges
+# sharper than the angle split; the bundled spring's tube turns 29 deg, the
+# goblet's bowl 18 deg), while designed edges are well over it (a cube's 90 deg,
+# a 45 deg chamfer, the goblet's lip and foot at 74-137 deg).
 DEFAULT_SMOOTH_ANGLE = 30.0
+_ANGLE_SLACK_DEG = 1e-3
 
 
 def check_smooth_angle(angle: object) -> float:
@@ -344,8 +347,11 @@ def split_normals(faces: np.ndarray, topo: Topology, angle_deg: float,
     n_points, n_vertices = topo.n_points, len(normals)
     h1, h2 = topo.first, topo.second
     unit_a, unit_b = _rows(topo.unit, h1 // 3), _rows(topo.unit, h2 // 3)
-    # A hair of slack: coplanar faces are 0 degrees apart and 180 joins every pair.
-    smooth = _dot(unit_a, unit_b) >= np.cos(np.radians(angle)) - 1e-9
+    # A thousandth of a degree of slack (float32 positions tilt normals by
+    # ~1e-5 deg): coplanar faces are 0 apart, a 12-sided cylinder's facets are
+    # 30 apart whatever the rounding, and 180 joins every pair.
+    limit = np.cos(np.radians(min(angle + _ANGLE_SLACK_DEG, 180.0)))
+    smooth = _dot(unit_a, unit_b) >= limit - 1e-12
     has_area = topo.unit[:, 0] ** 2 + topo.unit[:, 1] ** 2 + topo.unit[:, 2] ** 2 > 0.5
     smooth &= has_area[h1 // 3] & has_area[h2 // 3]  # zero-area faces join nothing
 

@@ -393,3 +393,18 @@ def test_split_is_deterministic_and_leaves_the_input_alone():
     assert np.array_equal(a.normals, b.normals)
     assert all(np.array_equal(x, y) for x, y in
                zip(before, (data.positions, data.normals, data.faces)))
+
+
+@pytest.mark.parametrize("sections, side_fans", [(12, 1), (11, 2)])
+def test_edges_at_exactly_the_smoothing_angle_stay_smooth(sections, side_fans):
+    """A 12-sided cylinder turns exactly 30 degrees a facet: smooth whatever the rounding."""
+    import trimesh
+    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.normals import shading_mesh
+
+    tube = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=sections)
+    tube.apply_transform(trimesh.transformations.rotation_matrix(0.7, (0.3, 0.8, 0.5)))
+    tube.apply_translation((3.3, -1.7, 12.1))
+    data = resolve_mesh(tube)
+    rim = 2 * sections  # plus two cap centres; each rim vertex: one cap fan and the side
+    assert len(shading_mesh(data).positions) == 2 + rim * (1 + side_fans)
