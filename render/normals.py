@@ -107,6 +107,11 @@ class Topology:
         """Every shell closed and consistently wound: no back face shows from outside."""
         return not bool(self.open_shell.any())
 
+    def rotated(self, rotation: np.ndarray) -> Topology:
+        """The topology of the mesh turned by the proper rotation ``rotation`` (3, 3)."""
+        unit = self.unit @ np.asarray(rotation, dtype=np.float64).T
+        return replace(self, unit=unit)
+
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Row-wise cross product of (N, 3) arrays (column arithmetic: ~10x np.cross here)."""

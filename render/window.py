@@ -90,7 +90,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
     """
     import glfw
 
-    from .cli import configure, set_mesh_with_notes
+    from .cli import configure, prepare_surface, set_mesh_with_notes
     from .context import window_context
     from .scene import Scene
 
@@ -102,6 +102,8 @@ def run_viewer(opts: dict[str, Any]) -> None:
         scene = Scene(width=fb_w, height=fb_h, ctx=ctx)
         configure(scene, opts)
         set_mesh_with_notes(scene, opts["mesh"])
+        if opts["uv"] == "surface":
+            prepare_surface(scene, quiet=False)
         packs = _pack_list(opts)
         state = _Input()
         watcher = _load_pack(scene, packs, state, first=True,
@@ -184,6 +186,18 @@ def _screenshot(scene: Any, state: _Input) -> None:
     click.echo(f"tamgen view: wrote {out}", err=True)
 
 
+def toggle_surface(scene: Any) -> None:
+    """The U key: screen-space <-> surface texture coordinates (mesh UVs go to screen)."""
+    from .cli import prepare_surface
+
+    if scene.uv == "surface":
+        scene.uv = "screen"
+        return
+    scene.uv = "surface"
+    prepare_surface(scene, quiet=True)
+    click.echo("tamgen view: surface texture coordinates", err=True)
+
+
 def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
                        opts: dict[str, Any], set_watcher: Any) -> None:
     import glfw
@@ -225,6 +239,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             cycle = list(dict.fromkeys([normals_at_start, 0.0, 180.0]))
             at = cycle.index(scene.smooth_angle) if scene.smooth_angle in cycle else -1
             scene.smooth_angle = cycle[(at + 1) % len(cycle)]
+        elif key == glfw.KEY_U:
+            toggle_surface(scene)
         elif key == glfw.KEY_P:
             state.pack_index = (state.pack_index + 1) % len(packs)
             set_watcher(_load_pack(scene, packs, state, first=False, required=False))

@@ -264,15 +264,19 @@ def test_open_inside_out_mesh_is_lit_from_the_viewers_side():
     sc.release()
 
 
-@pytest.mark.parametrize("mode", ["sketch", "toon"])
+@pytest.mark.parametrize("mode, tone, colored", [
+    ("sketch", "threshold", False), ("sketch", "blend", False), ("sketch", "threshold", True),
+    ("sketch", "blend", True), ("toon", "threshold", False)])
 @pytest.mark.parametrize("per_pixel", [False, True])
-def test_single_sided_sheet_seen_from_behind_is_lit(mode, per_pixel):
+def test_single_sided_sheet_seen_from_behind_is_lit(mode, tone, colored, per_pixel):
     import trimesh
 
     sheet = trimesh.Trimesh([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]],
                             [[0, 1, 2], [0, 2, 3]]).subdivide().subdivide()
-    sc = _scene(width=160, height=120, mode=mode, per_pixel=per_pixel, silhouettes=False,
-                light=(0.0, 0.0), ambient=0.1)
+    if colored:  # vertex colours modulate the tone (a per-fragment tone path)
+        sheet.visual.vertex_colors = np.tile([200, 200, 200, 255], (len(sheet.vertices), 1))
+    sc = _scene(width=160, height=120, mode=mode, tone=tone, per_pixel=per_pixel,
+                silhouettes=False, light=(0.0, 0.0), ambient=0.1)
     if mode == "toon":
         sc.ramp = ["white", "black"]
     sc.set_mesh(sheet)
@@ -378,7 +382,7 @@ def test_cli_notes_a_flipped_mesh(capsys, tmp_path):
     code, _, err = run(capsys, "render", str(tmp_path / "wrong.stl"), "--mode", "toon",
                        "--size", "48x48", "-o", str(tmp_path / "t.png"), "-q")
     assert code == 0
-    assert err == ("tamgen: note: wrong.stl is inside out (negative volume); flipped its "
+    assert err == ("note: wrong.stl is inside out (negative volume); flipped its "
                    "faces to face outward\n")
 
 
