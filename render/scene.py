@@ -3,7 +3,8 @@
 A frame is two passes into a multisampled framebuffer: the shaded mesh
 (sketch, toon or plain Lambert), then the edge lines as screen-space quads,
 hidden-line tested against the mesh's depth.  Silhouettes are found on the
-CPU each frame by a brute-force walk of the mesh's edge table.
+CPU each frame by a brute-force walk of the mesh's edge table and chained
+into polylines with mitred joints (render/chains.py).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from tamgen.threshold import DEFAULT_RAMP
 
-from . import camera
+from . import camera, chains
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
@@ -145,6 +146,12 @@ class Scene:
         Toon, 2-band ramps: light intensity where lit turns into shadow.
     shadow : float
         Toon: brightness of the shadow band relative to the lit colour.
+    last_line_count : int
+        Read only: edges in the line sets of the last frame drawn.
+    last_line_runs : dict of str to list of chains.Run
+        Read only: the visible, chained and cleaned lines of each set
+        (``silhouettes``, ``creases``, ``boundaries``) of the last frame, in
+        window pixels: exactly what the line pass drew (the SVG writer's lines).
     """
 
     def __init__(self, width: int = 1024, height: int = 768, *, samples: int = 4,
@@ -172,6 +179,7 @@ class Scene:
         self._lines: dict[str, Any] = {}
         self._surface: SurfaceDraw | None = None
         self.last_line_count = 0
+        self.last_line_runs: dict[str, list[chains.Run]] = {}
         self.notes: list[str] = []  # things a user should know, e.g. a fallback taken
 
         self.mode = "sketch"
@@ -366,24 +374,37 @@ class Scene:
                                          float(self.zoom))
         return self._edges.silhouettes(eye)
 
-    def line_segments(self, eye: np.ndarray) -> np.ndarray:
-        """End points (n, 6) of every edge to draw this frame, seen from ``eye``."""
+    def line_sets(self, eye: np.ndarray) -> dict[str, np.ndarray]:
+        """Edge indices of every line set drawn this frame, seen from ``eye``.
+
+        Keys ``silhouettes``, ``creases``, ``boundaries`` (those switched on);
+        an edge in several sets is kept only in the first of them.
+        """
         et = self._edges
         assert et is not None
-        parts = []
+        sets: dict[str, np.ndarray] = {}
         if self.silhouettes:
-            parts.append(et.silhouettes(eye))
-        if self.boundaries and len(et.boundary):
-            parts.append(et.boundary)
+            sets["silhouettes"] = et.silhouettes(eye)
         if self.creases is not None:
             angle = float(self.creases)
             if self._crease_cache is None or self._crease_cache[0] != angle:
                 self._crease_cache = (angle, et.creases(angle))
-            parts.append(self._crease_cache[1])
-        if not parts:
+            sets["creases"] = self._crease_cache[1]
+        if self.boundaries and len(et.boundary):
+            sets["boundaries"] = et.boundary
+        seen = np.zeros(0, np.int64)
+        for name, ids in sets.items():
+            sets[name] = np.setdiff1d(ids, seen) if len(seen) else ids
+            seen = np.union1d(seen, ids)
+        return sets
+
+    def line_segments(self, eye: np.ndarray) -> np.ndarray:
+        """End points (n, 6) of every edge to draw this frame, seen from ``eye``."""
+        sets = self.line_sets(eye)
+        if not sets:
             return np.zeros((0, 6), np.float32)
-        ids = parts[0] if len(parts) == 1 else np.unique(np.concatenate(parts))
-        return et.segments(ids)
+        assert self._edges is not None
+        return self._edges.segments(np.sort(np.concatenate(list(sets.values()))))
 
     def render(self) -> np.ndarray:
         """Draw one frame and read it back.
@@ -452,10 +473,19 @@ class Scene:
         else:
             self._vao(prog).render(moderngl.TRIANGLES)
 
-        segments = self.line_segments(eye)
-        self.last_line_count = len(segments)
-        if len(segments):
-            self._draw_lines(segments, mv, proj)
+        et = self._edges
+        assert et is not None
+        sets = self.line_sets(eye)
+        self.last_line_count = int(sum(len(ids) for ids in sets.values()))
+        self.last_line_runs = {}
+        if self.last_line_count:
+            # Chained, cut to what the depth shows and cleaned of hooks (render/chains.py).
+            self.last_line_runs = chains.frame_runs(et.points, et.edges, sets, mv, proj,
+                                                    self._frame_depth(targets),
+                                                    float(self.line_width))
+            runs = [r for per_set in self.last_line_runs.values() for r in per_set]
+            if runs:
+                self._draw_lines(chains.gl_instances(runs, h))
         if screen is not None:
             ctx.copy_framebuffer(screen, targets["fbo"])
         return targets
@@ -635,6 +665,10 @@ class Scene:
             self._programs[key] = build_program(self.ctx, key[0], defines)
         return self._programs[key]
 
+    def tone_inputs(self) -> tuple[int, moderngl.Texture | None]:
+        """(MODULATE define, base-colour texture): what a pass repeating the sketch tone needs."""
+        return self._modulation(), self._base_tex
+
     def _modulation(self) -> int:
         """MODULATE define: 0 off, 1 vertex colours, 2 vertex colours and base-colour texture."""
         mesh = self._mesh
@@ -668,7 +702,14 @@ class Scene:
             self._vaos[prog.glo] = vao
         return vao
 
-    def _draw_lines(self, segments: np.ndarray, mv: np.ndarray, proj: np.ndarray) -> None:
+    def _frame_depth(self, targets: dict[str, Any]) -> np.ndarray:
+        """The frame's surface depth on the CPU, top row first (one sample per pixel)."""
+        self.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
+        raw = targets["resolve_depth"].read()
+        return np.frombuffer(raw, np.float32).reshape(self.height, self.width)[::-1]
+
+    def _draw_lines(self, segments: np.ndarray) -> None:
+        """Draw run segments, (n, 16) window ``prev, p0, p1, next`` (render/chains.py)."""
         import moderngl
 
         ctx = self.ctx
@@ -690,7 +731,7 @@ class Scene:
             lines["inst"] = ctx.buffer(reserve=capacity, dynamic=True)
             lines["vao"] = ctx.vertex_array(prog, [
                 (lines["corners"], "2f", "in_corner"),
-                (lines["inst"], "3f 3f/i", "in_p0", "in_p1"),
+                (lines["inst"], "4f 4f 4f 4f/i", "in_prev", "in_p0", "in_p1", "in_next"),
             ])
             lines["capacity"], lines["prog"] = capacity, prog
         lines["inst"].write(segments.tobytes())
@@ -702,11 +743,8 @@ class Scene:
         ctx.enable_only(moderngl.NOTHING)  # the hidden-line test is in the shader
         targets["depth"].use(location=_DEPTH_UNIT)
         _set(prog, "u_depth", _DEPTH_UNIT)
-        _set(prog, "u_mv", camera.gl_matrix(mv))
-        _set(prog, "u_proj", camera.gl_matrix(proj))
         _set(prog, "u_viewport", (float(self.width), float(self.height)))
         _set(prog, "u_half_width", width / 2.0)
-        _set(prog, "u_pull", 0.01)
         # Nominal width at the distance where zoom 1 puts the model's centre.
         _set(prog, "u_ref_depth", camera.camera_distance(self.width, self.height, 1.0))
         _set(prog, "u_depth_scale", 1.0 if self.depth_scaled_lines else 0.0)
@@ -726,6 +764,7 @@ class Scene:
         if samples == 0:
             depth.compare_func = ""  # read raw depth with texelFetch, not as a shadow map
         resolve_rb = ctx.renderbuffer(size, 4)
+        resolve_depth = ctx.depth_texture(size)
         self._targets = {
             "samples": samples,
             "color": color,
@@ -734,13 +773,16 @@ class Scene:
             # Same colour buffer, no depth: the lines read the depth as a texture.
             "lines": ctx.framebuffer(color_attachments=[color]),
             "resolve_rb": resolve_rb,
-            "resolve": ctx.framebuffer(color_attachments=[resolve_rb]),
+            "resolve_depth": resolve_depth,  # the depth the line runs are cut against
+            "resolve": ctx.framebuffer(color_attachments=[resolve_rb],
+                                       depth_attachment=resolve_depth),
         }
         return self._targets
 
     def _release_targets(self) -> None:
         if self._targets is not None:
-            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb"):
+            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb",
+                        "resolve_depth"):
                 self._targets[key].release()
             self._targets = None
 

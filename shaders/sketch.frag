@@ -49,13 +49,7 @@ in vec2 v_uv;
 uniform float u_tile_px;    // on-screen pixels per repeat of the TAM tile
 uniform vec2 u_uv_origin;   // window position the scaling is centred on
 #endif
-#if MODULATE == 1
-in vec3 v_color;
-#endif
-#if MODULATE == 2
-uniform sampler2D u_base_color;
-in vec2 v_base_uv;
-#endif
+#include "surface_lightness.glsl"
 #if PER_PIXEL
 in vec3 v_normal;
 #elif MODULATE
@@ -76,22 +70,6 @@ in vec3 v_w_back[TAM_TEXTURES];
 #endif
 
 out vec4 f_color;
-
-// Texture modulation (Webb et al.'s globe): the surface's own lightness (luma of
-// its colour, as displayed) scales the light, so the hatching draws the texture.
-float surfaceLightness() {
-#if MODULATE == 2
-    // The texture alone: OBJ/MTL files pair it with any diffuse colour.
-    vec3 albedo = texture(u_base_color, v_base_uv).rgb;
-#elif MODULATE
-    vec3 albedo = v_color;
-#endif
-#if MODULATE
-    return dot(albedo, vec3(0.2126, 0.7152, 0.0722));
-#else
-    return 1.0;
-#endif
-}
 
 void main() {
 #if !MESH_UV && !SURFACE_UV
