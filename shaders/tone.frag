@@ -8,25 +8,28 @@
 in vec3 v_normal;
 #elif MODULATE
 in float v_intensity;
+in float v_intensity_back;
 #elif TONE_THRESHOLD
 in float v_darkness;
+in float v_darkness_back;
 #else
 in float v_tone;
+in float v_tone_back;
 #endif
 out vec4 f_tone;
 
 void main() {
 #if PER_PIXEL || MODULATE
 #if PER_PIXEL
-    float intensity = diffuseIntensity(v_normal);
+    float intensity = diffuseIntensity(viewerSideNormal(v_normal, gl_FrontFacing));
 #else
-    float intensity = v_intensity;
+    float intensity = gl_FrontFacing ? v_intensity : v_intensity_back;
 #endif
     float tone = tamTone(intensity * surfaceLightness());
 #elif TONE_THRESHOLD
-    float tone = tamToneIndex(v_darkness);
+    float tone = tamToneIndex(gl_FrontFacing ? v_darkness : v_darkness_back);
 #else
-    float tone = v_tone;
+    float tone = gl_FrontFacing ? v_tone : v_tone_back;
 #endif
     f_tone = vec4(clamp(tone, -1.0, float(TAM_TONES - 1)), 1.0, 0.0, 1.0);
 }

@@ -5,7 +5,8 @@
 // tone is found: per vertex and interpolated like the sketch shader's blend
 // weights (whose mean tone index is the interpolated index) or its threshold
 // darkness, per fragment with PER_PIXEL or MODULATE.
-// Defines: TAM_TONES, PER_PIXEL, TONE_THRESHOLD, MODULATE (as sketch.vert).
+// Defines: TAM_TONES, PER_PIXEL, TONE_THRESHOLD, MODULATE (as sketch.vert).  Two-sided
+// like the sketch shader: the back side's value too, picked per fragment.
 #include "lighting.glsl"
 #include "tam_sampling.glsl"
 
@@ -27,10 +28,13 @@ out vec2 v_base_uv;
 out vec3 v_normal;
 #elif MODULATE
 out float v_intensity;
+out float v_intensity_back;
 #elif TONE_THRESHOLD
 out float v_darkness;
+out float v_darkness_back;
 #else
 out float v_tone;
+out float v_tone_back;
 #endif
 
 void main() {
@@ -46,9 +50,12 @@ void main() {
     v_normal = normal_eye;
 #elif MODULATE
     v_intensity = diffuseIntensity(normal_eye);
+    v_intensity_back = diffuseIntensity(-normal_eye);
 #elif TONE_THRESHOLD
     v_darkness = tamDarkness(diffuseIntensity(normal_eye));
+    v_darkness_back = tamDarkness(diffuseIntensity(-normal_eye));
 #else
     v_tone = tamTone(diffuseIntensity(normal_eye));
+    v_tone_back = tamTone(diffuseIntensity(-normal_eye));
 #endif
 }
