@@ -248,8 +248,8 @@ def test_export_svg_cli_summary_deterministic_and_untouched_pack(capsys, tmp_pat
         out = tmp_path / tag
         code, stdout, stderr = run(capsys, "export", str(small_pack_dir), "--format", "svg",
                                    "-o", str(out))
-        assert code == 0 and stderr == "", stderr
-        assert len(stdout.strip().splitlines()) == 1 and "svg" in stdout
+        assert code == 0 and stdout == "", stdout  # "wrote X" goes to stderr
+        assert len(stderr.strip().splitlines()) == 1 and "svg" in stderr
         outs.append(out)
     names = sorted(p.name for p in outs[0].iterdir())
     assert f"tone{pack.n_tones - 1}_mip{pack.n_levels - 1}.svg" in names
