@@ -32,10 +32,10 @@ in vec2 v_uv0;
 in vec2 v_uv1;
 in float v_delta;
 #define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_delta)
-#define TAM_SAMPLE_THRESHOLD(d) surfaceSampleThreshold(u_thresholds, d, v_uv0, v_uv1, v_delta)
+#define TAM_SAMPLE_THRESHOLD(c) surfaceSampleThreshold(u_thresholds, c, v_uv0, v_uv1, v_delta)
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
-#define TAM_SAMPLE_THRESHOLD(d) tamSampleThreshold(u_thresholds, d, v_uv)
+#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
 #endif
 #if MESH_UV
 in vec2 v_uv;
@@ -58,9 +58,9 @@ in float v_intensity;
 in float v_intensity_back;
 #endif
 #elif TONE_THRESHOLD
-in float v_darkness;
+in float v_ramp_centre;
 #if TWO_SIDED
-in float v_darkness_back;
+in float v_ramp_centre_back;
 #endif
 #else
 in vec3 v_w[TAM_TEXTURES];
@@ -83,7 +83,7 @@ void main() {
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(tamDarkness(intensity));
+    float paper = TAM_SAMPLE_THRESHOLD(tamRampCentre(tamDarkness(intensity)));
 #else
     vec3 w[TAM_TEXTURES];
     float tone = tamTone(intensity);
@@ -93,7 +93,7 @@ void main() {
     float paper = TAM_SAMPLE(w);
 #endif
 #elif TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_darkness, v_darkness_back));
+    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_ramp_centre, v_ramp_centre_back));
 #elif TWO_SIDED
     vec3 w[TAM_TEXTURES];
     for (int k = 0; k < TAM_TEXTURES; ++k) {

@@ -56,9 +56,9 @@ out float v_intensity;
 out float v_intensity_back;
 #endif
 #elif TONE_THRESHOLD
-out float v_darkness;
+out float v_ramp_centre;
 #if TWO_SIDED
-out float v_darkness_back;
+out float v_ramp_centre_back;
 #endif
 #else
 out vec3 v_w[TAM_TEXTURES];
@@ -93,9 +93,9 @@ void main() {
     v_intensity_back = diffuseIntensity(-normal_eye);
 #endif
 #elif TONE_THRESHOLD
-    v_darkness = tamDarkness(diffuseIntensity(normal_eye));
+    v_ramp_centre = tamRampCentre(tamDarkness(diffuseIntensity(normal_eye)));
 #if TWO_SIDED
-    v_darkness_back = tamDarkness(diffuseIntensity(-normal_eye));
+    v_ramp_centre_back = tamRampCentre(tamDarkness(diffuseIntensity(-normal_eye)));
 #endif
 #else
     float tone = tamTone(diffuseIntensity(normal_eye));
