@@ -87,28 +87,36 @@ def test_stl_cube_has_three_even_faces_of_three_tones(cube_stl, mode):
 
     sc = _scene(mode=mode, silhouettes=False, **CUBE_VIEW)
     sc.set_mesh(str(cube_stl))
-    dark = darkness(sc.render())
-    sc.release()
     masks = cube_face_masks(W, H, *CUBE_VIEW["rotation"])
     assert len(masks) == 3
-    means, spreads = [], []
-    blurred = ndimage.gaussian_filter(dark, 10)
-    for mask in masks:
-        inner = ndimage.binary_erosion(mask, iterations=30)  # clear of the blurred edges
-        assert inner.sum() > 2000
-        means.append(dark[inner].mean())
-        spreads.append(blurred[inner].std())
-    means = np.sort(means)
-    assert np.diff(means).min() > 0.1, means  # three different tones
-    assert max(spreads) < (0.03 if mode == "sketch" else 0.005), spreads  # each even
+    inners = [ndimage.binary_erosion(m, iterations=30) for m in masks]  # clear of blurred edges
+    assert min(m.sum() for m in inners) > 2000
+    means, spreads = {}, {}
+    for angle in (None, 180.0):
+        sc.smooth_angle = angle
+        dark = darkness(sc.render())
+        blurred = ndimage.gaussian_filter(dark, 10)
+        means[angle] = np.sort([dark[m].mean() for m in inners])
+        spreads[angle] = np.array([blurred[m].std() for m in inners])
+    sc.release()
+    assert np.diff(means[None]).min() > 0.1, means  # three different tones
+    # Each even: what varies inside a face is the hatching's own grain, not the light.
+    assert spreads[None].max() < (0.05 if mode == "sketch" else 0.005), spreads
+    assert (spreads[None] < 0.5 * spreads[180.0]).all(), spreads
 
 
 @pytest.mark.parametrize("mode, limit", [("sketch", 0.5), ("lambert", 0.05)])
 def test_flat_faces_have_half_the_tone_gradient_of_smooth(cube_stl, mode, limit):
-    """After a 10 px blur, the median tone gradient inside the cube: default vs --smooth."""
+    """After a 10 px blur, the median tone gradient inside the cube: default vs --smooth.
+
+    Lambert shows the light alone: flat faces have none.  In sketch mode the
+    blurred hatching keeps the pack's own grain, which the normals cannot
+    change; Praun's blend keeps the least of it (threshold mode's crisp
+    strokes keep more, 0.5-0.9 of the smooth gradient at these sizes).
+    """
     from scipy import ndimage
 
-    sc = _scene(mode=mode, silhouettes=False, **CUBE_VIEW)
+    sc = _scene(mode=mode, silhouettes=False, tone="blend", **CUBE_VIEW)
     sc.set_mesh(str(cube_stl))
     inside = np.zeros((H, W), bool)
     for mask in cube_face_masks(W, H, *CUBE_VIEW["rotation"]):
