@@ -15,6 +15,7 @@ import click
 
 from tamgen.errors import TamgenError
 from tamgen.messages import say
+from tamgen.options import force_option, quiet_option
 
 from .tone_options import configure_tone, tone_options
 
@@ -242,10 +243,8 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
               help="SVG: blank border in millimetres [default: 10 on paper, else 0].")
 @click.option("--plotter", is_flag=True,
               help="SVG: centrelines only, no fills, every path at the line width.")
-@click.option("--force", is_flag=True,
-              help="Replace an existing output, if tamgen wrote it.")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No progress bar or summary (warnings still go to stderr).")
+@force_option()
+@quiet_option()
 @_command_help(
     "Render MESH (a mesh file: OBJ, PLY, STL, OFF, GLB, glTF) or a bundled MODEL "
     "(see `tamgen models`; default goblet) to a PNG, an SVG drawing (-o x.svg: "
@@ -351,8 +350,7 @@ def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
 @click.option("--frames", type=click.IntRange(min=1), default=None, metavar="N",
               help="Close after N frames and print the frame rate (scripted checks) "
                    "[default: run until closed].")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No status messages (warnings still go to stderr).")
+@quiet_option("No status messages (warnings still go to stderr).")
 @_command_help(
     "Open a window showing MESH or a bundled MODEL (default goblet) with a pack; the "
     "pack is reloaded when it changes on disk.\n\n" + VIEW_KEYS + "\n\n" + CONVENTIONS)
@@ -366,7 +364,7 @@ def view_cmd(**opts: Any) -> None:
 
 
 @click.command("models")
-@click.option("-q", "--quiet", is_flag=True, help="Only the names, one per line.")
+@quiet_option("Only the names, one per line.")
 def models_cmd(quiet: bool) -> None:
     """List the bundled models (use a name wherever a mesh is asked for)."""
     from .models import describe_model, list_models, load_model

@@ -77,7 +77,8 @@ def check_target(target: str | os.PathLike, force: bool, folder: bool | None = N
                                     "replace it with --force (force=True in Python)")
         reason = not_owned_reason(target)
         if reason is not None:
-            raise NotOwnedError(f"{target} {reason}; force replaces only tamgen's own output, "
+            raise NotOwnedError(f"{target} {reason}; --force (force=True) replaces only tamgen's "
+                                "own output, "
                                 "so move those files out or choose another output")
     parent = Path(os.path.abspath(target)).parent
     if not parent.is_dir():

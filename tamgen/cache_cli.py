@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from . import cache
+from .options import quiet_option
 
 
 @click.group("cache")
@@ -13,7 +14,7 @@ def cache_cmd() -> None:
 
 
 @cache_cmd.command("info")
-@click.option("-q", "--quiet", is_flag=True, help="Only the size in bytes (for scripts).")
+@quiet_option("Only the size in bytes (for scripts).")
 def info_cmd(quiet: bool) -> None:
     """Print where the cache is, its number of entries and their size."""
     report = cache.info()
@@ -25,7 +26,7 @@ def info_cmd(quiet: bool) -> None:
 
 
 @cache_cmd.command("clear")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing.")
+@quiet_option("Print nothing.")
 def clear_cmd(quiet: bool) -> None:
     """Delete every cache entry tamgen wrote (they are recomputed when needed)."""
     count, size = cache.clear()

@@ -12,6 +12,7 @@ from .atomic import check_target
 from .bundled import resolve_pack
 from .errors import ParameterError, TamgenError
 from .messages import say, warn
+from .options import force_option, quiet_option
 from .pack import load_pack, write_pack
 from .params import PRESETS, load_preset, make_params, parse_set
 from .progress import progress_bar
@@ -71,10 +72,8 @@ def _summary(pack, seconds: float | None = None) -> str:
                              "[default: the preset's name]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
-@click.option("--force", is_flag=True,
-              help="Replace an existing output, if tamgen wrote it (or it is empty).")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No progress bar or summary (warnings still go to stderr).")
+@force_option()
+@quiet_option()
 def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path, seed, sets,
                  name, output, force, quiet):
     """Generate a tonal art map pack into OUTPUT, after Praun, Hoppe, Webb, Finkelstein 2001.
@@ -120,8 +119,7 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON (on stdout).")
 @click.option("--tolerance", type=click.FloatRange(0, 1), default=0.02, show_default=True,
               help="Largest accepted tone error at any level.")
-@click.option("-q", "--quiet", is_flag=True,
-              help="Print nothing; the exit status alone says whether the pack passes.")
+@quiet_option("Print nothing; the exit status alone says whether the pack passes.")
 def inspect_cmd(pack, as_json, tolerance, quiet):
     """Quality report of PACK (a folder or a bundled pack name).
 
@@ -152,10 +150,8 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
                              "[default: the source pack's name]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
-@click.option("--force", is_flag=True,
-              help="Replace an existing output, if tamgen wrote it (or it is empty).")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No progress bar or summary (warnings still go to stderr).")
+@force_option()
+@quiet_option()
 def bake_cmd(pack, size, keep_width, name, output, force, quiet):
     """Re-render PACK from its strokes.json into OUTPUT.
 

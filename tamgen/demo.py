@@ -20,6 +20,7 @@ from PIL import Image, ImageDraw
 from .atomic import atomic_dir, check_target
 from .bundled import BUNDLED_PACKS, bundled_pack_path
 from .messages import say, warn
+from .options import force_option, quiet_option
 from .pack import load_pack, write_pack
 from .progress import progress_bar
 
@@ -213,10 +214,8 @@ def _parse_size(ctx, param, value: str) -> tuple[int, int]:
               type=click.Path(file_okay=False), help="Folder to write the gallery into.")
 @click.option("--size", default="1024x768", show_default=True, callback=_parse_size,
               metavar="WxH", help="Size of every picture.")
-@click.option("--force", is_flag=True,
-              help="Replace an existing output folder, if tamgen wrote it (or it is empty).")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No progress bar or summary (warnings still go to stderr).")
+@force_option()
+@quiet_option()
 def demo_cmd(output, size, force, quiet):
     """Render the demo gallery: every bundled model in sketch and cartoon shading.
 

@@ -9,26 +9,13 @@ import re
 import click
 import numpy as np
 import pytest
+from cli_run import one_line, run
 from PIL import Image
 
 import tamgen
 from tamgen.cli import COMMANDS, main
 
 SMALL = ["--size", "32", "--min-size", "8", "--candidates", "8"]
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
-
-
-def one_line(err: str) -> str:
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("tamgen: error: ") and "Traceback" not in err
-    return lines[0]
 
 
 def command(name: str) -> click.Command:

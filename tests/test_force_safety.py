@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_run import one_line, run
 from PIL import Image
 
 import tamgen
@@ -20,20 +21,6 @@ from tamgen.cli import main
 from tamgen.ownership import RECORD_NAME, not_owned_reason, owned_by_tamgen
 
 SMALL = ["--size", "32", "--min-size", "8", "--candidates", "8", "-q"]
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
-
-
-def one_line(err: str) -> str:
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("tamgen: error: ") and "Traceback" not in err
-    return lines[0]
 
 
 def tree(root: Path) -> dict[str, bytes]:

@@ -7,6 +7,7 @@ import sys
 import click
 
 from ..messages import say
+from ..options import force_option, quiet_option
 from ..progress import progress_bar
 from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
 
@@ -22,10 +23,8 @@ from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the archive for --format zip; .zip is added when "
                    "missing).")
-@click.option("--force", is_flag=True,
-              help="Replace an existing output, if tamgen wrote it (or it is empty).")
-@click.option("--quiet", "-q", is_flag=True,
-              help="No progress bar or summary (warnings still go to stderr).")
+@force_option()
+@quiet_option()
 def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.
 
