@@ -370,6 +370,10 @@ out vec4 color;
     vao = ctx.vertex_array(prog, [(quad, "2f", "p")])
     fbo = ctx.simple_framebuffer((1, 1), components=4, dtype="f4")
     fbo.use()
+    # The context is shared: set the state this draw relies on (an earlier Scene
+    # frame may have left the depth test on, and this framebuffer has a depth buffer).
+    ctx.enable_only(moderngl.NOTHING)
+    fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
     out = []
     for tone in tones:
         prog["tone_in"].value = tone
