@@ -2,7 +2,12 @@
 // Pen-and-ink / pencil sketch shading with a tonal art map.
 // Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1), SURFACE_UV (0 or 1),
 // TONE_THRESHOLD (0 = Praun's blend of tones, 1 = Webb's threshold map),
-// MODULATE (0; 1 = the mesh's colours darken the tone; 2 = its base-colour texture does).
+// MODULATE (0; 1 = the mesh's colours darken the tone; 2 = its base-colour texture does),
+// TWO_SIDED (0 or 1: per-vertex tone of the back side too, for meshes whose back faces can
+// show; see lighting.glsl).
+#ifndef TWO_SIDED
+#define TWO_SIDED 1
+#endif
 #include "lighting.glsl"
 // Included here, outside the #if: #include expands every file once, textually.
 #include "tone_map.glsl"
@@ -47,10 +52,19 @@ out vec2 v_base_uv;
 out vec3 v_normal;
 #elif MODULATE
 out float v_intensity;
+#if TWO_SIDED
+out float v_intensity_back;
+#endif
 #elif TONE_THRESHOLD
 out float v_ramp_centre;
+#if TWO_SIDED
+out float v_ramp_centre_back;
+#endif
 #else
 out vec3 v_w[TAM_TEXTURES];
+#if TWO_SIDED
+out vec3 v_w_back[TAM_TEXTURES];
+#endif
 #endif
 
 void main() {
@@ -75,12 +89,24 @@ void main() {
     v_normal = normal_eye;
 #elif MODULATE
     v_intensity = diffuseIntensity(normal_eye);
+#if TWO_SIDED
+    v_intensity_back = diffuseIntensity(-normal_eye);
+#endif
 #elif TONE_THRESHOLD
     v_ramp_centre = tamRampCentre(tamDarkness(diffuseIntensity(normal_eye)));
+#if TWO_SIDED
+    v_ramp_centre_back = tamRampCentre(tamDarkness(diffuseIntensity(-normal_eye)));
+#endif
 #else
     float tone = tamTone(diffuseIntensity(normal_eye));
     for (int k = 0; k < TAM_TEXTURES; ++k) {
         v_w[k] = tamWeights(tone, k);
     }
+#if TWO_SIDED
+    float tone_back = tamTone(diffuseIntensity(-normal_eye));
+    for (int k = 0; k < TAM_TEXTURES; ++k) {
+        v_w_back[k] = tamWeights(tone_back, k);
+    }
+#endif
 #endif
 }
