@@ -38,6 +38,8 @@ from . import __version__
 from .atomic import atomic_file
 from .batch_spec import BatchJob, read_spec
 from .errors import PackError, TamgenError
+from .messages import say
+from .options import quiet_option
 from .pack import FORMAT_NAME, image_name, write_json, write_pack
 
 INDEX_FORMAT = "tamgen-batch"
@@ -614,8 +616,7 @@ def _save_png(array: np.ndarray, path: Path) -> None:
 @click.option("--force", is_flag=True,
               help="Regenerate packs that are already complete, and replace packs in the "
                    "folder made with other parameters.")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No progress bar or summary (failures still show).")
+@quiet_option("No progress bar or summary (failures and warnings still show).")
 def batch_cmd(spec, output, jobs, force, quiet):
     """Generate every pack listed in SPEC (TOML or JSON) into OUTPUT.
 
@@ -639,15 +640,13 @@ def batch_cmd(spec, output, jobs, force, quiet):
     with progress_bar(batch_steps(todo), f"batch ({len(todo)} packs)", quiet) as bar:
         result = run_batch(batch, output, n_jobs=jobs, force=force, progress=bar.update,
                            on_failure=on_failure, spec_name=spec_path.name)
-    if not quiet:
-        done = f"{len(result.generated)} generated"
-        if result.skipped:
-            done += f", {len(result.skipped)} already complete"
-        if result.failed:
-            done += f", {len(result.failed)} failed"
-        click.echo(f"wrote {output}: {len(batch)} packs ({done}) in "
-                   f"{time.perf_counter() - start:.1f} s; pick one from "
-                   f"{Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)", err=True)
+    done = f"{len(result.generated)} generated"
+    if result.skipped:
+        done += f", {len(result.skipped)} already complete"
+    if result.failed:
+        done += f", {len(result.failed)} failed"
+    say(f"wrote {output}: {len(batch)} packs ({done}) in {time.perf_counter() - start:.1f} s; "
+        f"pick one from {Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)", quiet)
     if result.failed:
         raise PackError(f"{len(result.failed)} of {len(batch)} packs failed: "
                         + ", ".join(result.failed) + f"; the others are in {output}")
