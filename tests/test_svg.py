@@ -303,3 +303,22 @@ def test_a_farther_model_draws_the_coarser_level_like_the_png(goblet, zoom, tone
     assert drawing.stats["level"] == level
     svg = rasterise(drawing.svg, 1024, 768)
     assert abs((1 - png[model].mean()) - (1 - svg[model].mean())) < 0.05
+
+
+def test_export_of_a_stroke_image_pack_keeps_its_tones(capsys, tmp_path):
+    from PIL import ImageDraw
+
+    stroke = Image.new("L", (200, 40), 255)
+    ImageDraw.Draw(stroke).line((10, 20, 190, 18), fill=0, width=8)
+    stroke.save(tmp_path / "stroke.png")
+    pack_dir = tmp_path / "imgpack"
+    code, _, err = run(capsys, "generate", "--stroke", str(tmp_path / "stroke.png"), "--size",
+                       "64", "--min-size", "16", "--seed", "2", "-o", str(pack_dir), "-q")
+    assert code == 0, err
+    code, _, err = run(capsys, "export", str(pack_dir), "--format", "svg", "-o",
+                       str(tmp_path / "out"), "-q")
+    assert code == 0, err
+    pack = tamgen.load_pack(pack_dir)
+    for t in range(pack.n_tones):
+        svg = rasterise((tmp_path / "out" / f"tone{t}_mip0.svg").read_text(), 64, 64)
+        assert abs(svg.mean() - pack.images[t][0].mean() / 255) < 0.03, t

@@ -120,7 +120,8 @@ def ink_factor(pack, level: int) -> float:
 
     Pencil strokes lose ink where the paper's tooth is low
     (``1 - grain * (1 - tooth)``); a vector fill has one opacity, so it takes
-    the tooth's mean.  Image strokes take their image's mean coverage.
+    the tooth's mean.  Image strokes take their image's mean coverage as the
+    raster samples it.
     """
     params = pack.manifest.get("params") or {}
     style = params.get("style", "pencil")
@@ -130,7 +131,13 @@ def ink_factor(pack, level: int) -> float:
     if style == "image" and pack.path is not None and pack.manifest.get("stroke_image"):
         from ..strokes import load_stroke_image
 
-        return float(load_stroke_image(pack.path / pack.manifest["stroke_image"]).mean())
+        image = load_stroke_image(pack.path / pack.manifest["stroke_image"])
+        # The raster samples the image bilinearly between its edge pixels, so its
+        # mean over the stroke is the trapezoid-rule mean (edge rows count half).
+        rows = np.ones(image.shape[0])
+        cols = np.ones(image.shape[1])
+        rows[[0, -1]] = cols[[0, -1]] = 0.5
+        return float(rows @ image @ cols / (rows.sum() * cols.sum()))
     return 1.0
 
 
