@@ -322,3 +322,18 @@ def test_export_of_a_stroke_image_pack_keeps_its_tones(capsys, tmp_path):
     for t in range(pack.n_tones):
         svg = rasterise((tmp_path / "out" / f"tone{t}_mip0.svg").read_text(), 64, 64)
         assert abs(svg.mean() - pack.images[t][0].mean() / 255) < 0.03, t
+
+
+def test_depth_scaled_lines_keep_their_widths(goblet):
+    from tamgen.svg import render_svg
+
+    goblet.depth_scaled_lines, goblet.zoom = True, 0.5
+    try:
+        root = ET.fromstring(render_svg(goblet).svg)
+    finally:
+        goblet.depth_scaled_lines, goblet.zoom = False, 1.0
+    (layer,) = [g for g in root.iter(SVG_NS + "g") if g.get(INK_NS + "label") == "silhouettes"]
+    nominal = float(layer.get("stroke-width"))
+    widths = [float(p.get("stroke-width")) for p in layer.iter(SVG_NS + "path")]
+    # Twice as far as the reference distance: about half the nominal width, as in the PNG.
+    assert widths and all(0.4 * nominal < w < 0.6 * nominal for w in widths), (nominal, widths)

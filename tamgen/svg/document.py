@@ -158,14 +158,16 @@ class Layer:
         Presentation attributes of the group (fill, stroke, widths...).
     paths : list of str
         ``d`` attributes, drawn in this order.
-    opacity : list of float or None
-        Per-path ``fill-opacity`` (filled outlines), or None.
+    per_path : dict of str to list of float
+        Attributes that differ from path to path (``fill-opacity`` of filled
+        outlines, ``stroke-width`` of depth-scaled lines in integer units), one
+        value per path.
     """
 
     name: str
     style: dict[str, str]
     paths: list[str] = field(default_factory=list)
-    opacity: list[float] | None = None
+    per_path: dict[str, list[float]] = field(default_factory=dict)
 
 
 def _fmt(value: float) -> str:
@@ -199,11 +201,10 @@ def write_document(layers: list[Layer], width: float, height: float, unit: str,
         attrs = " ".join(f"{k}={quoteattr(v)}" for k, v in layer.style.items())
         out.append(f'<g inkscape:groupmode="layer" id="layer{i + 1}" '
                    f"inkscape:label={quoteattr(layer.name)} {attrs}>")
-        if layer.opacity is None:
-            out.extend(f'<path d="{d}"/>' for d in layer.paths)
-        else:
-            out.extend(f'<path fill-opacity="{_fmt(a)}" d="{d}"/>'
-                       for d, a in zip(layer.paths, layer.opacity))
+        names = list(layer.per_path)
+        for i, d in enumerate(layer.paths):
+            attrs = "".join(f'{n}="{_fmt(layer.per_path[n][i])}" ' for n in names)
+            out.append(f'<path {attrs}d="{d}"/>')
         out.append("</g>")
     out.append("</svg>")
     return "\n".join(out) + "\n"

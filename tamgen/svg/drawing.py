@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from tamgen.render import camera
 from tamgen.render.colors import parse_color
 from tamgen.render.errors import RenderError
 from tamgen.render.frame_buffers import FrameBuffers, read_frame_buffers
@@ -111,8 +112,8 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
                      "stroke-linecap": "round", "stroke-linejoin": "round"}
         else:
             style = {"fill": ink, "stroke": "none"}
-        layer = _layer(f"tone {t}", style, paths, None if plotter else alphas, page,
-                       closed=not plotter,
+        layer = _layer(f"tone {t}", style, paths, {} if plotter else {"fill-opacity": alphas},
+                       page, closed=not plotter,
                        stats=stats)
         stats["hatching_paths"] += len(layer.paths)
         layers.append(layer)
@@ -126,7 +127,14 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
         style = {"fill": "none", "stroke": line_colour, "stroke-width": width_attr(width_mm),
                  "stroke-linecap": "butt", "stroke-linejoin": "miter",
                  "stroke-miterlimit": "2"}
-        layer = _layer(name, style, runs, None, page, closed=False, stats=stats)
+        per_path = {}
+        if scene.depth_scaled_lines and not plotter:
+            # As the GL pass thins them: nominal width at the reference distance.
+            ref = camera.camera_distance(scene.width, scene.height, 1.0)
+            per_path["stroke-width"] = [
+                float(width_attr(width_mm * np.clip(ref / r.points[:, 3].mean(), 0.25, 4.0)))
+                for r in line_runs[name]]
+        layer = _layer(name, style, runs, per_path, page, closed=False, stats=stats)
         stats["line_paths"] += len(layer.paths)
         layers.append(layer)
 
@@ -145,11 +153,11 @@ def _hex(rgb: tuple[int, int, int]) -> str:
 
 
 def _layer(name: str, style: dict[str, str], polylines: list[np.ndarray],
-           alphas: list[float] | None, page: Page, closed: bool,
+           per_path: dict[str, list[float]], page: Page, closed: bool,
            stats: dict[str, Any]) -> Layer:
     """Order, dedupe and write one layer's polylines (frame pixels) on the page."""
     if not polylines:
-        return Layer(name, style, [], [] if alphas is not None else None)
+        return Layer(name, style, [], {k: [] for k in per_path})
     on_page = [page.to_page(p) for p in polylines]
     if closed:
         # Filled outlines: the pen's path is the centreline, whose ends sit at the
@@ -174,11 +182,8 @@ def _layer(name: str, style: dict[str, str], polylines: list[np.ndarray],
         if text not in seen:  # the same path twice draws the same line twice
             seen.add(text)
             keep.append(k)
-    paths = [d[k] for k in keep]
-    if alphas is None:
-        return Layer(name, style, paths, None)
-    ordered_alpha = [alphas[i] for i in order.tolist()]
-    return Layer(name, style, paths, [round(ordered_alpha[k], 3) for k in keep])
+    values = {attr: [round(float(v[order[k]]), 3) for k in keep] for attr, v in per_path.items()}
+    return Layer(name, style, [d[k] for k in keep], values)
 
 
 def _hatching(scene: Scene, frame: FrameBuffers,

@@ -63,7 +63,7 @@ def _area(poly: np.ndarray) -> float:
 def _layer(name: str, polys: list[np.ndarray], alphas: np.ndarray) -> Layer:
     d = path_data([to_subunits(p) for p in polys], closed=True)
     return Layer(name, {"fill": "#000000", "stroke": "none"}, d,
-                 [round(float(a), 3) for a in alphas])
+                 {"fill-opacity": [round(float(a), 3) for a in alphas]})
 
 
 def tone_tile(pack: Pack, level: int, tone: int,
