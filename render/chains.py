@@ -17,8 +17,10 @@ two-point paths.  Here, once per frame:
    a contour zigzags across a mesh's triangles, and the tail a contour draws
    past the line it meets at a T-junction (the goblet's stem on its base, the
    inner rim) before it disappears.
-4. :func:`gl_instances` turns the runs into per-segment quads whose shared
-   corners sit on the mitre of the joint, with butt ends at the ends.
+4. :func:`cap_joints` extends by half a width the ends that meet another line
+   (no notch at a corner); :func:`gl_instances` turns the runs into
+   per-segment quads whose shared corners sit on the mitre of the joint, with
+   butt ends at the ends.
 
 The GL pass (render/scene.py) draws exactly these runs and the SVG writer
 writes them (tamgen/svg/drawing.py), so both show the same lines.
@@ -478,10 +480,43 @@ def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray
     raw = {name: visible_runs(window, chain_edges(edges[ids]), depth)
            for name, ids in sets.items()}
     flat = [r for runs in raw.values() for r in runs]
-    cleaned = iter(clean_runs_keep_slots(flat, line_width))
+    cleaned = iter(cap_joints(clean_runs_keep_slots(flat, line_width), line_width))
     out: dict[str, list[Run]] = {}
     for name, runs in raw.items():
         out[name] = [r for r in (next(cleaned) for _ in runs) if r is not None]
+    return out
+
+
+def cap_joints(runs: list[Run | None], line_width: float) -> list[Run | None]:
+    """Extend by half a width the open ends that meet another line.
+
+    Where lines meet (a silhouette running into a crease, three creases at a
+    box's corner) butt ends would leave a notch at the outer corner; half a
+    width more closes it and still stays inside the other line.  Free ends and
+    ends cut by an occluder stay butt, so nothing pokes past a junction.
+    """
+    from scipy.spatial import cKDTree
+
+    live = [k for k, r in enumerate(runs) if r is not None]
+    if len(live) < 2:
+        return runs
+    xy, owner, _, _ = resample_runs([runs[k].points[:, :2] for k in live], 0.5)
+    tree = cKDTree(xy)
+    reach = 0.5 * float(line_width) + 0.5
+    out = list(runs)
+    for slot, k in enumerate(live):
+        r = runs[k]
+        if r.closed:
+            continue
+        pts = r.points.copy()
+        for end, inner in ((0, 1), (-1, -2)):
+            hits = np.asarray(tree.query_ball_point(pts[end, :2], reach), dtype=np.int64)
+            if len(hits) and (owner[hits] != slot).any():
+                d = pts[end, :2] - pts[inner, :2]
+                n = float(np.hypot(*d))
+                if n > 1e-9:
+                    pts[end, :2] += d / n * 0.5 * float(line_width)
+        out[k] = Run(pts, False)
     return out
 
 
