@@ -37,6 +37,7 @@ import os
 import re
 import struct
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -57,23 +58,25 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _walk(folder: Path) -> tuple[list[str], list[str]]:
-    """Relative POSIX names of the files under ``folder``, and of anything else."""
-    files, other = [], []
+def _entries(folder: Path) -> Iterator[tuple[str, bool]]:
+    """``(relative POSIX name, is a regular file)`` of everything under ``folder``, lazily.
+
+    Symbolic links and empty folders come out as non-files (tamgen writes neither).
+    Lazy, so that a mistaken ``-o ~ --force`` is refused at its first foreign
+    file instead of after reading the whole tree.
+    """
     for root, dirs, names in os.walk(folder):
         base = Path(root)
+        dirs.sort()
         for name in dirs:
-            entry = base / name
-            if entry.is_symlink():
-                other.append(entry.relative_to(folder).as_posix())
+            if (base / name).is_symlink():
+                yield (base / name).relative_to(folder).as_posix(), False
         dirs[:] = [d for d in dirs if not (base / d).is_symlink()]
         if not dirs and not names and base != folder:
-            other.append(base.relative_to(folder).as_posix() + "/")  # an empty folder
-        for name in names:
+            yield base.relative_to(folder).as_posix() + "/", False
+        for name in sorted(names):
             entry = base / name
-            rel = entry.relative_to(folder).as_posix()
-            (files if entry.is_file() and not entry.is_symlink() else other).append(rel)
-    return sorted(files), sorted(other)
+            yield entry.relative_to(folder).as_posix(), entry.is_file() and not entry.is_symlink()
 
 
 def write_record(folder: str | os.PathLike, kind: str) -> Path:
@@ -92,9 +95,8 @@ def write_record(folder: str | os.PathLike, kind: str) -> Path:
         The record file.
     """
     folder = Path(folder)
-    files, _ = _walk(folder)
     entries = {name: {"size": (folder / name).stat().st_size, "sha256": _sha256(folder / name)}
-               for name in files if name != RECORD_NAME}
+               for name, is_file in _entries(folder) if is_file and name != RECORD_NAME}
     record = {"format": RECORD_FORMAT, "format_version": 1, "kind": kind,
               "note": "the files tamgen wrote here; `--force` replaces this folder only "
                       "while it holds exactly these",
@@ -122,21 +124,15 @@ def _strings(value: Any) -> set[str]:
     return set()
 
 
-def _recorded_foreign(folder: Path, record: dict, files: list[str]) -> list[str]:
-    listed = record.get("files")
-    if not isinstance(listed, dict):
-        return [RECORD_NAME + " (unreadable)"]
-    foreign = []
-    for name in files:
-        if name == RECORD_NAME:
-            continue
-        entry = listed.get(name)
-        if not isinstance(entry, dict):
-            foreign.append(name)
-        elif (entry.get("size") != (folder / name).stat().st_size
-              or entry.get("sha256") != _sha256(folder / name)):
-            foreign.append(f"{name} (changed since tamgen wrote it)")
-    return foreign
+def _recorded_foreign(folder: Path, listed: dict, name: str) -> str | None:
+    """Why ``name`` is not the file the record lists, or None when it is."""
+    entry = listed.get(name)
+    if not isinstance(entry, dict):
+        return name
+    if (entry.get("size") != (folder / name).stat().st_size
+            or entry.get("sha256") != _sha256(folder / name)):
+        return f"{name} (changed since tamgen wrote it)"
+    return None
 
 
 def _legacy_known(folder: Path) -> set[str] | None:
@@ -157,27 +153,36 @@ def _legacy_known(folder: Path) -> set[str] | None:
     return None
 
 
-def _foreign_files(folder: Path) -> list[str]:
-    """What in ``folder`` tamgen did not write (empty: the folder is tamgen's)."""
-    files, other = _walk(folder)
-    if not files and not other:
-        return []
+def _foreign_files(folder: Path, limit: int = 4) -> list[str]:
+    """What in ``folder`` tamgen did not write, the first ``limit`` of it (empty: tamgen's)."""
     record = _read_json(folder / RECORD_NAME)
+    listed = None
+    known = None
     if isinstance(record, dict) and record.get("format") == RECORD_FORMAT:
-        return other + _recorded_foreign(folder, record, files)
-    known = _legacy_known(folder)
-    if known is None:
-        return other + files
-    foreign = list(other)
-    for name in files:
-        head, _, rest = name.partition("/")
-        if rest:
-            # A pack inside a gallery (packs/NAME/...), judged as a folder of its own.
+        listed = record.get("files")
+        if not isinstance(listed, dict):
+            return [f"{RECORD_NAME} (unreadable)"]
+    else:
+        known = _legacy_known(folder)
+    foreign: list[str] = []
+    for name, is_file in _entries(folder):
+        if not is_file:
+            why: str | None = name
+        elif listed is not None:
+            why = None if name == RECORD_NAME else _recorded_foreign(folder, listed, name)
+        elif known is None:
+            why = name
+        elif "/" in name:
+            # A pack inside an old gallery (packs/NAME/...), judged as a folder of its own.
+            head, _, rest = name.partition("/")
             sub = folder / head / rest.partition("/")[0] if head == "packs" else None
-            if sub is None or not sub.is_dir() or _foreign_files(sub):
-                foreign.append(name)
-        elif name not in known:
-            foreign.append(name)
+            why = name if sub is None or not sub.is_dir() or _foreign_files(sub, 1) else None
+        else:
+            why = None if name in known else name
+        if why is not None:
+            foreign.append(why)
+            if len(foreign) >= limit:
+                break
     return foreign
 
 
@@ -243,8 +248,7 @@ def not_owned_reason(path: str | os.PathLike) -> str | None:
         foreign = _foreign_files(path)
         if not foreign:
             return None
-        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more"
-                                          if len(foreign) > 3 else "")
+        shown = ", ".join(foreign[:3]) + (" and more" if len(foreign) > 3 else "")
         return f"holds files tamgen did not write: {shown}"
     if not path.exists():
         return None

@@ -231,3 +231,26 @@ def test_force_replaces_tamgens_svg_but_not_a_users(capsys, tmp_path, pack_dir):
     code, _, err = run([*argv[:-3], mine, "--force", "-q"], capsys)
     assert code == 1 and "was not written by tamgen" in one_line(err)
     assert "my logo" in mine.read_text()
+
+
+def test_a_big_foreign_tree_is_refused_at_its_first_files(tmp_path, monkeypatch):
+    import tamgen.ownership as ownership
+
+    home = tmp_path / "home"
+    for d in range(20):
+        (home / f"d{d:02}").mkdir(parents=True)
+        for f in range(20):
+            (home / f"d{d:02}" / f"f{f:02}.txt").write_text("mine")
+    seen = []
+    real = ownership._entries
+
+    def counting(folder):
+        for entry in real(folder):
+            seen.append(entry)
+            yield entry
+
+    monkeypatch.setattr(ownership, "_entries", counting)
+    reason = not_owned_reason(home)
+    assert reason.startswith("holds files tamgen did not write: d00/f00.txt, d00/f01.txt, ")
+    assert reason.endswith(" and more")
+    assert len(seen) <= 4  # stopped early: never read the whole tree

@@ -55,11 +55,11 @@ class Drawing:
 def check_scene(scene: Scene) -> None:
     """Refuse what vector output cannot draw, in one line."""
     if scene.mode != "sketch":
-        raise RenderError(f"SVG output draws sketch mode only, not {scene.mode}; "
-                          "use --mode sketch or write a .png")
+        raise RenderError(f"SVG output draws sketch mode only, not mode {scene.mode!r}; "
+                          "use mode 'sketch' (--mode sketch) or write a .png")
     if scene.uv != "screen":
         raise RenderError(f"SVG output maps the pack with screen-space coordinates only, "
-                          f"not --uv {scene.uv}; drop --uv or write a .png")
+                          f"not uv {scene.uv!r}; use uv 'screen' (drop --uv) or write a .png")
 
 
 def mip_level(scale: float, n_levels: int) -> int:
