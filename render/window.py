@@ -93,14 +93,15 @@ def run_viewer(opts: dict[str, Any]) -> None:
     from tamgen.bundled import resolve_pack
     from tamgen.pack import load_pack
 
-    from .cli import configure, prepare_surface
+    from .cli import configure, mesh_notes, prepare_surface
     from .context import window_context
     from .meshes import resolve_mesh
     from .scene import Scene
 
     # The user's inputs first: a missing mesh or pack is the mistake to report,
     # not a missing display.
-    mesh = resolve_mesh(opts["mesh"])
+    with mesh_notes():
+        mesh = resolve_mesh(opts["mesh"])
     if opts["mode"] == "sketch":
         load_pack(resolve_pack(opts["tam"]))
     import glfw
@@ -214,6 +215,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
                        opts: dict[str, Any], set_watcher: Any) -> None:
     import glfw
 
+    normals_at_start = scene.smooth_angle
+
     def light_by(d_az: float, d_el: float) -> None:
         az, el = scene.light
         scene.light = (az + d_az, max(-90.0, min(90.0, el + d_el)))
@@ -244,6 +247,11 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             scene.boundaries = not scene.boundaries
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
+        elif key == glfw.KEY_N:
+            # The asked-for normals, then flat, then smooth, and round again.
+            cycle = list(dict.fromkeys([normals_at_start, 0.0, 180.0]))
+            at = cycle.index(scene.smooth_angle) if scene.smooth_angle in cycle else -1
+            scene.smooth_angle = cycle[(at + 1) % len(cycle)]
         elif key == glfw.KEY_U:
             toggle_surface(scene)
         elif key == glfw.KEY_P:
