@@ -30,7 +30,7 @@ VIEW_KEYS = (
     "Mouse: left drag rotates the model, right drag (or shift + left drag) moves the light, "
     "wheel zooms. Keys: arrows move the light, T toggles sketch/toon, S silhouettes on/off, "
     "C creases on/off, B boundary edges on/off, P next pack, L per-pixel lighting, "
-    "U screen/surface texture coordinates, "
+    "H threshold/blend tone, U screen/surface texture coordinates, "
     "+/- zoom, R reset the view, F12 or X screenshot (PNG in the current folder), "
     "Q or Esc quits."
 )

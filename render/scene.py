@@ -152,6 +152,7 @@ class Scene:
     mode = settings.choice(MODES)
     uv = settings.choice(UV_MODES)
     tone = settings.choice(TONE_MODES)
+    contrast = settings.number(0.0, low_open=True)
     light = settings.pair()
     rotation = settings.pair()
     zoom = settings.number(0.0, low_open=True)

@@ -244,6 +244,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             scene.boundaries = not scene.boundaries
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
+        elif key == glfw.KEY_H:
+            scene.tone = "blend" if scene.tone == "threshold" else "threshold"
         elif key == glfw.KEY_U:
             toggle_surface(scene)
         elif key == glfw.KEY_P:
