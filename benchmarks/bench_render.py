@@ -49,6 +49,10 @@ CASES = {
     # The same sketch frames with the level-0 shortcut off (see Scene._tam_filter).
     "threshold+silhouettes+forced-trilinear": ("sketch", True, True, "threshold", 1.0),
     "blend+silhouettes+forced-trilinear": ("sketch", True, True, "blend", 1.0),
+    # The shading alone, without the line pass (its cost is the same in every mode).
+    "lambert+silhouettes": ("lambert", True, False, None, 1.0),
+    "threshold+forced-trilinear": ("sketch", False, True, "threshold", 1.0),
+    "blend+forced-trilinear": ("sketch", False, True, "blend", 1.0),
     # Strokes at 0.7 of their size: trilinear really blends two levels everywhere.
     "threshold+silhouettes+minified": ("sketch", True, False, "threshold", 0.7),
     "blend+silhouettes+minified": ("sketch", True, False, "blend", 0.7),
