@@ -674,12 +674,12 @@ class Scene:
         return 1 if mesh.colors is not None else 0
 
     def _thresholds(self) -> moderngl.Texture:
-        """The current pack's threshold map on the GPU, derived on first use."""
+        """The current pack's threshold map on the GPU, derived or cached, on first use."""
         if self._threshold_tex is None:
-            from tamgen.threshold import derive_threshold
+            from tamgen.threshold import cached_threshold
 
             assert self._pack is not None
-            self._threshold_tex = upload_thresholds(self.ctx, derive_threshold(self._pack))
+            self._threshold_tex = upload_thresholds(self.ctx, cached_threshold(self._pack))
         return self._threshold_tex
 
     def _release_thresholds(self) -> None:

@@ -267,6 +267,34 @@ def derive_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
     return ThresholdMap(levels=levels, ink=ink)
 
 
+# Bump when derive_threshold's results change: cached maps of older code are ignored.
+VERSION = "1"
+
+
+def cached_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
+    """:func:`derive_threshold`, kept in tamgen's cache keyed by the pack's images.
+
+    The key is a SHA-256 of every image, the seed and :data:`VERSION`
+    (see :mod:`tamgen.cache`), so an edited pack or newer code derives afresh;
+    a missing, corrupt or unwritable cache only costs the derivation.
+    """
+    from . import cache
+
+    check_nesting(pack)
+    arrays = {f"t{t}m{m}": img for t, levels in enumerate(pack.images)
+              for m, img in enumerate(levels)}
+    key = cache.cache_key("threshold", VERSION, arrays, {"seed": int(seed)})
+    hit = cache.load(key)
+    n = pack.n_levels
+    if hit is not None and all(f"h{m}" in hit and f"i{m}" in hit for m in range(n)):
+        return ThresholdMap(levels=[hit[f"h{m}"] for m in range(n)],
+                            ink=[hit[f"i{m}"] for m in range(n)])
+    tmap = derive_threshold(pack, seed=seed)
+    cache.store(key, {**{f"h{m}": lv for m, lv in enumerate(tmap.levels)},
+                      **{f"i{m}": lv for m, lv in enumerate(tmap.ink)}})
+    return tmap
+
+
 def ramp_centre(darkness: np.ndarray | float, ramp: float = DEFAULT_RAMP) -> np.ndarray:
     """Where to centre the soft ramp so that the mean darkness is ``darkness``.
 

@@ -207,3 +207,26 @@ def test_threshold_map_reproduces_every_darkness_and_is_deterministic():
         drawn = render_level(first.levels[0], first.ink[0], d)
         on_strokes = drawn[pack.darkness(t, 0) > 0.1].sum() / drawn.sum()
         assert on_strokes > 0.9, (t, on_strokes)
+
+
+def test_the_threshold_map_is_cached_by_content_and_recomputed_when_corrupt():
+    from tamgen import cache
+    from tamgen.threshold import VERSION, cached_threshold, derive_threshold
+
+    pack = load_bundled("pencil")
+    fresh = derive_threshold(pack)
+    first = cached_threshold(pack)
+    entries = [p for p in cache.entries() if p.name.startswith(cache.cache_key(
+        "threshold", VERSION, {f"t{t}m{m}": img for t, lv in enumerate(pack.images)
+                           for m, img in enumerate(lv)}, {"seed": 0}))]
+    assert len(entries) == 1
+    again = cached_threshold(pack)
+    for a, b, c in zip(fresh.levels, first.levels, again.levels):
+        assert np.array_equal(a, b) and np.array_equal(a, c)
+    entries[0].write_bytes(b"not an npz")  # corrupt: recomputed, never trusted
+    assert np.array_equal(cached_threshold(pack).levels[0], fresh.levels[0])
+    # Another pack (one image changed) gets its own entry.
+    images = [list(lv) for lv in pack.images]
+    images[5][0] = np.minimum(images[5][0], 100).astype(np.uint8)
+    other = cached_threshold(tamgen.Pack(images=images))
+    assert not np.array_equal(other.levels[0], fresh.levels[0])

@@ -38,7 +38,7 @@ from PIL import Image
 from ..errors import TamgenError
 from ..pack import Pack
 from ..progress import Progress
-from ..threshold import DEFAULT_RAMP, derive_threshold
+from ..threshold import DEFAULT_RAMP, cached_threshold
 from .dds import PIXEL_FORMAT, PIXEL_FORMAT_16, encode_dds, full_chain, read_dds_file
 from .glsl import THRESHOLD_NAME, threshold_snippet
 from .manifest import base_manifest, read_manifest, write_manifest
@@ -79,7 +79,7 @@ def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
     PackError
         When the pack's tones do not nest (no threshold map exists).
     """
-    tmap = derive_threshold(pack)
+    tmap = cached_threshold(pack)
     files, chain16, ink_chain = [], [], []
     for m, level in enumerate(tmap.levels):
         bits = bits_for(level.shape[0])
