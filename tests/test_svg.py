@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_run import run as cli_run
 from PIL import Image
 from scipy import ndimage
 
 import tamgen
-from tamgen.cli import main
 
 resvg_py = pytest.importorskip("resvg_py", reason="resvg-py (a dev extra) is not installed")
 
@@ -35,10 +35,8 @@ def rasterise(svg: str, width: int, height: int) -> np.ndarray:
 
 
 def run(capsys, *args: str) -> tuple[int, str, str]:
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-    out, err = capsys.readouterr()
-    return int(exc.value.code or 0), out, err
+    code, out, err = cli_run(args, capsys)
+    return int(code or 0), out, err
 
 
 @pytest.fixture(scope="module")
