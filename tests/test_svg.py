@@ -147,7 +147,7 @@ def test_render_cli_writes_svg(capsys, tmp_path):
     (["--paper", "B7"], "paper size"),
     (["--paper", "A4", "--margin", "150"], "leaves no room"),
     (["--paper", "A4", "--margin=-3"], "zero or more"),
-    (["--uv", "mesh"], "screen-space"),
+    (["--uv", "mesh"], "screen or surface coordinates"),
 ])
 def test_render_svg_bad_input_one_line_nothing_written(capsys, tmp_path, args, words):
     out = tmp_path / "x.svg"

@@ -5,9 +5,10 @@ chained, cut to what its depth shows and cleaned of hooks (render/chains.py):
 those runs are the drawing's lines.  The frame is then rendered once more as
 per-pixel tone (render/frame_buffers.py); the pack's strokes are laid over it
 as the sketch shader maps the texture (screen-space coordinates, the mip level
-the frame's scale selects) and cut, in geometry, to where the tone reaches
-each stroke's tone.  The SVG therefore shows the PNG's tones and visibility
-by construction.  Every
+the frame's scale selects; or, with ``--uv surface``, through the lapped
+patches onto the surface: tamgen/svg/surface_hatching.py) and cut, in
+geometry, to where the tone reaches each stroke's tone.  The SVG therefore
+shows the PNG's tones and visibility by construction.  Every
 hatching tone and every line set is its own Inkscape layer (one pen each),
 and each layer's paths are ordered to cut pen-up travel.
 """
@@ -58,9 +59,10 @@ def check_scene(scene: Scene) -> None:
     if scene.mode != "sketch":
         raise RenderError(f"SVG output draws sketch mode only, not mode {scene.mode!r}; "
                           "use mode 'sketch' (--mode sketch) or write a .png")
-    if scene.uv != "screen":
-        raise RenderError(f"SVG output maps the pack with screen-space coordinates only, "
-                          f"not uv {scene.uv!r}; use uv 'screen' (drop --uv) or write a .png")
+    if scene.uv not in ("screen", "surface"):
+        raise RenderError(f"SVG output maps the pack with screen or surface coordinates, "
+                          f"not uv {scene.uv!r}; use --uv screen or --uv surface, "
+                          "or write a .png")
 
 
 def mip_level(scale: float, n_levels: int) -> int:
@@ -189,6 +191,10 @@ def _layer(name: str, style: dict[str, str], polylines: list[np.ndarray],
 def _hatching(scene: Scene, frame: FrameBuffers,
               plotter: bool) -> tuple[int, list[tuple[list[np.ndarray], list[float]]]]:
     """The mip level drawn and, per tone, its pieces (outlines or centrelines) and opacities."""
+    if scene.uv == "surface":
+        from .surface_hatching import surface_hatching
+
+        return surface_hatching(scene, frame, plotter)
     pack = scene.pack
     assert pack is not None
     strokes = hatching.pack_strokes(pack)

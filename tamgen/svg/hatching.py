@@ -83,6 +83,12 @@ class StrokeBatch:
         """The rows ``index`` (a new batch)."""
         return StrokeBatch(**{k: v[index] for k, v in self.__dict__.items()})
 
+    @staticmethod
+    def concat(batches: list[StrokeBatch]) -> StrokeBatch:
+        """The rows of ``batches`` one after the other (a new batch)."""
+        return StrokeBatch(**{k: np.concatenate([b.__dict__[k] for b in batches])
+                              for k in batches[0].__dict__})
+
     def axis(self, row: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Points of the centreline of strokes ``row`` at axis parameters ``u``."""
         half = self.half[row]
@@ -167,7 +173,8 @@ def ink_ranks(strokes: list[Stroke]) -> np.ndarray:
 
 def place(strokes: list[Stroke], level_size: int, tile_px: float,
           origin: tuple[float, float], offsets: np.ndarray, alpha_scale: float,
-          opaque: bool = False) -> StrokeBatch:
+          opaque: bool = False, pairs: tuple[np.ndarray, np.ndarray] | None = None
+          ) -> StrokeBatch:
     """Place strokes of one level at tile ``offsets`` (k, 2) in drawing coordinates.
 
     Parameters
@@ -187,6 +194,9 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
         Full ink (opacity 1) with the width thinned by the darkness, so each
         stroke keeps its ink: the look of a threshold map, whose texels are
         either paper or ink.
+    pairs : (ndarray, ndarray), optional
+        Place only these (stroke index, offset index) pairs, instead of every
+        stroke at every offset (offset-major).
     """
     k = tile_px / level_size  # drawing pixels per level pixel
     rank = ink_ranks(strokes) if strokes else np.zeros(0)
@@ -195,8 +205,9 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
                      for s in strokes], dtype=np.float64).reshape(-1, 14)
     style = np.array([s.style for s in strokes], dtype=object)
     n, m = len(strokes), len(offsets)
-    rep = np.tile(np.arange(n), m)
-    off = np.repeat(np.asarray(offsets, dtype=np.float64).reshape(-1, 2), n, axis=0)
+    rep, at = pairs if pairs is not None else (np.tile(np.arange(n), m),
+                                               np.repeat(np.arange(m), n))
+    off = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)[at]
     col = cols[rep]
     theta = np.radians(col[:, 2])
     length = col[:, 3] * level_size * k
@@ -251,21 +262,45 @@ def clip_to_tone(batch: StrokeBatch, tone: np.ndarray, step: float = 0.5) -> Pie
         Sampling distance along the stroke in pixels.
     """
     h, w = tone.shape
+    row, u, span = axis_samples(batch, step)
+    x, y = batch.axis(row, u)
+    ix, iy = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
+    inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    local = np.full(len(row), np.nan, dtype=np.float32)
+    local[inside] = tone[iy[inside], ix[inside]]
+    with np.errstate(invalid="ignore"):
+        keep = local >= tone_threshold(batch)[row]  # NaN (background) never reaches a tone
+    return kept_runs(row, u, span, keep, min(step, 1.0))
+
+
+def tone_threshold(batch: StrokeBatch) -> np.ndarray:
+    """The tone index from which each stroke shows (see :func:`ink_ranks`)."""
+    return batch.tone - 1.0 + batch.rank
+
+
+def axis_samples(batch: StrokeBatch, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples along every stroke's axis about ``step`` apart, ends included.
+
+    Returns ``(row, u, span)``: the stroke of each sample, its axis parameter,
+    and per stroke the distance between its samples.
+    """
     n_samples = np.maximum(np.ceil(2.0 * batch.half / step).astype(np.int64) + 1, 2)
     row = np.repeat(np.arange(len(batch)), n_samples)
     first = np.r_[0, np.cumsum(n_samples)[:-1]]
     j = np.arange(len(row)) - np.repeat(first, n_samples)
     span = 2.0 * batch.half / (n_samples - 1)
     u = -batch.half[row] + j * span[row]
-    x, y = batch.axis(row, u)
-    ix, iy = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
-    inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
-    local = np.full(len(row), np.nan, dtype=np.float32)
-    local[inside] = tone[iy[inside], ix[inside]]
-    threshold = batch.tone - 1.0 + batch.rank
-    with np.errstate(invalid="ignore"):
-        keep = local >= threshold[row]  # NaN (background) never reaches a tone
-    # Runs of kept samples that do not cross from one stroke to the next.
+    return row, u, span
+
+
+def kept_runs(row: np.ndarray, u: np.ndarray, span: np.ndarray, keep: np.ndarray,
+              min_length: float) -> Pieces:
+    """The runs of kept samples (from :func:`axis_samples`) as pieces.
+
+    A run is cut half way between its last sample in and the first one out,
+    never crosses from one stroke to the next, and is dropped when shorter
+    than ``min_length``.
+    """
     starts = np.r_[True, row[1:] != row[:-1]]
     begin = keep & (starts | ~np.r_[False, keep[:-1]])
     ends = np.r_[row[1:] != row[:-1], True]
@@ -274,13 +309,13 @@ def clip_to_tone(batch: StrokeBatch, tone: np.ndarray, step: float = 0.5) -> Pie
     r = row[b]
     u0 = np.where(starts[b], u[b], u[b] - 0.5 * span[r])
     u1 = np.where(ends[f], u[f], u[f] + 0.5 * span[r])
-    long_enough = (u1 - u0) >= min(step, 1.0)
+    long_enough = (u1 - u0) >= min_length
     return Pieces(r[long_enough], u0[long_enough], u1[long_enough])
 
 
-def _piece_params(batch: StrokeBatch, pieces: Pieces) -> tuple[np.ndarray, np.ndarray,
+def piece_params(batch: StrokeBatch, pieces: Pieces) -> tuple[np.ndarray, np.ndarray,
                                                                 np.ndarray]:
-    """(piece per point, u per point, points per piece) along every piece."""
+    """(piece per point, u per point, points per piece) along every piece, ends included."""
     full = np.maximum(batch.length[pieces.row], 1e-9)
     frac = (pieces.u1 - pieces.u0) / full
     per = np.maximum(np.ceil(np.maximum(frac * MAX_POINTS,
@@ -298,16 +333,20 @@ def centrelines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
     """Every piece's centreline as an (n, 2) float array in drawing pixels."""
     if len(pieces.row) == 0:
         return []
-    piece, u, n_pts = _piece_params(batch, pieces)
+    piece, u, n_pts = piece_params(batch, pieces)
     x, y = batch.axis(pieces.row[piece], u)
     return np.split(np.stack([x, y], axis=1), np.cumsum(n_pts)[:-1])
 
 
-def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
-    """Every piece's outline as a closed (2n, 2) polygon (left side, then right back)."""
-    if len(pieces.row) == 0:
-        return []
-    piece, u, n_pts = _piece_params(batch, pieces)
+def outline_sides(batch: StrokeBatch, pieces: Pieces
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every piece's outline sides: ``(piece, left, right, n_pts)``.
+
+    ``left`` and ``right`` are (n, 2) points offset from the centreline by
+    the half width along the curve's own normal, ``piece`` the piece of each
+    point and ``n_pts`` the points per piece.
+    """
+    piece, u, n_pts = piece_params(batch, pieces)
     row = pieces.row[piece]
     x, y = batch.axis(row, u)
     # The normal of the curve itself, from the neighbouring points of the same piece.
@@ -322,10 +361,24 @@ def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
     hw = batch.half_width(row, u)
     left = np.stack([x + nx * hw, y + ny * hw], axis=1)
     right = np.stack([x - nx * hw, y - ny * hw], axis=1)
-    out = []
-    for a, b in zip(first.tolist(), bounds.tolist()):
-        out.append(np.concatenate([left[a:b], right[a:b][::-1]]))
-    return out
+    return piece, left, right, n_pts
+
+
+def closed_outlines(left: np.ndarray, right: np.ndarray, n_pts: np.ndarray
+                    ) -> list[np.ndarray]:
+    """Per piece, its left side then its right side back, as one closed polygon."""
+    bounds = np.cumsum(n_pts)
+    first = np.r_[0, bounds[:-1]]
+    return [np.concatenate([left[a:b], right[a:b][::-1]])
+            for a, b in zip(first.tolist(), bounds.tolist())]
+
+
+def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
+    """Every piece's outline as a closed (2n, 2) polygon (left side, then right back)."""
+    if len(pieces.row) == 0:
+        return []
+    _, left, right, n_pts = outline_sides(batch, pieces)
+    return closed_outlines(left, right, n_pts)
 
 
 def clip_polygon_to_box(poly: np.ndarray, size: float) -> np.ndarray:
