@@ -6,7 +6,9 @@ the same scene, frame and lines, read back as pixels) and of the SVG drawing
 (the frame, the tone pass, clipping the pack's strokes, ordering, writing
 the text), with the drawing's path count, file size, line-set edge count and
 pen-up travel in the generated and the optimised order; then the pack export
-to SVG against the packed-rgb export of the same pack.  The SVG's stages are
+to SVG against the packed-rgb export of the same pack.  The goblet is
+drawn once more with surface coordinates (``--uv surface``) against the
+surface-mode PNG.  The SVG's stages are
 timed once more on their own.
 
     python benchmarks/bench_svg.py [--repeats N]
@@ -36,7 +38,7 @@ def median_seconds(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def bench_mesh(label: str, mesh, repeats: int) -> dict:
+def bench_mesh(label: str, mesh, repeats: int, uv: str = "screen") -> dict:
     from tamgen.render import Scene
 
     from tamgen.svg import render_svg
@@ -44,8 +46,9 @@ def bench_mesh(label: str, mesh, repeats: int) -> dict:
     scene = Scene(WIDTH, HEIGHT)
     scene.set_mesh(mesh)
     scene.set_pack("pencil")
+    scene.uv = uv
     scene.rotation = (20.0, 15.0)
-    scene.render()
+    scene.render()  # with --uv surface: the surface coordinates, computed or cached
     render_svg(scene)  # warm: shaders, strokes, caches
     png_s = median_seconds(scene.render, repeats)
     drawing = None
@@ -58,7 +61,7 @@ def bench_mesh(label: str, mesh, repeats: int) -> dict:
     plotter = render_svg(scene, plotter=True)
     stats = drawing.stats
     row = {
-        "case": f"svg-{label}", "faces": scene.mesh.n_faces, "size": f"{WIDTH}x{HEIGHT}",
+        "case": f"svg-{label}", "uv": uv, "faces": scene.mesh.n_faces, "size": f"{WIDTH}x{HEIGHT}",
         "png_render_s": round(png_s, 3), "svg_s": round(svg_s, 3),
         "svg_over_png": round(svg_s / png_s, 2), "budget_s": 3.0,
         "line_edges": scene.last_line_count,
@@ -119,6 +122,10 @@ def main() -> None:
     print(json.dumps({"case": "machine", "renderer": ctx.info.get("GL_RENDERER")}), flush=True)
     for label, mesh in (("goblet", "goblet"), ("torus-100k", torus(250, 200))):
         print(json.dumps(bench_mesh(label, mesh, args.repeats)), flush=True)
+    # Surface coordinates: the strokes mapped through the lapped patches (the
+    # baseline is the surface-mode PNG of the same frame).
+    print(json.dumps(bench_mesh("goblet-surface", "goblet", args.repeats, uv="surface")),
+          flush=True)
     print(json.dumps(bench_stages(args.repeats)), flush=True)
     print(json.dumps(bench_export(max(1, args.repeats // 2))), flush=True)
 

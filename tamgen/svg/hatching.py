@@ -278,18 +278,22 @@ def tone_threshold(batch: StrokeBatch) -> np.ndarray:
     return batch.tone - 1.0 + batch.rank
 
 
-def axis_samples(batch: StrokeBatch, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def axis_samples(batch: StrokeBatch, step: float, lo: np.ndarray | None = None,
+                 hi: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Samples along every stroke's axis about ``step`` apart, ends included.
 
-    Returns ``(row, u, span)``: the stroke of each sample, its axis parameter,
-    and per stroke the distance between its samples.
+    ``lo`` and ``hi`` limit each stroke's sampled range of ``u`` (default: the
+    whole stroke).  Returns ``(row, u, span)``: the stroke of each sample, its
+    axis parameter, and per stroke the distance between its samples.
     """
-    n_samples = np.maximum(np.ceil(2.0 * batch.half / step).astype(np.int64) + 1, 2)
+    lo = -batch.half if lo is None else lo
+    hi = batch.half if hi is None else hi
+    n_samples = np.maximum(np.ceil((hi - lo) / step).astype(np.int64) + 1, 2)
     row = np.repeat(np.arange(len(batch)), n_samples)
     first = np.r_[0, np.cumsum(n_samples)[:-1]]
     j = np.arange(len(row)) - np.repeat(first, n_samples)
-    span = 2.0 * batch.half / (n_samples - 1)
-    u = -batch.half[row] + j * span[row]
+    span = (hi - lo) / (n_samples - 1)
+    u = lo[row] + j * span[row]
     return row, u, span
 
 

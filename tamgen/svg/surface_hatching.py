@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from tamgen.render.scene import Scene
 
 STEP_TEXELS = 0.75  # axis samples this far apart, in texels of the patch's level (~ pixels)
-COARSE_STEP_TEXELS = 3.0  # first look at which strokes show at all
+COARSE_STEP_TEXELS = 4.0  # first look at which strokes show at all
 MAX_ANISOTROPY = 16.0  # as the sketch shader samples surfaces
 
 
@@ -87,7 +87,8 @@ class Locator:
     def __init__(self, entries: PatchFaces) -> None:
         self.entries = entries
         lo, hi = entries.tri.min(axis=1), entries.tri.max(axis=1)
-        self.cell = float(np.median((hi - lo).max(axis=1))) if len(lo) else 1.0
+        # Cells half a typical face across: few faces to test per point, few cells per face.
+        self.cell = 0.5 * float(np.median((hi - lo).max(axis=1))) if len(lo) else 1.0
         self.cell = max(self.cell, 1e-6)
         c0 = np.floor(lo / self.cell).astype(np.int64)
         c1 = np.floor(hi / self.cell).astype(np.int64)
@@ -115,18 +116,21 @@ class Locator:
         point = np.repeat(np.arange(len(pts)), n)
         j = np.arange(len(point)) - np.repeat(np.r_[0, np.cumsum(n)[:-1]], n)
         cand = self.entry[lo[point] + j]
-        b = np.einsum("nij,nj->ni", self.entries.to_bary[cand], np.c_[pts[point],
-                                                                       np.ones(len(point))])
-        inside = (b[:, 0] >= -1e-9) & (b[:, 1] >= -1e-9) & (b.sum(axis=1) <= 1.0 + 1e-9)
+        m = self.entries.to_bary[cand]
+        x, y = pts[point, 0], pts[point, 1]
+        b1 = m[:, 0, 0] * x + m[:, 0, 1] * y + m[:, 0, 2]
+        b2 = m[:, 1, 0] * x + m[:, 1, 1] * y + m[:, 1, 2]
+        inside = (b1 >= -1e-9) & (b2 >= -1e-9) & (b1 + b2 <= 1.0 + 1e-9)
         found = np.full(len(pts), -1, dtype=np.int64)
-        hit = np.flatnonzero(inside)
-        first_point, first = np.unique(point[hit], return_index=True)
-        found[first_point] = cand[hit[first]]
+        # Faces of a patch meet only along edges: any face holding the point will do
+        # (the last one listed, so the answer is the same on every run).
+        found[point[inside]] = cand[inside]
         return found
 
     def to_frame(self, entry: np.ndarray, pts: np.ndarray) -> np.ndarray:
         """Points (n, 2) in tiles through each one's ``entry`` map, to frame pixels."""
-        return np.einsum("nij,nj->ni", self.entries.to_frame[entry], np.c_[pts, np.ones(len(pts))])
+        m = self.entries.to_frame[entry]
+        return m[:, :, 0] * pts[:, :1] + m[:, :, 1] * pts[:, 1:2] + m[:, :, 2]
 
 
 def patch_levels(entries: PatchFaces, size0: int, n_levels: int) -> dict[int, int]:
@@ -221,11 +225,19 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
         return keep
 
     # A coarse pass finds the strokes that show at all; only those are cut finely.
-    row, u, _ = hatching.axis_samples(batch, COARSE_STEP_TEXELS)
-    shows = np.zeros(len(batch), dtype=bool)
-    shows[row[kept(row, u)]] = True
-    batch, patch_of, size_of = _take(batch, patch_of, size_of, np.flatnonzero(shows))
-    row, u, span = hatching.axis_samples(batch, STEP_TEXELS)
+    # The fine pass covers each stroke from one coarse step before its first kept
+    # sample to one after its last.
+    row, u, span = hatching.axis_samples(batch, COARSE_STEP_TEXELS)
+    keep = kept(row, u)
+    lo = np.full(len(batch), np.inf)
+    hi = np.full(len(batch), -np.inf)
+    np.minimum.at(lo, row[keep], u[keep])
+    np.maximum.at(hi, row[keep], u[keep])
+    shows = np.flatnonzero(np.isfinite(lo))
+    lo = np.maximum(lo[shows] - span[shows], -batch.half[shows])
+    hi = np.minimum(hi[shows] + span[shows], batch.half[shows])
+    batch, patch_of, size_of = _take(batch, patch_of, size_of, shows)
+    row, u, span = hatching.axis_samples(batch, STEP_TEXELS, lo, hi)
     keep = kept(row, u)
     pieces = hatching.kept_runs(row, u, span, keep, 1.0)
     if len(pieces.row) == 0:
