@@ -556,6 +556,7 @@ class Scene:
                 thresholds.use(location=_TAM_UNIT0)
                 _set(prog, "u_thresholds", _TAM_UNIT0)
                 _set(prog, "u_tam_ramp", DEFAULT_RAMP)
+                _set(prog, "u_tam_max_level", float(tex.n_levels - 1))
             for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
                 if t.filter != filt:
                     t.filter = filt
@@ -647,6 +648,18 @@ class Scene:
             return (moderngl.LINEAR, self.tam_mag_filter(scale))
         return (moderngl.LINEAR_MIPMAP_LINEAR, self.tam_mag_filter(scale))
 
+    def threshold_reads_one_texel(self) -> bool:
+        """Whether every pixel reads exactly one texel centre of level 0 (see tam_mag_filter).
+
+        There one fetch of the threshold map is exact; elsewhere the shader filters
+        the thresholded results (tamSampleThresholdFiltered), since thresholding
+        filtered thresholds would shift the tone.
+        """
+        import moderngl
+
+        scale = float(self.stroke_scale) * self.depth_scale()
+        return self.tam_mag_filter(scale) == moderngl.NEAREST
+
     def tam_mag_filter(self, scale: float) -> int:
         """NEAREST where every pixel samples a texel centre of level 0, else LINEAR.
 
@@ -692,12 +705,13 @@ class Scene:
             # Back-side tones only for meshes whose back faces can show.
             topo = self._mesh.topology if self._mesh is not None else None
             two_sided = topo is None or not topo.closed
+            exact = self.threshold_reads_one_texel()
             key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv, self.tone,
-                   modulate, surface_uv, two_sided)
+                   modulate, surface_uv, two_sided, exact)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
                        "MESH_UV": int(mesh_uv), "TONE_THRESHOLD": int(self.tone == "threshold"),
                        "MODULATE": modulate, "SURFACE_UV": int(surface_uv),
-                       "TWO_SIDED": int(two_sided)}
+                       "TWO_SIDED": int(two_sided), "THRESHOLD_EXACT": int(exact)}
         elif self.mode == "toon":
             key = ("toon", bool(self.per_pixel))
             defines = {"PER_PIXEL": int(bool(self.per_pixel))}

@@ -35,7 +35,13 @@ in float v_delta;
 #define TAM_SAMPLE_THRESHOLD(c) surfaceSampleThreshold(u_thresholds, c, v_uv0, v_uv1, v_delta)
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
+#if THRESHOLD_EXACT
+// One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
 #define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
+#else
+uniform float u_tam_max_level;  // the pack's coarsest level
+#define TAM_SAMPLE_THRESHOLD(c) tamSampleThresholdFiltered(u_thresholds, c, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
+#endif
 #endif
 #if MESH_UV
 in vec2 v_uv;

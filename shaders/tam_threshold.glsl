@@ -42,7 +42,42 @@ float tamThresholdPaper(vec2 thresholdInk, float centre) {
     return 1.0 - tamThresholdOn(thresholdInk.x, centre) * thresholdInk.y;
 }
 
-// The TAM value at uv, for centre = tamRampCentre(darkness).
+// The TAM value at uv, for centre = tamRampCentre(darkness), one filtered fetch.
+// Exact where every pixel reads one texel (one texel per pixel, at its centre);
+// elsewhere the filter blends thresholds before the ramp, which shifts the tone
+// (by up to 0.1 between levels): use tamSampleThresholdFiltered there.
 float tamSampleThreshold(sampler2D thresholdInk, float centre, vec2 uv) {
     return tamThresholdPaper(texture(thresholdInk, uv).rg, centre);
+}
+
+// One level, bilinear over the four texels' results (REPEAT wrap): filtering
+// the result, not the threshold, keeps the mean tone exact at any scale.
+float tamThresholdLevel(sampler2D thresholdInk, float centre, vec2 uv, int level) {
+    ivec2 size = textureSize(thresholdInk, level);
+    vec2 st = uv * vec2(size) - 0.5;
+    vec2 cell = floor(st);
+    vec2 f = st - cell;
+    ivec2 i0 = ivec2(mod(cell, vec2(size)));
+    ivec2 i1 = ivec2(mod(cell + 1.0, vec2(size)));
+    float p00 = tamThresholdPaper(texelFetch(thresholdInk, i0, level).rg, centre);
+    float p10 = tamThresholdPaper(texelFetch(thresholdInk, ivec2(i1.x, i0.y), level).rg, centre);
+    float p01 = tamThresholdPaper(texelFetch(thresholdInk, ivec2(i0.x, i1.y), level).rg, centre);
+    float p11 = tamThresholdPaper(texelFetch(thresholdInk, i1, level).rg, centre);
+    return mix(mix(p00, p10, f.x), mix(p01, p11, f.x), f.y);
+}
+
+// Trilinear filtering of the result over the pack's levels 0..maxLevel.  GL's
+// level of detail from the derivatives of uv (pass dFdx(uv), dFdy(uv) from the
+// fragment stage).
+float tamSampleThresholdFiltered(sampler2D thresholdInk, float centre, vec2 uv,
+                                 vec2 duvdx, vec2 duvdy, float maxLevel) {
+    vec2 size = vec2(textureSize(thresholdInk, 0));
+    float rho = max(length(duvdx * size), length(duvdy * size));
+    float lod = clamp(log2(max(rho, 1e-8)), 0.0, maxLevel);
+    float lo = floor(lod);
+    float paper = tamThresholdLevel(thresholdInk, centre, uv, int(lo));
+    if (lod > lo) {
+        paper = mix(paper, tamThresholdLevel(thresholdInk, centre, uv, int(lo) + 1), lod - lo);
+    }
+    return paper;
 }

@@ -230,3 +230,18 @@ def test_the_threshold_map_is_cached_by_content_and_recomputed_when_corrupt():
     images[5][0] = np.minimum(images[5][0], 100).astype(np.uint8)
     other = cached_threshold(tamgen.Pack(images=images))
     assert not np.array_equal(other.levels[0], fresh.levels[0])
+
+
+@pytest.mark.parametrize("stroke_scale", [0.7, 1.5])
+def test_threshold_tone_holds_between_levels_and_magnified(stroke_scale):
+    # Off one texel per pixel the shader filters the thresholded texels, not the
+    # thresholds (which would shift the tone by up to 0.1 between two levels).
+    pack = load_bundled("ink")
+    scene = quad_scene(pack, "threshold")
+    scene.stroke_scale = stroke_scale
+    assert not scene.threshold_reads_one_texel()
+    darkest = darkest_tone(pack)
+    for intensity in (0.87, 0.5, 0.17):
+        lum = lit(scene, intensity)[16:-16, 16:-16].astype(np.float64).mean(axis=2) / 255.0
+        assert abs((1.0 - lum.mean()) - (1.0 - intensity) * darkest) <= 0.03, intensity
+    scene.release()
