@@ -7,10 +7,10 @@ import json
 
 import numpy as np
 import pytest
+from cli_run import run
 
 import tamgen
 from tamgen.baking import bake
-from tamgen.cli import main
 from tamgen.quality import inspect_pack
 
 TOLERANCE = 0.02
@@ -75,13 +75,6 @@ def test_keep_width_keeps_the_levels_the_pack_has_and_adds_finer_ones(pack256):
     for t in range(pack256.n_tones):
         for m in range(4):
             assert np.array_equal(smaller.images[t][m], pack256.images[t][m + 2]), (t, m)
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
 
 
 def test_quiet_silences_progress_but_never_a_warning(tmp_path, pack256, capsys):

@@ -7,12 +7,12 @@ import json
 
 import numpy as np
 import pytest
+from cli_run import run
 from PIL import Image
 
 import tamgen
 from tamgen.batch import run_batch
 from tamgen.batch_spec import read_spec
-from tamgen.cli import main
 
 SPEC = """
 [defaults]
@@ -34,13 +34,6 @@ name = "sweep"
 set = { width = { from = 1.2, to = 2.0, steps = 3 } }
 """
 NAMES = ["wood", "ink-1", "ink-2", "sweep-width1.2", "sweep-width1.6", "sweep-width2"]
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
 
 
 def files(folder):
