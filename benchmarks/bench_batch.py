@@ -1,10 +1,12 @@
 """Time `tamgen batch` and `tamgen bake --size`; prints one JSON object per line.
 
-* ``batch``: N small packs (pencil, 128 px) with ``--jobs 1`` and ``--jobs 2``;
+* ``batch``: N default pencil packs (256 px) with ``--jobs 1`` and ``--jobs 2``;
   the baseline is the same N packs generated one after another in this
-  process with :func:`tamgen.generate` (no pool, no index), so the rows show
-  the pool's start-up cost and what a second core buys.  N grows to show how
-  the cost grows with the number of packs.
+  process with :func:`tamgen.generate` and written (no pool, no index), so the
+  rows show the pool's start-up cost and what a second core buys.  N grows to
+  show how the cost grows with the number of packs.  The first ``jobs2`` row
+  also pays for starting the fork server (it imports the generator once per
+  process, as every ``tamgen batch`` run does).
 * ``bake``: the bundled pencil pack (256 px) baked at other sizes, in both
   modes, against generating a pack of that size from scratch (the baseline),
   with the worst tone error of each result.
@@ -29,7 +31,7 @@ from tamgen.baking import bake
 from tamgen.batch import run_batch
 from tamgen.batch_spec import read_spec
 
-PACK = {"size": 128, "candidates": 64}
+PACK = {"size": 256}
 
 
 def emit(**row) -> None:
@@ -42,14 +44,18 @@ def worst(pack, targets) -> float:
 
 
 def bench_batch(counts) -> None:
+    tamgen.generate("pencil", seed=0, overrides=PACK)  # warm: kernels loaded or compiled
     for n in counts:
-        start = time.perf_counter()
-        for seed in range(n):
-            tamgen.generate("pencil", seed=seed, overrides=PACK)
-        baseline = time.perf_counter() - start
-        row = {"case": "batch", "packs": n, "pack": PACK, "baseline_seconds": round(baseline, 3),
-               "baseline": "the same packs generated one after another, in process"}
         with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            for seed in range(n):
+                pack = tamgen.generate("pencil", seed=seed, overrides=PACK)
+                tamgen.write_pack(pack, Path(tmp) / f"plain{seed}")
+            baseline = time.perf_counter() - start
+            row = {"case": "batch", "packs": n, "pack": PACK,
+                   "baseline_seconds": round(baseline, 3),
+                   "baseline": "the same packs generated and written one after another, "
+                               "in process (no index)"}
             spec = Path(tmp) / "spec.json"
             spec.write_text(json.dumps({"packs": [{"name": "p{seed}",
                                                    "seed": {"from": 0, "to": n - 1},
