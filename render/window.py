@@ -211,6 +211,13 @@ def toggle_surface(scene: Any) -> None:
     click.echo("tamgen view: surface texture coordinates", err=True)
 
 
+def next_normals(current: float | None, asked: float | None) -> float | None:
+    """The N key: the normals asked for (``asked``), then flat, then smooth, and round again."""
+    cycle = list(dict.fromkeys([asked, 0.0, 180.0]))
+    at = cycle.index(current) if current in cycle else -1
+    return cycle[(at + 1) % len(cycle)]
+
+
 def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
                        opts: dict[str, Any], set_watcher: Any) -> None:
     import glfw
@@ -248,10 +255,7 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
         elif key == glfw.KEY_N:
-            # The asked-for normals, then flat, then smooth, and round again.
-            cycle = list(dict.fromkeys([normals_at_start, 0.0, 180.0]))
-            at = cycle.index(scene.smooth_angle) if scene.smooth_angle in cycle else -1
-            scene.smooth_angle = cycle[(at + 1) % len(cycle)]
+            scene.smooth_angle = next_normals(scene.smooth_angle, normals_at_start)
         elif key == glfw.KEY_U:
             toggle_surface(scene)
         elif key == glfw.KEY_P:
@@ -302,4 +306,4 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
     glfw.set_framebuffer_size_callback(window, on_resize)
 
 
-__all__ = ["PackWatcher", "run_viewer"]
+__all__ = ["PackWatcher", "next_normals", "run_viewer"]

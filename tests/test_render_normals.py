@@ -420,3 +420,15 @@ def test_edges_at_exactly_the_smoothing_angle_stay_smooth(sections, side_fans):
     data = resolve_mesh(tube)
     rim = 2 * sections  # plus two cap centres; each rim vertex: one cap fan and the side
     assert len(shading_mesh(data).positions) == 2 + rim * (1 + side_fans)
+
+
+def test_view_key_n_cycles_asked_flat_and_smooth():
+    from tamgen.render.window import next_normals
+
+    seen, angle = [], None
+    for _ in range(4):
+        angle = next_normals(angle, None)
+        seen.append(angle)
+    assert seen == [0.0, 180.0, None, 0.0]
+    assert [next_normals(a, 45.0) for a in (45.0, 0.0, 180.0)] == [0.0, 180.0, 45.0]
+    assert next_normals(0.0, 0.0) == 180.0 and next_normals(180.0, 0.0) == 0.0
