@@ -53,7 +53,10 @@ CASES = {
     # Strokes at 0.7 of their size: trilinear really blends two levels everywhere.
     "threshold+silhouettes+minified": ("sketch", True, False, "threshold", 0.7),
     "blend+silhouettes+minified": ("sketch", True, False, "blend", 0.7),
+    # Toon lit per pixel (shadow edges follow smooth curves, not the triangles).
+    "toon+silhouettes+per-pixel": ("toon", True, False, None, 1.0),
 }
+PER_PIXEL_CASES = {"toon+silhouettes+per-pixel"}
 
 
 def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
@@ -67,6 +70,7 @@ def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
     def setup(name: str) -> None:
         mode, silhouettes, trilinear, tone, stroke_scale = CASES[name]
         scene.mode, scene.silhouettes, scene.stroke_scale = mode, silhouettes, stroke_scale
+        scene.per_pixel = name in PER_PIXEL_CASES
         if tone is not None:
             scene.tone = tone
         scene.__dict__.pop("_tam_filter", None)
