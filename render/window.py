@@ -254,6 +254,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             scene.boundaries = not scene.boundaries
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
+        elif key == glfw.KEY_H:
+            scene.tone = "blend" if scene.tone == "threshold" else "threshold"
         elif key == glfw.KEY_N:
             scene.smooth_angle = next_normals(scene.smooth_angle, normals_at_start)
         elif key == glfw.KEY_U:
