@@ -1,4 +1,4 @@
-"""Export packs to engine-ready formats (packed-rgb, array, dds, zip).
+"""Export packs to engine-ready formats (packed-rgb, array, dds, zip) and the web (web).
 
 ::
 
@@ -26,7 +26,7 @@ from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
 from ..progress import Progress
-from . import archive, array, dds, packed_rgb
+from . import archive, array, dds, packed_rgb, web
 from .archive import read_zip
 from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
@@ -39,6 +39,7 @@ FORMATS = {
     "array": array,
     "dds": dds,
     "zip": archive,
+    "web": web,
 }
 
 __all__ = [
@@ -99,7 +100,8 @@ def n_steps(pack: Pack, format: str) -> int:
 
 
 def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, format: str,
-                force: bool = False, progress: Progress | None = None) -> Path:
+                force: bool = False, progress: Progress | None = None,
+                web_content: web.WebContent | None = None) -> Path:
     """Export a pack in one of :data:`FORMATS`.
 
     Parameters
@@ -109,11 +111,13 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     out : path-like
         The folder to create (the archive file for ``zip``).
     format : str
-        ``"packed-rgb"``, ``"array"``, ``"dds"`` or ``"zip"``.
+        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"`` or ``"web"``.
     force : bool
         Replace an existing ``out``.
     progress : Progress, optional
         Advanced once per file written (see :func:`n_steps`).
+    web_content : tamgen.export.web.WebContent, optional
+        ``web`` only: the meshes (default: the goblet) and further packs the page shows.
 
     Returns
     -------
@@ -142,7 +146,10 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
                 module.write_zip_file(pack, tmp, bar)
         else:
             with atomic_dir(out, force=force) as tmp:
-                module.write_into(pack, tmp, bar)
+                if format == "web":
+                    web.write_into(pack, tmp, bar, web_content)
+                else:
+                    module.write_into(pack, tmp, bar)
     except OSError as exc:
         reason = exc.strerror or str(exc)
         raise TamgenError(f"could not write {out} ({reason}); nothing was written, "
@@ -160,7 +167,9 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                  "{}x{} slices".format(*array.grid_shape(pack.n_tones, pack.sizes[0])),
         "dds": f"{pack.n_tones} DDS files",
         "zip": "one archive",
+        "web": "index.html (WebGL2 viewer), tam-material.js (three.js) and "
+               "three-example.html",
     }
-    extra = " + manifest.json + GLSL snippets" if format != "zip" else ""
+    extra = {"zip": "", "web": " + manifest.json"}.get(format, " + manifest.json + GLSL snippets")
     return (f"exported {pack.name} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
             f"as {format} to {out}: {what[format]}{extra}")

@@ -8,6 +8,7 @@ import click
 
 from ..progress import progress_bar
 from . import FORMATS, describe, export_pack, n_steps, resolve
+from .web import web_content
 
 
 @click.command("export")
@@ -15,12 +16,20 @@ from . import FORMATS, describe, export_pack, n_steps, resolve
 @click.option("--format", "-f", "fmt", required=True, type=click.Choice(list(FORMATS)),
               help="packed-rgb: 3 tones per RGB image (Praun); array: one strip of all "
                    "tones per level; dds: one L8 DDS per tone with the mip chain; "
-                   "zip: the pack folder as one archive.")
+                   "zip: the pack folder as one archive; web: a WebGL2 viewer page "
+                   "(index.html, works from file://) and a three.js material.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the .zip file for --format zip).")
+@click.option("--mesh", "mesh", default=None, metavar="FILE|MODEL",
+              help="web: the mesh the page shows (a mesh file or a bundled model; "
+                   "default goblet).")
+@click.option("--also", "also", multiple=True, metavar="PACK",
+              help="web: another pack the page can switch to (repeatable; default the "
+                   "bundled pencil and ink; `--also none` for PACK alone).")
 @click.option("--force", is_flag=True, help="Replace an existing output.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or summary.")
-def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
+def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str, ...],
+               force: bool, quiet: bool) -> None:
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.
 
     Every export carries manifest.json (tones, channels or slices, levels,
@@ -31,9 +40,10 @@ def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
     # Refuse an existing output before loading the pack: the cheap mistake first.
     target = check_target(out, force)
     loaded = resolve(pack)
+    content = web_content(loaded, fmt, mesh, also)
     # A bar only helps a person watching; in logs and pipes it is one more line of noise.
     show_bar = not quiet and sys.stderr.isatty()
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet=not show_bar) as bar:
-        path = export_pack(loaded, target, fmt, force=force, progress=bar)
+        path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)
     if not quiet:
         click.echo(describe(loaded, fmt, path))

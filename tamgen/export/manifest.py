@@ -7,6 +7,7 @@ file), the size of every level, and that the values are linear coverage.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from importlib import resources
@@ -151,9 +152,16 @@ def read_manifest(path: str | os.PathLike, expect: str | None = None) -> dict[st
 
 def write_png(array: np.ndarray, path: Path) -> None:
     """Write a ``uint8`` (H, W) grey or (H, W, 3) RGB array as PNG, same bytes every time."""
+    path.write_bytes(png_bytes(array))
+
+
+def png_bytes(array: np.ndarray) -> bytes:
+    """The PNG file of a ``uint8`` (H, W) grey or (H, W, 3) RGB array, same bytes every time."""
     mode = "L" if array.ndim == 2 else "RGB"
+    buf = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(array, dtype=np.uint8), mode=mode).save(
-        path, format="PNG", optimize=False, compress_level=6)
+        buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
 
 
 def read_png(path: Path, mode: str) -> np.ndarray:

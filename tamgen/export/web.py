@@ -1,0 +1,260 @@
+"""``web``: a self-contained WebGL2 viewer of packs on meshes, plus a three.js material.
+
+The folder opens from ``file://`` with no server, no build step and no
+network: browsers refuse to let a page read local files (``fetch``) or feed
+local images to WebGL, so the packs (packed-rgb PNGs, Praun's layout) and the
+meshes (little-endian binary arrays) travel base64-encoded inside two classic
+scripts.  Its files::
+
+    index.html          the viewer page (assets/viewer.js draws it)
+    viewer.js           WebGL2 viewer: sketch, toon, silhouettes, orbit, light
+    tamgen-shaders.js   GLSL ES 3.00 generated from shaders/ at export time
+    tamgen-data.js      the packs and meshes
+    tam-material.js     ES module: a pack as a three.js material (shaders inside)
+    three-example.html  tam-material.js on a three.js scene (serve the folder over http)
+    three/              three.js r170 (MIT), so the example needs no network
+    manifest.json       what the folder holds
+
+Shaders are never written by hand for the web: :mod:`tamgen.export.glsl_es`
+translates the previewer's own files, so the page renders what the
+previewer renders.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..pack import Pack
+from ..progress import Progress
+from . import glsl_es
+from .manifest import base_manifest, png_bytes, write_manifest
+from .packed_rgb import n_images, pack_level
+
+if TYPE_CHECKING:
+    from tamgen.render.meshes import MeshData
+
+FORMAT = "web"
+ASSETS = "webassets"
+THREE_VERSION = "0.170.0"  # the vendored build in webassets/three/
+# Programs the page compiles; the test compiles every program in shaders/.
+PAGE_PROGRAMS = ("sketch", "toon", "lines")
+# Copied as they are; index.html and tam-material.js are filled in.
+STATIC_FILES = ("viewer.js", "three-example.html", "three/three.module.min.js",
+                "three/LICENSE")
+DEFAULT_MESH = "goblet"
+
+
+@dataclass(frozen=True)
+class WebContent:
+    """What a web export shows besides its main pack."""
+
+    meshes: tuple[MeshData, ...]
+    packs: tuple[Pack, ...] = ()
+
+
+def asset_text(name: str) -> str:
+    """The text of ``tamgen/export/webassets/<name>``."""
+    return (resources.files("tamgen.export") / ASSETS / name).read_text(encoding="utf-8")
+
+
+def _asset_bytes(name: str) -> bytes:
+    return (resources.files("tamgen.export") / ASSETS / name).read_bytes()
+
+
+def shader_sources() -> dict[str, str]:
+    """The page's GLSL ES 3.00 sources, defines left to the page (tones, switches)."""
+    return {f"{name}.{stage}": glsl_es.es_source(name, stage)
+            for name in PAGE_PROGRAMS for stage in glsl_es.STAGES}
+
+
+def _b64(data: bytes) -> str:
+    return base64.b64encode(data).decode("ascii")
+
+
+def _index_array(a: np.ndarray) -> tuple[str, str]:
+    """Indices as uint16 when they fit (half the bytes), else uint32."""
+    a = np.ascontiguousarray(a)
+    if a.size == 0 or int(a.max()) < 65536:
+        return "u16", _b64(a.astype("<u2").tobytes())
+    return "u32", _b64(a.astype("<u4").tobytes())
+
+
+def _floats(a: np.ndarray) -> str:
+    return _b64(np.ascontiguousarray(a, dtype="<f4").tobytes())
+
+
+def mesh_record(mesh: MeshData) -> dict[str, Any]:
+    """A mesh and its edge table as the page reads them (binary arrays, base64)."""
+    from tamgen.render.edges import build_edge_table
+
+    edges = build_edge_table(mesh.positions, mesh.faces)
+    rec: dict[str, Any] = {
+        "name": mesh.name,
+        "vertices": len(mesh.positions),
+        "triangles": mesh.n_faces,
+        "position": _floats(mesh.positions),
+        "normal": _floats(mesh.normals),
+        "uv": None if mesh.uv is None else _floats(mesh.uv),
+        "color": None if mesh.colors is None else _b64(
+            np.clip(np.round(mesh.colors * 255.0), 0, 255).astype(np.uint8).tobytes()),
+        # The previewer's silhouette walk, run by the page every frame.
+        "edges": {
+            "points": _floats(edges.points),
+            "non_manifold": edges.non_manifold,
+            "face_normals": _floats(edges.face_normals),
+            "face_offsets": _floats(edges.face_offsets),
+        },
+    }
+    kind, rec["index"] = _index_array(mesh.faces.ravel())
+    rec["index_type"] = kind
+    for key, arr in (("edges", edges.edges.ravel()), ("pair_edge", edges.pair_edge),
+                     ("pair_a", edges.pair_a), ("pair_b", edges.pair_b)):
+        kind, rec["edges"][key] = _index_array(arr)
+        rec["edges"][f"{key}_type"] = kind
+    return rec
+
+
+def pack_record(pack: Pack) -> dict[str, Any]:
+    """A pack in the packed-rgb layout: ``images[k][m]`` is RGB image k at level m (PNG, base64)."""
+    return {
+        "name": pack.name,
+        "tones": pack.n_tones,
+        "sizes": list(pack.sizes),
+        "images": [[_b64(png_bytes(pack_level(pack, k, m))) for m in range(pack.n_levels)]
+                   for k in range(n_images(pack.n_tones))],
+    }
+
+
+def _script(variable: str, value: Any) -> str:
+    body = json.dumps(value, separators=(",", ":"), ensure_ascii=True)
+    # "</" never closes a script here, but keep the file safe to inline anyway.
+    body = body.replace("</", "<\\/")
+    return f"// Generated by tamgen export --format web.\nwindow.{variable} = {body};\n"
+
+
+def n_files(pack: Pack) -> int:
+    """Progress steps of :func:`write_into`: each pack image, then each other file."""
+    return n_images(pack.n_tones) * pack.n_levels + 4
+
+
+def write_into(pack: Pack, folder: Path, progress: Progress,
+               content: WebContent | None = None) -> dict[str, Any]:
+    """Write the viewer, its data and the three.js material into the (empty) ``folder``.
+
+    Parameters
+    ----------
+    pack : Pack
+        The main pack (the page opens with it).
+    folder : Path
+    progress : Progress
+    content : WebContent, optional
+        The meshes (default: the bundled goblet) and further packs to switch to.
+
+    Returns
+    -------
+    dict
+        The manifest written.
+    """
+    if content is None:
+        content = WebContent(meshes=(default_mesh(),))
+    packs = [pack, *[p for p in content.packs if p is not pack]]
+    records = []
+    for p in packs:
+        records.append(pack_record(p))
+        if p is pack:
+            progress.update(n_images(p.n_tones) * p.n_levels)
+    meshes = [mesh_record(m) for m in content.meshes]
+    data = {"packs": records, "meshes": meshes}
+    (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
+                                           newline="\n")
+    shaders = shader_sources()
+    (folder / "tamgen-shaders.js").write_text(_script("TAMGEN_SHADERS", shaders),
+                                              encoding="utf-8", newline="\n")
+    progress.update(2)
+    title = f"{pack.name} on {content.meshes[0].name}"
+    page = asset_text("index.html").replace("{{TITLE}}", _html_escape(title))
+    (folder / "index.html").write_text(page, encoding="utf-8", newline="\n")
+    material_shaders = {f"{name}.{stage}": glsl_es.es_source(name, stage, version=False)
+                        for name in ("sketch", "toon") for stage in glsl_es.STAGES}
+    material = asset_text("tam-material.js").replace(
+        "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1))
+    (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
+    for name in STATIC_FILES:
+        target = folder / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(_asset_bytes(name))
+    progress.update(2)
+    manifest = base_manifest(pack, FORMAT)
+    manifest["page"] = "index.html"
+    manifest["packs"] = [{"name": p.name, "tones": p.n_tones, "sizes": list(p.sizes)}
+                         for p in packs]
+    manifest["meshes"] = [{"name": m["name"], "vertices": m["vertices"],
+                           "triangles": m["triangles"]} for m in meshes]
+    manifest["three_js"] = {"module": "tam-material.js", "example": "three-example.html",
+                            "vendored": f"three/three.module.min.js (three.js {THREE_VERSION}, "
+                                        "MIT, three/LICENSE)"}
+    manifest["layout"] = ("packs in the packed-rgb layout (tone t = channel 'rgb'[t % 3] of "
+                          "image t // 3), PNG level by level, base64 in tamgen-data.js; "
+                          "shaders are GLSL ES 3.00 generated from tamgen's shaders/")
+    write_manifest(manifest, folder)
+    return manifest
+
+
+def _html_escape(text: str) -> str:
+    import html
+
+    return html.escape(text)
+
+
+def default_mesh() -> MeshData:
+    """The bundled goblet, prepared as the previewer prepares it."""
+    from tamgen.render.meshes import resolve_mesh
+
+    return resolve_mesh(DEFAULT_MESH)
+
+
+def page_size(folder: Path) -> dict[str, int]:
+    """Bytes the viewer page loads (``page``) and the whole folder holds (``total``)."""
+    folder = Path(folder)
+    page = sum((folder / n).stat().st_size
+               for n in ("index.html", "viewer.js", "tamgen-shaders.js", "tamgen-data.js"))
+    total = sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
+    return {"page": page, "total": total}
+
+
+def web_content(pack: Pack, fmt: str, mesh: str | None,
+                also: tuple[str, ...] | list[str]) -> WebContent | None:
+    """The command line's ``--mesh`` / ``--also`` as :class:`WebContent` (None for other formats).
+
+    Everything is read here, before any output exists, so a bad mesh or pack
+    costs one line and writes nothing.
+    """
+    import click
+
+    from tamgen.bundled import BUNDLED_PACKS
+
+    from . import resolve
+
+    if fmt != FORMAT:
+        if mesh is not None or also:
+            flag = "--mesh" if mesh is not None else "--also"
+            raise click.UsageError(f"{flag} only applies to --format web")
+        return None
+    from tamgen.render.meshes import resolve_mesh
+
+    meshes = (resolve_mesh(mesh),) if mesh is not None else (default_mesh(),)
+    if not also:
+        names = [n for n in BUNDLED_PACKS if n != pack.name]
+    elif list(also) == ["none"]:
+        names = []
+    else:
+        names = list(also)
+    extra = tuple(resolve(name) for name in names)
+    return WebContent(meshes=meshes, packs=extra)

@@ -1,0 +1,1 @@
+const SHADERS = /*TAMGEN:SHADERS*/null;

@@ -1,0 +1,709 @@
+// tamgen's WebGL2 viewer: a tonal art map on a mesh, as `tamgen view` draws it.
+//
+// The frame is the previewer's (render/scene.py): the shaded mesh into a
+// multisampled framebuffer, then the silhouette edges as screen-space quads,
+// hidden-line tested in the shader against the mesh's depth (resolved into a
+// texture, since WebGL2 cannot sample a multisampled one).  The shaders are
+// GLSL ES 3.00 translated at export time from tamgen's shaders/ folder
+// (tamgen-shaders.js); the camera, light and silhouette walk below are
+// line-for-line ports of render/camera.py and render/edges.py.
+// A classic script, not a module: browsers run modules from file:// only
+// with a server, and this page must open with a double click.
+(function () {
+  "use strict";
+
+  var DEFAULTS = {
+    mode: "sketch", light: [30, 30], rotate: [0, 15], zoom: 1, silhouettes: true,
+    perPixel: false, meshUV: false, lineWidth: 2, ambient: 0.1, strokeScale: 1,
+    uvRepeat: 4, paper: [255, 255, 255], ink: [0, 0, 0], lineColor: [0, 0, 0],
+    toonColor: [224, 160, 64], shadow: 0.55, threshold: 0.5, model: 0, pack: 0, ui: true
+  };
+  var DRAG_DEG_PER_PX = 0.5, KEY_STEP_DEG = 5, FOV_Y_DEG = 30, MARGIN = 1.08;
+  var RAD = Math.PI / 180;
+
+  var api = window.tamViewer = {
+    ready: false, frames: 0, firstFrameMs: null, error: null, state: null
+  };
+
+  function showMessage(text) {
+    var box = document.getElementById("message");
+    document.getElementById("message-text").textContent = text;
+    box.className = "shown";
+    api.error = text;
+  }
+
+  // ---------------------------------------------------------------- camera (render/camera.py)
+
+  function rotation(yaw, pitch) {  // row-major 3x3: pitch about +x after yaw about +y
+    var y = yaw * RAD, p = pitch * RAD;
+    var ry = [[Math.cos(y), 0, Math.sin(y)], [0, 1, 0], [-Math.sin(y), 0, Math.cos(y)]];
+    var rx = [[1, 0, 0], [0, Math.cos(p), -Math.sin(p)], [0, Math.sin(p), Math.cos(p)]];
+    var r = [[0, 0, 0], [0, 0, 0], [0, 0, 0]];
+    for (var i = 0; i < 3; i++) for (var j = 0; j < 3; j++)
+      for (var k = 0; k < 3; k++) r[i][j] += rx[i][k] * ry[k][j];
+    return r;
+  }
+
+  function lightDirection(az, el) {
+    az *= RAD; el *= RAD;
+    return [Math.cos(el) * Math.sin(az), Math.sin(el), Math.cos(el) * Math.cos(az)];
+  }
+
+  function cameraDistance(w, h, zoom) {
+    var halfY = FOV_Y_DEG * RAD / 2;
+    var halfX = Math.atan(Math.tan(halfY) * w / h);
+    return MARGIN / Math.sin(Math.min(halfX, halfY)) / zoom;
+  }
+
+  function viewSetup(w, h, yaw, pitch, zoom) {
+    var d = cameraDistance(w, h, zoom), r = rotation(yaw, pitch);
+    var near = Math.max(d - 1.5, 0.02), far = d + 1.5, f = 1 / Math.tan(FOV_Y_DEG * RAD / 2);
+    // Column-major, as GL takes them.
+    var mv = new Float32Array([r[0][0], r[1][0], r[2][0], 0, r[0][1], r[1][1], r[2][1], 0,
+                               r[0][2], r[1][2], r[2][2], 0, 0, 0, -d, 1]);
+    var proj = new Float32Array(16);
+    proj[0] = f / (w / h); proj[5] = f; proj[10] = (far + near) / (near - far); proj[11] = -1;
+    proj[14] = 2 * far * near / (near - far);
+    var normal = new Float32Array([r[0][0], r[1][0], r[2][0], r[0][1], r[1][1], r[2][1],
+                                   r[0][2], r[1][2], r[2][2]]);
+    var eye = [r[2][0] * d, r[2][1] * d, r[2][2] * d];  // r^T (0, 0, d)
+    return {mv: mv, proj: proj, normal: normal, eye: eye, distance: d};
+  }
+
+  // ---------------------------------------------------------------- data
+
+  function bytes(b64) {
+    var bin = atob(b64), out = new Uint8Array(bin.length);
+    for (var i = 0; i < bin.length; i++) out[i] = bin.charCodeAt(i);
+    return out;
+  }
+  function typed(b64, kind) {
+    var buf = bytes(b64).buffer;
+    if (kind === "f32") return new Float32Array(buf);
+    if (kind === "u16") return new Uint16Array(buf);
+    if (kind === "u32") return new Uint32Array(buf);
+    return new Uint8Array(buf);
+  }
+
+  function decodeMesh(rec) {
+    var e = rec.edges;
+    return {
+      name: rec.name, triangles: rec.triangles,
+      position: typed(rec.position, "f32"), normal: typed(rec.normal, "f32"),
+      uv: rec.uv ? typed(rec.uv, "f32") : null,
+      color: rec.color ? typed(rec.color, "u8") : null,
+      index: typed(rec.index, rec.index_type), indexType: rec.index_type,
+      edges: {
+        points: typed(e.points, "f32"), edges: typed(e.edges, e.edges_type),
+        pairEdge: typed(e.pair_edge, e.pair_edge_type), pairA: typed(e.pair_a, e.pair_a_type),
+        pairB: typed(e.pair_b, e.pair_b_type), faceNormals: typed(e.face_normals, "f32"),
+        faceOffsets: typed(e.face_offsets, "f32"), nonManifold: e.non_manifold
+      }
+    };
+  }
+
+  // The previewer's silhouette walk (EdgeTable.silhouettes + segments): an edge
+  // between a front- and a back-facing face, facing taken from the eye point.
+  function silhouetteSegments(et, eye, out) {
+    var nf = et.faceOffsets.length, front = new Uint8Array(nf), n = et.faceNormals;
+    for (var g = 0; g < nf; g++)
+      front[g] = (n[3 * g] * eye[0] + n[3 * g + 1] * eye[1] + n[3 * g + 2] * eye[2]) >
+        et.faceOffsets[g] ? 1 : 0;
+    var seen = et.nonManifold ? new Uint8Array(et.edges.length / 2) : null;
+    var count = 0, pts = et.points;
+    for (var i = 0; i < et.pairA.length; i++) {
+      if (front[et.pairA[i]] === front[et.pairB[i]]) continue;
+      var id = et.pairEdge[i];
+      if (seen) { if (seen[id]) continue; seen[id] = 1; }
+      var a = et.edges[2 * id], b = et.edges[2 * id + 1], o = 6 * count++;
+      if (o + 6 > out.length) {
+        var bigger = new Float32Array(out.length * 2 + 6);
+        bigger.set(out); out = bigger;
+      }
+      out[o] = pts[3 * a]; out[o + 1] = pts[3 * a + 1]; out[o + 2] = pts[3 * a + 2];
+      out[o + 3] = pts[3 * b]; out[o + 4] = pts[3 * b + 1]; out[o + 5] = pts[3 * b + 2];
+    }
+    return {data: out, count: count};
+  }
+
+  function roundHalfEven(x) {  // numpy's rounding, so ramp colours match the previewer's
+    var r = Math.round(x);
+    return (Math.abs(x % 1) === 0.5 && r % 2 !== 0) ? r - 1 : r;
+  }
+
+  // ---------------------------------------------------------------- state from the URL
+
+  function parseState(data) {
+    var s = JSON.parse(JSON.stringify(DEFAULTS)), q = new URLSearchParams(location.search);
+    function pair(key, into) {
+      if (!q.has(key)) return;
+      var v = q.get(key).split(",").map(Number);
+      if (v.length === 2 && isFinite(v[0]) && isFinite(v[1])) s[into] = v;
+    }
+    function index(key, list) {
+      if (!q.has(key)) return;
+      var v = q.get(key), i = list.findIndex(function (x) { return x.name === v; });
+      if (i >= 0) s[key] = i;
+    }
+    function flag(key, into) { if (q.has(key)) s[into] = q.get(key) !== "0"; }
+    if (q.get("mode") === "toon" || q.get("mode") === "sketch") s.mode = q.get("mode");
+    pair("light", "light"); pair("rotate", "rotate");
+    if (q.has("zoom") && Number(q.get("zoom")) > 0) s.zoom = Number(q.get("zoom"));
+    if (q.has("linewidth") && Number(q.get("linewidth")) > 0)
+      s.lineWidth = Number(q.get("linewidth"));
+    flag("silhouettes", "silhouettes"); flag("perpixel", "perPixel"); flag("ui", "ui");
+    s.meshUV = q.get("uv") === "mesh";
+    index("model", data.meshes); index("pack", data.packs);
+    s.initial = {light: s.light.slice(), rotate: s.rotate.slice(), zoom: s.zoom};
+    return s;
+  }
+
+  // ---------------------------------------------------------------- GL
+
+  function start() {
+    var data = window.TAMGEN_DATA, sources = window.TAMGEN_SHADERS;
+    if (!data || !sources) {
+      showMessage("tamgen-data.js or tamgen-shaders.js is missing beside index.html; " +
+                  "export the page again with `tamgen export PACK --format web`.");
+      return;
+    }
+    var canvas = document.getElementById("view");
+    var gl = canvas.getContext("webgl2", {antialias: false, depth: false, alpha: false,
+                                          preserveDrawingBuffer: true});
+    if (!gl) {
+      showMessage("This page needs WebGL2, which this browser does not offer or has " +
+                  "switched off. Open it in a current Firefox, Chrome, Edge or Safari, " +
+                  "and make sure hardware acceleration (or WebGL) is enabled.");
+      return;
+    }
+    var state = api.state = parseState(data);
+    var meshes = data.meshes.map(decodeMesh);
+    var programs = {}, packTextures = {}, ramp = null, rampKey = null, targets = null;
+    var gpuMesh = null, lineBuf = new Float32Array(6 * 1024), lineGpu = null;
+    var pending = false, packLoading = null;
+
+    function compile(name, defines) {
+      var key = name + JSON.stringify(defines);
+      if (programs[key]) return programs[key];
+      var prog = gl.createProgram();
+      ["vert", "frag"].forEach(function (stage) {
+        var src = sources[name + "." + stage], cut = src.indexOf("\n") + 1;
+        var head = Object.keys(defines).map(function (k) {
+          return "#define " + k + " " + defines[k] + "\n";
+        }).join("");
+        var sh = gl.createShader(stage === "vert" ? gl.VERTEX_SHADER : gl.FRAGMENT_SHADER);
+        gl.shaderSource(sh, src.slice(0, cut) + head + src.slice(cut));
+        gl.compileShader(sh);
+        if (!gl.getShaderParameter(sh, gl.COMPILE_STATUS))
+          throw new Error(name + "." + stage + ": " + gl.getShaderInfoLog(sh));
+        gl.attachShader(prog, sh);
+      });
+      gl.linkProgram(prog);
+      if (!gl.getProgramParameter(prog, gl.LINK_STATUS))
+        throw new Error(name + ": " + gl.getProgramInfoLog(prog));
+      var info = {prog: prog, uniforms: {}, vao: null, meshId: null};
+      var n = gl.getProgramParameter(prog, gl.ACTIVE_UNIFORMS);
+      for (var i = 0; i < n; i++) {
+        var u = gl.getActiveUniform(prog, i), base = u.name.replace(/\[0\]$/, "");
+        info.uniforms[base] = gl.getUniformLocation(prog, u.name);
+      }
+      programs[key] = info;
+      return info;
+    }
+
+    function uploadMesh(m) {
+      if (gpuMesh && gpuMesh.mesh === m) return gpuMesh;
+      if (gpuMesh) ["position", "normal", "uv", "color", "index"].forEach(function (k) {
+        if (gpuMesh[k]) gl.deleteBuffer(gpuMesh[k]);
+      });
+      function buffer(target, arr) {
+        var b = gl.createBuffer();
+        gl.bindBuffer(target, b);
+        gl.bufferData(target, arr, gl.STATIC_DRAW);
+        return b;
+      }
+      var colors = null;
+      if (m.color) {
+        colors = new Float32Array(m.color.length);
+        for (var i = 0; i < colors.length; i++) colors[i] = m.color[i] / 255;
+      }
+      gpuMesh = {
+        mesh: m, id: Math.random(),
+        position: buffer(gl.ARRAY_BUFFER, m.position), normal: buffer(gl.ARRAY_BUFFER, m.normal),
+        uv: m.uv ? buffer(gl.ARRAY_BUFFER, m.uv) : null,
+        color: colors ? buffer(gl.ARRAY_BUFFER, colors) : null,
+        index: buffer(gl.ELEMENT_ARRAY_BUFFER, m.index),
+        count: m.index.length, type: m.indexType === "u16" ? gl.UNSIGNED_SHORT : gl.UNSIGNED_INT
+      };
+      return gpuMesh;
+    }
+
+    function meshVao(info, g) {
+      if (info.vao && info.meshId === g.id) return info.vao;
+      if (info.vao) gl.deleteVertexArray(info.vao);
+      var vao = gl.createVertexArray();
+      gl.bindVertexArray(vao);
+      [["in_position", g.position, 3, [0, 0, 0]], ["in_normal", g.normal, 3, [0, 0, 1]],
+       ["in_uv", g.uv, 2, [0, 0]], ["in_color", g.color, 3, [1, 1, 1]]].forEach(function (a) {
+        var loc = gl.getAttribLocation(info.prog, a[0]);
+        if (loc < 0) return;
+        if (a[1]) {
+          gl.bindBuffer(gl.ARRAY_BUFFER, a[1]);
+          gl.enableVertexAttribArray(loc);
+          gl.vertexAttribPointer(loc, a[2], gl.FLOAT, false, 0, 0);
+        } else {  // what the previewer uploads for a mesh without it
+          gl.disableVertexAttribArray(loc);
+          if (a[2] === 3) gl.vertexAttrib3f(loc, a[3][0], a[3][1], a[3][2]);
+          else gl.vertexAttrib2f(loc, a[3][0], a[3][1]);
+        }
+      });
+      gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, g.index);
+      gl.bindVertexArray(null);
+      info.vao = vao; info.meshId = g.id;
+      return vao;
+    }
+
+    // The pack's levels as the textures' own mip chain, uploaded level by level:
+    // never regenerated (each coarser level has fewer strokes, not blurrier ones).
+    function loadPack(i) {
+      if (packTextures[i]) return Promise.resolve(packTextures[i]);
+      var rec = data.packs[i];
+      var levels = rec.sizes.length;
+      return Promise.all(rec.images.map(function (imgs) {
+        return Promise.all(imgs.map(function (b64) {
+          // flipY: row 0 of the texture is the PNG's last row, as the previewer uploads it.
+          return createImageBitmap(new Blob([bytes(b64)], {type: "image/png"}),
+            {premultiplyAlpha: "none", colorSpaceConversion: "none", imageOrientation: "flipY"});
+        }));
+      })).then(function (bitmaps) {
+        var textures = bitmaps.map(function (lv) {
+          var tex = gl.createTexture();
+          gl.bindTexture(gl.TEXTURE_2D, tex);
+          gl.texStorage2D(gl.TEXTURE_2D, levels, gl.RGB8, rec.sizes[0], rec.sizes[0]);
+          for (var m = 0; m < levels; m++) {
+            gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, rec.sizes[m], rec.sizes[m], gl.RGB,
+                             gl.UNSIGNED_BYTE, lv[m]);
+            lv[m].close();
+          }
+          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
+          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
+          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+          return tex;
+        });
+        packTextures[i] = {textures: textures, tones: rec.tones, tile: rec.sizes[0],
+                           levels: levels};
+        return packTextures[i];
+      });
+    }
+
+    function ensureTargets(w, h) {
+      if (targets && targets.w === w && targets.h === h) return targets;
+      if (targets) {
+        gl.deleteFramebuffer(targets.fbo); gl.deleteFramebuffer(targets.depthFbo);
+        gl.deleteFramebuffer(targets.linesFbo); gl.deleteRenderbuffer(targets.color);
+        gl.deleteRenderbuffer(targets.depth); gl.deleteTexture(targets.depthTex);
+        gl.deleteFramebuffer(targets.resolveFbo); gl.deleteRenderbuffer(targets.resolve);
+      }
+      var samples = Math.min(4, gl.getParameter(gl.MAX_SAMPLES));
+      var color = gl.createRenderbuffer();
+      gl.bindRenderbuffer(gl.RENDERBUFFER, color);
+      gl.renderbufferStorageMultisample(gl.RENDERBUFFER, samples, gl.RGBA8, w, h);
+      var depth = gl.createRenderbuffer();
+      gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
+      gl.renderbufferStorageMultisample(gl.RENDERBUFFER, samples, gl.DEPTH_COMPONENT24, w, h);
+      var fbo = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+      gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, color);
+      gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
+      // The lines read the mesh's depth as a texture: resolved, since WebGL2
+      // cannot sample a multisampled one, and not attached while they draw.
+      var depthTex = gl.createTexture();
+      gl.bindTexture(gl.TEXTURE_2D, depthTex);
+      gl.texStorage2D(gl.TEXTURE_2D, 1, gl.DEPTH_COMPONENT24, w, h);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+      var depthFbo = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, depthFbo);
+      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.TEXTURE_2D, depthTex, 0);
+      var linesFbo = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, linesFbo);
+      gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, color);
+      var resolve = gl.createRenderbuffer();
+      gl.bindRenderbuffer(gl.RENDERBUFFER, resolve);
+      gl.renderbufferStorage(gl.RENDERBUFFER, gl.RGBA8, w, h);
+      var resolveFbo = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, resolveFbo);
+      gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, resolve);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+      targets = {w: w, h: h, samples: samples, color: color, depth: depth, fbo: fbo,
+                 depthTex: depthTex, depthFbo: depthFbo, linesFbo: linesFbo,
+                 resolve: resolve, resolveFbo: resolveFbo};
+      return targets;
+    }
+
+    function rampTexture(mesh) {
+      var lit, shadowRgb, useVertex = !!mesh.color, s = state.shadow;
+      if (useVertex) {
+        lit = [255, 255, 255]; shadowRgb = [1, 1, 1].map(function () { return roundHalfEven(255 * s); });
+      } else {
+        lit = state.toonColor;
+        shadowRgb = lit.map(function (c) { return roundHalfEven(c * s); });
+      }
+      var key = lit.concat(shadowRgb).join(",");
+      if (rampKey !== key) {
+        if (ramp) gl.deleteTexture(ramp);
+        ramp = gl.createTexture();
+        gl.bindTexture(gl.TEXTURE_2D, ramp);
+        gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+        // Stored shadow first: the texture coordinate is the light intensity.
+        gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGB8, 2, 1, 0, gl.RGB, gl.UNSIGNED_BYTE,
+                      new Uint8Array(shadowRgb.concat(lit)));
+        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+        rampKey = key;
+      }
+      return {tex: ramp, useVertex: useVertex};
+    }
+
+    function unit(rgb) { return [rgb[0] / 255, rgb[1] / 255, rgb[2] / 255]; }
+
+    function draw() {
+      pending = false;
+      var dpr = window.devicePixelRatio || 1;
+      var w = Math.max(1, Math.round(canvas.clientWidth * dpr));
+      var h = Math.max(1, Math.round(canvas.clientHeight * dpr));
+      if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+      var mesh = meshes[state.model], pack = packTextures[state.pack];
+      if (state.mode === "sketch" && !pack) { requestPack(); return; }
+      var t = ensureTargets(w, h), g = uploadMesh(mesh);
+      var view = viewSetup(w, h, state.rotate[0], state.rotate[1], state.zoom);
+      var paper = unit(state.paper);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
+      gl.viewport(0, 0, w, h);
+      gl.clearColor(paper[0], paper[1], paper[2], 1);
+      gl.clearDepth(1);
+      gl.enable(gl.DEPTH_TEST);
+      gl.disable(gl.CULL_FACE); gl.disable(gl.BLEND);
+      gl.depthMask(true);
+      gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+
+      var info, u;
+      var meshUV = state.meshUV && !!mesh.uv;
+      if (state.mode === "sketch") {
+        info = compile("sketch", {TAM_TONES: pack.tones, PER_PIXEL: state.perPixel ? 1 : 0,
+                                  MESH_UV: meshUV ? 1 : 0});
+      } else {
+        info = compile("toon", {});
+      }
+      gl.useProgram(info.prog);
+      u = info.uniforms;
+      if (u.u_mv) gl.uniformMatrix4fv(u.u_mv, false, view.mv);
+      if (u.u_proj) gl.uniformMatrix4fv(u.u_proj, false, view.proj);
+      if (u.u_normal_matrix) gl.uniformMatrix3fv(u.u_normal_matrix, false, view.normal);
+      if (u.u_light) gl.uniform3fv(u.u_light, lightDirection(state.light[0], state.light[1]));
+      if (u.u_ambient) gl.uniform1f(u.u_ambient, state.ambient);
+      if (state.mode === "sketch") {
+        // Scene.depth_scale: screen-space hatching shrinks with distance, never grows.
+        var scale = state.strokeScale * (meshUV ? 1 : Math.min(1, state.zoom));
+        // Scene._tam_filter: at scale >= 1 GL samples level 0 everywhere anyway.
+        var minFilter = (!meshUV && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
+        var units = [];
+        pack.textures.forEach(function (tex, k) {
+          gl.activeTexture(gl.TEXTURE0 + k);
+          gl.bindTexture(gl.TEXTURE_2D, tex);
+          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, minFilter);
+          units.push(k);
+        });
+        if (u.u_tam) gl.uniform1iv(u.u_tam, units);
+        if (u.u_tile_px) gl.uniform1f(u.u_tile_px, pack.tile * scale * dpr);
+        if (u.u_uv_origin) gl.uniform2f(u.u_uv_origin, 0.5 * w, 0.5 * h);
+        if (u.u_uv_repeat) gl.uniform1f(u.u_uv_repeat, state.uvRepeat);
+        if (u.u_paper) gl.uniform3fv(u.u_paper, paper);
+        if (u.u_ink) gl.uniform3fv(u.u_ink, unit(state.ink));
+      } else {
+        var r = rampTexture(mesh);
+        gl.activeTexture(gl.TEXTURE10);
+        gl.bindTexture(gl.TEXTURE_2D, r.tex);
+        if (u.u_ramp) gl.uniform1i(u.u_ramp, 10);
+        if (u.u_bands) gl.uniform1i(u.u_bands, 2);
+        if (u.u_threshold) gl.uniform1f(u.u_threshold, state.threshold);
+        if (u.u_use_vertex_color) gl.uniform1f(u.u_use_vertex_color, r.useVertex ? 1 : 0);
+      }
+      gl.bindVertexArray(meshVao(info, g));
+      gl.drawElements(gl.TRIANGLES, g.count, g.type, 0);
+      gl.bindVertexArray(null);
+
+      var lines = 0;
+      if (state.silhouettes) lines = drawLines(mesh, view, t, dpr);
+      api.lastLineCount = lines;
+
+      // Resolve into a single-sampled buffer of the same format first: a
+      // multisampled blit may not convert formats, and the canvas's may differ.
+      gl.bindFramebuffer(gl.READ_FRAMEBUFFER, t.fbo);
+      gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, t.resolveFbo);
+      gl.blitFramebuffer(0, 0, w, h, 0, 0, w, h, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+      gl.bindFramebuffer(gl.READ_FRAMEBUFFER, t.resolveFbo);
+      gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
+      gl.blitFramebuffer(0, 0, w, h, 0, 0, w, h, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+      api.glError = gl.getError();
+      api.frames++;
+      if (api.firstFrameMs === null) {
+        var px = new Uint8Array(4);
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);  // wait for the GPU
+        api.firstFrameMs = performance.now();
+      }
+      api.ready = true;
+    }
+
+    function drawLines(mesh, view, t, dpr) {
+      var seg = silhouetteSegments(mesh.edges, view.eye, lineBuf);
+      lineBuf = seg.data;
+      if (!seg.count) return 0;
+      // Resolve the mesh's depth for the hidden-line test.
+      gl.bindFramebuffer(gl.READ_FRAMEBUFFER, t.fbo);
+      gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, t.depthFbo);
+      gl.blitFramebuffer(0, 0, t.w, t.h, 0, 0, t.w, t.h, gl.DEPTH_BUFFER_BIT, gl.NEAREST);
+      var info = compile("lines", {}), u = info.uniforms;
+      if (!lineGpu) {
+        lineGpu = {corners: gl.createBuffer(), inst: gl.createBuffer(), vao: gl.createVertexArray()};
+        gl.bindVertexArray(lineGpu.vao);
+        gl.bindBuffer(gl.ARRAY_BUFFER, lineGpu.corners);
+        gl.bufferData(gl.ARRAY_BUFFER, new Float32Array([0, -1, 0, 1, 1, -1, 1, 1]), gl.STATIC_DRAW);
+        var lc = gl.getAttribLocation(info.prog, "in_corner");
+        gl.enableVertexAttribArray(lc);
+        gl.vertexAttribPointer(lc, 2, gl.FLOAT, false, 0, 0);
+        gl.bindBuffer(gl.ARRAY_BUFFER, lineGpu.inst);
+        ["in_p0", "in_p1"].forEach(function (name, j) {
+          var loc = gl.getAttribLocation(info.prog, name);
+          gl.enableVertexAttribArray(loc);
+          gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 24, 12 * j);
+          gl.vertexAttribDivisor(loc, 1);
+        });
+        gl.bindVertexArray(null);
+      }
+      gl.bindBuffer(gl.ARRAY_BUFFER, lineGpu.inst);
+      gl.bufferData(gl.ARRAY_BUFFER, lineBuf.subarray(0, 6 * seg.count), gl.DYNAMIC_DRAW);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, t.linesFbo);
+      gl.disable(gl.DEPTH_TEST);  // the hidden-line test is in the shader
+      gl.useProgram(info.prog);
+      gl.activeTexture(gl.TEXTURE11);
+      gl.bindTexture(gl.TEXTURE_2D, t.depthTex);
+      if (u.u_depth) gl.uniform1i(u.u_depth, 11);
+      gl.uniformMatrix4fv(u.u_mv, false, view.mv);
+      gl.uniformMatrix4fv(u.u_proj, false, view.proj);
+      gl.uniform2f(u.u_viewport, t.w, t.h);
+      gl.uniform1f(u.u_half_width, state.lineWidth * dpr / 2);
+      if (u.u_pull) gl.uniform1f(u.u_pull, 0.01);
+      if (u.u_ref_depth) gl.uniform1f(u.u_ref_depth, cameraDistance(t.w, t.h, 1));
+      if (u.u_depth_scale) gl.uniform1f(u.u_depth_scale, 0);
+      if (u.u_line_color) gl.uniform3fv(u.u_line_color, unit(state.lineColor));
+      gl.bindVertexArray(lineGpu.vao);
+      gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, seg.count);
+      gl.bindVertexArray(null);
+      return seg.count;
+    }
+
+    function fail(err) {
+      showMessage("The viewer stopped: " + (err && err.message ? err.message : err));
+      console.error(err);
+    }
+
+    function safeDraw() {
+      try { draw(); } catch (err) { fail(err); }
+    }
+
+    function requestPack() {
+      var i = state.pack;
+      if (packLoading === i) return;
+      packLoading = i;
+      loadPack(i).then(function () { packLoading = null; redraw(); }, fail);
+    }
+
+    function redraw() {
+      if (api.error) return;
+      if (!pending) { pending = true; requestAnimationFrame(safeDraw); }
+      syncPanel();
+    }
+    api.redraw = redraw;
+    api.set = function (changes) {
+      Object.keys(changes).forEach(function (k) { state[k] = changes[k]; });
+      redraw();
+    };
+    // Read back one level of a pack texture (numpy row order: PNG's first row first).
+    api.readLevel = function (packIndex, k, level) {
+      return loadPack(packIndex).then(function (p) {
+        var size = data.packs[packIndex].sizes[level], fb = gl.createFramebuffer();
+        gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+        gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D,
+                                p.textures[k], level);
+        var px = new Uint8Array(size * size * 4);
+        gl.readPixels(0, 0, size, size, gl.RGBA, gl.UNSIGNED_BYTE, px);
+        gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+        gl.deleteFramebuffer(fb);
+        var out = [];
+        for (var y = size - 1; y >= 0; y--)
+          for (var x = 0; x < size; x++)
+            for (var c = 0; c < 3; c++) out.push(px[4 * (y * size + x) + c]);
+        return out;
+      });
+    };
+
+    canvas.addEventListener("webglcontextlost", function (e) {
+      e.preventDefault();
+      showMessage("The browser took WebGL away from this page (context lost); reload it.");
+    });
+
+    // ------------------------------------------------------------ panel and input
+
+    var el = function (id) { return document.getElementById(id); };
+    var modelSel = el("model"), packSel = el("pack"), lightPad = el("light");
+    data.meshes.forEach(function (m, i) {
+      modelSel.add(new Option(m.name + " (" + m.triangles + " triangles)", String(i)));
+    });
+    data.packs.forEach(function (p, i) {
+      packSel.add(new Option(p.name + " (" + p.tones + " tones)", String(i)));
+    });
+    modelSel.disabled = data.meshes.length < 2;
+    packSel.disabled = data.packs.length < 2;
+    if (!state.ui) el("panel").className = "hidden";
+
+    function syncPanel() {
+      modelSel.value = String(state.model);
+      packSel.value = String(state.pack);
+      document.querySelectorAll("input[name=mode]").forEach(function (r) {
+        r.checked = r.value === state.mode;
+      });
+      el("silhouettes").checked = state.silhouettes;
+      el("perpixel").checked = state.perPixel;
+      var hasUV = !!meshes[state.model].uv;
+      el("meshuv").disabled = !hasUV;
+      el("meshuv").checked = state.meshUV && hasUV;
+      el("meshuv-label").title = hasUV ? "" : "this mesh has no texture coordinates";
+      drawLightPad();
+    }
+
+    function drawLightPad() {
+      var c = lightPad.getContext("2d"), r = lightPad.width / 2 - 4, cx = lightPad.width / 2;
+      var d = lightDirection(state.light[0], state.light[1]);
+      c.clearRect(0, 0, lightPad.width, lightPad.height);
+      var grad = c.createRadialGradient(cx + d[0] * r * 0.6, cx - d[1] * r * 0.6, 2, cx, cx, r);
+      grad.addColorStop(0, "#fff"); grad.addColorStop(1, "#999");
+      c.fillStyle = grad;
+      c.beginPath(); c.arc(cx, cx, r, 0, 2 * Math.PI); c.fill();
+      c.strokeStyle = "#555"; c.stroke();
+      c.beginPath(); c.arc(cx + d[0] * r, cx - d[1] * r, 5, 0, 2 * Math.PI);
+      c.fillStyle = "#f5c400";
+      if (d[2] >= 0) c.fill();  // a hollow dot: the light is behind the model
+      c.stroke();
+    }
+
+    function setLightFromPad(e) {
+      var rect = lightPad.getBoundingClientRect(), r = rect.width / 2 - 4;
+      var x = (e.clientX - rect.left - rect.width / 2) / r;
+      var y = -(e.clientY - rect.top - rect.height / 2) / r;
+      var len = Math.hypot(x, y);
+      if (len > 1) { x /= len; y /= len; }
+      var z = Math.sqrt(Math.max(0, 1 - x * x - y * y));
+      state.light = [Math.atan2(x, z) / RAD, Math.asin(Math.max(-1, Math.min(1, y))) / RAD];
+      redraw();
+    }
+    lightPad.addEventListener("pointerdown", function (e) {
+      lightPad.setPointerCapture(e.pointerId); setLightFromPad(e);
+    });
+    lightPad.addEventListener("pointermove", function (e) {
+      if (lightPad.hasPointerCapture(e.pointerId)) setLightFromPad(e);
+    });
+
+    function lightBy(dAz, dEl) {
+      state.light = [state.light[0] + dAz, Math.max(-90, Math.min(90, state.light[1] + dEl))];
+      redraw();
+    }
+    var drag = null;
+    canvas.addEventListener("contextmenu", function (e) { e.preventDefault(); });
+    canvas.addEventListener("pointerdown", function (e) {
+      canvas.setPointerCapture(e.pointerId);
+      drag = {x: e.clientX, y: e.clientY, light: e.button === 2 || e.shiftKey};
+      canvas.classList.add("dragging");
+    });
+    canvas.addEventListener("pointermove", function (e) {
+      if (!drag) return;
+      var dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+      drag.x = e.clientX; drag.y = e.clientY;
+      if (drag.light) {
+        lightBy(dx * DRAG_DEG_PER_PX, -dy * DRAG_DEG_PER_PX);
+      } else {
+        state.rotate = [state.rotate[0] + dx * DRAG_DEG_PER_PX,
+                        Math.max(-90, Math.min(90, state.rotate[1] + dy * DRAG_DEG_PER_PX))];
+        redraw();
+      }
+    });
+    function endDrag() { drag = null; canvas.classList.remove("dragging"); }
+    canvas.addEventListener("pointerup", endDrag);
+    canvas.addEventListener("pointercancel", endDrag);
+    canvas.addEventListener("wheel", function (e) {
+      e.preventDefault();
+      var step = Math.max(-3, Math.min(3, -e.deltaY / 100));
+      state.zoom = Math.max(0.05, Math.min(50, state.zoom * Math.pow(1.1, step)));
+      redraw();
+    }, {passive: false});
+
+    function cycle(key, n) { state[key] = (state[key] + 1) % n; redraw(); }
+    function reset() {
+      state.light = state.initial.light.slice(); state.rotate = state.initial.rotate.slice();
+      state.zoom = state.initial.zoom; redraw();
+    }
+    window.addEventListener("keydown", function (e) {
+      if (e.ctrlKey || e.metaKey || e.altKey) return;
+      var tag = e.target && e.target.tagName;
+      if (tag === "INPUT" || tag === "SELECT" || tag === "TEXTAREA") {
+        if (e.key.length === 1 && e.target.type !== "checkbox" && e.target.type !== "radio") return;
+      }
+      var k = e.key.length === 1 ? e.key.toLowerCase() : e.key, handled = true;
+      if (k === "ArrowLeft") lightBy(-KEY_STEP_DEG, 0);
+      else if (k === "ArrowRight") lightBy(KEY_STEP_DEG, 0);
+      else if (k === "ArrowUp") lightBy(0, KEY_STEP_DEG);
+      else if (k === "ArrowDown") lightBy(0, -KEY_STEP_DEG);
+      else if (k === "t") { state.mode = state.mode === "sketch" ? "toon" : "sketch"; redraw(); }
+      else if (k === "s") { state.silhouettes = !state.silhouettes; redraw(); }
+      else if (k === "l") { state.perPixel = !state.perPixel; redraw(); }
+      else if (k === "p") cycle("pack", data.packs.length);
+      else if (k === "m") cycle("model", data.meshes.length);
+      else if (k === "+" || k === "=") { state.zoom = Math.min(50, state.zoom * 1.1); redraw(); }
+      else if (k === "-") { state.zoom = Math.max(0.05, state.zoom / 1.1); redraw(); }
+      else if (k === "r") reset();
+      else if (k === "h") el("panel").classList.toggle("hidden");
+      else handled = false;
+      if (handled) e.preventDefault();
+    });
+    modelSel.addEventListener("change", function () { state.model = Number(modelSel.value); redraw(); });
+    packSel.addEventListener("change", function () { state.pack = Number(packSel.value); redraw(); });
+    document.querySelectorAll("input[name=mode]").forEach(function (r) {
+      r.addEventListener("change", function () { if (r.checked) { state.mode = r.value; redraw(); } });
+    });
+    el("silhouettes").addEventListener("change", function (e) { state.silhouettes = e.target.checked; redraw(); });
+    el("perpixel").addEventListener("change", function (e) { state.perPixel = e.target.checked; redraw(); });
+    el("meshuv").addEventListener("change", function (e) { state.meshUV = e.target.checked; redraw(); });
+    el("reset").addEventListener("click", reset);
+    window.addEventListener("resize", redraw);
+
+    try {
+      // Compile every program up front, so a shader problem shows at once.
+      compile("toon", {});
+      compile("lines", {});
+      data.packs.forEach(function (p) {
+        compile("sketch", {TAM_TONES: p.tones, PER_PIXEL: 0, MESH_UV: 0});
+      });
+    } catch (err) { fail(err); return; }
+    requestPack();
+    redraw();
+  }
+
+  if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", start);
+  else start();
+})();
