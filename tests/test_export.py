@@ -24,6 +24,7 @@ from tamgen.export import (
     read_dds_file,
     read_manifest,
     read_packed_rgb,
+    read_web,
     read_zip,
 )
 from tamgen.export import array as array_format
@@ -79,6 +80,7 @@ READERS = {
     "array": read_array,
     "dds": read_dds,
     "zip": lambda path: read_zip(path).images,
+    "web": read_web,
 }
 
 
@@ -113,8 +115,8 @@ def test_exports_are_byte_identical_for_the_same_pack(tmp_path, pack_dir, fmt):
     if fmt == "zip":
         assert a.read_bytes() == b.read_bytes()
         return
-    names = sorted(p.name for p in a.iterdir())
-    assert names == sorted(p.name for p in b.iterdir())
+    names = sorted(str(p.relative_to(a)) for p in a.rglob("*") if p.is_file())
+    assert names == sorted(str(p.relative_to(b)) for p in b.rglob("*") if p.is_file())
     for name in names:
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
 

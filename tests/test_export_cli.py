@@ -13,7 +13,7 @@ import pytest
 import tamgen
 import tamgen.bundled
 from tamgen.cli import main
-from tamgen.export import FORMATS, array, dds, packed_rgb, read_dds
+from tamgen.export import FORMATS, array, dds, packed_rgb, read_dds, web
 
 
 def tiny_pack(n_tones: int = 4, seed: int = 3) -> tamgen.Pack:
@@ -171,6 +171,8 @@ def _break_writer(monkeypatch, fmt: str) -> None:
             return real(levels)
 
         monkeypatch.setattr(dds, "encode_dds", encode)
+    elif fmt == "web":
+        monkeypatch.setattr(web, "png_bytes", _fail_on_second_call(web.png_bytes))
     else:
         monkeypatch.setattr(zipfile.ZipFile, "writestr",
                             _fail_on_second_call(zipfile.ZipFile.writestr))

@@ -32,6 +32,7 @@ from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
 from .manifest import read_manifest
 from .packed_rgb import read_packed_rgb
+from .web import read_web
 
 # Format name -> module; ``zip`` writes one file, the others a folder.
 FORMATS = {
@@ -53,6 +54,7 @@ __all__ = [
     "read_dds_file",
     "read_manifest",
     "read_packed_rgb",
+    "read_web",
     "read_zip",
     "resolve",
     "validate",

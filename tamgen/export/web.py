@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import base64
 import json
+import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -258,3 +259,34 @@ def web_content(pack: Pack, fmt: str, mesh: str | None,
         names = list(also)
     extra = tuple(resolve(name) for name in names)
     return WebContent(meshes=meshes, packs=extra)
+
+
+def read_web(path: str | os.PathLike, pack: int = 0) -> list[list[np.ndarray]]:
+    """Read a pack back out of a ``web`` export as ``images[t][m]`` (like :attr:`Pack.images`).
+
+    Parameters
+    ----------
+    path : path-like
+        The export folder.
+    pack : int
+        Which of the page's packs (0 = the main one).
+    """
+    import io
+
+    from PIL import Image
+
+    from ..errors import TamgenError
+
+    path = Path(path)
+    script = path / "tamgen-data.js"
+    try:
+        text = script.read_text(encoding="utf-8")
+        data = json.loads(text[text.index("=") + 1:].strip().rstrip(";"))
+        rec = data["packs"][pack]
+    except (OSError, ValueError, KeyError, IndexError) as exc:
+        raise TamgenError(f"{script} is not a readable web export ({exc}); "
+                          "re-run `tamgen export --format web`") from None
+    planes = [[np.asarray(Image.open(io.BytesIO(base64.b64decode(b))).convert("RGB"))
+               for b in levels] for levels in rec["images"]]
+    return [[level[:, :, t % 3].copy() for level in planes[t // 3]]
+            for t in range(rec["tones"])]

@@ -22,7 +22,9 @@
   var RAD = Math.PI / 180;
 
   var api = window.tamViewer = {
-    ready: false, frames: 0, firstFrameMs: null, error: null, state: null
+    ready: false, frames: 0, firstFrameMs: null, error: null, state: null,
+    // Milliseconds since navigation: scripts parsed, pack decoded, first frame.
+    timings: {script: performance.now()}
   };
 
   function showMessage(text) {
@@ -126,6 +128,25 @@
     return {data: out, count: count};
   }
 
+  // PNG decoding runs off the main thread; it starts before the GL context
+  // exists (creating one can take the GPU process a second).
+  function decodePack(rec) {
+    if (!rec.bitmaps) {
+      api.timings.packStart = api.timings.packStart || performance.now();
+      rec.bitmaps = Promise.all(rec.images.map(function (imgs) {
+        return Promise.all(imgs.map(function (b64) {
+          // flipY: row 0 of the texture is the PNG's last row, as the previewer uploads it.
+          return createImageBitmap(new Blob([bytes(b64)], {type: "image/png"}),
+            {premultiplyAlpha: "none", colorSpaceConversion: "none", imageOrientation: "flipY"});
+        }));
+      })).then(function (bitmaps) {
+        api.timings.decoded = api.timings.decoded || performance.now();
+        return bitmaps;
+      });
+    }
+    return rec.bitmaps;
+  }
+
   function roundHalfEven(x) {  // numpy's rounding, so ramp colours match the previewer's
     var r = Math.round(x);
     return (Math.abs(x % 1) === 0.5 && r % 2 !== 0) ? r - 1 : r;
@@ -167,17 +188,22 @@
                   "export the page again with `tamgen export PACK --format web`.");
       return;
     }
+    var first = parseState(data);
+    if (window.createImageBitmap) decodePack(data.packs[first.pack]);
     var canvas = document.getElementById("view");
     var gl = canvas.getContext("webgl2", {antialias: false, depth: false, alpha: false,
                                           preserveDrawingBuffer: true});
+    api.timings.context = performance.now();
     if (!gl) {
       showMessage("This page needs WebGL2, which this browser does not offer or has " +
                   "switched off. Open it in a current Firefox, Chrome, Edge or Safari, " +
                   "and make sure hardware acceleration (or WebGL) is enabled.");
       return;
     }
-    var state = api.state = parseState(data);
-    var meshes = data.meshes.map(decodeMesh);
+    var state = api.state = first;
+    // Decoded on first use: a gallery page carries every bundled model.
+    var decoded = [];
+    function meshAt(i) { return decoded[i] || (decoded[i] = decodeMesh(data.meshes[i])); }
     var programs = {}, packTextures = {}, ramp = null, rampKey = null, targets = null;
     var gpuMesh = null, lineBuf = new Float32Array(6 * 1024), lineGpu = null;
     var pending = false, packLoading = null;
@@ -269,13 +295,8 @@
       if (packTextures[i]) return Promise.resolve(packTextures[i]);
       var rec = data.packs[i];
       var levels = rec.sizes.length;
-      return Promise.all(rec.images.map(function (imgs) {
-        return Promise.all(imgs.map(function (b64) {
-          // flipY: row 0 of the texture is the PNG's last row, as the previewer uploads it.
-          return createImageBitmap(new Blob([bytes(b64)], {type: "image/png"}),
-            {premultiplyAlpha: "none", colorSpaceConversion: "none", imageOrientation: "flipY"});
-        }));
-      })).then(function (bitmaps) {
+      return decodePack(rec).then(function (bitmaps) {
+        api.timings.decoded = api.timings.decoded || performance.now();
         var textures = bitmaps.map(function (lv) {
           var tex = gl.createTexture();
           gl.bindTexture(gl.TEXTURE_2D, tex);
@@ -293,6 +314,8 @@
           gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
           return tex;
         });
+        delete rec.bitmaps;
+        if (api.timings.pack === undefined) api.timings.pack = performance.now();
         packTextures[i] = {textures: textures, tones: rec.tones, tile: rec.sizes[0],
                            levels: levels};
         return packTextures[i];
@@ -378,7 +401,7 @@
       var w = Math.max(1, Math.round(canvas.clientWidth * dpr));
       var h = Math.max(1, Math.round(canvas.clientHeight * dpr));
       if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
-      var mesh = meshes[state.model], pack = packTextures[state.pack];
+      var mesh = meshAt(state.model), pack = packTextures[state.pack];
       if (state.mode === "sketch" && !pack) { requestPack(); return; }
       var t = ensureTargets(w, h), g = uploadMesh(mesh);
       var view = viewSetup(w, h, state.rotate[0], state.rotate[1], state.zoom);
@@ -456,7 +479,8 @@
       if (api.firstFrameMs === null) {
         var px = new Uint8Array(4);
         gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);  // wait for the GPU
-        api.firstFrameMs = performance.now();
+        api.firstFrameMs = api.timings.frame = performance.now();
+        setTimeout(api.warmUp, 0);
       }
       api.ready = true;
     }
@@ -581,7 +605,7 @@
       });
       el("silhouettes").checked = state.silhouettes;
       el("perpixel").checked = state.perPixel;
-      var hasUV = !!meshes[state.model].uv;
+      var hasUV = !!meshAt(state.model).uv;
       el("meshuv").disabled = !hasUV;
       el("meshuv").checked = state.meshUV && hasUV;
       el("meshuv-label").title = hasUV ? "" : "this mesh has no texture coordinates";
@@ -692,14 +716,18 @@
     el("reset").addEventListener("click", reset);
     window.addEventListener("resize", redraw);
 
-    try {
-      // Compile every program up front, so a shader problem shows at once.
-      compile("toon", {});
-      compile("lines", {});
-      data.packs.forEach(function (p) {
-        compile("sketch", {TAM_TONES: p.tones, PER_PIXEL: 0, MESH_UV: 0});
-      });
-    } catch (err) { fail(err); return; }
+    // After the first frame, compile the programs it did not need, so that a
+    // shader problem shows at once rather than on the first click.
+    api.warmUp = function () {
+      try {
+        compile("toon", {});
+        compile("lines", {});
+        data.packs.forEach(function (p) {
+          compile("sketch", {TAM_TONES: p.tones, PER_PIXEL: 0, MESH_UV: 0});
+        });
+      } catch (err) { fail(err); }
+      api.warm = true;
+    };
     requestPack();
     redraw();
   }

@@ -1,0 +1,236 @@
+"""The web export in a real browser: headless Chromium, WebGL2 on SwiftShader (CPU).
+
+Every shader in shaders/ compiles as GLSL ES 3.00; the page opens from
+file:// with no network, draws what the previewer draws, turns under the
+mouse, switches mode and pack; a browser without WebGL2 gets a message.
+Skipped, with the reason, only where no Chromium can be found
+(``.ci/run`` installs Debian's ``chromium``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from headless_chromium import Browser, find_chromium
+
+import tamgen
+from tamgen.bundled import bundled_pack_path
+from tamgen.export import export_pack, glsl_es, web
+
+pytestmark = pytest.mark.skipif(find_chromium() is None,
+                                reason="no chromium executable (apt-get install chromium)")
+
+W, H = 640, 480
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with Browser(W, H) as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def export_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("web") / "pencil-web"
+    pencil = tamgen.load_pack(bundled_pack_path("pencil"))
+    content = web.web_content(pencil, "web", None, ())  # the defaults: goblet, + ink
+    export_pack(pencil, out, "web", web_content=content)
+    return out
+
+
+def open_viewer(browser, export_dir: Path, query: str = ""):
+    page = browser.new_page()
+    page.goto((export_dir / "index.html").as_uri() + "?ui=0&" + query)
+    page.wait_for("window.tamViewer && (tamViewer.ready || tamViewer.error)", timeout=120)
+    assert page.evaluate("tamViewer.error") is None
+    return page
+
+
+def settle(page, frames: int | None = None) -> np.ndarray:
+    """Wait until the frame asked for is drawn, then screenshot."""
+    page.wait_for("new Promise(r => requestAnimationFrame(() => requestAnimationFrame("
+                  "() => r(true))))")
+    return page.screenshot()
+
+
+def grey(img: np.ndarray) -> np.ndarray:
+    return img.astype(np.float64).mean(axis=2)
+
+
+def model_mask(img: np.ndarray) -> np.ndarray:
+    """Pixels that are not the white paper around the model."""
+    return grey(img) < 250
+
+
+# ----------------------------------------------------------------- shaders
+
+
+def _variants(name: str) -> list[dict[str, int]]:
+    flags = glsl_es.flag_defines(name)
+    uses_tones = any("TAM_TONES" in glsl_es.es_source(name, s) for s in glsl_es.STAGES)
+    tones = (2, 3, 6, 7, 24) if uses_tones else (None,)
+    out = []
+    for values in itertools.product((0, 1), repeat=len(flags)):
+        for n in tones:
+            d = dict(zip(flags, values))
+            if n is not None:
+                d["TAM_TONES"] = n
+            out.append(d)
+    return out
+
+
+COMPILE_PAGE = """<!doctype html><canvas id=c width=8 height=8></canvas><script>
+function build(vs, fs) {
+  const gl = document.getElementById('c').getContext('webgl2');
+  if (!gl) return 'no webgl2';
+  const p = gl.createProgram(); let log = '';
+  for (const [src, type] of [[vs, gl.VERTEX_SHADER], [fs, gl.FRAGMENT_SHADER]]) {
+    const s = gl.createShader(type); gl.shaderSource(s, src); gl.compileShader(s);
+    if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) log += gl.getShaderInfoLog(s);
+    gl.attachShader(p, s);
+  }
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) log += gl.getProgramInfoLog(p);
+  return log || 'ok';
+}
+</script>"""
+
+
+def test_every_shader_in_shaders_compiles_as_glsl_es(browser, tmp_path):
+    page_path = tmp_path / "compile.html"
+    page_path.write_text(COMPILE_PAGE)
+    page = browser.new_page()
+    page.goto(page_path.as_uri())
+    results = {}
+    for name in glsl_es.program_names():
+        for defines in _variants(name):
+            vs = glsl_es.es_source(name, "vert", defines)
+            fs = glsl_es.es_source(name, "frag", defines)
+            results[f"{name} {defines}"] = page.evaluate(
+                f"build({json.dumps(vs)}, {json.dumps(fs)})")
+    failed = {k: v for k, v in results.items() if v != "ok"}
+    assert not failed, failed
+    assert len(results) >= 4 + 4 * 5 - 1
+    assert page.console_errors() == []
+
+
+# ----------------------------------------------------------------- the page
+
+
+def test_sketch_matches_the_previewer(browser, export_dir):
+    from tamgen.render import Scene
+
+    views = [("sketch", (35.0, 30.0), (20.0, 15.0)), ("toon", (-75.0, 25.0), (110.0, 35.0))]
+    for mode, light, rot in views:
+        page = open_viewer(browser, export_dir, f"mode={mode}&light={light[0]},{light[1]}"
+                                                f"&rotate={rot[0]},{rot[1]}")
+        shot = settle(page)
+        scene = Scene(width=W, height=H)
+        scene.set_mesh("goblet")
+        scene.set_pack("pencil")
+        scene.mode, scene.light, scene.rotation = mode, light, rot
+        ref = scene.render()
+        scene.release()
+        diff = np.abs(shot.astype(int) - ref.astype(int)).max(axis=2)
+        # Same shaders, camera and edges: SwiftShader and llvmpipe differ only in
+        # rasterisation and filtering rounding, on a few hundred edge pixels.
+        assert diff.mean() < 0.5, (mode, diff.mean())
+        assert (diff > 32).mean() < 0.003, (mode, (diff > 32).mean())
+        assert page.console_errors() == []
+
+
+def test_model_strokes_light_and_outline(browser, export_dir):
+    # Light from the viewer's right: the right half of the goblet's cup is lighter.
+    page = open_viewer(browser, export_dir, "light=90,0&rotate=0,0")
+    img = settle(page)
+    mask = model_mask(img)
+    assert mask.mean() > 0.08, "the model is not visible"
+    ys, xs = np.nonzero(mask)
+    cx = int(np.median(xs))
+    band = slice(int(np.percentile(ys, 15)), int(np.percentile(ys, 35)))  # the cup
+    g = grey(img)
+    left = g[band, :cx][mask[band, :cx]].mean()
+    right = g[band, cx:][mask[band, cx:]].mean()
+    assert right > left + 20, (left, right)
+    # Strokes: hatching is lines on paper, not a flat grey: neighbouring pixels
+    # inside the model differ a lot (smooth shading would differ by a level or two).
+    both = mask[:, 1:] & mask[:, :-1]
+    step = np.abs(np.diff(g, axis=1))[both]
+    assert step.mean() > 20 and (step > 64).mean() > 0.1, (step.mean(), (step > 64).mean())
+    # Outline: turning silhouettes off removes dark pixels along the model's rim.
+    page.evaluate("tamViewer.set({silhouettes: false})")
+    bare = settle(page)
+    removed = (grey(bare) - g) > 100
+    assert removed.sum() > 500, removed.sum()
+    assert page.evaluate("tamViewer.lastLineCount") == 0
+    assert page.console_errors() == []
+
+
+def test_mouse_drag_turns_the_model_and_moves_the_light(browser, export_dir):
+    page = open_viewer(browser, export_dir)
+    before = settle(page)
+    # (The goblet is round: tipping it shows, turning it about its axis barely.)
+    page.drag(W / 2, H / 2, W / 2 + 40, H / 2 + 60)
+    rotate = page.evaluate("tamViewer.state.rotate")
+    assert rotate == pytest.approx([20.0, 45.0])  # 0.5 degrees per pixel, like `tamgen view`
+    after = settle(page)
+    assert (np.abs(after.astype(int) - before.astype(int)).max(axis=2) > 64).mean() > 0.05
+    light = page.evaluate("tamViewer.state.light")
+    page.drag(W / 2, H / 2, W / 2 - 100, H / 2, button="right")
+    assert page.evaluate("tamViewer.state.light") == pytest.approx([light[0] - 50, light[1]])
+    page.wheel(W / 2, H / 2, 100)
+    assert page.evaluate("tamViewer.state.zoom") < 1.0
+    assert page.console_errors() == []
+
+
+def test_mode_and_pack_switches(browser, export_dir):
+    page = open_viewer(browser, export_dir)
+    sketch = settle(page)
+    page.key("t")
+    assert page.evaluate("tamViewer.state.mode") == "toon"
+    toon = settle(page)
+    # Cartoon shading is the orange material colour, sketch is black on white.
+    rgb = toon.astype(int)
+    orange = (rgb[:, :, 0] - rgb[:, :, 2] > 80)
+    assert orange.mean() > 0.05
+    assert (sketch.astype(int)[:, :, 0] - sketch.astype(int)[:, :, 2] > 80).mean() == 0
+    page.key("t")
+    page.key("p")
+    assert page.evaluate("tamViewer.state.pack") == 1
+    page.wait_for("tamViewer.frames >= 4")
+    ink = settle(page)
+    assert (np.abs(ink.astype(int) - sketch.astype(int)).max(axis=2) > 64).mean() > 0.02
+    # The panel's own switches are there for people without a keyboard.
+    names = page.evaluate("[...document.querySelectorAll('#pack option')].map(o => o.text)")
+    assert names == ["pencil (6 tones)", "ink (6 tones)"]
+    assert page.console_errors() == []
+
+
+def test_mip_chain_is_the_packs_own_levels(browser, export_dir):
+    from tamgen.export.packed_rgb import n_images, pack_level
+
+    page = open_viewer(browser, export_dir)
+    for index, name in enumerate(("pencil", "ink")):
+        pack = tamgen.load_pack(bundled_pack_path(name))
+        for k in range(n_images(pack.n_tones)):
+            for m in range(pack.n_levels):
+                texels = page.evaluate(f"tamViewer.readLevel({index}, {k}, {m})")
+                size = pack.sizes[m]
+                got = np.array(texels, dtype=np.uint8).reshape(size, size, 3)
+                assert np.array_equal(got, pack_level(pack, k, m)), (name, k, m)
+    assert page.console_errors() == []
+
+
+def test_without_webgl2_the_page_says_so(tmp_path, export_dir):
+    with Browser(W, H, extra_args=("--disable-webgl", "--disable-3d-apis")) as b:
+        page = b.new_page()
+        page.goto((export_dir / "index.html").as_uri())
+        text = page.wait_for("tamViewer.error")
+        assert "needs WebGL2" in text
+        shown = page.evaluate("getComputedStyle(document.getElementById('message')).display")
+        assert shown == "flex"
+        assert "needs WebGL2" in page.evaluate("document.body.innerText")
