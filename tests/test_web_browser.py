@@ -234,3 +234,124 @@ def test_without_webgl2_the_page_says_so(tmp_path, export_dir):
         shown = page.evaluate("getComputedStyle(document.getElementById('message')).display")
         assert shown == "flex"
         assert "needs WebGL2" in page.evaluate("document.body.innerText")
+
+
+# ----------------------------------------------------------------- three.js
+
+
+def three_build(cache, version: str) -> Path:
+    """three.js ``version``'s build folder, from the npm registry, cached between runs."""
+    import shutil
+    import subprocess
+    import tarfile
+
+    folder = Path(cache.mkdir(f"three-{version}"))
+    if (folder / "three.module.js").exists():
+        return folder
+    npm = shutil.which("npm")
+    if npm is None:
+        pytest.skip("npm is not installed; it fetches the three.js versions under test")
+    done = subprocess.run([npm, "pack", f"three@{version}", "--pack-destination", str(folder),
+                           "--silent"], capture_output=True, text=True, timeout=600)
+    tgz = folder / f"three-{version}.tgz"
+    if done.returncode != 0 or not tgz.exists():
+        pytest.skip(f"npm could not fetch three@{version}: {done.stderr.strip()[:200]}")
+    with tarfile.open(tgz) as tar:
+        for member in tar.getmembers():
+            name = member.name.removeprefix("package/")
+            if name in ("build/three.module.js", "build/three.module.min.js",
+                        "build/three.core.js", "build/three.core.min.js"):
+                data = tar.extractfile(member)
+                assert data is not None
+                (folder / Path(name).name).write_bytes(data.read())
+    tgz.unlink()
+    return folder
+
+
+class _Quiet:
+    """A static file server for the export folder (ES modules need http)."""
+
+    def __init__(self, root: Path) -> None:
+        import functools
+        import threading
+        from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+
+        class Handler(SimpleHTTPRequestHandler):
+            def log_message(self, *args):
+                pass
+
+            def do_GET(self):
+                if self.path == "/favicon.ico":  # not part of the page
+                    self.send_response(204)
+                    self.end_headers()
+                    return
+                super().do_GET()
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0),
+                                          functools.partial(Handler, directory=str(root)))
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/"
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.server.shutdown()
+        self.server.server_close()
+
+
+def test_vendored_three_is_the_npm_release(request):
+    npm_build = three_build(request.config.cache, web.THREE_VERSION)
+    vendored = (Path(web.__file__).parent / "webassets" / "three" / "three.module.min.js")
+    assert vendored.read_bytes() == (npm_build / "three.module.min.js").read_bytes()
+
+
+@pytest.mark.parametrize("version", ["0.160.0", web.THREE_VERSION, "0.187.0"])
+def test_tam_material_in_three(browser, export_dir, tmp_path, request, version):
+    import shutil
+
+    build = three_build(request.config.cache, version)
+    site = tmp_path / "site"
+    shutil.copytree(export_dir, site)
+    shutil.rmtree(site / "three")
+    shutil.copytree(build, site / "three")  # r171+ split the build into two files
+    if not (site / "three" / "three.module.min.js").exists():
+        # r180+ ship no minified build: serve the module under the import map's name.
+        shutil.copyfile(build / "three.module.js", site / "three" / "three.module.min.js")
+    with _Quiet(site) as server:
+        page = browser.new_page()
+        page.goto(server.url + "three-example.html?light=90,0")
+        page.wait_for("window.tamExample && (tamExample.ready || tamExample.error)", 120)
+        assert page.evaluate("tamExample.error") is None
+        assert page.evaluate("tamExample.three") == version.split(".")[1]
+        img = settle(page)
+        g = grey(img)
+        mask = model_mask(img)
+        mask[:110, :] = False  # the caption
+        for half in (slice(0, W // 2), slice(W // 2, W)):
+            part = mask[:, half]
+            assert part.mean() > 0.05, "an object is missing"
+            step = np.abs(np.diff(g[:, half], axis=1))[part[:, 1:] & part[:, :-1]]
+            assert step.mean() > 15, "no strokes"
+        # Light from the right: the right half of the left object is lighter.
+        _ys, xs = np.nonzero(mask[:, : W // 2])
+        cx = int(np.median(xs))
+        left = g[:, :cx][mask[:, :cx]].mean()
+        right = g[:, cx:W // 2][mask[:, cx:W // 2]].mean()
+        assert right > left + 15, (left, right)
+        # Moving the light (uniform) and dragging (the view) both change the frame.
+        page.evaluate("tamExample.setLight(-90, 0)")
+        lit_left = settle(page)
+        assert (np.abs(lit_left.astype(int) - img.astype(int)).max(axis=2) > 64).mean() > 0.03
+        page.drag(W / 2, H / 2 + 60, W / 2 + 60, H / 2 + 120)
+        dragged = settle(page)
+        assert (np.abs(dragged.astype(int) - lit_left.astype(int)).max(axis=2) > 64).mean() > 0.03
+        assert page.console_errors() == []
+
+
+def test_three_example_from_a_file_says_how_to_serve_it(browser, export_dir):
+    page = browser.new_page()
+    page.goto((export_dir / "three-example.html").as_uri())
+    text = page.wait_for("window.tamExample && tamExample.error", 60)
+    assert "python3 -m http.server" in text
+    assert "python3 -m http.server" in page.evaluate("document.body.innerText")

@@ -47,7 +47,8 @@ THREE_VERSION = "0.170.0"  # the vendored build in webassets/three/
 # Programs the page compiles; the test compiles every program in shaders/.
 PAGE_PROGRAMS = ("sketch", "toon", "lines")
 # Copied as they are; index.html and tam-material.js are filled in.
-STATIC_FILES = ("viewer.js", "three-example.html", "three/three.module.min.js",
+STATIC_FILES = ("viewer.js", "three-example.html", "three-example.js",
+                "three/three.module.min.js",
                 "three/LICENSE")
 DEFAULT_MESH = "goblet"
 
