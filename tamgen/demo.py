@@ -2,8 +2,9 @@
 
 For every bundled model: sketch; sketch with the light moved to the left;
 sketch rotated; cartoon; cartoon with the light moved to the left; cartoon
-rotated.  Plus the contact sheet of each bundled pack, one turntable GIF, an
-``index.html`` that lays it all out with captions and one ``overview.png``.
+rotated.  Plus the contact sheet of each bundled pack, one turntable GIF, the
+live WebGL2 viewer with every model and pack (``viewer/``), an ``index.html``
+that lays it all out with captions and one ``overview.png``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from PIL import Image, ImageDraw
 
 from .atomic import atomic_dir, check_target
 from .bundled import BUNDLED_PACKS, bundled_pack_path
+from .export.web import write_viewer
 from .pack import load_pack, write_pack
 from .progress import progress_bar
 
@@ -117,6 +119,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
             bar.update(1)
         turntable = _turntable(scene, tmp / "turntable-goblet.gif", bar)
         scene.release()
+        write_viewer(tmp / "viewer", [load_pack(p) for p in packs.values()], models)
         _overview(tmp, models, entries)
         _index(tmp, models, entries, list(packs), turntable.name)
     return {"index": out / "index.html", "overview": out / "overview.png",
@@ -184,6 +187,12 @@ figcaption {{ font-size: 0.85em; color: #555; }}
 <p>Real-time hatching (Praun et al. 2001) and cartoon shading (Lake et al. 2000) with
 silhouette edges, rendered on the CPU through Mesa's llvmpipe. Generated {time.strftime(
         "%Y-%m-%d")}. <a href="overview.png">All in one picture</a>.</p>
+<h2>Live viewer</h2>
+<p>The same shaders in your browser (WebGL2, no server needed): drag to turn the model, right
+or shift drag to move the light, wheel to zoom; pick any bundled model and pack.
+<a href="viewer/index.html">Open it on its own</a>.</p>
+<iframe src="viewer/index.html" title="live viewer: every bundled model and pack"
+ width="960" height="600" style="border: 1px solid #ddd; max-width: 100%;"></iframe>
 <h2>Turntable</h2>
 <figure><img src="{esc(turntable)}" alt="goblet turntable"><figcaption>goblet, sketch shading,
 model turning under a fixed light</figcaption></figure>

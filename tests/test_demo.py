@@ -65,3 +65,16 @@ def test_existing_gallery_is_refused_without_force(gallery, capsys):
         main(["demo", "-o", str(gallery), "--quiet"])
     assert exc.value.code == 1
     assert "--force" in capsys.readouterr().err
+
+
+def test_gallery_embeds_the_live_viewer_with_every_model_and_pack(gallery):
+    import json
+
+    from tamgen.bundled import BUNDLED_PACKS
+    from tamgen.render.models import list_models
+
+    page = (gallery / "index.html").read_text()
+    assert '<iframe src="viewer/index.html"' in page
+    manifest = json.loads((gallery / "viewer" / "manifest.json").read_text())
+    assert [m["name"] for m in manifest["meshes"]] == list_models()
+    assert [p["name"] for p in manifest["packs"]] == list(BUNDLED_PACKS)

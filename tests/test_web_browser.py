@@ -355,3 +355,26 @@ def test_three_example_from_a_file_says_how_to_serve_it(browser, export_dir):
     text = page.wait_for("window.tamExample && tamExample.error", 60)
     assert "python3 -m http.server" in text
     assert "python3 -m http.server" in page.evaluate("document.body.innerText")
+
+
+def test_gallery_viewer_draws_every_model_with_every_pack(browser, tmp_path):
+    from tamgen.bundled import BUNDLED_PACKS
+    from tamgen.render.models import list_models
+
+    models = list_models()
+    folder = web.write_viewer(tmp_path / "viewer",
+                              [tamgen.load_pack(bundled_pack_path(p)) for p in BUNDLED_PACKS],
+                              models)
+    page = open_viewer(browser, folder)
+    options = page.evaluate("[...document.querySelectorAll('#model option')].map(o => o.text)")
+    assert [o.split(" (")[0] for o in options] == models
+    for pack in range(len(BUNDLED_PACKS)):
+        for i, model in enumerate(models):
+            for mode in ("sketch", "toon"):
+                page.evaluate(f"tamViewer.set({{model: {i}, pack: {pack}, mode: '{mode}'}})")
+                page.wait_for(f"tamViewer.drawn.model === {i} && tamViewer.drawn.pack === {pack}"
+                              f" && tamViewer.drawn.mode === '{mode}'")
+                img = settle(page)
+                assert model_mask(img).mean() > 0.03, (model, pack, mode)
+                assert page.evaluate("tamViewer.lastLineCount") > 0, model
+    assert page.console_errors() == []

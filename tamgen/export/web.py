@@ -291,3 +291,23 @@ def read_web(path: str | os.PathLike, pack: int = 0) -> list[list[np.ndarray]]:
                for b in levels] for levels in rec["images"]]
     return [[level[:, :, t % 3].copy() for level in planes[t // 3]]
             for t in range(rec["tones"])]
+
+
+class _NoProgress:
+    def update(self, n_steps: int, current_item: object = None) -> None:
+        pass
+
+
+def write_viewer(folder: str | os.PathLike, packs: list[Pack], models: list[str]) -> Path:
+    """Write a viewer of several packs and bundled models into the new ``folder``.
+
+    What ``tamgen demo`` embeds in its gallery: every bundled model and pack
+    selectable.  The first pack and model are shown first.
+    """
+    from tamgen.render.meshes import resolve_mesh
+
+    folder = Path(folder)
+    folder.mkdir()
+    content = WebContent(meshes=tuple(resolve_mesh(m) for m in models), packs=tuple(packs[1:]))
+    write_into(packs[0], folder, _NoProgress(), content)
+    return folder

@@ -476,6 +476,7 @@
       gl.bindFramebuffer(gl.FRAMEBUFFER, null);
       api.glError = gl.getError();
       api.frames++;
+      api.drawn = {model: state.model, pack: state.pack, mode: state.mode};
       if (api.firstFrameMs === null) {
         var px = new Uint8Array(4);
         gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);  // wait for the GPU
