@@ -14,14 +14,24 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from tamgen.threshold import DEFAULT_RAMP
+
 from . import camera
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
-from .meshes import MeshData, resolve_mesh
+from .meshes import MeshData, check_up, orient, resolve_mesh
 from .programs import build_program
-from .textures import PackTextures, ramp_texture, upload_pack
+from .surface import SurfaceDraw, SurfaceMap
+from .textures import (
+    PackTextures,
+    ramp_texture,
+    upload_base_color,
+    upload_pack,
+    upload_thresholds,
+)
+from .tone_map import DEFAULT_TONE, TONE_MODES, ToneMap
 
 if TYPE_CHECKING:
     import moderngl
@@ -29,9 +39,9 @@ if TYPE_CHECKING:
     from tamgen.pack import Pack
 
 MODES = ("sketch", "toon", "lambert")
-UV_MODES = ("screen", "mesh")
+UV_MODES = ("screen", "mesh", "surface")
 DEFAULT_TOON_COLOR = "#e0a040"
-_TAM_UNIT0, _RAMP_UNIT, _DEPTH_UNIT = 0, 10, 11
+_TAM_UNIT0, _BASE_UNIT, _RAMP_UNIT, _DEPTH_UNIT = 0, 9, 10, 11
 _CORNERS = np.array([[0, -1], [0, 1], [1, -1], [1, 1]], dtype=np.float32)
 
 
@@ -71,6 +81,9 @@ class Scene:
         +90 = from the viewer's right; elevation up from the horizontal.
     rotation : (float, float)
         Model (yaw, pitch) in degrees.
+    up : {"y", "z", "x", "-y", "-z", "-x"}
+        The model axis drawn pointing up (default ``"y"``, glTF's convention;
+        scans and CAD files are often ``"z"``).
     zoom : float
         Camera zoom; 1 fits the model's bounding sphere in the frame.
     silhouettes, boundaries : bool
@@ -88,8 +101,26 @@ class Scene:
         Light intensity of surfaces turned away from the light (0..1).
     per_pixel : bool
         Sketch: light per pixel instead of per vertex.
-    uv : {"screen", "mesh"}
-        Sketch: screen-space planar texture coordinates or the mesh's own UVs.
+    tone : {"threshold", "blend"}
+        Sketch: one fetch of the pack's threshold map per pixel (Webb et al.
+        2002: continuous tone, crisp strokes) or Praun's blend of the two
+        bracketing tones.
+    contrast : float
+        Sketch: exponent on the light intensity before it becomes darkness
+        (1 = linear; above 1 for darker shadows).
+    texture_tone : bool
+        Sketch: the mesh's vertex colours and base-colour texture darken the
+        tone by their luminance, per pixel.
+    uv : {"screen", "mesh", "surface"}
+        Sketch: screen-space planar texture coordinates, the mesh's own UVs, or
+        lapped-texture surface coordinates along a direction field (computed
+        once per mesh and cached on disk; see :meth:`surface_map`).
+    direction : "curvature" or (x, y, z)
+        Sketch, surface UVs: strokes follow the principal direction of largest
+        curvature, or a fixed model-space direction (``(0, 1, 0)`` = vertical).
+    tiles : float or None
+        Sketch, surface UVs: TAM tiles across the model's bounding-sphere
+        diameter; None makes one texel about one pixel at zoom 1 and 1024x768.
     stroke_scale : float
         Sketch, screen UVs: on-screen pixels per texel of the pack's finest level.
     uv_repeat : float
@@ -114,6 +145,8 @@ class Scene:
         self._programs: dict[tuple, moderngl.Program] = {}
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self._mesh: MeshData | None = None
+        self._mesh_as_given: MeshData | None = None
+        self._up = "y"
         self._gpu: dict[str, Any] = {}
         self._edges: EdgeTable | None = None
         self._crease_cache: tuple[float, np.ndarray] | None = None
@@ -121,8 +154,12 @@ class Scene:
         self._pack_tex: PackTextures | None = None
         self._ramp_tex: moderngl.Texture | None = None
         self._ramp_key: Any = None
+        self._threshold_tex: moderngl.Texture | None = None
+        self._base_tex: moderngl.Texture | None = None
         self._lines: dict[str, Any] = {}
+        self._surface: SurfaceDraw | None = None
         self.last_line_count = 0
+        self.notes: list[str] = []  # things a user should know, e.g. a fallback taken
 
         self.mode = "sketch"
         self.light: tuple[float, float] = (30.0, 30.0)
@@ -139,9 +176,14 @@ class Scene:
         self.ink: ColorLike = "#000000"
         self.ambient = 0.1
         self.per_pixel = False
+        self.tone = DEFAULT_TONE
+        self.contrast = 1.0
+        self.texture_tone = True
         self.uv = "screen"
         self.stroke_scale = 1.0
         self.uv_repeat = 4.0
+        self.direction: Any = "curvature"
+        self.tiles: float | None = None
         self.ramp: Any = None
         self.color: ColorLike | None = None
         self.threshold = 0.5
@@ -160,6 +202,20 @@ class Scene:
         return self._edges
 
     @property
+    def up(self) -> str:
+        """The model axis drawn pointing up: ``y`` (glTF's convention, the default),
+        ``z`` (most scans and CAD files), ``x``, ``-y``, ``-z`` or ``-x``."""
+        return self._up
+
+    @up.setter
+    def up(self, value: str) -> None:
+        if check_up(value) == self._up:
+            return
+        self._up = value
+        if self._mesh_as_given is not None:
+            self.set_mesh(self._mesh_as_given)
+
+    @property
     def pack(self) -> Pack | None:
         """The current pack, or None."""
         return self._pack
@@ -170,14 +226,16 @@ class Scene:
         Parameters
         ----------
         mesh : trimesh.Trimesh, trimesh.Scene, str, path-like or MeshData
-            Not modified; it is copied, centred and scaled into the unit sphere.
+            Not modified; it is copied, centred and scaled into the unit sphere,
+            and turned so that its :attr:`up` axis points up.
 
         Returns
         -------
         MeshData
             The prepared copy.
         """
-        data = resolve_mesh(mesh)
+        self._mesh_as_given = resolve_mesh(mesh)
+        data = orient(self._mesh_as_given, self._up)
         self._release_mesh()
         ctx = self.ctx
         n = len(data.positions)
@@ -190,6 +248,8 @@ class Scene:
             "in_color": (ctx.buffer(np.ascontiguousarray(colors).tobytes()), "3f"),
             "index": ctx.buffer(data.faces.tobytes()),
         }
+        if data.base_color is not None:
+            self._base_tex = upload_base_color(ctx, data.base_color)
         self._mesh = data
         self._edges = build_edge_table(data.positions, data.faces)
         self._crease_cache = None
@@ -217,12 +277,39 @@ class Scene:
         textures = upload_pack(self.ctx, pack)
         if self._pack_tex is not None:
             self._pack_tex.release()
+        self._release_thresholds()
         self._pack, self._pack_tex = pack, textures
         return pack
 
     def pack_textures(self) -> PackTextures | None:
         """The GPU textures of the current pack (for inspection and tests)."""
         return self._pack_tex
+
+    def surface_map(self, progress: Any = None) -> SurfaceMap:
+        """The current mesh's direction field and surface coordinates for ``direction``.
+
+        Computed on first use (or read from the on-disk cache) and kept until
+        the mesh or the direction changes.  ``progress`` is called with step
+        counts (:data:`render.surface.STAGES` in all).
+        """
+        from .direction_field import DEFAULT_DIRECTION, parse_direction
+        from .surface import surface_map
+
+        if self._mesh is None:
+            self.set_mesh("goblet")
+        assert self._mesh is not None
+        spec = parse_direction(self.direction)
+        if self._surface is None or self._surface.map.direction != spec:
+            smap = surface_map(self._mesh, spec, progress=progress)
+            if self._surface is not None:
+                self._surface.release()
+            self._surface = SurfaceDraw(self.ctx, self._mesh, smap)
+            if not smap.estimated:
+                axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
+                self.notes.append(f"note: the curvature of {self._mesh.name} cannot be "
+                                  "estimated (flat, degenerate or too few faces); strokes "
+                                  f"follow the fixed direction {axis}")
+        return self._surface.map
 
     def resize(self, width: int, height: int) -> None:
         """Change the frame size."""
@@ -318,7 +405,12 @@ class Scene:
             raise RenderError(f"ambient {ambient} is outside 0..1")
         _set(prog, "u_ambient", ambient)
         self._mode_uniforms(prog, paper)
-        self._vao(prog).render(moderngl.TRIANGLES)
+        if self.mode == "sketch" and self.uv == "surface":
+            self.surface_map()
+            assert self._surface is not None
+            self._surface.render(prog)
+        else:
+            self._vao(prog).render(moderngl.TRIANGLES)
 
         segments = self.line_segments(eye)
         self.last_line_count = len(segments)
@@ -350,9 +442,28 @@ class Scene:
                 raise RenderError(f"stroke scale {scale} must be positive")
             scale *= self.depth_scale()
             filt = self._tam_filter(scale)
-            for k, t in enumerate(tex.textures):
+            # Surfaces seen at a grazing angle are sampled anisotropically.
+            aniso = 16.0 if self.uv == "surface" else 1.0
+            tone_map = ToneMap.from_pack(self._pack, float(self.contrast))
+            for name, value in tone_map.uniforms().items():
+                _set(prog, name, value)
+            if self._base_tex is not None:
+                self._base_tex.use(location=_BASE_UNIT)
+                _set(prog, "u_base_color", _BASE_UNIT)
+            if self.tone == "threshold":
+                thresholds = self._thresholds()
+                if thresholds.filter != filt:
+                    thresholds.filter = filt
+                if thresholds.anisotropy != aniso:
+                    thresholds.anisotropy = aniso
+                thresholds.use(location=_TAM_UNIT0)
+                _set(prog, "u_thresholds", _TAM_UNIT0)
+                _set(prog, "u_tam_ramp", DEFAULT_RAMP)
+            for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
                 if t.filter != filt:
                     t.filter = filt
+                if t.anisotropy != aniso:
+                    t.anisotropy = aniso
                 t.use(location=_TAM_UNIT0 + k)
             if "u_tam" in prog:
                 member = prog["u_tam"]
@@ -366,6 +477,8 @@ class Scene:
             # zooming shrinks the hatching with the model instead of sliding it.
             _set(prog, "u_uv_origin", (0.5 * self.width, 0.5 * self.height))
             _set(prog, "u_uv_repeat", float(self.uv_repeat))
+            if self.uv == "surface":
+                self._surface_uniforms(prog, tex.tile_px)
             _set(prog, "u_paper", _unit(paper))
             _set(prog, "u_ink", _unit(parse_color(self.ink)))
         elif self.mode == "toon":
@@ -389,6 +502,20 @@ class Scene:
         else:
             _set(prog, "u_paper", _unit(paper))
             _set(prog, "u_ink", _unit(parse_color(self.ink)))
+
+    def _surface_uniforms(self, prog: moderngl.Program, tile_px: int) -> None:
+        import math
+
+        from .lapped import BLEND_WIDTH
+        from .surface import default_tiles, first_hatch_angle
+
+        tiles = default_tiles(tile_px) if self.tiles is None else float(self.tiles)
+        if not tiles > 0:
+            raise RenderError(f"tiles {self.tiles} must be positive")
+        angle = math.radians(first_hatch_angle(self._pack))
+        _set(prog, "u_uv_scale", 0.5 * tiles)  # the model's diameter is 2 units
+        _set(prog, "u_hatch_axis", (math.cos(angle), math.sin(angle)))
+        _set(prog, "u_blend", BLEND_WIDTH)
 
     def depth_scale(self) -> float:
         """How much the screen-space hatching shrinks with the model's distance.
@@ -441,19 +568,48 @@ class Scene:
                 self.set_pack("pencil")
             assert self._pack_tex is not None
             if self.uv not in UV_MODES:
-                raise RenderError(f"unknown uv mode {self.uv!r}; choose screen or mesh")
+                raise RenderError(f"unknown uv mode {self.uv!r}; choose screen, mesh or surface")
             mesh_uv = self.uv == "mesh"
             if mesh_uv and self._mesh is not None and self._mesh.uv is None:
                 raise RenderError(f"{self._mesh.name} has no texture coordinates; "
                                   "use screen-space coordinates (drop --uv mesh)")
-            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv)
+            if self.tone not in TONE_MODES:
+                raise RenderError(f"unknown tone mode {self.tone!r}; choose threshold or blend")
+            modulate = self._modulation()
+            surface_uv = self.uv == "surface"
+            key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv, self.tone,
+                   modulate, surface_uv)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
-                       "MESH_UV": int(mesh_uv)}
+                       "MESH_UV": int(mesh_uv), "TONE_THRESHOLD": int(self.tone == "threshold"),
+                       "MODULATE": modulate, "SURFACE_UV": int(surface_uv)}
         else:
             key, defines = (self.mode,), {}
         if key not in self._programs:
             self._programs[key] = build_program(self.ctx, key[0], defines)
         return self._programs[key]
+
+    def _modulation(self) -> int:
+        """MODULATE define: 0 off, 1 vertex colours, 2 vertex colours and base-colour texture."""
+        mesh = self._mesh
+        if not self.texture_tone or mesh is None:
+            return 0
+        if self._base_tex is not None and mesh.uv is not None:
+            return 2
+        return 1 if mesh.colors is not None else 0
+
+    def _thresholds(self) -> moderngl.Texture:
+        """The current pack's threshold map on the GPU, derived on first use."""
+        if self._threshold_tex is None:
+            from tamgen.threshold import derive_threshold
+
+            assert self._pack is not None
+            self._threshold_tex = upload_thresholds(self.ctx, derive_threshold(self._pack))
+        return self._threshold_tex
+
+    def _release_thresholds(self) -> None:
+        if self._threshold_tex is not None:
+            self._threshold_tex.release()
+            self._threshold_tex = None
 
     def _vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
         vao = self._vaos.get(prog.glo)
@@ -542,12 +698,18 @@ class Scene:
             self._targets = None
 
     def _release_mesh(self) -> None:
+        if self._surface is not None:
+            self._surface.release()
+            self._surface = None
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()
         for name, value in self._gpu.items():
             (value if name == "index" else value[0]).release()
         self._gpu = {}
+        if self._base_tex is not None:
+            self._base_tex.release()
+            self._base_tex = None
 
     def release(self) -> None:
         """Free the scene's GPU objects (the shared context stays)."""
@@ -556,6 +718,7 @@ class Scene:
         if self._pack_tex is not None:
             self._pack_tex.release()
             self._pack_tex = None
+        self._release_thresholds()
         if self._ramp_tex is not None:
             self._ramp_tex.release()
             self._ramp_tex = None

@@ -50,6 +50,8 @@ VIEWS = (
     View("toon-rotated", "cartoon, rotated", "toon", LIGHT, ROTATED),
 )
 TURNTABLE_FRAMES = 36
+# Not a surface of revolution: a spinning goblet looks frozen (its outline never changes).
+TURNTABLE_MODEL = "x29"
 THUMB = (256, 192)
 
 
@@ -92,12 +94,12 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
     from tamgen.render import Scene
     from tamgen.render.models import list_models
 
-    out = check_target(out, force)
+    out = check_target(out, force, folder=True)
     models = list_models()
     steps = len(models) * len(VIEWS) + TURNTABLE_FRAMES + 2
     entries: list[dict] = []
-    with atomic_dir(out, force=force) as tmp, progress_bar(steps, "rendering gallery",
-                                                             quiet) as bar:
+    with atomic_dir(out, force=force, kind="gallery") as tmp, \
+            progress_bar(steps, "rendering gallery", quiet) as bar:
         packs = _packs(tmp, quiet)
         scene = Scene(width=size[0], height=size[1])
         scene.set_pack(packs["pencil"])
@@ -117,7 +119,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
         for pack_name, path in packs.items():
             shutil.copyfile(path / "contact.png", tmp / f"contact-{pack_name}.png")
             bar.update(1)
-        turntable = _turntable(scene, tmp / "turntable-goblet.gif", bar)
+        turntable = _turntable(scene, tmp / f"turntable-{TURNTABLE_MODEL}.gif", bar)
         scene.release()
         write_viewer(tmp / "viewer", [load_pack(p) for p in packs.values()], models)
         _overview(tmp, models, entries)
@@ -129,7 +131,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
 def _turntable(scene, path: Path, bar) -> Path:
     from tamgen.render.turntable import save_gif, turntable_frames
 
-    scene.set_mesh("goblet")
+    scene.set_mesh(TURNTABLE_MODEL)
     scene.mode, scene.light, scene.rotation = "sketch", LIGHT, ROTATION
     size = (scene.width, scene.height)
     scene.resize(480, 360)
@@ -194,8 +196,8 @@ or shift drag to move the light, wheel to zoom; pick any bundled model and pack.
 <iframe src="viewer/index.html" title="live viewer: every bundled model and pack"
  width="960" height="600" style="border: 1px solid #ddd; max-width: 100%;"></iframe>
 <h2>Turntable</h2>
-<figure><img src="{esc(turntable)}" alt="goblet turntable"><figcaption>goblet, sketch shading,
-model turning under a fixed light</figcaption></figure>
+<figure><img src="{esc(turntable)}" alt="{TURNTABLE_MODEL} turntable"><figcaption>
+{TURNTABLE_MODEL}, sketch shading, model turning under a fixed light</figcaption></figure>
 {chr(10).join(rows)}
 <h2>The packs</h2>
 <div class=row>{contacts}</div>

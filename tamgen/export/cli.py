@@ -38,7 +38,7 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     from ..atomic import check_target
 
     # Refuse an existing output before loading the pack: the cheap mistake first.
-    target = check_target(out, force)
+    target = check_target(out, force, folder=fmt != "zip")
     loaded = resolve(pack)
     content = web_content(loaded, fmt, mesh, also)
     # A bar only helps a person watching; in logs and pipes it is one more line of noise.
