@@ -67,10 +67,10 @@ def main() -> None:
     args = parser.parse_args()
 
     from headless_chromium import find_chromium
-
-    from tamgen.export import web
     from tamgen.render.meshes import resolve_mesh
     from tamgen.render.models import torus
+
+    from tamgen.export import web
 
     if find_chromium() is None:
         raise SystemExit("no chromium; apt-get install chromium")

@@ -80,8 +80,9 @@ def test_existing_gallery_is_refused_without_force(gallery, capsys):
 def test_gallery_embeds_the_live_viewer_with_every_model_and_pack(gallery):
     import json
 
-    from tamgen.bundled import BUNDLED_PACKS
     from tamgen.render.models import list_models
+
+    from tamgen.bundled import BUNDLED_PACKS
 
     page = (gallery / "index.html").read_text()
     assert '<iframe src="viewer/index.html"' in page

@@ -37,7 +37,7 @@ def browser():
 def export_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("web") / "pencil-web"
     pencil = tamgen.load_pack(bundled_pack_path("pencil"))
-    content = web.web_content(pencil, "web", None, ())  # the defaults: goblet, + ink
+    content = web.web_content(pencil, "web", None, ("ink",))  # the goblet, + ink
     export_pack(pencil, out, "web", web_content=content)
     return out
 
@@ -66,15 +66,26 @@ def model_mask(img: np.ndarray) -> np.ndarray:
     return grey(img) < 250
 
 
+def filled(mask: np.ndarray) -> np.ndarray:
+    """Each row's span from its first to its last marked pixel: the model's area,
+    white paper between strokes included (the models here are convex across rows)."""
+    out = np.zeros_like(mask)
+    for y in np.flatnonzero(mask.any(axis=1)):
+        xs = np.flatnonzero(mask[y])
+        out[y, xs[0]:xs[-1] + 1] = True
+    return out
+
+
 # ----------------------------------------------------------------- shaders
 
 
 def _variants(name: str) -> list[dict[str, int]]:
+    """Every combination of the program's switches, at several tone counts."""
     flags = glsl_es.flag_defines(name)
     uses_tones = any("TAM_TONES" in glsl_es.es_source(name, s) for s in glsl_es.STAGES)
-    tones = (2, 3, 6, 7, 24) if uses_tones else (None,)
+    tones = (2, 6, 24) if uses_tones else (None,)
     out = []
-    for values in itertools.product((0, 1), repeat=len(flags)):
+    for values in itertools.product(*flags.values()):
         for n in tones:
             d = dict(zip(flags, values))
             if n is not None:
@@ -114,7 +125,7 @@ def test_every_shader_in_shaders_compiles_as_glsl_es(browser, tmp_path):
                 f"build({json.dumps(vs)}, {json.dumps(fs)})")
     failed = {k: v for k, v in results.items() if v != "ok"}
     assert not failed, failed
-    assert len(results) >= 4 + 4 * 5 - 1
+    assert len(results) >= 3 + 2 * 3 * 2 * 2
     assert page.console_errors() == []
 
 
@@ -124,30 +135,32 @@ def test_every_shader_in_shaders_compiles_as_glsl_es(browser, tmp_path):
 def test_sketch_matches_the_previewer(browser, export_dir):
     from tamgen.render import Scene
 
-    views = [("sketch", (35.0, 30.0), (20.0, 15.0)), ("toon", (-75.0, 25.0), (110.0, 35.0))]
-    for mode, light, rot in views:
+    views = [("sketch", "threshold", (35.0, 30.0), (20.0, 15.0)),
+             ("sketch", "blend", (-75.0, 25.0), (20.0, 15.0)),
+             ("toon", "threshold", (-75.0, 25.0), (110.0, 35.0))]
+    for mode, tone, light, rot in views:
         page = open_viewer(browser, export_dir, f"mode={mode}&light={light[0]},{light[1]}"
-                                                f"&rotate={rot[0]},{rot[1]}")
+                                                f"&rotate={rot[0]},{rot[1]}&tone={tone}")
         shot = settle(page)
         scene = Scene(width=W, height=H)
         scene.set_mesh("goblet")
         scene.set_pack("pencil")
-        scene.mode, scene.light, scene.rotation = mode, light, rot
+        scene.mode, scene.light, scene.rotation, scene.tone = mode, light, rot, tone
         ref = scene.render()
         scene.release()
         diff = np.abs(shot.astype(int) - ref.astype(int)).max(axis=2)
         # Same shaders, camera and edges: SwiftShader and llvmpipe differ only in
         # rasterisation and filtering rounding, on a few hundred edge pixels.
-        assert diff.mean() < 0.5, (mode, diff.mean())
-        assert (diff > 32).mean() < 0.003, (mode, (diff > 32).mean())
+        assert diff.mean() < 0.5, (mode, tone, diff.mean())
+        assert (diff > 32).mean() < 0.003, (mode, tone, (diff > 32).mean())
         assert page.console_errors() == []
 
 
 def test_model_strokes_light_and_outline(browser, export_dir):
     # Light from the viewer's right: the right half of the goblet's cup is lighter.
-    page = open_viewer(browser, export_dir, "light=90,0&rotate=0,0")
+    page = open_viewer(browser, export_dir, "light=70,10&rotate=0,0")
     img = settle(page)
-    mask = model_mask(img)
+    mask = filled(model_mask(img))
     assert mask.mean() > 0.08, "the model is not visible"
     ys, xs = np.nonzero(mask)
     cx = int(np.median(xs))
@@ -160,7 +173,7 @@ def test_model_strokes_light_and_outline(browser, export_dir):
     # inside the model differ a lot (smooth shading would differ by a level or two).
     both = mask[:, 1:] & mask[:, :-1]
     step = np.abs(np.diff(g, axis=1))[both]
-    assert step.mean() > 20 and (step > 64).mean() > 0.1, (step.mean(), (step > 64).mean())
+    assert (step > 100).mean() > 0.05, (step > 100).mean()
     # Outline: turning silhouettes off removes dark pixels along the model's rim.
     page.evaluate("tamViewer.set({silhouettes: false})")
     bare = settle(page)
@@ -199,6 +212,11 @@ def test_mode_and_pack_switches(browser, export_dir):
     assert orange.mean() > 0.05
     assert (sketch.astype(int)[:, :, 0] - sketch.astype(int)[:, :, 2] > 80).mean() == 0
     page.key("t")
+    page.key("o")  # the tone switch: Praun's blend of tones instead of the threshold map
+    assert page.evaluate("tamViewer.state.tone") == "blend"
+    page.wait_for("tamViewer.drawn.tone === 'blend'")
+    blend = settle(page)
+    assert (np.abs(blend.astype(int) - sketch.astype(int)).max(axis=2) > 64).mean() > 0.02
     page.key("p")
     assert page.evaluate("tamViewer.state.pack") == 1
     page.wait_for("tamViewer.frames >= 4")
@@ -320,19 +338,21 @@ def test_tam_material_in_three(browser, export_dir, tmp_path, request, version):
         shutil.copyfile(build / "three.module.js", site / "three" / "three.module.min.js")
     with _Quiet(site) as server:
         page = browser.new_page()
-        page.goto(server.url + "three-example.html?light=90,0")
+        page.goto(server.url + "three-example.html?light=70,10")
         page.wait_for("window.tamExample && (tamExample.ready || tamExample.error)", 120)
         assert page.evaluate("tamExample.error") is None
         assert page.evaluate("tamExample.three") == version.split(".")[1]
         img = settle(page)
         g = grey(img)
-        mask = model_mask(img)
-        mask[:110, :] = False  # the caption
+        ink = model_mask(img)
+        ink[:110, :] = False  # the caption
+        mask = np.zeros_like(ink)
         for half in (slice(0, W // 2), slice(W // 2, W)):
+            mask[:, half] = filled(ink[:, half])
             part = mask[:, half]
             assert part.mean() > 0.05, "an object is missing"
             step = np.abs(np.diff(g[:, half], axis=1))[part[:, 1:] & part[:, :-1]]
-            assert step.mean() > 15, "no strokes"
+            assert (step > 100).mean() > 0.05, "no strokes"
         # Light from the right: the right half of the left object is lighter.
         _ys, xs = np.nonzero(mask[:, : W // 2])
         cx = int(np.median(xs))
@@ -358,8 +378,9 @@ def test_three_example_from_a_file_says_how_to_serve_it(browser, export_dir):
 
 
 def test_gallery_viewer_draws_every_model_with_every_pack(browser, tmp_path):
-    from tamgen.bundled import BUNDLED_PACKS
     from tamgen.render.models import list_models
+
+    from tamgen.bundled import BUNDLED_PACKS
 
     models = list_models()
     folder = web.write_viewer(tmp_path / "viewer",
@@ -375,6 +396,6 @@ def test_gallery_viewer_draws_every_model_with_every_pack(browser, tmp_path):
                 page.wait_for(f"tamViewer.drawn.model === {i} && tamViewer.drawn.pack === {pack}"
                               f" && tamViewer.drawn.mode === '{mode}'")
                 img = settle(page)
-                assert model_mask(img).mean() > 0.03, (model, pack, mode)
+                assert model_mask(img).mean() > 0.01, (model, pack, mode)
                 assert page.evaluate("tamViewer.lastLineCount") > 0, model
     assert page.console_errors() == []

@@ -44,7 +44,8 @@ def test_every_shader_program_translates():
             text = glsl_es.es_source(name, stage)
             lines = text.split("\n")
             assert lines[0] == "#version 300 es"
-            assert "#version 330" not in text and "#include" not in text
+            directives = [ln.strip() for ln in lines if ln.strip().startswith("#")]
+            assert not any(d.startswith(("#version 330", "#include")) for d in directives)
             assert "noperspective" not in text
             assert "precision highp float;" in text
             # Defines sit between the version and everything else, as the previewer's.
@@ -81,7 +82,9 @@ def test_noperspective_is_emulated_by_dividing_by_w():
 
 
 def test_flags_are_found_in_the_sources():
-    assert glsl_es.flag_defines("sketch") == ["MESH_UV", "PER_PIXEL"]
+    flags = glsl_es.flag_defines("sketch")
+    assert flags["MESH_UV"] == [0, 1] and flags["PER_PIXEL"] == [0, 1]
+    assert "TAM_TONES" not in flags and "TAM_TEXTURES" not in flags  # numbers, not switches
     assert "MSAA" not in glsl_es.flag_defines("lines")  # forced off for WebGL2
 
 
@@ -112,7 +115,7 @@ def test_default_export_holds_the_page_and_stays_under_2_mb(default_export):
     assert size["page"] <= 2 * MB and size["total"] <= 2 * MB, size
     manifest = json.loads((default_export / "manifest.json").read_text())
     assert manifest["export"] == "web"
-    assert [p["name"] for p in manifest["packs"]] == ["pencil", "ink"]
+    assert [p["name"] for p in manifest["packs"]] == ["pencil"]  # more with --also
     assert [m["name"] for m in manifest["meshes"]] == ["goblet"]
     # No network: nothing the page loads points off the folder.
     for name in ("index.html", "viewer.js", "three-example.html"):
@@ -128,8 +131,42 @@ def test_page_holds_the_pack_level_by_level(default_export):
         assert len(images[t]) == pack.n_levels
         for m in range(pack.n_levels):
             assert np.array_equal(images[t][m], pack.images[t][m]), (t, m)
+
+
+def test_also_adds_packs_to_switch_to(tmp_path, capsys):
+    code, _, err = run(["export", "pencil", "--format", "web", "--also", "ink", "-q",
+                        "-o", str(tmp_path / "w")], capsys)
+    assert code == 0, err
     ink = tamgen.load_pack(tamgen.bundled.bundled_pack_path("ink"))
-    assert np.array_equal(read_web(default_export, pack=1)[5][2], ink.images[5][2])
+    assert np.array_equal(read_web(tmp_path / "w", pack=1)[5][2], ink.images[5][2])
+    manifest = json.loads((tmp_path / "w" / "manifest.json").read_text())
+    assert [p["name"] for p in manifest["packs"]] == ["pencil", "ink"]
+
+
+def test_packs_carry_the_previewers_threshold_map_and_tone_map():
+    import base64
+
+    from tamgen.render.tone_map import measured_tones
+
+    from tamgen.threshold import derive_threshold
+
+    pack = tamgen.load_pack(tamgen.bundled.bundled_pack_path("pencil"))
+    rec = web.pack_record(pack)
+    assert rec["measured"] == pytest.approx(list(measured_tones(pack)))
+    tmap = derive_threshold(pack)
+    level = np.frombuffer(base64.b64decode(rec["thresholds"][2]), "<u2").reshape(
+        pack.sizes[2], pack.sizes[2])
+    # As render/textures.upload_thresholds uploads it: 16 bits, rows bottom first.
+    expect = np.round(np.clip(tmap.levels[2], 0, 1) * 65535).astype(np.uint16)[::-1]
+    assert np.array_equal(level, expect)
+
+
+def test_a_pack_that_does_not_nest_has_no_threshold_map():
+    rng = np.random.default_rng(1)
+    images = [[rng.integers(0, 256, (s, s), dtype=np.uint8) for s in (32, 16, 8)]
+              for _ in range(3)]
+    rec = web.pack_record(tamgen.Pack(images=images))
+    assert rec["thresholds"] is None and len(rec["images"]) == 1
 
 
 def test_page_shaders_are_the_translated_ones(default_export):
@@ -158,7 +195,7 @@ def test_mesh_arrays_round_trip(tmp_path):
 
 def test_export_is_byte_identical(tmp_path, capsys):
     for name in ("a", "b"):
-        code, _out, err = run(["export", "ink", "--format", "web", "--also", "none", "-q",
+        code, _out, err = run(["export", "ink", "--format", "web", "-q",
                               "-o", str(tmp_path / name)], capsys)
         assert code == 0, err
     files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*"))
@@ -171,7 +208,7 @@ def test_mesh_option_uses_the_users_mesh(tmp_path, capsys):
     path = tmp_path / "box.obj"
     trimesh.creation.box().export(path)
     code, out, err = run(["export", "pencil", "--format", "web", "--mesh", str(path),
-                          "--also", "none", "-o", str(tmp_path / "w")], capsys)
+                          "-o", str(tmp_path / "w")], capsys)
     assert code == 0, err
     assert "exported pencil" in out
     manifest = json.loads((tmp_path / "w" / "manifest.json").read_text())

@@ -24,8 +24,8 @@ from .web import web_content
               help="web: the mesh the page shows (a mesh file or a bundled model; "
                    "default goblet).")
 @click.option("--also", "also", multiple=True, metavar="PACK",
-              help="web: another pack the page can switch to (repeatable; default the "
-                   "bundled pencil and ink; `--also none` for PACK alone).")
+              help="web: another pack the page can switch to (repeatable, e.g. "
+                   "--also ink).")
 @click.option("--force", is_flag=True, help="Replace an existing output.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or summary.")
 def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str, ...],

@@ -151,20 +151,26 @@ def insert_defines(source: str, defines: dict[str, int | float | str]) -> str:
     return head + source
 
 
-def flag_defines(name: str) -> list[str]:
-    """The on/off switches a program's sources test with ``#if NAME`` (sorted).
+def flag_defines(name: str) -> dict[str, list[int]]:
+    """The switches a program's sources test in ``#if`` / ``#elif``, with their values.
 
-    Numeric settings with a default (``#ifndef X`` / ``#define X``) and the
-    ES-forced ones are left out; the rest are 0/1 switches such as
-    ``PER_PIXEL`` or ``MESH_UV``.
+    A name compared with ``== k`` takes the values 0..k (e.g. ``MODULATE``),
+    any other one 0 and 1 (``PER_PIXEL``, ``MESH_UV``).  Numeric settings with
+    a default (``#ifndef X`` / ``#define X``) and the ES-forced ones are left out.
     """
-    flags: set[str] = set()
-    defaulted: set[str] = set()
+    values: dict[str, set[int]] = {}
+    defaulted: set[str] = set(ES_DEFINES)
     for stage in STAGES:
         text = preprocess(shader_source(f"{name}.{stage}"))
-        flags.update(re.findall(r"^\s*#if\s+!?\s*(\w+)\s*$", text, re.MULTILINE))
-        defaulted.update(re.findall(r"^\s*#define\s+(\w+)", text, re.MULTILINE))
-    return sorted(flags - defaulted - set(ES_DEFINES))
+        defaulted.update(re.findall(r"^\s*#\s*define\s+(\w+)", text, re.MULTILINE))
+        for expr in re.findall(r"^\s*#\s*(?:el)?if\s+(.*)$", text, re.MULTILINE):
+            expr = expr.split("//")[0]
+            for ident in re.findall(r"[A-Za-z_]\w*", expr):
+                values.setdefault(ident, {0, 1})
+            for ident, k in re.findall(r"([A-Za-z_]\w*)\s*==\s*(\d+)", expr):
+                values[ident].update(range(int(k) + 1))
+    return {k: sorted(v) for k, v in sorted(values.items())
+            if k not in defaulted and k != "defined"}
 
 
 def all_sources(extra_defines: dict[str, int | float | str] | None = None) -> dict[str, str]:

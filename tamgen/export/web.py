@@ -124,13 +124,35 @@ def mesh_record(mesh: MeshData) -> dict[str, Any]:
 
 
 def pack_record(pack: Pack) -> dict[str, Any]:
-    """A pack in the packed-rgb layout: ``images[k][m]`` is RGB image k at level m (PNG, base64)."""
+    """A pack as the page reads it.
+
+    ``images[k][m]``: RGB image k at level m in the packed-rgb layout (PNG,
+    base64); ``measured``: the mean darkness of every tone (the previewer's
+    tone map); ``thresholds[m]``: the threshold map of level m as the
+    previewer uploads it (16-bit, rows bottom first, base64), or None when
+    the pack's tones do not nest.
+    """
+    from tamgen.render.tone_map import measured_tones
+    from tamgen.threshold import derive_threshold
+
+    from ..errors import PackError
+
+    try:
+        tmap = derive_threshold(pack)
+    except PackError:
+        thresholds = None
+    else:
+        thresholds = [_b64(np.ascontiguousarray(
+            np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype("<u2")[::-1]).tobytes())
+            for level in tmap.levels]
     return {
         "name": pack.name,
         "tones": pack.n_tones,
         "sizes": list(pack.sizes),
+        "measured": [float(v) for v in measured_tones(pack)],
         "images": [[_b64(png_bytes(pack_level(pack, k, m))) for m in range(pack.n_levels)]
                    for k in range(n_images(pack.n_tones))],
+        "thresholds": thresholds,
     }
 
 
@@ -173,7 +195,9 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
         if p is pack:
             progress.update(n_images(p.n_tones) * p.n_levels)
     meshes = [mesh_record(m) for m in content.meshes]
-    data = {"packs": records, "meshes": meshes}
+    from tamgen.threshold import DEFAULT_RAMP
+
+    data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
@@ -186,7 +210,8 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     material_shaders = {f"{name}.{stage}": glsl_es.es_source(name, stage, version=False)
                         for name in ("sketch", "toon") for stage in glsl_es.STAGES}
     material = asset_text("tam-material.js").replace(
-        "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1))
+        "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1)).replace(
+        "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
     for name in STATIC_FILES:
         target = folder / name
@@ -240,8 +265,6 @@ def web_content(pack: Pack, fmt: str, mesh: str | None,
     """
     import click
 
-    from tamgen.bundled import BUNDLED_PACKS
-
     from . import resolve
 
     if fmt != FORMAT:
@@ -252,13 +275,7 @@ def web_content(pack: Pack, fmt: str, mesh: str | None,
     from tamgen.render.meshes import resolve_mesh
 
     meshes = (resolve_mesh(mesh),) if mesh is not None else (default_mesh(),)
-    if not also:
-        names = [n for n in BUNDLED_PACKS if n != pack.name]
-    elif list(also) == ["none"]:
-        names = []
-    else:
-        names = list(also)
-    extra = tuple(resolve(name) for name in names)
+    extra = tuple(resolve(name) for name in also)
     return WebContent(meshes=meshes, packs=extra)
 
 

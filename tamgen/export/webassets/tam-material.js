@@ -10,14 +10,17 @@
 // tam_sampling.glsl and lighting.glsl), translated to GLSL ES 3.00 when this
 // file was exported, as a RawShaderMaterial (a ShaderMaterial that adds no
 // code of its own): per-vertex tone -> floor/ceiling weights blended per
-// fragment, the pack's levels as the textures' own mip chain (never
-// regenerated), screen-space or mesh UVs, the light as a uniform.  Tested
+// fragment (or the threshold map's continuous tone), the pack's levels as the
+// textures' own mip chain (never regenerated), screen-space or mesh UVs, the
+// light as a uniform.  Tested
 // with three.js r160, r170 (shipped in three/) and r187; needs WebGL2.
 
-import { GLSL3, LinearFilter, LinearMipmapLinearFilter, NoColorSpace, RawShaderMaterial,
-         RepeatWrapping, Texture, Vector2, Vector3 } from "three";
+import { DataTexture, DataUtils, GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter,
+         NoColorSpace, RawShaderMaterial, RedFormat, RepeatWrapping, Texture, Vector2,
+         Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
+const THRESHOLD_RAMP = /*TAMGEN:RAMP*/0.03;
 
 // three.js's names for what tamgen's shaders call their inputs.
 const THREE_NAMES = {
@@ -59,11 +62,13 @@ export async function loadTamPack(source) {
       throw new Error(`${base} is a ${manifest.export} export; use --format packed-rgb`);
     const levels = await Promise.all(manifest.images.map((img) =>
       Promise.all(img.files.map(async (f) => bitmap(await (await fetch(base + f)).blob())))));
-    rec = {name: manifest.name, tones: manifest.tones, sizes: manifest.sizes, levels};
+    rec = {name: manifest.name, tones: manifest.tones, sizes: manifest.sizes, levels,
+           measured: manifest.measured.map((row) => row[0]), thresholds: null};
   } else {
     const levels = await Promise.all(source.images.map((imgs) =>
       Promise.all(imgs.map((b64) => bitmap(base64Blob(b64))))));
-    rec = {name: source.name, tones: source.tones, sizes: source.sizes, levels};
+    rec = {name: source.name, tones: source.tones, sizes: source.sizes, levels,
+           measured: source.measured, thresholds: source.thresholds};
   }
   const textures = rec.levels.map((levels) => {
     const tex = new Texture(levels[0]);
@@ -78,12 +83,44 @@ export async function loadTamPack(source) {
     tex.needsUpdate = true;
     return tex;
   });
-  return {name: rec.name, tones: rec.tones, sizes: rec.sizes, textures};
+  return {name: rec.name, tones: rec.tones, sizes: rec.sizes, textures,
+          measured: rec.measured, thresholds: rec.thresholds ? thresholdTexture(rec) : null};
+}
+
+// The threshold map (Webb et al. 2002) as half floats, the pack's levels as its mipmaps.
+function thresholdTexture(rec) {
+  const mipmaps = rec.thresholds.map((b64, m) => {
+    const bin = atob(b64), raw = new Uint16Array(bin.length / 2);
+    for (let i = 0; i < raw.length; i++)
+      raw[i] = bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8);
+    const data = new Uint16Array(raw.length);
+    for (let i = 0; i < raw.length; i++) data[i] = DataUtils.toHalfFloat(raw[i] / 65535);
+    return {data, width: rec.sizes[m], height: rec.sizes[m]};
+  });
+  const tex = new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RedFormat,
+                              HalfFloatType);
+  tex.mipmaps = mipmaps;               // rows bottom first already, as tamgen uploads them
+  tex.generateMipmaps = false;
+  tex.colorSpace = NoColorSpace;
+  tex.minFilter = LinearMipmapLinearFilter;
+  tex.magFilter = LinearFilter;
+  tex.wrapS = tex.wrapT = RepeatWrapping;
+  tex.needsUpdate = true;
+  return tex;
+}
+
+// render/tone_map.py: the measured tones, made non-decreasing.
+function toneMap(measured) {
+  let top = 0;
+  return measured.map((v) => (top = Math.max(top, Math.min(1, Math.max(0, v)))));
 }
 
 /**
  * A pack as a material.  Options:
  *   uv: "screen" (planar in screen space, tamgen's default) or "mesh" (the geometry's uv)
+ *   tone: "threshold" (one fetch of the threshold map, continuous tone; the default when
+ *     the pack has one) or "blend" (Praun's blend of the two nearest tones)
+ *   contrast: exponent on the light before it becomes darkness (1)
  *   light: [azimuth, elevation] in degrees (view space), or a view-space Vector3
  *   perPixel: light per pixel instead of per vertex
  *   ambient (0.1), paper ("#fff" as [r, g, b] 0..1), ink ([0, 0, 0])
@@ -96,8 +133,13 @@ export class TamMaterial extends RawShaderMaterial {
   constructor(pack, options = {}) {
     const uv = options.uv || "screen";
     if (uv !== "screen" && uv !== "mesh") throw new Error(`uv must be "screen" or "mesh"`);
+    const tone = options.tone || (pack.thresholds ? "threshold" : "blend");
+    if (tone !== "threshold" && tone !== "blend") throw new Error(`tone must be "threshold" or "blend"`);
+    if (tone === "threshold" && !pack.thresholds)
+      throw new Error(`pack ${pack.name} has no threshold map; use tone: "blend"`);
     const defines = Object.assign({}, THREE_NAMES, {
-      TAM_TONES: pack.tones, PER_PIXEL: options.perPixel ? 1 : 0, MESH_UV: uv === "mesh" ? 1 : 0
+      TAM_TONES: pack.tones, PER_PIXEL: options.perPixel ? 1 : 0, MESH_UV: uv === "mesh" ? 1 : 0,
+      TONE_THRESHOLD: tone === "threshold" ? 1 : 0, MODULATE: 0, SURFACE_UV: 0
     });
     super({
       glslVersion: GLSL3,
@@ -106,6 +148,10 @@ export class TamMaterial extends RawShaderMaterial {
       defines,
       uniforms: {
         u_tam: {value: pack.textures},
+        u_thresholds: {value: pack.thresholds},
+        u_tam_ramp: {value: THRESHOLD_RAMP},
+        u_tam_tones: {value: toneMap(pack.measured)},
+        u_tam_contrast: {value: options.contrast || 1},
         u_light: {value: new Vector3(0, 0, 1)},
         u_ambient: {value: options.ambient !== undefined ? options.ambient : 0.1},
         u_paper: {value: new Vector3(...(options.paper || [1, 1, 1]))},
@@ -117,6 +163,7 @@ export class TamMaterial extends RawShaderMaterial {
     });
     this.pack = pack;
     this.uvMode = uv;
+    this.tone = tone;
     this.strokeScale = options.strokeScale || 1;
     this.referenceDistance = options.referenceDistance || null;
     this.setLight(options.light || [30, 30]);

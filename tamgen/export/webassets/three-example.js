@@ -35,8 +35,9 @@ async function main() {
 
   const pack = await loadTamPack(data.packs[0]);
   const light = (params.get("light") || "30,30").split(",").map(Number);
-  const screen = new TamMaterial(pack, {uv: "screen", light, referenceDistance: 6.5});
-  const meshUV = new TamMaterial(pack, {uv: "mesh", light, uvRepeat: 1.5});
+  const tone = params.get("tone") || undefined;  // threshold (when the pack has one) or blend
+  const screen = new TamMaterial(pack, {uv: "screen", light, tone, referenceDistance: 6.5});
+  const meshUV = new TamMaterial(pack, {uv: "mesh", light, tone, uvRepeat: 1.5});
 
   const left = new THREE.Mesh(exportedGeometry(data.meshes[0]), screen);
   left.position.x = -1.15;

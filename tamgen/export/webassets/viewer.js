@@ -15,6 +15,7 @@
   var DEFAULTS = {
     mode: "sketch", light: [30, 30], rotate: [0, 15], zoom: 1, silhouettes: true,
     perPixel: false, meshUV: false, lineWidth: 2, ambient: 0.1, strokeScale: 1,
+    tone: "threshold", contrast: 1, textureTone: true,
     uvRepeat: 4, paper: [255, 255, 255], ink: [0, 0, 0], lineColor: [0, 0, 0],
     toonColor: [224, 160, 64], shadow: 0.55, threshold: 0.5, model: 0, pack: 0, ui: true
   };
@@ -168,6 +169,8 @@
     }
     function flag(key, into) { if (q.has(key)) s[into] = q.get(key) !== "0"; }
     if (q.get("mode") === "toon" || q.get("mode") === "sketch") s.mode = q.get("mode");
+    if (q.get("tone") === "blend" || q.get("tone") === "threshold") s.tone = q.get("tone");
+    if (q.has("contrast") && Number(q.get("contrast")) > 0) s.contrast = Number(q.get("contrast"));
     pair("light", "light"); pair("rotate", "rotate");
     if (q.has("zoom") && Number(q.get("zoom")) > 0) s.zoom = Number(q.get("zoom"));
     if (q.has("linewidth") && Number(q.get("linewidth")) > 0)
@@ -315,11 +318,51 @@
           return tex;
         });
         delete rec.bitmaps;
+        var thresholds = rec.thresholds ? uploadThresholds(rec) : null;
         if (api.timings.pack === undefined) api.timings.pack = performance.now();
-        packTextures[i] = {textures: textures, tones: rec.tones, tile: rec.sizes[0],
-                           levels: levels};
+        packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
+                           tile: rec.sizes[0], levels: levels, measured: rec.measured};
         return packTextures[i];
       });
+    }
+
+    // The threshold map (Webb et al.), the previewer's 16-bit texels with the
+    // pack's levels as mip chain: exact where EXT_texture_norm16 exists, else
+    // as 32-bit floats (filterable with OES_texture_float_linear) or half floats.
+    var norm16 = gl.getExtension("EXT_texture_norm16");
+    var floatLinear = gl.getExtension("OES_texture_float_linear");
+    api.thresholdFormat = norm16 ? "R16" : floatLinear ? "R32F" : "R16F";
+    function halfBits(v) {  // v in [0, 1]
+      if (v < 6.104e-5) return Math.round(v / 5.96046e-8);
+      var e = Math.floor(Math.log2(v)), m = Math.round((v / Math.pow(2, e) - 1) * 1024);
+      if (m === 1024) { e += 1; m = 0; }
+      return ((e + 15) << 10) | m;
+    }
+    function uploadThresholds(rec) {
+      var tex = gl.createTexture(), levels = rec.sizes.length;
+      gl.bindTexture(gl.TEXTURE_2D, tex);
+      var fmt = norm16 ? norm16.R16_EXT : floatLinear ? gl.R32F : gl.R16F;
+      gl.texStorage2D(gl.TEXTURE_2D, levels, fmt, rec.sizes[0], rec.sizes[0]);
+      gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+      for (var m = 0; m < levels; m++) {
+        var raw = typed(rec.thresholds[m], "u16"), size = rec.sizes[m], data, type;
+        if (norm16) { data = raw; type = gl.UNSIGNED_SHORT; }
+        else if (floatLinear) {
+          data = new Float32Array(raw.length); type = gl.FLOAT;
+          for (var i = 0; i < raw.length; i++) data[i] = raw[i] / 65535;
+        } else {
+          data = new Uint16Array(raw.length); type = gl.HALF_FLOAT;
+          for (var j = 0; j < raw.length; j++) data[j] = halfBits(raw[j] / 65535);
+        }
+        gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, size, gl.RED, type, data);
+      }
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+      return tex;
     }
 
     function ensureTargets(w, h) {
@@ -393,6 +436,22 @@
       return {tex: ramp, useVertex: useVertex};
     }
 
+    function sketchDefines(pack, mesh, meshUV, threshold) {
+      return {TAM_TONES: pack.tones, PER_PIXEL: state.perPixel ? 1 : 0, MESH_UV: meshUV ? 1 : 0,
+              TONE_THRESHOLD: threshold ? 1 : 0,
+              // Scene._modulation: the mesh's colours darken the tone (no base textures here).
+              MODULATE: state.textureTone && mesh.color ? 1 : 0, SURFACE_UV: 0};
+    }
+
+    function toneMap(measured) {
+      var out = new Float32Array(measured.length), top = 0;
+      for (var t = 0; t < measured.length; t++) {
+        top = Math.max(top, Math.min(1, Math.max(0, measured[t])));
+        out[t] = top;
+      }
+      return out;
+    }
+
     function unit(rgb) { return [rgb[0] / 255, rgb[1] / 255, rgb[2] / 255]; }
 
     function draw() {
@@ -417,9 +476,9 @@
 
       var info, u;
       var meshUV = state.meshUV && !!mesh.uv;
+      var threshold = state.tone === "threshold" && !!pack && !!pack.thresholds;
       if (state.mode === "sketch") {
-        info = compile("sketch", {TAM_TONES: pack.tones, PER_PIXEL: state.perPixel ? 1 : 0,
-                                  MESH_UV: meshUV ? 1 : 0});
+        info = compile("sketch", sketchDefines(pack, mesh, meshUV, threshold));
       } else {
         info = compile("toon", {});
       }
@@ -436,13 +495,18 @@
         // Scene._tam_filter: at scale >= 1 GL samples level 0 everywhere anyway.
         var minFilter = (!meshUV && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
         var units = [];
-        pack.textures.forEach(function (tex, k) {
+        (threshold ? [pack.thresholds] : pack.textures).forEach(function (tex, k) {
           gl.activeTexture(gl.TEXTURE0 + k);
           gl.bindTexture(gl.TEXTURE_2D, tex);
           gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, minFilter);
           units.push(k);
         });
         if (u.u_tam) gl.uniform1iv(u.u_tam, units);
+        if (u.u_thresholds) gl.uniform1i(u.u_thresholds, 0);
+        if (u.u_tam_ramp) gl.uniform1f(u.u_tam_ramp, data.threshold_ramp);
+        // render/tone_map.py: the measured tones, made non-decreasing.
+        if (u.u_tam_tones) gl.uniform1fv(u.u_tam_tones, toneMap(pack.measured));
+        if (u.u_tam_contrast) gl.uniform1f(u.u_tam_contrast, state.contrast);
         if (u.u_tile_px) gl.uniform1f(u.u_tile_px, pack.tile * scale * dpr);
         if (u.u_uv_origin) gl.uniform2f(u.u_uv_origin, 0.5 * w, 0.5 * h);
         if (u.u_uv_repeat) gl.uniform1f(u.u_uv_repeat, state.uvRepeat);
@@ -476,7 +540,8 @@
       gl.bindFramebuffer(gl.FRAMEBUFFER, null);
       api.glError = gl.getError();
       api.frames++;
-      api.drawn = {model: state.model, pack: state.pack, mode: state.mode};
+      api.drawn = {model: state.model, pack: state.pack, mode: state.mode,
+                   tone: state.mode === "sketch" ? (threshold ? "threshold" : "blend") : null};
       if (api.firstFrameMs === null) {
         var px = new Uint8Array(4);
         gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);  // wait for the GPU
@@ -604,6 +669,10 @@
       document.querySelectorAll("input[name=mode]").forEach(function (r) {
         r.checked = r.value === state.mode;
       });
+      document.querySelectorAll("input[name=tone]").forEach(function (r) {
+        r.checked = r.value === state.tone;
+        r.disabled = !data.packs[state.pack].thresholds;
+      });
       el("silhouettes").checked = state.silhouettes;
       el("perpixel").checked = state.perPixel;
       var hasUV = !!meshAt(state.model).uv;
@@ -696,6 +765,9 @@
       else if (k === "ArrowDown") lightBy(0, -KEY_STEP_DEG);
       else if (k === "t") { state.mode = state.mode === "sketch" ? "toon" : "sketch"; redraw(); }
       else if (k === "s") { state.silhouettes = !state.silhouettes; redraw(); }
+      else if (k === "o") {
+        state.tone = state.tone === "threshold" ? "blend" : "threshold"; redraw();
+      }
       else if (k === "l") { state.perPixel = !state.perPixel; redraw(); }
       else if (k === "p") cycle("pack", data.packs.length);
       else if (k === "m") cycle("model", data.meshes.length);
@@ -711,6 +783,9 @@
     document.querySelectorAll("input[name=mode]").forEach(function (r) {
       r.addEventListener("change", function () { if (r.checked) { state.mode = r.value; redraw(); } });
     });
+    document.querySelectorAll("input[name=tone]").forEach(function (r) {
+      r.addEventListener("change", function () { if (r.checked) { state.tone = r.value; redraw(); } });
+    });
     el("silhouettes").addEventListener("change", function (e) { state.silhouettes = e.target.checked; redraw(); });
     el("perpixel").addEventListener("change", function (e) { state.perPixel = e.target.checked; redraw(); });
     el("meshuv").addEventListener("change", function (e) { state.meshUV = e.target.checked; redraw(); });
@@ -723,8 +798,10 @@
       try {
         compile("toon", {});
         compile("lines", {});
-        data.packs.forEach(function (p) {
-          compile("sketch", {TAM_TONES: p.tones, PER_PIXEL: 0, MESH_UV: 0});
+        data.packs.forEach(function (p, i) {
+          var m = meshAt(state.model);
+          compile("sketch", sketchDefines(p, m, false, false));
+          if (p.thresholds) compile("sketch", sketchDefines(p, m, false, true));
         });
       } catch (err) { fail(err); }
       api.warm = true;
