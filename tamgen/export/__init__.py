@@ -1,4 +1,4 @@
-"""Export packs to engine-ready formats (packed-rgb, array, dds, zip) and the web (web).
+"""Export packs to engine-ready formats (packed-rgb, array, dds, zip), as SVG and for the web.
 
 ::
 
@@ -27,7 +27,7 @@ from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
 from ..progress import Progress
-from . import archive, array, dds, packed_rgb, web
+from . import archive, array, dds, packed_rgb, svg, web
 from .archive import read_zip
 from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
@@ -41,11 +41,15 @@ FORMATS = {
     "array": array,
     "dds": dds,
     "zip": archive,
+    "svg": svg,
     "web": web,
 }
+# The formats that hold any pack's images bit for bit; svg draws from strokes.json instead.
+IMAGE_FORMATS = ("packed-rgb", "array", "dds", "zip", "web")
 
 __all__ = [
     "FORMATS",
+    "IMAGE_FORMATS",
     "decode_dds",
     "encode_dds",
     "export_pack",
@@ -114,7 +118,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     out : path-like
         The folder to create (the archive file for ``zip``).
     format : str
-        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"`` or ``"web"``.
+        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"``, ``"svg"`` or ``"web"``.
     force : bool
         Replace an existing ``out``.
     progress : Progress, optional
@@ -171,6 +175,7 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                  "{}x{} slices".format(*array.grid_shape(pack.n_tones, pack.sizes[0])),
         "dds": f"{pack.n_tones} DDS files",
         "zip": "one archive",
+        "svg": f"{svg.n_files(pack)} SVG tiles and layered sheets",
         "web": "index.html (WebGL2 viewer), tam-material.js (three.js) and "
                "three-example.html",
     }

@@ -16,8 +16,10 @@ from .web import web_content
 @click.option("--format", "-f", "fmt", required=True, type=click.Choice(list(FORMATS)),
               help="packed-rgb: 3 tones per RGB image (Praun); array: one strip of all "
                    "tones per level; dds: one L8 DDS per tone with the mip chain; "
-                   "zip: the pack folder as one archive; web: a WebGL2 viewer page "
-                   "(index.html, works from file://) and a three.js material.")
+                   "zip: the pack folder as one archive; svg: every image as a seamless "
+                   "vector tile from strokes.json, and a sheet per level with a layer per "
+                   "tone; web: a WebGL2 viewer page (index.html, works from file://) and a "
+                   "three.js material.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the .zip file for --format zip).")
 @click.option("--mesh", "mesh", default=None, metavar="FILE|MODEL",

@@ -1,0 +1,127 @@
+"""A frame's per-pixel tone and depth, read back for drawing it in vector form.
+
+The SVG writer clips the pack's strokes against the tone the sketch shader
+would blend at every pixel, and the lines against the depth the line pass
+tests, so a vector drawing has the PNG's tones and visibility by
+construction.  Both come from one single-sampled pass over the scene's mesh
+with the scene's own camera and light (``shaders/tone.*``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import camera
+from .errors import RenderError
+from .programs import build_program
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+
+@dataclass(frozen=True)
+class FrameBuffers:
+    """One frame's view and its per-pixel buffers, top row first (as the PNG).
+
+    Attributes
+    ----------
+    width, height : int
+        Frame size in pixels.
+    tone : ndarray float32 (height, width)
+        Continuous tone index (-1 = paper, 0 = the lightest tone .. n_tones - 1)
+        where the mesh is, NaN over the background: the sketch shader's tone
+        map, contrast, modulation and per-pixel setting.
+    depth : ndarray float32 (height, width)
+        Window depth (0 = near plane, 1 = far plane / background).
+    mv, proj : ndarray (4, 4)
+        The frame's model-view and projection matrices (row-major).
+    eye : ndarray (3,)
+        The camera position in model space.
+    """
+
+    width: int
+    height: int
+    tone: np.ndarray
+    depth: np.ndarray
+    mv: np.ndarray
+    proj: np.ndarray
+    eye: np.ndarray
+
+
+def read_frame_buffers(scene: Scene) -> FrameBuffers:
+    """Render ``scene``'s mesh once more as tone and depth and read both back.
+
+    Parameters
+    ----------
+    scene : Scene
+        Its mesh, camera, light, ambient, per-pixel, tone mode, contrast and
+        texture-tone settings are used, and its pack's measured tones.  Not modified.
+
+    Returns
+    -------
+    FrameBuffers
+    """
+    import moderngl
+
+    from .tone_map import ToneMap
+
+    mesh, pack = scene.mesh, scene.pack
+    if mesh is None or pack is None:
+        raise RenderError("the scene needs a mesh and a pack; call set_mesh and set_pack")
+    ctx = scene.ctx
+    w, h = scene.width, scene.height
+    yaw, pitch = (float(v) for v in scene.rotation)
+    mv, proj, eye, _ = camera.view_setup(w, h, yaw, pitch, float(scene.zoom))
+    modulate, base_texture = scene.tone_inputs()
+    prog = build_program(ctx, "tone", {"TAM_TONES": pack.n_tones,
+                                       "PER_PIXEL": int(bool(scene.per_pixel)),
+                                       "TONE_THRESHOLD": int(scene.tone == "threshold"),
+                                       "MODULATE": modulate})
+    n = len(mesh.positions)
+    arrays = {
+        "in_position": (mesh.positions, "3f"),
+        "in_normal": (mesh.normals, "3f"),
+        "in_color": (mesh.colors if mesh.colors is not None else np.ones((n, 3)), "3f"),
+        "in_uv": (mesh.uv if mesh.uv is not None else np.zeros((n, 2)), "2f"),
+    }
+    buffers = {name: ctx.buffer(np.ascontiguousarray(a, np.float32).tobytes())
+               for name, (a, _) in arrays.items() if name in prog}
+    index = ctx.buffer(np.ascontiguousarray(mesh.faces, np.uint32).tobytes())
+    color = ctx.texture((w, h), 4, dtype="f4")
+    depth = ctx.depth_texture((w, h))
+    fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+    vao = ctx.vertex_array(prog, [(buf, arrays[name][1], name) for name, buf in buffers.items()],
+                           index, index_element_size=4)
+    uniforms: dict[str, object] = {
+        "u_mv": camera.gl_matrix(mv), "u_proj": camera.gl_matrix(proj),
+        "u_normal_matrix": camera.gl_matrix(mv[:3, :3]),
+        "u_light": tuple(camera.light_direction(*(float(v) for v in scene.light))),
+        "u_ambient": float(scene.ambient),
+        **ToneMap.from_pack(pack, float(scene.contrast)).uniforms(),
+    }
+    try:
+        fbo.use()
+        ctx.viewport = (0, 0, w, h)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        ctx.enable_only(moderngl.DEPTH_TEST)
+        for name, value in uniforms.items():
+            if name in prog:
+                if isinstance(value, bytes):
+                    prog[name].write(value)
+                else:
+                    prog[name].value = value
+        if base_texture is not None and "u_base_color" in prog:
+            base_texture.use(location=0)
+            prog["u_base_color"].value = 0
+        vao.render(moderngl.TRIANGLES)
+        rgba = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
+        z = np.frombuffer(depth.read(), dtype=np.float32).reshape(h, w)[::-1]
+    finally:
+        for obj in (vao, fbo, color, depth, prog, index, *buffers.values()):
+            obj.release()
+    tone = np.where(rgba[:, :, 1] > 0.5, rgba[:, :, 0], np.nan).astype(np.float32)
+    return FrameBuffers(width=w, height=h, tone=tone, depth=z.copy(), mv=mv, proj=proj,
+                        eye=np.asarray(eye, dtype=np.float64))
