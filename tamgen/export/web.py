@@ -45,9 +45,9 @@ FORMAT = "web"
 ASSETS = "webassets"
 THREE_VERSION = "0.170.0"  # the vendored build in webassets/three/
 # Programs the page compiles; the test compiles every program in shaders/.
-PAGE_PROGRAMS = ("sketch", "toon", "lines")
+PAGE_PROGRAMS = ("sketch", "toon", "lines", "depth_copy")
 # Copied as they are; index.html and tam-material.js are filled in.
-STATIC_FILES = ("viewer.js", "three-example.html", "three-example.js",
+STATIC_FILES = ("viewer.js", "chains.js", "three-example.html", "three-example.js",
                 "three/three.module.min.js",
                 "three/LICENSE")
 DEFAULT_MESH = "goblet"
@@ -251,7 +251,8 @@ def page_size(folder: Path) -> dict[str, int]:
     """Bytes the viewer page loads (``page``) and the whole folder holds (``total``)."""
     folder = Path(folder)
     page = sum((folder / n).stat().st_size
-               for n in ("index.html", "viewer.js", "tamgen-shaders.js", "tamgen-data.js"))
+               for n in ("index.html", "viewer.js", "chains.js", "tamgen-shaders.js",
+                         "tamgen-data.js"))
     total = sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
     return {"page": page, "total": total}
 

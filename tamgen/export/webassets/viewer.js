@@ -6,7 +6,8 @@
 // texture, since WebGL2 cannot sample a multisampled one).  The shaders are
 // GLSL ES 3.00 translated at export time from tamgen's shaders/ folder
 // (tamgen-shaders.js); the camera, light and silhouette walk below are
-// line-for-line ports of render/camera.py and render/edges.py.
+// line-for-line ports of render/camera.py and render/edges.py, and chains.js
+// ports render/chains.py (the lines' chaining, visibility cut and clean-up).
 // A classic script, not a module: browsers run modules from file:// only
 // with a server, and this page must open with a double click.
 (function () {
@@ -105,28 +106,25 @@
     };
   }
 
-  // The previewer's silhouette walk (EdgeTable.silhouettes + segments): an edge
-  // between a front- and a back-facing face, facing taken from the eye point.
-  function silhouetteSegments(et, eye, out) {
+  // The previewer's silhouette walk (EdgeTable.silhouettes): the edges between a
+  // front- and a back-facing face, facing taken from the eye point; returned as
+  // their welded vertex pairs [a0, b0, a1, b1, ...] in the previewer's order.
+  function silhouetteEdges(et, eye) {
     var nf = et.faceOffsets.length, front = new Uint8Array(nf), n = et.faceNormals;
     for (var g = 0; g < nf; g++)
       front[g] = (n[3 * g] * eye[0] + n[3 * g + 1] * eye[1] + n[3 * g + 2] * eye[2]) >
         et.faceOffsets[g] ? 1 : 0;
-    var seen = et.nonManifold ? new Uint8Array(et.edges.length / 2) : null;
-    var count = 0, pts = et.points;
-    for (var i = 0; i < et.pairA.length; i++) {
-      if (front[et.pairA[i]] === front[et.pairB[i]]) continue;
-      var id = et.pairEdge[i];
-      if (seen) { if (seen[id]) continue; seen[id] = 1; }
-      var a = et.edges[2 * id], b = et.edges[2 * id + 1], o = 6 * count++;
-      if (o + 6 > out.length) {
-        var bigger = new Float32Array(out.length * 2 + 6);
-        bigger.set(out); out = bigger;
-      }
-      out[o] = pts[3 * a]; out[o + 1] = pts[3 * a + 1]; out[o + 2] = pts[3 * a + 2];
-      out[o + 3] = pts[3 * b]; out[o + 4] = pts[3 * b + 1]; out[o + 5] = pts[3 * b + 2];
+    var ids = [];
+    for (var i = 0; i < et.pairA.length; i++)
+      if (front[et.pairA[i]] !== front[et.pairB[i]]) ids.push(et.pairEdge[i]);
+    if (et.nonManifold) {
+      ids = Array.from(new Set(ids)).sort(function (a, b) { return a - b; });
     }
-    return {data: out, count: count};
+    var pairs = new Array(2 * ids.length);
+    for (var k = 0; k < ids.length; k++) {
+      pairs[2 * k] = et.edges[2 * ids[k]]; pairs[2 * k + 1] = et.edges[2 * ids[k] + 1];
+    }
+    return pairs;
   }
 
   // PNG decoding runs off the main thread; it starts before the GL context
@@ -208,7 +206,7 @@
     var decoded = [];
     function meshAt(i) { return decoded[i] || (decoded[i] = decodeMesh(data.meshes[i])); }
     var programs = {}, packTextures = {}, ramp = null, rampKey = null, targets = null;
-    var gpuMesh = null, lineBuf = new Float32Array(6 * 1024), lineGpu = null;
+    var gpuMesh = null, lineGpu = null;
     var pending = false, packLoading = null;
 
     function compile(name, defines) {
@@ -228,7 +226,7 @@
         gl.attachShader(prog, sh);
       });
       gl.linkProgram(prog);
-      if (!gl.getProgramParameter(prog, gl.LINK_STATUS))
+      if (!gl.getProgramParameter(prog, gl.LINK_STATUS) && !gl.isContextLost())
         throw new Error(name + ": " + gl.getProgramInfoLog(prog));
       var info = {prog: prog, uniforms: {}, vao: null, meshId: null};
       var n = gl.getProgramParameter(prog, gl.ACTIVE_UNIFORMS);
@@ -372,6 +370,10 @@
         gl.deleteFramebuffer(targets.linesFbo); gl.deleteRenderbuffer(targets.color);
         gl.deleteRenderbuffer(targets.depth); gl.deleteTexture(targets.depthTex);
         gl.deleteFramebuffer(targets.resolveFbo); gl.deleteRenderbuffer(targets.resolve);
+        if (targets.depthCopy) {
+          gl.deleteFramebuffer(targets.depthCopy.fbo); gl.deleteTexture(targets.depthCopy.tex);
+          gl.deleteVertexArray(targets.depthCopy.vao);
+        }
       }
       var samples = Math.min(4, gl.getParameter(gl.MAX_SAMPLES));
       var color = gl.createRenderbuffer();
@@ -551,14 +553,57 @@
       api.ready = true;
     }
 
+    // The frame's resolved depth on the CPU, top row first (render/chains.py cuts
+    // the lines against it); all background where float colour buffers are
+    // missing, leaving the hidden-line test to shaders/lines.frag alone.
+    var floatTargets = gl.getExtension("EXT_color_buffer_float");
+    function readDepth(t) {
+      var n = t.w * t.h;
+      if (!floatTargets) {
+        if (!t.background) t.background = new Float32Array(n).fill(1);
+        return t.background;
+      }
+      if (!t.depthCopy) {
+        var tex = gl.createTexture();
+        gl.bindTexture(gl.TEXTURE_2D, tex);
+        gl.texStorage2D(gl.TEXTURE_2D, 1, gl.R32F, t.w, t.h);
+        var fb = gl.createFramebuffer();
+        gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+        gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+        t.depthCopy = {tex: tex, fbo: fb, vao: gl.createVertexArray(),
+                       rgba: new Float32Array(4 * n), depth: new Float32Array(n)};
+      }
+      var c = t.depthCopy, info = compile("depth_copy", {});
+      gl.bindFramebuffer(gl.FRAMEBUFFER, c.fbo);
+      gl.disable(gl.DEPTH_TEST);
+      gl.useProgram(info.prog);
+      gl.activeTexture(gl.TEXTURE11);
+      gl.bindTexture(gl.TEXTURE_2D, t.depthTex);
+      gl.uniform1i(info.uniforms.u_depth, 11);
+      gl.bindVertexArray(c.vao);
+      gl.drawArrays(gl.TRIANGLES, 0, 3);
+      gl.bindVertexArray(null);
+      gl.readPixels(0, 0, t.w, t.h, gl.RGBA, gl.FLOAT, c.rgba);
+      for (var y = 0; y < t.h; y++) {
+        var src = 4 * (t.h - 1 - y) * t.w, dst = y * t.w;
+        for (var x = 0; x < t.w; x++) c.depth[dst + x] = c.rgba[src + 4 * x];
+      }
+      return c.depth;
+    }
+
     function drawLines(mesh, view, t, dpr) {
-      var seg = silhouetteSegments(mesh.edges, view.eye, lineBuf);
-      lineBuf = seg.data;
-      if (!seg.count) return 0;
+      var et = mesh.edges, pairs = silhouetteEdges(et, view.eye);
+      if (!pairs.length) return 0;
       // Resolve the mesh's depth for the hidden-line test.
       gl.bindFramebuffer(gl.READ_FRAMEBUFFER, t.fbo);
       gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, t.depthFbo);
       gl.blitFramebuffer(0, 0, t.w, t.h, 0, 0, t.w, t.h, gl.DEPTH_BUFFER_BIT, gl.NEAREST);
+      var width = state.lineWidth * dpr;
+      var runs = TamChains.frameRuns(et.points, pairs, view.mv, view.proj, readDepth(t),
+                                     t.w, t.h, width);
+      api.lastRuns = runs.length;
+      var inst = TamChains.glInstances(runs, t.h);
+      if (!inst.count) return pairs.length / 2;
       var info = compile("lines", {}), u = info.uniforms;
       if (!lineGpu) {
         lineGpu = {corners: gl.createBuffer(), inst: gl.createBuffer(), vao: gl.createVertexArray()};
@@ -569,34 +614,32 @@
         gl.enableVertexAttribArray(lc);
         gl.vertexAttribPointer(lc, 2, gl.FLOAT, false, 0, 0);
         gl.bindBuffer(gl.ARRAY_BUFFER, lineGpu.inst);
-        ["in_p0", "in_p1"].forEach(function (name, j) {
+        ["in_prev", "in_p0", "in_p1", "in_next"].forEach(function (name, j) {
           var loc = gl.getAttribLocation(info.prog, name);
           gl.enableVertexAttribArray(loc);
-          gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 24, 12 * j);
+          gl.vertexAttribPointer(loc, 4, gl.FLOAT, false, 64, 16 * j);
           gl.vertexAttribDivisor(loc, 1);
         });
         gl.bindVertexArray(null);
       }
       gl.bindBuffer(gl.ARRAY_BUFFER, lineGpu.inst);
-      gl.bufferData(gl.ARRAY_BUFFER, lineBuf.subarray(0, 6 * seg.count), gl.DYNAMIC_DRAW);
+      gl.bufferData(gl.ARRAY_BUFFER, inst.data, gl.DYNAMIC_DRAW);
       gl.bindFramebuffer(gl.FRAMEBUFFER, t.linesFbo);
+      gl.viewport(0, 0, t.w, t.h);
       gl.disable(gl.DEPTH_TEST);  // the hidden-line test is in the shader
       gl.useProgram(info.prog);
       gl.activeTexture(gl.TEXTURE11);
       gl.bindTexture(gl.TEXTURE_2D, t.depthTex);
       if (u.u_depth) gl.uniform1i(u.u_depth, 11);
-      gl.uniformMatrix4fv(u.u_mv, false, view.mv);
-      gl.uniformMatrix4fv(u.u_proj, false, view.proj);
       gl.uniform2f(u.u_viewport, t.w, t.h);
-      gl.uniform1f(u.u_half_width, state.lineWidth * dpr / 2);
-      if (u.u_pull) gl.uniform1f(u.u_pull, 0.01);
+      gl.uniform1f(u.u_half_width, width / 2);
       if (u.u_ref_depth) gl.uniform1f(u.u_ref_depth, cameraDistance(t.w, t.h, 1));
       if (u.u_depth_scale) gl.uniform1f(u.u_depth_scale, 0);
       if (u.u_line_color) gl.uniform3fv(u.u_line_color, unit(state.lineColor));
       gl.bindVertexArray(lineGpu.vao);
-      gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, seg.count);
+      gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, inst.count);
       gl.bindVertexArray(null);
-      return seg.count;
+      return pairs.length / 2;
     }
 
     function fail(err) {
