@@ -54,6 +54,7 @@ __all__ = [
     "encode_dds",
     "export_pack",
     "n_steps",
+    "output_path",
     "read_array",
     "read_dds",
     "read_dds_file",
@@ -106,6 +107,14 @@ def n_steps(pack: Pack, format: str) -> int:
     return FORMATS[format].n_files(pack)
 
 
+def output_path(out: str | os.PathLike, format: str) -> Path:
+    """Where :func:`export_pack` writes ``format``: ``out``, with ``.zip`` added for a zip."""
+    out = Path(out)
+    if format == "zip" and out.suffix.lower() != ".zip":
+        out = out.with_name(out.name + ".zip")
+    return out
+
+
 def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, format: str,
                 force: bool = False, progress: Progress | None = None,
                 web_content: web.WebContent | None = None) -> Path:
@@ -116,7 +125,8 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     pack_or_path : Pack, str or path-like
         The pack, its folder, or the name of a bundled pack (``pencil``, ``ink``).
     out : path-like
-        The folder to create (the archive file for ``zip``).
+        The folder to create (the archive file for ``zip``: ``.zip`` is appended
+        when ``out`` does not end in it).
     format : str
         ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"``, ``"svg"`` or ``"web"``.
     force : bool
@@ -129,7 +139,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     Returns
     -------
     Path
-        ``out``.
+        What was written: ``out``, or ``out`` + ``.zip``.
 
     Raises
     ------
@@ -140,7 +150,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
     if format not in FORMATS:
         raise TamgenError(f"unknown export format {format!r}; choose one of "
                           + ", ".join(FORMATS))
-    out = Path(out)
+    out = output_path(out, format)
     # Refuse an existing output before loading anything, so the mistake costs nothing.
     check_target(out, force, folder=format != "zip")
     pack = resolve(pack_or_path)
@@ -180,5 +190,7 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                "three-example.html",
     }
     extra = {"zip": "", "web": " + manifest.json"}.get(format, " + manifest.json + GLSL snippets")
-    return (f"exported {pack.name} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
+    # The folder the user named (a pack's own name is its preset's unless --name set it).
+    source = pack.path.name if pack.path is not None else pack.name
+    return (f"exported {source} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
             f"as {format} to {out}: {what[format]}{extra}")

@@ -6,8 +6,9 @@ import sys
 
 import click
 
+from ..messages import say
 from ..progress import progress_bar
-from . import FORMATS, describe, export_pack, n_steps, resolve
+from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
 from .web import web_content
 
 
@@ -21,15 +22,18 @@ from .web import web_content
                    "tone; web: a WebGL2 viewer page (index.html, works from file://) and a "
                    "three.js material.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
-              help="Folder to create (the .zip file for --format zip).")
+              help="Folder to create (the archive for --format zip; .zip is added when "
+                   "missing).")
 @click.option("--mesh", "mesh", default=None, metavar="FILE|MODEL",
               help="web: the mesh the page shows (a mesh file or a bundled model; "
                    "default goblet).")
 @click.option("--also", "also", multiple=True, metavar="PACK",
               help="web: another pack the page can switch to (repeatable, e.g. "
                    "--also ink).")
-@click.option("--force", is_flag=True, help="Replace an existing output.")
-@click.option("--quiet", "-q", is_flag=True, help="No progress bar or summary.")
+@click.option("--force", is_flag=True,
+              help="Replace an existing output, if tamgen wrote it (or it is empty).")
+@click.option("--quiet", "-q", is_flag=True,
+              help="No progress bar or summary (warnings still go to stderr).")
 def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str, ...],
                force: bool, quiet: bool) -> None:
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.
@@ -40,12 +44,11 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     from ..atomic import check_target
 
     # Refuse an existing output before loading the pack: the cheap mistake first.
-    target = check_target(out, force, folder=fmt != "zip")
+    target = check_target(output_path(out, fmt), force, folder=fmt != "zip")
     loaded = resolve(pack)
     content = web_content(loaded, fmt, mesh, also)
     # A bar only helps a person watching; in logs and pipes it is one more line of noise.
     show_bar = not quiet and sys.stderr.isatty()
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet=not show_bar) as bar:
         path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)
-    if not quiet:
-        click.echo(describe(loaded, fmt, path))
+    say(describe(loaded, fmt, path), quiet)
