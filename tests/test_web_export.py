@@ -207,10 +207,10 @@ def test_export_is_byte_identical(tmp_path, capsys):
 def test_mesh_option_uses_the_users_mesh(tmp_path, capsys):
     path = tmp_path / "box.obj"
     trimesh.creation.box().export(path)
-    code, out, err = run(["export", "pencil", "--format", "web", "--mesh", str(path),
+    code, _out, err = run(["export", "pencil", "--format", "web", "--mesh", str(path),
                           "-o", str(tmp_path / "w")], capsys)
     assert code == 0, err
-    assert "exported pencil" in out
+    assert "exported pencil" in err  # the summary goes to stderr, like every "wrote X"
     manifest = json.loads((tmp_path / "w" / "manifest.json").read_text())
     assert manifest["meshes"] == [{"name": "box.obj", "vertices": 8, "triangles": 12}]
     assert [p["name"] for p in manifest["packs"]] == ["pencil"]
