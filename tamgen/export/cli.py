@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 import click
+from click.core import ParameterSource
 
 from ..messages import say
 from ..progress import progress_bar
@@ -24,9 +25,8 @@ from .web import web_content
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the archive for --format zip; .zip is added when "
                    "missing).")
-@click.option("--mesh", "mesh", default=None, metavar="FILE|MODEL",
-              help="web: the mesh the page shows (a mesh file or a bundled model; "
-                   "default goblet).")
+@click.option("--mesh", "mesh", default="goblet", show_default=True, metavar="FILE|MODEL",
+              help="web: the mesh the page shows (a mesh file or a bundled model).")
 @click.option("--also", "also", multiple=True, metavar="PACK",
               help="web: another pack the page can switch to (repeatable, e.g. "
                    "--also ink).")
@@ -46,7 +46,9 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     # Refuse an existing output before loading the pack: the cheap mistake first.
     target = check_target(output_path(out, fmt), force, folder=fmt != "zip")
     loaded = resolve(pack)
-    content = web_content(loaded, fmt, mesh, also)
+    # Only a --mesh the user gave is refused for formats other than web.
+    given = click.get_current_context().get_parameter_source("mesh")
+    content = web_content(loaded, fmt, None if given == ParameterSource.DEFAULT else mesh, also)
     # A bar only helps a person watching; in logs and pipes it is one more line of noise.
     show_bar = not quiet and sys.stderr.isatty()
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet=not show_bar) as bar:
