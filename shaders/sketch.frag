@@ -23,10 +23,10 @@ in vec2 v_uv0;
 in vec2 v_uv1;
 in float v_delta;
 #define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_delta)
-#define TAM_SAMPLE_THRESHOLD(d) surfaceSampleThreshold(u_thresholds, d, v_uv0, v_uv1, v_delta)
+#define TAM_SAMPLE_THRESHOLD(c) surfaceSampleThreshold(u_thresholds, c, v_uv0, v_uv1, v_delta)
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
-#define TAM_SAMPLE_THRESHOLD(d) tamSampleThreshold(u_thresholds, d, v_uv)
+#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
 #endif
 #if MESH_UV
 in vec2 v_uv;
@@ -46,7 +46,7 @@ in vec3 v_normal;
 #elif MODULATE
 in float v_intensity;
 #elif TONE_THRESHOLD
-in float v_darkness;
+in float v_ramp_centre;
 #else
 in vec3 v_w[TAM_TEXTURES];
 #endif
@@ -65,7 +65,7 @@ void main() {
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(tamDarkness(intensity));
+    float paper = TAM_SAMPLE_THRESHOLD(tamRampCentre(tamDarkness(intensity)));
 #else
     vec3 w[TAM_TEXTURES];
     float tone = tamTone(intensity);
@@ -75,7 +75,7 @@ void main() {
     float paper = TAM_SAMPLE(w);
 #endif
 #elif TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(v_darkness);
+    float paper = TAM_SAMPLE_THRESHOLD(v_ramp_centre);
 #else
     float paper = TAM_SAMPLE(v_w);
 #endif

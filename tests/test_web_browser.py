@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from headless_chromium import Browser, find_chromium
+from tamgen.render.camera import camera_distance
 
 import tamgen
 from tamgen.bundled import bundled_pack_path
@@ -132,27 +133,32 @@ def test_every_shader_in_shaders_compiles_as_glsl_es(browser, tmp_path):
 # ----------------------------------------------------------------- the page
 
 
-def test_sketch_matches_the_previewer(browser, export_dir):
+def assert_matches_previewer(shot: np.ndarray, mode: str, tone: str, light, rotation,
+                             silhouettes: bool = True) -> None:
     from tamgen.render import Scene
 
+    scene = Scene(width=W, height=H)
+    scene.set_mesh("goblet")
+    scene.set_pack("pencil")
+    scene.mode, scene.light, scene.rotation, scene.tone = mode, light, rotation, tone
+    scene.silhouettes = silhouettes
+    ref = scene.render()
+    scene.release()
+    diff = np.abs(shot.astype(int) - ref.astype(int)).max(axis=2)
+    # Same shaders, camera and lines: SwiftShader and llvmpipe differ only in
+    # rasterisation and filtering rounding, on a few hundred edge pixels.
+    assert diff.mean() < 0.5, (mode, tone, diff.mean())
+    assert (diff > 32).mean() < 0.003, (mode, tone, (diff > 32).mean())
+
+
+def test_sketch_matches_the_previewer(browser, export_dir):
     views = [("sketch", "threshold", (35.0, 30.0), (20.0, 15.0)),
              ("sketch", "blend", (-75.0, 25.0), (20.0, 15.0)),
              ("toon", "threshold", (-75.0, 25.0), (110.0, 35.0))]
     for mode, tone, light, rot in views:
         page = open_viewer(browser, export_dir, f"mode={mode}&light={light[0]},{light[1]}"
                                                 f"&rotate={rot[0]},{rot[1]}&tone={tone}")
-        shot = settle(page)
-        scene = Scene(width=W, height=H)
-        scene.set_mesh("goblet")
-        scene.set_pack("pencil")
-        scene.mode, scene.light, scene.rotation, scene.tone = mode, light, rot, tone
-        ref = scene.render()
-        scene.release()
-        diff = np.abs(shot.astype(int) - ref.astype(int)).max(axis=2)
-        # Same shaders, camera and edges: SwiftShader and llvmpipe differ only in
-        # rasterisation and filtering rounding, on a few hundred edge pixels.
-        assert diff.mean() < 0.5, (mode, tone, diff.mean())
-        assert (diff > 32).mean() < 0.003, (mode, tone, (diff > 32).mean())
+        assert_matches_previewer(settle(page), mode, tone, light, rot)
         assert page.console_errors() == []
 
 
@@ -366,6 +372,22 @@ def test_tam_material_in_three(browser, export_dir, tmp_path, request, version):
         page.drag(W / 2, H / 2 + 60, W / 2 + 60, H / 2 + 120)
         dragged = settle(page)
         assert (np.abs(dragged.astype(int) - lit_left.astype(int)).max(axis=2) > 64).mean() > 0.03
+        # Framed as the previewer frames it, the material draws what the previewer
+        # draws (no outline: three.js users bring their own).
+        distance = camera_distance(W, H, 1.0)
+        page.evaluate(f"""(() => {{
+            const [goblet, knot] = tamExample.scene.children;
+            knot.visible = false;
+            goblet.position.x = 0;
+            goblet.rotation.set(15 * Math.PI / 180, 20 * Math.PI / 180, 0);
+            goblet.material.referenceDistance = null;
+            document.getElementById('note').style.display = 'none';
+            tamExample.camera.position.z = {distance!r};
+            tamExample.setLight(35, 30);
+        }})()""")
+        shot = settle(page)
+        assert_matches_previewer(shot, "sketch", "threshold", (35.0, 30.0), (20.0, 15.0),
+                                 silhouettes=False)
         assert page.console_errors() == []
 
 

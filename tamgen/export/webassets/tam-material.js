@@ -16,7 +16,7 @@
 // with three.js r160, r170 (shipped in three/) and r187; needs WebGL2.
 
 import { DataTexture, DataUtils, GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter,
-         NoColorSpace, RawShaderMaterial, RedFormat, RepeatWrapping, Texture, Vector2,
+         NoColorSpace, RawShaderMaterial, RGFormat, RepeatWrapping, Texture, Vector2,
          Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
@@ -87,19 +87,28 @@ export async function loadTamPack(source) {
           measured: rec.measured, thresholds: rec.thresholds ? thresholdTexture(rec) : null};
 }
 
-// The threshold map (Webb et al. 2002) as half floats, the pack's levels as its mipmaps.
+// The threshold map (Webb et al. 2002) as tamgen's previewer uploads it, in
+// half floats: R the threshold (16 bits in tamgen-data.js), G the ink value,
+// the darkness of the pack's darkest tone (read from its own decoded levels),
+// the pack's levels as its mipmaps.
 function thresholdTexture(rec) {
+  const darkest = rec.tones - 1, channel = darkest % 3;
   const mipmaps = rec.thresholds.map((b64, m) => {
-    const bin = atob(b64), raw = new Uint16Array(bin.length / 2);
-    for (let i = 0; i < raw.length; i++)
-      raw[i] = bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8);
-    const data = new Uint16Array(raw.length);
-    for (let i = 0; i < raw.length; i++) data[i] = DataUtils.toHalfFloat(raw[i] / 65535);
-    return {data, width: rec.sizes[m], height: rec.sizes[m]};
+    const size = rec.sizes[m], bin = atob(b64), n = bin.length / 2;
+    const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
+    ctx.drawImage(rec.levels[Math.floor(darkest / 3)][m], 0, 0);  // flipped: rows bottom first
+    const ink = ctx.getImageData(0, 0, size, size).data;
+    const data = new Uint16Array(2 * n);
+    for (let i = 0; i < n; i++) {
+      const threshold = (bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8)) / 65535;
+      data[2 * i] = DataUtils.toHalfFloat(threshold);
+      data[2 * i + 1] = DataUtils.toHalfFloat((255 - ink[4 * i + channel]) / 255);
+    }
+    return {data, width: size, height: size};
   });
-  const tex = new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RedFormat,
+  const tex = new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RGFormat,
                               HalfFloatType);
-  tex.mipmaps = mipmaps;               // rows bottom first already, as tamgen uploads them
+  tex.mipmaps = mipmaps;               // rows bottom first, as tamgen uploads them
   tex.generateMipmaps = false;
   tex.colorSpace = NoColorSpace;
   tex.minFilter = LinearMipmapLinearFilter;

@@ -316,7 +316,7 @@
           return tex;
         });
         delete rec.bitmaps;
-        var thresholds = rec.thresholds ? uploadThresholds(rec) : null;
+        var thresholds = rec.thresholds ? uploadThresholds(rec, textures) : null;
         if (api.timings.pack === undefined) api.timings.pack = performance.now();
         packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
                            tile: rec.sizes[0], levels: levels, measured: rec.measured};
@@ -324,35 +324,50 @@
       });
     }
 
-    // The threshold map (Webb et al.), the previewer's 16-bit texels with the
-    // pack's levels as mip chain: exact where EXT_texture_norm16 exists, else
-    // as 32-bit floats (filterable with OES_texture_float_linear) or half floats.
+    // The threshold map (Webb et al.) as the previewer uploads it: a two-channel
+    // texture, R the threshold (16 bits, shipped in tamgen-data.js), G the ink
+    // value, which is the darkness of the pack's darkest tone (read back here
+    // from its own uploaded texture, bit for bit), the pack's levels as mip
+    // chain.  Exact where EXT_texture_norm16 exists, else as 32-bit floats
+    // (filterable with OES_texture_float_linear) or half floats.
     var norm16 = gl.getExtension("EXT_texture_norm16");
     var floatLinear = gl.getExtension("OES_texture_float_linear");
-    api.thresholdFormat = norm16 ? "R16" : floatLinear ? "R32F" : "R16F";
+    api.thresholdFormat = norm16 ? "RG16" : floatLinear ? "RG32F" : "RG16F";
     function halfBits(v) {  // v in [0, 1]
       if (v < 6.104e-5) return Math.round(v / 5.96046e-8);
       var e = Math.floor(Math.log2(v)), m = Math.round((v / Math.pow(2, e) - 1) * 1024);
       if (m === 1024) { e += 1; m = 0; }
       return ((e + 15) << 10) | m;
     }
-    function uploadThresholds(rec) {
-      var tex = gl.createTexture(), levels = rec.sizes.length;
+    function readTexture(tex, level, size) {  // RGBA bytes, rows bottom first
+      var fb = gl.createFramebuffer(), px = new Uint8Array(4 * size * size);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, level);
+      gl.readPixels(0, 0, size, size, gl.RGBA, gl.UNSIGNED_BYTE, px);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+      gl.deleteFramebuffer(fb);
+      return px;
+    }
+    function uploadThresholds(rec, textures) {
+      var darkest = rec.tones - 1, source = textures[Math.floor(darkest / 3)];
+      var channel = darkest % 3, levels = rec.sizes.length, tex = gl.createTexture();
+      var fmt = norm16 ? norm16.RG16_EXT : floatLinear ? gl.RG32F : gl.RG16F;
+      var inks = rec.sizes.map(function (size, m) { return readTexture(source, m, size); });
       gl.bindTexture(gl.TEXTURE_2D, tex);
-      var fmt = norm16 ? norm16.R16_EXT : floatLinear ? gl.R32F : gl.R16F;
       gl.texStorage2D(gl.TEXTURE_2D, levels, fmt, rec.sizes[0], rec.sizes[0]);
       gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
       for (var m = 0; m < levels; m++) {
-        var raw = typed(rec.thresholds[m], "u16"), size = rec.sizes[m], data, type;
-        if (norm16) { data = raw; type = gl.UNSIGNED_SHORT; }
-        else if (floatLinear) {
-          data = new Float32Array(raw.length); type = gl.FLOAT;
-          for (var i = 0; i < raw.length; i++) data[i] = raw[i] / 65535;
-        } else {
-          data = new Uint16Array(raw.length); type = gl.HALF_FLOAT;
-          for (var j = 0; j < raw.length; j++) data[j] = halfBits(raw[j] / 65535);
+        var raw = typed(rec.thresholds[m], "u16"), size = rec.sizes[m], n = raw.length;
+        var ink = inks[m], data, type = norm16 ? gl.UNSIGNED_SHORT : floatLinear ? gl.FLOAT
+          : gl.HALF_FLOAT;
+        data = floatLinear && !norm16 ? new Float32Array(2 * n) : new Uint16Array(2 * n);
+        for (var i = 0; i < n; i++) {
+          var v = 255 - ink[4 * i + channel];  // darkness in the darkest tone, 0..255
+          if (norm16) { data[2 * i] = raw[i]; data[2 * i + 1] = v * 257; }
+          else if (floatLinear) { data[2 * i] = raw[i] / 65535; data[2 * i + 1] = v / 255; }
+          else { data[2 * i] = halfBits(raw[i] / 65535); data[2 * i + 1] = halfBits(v / 255); }
         }
-        gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, size, gl.RED, type, data);
+        gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, size, gl.RG, type, data);
       }
       gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
       gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
@@ -671,14 +686,7 @@
     // Read back one level of a pack texture (numpy row order: PNG's first row first).
     api.readLevel = function (packIndex, k, level) {
       return loadPack(packIndex).then(function (p) {
-        var size = data.packs[packIndex].sizes[level], fb = gl.createFramebuffer();
-        gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
-        gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D,
-                                p.textures[k], level);
-        var px = new Uint8Array(size * size * 4);
-        gl.readPixels(0, 0, size, size, gl.RGBA, gl.UNSIGNED_BYTE, px);
-        gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-        gl.deleteFramebuffer(fb);
+        var size = data.packs[packIndex].sizes[level], px = readTexture(p.textures[k], level, size);
         var out = [];
         for (var y = size - 1; y >= 0; y--)
           for (var x = 0; x < size; x++)
