@@ -67,7 +67,6 @@ def main() -> None:
     args = parser.parse_args()
 
     from headless_chromium import find_chromium
-    from tamgen.render.meshes import resolve_mesh
     from tamgen.render.models import torus
 
     from tamgen.export import web
@@ -79,7 +78,7 @@ def main() -> None:
     cases = {"blank-webgl2 (baseline)": (tmp / "blank.html", "window.firstFrameMs", None)}
     for name, spec in (("goblet", "goblet"), ("fractal", "fractal"),
                        ("torus-100k", torus(250, 200))):
-        mesh = resolve_mesh(spec)
+        mesh = web.prepare_mesh(spec)
         folder = export(tmp / name, mesh)
         cases[f"page {name}"] = (folder / "index.html", "tamViewer.firstFrameMs",
                                  (folder, mesh.n_faces))

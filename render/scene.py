@@ -23,6 +23,7 @@ from .context import max_samples, offscreen_context
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
 from .meshes import MeshData, check_up, orient, resolve_mesh
+from .normals import check_smooth_angle, shading_mesh
 from .programs import build_program
 from .surface import SurfaceDraw, SurfaceMap
 from .textures import (
@@ -103,6 +104,16 @@ class Scene:
     ambient : float
         Light intensity of surfaces turned away from the light (0..1).
     per_pixel : bool
+        Sketch and toon: light per pixel instead of per vertex (toon shadow
+        edges then follow smooth curves instead of triangle edges).
+    smooth_angle : float or None
+        Split normals at edges sharper than this many degrees: 0 = flat
+        faces, 180 = smooth everywhere.  None (default) keeps the normals a
+        mesh file carries and splits the rest at 30 degrees, Blender's auto
+        smooth default.  Inside-out closed meshes are flipped on reading and
+        faces seen from behind are lit from the viewer's side.
+    uv : {"screen", "mesh"}
+        Sketch: screen-space planar texture coordinates or the mesh's own UVs.
         Sketch: light per pixel instead of per vertex.
     tone : {"threshold", "blend"}
         Sketch: one fetch of the pack's threshold map per pixel (Webb et al.
@@ -172,6 +183,8 @@ class Scene:
         self._programs: dict[tuple, moderngl.Program] = {}
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self._mesh: MeshData | None = None
+        self._shaded: MeshData | None = None
+        self._gpu_angle: float | None = None
         self._mesh_as_given: MeshData | None = None
         self._up = "y"
         self._gpu: dict[str, Any] = {}
@@ -206,6 +219,7 @@ class Scene:
         self.ink: ColorLike = "#000000"
         self.ambient = 0.1
         self.per_pixel = False
+        self.smooth_angle: float | None = None
         self.tone = DEFAULT_TONE
         self.contrast = 1.0
         self.texture_tone = True
@@ -268,6 +282,31 @@ class Scene:
         self._mesh_as_given = resolve_mesh(mesh)
         data = orient(self._mesh_as_given, self._up)
         self._release_mesh()
+        self._mesh = data
+        self._edges = build_edge_table(data.positions, data.faces)
+        self._crease_cache = None
+        return data
+
+    @property
+    def shaded_mesh(self) -> MeshData | None:
+        """The mesh as drawn: vertices split by :attr:`smooth_angle` (see render.normals)."""
+        if self._mesh is None:
+            return None
+        return self._upload_mesh()
+
+    def _upload_mesh(self) -> MeshData:
+        """Upload the mesh split for the current smoothing angle, once per angle."""
+        assert self._mesh is not None
+        angle = self.smooth_angle
+        if angle is not None:
+            try:
+                angle = check_smooth_angle(angle)
+            except ValueError as exc:
+                raise RenderError(str(exc)) from None
+        if self._gpu and self._gpu_angle == angle:
+            return self._shaded
+        data = shading_mesh(self._mesh, angle)
+        self._release_mesh()
         ctx = self.ctx
         n = len(data.positions)
         colors = data.colors if data.colors is not None else np.ones((n, 3), np.float32)
@@ -281,9 +320,7 @@ class Scene:
         }
         if data.base_color is not None:
             self._base_tex = upload_base_color(ctx, data.base_color)
-        self._mesh = data
-        self._edges = build_edge_table(data.positions, data.faces)
-        self._crease_cache = None
+        self._shaded, self._gpu_angle = data, angle
         return data
 
     def set_pack(self, pack: Pack | str | os.PathLike) -> Pack:
@@ -336,7 +373,9 @@ class Scene:
             smap = surface_map(self._mesh, spec, progress=progress)
             if self._surface is not None:
                 self._surface.release()
-            self._surface = SurfaceDraw(self.ctx, self._mesh, smap)
+            shaded = self._upload_mesh()  # its normals, split by the smoothing angle
+            corner_normals = shaded.normals[shaded.faces.reshape(-1)]
+            self._surface = SurfaceDraw(self.ctx, self._mesh, smap, corner_normals)
             if not smap.estimated:
                 axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
                 self.notes.append(f"note: the curvature of {self._mesh.name} cannot be "
@@ -424,6 +463,7 @@ class Scene:
         self._check_alive()
         if self._mesh is None:
             self.set_mesh("goblet")
+        self._upload_mesh()
         if self.mode not in MODES:
             raise RenderError(f"unknown mode {self.mode!r}; choose one of {', '.join(MODES)}")
         ctx = self.ctx
@@ -648,11 +688,18 @@ class Scene:
                 raise RenderError(f"unknown tone mode {self.tone!r}; choose threshold or blend")
             modulate = self._modulation()
             surface_uv = self.uv == "surface"
+            # Back-side tones only for meshes whose back faces can show.
+            topo = self._mesh.topology if self._mesh is not None else None
+            two_sided = topo is None or not topo.closed
             key = ("sketch", self._pack_tex.n_tones, bool(self.per_pixel), mesh_uv, self.tone,
-                   modulate, surface_uv)
+                   modulate, surface_uv, two_sided)
             defines = {"TAM_TONES": self._pack_tex.n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
                        "MESH_UV": int(mesh_uv), "TONE_THRESHOLD": int(self.tone == "threshold"),
-                       "MODULATE": modulate, "SURFACE_UV": int(surface_uv)}
+                       "MODULATE": modulate, "SURFACE_UV": int(surface_uv),
+                       "TWO_SIDED": int(two_sided)}
+        elif self.mode == "toon":
+            key = ("toon", bool(self.per_pixel))
+            defines = {"PER_PIXEL": int(bool(self.per_pixel))}
         else:
             key, defines = (self.mode,), {}
         if key not in self._programs:
@@ -789,7 +836,7 @@ class Scene:
         self._vaos.clear()
         for name, value in self._gpu.items():
             (value if name == "index" else value[0]).release()
-        self._gpu = {}
+        self._gpu, self._shaded = {}, None
         if self._base_tex is not None:
             self._base_tex.release()
             self._base_tex = None

@@ -227,17 +227,20 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
 class SurfaceDraw:
     """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner)."""
 
-    def __init__(self, ctx: moderngl.Context, data: MeshData, smap: SurfaceMap) -> None:
+    def __init__(self, ctx: moderngl.Context, data: MeshData, smap: SurfaceMap,
+                 corner_normals: np.ndarray | None = None) -> None:
         self.ctx = ctx
         self.map = smap
         corners = data.faces.reshape(-1)
         n = len(corners)
+        if corner_normals is None:  # else the shading normals of every corner, split or not
+            corner_normals = data.normals[corners]
         uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
         colors = data.colors if data.colors is not None else \
             np.ones((len(data.positions), 3), np.float32)
         arrays = {
             "in_position": (data.positions[corners], "3f"),
-            "in_normal": (data.normals[corners], "3f"),
+            "in_normal": (corner_normals, "3f"),
             "in_uv": (uv[corners], "2f"),          # base-colour texture modulation
             "in_color": (colors[corners], "3f"),
             "in_uv0": (smap.uv[:, :, 0, :].reshape(n, 2), "2f"),

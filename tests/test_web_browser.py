@@ -81,17 +81,17 @@ def filled(mask: np.ndarray) -> np.ndarray:
 
 
 def _variants(name: str) -> list[dict[str, int]]:
-    """Every combination of the program's switches, at several tone counts."""
+    """Every combination of the program's switches (at 6 tones), and the extremes of
+    the switches at other tone counts."""
     flags = glsl_es.flag_defines(name)
     uses_tones = any("TAM_TONES" in glsl_es.es_source(name, s) for s in glsl_es.STAGES)
-    tones = (2, 6, 24) if uses_tones else (None,)
-    out = []
-    for values in itertools.product(*flags.values()):
-        for n in tones:
-            d = dict(zip(flags, values))
-            if n is not None:
-                d["TAM_TONES"] = n
-            out.append(d)
+    out = [dict(zip(flags, values)) for values in itertools.product(*flags.values())]
+    if uses_tones:
+        for d in out:
+            d["TAM_TONES"] = 6
+        for n in (2, 3, 7, 24):
+            out.append({**{k: v[0] for k, v in flags.items()}, "TAM_TONES": n})
+            out.append({**{k: v[-1] for k, v in flags.items()}, "TAM_TONES": n})
     return out
 
 

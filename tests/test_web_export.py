@@ -180,10 +180,11 @@ def test_page_shaders_are_the_translated_ones(default_export):
 
 
 def test_mesh_arrays_round_trip(tmp_path):
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.normals import shading_mesh
 
-    mesh = resolve_mesh("cross")
+    mesh = web.prepare_mesh("cross")
     rec = web.mesh_record(mesh)
+    mesh = shading_mesh(mesh)  # the triangles the previewer draws
     import base64
 
     pos = np.frombuffer(base64.b64decode(rec["position"]), "<f4").reshape(-1, 3)
@@ -212,7 +213,8 @@ def test_mesh_option_uses_the_users_mesh(tmp_path, capsys):
     assert code == 0, err
     assert "exported pencil" in err  # the summary goes to stderr, like every "wrote X"
     manifest = json.loads((tmp_path / "w" / "manifest.json").read_text())
-    assert manifest["meshes"] == [{"name": "box.obj", "vertices": 8, "triangles": 12}]
+    # The box's creases split its corners, as the previewer draws it (flat faces).
+    assert manifest["meshes"] == [{"name": "box.obj", "vertices": 24, "triangles": 12}]
     assert [p["name"] for p in manifest["packs"]] == ["pencil"]
 
 

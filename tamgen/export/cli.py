@@ -8,6 +8,7 @@ import click
 from click.core import ParameterSource
 
 from ..messages import say
+from ..options import force_option, quiet_option
 from ..progress import progress_bar
 from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
 from .web import web_content
@@ -31,10 +32,8 @@ from .web import web_content
 @click.option("--also", "also", multiple=True, metavar="PACK",
               help="web: another pack the page can switch to (repeatable, e.g. "
                    "--also ink).")
-@click.option("--force", is_flag=True,
-              help="Replace an existing output, if tamgen wrote it (or it is empty).")
-@click.option("--quiet", "-q", is_flag=True,
-              help="No progress bar or summary (warnings still go to stderr).")
+@force_option()
+@quiet_option()
 def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str, ...],
                force: bool, quiet: bool) -> None:
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.

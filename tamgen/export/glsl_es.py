@@ -155,14 +155,19 @@ def flag_defines(name: str) -> dict[str, list[int]]:
     """The switches a program's sources test in ``#if`` / ``#elif``, with their values.
 
     A name compared with ``== k`` takes the values 0..k (e.g. ``MODULATE``),
-    any other one 0 and 1 (``PER_PIXEL``, ``MESH_UV``).  Numeric settings with
-    a default (``#ifndef X`` / ``#define X``) and the ES-forced ones are left out.
+    any other one 0 and 1 (``PER_PIXEL``, ``MESH_UV``), also when the source
+    gives it a 0 or 1 default (``#ifndef TWO_SIDED`` / ``#define TWO_SIDED 1``).
+    Numeric settings (``TAM_TONES``), macros the source defines outright and the
+    ES-forced ones are left out.
     """
     values: dict[str, set[int]] = {}
     defaulted: set[str] = set(ES_DEFINES)
     for stage in STAGES:
         text = preprocess(shader_source(f"{name}.{stage}"))
-        defaulted.update(re.findall(r"^\s*#\s*define\s+(\w+)", text, re.MULTILINE))
+        switches = set(re.findall(r"^\s*#\s*ifndef\s+(\w+)\s*\n\s*#\s*define\s+\1\s+[01]\s*$",
+                                  text, re.MULTILINE))
+        defaulted.update(set(re.findall(r"^\s*#\s*define\s+(\w+)", text, re.MULTILINE))
+                         - switches)
         for expr in re.findall(r"^\s*#\s*(?:el)?if\s+(.*)$", text, re.MULTILINE):
             expr = expr.split("//")[0]
             for ident in re.findall(r"[A-Za-z_]\w*", expr):

@@ -92,20 +92,36 @@ def _floats(a: np.ndarray) -> str:
     return _b64(np.ascontiguousarray(a, dtype="<f4").tobytes())
 
 
+def prepare_mesh(spec: Any) -> MeshData:
+    """A mesh as the previewer's Scene holds it (read, centred, turned y-up)."""
+    from tamgen.render.meshes import orient, resolve_mesh
+
+    return orient(resolve_mesh(spec), "y")
+
+
 def mesh_record(mesh: MeshData) -> dict[str, Any]:
-    """A mesh and its edge table as the page reads them (binary arrays, base64)."""
+    """A mesh and its edge table as the page reads them (binary arrays, base64).
+
+    The triangles are the ones the previewer draws (vertices split where the
+    default smoothing angle makes a crease, render/normals.py); the edge table
+    is built from the unsplit mesh, as the previewer builds it.
+    """
     from tamgen.render.edges import build_edge_table
+    from tamgen.render.normals import shading_mesh
 
     edges = build_edge_table(mesh.positions, mesh.faces)
+    drawn = shading_mesh(mesh)
     rec: dict[str, Any] = {
         "name": mesh.name,
-        "vertices": len(mesh.positions),
-        "triangles": mesh.n_faces,
-        "position": _floats(mesh.positions),
-        "normal": _floats(mesh.normals),
-        "uv": None if mesh.uv is None else _floats(mesh.uv),
-        "color": None if mesh.colors is None else _b64(
-            np.clip(np.round(mesh.colors * 255.0), 0, 255).astype(np.uint8).tobytes()),
+        "vertices": len(drawn.positions),
+        "triangles": drawn.n_faces,
+        # The previewer lights back faces only where they can show (TWO_SIDED).
+        "closed": bool(mesh.topology is not None and mesh.topology.closed),
+        "position": _floats(drawn.positions),
+        "normal": _floats(drawn.normals),
+        "uv": None if drawn.uv is None else _floats(drawn.uv),
+        "color": None if drawn.colors is None else _b64(
+            np.clip(np.round(drawn.colors * 255.0), 0, 255).astype(np.uint8).tobytes()),
         # The previewer's silhouette walk, run by the page every frame.
         "edges": {
             "points": _floats(edges.points),
@@ -114,7 +130,7 @@ def mesh_record(mesh: MeshData) -> dict[str, Any]:
             "face_offsets": _floats(edges.face_offsets),
         },
     }
-    kind, rec["index"] = _index_array(mesh.faces.ravel())
+    kind, rec["index"] = _index_array(drawn.faces.ravel())
     rec["index_type"] = kind
     for key, arr in (("edges", edges.edges.ravel()), ("pair_edge", edges.pair_edge),
                      ("pair_a", edges.pair_a), ("pair_b", edges.pair_b)):
@@ -242,9 +258,7 @@ def _html_escape(text: str) -> str:
 
 def default_mesh() -> MeshData:
     """The bundled goblet, prepared as the previewer prepares it."""
-    from tamgen.render.meshes import resolve_mesh
-
-    return resolve_mesh(DEFAULT_MESH)
+    return prepare_mesh(DEFAULT_MESH)
 
 
 def page_size(folder: Path) -> dict[str, int]:
@@ -273,9 +287,7 @@ def web_content(pack: Pack, fmt: str, mesh: str | None,
             flag = "--mesh" if mesh is not None else "--also"
             raise click.UsageError(f"{flag} only applies to --format web")
         return None
-    from tamgen.render.meshes import resolve_mesh
-
-    meshes = (resolve_mesh(mesh),) if mesh is not None else (default_mesh(),)
+    meshes = (prepare_mesh(mesh),) if mesh is not None else (default_mesh(),)
     extra = tuple(resolve(name) for name in also)
     return WebContent(meshes=meshes, packs=extra)
 
@@ -322,10 +334,8 @@ def write_viewer(folder: str | os.PathLike, packs: list[Pack], models: list[str]
     What ``tamgen demo`` embeds in its gallery: every bundled model and pack
     selectable.  The first pack and model are shown first.
     """
-    from tamgen.render.meshes import resolve_mesh
-
     folder = Path(folder)
     folder.mkdir()
-    content = WebContent(meshes=tuple(resolve_mesh(m) for m in models), packs=tuple(packs[1:]))
+    content = WebContent(meshes=tuple(prepare_mesh(m) for m in models), packs=tuple(packs[1:]))
     write_into(packs[0], folder, _NoProgress(), content)
     return folder

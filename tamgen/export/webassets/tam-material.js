@@ -15,7 +15,7 @@
 // light as a uniform.  Tested
 // with three.js r160, r170 (shipped in three/) and r187; needs WebGL2.
 
-import { DataTexture, DataUtils, GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter,
+import { DataTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter,
          NoColorSpace, RawShaderMaterial, RGFormat, RepeatWrapping, Texture, Vector2,
          Vector3 } from "three";
 
@@ -137,6 +137,7 @@ function toneMap(measured) {
  *   referenceDistance: camera distance where strokeScale holds; farther objects get
  *     denser coordinates and the pack's coarser levels, as tamgen's previewer does
  *   uvRepeat: tile repeats per unit of mesh UV (4)
+ *   side: FrontSide (default) or DoubleSide (back faces drawn and lit on their own side)
  */
 export class TamMaterial extends RawShaderMaterial {
   constructor(pack, options = {}) {
@@ -148,10 +149,13 @@ export class TamMaterial extends RawShaderMaterial {
       throw new Error(`pack ${pack.name} has no threshold map; use tone: "blend"`);
     const defines = Object.assign({}, THREE_NAMES, {
       TAM_TONES: pack.tones, PER_PIXEL: options.perPixel ? 1 : 0, MESH_UV: uv === "mesh" ? 1 : 0,
-      TONE_THRESHOLD: tone === "threshold" ? 1 : 0, MODULATE: 0, SURFACE_UV: 0
+      TONE_THRESHOLD: tone === "threshold" ? 1 : 0, MODULATE: 0, SURFACE_UV: 0,
+      // Back faces get their own tone only when they are drawn (side: DoubleSide).
+      TWO_SIDED: options.side === DoubleSide ? 1 : 0
     });
     super({
       glslVersion: GLSL3,
+      side: options.side !== undefined ? options.side : FrontSide,
       vertexShader: SHADERS["sketch.vert"],
       fragmentShader: SHADERS["sketch.frag"],
       defines,

@@ -92,7 +92,7 @@
   function decodeMesh(rec) {
     var e = rec.edges;
     return {
-      name: rec.name, triangles: rec.triangles,
+      name: rec.name, triangles: rec.triangles, closed: rec.closed,
       position: typed(rec.position, "f32"), normal: typed(rec.normal, "f32"),
       uv: rec.uv ? typed(rec.uv, "f32") : null,
       color: rec.color ? typed(rec.color, "u8") : null,
@@ -457,7 +457,9 @@
       return {TAM_TONES: pack.tones, PER_PIXEL: state.perPixel ? 1 : 0, MESH_UV: meshUV ? 1 : 0,
               TONE_THRESHOLD: threshold ? 1 : 0,
               // Scene._modulation: the mesh's colours darken the tone (no base textures here).
-              MODULATE: state.textureTone && mesh.color ? 1 : 0, SURFACE_UV: 0};
+              MODULATE: state.textureTone && mesh.color ? 1 : 0, SURFACE_UV: 0,
+              // Back-side tones only for meshes whose back faces can show.
+              TWO_SIDED: mesh.closed ? 0 : 1};
     }
 
     function toneMap(measured) {
@@ -497,7 +499,7 @@
       if (state.mode === "sketch") {
         info = compile("sketch", sketchDefines(pack, mesh, meshUV, threshold));
       } else {
-        info = compile("toon", {});
+        info = compile("toon", {PER_PIXEL: state.perPixel ? 1 : 0});
       }
       gl.useProgram(info.prog);
       u = info.uniforms;
@@ -847,7 +849,7 @@
     // shader problem shows at once rather than on the first click.
     api.warmUp = function () {
       try {
-        compile("toon", {});
+        compile("toon", {PER_PIXEL: 0});
         compile("lines", {});
         data.packs.forEach(function (p, i) {
           var m = meshAt(state.model);
