@@ -218,7 +218,7 @@ def test_mode_and_pack_switches(browser, export_dir):
     assert orange.mean() > 0.05
     assert (sketch.astype(int)[:, :, 0] - sketch.astype(int)[:, :, 2] > 80).mean() == 0
     page.key("t")
-    page.key("o")  # the tone switch: Praun's blend of tones instead of the threshold map
+    page.key("h")  # tone, as in `tamgen view`: the blend of tones, not the threshold map
     assert page.evaluate("tamViewer.state.tone") == "blend"
     page.wait_for("tamViewer.drawn.tone === 'blend'")
     blend = settle(page)

@@ -818,7 +818,7 @@
       else if (k === "ArrowDown") lightBy(0, -KEY_STEP_DEG);
       else if (k === "t") { state.mode = state.mode === "sketch" ? "toon" : "sketch"; redraw(); }
       else if (k === "s") { state.silhouettes = !state.silhouettes; redraw(); }
-      else if (k === "o") {
+      else if (k === "h") {  // as in `tamgen view`
         state.tone = state.tone === "threshold" ? "blend" : "threshold"; redraw();
       }
       else if (k === "l") { state.perPixel = !state.perPixel; redraw(); }
@@ -827,7 +827,7 @@
       else if (k === "+" || k === "=") { state.zoom = Math.min(50, state.zoom * 1.1); redraw(); }
       else if (k === "-") { state.zoom = Math.max(0.05, state.zoom / 1.1); redraw(); }
       else if (k === "r") reset();
-      else if (k === "h") el("panel").classList.toggle("hidden");
+      else if (k === "i") el("panel").classList.toggle("hidden");
       else handled = false;
       if (handled) e.preventDefault();
     });
