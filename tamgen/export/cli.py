@@ -5,11 +5,13 @@ from __future__ import annotations
 import sys
 
 import click
+from click.core import ParameterSource
 
 from ..messages import say
 from ..options import force_option, quiet_option
 from ..progress import progress_bar
 from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
+from .web import web_content
 
 
 @click.command("export")
@@ -20,13 +22,20 @@ from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
                    "zip: the pack folder as one archive; threshold: the pack's threshold map "
                    "(Webb et al. 2002), one single-channel PNG per level and DDS files; svg: "
                    "every image as a seamless vector tile from strokes.json, and a sheet per "
-                   "level with a layer per tone.")
+                   "level with a layer per tone; web: a WebGL2 viewer page (index.html, works "
+                   "from file://) and a three.js material.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the archive for --format zip; .zip is added when "
                    "missing).")
+@click.option("--mesh", "mesh", default="goblet", show_default=True, metavar="FILE|MODEL",
+              help="web: the mesh the page shows (a mesh file or a bundled model).")
+@click.option("--also", "also", multiple=True, metavar="PACK",
+              help="web: another pack the page can switch to (repeatable, e.g. "
+                   "--also ink).")
 @force_option()
 @quiet_option()
-def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
+def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str, ...],
+               force: bool, quiet: bool) -> None:
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.
 
     Every export carries manifest.json (tones, channels or slices, levels,
@@ -37,8 +46,11 @@ def export_cmd(pack: str, fmt: str, out: str, force: bool, quiet: bool) -> None:
     # Refuse an existing output before loading the pack: the cheap mistake first.
     target = check_target(output_path(out, fmt), force, folder=fmt != "zip")
     loaded = resolve(pack)
+    # Only a --mesh the user gave is refused for formats other than web.
+    given = click.get_current_context().get_parameter_source("mesh")
+    content = web_content(loaded, fmt, None if given == ParameterSource.DEFAULT else mesh, also)
     # A bar only helps a person watching; in logs and pipes it is one more line of noise.
     show_bar = not quiet and sys.stderr.isatty()
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet=not show_bar) as bar:
-        path = export_pack(loaded, target, fmt, force=force, progress=bar)
+        path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)
     say(describe(loaded, fmt, path), quiet)
