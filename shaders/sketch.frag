@@ -35,6 +35,9 @@ in float v_delta;
 #define TAM_SAMPLE_THRESHOLD(c) surfaceSampleThreshold(u_thresholds, c, v_uv0, v_uv1, v_delta)
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
+#ifndef THRESHOLD_EXACT
+#define THRESHOLD_EXACT 0
+#endif
 #if THRESHOLD_EXACT
 // One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
 #define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
