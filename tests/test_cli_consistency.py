@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import re
+import shutil
+import subprocess
+import sys
 
 import click
 import numpy as np
@@ -243,3 +247,17 @@ def test_inspect_seam_column_and_summary_agree(capsys, name):
     assert max(column) == summary
     assert "seam r/c: worst of rows / columns over levels" in out
 
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="Xvfb is not installed")
+def test_view_quiet_drops_status_lines_but_keeps_the_requested_frame_rate(tmp_path, pack_dir):
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    base = [shutil.which("xvfb-run"), "-a", "-s", "-screen 0 640x480x24", sys.executable,
+            "-m", "tamgen.cli", "view", "cross", "--tam", str(pack_dir), "--size", "160x120",
+            "--frames", "2"]
+    loud = subprocess.run(base, capture_output=True, text=True, timeout=120, env=env)
+    quiet = subprocess.run([*base, "-q"], capture_output=True, text=True, timeout=120, env=env)
+    assert loud.returncode == 0 and quiet.returncode == 0, quiet.stderr
+    assert "tamgen view: cross" in loud.stderr
+    assert "tamgen view:" not in quiet.stderr
+    assert "2 frames in" in quiet.stdout
