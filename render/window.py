@@ -247,6 +247,8 @@ def _install_callbacks(window: Any, scene: Any, packs: list[str], state: _Input,
             scene.boundaries = not scene.boundaries
         elif key == glfw.KEY_L:
             scene.per_pixel = not scene.per_pixel
+        elif key == glfw.KEY_H:
+            scene.tone = "blend" if scene.tone == "threshold" else "threshold"
         elif key == glfw.KEY_N:
             # The asked-for normals, then flat, then smooth, and round again.
             cycle = list(dict.fromkeys([normals_at_start, 0.0, 180.0]))
