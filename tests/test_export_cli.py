@@ -13,7 +13,16 @@ import pytest
 import tamgen
 import tamgen.bundled
 from tamgen.cli import main
-from tamgen.export import FORMATS, IMAGE_FORMATS, array, dds, packed_rgb, read_dds, threshold
+from tamgen.export import (
+    FORMATS,
+    IMAGE_FORMATS,
+    array,
+    dds,
+    packed_rgb,
+    read_dds,
+    threshold,
+    web,
+)
 
 
 def tiny_pack(n_tones: int = 4, seed: int = 3) -> tamgen.Pack:
@@ -173,6 +182,8 @@ def _break_writer(monkeypatch, fmt: str) -> None:
             return real(levels)
 
         monkeypatch.setattr(dds, "encode_dds", encode)
+    elif fmt == "web":
+        monkeypatch.setattr(web, "png_bytes", _fail_on_second_call(web.png_bytes))
     elif fmt == "threshold":
         monkeypatch.setattr(threshold, "_write_png", _fail_on_second_call(threshold._write_png))
     else:
