@@ -52,10 +52,12 @@ def dominant_patch(scene: Scene, mesh: MeshData, smap: SurfaceMap
     corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1)
     pos = ctx.buffer(np.ascontiguousarray(mesh.positions[corners], np.float32).tobytes())
     delta = ctx.buffer(np.ascontiguousarray(smap.delta.reshape(-1), np.float32).tobytes())
-    color = ctx.texture((w, h), 2, dtype="f4")
+    face_of = ctx.buffer(np.repeat(np.arange(len(mesh.faces), dtype=np.float32), 3).tobytes())
+    color = ctx.texture((w, h), 4, dtype="f4")
     depth = ctx.depth_renderbuffer((w, h))
     fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
-    vao = ctx.vertex_array(prog, [(pos, "3f", "in_position"), (delta, "1f", "in_delta")])
+    vao = ctx.vertex_array(prog, [(pos, "3f", "in_position"), (face_of, "1f", "in_face"),
+                                  (delta, "1f", "in_delta")])
     try:
         fbo.use()
         ctx.viewport = (0, 0, w, h)
@@ -64,9 +66,9 @@ def dominant_patch(scene: Scene, mesh: MeshData, smap: SurfaceMap
         prog["u_mv"].write(camera.gl_matrix(mv))
         prog["u_proj"].write(camera.gl_matrix(proj))
         vao.render(moderngl.TRIANGLES, vertices=len(corners))
-        rg = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 2)[::-1]
+        rg = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
     finally:
-        for obj in (vao, fbo, color, depth, prog, pos, delta):
+        for obj in (vao, fbo, color, depth, prog, pos, face_of, delta):
             obj.release()
     face = np.rint(rg[:, :, 0]).astype(np.int64) - 1
     on = face >= 0

@@ -1,15 +1,20 @@
 #version 330
 // Which lapped patch is drawn at each pixel (render/surface_buffers.py): the
 // mesh drawn one vertex per face corner, as the sketch shader's SURFACE_UV path
-// draws it, carrying the corner's patch-distance difference.
+// draws it, carrying the corner's face index and patch-distance difference.
+// (The face comes in as an attribute, not gl_PrimitiveID, so the shader also
+// compiles as GLSL ES for the web export's checks.)
 uniform mat4 u_mv;
 uniform mat4 u_proj;
 
 in vec3 in_position;
+in float in_face;
 in float in_delta;
+flat out float v_face;
 out float v_delta;
 
 void main() {
     gl_Position = u_proj * (u_mv * vec4(in_position, 1.0));
+    v_face = in_face;
     v_delta = in_delta;
 }

@@ -55,27 +55,37 @@ def grey(image: np.ndarray) -> np.ndarray:
     return image.astype(np.float64).mean(axis=2) / 255
 
 
-def test_goblet_svg_matches_the_png(goblet):
+def check_svg_matches_png(scene, min_darkness: float):
+    """The scene's SVG, rasterised: the PNG's mean darkness over the model within 0.05,
+    nothing drawn off the model (clipped in geometry, not hidden by fills)."""
     from tamgen.render.frame_buffers import read_frame_buffers
 
     from tamgen.svg import render_svg
 
-    png = grey(goblet.render())
-    drawing = render_svg(goblet)
-    svg = rasterise(drawing.svg, 1024, 768)
-    model = np.isfinite(read_frame_buffers(goblet).tone)
+    png = grey(scene.render())
+    drawing = render_svg(scene)
+    svg = rasterise(drawing.svg, scene.width, scene.height)
+    model = np.isfinite(read_frame_buffers(scene).tone)
     assert model.mean() > 0.1
     dark_png, dark_svg = 1 - png[model].mean(), 1 - svg[model].mean()
-    assert dark_png > 0.3
+    assert dark_png > min_darkness
     assert abs(dark_png - dark_svg) < 0.05, (dark_png, dark_svg)
-    # Nothing is drawn off the model (clipped in geometry, not hidden by fills).
     off = ~ndimage.binary_dilation(model, iterations=3)
     assert (svg[off] > 0.9).mean() > 0.999
     assert drawing.stats["hatching_paths"] > 500 and drawing.stats["line_paths"] >= 1
+    return drawing
+
+
+def test_goblet_svg_matches_the_png(goblet):
+    drawing = check_svg_matches_png(goblet, 0.3)
     assert drawing.stats["travel_after_mm"] < 0.5 * drawing.stats["travel_before_mm"]
 
 
 def test_goblet_outline_matches_the_png(goblet):
+    check_outline_matches_png(goblet)
+
+
+def check_outline_matches_png(goblet):
     """With white ink the frame is lines only: 90% of the PNG's line pixels have SVG ink
     within 2 px, and the SVG has no line the PNG lacks."""
     from tamgen.svg import render_svg
@@ -83,7 +93,7 @@ def test_goblet_outline_matches_the_png(goblet):
     goblet.ink = "white"
     try:
         png_lines = grey(goblet.render()) < 0.5
-        svg_lines = rasterise(render_svg(goblet).svg, 1024, 768) < 0.5
+        svg_lines = rasterise(render_svg(goblet).svg, goblet.width, goblet.height) < 0.5
     finally:
         goblet.ink = "black"
     assert png_lines.sum() > 1000

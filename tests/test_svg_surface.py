@@ -7,33 +7,22 @@ read the hatch paths' directions from the document, and turn the model.
 
 from __future__ import annotations
 
-import io
 import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 from cli_run import run as cli_run
-from PIL import Image
-from scipy import ndimage
 from surface_meshes import cylinder
 from test_surface import phase_shift
-
-resvg_py = pytest.importorskip("resvg_py", reason="resvg-py (a dev extra) is not installed")
-
-SVG_NS = "{http://www.w3.org/2000/svg}"
-INK_NS = "{http://www.inkscape.org/namespaces/inkscape}"
-
-
-def rasterise(svg: str, width: int, height: int) -> np.ndarray:
-    """Grey 0..1 (1 = paper) of ``svg`` at ``width`` x ``height`` pixels, on white."""
-    png = resvg_py.svg_to_bytes(svg_string=svg, width=width, height=height,
-                                background="#ffffff", dpi=96)
-    return np.asarray(Image.open(io.BytesIO(bytes(png))).convert("L"), dtype=np.float64) / 255
-
-
-def grey(image: np.ndarray) -> np.ndarray:
-    return image.astype(np.float64).mean(axis=2) / 255
+from test_svg import (
+    INK_NS,
+    SVG_NS,
+    check_outline_matches_png,
+    check_svg_matches_png,
+    grey,
+    rasterise,  # test_svg skips the module without resvg-py
+)
 
 
 @pytest.fixture(scope="module")
@@ -65,35 +54,11 @@ def tube():
 
 
 def test_goblet_surface_svg_matches_the_png(goblet):
-    from tamgen.render.frame_buffers import read_frame_buffers
-
-    from tamgen.svg import render_svg
-
-    png = grey(goblet.render())
-    drawing = render_svg(goblet)
-    svg = rasterise(drawing.svg, 1024, 768)
-    model = np.isfinite(read_frame_buffers(goblet).tone)
-    assert model.mean() > 0.1
-    dark_png, dark_svg = 1 - png[model].mean(), 1 - svg[model].mean()
-    assert dark_png > 0.2
-    assert abs(dark_png - dark_svg) < 0.05, (dark_png, dark_svg)
-    off = ~ndimage.binary_dilation(model, iterations=3)
-    assert (svg[off] > 0.9).mean() > 0.999  # nothing drawn off the model
-    assert drawing.stats["hatching_paths"] > 500
+    check_svg_matches_png(goblet, 0.2)
 
 
 def test_goblet_surface_outline_matches_the_png(goblet):
-    from tamgen.svg import render_svg
-
-    goblet.ink = "white"
-    try:
-        png_lines = grey(goblet.render()) < 0.5
-        svg_lines = rasterise(render_svg(goblet).svg, 1024, 768) < 0.5
-    finally:
-        goblet.ink = "black"
-    assert png_lines.sum() > 1000
-    assert ndimage.binary_dilation(svg_lines, iterations=2)[png_lines].mean() >= 0.9
-    assert ndimage.binary_dilation(png_lines, iterations=2)[svg_lines].mean() >= 0.9
+    check_outline_matches_png(goblet)
 
 
 def hatch_segments(svg: str) -> np.ndarray:
