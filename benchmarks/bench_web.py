@@ -6,9 +6,10 @@ the time is the page's own ``performance.now()`` (milliseconds since
 navigation began) when the first frame's pixels are read back, so the GPU
 work is done.  The baseline, in the same run and taking turns with the
 cases, is a blank WebGL2 page that creates its context, clears and reads
-one pixel: the cost of WebGL2 itself on SwiftShader.  The cases grow the
-mesh (goblet 2.9k, fractal 9k, a 100k-triangle torus) with the default
-pack, so the cost of data size shows; the page size is reported too.
+one pixel: the cost of WebGL2 itself on SwiftShader.  The cases are the
+default export (pencil + goblet, 2.9k triangles) and the same pack on
+bigger meshes (fractal 9k, a 100k-triangle torus), so the cost of data size
+shows; the page size is reported too.
 
     python benchmarks/bench_web.py [--runs N]
 """
@@ -56,8 +57,7 @@ def export(folder: Path, mesh) -> Path:
     from tamgen.export import export_pack, web
 
     pack = tamgen.load_pack(bundled_pack_path("pencil"))
-    ink = tamgen.load_pack(bundled_pack_path("ink"))
-    content = web.WebContent(meshes=(mesh,), packs=(ink,))
+    content = web.WebContent(meshes=(mesh,))  # what `tamgen export pencil --format web` holds
     return export_pack(pack, folder, "web", web_content=content)
 
 
@@ -98,7 +98,7 @@ def main() -> None:
             folder, faces = extra
             sizes = web.page_size(folder)
             row.update({"triangles": faces, "page_bytes": sizes["page"],
-                        "folder_bytes": sizes["total"], "packs": ["pencil", "ink"]})
+                        "folder_bytes": sizes["total"], "packs": ["pencil"]})
         print(json.dumps(row), flush=True)
 
 

@@ -71,16 +71,9 @@ export async function loadTamPack(source) {
            measured: source.measured, thresholds: source.thresholds};
   }
   const textures = rec.levels.map((levels) => {
-    const tex = new Texture(levels[0]);
-    tex.mipmaps = levels;              // the pack's own levels, uploaded one by one
-    tex.generateMipmaps = false;       // each coarser level has fewer strokes, not blurrier ones
-    tex.colorSpace = NoColorSpace;     // linear coverage, not sRGB colour
+    const tex = withMipChain(new Texture(levels[0]), levels);
     tex.flipY = false;                 // done by createImageBitmap
     tex.premultiplyAlpha = false;
-    tex.minFilter = LinearMipmapLinearFilter;
-    tex.magFilter = LinearFilter;
-    tex.wrapS = tex.wrapT = RepeatWrapping;
-    tex.needsUpdate = true;
     return tex;
   });
   return {name: rec.name, tones: rec.tones, sizes: rec.sizes, textures,
@@ -106,9 +99,16 @@ function thresholdTexture(rec) {
     }
     return {data, width: size, height: size};
   });
-  const tex = new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RGFormat,
-                              HalfFloatType);
-  tex.mipmaps = mipmaps;               // rows bottom first, as tamgen uploads them
+  // Rows bottom first, as tamgen uploads them.
+  return withMipChain(new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RGFormat,
+                                      HalfFloatType), mipmaps);
+}
+
+// A texture whose mipmaps are the pack's own levels, uploaded one by one and never
+// regenerated (each coarser level has fewer strokes, not blurrier ones); linear
+// data, not sRGB colour; trilinear, tiled.
+function withMipChain(tex, mipmaps) {
+  tex.mipmaps = mipmaps;
   tex.generateMipmaps = false;
   tex.colorSpace = NoColorSpace;
   tex.minFilter = LinearMipmapLinearFilter;

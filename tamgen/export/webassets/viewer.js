@@ -290,6 +290,17 @@
       return vao;
     }
 
+    // Sampling of a texture whose mip chain is exactly the pack's levels: GL must
+    // not look below the coarsest (TEXTURE_MAX_LEVEL), trilinear, tiled.
+    function mipChainSampling(levels) {
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+    }
+
     // The pack's levels as the textures' own mip chain, uploaded level by level:
     // never regenerated (each coarser level has fewer strokes, not blurrier ones).
     function loadPack(i) {
@@ -307,12 +318,7 @@
                              gl.UNSIGNED_BYTE, lv[m]);
             lv[m].close();
           }
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+          mipChainSampling(levels);
           return tex;
         });
         delete rec.bitmaps;
@@ -369,12 +375,7 @@
         }
         gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, size, gl.RG, type, data);
       }
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+      mipChainSampling(levels);
       return tex;
     }
 
@@ -545,7 +546,9 @@
       gl.bindVertexArray(null);
 
       var lines = 0;
+      if (api.frames === 0) api.timings.mesh = performance.now();
       if (state.silhouettes) lines = drawLines(mesh, view, t, dpr);
+      if (api.frames === 0) api.timings.lines = performance.now();
       api.lastLineCount = lines;
 
       // Resolve into a single-sampled buffer of the same format first: a
@@ -587,8 +590,12 @@
         var fb = gl.createFramebuffer();
         gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
         gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
-        t.depthCopy = {tex: tex, fbo: fb, vao: gl.createVertexArray(),
-                       rgba: new Float32Array(4 * n), depth: new Float32Array(n)};
+        // One float per pixel where the implementation reads R32F as RED (a quarter of
+        // the bytes of the always-allowed RGBA).
+        var red = gl.getParameter(gl.IMPLEMENTATION_COLOR_READ_FORMAT) === gl.RED &&
+          gl.getParameter(gl.IMPLEMENTATION_COLOR_READ_TYPE) === gl.FLOAT;
+        t.depthCopy = {tex: tex, fbo: fb, vao: gl.createVertexArray(), red: red,
+                       rgba: new Float32Array((red ? 1 : 4) * n), depth: new Float32Array(n)};
       }
       var c = t.depthCopy, info = compile("depth_copy", {});
       gl.bindFramebuffer(gl.FRAMEBUFFER, c.fbo);
@@ -600,10 +607,11 @@
       gl.bindVertexArray(c.vao);
       gl.drawArrays(gl.TRIANGLES, 0, 3);
       gl.bindVertexArray(null);
-      gl.readPixels(0, 0, t.w, t.h, gl.RGBA, gl.FLOAT, c.rgba);
+      var stride = c.red ? 1 : 4;
+      gl.readPixels(0, 0, t.w, t.h, c.red ? gl.RED : gl.RGBA, gl.FLOAT, c.rgba);
       for (var y = 0; y < t.h; y++) {
-        var src = 4 * (t.h - 1 - y) * t.w, dst = y * t.w;
-        for (var x = 0; x < t.w; x++) c.depth[dst + x] = c.rgba[src + 4 * x];
+        var src = stride * (t.h - 1 - y) * t.w, dst = y * t.w;
+        for (var x = 0; x < t.w; x++) c.depth[dst + x] = c.rgba[src + stride * x];
       }
       return c.depth;
     }
@@ -616,9 +624,14 @@
       gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, t.depthFbo);
       gl.blitFramebuffer(0, 0, t.w, t.h, 0, 0, t.w, t.h, gl.DEPTH_BUFFER_BIT, gl.NEAREST);
       var width = state.lineWidth * dpr;
-      var runs = TamChains.frameRuns(et.points, pairs, view.mv, view.proj, readDepth(t),
+      if (api.frames === 0) api.timings.depth0 = performance.now();
+      var depthCpu = readDepth(t);
+      if (api.frames === 0) api.timings.depth = performance.now();
+      var runs = TamChains.frameRuns(et.points, pairs, view.mv, view.proj, depthCpu,
                                      t.w, t.h, width);
       api.lastRuns = runs.length;
+      api.depthReadRed = t.depthCopy ? t.depthCopy.red : null;
+      if (api.frames === 0) api.timings.chains = performance.now();
       var inst = TamChains.glInstances(runs, t.h);
       if (!inst.count) return pairs.length / 2;
       var info = compile("lines", {}), u = info.uniforms;
