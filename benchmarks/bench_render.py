@@ -28,12 +28,14 @@ WIDTH, HEIGHT = 1024, 768
 
 
 CASES = {
-    # name: (mode, silhouettes, force trilinear)
-    "lambert": ("lambert", False, False),
-    "sketch+silhouettes": ("sketch", True, False),
-    "toon+silhouettes": ("toon", True, False),
+    # name: (mode, silhouettes, force trilinear, texture coordinates)
+    "lambert": ("lambert", False, False, "screen"),
+    "sketch+silhouettes": ("sketch", True, False, "screen"),
+    "toon+silhouettes": ("toon", True, False, "screen"),
     # The same sketch frame with the level-0 shortcut off (see Scene._tam_filter).
-    "sketch+silhouettes+forced-trilinear": ("sketch", True, True),
+    "sketch+silhouettes+forced-trilinear": ("sketch", True, True, "screen"),
+    # Lapped surface coordinates: two patch layers, trilinear + 16x anisotropic.
+    "sketch-surface+silhouettes": ("sketch", True, False, "surface"),
 }
 
 
@@ -46,8 +48,8 @@ def time_cases(scene, frames: int) -> dict[str, float]:
     import moderngl
 
     def setup(name: str) -> None:
-        mode, silhouettes, trilinear = CASES[name]
-        scene.mode, scene.silhouettes = mode, silhouettes
+        mode, silhouettes, trilinear, uv = CASES[name]
+        scene.mode, scene.silhouettes, scene.uv = mode, silhouettes, uv
         scene.__dict__.pop("_tam_filter", None)
         if trilinear:
             scene._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)

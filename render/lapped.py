@@ -315,7 +315,7 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
                       np.sum(rel * s_perp[unk_patch], axis=1)], axis=1)
     matrix = (g.T @ g + sp.diags(_PIN * mass)).tocsr()
     rhs = g.T @ b + _PIN * mass[:, None] * guess
-    sol = conjugate_gradient(matrix, rhs, guess, tol=1e-6, maxiter=600)
+    sol = conjugate_gradient(matrix, rhs, guess, tol=1e-4, maxiter=400)
     sol += offset[unk_patch]
 
     # Gather each face's corners in its two layers.

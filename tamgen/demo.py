@@ -1,7 +1,8 @@
 """``tamgen demo``: the seed system's gallery, redrawn with the bundled packs.
 
 For every bundled model: sketch; sketch with the light moved to the left;
-sketch rotated; cartoon; cartoon with the light moved to the left; cartoon
+sketch rotated; sketch on the surface (lapped coordinates along the curvature
+field); cartoon; cartoon with the light moved to the left; cartoon
 rotated.  Plus the contact sheet of each bundled pack, one turntable GIF, an
 ``index.html`` that lays it all out with captions and one ``overview.png``.
 """
@@ -32,6 +33,7 @@ class View:
     mode: str
     light: tuple[float, float]
     rotation: tuple[float, float]
+    uv: str = "screen"
 
 
 # The seed shows each model lit, with the light moved to the left, and rotated.
@@ -43,6 +45,8 @@ VIEWS = (
     View("sketch", "sketch shading", "sketch", LIGHT, ROTATION),
     View("sketch-light-left", "sketch, light moved to the left", "sketch", LIGHT_LEFT, ROTATION),
     View("sketch-rotated", "sketch, rotated", "sketch", LIGHT, ROTATED),
+    View("sketch-surface", "sketch on the surface (--uv surface)", "sketch", LIGHT, ROTATION,
+         "surface"),
     View("toon", "cartoon shading", "toon", LIGHT, ROTATION),
     View("toon-light-left", "cartoon, light moved to the left", "toon", LIGHT_LEFT, ROTATION),
     View("toon-rotated", "cartoon, rotated", "toon", LIGHT, ROTATED),
@@ -107,6 +111,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
                 scene.mode = view.mode
                 scene.light = view.light
                 scene.rotation = view.rotation
+                scene.uv = view.uv
                 name = f"{model}-{view.key}.png"
                 picture = Image.fromarray(scene.render())
                 picture.save(tmp / name)
@@ -129,7 +134,9 @@ def _turntable(scene, path: Path, bar) -> Path:
     from tamgen.render.turntable import save_gif, turntable_frames
 
     scene.set_mesh(TURNTABLE_MODEL)
+    # On the surface, so the strokes are seen travelling with it.
     scene.mode, scene.light, scene.rotation = "sketch", LIGHT, ROTATION
+    scene.uv = "surface"
     size = (scene.width, scene.height)
     scene.resize(480, 360)
     frames = turntable_frames(scene, TURNTABLE_FRAMES, "model", progress=bar.update)
@@ -188,7 +195,8 @@ silhouette edges, rendered on the CPU through Mesa's llvmpipe. Generated {time.s
         "%Y-%m-%d")}. <a href="overview.png">All in one picture</a>.</p>
 <h2>Turntable</h2>
 <figure><img src="{esc(turntable)}" alt="{TURNTABLE_MODEL} turntable"><figcaption>
-{TURNTABLE_MODEL}, sketch shading, model turning under a fixed light</figcaption></figure>
+{TURNTABLE_MODEL}, sketch shading on the surface, model turning under a fixed light
+</figcaption></figure>
 {chr(10).join(rows)}
 <h2>The packs</h2>
 <div class=row>{contacts}</div>

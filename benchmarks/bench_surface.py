@@ -1,0 +1,143 @@
+"""Surface coordinates: preprocessing cost, cache reuse, and swimming in motion.
+
+Prints one JSON object per line.
+
+* ``preprocess/<mesh>``: direction field + lapped patches (``surface_map``
+  with the cache off) on tori of 10k, 100k and 1M triangles, against the
+  baseline of preparing the same mesh for drawing (centring, normals, the
+  silhouette edge table) in the same run; ``cache-reuse`` is the same call
+  answered from the on-disk cache (a private XDG_CACHE_HOME).
+* ``swimming/<mesh>``: frames t and t+1 of the model turning 2 degrees; every
+  pixel of frame t+1 is reprojected into frame t with the known motion (its
+  depth, unprojected with frame t+1's camera, projected with frame t's) and
+  compared with what frame t shows there.  Hatching glued to the surface
+  matches (only the light's change of tone remains); screen-space hatching
+  does not (the shower door).  Mean absolute difference in 0..1.
+
+    python benchmarks/bench_surface.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+SIZES = {"torus-10k": (100, 50), "torus-100k": (250, 200), "torus-1m": (1000, 500)}
+
+
+def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
+    from tamgen.render.edges import build_edge_table
+    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.models import torus
+    from tamgen.render.surface import surface_map
+
+    mesh = torus(n_major, n_minor)
+    t0 = time.perf_counter()
+    data = resolve_mesh(mesh)
+    build_edge_table(data.positions, data.faces)
+    baseline = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    smap = surface_map(data, use_cache=False)
+    compute = time.perf_counter() - t0
+    surface_map(data)  # writes the cache entry
+    t0 = time.perf_counter()
+    again = surface_map(data)
+    reuse = time.perf_counter() - t0
+    assert again.from_cache
+    return {"case": f"preprocess/{label}", "faces": data.n_faces,
+            "patches": smap.n_patches, "preprocess_s": round(compute, 3),
+            "cache_reuse_s": round(reuse, 3), "baseline_prepare_mesh_s": round(baseline, 3),
+            "ratio": round(compute / baseline, 2),
+            "us_per_face": round(1e6 * compute / data.n_faces, 2)}
+
+
+def _frame(scene, yaw: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(grey image 0..1, window depth 0..1, inverse of proj @ mv) for the model at ``yaw``."""
+    from tamgen.render import camera
+
+    scene.rotation = (yaw, scene.rotation[1])
+    targets = scene.draw()
+    scene.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
+    h, w = scene.height, scene.width
+    img = np.frombuffer(targets["resolve"].read(components=3), np.uint8).reshape(h, w, 3)
+    depth = np.frombuffer(targets["depth"].read(alignment=4), np.float32).reshape(h, w)
+    mv, proj, _, _ = camera.view_setup(w, h, *scene.rotation, float(scene.zoom))
+    return img[..., 0].astype(float) / 255.0, depth, proj @ mv
+
+
+def swimming(scene, step_deg: float = 2.0) -> float:
+    """Mean |frame t+1 - frame t reprojected| over pixels the model covers in both."""
+    yaw = scene.rotation[0]
+    img0, depth0, m0 = _frame(scene, yaw)
+    img1, depth1, m1 = _frame(scene, yaw + step_deg)
+    scene.rotation = (yaw, scene.rotation[1])
+    h, w = img1.shape
+    ys, xs = np.nonzero(depth1 < 1.0)
+    ndc = np.stack([(xs + 0.5) / w * 2 - 1, (ys + 0.5) / h * 2 - 1,
+                    depth1[ys, xs] * 2 - 1, np.ones(len(xs))])
+    model = np.linalg.inv(m1) @ ndc
+    clip0 = m0 @ (model / model[3])
+    p0 = clip0[:3] / clip0[3]
+    x0 = (p0[0] + 1) / 2 * w - 0.5
+    y0 = (p0[1] + 1) / 2 * h - 0.5
+    inside = (x0 >= 0) & (x0 < w - 1) & (y0 >= 0) & (y0 < h - 1)
+    xi, yi = np.round(x0[inside]).astype(int), np.round(y0[inside]).astype(int)
+    # Visible in frame t too (not hidden behind another part of the model).
+    visible = np.abs(depth0[yi, xi] * 2 - 1 - p0[2][inside]) < 2e-3
+    fx, fy = x0[inside][visible], y0[inside][visible]
+    x_lo, y_lo = np.floor(fx).astype(int), np.floor(fy).astype(int)
+    ax, ay = fx - x_lo, fy - y_lo
+    sample = (img0[y_lo, x_lo] * (1 - ax) * (1 - ay) + img0[y_lo, x_lo + 1] * ax * (1 - ay)
+              + img0[y_lo + 1, x_lo] * (1 - ax) * ay + img0[y_lo + 1, x_lo + 1] * ax * ay)
+    target = img1[ys[inside][visible], xs[inside][visible]]
+    return float(np.mean(np.abs(sample - target)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="skip the 1M-face mesh")
+    args = parser.parse_args()
+    os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="tamgen-bench-cache-")
+
+    from tamgen.render import Scene
+    from tamgen.render.context import offscreen_context
+
+    ctx = offscreen_context()
+    print(json.dumps({"case": "machine", "renderer": ctx.info.get("GL_RENDERER"),
+                      "cpus": os.cpu_count(), "load_avg_1min": round(os.getloadavg()[0], 2)}),
+          flush=True)
+    for label, (a, b) in SIZES.items():
+        if args.quick and label == "torus-1m":
+            continue
+        print(json.dumps(bench_preprocess(label, a, b)), flush=True)
+
+    # Single-sampled, so the depth buffer reads back as one value per pixel.
+    scene = Scene(width=512, height=384, samples=0)
+    scene.set_pack("pencil")
+    scene.silhouettes = False
+    for model in ("spring", "cc-cube"):
+        scene.set_mesh(model)
+        scene.rotation, scene.light = (20.0, 15.0), (35.0, 30.0)
+        row = {"case": f"swimming/{model}", "step_deg": 2.0}
+        for uv in ("screen", "surface"):
+            scene.uv = uv
+            row[f"mismatch_{uv}"] = round(swimming(scene), 4)
+        scene.uv = "screen"
+        scene.mode = "lambert"  # the baseline: shading alone, no hatching
+        row["mismatch_lambert_baseline"] = round(swimming(scene), 4)
+        scene.mode = "sketch"
+        print(json.dumps(row), flush=True)
+    scene.release()
+
+
+if __name__ == "__main__":
+    main()
