@@ -43,8 +43,8 @@ from .errors import RenderError
 
 DEFAULT_DIRECTION = (0.0, 1.0, 0.0)
 _NOISE_FLOOR = 0.05       # curvature noise floor (unit-sphere units: a unit sphere has 1)
-_SMOOTH_LENGTH = 0.04     # how far reliable directions are averaged (model units)
-_FILL_LENGTH = 0.6        # how far they reach into unreliable regions before the default
+_SMOOTH_LENGTH = 0.1      # how far reliable directions are averaged (model units)
+_FILL_LENGTH = 0.15       # how far they reach into unreliable regions before the default
 _RELIABLE = 0.5           # reliability above which a vertex counts as estimated
 
 

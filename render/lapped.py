@@ -16,15 +16,18 @@ lightly pinned to the seed's tangent-plane projection so each patch keeps
 its place.  Every patch gets a random offset, so the tile's repeats never
 line up into a lattice.
 
-Patches overlap where they meet: every face carries two layers, its nearest
-patch and the runner-up, with the difference of their (perturbed) distances
-at each corner.  The shader turns that difference into the blend weight
-with a narrow smoothstep, so borders are soft and drawn per pixel whatever
-the tessellation, and the distances are perturbed by a smooth per-patch
-noise so that borders are splotch-shaped rather than straight bisectors.
-Neighbouring patches are given different "colours" and Dijkstra is run once
-per colour, which yields every vertex's nearest patch of each colour (hence
-its two nearest patches) in a few vectorised passes.
+Patches overlap where they meet: every face carries three layers (three
+patches meet at a patch corner), with each one's distance at each corner
+beyond the corner's nearest patch.  The shader turns those into blend
+weights per pixel with a narrow smoothstep, so borders are soft and drawn
+per pixel, and neighbouring faces agree on every weight along their shared
+edge.  The distances are perturbed by a smooth per-patch noise so borders
+are splotch-shaped rather than straight bisectors.  Neighbouring patches
+are given different "colours" and Dijkstra is run once per colour, which
+yields every vertex's nearest patch of each colour (hence its nearest
+patches) in a few vectorised passes.  Edges much longer than the blend are
+split first (render/refine.py), so a face never spans more than a patch
+corner.
 """
 
 from __future__ import annotations
@@ -37,44 +40,51 @@ import numpy as np
 from .direction_field import conjugate_gradient, edge_list, face_geometry, principal_axis
 
 PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
-BLEND_WIDTH = 0.025       # half-width of the soft border, model units
-_SPLOTCH = 0.25           # relative amplitude of the border's wobble
+BLEND_WIDTH = 0.05        # half-width of the soft border, model units
+_SPLOTCH = 0.12           # amplitude of the border's wobble, in patch radii
 _CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
-_CAP = 1.0                # distance difference that means "the other layer is absent"
+LAYERS = 3                # patches blended per face (three meet at a patch corner)
+_TURN_COST = 2.0          # patch radii of distance per right angle the field turns
 
 
 @dataclass(frozen=True)
 class LappedCoordinates:
-    """Two texture layers per face corner.
+    """``LAYERS`` texture layers per face corner.
 
     Attributes
     ----------
-    uv : ndarray, float32 (F, 3, 2, 2)
+    uv : ndarray, float32 (F, 3, L, 2)
         ``uv[f, corner, layer]``: texture coordinates in model units of the
-        face's nearest patch (layer 0) and the runner-up (layer 1); scale by
-        tiles per model unit to sample the TAM.
-    delta : ndarray, float32 (F, 3)
-        Distance to layer 0's patch minus distance to layer 1's at each corner
-        (model units, perturbed): negative where layer 0 dominates; the blend
-        weight of layer 0 is ``smoothstep(BLEND_WIDTH, -BLEND_WIDTH, delta)``.
-    patch : ndarray, int32 (F, 2)
-        The patch of each layer.
+        face's patches, most weight first; scale by tiles per model unit to
+        sample the TAM.
+    distance : ndarray, float32 (F, 3, L)
+        Each layer's (perturbed) distance at each corner beyond the corner's
+        nearest patch, model units, capped at ``3 * BLEND_WIDTH``.  Per point,
+        with ``r`` interpolated and ``t = clamp(1 - (r - min r) / (2 BLEND_WIDTH))``,
+        a layer's weight is ``smoothstep(t)`` normalised over the layers.
+    patch : ndarray, int32 (F, L)
+        The patch of each layer (an unused layer repeats layer 0's).
     n_patches : int
     """
 
     uv: np.ndarray
-    delta: np.ndarray
+    distance: np.ndarray
     patch: np.ndarray
     n_patches: int
 
 
-def _vertex_graph(positions: np.ndarray, faces: np.ndarray, stretch: np.ndarray):
+def _vertex_graph(positions: np.ndarray, faces: np.ndarray, stretch: np.ndarray,
+                  directions: np.ndarray, turn_cost: float):
+    """The mesh's edge graph, lengths stretched where the surface curves strongly and
+    lengthened by ``turn_cost`` per right angle the direction field turns along an edge."""
     import scipy.sparse as sp
 
     edges = edge_list(faces)
     length = np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)
     length = length * 0.5 * (stretch[edges[:, 0]] + stretch[edges[:, 1]])
+    cos = np.abs(np.einsum("ij,ij->i", directions[edges[:, 0]], directions[edges[:, 1]]))
+    length = length + turn_cost * np.arccos(np.clip(cos, 0.0, 1.0)) / (0.5 * np.pi)
     # csgraph drops explicit zeros: zero-length edges still connect.
     length = np.maximum(length, 1e-9)
     n = len(positions)
@@ -186,7 +196,10 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     used[fcs.ravel()] = True
     kappa = np.where(np.isfinite(curvature), curvature, 0.0)
     stretch = np.minimum(1.0 + radius * kappa, _CURVE_STRETCH)
-    graph, edges = _vertex_graph(pos, fcs, stretch)
+    # A patch should not span a large turn of the field: its one chart cannot
+    # follow it without distorting the texture.
+    graph, edges = _vertex_graph(pos, fcs, stretch, np.asarray(directions, np.float64),
+                                 _TURN_COST * radius)
     seeds = _grow_seeds(graph, pos, varea, rng, radius, used)
     n_patches = len(seeds)
     tick(1)
@@ -198,62 +211,104 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     owner = np.where(owner_seed >= 0, seed_index[np.maximum(owner_seed, 0)], -1)
     colour = _colour_patches(owner, edges, n_patches)
     n_colours = int(colour.max()) + 1
-    limit = 2.5 * radius
+    limit = 8.0 * radius
     cand_d = np.full((n_vert, n_colours), np.inf)
     cand_p = np.full((n_vert, n_colours), -1, dtype=np.int64)
+    cand_sign = np.ones((n_vert, n_colours))
+    d_vert = np.asarray(directions, dtype=np.float64)
     for c in range(n_colours):
         members = seeds[colour == c]
-        d_c, _, src = dijkstra(graph, directed=False, indices=members, min_only=True,
-                               return_predecessors=True, limit=limit)
+        d_c, pred, src = dijkstra(graph, directed=False, indices=members, min_only=True,
+                                  return_predecessors=True, limit=limit)
         ok = src >= 0
         cand_d[ok, c] = d_c[ok]
         cand_p[ok, c] = seed_index[src[ok]]
+        cand_sign[:, c] = _path_signs(pred, d_vert)
     tick(1)
 
     # Splotch-shaped borders: distances scaled by a smooth per-patch noise.
     waves = rng.normal(size=(n_patches, 3, 3))
-    waves *= (2.0 * np.pi / (1.3 * radius)) / np.linalg.norm(waves, axis=2, keepdims=True)
+    waves *= (2.0 * np.pi / (1.5 * radius)) / np.linalg.norm(waves, axis=2, keepdims=True)
     phases = rng.uniform(0.0, 2.0 * np.pi, size=(n_patches, 3))
     safe_p = np.maximum(cand_p, 0)
     noise = _splotch(pos[:, None, :], safe_p, phases, waves)
-    cand_d = np.where(cand_p >= 0, cand_d * (1.0 + _SPLOTCH * noise), np.inf)
+    # Additive and small against the patch spacing, so that it bends borders
+    # without making a patch nearest that is not a neighbour (patches of the
+    # same colour are never neighbours, see _colour_patches).
+    cand_d = np.where(cand_p >= 0, cand_d + _SPLOTCH * radius * noise, np.inf)
 
-    # Per face and colour: the colour's patch nearest any corner, and its corner distances.
-    fd = cand_d[fcs]                      # (F, 3, C)
-    fp = cand_p[fcs]
-    nearest_corner = np.argmin(fd, axis=1)  # (F, C)
-    q = np.take_along_axis(fp, nearest_corner[:, None, :], axis=1)[:, 0, :]  # (F, C)
-    qd = np.where(fp == q[:, None, :], fd, np.inf)           # (F, 3, C)
-    score = qd.min(axis=1)                                   # (F, C)
-    order = np.argsort(score, axis=1, kind="stable")
-    ca, cb = order[:, 0], order[:, 1] if n_colours > 1 else order[:, 0]
-    rows = np.arange(n_face)
-    patch_a, patch_b = q[rows, ca], q[rows, cb]
-    da, db = qd[rows, :, ca], qd[rows, :, cb]                # (F, 3)
-    # Where a layer's patch is out of reach of a corner, the other layer has it all.
+    # Per face: the LAYERS patches with the most weight at its corners.  Each
+    # corner's distances are taken relative to its nearest patch; the weight of
+    # a patch falls from 1 (nearest) to 0 at 2 * BLEND_WIDTH further.  Patches
+    # of one colour are never neighbours, so per colour one patch (the one
+    # nearest a corner) can matter in a face.
+    dmin = cand_d.min(axis=1)
     with np.errstate(invalid="ignore"):
-        delta = np.clip(np.where(np.isinf(da), _CAP, np.where(np.isinf(db), -_CAP, da - db)),
-                        -_CAP, _CAP)
-    # A runner-up that is nowhere within reach of the border is not drawn.
-    single = (patch_b < 0) | (delta.max(axis=1) < -3.0 * BLEND_WIDTH)
-    lone = patch_a < 0  # unreachable (should not happen): fall back to the owner
-    patch_a = np.where(lone, np.maximum(owner[fcs[:, 0]], 0), patch_a)
-    patch_b = np.where(single | lone, patch_a, patch_b)
-    delta = np.where((single | lone)[:, None], -_CAP, delta)
+        rel = cand_d - dmin[:, None]                         # (V, C), inf = unreachable
+    fr, fp = rel[fcs], cand_p[fcs]                           # (F, 3, C)
+    best_corner = np.argmin(fr, axis=1)                      # (F, C)
+    q = np.take_along_axis(fp, best_corner[:, None, :], axis=1)[:, 0, :]
+    r_q = np.where(fp == q[:, None, :], fr, np.inf)          # (F, 3, C)
+    hat = np.clip(1.0 - r_q / (2.0 * BLEND_WIDTH), 0.0, 1.0)
+    closest = np.where(np.isfinite(r_q), r_q, 1e9).min(axis=1)
+    score = hat.sum(axis=1) - 1e-6 * np.minimum(closest, 1e3)
+    n_layers = min(LAYERS, n_colours)
+    chosen = np.argsort(-score, axis=1, kind="stable")[:, :n_layers]     # (F, L)
+    rows = np.arange(n_face)[:, None]
+    layer_patch = q[rows, chosen]
+    layer_rel = np.transpose(r_q[rows, :, chosen], (0, 2, 1))          # (F, 3, L)
+    relevant = score[rows, chosen] > 0.0
+    relevant[:, 0] = True
+    lone = layer_patch[:, 0] < 0  # unreachable (should not happen): the owner's patch
+    layer_patch[:, 0] = np.where(lone, np.maximum(owner[fcs[:, 0]], 0), layer_patch[:, 0])
+    relevant &= layer_patch >= 0
+    # An irrelevant layer repeats layer 0's patch at zero weight (the shader skips it).
+    layer_patch = np.where(relevant, layer_patch, layer_patch[:, :1])
+    far = 3.0 * BLEND_WIDTH
+    layer_rel = np.where(relevant[:, None, :] & np.isfinite(layer_rel),
+                         np.minimum(layer_rel, far), far)
+    layer_rel[lone, :, 0] = 0.0
+    if n_layers < LAYERS:
+        pad = LAYERS - n_layers
+        layer_patch = np.concatenate([layer_patch, np.repeat(layer_patch[:, :1], pad, 1)], 1)
+        layer_rel = np.concatenate([layer_rel, np.full((n_face, 3, pad), far)], 2)
     tick(1)
 
-    uv = _fit_patches(pos, nrm, fcs, fnormal, farea, directions, seeds,
-                      np.stack([patch_a, patch_b], axis=1), rng)
+    uv = _fit_patches(pos, nrm, fcs, fnormal, farea, directions, seeds, layer_patch, rng,
+                      (cand_p, cand_sign, colour))
     tick(1)
-    return LappedCoordinates(uv=uv.astype(np.float32), delta=delta.astype(np.float32),
-                             patch=np.stack([patch_a, patch_b], axis=1).astype(np.int32),
-                             n_patches=n_patches)
+    return LappedCoordinates(uv=uv.astype(np.float32), distance=layer_rel.astype(np.float32),
+                             patch=layer_patch.astype(np.int32), n_patches=n_patches)
+
+
+def _path_signs(pred: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Orient the line field along each vertex's path to its patch seed.
+
+    A line field has no sign, but a patch's parametrisation needs one: each
+    vertex takes the sign that agrees with its predecessor on the shortest
+    path to the seed, so the field may turn all the way round across a patch
+    without folding it.  The product of signs along every path is found by
+    pointer jumping (log of the path length vectorised passes).
+    """
+    n = len(pred)
+    has = pred >= 0
+    parent = np.where(has, pred, np.arange(n))
+    dots = np.einsum("ij,ij->i", directions, directions[parent])
+    sign = np.where(has & (dots < 0.0), -1.0, 1.0)
+    for _ in range(64):
+        sign = sign * sign[parent]
+        grand = parent[parent]
+        if np.array_equal(grand, parent):
+            break
+        parent = grand
+    return sign
 
 
 def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.ndarray,
                  farea: np.ndarray, directions: np.ndarray, seeds: np.ndarray,
-                 layers: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Least-squares field-aligned (u, v) of every patch on its faces: (F, 3, 2, 2)."""
+                 layers: np.ndarray, rng: np.random.Generator,
+                 orientation: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """Least-squares field-aligned (u, v) of every patch on its faces: (F, 3, L, 2)."""
     import scipy.sparse as sp
 
     n_vert, n_face = len(pos), len(fcs)
@@ -273,8 +328,9 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     offset = rng.uniform(0.0, 16.0, size=(n_patches, 2))
 
     # (patch, face) pairs: every face in each of its layers' patches.
-    pair_patch = np.concatenate([layers[:, 0], layers[:, 1]])
-    pair_face = np.concatenate([np.arange(n_face), np.arange(n_face)])
+    n_layers = layers.shape[1]
+    pair_patch = layers.T.ravel()
+    pair_face = np.tile(np.arange(n_face), n_layers)
     key = np.unique(pair_patch * n_face + pair_face)
     pair_patch, pair_face = key // n_face, key % n_face
     ok = farea[pair_face] > 1e-14
@@ -292,8 +348,16 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     opp = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
     grad = np.cross(fn[:, None, :], opp) / np.maximum(2.0 * area, 1e-30)[:, None, None]
     fd = fdir[pair_face]
-    # Sign of the line field within a patch: agree with the seed's direction.
-    sign = np.where(np.sum(fd * s_dir[pair_patch], axis=1) >= 0.0, 1.0, -1.0)
+    # Sign of the line field within a patch: the corners' path-oriented field
+    # (see _path_signs), or the seed's direction where no corner has a path.
+    cand_p, cand_sign, colour = orientation
+    pc = colour[pair_patch]
+    on_path = cand_p[corner_v, pc[:, None]] == pair_patch[:, None]          # (P, 3)
+    oriented = (cand_sign[corner_v, pc[:, None]] * on_path)[..., None] * d[corner_v]
+    along = np.einsum("pi,pi->p", fd, oriented.sum(axis=1))
+    fallback = np.einsum("pi,pi->p", fd, s_dir[pair_patch])
+    along = np.where(np.abs(along) > 1e-6, along, fallback)
+    sign = np.where(along >= 0.0, 1.0, -1.0)
     fd = fd * sign[:, None]
     fb = np.cross(fn, fd)
     sw = np.sqrt(area) * ok
@@ -319,15 +383,12 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     sol += offset[unk_patch]
 
     # Gather each face's corners in its two layers.
-    pair_of = np.full((n_face, 2), -1, dtype=np.int64)
     pair_key = pair_patch * n_face + pair_face
-    for layer in range(2):
-        pos_in = np.searchsorted(pair_key, layers[:, layer] * n_face + np.arange(n_face))
-        pair_of[:, layer] = pos_in
-    uv = np.empty((n_face, 3, 2, 2))
-    for layer in range(2):
-        uv[:, :, layer, :] = sol[unk_index[pair_of[:, layer]]]
+    uv = np.empty((n_face, 3, n_layers, 2))
+    for layer in range(n_layers):
+        pair_of = np.searchsorted(pair_key, layers[:, layer] * n_face + np.arange(n_face))
+        uv[:, :, layer, :] = sol[unk_index[pair_of]]
     return uv
 
 
-__all__ = ["BLEND_WIDTH", "PATCH_RADIUS", "LappedCoordinates", "lapped_coordinates"]
+__all__ = ["BLEND_WIDTH", "LAYERS", "PATCH_RADIUS", "LappedCoordinates", "lapped_coordinates"]

@@ -303,7 +303,7 @@ class Scene:
             smap = surface_map(self._mesh, spec, progress=progress)
             if self._surface is not None:
                 self._surface.release()
-            self._surface = SurfaceDraw(self.ctx, self._mesh, smap)
+            self._surface = SurfaceDraw(self.ctx, smap)
             if not smap.estimated:
                 axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
                 self.notes.append(f"note: the curvature of {self._mesh.name} cannot be "

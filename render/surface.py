@@ -9,6 +9,7 @@ sketch shader's ``SURFACE_UV`` path reads.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -18,14 +19,17 @@ import numpy as np
 
 from . import camera
 from .direction_field import direction_field, parse_direction
-from .lapped import BLEND_WIDTH, PATCH_RADIUS, lapped_coordinates
+from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 from .meshes import MeshData, resolve_mesh
+from .refine import refine
 
 if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "1"
+SURFACE_VERSION = "3"
+# Longest edge the patches work on; longer ones are split (render/refine.py).
+MAX_EDGE = PATCH_RADIUS / 6.0
 REFERENCE_FRAME = (1024, 768)
 STAGES = 6  # progress steps reported by surface_map
 
@@ -36,19 +40,23 @@ class SurfaceMap:
 
     Attributes
     ----------
+    mesh : MeshData
+        The mesh the arrays refer to: the given one, or a refinement of it
+        when some of its edges were long against the patches (see
+        :mod:`render.refine`; an exporter writes this mesh).
     directions : ndarray, float32 (V, 3)
-        Unit tangent line field per vertex of the mesh (sign meaningless).
+        Unit tangent line field per vertex of ``mesh`` (sign meaningless).
     reliability : ndarray, float32 (V,)
         How much each vertex's curvature estimate was trusted (0..1).
-    uv : ndarray, float32 (F, 3, 2, 2)
+    uv : ndarray, float32 (F, 3, 3, 2)
         ``uv[face, corner, layer]`` in model units: u along the field, v
-        across it.  Layer 0 is the face's nearest patch, layer 1 the
-        runner-up it blends into at patch borders.
-    delta : ndarray, float32 (F, 3)
-        Per corner, distance to layer 0's patch minus distance to layer 1's:
-        layer 0's weight is ``smoothstep(blend_width, -blend_width, delta)``.
-    patch : ndarray, int32 (F, 2)
-        Patch of each face's two layers.
+        across it.  Each face carries the three patches it may show (most
+        weight first); they blend at patch borders (see :meth:`layer_weights`).
+    distance : ndarray, float32 (F, 3, 3)
+        Per corner and layer, the distance beyond the corner's nearest patch
+        (model units, capped at ``3 * blend_width``).
+    patch : ndarray, int32 (F, 3)
+        Patch of each face's layers (an unused layer repeats layer 0's).
     estimated : bool
         False when the curvature could not be estimated and the fixed default
         direction was used instead.
@@ -57,10 +65,11 @@ class SurfaceMap:
     from_cache : bool
     """
 
+    mesh: MeshData
     directions: np.ndarray
     reliability: np.ndarray
     uv: np.ndarray
-    delta: np.ndarray
+    distance: np.ndarray
     patch: np.ndarray
     estimated: bool
     direction: Any
@@ -72,9 +81,12 @@ class SurfaceMap:
         return int(self.patch.max()) + 1 if self.patch.size else 0
 
     def layer_weights(self) -> np.ndarray:
-        """Per-corner weight (F, 3) of layer 0 (the shader evaluates it per pixel)."""
-        t = np.clip((self.blend_width - self.delta) / (2.0 * self.blend_width), 0.0, 1.0)
-        return t * t * (3.0 - 2.0 * t)
+        """Per-corner weights (F, 3, 3) of the layers, summing to 1 (the shader
+        evaluates the same per pixel from the interpolated distances)."""
+        r = self.distance - self.distance.min(axis=-1, keepdims=True)
+        t = np.clip(1.0 - r / (2.0 * self.blend_width), 0.0, 1.0)
+        w = t * t * (3.0 - 2.0 * t)
+        return w / w.sum(axis=-1, keepdims=True)
 
     def tile_uv(self, tiles: float, hatch_angle: float = 0.0) -> np.ndarray:
         """Texture coordinates (F, 3, 2, 2) in TAM tiles, as the previewer samples them.
@@ -147,19 +159,26 @@ def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
     return p, welded_faces, nrm, inverse
 
 
+_MESH_ARRAYS = ("positions", "normals", "faces", "uv", "colors")
+
+
 def _compute(data: MeshData, spec: Any, seed: int,
              tick: Callable[[int], None]) -> dict[str, np.ndarray]:
-    pos, faces, nrm, inverse = weld(data.positions, data.faces, data.normals)
+    fine = refine(data, MAX_EDGE)
+    pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
     field = direction_field(pos, nrm, faces, spec)
     tick(1)
     lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
                                 seed=seed, radius=PATCH_RADIUS, progress=tick)
+    mesh = {f"mesh_{k}": getattr(fine, k) for k in _MESH_ARRAYS
+            if fine is not data and getattr(fine, k) is not None}
     return {
+        **mesh,
         "directions": field.directions[inverse],
         "reliability": field.reliability[inverse],
         "uv": lapped.uv,
-        "delta": lapped.delta,
+        "distance": lapped.distance,
         "patch": lapped.patch,
         "estimated": np.array(field.estimated),
     }
@@ -207,19 +226,34 @@ def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, se
     else:
         tick(STAGES)
     assert arrays is not None
-    return SurfaceMap(directions=arrays["directions"], reliability=arrays["reliability"],
-                      uv=arrays["uv"], delta=arrays["delta"], patch=arrays["patch"],
+    return SurfaceMap(mesh=_mesh_of(arrays, data), directions=arrays["directions"],
+                      reliability=arrays["reliability"],
+                      uv=arrays["uv"], distance=arrays["distance"], patch=arrays["patch"],
                       estimated=bool(arrays["estimated"]), direction=spec, from_cache=hit)
+
+
+def _mesh_of(arrays: dict[str, np.ndarray], data: MeshData) -> MeshData:
+    """The (refined) mesh an entry's arrays refer to."""
+    if "mesh_faces" not in arrays:
+        return data
+    return dataclasses.replace(data, **{k: arrays.get(f"mesh_{k}") for k in _MESH_ARRAYS})
 
 
 def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
     """An entry that has every array in the right shape and finite values."""
-    n_v, n_f = len(data.positions), data.n_faces
-    shapes = {"directions": (n_v, 3), "reliability": (n_v,), "uv": (n_f, 3, 2, 2),
-              "delta": (n_f, 3), "patch": (n_f, 2), "estimated": ()}
+    try:
+        mesh = _mesh_of(arrays, data)
+    except TypeError:
+        return False
+    n_v, n_f = len(mesh.positions), len(mesh.faces)
+    if mesh is not data and (mesh.normals.shape != (n_v, 3) or mesh.faces.shape != (n_f, 3)
+                             or int(mesh.faces.max(initial=0)) >= n_v):
+        return False
+    shapes = {"directions": (n_v, 3), "reliability": (n_v,), "uv": (n_f, 3, LAYERS, 2),
+              "distance": (n_f, 3, LAYERS), "patch": (n_f, LAYERS), "estimated": ()}
     try:
         return all(arrays[k].shape == s for k, s in shapes.items()) and \
-            bool(np.isfinite(arrays["uv"]).all()) and bool(np.isfinite(arrays["delta"]).all())
+            bool(np.isfinite(arrays["uv"]).all()) and bool(np.isfinite(arrays["distance"]).all())
     except KeyError:
         return False
 
@@ -227,9 +261,10 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
 class SurfaceDraw:
     """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner)."""
 
-    def __init__(self, ctx: moderngl.Context, data: MeshData, smap: SurfaceMap) -> None:
+    def __init__(self, ctx: moderngl.Context, smap: SurfaceMap) -> None:
         self.ctx = ctx
         self.map = smap
+        data = smap.mesh
         corners = data.faces.reshape(-1)
         n = len(corners)
         uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
@@ -240,9 +275,8 @@ class SurfaceDraw:
             "in_normal": (data.normals[corners], "3f"),
             "in_uv": (uv[corners], "2f"),          # base-colour texture modulation
             "in_color": (colors[corners], "3f"),
-            "in_uv0": (smap.uv[:, :, 0, :].reshape(n, 2), "2f"),
-            "in_uv1": (smap.uv[:, :, 1, :].reshape(n, 2), "2f"),
-            "in_delta": (smap.delta.reshape(n), "1f"),
+            **{f"in_uv{k}": (smap.uv[:, :, k, :].reshape(n, 2), "2f") for k in range(LAYERS)},
+            "in_distance": (smap.distance.reshape(n, LAYERS), "3f"),
         }
         self._buffers = {name: (ctx.buffer(np.ascontiguousarray(a, np.float32).tobytes()), fmt)
                          for name, (a, fmt) in arrays.items()}

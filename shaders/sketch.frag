@@ -21,9 +21,11 @@ uniform vec3 u_ink;
 #include "surface_sampling.glsl"
 in vec2 v_uv0;
 in vec2 v_uv1;
-in float v_delta;
-#define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_delta)
-#define TAM_SAMPLE_THRESHOLD(d) surfaceSampleThreshold(u_thresholds, d, v_uv0, v_uv1, v_delta)
+in vec2 v_uv2;
+in vec3 v_distance;
+#define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_uv2, v_distance)
+#define TAM_SAMPLE_THRESHOLD(d) \
+    surfaceSampleThreshold(u_thresholds, d, v_uv0, v_uv1, v_uv2, v_distance)
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
 #define TAM_SAMPLE_THRESHOLD(d) tamSampleThreshold(u_thresholds, d, v_uv)

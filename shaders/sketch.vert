@@ -29,10 +29,12 @@ out vec2 v_uv;
 #include "surface_uv.glsl"
 in vec2 in_uv0;
 in vec2 in_uv1;
-in float in_delta;
+in vec2 in_uv2;
+in vec3 in_distance;
 out vec2 v_uv0;
 out vec2 v_uv1;
-out float v_delta;
+out vec2 v_uv2;
+out vec3 v_distance;
 #endif
 #if MODULATE == 1
 in vec3 in_color;
@@ -63,7 +65,8 @@ void main() {
 #if SURFACE_UV
     v_uv0 = surfaceTileUV(in_uv0);
     v_uv1 = surfaceTileUV(in_uv1);
-    v_delta = in_delta;
+    v_uv2 = surfaceTileUV(in_uv2);
+    v_distance = in_distance;
 #endif
 #if MODULATE == 1
     v_color = in_color;

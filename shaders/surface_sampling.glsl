@@ -1,5 +1,5 @@
 // Fragment stage of lapped-texture surface coordinates (see surface_uv.glsl):
-// blend the two patch layers per pixel.  Each layer samples the TAM with its
+// blend the three patch layers per pixel.  Each layer samples the TAM with its
 // own derivatives (trilinear over the pack's own mip chain, anisotropic where
 // enabled); a layer or a texture with no weight is skipped, so away from
 // patch borders a pixel costs no more than screen-space hatching.
@@ -8,25 +8,33 @@
 
 uniform float u_blend;      // half-width of the soft patch border, model units
 
-// Weight of layer 0 from the distance difference (negative = layer 0 nearer).
-float surfaceLayerWeight(float delta) {
-    return smoothstep(u_blend, -u_blend, delta);
+// Layer weights from the distances beyond the nearest patch: 1 for the nearest,
+// falling smoothly to 0 at 2 * u_blend further, normalised to sum to 1.
+vec3 surfaceLayerWeights(vec3 distance) {
+    float nearest = min(distance.x, min(distance.y, distance.z));
+    vec3 w = smoothstep(vec3(0.0), vec3(1.0),
+                        1.0 - (distance - vec3(nearest)) / (2.0 * u_blend));
+    return w / (w.x + w.y + w.z);
 }
 
 #if TONE_THRESHOLD
-// The threshold map's value (1 = paper) of the two layers.
+// The threshold map's value (1 = paper) of the three layers.
 float surfaceSampleThreshold(sampler2D thresholds, float darkness, vec2 uv0, vec2 uv1,
-                             float delta) {
+                             vec2 uv2, vec3 distance) {
+    vec3 w = surfaceLayerWeights(distance);
     vec2 dx0 = dFdx(uv0);
     vec2 dy0 = dFdy(uv0);
     vec2 dx1 = dFdx(uv1);
     vec2 dy1 = dFdy(uv1);
-    float w0 = surfaceLayerWeight(delta);
+    vec2 dx2 = dFdx(uv2);
+    vec2 dy2 = dFdy(uv2);
     float ink = 0.0;
-    if (w0 > 0.0) ink += w0 * tamThresholdInk(textureGrad(thresholds, uv0, dx0, dy0).r, darkness);
-    if (w0 < 1.0) {
-        ink += (1.0 - w0) * tamThresholdInk(textureGrad(thresholds, uv1, dx1, dy1).r, darkness);
-    }
+    if (w.x > 0.0) ink += w.x * tamThresholdInk(textureGrad(thresholds, uv0, dx0, dy0).r,
+                                                darkness);
+    if (w.y > 0.0) ink += w.y * tamThresholdInk(textureGrad(thresholds, uv1, dx1, dy1).r,
+                                                darkness);
+    if (w.z > 0.0) ink += w.z * tamThresholdInk(textureGrad(thresholds, uv2, dx2, dy2).r,
+                                                darkness);
     return 1.0 - ink;
 }
 #else
@@ -60,17 +68,20 @@ float tamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
     return v;
 }
 
-// The blended TAM value (1 = paper) of the two layers.
+// The blended TAM value (1 = paper) of the three layers.
 float surfaceSample(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv0, vec2 uv1,
-                    float delta) {
+                    vec2 uv2, vec3 distance) {
+    vec3 lw = surfaceLayerWeights(distance);
     vec2 dx0 = dFdx(uv0);
     vec2 dy0 = dFdy(uv0);
     vec2 dx1 = dFdx(uv1);
     vec2 dy1 = dFdy(uv1);
-    float w0 = surfaceLayerWeight(delta);
+    vec2 dx2 = dFdx(uv2);
+    vec2 dy2 = dFdy(uv2);
     float v = 0.0;
-    if (w0 > 0.0) v += w0 * tamSampleGrad(tam, w, uv0, dx0, dy0);
-    if (w0 < 1.0) v += (1.0 - w0) * tamSampleGrad(tam, w, uv1, dx1, dy1);
+    if (lw.x > 0.0) v += lw.x * tamSampleGrad(tam, w, uv0, dx0, dy0);
+    if (lw.y > 0.0) v += lw.y * tamSampleGrad(tam, w, uv1, dx1, dy1);
+    if (lw.z > 0.0) v += lw.z * tamSampleGrad(tam, w, uv2, dx2, dy2);
     return v;
 }
 #endif

@@ -1,9 +1,8 @@
 // Lapped-texture surface coordinates (render/lapped.py): every face carries
-// two patch layers, each with its own texture coordinates (model units, u
-// along the hatching direction field), and per corner the difference of the
-// distances to the two patches.  The blend weight is taken per pixel from
-// that interpolated difference, so patch borders are soft but narrow whatever
-// the tessellation.  Each layer samples the TAM with its own derivatives
+// three patch layers, each with its own texture coordinates (model units, u
+// along the hatching direction field), and per corner each layer's distance
+// beyond the corner's nearest patch.  The blend weights are taken per pixel
+// from those interpolated distances, so patch borders are soft but narrow.  Each layer samples the TAM with its own derivatives
 // (trilinear over the pack's own mip chain, anisotropic where enabled); a
 // layer or a texture with no weight is skipped, so away from borders a pixel
 // costs no more than screen-space hatching.

@@ -113,7 +113,8 @@ def test_bad_directions_are_refused(bad):
 
 # ------------------------------------------------------------------ coordinates
 
-def _gradients(data, smap, layer=0):
+def _gradients(smap, layer=0):
+    data = smap.mesh
     p = data.positions[data.faces].astype(float)
     uv = smap.uv[:, :, layer, :].astype(float)
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
@@ -134,7 +135,7 @@ def test_plane_coordinates_follow_the_direction_at_unit_scale():
 
     data = prepare(plane())
     smap = surface_map(data, (0, 1, 0), use_cache=False)
-    gu, gv = _gradients(data, smap)
+    gu, gv = _gradients(smap)
     assert np.allclose(np.abs(gu[:, 1]), 1.0, atol=1e-3)       # u along y at 1 per unit
     assert np.allclose(np.abs(gv[:, 0]), 1.0, atol=1e-3)       # v across it
     assert smap.n_patches > 3                                   # lapped, not one chart
@@ -154,12 +155,35 @@ def test_coordinates_cover_awkward_meshes(which):
     else:
         data = resolve_mesh("spring")
     smap = surface_map(data, use_cache=False)
-    assert smap.uv.shape == (data.n_faces, 3, 2, 2)
-    assert np.isfinite(smap.uv).all() and np.isfinite(smap.delta).all()
+    assert smap.uv.shape == (smap.mesh.n_faces, 3, 3, 2)
+    assert np.isfinite(smap.uv).all() and np.isfinite(smap.distance).all()
     assert (smap.patch >= 0).all()
-    gu, _ = _gradients(data, smap)
+    gu, _ = _gradients(smap)
     scale = np.median(np.linalg.norm(gu, axis=1))
     assert 0.8 < scale < 1.2
+
+
+@pytest.mark.parametrize("model", ["goblet", "cross"])
+def test_neighbouring_faces_agree_on_patch_weights(model):
+    """No seams: at a shared vertex every face gives each patch (almost) the same weight."""
+    from tamgen.render.surface import surface_map, weld
+
+    smap = surface_map(model, use_cache=False)
+    mesh = smap.mesh
+    _, faces, _, _ = weld(mesh.positions, mesh.faces, mesh.normals)
+    w = smap.layer_weights()                                   # (F, 3, L)
+    n_patch = smap.n_patches
+    corner = faces.reshape(-1)
+    per_corner = np.zeros((len(corner), n_patch))
+    rows = np.repeat(np.arange(len(corner)), w.shape[-1])
+    np.add.at(per_corner, (rows, np.repeat(smap.patch, 3, axis=0).reshape(-1)), w.reshape(-1))
+    lo = np.full((faces.max() + 1, n_patch), np.inf)
+    hi = np.full((faces.max() + 1, n_patch), -np.inf)
+    np.minimum.at(lo, corner, per_corner)
+    np.maximum.at(hi, corner, per_corner)
+    spread = (hi - lo)[hi > 0]                                 # patches seen at a vertex
+    assert np.mean(spread > 0.1) < 0.05
+    assert np.mean(spread > 0.5) < 0.02
 
 
 def test_same_seed_same_coordinates_and_another_seed_differs():
@@ -170,7 +194,7 @@ def test_same_seed_same_coordinates_and_another_seed_differs():
     a = surface_map(data, seed=3, use_cache=False)
     b = surface_map(data, seed=3, use_cache=False)
     c = surface_map(data, seed=4, use_cache=False)
-    assert a.uv.tobytes() == b.uv.tobytes() and a.delta.tobytes() == b.delta.tobytes()
+    assert a.uv.tobytes() == b.uv.tobytes() and a.distance.tobytes() == b.distance.tobytes()
     assert a.uv.tobytes() != c.uv.tobytes()
 
 
