@@ -23,7 +23,7 @@ from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
 from .meshes import MeshData, check_up, orient, resolve_mesh
 from .programs import build_program
-from .surface import SurfaceDraw, SurfaceMap
+from .surface import SurfaceDraw, SurfaceMap, surface_anisotropy
 from .textures import (
     PackTextures,
     ramp_texture,
@@ -443,7 +443,7 @@ class Scene:
             scale *= self.depth_scale()
             filt = self._tam_filter(scale)
             # Surfaces seen at a grazing angle are sampled anisotropically.
-            aniso = 16.0 if self.uv == "surface" else 1.0
+            aniso = surface_anisotropy(self.ctx) if self.uv == "surface" else 1.0
             tone_map = ToneMap.from_pack(self._pack, float(self.contrast))
             for name, value in tone_map.uniforms().items():
                 _set(prog, name, value)

@@ -133,6 +133,24 @@ def default_tiles(tile_px: int) -> float:
     return 2.0 * px_per_unit / float(tile_px)
 
 
+_SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
+
+
+def surface_anisotropy(ctx: Any) -> float:
+    """Anisotropic filtering for surface coordinates: 16x where the driver offers it.
+
+    Software rasterisers are the exception: llvmpipe offers the extension, but
+    its anisotropic sampler costs minutes per frame for the three-layer
+    sketch shader (measured: 16x, 4x and 2x all time out at 512x384), so
+    there the trilinear filter over the pack's own levels does it alone.
+    """
+    info = ctx.info
+    renderer = str(info.get("GL_RENDERER", "")).lower()
+    if any(name in renderer for name in _SOFTWARE_RENDERERS):
+        return 1.0
+    return float(min(16.0, info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+
+
 def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One vertex per position: (positions, faces, normals, original -> welded index)."""
@@ -304,4 +322,4 @@ class SurfaceDraw:
 
 
 __all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "default_tiles", "first_hatch_angle",
-           "hatch_rotation", "surface_map"]
+           "hatch_rotation", "surface_anisotropy", "surface_map"]
