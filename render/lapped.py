@@ -40,7 +40,7 @@ import numpy as np
 from .direction_field import conjugate_gradient, edge_list, face_geometry, principal_axis
 
 PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
-BLEND_WIDTH = 0.05        # half-width of the soft border, model units
+BLEND_WIDTH = 0.025       # half-width of the soft border, model units
 _SPLOTCH = 0.12           # amplitude of the border's wobble, in patch radii
 _CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)

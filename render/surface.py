@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 # Bump when the field or the patches change, so cached entries are recomputed.
 SURFACE_VERSION = "3"
 # Longest edge the patches work on; longer ones are split (render/refine.py).
-MAX_EDGE = PATCH_RADIUS / 6.0
+MAX_EDGE = PATCH_RADIUS / 4.0
 REFERENCE_FRAME = (1024, 768)
 STAGES = 6  # progress steps reported by surface_map
 
@@ -87,6 +87,16 @@ class SurfaceMap:
         t = np.clip(1.0 - r / (2.0 * self.blend_width), 0.0, 1.0)
         w = t * t * (3.0 - 2.0 * t)
         return w / w.sum(axis=-1, keepdims=True)
+
+    def layer_counts(self) -> np.ndarray:
+        """How many of each face's layers have weight anywhere on it (F,), 1..3.
+
+        Layers are sorted by weight, so these are the first ones; the weight
+        of a layer reaches 0 at ``2 * blend_width`` beyond the nearest patch.
+        """
+        active = (self.distance < 2.0 * self.blend_width).any(axis=1)
+        active[:, 0] = True
+        return np.maximum(1, np.cumprod(active, axis=1).sum(axis=1))
 
     def tile_uv(self, tiles: float, hatch_angle: float = 0.0) -> np.ndarray:
         """Texture coordinates (F, 3, 2, 2) in TAM tiles, as the previewer samples them.
@@ -231,7 +241,7 @@ def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, se
     spec = parse_direction(direction)
     tick = progress or (lambda n: None)
     params = {"direction": spec if spec == "curvature" else list(spec), "seed": int(seed),
-              "radius": PATCH_RADIUS, "blend": BLEND_WIDTH}
+              "radius": PATCH_RADIUS, "blend": BLEND_WIDTH, "max_edge": MAX_EDGE}
     key = cache.cache_key("surface", SURFACE_VERSION,
                           {"positions": data.positions, "faces": data.faces,
                            "normals": data.normals}, params)
@@ -277,31 +287,43 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
 
 
 class SurfaceDraw:
-    """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner)."""
+    """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner).
+
+    Faces are stored by how many patch layers they need, most first, and drawn
+    in one pass per layer: pass 0 draws every face with its main layer (its
+    weight times its colour), passes 1 and 2 draw only the faces that need a
+    second or third layer and add theirs on top (depth test on equal), so the
+    frame holds the weighted blend while most pixels cost a single fetch.
+    """
 
     def __init__(self, ctx: moderngl.Context, smap: SurfaceMap) -> None:
         self.ctx = ctx
         self.map = smap
         data = smap.mesh
-        corners = data.faces.reshape(-1)
+        counts = smap.layer_counts()
+        order = np.argsort(-counts, kind="stable")
+        corners = data.faces[order].reshape(-1)
         n = len(corners)
         uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
         colors = data.colors if data.colors is not None else \
             np.ones((len(data.positions), 3), np.float32)
+        layer_uv = smap.uv[order]
         arrays = {
             "in_position": (data.positions[corners], "3f"),
             "in_normal": (data.normals[corners], "3f"),
             "in_uv": (uv[corners], "2f"),          # base-colour texture modulation
             "in_color": (colors[corners], "3f"),
-            **{f"in_uv{k}": (smap.uv[:, :, k, :].reshape(n, 2), "2f") for k in range(LAYERS)},
-            "in_distance": (smap.distance.reshape(n, LAYERS), "3f"),
+            **{f"in_uv{k}": (layer_uv[:, :, k, :].reshape(n, 2), "2f") for k in range(LAYERS)},
+            "in_distance": (smap.distance[order].reshape(n, LAYERS), "3f"),
         }
         self._buffers = {name: (ctx.buffer(np.ascontiguousarray(a, np.float32).tobytes()), fmt)
                          for name, (a, fmt) in arrays.items()}
         self._vaos: dict[int, moderngl.VertexArray] = {}
-        self.n_vertices = n
+        # Vertices of the faces needing at least k + 1 layers (they come first).
+        self.pass_vertices = [3 * int(np.sum(counts > k)) for k in range(LAYERS)]
 
     def render(self, prog: moderngl.Program) -> None:
+        """Draw every layer pass; leaves blending off and the depth test at less-than."""
         import moderngl
 
         vao = self._vaos.get(prog.glo)
@@ -310,7 +332,19 @@ class SurfaceDraw:
                        if name in prog]
             vao = self.ctx.vertex_array(prog, content)
             self._vaos[prog.glo] = vao
-        vao.render(moderngl.TRIANGLES, vertices=self.n_vertices)
+        ctx = self.ctx
+        for layer, count in enumerate(self.pass_vertices):
+            if count == 0:
+                break
+            if "u_layer" in prog:
+                prog["u_layer"].value = layer
+            if layer == 1:
+                ctx.enable(moderngl.BLEND)
+                ctx.blend_func = moderngl.ONE, moderngl.ONE
+                ctx.depth_func = "=="
+            vao.render(moderngl.TRIANGLES, vertices=count)
+        ctx.disable(moderngl.BLEND)
+        ctx.depth_func = "<"
 
     def release(self) -> None:
         for vao in self._vaos.values():

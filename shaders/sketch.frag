@@ -23,9 +23,9 @@ in vec2 v_uv0;
 in vec2 v_uv1;
 in vec2 v_uv2;
 in vec3 v_distance;
-#define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_uv2, v_distance)
+#define TAM_SAMPLE(w) tamSample(u_tam, w, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
 #define TAM_SAMPLE_THRESHOLD(d) \
-    surfaceSampleThreshold(u_thresholds, d, v_uv0, v_uv1, v_uv2, v_distance)
+    tamSampleThreshold(u_thresholds, d, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
 #define TAM_SAMPLE_THRESHOLD(d) tamSampleThreshold(u_thresholds, d, v_uv)
@@ -104,4 +104,7 @@ void main() {
     float paper = TAM_SAMPLE(v_w);
 #endif
     f_color = vec4(mix(u_ink, u_paper, clamp(paper, 0.0, 1.0)), 1.0);
+#if SURFACE_UV
+    f_color.rgb *= surfaceLayerWeight(v_distance);  // the passes add up to the blend
+#endif
 }

@@ -1,12 +1,16 @@
-// Fragment stage of lapped-texture surface coordinates (see surface_uv.glsl):
-// blend the three patch layers per pixel.  Each layer samples the TAM with its
-// own derivatives (trilinear over the pack's own mip chain, anisotropic where
-// enabled); a layer or a texture with no weight is skipped, so away from
-// patch borders a pixel costs no more than screen-space hatching.
+// Fragment stage of lapped-texture surface coordinates (see surface_uv.glsl).
+// A face carries up to three patch layers; the scene draws it once per layer
+// it needs (render/surface.py: the first pass replaces, the others add with
+// the depth test on equal), and each pass fetches the TAM once, at the
+// layer's own coordinates (trilinear over the pack's own mip chain,
+// anisotropic where enabled), and writes its colour times the layer's weight.
+// Most faces lie inside one patch and are drawn once: a fragment costs one
+// fetch, as with screen-space hatching, wherever no border runs.
 //
 // Include after tam_sampling.glsl (needs TAM_TEXTURES) or tam_threshold.glsl.
 
 uniform float u_blend;      // half-width of the soft patch border, model units
+uniform int u_layer;        // the layer this pass draws (0, 1 or 2)
 
 // Layer weights from the distances beyond the nearest patch: 1 for the nearest,
 // falling smoothly to 0 at 2 * u_blend further, normalised to sum to 1.
@@ -17,71 +21,11 @@ vec3 surfaceLayerWeights(vec3 distance) {
     return w / (w.x + w.y + w.z);
 }
 
-#if TONE_THRESHOLD
-// The threshold map's value (1 = paper) of the three layers.
-float surfaceSampleThreshold(sampler2D thresholds, float darkness, vec2 uv0, vec2 uv1,
-                             vec2 uv2, vec3 distance) {
-    vec3 w = surfaceLayerWeights(distance);
-    vec2 dx0 = dFdx(uv0);
-    vec2 dy0 = dFdy(uv0);
-    vec2 dx1 = dFdx(uv1);
-    vec2 dy1 = dFdy(uv1);
-    vec2 dx2 = dFdx(uv2);
-    vec2 dy2 = dFdy(uv2);
-    float ink = 0.0;
-    if (w.x > 0.0) ink += w.x * tamThresholdInk(textureGrad(thresholds, uv0, dx0, dy0).r,
-                                                darkness);
-    if (w.y > 0.0) ink += w.y * tamThresholdInk(textureGrad(thresholds, uv1, dx1, dy1).r,
-                                                darkness);
-    if (w.z > 0.0) ink += w.z * tamThresholdInk(textureGrad(thresholds, uv2, dx2, dy2).r,
-                                                darkness);
-    return 1.0 - ink;
-}
-#else
-// tamSample() with explicit derivatives, skipping textures with no weight
-// (allowed in non-uniform control flow, unlike implicit derivatives).
-float tamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
-                    vec2 dx, vec2 dy) {
-    float v = 0.0;
-    if (any(greaterThan(w[0], vec3(0.0)))) v += dot(textureGrad(tam[0], uv, dx, dy).rgb, w[0]);
-#if TAM_TEXTURES > 1
-    if (any(greaterThan(w[1], vec3(0.0)))) v += dot(textureGrad(tam[1], uv, dx, dy).rgb, w[1]);
-#endif
-#if TAM_TEXTURES > 2
-    if (any(greaterThan(w[2], vec3(0.0)))) v += dot(textureGrad(tam[2], uv, dx, dy).rgb, w[2]);
-#endif
-#if TAM_TEXTURES > 3
-    if (any(greaterThan(w[3], vec3(0.0)))) v += dot(textureGrad(tam[3], uv, dx, dy).rgb, w[3]);
-#endif
-#if TAM_TEXTURES > 4
-    if (any(greaterThan(w[4], vec3(0.0)))) v += dot(textureGrad(tam[4], uv, dx, dy).rgb, w[4]);
-#endif
-#if TAM_TEXTURES > 5
-    if (any(greaterThan(w[5], vec3(0.0)))) v += dot(textureGrad(tam[5], uv, dx, dy).rgb, w[5]);
-#endif
-#if TAM_TEXTURES > 6
-    if (any(greaterThan(w[6], vec3(0.0)))) v += dot(textureGrad(tam[6], uv, dx, dy).rgb, w[6]);
-#endif
-#if TAM_TEXTURES > 7
-    if (any(greaterThan(w[7], vec3(0.0)))) v += dot(textureGrad(tam[7], uv, dx, dy).rgb, w[7]);
-#endif
-    return v;
+// This pass's layer: its coordinates and its weight.
+vec2 surfaceLayerUV(vec2 uv0, vec2 uv1, vec2 uv2) {
+    return u_layer == 0 ? uv0 : (u_layer == 1 ? uv1 : uv2);
 }
 
-// The blended TAM value (1 = paper) of the three layers.
-float surfaceSample(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv0, vec2 uv1,
-                    vec2 uv2, vec3 distance) {
-    vec3 lw = surfaceLayerWeights(distance);
-    vec2 dx0 = dFdx(uv0);
-    vec2 dy0 = dFdy(uv0);
-    vec2 dx1 = dFdx(uv1);
-    vec2 dy1 = dFdy(uv1);
-    vec2 dx2 = dFdx(uv2);
-    vec2 dy2 = dFdy(uv2);
-    float v = 0.0;
-    if (lw.x > 0.0) v += lw.x * tamSampleGrad(tam, w, uv0, dx0, dy0);
-    if (lw.y > 0.0) v += lw.y * tamSampleGrad(tam, w, uv1, dx1, dy1);
-    if (lw.z > 0.0) v += lw.z * tamSampleGrad(tam, w, uv2, dx2, dy2);
-    return v;
+float surfaceLayerWeight(vec3 distance) {
+    return surfaceLayerWeights(distance)[u_layer];
 }
-#endif
