@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -100,6 +101,16 @@ def parse_direction(value: str | Sequence[float] | None) -> str | tuple[float, f
         raise RenderError("direction 0,0,0 has no direction; give a non-zero X,Y,Z "
                           "(e.g. 0,1,0) or 'curvature'")
     return vec  # type: ignore[return-value]
+
+
+def direction_setting(name: str, value: Any) -> str | tuple[float, float, float]:
+    """The check of ``Scene.direction``: a bad value fails where it is assigned."""
+    from .settings import SettingError
+
+    try:
+        return parse_direction(value)
+    except RenderError as exc:
+        raise SettingError(f"Scene.{name}: {exc}") from None
 
 
 def face_geometry(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -24,11 +24,11 @@ in vec2 v_uv1;
 in vec2 v_uv2;
 in vec3 v_distance;
 #define TAM_SAMPLE(w) tamSample(u_tam, w, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
-#define TAM_SAMPLE_THRESHOLD(d) \
-    tamSampleThreshold(u_thresholds, d, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
+#define TAM_SAMPLE_THRESHOLD(c) \
+    tamSampleThreshold(u_thresholds, c, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
-#define TAM_SAMPLE_THRESHOLD(d) tamSampleThreshold(u_thresholds, d, v_uv)
+#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
 #endif
 #if MESH_UV
 in vec2 v_uv;
@@ -42,40 +42,18 @@ in vec2 v_uv;
 uniform float u_tile_px;    // on-screen pixels per repeat of the TAM tile
 uniform vec2 u_uv_origin;   // window position the scaling is centred on
 #endif
-#if MODULATE == 1
-in vec3 v_color;
-#endif
-#if MODULATE == 2
-uniform sampler2D u_base_color;
-in vec2 v_base_uv;
-#endif
+#include "surface_lightness.glsl"
 #if PER_PIXEL
 in vec3 v_normal;
 #elif MODULATE
 in float v_intensity;
 #elif TONE_THRESHOLD
-in float v_darkness;
+in float v_ramp_centre;
 #else
 in vec3 v_w[TAM_TEXTURES];
 #endif
 
 out vec4 f_color;
-
-// Texture modulation (Webb et al.'s globe): the surface's own lightness (luma of
-// its colour, as displayed) scales the light, so the hatching draws the texture.
-float surfaceLightness() {
-#if MODULATE == 2
-    // The texture alone: OBJ/MTL files pair it with any diffuse colour.
-    vec3 albedo = texture(u_base_color, v_base_uv).rgb;
-#elif MODULATE
-    vec3 albedo = v_color;
-#endif
-#if MODULATE
-    return dot(albedo, vec3(0.2126, 0.7152, 0.0722));
-#else
-    return 1.0;
-#endif
-}
 
 void main() {
 #if !MESH_UV && !SURFACE_UV
@@ -89,7 +67,7 @@ void main() {
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(tamDarkness(intensity));
+    float paper = TAM_SAMPLE_THRESHOLD(tamRampCentre(tamDarkness(intensity)));
 #else
     vec3 w[TAM_TEXTURES];
     float tone = tamTone(intensity);
@@ -99,7 +77,7 @@ void main() {
     float paper = TAM_SAMPLE(w);
 #endif
 #elif TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(v_darkness);
+    float paper = TAM_SAMPLE_THRESHOLD(v_ramp_centre);
 #else
     float paper = TAM_SAMPLE(v_w);
 #endif

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from . import cache
+from .options import quiet_option
 
 
 @click.group("cache")
@@ -13,15 +14,19 @@ def cache_cmd() -> None:
 
 
 @cache_cmd.command("info")
-def info_cmd() -> None:
+@quiet_option("Only the size in bytes (for scripts).")
+def info_cmd(quiet: bool) -> None:
     """Print where the cache is, its number of entries and their size."""
     report = cache.info()
+    if quiet:
+        click.echo(str(report["bytes"]))
+        return
     click.echo(f"{report['path']}: {report['entries']} entries, "
                f"{cache.human_size(report['bytes'])}")
 
 
 @cache_cmd.command("clear")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing.")
+@quiet_option("Print nothing.")
 def clear_cmd(quiet: bool) -> None:
     """Delete every cache entry tamgen wrote (they are recomputed when needed)."""
     count, size = cache.clear()

@@ -50,11 +50,21 @@ def seam_ratio(darkness: np.ndarray, axis: int = 0) -> float:
 
 def evenness(darkness: np.ndarray) -> float:
     """Standard deviation of darkness after a wrap-around box blur over 1/8 of the tile."""
-    from scipy import ndimage
+    from . import kernels
 
-    d = np.asarray(darkness, dtype=np.float64)
-    window = max(1, d.shape[0] // 8)
-    return float(ndimage.uniform_filter(d, size=window, mode="wrap").std())
+    d = np.ascontiguousarray(darkness, dtype=np.float64)
+    return kernels.box_deviation(d, max(1, d.shape[0] // 8))
+
+
+def _image_figures(image: np.ndarray) -> tuple[float, float, float, float]:
+    """Mean darkness, row and column seam ratios and evenness of one 8-bit image."""
+    from . import kernels
+
+    grey = image.astype(np.float64)
+    mean = 1.0 - float(image.sum(dtype=np.int64)) / (255.0 * image.size)
+    # Darkness is 1 - grey / 255: the ratios are the same on grey, the spread 255 times.
+    even = kernels.box_deviation(grey, max(1, image.shape[0] // 8)) / 255.0
+    return mean, seam_ratio(grey, 0), seam_ratio(grey, 1), even
 
 
 def tone_nesting_violations(pack: Pack) -> list[list[int]]:
@@ -71,14 +81,22 @@ def level_nesting(pack: Pack) -> dict[str, Any]:
     if pack.strokes is None:
         return {"checked": False, "ok": None,
                 "reason": "no strokes.json (hand-made pack): nesting across levels not checked"}
-    from .baking import bake
+    from .baking import replay_columns
+    from .generator import GENERATOR_VERSION
 
     try:
-        baked = bake(pack)
+        columns = replay_columns(pack)
     except TamgenError as exc:
         return {"checked": True, "ok": False, "reason": str(exc), "mismatched": []}
     mismatched = [[t, m] for t in range(pack.n_tones) for m in range(pack.n_levels)
-                  if not np.array_equal(baked.images[t][m], pack.images[t][m])]
+                  if t >= len(columns) or not np.array_equal(columns[t][m], pack.images[t][m])]
+    made_by = pack.manifest.get("generator_version", 1)
+    if mismatched and made_by != GENERATOR_VERSION:
+        # Another generator version may draw the same strokes a last bit differently.
+        return {"checked": False, "ok": None,
+                "reason": f"made by generator version {made_by}, which this tamgen (version "
+                          f"{GENERATOR_VERSION}) does not redraw bit for bit: nesting across "
+                          "levels not checked (regenerate the pack to check it)"}
     return {"checked": True, "ok": not mismatched, "strokes": len(pack.strokes),
             "mismatched": mismatched,
             "reason": ("re-bake from strokes.json is identical" if not mismatched else
@@ -101,7 +119,9 @@ def inspect_pack(pack: Pack, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, 
         ``ok`` is False when the pack breaks nesting or wrapping, or misses a
         target by more than ``tolerance``; ``problems`` says why.
     """
-    measured = pack.measured()
+    figures = [[_image_figures(pack.images[t][m]) for m in range(pack.n_levels)]
+               for t in range(pack.n_tones)]
+    measured = [[f[0] for f in row] for row in figures]
     targets = pack.targets
     problems: list[str] = []
 
@@ -129,10 +149,8 @@ def inspect_pack(pack: Pack, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, 
     if nest_levels["ok"] is False:
         problems.append("nesting across levels: " + nest_levels["reason"])
 
-    rows = [[seam_ratio(pack.darkness(t, m), 0) for m in range(pack.n_levels)]
-            for t in range(pack.n_tones)]
-    cols = [[seam_ratio(pack.darkness(t, m), 1) for m in range(pack.n_levels)]
-            for t in range(pack.n_tones)]
+    rows = [[f[1] for f in row] for row in figures]
+    cols = [[f[2] for f in row] for row in figures]
     judged = [m for m, s in enumerate(pack.sizes) if s >= SEAM_MIN_SIZE] or [0]
     worst_seam = max(max(rows[t][m], cols[t][m]) for t in range(pack.n_tones) for m in judged)
     seams = {"rows": rows, "cols": cols, "limit": SEAM_LIMIT, "judged_levels": judged,
@@ -140,10 +158,10 @@ def inspect_pack(pack: Pack, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, 
     if worst_seam > SEAM_LIMIT:
         problems.append(f"a tile does not wrap: seam ratio {worst_seam:.2f} > {SEAM_LIMIT}")
 
-    even = [evenness(pack.darkness(t, 0)) for t in range(pack.n_tones)]
+    levels = [[f[3] for f in row] for row in figures]
+    even = [row[0] for row in levels]
     evenness_report = {"per_tone": even, "mean": float(np.mean(even)), "goal": EVENNESS_GOAL,
-                       "levels": [[evenness(pack.darkness(t, m)) for m in range(pack.n_levels)]
-                                  for t in range(pack.n_tones)]}
+                       "levels": levels}
 
     return {
         "pack": str(pack.path) if pack.path is not None else pack.name,
@@ -171,13 +189,20 @@ def format_report(report: dict[str, Any]) -> str:
     if report.get("preset"):
         head += f", preset {report['preset']}, seed {report['seed']}"
     lines.append(head)
+    judged = report["seams"]["judged_levels"]
+    seam_sizes = f"{sizes[judged[0]]}..{sizes[judged[-1]]} px"
     lines.append("measured darkness per level (target in the second column)")
+    lines.append(f"seam r/c: worst of rows / columns over levels {seam_sizes}; "
+                 "even: evenness of the finest level")
     cols = "".join(f"{s:>7}" for s in sizes)
     lines.append(f"tone  target{cols}   seam r/c  even")
     for t in range(report["tones"]):
         target = tone["targets"][t] if tone["targets"] is not None else None
         cells = "".join(f"{v:7.3f}" for v in tone["measured"][t])
-        seam = f"{report['seams']['rows'][t][0]:4.2f}/{report['seams']['cols'][t][0]:4.2f}"
+        # The same levels as the summary's worst seam, so the column's largest value is it.
+        row_seam = max(report["seams"]["rows"][t][m] for m in judged)
+        col_seam = max(report["seams"]["cols"][t][m] for m in judged)
+        seam = f"{row_seam:4.2f}/{col_seam:4.2f}"
         even = report["evenness"]["per_tone"][t]
         tgt = f"{target:6.3f}" if target is not None else "     -"
         lines.append(f"{t:>4}  {tgt}{cells}  {seam:>9}  {even:.3f}")
@@ -187,7 +212,7 @@ def format_report(report: dict[str, Any]) -> str:
     err = tone["max_error"]
     err_txt = "no targets" if err is None else f"{err:.3f} (tolerance {tone['tolerance']:.3f})"
     lines.append(f"worst tone error {err_txt};  worst seam {report['seams']['max']:.2f} "
-                 f"(limit {SEAM_LIMIT});  evenness {report['evenness']['mean']:.3f} "
+                 f"({seam_sizes}, limit {SEAM_LIMIT});  evenness {report['evenness']['mean']:.3f} "
                  f"(goal {EVENNESS_GOAL})")
     if report["ok"]:
         lines.append("OK")

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_run import one_line, run
 from PIL import Image
 
 import tamgen
@@ -20,20 +21,6 @@ from tamgen.cli import main
 from tamgen.ownership import RECORD_NAME, not_owned_reason, owned_by_tamgen
 
 SMALL = ["--size", "32", "--min-size", "8", "--candidates", "8", "-q"]
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
-
-
-def one_line(err: str) -> str:
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("tamgen: error: ") and "Traceback" not in err
-    return lines[0]
 
 
 def tree(root: Path) -> dict[str, bytes]:
@@ -231,3 +218,16 @@ def test_export_over_a_file_says_what_is_wrong(capsys, tmp_path, pack_dir):
     assert code == 1
     line = one_line(err)
     assert "a-file is a file" in line and "does not exist" not in line
+
+
+def test_force_replaces_tamgens_svg_but_not_a_users(capsys, tmp_path, pack_dir):
+    drawing = tmp_path / "d.svg"
+    argv = ["render", "--size", "48x32", "--tam", pack_dir, "-o", drawing, "--force", "-q"]
+    for _ in range(2):
+        code, _, err = run(argv, capsys)
+        assert code == 0, err
+    mine = tmp_path / "mine.svg"
+    mine.write_text('<svg xmlns="http://www.w3.org/2000/svg"><title>my logo</title></svg>')
+    code, _, err = run([*argv[:-3], mine, "--force", "-q"], capsys)
+    assert code == 1 and "was not written by tamgen" in one_line(err)
+    assert "my logo" in mine.read_text()

@@ -257,7 +257,7 @@ def test_cache_defaults_to_home_cache(monkeypatch, tmp_path):
 def _front(scene, mesh, uv, yaw, direction="curvature"):
     scene.set_mesh(mesh)
     scene.uv, scene.direction = uv, direction
-    scene.rotation, scene.light, scene.zoom = (yaw, 0.0), (0.0, 55.0), 1.0
+    scene.rotation, scene.light, scene.zoom = (yaw, 0.0), (0.0, 45.0), 1.0
     img = scene.render()[..., 0].astype(float)
     cy, cx = img.shape[0] // 2, img.shape[1] // 2
     return img[cy - 48:cy + 48, cx - 48:cx + 48]
