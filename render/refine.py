@@ -12,6 +12,8 @@ attributes (normals, UVs, colours) are interpolated at the midpoints.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .meshes import MeshData
@@ -85,6 +87,9 @@ def refine(data: MeshData, max_edge: float) -> MeshData:
         arrays["uv"] = data.uv
     if data.colors is not None:
         arrays["colors"] = data.colors
+    given = getattr(data, "normals_given", None)
+    if given is not None:  # a midpoint's normal is the file's when both ends' are
+        arrays["normals_given"] = given.astype(np.float32)
     faces = data.faces
     changed = False
     for _ in range(16):
@@ -97,11 +102,13 @@ def refine(data: MeshData, max_edge: float) -> MeshData:
         changed = True
     if not changed:
         return data
-    return MeshData(positions=np.ascontiguousarray(arrays["positions"], np.float32),
-                    normals=np.ascontiguousarray(arrays["normals"], np.float32),
-                    faces=np.ascontiguousarray(faces, np.uint32),
-                    uv=arrays.get("uv"), colors=arrays.get("colors"), name=data.name,
-                    base_color=data.base_color)
+    given = arrays.get("normals_given")
+    return dataclasses.replace(
+        data, positions=np.ascontiguousarray(arrays["positions"], np.float32),
+        normals=np.ascontiguousarray(arrays["normals"], np.float32),
+        faces=np.ascontiguousarray(faces, np.uint32), uv=arrays.get("uv"),
+        colors=arrays.get("colors"), topology=None,
+        normals_given=None if given is None else given >= 1.0)
 
 
 __all__ = ["refine"]

@@ -187,7 +187,7 @@ def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
     return p, welded_faces, nrm, inverse
 
 
-_MESH_ARRAYS = ("positions", "normals", "faces", "uv", "colors")
+_MESH_ARRAYS = ("positions", "normals", "faces", "uv", "colors", "normals_given")
 
 
 def _compute(data: MeshData, spec: Any, seed: int,
@@ -264,7 +264,8 @@ def _mesh_of(arrays: dict[str, np.ndarray], data: MeshData) -> MeshData:
     """The (refined) mesh an entry's arrays refer to."""
     if "mesh_faces" not in arrays:
         return data
-    return dataclasses.replace(data, **{k: arrays.get(f"mesh_{k}") for k in _MESH_ARRAYS})
+    return dataclasses.replace(data, topology=None,
+                               **{k: arrays.get(f"mesh_{k}") for k in _MESH_ARRAYS})
 
 
 def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
@@ -296,7 +297,8 @@ class SurfaceDraw:
     frame holds the weighted blend while most pixels cost a single fetch.
     """
 
-    def __init__(self, ctx: moderngl.Context, smap: SurfaceMap) -> None:
+    def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
+                 corner_normals: np.ndarray | None = None) -> None:
         self.ctx = ctx
         self.map = smap
         data = smap.mesh
@@ -304,13 +306,17 @@ class SurfaceDraw:
         order = np.argsort(-counts, kind="stable")
         corners = data.faces[order].reshape(-1)
         n = len(corners)
+        if corner_normals is None:  # else the shading normals of every corner, split or not
+            corner_normals = data.normals[corners]
+        else:
+            corner_normals = np.asarray(corner_normals).reshape(-1, 3, 3)[order].reshape(-1, 3)
         uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
         colors = data.colors if data.colors is not None else \
             np.ones((len(data.positions), 3), np.float32)
         layer_uv = smap.uv[order]
         arrays = {
             "in_position": (data.positions[corners], "3f"),
-            "in_normal": (data.normals[corners], "3f"),
+            "in_normal": (corner_normals, "3f"),
             "in_uv": (uv[corners], "2f"),          # base-colour texture modulation
             "in_color": (colors[corners], "3f"),
             **{f"in_uv{k}": (layer_uv[:, :, k, :].reshape(n, 2), "2f") for k in range(LAYERS)},

@@ -1,5 +1,14 @@
 #version 330
 // Defines: see sketch.vert.
+#ifndef TWO_SIDED
+#define TWO_SIDED 1
+#endif
+// A value of the face's front side, or of its back side when that is what shows.
+#if TWO_SIDED
+#define VIEWER_SIDE(front, back) (gl_FrontFacing ? (front) : (back))
+#else
+#define VIEWER_SIDE(front, back) (front)
+#endif
 #include "lighting.glsl"
 // Included here, outside the #if: #include expands every file once, textually.
 #include "tone_map.glsl"
@@ -47,10 +56,19 @@ uniform vec2 u_uv_origin;   // window position the scaling is centred on
 in vec3 v_normal;
 #elif MODULATE
 in float v_intensity;
+#if TWO_SIDED
+in float v_intensity_back;
+#endif
 #elif TONE_THRESHOLD
 in float v_ramp_centre;
+#if TWO_SIDED
+in float v_ramp_centre_back;
+#endif
 #else
 in vec3 v_w[TAM_TEXTURES];
+#if TWO_SIDED
+in vec3 v_w_back[TAM_TEXTURES];
+#endif
 #endif
 
 out vec4 f_color;
@@ -61,9 +79,9 @@ void main() {
 #endif
 #if PER_PIXEL || MODULATE
 #if PER_PIXEL
-    float intensity = diffuseIntensity(v_normal);
+    float intensity = diffuseIntensity(viewerSideNormal(v_normal, gl_FrontFacing));
 #else
-    float intensity = v_intensity;
+    float intensity = VIEWER_SIDE(v_intensity, v_intensity_back);
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
@@ -77,7 +95,13 @@ void main() {
     float paper = TAM_SAMPLE(w);
 #endif
 #elif TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(v_ramp_centre);
+    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_ramp_centre, v_ramp_centre_back));
+#elif TWO_SIDED
+    vec3 w[TAM_TEXTURES];
+    for (int k = 0; k < TAM_TEXTURES; ++k) {
+        w[k] = gl_FrontFacing ? v_w[k] : v_w_back[k];
+    }
+    float paper = TAM_SAMPLE(w);
 #else
     float paper = TAM_SAMPLE(v_w);
 #endif
