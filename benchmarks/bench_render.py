@@ -60,7 +60,10 @@ CASES = {
     # Lapped surface coordinates (one pass per patch layer, trilinear).
     "surface-threshold+silhouettes": ("sketch", True, False, "threshold", 1.0, "surface"),
     "surface-blend+silhouettes": ("sketch", True, False, "blend", 1.0, "surface"),
+    # Toon lit per pixel (shadow edges follow smooth curves, not the triangles).
+    "toon+silhouettes+per-pixel": ("toon", True, False, None, 1.0, "screen"),
 }
+PER_PIXEL_CASES = {"toon+silhouettes+per-pixel"}
 
 
 def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
@@ -75,6 +78,7 @@ def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
         mode, silhouettes, trilinear, tone, stroke_scale, uv = CASES[name]
         scene.mode, scene.silhouettes, scene.stroke_scale = mode, silhouettes, stroke_scale
         scene.uv = uv
+        scene.per_pixel = name in PER_PIXEL_CASES
         if tone is not None:
             scene.tone = tone
         scene.__dict__.pop("_tam_filter", None)
