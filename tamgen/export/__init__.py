@@ -1,4 +1,5 @@
-"""Export packs to engine-ready formats (packed-rgb, array, dds, zip, threshold) and as SVG.
+"""Export packs to engine-ready formats (packed-rgb, array, dds, zip, threshold), as SVG and
+for the web.
 
 ::
 
@@ -27,13 +28,14 @@ from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
 from ..progress import Progress
-from . import archive, array, dds, packed_rgb, svg, threshold
+from . import archive, array, dds, packed_rgb, svg, threshold, web
 from .archive import read_zip
 from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
 from .manifest import read_manifest
 from .packed_rgb import read_packed_rgb
 from .threshold import read_threshold, read_threshold_dds
+from .web import read_web
 
 # Format name -> module; ``zip`` writes one file, the others a folder.
 FORMATS = {
@@ -43,9 +45,10 @@ FORMATS = {
     "zip": archive,
     "threshold": threshold,
     "svg": svg,
+    "web": web,
 }
 # The formats that hold any pack's images bit for bit; svg draws from strokes.json instead.
-IMAGE_FORMATS = ("packed-rgb", "array", "dds", "zip")
+IMAGE_FORMATS = ("packed-rgb", "array", "dds", "zip", "web")
 
 __all__ = [
     "FORMATS",
@@ -62,6 +65,7 @@ __all__ = [
     "read_packed_rgb",
     "read_threshold",
     "read_threshold_dds",
+    "read_web",
     "read_zip",
     "resolve",
     "validate",
@@ -117,7 +121,8 @@ def output_path(out: str | os.PathLike, format: str) -> Path:
 
 
 def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, format: str,
-                force: bool = False, progress: Progress | None = None) -> Path:
+                force: bool = False, progress: Progress | None = None,
+                web_content: web.WebContent | None = None) -> Path:
     """Export a pack in one of :data:`FORMATS`.
 
     Parameters
@@ -128,11 +133,13 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
         The folder to create (the archive file for ``zip``: ``.zip`` is appended
         when ``out`` does not end in it).
     format : str
-        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"`` or ``"svg"``.
+        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"``, ``"svg"`` or ``"web"``.
     force : bool
         Replace an existing ``out``.
     progress : Progress, optional
         Advanced once per file written (see :func:`n_steps`).
+    web_content : tamgen.export.web.WebContent, optional
+        ``web`` only: the meshes (default: the goblet) and further packs the page shows.
 
     Returns
     -------
@@ -161,7 +168,10 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
                 module.write_zip_file(pack, tmp, bar)
         else:
             with atomic_dir(out, force=force, kind=f"export {format}") as tmp:
-                module.write_into(pack, tmp, bar)
+                if format == "web":
+                    web.write_into(pack, tmp, bar, web_content)
+                else:
+                    module.write_into(pack, tmp, bar)
     except OSError as exc:
         reason = exc.strerror or str(exc)
         fix = ("free some space or choose another output"
@@ -184,8 +194,10 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                      f"8-bit at 16 px and below) and {pack.n_levels} 8-bit ink PNGs + "
                      "threshold.dds (L16) and ink.dds (L8) with the mip chain",
         "svg": f"{svg.n_files(pack)} SVG tiles and layered sheets",
+        "web": "index.html (WebGL2 viewer), tam-material.js (three.js) and "
+               "three-example.html",
     }
-    extra = " + manifest.json + GLSL snippets" if format != "zip" else ""
+    extra = {"zip": "", "web": " + manifest.json"}.get(format, " + manifest.json + GLSL snippets")
     # The folder the user named (a pack's own name is its preset's unless --name set it).
     source = pack.path.name if pack.path is not None else pack.name
     return (f"exported {source} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
