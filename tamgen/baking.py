@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from .errors import PackError, ParameterError
-from .levels import LevelStack
+from .levels import LevelStack, to_uint8
 from .pack import Pack, load_pack
 from .params import Params
 from .strokes import Stroke, load_stroke_image
@@ -133,15 +134,29 @@ def _draw_columns(pack: Pack, params: Params, strokes: list[Stroke], n_tones: in
                   progress: Callable[[int], None] | None) -> list[list[np.ndarray]]:
     seed = int(pack.manifest.get("seed", 0))
     stack = LevelStack.for_params(params, params.level_sizes(), seed, stroke_image=image)
-    columns: list[list[np.ndarray]] = []
-    i = 0
-    for tone in range(n_tones):
-        while i < len(strokes) and strokes[i].tone == tone:
-            stack.draw(strokes[i])
-            i += 1
-        columns.append(stack.snapshot())
-        if progress is not None:
-            progress(1)
+    n_levels = len(stack.sizes)
+    columns: list[list[np.ndarray]] = [[None] * n_levels for _ in range(n_tones)]
+
+    def draw(levels: range, report: Callable[[int], None] | None) -> None:
+        i = 0
+        for tone in range(n_tones):
+            while i < len(strokes) and strokes[i].tone == tone:
+                stack.draw(strokes[i], levels)
+                i += 1
+            for m in levels:
+                columns[tone][m] = to_uint8(stack.papers[m])
+            if report is not None:
+                report(1)
+
+    # Every level is drawn on its own, stroke by stroke in id order as generation drew
+    # it, so levels can be drawn at once: the finest (most of the work) on one thread,
+    # the rest on another (the kernels release the GIL).
+    groups = [range(0, 1), range(1, n_levels)] if n_levels > 1 else [range(0, 1)]
+    with ThreadPoolExecutor(max_workers=len(groups)) as pool:
+        jobs = [pool.submit(draw, levels, progress if k == 0 else None)
+                for k, levels in enumerate(groups)]
+        for job in jobs:
+            job.result()
     return columns
 
 

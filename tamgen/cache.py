@@ -1,4 +1,5 @@
-"""tamgen's on-disk cache of derived data (surface direction fields and coordinates).
+"""tamgen's on-disk cache of derived data (surface direction fields and coordinates,
+and the generator's compiled kernels).
 
 Entries live under ``$XDG_CACHE_HOME/tamgen`` (``~/.cache/tamgen`` when the
 variable is unset or not an absolute path, as the XDG base directory spec
@@ -65,6 +66,11 @@ def cache_key(kind: str, version: str, arrays: Mapping[str, np.ndarray],
     return f"{kind}-{h.hexdigest()[:40]}"
 
 
+def kernels_dir() -> Path:
+    """Where numba caches the generator's compiled kernels (:mod:`tamgen.kernels`)."""
+    return cache_dir() / "kernels"
+
+
 def entry_path(key: str) -> Path:
     return cache_dir() / f"{key}{SUFFIX}"
 
@@ -111,18 +117,22 @@ def store(key: str, arrays: Mapping[str, np.ndarray]) -> Path | None:
 
 
 def entries() -> list[Path]:
-    """Every cache entry file (and leftover temporary file) tamgen wrote."""
+    """Every cache entry file (and leftover temporary file) tamgen wrote, compiled
+    kernels included."""
     folder = cache_dir()
     if not folder.is_dir():
         return []
-    return sorted(p for p in folder.iterdir() if p.is_file() and p.name.endswith(SUFFIX))
+    kernels = kernels_dir()
+    compiled = [p for p in kernels.rglob("*") if p.is_file()] if kernels.is_dir() else []
+    return sorted([p for p in folder.iterdir() if p.is_file() and p.name.endswith(SUFFIX)]
+                  + compiled)
 
 
 def clear() -> tuple[int, int]:
     """Delete every entry tamgen wrote; return (files removed, bytes freed).
 
-    Only ``*.npz`` files directly in the cache folder are removed: anything
-    else someone put there is left alone.
+    Only ``*.npz`` files directly in the cache folder and the compiled kernels
+    under ``kernels/`` are removed: anything else someone put there is left alone.
     """
     count = size = 0
     for path in entries():
@@ -131,8 +141,14 @@ def clear() -> tuple[int, int]:
             path.unlink()
             count += 1
             size += n
-    with contextlib.suppress(OSError):
-        cache_dir().rmdir()  # only succeeds when nothing else is left
+    kernels = kernels_dir()
+    if kernels.is_dir():
+        for folder in sorted((p for p in kernels.rglob("*") if p.is_dir()), reverse=True):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+    for folder in (kernels, cache_dir()):
+        with contextlib.suppress(OSError):
+            folder.rmdir()  # only succeeds when nothing else is left
     return count, size
 
 
@@ -154,4 +170,5 @@ def human_size(n: int) -> str:
     return f"{n:.1f} GB"
 
 
-__all__ = ["cache_dir", "cache_key", "clear", "entries", "info", "load", "store"]
+__all__ = ["cache_dir", "cache_key", "clear", "entries", "info", "kernels_dir", "load",
+           "store"]

@@ -9,7 +9,7 @@ from . import cache
 
 @click.group("cache")
 def cache_cmd() -> None:
-    """The on-disk cache of surface direction fields and coordinates ($XDG_CACHE_HOME/tamgen)."""
+    """The on-disk cache ($XDG_CACHE_HOME/tamgen): surface fields, compiled kernels."""
 
 
 @cache_cmd.command("info")

@@ -42,57 +42,75 @@ def cache_dir() -> Path:
     for module in (__file__, detmath.__file__):
         digest.update(Path(module).read_bytes())
     digest.update(f"{numba.__version__} {sys.version}".encode())
-    return cache.cache_dir() / "kernels" / digest.hexdigest()[:16]
+    return cache.kernels_dir() / digest.hexdigest()[:16]
 
 
 # -- kernels (plain Python, compiled below) -----------------------------------
 
-def _down(buf, top, r2, weight):
-    """Box filter of the four finer pixels from ``top``, weighted: one pyramid step."""
-    value = 0.25 * (((buf[top] + buf[top + r2]) + buf[top + 1]) + buf[top + r2 + 1])
+# The finest field is the finest active level's paper over its size: it is read from the
+# paper (times 1 / r, the same bits as a stored copy) instead of being kept, which saves
+# a full-size array and its upkeep.  Fields 1 .. live in ``buf`` at ``off[j]``; ``base0``
+# is where the finest level's paper starts in ``papers``.
+
+def _down(src, top, r2, weight, scale):
+    """Box filter of the four finer pixels from ``top`` (each times ``scale``), weighted."""
+    value = 0.25 * (((src[top] * scale + src[top + r2] * scale) + src[top + 1] * scale)
+                    + src[top + r2 + 1] * scale)
     if weight != 1.0:
         value = value * weight
     return value
 
 
+def _finer(buf, off, res, lvl, papers, poff, j):
+    """Where the field finer than ``j`` lives: (array, offset, scale)."""
+    if j == 1:
+        return papers, poff[lvl[0]], 1.0 / res[0]
+    return buf, off[j - 1], 1.0
+
+
+def _field_pixel(src, below, scale, papers, paper, inv, weight, r, row, col):
+    """A pixel of a field: ``weight * down2(finer) + paper / r`` (``paper < 0``: none)."""
+    value = _down(src, below + 4 * row * r + 2 * col, 2 * r, weight, scale)
+    if paper >= 0:
+        value = value + papers[paper + row * r + col] * inv
+    return value
+
+
 def _build(buf, off, res, lvl, papers, poff, weight, first):
-    """Fields ``first ..`` from the papers: ``H[r] = weight * down2(H[2r]) + paper / r``."""
-    for j in range(first, len(res)):
+    """Fields ``first ..`` (from 1) from the papers."""
+    for j in range(max(first, 1), len(res)):
         r = res[j]
         base = off[j]
-        level = lvl[j]
         inv = 1.0 / r
-        paper = poff[level] if level >= 0 else 0
-        prev = off[j - 1] if j > 0 else 0
+        paper = poff[lvl[j]] if lvl[j] >= 0 else -1
+        src, below, scale = _finer(buf, off, res, lvl, papers, poff, j)
         for row in range(r):
             for col in range(r):
-                p = row * r + col
-                if j == 0:
-                    buf[base + p] = papers[paper + p] * inv
-                elif level >= 0:
-                    buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight) \
-                        + papers[paper + p] * inv
-                else:
-                    buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight)
+                buf[base + row * r + col] = _field_pixel(src, below, scale, papers, paper, inv,
+                                                         weight, r, row, col)
 
 
 def _update(buf, off, res, lvl, papers, poff, weight, idx, start, marks):
     """Recompute the field pixels over the pixels ``idx[start[l]:start[l+1]]`` of level ``l``.
 
     The same arithmetic as :func:`_build`, so the fields stay bit-identical to a
-    rebuild.  ``marks`` (zeros, one per field pixel) is left as it was found.
+    rebuild.  ``marks`` (zeros, one per pixel of ``buf``) is left as it was found.
     """
     cap = len(idx)
     changed = np.empty(cap, np.int64)
     parents = np.empty(cap, np.int64)
+    # The finest field changed where the stroke touched its level.
     n = 0
-    for j in range(len(res)):
+    for i in range(start[lvl[0]], start[lvl[0] + 1]):
+        changed[n] = idx[i]
+        n += 1
+    for j in range(1, len(res)):
         r = res[j]
         base = off[j]
         level = lvl[j]
         inv = 1.0 / r
-        paper = poff[level] if level >= 0 else 0
-        prev = off[j - 1] if j > 0 else 0
+        paper = poff[level] if level >= 0 else -1
+        src, below, scale = _finer(buf, off, res, lvl, papers, poff, j)
         shift = _log2(r)
         m = 0
         # Parents of the pixels that changed one resolution up ...
@@ -114,14 +132,8 @@ def _update(buf, off, res, lvl, papers, poff, weight, idx, start, marks):
         for i in range(m):
             p = parents[i]
             marks[base + p] = 0
-            row, col = p >> shift, p & (r - 1)
-            if j == 0:
-                buf[base + p] = papers[paper + p] * inv
-            elif level >= 0:
-                buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight) \
-                    + papers[paper + p] * inv
-            else:
-                buf[base + p] = _down(buf, prev + 4 * row * r + 2 * col, 2 * r, weight)
+            buf[base + p] = _field_pixel(src, below, scale, papers, paper, inv, weight, r,
+                                         p >> shift, p & (r - 1))
         changed, parents = parents, changed
         n = m
 
@@ -133,16 +145,24 @@ def _log2(r):
     return shift
 
 
-def _mean_along(buf, base, r, frac, n, x, y, dx, dy):
-    """Mean of the ``r`` x ``r`` field at ``buf[base:]`` at ``n`` points along an axis."""
+def _mean_along(src, base, r, scale, frac, n, x, y, dx, dy):
+    """Mean of an ``r`` x ``r`` field (``src[base:]`` times ``scale``) at ``n`` points
+    along an axis."""
     mask = r - 1
-    scale = float(r)
+    size = float(r)
     acc = 0.0
     for t in range(n):
-        px = int(math.floor((x + frac[t] * dx) * scale)) & mask
-        py = int(math.floor((y + frac[t] * dy) * scale)) & mask
-        acc += buf[base + py * r + px]
+        px = int(math.floor((x + frac[t] * dx) * size)) & mask
+        py = int(math.floor((y + frac[t] * dy) * size)) & mask
+        acc += src[base + py * r + px] * scale
     return acc / n
+
+
+def _mean_field(buf, off, res, papers, base0, j, frac, n, x, y, dx, dy):
+    """Mean of field ``j`` along an axis (field 0 read from the paper)."""
+    if j == 0:
+        return _mean_along(papers, base0, res[0], 1.0 / res[0], frac, n, x, y, dx, dy)
+    return _mean_along(buf, off[j], res[j], 1.0, frac, n, x, y, dx, dy)
 
 
 def _sample_fractions(res, dx, dy, max_samples):
@@ -160,19 +180,19 @@ def _sample_fractions(res, dx, dy, max_samples):
     return frac, counts
 
 
-def _score(buf, off, res, x, y, dx, dy, max_samples):
+def _score(buf, off, res, papers, base0, x, y, dx, dy, max_samples):
     """Sum over resolutions, coarsest first, of the mean field along each candidate's axis."""
     frac, counts = _sample_fractions(res, dx, dy, max_samples)
     total = np.zeros(len(x))
     # A field at a time, for every candidate, keeps one field in cache.
     for j in range(len(res) - 1, -1, -1):
         for i in range(len(x)):
-            total[i] += _mean_along(buf, off[j], res[j], frac[j], counts[j], x[i], y[i], dx[i],
-                                    dy[i])
+            total[i] += _mean_field(buf, off, res, papers, base0, j, frac[j], counts[j], x[i],
+                                    y[i], dx[i], dy[i])
     return total
 
 
-def _best(buf, off, res, x, y, dx, dy, max_samples, bounds, fine):
+def _best(buf, off, res, papers, base0, x, y, dx, dy, max_samples, bounds, fine):
     """The index of the highest :func:`_score` (the first of equals), computed sparingly.
 
     The ``fine`` finest fields are the large ones, out of cache.  Every candidate
@@ -188,8 +208,8 @@ def _best(buf, off, res, x, y, dx, dy, max_samples, bounds, fine):
     partial = np.zeros(k)
     for j in range(len(res) - 1, fine - 1, -1):
         for i in range(k):
-            partial[i] += _mean_along(buf, off[j], res[j], frac[j], counts[j], x[i], y[i],
-                                      dx[i], dy[i])
+            partial[i] += _mean_field(buf, off, res, papers, base0, j, frac[j], counts[j],
+                                      x[i], y[i], dx[i], dy[i])
     margin = 1e-9
     best = -np.inf
     full = np.full(k, -np.inf)
@@ -201,8 +221,8 @@ def _best(buf, off, res, x, y, dx, dy, max_samples, bounds, fine):
             if acc + bounds[j] + margin < best:
                 acc = -np.inf
                 break
-            acc += _mean_along(buf, off[j], res[j], frac[j], counts[j], x[i], y[i], dx[i],
-                               dy[i])
+            acc += _mean_field(buf, off, res, papers, base0, j, frac[j], counts[j], x[i], y[i],
+                               dx[i], dy[i])
         full[i] = acc
         best = max(best, acc)
     for i in range(k):
@@ -284,10 +304,10 @@ def _box_deviation(a, w):
     for y in range(h):
         acc = 0.0
         for x in range(w):
-            acc += a[y, x % n]
+            acc += float(a[y, x % n])
         for x in range(n):
             rows[y, x] = acc
-            acc += a[y, (x + w) % n] - a[y, x]
+            acc += float(a[y, (x + w) % n]) - float(a[y, x])
     box = np.empty((h, n))
     col = np.empty(n)
     col[:] = 0.0
@@ -310,6 +330,12 @@ def _box_deviation(a, w):
             d = box[y, x] - mean
             spread += d * d
     return math.sqrt(spread / (h * n)) * scale
+
+
+def _to_uint8(paper, out):
+    """Paper quantised to 8 bits, ``rint(clip(p, 0, 1) * 255)``: monotone."""
+    for i in range(len(paper)):
+        out[i] = np.uint8(np.rint(min(max(paper[i], 0.0), 1.0) * 255.0))
 
 
 def _overlap(centre, half_width):
@@ -474,8 +500,9 @@ _SIGNATURES = {
     "_build": f"void({_F1}, {_I1}, {_I1}, {_I1}, {_F1}, {_I1}, float64, int64)",
     "_update": f"void({_F1}, {_I1}, {_I1}, {_I1}, {_F1}, {_I1}, float64, {_I1}, {_I1}, "
                "uint8[::1])",
-    "_score": f"{_F1}({_F1}, {_I1}, {_I1}, {_F1}, {_F1}, {_F1}, {_F1}, int64)",
-    "_best": f"int64({_F1}, {_I1}, {_I1}, {_F1}, {_F1}, {_F1}, {_F1}, int64, {_F1}, int64)",
+    "_score": f"{_F1}({_F1}, {_I1}, {_I1}, {_F1}, int64, {_F1}, {_F1}, {_F1}, {_F1}, int64)",
+    "_best": f"int64({_F1}, {_I1}, {_I1}, {_F1}, int64, {_F1}, {_F1}, {_F1}, {_F1}, int64, "
+             f"{_F1}, int64)",
     "_candidates": f"{_F2}({_F1}, {_F1}, float64, float64, float64)",
     "_normal": "float64(float64, float64)",
     "_rasterize": f"Tuple(({_I1}, {_F1}, boolean))(" + ", ".join(["float64"] * 5)
@@ -485,10 +512,11 @@ _SIGNATURES = {
     "_composite": f"void({_F1}, {_I1}, {_F1})",
     "_sum": f"float64({_F1})",
     "_blur_wrap": f"{_F2}({_F2}, {_F1})",
-    "_box_deviation": f"float64({_F2}, int64)",
+    "_box_deviation": [f"float64({_F2}, int64)", "float64(uint8[:, ::1], int64)"],
+    "_to_uint8": f"void({_F1}, uint8[::1])",
 }
-_HELPERS = ("_mean_along", "_sample_fractions", "_down", "_log2", "_overlap", "_sample_image",
-            "_stroke_frame")
+_HELPERS = ("_mean_along", "_mean_field", "_sample_fractions", "_down", "_finer", "_field_pixel",
+            "_log2", "_overlap", "_sample_image", "_stroke_frame")
 
 
 def _compile(directory: Path) -> None:

@@ -59,11 +59,12 @@ class LevelStack:
         return rasterize(stroke, self.sizes[level], tooth=tooth, grain=self.grain,
                          image=self.stroke_image)
 
-    def draw(self, stroke: Stroke) -> None:
-        """Draw ``stroke`` into its level and every finer level."""
+    def draw(self, stroke: Stroke, levels: range | None = None) -> None:
+        """Draw ``stroke`` into its level and every finer level (of ``levels``, if given)."""
         for level in range(min(stroke.level, len(self.sizes) - 1), -1, -1):
-            flat, cover = self.stamp(stroke, level)
-            composite(self.papers[level], flat, cover)
+            if levels is None or level in levels:
+                flat, cover = self.stamp(stroke, level)
+                composite(self.papers[level], flat, cover)
 
     def draw_stamps(self, stamps: list[tuple[np.ndarray, np.ndarray]]) -> None:
         """Draw stamps made by :meth:`stamp`, ``stamps[i]`` into level ``i``.
@@ -87,4 +88,8 @@ class LevelStack:
 
 def to_uint8(paper: np.ndarray) -> np.ndarray:
     """Quantise paper to 8 bits.  Monotone, so a darker float image stays darker."""
-    return np.rint(np.clip(paper, 0.0, 1.0) * 255.0).astype(np.uint8)
+    from . import kernels
+
+    out = np.empty(paper.shape, dtype=np.uint8)
+    kernels.to_uint8(np.ascontiguousarray(paper, dtype=np.float64).reshape(-1), out.reshape(-1))
+    return out

@@ -189,7 +189,11 @@ def load_pack(path: str | os.PathLike) -> Pack:
                         + ("; ..." if len(problems) > 6 else "")
                         + "; regenerate it or add the missing images")
 
-    images = [[_read_png(found[(t, m)]) for m in range(n_levels)] for t in range(n_tones)]
+    # zlib releases the GIL: both cores decode.
+    with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
+        flat = list(pool.map(_read_png, [found[(t, m)] for t in range(n_tones)
+                                         for m in range(n_levels)]))
+    images = [flat[t * n_levels:(t + 1) * n_levels] for t in range(n_tones)]
     size0 = images[0][0].shape
     if size0[0] != size0[1]:
         problems.append(f"{image_name(0, 0)} is {size0[1]}x{size0[0]}, tiles must be square")

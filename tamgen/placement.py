@@ -78,7 +78,6 @@ class ScoreFields:
         self._flat_key: tuple | None = None
         self.active: list[bool] = []
         self.resolutions: list[int] = []
-        self.fields: list[np.ndarray] = []
         self._levels = np.empty(0, dtype=np.int64)
         self.retarget(papers, active)
 
@@ -105,11 +104,11 @@ class ScoreFields:
         if chain != self.resolutions:
             self.resolutions = chain
             self._res = np.array(chain, dtype=np.int64)
-            self._offsets = np.cumsum([0] + [r * r for r in chain[:-1]], dtype=np.int64)
-            self._buffer = np.empty(sum(r * r for r in chain))
+            # The finest field is read from the paper: the buffer holds fields 1 ..
+            sizes = [0] + [r * r for r in chain[1:]]
+            self._offsets = np.cumsum([0, *sizes[:-1]], dtype=np.int64)
+            self._buffer = np.empty(sum(sizes))
             self._marks = np.zeros(len(self._buffer), dtype=np.uint8)
-            self.fields = [self._buffer[o:o + r * r].reshape(r, r)
-                           for o, r in zip(self._offsets, chain)]
             first = 0
         else:
             changed = np.flatnonzero(levels != self._levels)
@@ -122,10 +121,25 @@ class ScoreFields:
             most[j] = (self.pyramid_weight * most[j - 1] if j else 0.0) \
                 + (1.0 / r if levels[j] >= 0 else 0.0)
         self._bounds = np.cumsum(most)
+        self._papers = papers
         if first < len(chain):
             flat, offsets = self._flat(papers)
             kernels.build(self._buffer, self._offsets, self._res, self._levels, flat, offsets,
                           self.pyramid_weight, first)
+
+    @property
+    def fields(self) -> list[np.ndarray]:
+        """The fields, finest first (the finest computed from its paper: a copy)."""
+        if not self.resolutions:
+            return []
+        r = self.resolutions[0]
+        finest = self._papers[int(self._levels[0])] * (1.0 / r)
+        return [finest] + [self._buffer[o:o + s * s].reshape(s, s)
+                           for o, s in zip(self._offsets[1:], self.resolutions[1:])]
+
+    def _finest(self) -> tuple[np.ndarray, int]:
+        flat, offsets = self._flat(self._papers)
+        return flat, int(offsets[self._levels[0]])
 
     def _flat(self, papers: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         key = tuple(map(id, papers))
@@ -165,8 +179,8 @@ class ScoreFields:
         """
         if not self.resolutions:
             return np.zeros(len(x))
-        return kernels.score(self._buffer, self._offsets, self._res, *_f64(x, y, dx, dy),
-                             int(max_samples))
+        return kernels.score(self._buffer, self._offsets, self._res, *self._finest(),
+                             *_f64(x, y, dx, dy), int(max_samples))
 
     def best(self, x: np.ndarray, y: np.ndarray, dx: np.ndarray, dy: np.ndarray,
              max_samples: int = 96) -> int:
@@ -174,8 +188,9 @@ class ScoreFields:
         on the large fine fields (those that cannot win are dropped first)."""
         if not self.resolutions:
             return 0
-        return int(kernels.best(self._buffer, self._offsets, self._res, *_f64(x, y, dx, dy),
-                                int(max_samples), self._bounds, FINE_FIELDS))
+        return int(kernels.best(self._buffer, self._offsets, self._res, *self._finest(),
+                                *_f64(x, y, dx, dy), int(max_samples), self._bounds,
+                                FINE_FIELDS))
 
 
 # Fields scored only for candidates that can still win: the two finest (at 2048 px,

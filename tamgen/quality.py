@@ -37,7 +37,9 @@ def seam_ratio(darkness: np.ndarray, axis: int = 0) -> float:
     axis : int
         0 compares rows (the top/bottom seam), 1 compares columns (left/right).
     """
-    d = np.asarray(darkness, dtype=np.float64)
+    d = np.asarray(darkness)
+    # 8-bit grey (255 - 255 darkness) gives the same ratio in whole numbers.
+    d = d.astype(np.int16) if d.dtype == np.uint8 else d.astype(np.float64, copy=False)
     if axis == 1:
         d = d.T
     interior = np.abs(np.diff(d, axis=0)).mean(axis=1)
@@ -60,10 +62,10 @@ def _image_figures(image: np.ndarray) -> tuple[float, float, float, float]:
     """Mean darkness, row and column seam ratios and evenness of one 8-bit image."""
     from . import kernels
 
-    grey = image.astype(np.float64)
-    mean = 1.0 - float(image.sum(dtype=np.int64)) / (255.0 * image.size)
+    grey = np.ascontiguousarray(image, dtype=np.uint8)
+    mean = 1.0 - float(grey.sum(dtype=np.int64)) / (255.0 * grey.size)
     # Darkness is 1 - grey / 255: the ratios are the same on grey, the spread 255 times.
-    even = kernels.box_deviation(grey, max(1, image.shape[0] // 8)) / 255.0
+    even = kernels.box_deviation(grey, max(1, grey.shape[0] // 8)) / 255.0
     return mean, seam_ratio(grey, 0), seam_ratio(grey, 1), even
 
 

@@ -150,3 +150,18 @@ def test_the_search_window_misses_no_pixel_of_a_bent_wobbly_stroke():
         mine, wide_order = np.argsort(flat), np.argsort(wide_flat)
         assert np.array_equal(flat[mine], wide_flat[wide_order]), i
         assert np.array_equal(cover[mine], wide_cover[wide_order]), i
+
+
+def test_cache_clear_removes_the_compiled_kernels_and_nothing_else(tmp_path, monkeypatch):
+    from tamgen import cache
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    compiled = tmp_path / "tamgen" / "kernels" / "0123abcd" / "tamgen_x"
+    compiled.mkdir(parents=True)
+    (compiled / "kernels._score-1.py311.nbi").write_bytes(b"index")
+    (compiled / "kernels._score-1.py311.1.nbc").write_bytes(b"code")
+    (tmp_path / "tamgen" / "notes.txt").write_text("mine")
+    assert len(cache.entries()) == 2
+    assert cache.clear() == (2, 9)
+    assert not (tmp_path / "tamgen" / "kernels").exists()
+    assert (tmp_path / "tamgen" / "notes.txt").read_text() == "mine"
