@@ -6,8 +6,9 @@ Heavy modules (moderngl, trimesh) are imported inside the commands so that
 
 from __future__ import annotations
 
+import contextlib
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ import click
 
 from tamgen.errors import TamgenError
 from tamgen.messages import say
+from tamgen.options import force_option, quiet_option
 
 from .tone_options import configure_tone, tone_options
 
@@ -30,6 +32,7 @@ VIEW_KEYS = (
     "Mouse: left drag rotates the model, right drag (or shift + left drag) moves the light, "
     "wheel zooms. Keys: arrows move the light, T toggles sketch/toon, S silhouettes on/off, "
     "C creases on/off, B boundary edges on/off, P next pack, L per-pixel lighting, "
+    "H threshold/blend tone, N normals: as asked, flat, smooth, "
     "U screen/surface texture coordinates, "
     "+/- zoom, R reset the view, F12 or X screenshot (PNG in the current folder), "
     "Q or Esc quits."
@@ -58,6 +61,17 @@ def parse_light(ctx: click.Context, param: click.Parameter, value: str | None):
 
 def parse_rotate(ctx: click.Context, param: click.Parameter, value: str | None):
     return _pair(value, "YAW,PITCH")
+
+
+def parse_smooth_angle(ctx: click.Context, param: click.Parameter, value: str | None):
+    if value is None:
+        return None
+    from .normals import check_smooth_angle
+
+    try:
+        return check_smooth_angle(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc)) from None
 
 
 def parse_size(ctx: click.Context, param: click.Parameter, value: str | None):
@@ -155,7 +169,15 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      show_default=True, help="Sketch: ink colour."),
         click.option("--ambient", type=click.FloatRange(0.0, 1.0), default=0.1,
                      show_default=True, help="Light on faces turned away from the light."),
-        click.option("--per-pixel", is_flag=True, help="Sketch: light per pixel, not per vertex."),
+        click.option("--per-pixel", is_flag=True,
+                     help="Light per pixel, not per vertex (toon: shadow edges follow smooth "
+                          "curves, not the triangles)."),
+        click.option("--smooth-angle", callback=parse_smooth_angle, default=None,
+                     metavar="DEG",
+                     help="Split normals at edges sharper than DEG degrees, replacing a file's "
+                          "own normals [default: the file's, else 30, Blender's auto smooth]."),
+        click.option("--flat", is_flag=True, help="Flat faces: every face its own normal."),
+        click.option("--smooth", is_flag=True, help="Smooth normals across every edge."),
         *tone_options(),
         click.option("--uv", type=click.Choice(["screen", "mesh", "surface"]), default="screen",
                      show_default=True,
@@ -206,6 +228,7 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.ink = opts["ink"]
     scene.ambient = opts["ambient"]
     scene.per_pixel = opts["per_pixel"]
+    scene.smooth_angle = smooth_angle(opts)
     configure_tone(scene, opts)
     scene.uv = opts["uv"]
     scene.direction = opts["direction"]
@@ -214,6 +237,43 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     scene.ramp = opts["ramp"]
     scene.color = opts["color"]
     scene.threshold = opts["threshold"]
+
+
+def smooth_angle(opts: dict[str, Any]) -> float | None:
+    """The smoothing angle that --smooth-angle, --flat or --smooth ask for (one at most)."""
+    given = [name for name in ("smooth_angle", "flat", "smooth")
+             if opts.get(name) not in (None, False)]
+    if len(given) > 1:
+        names = " and ".join("--" + name.replace("_", "-") for name in given)
+        raise click.UsageError(f"{names} contradict each other; give one")
+    if opts.get("flat"):
+        return 0.0
+    if opts.get("smooth"):
+        return 180.0
+    return opts.get("smooth_angle")
+
+
+@contextlib.contextmanager
+def mesh_notes() -> Iterator[None]:
+    """Print each repair made while reading a mesh inside the block as one stderr line."""
+    import warnings
+
+    from .errors import MeshWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshWarning)
+        yield
+    for w in caught:
+        if issubclass(w.category, MeshWarning):
+            click.echo(f"note: {w.message}", err=True)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+
+
+def set_mesh_with_notes(scene: Any, mesh: Any) -> None:
+    """``scene.set_mesh(mesh)``, printing each repair made on reading (see :func:`mesh_notes`)."""
+    with mesh_notes():
+        scene.set_mesh(mesh)
 
 
 def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
@@ -242,10 +302,8 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
               help="SVG: blank border in millimetres [default: 10 on paper, else 0].")
 @click.option("--plotter", is_flag=True,
               help="SVG: centrelines only, no fills, every path at the line width.")
-@click.option("--force", is_flag=True,
-              help="Replace an existing output, if tamgen wrote it.")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No progress bar or summary (warnings still go to stderr).")
+@force_option()
+@quiet_option()
 @_command_help(
     "Render MESH (a mesh file: OBJ, PLY, STL, OFF, GLB, glTF) or a bundled MODEL "
     "(see `tamgen models`; default goblet) to a PNG, an SVG drawing (-o x.svg: "
@@ -292,8 +350,8 @@ def _make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) ->
     from .scene import Scene
 
     scene = Scene(width=size[0], height=size[1], ctx=ctx)
-    scene.set_mesh(opts["mesh"])
-    configure(scene, opts)
+    configure(scene, opts)  # option mistakes end before the mesh is read
+    set_mesh_with_notes(scene, opts["mesh"])
     if opts["mode"] == "sketch":
         scene.set_pack(opts["tam"])
         if opts["uv"] == "surface":
@@ -351,8 +409,7 @@ def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
 @click.option("--frames", type=click.IntRange(min=1), default=None, metavar="N",
               help="Close after N frames and print the frame rate (scripted checks) "
                    "[default: run until closed].")
-@click.option("-q", "--quiet", is_flag=True,
-              help="No status messages (warnings still go to stderr).")
+@quiet_option("No status messages (warnings still go to stderr).")
 @_command_help(
     "Open a window showing MESH or a bundled MODEL (default goblet) with a pack; the "
     "pack is reloaded when it changes on disk.\n\n" + VIEW_KEYS + "\n\n" + CONVENTIONS)
@@ -366,7 +423,7 @@ def view_cmd(**opts: Any) -> None:
 
 
 @click.command("models")
-@click.option("-q", "--quiet", is_flag=True, help="Only the names, one per line.")
+@quiet_option("Only the names, one per line.")
 def models_cmd(quiet: bool) -> None:
     """List the bundled models (use a name wherever a mesh is asked for)."""
     from .models import describe_model, list_models, load_model

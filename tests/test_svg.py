@@ -303,3 +303,37 @@ def test_a_farther_model_draws_the_coarser_level_like_the_png(goblet, zoom, tone
     assert drawing.stats["level"] == level
     svg = rasterise(drawing.svg, 1024, 768)
     assert abs((1 - png[model].mean()) - (1 - svg[model].mean())) < 0.05
+
+
+def test_export_of_a_stroke_image_pack_keeps_its_tones(capsys, tmp_path):
+    from PIL import ImageDraw
+
+    stroke = Image.new("L", (200, 40), 255)
+    ImageDraw.Draw(stroke).line((10, 20, 190, 18), fill=0, width=8)
+    stroke.save(tmp_path / "stroke.png")
+    pack_dir = tmp_path / "imgpack"
+    code, _, err = run(capsys, "generate", "--stroke", str(tmp_path / "stroke.png"), "--size",
+                       "64", "--min-size", "16", "--seed", "2", "-o", str(pack_dir), "-q")
+    assert code == 0, err
+    code, _, err = run(capsys, "export", str(pack_dir), "--format", "svg", "-o",
+                       str(tmp_path / "out"), "-q")
+    assert code == 0, err
+    pack = tamgen.load_pack(pack_dir)
+    for t in range(pack.n_tones):
+        svg = rasterise((tmp_path / "out" / f"tone{t}_mip0.svg").read_text(), 64, 64)
+        assert abs(svg.mean() - pack.images[t][0].mean() / 255) < 0.03, t
+
+
+def test_depth_scaled_lines_keep_their_widths(goblet):
+    from tamgen.svg import render_svg
+
+    goblet.depth_scaled_lines, goblet.zoom = True, 0.5
+    try:
+        root = ET.fromstring(render_svg(goblet).svg)
+    finally:
+        goblet.depth_scaled_lines, goblet.zoom = False, 1.0
+    (layer,) = [g for g in root.iter(SVG_NS + "g") if g.get(INK_NS + "label") == "silhouettes"]
+    nominal = float(layer.get("stroke-width"))
+    widths = [float(p.get("stroke-width")) for p in layer.iter(SVG_NS + "path")]
+    # Twice as far as the reference distance: about half the nominal width, as in the PNG.
+    assert widths and all(0.4 * nominal < w < 0.6 * nominal for w in widths), (nominal, widths)
