@@ -30,12 +30,23 @@ uniform vec3 u_ink;
 #include "surface_sampling.glsl"
 in vec2 v_uv0;
 in vec2 v_uv1;
-in float v_delta;
-#define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_delta)
-#define TAM_SAMPLE_THRESHOLD(c) surfaceSampleThreshold(u_thresholds, c, v_uv0, v_uv1, v_delta)
+in vec2 v_uv2;
+in vec3 v_distance;
+#define TAM_SAMPLE(w) tamSample(u_tam, w, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
+#define TAM_SAMPLE_THRESHOLD(c) \
+    tamSampleThreshold(u_thresholds, c, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
+#ifndef THRESHOLD_EXACT
+#define THRESHOLD_EXACT 0
+#endif
+#if THRESHOLD_EXACT
+// One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
 #define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
+#else
+uniform float u_tam_max_level;  // the pack's coarsest level
+#define TAM_SAMPLE_THRESHOLD(c) tamSampleThresholdFiltered(u_thresholds, c, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
+#endif
 #endif
 #if MESH_UV
 in vec2 v_uv;
@@ -104,4 +115,7 @@ void main() {
     float paper = TAM_SAMPLE(v_w);
 #endif
     f_color = vec4(mix(u_ink, u_paper, clamp(paper, 0.0, 1.0)), 1.0);
+#if SURFACE_UV
+    f_color.rgb *= surfaceLayerWeight(v_distance);  // the passes add up to the blend
+#endif
 }
