@@ -42,23 +42,26 @@ WIDTH, HEIGHT = 1024, 768
 
 
 CASES = {
-    # name: (mode, silhouettes, force trilinear, sketch tone, stroke scale)
-    "lambert": ("lambert", False, False, None, 1.0),
-    "threshold+silhouettes": ("sketch", True, False, "threshold", 1.0),
-    "blend+silhouettes": ("sketch", True, False, "blend", 1.0),
-    "toon+silhouettes": ("toon", True, False, None, 1.0),
+    # name: (mode, silhouettes, force trilinear, sketch tone, stroke scale, texture coords)
+    "lambert": ("lambert", False, False, None, 1.0, "screen"),
+    "threshold+silhouettes": ("sketch", True, False, "threshold", 1.0, "screen"),
+    "blend+silhouettes": ("sketch", True, False, "blend", 1.0, "screen"),
+    "toon+silhouettes": ("toon", True, False, None, 1.0, "screen"),
     # The same sketch frames with the level-0 shortcut off (see Scene._tam_filter).
-    "threshold+silhouettes+forced-trilinear": ("sketch", True, True, "threshold", 1.0),
-    "blend+silhouettes+forced-trilinear": ("sketch", True, True, "blend", 1.0),
+    "threshold+silhouettes+forced-trilinear": ("sketch", True, True, "threshold", 1.0, "screen"),
+    "blend+silhouettes+forced-trilinear": ("sketch", True, True, "blend", 1.0, "screen"),
     # The shading alone, without the line pass (its cost is the same in every mode).
-    "lambert+silhouettes": ("lambert", True, False, None, 1.0),
-    "threshold+forced-trilinear": ("sketch", False, True, "threshold", 1.0),
-    "blend+forced-trilinear": ("sketch", False, True, "blend", 1.0),
+    "lambert+silhouettes": ("lambert", True, False, None, 1.0, "screen"),
+    "threshold+forced-trilinear": ("sketch", False, True, "threshold", 1.0, "screen"),
+    "blend+forced-trilinear": ("sketch", False, True, "blend", 1.0, "screen"),
     # Strokes at 0.7 of their size: trilinear really blends two levels everywhere.
-    "threshold+silhouettes+minified": ("sketch", True, False, "threshold", 0.7),
-    "blend+silhouettes+minified": ("sketch", True, False, "blend", 0.7),
+    "threshold+silhouettes+minified": ("sketch", True, False, "threshold", 0.7, "screen"),
+    "blend+silhouettes+minified": ("sketch", True, False, "blend", 0.7, "screen"),
+    # Lapped surface coordinates (one pass per patch layer, trilinear).
+    "surface-threshold+silhouettes": ("sketch", True, False, "threshold", 1.0, "surface"),
+    "surface-blend+silhouettes": ("sketch", True, False, "blend", 1.0, "surface"),
     # Toon lit per pixel (shadow edges follow smooth curves, not the triangles).
-    "toon+silhouettes+per-pixel": ("toon", True, False, None, 1.0),
+    "toon+silhouettes+per-pixel": ("toon", True, False, None, 1.0, "screen"),
 }
 PER_PIXEL_CASES = {"toon+silhouettes+per-pixel"}
 
@@ -72,8 +75,9 @@ def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
     import moderngl
 
     def setup(name: str) -> None:
-        mode, silhouettes, trilinear, tone, stroke_scale = CASES[name]
+        mode, silhouettes, trilinear, tone, stroke_scale, uv = CASES[name]
         scene.mode, scene.silhouettes, scene.stroke_scale = mode, silhouettes, stroke_scale
+        scene.uv = uv
         scene.per_pixel = name in PER_PIXEL_CASES
         if tone is not None:
             scene.tone = tone

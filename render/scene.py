@@ -20,12 +20,13 @@ from tamgen.threshold import DEFAULT_RAMP
 from . import camera, chains, settings
 from .colors import RGB, ColorLike, parse_color, parse_ramp
 from .context import max_samples, offscreen_context
+from .direction_field import direction_setting
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
 from .meshes import MeshData, check_up, orient, resolve_mesh
 from .normals import check_smooth_angle, shading_mesh
 from .programs import build_program
-from .surface import SurfaceDraw, SurfaceMap
+from .surface import SurfaceDraw, SurfaceMap, surface_anisotropy
 from .textures import (
     PackTextures,
     ramp_texture,
@@ -162,6 +163,8 @@ class Scene:
     # Checked on assignment (render/settings.py), so a mistake fails where it is made.
     mode = settings.choice(MODES)
     uv = settings.choice(UV_MODES)
+    direction = settings.Checked(direction_setting)
+    tiles = settings.number(0.0, low_open=True, optional=True)
     tone = settings.choice(TONE_MODES)
     contrast = settings.number(0.0, low_open=True)
     light = settings.pair()
@@ -374,9 +377,13 @@ class Scene:
             smap = surface_map(self._mesh, spec, progress=progress)
             if self._surface is not None:
                 self._surface.release()
-            shaded = self._upload_mesh()  # its normals, split by the smoothing angle
-            corner_normals = shaded.normals[shaded.faces.reshape(-1)]
-            self._surface = SurfaceDraw(self.ctx, self._mesh, smap, corner_normals)
+                self._surface = None
+            # The shading normals of the mesh the coordinates refer to, split by
+            # the smoothing angle as the other modes draw them.
+            shaded = self._upload_mesh()
+            if smap.mesh is not self._mesh:
+                shaded = shading_mesh(smap.mesh, self._gpu_angle)
+            self._surface = SurfaceDraw(self.ctx, smap, shaded.normals[shaded.faces.reshape(-1)])
             if not smap.estimated:
                 axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
                 self.notes.append(f"note: the curvature of {self._mesh.name} cannot be "
@@ -540,7 +547,7 @@ class Scene:
             scale *= self.depth_scale()
             filt = self._tam_filter(scale)
             # Surfaces seen at a grazing angle are sampled anisotropically.
-            aniso = 16.0 if self.uv == "surface" else 1.0
+            aniso = surface_anisotropy(self.ctx) if self.uv == "surface" else 1.0
             tone_map = ToneMap(self._pack_tones, float(self.contrast))
             for name, value in tone_map.uniforms().items():
                 _set(prog, name, value)
