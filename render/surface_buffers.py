@@ -1,11 +1,12 @@
 """Which lapped patch the sketch shader draws at each pixel, read back for vector output.
 
-In surface mode every face carries two patch layers blended per pixel by
-the interpolated patch-distance difference (shaders/surface_sampling.glsl).
-The SVG writer maps each patch's strokes onto the surface and keeps them
-where their patch is the one that outweighs the other, so it needs, per
-pixel, the visible face and that difference: one single-sampled pass over
-the mesh with the frame's camera (``shaders/surface_patch.*``).
+In surface mode every face carries up to three patch layers blended per
+pixel by the interpolated distances beyond the nearest patch
+(shaders/surface_sampling.glsl).  The SVG writer maps each patch's strokes
+onto the surface and keeps them where their patch is the one with the most
+weight, so it needs, per pixel, the visible face and that layer: one
+single-sampled pass over the mesh with the frame's camera
+(``shaders/surface_patch.*``).
 """
 
 from __future__ import annotations
@@ -18,32 +19,30 @@ from . import camera
 from .programs import build_program
 
 if TYPE_CHECKING:
-    from .meshes import MeshData
     from .scene import Scene
     from .surface import SurfaceMap
 
 
-def dominant_patch(scene: Scene, mesh: MeshData, smap: SurfaceMap
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarray]:
     """Per pixel, the visible face and the patch drawn over it (top row first).
 
     Parameters
     ----------
     scene : Scene
         Its context, frame size and view are used; not modified.
-    mesh : MeshData
-        The prepared mesh ``smap`` refers to.
     smap : SurfaceMap
+        Its mesh (``smap.mesh``, refined or not) is drawn.
 
     Returns
     -------
     face : ndarray int64 (H, W)
-        Visible face index, -1 over the background.
+        Visible face of ``smap.mesh``, -1 over the background.
     patch : ndarray int64 (H, W)
-        The patch whose layer outweighs the other there, -1 over the background.
+        The patch whose layer has the most weight there, -1 over the background.
     """
     import moderngl
 
+    mesh = smap.mesh
     ctx = scene.ctx
     w, h = scene.width, scene.height
     yaw, pitch = (float(v) for v in scene.rotation)
@@ -51,13 +50,14 @@ def dominant_patch(scene: Scene, mesh: MeshData, smap: SurfaceMap
     prog = build_program(ctx, "surface_patch")
     corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1)
     pos = ctx.buffer(np.ascontiguousarray(mesh.positions[corners], np.float32).tobytes())
-    delta = ctx.buffer(np.ascontiguousarray(smap.delta.reshape(-1), np.float32).tobytes())
+    distance = ctx.buffer(np.ascontiguousarray(smap.distance.reshape(-1, 3), np.float32)
+                          .tobytes())
     face_of = ctx.buffer(np.repeat(np.arange(len(mesh.faces), dtype=np.float32), 3).tobytes())
     color = ctx.texture((w, h), 4, dtype="f4")
     depth = ctx.depth_renderbuffer((w, h))
     fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
     vao = ctx.vertex_array(prog, [(pos, "3f", "in_position"), (face_of, "1f", "in_face"),
-                                  (delta, "1f", "in_delta")])
+                                  (distance, "3f", "in_distance")])
     try:
         fbo.use()
         ctx.viewport = (0, 0, w, h)
@@ -68,11 +68,11 @@ def dominant_patch(scene: Scene, mesh: MeshData, smap: SurfaceMap
         vao.render(moderngl.TRIANGLES, vertices=len(corners))
         rg = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
     finally:
-        for obj in (vao, fbo, color, depth, prog, pos, face_of, delta):
+        for obj in (vao, fbo, color, depth, prog, pos, face_of, distance):
             obj.release()
     face = np.rint(rg[:, :, 0]).astype(np.int64) - 1
     on = face >= 0
-    layer = (rg[:, :, 1] > 0.0).astype(np.int64)  # 1 where layer 1 outweighs layer 0
+    layer = np.rint(rg[:, :, 1]).astype(np.int64)
     patch = np.full((h, w), -1, dtype=np.int64)
     patch[on] = smap.patch[face[on], layer[on]]
     return face, patch

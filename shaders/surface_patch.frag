@@ -1,11 +1,14 @@
 #version 330
-// R = face index + 1 (0 = background), G = the interpolated distance
-// difference: layer 0 outweighs layer 1 where it is negative (the sketch
-// shader's smoothstep crosses one half at zero).
+// R = face index + 1 (0 = background), G = the layer with the most weight: the
+// one nearest its patch (surface_sampling.glsl's weights fall with the distance).
 flat in float v_face;
-in float v_delta;
+in vec3 v_distance;
 out vec4 f_face;
 
 void main() {
-    f_face = vec4(v_face + 1.0, v_delta, 0.0, 1.0);
+    float layer = 0.0;
+    float best = v_distance.x;
+    if (v_distance.y < best) { layer = 1.0; best = v_distance.y; }
+    if (v_distance.z < best) { layer = 2.0; }
+    f_face = vec4(v_face + 1.0, layer, 0.0, 1.0);
 }

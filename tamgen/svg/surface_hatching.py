@@ -1,7 +1,7 @@
 """The pack's strokes mapped onto the surface through its lapped patches (``--uv surface``).
 
 In surface mode the sketch shader samples the pack in each face's patch
-layers (render/surface.py): texture coordinates per corner, two layers per
+layers (render/surface.py): texture coordinates per corner, up to three layers per
 face blended per pixel.  Here the same strokes are laid out periodically in
 each visible patch's texture space and carried onto the frame through every
 face's texture-to-screen affine map (barycentric), so they bend, shrink and
@@ -10,7 +10,7 @@ foreshorten with the surface as the texture does.
 A stroke is sampled along its axis in texture space; each sample is located
 in the face of its patch that holds it, mapped to the frame and kept where
 that patch is the one drawn at the pixel (render/surface_buffers.py: the
-layer that outweighs the other, on the visible face) and where the tone
+layer with the most weight, on the visible face) and where the tone
 reaches the stroke's tone.  Runs of kept samples are the pieces, so a stroke
 crossing many faces of its patch stays one path.  Each patch takes the pack
 level its texel-to-pixel ratio selects, as the GPU's anisotropic mip
@@ -170,11 +170,12 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     from tamgen.render.surface import default_tiles, first_hatch_angle
     from tamgen.render.surface_buffers import dominant_patch
 
-    pack, mesh = scene.pack, scene.mesh
-    assert pack is not None and mesh is not None
+    pack = scene.pack
+    assert pack is not None
     out: list[tuple[list[np.ndarray], list[float]]] = [([], []) for _ in range(pack.n_tones)]
     smap = scene.surface_map()
-    face_px, patch_px = dominant_patch(scene, mesh, smap)
+    mesh = smap.mesh  # refined where its edges were long against the patches
+    face_px, patch_px = dominant_patch(scene, smap)
     covered = np.isfinite(frame.tone) & (patch_px >= 0)
     if not covered.any():
         return 0, out
@@ -188,9 +189,16 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     faces = np.unique(face_px[face_px >= 0])
     drawn = np.zeros(smap.n_patches, dtype=bool)
     drawn[np.unique(patch_px[covered])] = True
-    f2 = np.repeat(faces, 2)
-    layer = np.tile([0, 1], len(faces))
-    sel = drawn[smap.patch[f2, layer]]
+    n_layers = smap.patch.shape[1]
+    f2 = np.repeat(faces, n_layers)
+    layer = np.tile(np.arange(n_layers), len(faces))
+    patch_fl = smap.patch[f2, layer]
+    # An unused layer repeats an earlier one's patch: list each (face, patch) once.
+    repeat = np.zeros(len(f2), dtype=bool)
+    for k in range(1, n_layers):
+        for j in range(k):
+            repeat |= (layer == k) & (patch_fl == smap.patch[f2, j])
+    sel = drawn[patch_fl] & ~repeat
     entries = patch_faces(tex, screen, f2[sel], layer[sel], smap.patch.astype(np.int64))
     if len(entries.patch) == 0:
         return 0, out
