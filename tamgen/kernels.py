@@ -1,8 +1,9 @@
 """Compiled inner loops of the generator: scoring, score-field upkeep, rasterising.
 
 Placing one stroke used to cost a few thousand small numpy calls; these numba
-kernels do the same work in a handful of calls (the generator is about ten
-times faster at 1024 and 2048 px, see ``benchmarks/bench_generate.py``).
+kernels do the same work in a handful of calls: generating takes 6.5 times less
+CPU at 256 and 1024 px and 10 times less at 2048 px than the numpy version did
+(``benchmarks/bench_generate.py`` measures it).
 
 They are compiled for fixed signatures when this module is first imported and
 cached under ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default
