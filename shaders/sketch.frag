@@ -30,9 +30,11 @@ uniform vec3 u_ink;
 #include "surface_sampling.glsl"
 in vec2 v_uv0;
 in vec2 v_uv1;
-in float v_delta;
-#define TAM_SAMPLE(w) surfaceSample(u_tam, w, v_uv0, v_uv1, v_delta)
-#define TAM_SAMPLE_THRESHOLD(c) surfaceSampleThreshold(u_thresholds, c, v_uv0, v_uv1, v_delta)
+in vec2 v_uv2;
+in vec3 v_distance;
+#define TAM_SAMPLE(w) tamSample(u_tam, w, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
+#define TAM_SAMPLE_THRESHOLD(c) \
+    tamSampleThreshold(u_thresholds, c, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
 #ifndef THRESHOLD_EXACT
@@ -113,4 +115,7 @@ void main() {
     float paper = TAM_SAMPLE(v_w);
 #endif
     f_color = vec4(mix(u_ink, u_paper, clamp(paper, 0.0, 1.0)), 1.0);
+#if SURFACE_UV
+    f_color.rgb *= surfaceLayerWeight(v_distance);  // the passes add up to the blend
+#endif
 }
