@@ -370,3 +370,21 @@ def test_cli_surface_with_tiles(tmp_path, capsys):
     assert exit_.value.code == 0
     img = np.asarray(Image.open(out))
     assert img.shape == (150, 200, 3) and img.std() > 10
+
+
+def test_viewer_key_toggles_screen_and_surface(capsys):
+    from tamgen.render import Scene
+    from tamgen.render.window import toggle_surface
+
+    with Scene(width=160, height=120) as s:
+        s.set_mesh("cross")
+        s.set_pack("pencil")
+        screen = s.render()
+        toggle_surface(s)
+        assert s.uv == "surface" and s.surface_map().from_cache in (True, False)
+        surface = s.render()
+        assert np.abs(surface.astype(int) - screen.astype(int)).mean() > 3
+        toggle_surface(s)
+        assert s.uv == "screen"
+        assert s.render().tobytes() == screen.tobytes()
+    assert "surface texture coordinates" in capsys.readouterr().err
