@@ -546,24 +546,10 @@ def _box(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> trim
 def _wheel(hub: np.ndarray, radius: float, side: float) -> list[trimesh.Trimesh]:
     """A tyre (a fat torus) and a domed hub cap facing outward."""
     tyre_minor = 0.11
-    u = np.linspace(0.0, 2.0 * np.pi, 28, endpoint=False)
-    v = np.linspace(0.0, 2.0 * np.pi, 10, endpoint=False)
-    uu, vv = np.meshgrid(u, v, indexing="ij")
-    major = radius - tyre_minor
-    # The tyre's axis is z: it rolls along x.
-    pts = np.stack([(major + tyre_minor * np.cos(vv)) * np.cos(uu),
-                    (major + tyre_minor * np.cos(vv)) * np.sin(uu),
-                    1.15 * tyre_minor * np.sin(vv)], -1)
-    rings = pts + hub
-    tyre_v = rings.reshape(-1, 3)
-    nu, nv = len(u), len(v)
-    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
-    a = i * nv + j
-    b = ((i + 1) % nu) * nv + j
-    c = i * nv + (j + 1) % nv
-    d = ((i + 1) % nu) * nv + (j + 1) % nv
-    tyre_f = np.concatenate([np.stack([a, c, d], -1).reshape(-1, 3),
-                             np.stack([a, d, b], -1).reshape(-1, 3)])
+    ring = torus(28, 10, major=radius - tyre_minor, minor=tyre_minor)
+    # torus() turns about y; the tyre's axis is z (it rolls along x), a little fat.
+    tyre_v = np.asarray(ring.vertices)[:, [0, 2, 1]] * [1.0, 1.0, 1.15] + hub
+    tyre_f = np.asarray(ring.faces)
     tyre = _part(tyre_v, tyre_f)
     cap_c = hub + np.array([0.0, 0.0, side * 0.06])
     cap = _ellipsoid(centre=(0.0, 0.0, 0.0), radii=(0.07, 0.2, 0.2), n_u=18, n_v=6)
