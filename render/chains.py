@@ -163,8 +163,10 @@ def visible_runs(window: np.ndarray, chains: Chains, depth: np.ndarray,
         :func:`render.camera.to_window`, with the line pull); NaN rows are
         behind the eye and drop their chains, as the GL pass dropped such edges.
     chains : Chains
-    depth : ndarray float (H, W)
-        Window depth of the frame's surfaces, top row first; 1 = background.
+    depth : ndarray float (H, W) or GpuDepthProbe
+        Window depth of the frame's surfaces, top row first; 1 = background;
+        or a probe that makes the same test on the GPU
+        (:class:`render.line_visibility.GpuDepthProbe`).
     step : float
         Test spacing along the lines in pixels.
 
@@ -233,6 +235,8 @@ def visible_runs(window: np.ndarray, chains: Chains, depth: np.ndarray,
 
 def _visible(samples: np.ndarray, normal: np.ndarray, depth: np.ndarray) -> np.ndarray:
     """The hidden-line test of shaders/lines.frag at every sample."""
+    if hasattr(depth, "visible"):  # a GPU probe (render/line_visibility.py)
+        return depth.visible(samples, normal)
     h, w = depth.shape
     farthest = np.zeros(len(samples))
     for k in (-1.0, 0.0, 1.0):
@@ -460,8 +464,8 @@ def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray
         Edge indices of each line set (see ``Scene.line_sets``).
     mv, proj : ndarray (4, 4)
         The frame's camera.
-    depth : ndarray (H, W)
-        The frame's depth, top row first.
+    depth : ndarray (H, W) or GpuDepthProbe
+        The frame's depth, top row first, or a probe of it on the GPU.
     line_width : float
         In pixels.
 

@@ -23,6 +23,7 @@ from .context import max_samples, offscreen_context
 from .direction_field import direction_setting
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
+from .line_visibility import GpuDepthProbe, build_probe_program
 from .meshes import MeshData, check_up, orient, resolve_mesh
 from .normals import check_smooth_angle, shading_mesh
 from .programs import build_program
@@ -515,7 +516,7 @@ class Scene:
         if self.last_line_count:
             # Chained, cut to what the depth shows and cleaned of hooks (render/chains.py).
             self.last_line_runs = chains.frame_runs(et.points, et.edges, sets, mv, proj,
-                                                    self._frame_depth(targets),
+                                                    self._depth_probe(targets),
                                                     float(self.line_width))
             runs = [r for per_set in self.last_line_runs.values() for r in per_set]
             if runs:
@@ -765,11 +766,13 @@ class Scene:
             self._vaos[prog.glo] = vao
         return vao
 
-    def _frame_depth(self, targets: dict[str, Any]) -> np.ndarray:
-        """The frame's surface depth on the CPU, top row first (one sample per pixel)."""
-        self.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
-        raw = targets["resolve_depth"].read()
-        return np.frombuffer(raw, np.float32).reshape(self.height, self.width)[::-1]
+    def _depth_probe(self, targets: dict[str, Any]) -> GpuDepthProbe:
+        """The frame's depth for cutting line runs, tested where the samples are."""
+        msaa = targets["samples"] > 0
+        key = ("line_visibility", msaa)
+        if key not in self._programs:
+            self._programs[key] = build_probe_program(self.ctx, msaa)
+        return GpuDepthProbe(self.ctx, targets["depth"], self._programs[key])
 
     def _draw_lines(self, segments: np.ndarray) -> None:
         """Draw run segments, (n, 16) window ``prev, p0, p1, next`` (render/chains.py)."""
@@ -836,7 +839,7 @@ class Scene:
             # Same colour buffer, no depth: the lines read the depth as a texture.
             "lines": ctx.framebuffer(color_attachments=[color]),
             "resolve_rb": resolve_rb,
-            "resolve_depth": resolve_depth,  # the depth the line runs are cut against
+            "resolve_depth": resolve_depth,
             "resolve": ctx.framebuffer(color_attachments=[resolve_rb],
                                        depth_attachment=resolve_depth),
         }

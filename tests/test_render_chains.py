@@ -156,3 +156,36 @@ def test_runs_that_all_meet_at_joints_are_kept():
     sides = [run((0, 0), (60, 0)), run((60, 0), (30, 50)), run((30, 50), (0, 0))]
     out = clean_runs(sides, line_width=2.0)
     assert all(np.array_equal(a.points, b.points) for a, b in zip(sides, out))
+
+
+@pytest.mark.parametrize(("model", "rotation"), [("goblet", (20.0, 15.0)),
+                                                 ("cross", (35.0, 25.0)),
+                                                 ("fractal", (20.0, 30.0))])
+def test_gpu_depth_probe_makes_the_cpu_test(model, rotation):
+    """The previewer tests line samples on the GPU; the SVG tests them against a
+    read-back depth array.  Both must keep the same samples."""
+    from tamgen.render import Scene
+    from tamgen.render.chains import _visible
+    from tamgen.render.line_visibility import GpuDepthProbe, build_probe_program
+
+    sc = Scene(width=320, height=240)
+    sc.set_mesh(model)
+    sc.mode, sc.rotation = "lambert", rotation
+    sc.render()
+    targets = sc._ensure_targets()
+    sc.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
+    depth = np.frombuffer(targets["resolve_depth"].read(), np.float32).reshape(240, 320)[::-1]
+    rng = np.random.default_rng(7)
+    # Points on and around the model, with depths near the surface's.
+    ys, xs = rng.uniform(0, 240, 20000), rng.uniform(0, 320, 20000)
+    surface = depth[ys.astype(int), xs.astype(int)]
+    zs = surface + rng.normal(0.0, 0.002, len(xs))
+    samples = np.stack([xs, ys, zs, np.ones_like(xs)], axis=1)
+    angle = rng.uniform(0, np.pi, len(xs))
+    normal = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    cpu = _visible(samples, normal, depth)
+    program = build_probe_program(sc.ctx, targets["samples"] > 0)
+    gpu = GpuDepthProbe(sc.ctx, targets["depth"], program).visible(samples, normal)
+    sc.release()
+    assert 0.2 < cpu.mean() < 0.95  # the points test both ways
+    assert np.mean(cpu != gpu) < 0.002
