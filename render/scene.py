@@ -830,7 +830,6 @@ class Scene:
         if samples == 0:
             depth.compare_func = ""  # read raw depth with texelFetch, not as a shadow map
         resolve_rb = ctx.renderbuffer(size, 4)
-        resolve_depth = ctx.depth_texture(size)
         self._targets = {
             "samples": samples,
             "color": color,
@@ -839,16 +838,14 @@ class Scene:
             # Same colour buffer, no depth: the lines read the depth as a texture.
             "lines": ctx.framebuffer(color_attachments=[color]),
             "resolve_rb": resolve_rb,
-            "resolve_depth": resolve_depth,
-            "resolve": ctx.framebuffer(color_attachments=[resolve_rb],
-                                       depth_attachment=resolve_depth),
+            # Colour only: the line pass probes the multisampled depth on the GPU.
+            "resolve": ctx.framebuffer(color_attachments=[resolve_rb]),
         }
         return self._targets
 
     def _release_targets(self) -> None:
         if self._targets is not None:
-            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb",
-                        "resolve_depth"):
+            for key in ("fbo", "lines", "resolve", "color", "depth", "resolve_rb"):
                 self._targets[key].release()
             self._targets = None
 

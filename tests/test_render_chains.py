@@ -173,8 +173,12 @@ def test_gpu_depth_probe_makes_the_cpu_test(model, rotation):
     sc.mode, sc.rotation = "lambert", rotation
     sc.render()
     targets = sc._ensure_targets()
-    sc.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
-    depth = np.frombuffer(targets["resolve_depth"].read(), np.float32).reshape(240, 320)[::-1]
+    # The CPU side: the frame's depth resolved and read back, as the SVG writer reads it.
+    resolved = sc.ctx.depth_texture((320, 240))
+    resolve = sc.ctx.framebuffer(color_attachments=[sc.ctx.renderbuffer((320, 240), 4)],
+                                 depth_attachment=resolved)
+    sc.ctx.copy_framebuffer(resolve, targets["fbo"])
+    depth = np.frombuffer(resolved.read(), np.float32).reshape(240, 320)[::-1]
     rng = np.random.default_rng(7)
     # Points on and around the model, with depths near the surface's.
     ys, xs = rng.uniform(0, 240, 20000), rng.uniform(0, 320, 20000)
