@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from .errors import RenderError
+from .sparse_solve import Multigrid, conjugate_gradient
 
 DEFAULT_DIRECTION = (0.0, 1.0, 0.0)
 _NOISE_FLOOR = 0.05       # curvature noise floor (unit-sphere units: a unit sphere has 1)
@@ -229,6 +230,13 @@ def edge_list(faces: np.ndarray) -> np.ndarray:
     return np.stack([key // n, key % n], axis=1)
 
 
+def mean_edge_length(positions: np.ndarray, edges: np.ndarray) -> float:
+    """Mean length of the edges (E, 2): the spacing of the mesh's vertices."""
+    if len(edges) == 0:
+        return 1.0
+    return float(np.mean(np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)))
+
+
 def smoothing_matrix(positions: np.ndarray, edges: np.ndarray, areas: np.ndarray):
     """Graph Laplacian with weights ``(A_i + A_j) / (2 |e|^2)`` (a discrete Dirichlet energy)."""
     import scipy.sparse as sp
@@ -244,47 +252,9 @@ def smoothing_matrix(positions: np.ndarray, edges: np.ndarray, areas: np.ndarray
     return (off + sp.diags(diag)).tocsr()
 
 
-def conjugate_gradient(matrix, rhs: np.ndarray, x0: np.ndarray, tol: float = 1e-6,
-                       maxiter: int = 500) -> np.ndarray:
-    """Jacobi-preconditioned CG for an SPD sparse matrix and several right-hand sides at once.
-
-    Parameters
-    ----------
-    matrix : scipy.sparse matrix (n, n)
-    rhs, x0 : ndarray (n, k)
-        Right-hand sides and the starting guess, one column per system.
-    """
-    def dots(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.einsum("ij,ij->j", a, b)
-
-    inv_diag = 1.0 / np.maximum(matrix.diagonal(), 1e-300)[:, None]
-    x = x0.copy()
-    r = rhs - matrix @ x
-    z = r * inv_diag
-    p = z.copy()
-    rz = dots(r, z)
-    # Converged when the preconditioned residual norm has dropped by ``tol``
-    # relative to the right-hand side's.
-    stop = tol * tol * np.maximum(dots(rhs, rhs * inv_diag), 1e-300)
-    for _ in range(maxiter):
-        if np.all(rz <= stop):
-            break
-        ap = matrix @ p
-        pap = dots(p, ap)
-        alpha = rz / np.where(pap != 0, pap, 1.0)
-        x += alpha * p
-        r -= alpha * ap
-        np.multiply(r, inv_diag, out=z)
-        rz_new = dots(r, z)
-        beta = rz_new / np.where(rz != 0, rz, 1.0)
-        p *= beta
-        p += z
-        rz = rz_new
-    return x
-
-
 def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
-                    direction: str | Sequence[float] = "curvature") -> DirectionField:
+                    direction: str | Sequence[float] = "curvature",
+                    edges: np.ndarray | None = None) -> DirectionField:
     """The hatching line field of a (welded) mesh.
 
     Parameters
@@ -295,6 +265,8 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     direction : "curvature" or (x, y, z)
         Principal curvature directions (smoothed), or a fixed model-space
         direction projected onto the tangent planes.
+    edges : ndarray (E, 2), optional
+        The mesh's unique edges (:func:`edge_list`), when the caller has them.
 
     Returns
     -------
@@ -338,7 +310,8 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
 
     import scipy.sparse as sp
 
-    edges = edge_list(fcs)
+    if edges is None:
+        edges = edge_list(fcs)
     lap = smoothing_matrix(pos, edges, areas)
     mu = _SMOOTH_LENGTH**2
     eps = (_SMOOTH_LENGTH / _FILL_LENGTH) ** 2
@@ -351,7 +324,8 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     x0 = np.stack([(reliability[:, None, None] * curv_t
                     + (1 - reliability)[:, None, None] * default)[:, i, j] for i, j in sym],
                   axis=1)
-    sol = conjugate_gradient(matrix, rhs, x0, tol=1e-3, maxiter=300)
+    precondition = Multigrid(matrix, pos, mean_edge_length(pos, edges))
+    sol = conjugate_gradient(matrix, rhs, x0, tol=1e-3, maxiter=300, precondition=precondition)
     smooth = np.empty((n, 3, 3))
     for k, (i, j) in enumerate(sym):
         smooth[:, i, j] = smooth[:, j, i] = sol[:, k]

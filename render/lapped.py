@@ -37,7 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .direction_field import conjugate_gradient, edge_list, face_geometry, principal_axis
+from .direction_field import edge_list, face_geometry, mean_edge_length, principal_axis
+from .sparse_solve import Multigrid, conjugate_gradient
 
 PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
 BLEND_WIDTH = 0.025       # half-width of the soft border, model units
@@ -46,6 +47,8 @@ _CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
 LAYERS = 3                # patches blended per face (three meet at a patch corner)
 _TURN_COST = 2.0          # patch radii of distance per right angle the field turns
+_SPREAD = 3.0
+_COVER = 1.5             # every vertex is within this many radii of a seed (stretched metric)
 
 
 @dataclass(frozen=True)
@@ -74,63 +77,95 @@ class LappedCoordinates:
     n_patches: int
 
 
-def _vertex_graph(positions: np.ndarray, faces: np.ndarray, stretch: np.ndarray,
-                  directions: np.ndarray, turn_cost: float):
+def _vertex_graph(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
+                  stretch: np.ndarray, directions: np.ndarray, turn_cost: float,
+                  edges: np.ndarray | None = None):
     """The mesh's edge graph, lengths stretched where the surface curves strongly and
-    lengthened by ``turn_cost`` per right angle the direction field turns along an edge."""
+    lengthened by ``turn_cost`` per right angle the direction field turns along an edge.
+
+    The turn is measured within the surface: each end's direction is projected
+    onto the other's tangent plane first, so a field that runs straight around
+    a curved surface (circles around a tube) does not count as turning; only
+    its turning in the tangent plane does, which is what a patch's one flat
+    chart cannot follow.
+    """
     import scipy.sparse as sp
 
-    edges = edge_list(faces)
-    length = np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)
-    length = length * 0.5 * (stretch[edges[:, 0]] + stretch[edges[:, 1]])
-    cos = np.abs(np.einsum("ij,ij->i", directions[edges[:, 0]], directions[edges[:, 1]]))
+    if edges is None:
+        edges = edge_list(faces)
+    i, j = edges[:, 0], edges[:, 1]
+    length = np.linalg.norm(positions[i] - positions[j], axis=1)
+    length = length * 0.5 * (stretch[i] + stretch[j])
+    d_j = directions[j] - normals[i] * np.einsum("ij,ij->i", normals[i], directions[j])[:, None]
+    norm = np.linalg.norm(directions[i], axis=1) * np.linalg.norm(d_j, axis=1)
+    cos = np.abs(np.einsum("ij,ij->i", directions[i], d_j)) / np.maximum(norm, 1e-30)
     length = length + turn_cost * np.arccos(np.clip(cos, 0.0, 1.0)) / (0.5 * np.pi)
     # csgraph drops explicit zeros: zero-length edges still connect.
     length = np.maximum(length, 1e-9)
     n = len(positions)
-    graph = sp.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+    graph = sp.coo_matrix((length, (i, j)), shape=(n, n)).tocsr()
     return graph, edges
+
+
+def _spread(candidates: np.ndarray, positions: np.ndarray, radius: float,
+            rng: np.random.Generator, label: np.ndarray,
+            keep: np.ndarray | None = None) -> np.ndarray:
+    """A well spread subset of ``candidates`` (in random order): one random vertex per
+    occupied cell of a randomly shifted grid, thinned so that no two of one component
+    are closer than ``radius / 2``; ``keep`` (indices into ``candidates``) are kept too."""
+    from scipy.spatial import cKDTree
+
+    cell = radius / 1.2
+    shift = rng.uniform(0.0, cell, size=3)
+    voxel = np.floor((positions[candidates] + shift) / cell).astype(np.int64)
+    first = np.unique(voxel, axis=0, return_index=True)[1]
+    if keep is not None:
+        first = np.union1d(first, keep)
+    picked = candidates[first]
+    picked = picked[rng.permutation(len(picked))]
+    tree = cKDTree(positions[picked])
+    drop: set[int] = set()
+    for i, j in sorted(tree.query_pairs(0.5 * radius)):
+        if i not in drop and j not in drop and label[picked[i]] == label[picked[j]]:
+            drop.add(j)
+    return np.delete(picked, sorted(drop))
 
 
 def _grow_seeds(graph, positions: np.ndarray, areas: np.ndarray, rng: np.random.Generator,
                 radius: float, used: np.ndarray) -> np.ndarray:
     """Seed vertices such that every used vertex is within ``radius`` of one.
 
-    A first, well spread set: one random vertex per occupied cell of a
-    randomly shifted grid (and one per connected component), thinned so no
-    two seeds are closer than ``radius / 2``.  Then rounds of growth from
-    all seeds: random vertices still farther than ``radius`` become seeds.
+    A first, well spread set (see :func:`_spread`, plus one seed per connected
+    component), then rounds that add random vertices still farther than
+    ``radius`` from every seed, a few per round (weighted by area, about a
+    quarter of the uncovered area's worth of patches).  A round's distances
+    come from a Dijkstra run from its new seeds only, limited to ``radius``
+    and merged with the previous ones, so a round costs what its new patches
+    cover, not the whole mesh.
     """
     from scipy.sparse.csgraph import connected_components, dijkstra
-    from scipy.spatial import cKDTree
 
     _, label = connected_components(graph, directed=False)
     candidates = rng.permutation(np.flatnonzero(used))
-    cell = radius / 1.2
-    shift = rng.uniform(0.0, cell, size=3)
-    voxel = np.floor((positions[candidates] + shift) / cell).astype(np.int64)
-    first = np.unique(voxel, axis=0, return_index=True)[1]
     per_component = np.unique(label[candidates], return_index=True)[1]
-    seeds = candidates[np.union1d(first, per_component)]
-    seeds = seeds[rng.permutation(len(seeds))]
-    tree = cKDTree(positions[seeds])
-    drop = set()
-    for i, j in sorted(tree.query_pairs(0.5 * radius)):
-        if i not in drop and j not in drop and label[seeds[i]] == label[seeds[j]]:
-            drop.add(j)
-    seeds = np.delete(seeds, sorted(drop)).tolist()
-    disc = np.pi * radius * radius
-    for _ in range(64):
-        dist = dijkstra(graph, directed=False, indices=np.asarray(seeds), min_only=True,
-                        limit=2.0 * radius)
-        open_ = np.flatnonzero(used & ~(dist <= radius))
+    new = _spread(candidates, positions, radius, rng, label, keep=per_component)
+    seeds = [new]
+    dist = np.full(len(positions), np.inf)
+    reach_limit = _COVER * radius
+    while True:
+        reach = dijkstra(graph, directed=False, indices=new, min_only=True, limit=reach_limit)
+        np.minimum(dist, reach, out=dist)
+        covered = used & (dist <= reach_limit)
+        open_ = np.flatnonzero(used & ~covered)
         if len(open_) == 0:
             break
-        w = areas[open_]
-        k = max(1, int(0.25 * w.sum() / disc))
-        prob = w / w.sum() if w.sum() > 0 else None
-        seeds.extend(rng.choice(open_, size=min(k, len(open_)), replace=False, p=prob).tolist())
-    return np.asarray(seeds, dtype=np.int64)
+        # The stretched metric makes a patch smaller than a disc of ``radius``: spread
+        # the next seeds at the spacing the seeds so far actually cover.
+        per_seed = areas[covered].sum() / sum(len(s) for s in seeds)
+        spacing = min(radius, max(np.sqrt(per_seed / np.pi), 1e-6))
+        new = _spread(rng.permutation(open_), positions, _SPREAD * spacing, rng, label)
+        seeds.append(new)
+    return np.concatenate(seeds).astype(np.int64)
 
 
 def _colour_patches(owner: np.ndarray, edges: np.ndarray, n_patches: int) -> np.ndarray:
@@ -163,7 +198,8 @@ def _splotch(positions: np.ndarray, patch: np.ndarray, phases: np.ndarray,
 def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
                        directions: np.ndarray, curvature: np.ndarray, seed: int = 0,
                        radius: float = PATCH_RADIUS,
-                       progress: Callable[[int], None] | None = None) -> LappedCoordinates:
+                       progress: Callable[[int], None] | None = None,
+                       edges: np.ndarray | None = None) -> LappedCoordinates:
     """Patches, their least-squares parametrisations and the per-corner layers.
 
     Parameters
@@ -181,6 +217,8 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
         Patch radius in model units.
     progress : callable, optional
         Called with 1 after each of 4 stages.
+    edges : ndarray (E, 2), optional
+        The mesh's unique edges (:func:`edge_list`), when the caller has them.
     """
     from scipy.sparse.csgraph import dijkstra
 
@@ -198,8 +236,8 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     stretch = np.minimum(1.0 + radius * kappa, _CURVE_STRETCH)
     # A patch should not span a large turn of the field: its one chart cannot
     # follow it without distorting the texture.
-    graph, edges = _vertex_graph(pos, fcs, stretch, np.asarray(directions, np.float64),
-                                 _TURN_COST * radius)
+    graph, edges = _vertex_graph(pos, nrm, fcs, stretch, np.asarray(directions, np.float64),
+                                 _TURN_COST * radius, edges)
     seeds = _grow_seeds(graph, pos, varea, rng, radius, used)
     n_patches = len(seeds)
     tick(1)
@@ -275,7 +313,7 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     tick(1)
 
     uv = _fit_patches(pos, nrm, fcs, fnormal, farea, directions, seeds, layer_patch, rng,
-                      (cand_p, cand_sign, colour))
+                      (cand_p, cand_sign, colour), mean_edge_length(pos, edges))
     tick(1)
     return LappedCoordinates(uv=uv.astype(np.float32), distance=layer_rel.astype(np.float32),
                              patch=layer_patch.astype(np.int32), n_patches=n_patches)
@@ -307,7 +345,8 @@ def _path_signs(pred: np.ndarray, directions: np.ndarray) -> np.ndarray:
 def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.ndarray,
                  farea: np.ndarray, directions: np.ndarray, seeds: np.ndarray,
                  layers: np.ndarray, rng: np.random.Generator,
-                 orientation: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+                 orientation: tuple[np.ndarray, np.ndarray, np.ndarray],
+                 spacing: float) -> np.ndarray:
     """Least-squares field-aligned (u, v) of every patch on its faces: (F, 3, L, 2)."""
     import scipy.sparse as sp
 
@@ -379,7 +418,9 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
                       np.sum(rel * s_perp[unk_patch], axis=1)], axis=1)
     matrix = (g.T @ g + sp.diags(_PIN * mass)).tocsr()
     rhs = g.T @ b + _PIN * mass[:, None] * guess
-    sol = conjugate_gradient(matrix, rhs, guess, tol=1e-4, maxiter=400)
+    # Patches are independent systems: the multigrid never merges two patches' unknowns.
+    precondition = Multigrid(matrix, pos[unk_vert], spacing, group=unk_patch)
+    sol = conjugate_gradient(matrix, rhs, guess, tol=1e-4, maxiter=400, precondition=precondition)
     sol += offset[unk_patch]
 
     # Gather each face's corners in its two layers.

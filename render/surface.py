@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import camera
-from .direction_field import direction_field, parse_direction
+from .direction_field import direction_field, edge_list, parse_direction
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 from .meshes import MeshData, resolve_mesh
 from .refine import refine
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "3"
+SURFACE_VERSION = "4"
 # Longest edge the patches work on; longer ones are split (render/refine.py).
 MAX_EDGE = PATCH_RADIUS / 4.0
 REFERENCE_FRAME = (1024, 768)
@@ -195,10 +195,11 @@ def _compute(data: MeshData, spec: Any, seed: int,
     fine = refine(data, MAX_EDGE)
     pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
-    field = direction_field(pos, nrm, faces, spec)
+    edges = edge_list(faces)
+    field = direction_field(pos, nrm, faces, spec, edges=edges)
     tick(1)
     lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
-                                seed=seed, radius=PATCH_RADIUS, progress=tick)
+                                seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges)
     mesh = {f"mesh_{k}": getattr(fine, k) for k in _MESH_ARRAYS
             if fine is not data and getattr(fine, k) is not None}
     return {
