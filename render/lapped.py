@@ -37,8 +37,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .direction_field import edge_list, face_geometry, mean_edge_length, principal_axis
+from .direction_field import edge_list, face_geometry, mean_edge_length
 from .sparse_solve import Multigrid, conjugate_gradient
+from .surface_kernels import face_layer_scores
 
 PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
 BLEND_WIDTH = 0.025       # half-width of the soft border, model units
@@ -47,7 +48,7 @@ _CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
 LAYERS = 3                # patches blended per face (three meet at a patch corner)
 _TURN_COST = 2.0          # patch radii of distance per right angle the field turns
-_SPREAD = 3.0
+_SPREAD = 2.0            # later seeds: one per cell of twice the spacing the first ones cover
 _COVER = 1.5             # every vertex is within this many radii of a seed (stretched metric)
 
 
@@ -118,7 +119,10 @@ def _spread(candidates: np.ndarray, positions: np.ndarray, radius: float,
     cell = radius / 1.2
     shift = rng.uniform(0.0, cell, size=3)
     voxel = np.floor((positions[candidates] + shift) / cell).astype(np.int64)
-    first = np.unique(voxel, axis=0, return_index=True)[1]
+    voxel -= voxel.min(axis=0, initial=0)
+    span = voxel.max(axis=0, initial=0) + 1
+    key = (voxel[:, 0] * span[1] + voxel[:, 1]) * span[2] + voxel[:, 2]
+    first = np.unique(key, return_index=True)[1]
     if keep is not None:
         first = np.union1d(first, keep)
     picked = candidates[first]
@@ -249,7 +253,9 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     owner = np.where(owner_seed >= 0, seed_index[np.maximum(owner_seed, 0)], -1)
     colour = _colour_patches(owner, edges, n_patches)
     n_colours = int(colour.max()) + 1
-    limit = 8.0 * radius
+    # Every vertex is within _COVER radii of its owner, so a patch farther than
+    # this (noise and blend included) never has weight there: no need to reach it.
+    limit = (_COVER + 2.0 * _SPLOTCH) * radius + 4.0 * BLEND_WIDTH
     cand_d = np.full((n_vert, n_colours), np.inf)
     cand_p = np.full((n_vert, n_colours), -1, dtype=np.int64)
     cand_sign = np.ones((n_vert, n_colours))
@@ -281,15 +287,9 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     # of one colour are never neighbours, so per colour one patch (the one
     # nearest a corner) can matter in a face.
     dmin = cand_d.min(axis=1)
-    with np.errstate(invalid="ignore"):
-        rel = cand_d - dmin[:, None]                         # (V, C), inf = unreachable
-    fr, fp = rel[fcs], cand_p[fcs]                           # (F, 3, C)
-    best_corner = np.argmin(fr, axis=1)                      # (F, C)
-    q = np.take_along_axis(fp, best_corner[:, None, :], axis=1)[:, 0, :]
-    r_q = np.where(fp == q[:, None, :], fr, np.inf)          # (F, 3, C)
-    hat = np.clip(1.0 - r_q / (2.0 * BLEND_WIDTH), 0.0, 1.0)
-    closest = np.where(np.isfinite(r_q), r_q, 1e9).min(axis=1)
-    score = hat.sum(axis=1) - 1e-6 * np.minimum(closest, 1e3)
+    rel = np.where(np.isfinite(cand_d), cand_d - np.where(np.isfinite(dmin), dmin, 0.0)[:, None],
+                   np.inf)                                   # (V, C), inf = unreachable
+    q, r_q, score = face_layer_scores(rel, cand_p, fcs, BLEND_WIDTH)   # (F, C), (F, 3, C)
     n_layers = min(LAYERS, n_colours)
     chosen = np.argsort(-score, axis=1, kind="stable")[:, :n_layers]     # (F, L)
     rows = np.arange(n_face)[:, None]
@@ -352,26 +352,45 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
 
     n_vert, n_face = len(pos), len(fcs)
     n_patches = len(seeds)
-    # The field per face: the major axis of its corners' d d^T in the face plane.
+    # The field per face: the major axis of its corners' d d^T in the face plane,
+    # from the corners' directions in the face's frame (t1, t2).
     d = np.asarray(directions, dtype=np.float64)
-    corner_t = d[fcs][..., :, None] * d[fcs][..., None, :]
-    face_t = corner_t.sum(axis=1)
     e0 = pos[fcs[:, 1]] - pos[fcs[:, 0]]
     t1 = e0 / np.maximum(np.linalg.norm(e0, axis=1, keepdims=True), 1e-30)
     t2 = np.cross(fnormal, t1)
-    fdir, _ = principal_axis(face_t, t1, t2)
+    corner_d = d[fcs]                                            # (F, 3, 3)
+    x = np.einsum("fki,fi->fk", corner_d, t1)
+    y = np.einsum("fki,fi->fk", corner_d, t2)
+    phi = 0.5 * np.arctan2(2.0 * np.sum(x * y, axis=1), np.sum(x * x - y * y, axis=1))
+    fdir = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
+    # Gradients of the hat functions on each face, grad phi_i = n x e_i / (2 A),
+    # along the face's field and across it.
+    p = pos[fcs]
+    opp = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    grad = np.cross(fnormal[:, None, :], opp) / np.maximum(2.0 * farea, 1e-30)[:, None, None]
+    face_gu = np.einsum("fki,fi->fk", grad, fdir)
+    face_gv = np.einsum("fki,fi->fk", grad, np.cross(fnormal, fdir))
 
     # Seed frames: the field at the seed and its perpendicular.
     s_pos, s_nrm, s_dir = pos[seeds], nrm[seeds], d[seeds]
     s_perp = np.cross(s_nrm, s_dir)
     offset = rng.uniform(0.0, 16.0, size=(n_patches, 2))
 
-    # (patch, face) pairs: every face in each of its layers' patches.
+    # (face, patch) pairs: every face in each of its layers' patches.  An unused
+    # layer repeats an earlier layer's patch: it shares that layer's pair.
     n_layers = layers.shape[1]
-    pair_patch = layers.T.ravel()
-    pair_face = np.tile(np.arange(n_face), n_layers)
-    key = np.unique(pair_patch * n_face + pair_face)
-    pair_patch, pair_face = key // n_face, key % n_face
+    pair_of = np.full(layers.shape, -1, dtype=np.int64)
+    distinct = np.ones(layers.shape, dtype=bool)
+    for layer in range(1, n_layers):
+        for earlier in range(layer):
+            distinct[:, layer] &= layers[:, layer] != layers[:, earlier]
+    pair_face, pair_layer = np.nonzero(distinct)
+    pair_patch = layers[pair_face, pair_layer]
+    pair_of[pair_face, pair_layer] = np.arange(len(pair_face))
+    for layer in range(1, n_layers):
+        for earlier in range(layer):
+            same = (pair_of[:, layer] < 0) & (layers[:, layer] == layers[:, earlier])
+            pair_of[same, layer] = pair_of[same, earlier]
     ok = farea[pair_face] > 1e-14
     corner_v = fcs[pair_face]                                   # (P, 3)
     unk_key = pair_patch[:, None] * n_vert + corner_v
@@ -379,13 +398,7 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     unk_index = unk_index.reshape(-1, 3)
     n_unk = len(unk)
     unk_patch, unk_vert = unk // n_vert, unk % n_vert
-
-    # Gradients of the hat functions on each face: grad phi_i = n x e_i / (2 A).
-    p = pos[fcs[pair_face]]
-    fn = fnormal[pair_face]
     area = farea[pair_face]
-    opp = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
-    grad = np.cross(fn[:, None, :], opp) / np.maximum(2.0 * area, 1e-30)[:, None, None]
     fd = fdir[pair_face]
     # Sign of the line field within a patch: the corners' path-oriented field
     # (see _path_signs), or the seed's direction where no corner has a path.
@@ -397,11 +410,9 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     fallback = np.einsum("pi,pi->p", fd, s_dir[pair_patch])
     along = np.where(np.abs(along) > 1e-6, along, fallback)
     sign = np.where(along >= 0.0, 1.0, -1.0)
-    fd = fd * sign[:, None]
-    fb = np.cross(fn, fd)
     sw = np.sqrt(area) * ok
-    gu = np.einsum("pki,pi->pk", grad, fd) * sw[:, None]        # rows for d/d(field)
-    gv = np.einsum("pki,pi->pk", grad, fb) * sw[:, None]        # rows for d/d(perpendicular)
+    gu = face_gu[pair_face] * (sign * sw)[:, None]              # rows for d/d(field)
+    gv = face_gv[pair_face] * (sign * sw)[:, None]              # rows for d/d(perpendicular)
     n_pair = len(pair_face)
     row = np.repeat(np.arange(2 * n_pair), 3)
     col = np.concatenate([unk_index, unk_index]).ravel()
@@ -423,12 +434,10 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     sol = conjugate_gradient(matrix, rhs, guess, tol=1e-4, maxiter=400, precondition=precondition)
     sol += offset[unk_patch]
 
-    # Gather each face's corners in its two layers.
-    pair_key = pair_patch * n_face + pair_face
+    # Gather each face's corners in its layers.
     uv = np.empty((n_face, 3, n_layers, 2))
     for layer in range(n_layers):
-        pair_of = np.searchsorted(pair_key, layers[:, layer] * n_face + np.arange(n_face))
-        uv[:, :, layer, :] = sol[unk_index[pair_of]]
+        uv[:, :, layer, :] = sol[unk_index[pair_of[:, layer]]]
     return uv
 
 

@@ -1,0 +1,251 @@
+"""Compiled per-face loops of the surface preprocessing (numba, cached like the generator's).
+
+Two loops dominated the direction field and the lapped patches at 1M faces
+once the solves were fast, both because numpy had to build several (F, 3, 3)
+or (F, 3, C) temporaries for what is a few dozen flops per face:
+
+* :func:`curvature_tensors`: Rusinkiewicz's per-face second fundamental
+  form, accumulated at the corners (5-8 s at 1M faces in numpy);
+* :func:`face_layer_scores`: every face's candidate patch per colour and its
+  weight there (about 4 s at 1M faces in numpy).
+
+Compiled for fixed signatures on first import and cached under
+``$XDG_CACHE_HOME/tamgen/kernels`` by :mod:`tamgen.jit`; sequential loops in
+a fixed order and no fastmath, so the same mesh gives the same bits.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+_DEGENERATE_AREA = 1e-14   # faces this small carry no curvature (model units^2)
+
+
+def _solve3(m, b):
+    """x with m x = b, 3x3 (Gaussian elimination, partial pivoting); overwrites m and b."""
+    for col in range(3):
+        piv = col
+        for row in range(col + 1, 3):
+            if abs(m[row, col]) > abs(m[piv, col]):
+                piv = row
+        if piv != col:
+            for k in range(3):
+                m[col, k], m[piv, k] = m[piv, k], m[col, k]
+            b[col], b[piv] = b[piv], b[col]
+        diag = m[col, col]
+        if diag == 0.0:
+            diag = 1e-300
+        for row in range(col + 1, 3):
+            factor = m[row, col] / diag
+            for k in range(col, 3):
+                m[row, k] -= factor * m[col, k]
+            b[row] -= factor * b[col]
+    x = np.zeros(3)
+    for row in range(2, -1, -1):
+        acc = b[row]
+        for k in range(row + 1, 3):
+            acc -= m[row, k] * x[k]
+        diag = m[row, row]
+        x[row] = acc / (diag if diag != 0.0 else 1e-300)
+    return x
+
+
+def _curvature(positions, normals, faces, tensor, varea):
+    """Per-vertex shape operators into ``tensor`` (V, 3, 3) and vertex areas into ``varea``."""
+    n_vert = positions.shape[0]
+    wsum = np.zeros(n_vert)
+    p = np.empty((3, 3))
+    nv = np.empty((3, 3))
+    edge = np.empty((3, 3))
+    dn = np.empty((3, 3))
+    u = np.empty(3)
+    v = np.empty(3)
+    fn = np.empty(3)
+    ata = np.empty((3, 3))
+    atb = np.empty(3)
+    shape = np.empty((3, 3))
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            for i in range(3):
+                p[k, i] = positions[faces[f, k], i]
+                nv[k, i] = normals[faces[f, k], i]
+        for i in range(3):
+            edge[0, i] = p[2, i] - p[1, i]
+            edge[1, i] = p[0, i] - p[2, i]
+            edge[2, i] = p[1, i] - p[0, i]
+            dn[0, i] = nv[2, i] - nv[1, i]
+            dn[1, i] = nv[0, i] - nv[2, i]
+            dn[2, i] = nv[1, i] - nv[0, i]
+        a0, a1, a2 = p[1, 0] - p[0, 0], p[1, 1] - p[0, 1], p[1, 2] - p[0, 2]
+        b0, b1, b2 = p[2, 0] - p[0, 0], p[2, 1] - p[0, 1], p[2, 2] - p[0, 2]
+        c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+        length = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        area = 0.5 * length
+        for k in range(3):
+            varea[faces[f, k]] += area / 3.0
+        if not area > _DEGENERATE_AREA:
+            continue
+        fn[0], fn[1], fn[2] = c0 / length, c1 / length, c2 / length
+        e_len = math.sqrt(edge[2, 0] ** 2 + edge[2, 1] ** 2 + edge[2, 2] ** 2)
+        for i in range(3):
+            u[i] = edge[2, i] / e_len
+        v[0] = fn[1] * u[2] - fn[2] * u[1]
+        v[1] = fn[2] * u[0] - fn[0] * u[2]
+        v[2] = fn[0] * u[1] - fn[1] * u[0]
+        # Unknowns (e, f, g): rows  eu*e + ev*f = du  and  eu*f + ev*g = dv  per edge.
+        s_uu = s_uv = s_vv = r0 = r1 = r2 = 0.0
+        for k in range(3):
+            eu = edge[k, 0] * u[0] + edge[k, 1] * u[1] + edge[k, 2] * u[2]
+            ev = edge[k, 0] * v[0] + edge[k, 1] * v[1] + edge[k, 2] * v[2]
+            du = dn[k, 0] * u[0] + dn[k, 1] * u[1] + dn[k, 2] * u[2]
+            dv = dn[k, 0] * v[0] + dn[k, 1] * v[1] + dn[k, 2] * v[2]
+            s_uu += eu * eu
+            s_uv += eu * ev
+            s_vv += ev * ev
+            r0 += eu * du
+            r1 += ev * du + eu * dv
+            r2 += ev * dv
+        ata[0, 0], ata[0, 1], ata[0, 2] = s_uu, s_uv, 0.0
+        ata[1, 0], ata[1, 1], ata[1, 2] = s_uv, s_vv + s_uu, s_uv
+        ata[2, 0], ata[2, 1], ata[2, 2] = 0.0, s_uv, s_vv
+        reg = 1e-9 * (ata[0, 0] + ata[1, 1] + ata[2, 2])
+        for k in range(3):
+            ata[k, k] += reg
+        atb[0], atb[1], atb[2] = r0, r1, r2
+        efg = _solve3(ata, atb)
+        w = area / 3.0
+        for i in range(3):
+            for j in range(3):
+                shape[i, j] = (efg[0] * u[i] * u[j] + efg[2] * v[i] * v[j]
+                               + efg[1] * (u[i] * v[j] + v[i] * u[j])) * w
+        for k in range(3):
+            vert = faces[f, k]
+            wsum[vert] += w
+            for i in range(3):
+                for j in range(3):
+                    tensor[vert, i, j] += shape[i, j]
+    # Average, then project onto each vertex's tangent plane: P S P, P = I - n n^T.
+    proj = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    for vert in range(n_vert):
+        inv = 1.0 / max(wsum[vert], 1e-30)
+        for i in range(3):
+            for j in range(3):
+                proj[i, j] = (1.0 if i == j else 0.0) - normals[vert, i] * normals[vert, j]
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += tensor[vert, i, k] * inv * proj[k, j]
+                tmp[i, j] = acc
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += proj[i, k] * tmp[k, j]
+                tensor[vert, i, j] = acc
+
+
+def _layer_scores(rel, cand_p, faces, blend2, q_out, r_out, score_out):
+    """Per face and colour: the colour's patch nearest a corner, its relative distance
+    at each corner (inf where another patch of the colour is nearer) and its score."""
+    n_col = rel.shape[1]
+    for f in range(faces.shape[0]):
+        for c in range(n_col):
+            best = 0
+            best_r = rel[faces[f, 0], c]
+            for k in range(1, 3):
+                r = rel[faces[f, k], c]
+                if r < best_r:
+                    best, best_r = k, r
+            q = cand_p[faces[f, best], c]
+            hats = 0.0
+            closest = 1e9
+            for k in range(3):
+                vert = faces[f, k]
+                r = rel[vert, c] if cand_p[vert, c] == q else np.inf
+                r_out[f, k, c] = r
+                hats += min(max(1.0 - r / blend2, 0.0), 1.0)
+                if r < closest:
+                    closest = r
+            q_out[f, c] = q
+            score_out[f, c] = hats - 1e-6 * min(closest, 1e3)
+
+
+_F2 = "float64[:, ::1]"
+_I2 = "int64[:, ::1]"
+_KERNELS = {
+    "_curvature_kernel": (_curvature,
+                          f"void({_F2}, {_F2}, {_I2}, float64[:, :, ::1], float64[::1])"),
+    "_layer_kernel": (_layer_scores, f"void({_F2}, {_I2}, {_I2}, float64, {_I2}, "
+                                     f"float64[:, :, ::1], {_F2})"),
+}
+
+
+def _load() -> None:
+    from tamgen.jit import compile_kernels
+
+    compile_kernels(sys.modules[__name__], (__file__,), _KERNELS, {"_solve3": _solve3})
+
+
+_load()
+
+
+def _input(a: np.ndarray, dtype: type) -> np.ndarray:
+    """``a`` as the kernels take it: C-contiguous, writeable (a copy if a read-only view)."""
+    return np.require(a, dtype, ("C", "W"))
+
+
+def curvature_tensors(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Per-vertex shape operators (V, 3, 3) in model space and vertex areas (V,).
+
+    Each face with area above 1e-14 solves, in its own frame (u along its
+    third edge, v = n x u), for the second fundamental form ``[[e, f], [f, g]]``
+    that best maps its three edge vectors onto the differences of the vertex
+    normals along them (Rusinkiewicz 2004); the vertices average their faces'
+    forms weighted by a third of each face's area, projected onto their own
+    tangent planes.  Inputs are not modified.
+    """
+    pos, nrm = _input(positions, np.float64), _input(normals, np.float64)
+    fcs = _input(faces, np.int64)
+    tensor = np.zeros((len(pos), 3, 3))
+    varea = np.zeros(len(pos))
+    _curvature_kernel(pos, nrm, fcs, tensor, varea)  # noqa: F821 (compiled by _load)
+    return tensor, varea
+
+
+def face_layer_scores(rel: np.ndarray, cand_p: np.ndarray, faces: np.ndarray,
+                      blend_width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For every face and patch colour: (patch (F, C), relative distance at the corners
+    (F, 3, C), score (F, C)).
+
+    Parameters
+    ----------
+    rel : ndarray (V, C)
+        Each vertex's distance to its nearest patch of each colour beyond its
+        nearest patch overall (inf where no patch of the colour reaches).
+    cand_p : ndarray (V, C) of int
+        That patch (-1 where none).
+    faces : ndarray (F, 3) of int
+    blend_width : float
+        Half-width of the soft border: a patch's weight at a corner falls from
+        1 to 0 over ``2 * blend_width`` of relative distance.
+
+    Per colour, the face's candidate is the colour's patch at the corner where
+    it is nearest; the score is the sum of its hat weights at the three
+    corners, less a tiny tie-break by its smallest distance.
+    """
+    n_face, n_col = len(faces), rel.shape[1]
+    q = np.empty((n_face, n_col), np.int64)
+    r = np.empty((n_face, 3, n_col))
+    score = np.empty((n_face, n_col))
+    _layer_kernel(_input(rel, np.float64), _input(cand_p, np.int64),  # noqa: F821 (compiled)
+                  _input(faces, np.int64), 2.0 * float(blend_width), q, r, score)
+    return q, r, score
+
+
+__all__ = ["curvature_tensors", "face_layer_scores"]

@@ -1,0 +1,81 @@
+"""Compile a module's numba kernels once and cache them under XDG.
+
+Shared by the generator's kernels (:mod:`tamgen.kernels`) and the surface
+preprocessing's (:mod:`tamgen.render.surface_kernels`).  Kernels are compiled
+for fixed signatures when their module is first imported and cached under
+``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default ``~/.cache/tamgen``), never
+inside the installed package.  The key hashes the source files the kernels
+depend on and the numba and Python versions, so a changed kernel is
+recompiled; a cache that fails to load is deleted and rebuilt once.  No
+``fastmath``: LLVM neither reorders sums nor fuses multiply-adds, so a kernel
+gives the same bits on every run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+import sys
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+
+def kernel_cache_dir(sources: Iterable[str | Path]) -> Path:
+    """Where kernels built from ``sources`` are cached, keyed by their bytes and toolchain."""
+    import numba
+
+    from . import cache
+
+    digest = hashlib.sha256()
+    for source in sources:
+        digest.update(Path(source).read_bytes())
+    digest.update(f"{numba.__version__} {sys.version}".encode())
+    return cache.kernels_dir() / digest.hexdigest()[:16]
+
+
+def _compile(module: ModuleType, directory: Path, inline: Mapping[str, Callable[..., Any]],
+             kernels: Mapping[str, tuple[Callable[..., Any], Any]]) -> None:
+    import numba
+
+    saved = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(directory)
+    try:
+        # Helpers are inlined into each kernel, so the kernels' cache holds them too.
+        for name, func in inline.items():
+            setattr(module, name, numba.njit(inline="always")(func))
+        for name, (func, signature) in kernels.items():
+            setattr(module, name, numba.njit(signature, cache=True, nogil=True)(func))
+    finally:
+        numba.config.CACHE_DIR = saved
+
+
+def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
+                    kernels: Mapping[str, tuple[Callable[..., Any], Any]],
+                    inline: Mapping[str, Callable[..., Any]] | None = None) -> None:
+    """Compile ``kernels`` into attributes of ``module``, cached on disk.
+
+    Parameters
+    ----------
+    module : module
+        Where the compiled functions are set, under the names given; helpers the
+        kernels call must be globals of the module the kernels are defined in.
+    sources : iterable of paths
+        The files whose content the kernels depend on (the cache key).
+    kernels : mapping of name to (python function, signature)
+        Signatures as numba takes them (a string or a list of strings).
+    inline : mapping of name to python function, optional
+        Helpers compiled with ``inline="always"`` and set first.
+    """
+    directory = kernel_cache_dir(sources)
+    helpers = dict(inline or {})
+    try:
+        _compile(module, directory, helpers, kernels)
+    except Exception:
+        # A cache another version left half-written, or corrupt: rebuild it once.
+        shutil.rmtree(directory, ignore_errors=True)
+        _compile(module, directory, helpers, kernels)
+
+
+__all__ = ["compile_kernels", "kernel_cache_dir"]
