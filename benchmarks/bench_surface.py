@@ -2,11 +2,17 @@
 
 Prints one JSON object per line.
 
+* ``kernels``: the one-time cost, per process, of importing numba and loading
+  the surface preprocessing's compiled kernels from their cache (compiling
+  them first when the cache is empty), timed before any preprocessing.
 * ``preprocess/<mesh>``: direction field + lapped patches (``surface_map``
   with the cache off) on tori of 10k, 100k and 1M triangles, against the
   baseline of preparing the same mesh for drawing (centring, normals, the
-  silhouette edge table) in the same run; ``cache-reuse`` is the same call
-  answered from the on-disk cache (a private XDG_CACHE_HOME).
+  silhouette edge table) in the same run; ``cache_reuse_s`` is the same call
+  answered from the on-disk cache (a private XDG_CACHE_HOME), against the
+  baseline of hashing the mesh's arrays for its key.  ``us_per_face`` and
+  ``per_face_growth`` (against the previous, 10x smaller mesh) show how the
+  cost grows: 1.0 is linear.  Every row carries the 1-minute load average.
 * ``swimming/<mesh>``: frames t and t+1 of the model turning 2 degrees; every
   pixel of frame t+1 is reprojected into frame t with the known motion (its
   depth, unprojected with frame t+1's camera, projected with frame t's) and
@@ -22,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -34,11 +41,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 SIZES = {"torus-10k": (100, 50), "torus-100k": (250, 200), "torus-1m": (1000, 500)}
 
 
+def _load() -> float:
+    return round(os.getloadavg()[0], 2)
+
+
 def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
     from tamgen.render.edges import build_edge_table
     from tamgen.render.meshes import resolve_mesh
     from tamgen.render.models import torus
     from tamgen.render.surface import surface_map
+
+    from tamgen import cache
 
     mesh = torus(n_major, n_minor)
     t0 = time.perf_counter()
@@ -53,11 +66,38 @@ def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
     again = surface_map(data)
     reuse = time.perf_counter() - t0
     assert again.from_cache
+    t0 = time.perf_counter()
+    cache.cache_key("surface", "bench", {"positions": data.positions, "faces": data.faces,
+                                         "normals": data.normals}, {})
+    hashing = time.perf_counter() - t0
     return {"case": f"preprocess/{label}", "faces": data.n_faces,
+            "refined_faces": int(len(smap.mesh.faces)),
             "patches": smap.n_patches, "preprocess_s": round(compute, 3),
             "cache_reuse_s": round(reuse, 3), "baseline_prepare_mesh_s": round(baseline, 3),
             "ratio": round(compute / baseline, 2),
-            "us_per_face": round(1e6 * compute / data.n_faces, 2)}
+            "baseline_hash_mesh_s": round(hashing, 3),
+            "reuse_over_hash": round(reuse / max(hashing, 1e-9), 2),
+            "us_per_face": round(1e6 * compute / data.n_faces, 2), "load_avg_1min": _load()}
+
+
+def bench_kernels() -> dict:
+    """Import numba and the surface kernels (compiled or read from their cache)."""
+    t0 = time.perf_counter()
+    import numba  # noqa: F401
+
+    numba_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    import tamgen.render.surface_kernels  # noqa: F401
+
+    cold = time.perf_counter() - t0
+    # A second process finds them compiled in the cache, as every run after the first does.
+    probe = ("import time; t = time.perf_counter(); import tamgen.render.surface_kernels; "
+             "print(time.perf_counter() - t)")
+    warm = float(subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True,
+                                text=True).stdout)
+    return {"case": "kernels", "import_numba_s": round(numba_s, 3),
+            "compile_kernels_first_run_s": round(cold, 3),
+            "load_kernels_from_cache_s": round(warm, 3), "load_avg_1min": _load()}
 
 
 def _frame(scene, yaw: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -105,21 +145,32 @@ def swimming(scene, step_deg: float = 2.0) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip the 1M-face mesh")
+    parser.add_argument("--preprocess-only", action="store_true",
+                        help="skip the swimming measurement (no GL context)")
     args = parser.parse_args()
     os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="tamgen-bench-cache-")
+
+    kernels = bench_kernels()  # first: nothing has imported numba yet
+    print(json.dumps({"case": "machine", "cpus": os.cpu_count(),
+                      "load_avg_1min": _load()}), flush=True)
+    print(json.dumps(kernels), flush=True)
+    previous = None
+    for label, (a, b) in SIZES.items():
+        if args.quick and label == "torus-1m":
+            continue
+        row = bench_preprocess(label, a, b)
+        if previous is not None:
+            row["per_face_growth"] = round(row["us_per_face"] / previous["us_per_face"], 2)
+        previous = row
+        print(json.dumps(row), flush=True)
+    if args.preprocess_only:
+        return
 
     from tamgen.render import Scene
     from tamgen.render.context import offscreen_context
 
     ctx = offscreen_context()
-    print(json.dumps({"case": "machine", "renderer": ctx.info.get("GL_RENDERER"),
-                      "cpus": os.cpu_count(), "load_avg_1min": round(os.getloadavg()[0], 2)}),
-          flush=True)
-    for label, (a, b) in SIZES.items():
-        if args.quick and label == "torus-1m":
-            continue
-        print(json.dumps(bench_preprocess(label, a, b)), flush=True)
-
+    print(json.dumps({"case": "renderer", "renderer": ctx.info.get("GL_RENDERER")}), flush=True)
     # Single-sampled, so the depth buffer reads back as one value per pixel.
     scene = Scene(width=512, height=384, samples=0)
     scene.set_pack("pencil")
@@ -134,6 +185,7 @@ def main() -> None:
         scene.uv = "screen"
         scene.mode = "lambert"  # the baseline: shading alone, no hatching
         row["mismatch_lambert_baseline"] = round(swimming(scene), 4)
+        row["load_avg_1min"] = _load()
         scene.mode = "sketch"
         print(json.dumps(row), flush=True)
     scene.release()

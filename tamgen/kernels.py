@@ -5,10 +5,10 @@ kernels do the same work in a handful of calls: generating takes 6.5 times less
 CPU at 256 and 1024 px and 10 times less at 2048 px than the numpy version did
 (``benchmarks/bench_generate.py`` measures it).
 
-They are compiled for fixed signatures when this module is first imported (see
-:mod:`tamgen.jit`) and
+They are compiled for fixed signatures when this module is first imported and
 cached under ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default
-``~/.cache/tamgen``), never inside the installed package.  The key hashes the
+``~/.cache/tamgen``), never inside the installed package (:mod:`tamgen.jit`,
+shared with the surface preprocessing's kernels).  The key hashes the
 source of this module and of :mod:`tamgen.detmath`, and the numba and Python
 versions, so a changed kernel is recompiled; a cache that fails to load is
 deleted and rebuilt.
