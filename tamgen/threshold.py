@@ -21,9 +21,11 @@ ones too):
    stroke's core and its anti-aliased edge turn on with the stroke.
 2. The texels that turn on in one tone are grouped into strokes (8-connected
    components, pieces cut apart by older strokes they cross joined again, and
-   joined across the toroidal wrap).  The strokes of a tone get a staggered
-   order, spread evenly over the tile, so that between two tones whole strokes
-   appear one after another instead of all fading in together.
+   joined across the toroidal wrap).  The strokes of a tone get an order in
+   which every prefix is spread evenly over the tile
+   (:class:`tamgen.stroke_order.EvenOrder`), so that between two tones whole
+   strokes appear one after another, filling the gaps, instead of all fading
+   in together or clumping.
 3. Every texel is ordered by (the tone it turns on in, its stroke's order,
    darker first; texels never on last), and its threshold is the ink of all
    texels before it: the cumulative ink value over that order, per texel of
@@ -43,6 +45,7 @@ import numpy as np
 
 from .errors import PackError
 from .pack import Pack
+from .stroke_order import EvenOrder
 
 # A texel whose darkest tone stays below this never turns to ink (paper grain).
 FAINT = 0.04
@@ -165,38 +168,7 @@ def _stroke_labels(mask: np.ndarray, core: np.ndarray,
     return labels, n
 
 
-def _stroke_order(labels: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    """Order in [0, 1) of components 1..n (index 0 unused), spread evenly over the tile.
-
-    The tile is cut into cells holding a few strokes each; within a cell the
-    strokes take turns at random, and every cell advances at the same rate, so
-    the strokes that appear between two tones are spread over the tile (as the
-    generator spread them) rather than clumped.
-    """
-    order = np.zeros(n + 1)
-    if n == 0:
-        return order
-    size = labels.shape[0]
-    grid = int(np.clip(np.sqrt(n / 4.0), 1, 16))
-    rows, cols = np.nonzero(labels)
-    ids = labels[rows, cols]
-    area = np.maximum(np.bincount(ids, minlength=n + 1), 1)
-    mean_row = np.bincount(ids, weights=rows, minlength=n + 1) / area
-    mean_col = np.bincount(ids, weights=cols, minlength=n + 1) / area
-    cell = ((mean_row * grid // size).astype(np.int64) * grid
-            + (mean_col * grid // size).astype(np.int64))[1:]
-    jitter = rng.random(n)
-    # Rank of every stroke within its cell, as a fraction of the cell's strokes.
-    by_cell = np.lexsort((jitter, cell))
-    counts = np.bincount(cell, minlength=grid * grid)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    rank = np.empty(n)
-    rank[by_cell] = np.arange(n) - starts[cell[by_cell]]
-    order[1:] = (rank + rng.random(n)) / counts[cell]
-    return order
-
-
-def derive_level(stack: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def derive_level(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The threshold map and ink values of one level.
 
     Parameters
@@ -204,8 +176,6 @@ def derive_level(stack: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarr
     stack : ndarray
         ``uint8`` (tones, size, size), lightest tone first, 255 = paper; nested.
         Not modified.
-    seed : int
-        Seed of the stroke order between tones (fixed: same pack, same map).
 
     Returns
     -------
@@ -213,7 +183,6 @@ def derive_level(stack: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarr
         ``float32`` (size, size) thresholds and ink values.
     """
     n_tones, size, _ = stack.shape
-    rng = np.random.default_rng(seed)
     dark = 1.0 - stack.astype(np.float32) / np.float32(255.0)
     final = dark[-1]
     on = (dark >= TURN_ON * final) & (final > FAINT)
@@ -221,11 +190,13 @@ def derive_level(stack: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarr
     turn_on = np.where(on.any(axis=0), on.argmax(axis=0), n_tones)
 
     stroke = np.zeros((size, size))
+    orderer = EvenOrder(final)
     for t in range(n_tones):
         mask = turn_on == t
         labels, n = _stroke_labels(mask, dark[t] >= 0.5 * final, turn_on < t)
+        order = orderer.tone(labels, n)
         if n:
-            stroke = np.where(mask, _stroke_order(labels, n, rng)[labels], stroke)
+            stroke = np.where(mask, order[labels], stroke)
     # One sortable key: the tone a texel turns on in, then its stroke's order,
     # then darker first (a stroke's core before its edge); never-on texels last.
     key = turn_on.astype(np.float64) * 2.0 + stroke + (1.0 - final) * 1e-3
@@ -238,15 +209,13 @@ def derive_level(stack: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarr
     return thresholds.astype(np.float32).reshape(size, size), final.copy()
 
 
-def derive_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
+def derive_threshold(pack: Pack) -> ThresholdMap:
     """Derive the threshold map of every level of a nesting pack.
 
     Parameters
     ----------
     pack : tamgen.Pack
         Not modified.
-    seed : int
-        Seed of the order in which strokes appear between two tones.
 
     Returns
     -------
@@ -261,20 +230,20 @@ def derive_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
     levels, ink = [], []
     for m in range(pack.n_levels):
         thresholds, values = derive_level(
-            np.stack([pack.images[t][m] for t in range(pack.n_tones)]), seed=seed + m)
+            np.stack([pack.images[t][m] for t in range(pack.n_tones)]))
         levels.append(thresholds)
         ink.append(values)
     return ThresholdMap(levels=levels, ink=ink)
 
 
 # Bump when derive_threshold's results change: cached maps of older code are ignored.
-VERSION = "1"
+VERSION = "2"
 
 
-def cached_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
+def cached_threshold(pack: Pack) -> ThresholdMap:
     """:func:`derive_threshold`, kept in tamgen's cache keyed by the pack's images.
 
-    The key is a SHA-256 of every image, the seed and :data:`VERSION`
+    The key is a SHA-256 of every image and :data:`VERSION`
     (see :mod:`tamgen.cache`), so an edited pack or newer code derives afresh;
     a missing, corrupt or unwritable cache only costs the derivation.
     """
@@ -283,13 +252,13 @@ def cached_threshold(pack: Pack, seed: int = 0) -> ThresholdMap:
     check_nesting(pack)
     arrays = {f"t{t}m{m}": img for t, levels in enumerate(pack.images)
               for m, img in enumerate(levels)}
-    key = cache.cache_key("threshold", VERSION, arrays, {"seed": int(seed)})
+    key = cache.cache_key("threshold", VERSION, arrays, {})
     hit = cache.load(key)
     n = pack.n_levels
     if hit is not None and all(f"h{m}" in hit and f"i{m}" in hit for m in range(n)):
         return ThresholdMap(levels=[hit[f"h{m}"] for m in range(n)],
                             ink=[hit[f"i{m}"] for m in range(n)])
-    tmap = derive_threshold(pack, seed=seed)
+    tmap = derive_threshold(pack)
     cache.store(key, {**{f"h{m}": lv for m, lv in enumerate(tmap.levels)},
                       **{f"i{m}": lv for m, lv in enumerate(tmap.ink)}})
     return tmap

@@ -72,6 +72,9 @@ def _draw(ctx, prog, size):
     vao = ctx.vertex_array(prog, [(quad, "2f", "p")])
     fbo = ctx.simple_framebuffer((size, size), components=4, dtype="f4")
     fbo.use()
+    fbo.clear()
+    # The shared context keeps whatever state the last Scene left (depth test on).
+    ctx.enable_only(0)  # moderngl.NOTHING
     vao.render(mode=5)  # TRIANGLE_STRIP
     out = np.frombuffer(fbo.read(components=4, dtype="f4"), "f4").reshape(size, size, 4)[..., 0]
     for obj in (vao, quad, fbo):

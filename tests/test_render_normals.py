@@ -105,18 +105,21 @@ def test_stl_cube_has_three_even_faces_of_three_tones(cube_stl, mode):
     assert (spreads[None] < 0.5 * spreads[180.0]).all(), spreads
 
 
-@pytest.mark.parametrize("mode, limit", [("sketch", 0.5), ("lambert", 0.05)])
-def test_flat_faces_have_half_the_tone_gradient_of_smooth(cube_stl, mode, limit):
+@pytest.mark.parametrize("mode, tone, limit", [("sketch", "threshold", 0.5),
+                                               ("sketch", "blend", 0.5),
+                                               ("lambert", "threshold", 0.05)])
+def test_flat_faces_have_half_the_tone_gradient_of_smooth(cube_stl, mode, tone, limit):
     """After a 10 px blur, the median tone gradient inside the cube: default vs --smooth.
 
     Lambert shows the light alone: flat faces have none.  In sketch mode the
     blurred hatching keeps the pack's own grain, which the normals cannot
-    change; Praun's blend keeps the least of it (threshold mode's crisp
-    strokes keep more, 0.5-0.9 of the smooth gradient at these sizes).
+    change: Praun's blend keeps the least of it (0.25 of the smooth gradient);
+    threshold mode's crisp strokes keep more, 0.47 with the even stroke order
+    of tamgen/stroke_order.py (0.58 with the stratified random order it replaced).
     """
     from scipy import ndimage
 
-    sc = _scene(mode=mode, silhouettes=False, tone="blend", **CUBE_VIEW)
+    sc = _scene(mode=mode, silhouettes=False, tone=tone, **CUBE_VIEW)
     sc.set_mesh(str(cube_stl))
     inside = np.zeros((H, W), bool)
     for mask in cube_face_masks(W, H, *CUBE_VIEW["rotation"]):

@@ -218,7 +218,7 @@ def test_the_threshold_map_is_cached_by_content_and_recomputed_when_corrupt():
     first = cached_threshold(pack)
     entries = [p for p in cache.entries() if p.name.startswith(cache.cache_key(
         "threshold", VERSION, {f"t{t}m{m}": img for t, lv in enumerate(pack.images)
-                           for m, img in enumerate(lv)}, {"seed": 0}))]
+                           for m, img in enumerate(lv)}, {}))]
     assert len(entries) == 1
     again = cached_threshold(pack)
     for a, b, c in zip(fresh.levels, first.levels, again.levels):
