@@ -205,7 +205,8 @@ def smoothing_matrix(positions: np.ndarray, edges: np.ndarray, areas: np.ndarray
 
 def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
                     direction: str | Sequence[float] = "curvature",
-                    edges: np.ndarray | None = None) -> DirectionField:
+                    edges: np.ndarray | None = None,
+                    corner_normals: np.ndarray | None = None) -> DirectionField:
     """The hatching line field of a (welded) mesh.
 
     Parameters
@@ -218,6 +219,9 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
         direction projected onto the tangent planes.
     edges : ndarray (E, 2), optional
         The mesh's unique edges (:func:`edge_list`), when the caller has them.
+    corner_normals : ndarray (F, 3, 3), optional
+        Each face's corner normals before welding (split at creases), so that
+        a crease does not read as curvature (see :func:`curvature_tensors`).
 
     Returns
     -------
@@ -236,7 +240,7 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
         return DirectionField(axis.astype(np.float32), zeros, zeros, True)
 
     default = _default_tensors(nrm, np.asarray(DEFAULT_DIRECTION, float))
-    shape_op, areas = curvature_tensors(pos, nrm, fcs)
+    shape_op, areas = curvature_tensors(pos, nrm, fcs, corner_normals)
     # Eigen-decomposition in the tangent plane: the principal curvatures k1 >= k2.
     a = np.einsum("ni,nij,nj->n", t1, shape_op, t1)
     b = np.einsum("ni,nij,nj->n", t1, shape_op, t2)
@@ -267,9 +271,12 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     mu = _SMOOTH_LENGTH**2
     eps = (_SMOOTH_LENGTH / _FILL_LENGTH) ** 2
     data_w = areas * reliability
-    matrix = (sp.diags(data_w + eps * areas + 1e-12) + mu * lap).tocsr()
+    # The default only screens what the curvature does not say: a reliable vertex
+    # is not pulled towards it (it used to be, by up to a third of its weight).
+    fill_w = eps * areas * (1.0 - reliability)
+    matrix = (sp.diags(data_w + fill_w + 1e-12) + mu * lap).tocsr()
     curv_t = d[:, :, None] * d[:, None, :]
-    rhs_t = data_w[:, None, None] * curv_t + (eps * areas)[:, None, None] * default
+    rhs_t = data_w[:, None, None] * curv_t + fill_w[:, None, None] * default
     sym = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
     rhs = np.stack([rhs_t[:, i, j] for i, j in sym], axis=1)
     x0 = np.stack([(reliability[:, None, None] * curv_t

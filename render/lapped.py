@@ -48,6 +48,7 @@ _CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
 LAYERS = 3                # patches blended per face (three meet at a patch corner)
 _TURN_COST = 2.0          # patch radii of distance per right angle the field turns
+_AGREE_POWER = 2.0        # face weight in the fit: (corner agreement) ** this
 _SPREAD = 2.0            # later seeds: one per cell of twice the spacing the first ones cover
 _COVER = 1.5             # every vertex is within this many radii of a seed (stretched metric)
 
@@ -361,8 +362,15 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     corner_d = d[fcs]                                            # (F, 3, 3)
     x = np.einsum("fki,fi->fk", corner_d, t1)
     y = np.einsum("fki,fi->fk", corner_d, t2)
-    phi = 0.5 * np.arctan2(2.0 * np.sum(x * y, axis=1), np.sum(x * x - y * y, axis=1))
+    b2, a_c = 2.0 * np.sum(x * y, axis=1), np.sum(x * x - y * y, axis=1)
+    phi = 0.5 * np.arctan2(b2, a_c)
     fdir = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
+    # How much the corners agree on that axis (1: one line, 0: crossed).  Where the
+    # field turns a right angle within one face the faces around the turn alternate
+    # between the two directions; trusting them fully bent every patch's chart into
+    # a zig-zag there (the wavy band below the goblet's rim).
+    agree = np.hypot(b2, a_c) / np.maximum(np.sum(x * x + y * y, axis=1), 1e-30)
+    face_weight = agree ** _AGREE_POWER
     # Gradients of the hat functions on each face, grad phi_i = n x e_i / (2 A),
     # along the face's field and across it.
     p = pos[fcs]
@@ -410,7 +418,7 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     fallback = np.einsum("pi,pi->p", fd, s_dir[pair_patch])
     along = np.where(np.abs(along) > 1e-6, along, fallback)
     sign = np.where(along >= 0.0, 1.0, -1.0)
-    sw = np.sqrt(area) * ok
+    sw = np.sqrt(area * face_weight[pair_face]) * ok
     gu = face_gu[pair_face] * (sign * sw)[:, None]              # rows for d/d(field)
     gv = face_gv[pair_face] * (sign * sw)[:, None]              # rows for d/d(perpendicular)
     n_pair = len(pair_face)

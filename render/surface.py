@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "4"
+SURFACE_VERSION = "5"
 # Longest edge the patches work on; longer ones are split (render/refine.py).
 MAX_EDGE = PATCH_RADIUS / 4.0
 REFERENCE_FRAME = (1024, 768)
@@ -204,7 +204,8 @@ def _compute(data: MeshData, spec: Any, seed: int,
     pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
     edges = edge_list(faces)
-    field = direction_field(pos, nrm, faces, spec, edges=edges)
+    field = direction_field(pos, nrm, faces, spec, edges=edges,
+                            corner_normals=fine.normals[fine.faces])
     tick(1)
     lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
                                 seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges)

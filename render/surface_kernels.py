@@ -53,7 +53,7 @@ def _solve3(m, b):
     return x
 
 
-def _curvature(positions, normals, faces, tensor, varea):
+def _curvature(positions, normals, faces, corner_normals, tensor, varea):
     """Per-vertex shape operators into ``tensor`` (V, 3, 3) and vertex areas into ``varea``."""
     n_vert = positions.shape[0]
     wsum = np.zeros(n_vert)
@@ -71,7 +71,7 @@ def _curvature(positions, normals, faces, tensor, varea):
         for k in range(3):
             for i in range(3):
                 p[k, i] = positions[faces[f, k], i]
-                nv[k, i] = normals[faces[f, k], i]
+                nv[k, i] = corner_normals[f, k, i]
         for i in range(3):
             edge[0, i] = p[2, i] - p[1, i]
             edge[1, i] = p[0, i] - p[2, i]
@@ -177,9 +177,10 @@ def _layer_scores(rel, cand_p, faces, blend2, q_out, r_out, score_out):
 
 _F2 = "float64[:, ::1]"
 _I2 = "int64[:, ::1]"
+_F3 = "float64[:, :, ::1]"
 _KERNELS = {
     "_curvature_kernel": (_curvature,
-                          f"void({_F2}, {_F2}, {_I2}, float64[:, :, ::1], float64[::1])"),
+                          f"void({_F2}, {_F2}, {_I2}, {_F3}, {_F3}, float64[::1])"),
     "_layer_kernel": (_layer_scores, f"void({_F2}, {_I2}, {_I2}, float64, {_I2}, "
                                      f"float64[:, :, ::1], {_F2})"),
 }
@@ -199,7 +200,8 @@ def _input(a: np.ndarray, dtype: type) -> np.ndarray:
     return np.require(a, dtype, ("C", "W"))
 
 
-def curvature_tensors(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray
+def curvature_tensors(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
+                      corner_normals: np.ndarray | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Per-vertex shape operators (V, 3, 3) in model space and vertex areas (V,).
 
@@ -209,12 +211,20 @@ def curvature_tensors(positions: np.ndarray, normals: np.ndarray, faces: np.ndar
     normals along them (Rusinkiewicz 2004); the vertices average their faces'
     forms weighted by a third of each face's area, projected onto their own
     tangent planes.  Inputs are not modified.
+
+    ``corner_normals`` (F, 3, 3), when given, are the normals each face's
+    corners had before welding: at a crease they differ between the faces on
+    either side, and fitting each face to its own keeps the crease from
+    reading as a strongly curved strip (averaged across it, a box's edge or a
+    goblet's rim looked like a tight cylinder, and its direction spread over
+    the faces around it).
     """
     pos, nrm = _input(positions, np.float64), _input(normals, np.float64)
     fcs = _input(faces, np.int64)
+    corners = nrm[fcs] if corner_normals is None else _input(corner_normals, np.float64)
     tensor = np.zeros((len(pos), 3, 3))
     varea = np.zeros(len(pos))
-    _curvature_kernel(pos, nrm, fcs, tensor, varea)  # noqa: F821 (compiled by _load)
+    _curvature_kernel(pos, nrm, fcs, corners, tensor, varea)  # noqa: F821 (compiled by _load)
     return tensor, varea
 
 
