@@ -449,10 +449,31 @@ def _cut(points: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return np.vstack([at(lo), inner, at(hi)])
 
 
-def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray],
-               mv: np.ndarray, proj: np.ndarray, depth: np.ndarray,
-               line_width: float) -> dict[str, list[Run]]:
-    """Every line set of a frame as cleaned visible runs.
+@dataclass(frozen=True)
+class FrameLines:
+    """A frame's lines: the runs of every set and the quads that draw them.
+
+    Attributes
+    ----------
+    runs : dict of str to list of Run
+        Cleaned visible runs of each line set (the keys of ``sets``).
+    instances : ndarray float32 (n, 16)
+        :func:`gl_instances` of all the runs, set after set.
+    """
+
+    runs: dict[str, list[Run]]
+    instances: np.ndarray
+
+
+def frame_lines(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray],
+                mv: np.ndarray, proj: np.ndarray, depth: np.ndarray,
+                line_width: float) -> FrameLines:
+    """Every line set of a frame as cleaned visible runs, and their GL quads.
+
+    The steps of the module's functions (:func:`chain_edges`, :func:`visible_runs`,
+    :func:`clean_runs_keep_slots`, :func:`cap_joints`, :func:`gl_instances`), with
+    the same results, compiled into a few calls (render/chain_kernels.py): the
+    previewer runs this every frame.
 
     Parameters
     ----------
@@ -471,24 +492,52 @@ def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray
 
     Returns
     -------
-    dict of str to list of Run
-        The same keys as ``sets``.
+    FrameLines
     """
+    from . import chain_kernels as kernels
     from .camera import to_window
 
     h, w = depth.shape
+    names = list(sets)
+    ids = [np.asarray(sets[name], dtype=np.int64).ravel() for name in names]
+    set_start = np.zeros(len(ids) + 1, dtype=np.int64)
+    set_start[1:] = np.cumsum([len(i) for i in ids])
     # Only the vertices the lines use: a 100k-face mesh has ~1% of them on lines.
-    used = np.unique(edges[np.concatenate(list(sets.values()))]) if sets else []
-    window = np.full((len(points), 4), np.nan)
-    window[used] = to_window(points[used], mv, proj, w, h, pull=LINE_PULL)
-    raw = {name: visible_runs(window, chain_edges(edges[ids]), depth)
-           for name, ids in sets.items()}
-    flat = [r for runs in raw.values() for r in runs]
-    cleaned = iter(cap_joints(clean_runs_keep_slots(flat, line_width), line_width))
-    out: dict[str, list[Run]] = {}
-    for name, runs in raw.items():
-        out[name] = [r for r in (next(cleaned) for _ in runs) if r is not None]
-    return out
+    # Numbered in the mesh's order, so that chains start where chain_edges starts them.
+    pairs = edges[np.concatenate(ids)] if ids else np.zeros((0, 2), np.int64)
+    used, local = np.unique(pairs, return_inverse=True)
+    local = np.ascontiguousarray(local.reshape(-1, 2), dtype=np.int64)
+    window = np.ascontiguousarray(to_window(points[used], mv, proj, w, h, pull=LINE_PULL))
+    samples, normals, probe, is_vertex, chain_start, chain_closed, chain_set = \
+        kernels.chain_samples(local, set_start, window, 0.5)
+    if hasattr(depth, "test"):  # a GPU probe (render/line_visibility.py)
+        visible = depth.test(probe)
+    else:
+        visible = _visible(samples, normals, depth)
+    pts, start, closed, run_chain = kernels.visible_runs(
+        samples, is_vertex, chain_start, chain_closed, np.ascontiguousarray(visible, bool))
+    lw = max(float(line_width), 1.0)
+    pts, start, closed, alive = kernels.clean(
+        pts, start, closed, lw, float(line_width), float(np.cos(np.radians(SPUR_TURN_DEG))),
+        SPUR_WIDTHS, TAIL_WIDTHS, JOINT_WIDTHS, MIN_RUN_WIDTHS)
+    run_set = chain_set[run_chain]
+    out: dict[str, list[Run]] = {name: [] for name in names}
+    for k in np.flatnonzero(alive).tolist():
+        out[names[run_set[k]]].append(Run(pts[start[k]:start[k + 1]], bool(closed[k])))
+    return FrameLines(out, kernels.gl_instances(pts, start, closed, alive, float(h)))
+
+
+def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray],
+               mv: np.ndarray, proj: np.ndarray, depth: np.ndarray,
+               line_width: float) -> dict[str, list[Run]]:
+    """Every line set of a frame as cleaned visible runs (:func:`frame_lines`'s runs).
+
+    Returns
+    -------
+    dict of str to list of Run
+        The same keys as ``sets``.
+    """
+    return frame_lines(points, edges, sets, mv, proj, depth, line_width).runs
 
 
 def cap_joints(runs: list[Run | None], line_width: float) -> list[Run | None]:

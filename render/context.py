@@ -9,6 +9,7 @@ moderngl context wrapping the window's GL context.
 from __future__ import annotations
 
 import os
+import weakref
 from typing import TYPE_CHECKING, Any
 
 from .errors import GLUnavailableError
@@ -60,6 +61,37 @@ def offscreen_context() -> moderngl.Context:
                                  + _INSTALL_HINT)
     _offscreen = ctx
     return ctx
+
+
+def flush(ctx: moderngl.Context) -> None:
+    """Hand the commands queued so far to the driver without waiting for them (glFlush).
+
+    A software rasteriser (llvmpipe) only starts drawing a frame when it is
+    flushed; flushing after the mesh lets it rasterise while the CPU works on
+    the frame's lines.  moderngl has ``finish`` but no flush, so the function
+    comes from the context's own loader; a context without one skips the hint.
+    """
+    function = _flushes.get(ctx)
+    if function is None:
+        function = _no_flush
+        loader = getattr(getattr(ctx, "mglo", None), "_context", None)
+        try:
+            address = loader.load("glFlush") if loader is not None else 0
+        except Exception:  # a loader of another kind: flushing is only a hint
+            address = 0
+        if address:
+            import ctypes
+
+            function = ctypes.CFUNCTYPE(None)(address)
+        _flushes[ctx] = function
+    function()
+
+
+def _no_flush() -> None:
+    pass
+
+
+_flushes: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per context
 
 
 def max_samples(ctx: moderngl.Context, wanted: int) -> int:

@@ -32,11 +32,14 @@ def build_probe_program(ctx: moderngl.Context, msaa: bool) -> moderngl.Program:
 class GpuDepthProbe:
     """A depth texture that tests line samples for visibility.
 
+    Keep one per scene: its buffers are reused from frame to frame and grow as
+    needed, so a frame creates no GL objects.  :meth:`release` frees them.
+
     Parameters
     ----------
     ctx : moderngl.Context
     depth : moderngl.Texture
-        The frame's depth attachment (multisampled when ``msaa``).
+        The frame's depth attachment (multisampled when ``msaa``); see :meth:`use_depth`.
     program : moderngl.Program
         From :func:`build_probe_program` for this context and ``msaa``.
 
@@ -48,7 +51,14 @@ class GpuDepthProbe:
 
     def __init__(self, ctx: moderngl.Context, depth: moderngl.Texture,
                  program: moderngl.Program) -> None:
-        self.ctx, self.depth, self.program = ctx, depth, program
+        self.ctx, self.program = ctx, program
+        self._capacity = 0
+        self._buffers: tuple[moderngl.Buffer, moderngl.Buffer, moderngl.VertexArray] | None = None
+        self.use_depth(depth)
+
+    def use_depth(self, depth: moderngl.Texture) -> None:
+        """Test against ``depth`` from now on (the scene's targets were rebuilt)."""
+        self.depth = depth
         self.shape = (depth.height, depth.width)
 
     def visible(self, samples: np.ndarray, normal: np.ndarray) -> np.ndarray:
@@ -65,26 +75,44 @@ class GpuDepthProbe:
         -------
         ndarray bool (N,)
         """
-        import moderngl
-
-        n = len(samples)
-        if n == 0:
-            return np.zeros(0, dtype=bool)
-        prog = self.program
-        data = np.empty((n, 5), dtype=np.float32)
+        data = np.empty((len(samples), 5), dtype=np.float32)
         data[:, :3] = samples[:, :3]
         data[:, 3:] = normal
-        ctx = self.ctx
-        vbo = ctx.buffer(data.tobytes())
-        out = ctx.buffer(reserve=4 * n)
-        vao = ctx.vertex_array(prog, [(vbo, "3f 2f", "in_sample", "in_normal")])
-        try:
-            self.depth.use(location=_DEPTH_UNIT)
-            prog["u_depth"].value = _DEPTH_UNIT
-            prog["u_size"].value = (self.shape[1], self.shape[0])
-            vao.transform(out, mode=moderngl.POINTS, vertices=n)
-            return np.frombuffer(out.read(), dtype=np.float32) > 0.5
-        finally:
+        return self.test(data)
+
+    def test(self, packed: np.ndarray) -> np.ndarray:
+        """:meth:`visible` of samples packed as float32 rows ``x, y, z, normal x, normal y``."""
+        import moderngl
+
+        n = len(packed)
+        if n == 0:
+            return np.zeros(0, dtype=bool)
+        vbo, out, vao = self._reserve(n)
+        vbo.write(np.ascontiguousarray(packed, dtype=np.float32))
+        prog = self.program
+        self.depth.use(location=_DEPTH_UNIT)
+        prog["u_depth"].value = _DEPTH_UNIT
+        prog["u_size"].value = (self.shape[1], self.shape[0])
+        vao.transform(out, mode=moderngl.POINTS, vertices=n)
+        return np.frombuffer(out.read(size=4 * n), dtype=np.float32) > 0.5
+
+    def _reserve(self, n: int) -> tuple[moderngl.Buffer, moderngl.Buffer, moderngl.VertexArray]:
+        """Buffers for at least ``n`` samples, grown by doubling."""
+        if self._buffers is None or n > self._capacity:
+            self.release()
+            capacity = max(n, 4096, 2 * self._capacity)
+            ctx = self.ctx
+            vbo = ctx.buffer(reserve=20 * capacity, dynamic=True)
+            out = ctx.buffer(reserve=4 * capacity, dynamic=True)
+            vao = ctx.vertex_array(self.program, [(vbo, "3f 2f", "in_sample", "in_normal")])
+            self._buffers, self._capacity = (vbo, out, vao), capacity
+        return self._buffers
+
+    def release(self) -> None:
+        """Free the probe's buffers (it can still be used: they are made again)."""
+        if self._buffers is not None:
+            vbo, out, vao = self._buffers
             vao.release()
             vbo.release()
             out.release()
+            self._buffers = None

@@ -19,7 +19,7 @@ from tamgen.threshold import DEFAULT_RAMP
 
 from . import camera, chains, settings
 from .colors import RGB, ColorLike, parse_color, parse_ramp
-from .context import max_samples, offscreen_context
+from .context import flush, max_samples, offscreen_context
 from .direction_field import direction_setting
 from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
@@ -510,17 +510,18 @@ class Scene:
 
         et = self._edges
         assert et is not None
+        if self.silhouettes or self.creases is not None or self.boundaries:
+            flush(ctx)  # the mesh rasterises while the CPU finds and chains the lines
         sets = self.line_sets(eye)
         self.last_line_count = int(sum(len(ids) for ids in sets.values()))
         self.last_line_runs = {}
         if self.last_line_count:
             # Chained, cut to what the depth shows and cleaned of hooks (render/chains.py).
-            self.last_line_runs = chains.frame_runs(et.points, et.edges, sets, mv, proj,
-                                                    self._depth_probe(targets),
-                                                    float(self.line_width))
-            runs = [r for per_set in self.last_line_runs.values() for r in per_set]
-            if runs:
-                self._draw_lines(chains.gl_instances(runs, h))
+            lines = chains.frame_lines(et.points, et.edges, sets, mv, proj,
+                                       self._depth_probe(targets), float(self.line_width))
+            self.last_line_runs = lines.runs
+            if len(lines.instances):
+                self._draw_lines(lines.instances)
         if screen is not None:
             ctx.copy_framebuffer(screen, targets["fbo"])
         return targets
@@ -770,9 +771,16 @@ class Scene:
         """The frame's depth for cutting line runs, tested where the samples are."""
         msaa = targets["samples"] > 0
         key = ("line_visibility", msaa)
-        if key not in self._programs:
-            self._programs[key] = build_probe_program(self.ctx, msaa)
-        return GpuDepthProbe(self.ctx, targets["depth"], self._programs[key])
+        probe = self._lines.get("probe")
+        if probe is None or probe.program is not self._programs.get(key):
+            if probe is not None:
+                probe.release()
+            if key not in self._programs:
+                self._programs[key] = build_probe_program(self.ctx, msaa)
+            probe = self._lines["probe"] = GpuDepthProbe(self.ctx, targets["depth"],
+                                                         self._programs[key])
+        probe.use_depth(targets["depth"])
+        return probe
 
     def _draw_lines(self, segments: np.ndarray) -> None:
         """Draw run segments, (n, 16) window ``prev, p0, p1, next`` (render/chains.py)."""
@@ -886,7 +894,7 @@ class Scene:
         if self._ramp_tex is not None:
             self._ramp_tex.release()
             self._ramp_tex = None
-        for name in ("vao", "inst", "corners"):
+        for name in ("vao", "inst", "corners", "probe"):
             if name in self._lines:
                 self._lines[name].release()
         self._lines = {}

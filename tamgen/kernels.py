@@ -6,7 +6,7 @@ CPU at 256 and 1024 px and 10 times less at 2048 px than the numpy version did
 (``benchmarks/bench_generate.py`` measures it).
 
 They are compiled for fixed signatures when this module is first imported and
-cached under ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default
+cached under ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (:mod:`tamgen.jit`; default
 ``~/.cache/tamgen``), never inside the installed package.  The key hashes the
 source of this module and of :mod:`tamgen.detmath`, and the numba and Python
 versions, so a changed kernel is recompiled; a cache that fails to load is
@@ -20,30 +20,19 @@ operations, so the kernels give the same bits on any x86-64 CPU.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from . import detmath
+from . import detmath, jit
 
 STYLE_CODES = {"pencil": 0, "ink": 1, "image": 2}
 
 
 def cache_dir() -> Path:
     """Where the compiled kernels are cached, keyed by their source and toolchain."""
-    import numba
-
-    from . import cache
-
-    digest = hashlib.sha256()
-    for module in (__file__, detmath.__file__):
-        digest.update(Path(module).read_bytes())
-    digest.update(f"{numba.__version__} {sys.version}".encode())
-    return cache.kernels_dir() / digest.hexdigest()[:16]
+    return jit.cache_dir(_SOURCES)
 
 
 # -- kernels (plain Python, compiled below) -----------------------------------
@@ -520,40 +509,14 @@ _HELPERS = ("_mean_along", "_mean_field", "_sample_fractions", "_down", "_finer"
             "_log2", "_overlap", "_sample_image", "_stroke_frame")
 
 
-def _compile(directory: Path) -> None:
-    import numba
-
-    module = sys.modules[__name__]
-    saved = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = str(directory)
-    try:
-        # Helpers are inlined into each kernel, so the kernels' cache holds them too.
-        module._sin_cos = numba.njit(inline="always")(detmath.sin_cos)
-        module._log = numba.njit(inline="always")(detmath.log)
-        for name in _HELPERS:
-            setattr(module, name, numba.njit(inline="always")(_PYTHON[name]))
-        # _normal is both a kernel of its own and inlined into _candidates.
-        module._normal = numba.njit(inline="always")(_PYTHON["_normal"])
-        for name, signature in _SIGNATURES.items():
-            setattr(module, name.lstrip("_"),
-                    numba.njit(signature, cache=True, nogil=True)(_PYTHON[name]))
-    finally:
-        numba.config.CACHE_DIR = saved
-
-
 _PYTHON = {name: globals()[name] for name in (*_SIGNATURES, *_HELPERS)}
 _sin_cos = detmath.sin_cos
 _log = detmath.log
 
 
-def _load() -> None:
-    directory = cache_dir()
-    try:
-        _compile(directory)
-    except Exception:
-        # A cache another version left half-written, or corrupt: rebuild it once.
-        shutil.rmtree(directory, ignore_errors=True)
-        _compile(directory)
-
-
-_load()
+_SOURCES = (__file__, detmath.__file__)
+# _normal is both a kernel of its own and inlined into _candidates.
+jit.compile_module(__name__, _PYTHON, _SIGNATURES,
+                   {"_sin_cos": detmath.sin_cos, "_log": detmath.log,
+                    **{name: _PYTHON[name] for name in (*_HELPERS, "_normal")}},
+                   _SOURCES)
