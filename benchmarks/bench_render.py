@@ -7,6 +7,8 @@ by frame; a frame is timed up to the pixels being read back, so the GPU (or
 llvmpipe) work is really done.  Silhouette extraction alone (the per-frame
 CPU walk of the edge table) is timed separately, and so is mesh preparation
 (topology, orientation and normal splitting) against the edge-table build.
+The line pass alone (chaining, the GPU depth probe, cleaning, GL packing) is
+timed compiled against the same runs computed through numpy (``line-pass``).
 
 Each frame is timed twice: wall clock (``ms_per_frame``) and the process's
 CPU time (``cpu_ms_per_frame``, llvmpipe's threads included), whose ratio
@@ -29,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -136,6 +139,63 @@ def bench_mesh(scene, label: str, mesh, frames: int) -> list[dict]:
     return rows
 
 
+def bench_line_pass(scene, label: str, frames: int) -> dict:
+    """The per-frame line pass alone, compiled against its numpy statement.
+
+    After a frame is drawn and finished (so no rasterising is waited for), the
+    frame's silhouettes are chained, tested against the depth by the GPU probe,
+    cleaned and packed for GL: :func:`chains.frame_lines` (the previewer's
+    compiled path) against :func:`chains.frame_runs_reference` plus
+    :func:`chains.gl_instances` (the same runs through numpy: the baseline).
+    Median wall and CPU milliseconds over ``frames`` views.
+    """
+    from tamgen.render import camera, chains
+
+    et = scene.edges
+    scene.mode, scene.silhouettes = "lambert", True
+    yaw0, pitch = scene.rotation
+    wall: dict[str, list[float]] = {"compiled": [], "numpy": []}
+    cpu: dict[str, list[float]] = {"compiled": [], "numpy": []}
+    edges = runs = 0
+    for i in range(frames):
+        scene.rotation = (yaw0 + 7.0 * i, pitch)
+        targets = scene.draw()
+        scene.ctx.finish()
+        mv, proj, eye, _ = camera.view_setup(scene.width, scene.height, *scene.rotation,
+                                             float(scene.zoom))
+        sets = scene.line_sets(eye)
+        probe = scene._depth_probe(targets)
+        width = float(scene.line_width)
+
+        def compiled_pass(sets=sets, mv=mv, proj=proj, probe=probe, width=width):
+            return chains.frame_lines(et.points, et.edges, sets, mv, proj, probe, width).runs
+
+        def numpy_pass(sets=sets, mv=mv, proj=proj, probe=probe, width=width):
+            found = chains.frame_runs_reference(et.points, et.edges, sets, mv, proj, probe, width)
+            chains.gl_instances([r for per in found.values() for r in per], scene.height)
+            return found
+
+        for name, work in (("compiled", compiled_pass), ("numpy", numpy_pass)):
+            t0, c0 = time.perf_counter(), time.process_time()
+            found = work()
+            wall[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
+        edges += sum(len(ids) for ids in sets.values())
+        runs += sum(len(per) for per in found.values())
+    scene.rotation = (yaw0, pitch)
+    ms = {name: 1000.0 * statistics.median(v) for name, v in wall.items()}
+    cpu_ms = {name: 1000.0 * statistics.median(v) for name, v in cpu.items()}
+    return {"case": f"line-pass/{label}", "faces": scene.mesh.n_faces,
+            "line_edges": round(edges / frames), "runs": round(runs / frames),
+            "ms_per_frame": round(ms["compiled"], 3),
+            "cpu_ms_per_frame": round(cpu_ms["compiled"], 3),
+            "baseline_ms_per_frame": round(ms["numpy"], 3),
+            "baseline_cpu_ms_per_frame": round(cpu_ms["numpy"], 3),
+            "baseline": "the same runs through numpy (chains.frame_runs_reference)",
+            "ratio": round(ms["compiled"] / ms["numpy"], 3),
+            "cpu_ratio": round(cpu_ms["compiled"] / cpu_ms["numpy"], 3)}
+
+
 def bench_preparation(label: str, mesh, repeats: int) -> dict:
     """Mesh preparation on the CPU, median CPU milliseconds over ``repeats``.
 
@@ -224,7 +284,8 @@ def main() -> None:
 
     ctx = offscreen_context()
     info = {"case": "machine", "renderer": ctx.info.get("GL_RENDERER"),
-            "gl_version": ctx.info.get("GL_VERSION"), "samples": None}
+            "gl_version": ctx.info.get("GL_VERSION"), "samples": None,
+            "load": [round(v, 2) for v in os.getloadavg()]}
     scene = Scene(width=WIDTH, height=HEIGHT)
     info["samples"] = scene._ensure_targets()["samples"]
     print(json.dumps(info), flush=True)
@@ -241,8 +302,11 @@ def main() -> None:
         frames = args.frames if "1m" not in label else max(5, args.frames // 3)
         for row in bench_mesh(scene, label, mesh, frames):
             print(json.dumps(row), flush=True)
+        print(json.dumps(bench_line_pass(scene, label, frames)), flush=True)
     for row in bench_threshold_derivation():
         print(json.dumps(row), flush=True)
+    print(json.dumps({"case": "load", "load": [round(v, 2) for v in os.getloadavg()]}),
+          flush=True)
 
 
 if __name__ == "__main__":

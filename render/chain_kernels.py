@@ -24,7 +24,7 @@ import numpy as np
 
 from tamgen import jit
 
-# -- helpers (inlined into the kernels) ----------------------------------------
+# -- helpers (compiled once, called by the kernels) -------------------------------
 
 
 def _block_sum(a, lo, n):
@@ -244,8 +244,15 @@ def _point_at(points, lo, hi, s, col, cum):
     """Column ``col`` of the point at arc length ``s`` along ``points[lo:hi]`` (``cum``: its
     running arc lengths), as :func:`render.chains._cut` interpolates it."""
     n = hi - lo
-    i = np.searchsorted(cum[:n], s, side="right") - 1
-    i = min(max(i, 0), n - 2)
+    # searchsorted(cum[:n], s, side="right") - 1, by bisection.
+    a, b = 0, n
+    while a < b:
+        mid = (a + b) // 2
+        if cum[mid] <= s:
+            a = mid + 1
+        else:
+            b = mid
+    i = min(max(a - 1, 0), n - 2)
     t = (s - cum[i]) / max(cum[i + 1] - cum[i], 1e-12)
     return points[lo + i, col] + t * (points[lo + i + 1, col] - points[lo + i, col])
 
@@ -294,18 +301,17 @@ def _chain_samples(edges, set_start, window, step):
     path_closed = np.zeros(n_edges, np.bool_)
     path_set = np.zeros(n_edges, np.int64)
     n_paths = 0
-    touched = np.empty(2 * n_edges, np.int64)
+    verts = np.empty(n_verts, np.int64)
     for s in range(n_sets):
         lo, hi = set_start[s], set_start[s + 1]
-        n_touched = 0
         for i in range(lo, hi):
-            for side in range(2):
-                v = edges[i, side]
-                if deg[v] == 0:
-                    touched[n_touched] = v
-                    n_touched += 1
-                deg[v] += 1
-        verts = np.sort(touched[:n_touched])
+            deg[edges[i, 0]] += 1
+            deg[edges[i, 1]] += 1
+        n_touched = 0  # the set's vertices, lowest first
+        for v in range(n_verts):
+            if deg[v] > 0:
+                verts[n_touched] = v
+                n_touched += 1
         # Adjacency slots of each vertex, in the order of its half-edges (edge, then side).
         at = 0
         for j in range(n_touched):
@@ -570,12 +576,16 @@ def _clean(points, start, closed, lw, line_width, spur_cos, spur_widths, tail_wi
             if n_tips == 0:
                 break
             # Drop non-adjacent tips this round (the worst first), then look again.
-            keys = np.empty(n_tips)
+            # A stable insertion sort of the tips by their turn's cosine (few tips).
+            for j in range(1, n_tips):
+                tip = tips[j]
+                q = j - 1
+                while q >= 0 and cos_turn[tips[q] - 1] > cos_turn[tip - 1]:
+                    tips[q + 1] = tips[q]
+                    q -= 1
+                tips[q + 1] = tip
             for j in range(n_tips):
-                keys[j] = cos_turn[tips[j] - 1]
-            order = np.argsort(keys, kind="mergesort")
-            for j in range(n_tips):
-                i = tips[order[j]]
+                i = tips[j]
                 if not taken[i - 1] and not taken[i + 1]:
                     taken[i] = True
                     drop[i] = True
@@ -602,9 +612,13 @@ def _clean(points, start, closed, lw, line_width, spur_cos, spur_widths, tail_wi
         lengths[k] = _polyline_length(work, wstart[k], wstart[k + 1], scratch)
     alive = np.ones(n_runs, np.bool_)
     # Trimmed runs' bounds (lo, hi arc lengths); -1: untouched.
-    cut_lo = np.full(n_runs, -1.0)
-    cut_hi = np.full(n_runs, -1.0)
-    all_runs = np.arange(n_runs)
+    cut_lo = np.empty(n_runs)
+    cut_hi = np.empty(n_runs)
+    all_runs = np.empty(n_runs, np.int64)
+    for k in range(n_runs):
+        cut_lo[k] = -1.0
+        cut_hi[k] = -1.0
+        all_runs[k] = k
     xy, owner, arc, first = _resample(work, wstart, all_runs, 0.5)
     n_solid = 0
     for k in range(n_runs):
@@ -802,5 +816,5 @@ _HELPERS = ("_emit_run", "_block_sum", "_pairwise_sum", "_polyline_length", "_re
             "_hash", "_grid", "_touches", "_point_at", "_running_arc")
 _PYTHON = {name: globals()[name] for name in (*_SIGNATURES, *_HELPERS)}
 
-jit.compile_module(__name__, _PYTHON, _SIGNATURES, {name: _PYTHON[name] for name in _HELPERS},
-                   (__file__, jit.__file__))
+jit.compile_module(__name__, _PYTHON, _SIGNATURES, {}, (__file__, jit.__file__),
+                   shared={name: _PYTHON[name] for name in _HELPERS})

@@ -540,6 +540,29 @@ def frame_runs(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray
     return frame_lines(points, edges, sets, mv, proj, depth, line_width).runs
 
 
+def frame_runs_reference(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarray],
+                         mv: np.ndarray, proj: np.ndarray, depth: np.ndarray,
+                         line_width: float) -> dict[str, list[Run]]:
+    """:func:`frame_runs` step by step through this module's numpy functions.
+
+    The readable statement of what the compiled line pass computes: the tests
+    require both to give the same runs bit for bit, and the benchmark times one
+    against the other.  Same parameters and result as :func:`frame_runs`.
+    """
+    from .camera import to_window
+
+    h, w = depth.shape
+    used = np.unique(edges[np.concatenate(list(sets.values()))])
+    window = np.full((len(points), 4), np.nan)
+    window[used] = to_window(points[used], mv, proj, w, h, pull=LINE_PULL)
+    raw = {name: visible_runs(window, chain_edges(edges[ids]), depth)
+           for name, ids in sets.items()}
+    flat = [r for runs in raw.values() for r in runs]
+    cleaned = iter(cap_joints(clean_runs_keep_slots(flat, line_width), line_width))
+    return {name: [r for r in (next(cleaned) for _ in runs) if r is not None]
+            for name, runs in raw.items()}
+
+
 def cap_joints(runs: list[Run | None], line_width: float) -> list[Run | None]:
     """Extend by half a width the open ends that meet another line.
 

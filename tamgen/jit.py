@@ -36,7 +36,7 @@ def cache_dir(sources: Iterable[str | Path]) -> Path:
 
 def _compile(module_name: str, python: Mapping[str, Callable],
              signatures: Mapping[str, str | list[str]], inline: Mapping[str, Callable],
-             directory: Path) -> None:
+             shared: Mapping[str, Callable], directory: Path) -> None:
     import numba
 
     module = sys.modules[module_name]
@@ -46,6 +46,10 @@ def _compile(module_name: str, python: Mapping[str, Callable],
         # Helpers are inlined into each kernel, so the kernels' cache holds them too.
         for name, function in inline.items():
             setattr(module, name, numba.njit(inline="always")(function))
+        # Compiled once, for the types the kernels call them with, and linked into each
+        # kernel (and its cache): far quicker to compile than inlined copies.
+        for name, function in shared.items():
+            setattr(module, name, numba.njit(nogil=True)(function))
         for name, signature in signatures.items():
             setattr(module, name.lstrip("_"),
                     numba.njit(signature, cache=True, nogil=True)(python[name]))
@@ -55,7 +59,8 @@ def _compile(module_name: str, python: Mapping[str, Callable],
 
 def compile_module(module_name: str, python: Mapping[str, Callable],
                    signatures: Mapping[str, str | list[str]], inline: Mapping[str, Callable],
-                   sources: Iterable[str | Path]) -> None:
+                   sources: Iterable[str | Path],
+                   shared: Mapping[str, Callable] | None = None) -> None:
     """Compile a module's kernels, from the on-disk cache when it holds them.
 
     Parameters
@@ -72,12 +77,17 @@ def compile_module(module_name: str, python: Mapping[str, Callable],
         Helpers compiled to be inlined (``inline="always"``), by module attribute.
     sources : iterable of path
         Source files the kernels are compiled from (the cache key).
+    shared : mapping of str to function, optional
+        Helpers the kernels call without inlining them, by module attribute:
+        each is compiled once however many kernels and call sites use it, which
+        keeps a cold compile short.
     """
+    shared = dict(shared or {})
     sources = list(sources)
     directory = cache_dir(sources)
     try:
-        _compile(module_name, python, signatures, inline, directory)
+        _compile(module_name, python, signatures, inline, shared, directory)
     except Exception:
         # A cache another version left half-written, or corrupt: rebuild it once.
         shutil.rmtree(directory, ignore_errors=True)
-        _compile(module_name, python, signatures, inline, directory)
+        _compile(module_name, python, signatures, inline, shared, directory)

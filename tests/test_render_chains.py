@@ -193,3 +193,71 @@ def test_gpu_depth_probe_makes_the_cpu_test(model, rotation):
     sc.release()
     assert 0.2 < cpu.mean() < 0.95  # the points test both ways
     assert np.mean(cpu != gpu) < 0.002
+
+
+def assert_same_runs(expected, got):
+    assert list(expected) == list(got)
+    for name in expected:
+        assert len(expected[name]) == len(got[name]), name
+        for a, b in zip(expected[name], got[name]):
+            assert a.closed == b.closed
+            assert np.array_equal(a.points, b.points)  # bit for bit
+
+
+@pytest.mark.parametrize(("model", "creases", "views"), [
+    ("goblet", None, [(20.0, 15.0), (200.0, 60.0)]),
+    ("cross", 60.0, [(35.0, 25.0), (95.0, -30.0)]),
+    ("cc-cube", None, [(95.0, -30.0)]),
+    ("vw", None, [(20.0, 15.0), (200.0, 60.0)]),
+    ("x29", None, [(95.0, -30.0)]),
+    ("fractal", None, [(20.0, 15.0)]),
+])
+def test_the_compiled_line_pass_gives_the_reference_runs(model, creases, views):
+    """The previewer's compiled line pass (render/chain_kernels.py) against the numpy
+    functions it compiles: the same runs, point for point, and the same GL quads;
+    with the GPU depth probe the scene draws with, and with a read-back depth array."""
+    from tamgen.render import Scene
+    from tamgen.render.camera import view_setup
+
+    sc = Scene(320, 240)
+    sc.set_mesh(model)
+    sc.mode, sc.creases = "lambert", creases
+    targets = sc._ensure_targets()
+    resolved = sc.ctx.depth_texture((320, 240))
+    resolve = sc.ctx.framebuffer(color_attachments=[sc.ctx.renderbuffer((320, 240), 4)],
+                                 depth_attachment=resolved)
+    for rotation in views:
+        for width in (0.7, 2.0, 5.0):
+            sc.rotation, sc.line_width = rotation, width
+            sc.render()
+            mv, proj, eye, _ = view_setup(320, 240, *rotation, 1.0)
+            sets = sc.line_sets(eye)
+            et = sc.edges
+            frame = (et.points, et.edges, sets, mv, proj)
+            probe = sc._depth_probe(targets)
+            expected = chains.frame_runs_reference(*frame, probe, width)
+            assert_same_runs(expected, sc.last_line_runs)
+            lines = chains.frame_lines(*frame, probe, width)
+            runs = [r for per in expected.values() for r in per]
+            assert np.array_equal(lines.instances, gl_instances(runs, 240))
+            sc.ctx.copy_framebuffer(resolve, targets["fbo"])
+            depth = np.frombuffer(resolved.read(), np.float32).reshape(240, 320)[::-1]
+            assert_same_runs(chains.frame_runs_reference(*frame, depth, width),
+                             chains.frame_runs(*frame, depth, width))
+    resolve.release()
+    resolved.release()
+    sc.release()
+
+
+def test_the_probe_keeps_its_buffers_from_frame_to_frame():
+    from tamgen.render import Scene
+
+    with Scene(160, 120) as sc:
+        sc.set_mesh("goblet")
+        sc.mode = "lambert"
+        sc.render()
+        probe = sc._depth_probe(sc._ensure_targets())
+        buffers = probe._buffers
+        sc.rotation = (40.0, 10.0)
+        sc.render()
+        assert sc._depth_probe(sc._ensure_targets()) is probe and probe._buffers is buffers
