@@ -14,11 +14,13 @@ Data travel flat: all runs' points in one ``(n, 4)`` array, run ``k`` being
 ``points[start[k]:start[k + 1]]``.
 
 Compiled once per source version and cached under XDG (:mod:`tamgen.jit`).
+Determinism: no ``fastmath`` and every loop in a fixed order.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -816,5 +818,7 @@ _HELPERS = ("_emit_run", "_block_sum", "_pairwise_sum", "_polyline_length", "_re
             "_hash", "_grid", "_touches", "_point_at", "_running_arc")
 _PYTHON = {name: globals()[name] for name in (*_SIGNATURES, *_HELPERS)}
 
-jit.compile_module(__name__, _PYTHON, _SIGNATURES, {}, (__file__, jit.__file__),
-                   shared={name: _PYTHON[name] for name in _HELPERS})
+jit.compile_kernels(sys.modules[__name__], (__file__, jit.__file__),
+                    {name.lstrip("_"): (_PYTHON[name], signature)
+                     for name, signature in _SIGNATURES.items()},
+                    shared={name: _PYTHON[name] for name in _HELPERS})

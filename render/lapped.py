@@ -37,7 +37,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .direction_field import conjugate_gradient, edge_list, face_geometry, principal_axis
+from .direction_field import edge_list, face_geometry, mean_edge_length
+from .sparse_solve import Multigrid, conjugate_gradient
+from .surface_kernels import face_layer_scores
 
 PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
 BLEND_WIDTH = 0.025       # half-width of the soft border, model units
@@ -46,6 +48,8 @@ _CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
 LAYERS = 3                # patches blended per face (three meet at a patch corner)
 _TURN_COST = 2.0          # patch radii of distance per right angle the field turns
+_SPREAD = 2.0            # later seeds: one per cell of twice the spacing the first ones cover
+_COVER = 1.5             # every vertex is within this many radii of a seed (stretched metric)
 
 
 @dataclass(frozen=True)
@@ -74,63 +78,98 @@ class LappedCoordinates:
     n_patches: int
 
 
-def _vertex_graph(positions: np.ndarray, faces: np.ndarray, stretch: np.ndarray,
-                  directions: np.ndarray, turn_cost: float):
+def _vertex_graph(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
+                  stretch: np.ndarray, directions: np.ndarray, turn_cost: float,
+                  edges: np.ndarray | None = None):
     """The mesh's edge graph, lengths stretched where the surface curves strongly and
-    lengthened by ``turn_cost`` per right angle the direction field turns along an edge."""
+    lengthened by ``turn_cost`` per right angle the direction field turns along an edge.
+
+    The turn is measured within the surface: each end's direction is projected
+    onto the other's tangent plane first, so a field that runs straight around
+    a curved surface (circles around a tube) does not count as turning; only
+    its turning in the tangent plane does, which is what a patch's one flat
+    chart cannot follow.
+    """
     import scipy.sparse as sp
 
-    edges = edge_list(faces)
-    length = np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)
-    length = length * 0.5 * (stretch[edges[:, 0]] + stretch[edges[:, 1]])
-    cos = np.abs(np.einsum("ij,ij->i", directions[edges[:, 0]], directions[edges[:, 1]]))
+    if edges is None:
+        edges = edge_list(faces)
+    i, j = edges[:, 0], edges[:, 1]
+    length = np.linalg.norm(positions[i] - positions[j], axis=1)
+    length = length * 0.5 * (stretch[i] + stretch[j])
+    d_j = directions[j] - normals[i] * np.einsum("ij,ij->i", normals[i], directions[j])[:, None]
+    norm = np.linalg.norm(directions[i], axis=1) * np.linalg.norm(d_j, axis=1)
+    cos = np.abs(np.einsum("ij,ij->i", directions[i], d_j)) / np.maximum(norm, 1e-30)
     length = length + turn_cost * np.arccos(np.clip(cos, 0.0, 1.0)) / (0.5 * np.pi)
     # csgraph drops explicit zeros: zero-length edges still connect.
     length = np.maximum(length, 1e-9)
     n = len(positions)
-    graph = sp.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+    graph = sp.coo_matrix((length, (i, j)), shape=(n, n)).tocsr()
     return graph, edges
+
+
+def _spread(candidates: np.ndarray, positions: np.ndarray, radius: float,
+            rng: np.random.Generator, label: np.ndarray,
+            keep: np.ndarray | None = None) -> np.ndarray:
+    """A well spread subset of ``candidates`` (in random order): one random vertex per
+    occupied cell of a randomly shifted grid, thinned so that no two of one component
+    are closer than ``radius / 2``; ``keep`` (indices into ``candidates``) are kept too."""
+    from scipy.spatial import cKDTree
+
+    cell = radius / 1.2
+    shift = rng.uniform(0.0, cell, size=3)
+    voxel = np.floor((positions[candidates] + shift) / cell).astype(np.int64)
+    voxel -= voxel.min(axis=0, initial=0)
+    span = voxel.max(axis=0, initial=0) + 1
+    key = (voxel[:, 0] * span[1] + voxel[:, 1]) * span[2] + voxel[:, 2]
+    first = np.unique(key, return_index=True)[1]
+    if keep is not None:
+        first = np.union1d(first, keep)
+    picked = candidates[first]
+    picked = picked[rng.permutation(len(picked))]
+    tree = cKDTree(positions[picked])
+    drop: set[int] = set()
+    for i, j in sorted(tree.query_pairs(0.5 * radius)):
+        if i not in drop and j not in drop and label[picked[i]] == label[picked[j]]:
+            drop.add(j)
+    return np.delete(picked, sorted(drop))
 
 
 def _grow_seeds(graph, positions: np.ndarray, areas: np.ndarray, rng: np.random.Generator,
                 radius: float, used: np.ndarray) -> np.ndarray:
     """Seed vertices such that every used vertex is within ``radius`` of one.
 
-    A first, well spread set: one random vertex per occupied cell of a
-    randomly shifted grid (and one per connected component), thinned so no
-    two seeds are closer than ``radius / 2``.  Then rounds of growth from
-    all seeds: random vertices still farther than ``radius`` become seeds.
+    A first, well spread set (see :func:`_spread`, plus one seed per connected
+    component), then rounds that add random vertices still farther than
+    ``radius`` from every seed, a few per round (weighted by area, about a
+    quarter of the uncovered area's worth of patches).  A round's distances
+    come from a Dijkstra run from its new seeds only, limited to ``radius``
+    and merged with the previous ones, so a round costs what its new patches
+    cover, not the whole mesh.
     """
     from scipy.sparse.csgraph import connected_components, dijkstra
-    from scipy.spatial import cKDTree
 
     _, label = connected_components(graph, directed=False)
     candidates = rng.permutation(np.flatnonzero(used))
-    cell = radius / 1.2
-    shift = rng.uniform(0.0, cell, size=3)
-    voxel = np.floor((positions[candidates] + shift) / cell).astype(np.int64)
-    first = np.unique(voxel, axis=0, return_index=True)[1]
     per_component = np.unique(label[candidates], return_index=True)[1]
-    seeds = candidates[np.union1d(first, per_component)]
-    seeds = seeds[rng.permutation(len(seeds))]
-    tree = cKDTree(positions[seeds])
-    drop = set()
-    for i, j in sorted(tree.query_pairs(0.5 * radius)):
-        if i not in drop and j not in drop and label[seeds[i]] == label[seeds[j]]:
-            drop.add(j)
-    seeds = np.delete(seeds, sorted(drop)).tolist()
-    disc = np.pi * radius * radius
-    for _ in range(64):
-        dist = dijkstra(graph, directed=False, indices=np.asarray(seeds), min_only=True,
-                        limit=2.0 * radius)
-        open_ = np.flatnonzero(used & ~(dist <= radius))
+    new = _spread(candidates, positions, radius, rng, label, keep=per_component)
+    seeds = [new]
+    dist = np.full(len(positions), np.inf)
+    reach_limit = _COVER * radius
+    while True:
+        reach = dijkstra(graph, directed=False, indices=new, min_only=True, limit=reach_limit)
+        np.minimum(dist, reach, out=dist)
+        covered = used & (dist <= reach_limit)
+        open_ = np.flatnonzero(used & ~covered)
         if len(open_) == 0:
             break
-        w = areas[open_]
-        k = max(1, int(0.25 * w.sum() / disc))
-        prob = w / w.sum() if w.sum() > 0 else None
-        seeds.extend(rng.choice(open_, size=min(k, len(open_)), replace=False, p=prob).tolist())
-    return np.asarray(seeds, dtype=np.int64)
+        # The stretched metric makes a patch smaller than a disc of ``radius``: spread
+        # the next seeds at the spacing the seeds so far actually cover.
+        per_seed = areas[covered].sum() / sum(len(s) for s in seeds)
+        spacing = min(radius, max(np.sqrt(per_seed / np.pi), 1e-6))
+        new = _spread(rng.permutation(open_), positions, _SPREAD * spacing, rng, label)
+        seeds.append(new)
+    return np.concatenate(seeds).astype(np.int64)
 
 
 def _colour_patches(owner: np.ndarray, edges: np.ndarray, n_patches: int) -> np.ndarray:
@@ -163,7 +202,8 @@ def _splotch(positions: np.ndarray, patch: np.ndarray, phases: np.ndarray,
 def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
                        directions: np.ndarray, curvature: np.ndarray, seed: int = 0,
                        radius: float = PATCH_RADIUS,
-                       progress: Callable[[int], None] | None = None) -> LappedCoordinates:
+                       progress: Callable[[int], None] | None = None,
+                       edges: np.ndarray | None = None) -> LappedCoordinates:
     """Patches, their least-squares parametrisations and the per-corner layers.
 
     Parameters
@@ -181,6 +221,8 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
         Patch radius in model units.
     progress : callable, optional
         Called with 1 after each of 4 stages.
+    edges : ndarray (E, 2), optional
+        The mesh's unique edges (:func:`edge_list`), when the caller has them.
     """
     from scipy.sparse.csgraph import dijkstra
 
@@ -198,8 +240,8 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     stretch = np.minimum(1.0 + radius * kappa, _CURVE_STRETCH)
     # A patch should not span a large turn of the field: its one chart cannot
     # follow it without distorting the texture.
-    graph, edges = _vertex_graph(pos, fcs, stretch, np.asarray(directions, np.float64),
-                                 _TURN_COST * radius)
+    graph, edges = _vertex_graph(pos, nrm, fcs, stretch, np.asarray(directions, np.float64),
+                                 _TURN_COST * radius, edges)
     seeds = _grow_seeds(graph, pos, varea, rng, radius, used)
     n_patches = len(seeds)
     tick(1)
@@ -211,7 +253,9 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     owner = np.where(owner_seed >= 0, seed_index[np.maximum(owner_seed, 0)], -1)
     colour = _colour_patches(owner, edges, n_patches)
     n_colours = int(colour.max()) + 1
-    limit = 8.0 * radius
+    # Every vertex is within _COVER radii of its owner, so a patch farther than
+    # this (noise and blend included) never has weight there: no need to reach it.
+    limit = (_COVER + 2.0 * _SPLOTCH) * radius + 4.0 * BLEND_WIDTH
     cand_d = np.full((n_vert, n_colours), np.inf)
     cand_p = np.full((n_vert, n_colours), -1, dtype=np.int64)
     cand_sign = np.ones((n_vert, n_colours))
@@ -243,15 +287,9 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     # of one colour are never neighbours, so per colour one patch (the one
     # nearest a corner) can matter in a face.
     dmin = cand_d.min(axis=1)
-    with np.errstate(invalid="ignore"):
-        rel = cand_d - dmin[:, None]                         # (V, C), inf = unreachable
-    fr, fp = rel[fcs], cand_p[fcs]                           # (F, 3, C)
-    best_corner = np.argmin(fr, axis=1)                      # (F, C)
-    q = np.take_along_axis(fp, best_corner[:, None, :], axis=1)[:, 0, :]
-    r_q = np.where(fp == q[:, None, :], fr, np.inf)          # (F, 3, C)
-    hat = np.clip(1.0 - r_q / (2.0 * BLEND_WIDTH), 0.0, 1.0)
-    closest = np.where(np.isfinite(r_q), r_q, 1e9).min(axis=1)
-    score = hat.sum(axis=1) - 1e-6 * np.minimum(closest, 1e3)
+    rel = np.where(np.isfinite(cand_d), cand_d - np.where(np.isfinite(dmin), dmin, 0.0)[:, None],
+                   np.inf)                                   # (V, C), inf = unreachable
+    q, r_q, score = face_layer_scores(rel, cand_p, fcs, BLEND_WIDTH)   # (F, C), (F, 3, C)
     n_layers = min(LAYERS, n_colours)
     chosen = np.argsort(-score, axis=1, kind="stable")[:, :n_layers]     # (F, L)
     rows = np.arange(n_face)[:, None]
@@ -275,7 +313,7 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     tick(1)
 
     uv = _fit_patches(pos, nrm, fcs, fnormal, farea, directions, seeds, layer_patch, rng,
-                      (cand_p, cand_sign, colour))
+                      (cand_p, cand_sign, colour), mean_edge_length(pos, edges))
     tick(1)
     return LappedCoordinates(uv=uv.astype(np.float32), distance=layer_rel.astype(np.float32),
                              patch=layer_patch.astype(np.int32), n_patches=n_patches)
@@ -307,32 +345,52 @@ def _path_signs(pred: np.ndarray, directions: np.ndarray) -> np.ndarray:
 def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.ndarray,
                  farea: np.ndarray, directions: np.ndarray, seeds: np.ndarray,
                  layers: np.ndarray, rng: np.random.Generator,
-                 orientation: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+                 orientation: tuple[np.ndarray, np.ndarray, np.ndarray],
+                 spacing: float) -> np.ndarray:
     """Least-squares field-aligned (u, v) of every patch on its faces: (F, 3, L, 2)."""
     import scipy.sparse as sp
 
     n_vert, n_face = len(pos), len(fcs)
     n_patches = len(seeds)
-    # The field per face: the major axis of its corners' d d^T in the face plane.
+    # The field per face: the major axis of its corners' d d^T in the face plane,
+    # from the corners' directions in the face's frame (t1, t2).
     d = np.asarray(directions, dtype=np.float64)
-    corner_t = d[fcs][..., :, None] * d[fcs][..., None, :]
-    face_t = corner_t.sum(axis=1)
     e0 = pos[fcs[:, 1]] - pos[fcs[:, 0]]
     t1 = e0 / np.maximum(np.linalg.norm(e0, axis=1, keepdims=True), 1e-30)
     t2 = np.cross(fnormal, t1)
-    fdir, _ = principal_axis(face_t, t1, t2)
+    corner_d = d[fcs]                                            # (F, 3, 3)
+    x = np.einsum("fki,fi->fk", corner_d, t1)
+    y = np.einsum("fki,fi->fk", corner_d, t2)
+    phi = 0.5 * np.arctan2(2.0 * np.sum(x * y, axis=1), np.sum(x * x - y * y, axis=1))
+    fdir = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
+    # Gradients of the hat functions on each face, grad phi_i = n x e_i / (2 A),
+    # along the face's field and across it.
+    p = pos[fcs]
+    opp = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    grad = np.cross(fnormal[:, None, :], opp) / np.maximum(2.0 * farea, 1e-30)[:, None, None]
+    face_gu = np.einsum("fki,fi->fk", grad, fdir)
+    face_gv = np.einsum("fki,fi->fk", grad, np.cross(fnormal, fdir))
 
     # Seed frames: the field at the seed and its perpendicular.
     s_pos, s_nrm, s_dir = pos[seeds], nrm[seeds], d[seeds]
     s_perp = np.cross(s_nrm, s_dir)
     offset = rng.uniform(0.0, 16.0, size=(n_patches, 2))
 
-    # (patch, face) pairs: every face in each of its layers' patches.
+    # (face, patch) pairs: every face in each of its layers' patches.  An unused
+    # layer repeats an earlier layer's patch: it shares that layer's pair.
     n_layers = layers.shape[1]
-    pair_patch = layers.T.ravel()
-    pair_face = np.tile(np.arange(n_face), n_layers)
-    key = np.unique(pair_patch * n_face + pair_face)
-    pair_patch, pair_face = key // n_face, key % n_face
+    pair_of = np.full(layers.shape, -1, dtype=np.int64)
+    distinct = np.ones(layers.shape, dtype=bool)
+    for layer in range(1, n_layers):
+        for earlier in range(layer):
+            distinct[:, layer] &= layers[:, layer] != layers[:, earlier]
+    pair_face, pair_layer = np.nonzero(distinct)
+    pair_patch = layers[pair_face, pair_layer]
+    pair_of[pair_face, pair_layer] = np.arange(len(pair_face))
+    for layer in range(1, n_layers):
+        for earlier in range(layer):
+            same = (pair_of[:, layer] < 0) & (layers[:, layer] == layers[:, earlier])
+            pair_of[same, layer] = pair_of[same, earlier]
     ok = farea[pair_face] > 1e-14
     corner_v = fcs[pair_face]                                   # (P, 3)
     unk_key = pair_patch[:, None] * n_vert + corner_v
@@ -340,13 +398,7 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     unk_index = unk_index.reshape(-1, 3)
     n_unk = len(unk)
     unk_patch, unk_vert = unk // n_vert, unk % n_vert
-
-    # Gradients of the hat functions on each face: grad phi_i = n x e_i / (2 A).
-    p = pos[fcs[pair_face]]
-    fn = fnormal[pair_face]
     area = farea[pair_face]
-    opp = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
-    grad = np.cross(fn[:, None, :], opp) / np.maximum(2.0 * area, 1e-30)[:, None, None]
     fd = fdir[pair_face]
     # Sign of the line field within a patch: the corners' path-oriented field
     # (see _path_signs), or the seed's direction where no corner has a path.
@@ -358,11 +410,9 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     fallback = np.einsum("pi,pi->p", fd, s_dir[pair_patch])
     along = np.where(np.abs(along) > 1e-6, along, fallback)
     sign = np.where(along >= 0.0, 1.0, -1.0)
-    fd = fd * sign[:, None]
-    fb = np.cross(fn, fd)
     sw = np.sqrt(area) * ok
-    gu = np.einsum("pki,pi->pk", grad, fd) * sw[:, None]        # rows for d/d(field)
-    gv = np.einsum("pki,pi->pk", grad, fb) * sw[:, None]        # rows for d/d(perpendicular)
+    gu = face_gu[pair_face] * (sign * sw)[:, None]              # rows for d/d(field)
+    gv = face_gv[pair_face] * (sign * sw)[:, None]              # rows for d/d(perpendicular)
     n_pair = len(pair_face)
     row = np.repeat(np.arange(2 * n_pair), 3)
     col = np.concatenate([unk_index, unk_index]).ravel()
@@ -379,15 +429,15 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
                       np.sum(rel * s_perp[unk_patch], axis=1)], axis=1)
     matrix = (g.T @ g + sp.diags(_PIN * mass)).tocsr()
     rhs = g.T @ b + _PIN * mass[:, None] * guess
-    sol = conjugate_gradient(matrix, rhs, guess, tol=1e-4, maxiter=400)
+    # Patches are independent systems: the multigrid never merges two patches' unknowns.
+    precondition = Multigrid(matrix, pos[unk_vert], spacing, group=unk_patch)
+    sol = conjugate_gradient(matrix, rhs, guess, tol=1e-4, maxiter=400, precondition=precondition)
     sol += offset[unk_patch]
 
-    # Gather each face's corners in its two layers.
-    pair_key = pair_patch * n_face + pair_face
+    # Gather each face's corners in its layers.
     uv = np.empty((n_face, 3, n_layers, 2))
     for layer in range(n_layers):
-        pair_of = np.searchsorted(pair_key, layers[:, layer] * n_face + np.arange(n_face))
-        uv[:, :, layer, :] = sol[unk_index[pair_of]]
+        uv[:, :, layer, :] = sol[unk_index[pair_of[:, layer]]]
     return uv
 
 

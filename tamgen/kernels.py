@@ -6,8 +6,9 @@ CPU at 256 and 1024 px and 10 times less at 2048 px than the numpy version did
 (``benchmarks/bench_generate.py`` measures it).
 
 They are compiled for fixed signatures when this module is first imported and
-cached under ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (:mod:`tamgen.jit`; default
-``~/.cache/tamgen``), never inside the installed package.  The key hashes the
+cached under ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default
+``~/.cache/tamgen``), never inside the installed package (:mod:`tamgen.jit`,
+shared with the surface preprocessing's kernels).  The key hashes the
 source of this module and of :mod:`tamgen.detmath`, and the numba and Python
 versions, so a changed kernel is recompiled; a cache that fails to load is
 deleted and rebuilt.
@@ -21,18 +22,21 @@ operations, so the kernels give the same bits on any x86-64 CPU.
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from . import detmath, jit
+from . import detmath
 
 STYLE_CODES = {"pencil": 0, "ink": 1, "image": 2}
 
 
 def cache_dir() -> Path:
     """Where the compiled kernels are cached, keyed by their source and toolchain."""
-    return jit.cache_dir(_SOURCES)
+    from .jit import kernel_cache_dir
+
+    return kernel_cache_dir((__file__, detmath.__file__))
 
 
 # -- kernels (plain Python, compiled below) -----------------------------------
@@ -514,9 +518,15 @@ _sin_cos = detmath.sin_cos
 _log = detmath.log
 
 
-_SOURCES = (__file__, detmath.__file__)
-# _normal is both a kernel of its own and inlined into _candidates.
-jit.compile_module(__name__, _PYTHON, _SIGNATURES,
-                   {"_sin_cos": detmath.sin_cos, "_log": detmath.log,
-                    **{name: _PYTHON[name] for name in (*_HELPERS, "_normal")}},
-                   _SOURCES)
+def _load() -> None:
+    from .jit import compile_kernels
+
+    # _normal is both a kernel of its own and inlined into _candidates.
+    inline = {"_sin_cos": detmath.sin_cos, "_log": detmath.log,
+              **{name: _PYTHON[name] for name in _HELPERS}, "_normal": _PYTHON["_normal"]}
+    compile_kernels(sys.modules[__name__], (__file__, detmath.__file__),
+                    {name.lstrip("_"): (_PYTHON[name], signature)
+                     for name, signature in _SIGNATURES.items()}, inline)
+
+
+_load()
