@@ -1,7 +1,8 @@
 """Compile a module's numba kernels once and cache them under XDG.
 
-Shared by the generator's kernels (:mod:`tamgen.kernels`) and the surface
-preprocessing's (:mod:`tamgen.render.surface_kernels`).  Kernels are compiled
+Shared by the generator's kernels (:mod:`tamgen.kernels`), the surface
+preprocessing's (:mod:`tamgen.render.surface_kernels`) and the line pass's
+(:mod:`tamgen.render.chain_kernels`).  Kernels are compiled
 for fixed signatures when their module is first imported and cached under
 ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default ``~/.cache/tamgen``), never
 inside the installed package.  The key hashes the source files the kernels
@@ -36,7 +37,8 @@ def kernel_cache_dir(sources: Iterable[str | Path]) -> Path:
 
 
 def _compile(module: ModuleType, directory: Path, inline: Mapping[str, Callable[..., Any]],
-             kernels: Mapping[str, tuple[Callable[..., Any], Any]]) -> None:
+             kernels: Mapping[str, tuple[Callable[..., Any], Any]],
+             shared: Mapping[str, Callable[..., Any]]) -> None:
     import numba
 
     saved = numba.config.CACHE_DIR
@@ -45,6 +47,10 @@ def _compile(module: ModuleType, directory: Path, inline: Mapping[str, Callable[
         # Helpers are inlined into each kernel, so the kernels' cache holds them too.
         for name, func in inline.items():
             setattr(module, name, numba.njit(inline="always")(func))
+        # Compiled once, for the types the kernels call them with, and linked into each
+        # kernel (and its cache): far quicker to compile than an inlined copy per call site.
+        for name, func in shared.items():
+            setattr(module, name, numba.njit(nogil=True)(func))
         for name, (func, signature) in kernels.items():
             setattr(module, name, numba.njit(signature, cache=True, nogil=True)(func))
     finally:
@@ -53,7 +59,8 @@ def _compile(module: ModuleType, directory: Path, inline: Mapping[str, Callable[
 
 def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
                     kernels: Mapping[str, tuple[Callable[..., Any], Any]],
-                    inline: Mapping[str, Callable[..., Any]] | None = None) -> None:
+                    inline: Mapping[str, Callable[..., Any]] | None = None,
+                    shared: Mapping[str, Callable[..., Any]] | None = None) -> None:
     """Compile ``kernels`` into attributes of ``module``, cached on disk.
 
     Parameters
@@ -67,15 +74,20 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
         Signatures as numba takes them (a string or a list of strings).
     inline : mapping of name to python function, optional
         Helpers compiled with ``inline="always"`` and set first.
+    shared : mapping of name to python function, optional
+        Helpers the kernels call without inlining them: each is compiled once,
+        however many kernels and call sites use it, which keeps a cold compile
+        of large kernels short.
     """
     directory = kernel_cache_dir(sources)
     helpers = dict(inline or {})
+    called = dict(shared or {})
     try:
-        _compile(module, directory, helpers, kernels)
+        _compile(module, directory, helpers, kernels, called)
     except Exception:
         # A cache another version left half-written, or corrupt: rebuild it once.
         shutil.rmtree(directory, ignore_errors=True)
-        _compile(module, directory, helpers, kernels)
+        _compile(module, directory, helpers, kernels, called)
 
 
 __all__ = ["compile_kernels", "kernel_cache_dir"]
