@@ -279,9 +279,8 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     rhs_t = data_w[:, None, None] * curv_t + fill_w[:, None, None] * default
     sym = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
     rhs = np.stack([rhs_t[:, i, j] for i, j in sym], axis=1)
-    x0 = np.stack([(reliability[:, None, None] * curv_t
-                    + (1 - reliability)[:, None, None] * default)[:, i, j] for i, j in sym],
-                  axis=1)
+    start = reliability[:, None, None] * curv_t + (1 - reliability)[:, None, None] * default
+    x0 = np.stack([start[:, i, j] for i, j in sym], axis=1)
     precondition = Multigrid(matrix, pos, mean_edge_length(pos, edges))
     sol = conjugate_gradient(matrix, rhs, x0, tol=1e-3, maxiter=300, precondition=precondition)
     smooth = np.empty((n, 3, 3))
