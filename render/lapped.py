@@ -418,25 +418,29 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     fallback = np.einsum("pi,pi->p", fd, s_dir[pair_patch])
     along = np.where(np.abs(along) > 1e-6, along, fallback)
     sign = np.where(along >= 0.0, 1.0, -1.0)
-    sw = np.sqrt(area * face_weight[pair_face]) * ok
-    gu = face_gu[pair_face] * (sign * sw)[:, None]              # rows for d/d(field)
-    gv = face_gv[pair_face] * (sign * sw)[:, None]              # rows for d/d(perpendicular)
-    n_pair = len(pair_face)
-    row = np.repeat(np.arange(2 * n_pair), 3)
-    col = np.concatenate([unk_index, unk_index]).ravel()
-    val = np.concatenate([gu, gv]).ravel()
-    g = sp.csr_matrix((val, (row, col)), shape=(2 * n_pair, n_unk))
-    # u wants grad.d = 1, grad.b = 0; v wants grad.d = 0, grad.b = 1.
-    b = np.zeros((2 * n_pair, 2))
-    b[:n_pair, 0] = sw
-    b[n_pair:, 1] = sw
+    # Each pair's rows are sqrt(w) (grad . d) = sqrt(w) and sqrt(w) (grad . b) = 0 for u,
+    # the reverse for v, w its face's area times trust.  As (d, b) is an orthonormal
+    # basis of the face's plane, the normal equations' matrix is the weighted FEM
+    # stiffness w grad_i . grad_j whatever the direction: assembled directly, no
+    # row matrix and no sparse product.
+    w = area * face_weight[pair_face] * ok
+    stiffness = np.einsum("fki,fli->fkl", grad, grad)           # (F, 3, 3), per face once
+    rows = np.repeat(unk_index, 3, axis=1).ravel()
+    cols = np.tile(unk_index, (1, 3)).ravel()
+    vals = (stiffness[pair_face] * w[:, None, None]).ravel()
+    gw = (sign * w)[:, None]
+    rhs_uv = np.stack([np.bincount(unk_index.ravel(), weights=(face_gu[pair_face] * gw).ravel(),
+                                   minlength=n_unk),
+                       np.bincount(unk_index.ravel(), weights=(face_gv[pair_face] * gw).ravel(),
+                                   minlength=n_unk)], axis=1)
     mass = np.bincount(unk_index.ravel(), weights=np.repeat(area / 3.0, 3), minlength=n_unk)
     mass = np.maximum(mass, 1e-12)
     rel = pos[unk_vert] - s_pos[unk_patch]
     guess = np.stack([np.sum(rel * s_dir[unk_patch], axis=1),
                       np.sum(rel * s_perp[unk_patch], axis=1)], axis=1)
-    matrix = (g.T @ g + sp.diags(_PIN * mass)).tocsr()
-    rhs = g.T @ b + _PIN * mass[:, None] * guess
+    matrix = (sp.csr_matrix((vals, (rows, cols)), shape=(n_unk, n_unk))
+              + sp.diags(_PIN * mass)).tocsr()
+    rhs = rhs_uv + _PIN * mass[:, None] * guess
     # Patches are independent systems: the multigrid never merges two patches' unknowns.
     precondition = Multigrid(matrix, pos[unk_vert], spacing, group=unk_patch)
     sol = conjugate_gradient(matrix, rhs, guess, tol=1e-4, maxiter=400, precondition=precondition)
