@@ -26,8 +26,9 @@ from .errors import RenderError
 from .line_visibility import GpuDepthProbe, build_probe_program
 from .meshes import MeshData, check_up, orient, resolve_mesh
 from .normals import check_smooth_angle, shading_mesh
+from .program_set import ProgramSet
 from .programs import build_program
-from .surface import SurfaceDraw, SurfaceMap, surface_anisotropy
+from .surface import SurfaceDraw, SurfaceMap, surface_anisotropy, surface_programs
 from .textures import (
     PackTextures,
     ramp_texture,
@@ -695,7 +696,7 @@ class Scene:
                        dtype=np.float64)
         return np.stack([lit, lit * shadow]).round().astype(np.uint8), False
 
-    def _mesh_program(self) -> moderngl.Program:
+    def _mesh_program(self) -> moderngl.Program | ProgramSet:
         if self.mode == "sketch":
             if self._pack_tex is None:
                 self.set_pack("pencil")
@@ -726,7 +727,9 @@ class Scene:
         else:
             key, defines = (self.mode,), {}
         if key not in self._programs:
-            self._programs[key] = build_program(self.ctx, key[0], defines)
+            surface = self.mode == "sketch" and self.uv == "surface"
+            self._programs[key] = surface_programs(self.ctx, defines) if surface else \
+                build_program(self.ctx, key[0], defines)
         return self._programs[key]
 
     def tone_inputs(self) -> tuple[int, moderngl.Texture | None]:

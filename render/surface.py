@@ -21,6 +21,7 @@ from . import camera
 from .direction_field import direction_field, parse_direction
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 from .meshes import MeshData, resolve_mesh
+from .program_set import ProgramSet
 from .refine import refine
 
 if TYPE_CHECKING:
@@ -290,20 +291,32 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
 class SurfaceDraw:
     """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner).
 
-    Faces are stored by how many patch layers they need, most first, and drawn
-    in one pass per layer: pass 0 draws every face with its main layer (its
-    weight times its colour), passes 1 and 2 draw only the faces that need a
-    second or third layer and add theirs on top (depth test on equal), so the
-    frame holds the weighted blend while most pixels cost a single fetch.
+    Each face is drawn once.  Its layers are reordered so that those which
+    can show on it come first (:func:`render.surface_layers.visible_layers`),
+    and faces are stored grouped by that count: one draw call per group, with
+    the sketch program compiled for that many layers, each pixel showing the
+    nearest patch (shaders/surface_sampling.glsl).  Every pixel costs one TAM
+    fetch; there is no blending and no second pass over the same pixels.
+
+    Attributes
+    ----------
+    groups : list of (layers, first index, index count)
+        The draw calls, fewest layers first.
+    n_vertices : int
+        Vertices in the buffers: corners that agree on every attribute their
+        program reads share one.
     """
 
     def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
                  corner_normals: np.ndarray | None = None) -> None:
+        from .surface_layers import visible_layers
+
         self.ctx = ctx
         self.map = smap
         data = smap.mesh
-        counts = smap.layer_counts()
-        order = np.argsort(-counts, kind="stable")
+        layer_order, counts = visible_layers(smap.distance, smap.patch)
+        order = np.argsort(counts, kind="stable")
+        layer_order, counts = layer_order[order], counts[order]
         corners = data.faces[order].reshape(-1)
         n = len(corners)
         if corner_normals is None:  # else the shading normals of every corner, split or not
@@ -313,44 +326,58 @@ class SurfaceDraw:
         uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
         colors = data.colors if data.colors is not None else \
             np.ones((len(data.positions), 3), np.float32)
-        layer_uv = smap.uv[order]
-        arrays = {
+        corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (F, 3, L)
+        layer_uv = np.take_along_axis(smap.uv[order], corner_layers[..., None], axis=2)
+        layer_distance = np.take_along_axis(smap.distance[order], corner_layers, axis=2)
+        # Layers a face's program never reads are zeroed, so that corners which
+        # agree on everything read can share one vertex (fewer vertices shaded).
+        unused = (np.arange(LAYERS) >= counts[:, None])[:, None, :]        # (F, 1, L)
+        layer_uv = np.where(unused[..., None], 0.0, layer_uv).reshape(n, LAYERS, 2)
+        layer_distance = np.where(unused, 0.0, layer_distance).reshape(n, LAYERS)
+        columns = {
             "in_position": (data.positions[corners], "3f"),
             "in_normal": (corner_normals, "3f"),
             "in_uv": (uv[corners], "2f"),          # base-colour texture modulation
             "in_color": (colors[corners], "3f"),
-            **{f"in_uv{k}": (layer_uv[:, :, k, :].reshape(n, 2), "2f") for k in range(LAYERS)},
-            "in_distance": (smap.distance[order].reshape(n, LAYERS), "3f"),
+            **{f"in_uv{k}": (layer_uv[:, k, :], "2f") for k in range(LAYERS)},
+            "in_distance": (layer_distance, "3f"),
         }
-        self._buffers = {name: (ctx.buffer(np.ascontiguousarray(a, np.float32).tobytes()), fmt)
-                         for name, (a, fmt) in arrays.items()}
+        group = np.repeat(counts, 3).astype(np.float32)[:, None]
+        rows = np.concatenate([group] + [np.asarray(a, np.float32).reshape(n, -1)
+                                         for a, _ in columns.values()], axis=1)
+        unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+        widths = np.cumsum([1] + [int(fmt[0]) for _, fmt in columns.values()])
+        self._buffers = {
+            name: (ctx.buffer(np.ascontiguousarray(unique[:, a:b]).tobytes()), fmt)
+            for (name, (_, fmt)), a, b in zip(columns.items(), widths[:-1], widths[1:],
+                                              strict=True)}
+        self._index = ctx.buffer(inverse.reshape(-1).astype(np.int32).tobytes())
+        self.n_vertices = len(unique)
         self._vaos: dict[int, moderngl.VertexArray] = {}
-        # Vertices of the faces needing at least k + 1 layers (they come first).
-        self.pass_vertices = [3 * int(np.sum(counts > k)) for k in range(LAYERS)]
+        ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
+        starts = np.concatenate([[0], ends[:-1]])
+        self.groups = [(k + 1, 3 * int(a), 3 * int(b - a))
+                       for k, (a, b) in enumerate(zip(starts, ends, strict=True)) if b > a]
 
-    def render(self, prog: moderngl.Program) -> None:
-        """Draw every layer pass; leaves blending off and the depth test at less-than."""
+    def render(self, programs: ProgramSet) -> None:
+        """Draw every face once: one call per layer count, with that count's program.
+
+        ``programs.programs[k]`` is the sketch program compiled with
+        ``SURFACE_LAYERS = k + 1`` (see :func:`surface_programs`), its
+        uniforms set.
+        """
         import moderngl
 
-        vao = self._vaos.get(prog.glo)
-        if vao is None:
-            content = [(buf, fmt, name) for name, (buf, fmt) in self._buffers.items()
-                       if name in prog]
-            vao = self.ctx.vertex_array(prog, content)
-            self._vaos[prog.glo] = vao
-        ctx = self.ctx
-        for layer, count in enumerate(self.pass_vertices):
-            if count == 0:
-                break
-            if "u_layer" in prog:
-                prog["u_layer"].value = layer
-            if layer == 1:
-                ctx.enable(moderngl.BLEND)
-                ctx.blend_func = moderngl.ONE, moderngl.ONE
-                ctx.depth_func = "=="
-            vao.render(moderngl.TRIANGLES, vertices=count)
-        ctx.disable(moderngl.BLEND)
-        ctx.depth_func = "<"
+        for layers, first, count in self.groups:
+            prog = programs.programs[layers - 1]
+            vao = self._vaos.get(prog.glo)
+            if vao is None:
+                content = [(buf, fmt, name) for name, (buf, fmt) in self._buffers.items()
+                           if name in prog]
+                vao = self.ctx.vertex_array(prog, content, index_buffer=self._index,
+                                            index_element_size=4)
+                self._vaos[prog.glo] = vao
+            vao.render(moderngl.TRIANGLES, vertices=count, first=first)
 
     def release(self) -> None:
         for vao in self._vaos.values():
@@ -359,7 +386,16 @@ class SurfaceDraw:
         for buf, _ in self._buffers.values():
             buf.release()
         self._buffers = {}
+        self._index.release()
+
+
+def surface_programs(ctx: moderngl.Context, defines: dict[str, Any]) -> ProgramSet:
+    """The sketch program compiled for faces blending 1, 2 and 3 patch layers."""
+    from .programs import build_program
+
+    return ProgramSet([build_program(ctx, "sketch", {**defines, "SURFACE_LAYERS": k})
+                       for k in range(1, LAYERS + 1)])
 
 
 __all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "default_tiles", "first_hatch_angle",
-           "hatch_rotation", "surface_anisotropy", "surface_map"]
+           "hatch_rotation", "surface_anisotropy", "surface_map", "surface_programs"]

@@ -29,12 +29,20 @@ uniform vec3 u_ink;
 #if SURFACE_UV
 #include "surface_sampling.glsl"
 in vec2 v_uv0;
+#if SURFACE_LAYERS > 1
 in vec2 v_uv1;
-in vec2 v_uv2;
 in vec3 v_distance;
-#define TAM_SAMPLE(w) tamSample(u_tam, w, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
-#define TAM_SAMPLE_THRESHOLD(c) \
-    tamSampleThreshold(u_thresholds, c, surfaceLayerUV(v_uv0, v_uv1, v_uv2))
+#endif
+#if SURFACE_LAYERS > 2
+in vec2 v_uv2;
+#define SURFACE_TILE_UV surfaceLayerUV(v_distance, v_uv0, v_uv1, v_uv2)
+#elif SURFACE_LAYERS > 1
+#define SURFACE_TILE_UV surfaceLayerUV(v_distance, v_uv0, v_uv1, v_uv1)
+#else
+#define SURFACE_TILE_UV v_uv0
+#endif
+#define TAM_SAMPLE(w) tamSample(u_tam, w, SURFACE_TILE_UV)
+#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, SURFACE_TILE_UV)
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
 #ifndef THRESHOLD_EXACT
@@ -115,7 +123,4 @@ void main() {
     float paper = TAM_SAMPLE(v_w);
 #endif
     f_color = vec4(mix(u_ink, u_paper, clamp(paper, 0.0, 1.0)), 1.0);
-#if SURFACE_UV
-    f_color.rgb *= surfaceLayerWeight(v_distance);  // the passes add up to the blend
-#endif
 }

@@ -32,14 +32,21 @@ out vec2 v_uv;
 #endif
 #if SURFACE_UV
 #include "surface_uv.glsl"
+#ifndef SURFACE_LAYERS
+#define SURFACE_LAYERS 3  // patch layers the faces of this draw blend (see surface_sampling.glsl)
+#endif
 in vec2 in_uv0;
-in vec2 in_uv1;
-in vec2 in_uv2;
-in vec3 in_distance;
 out vec2 v_uv0;
+#if SURFACE_LAYERS > 1
+in vec2 in_uv1;
+in vec3 in_distance;
 out vec2 v_uv1;
-out vec2 v_uv2;
 out vec3 v_distance;
+#endif
+#if SURFACE_LAYERS > 2
+in vec2 in_uv2;
+out vec2 v_uv2;
+#endif
 #endif
 #if MODULATE == 1
 in vec3 in_color;
@@ -78,9 +85,13 @@ void main() {
 #endif
 #if SURFACE_UV
     v_uv0 = surfaceTileUV(in_uv0);
+#if SURFACE_LAYERS > 1
     v_uv1 = surfaceTileUV(in_uv1);
-    v_uv2 = surfaceTileUV(in_uv2);
     v_distance = in_distance;
+#endif
+#if SURFACE_LAYERS > 2
+    v_uv2 = surfaceTileUV(in_uv2);
+#endif
 #endif
 #if MODULATE == 1
     v_color = in_color;

@@ -1,31 +1,42 @@
 // Fragment stage of lapped-texture surface coordinates (see surface_uv.glsl).
-// A face carries up to three patch layers; the scene draws it once per layer
-// it needs (render/surface.py: the first pass replaces, the others add with
-// the depth test on equal), and each pass fetches the TAM once, at the
-// layer's own coordinates (trilinear over the pack's own mip chain,
-// anisotropic where enabled), and writes its colour times the layer's weight.
-// Most faces lie inside one patch and are drawn once: a fragment costs one
-// fetch, as with screen-space hatching, wherever no border runs.
+// A face carries up to three patch layers, and each pixel shows one of them:
+// the patch nearest it (the least distance beyond the nearest patch; the
+// distances carry lapped.py's splotch noise, so borders wander).  The scene
+// draws each face once, in a draw call that groups the faces on which the
+// same number of layers can show (render/surface.py, render/surface_layers.py),
+// with this file compiled for that many (SURFACE_LAYERS: a software
+// rasteriser runs both sides of every branch, even on a uniform).  So every
+// pixel costs one TAM fetch, as screen-space hatching does, and no pixel is
+// drawn twice.
 //
-// Include after tam_sampling.glsl (needs TAM_TEXTURES) or tam_threshold.glsl.
+// Why a hard border: cross-fading two hatchings at different phases over a
+// band reads as grey mush and ghosted strokes; a hard border keeps every
+// stroke crisp, and the tone exact (each pixel shows one layer, whose mean
+// tone is right).  Strokes of one patch end where the next patch's begin, as
+// a hatcher's overlapping passes do.
+//
+// The choice is made once per 2x2 pixel quad (the scores extrapolated to the
+// quad's first pixel), so the four pixels sample the same layer and GL's
+// level of detail, taken from the quad's differences of the coordinates,
+// stays that layer's own: a quad straddling a border would otherwise see the
+// jump between two patches' coordinates and sample the coarsest level.
+//
+// Include in the fragment stage of a program compiled with SURFACE_UV.
 
-uniform float u_blend;      // half-width of the soft patch border, model units
-uniform int u_layer;        // the layer this pass draws (0, 1 or 2)
+#ifndef SURFACE_LAYERS
+#define SURFACE_LAYERS 3  // layers the faces of this draw need (1, 2 or 3)
+#endif
 
-// Layer weights from the distances beyond the nearest patch: 1 for the nearest,
-// falling smoothly to 0 at 2 * u_blend further, normalised to sum to 1.
-vec3 surfaceLayerWeights(vec3 distance) {
-    float nearest = min(distance.x, min(distance.y, distance.z));
-    vec3 w = smoothstep(vec3(0.0), vec3(1.0),
-                        1.0 - (distance - vec3(nearest)) / (2.0 * u_blend));
-    return w / (w.x + w.y + w.z);
+#if SURFACE_LAYERS > 1
+// The coordinates of the layer this pixel's quad shows.
+vec2 surfaceLayerUV(vec3 distance, vec2 uv0, vec2 uv1, vec2 uv2) {
+    vec2 in_quad = mod(floor(gl_FragCoord.xy), 2.0);
+    vec3 score = -distance;
+    score -= dFdx(score) * in_quad.x + dFdy(score) * in_quad.y;
+#if SURFACE_LAYERS > 2
+    return score.z > max(score.x, score.y) ? uv2 : (score.y > score.x ? uv1 : uv0);
+#else
+    return score.y > score.x ? uv1 : uv0;
+#endif
 }
-
-// This pass's layer: its coordinates and its weight.
-vec2 surfaceLayerUV(vec2 uv0, vec2 uv1, vec2 uv2) {
-    return u_layer == 0 ? uv0 : (u_layer == 1 ? uv1 : uv2);
-}
-
-float surfaceLayerWeight(vec3 distance) {
-    return surfaceLayerWeights(distance)[u_layer];
-}
+#endif

@@ -1,0 +1,97 @@
+"""Which of a face's lapped patch layers can show, for drawing each face in one pass.
+
+Every face carries three patch layers (render/lapped.py) with per-corner
+distances beyond the nearest patch, and the sketch shader shows, at each
+pixel, the layer with the least interpolated distance
+(shaders/surface_sampling.glsl).  A layer can therefore show on a face only
+if somewhere on it its distance is no more than every other layer's.
+
+:func:`visible_layers` tests that exactly (the distances are linear on a
+face, so the least of the largest difference is found at a corner or where
+two differences cross on an edge) and orders each face's layers so those
+that can show come first.  The scene then draws the faces grouped by that
+count, with the program compiled for it: a face inside one patch costs the
+fragment shader no choice at all, and a layer the test drops could not have
+shown anywhere on its face, so dropping it changes no pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Ties along a shared edge count as showing: both faces then agree there.
+LAYER_MARGIN = 1e-6
+_ABSENT = 1e3          # distance given to a layer that repeats another's patch
+
+
+def _least_excess(d: np.ndarray, k: int, others: list[int]) -> np.ndarray:
+    """Per face, the minimum over the triangle of ``max_j (d_k - d_j)`` (F,).
+
+    ``d`` is (F, 3 corners, L) and linear over each face, so the maximum of
+    the differences is convex and piecewise linear: its minimum lies at a
+    corner or where two of the differences are equal on an edge.
+    """
+    g = np.stack([d[:, :, k] - d[:, :, j] for j in others], axis=-1)   # (F, 3, J)
+    candidates = [g[:, c].max(axis=-1) for c in range(3)]
+    if len(others) == 2:
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            ea = g[:, a, 0] - g[:, a, 1]
+            eb = g[:, b, 0] - g[:, b, 1]
+            den = ea - eb
+            safe = np.where(den != 0.0, den, 1.0)
+            t = np.where(den != 0.0, ea / safe, -1.0)
+            inside = (t > 0.0) & (t < 1.0)
+            t = np.clip(t, 0.0, 1.0)[:, None]
+            crossing = ((1.0 - t) * g[:, a] + t * g[:, b]).max(axis=-1)
+            candidates.append(np.where(inside, crossing, np.inf))
+    return np.min(np.stack(candidates, axis=-1), axis=-1)
+
+
+def visible_layers(distance: np.ndarray, patch: np.ndarray,
+                   margin: float = LAYER_MARGIN) -> tuple[np.ndarray, np.ndarray]:
+    """Each face's layers reordered so those that can show come first, and their count.
+
+    Parameters
+    ----------
+    distance : ndarray (F, 3, L)
+        Per corner and layer, the distance beyond the corner's nearest patch
+        (:attr:`render.surface.SurfaceMap.distance`); not modified.
+    patch : ndarray (F, L)
+        Each layer's patch; a layer repeating an earlier layer's patch is
+        unused (it never shows).
+    margin : float
+        A layer further than this beyond another layer at every point of a
+        face cannot show on it (model units).
+
+    Returns
+    -------
+    order : ndarray int64 (F, L)
+        ``order[f]`` lists face ``f``'s layers, those that can show first (in
+        their original order), then the others.
+    count : ndarray int64 (F,)
+        How many can show, 1..L.
+    """
+    d = np.asarray(distance, dtype=np.float64)
+    patch = np.asarray(patch)
+    n_face, n_layers = patch.shape
+    unused = np.zeros((n_face, n_layers), dtype=bool)
+    for k in range(1, n_layers):
+        unused[:, k] = (patch[:, :k] == patch[:, k:k + 1]).any(axis=1)
+    d = np.where(unused[:, None, :], _ABSENT, d)
+    can_show = np.zeros((n_face, n_layers), dtype=bool)
+    can_show[:, 0] = n_layers == 1
+    for k in range(n_layers if n_layers > 1 else 0):
+        others = [j for j in range(n_layers) if j != k]
+        can_show[:, k] = _least_excess(d, k, others) < margin
+    can_show &= ~unused
+    # Some layer always shows: the nearest at the face's centre if the test
+    # found none (it cannot, barring NaNs; kept so a face is never blank).
+    none = ~can_show.any(axis=1)
+    if none.any():
+        nearest = d[none].mean(axis=1).argmin(axis=1)
+        can_show[np.flatnonzero(none), nearest] = True
+    order = np.argsort(~can_show, axis=1, kind="stable")
+    return order, can_show.sum(axis=1)
+
+
+__all__ = ["LAYER_MARGIN", "visible_layers"]
