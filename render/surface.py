@@ -368,6 +368,11 @@ class SurfaceDraw:
         """
         import moderngl
 
+        from .surface_layers import BORDER_CELLS, BORDER_NOISE
+
+        for name, value in (("u_border_noise", BORDER_NOISE), ("u_border_cells", BORDER_CELLS)):
+            if name in programs:
+                programs[name].value = value
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)

@@ -2,9 +2,10 @@
 
 Every face carries three patch layers (render/lapped.py) with per-corner
 distances beyond the nearest patch, and the sketch shader shows, at each
-pixel, the layer with the least interpolated distance
-(shaders/surface_sampling.glsl).  A layer can therefore show on a face only
-if somewhere on it its distance is no more than every other layer's.
+pixel, the layer with the best score: minus its interpolated distance plus
+``BORDER_NOISE`` times a noise in -1..1 (shaders/surface_sampling.glsl).  A
+layer can therefore show on a face only if somewhere on it its distance is
+less than ``2 * BORDER_NOISE`` beyond every other layer's.
 
 :func:`visible_layers` tests that exactly (the distances are linear on a
 face, so the least of the largest difference is found at a corner or where
@@ -19,8 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
-# Ties along a shared edge count as showing: both faces then agree there.
-LAYER_MARGIN = 1e-6
+BORDER_NOISE = 0.035   # amplitude of the border's fraying, model units (mesh in the unit sphere)
+BORDER_CELLS = 5.0     # fraying features per TAM tile (about 35 px each at the default scale)
+# Beyond this, a layer cannot beat another's score (ties along a shared edge
+# count as showing, so both faces agree there).
+LAYER_MARGIN = 2.0 * BORDER_NOISE + 1e-6
 _ABSENT = 1e3          # distance given to a layer that repeats another's patch
 
 
@@ -94,4 +98,4 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
     return order, can_show.sum(axis=1)
 
 
-__all__ = ["LAYER_MARGIN", "visible_layers"]
+__all__ = ["BORDER_CELLS", "BORDER_NOISE", "LAYER_MARGIN", "visible_layers"]
