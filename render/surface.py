@@ -302,6 +302,8 @@ class SurfaceDraw:
     ----------
     groups : list of (layers, first index, index count)
         The draw calls, fewest layers first.
+    corner_normals : ndarray (3 F, 3)
+        The shading normal of every face corner, in the mesh's face order.
     n_vertices : int
         Vertices in the buffers: corners that agree on every attribute their
         program reads share one.
@@ -320,9 +322,9 @@ class SurfaceDraw:
         corners = data.faces[order].reshape(-1)
         n = len(corners)
         if corner_normals is None:  # else the shading normals of every corner, split or not
-            corner_normals = data.normals[corners]
-        else:
-            corner_normals = np.asarray(corner_normals).reshape(-1, 3, 3)[order].reshape(-1, 3)
+            corner_normals = data.normals[data.faces.reshape(-1)]
+        self.corner_normals = np.asarray(corner_normals).reshape(-1, 3)
+        corner_normals = self.corner_normals.reshape(-1, 3, 3)[order].reshape(-1, 3)
         uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
         colors = data.colors if data.colors is not None else \
             np.ones((len(data.positions), 3), np.float32)

@@ -18,6 +18,19 @@ def scene():
     s.release()
 
 
+@pytest.fixture(scope="module")
+def single_sampled():
+    """Each pixel one face's (no multisample resolve mixing two faces' layers)."""
+    from tamgen.render import Scene
+
+    s = Scene(width=512, height=384, samples=0)
+    s.set_pack("pencil")
+    s.silhouettes = False
+    s.uv = "surface"
+    yield s
+    s.release()
+
+
 def _model_pixels(scene) -> tuple[np.ndarray, np.ndarray]:
     """(grey frame 0..1, mask of the pixels the model covers)."""
     from tamgen.render.surface_buffers import dominant_patch
@@ -47,51 +60,46 @@ def test_a_fully_lit_surface_is_blank_paper_along_every_patch_border(scene, mode
     assert img[inner].min() >= 254.0 / 255.0, np.sort(img[inner])[:10]
 
 
-def _border_band(patch: np.ndarray, width: int) -> np.ndarray:
-    """Pixels within ``width`` of a change of patch (both on the model)."""
-    band = np.zeros(patch.shape, dtype=bool)
-    for axis in (0, 1):
-        change = (np.diff(patch, axis=axis) != 0)
-        change &= (np.take(patch, range(1, patch.shape[axis]), axis=axis) >= 0)
-        change &= (np.take(patch, range(patch.shape[axis] - 1), axis=axis) >= 0)
-        pad = [(0, 0), (0, 0)]
-        pad[axis] = (0, 1)
-        band |= np.pad(change, pad)
-    grown = band.copy()
-    for _ in range(width):
-        for axis in (0, 1):
-            for step in (-1, 1):
-                grown |= np.roll(band, step, axis=axis)
-        band = grown.copy()
-    return grown
+def _one_layer_frames(scene) -> list[np.ndarray]:
+    """The frame drawn with every face showing its k-th layer only, k = 0, 1, 2."""
+    import dataclasses
+
+    from tamgen.render.surface import SurfaceDraw
+
+    drawn = scene._surface
+    frames = []
+    try:
+        for k in range(3):
+            d = np.ones_like(drawn.map.distance)
+            d[:, :, k] = 0.0
+            scene._surface = SurfaceDraw(scene.ctx, dataclasses.replace(drawn.map, distance=d),
+                                         drawn.corner_normals)
+            frames.append(scene.render()[..., 0].astype(int))
+            scene._surface.release()
+    finally:
+        scene._surface = drawn
+    return frames
 
 
-@pytest.mark.parametrize("model", ["goblet", "vw"])
-def test_patch_borders_keep_strokes_crisp_and_the_tone(scene, model):
-    """Threshold hatching near patch borders is as crisp as inside a patch (no ghosted,
-    cross-faded strokes: few pixels between ink and paper) and just as dark."""
-    from tamgen.render.surface_buffers import dominant_patch
-
+@pytest.mark.parametrize("tone", ["threshold", "blend"])
+@pytest.mark.parametrize("model", ["goblet", "cc-cube"])
+def test_every_pixel_shows_one_whole_layer(single_sampled, model, tone):
+    """No cross-fade of two hatchings (grey mush, ghosted strokes): each pixel is the
+    pixel one of its face's patch layers gives alone, so strokes stay crisp at borders
+    and the tone is each layer's own.  Borders are where the choice changes."""
+    scene = single_sampled
     scene.set_mesh(model)
-    scene.tone = "threshold"
+    scene.tone = tone
     scene.rotation, scene.light = (20.0, 15.0), (30.0, 30.0)
-    img = scene.render()[..., 0].astype(float) / 255.0
-    _, patch = dominant_patch(scene, scene.surface_map())
-    on = patch >= 0
-    inner = on & np.roll(on, 3, 0) & np.roll(on, -3, 0) & np.roll(on, 3, 1) & np.roll(on, -3, 1)
-    band = _border_band(patch, 3) & inner
-    interior = inner & ~_border_band(patch, 8)
-    assert band.sum() > 2000 and interior.sum() > 2000
-
-    def grey(mask: np.ndarray) -> float:
-        v = img[mask]
-        return float(np.mean((v > 0.25) & (v < 0.75)))
-
-    assert grey(band) <= 1.25 * grey(interior) + 0.01, (grey(band), grey(interior))
-    # The same darkness near borders as inside patches, where the light is alike:
-    # compare within bands of the same lighting (rows of similar tone would need the
-    # shading; the whole-model means differ only by where borders fall).
-    assert abs(img[band].mean() - img[interior].mean()) <= 0.06
+    frame = scene.render()[..., 0].astype(int)
+    alone = _one_layer_frames(scene)
+    off = np.min([np.abs(frame - a) for a in alone], axis=0)
+    on = np.max([np.abs(a - alone[0]) for a in alone], axis=0) > 0  # where layers differ
+    assert on.sum() > 3000                           # borders really cross the view
+    assert np.mean(off[on] > 2) < 0.005, np.mean(off[on] > 2)
+    # The frame takes from more than one layer: each shows where its patch is nearest.
+    shares = [np.mean(np.abs(frame - a)[on] <= 2) for a in alone]
+    assert sorted(shares)[-2] > 0.1, shares
 
 
 @pytest.mark.parametrize("model", ["goblet", "cc-cube", "cross"])
