@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import camera
-from .direction_field import direction_field, parse_direction
+from .direction_field import direction_field, edge_list, parse_direction
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 from .meshes import MeshData, resolve_mesh
 from .program_set import ProgramSet
@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "3"
+SURFACE_VERSION = "4"
 # Longest edge the patches work on; longer ones are split (render/refine.py).
 MAX_EDGE = PATCH_RADIUS / 4.0
 REFERENCE_FRAME = (1024, 768)
@@ -165,9 +165,17 @@ def surface_anisotropy(ctx: Any) -> float:
 def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One vertex per position: (positions, faces, normals, original -> welded index)."""
-    pos = np.ascontiguousarray(positions, dtype=np.float32)
-    uniq, inverse = np.unique(pos, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    pos = np.ascontiguousarray(positions, dtype=np.float32) + np.float32(0.0)  # -0 is 0
+    # Equal positions have equal bits: sort the rows' bit patterns (5x faster than
+    # np.unique(axis=0)); the order is the bits', a fixed one.
+    bits = pos.view(np.uint32)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))
+    sorted_bits = bits[order]
+    first = np.ones(len(pos), dtype=bool)
+    first[1:] = np.any(sorted_bits[1:] != sorted_bits[:-1], axis=1)
+    inverse = np.empty(len(pos), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    uniq = pos[order[first]]
     n = len(uniq)
     acc = np.zeros((n, 3))
     for k in range(3):
@@ -196,10 +204,11 @@ def _compute(data: MeshData, spec: Any, seed: int,
     fine = refine(data, MAX_EDGE)
     pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
-    field = direction_field(pos, nrm, faces, spec)
+    edges = edge_list(faces)
+    field = direction_field(pos, nrm, faces, spec, edges=edges)
     tick(1)
     lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
-                                seed=seed, radius=PATCH_RADIUS, progress=tick)
+                                seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges)
     mesh = {f"mesh_{k}": getattr(fine, k) for k in _MESH_ARRAYS
             if fine is not data and getattr(fine, k) is not None}
     return {
