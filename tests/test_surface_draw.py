@@ -1,0 +1,180 @@
+"""Drawing surface hatching: one pass per face, crisp patch borders, no traces along edges."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def scene():
+    from tamgen.render import Scene
+
+    s = Scene(width=512, height=384)
+    s.set_pack("pencil")
+    s.silhouettes = False
+    s.uv = "surface"
+    yield s
+    s.release()
+
+
+@pytest.fixture(scope="module")
+def single_sampled():
+    """Each pixel one face's (no multisample resolve mixing two faces' layers)."""
+    from tamgen.render import Scene
+
+    s = Scene(width=512, height=384, samples=0)
+    s.set_pack("pencil")
+    s.silhouettes = False
+    s.uv = "surface"
+    yield s
+    s.release()
+
+
+def _model_pixels(scene) -> tuple[np.ndarray, np.ndarray]:
+    """(grey frame 0..1, mask of the pixels the model covers)."""
+    from tamgen.render.surface_buffers import dominant_patch
+
+    img = scene.render()[..., 0].astype(float) / 255.0
+    face, _ = dominant_patch(scene, scene.surface_map())
+    return img, face >= 0
+
+
+@pytest.mark.parametrize("tone", ["threshold", "blend"])
+@pytest.mark.parametrize("model", ["cc-cube", "vw"])
+def test_a_fully_lit_surface_is_blank_paper_along_every_patch_border(scene, model, tone):
+    """Every pixel shows a whole layer: no grey traces where layers meet (they were the
+    weights of a pass that was not drawn) and no seam along the mesh's edges."""
+    scene.set_mesh(model)
+    scene.tone, scene.ambient = tone, 1.0          # intensity 1 everywhere: paper
+    try:
+        img, on = _model_pixels(scene)
+    finally:
+        scene.ambient = 0.1
+    # Pixels whose neighbourhood is entirely model (the silhouette's anti-aliasing aside).
+    inner = on.copy()
+    for axis in (0, 1):
+        for step in (-1, 1):
+            inner &= np.roll(on, step, axis=axis)
+    assert inner.sum() > 5000
+    assert img[inner].min() >= 254.0 / 255.0, np.sort(img[inner])[:10]
+
+
+def _one_layer_frames(scene) -> list[np.ndarray]:
+    """The frame drawn with every face showing its k-th layer only, k = 0, 1, 2."""
+    import dataclasses
+
+    from tamgen.render.surface import SurfaceDraw
+
+    drawn = scene._surface
+    frames = []
+    try:
+        for k in range(3):
+            d = np.ones_like(drawn.map.distance)
+            d[:, :, k] = 0.0
+            scene._surface = SurfaceDraw(scene.ctx, dataclasses.replace(drawn.map, distance=d),
+                                         drawn.corner_normals)
+            frames.append(scene.render()[..., 0].astype(int))
+            scene._surface.release()
+    finally:
+        scene._surface = drawn
+    return frames
+
+
+@pytest.mark.parametrize("tone", ["threshold", "blend"])
+@pytest.mark.parametrize("model", ["goblet", "cc-cube"])
+def test_every_pixel_shows_one_whole_layer(single_sampled, model, tone):
+    """No cross-fade of two hatchings (grey mush, ghosted strokes): each pixel is the
+    pixel one of its face's patch layers gives alone, so strokes stay crisp at borders
+    and the tone is each layer's own.  Borders are where the choice changes."""
+    scene = single_sampled
+    scene.set_mesh(model)
+    scene.tone = tone
+    scene.rotation, scene.light = (20.0, 15.0), (30.0, 30.0)
+    frame = scene.render()[..., 0].astype(int)
+    alone = _one_layer_frames(scene)
+    off = np.min([np.abs(frame - a) for a in alone], axis=0)
+    on = np.max([np.abs(a - alone[0]) for a in alone], axis=0) > 0  # where layers differ
+    assert on.sum() > 3000                           # borders really cross the view
+    assert np.mean(off[on] > 2) < 0.005, np.mean(off[on] > 2)
+    # The frame takes from more than one layer: each shows where its patch is nearest.
+    shares = [np.mean(np.abs(frame - a)[on] <= 2) for a in alone]
+    assert sorted(shares)[-2] > 0.1, shares
+
+
+@pytest.mark.parametrize("model", ["goblet", "cc-cube", "cross"])
+def test_dropped_layers_can_never_win_anywhere_on_their_face(model):
+    """visible_layers keeps every layer whose score can be the best at some point of a
+    face (whatever the border noise there), so drawing the rest changes no pixel."""
+    from tamgen.render.surface import surface_map
+    from tamgen.render.surface_layers import BORDER_NOISE, visible_layers
+
+    smap = surface_map(model, use_cache=False)
+    d, patch = smap.distance.astype(np.float64), smap.patch
+    order, count = visible_layers(d, patch)
+    assert ((count >= 1) & (count <= 3)).all()
+    assert (np.sort(order, axis=1) == np.arange(3)).all()
+    n_face = len(d)
+    rng = np.random.default_rng(0)
+    bary = rng.dirichlet(np.ones(3), size=64)                         # points in a face
+    bary = np.concatenate([bary, np.eye(3), np.full((1, 3), 1 / 3)])  # corners, centre
+    at = np.einsum("pc,fcl->fpl", bary, d)                            # (F, P, L)
+    kept = np.zeros((n_face, 3), bool)
+    np.put_along_axis(kept, order, np.arange(3) < count[:, None], axis=1)
+    first = np.zeros((n_face, 3), bool)                               # not a repeated patch
+    for k in range(3):
+        first[:, k] = ~(patch[:, :k] == patch[:, k:k + 1]).any(axis=1)
+    dropped = first & ~kept
+    best_kept = np.where(kept[:, None, :], at, np.inf).min(axis=2)   # (F, P)
+    # A dropped layer trails the best kept one by more than the noise can make up.
+    margin = at - best_kept[:, :, None]
+    assert (margin[np.broadcast_to(dropped[:, None, :], margin.shape)]
+            >= 2.0 * BORDER_NOISE - 1e-6).all()
+    # And the test is tight enough to matter: most faces draw one layer.
+    assert np.mean(count == 1) > 0.3
+
+
+def test_faces_are_drawn_once_grouped_by_layer_count(scene):
+    scene.set_mesh("goblet")
+    scene.tone = "threshold"
+    scene.render()
+    draw = scene._surface
+    assert draw is not None
+    counts = [layers for layers, _, _ in draw.groups]
+    assert counts == sorted(counts) and len(set(counts)) == len(counts)
+    total = sum(n for _, _, n in draw.groups)
+    assert total == 3 * len(draw.map.mesh.faces)                      # each face once
+    firsts = [first for _, first, _ in draw.groups]
+    ends = [first + n for _, first, n in draw.groups]
+    assert firsts[0] == 0 and firsts[1:] == ends[:-1]
+    assert draw.n_vertices < total                                     # corners shared
+
+
+def test_program_set_sets_each_variant_what_it_kept():
+    from tamgen.render.context import offscreen_context
+    from tamgen.render.program_set import ProgramSet
+
+    ctx = offscreen_context()
+    vert = """#version 330
+uniform vec3 u_shared;
+uniform float u_list[4];
+in vec2 in_p;
+out vec3 v;
+void main() { v = u_shared * u_list[%s]; gl_Position = vec4(in_p, 0.0, 1.0); }"""
+    frag = """#version 330
+in vec3 v;
+uniform float u_only;
+out vec4 f;
+void main() { f = vec4(v * %s, 1.0); }"""
+    a = ctx.program(vertex_shader=vert % "3", fragment_shader=frag % "u_only")
+    b = ctx.program(vertex_shader=vert % "0", fragment_shader=frag % "1.0")
+    progs = ProgramSet([a, b])
+    assert "u_only" in progs and "u_shared" in progs and "u_missing" not in progs
+    progs["u_shared"].value = (1.0, 2.0, 3.0)
+    progs["u_only"].value = 0.5
+    progs["u_list"].value = (1.0, 2.0, 3.0, 4.0)
+    assert a["u_shared"].value == b["u_shared"].value == (1.0, 2.0, 3.0)
+    assert a["u_only"].value == 0.5 and "u_only" not in b
+    assert a["u_list"].value[3] == 4.0
+    assert progs["u_list"].array_length >= 1
+    progs.release()
