@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "5"
+SURFACE_VERSION = "6"
 # Longest edge the patches work on; longer ones are split (render/refine.py).
 MAX_EDGE = PATCH_RADIUS / 4.0
 REFERENCE_FRAME = (1024, 768)
@@ -199,6 +199,26 @@ def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
 _MESH_ARRAYS = ("positions", "normals", "faces", "uv", "colors", "normals_given")
 
 
+def crease_normals(data: MeshData) -> np.ndarray:
+    """Each face's corner normals (F, 3, 3) with the vertices split along creases.
+
+    Creases are edges sharper than the previewer's default smooth angle; the
+    normals are the faces' angle-weighted ones around each fan of faces, or
+    a file's own where it gives them.  The curvature fit uses these so that a
+    crease (a box's edge, a scan's sharp rim) does not read as a tight
+    cylinder whose direction then spreads over the flat faces around it: on a
+    cube whose 8 corners share averaged normals (an STL), those normals, and
+    the ones refinement interpolates from them, bend across every face.
+    """
+    from .normals import DEFAULT_SMOOTH_ANGLE, build_topology, split_normals
+
+    topo = data.topology if data.topology is not None else \
+        build_topology(data.positions, data.faces)
+    split = split_normals(data.faces, topo, DEFAULT_SMOOTH_ANGLE, data.normals,
+                          getattr(data, "normals_given", None))
+    return split.normals[split.faces]
+
+
 def _compute(data: MeshData, spec: Any, seed: int,
              tick: Callable[[int], None]) -> dict[str, np.ndarray]:
     fine = refine(data, MAX_EDGE)
@@ -206,7 +226,7 @@ def _compute(data: MeshData, spec: Any, seed: int,
     tick(1)
     edges = edge_list(faces)
     field = direction_field(pos, nrm, faces, spec, edges=edges,
-                            corner_normals=fine.normals[fine.faces])
+                            corner_normals=crease_normals(fine))
     tick(1)
     lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
                                 seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges)
