@@ -42,7 +42,7 @@ in vec3 v_distance;
 #endif
 #if THRESHOLD_EXACT
 // One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThresholdTexel(u_thresholds, c, v_uv)
+#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
 #else
 uniform float u_tam_max_level;  // the pack's coarsest level
 #define TAM_SAMPLE_THRESHOLD(c) tamSampleThresholdFiltered(u_thresholds, c, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)

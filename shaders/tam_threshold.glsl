@@ -50,17 +50,6 @@ float tamSampleThreshold(sampler2D thresholdInk, float centre, vec2 uv) {
     return tamThresholdPaper(texture(thresholdInk, uv).rg, centre);
 }
 
-// tamSampleThreshold where every pixel reads one texel centre of level 0 (the
-// previewer's screen coordinates at one texel per pixel): that texel fetched
-// directly.  The same value a filtered fetch returns there, whatever the
-// sampler's filters (level 0, magnified, at a texel centre), without the level
-// of detail and filter selection a software rasteriser computes per pixel.
-float tamSampleThresholdTexel(sampler2D thresholdInk, float centre, vec2 uv) {
-    ivec2 size = textureSize(thresholdInk, 0);
-    ivec2 texel = ivec2(mod(floor(uv * vec2(size)), vec2(size)));  // REPEAT
-    return tamThresholdPaper(texelFetch(thresholdInk, texel, 0).rg, centre);
-}
-
 // One level, bilinear over the four texels' results (REPEAT wrap): filtering
 // the result, not the threshold, keeps the mean tone exact at any scale.
 float tamThresholdLevel(sampler2D thresholdInk, float centre, vec2 uv, int level) {
