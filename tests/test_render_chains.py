@@ -261,3 +261,37 @@ def test_the_probe_keeps_its_buffers_from_frame_to_frame():
         sc.rotation = (40.0, 10.0)
         sc.render()
         assert sc._depth_probe(sc._ensure_targets()) is probe and probe._buffers is buffers
+
+
+def compiled_clean(runs, line_width):
+    """The compiled cleaning and capping of render/chain_kernels.py on a list of runs."""
+    from tamgen.render import chain_kernels
+
+    pts = np.ascontiguousarray(np.concatenate([r.points for r in runs]), dtype=np.float64)
+    start = np.r_[0, np.cumsum([len(r.points) for r in runs])].astype(np.int64)
+    closed = np.array([r.closed for r in runs], dtype=bool)
+    pts, start, closed, alive = chain_kernels.clean(
+        pts, start, closed, max(line_width, 1.0), line_width,
+        float(np.cos(np.radians(chains.SPUR_TURN_DEG))), chains.SPUR_WIDTHS,
+        chains.TAIL_WIDTHS, chains.JOINT_WIDTHS, chains.MIN_RUN_WIDTHS)
+    return [Run(pts[start[k]:start[k + 1]], bool(closed[k])) if alive[k] else None
+            for k in range(len(runs))]
+
+
+@pytest.mark.parametrize("width", [0.5, 2.0, 6.0])
+def test_the_compiled_cleaning_matches_on_drawn_cases(width):
+    """Tails, spurs, specks, corners, crossings and loops, cleaned both ways."""
+    rng = np.random.default_rng(5)
+    wiggly = np.cumsum(rng.normal(0.0, 4.0, (60, 2)), axis=0) + 200.0
+    loop = Run(np.array([[0, 0, .5, 1], [40, 0, .5, 1], [40, 40, .5, 1], [0, 0, .5, 1.]]) + 300.0,
+               closed=True)
+    runs = [run((0, 50), (200, 50)), run((100, 0), (100, 30), (101, 62)),
+            run((0, 0), (40, 0), (43, 1), (38, 0.5), (80, 0)), run((300, 300), (301, 300)),
+            run((0, 0), (50, 0)), run((50, 0), (80, 25)), run((30, -40), (30, 60)),
+            run(*wiggly), loop, run((98, 52), (99, 58)), run((-20, 5), (5, 5))]
+    expected = chains.cap_joints(chains.clean_runs_keep_slots(runs, width), width)
+    got = compiled_clean(runs, width)
+    assert [r is None for r in expected] == [r is None for r in got]
+    for a, b in zip(expected, got):
+        if a is not None:
+            assert a.closed == b.closed and np.array_equal(a.points, b.points)
