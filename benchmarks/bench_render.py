@@ -60,9 +60,11 @@ CASES = {
     # Strokes at 0.7 of their size: trilinear really blends two levels everywhere.
     "threshold+silhouettes+minified": ("sketch", True, False, "threshold", 0.7, "screen"),
     "blend+silhouettes+minified": ("sketch", True, False, "blend", 0.7, "screen"),
-    # Lapped surface coordinates (one pass per patch layer, trilinear).
+    # Lapped surface coordinates (each face drawn once, one trilinear fetch per pixel),
+    # with the line pass and without it (the surface shading alone).
     "surface-threshold+silhouettes": ("sketch", True, False, "threshold", 1.0, "surface"),
     "surface-blend+silhouettes": ("sketch", True, False, "blend", 1.0, "surface"),
+    "surface-threshold": ("sketch", False, False, "threshold", 1.0, "surface"),
     # Toon lit per pixel (shadow edges follow smooth curves, not the triangles).
     "toon+silhouettes+per-pixel": ("toon", True, False, None, 1.0, "screen"),
 }

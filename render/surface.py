@@ -321,12 +321,13 @@ class SurfaceDraw:
 
     def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
                  corner_normals: np.ndarray | None = None) -> None:
-        from .surface_layers import visible_layers
+        from .surface_layers import fray, visible_layers
 
         self.ctx = ctx
         self.map = smap
         data = smap.mesh
-        layer_order, counts = visible_layers(smap.distance, smap.patch)
+        distance = fray(smap.distance, smap.patch, data.positions[data.faces])
+        layer_order, counts = visible_layers(distance, smap.patch)
         order = np.argsort(counts, kind="stable")
         layer_order, counts = layer_order[order], counts[order]
         corners = data.faces[order].reshape(-1)
@@ -340,7 +341,7 @@ class SurfaceDraw:
             np.ones((len(data.positions), 3), np.float32)
         corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (F, 3, L)
         layer_uv = np.take_along_axis(smap.uv[order], corner_layers[..., None], axis=2)
-        layer_distance = np.take_along_axis(smap.distance[order], corner_layers, axis=2)
+        layer_distance = np.take_along_axis(distance[order], corner_layers, axis=2)
         # Layers a face's program never reads are zeroed, so that corners which
         # agree on everything read can share one vertex (fewer vertices shaded).
         unused = (np.arange(LAYERS) >= counts[:, None])[:, None, :]        # (F, 1, L)
@@ -380,11 +381,6 @@ class SurfaceDraw:
         """
         import moderngl
 
-        from .surface_layers import BORDER_CELLS, BORDER_NOISE
-
-        for name, value in (("u_border_noise", BORDER_NOISE), ("u_border_cells", BORDER_CELLS)):
-            if name in programs:
-                programs[name].value = value
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)

@@ -1,11 +1,11 @@
 """Which lapped patch the sketch shader draws at each pixel, read back for vector output.
 
-In surface mode every face carries up to three patch layers blended per
-pixel by the interpolated distances beyond the nearest patch
-(shaders/surface_sampling.glsl).  The SVG writer maps each patch's strokes
-onto the surface and keeps them where their patch is the one with the most
-weight, so it needs, per pixel, the visible face and that layer: one
-single-sampled pass over the mesh with the frame's camera
+In surface mode every face carries up to three patch layers, and each pixel
+shows the one with the least interpolated (frayed) distance beyond the
+nearest patch (shaders/surface_sampling.glsl, render/surface_layers.py).  The
+SVG writer maps each patch's strokes onto the surface and keeps them where
+their patch is the one drawn, so it needs, per pixel, the visible face and
+that layer: one single-sampled pass over the mesh with the frame's camera
 (``shaders/surface_patch.*``).
 """
 
@@ -17,6 +17,7 @@ import numpy as np
 
 from . import camera
 from .programs import build_program
+from .surface_layers import fray
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -38,7 +39,7 @@ def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarr
     face : ndarray int64 (H, W)
         Visible face of ``smap.mesh``, -1 over the background.
     patch : ndarray int64 (H, W)
-        The patch whose layer has the most weight there, -1 over the background.
+        The patch the sketch shader draws there, -1 over the background.
     """
     import moderngl
 
@@ -50,8 +51,9 @@ def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarr
     prog = build_program(ctx, "surface_patch")
     corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1)
     pos = ctx.buffer(np.ascontiguousarray(mesh.positions[corners], np.float32).tobytes())
-    distance = ctx.buffer(np.ascontiguousarray(smap.distance.reshape(-1, 3), np.float32)
-                          .tobytes())
+    # The frayed distances the sketch shader compares (render/surface_layers.py).
+    frayed = fray(smap.distance, smap.patch, mesh.positions[mesh.faces])
+    distance = ctx.buffer(np.ascontiguousarray(frayed.reshape(-1, 3), np.float32).tobytes())
     face_of = ctx.buffer(np.repeat(np.arange(len(mesh.faces), dtype=np.float32), 3).tobytes())
     color = ctx.texture((w, h), 4, dtype="f4")
     depth = ctx.depth_renderbuffer((w, h))

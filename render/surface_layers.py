@@ -1,31 +1,71 @@
-"""Which of a face's lapped patch layers can show, for drawing each face in one pass.
+"""Which of a face's lapped patch layers can show, and the frayed borders between them.
 
 Every face carries three patch layers (render/lapped.py) with per-corner
 distances beyond the nearest patch, and the sketch shader shows, at each
-pixel, the layer with the best score: minus its interpolated distance plus
-``BORDER_NOISE`` times a noise in -1..1 (shaders/surface_sampling.glsl).  A
-layer can therefore show on a face only if somewhere on it its distance is
-less than ``2 * BORDER_NOISE`` beyond every other layer's.
+pixel, the layer with the least interpolated distance
+(shaders/surface_sampling.glsl).
 
-:func:`visible_layers` tests that exactly (the distances are linear on a
-face, so the least of the largest difference is found at a corner or where
-two differences cross on an edge) and orders each face's layers so those
-that can show come first.  The scene then draws the faces grouped by that
-count, with the program compiled for it: a face inside one patch costs the
-fragment shader no choice at all, and a layer the test drops could not have
-shown anywhere on its face, so dropping it changes no pixel.
+:func:`fray` adds a smooth per-patch noise to those distances before they are
+drawn, at the scale of a face or two: the Dijkstra distances along a regular
+grid of faces (the goblet's) put borders on long straight runs of faces,
+which read as seams; frayed, a border wanders like the edge of a splotch.  It
+is evaluated once, on the CPU, at the corners, so the shader pays nothing.
+
+:func:`visible_layers` then finds, exactly, the layers that can show on each
+face: one can only if somewhere on the face its distance is no more than
+every other layer's.  The distances are linear on a face, so the least of the
+largest difference is found at a corner or where two differences cross on an
+edge.  Each face's layers are ordered so those come first, and the scene
+draws the faces grouped by that count with the program compiled for it: a
+face inside one patch costs the fragment shader no choice at all, and a layer
+the test drops could not have shown anywhere on its face, so dropping it
+changes no pixel.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-BORDER_NOISE = 0.035   # amplitude of the border's fraying, model units (mesh in the unit sphere)
-BORDER_CELLS = 5.0     # fraying features per TAM tile (about 35 px each at the default scale)
-# Beyond this, a layer cannot beat another's score (ties along a shared edge
-# count as showing, so both faces agree there).
-LAYER_MARGIN = 2.0 * BORDER_NOISE + 1e-6
+FRAY_AMPLITUDE = 0.03    # model units (the mesh fills the unit sphere), about 10 px at zoom 1
+FRAY_WAVELENGTH = 0.2    # model units: a border bends every face or two of a refined mesh
+_FRAY_WAVES = 4
+_FRAY_SEED = 7
+# Ties along a shared edge count as showing: both faces then agree there.
+LAYER_MARGIN = 1e-6
 _ABSENT = 1e3          # distance given to a layer that repeats another's patch
+
+
+def fray(distance: np.ndarray, patch: np.ndarray, corners: np.ndarray,
+         amplitude: float = FRAY_AMPLITUDE, wavelength: float = FRAY_WAVELENGTH
+         ) -> np.ndarray:
+    """The distances with a smooth noise of each layer's patch added (a new array).
+
+    Parameters
+    ----------
+    distance : ndarray (F, 3, L)
+        Per corner and layer, the distance beyond the nearest patch; not modified.
+    patch : ndarray int (F, L)
+        Each layer's patch.
+    corners : ndarray (F, 3, 3)
+        The corners' positions: a patch's noise is a function of the position,
+        so every face sharing a corner gives the patch the same distance there.
+    amplitude, wavelength : float
+        Model units.
+
+    Returns
+    -------
+    ndarray float64 (F, 3, L)
+    """
+    n_patch = int(patch.max()) + 1 if patch.size else 0
+    rng = np.random.default_rng(_FRAY_SEED)
+    waves = rng.normal(size=(n_patch, _FRAY_WAVES, 3))
+    waves *= (2.0 * np.pi / wavelength) / np.linalg.norm(waves, axis=2, keepdims=True)
+    phases = rng.uniform(0.0, 2.0 * np.pi, size=(n_patch, _FRAY_WAVES))
+    p = np.asarray(corners, dtype=np.float64)                           # (F, 3, 3)
+    w = waves[patch]                                                    # (F, L, K, 3)
+    arg = np.einsum("fci,flki->fclk", p, w) + phases[patch][:, None]    # (F, 3, L, K)
+    noise = np.sin(arg).sum(axis=-1) / np.sqrt(0.5 * _FRAY_WAVES)      # about unit spread
+    return np.asarray(distance, dtype=np.float64) + amplitude * np.clip(noise, -2.0, 2.0)
 
 
 def _least_excess(d: np.ndarray, k: int, others: list[int]) -> np.ndarray:
@@ -98,4 +138,4 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
     return order, can_show.sum(axis=1)
 
 
-__all__ = ["BORDER_CELLS", "BORDER_NOISE", "LAYER_MARGIN", "visible_layers"]
+__all__ = ["FRAY_AMPLITUDE", "FRAY_WAVELENGTH", "LAYER_MARGIN", "fray", "visible_layers"]

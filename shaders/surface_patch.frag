@@ -1,6 +1,6 @@
 #version 330
-// R = face index + 1 (0 = background), G = the layer with the most weight: the
-// one nearest its patch (surface_sampling.glsl's weights fall with the distance).
+// R = face index + 1 (0 = background), G = the layer the sketch shader shows: the
+// one with the least (frayed) distance beyond the nearest patch (surface_sampling.glsl).
 flat in float v_face;
 in vec3 v_distance;
 out vec4 f_face;

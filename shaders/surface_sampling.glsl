@@ -1,9 +1,8 @@
 // Fragment stage of lapped-texture surface coordinates (see surface_uv.glsl).
 // A face carries up to three patch layers, and each pixel shows one of them:
-// the one that scores best, its score being minus its distance beyond the
-// nearest patch plus a noise in its own patch coordinates (so the border is
-// stuck to the surface and frays at the scale of a few strokes instead of
-// running straight across a face: lapped textures' splotch-shaped patches).  The scene
+// the patch nearest it (the least distance beyond the nearest patch; the
+// distances carry lapped.py's splotch noise and render/surface_layers.py's
+// finer fraying, so borders wander like the edges of splotches).  The scene
 // draws each face once, in a draw call that groups the faces on which the
 // same number of layers can show (render/surface.py, render/surface_layers.py),
 // with this file compiled for that many (SURFACE_LAYERS: a software
@@ -30,31 +29,10 @@
 #endif
 
 #if SURFACE_LAYERS > 1
-uniform float u_border_noise;  // amplitude of the border's fraying, model units
-uniform float u_border_cells;  // fraying features per TAM tile
-
-// A cheap smooth noise in -1..1, about one feature per unit: a triangle wave
-// whose phase is bent by another across it (a hashed value noise costs
-// llvmpipe several times as much).
-vec2 surfaceTriangle(vec2 x) {
-    return abs(fract(x) - 0.5) * 4.0 - 1.0;
-}
-
-float surfaceBorderNoise(vec2 tile_uv) {
-    vec2 x = u_border_cells * tile_uv;
-    float bend = abs(fract(0.61 * x.y - 0.23 * x.x) - 0.5) * 4.0 - 1.0;
-    return abs(fract(x.x + 0.37 * x.y + 0.45 * bend) - 0.5) * 4.0 - 1.0;
-}
-
 // The coordinates of the layer this pixel's quad shows.
 vec2 surfaceLayerUV(vec3 distance, vec2 uv0, vec2 uv1, vec2 uv2) {
     vec2 in_quad = mod(floor(gl_FragCoord.xy), 2.0);
-#if SURFACE_LAYERS > 2
-    vec3 noise = vec3(surfaceBorderNoise(uv0), surfaceBorderNoise(uv1), surfaceBorderNoise(uv2));
-#else
-    vec3 noise = vec3(surfaceBorderNoise(uv0), surfaceBorderNoise(uv1), 0.0);
-#endif
-    vec3 score = u_border_noise * noise - distance;
+    vec3 score = -distance;
     score -= dFdx(score) * in_quad.x + dFdy(score) * in_quad.y;
 #if SURFACE_LAYERS > 2
     return score.z > max(score.x, score.y) ? uv2 : (score.y > score.x ? uv1 : uv0);

@@ -104,13 +104,17 @@ def test_every_pixel_shows_one_whole_layer(single_sampled, model, tone):
 
 @pytest.mark.parametrize("model", ["goblet", "cc-cube", "cross"])
 def test_dropped_layers_can_never_win_anywhere_on_their_face(model):
-    """visible_layers keeps every layer whose score can be the best at some point of a
-    face (whatever the border noise there), so drawing the rest changes no pixel."""
-    from tamgen.render.surface import surface_map
-    from tamgen.render.surface_layers import BORDER_NOISE, visible_layers
+    """visible_layers keeps every layer that is the nearest at some point of a face, so
+    drawing only those changes no pixel; and the fraying moves borders without tearing
+    them (a patch keeps the same distance at a corner in every face)."""
+    from tamgen.render.surface import surface_map, weld
+    from tamgen.render.surface_layers import FRAY_AMPLITUDE, fray, visible_layers
 
     smap = surface_map(model, use_cache=False)
-    d, patch = smap.distance.astype(np.float64), smap.patch
+    mesh = smap.mesh
+    d = fray(smap.distance, smap.patch, mesh.positions[mesh.faces])
+    assert np.abs(d - smap.distance).max() <= 2.0 * FRAY_AMPLITUDE + 1e-9
+    patch = smap.patch
     order, count = visible_layers(d, patch)
     assert ((count >= 1) & (count <= 3)).all()
     assert (np.sort(order, axis=1) == np.arange(3)).all()
@@ -126,12 +130,20 @@ def test_dropped_layers_can_never_win_anywhere_on_their_face(model):
         first[:, k] = ~(patch[:, :k] == patch[:, k:k + 1]).any(axis=1)
     dropped = first & ~kept
     best_kept = np.where(kept[:, None, :], at, np.inf).min(axis=2)   # (F, P)
-    # A dropped layer trails the best kept one by more than the noise can make up.
     margin = at - best_kept[:, :, None]
-    assert (margin[np.broadcast_to(dropped[:, None, :], margin.shape)]
-            >= 2.0 * BORDER_NOISE - 1e-6).all()
-    # And the test is tight enough to matter: most faces draw one layer.
-    assert np.mean(count == 1) > 0.3
+    assert (margin[np.broadcast_to(dropped[:, None, :], margin.shape)] >= -1e-9).all()
+    assert np.mean(count == 1) > 0.3                   # most faces need no choice at all
+    # The fraying is a function of the position and the patch: every face sharing a
+    # corner moves a patch's distance there by the same amount (no seams at edges).
+    _, faces, _, _ = weld(mesh.positions, mesh.faces, mesh.normals)
+    key = faces[:, :, None] * (int(patch.max()) + 1) + patch[:, None, :]   # (F, 3, L)
+    shift = (d - smap.distance).reshape(-1)
+    key = key.reshape(-1)
+    sort = np.argsort(key, kind="stable")
+    key, shift = key[sort], shift[sort]
+    same = key[1:] == key[:-1]
+    assert same.sum() > len(key) // 2
+    assert np.abs(shift[1:] - shift[:-1])[same].max() < 1e-9
 
 
 def test_faces_are_drawn_once_grouped_by_layer_count(scene):
