@@ -355,11 +355,10 @@ class SurfaceDraw:
             **{f"in_uv{k}": (layer_uv[:, k, :], "2f") for k in range(LAYERS)},
             "in_distance": (layer_distance, "3f"),
         }
-        group = np.repeat(counts, 3).astype(np.float32)[:, None]
-        rows = np.concatenate([group] + [np.asarray(a, np.float32).reshape(n, -1)
-                                         for a, _ in columns.values()], axis=1)
+        rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
+                               for a, _ in columns.values()], axis=1)
         unique, inverse = np.unique(rows, axis=0, return_inverse=True)
-        widths = np.cumsum([1] + [int(fmt[0]) for _, fmt in columns.values()])
+        widths = np.cumsum([0] + [int(fmt[0]) for _, fmt in columns.values()])
         self._buffers = {
             name: (ctx.buffer(np.ascontiguousarray(unique[:, a:b]).tobytes()), fmt)
             for (name, (_, fmt)), a, b in zip(columns.items(), widths[:-1], widths[1:],

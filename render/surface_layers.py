@@ -110,8 +110,8 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
     Returns
     -------
     order : ndarray int64 (F, L)
-        ``order[f]`` lists face ``f``'s layers, those that can show first (in
-        their original order), then the others.
+        ``order[f]`` lists face ``f``'s layers, those that can show first (by
+        patch number), then the others.
     count : ndarray int64 (F,)
         How many can show, 1..L.
     """
@@ -134,7 +134,10 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
     if none.any():
         nearest = d[none].mean(axis=1).argmin(axis=1)
         can_show[np.flatnonzero(none), nearest] = True
-    order = np.argsort(~can_show, axis=1, kind="stable")
+    # Shown layers first, by patch: neighbouring faces showing the same patches then
+    # list them alike, so their shared corners can share one vertex (render/surface.py).
+    key = np.where(can_show, patch.astype(np.int64), np.iinfo(np.int64).max)
+    order = np.lexsort((np.arange(n_layers)[None, :].repeat(n_face, 0), key), axis=1)
     return order, can_show.sum(axis=1)
 
 

@@ -31,13 +31,13 @@ uniform vec3 u_ink;
 in vec2 v_uv0;
 #if SURFACE_LAYERS > 1
 in vec2 v_uv1;
-in vec3 v_distance;
+in SURFACE_LEAD v_lead;
 #endif
 #if SURFACE_LAYERS > 2
 in vec2 v_uv2;
-#define SURFACE_TILE_UV surfaceLayerUV(v_distance, v_uv0, v_uv1, v_uv2)
+#define SURFACE_TILE_UV surfaceLayerUV(v_lead, v_uv0, v_uv1, v_uv2)
 #elif SURFACE_LAYERS > 1
-#define SURFACE_TILE_UV surfaceLayerUV(v_distance, v_uv0, v_uv1, v_uv1)
+#define SURFACE_TILE_UV surfaceLayerUV(v_lead, v_uv0, v_uv1)
 #else
 #define SURFACE_TILE_UV v_uv0
 #endif

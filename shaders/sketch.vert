@@ -35,13 +35,19 @@ out vec2 v_uv;
 #ifndef SURFACE_LAYERS
 #define SURFACE_LAYERS 3  // patch layers the faces of this draw blend (see surface_sampling.glsl)
 #endif
+#if SURFACE_LAYERS > 2
+#define SURFACE_LEAD vec2
+#else
+#define SURFACE_LEAD float
+#endif
 in vec2 in_uv0;
 out vec2 v_uv0;
 #if SURFACE_LAYERS > 1
 in vec2 in_uv1;
 in vec3 in_distance;
 out vec2 v_uv1;
-out vec3 v_distance;
+// How much nearer layers 1 and 2 are than layer 0 (surface_sampling.glsl).
+out SURFACE_LEAD v_lead;
 #endif
 #if SURFACE_LAYERS > 2
 in vec2 in_uv2;
@@ -87,7 +93,7 @@ void main() {
     v_uv0 = surfaceTileUV(in_uv0);
 #if SURFACE_LAYERS > 1
     v_uv1 = surfaceTileUV(in_uv1);
-    v_distance = in_distance;
+    v_lead = SURFACE_LEAD(in_distance.x) - SURFACE_LEAD(in_distance.yz);
 #endif
 #if SURFACE_LAYERS > 2
     v_uv2 = surfaceTileUV(in_uv2);

@@ -28,16 +28,30 @@
 #define SURFACE_LAYERS 3  // layers the faces of this draw need (1, 2 or 3)
 #endif
 
-#if SURFACE_LAYERS > 1
-// The coordinates of the layer this pixel's quad shows.
-vec2 surfaceLayerUV(vec3 distance, vec2 uv0, vec2 uv1, vec2 uv2) {
-    vec2 in_quad = mod(floor(gl_FragCoord.xy), 2.0);
-    vec3 score = -distance;
-    score -= dFdx(score) * in_quad.x + dFdy(score) * in_quad.y;
 #if SURFACE_LAYERS > 2
-    return score.z > max(score.x, score.y) ? uv2 : (score.y > score.x ? uv1 : uv0);
+#define SURFACE_LEAD vec2
 #else
-    return score.y > score.x ? uv1 : uv0;
+#define SURFACE_LEAD float
 #endif
+
+#if SURFACE_LAYERS > 1
+// The coordinates of the layer this pixel's quad shows.  ``lead``: how much
+// nearer layers 1 (and 2) are than layer 0, interpolated (the vertex stage
+// takes the differences, so two layers need one varying, not three).
+float surfaceQuadValue(float v, vec2 in_quad) {
+    return v - dFdx(v) * in_quad.x - dFdy(v) * in_quad.y;
 }
+
+#if SURFACE_LAYERS > 2
+vec2 surfaceLayerUV(vec2 lead, vec2 uv0, vec2 uv1, vec2 uv2) {
+    vec2 in_quad = mod(floor(gl_FragCoord.xy), 2.0);
+    vec2 l = vec2(surfaceQuadValue(lead.x, in_quad), surfaceQuadValue(lead.y, in_quad));
+    return l.y > max(l.x, 0.0) ? uv2 : (l.x > 0.0 ? uv1 : uv0);
+}
+#else
+vec2 surfaceLayerUV(float lead, vec2 uv0, vec2 uv1) {
+    vec2 in_quad = mod(floor(gl_FragCoord.xy), 2.0);
+    return surfaceQuadValue(lead, in_quad) > 0.0 ? uv1 : uv0;
+}
+#endif
 #endif
