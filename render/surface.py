@@ -341,12 +341,13 @@ class SurfaceDraw:
 
     def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
                  corner_normals: np.ndarray | None = None) -> None:
-        from .surface_layers import visible_layers
+        from .surface_layers import fray, visible_layers
 
         self.ctx = ctx
         self.map = smap
         data = smap.mesh
-        layer_order, counts = visible_layers(smap.distance, smap.patch)
+        distance = fray(smap.distance, smap.patch, data.positions[data.faces])
+        layer_order, counts = visible_layers(distance, smap.patch)
         order = np.argsort(counts, kind="stable")
         layer_order, counts = layer_order[order], counts[order]
         corners = data.faces[order].reshape(-1)
@@ -360,7 +361,7 @@ class SurfaceDraw:
             np.ones((len(data.positions), 3), np.float32)
         corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (F, 3, L)
         layer_uv = np.take_along_axis(smap.uv[order], corner_layers[..., None], axis=2)
-        layer_distance = np.take_along_axis(smap.distance[order], corner_layers, axis=2)
+        layer_distance = np.take_along_axis(distance[order], corner_layers, axis=2)
         # Layers a face's program never reads are zeroed, so that corners which
         # agree on everything read can share one vertex (fewer vertices shaded).
         unused = (np.arange(LAYERS) >= counts[:, None])[:, None, :]        # (F, 1, L)
@@ -374,11 +375,10 @@ class SurfaceDraw:
             **{f"in_uv{k}": (layer_uv[:, k, :], "2f") for k in range(LAYERS)},
             "in_distance": (layer_distance, "3f"),
         }
-        group = np.repeat(counts, 3).astype(np.float32)[:, None]
-        rows = np.concatenate([group] + [np.asarray(a, np.float32).reshape(n, -1)
-                                         for a, _ in columns.values()], axis=1)
+        rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
+                               for a, _ in columns.values()], axis=1)
         unique, inverse = np.unique(rows, axis=0, return_inverse=True)
-        widths = np.cumsum([1] + [int(fmt[0]) for _, fmt in columns.values()])
+        widths = np.cumsum([0] + [int(fmt[0]) for _, fmt in columns.values()])
         self._buffers = {
             name: (ctx.buffer(np.ascontiguousarray(unique[:, a:b]).tobytes()), fmt)
             for (name, (_, fmt)), a, b in zip(columns.items(), widths[:-1], widths[1:],
@@ -400,11 +400,6 @@ class SurfaceDraw:
         """
         import moderngl
 
-        from .surface_layers import BORDER_CELLS, BORDER_NOISE
-
-        for name, value in (("u_border_noise", BORDER_NOISE), ("u_border_cells", BORDER_CELLS)):
-            if name in programs:
-                programs[name].value = value
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)
