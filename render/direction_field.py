@@ -20,12 +20,15 @@ face) count for nothing.  The field is then smoothed as a *line* field: each
 direction ``d`` is held as the tensor ``d d^T`` (sign-free; averaging these
 tensors is averaging in doubled-angle form), and a screened Poisson problem
 
-    (W + mu L + eps A) T = W T_curv + eps A T_default
+    (W + mu L + eps A (1 - r)) T = W T_curv + eps A (1 - r) T_default
 
 blends the reliable directions into their neighbourhood (``L`` a
-length-weighted graph Laplacian, ``A`` vertex areas, ``W = A * reliability``).
-Far from anything reliable, the weak ``eps`` term hands over to the fixed
-default direction projected onto the tangent plane.
+length-weighted graph Laplacian, ``A`` vertex areas, ``r`` the reliability,
+``W = A r``), solved by CG with a multigrid preconditioner
+(:mod:`render.sparse_solve`).  Far from anything reliable, the ``eps`` term
+hands over to the fixed default direction projected onto the tangent plane;
+it does not pull reliable vertices.  Each face is fitted with its own corner
+normals split at creases, so an edge is not mistaken for a tight cylinder.
 
 ``direction=(x, y, z)`` skips the curvature and projects that model-space
 direction onto each tangent plane (with a perpendicular axis taking over

@@ -3,15 +3,18 @@
 The TAM tile is the patch texture.  Patches grow from random seed vertices
 (a fixed seed) outwards over the surface, vertex by vertex in order of
 distance along the mesh (multi-source Dijkstra), until every vertex is
-within a patch radius of a seed; seeds are added where the surface is still
-uncovered, so every connected component gets its own.  The distance metric
-is stretched where the surface is strongly curved, so patches stay small on
-thin stems and tubes and never wrap all the way around them.
+within 1.5 patch radii of a seed; seeds are added, in a few rounds, where the
+surface is still uncovered, so every connected component gets its own.  The
+distance metric is stretched where the surface is strongly curved, so
+patches stay small on thin stems and tubes and never wrap all the way around
+them, and where the field turns within the surface, so a patch's one chart
+never has to follow a right-angle turn.
 
 Each patch is parametrised on its own region with a least-squares fit: the
 texture's u axis follows the direction field, v its perpendicular in the
 tangent plane, at one uniform scale (one unit of uv = one model unit), i.e.
-``sum_f area_f (|grad u - d_f|^2 + |grad v - n_f x d_f|^2)`` is minimised,
+``sum_f w_f area_f (|grad u - d_f|^2 + |grad v - n_f x d_f|^2)`` is minimised
+(``w_f`` how much the face's corners agree on the field's direction),
 lightly pinned to the seed's tangent-plane projection so each patch keeps
 its place.  Every patch gets a random offset, so the tile's repeats never
 line up into a lattice.
