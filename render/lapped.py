@@ -42,7 +42,7 @@ import numpy as np
 
 from .direction_field import edge_list, face_geometry, mean_edge_length
 from .sparse_solve import Multigrid, conjugate_gradient
-from .surface_kernels import face_layer_scores
+from .surface_kernels import face_layer_scores, fit_terms
 
 PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
 BLEND_WIDTH = 0.025       # half-width of the soft border, model units
@@ -409,34 +409,16 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     unk_index = unk_index.reshape(-1, 3)
     n_unk = len(unk)
     unk_patch, unk_vert = unk // n_vert, unk % n_vert
-    area = farea[pair_face]
-    fd = fdir[pair_face]
-    # Sign of the line field within a patch: the corners' path-oriented field
-    # (see _path_signs), or the seed's direction where no corner has a path.
-    cand_p, cand_sign, colour = orientation
-    pc = colour[pair_patch]
-    on_path = cand_p[corner_v, pc[:, None]] == pair_patch[:, None]          # (P, 3)
-    oriented = (cand_sign[corner_v, pc[:, None]] * on_path)[..., None] * d[corner_v]
-    along = np.einsum("pi,pi->p", fd, oriented.sum(axis=1))
-    fallback = np.einsum("pi,pi->p", fd, s_dir[pair_patch])
-    along = np.where(np.abs(along) > 1e-6, along, fallback)
-    sign = np.where(along >= 0.0, 1.0, -1.0)
     # Each pair's rows are sqrt(w) (grad . d) = sqrt(w) and sqrt(w) (grad . b) = 0 for u,
-    # the reverse for v, w its face's area times trust.  As (d, b) is an orthonormal
-    # basis of the face's plane, the normal equations' matrix is the weighted FEM
-    # stiffness w grad_i . grad_j whatever the direction: assembled directly, no
-    # row matrix and no sparse product.
-    w = area * face_weight[pair_face] * ok
-    stiffness = np.einsum("fki,fli->fkl", grad, grad)           # (F, 3, 3), per face once
-    rows = np.repeat(unk_index, 3, axis=1).ravel()
-    cols = np.tile(unk_index, (1, 3)).ravel()
-    vals = (stiffness[pair_face] * w[:, None, None]).ravel()
-    gw = (sign * w)[:, None]
-    rhs_uv = np.stack([np.bincount(unk_index.ravel(), weights=(face_gu[pair_face] * gw).ravel(),
-                                   minlength=n_unk),
-                       np.bincount(unk_index.ravel(), weights=(face_gv[pair_face] * gw).ravel(),
-                                   minlength=n_unk)], axis=1)
-    mass = np.bincount(unk_index.ravel(), weights=np.repeat(area / 3.0, 3), minlength=n_unk)
+    # the reverse for v, w its face's area times trust, d the field signed as the patch
+    # orients it (its corners' path-oriented field, see _path_signs, or the seed's
+    # direction where no corner has a path).  As (d, b) is an orthonormal basis of the
+    # face's plane, the normal equations' matrix is the weighted FEM stiffness
+    # w grad_i . grad_j whatever the direction: assembled directly, pair by pair.
+    weight = farea[pair_face] * face_weight[pair_face] * ok
+    rows, cols, vals, rhs_uv, mass = fit_terms(
+        pair_face, pair_patch, fcs, unk_index, n_unk, fdir, grad, face_gu, face_gv, weight,
+        farea, orientation, d, s_dir)
     mass = np.maximum(mass, 1e-12)
     rel = pos[unk_vert] - s_pos[unk_patch]
     guess = np.stack([np.sum(rel * s_dir[unk_patch], axis=1),

@@ -175,12 +175,51 @@ def _layer_scores(rel, cand_p, faces, blend2, q_out, r_out, score_out):
             score_out[f, c] = hats - 1e-6 * min(closest, 1e3)
 
 
+def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, face_gu, face_gv, grad, weight,
+               cand_p, cand_sign, colour, directions, seed_dir, rows, cols, vals, rhs, mass,
+               area):
+    """Every (face, patch) pair's share of its patch's normal equations."""
+    for p in range(pair_face.shape[0]):
+        f = pair_face[p]
+        q = pair_patch[p]
+        c = colour[q]
+        # The field's sign in this patch: the corners' path-oriented field, or the seed's.
+        along = 0.0
+        for k in range(3):
+            v = faces[f, k]
+            if cand_p[v, c] == q:
+                along += cand_sign[v, c] * (fdir[f, 0] * directions[v, 0]
+                                            + fdir[f, 1] * directions[v, 1]
+                                            + fdir[f, 2] * directions[v, 2])
+        if not abs(along) > 1e-6:
+            along = (fdir[f, 0] * seed_dir[q, 0] + fdir[f, 1] * seed_dir[q, 1]
+                     + fdir[f, 2] * seed_dir[q, 2])
+        sign = 1.0 if along >= 0.0 else -1.0
+        w = weight[p]
+        for k in range(3):
+            a = unk_index[p, k]
+            rhs[a, 0] += face_gu[f, k] * sign * w
+            rhs[a, 1] += face_gv[f, k] * sign * w
+            mass[a] += area[f] / 3.0
+            for m in range(3):
+                at = 9 * p + 3 * k + m
+                rows[at] = a
+                cols[at] = unk_index[p, m]
+                vals[at] = (grad[f, k, 0] * grad[f, m, 0] + grad[f, k, 1] * grad[f, m, 1]
+                            + grad[f, k, 2] * grad[f, m, 2]) * w
+
+
 _F2 = "float64[:, ::1]"
 _I2 = "int64[:, ::1]"
 _F3 = "float64[:, :, ::1]"
 _KERNELS = {
     "_curvature_kernel": (_curvature,
                           f"void({_F2}, {_F2}, {_I2}, {_F3}, {_F3}, float64[::1])"),
+    "_fit_kernel": (_fit_terms, "void(int64[::1], int64[::1], int64[:, ::1], int64[:, ::1], "
+                                f"{_F2}, {_F2}, {_F2}, float64[:, :, ::1], float64[::1], "
+                                f"int64[:, ::1], {_F2}, int64[::1], {_F2}, {_F2}, "
+                                "int64[::1], int64[::1], float64[::1], float64[:, ::1], "
+                                "float64[::1], float64[::1])"),
     "_layer_kernel": (_layer_scores, f"void({_F2}, {_I2}, {_I2}, float64, {_I2}, "
                                      f"float64[:, :, ::1], {_F2})"),
 }
@@ -258,4 +297,62 @@ def face_layer_scores(rel: np.ndarray, cand_p: np.ndarray, faces: np.ndarray,
     return q, r, score
 
 
-__all__ = ["curvature_tensors", "face_layer_scores"]
+def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
+              unk_index: np.ndarray, n_unk: int, fdir: np.ndarray, grad: np.ndarray,
+              face_gu: np.ndarray, face_gv: np.ndarray, weight: np.ndarray, area: np.ndarray,
+              orientation: tuple, directions: np.ndarray, seed_dir: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The patch fit's normal equations, pair by pair (see :func:`render.lapped._fit_patches`).
+
+    Parameters
+    ----------
+    pair_face, pair_patch : ndarray (P,) of int
+        The (face, patch) pairs.
+    faces : ndarray (F, 3) of int
+    unk_index : ndarray (P, 3) of int
+        The unknown of each pair's corners (0..n_unk-1).
+    n_unk : int
+    fdir : ndarray (F, 3)
+        The field's (sign-free) direction per face.
+    grad : ndarray (F, 3, 3)
+        Gradients of the three hat functions per face.
+    face_gu, face_gv : ndarray (F, 3)
+        Those gradients along ``fdir`` and along its perpendicular in the face.
+    weight : ndarray (P,)
+        Each pair's weight (its face's area times trust, 0 for degenerate faces).
+    area : ndarray (F,)
+        Face areas (the pin's mass).
+    orientation : (cand_p (V, C), cand_sign (V, C), colour (patches,))
+        Each vertex's nearest patch of each colour, the field's sign along its path
+        there, and each patch's colour.
+    directions : ndarray (V, 3)
+    seed_dir : ndarray (patches, 3)
+        The field at each patch's seed (the sign where no corner has a path).
+
+    Returns
+    -------
+    rows, cols, vals : ndarray (9 P,)
+        The stiffness ``weight * grad_i . grad_j`` as COO triplets (duplicates to sum).
+    rhs : ndarray (n_unk, 2)
+        ``sum weight * sign * (grad . d, grad . (n x d))``.
+    mass : ndarray (n_unk,)
+        A third of the area of every pair's face, per unknown.
+    """
+    cand_p, cand_sign, colour = orientation
+    n_pair = len(pair_face)
+    rows = np.empty(9 * n_pair, np.int64)
+    cols = np.empty(9 * n_pair, np.int64)
+    vals = np.empty(9 * n_pair)
+    rhs = np.zeros((n_unk, 2))
+    mass = np.zeros(n_unk)
+    _fit_kernel(_input(pair_face, np.int64), _input(pair_patch, np.int64),  # noqa: F821
+                _input(faces, np.int64), _input(unk_index, np.int64), _input(fdir, np.float64),
+                _input(face_gu, np.float64), _input(face_gv, np.float64),
+                _input(grad, np.float64), _input(weight, np.float64), _input(cand_p, np.int64),
+                _input(cand_sign, np.float64), _input(colour, np.int64),
+                _input(directions, np.float64), _input(seed_dir, np.float64),
+                rows, cols, vals, rhs, mass, _input(area, np.float64))
+    return rows, cols, vals, rhs, mass
+
+
+__all__ = ["curvature_tensors", "face_layer_scores", "fit_terms"]
