@@ -52,7 +52,8 @@ class SurfaceMap:
     uv : ndarray, float32 (F, 3, 3, 2)
         ``uv[face, corner, layer]`` in model units: u along the field, v
         across it.  Each face carries the three patches it may show (most
-        weight first); they blend at patch borders (see :meth:`layer_weights`).
+        weight first); the previewer shows, per pixel, the nearest one
+        (see :mod:`render.surface_layers`).
     distance : ndarray, float32 (F, 3, 3)
         Per corner and layer, the distance beyond the corner's nearest patch
         (model units, capped at ``3 * blend_width``).
@@ -82,22 +83,15 @@ class SurfaceMap:
         return int(self.patch.max()) + 1 if self.patch.size else 0
 
     def layer_weights(self) -> np.ndarray:
-        """Per-corner weights (F, 3, 3) of the layers, summing to 1 (the shader
-        evaluates the same per pixel from the interpolated distances)."""
+        """Per-corner weights (F, 3, 3) of the layers, summing to 1: a soft blend
+        falling to 0 at ``2 * blend_width`` beyond the nearest patch, for an
+        exporter that cross-fades the layers.  (The previewer does not: it shows
+        each pixel's nearest patch, with hard frayed borders that keep strokes
+        crisp; see :mod:`render.surface_layers`.)"""
         r = self.distance - self.distance.min(axis=-1, keepdims=True)
         t = np.clip(1.0 - r / (2.0 * self.blend_width), 0.0, 1.0)
         w = t * t * (3.0 - 2.0 * t)
         return w / w.sum(axis=-1, keepdims=True)
-
-    def layer_counts(self) -> np.ndarray:
-        """How many of each face's layers have weight anywhere on it (F,), 1..3.
-
-        Layers are sorted by weight, so these are the first ones; the weight
-        of a layer reaches 0 at ``2 * blend_width`` beyond the nearest patch.
-        """
-        active = (self.distance < 2.0 * self.blend_width).any(axis=1)
-        active[:, 0] = True
-        return np.maximum(1, np.cumprod(active, axis=1).sum(axis=1))
 
     def tile_uv(self, tiles: float, hatch_angle: float = 0.0) -> np.ndarray:
         """Texture coordinates (F, 3, 2, 2) in TAM tiles, as the previewer samples them.
