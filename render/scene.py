@@ -505,7 +505,8 @@ class Scene:
         if self.mode == "sketch" and self.uv == "surface":
             self.surface_map()
             assert self._surface is not None
-            self._surface.render(prog)
+            topo = self._mesh.topology
+            self._surface.render(prog, cull_back=topo is not None and topo.closed)
         else:
             self._vao(prog).render(moderngl.TRIANGLES)
 

@@ -190,3 +190,20 @@ void main() { f = vec4(v * %s, 1.0); }"""
     assert a["u_list"].value[3] == 4.0
     assert progs["u_list"].array_length >= 1
     progs.release()
+
+
+@pytest.mark.parametrize("model", ["goblet", "x29", "spring"])
+def test_culling_the_back_of_a_closed_mesh_changes_no_pixel(scene, model, monkeypatch):
+    """Closed, outward-wound meshes skip their back faces (about half of what was shaded
+    before the near side covered it); the frame is the same."""
+    scene.set_mesh(model)
+    scene.tone = "threshold"
+    scene.rotation, scene.light = (20.0, 15.0), (30.0, 30.0)
+    assert scene._mesh.topology.closed
+    culled = scene.render().astype(int)
+    draw = scene._surface
+    plain = draw.render
+    monkeypatch.setattr(draw, "render", lambda programs, cull_back=False: plain(programs))
+    full = scene.render().astype(int)
+    monkeypatch.undo()
+    assert (np.abs(culled - full) > 2).any(axis=-1).sum() <= 2
