@@ -193,9 +193,13 @@ void main() { f = vec4(v * %s, 1.0); }"""
 
 
 @pytest.mark.parametrize("model", ["goblet", "x29", "spring"])
-def test_culling_the_back_of_a_closed_mesh_changes_no_pixel(scene, model, monkeypatch):
+def test_culling_the_back_of_a_closed_mesh_keeps_the_frame(scene, model, monkeypatch):
     """Closed, outward-wound meshes skip their back faces (about half of what was shaded
-    before the near side covered it); the frame is the same."""
+    before the near side covered it); the frame is the same, but for a few multisampled
+    silhouette pixels where a back face's sliver had covered some samples, and a pixel or
+    two where a crack between faces shows another hidden face than before."""
+    from tamgen.render.surface_buffers import dominant_patch
+
     scene.set_mesh(model)
     scene.tone = "threshold"
     scene.rotation, scene.light = (20.0, 15.0), (30.0, 30.0)
@@ -206,4 +210,12 @@ def test_culling_the_back_of_a_closed_mesh_changes_no_pixel(scene, model, monkey
     monkeypatch.setattr(draw, "render", lambda programs, cull_back=False: plain(programs))
     full = scene.render().astype(int)
     monkeypatch.undo()
-    assert (np.abs(culled - full) > 2).any(axis=-1).sum() <= 2
+    differ = (np.abs(culled - full) > 2).any(axis=-1)
+    face, _ = dominant_patch(scene, scene.surface_map())
+    outside = face < 0
+    near_outside = outside.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            near_outside |= np.roll(np.roll(outside, dy, 0), dx, 1)
+    assert differ.sum() <= 10
+    assert (differ & ~near_outside).sum() <= 2
