@@ -28,6 +28,7 @@ import numpy as np
 _COARSEST = 1000          # unknowns solved directly
 _VOXEL_EDGES = 2.2        # a level's voxel, in its unknowns' typical spacing
 _MAX_LEVELS = 12
+_GROW_TRIES = 6           # voxel growths tried before a level counts as not coarsening
 
 
 def conjugate_gradient(matrix, rhs: np.ndarray, x0: np.ndarray, tol: float = 1e-6,
@@ -137,10 +138,16 @@ class Multigrid:
             if n <= _COARSEST or len(self.levels) >= _MAX_LEVELS:
                 break
             label = voxel_aggregates(pos, size, grp)
-            while int(label.max()) + 1 > 0.5 * n:  # too few unknowns per voxel: grow them
+            for _ in range(_GROW_TRIES):  # too few unknowns per voxel: grow them
+                if int(label.max()) + 1 <= 0.5 * n:
+                    break
                 size *= 1.5
                 label = voxel_aggregates(pos, size, grp)
             m = int(label.max()) + 1
+            if m > 0.8 * n:
+                # Nothing left to gather (every group down to an unknown or two, as with
+                # many tiny patches): this level is solved directly.
+                break
             tentative = sp.csr_matrix((np.ones(n), (np.arange(n), label)), shape=(n, m))
             # One l1-Jacobi step smooths the prolongator (rho(D_l1^-1 A) <= 1).
             prolong = (tentative - sp.diags(inv_l1 * (4.0 / 3.0)) @ (a @ tentative)).tocsr()

@@ -168,3 +168,21 @@ def test_compiled_curvature_matches_the_per_face_fit(model):
     assert np.abs(tensor - expect).max() <= 1e-6 * np.abs(expect).max()
     assert np.allclose(varea, np.bincount(faces.ravel(), np.repeat(area / 3.0, 3),
                                           minlength=len(pos)))
+
+
+def test_multigrid_with_many_tiny_groups_solves_them_directly():
+    """Thousands of two-unknown groups (a mesh of many tiny patches) cannot be gathered
+    into voxels: the hierarchy stops there and solves that level directly (it used to
+    grow the voxels for ever)."""
+    import scipy.sparse as sp
+
+    from tamgen.render.sparse_solve import Multigrid, conjugate_gradient
+
+    n_groups = 3000
+    block = sp.csr_matrix(np.array([[2.0, -1.0], [-1.0, 2.0]]))
+    matrix = sp.block_diag([block] * n_groups).tocsr()
+    pos = np.repeat(np.random.default_rng(0).uniform(size=(n_groups, 3)), 2, axis=0)
+    mg = Multigrid(matrix, pos, 1e-3, group=np.repeat(np.arange(n_groups), 2))
+    rhs = np.ones((2 * n_groups, 1))
+    x = conjugate_gradient(matrix, rhs, np.zeros_like(rhs), tol=1e-10, precondition=mg)
+    assert np.allclose(x, 1.0)
