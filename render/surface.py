@@ -319,8 +319,9 @@ class SurfaceDraw:
     can show on it come first (:func:`render.surface_layers.visible_layers`),
     and faces are stored grouped by that count: one draw call per group, with
     the sketch program compiled for that many layers, each pixel showing the
-    nearest patch (shaders/surface_sampling.glsl).  Every pixel costs one TAM
-    fetch; there is no blending and no second pass over the same pixels.
+    nearest patch with a 1.5 px handover (shaders/surface_sampling.glsl).  A
+    face inside one patch costs one TAM fetch per pixel, a face a border
+    crosses one per layer; there is no second pass over the same pixels.
 
     Attributes
     ----------
@@ -403,6 +404,10 @@ class SurfaceDraw:
         """
         import moderngl
 
+        from .surface_layers import BORDER_SOFT
+
+        if "u_border_soft" in programs:
+            programs["u_border_soft"].value = BORDER_SOFT
         if cull_back:
             self.ctx.enable(moderngl.CULL_FACE)
             self.ctx.front_face = "ccw"

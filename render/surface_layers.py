@@ -2,8 +2,9 @@
 
 Every face carries three patch layers (render/lapped.py) with per-corner
 distances beyond the nearest patch, and the sketch shader shows, at each
-pixel, the layer with the least interpolated distance
-(shaders/surface_sampling.glsl).
+pixel, the layer with the least interpolated distance, handing over to the
+next across a ramp of at most ``BORDER_SOFT`` in distance (about 1.5 px;
+shaders/surface_sampling.glsl).
 
 :func:`fray` adds a smooth per-patch noise to those distances before they are
 drawn, at the scale of a face or two: the Dijkstra distances along a regular
@@ -12,8 +13,8 @@ which read as seams; frayed, a border wanders like the edge of a splotch.  It
 is evaluated once, on the CPU, at the corners, so the shader pays nothing.
 
 :func:`visible_layers` then finds, exactly, the layers that can show on each
-face: one can only if somewhere on the face its distance is no more than
-every other layer's.  The distances are linear on a face, so the least of the
+face: one can only if somewhere on the face its distance is less than half
+a handover (``LAYER_MARGIN``) beyond every other layer's.  The distances are linear on a face, so the least of the
 largest difference is found at a corner or where two differences cross on an
 edge.  Each face's layers are ordered so those come first, and the scene
 draws the faces grouped by that count with the program compiled for it: a
@@ -30,8 +31,11 @@ FRAY_AMPLITUDE = 0.03    # model units (the mesh fills the unit sphere), about 1
 FRAY_WAVELENGTH = 0.2    # model units: a border bends every face or two of a refined mesh
 _FRAY_WAVES = 4
 _FRAY_SEED = 7
-# Ties along a shared edge count as showing: both faces then agree there.
-LAYER_MARGIN = 1e-6
+# Widest handover between two layers, in distance (model units): about 1.5 px
+# at zoom 1, narrower (harder) when zoomed out far.
+BORDER_SOFT = 0.006
+# A layer this much further than another everywhere on a face has no weight on it.
+LAYER_MARGIN = 0.5 * BORDER_SOFT + 1e-6
 _ABSENT = 1e3          # distance given to a layer that repeats another's patch
 
 
@@ -141,4 +145,4 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
     return order, can_show.sum(axis=1)
 
 
-__all__ = ["FRAY_AMPLITUDE", "FRAY_WAVELENGTH", "LAYER_MARGIN", "fray", "visible_layers"]
+__all__ = ["BORDER_SOFT", "FRAY_AMPLITUDE", "FRAY_WAVELENGTH", "LAYER_MARGIN", "fray", "visible_layers"]

@@ -35,14 +35,28 @@ in SURFACE_LEAD v_lead;
 #endif
 #if SURFACE_LAYERS > 2
 in vec2 v_uv2;
-#define SURFACE_TILE_UV surfaceLayerUV(v_lead, v_uv0, v_uv1, v_uv2)
+#define SURFACE_BLEND(fetch) dot(surfaceLayerWeights(v_lead), \
+                                 vec3(fetch(v_uv0), fetch(v_uv1), fetch(v_uv2)))
 #elif SURFACE_LAYERS > 1
-#define SURFACE_TILE_UV surfaceLayerUV(v_lead, v_uv0, v_uv1)
+#define SURFACE_BLEND(fetch) mix(fetch(v_uv0), fetch(v_uv1), surfaceLayerWeight1(v_lead))
 #else
-#define SURFACE_TILE_UV v_uv0
+#define SURFACE_BLEND(fetch) fetch(v_uv0)
 #endif
-#define TAM_SAMPLE(w) tamSample(u_tam, w, SURFACE_TILE_UV)
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, SURFACE_TILE_UV)
+#if TONE_THRESHOLD
+float surfaceThreshold(float centre) {
+#define SURFACE_FETCH(uv) tamSampleThreshold(u_thresholds, centre, uv)
+    return SURFACE_BLEND(SURFACE_FETCH);
+#undef SURFACE_FETCH
+}
+#define TAM_SAMPLE_THRESHOLD(c) surfaceThreshold(c)
+#else
+float surfaceTam(vec3 w[TAM_TEXTURES]) {
+#define SURFACE_FETCH(uv) tamSample(u_tam, w, uv)
+    return SURFACE_BLEND(SURFACE_FETCH);
+#undef SURFACE_FETCH
+}
+#define TAM_SAMPLE(w) surfaceTam(w)
+#endif
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)
 #ifndef THRESHOLD_EXACT

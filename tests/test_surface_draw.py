@@ -83,23 +83,34 @@ def _one_layer_frames(scene) -> list[np.ndarray]:
 
 @pytest.mark.parametrize("tone", ["threshold", "blend"])
 @pytest.mark.parametrize("model", ["goblet", "cc-cube"])
-def test_every_pixel_shows_one_whole_layer(single_sampled, model, tone):
-    """No cross-fade of two hatchings (grey mush, ghosted strokes): each pixel is the
-    pixel one of its face's patch layers gives alone, so strokes stay crisp at borders
-    and the tone is each layer's own.  Borders are where the choice changes."""
+def test_every_pixel_shows_one_whole_layer_but_a_narrow_handover(single_sampled, model, tone):
+    """No cross-fade of two hatchings (grey mush, ghosted strokes): a pixel is the pixel
+    one of its face's patch layers gives alone, so strokes stay crisp at borders and the
+    tone is each layer's own, except in the 1-2 px handover along a border, where it lies
+    between two layers' pixels.  (The cross-fade this replaced spanned about 15 px.)"""
     scene = single_sampled
     scene.set_mesh(model)
     scene.tone = tone
     scene.rotation, scene.light = (20.0, 15.0), (30.0, 30.0)
     frame = scene.render()[..., 0].astype(int)
-    alone = _one_layer_frames(scene)
-    off = np.min([np.abs(frame - a) for a in alone], axis=0)
-    on = np.max([np.abs(a - alone[0]) for a in alone], axis=0) > 0  # where layers differ
+    alone = np.stack(_one_layer_frames(scene))
+    off = np.abs(frame[None] - alone).min(axis=0)
+    on = (alone.max(axis=0) - alone.min(axis=0)) > 2              # where layers differ
     assert on.sum() > 3000                           # borders really cross the view
-    assert np.mean(off[on] > 2) < 0.005, np.mean(off[on] > 2)
+    assert np.mean(off[on] > 2) < 0.06, np.mean(off[on] > 2)
+    between = (frame >= alone.min(axis=0) - 2) & (frame <= alone.max(axis=0) + 2)
+    assert between.mean() > 0.999
     # The frame takes from more than one layer: each shows where its patch is nearest.
     shares = [np.mean(np.abs(frame - a)[on] <= 2) for a in alone]
     assert sorted(shares)[-2] > 0.1, shares
+    # The handover is narrow: pixels showing no single layer have one within 2 px.
+    whole = (off <= 2) | ~on
+    near_whole = np.zeros_like(whole)
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            if (dy, dx) != (0, 0):
+                near_whole |= np.roll(np.roll(whole, dy, 0), dx, 1)
+    assert (~whole & ~near_whole).sum() <= 0.002 * on.sum()
 
 
 @pytest.mark.parametrize("model", ["goblet", "cc-cube", "cross"])
