@@ -14,13 +14,13 @@ is evaluated once, on the CPU, at the corners, so the shader pays nothing.
 
 :func:`visible_layers` then finds, exactly, the layers that can show on each
 face: one can only if somewhere on the face its distance is less than half
-a handover (``LAYER_MARGIN``) beyond every other layer's.  The distances are linear on a face, so the least of the
-largest difference is found at a corner or where two differences cross on an
-edge.  Each face's layers are ordered so those come first, and the scene
-draws the faces grouped by that count with the program compiled for it: a
-face inside one patch costs the fragment shader no choice at all, and a layer
-the test drops could not have shown anywhere on its face, so dropping it
-changes no pixel.
+a handover (``LAYER_MARGIN``) beyond every other layer's.  The distances are
+linear on a face, so the least of the largest difference is found at a corner
+or where two differences cross on an edge.  Each face's layers are ordered
+so those come first, and the scene draws the faces grouped by that count
+with the program compiled for it: a face inside one patch costs one fetch
+and no choice at all, and a layer the test drops has no weight anywhere on
+its face, so dropping it changes no pixel.
 """
 
 from __future__ import annotations
@@ -145,4 +145,5 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
     return order, can_show.sum(axis=1)
 
 
-__all__ = ["BORDER_SOFT", "FRAY_AMPLITUDE", "FRAY_WAVELENGTH", "LAYER_MARGIN", "fray", "visible_layers"]
+__all__ = ["BORDER_SOFT", "FRAY_AMPLITUDE", "FRAY_WAVELENGTH", "LAYER_MARGIN", "fray",
+           "visible_layers"]
