@@ -175,7 +175,6 @@ def test_multigrid_with_many_tiny_groups_solves_them_directly():
     into voxels: the hierarchy stops there and solves that level directly (it used to
     grow the voxels for ever)."""
     import scipy.sparse as sp
-
     from tamgen.render.sparse_solve import Multigrid, conjugate_gradient
 
     n_groups = 3000
