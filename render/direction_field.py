@@ -66,7 +66,8 @@ class DirectionField:
         How much the curvature estimate at each vertex was trusted (0..1);
         zeros for a fixed direction.
     curvature : ndarray, float32 (V,)
-        Largest absolute principal curvature (0 for a fixed direction).
+        Largest absolute principal curvature (also for a fixed direction: it
+        sizes the patches).
     estimated : bool
         False when no vertex had a reliable curvature estimate (a plane, a
         single triangle, degenerate faces), so the fixed default was used.
@@ -237,12 +238,6 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     fcs = np.asarray(faces, dtype=np.int64)
     t1, t2 = tangent_frames(nrm)
     n = len(pos)
-    if spec != "curvature":
-        axis, _ = principal_axis(_default_tensors(nrm, np.asarray(spec, float)), t1, t2)
-        zeros = np.zeros(n, np.float32)
-        return DirectionField(axis.astype(np.float32), zeros, zeros, True)
-
-    default = _default_tensors(nrm, np.asarray(DEFAULT_DIRECTION, float))
     shape_op, areas = curvature_tensors(pos, nrm, fcs, corner_normals)
     # Eigen-decomposition in the tangent plane: the principal curvatures k1 >= k2.
     a = np.einsum("ni,nij,nj->n", t1, shape_op, t1)
@@ -250,6 +245,15 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     c = np.einsum("ni,nij,nj->n", t2, shape_op, t2)
     mean, half_gap = 0.5 * (a + c), 0.5 * np.hypot(a - c, 2.0 * b)
     k1, k2 = mean + half_gap, mean - half_gap
+    if spec != "curvature":
+        # The curvature still sizes the patches (small on thin stems and tubes, see
+        # render/lapped.py), whatever direction the strokes take.
+        axis, _ = principal_axis(_default_tensors(nrm, np.asarray(spec, float)), t1, t2)
+        kmax = np.nan_to_num(np.maximum(np.abs(k1), np.abs(k2)))
+        return DirectionField(axis.astype(np.float32), np.zeros(n, np.float32),
+                              kmax.astype(np.float32), True)
+
+    default = _default_tensors(nrm, np.asarray(DEFAULT_DIRECTION, float))
     phi = 0.5 * np.arctan2(2.0 * b, a - c)
     # The direction of largest |k|: k1's where the mean curvature is >= 0, else k2's.
     phi = np.where(mean >= 0.0, phi, phi + 0.5 * np.pi)
