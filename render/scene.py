@@ -490,7 +490,14 @@ class Scene:
         ctx.viewport = (0, 0, w, h)
         bg = _unit(background)
         targets["fbo"].clear(bg[0], bg[1], bg[2], 1.0, depth=1.0)
-        ctx.enable_only(moderngl.DEPTH_TEST)
+        topo = self._mesh.topology
+        if topo is not None and topo.closed:
+            # Closed, outward-wound shells never show a back face: skipping them
+            # spares shading the hidden side wherever it is drawn first.
+            ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+            ctx.front_face, ctx.cull_face = "ccw", "back"
+        else:
+            ctx.enable_only(moderngl.DEPTH_TEST)
         prog = self._mesh_program()
         _set(prog, "u_mv", camera.gl_matrix(mv))
         _set(prog, "u_proj", camera.gl_matrix(proj))
@@ -505,8 +512,7 @@ class Scene:
         if self.mode == "sketch" and self.uv == "surface":
             self.surface_map()
             assert self._surface is not None
-            topo = self._mesh.topology
-            self._surface.render(prog, cull_back=topo is not None and topo.closed)
+            self._surface.render(prog)
         else:
             self._vao(prog).render(moderngl.TRIANGLES)
 

@@ -386,7 +386,7 @@ class SurfaceDraw:
         self.groups = [(k + 1, 3 * int(a), 3 * int(b - a))
                        for k, (a, b) in enumerate(zip(starts, ends, strict=True)) if b > a]
 
-    def render(self, programs: ProgramSet, cull_back: bool = False) -> None:
+    def render(self, programs: ProgramSet) -> None:
         """Draw every face once: one call per layer count, with that count's program.
 
         Parameters
@@ -395,12 +395,11 @@ class SurfaceDraw:
             ``programs.programs[k]`` is the sketch program compiled with
             ``SURFACE_LAYERS = k + 1`` (see :func:`surface_programs`), its
             uniforms set.
-        cull_back : bool
-            Skip the faces turned away from the viewer: right for a closed,
-            outward-oriented mesh, whose back faces never show.  Faces are
-            drawn in layer-count order, not front to back, so without it
-            about half the hidden side is shaded (one TAM fetch per pixel)
-            before the near side covers it.
+
+        Faces go in layer-count order, not front to back: on a closed mesh
+        the scene culls back faces (Scene.draw), or about half the hidden
+        side would be shaded, one TAM fetch per pixel, before the near side
+        covers it.
         """
         import moderngl
 
@@ -408,10 +407,6 @@ class SurfaceDraw:
 
         if "u_border_soft" in programs:
             programs["u_border_soft"].value = BORDER_SOFT
-        if cull_back:
-            self.ctx.enable(moderngl.CULL_FACE)
-            self.ctx.front_face = "ccw"
-            self.ctx.cull_face = "back"
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)
@@ -422,8 +417,6 @@ class SurfaceDraw:
                                             index_element_size=4)
                 self._vaos[prog.glo] = vao
             vao.render(moderngl.TRIANGLES, vertices=count, first=first)
-        if cull_back:
-            self.ctx.disable(moderngl.CULL_FACE)
 
     def release(self) -> None:
         for vao in self._vaos.values():

@@ -203,22 +203,29 @@ void main() { f = vec4(v * %s, 1.0); }"""
     progs.release()
 
 
-@pytest.mark.parametrize("model", ["goblet", "x29", "spring"])
-def test_culling_the_back_of_a_closed_mesh_keeps_the_frame(scene, model, monkeypatch):
-    """Closed, outward-wound meshes skip their back faces (about half of what was shaded
-    before the near side covered it); the frame is the same, but for a few multisampled
-    silhouette pixels where a back face's sliver had covered some samples, and a pixel or
-    two where a crack between faces shows another hidden face than before."""
+@pytest.mark.parametrize("model, mode, uv", [("goblet", "sketch", "surface"),
+                                             ("x29", "sketch", "surface"),
+                                             ("spring", "sketch", "surface"),
+                                             ("goblet", "sketch", "screen"),
+                                             ("x29", "lambert", "screen"),
+                                             ("spring", "toon", "screen")])
+def test_culling_the_back_of_a_closed_mesh_keeps_the_frame(scene, model, mode, uv,
+                                                            monkeypatch):
+    """Closed, outward-wound meshes skip their back faces (in surface mode about half of
+    what was shaded before the near side covered it); the frame is the same, but for a few
+    multisampled silhouette pixels where a back face's sliver had covered some samples, and
+    a pixel or two where a crack between faces shows another hidden face than before."""
+    import moderngl
     from tamgen.render.surface_buffers import dominant_patch
 
     scene.set_mesh(model)
-    scene.tone = "threshold"
+    scene.mode, scene.uv, scene.tone = mode, uv, "threshold"
     scene.rotation, scene.light = (20.0, 15.0), (30.0, 30.0)
     assert scene._mesh.topology.closed
     culled = scene.render().astype(int)
-    draw = scene._surface
-    plain = draw.render
-    monkeypatch.setattr(draw, "render", lambda programs, cull_back=False: plain(programs))
+    ctx = scene.ctx
+    enable_only = ctx.enable_only
+    monkeypatch.setattr(ctx, "enable_only", lambda flags: enable_only(flags & ~moderngl.CULL_FACE))
     full = scene.render().astype(int)
     monkeypatch.undo()
     differ = (np.abs(culled - full) > 2).any(axis=-1)
