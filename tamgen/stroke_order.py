@@ -13,11 +13,12 @@ compared on a coarse grid of cells with a Gaussian blur of a few cells, the
 scale at which a viewer judges evenness.  To keep the cost near linear, each
 round places, all at once, every stroke among the best quarter that is also
 the best of its neighbourhood (no better candidate within the blur's reach),
-then blurs again: a few dozen rounds instead of one per stroke, and about as
-even as strict greedy order.
+then blurs again: about a dozen rounds per tone instead of one per stroke,
+and as even as strict greedy order measured on the bundled packs.
 
-Everything is integer counting, sparse products and fixed-order filters, with
-ties broken by stroke number: the same images give the same order.
+The sums are float64 in a fixed order (bincounts, sparse products, separable
+filters) and ties are broken by stroke number: the same images give the same
+order.
 """
 
 from __future__ import annotations
