@@ -821,4 +821,5 @@ _PYTHON = {name: globals()[name] for name in (*_SIGNATURES, *_HELPERS)}
 jit.compile_kernels(sys.modules[__name__], (__file__, jit.__file__),
                     {name.lstrip("_"): (_PYTHON[name], signature)
                      for name, signature in _SIGNATURES.items()},
-                    shared={name: _PYTHON[name] for name in _HELPERS})
+                    shared={name: _PYTHON[name] for name in _HELPERS},
+                    label="the line pass")

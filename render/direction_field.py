@@ -61,7 +61,6 @@ import numpy as np
 
 from .errors import RenderError
 from .sparse_solve import Multigrid, conjugate_gradient
-from .surface_kernels import curvature_tensors
 
 DEFAULT_DIRECTION = (0.0, 1.0, 0.0)
 _NOISE_FLOOR = 0.05       # curvature noise floor (unit-sphere units: a unit sphere has 1)
@@ -261,6 +260,9 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     fcs = np.asarray(faces, dtype=np.int64)
     t1, t2 = tangent_frames(nrm)
     n = len(pos)
+    # Compiled kernels load numba: only a surface preprocess pays for that.
+    from .surface_kernels import curvature_tensors
+
     shape_op, areas = curvature_tensors(pos, nrm, fcs, corner_normals)
     # Eigen-decomposition in the tangent plane: the principal curvatures k1 >= k2.
     a = np.einsum("ni,nij,nj->n", t1, shape_op, t1)

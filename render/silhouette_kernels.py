@@ -356,7 +356,7 @@ _PYTHON = {name: globals()[name] for name in _SIGNATURES}
 jit.compile_kernels(sys.modules[__name__], (__file__, jit.__file__),
                     {name.lstrip("_"): (_PYTHON[name], signature)
                      for name, signature in _SIGNATURES.items()},
-                    inline={"_spread_bits": _spread_bits})
+                    inline={"_spread_bits": _spread_bits}, label="the silhouette walk")
 
 
 # -- the clusters of a mesh ------------------------------------------------------------

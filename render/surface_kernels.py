@@ -248,7 +248,8 @@ _KERNELS = {
 def _load() -> None:
     from tamgen.jit import compile_kernels
 
-    compile_kernels(sys.modules[__name__], (__file__,), _KERNELS, {"_solve3": _solve3})
+    compile_kernels(sys.modules[__name__], (__file__,), _KERNELS, {"_solve3": _solve3},
+                    label="the surface preprocessing")
 
 
 _load()

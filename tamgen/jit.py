@@ -60,7 +60,8 @@ def _compile(module: ModuleType, directory: Path, inline: Mapping[str, Callable[
 def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
                     kernels: Mapping[str, tuple[Callable[..., Any], Any]],
                     inline: Mapping[str, Callable[..., Any]] | None = None,
-                    shared: Mapping[str, Callable[..., Any]] | None = None) -> None:
+                    shared: Mapping[str, Callable[..., Any]] | None = None,
+                    label: str | None = None) -> None:
     """Compile ``kernels`` into attributes of ``module``, cached on disk.
 
     Parameters
@@ -78,16 +79,39 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
         Helpers the kernels call without inlining them: each is compiled once,
         however many kernels and call sites use it, which keeps a cold compile
         of large kernels short.
+    label : str, optional
+        What the kernels do, for the notice a cold compile prints ("the line
+        pass"); the module's name by default.
+
+    A compile that finds no cache (the first run on a machine, or after a
+    kernel's source changed) takes seconds: it says so on a terminal
+    (:func:`tamgen.messages.notice`), so the wait is not a silent stall.
     """
     directory = kernel_cache_dir(sources)
     helpers = dict(inline or {})
     called = dict(shared or {})
+    what = label or module.__name__
+    if not is_cached(directory):
+        _announce(what, directory)
     try:
         _compile(module, directory, helpers, kernels, called)
     except Exception:
         # A cache another version left half-written, or corrupt: rebuild it once.
         shutil.rmtree(directory, ignore_errors=True)
+        _announce(what, directory)
         _compile(module, directory, helpers, kernels, called)
 
 
-__all__ = ["compile_kernels", "kernel_cache_dir"]
+def is_cached(directory: Path) -> bool:
+    """Whether ``directory`` holds compiled kernels (numba's index files)."""
+    return directory.is_dir() and any(directory.rglob("*.nbi"))
+
+
+def _announce(what: str, directory: Path) -> None:
+    from .messages import notice
+
+    notice(f"compiling {what} for this machine, once (a few seconds); "
+           f"later runs load it from {directory.parent}")
+
+
+__all__ = ["compile_kernels", "is_cached", "kernel_cache_dir"]

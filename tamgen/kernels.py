@@ -526,7 +526,8 @@ def _load() -> None:
               **{name: _PYTHON[name] for name in _HELPERS}, "_normal": _PYTHON["_normal"]}
     compile_kernels(sys.modules[__name__], (__file__, detmath.__file__),
                     {name.lstrip("_"): (_PYTHON[name], signature)
-                     for name, signature in _SIGNATURES.items()}, inline)
+                     for name, signature in _SIGNATURES.items()}, inline,
+                    label="the stroke generator")
 
 
 _load()

@@ -12,8 +12,19 @@ FORCE_HELP = "Replace an existing output, if tamgen wrote it (or it is empty)."
 
 
 def quiet_option(help: str = QUIET_HELP) -> Callable[[Any], Any]:
-    """``-q/--quiet``: silences progress and summaries, never a warning."""
-    return click.option("-q", "--quiet", is_flag=True, help=help)
+    """``-q/--quiet``: silences progress and summaries, never a warning.
+
+    The value also reaches :func:`tamgen.messages.notice` (a first-run
+    compile's notice), which no command passes it to.
+    """
+    return click.option("-q", "--quiet", is_flag=True, help=help, callback=_record_quiet)
+
+
+def _record_quiet(ctx: click.Context, param: click.Parameter, value: bool) -> bool:
+    from .messages import set_quiet
+
+    set_quiet(value)
+    return value
 
 
 def force_option() -> Callable[[Any], Any]:
