@@ -82,6 +82,21 @@ def _pack_path(spec: str) -> Path:
     return resolve_pack(spec)
 
 
+def _load_frame_kernels(n_faces: int) -> None:
+    """Load (or, the first time on a machine, compile) the kernels frames use.
+
+    A cold compile takes seconds.  Done before the window opens, it is a
+    notice in the terminal rather than a window frozen on its first frames;
+    the compiled silhouette walk serves meshes of ``COMPILED_WALK_FACES`` faces
+    or more (render/edges.py), the line pass every mesh.
+    """
+    from . import chain_kernels  # noqa: F401
+    from .edges import COMPILED_WALK_FACES
+
+    if n_faces >= COMPILED_WALK_FACES:
+        from . import silhouette_kernels  # noqa: F401
+
+
 def run_viewer(opts: dict[str, Any]) -> None:
     """Open the window and run until it is closed (or ``opts['frames']`` frames).
 
@@ -104,6 +119,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
         mesh = resolve_mesh(opts["mesh"])
     if opts["mode"] == "sketch":
         load_pack(resolve_pack(opts["tam"]))
+    _load_frame_kernels(mesh.n_faces)
     import glfw
 
     quiet = bool(opts.get("quiet"))
