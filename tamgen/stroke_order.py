@@ -16,9 +16,9 @@ the best of its neighbourhood (no better candidate within the blur's reach),
 then blurs again: about a dozen rounds per tone instead of one per stroke,
 and as even as strict greedy order measured on the bundled packs.
 
-The sums are float64 in a fixed order (bincounts, sparse products, separable
-filters) and ties are broken by stroke number: the same images give the same
-order.
+The rounds run compiled (:func:`tamgen.threshold_kernels.order_tone`).  The
+sums are float64 in a fixed order (no fastmath) and ties are broken by stroke
+number: the same images give the same order.
 """
 
 from __future__ import annotations
@@ -58,9 +58,15 @@ class EvenOrder:
         self.sigma = max(min(BLUR_TEXELS, size / 16.0) / cell, 0.5)
         self.reach = int(np.ceil(self.sigma))
         rows, cols = np.indices(ink.shape)
-        self._cell = ((rows // cell) * self.grid + cols // cell).ravel()
-        self._ink = np.asarray(ink, dtype=np.float64).ravel()
+        self._cell = np.ascontiguousarray(((rows // cell) * self.grid + cols // cell).ravel(),
+                                          dtype=np.int64)
+        self._ink = np.array(ink, dtype=np.float64).ravel()
         self._covered = np.zeros(self.grid * self.grid)
+        # The Gaussian truncated at three sigma, as scipy.ndimage.gaussian_filter builds it.
+        radius = int(3.0 * self.sigma + 0.5)
+        x = np.arange(-radius, radius + 1, dtype=np.float64)
+        weights = np.exp(-0.5 / (self.sigma * self.sigma) * x * x)
+        self._weights = weights / weights.sum()
 
     def tone(self, labels: np.ndarray, n: int) -> np.ndarray:
         """Order of this tone's strokes ``1..n`` in [0, 1), every prefix spread evenly.
@@ -78,54 +84,9 @@ class EvenOrder:
         ndarray float64 (n + 1,)
             ``order[k]`` for stroke ``k`` (index 0 unused, 0.0): ``position / n``.
         """
-        from scipy import sparse
+        from . import threshold_kernels as kernels
 
-        flat = np.flatnonzero(labels)
-        cells = self.grid * self.grid
-        older = self._covered
-        self._covered = older + np.bincount(self._cell[flat], weights=self._ink[flat],
-                                            minlength=cells)
-        order = np.zeros(n + 1)
-        if n == 0:
-            return order
-        stroke = labels.ravel()[flat].astype(np.int64) - 1
-        footprint = sparse.csr_matrix((self._ink[flat], (stroke, self._cell[flat])),
-                                      shape=(n, cells))
-        footprint.sum_duplicates()
-        order[1:] = self._place(footprint, older)
-        return order
-
-    def _place(self, footprint, older: np.ndarray) -> np.ndarray:
-        """Position / n of every stroke (row of ``footprint``), placed in rounds."""
-        from scipy import ndimage
-
-        n, grid, reach = footprint.shape[0], self.grid, self.reach
-        total = np.asarray(footprint.sum(axis=1)).ravel()
-        total = np.where(total > 0, total, 1.0)
-        by_cell = footprint.tocsc()
-        cells = np.flatnonzero(np.diff(by_cell.indptr))  # cells some stroke touches
-        position = np.zeros(n)
-        waiting = np.ones(n, dtype=bool)
-        covered = older
-        placed = 0
-        while placed < n:
-            blurred = ndimage.gaussian_filter(covered.reshape(grid, grid), self.sigma, mode="wrap",
-                                              truncate=3.0).ravel()
-            score = np.where(waiting, (footprint @ blurred) / total, np.inf)
-            rank = np.empty(n, dtype=np.int64)  # placed strokes rank last
-            rank[np.lexsort((np.arange(n), score))] = np.arange(n)
-            # The best rank touching each cell, spread over the blur's reach...
-            best = np.full(grid * grid, n, dtype=np.int64)
-            best[cells] = np.minimum.reduceat(rank[by_cell.indices], by_cell.indptr[cells])
-            best = ndimage.minimum_filter(best.reshape(grid, grid), size=2 * reach + 1,
-                                          mode="wrap").ravel()
-            # ...and a stroke goes now when nothing better lies within that reach.
-            near = np.minimum.reduceat(best[footprint.indices], footprint.indptr[:-1])
-            go = waiting & (near >= rank) & (rank < max(1, int(ROUND_SHARE * (n - placed))))
-            chosen = np.flatnonzero(go)
-            chosen = chosen[np.argsort(rank[chosen], kind="stable")]
-            position[chosen] = (placed + np.arange(len(chosen))) / n
-            placed += len(chosen)
-            waiting[chosen] = False
-            covered = older + by_cell.T @ (~waiting).astype(np.float64)
-        return position
+        labels = np.ascontiguousarray(labels, dtype=np.int64)
+        # Adds this tone's ink to self._covered, for the tones after it.
+        return kernels.order_tone(labels, int(n), self._cell, self._ink, self._covered,
+                                  self.grid, self._weights, self.reach, ROUND_SHARE)

@@ -35,6 +35,9 @@ ones too):
 A renderer keeps edges soft with a narrow linear ramp around the threshold
 (:func:`ramp_centre` and ``shaders/tam_threshold.glsl``), placed so that the
 mean darkness stays ``D``.
+
+The loops are compiled (:mod:`tamgen.threshold_kernels`): a 1024 px pack
+derives in a few tenths of a second (``benchmarks/bench_render.py``).
 """
 
 from __future__ import annotations
@@ -58,6 +61,10 @@ DEFAULT_RAMP = 0.03
 # Pieces of one new stroke separated by up to twice this many texels of older
 # ink (the strokes it crosses) are kept together as one stroke.
 STROKE_GAP = 1
+# A stroke's core: the texels at least this share as dark as they end up.  Strokes
+# are the components of their cores, so two parallel strokes whose faint edges
+# touch stay two strokes; an edge texel joins the core within two texels of it.
+CORE = 0.5
 
 
 @dataclass(frozen=True)
@@ -98,76 +105,6 @@ def check_nesting(pack: Pack) -> None:
                     "nested tones: regenerate the pack with `tamgen generate`")
 
 
-def _wrapped_labels(mask: np.ndarray, through: np.ndarray | None = None,
-                    reach: int = 0) -> tuple[np.ndarray, int]:
-    """8-connected components of ``mask`` on a torus: (labels 1..n, 0 = background; n).
-
-    With ``through`` and ``reach``, pieces of ``mask`` separated by at most
-    ``2 * reach`` texels of ``through`` are one component: a new stroke that
-    crosses older strokes is cut into pieces by them, and stays one stroke.
-    """
-    from scipy import ndimage, sparse
-    from scipy.sparse.csgraph import connected_components
-
-    eight = np.ones((3, 3), dtype=bool)
-    grown = mask
-    if through is not None and reach > 0:
-        # Grow on a tile padded with its own wrap, so pieces join across the edge too.
-        pad = np.pad(mask, reach, mode="wrap")
-        allowed = np.pad(through | mask, reach, mode="wrap")
-        grown = ndimage.binary_dilation(pad, eight, iterations=reach, mask=allowed)
-        grown = grown[reach:-reach, reach:-reach] | mask
-    labels, n = ndimage.label(grown, structure=eight)
-    if n == 0:
-        return labels, 0
-    # Join components touching across the wrap: row 0 with the last row and
-    # column 0 with the last column, diagonal neighbours included.
-    pairs = []
-    for a, b in ((labels[0], labels[-1]), (labels[:, 0], labels[:, -1])):
-        for shift in (-1, 0, 1):
-            bb = np.roll(b, shift)
-            both = (a > 0) & (bb > 0)
-            pairs.append(np.stack([a[both], bb[both]]))
-    edges = np.concatenate(pairs, axis=1)
-    if edges.shape[1] == 0:
-        return np.where(mask, labels, 0), n
-    graph = sparse.coo_matrix((np.ones(edges.shape[1]), (edges[0], edges[1])),
-                              shape=(n + 1, n + 1))
-    count, joined = connected_components(graph, directed=False)
-    # Components are numbered in node order, so the background (node 0, never
-    # joined to anything) stays 0 and the numbering is deterministic.
-    return np.where(mask, joined[labels], 0), count - 1
-
-
-def _stroke_labels(mask: np.ndarray, core: np.ndarray,
-                   older: np.ndarray) -> tuple[np.ndarray, int]:
-    """Strokes among the texels ``mask`` that turn on in one tone: (labels, count).
-
-    Strokes are the components of their cores (the texels at least half as dark
-    as they end up); the faint edge texels join the core next to them, so two
-    parallel strokes whose edges touch stay two strokes.
-    """
-    labels, n = _wrapped_labels(mask & core, through=older, reach=STROKE_GAP)
-    rows, cols = np.nonzero(mask & (labels == 0))
-    if n and len(rows):
-        # An edge texel joins the core label found within two texels (the
-        # largest, to be deterministic), wrapping around the tile.
-        size = mask.shape[0]
-        near = np.zeros(len(rows), dtype=labels.dtype)
-        for dr in range(-2, 3):
-            for dc in range(-2, 3):
-                np.maximum(near, labels[(rows + dr) % size, (cols + dc) % size], out=near)
-        labels = labels.copy()
-        labels[rows, cols] = near
-    # Edge texels with no core near them are strokes of their own.
-    stray = mask & (labels == 0)
-    if stray.any():
-        extra, k = _wrapped_labels(stray)
-        labels = np.where(stray, extra + n, labels)
-        n += k
-    return labels, n
-
-
 def derive_level(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The threshold map and ink values of one level.
 
@@ -182,31 +119,29 @@ def derive_level(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     (ndarray, ndarray)
         ``float32`` (size, size) thresholds and ink values.
     """
-    n_tones, size, _ = stack.shape
-    dark = 1.0 - stack.astype(np.float32) / np.float32(255.0)
-    final = dark[-1]
-    on = (dark >= TURN_ON * final) & (final > FAINT)
-    # First tone a texel is on in (nesting makes `on` monotone); n_tones = never.
-    turn_on = np.where(on.any(axis=0), on.argmax(axis=0), n_tones)
+    from . import threshold_kernels as kernels
 
-    stroke = np.zeros((size, size))
+    stack = np.ascontiguousarray(stack, dtype=np.uint8)
+    n_tones = stack.shape[0]
+    # First tone a texel is on in (nesting makes it stay on); n_tones = never.
+    turn_on, final = kernels.tone_onsets(stack, np.float32(FAINT), np.float32(TURN_ON))
+    # Every texel's slot in the order: its tone's strokes one after another, in
+    # the even order, tone after tone; -1 = never on (after every slot).
+    slot_of = np.full(final.shape, -1, dtype=np.int64)
     orderer = EvenOrder(final)
+    slots = 0
     for t in range(n_tones):
-        mask = turn_on == t
-        labels, n = _stroke_labels(mask, dark[t] >= 0.5 * final, turn_on < t)
+        labels, n = kernels.stroke_labels(stack[t], final, turn_on, t, STROKE_GAP,
+                                          np.float32(CORE))
         order = orderer.tone(labels, n)
         if n:
-            stroke = np.where(mask, order[labels], stroke)
-    # One sortable key: the tone a texel turns on in, then its stroke's order,
-    # then darker first (a stroke's core before its edge); never-on texels last.
-    key = turn_on.astype(np.float64) * 2.0 + stroke + (1.0 - final) * 1e-3
-    order = np.argsort(key.ravel(), kind="stable")
-    value = final.ravel().astype(np.float64)[order]
-    # Threshold = the ink of every texel before this one, plus half its own.
-    before = np.cumsum(value) - 0.5 * value
-    thresholds = np.empty(size * size, dtype=np.float64)
-    thresholds[order] = before / (size * size)
-    return thresholds.astype(np.float32).reshape(size, size), final.copy()
+            slot = np.zeros(n + 1, dtype=np.int64)
+            slot[1 + np.argsort(order[1:], kind="stable")] = np.arange(n)
+            kernels.mark_slots(slot_of, labels, slot, slots)
+            slots += n
+    # Ordered by slot, then darker first (a stroke's core before its edge), the
+    # threshold of a texel is the ink of every texel before it plus half its own.
+    return kernels.thresholds(slot_of, slots, final, stack[-1]), final
 
 
 def derive_threshold(pack: Pack) -> ThresholdMap:
@@ -237,7 +172,9 @@ def derive_threshold(pack: Pack) -> ThresholdMap:
 
 
 # Bump when derive_threshold's results change: cached maps of older code are ignored.
-VERSION = "2"
+# 3: compiled derivation (tamgen/threshold_kernels.py): other float sums in the
+# stroke order's blur, and a stroke's texels strictly before the next stroke's.
+VERSION = "3"
 
 
 def cached_threshold(pack: Pack) -> ThresholdMap:

@@ -6,6 +6,11 @@ must be spread evenly over the tile, not clumped.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -69,3 +74,89 @@ def test_the_order_is_a_deterministic_permutation_filling_around_older_ink():
     by_order = [rows[k] for k in np.argsort(order[1:])]
     assert by_order[-1] == 4 and set(by_order[-3:-1]) == {12, 60}
     assert min(abs(by_order[0] - 4), 64 - abs(by_order[0] - 4)) >= 16
+
+
+def _digest(tmap: threshold.ThresholdMap) -> str:
+    digest = hashlib.sha256()
+    for level, ink in zip(tmap.levels, tmap.ink):
+        digest.update(level.tobytes())
+        digest.update(ink.tobytes())
+    return digest.hexdigest()
+
+
+_DERIVE = """
+import hashlib, sys
+import tamgen
+from tamgen.bundled import resolve_pack
+from tamgen.threshold import derive_threshold
+tmap = derive_threshold(tamgen.bake(tamgen.load_pack(resolve_pack("pencil")), size=512))
+digest = hashlib.sha256()
+for level, ink in zip(tmap.levels, tmap.ink):
+    digest.update(level.tobytes())
+    digest.update(ink.tobytes())
+print(digest.hexdigest())
+"""
+
+
+def test_the_threshold_map_has_the_same_bytes_in_another_process():
+    # 512 px: the stroke order's full 128-cell grid and thousands of strokes per tone.
+    pack = tamgen.bake(tamgen.load_pack(resolve_pack("pencil")), size=512)
+    here = _digest(threshold.derive_threshold(pack))
+    assert _digest(threshold.derive_threshold(pack)) == here
+    other = subprocess.run([sys.executable, "-c", _DERIVE], capture_output=True, text=True,
+                           check=True, env=os.environ.copy())
+    assert other.stdout.strip() == here
+
+
+def _paint(img: np.ndarray, rows, cols, darkness: float) -> None:
+    img[np.ix_(rows, cols)] = np.minimum(img[np.ix_(rows, cols)], round(255 * (1 - darkness)))
+
+
+class _CountingOrder(EvenOrder):
+    """EvenOrder, noting how many strokes each tone has."""
+
+    counts: list[int] = []
+
+    def tone(self, labels, n):
+        _CountingOrder.counts.append(n)
+        return super().tone(labels, n)
+
+
+def test_strokes_stay_whole_across_the_wrap_and_older_ink_and_parallel_strokes_stay_two(
+        monkeypatch):
+    """Each new stroke of a tone turns on as one piece, in one run of thresholds."""
+    size = 64
+    tones = np.full((3, size, size), 255, dtype=np.uint8)
+    _paint(tones[0], range(30, 32), range(size), 1.0)  # an older stroke across the tile
+    strokes = {
+        "crosses the older stroke": (range(5, 56), [10], [9, 11]),
+        "crosses the wrap": ([50], [*range(56, 64), *range(0, 5)], []),
+        # Their faint edges touch (columns 42 and 43); their cores lie apart.
+        "parallel, left": (range(5, 20), [40], [41, 42]),
+        "parallel, right": (range(5, 20), [45], [43, 44]),
+    }
+    truth = np.zeros((size, size), dtype=np.int64)
+    for k, (rows, cores, edges) in enumerate(strokes.values(), start=1):
+        for t in (1, 2):
+            _paint(tones[t], rows, cores, 1.0)
+            # Anti-aliased edges: a third of their final darkness in tone 1.
+            _paint(tones[t], rows, edges, 0.3 if t == 1 else 0.9)
+        new = np.zeros((size, size), dtype=bool)
+        new[np.ix_(rows, cores + edges)] = True
+        truth[new & (tones[0] == 255)] = k
+    tones[2] = np.minimum(tones[2], tones[0])
+    tones[1] = np.minimum(tones[1], tones[0])
+    monkeypatch.setattr(threshold, "EvenOrder", _CountingOrder)
+    monkeypatch.setattr(_CountingOrder, "counts", [])
+    thresholds, _ = threshold.derive_level(tones)
+    assert _CountingOrder.counts == [1, len(strokes), 0]
+    # In threshold order, the new texels go stroke by stroke: three changes of stroke.
+    new = truth > 0
+    by_threshold = truth[new][np.argsort(thresholds[new], kind="stable")]
+    assert np.count_nonzero(np.diff(by_threshold)) == len(strokes) - 1, by_threshold
+    # Within a stroke the core (darker) comes before its edge.
+    for k in range(1, len(strokes) + 1):
+        mine = truth == k
+        order = np.argsort(thresholds[mine], kind="stable")
+        dark = 255 - tones[2][mine][order].astype(int)
+        assert np.all(np.diff(dark) <= 0), k

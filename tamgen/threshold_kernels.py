@@ -1,0 +1,471 @@
+"""Compiled loops of threshold-map derivation (:mod:`tamgen.threshold`, :mod:`tamgen.stroke_order`).
+
+In numpy and scipy, deriving the map of a 1024 px pack took about a second,
+spent in hundreds of small array calls: per tone, a dilation, a labelling, a
+5x5 maximum over the edge texels, a sparse footprint of the strokes; per round
+of :class:`tamgen.stroke_order.EvenOrder`, a Gaussian blur, a sort, a minimum
+filter and sparse products; per level, a stable sort of every texel.  These
+kernels do the same work in a few calls per tone:
+
+* :func:`tone_onsets`: the tone every texel turns on in, and its ink value;
+* :func:`stroke_labels`: the strokes of one tone (8-connected components on the
+  torus, through older ink, edge texels joined to the core next to them),
+  numbered as the scipy version numbered them (raster order of their first texel);
+* :func:`order_tone`: one tone's stroke footprints and the rounds that order them;
+* :func:`mark_slots` and :func:`thresholds`: each texel's place in the final
+  order (a two-pass counting sort instead of a comparison sort) and the
+  cumulative ink over that order.
+
+Compiled for fixed signatures on first use and cached under
+``$XDG_CACHE_HOME/tamgen/kernels`` (:mod:`tamgen.jit`).  Determinism: no
+``fastmath``, every loop in a fixed order, ties broken by index, so the same
+images give the same bits.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from . import jit
+
+# -- helpers (compiled once, called by the kernels) -------------------------------
+
+
+def _dark(value):
+    """Darkness of a uint8 texel in float32, as numpy computes ``1 - v / 255`` in float32."""
+    return np.float32(1.0) - np.float32(value) / np.float32(255.0)
+
+
+def _find(parent, i):
+    """Root of ``i`` (path halving)."""
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+def _union(parent, a, b):
+    """Join the sets of ``a`` and ``b``; the root stays the smallest index of the set."""
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra < rb:
+        parent[rb] = ra
+    elif rb < ra:
+        parent[ra] = rb
+
+
+def _wrap(i, size):
+    """``i % size`` for ``-size <= i < 2 size``, without a division."""
+    if i < 0:
+        return i + size
+    if i >= size:
+        return i - size
+    return i
+
+
+def _is(kind, r, c, lo, hi):
+    return lo <= kind[r, c] <= hi
+
+
+def _torus_components(kind, lo, hi, labels, offset):
+    """8-connected components, on a torus, of the texels with ``lo <= kind <= hi``.
+
+    Writes ``offset + k`` into ``labels`` at every texel of component ``k``
+    (1-based), components numbered in raster order of their first texel, and
+    returns their count.  One raster scan gives provisional labels from the
+    texels above and to the left (the usual decision tree: the texel above
+    touches the three others), unions join the labels that meet, then the
+    texels across the wrap; a last scan numbers the components.
+    """
+    size = kind.shape[0]
+    parent = np.empty(size * size + 1, np.int64)
+    fresh = 0
+    for r in range(size):
+        for c in range(size):
+            if not _is(kind, r, c, lo, hi):
+                continue
+            up = r > 0
+            if up and _is(kind, r - 1, c, lo, hi):
+                label = labels[r - 1, c]
+            else:
+                west = c > 0 and _is(kind, r, c - 1, lo, hi)
+                north_west = up and c > 0 and _is(kind, r - 1, c - 1, lo, hi)
+                if up and c + 1 < size and _is(kind, r - 1, c + 1, lo, hi):
+                    label = labels[r - 1, c + 1]
+                    if west:
+                        _union(parent, label, labels[r, c - 1])
+                    elif north_west:
+                        _union(parent, label, labels[r - 1, c - 1])
+                elif north_west:
+                    label = labels[r - 1, c - 1]
+                elif west:
+                    label = labels[r, c - 1]
+                else:
+                    fresh += 1
+                    parent[fresh] = fresh
+                    label = fresh
+            labels[r, c] = label
+    # Across the wrap: the first row with the last, the first column with the last.
+    last = size - 1
+    for i in range(size):
+        for d in range(-1, 2):
+            j = _wrap(i + d, size)
+            if _is(kind, 0, i, lo, hi) and _is(kind, last, j, lo, hi):
+                _union(parent, labels[0, i], labels[last, j])
+            if _is(kind, i, 0, lo, hi) and _is(kind, j, last, lo, hi):
+                _union(parent, labels[i, 0], labels[j, last])
+    number = np.zeros(fresh + 1, np.int64)
+    count = 0
+    for r in range(size):
+        for c in range(size):
+            if _is(kind, r, c, lo, hi):
+                root = _find(parent, labels[r, c])
+                if number[root] == 0:
+                    count += 1
+                    number[root] = count
+                labels[r, c] = offset + number[root]
+    return count
+
+
+def _blur_wrap(src, grid, weights, tmp, out):
+    """Separable wrap-around correlation of the (grid, grid) ``src`` with ``weights``.
+
+    Along columns, then along rows; each output a sum over ``weights`` in order.
+    The wrap is resolved once per row (and through a padded copy of each row),
+    not per term, and the inner loops run along a row, so they vectorise.
+    """
+    taps = len(weights)
+    radius = (taps - 1) // 2
+    for r in range(grid):
+        row = r * grid
+        for c in range(grid):
+            tmp[row + c] = 0.0
+        for j in range(taps):
+            other = ((r + j - radius) % grid) * grid
+            wj = weights[j]
+            for c in range(grid):
+                tmp[row + c] += wj * src[other + c]
+    padded = np.empty(grid + 2 * radius)
+    for r in range(grid):
+        row = r * grid
+        for k in range(grid + 2 * radius):
+            padded[k] = tmp[row + (k - radius) % grid]
+        for c in range(grid):
+            out[row + c] = 0.0
+        for j in range(taps):
+            wj = weights[j]
+            for c in range(grid):
+                out[row + c] += wj * padded[c + j]
+
+
+def _min_filter_wrap(values, grid, reach, tmp):
+    """In place: the minimum of ``values`` over each (2 reach + 1)^2 wrap-around window."""
+    for r in range(grid):
+        row = r * grid
+        for c in range(grid):
+            tmp[row + c] = values[row + c]
+        for d in range(-reach, reach + 1):
+            other = ((r + d) % grid) * grid
+            for c in range(grid):
+                tmp[row + c] = min(tmp[row + c], values[other + c])
+    padded = np.empty(grid + 2 * reach, values.dtype)
+    for r in range(grid):
+        row = r * grid
+        for k in range(grid + 2 * reach):
+            padded[k] = tmp[row + (k - reach) % grid]
+        for c in range(grid):
+            values[row + c] = padded[c]
+        for d in range(1, 2 * reach + 1):
+            for c in range(grid):
+                values[row + c] = min(values[row + c], padded[c + d])
+
+
+# -- kernels -----------------------------------------------------------------------
+
+
+def _tone_onsets(stack, faint, share):
+    """(first tone each texel is on in, ``n_tones`` = never; its darkness in the darkest tone).
+
+    On: at least ``share`` of its darkest-tone darkness, and that darkness above ``faint``.
+    """
+    n_tones, size = stack.shape[0], stack.shape[1]
+    turn_on = np.empty((size, size), np.int64)
+    final = np.empty((size, size), np.float32)
+    for r in range(size):
+        for c in range(size):
+            f = _dark(stack[n_tones - 1, r, c])
+            final[r, c] = f
+            first = n_tones
+            if f > faint:
+                need = share * f
+                for t in range(n_tones):
+                    if _dark(stack[t, r, c]) >= need:
+                        first = t
+                        break
+            turn_on[r, c] = first
+    return turn_on, final
+
+
+# What a texel is to the strokes of one tone (_stroke_labels).
+_OLDER = 1      # ink of an earlier tone
+_EDGE = 2       # turns on in this tone, lighter than a core
+_STRAY = 3      # an edge texel with no core within two texels
+_GROWN = 4      # older ink a core grew into
+_CORE = 5       # turns on in this tone, at least core_share as dark as it ends up
+_GROWING = 6    # older ink a core grows into during the current step
+
+
+def _stroke_labels(tone, final, turn_on, t, reach, core_share):
+    """The strokes of the texels turning on in tone ``t``: (labels 1..n, 0 elsewhere; n).
+
+    Cores (texels at least ``core_share`` as dark as they end up) grow ``reach``
+    texels through older ink (not through this tone's edge texels), so pieces
+    of one stroke cut by the strokes it crosses stay one; components on the
+    torus.  An edge texel takes the largest core label within two texels; edge
+    texels with none are strokes of their own.
+    """
+    size = tone.shape[0]
+    kind = np.zeros((size, size), np.uint8)
+    for r in range(size):
+        for c in range(size):
+            first = turn_on[r, c]
+            if first == t:
+                if _dark(tone[r, c]) >= core_share * final[r, c]:
+                    kind[r, c] = _CORE
+                else:
+                    kind[r, c] = _EDGE
+            elif first < t:
+                kind[r, c] = _OLDER
+    for _ in range(reach):
+        # Each core (and older ink grown into before) grows into the older ink around it.
+        for r in range(size):
+            for c in range(size):
+                if kind[r, c] == _GROWN or kind[r, c] == _CORE:
+                    for dr in range(-1, 2):
+                        rr = _wrap(r + dr, size)
+                        for dc in range(-1, 2):
+                            cc = _wrap(c + dc, size)
+                            if kind[rr, cc] == _OLDER:
+                                kind[rr, cc] = _GROWING
+        for r in range(size):
+            for c in range(size):
+                if kind[r, c] == _GROWING:
+                    kind[r, c] = _GROWN
+    labels = np.zeros((size, size), np.int64)
+    n = _torus_components(kind, _GROWN, _CORE, labels, 0)
+    strays = 0
+    for r in range(size):
+        for c in range(size):
+            if kind[r, c] == _GROWN:
+                labels[r, c] = 0
+    for r in range(size):
+        for c in range(size):
+            if kind[r, c] == _EDGE:
+                near = 0
+                for dr in range(-2, 3):
+                    rr = _wrap(r + dr, size)
+                    for dc in range(-2, 3):
+                        cc = _wrap(c + dc, size)
+                        if kind[rr, cc] == _CORE and labels[rr, cc] > near:
+                            near = labels[rr, cc]
+                labels[r, c] = near
+                if near == 0:
+                    kind[r, c] = _STRAY
+                    strays += 1
+    if strays:
+        n += _torus_components(kind, _STRAY, _STRAY, labels, n)
+    return labels, n
+
+
+def _order_tone(labels, n, cell, ink, covered, grid, weights, reach, share):
+    """Order of one tone's strokes ``1..n`` (``position / n``; index 0 unused).
+
+    ``covered`` (per cell, the ink of earlier tones) is what the strokes are
+    placed around; this tone's ink is added to it in place.  Per round: blur
+    the ink placed so far, score every waiting stroke by the mean blurred ink
+    under it, and place at once every stroke among the best ``share`` that is
+    the best within ``reach`` cells of its footprint.
+    """
+    texels = labels.shape[0] * labels.shape[1]
+    cells = grid * grid
+    flat = labels.reshape(texels)
+    older = covered.copy()
+    for p in range(texels):
+        if flat[p] > 0:
+            covered[cell[p]] += ink[p]
+    order = np.zeros(n + 1)
+    if n == 0:
+        return order
+    # Texels grouped by stroke, raster order within a stroke (a counting sort).
+    start = np.zeros(n + 1, np.int64)
+    for p in range(texels):
+        if flat[p] > 0:
+            start[flat[p]] += 1
+    for s in range(n):
+        start[s + 1] += start[s]
+    member = np.empty(start[n], np.int64)
+    fill = start[:n].copy()
+    for p in range(texels):
+        k = flat[p]
+        if k > 0:
+            member[fill[k - 1]] = p
+            fill[k - 1] += 1
+    # Footprints: per stroke, its cells (ascending) and its ink in each.
+    sums = np.zeros(cells)
+    touched = np.zeros(cells, np.bool_)
+    foot_start = np.zeros(n + 1, np.int64)
+    foot_cell = np.empty(start[n], np.int64)
+    foot_ink = np.empty(start[n])
+    total = np.empty(n)
+    m = 0
+    for s in range(n):
+        first = m
+        for i in range(start[s], start[s + 1]):
+            c = cell[member[i]]
+            if not touched[c]:
+                touched[c] = True
+                foot_cell[m] = c
+                m += 1
+            sums[c] += ink[member[i]]
+        foot_cell[first:m].sort()
+        whole = 0.0
+        for j in range(first, m):
+            c = foot_cell[j]
+            foot_ink[j] = sums[c]
+            whole += sums[c]
+            sums[c] = 0.0
+            touched[c] = False
+        total[s] = whole if whole > 0.0 else 1.0
+        foot_start[s + 1] = m
+    # Rounds.
+    position = np.zeros(n)
+    waiting = np.ones(n, np.bool_)
+    ids = np.empty(n, np.int64)
+    score = np.empty(n)
+    blurred = np.empty(cells)
+    tmp = np.empty(cells)
+    best = np.empty(cells, np.int64)
+    best_tmp = np.empty(cells, np.int64)
+    ink_on = older.copy()
+    placed = 0
+    while placed < n:
+        _blur_wrap(ink_on, grid, weights, tmp, blurred)
+        w = 0
+        for s in range(n):
+            if waiting[s]:
+                acc = 0.0
+                for j in range(foot_start[s], foot_start[s + 1]):
+                    acc += foot_ink[j] * blurred[foot_cell[j]]
+                ids[w] = s
+                score[w] = acc / total[s]
+                w += 1
+        # Rank = place in (score, stroke number) order among the waiting strokes.
+        by_score = np.argsort(score[:w], kind="mergesort")
+        best[:] = n
+        for i in range(w):
+            s = ids[by_score[i]]
+            for j in range(foot_start[s], foot_start[s + 1]):
+                if i < best[foot_cell[j]]:
+                    best[foot_cell[j]] = i
+        _min_filter_wrap(best, grid, reach, best_tmp)
+        limit = max(1, int(share * (n - placed)))
+        chosen = 0
+        for i in range(min(limit, w)):
+            s = ids[by_score[i]]
+            near = n
+            for j in range(foot_start[s], foot_start[s + 1]):
+                if best[foot_cell[j]] < near:
+                    near = best[foot_cell[j]]
+            if near >= i:  # nothing better within reach
+                position[s] = (placed + chosen) / n
+                chosen += 1
+                waiting[s] = False
+                for j in range(foot_start[s], foot_start[s + 1]):
+                    ink_on[foot_cell[j]] += foot_ink[j]
+        placed += chosen
+    order[1:] = position
+    return order
+
+
+def _mark_slots(slot_of, labels, slot, base):
+    """``slot_of = base + slot[label]`` wherever ``labels`` has a stroke."""
+    size = labels.shape[0]
+    for r in range(size):
+        for c in range(size):
+            k = labels[r, c]
+            if k > 0:
+                slot_of[r, c] = base + slot[k]
+
+
+def _thresholds(slot_of, slots, final, shade):
+    """Cumulative ink, over the order (slot, darker first, texel index), of every texel.
+
+    ``slot_of`` -1 (never on) sorts after every slot; ``shade`` is the uint8
+    darkest tone (lower = darker).  Threshold = the ink before a texel plus
+    half its own, over the texel count.
+    """
+    size = final.shape[0]
+    texels = size * size
+    slot_flat = slot_of.reshape(texels)
+    shade_flat = shade.reshape(texels)
+    final_flat = final.reshape(texels)
+    # Two stable counting passes, least significant key first: shade, then slot.
+    start = np.zeros(257, np.int64)
+    for p in range(texels):
+        start[shade_flat[p] + 1] += 1
+    for v in range(256):
+        start[v + 1] += start[v]
+    by_shade = np.empty(texels, np.int64)
+    for p in range(texels):
+        v = shade_flat[p]
+        by_shade[start[v]] = p
+        start[v] += 1
+    bucket = np.zeros(slots + 2, np.int64)
+    for p in range(texels):
+        b = slot_flat[p] if slot_flat[p] >= 0 else slots
+        bucket[b + 1] += 1
+    for b in range(slots + 1):
+        bucket[b + 1] += bucket[b]
+    order = np.empty(texels, np.int64)
+    for i in range(texels):
+        p = by_shade[i]
+        b = slot_flat[p] if slot_flat[p] >= 0 else slots
+        order[bucket[b]] = p
+        bucket[b] += 1
+    out = np.empty((size, size), np.float32)
+    out_flat = out.reshape(texels)
+    acc = 0.0
+    for i in range(texels):
+        p = order[i]
+        value = np.float64(final_flat[p])
+        acc += value
+        out_flat[p] = np.float32((acc - 0.5 * value) / texels)
+    return out
+
+
+# -- compilation -------------------------------------------------------------------
+
+_I1 = "int64[::1]"
+_I2 = "int64[:, ::1]"
+_F1 = "float64[::1]"
+_F2 = "float32[:, ::1]"
+_U2 = "uint8[:, ::1]"
+_SIGNATURES = {
+    "_tone_onsets": f"Tuple(({_I2}, {_F2}))(uint8[:, :, ::1], float32, float32)",
+    "_stroke_labels": f"Tuple(({_I2}, int64))({_U2}, {_F2}, {_I2}, int64, int64, float32)",
+    "_order_tone": f"{_F1}({_I2}, int64, {_I1}, {_F1}, {_F1}, int64, {_F1}, int64, float64)",
+    "_mark_slots": f"void({_I2}, {_I2}, {_I1}, int64)",
+    "_thresholds": f"{_F2}({_I2}, int64, {_F2}, {_U2})",
+}
+# Small helpers inlined into their callers; the larger ones compiled once and linked.
+_INLINE = ("_dark", "_wrap", "_is", "_find", "_union")
+_SHARED = ("_torus_components", "_blur_wrap", "_min_filter_wrap")
+_PYTHON = {name: globals()[name] for name in (*_SIGNATURES, *_INLINE, *_SHARED)}
+
+jit.compile_kernels(sys.modules[__name__], (__file__, jit.__file__),
+                    {name.lstrip("_"): (_PYTHON[name], signature)
+                     for name, signature in _SIGNATURES.items()},
+                    inline={name: _PYTHON[name] for name in _INLINE},
+                    shared={name: _PYTHON[name] for name in _SHARED})
