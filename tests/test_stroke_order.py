@@ -10,6 +10,7 @@ import hashlib
 import os
 import subprocess
 import sys
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -115,7 +116,7 @@ def _paint(img: np.ndarray, rows, cols, darkness: float) -> None:
 class _CountingOrder(EvenOrder):
     """EvenOrder, noting how many strokes each tone has."""
 
-    counts: list[int] = []
+    counts: ClassVar[list[int]] = []
 
     def tone(self, labels, n):
         _CountingOrder.counts.append(n)
