@@ -1,12 +1,12 @@
 """Compiled loops of threshold-map derivation (:mod:`tamgen.threshold`, :mod:`tamgen.stroke_order`).
 
-In numpy and scipy, deriving the map of a 1024 px pack took about a second
-(now about a quarter of one),
+In numpy and scipy, deriving the map of a 1024 px pack took about a second,
 spent in hundreds of small array calls: per tone, a dilation, a labelling, a
 5x5 maximum over the edge texels, a sparse footprint of the strokes; per round
 of :class:`tamgen.stroke_order.EvenOrder`, a Gaussian blur, a sort, a minimum
 filter and sparse products; per level, a stable sort of every texel.  These
-kernels do the same work in a few calls per tone:
+kernels do the same work in a few calls per tone, in about a quarter of the
+time:
 
 * :func:`tone_onsets`: the tone every texel turns on in, and its ink value;
 * :func:`stroke_labels`: the strokes of one tone (8-connected components on the
