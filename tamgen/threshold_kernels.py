@@ -487,4 +487,5 @@ jit.compile_kernels(sys.modules[__name__], (__file__, jit.__file__),
                     {name.lstrip("_"): (_PYTHON[name], signature)
                      for name, signature in _SIGNATURES.items()},
                     inline={name: _PYTHON[name] for name in _INLINE},
-                    shared={name: _PYTHON[name] for name in _SHARED})
+                    shared={name: _PYTHON[name] for name in _SHARED},
+                    label="the threshold-map derivation")
