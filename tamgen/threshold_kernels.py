@@ -15,9 +15,11 @@ time:
 * :func:`order_tone`: one tone's stroke footprints and the rounds that order
   them.  The same rounds as before, computed with less work: the blurred ink
   is blurred once per tone and then grows by each placed stroke's blurred
-  footprint; only the round's candidates (the best quarter) are sorted; "no
-  better candidate within reach" is a stamp on the cells around each
-  candidate's footprint, not a minimum filter of the whole grid;
+  footprint; the round's candidates (the best quarter) are the head of one
+  stable sort of the waiting strokes' scores (not ``np.partition``, whose
+  compile alone took about 3 s of a cold start); "no better candidate within
+  reach" is a stamp on the cells around each candidate's footprint, not a
+  minimum filter of the whole grid;
 * :func:`mark_slots` and :func:`thresholds`: each texel's place in the final
   order (a two-pass counting sort instead of a comparison sort) and the
   cumulative ink over that order.
@@ -311,7 +313,14 @@ def _order_tone(labels, n, cell, ink, covered, grid, weights, reach, share):
                 foot_cell[m] = c
                 m += 1
             sums[c] += ink[member[i]]
-        foot_cell[first:m].sort()
+        # Ascending cells; a footprint is a few dozen cells: an insertion sort.
+        for j in range(first + 1, m):
+            c = foot_cell[j]
+            q = j - 1
+            while q >= first and foot_cell[q] > c:
+                foot_cell[q + 1] = foot_cell[q]
+                q -= 1
+            foot_cell[q + 1] = c
         whole = 0.0
         for j in range(first, m):
             c = foot_cell[j]
@@ -335,7 +344,6 @@ def _order_tone(labels, n, cell, ink, covered, grid, weights, reach, share):
     position = np.zeros(n)
     waiting = np.ones(n, np.bool_)
     ids = np.empty(n, np.int64)
-    top = np.empty(n, np.int64)
     score = np.empty(n)
     # claimed[c] == round: a better candidate of this round lies within reach of c.
     claimed = np.full(cells, -1, np.int64)
@@ -352,30 +360,12 @@ def _order_tone(labels, n, cell, ink, covered, grid, weights, reach, share):
                 score[w] = acc / total[s]
                 w += 1
         # Only the best `limit` waiting strokes can go, and only they can stop one
-        # another: rank just them, in (score, stroke number) order.
+        # another: the first `limit` in (score, stroke number) order.
         limit = min(max(1, int(share * (n - placed))), w)
-        m = 0
-        if limit < w:
-            cut = np.partition(score[:w], limit - 1)[limit - 1]
-            below = 0
-            for i in range(w):
-                if score[i] < cut:
-                    below += 1
-            ties = limit - below  # of the strokes scoring `cut`, the first ones
-            for i in range(w):
-                if score[i] < cut or (score[i] == cut and ties > 0):
-                    if score[i] == cut:
-                        ties -= 1
-                    top[m] = i
-                    m += 1
-        else:
-            for i in range(w):
-                top[i] = i
-            m = w
-        by_score = top[:m][np.argsort(score[top[:m]], kind="mergesort")]
+        by_score = np.argsort(score[:w], kind="mergesort")[:limit]
         # Best first, a stroke goes when no better candidate lies within reach of it.
         chosen = 0
-        for i in range(m):
+        for i in range(limit):
             s = ids[by_score[i]]
             free = True
             for j in range(foot_start[s], foot_start[s + 1]):
