@@ -54,4 +54,7 @@ def notice(text: str) -> None:
     nothing), and never under ``--quiet``.
     """
     if not _quiet and on_terminal():
-        click.echo(f"tamgen: {text}", err=True)
+        from .progress import end_bar_line
+
+        # An open progress bar's line is ended first, or the notice runs on after it.
+        click.echo(f"{end_bar_line()}tamgen: {text}", err=True)

@@ -9,9 +9,24 @@ from typing import Protocol
 
 import click
 
+# A bar's line is on screen without its newline (click redraws it in place).
+_line_open = False
+
 
 class Progress(Protocol):
     def update(self, n_steps: int, current_item: object = None) -> None: ...
+
+
+class _Drawn:
+    """A click bar whose updates mark its line as open (see :func:`end_bar_line`)."""
+
+    def __init__(self, bar: Progress) -> None:
+        self._bar = bar
+
+    def update(self, n_steps: int, current_item: object = None) -> None:
+        global _line_open
+        self._bar.update(n_steps, current_item)
+        _line_open = True
 
 
 class _Silent:
@@ -32,10 +47,28 @@ def progress_bar(length: int, label: str, quiet: bool = False) -> Iterator[Progr
     quiet : bool
         Show nothing (nothing is shown off a terminal either).
     """
-    if quiet or not sys.stderr.isatty():
+    from .messages import on_terminal
+
+    if quiet or not on_terminal():
         # Off a terminal a bar is only noise in a log; the command's summary says enough.
         yield _Silent()
         return
+    global _line_open
     with click.progressbar(length=length, label=label, file=sys.stderr,
                            show_eta=True, show_percent=True, width=30) as bar:
-        yield bar
+        _line_open = True  # drawn at 0% on entering
+        try:
+            yield _Drawn(bar)
+        finally:
+            _line_open = False  # click ends the line on leaving
+
+
+def end_bar_line() -> str:
+    """What a line printed now must start with: a newline if a bar's line is open.
+
+    The bar is drawn again on a line of its own at its next update.
+    """
+    global _line_open
+    lead = "\n" if _line_open else ""
+    _line_open = False
+    return lead

@@ -97,3 +97,25 @@ def test_the_viewer_loads_its_frame_kernels_before_opening_the_window():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.split() == ["False", "True", "True"]
+
+
+def test_a_notice_during_a_progress_bar_gets_a_line_of_its_own(capsys, monkeypatch, terminal):
+    import click._termui_impl
+
+    from tamgen.progress import progress_bar
+
+    # The bar drawn as on a terminal: redrawn in place, its line open until it ends.
+    monkeypatch.setattr(click._termui_impl, "isatty", lambda stream: True)
+    with progress_bar(3, "working") as bar:
+        messages.notice("first")
+        messages.notice("second")
+        bar.update(1)
+        messages.notice("third")
+    err = capsys.readouterr().err
+    # Each notice ends the bar's open line first, and only then: no blank lines.
+    assert err.count("\ntamgen: first\n") == 1
+    assert "tamgen: first\ntamgen: second\n" in err
+    assert err.count("\ntamgen: third\n") == 1
+    assert "\n\ntamgen:" not in err
+    messages.notice("after")
+    assert capsys.readouterr().err == "tamgen: after\n"
