@@ -91,14 +91,17 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
     helpers = dict(inline or {})
     called = dict(shared or {})
     what = label or module.__name__
-    if not is_cached(directory):
+    cold = not is_cached(directory)
+    if cold:
         _announce(what, directory)
     try:
         _compile(module, directory, helpers, kernels, called)
     except Exception:
-        # A cache another version left half-written, or corrupt: rebuild it once.
+        # A cache another version left half-written, or corrupt: rebuild it once
+        # (announced, unless the cold start already was).
         shutil.rmtree(directory, ignore_errors=True)
-        _announce(what, directory)
+        if not cold:
+            _announce(what, directory)
         _compile(module, directory, helpers, kernels, called)
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-
 import click
 from click.core import ParameterSource
 
@@ -49,8 +47,7 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     # Only a --mesh the user gave is refused for formats other than web.
     given = click.get_current_context().get_parameter_source("mesh")
     content = web_content(loaded, fmt, None if given == ParameterSource.DEFAULT else mesh, also)
-    # A bar only helps a person watching; in logs and pipes it is one more line of noise.
-    show_bar = not quiet and sys.stderr.isatty()
-    with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet=not show_bar) as bar:
+    # progress_bar draws nothing off a terminal (logs, pipes) or under --quiet.
+    with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet) as bar:
         path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)
     say(describe(loaded, fmt, path), quiet)
