@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import PackError, ParameterError
 from .levels import LevelStack, to_uint8
-from .pack import Pack, load_pack
+from .pack import STROKE_IMAGE_NAME, Pack, load_pack
 from .params import Params
 from .strokes import Stroke, load_stroke_image
 
@@ -98,11 +98,9 @@ def bake(pack: Pack | str | Path, size: int | None = None,
                                progress=progress)
     else:
         baked = _replay(pack, params, strokes, n_tones, image, progress)
-    attachments = {}
-    if image is not None and pack.path is not None:
-        name = pack.manifest["stroke_image"]
-        attachments[name] = (Path(pack.path) / name).read_bytes()
-    baked.attachments = attachments
+    # The stroke image goes under tamgen's own name, whatever the source pack held.
+    baked.attachments = ({} if image is None
+                         else {STROKE_IMAGE_NAME: pack.attachments[STROKE_IMAGE_NAME]})
     # The images are now drawn by this tamgen's generator.
     from .generator import GENERATOR_VERSION
     baked.manifest["generator_version"] = GENERATOR_VERSION
@@ -110,13 +108,22 @@ def bake(pack: Pack | str | Path, size: int | None = None,
 
 
 def _stroke_image(pack: Pack, params: Params) -> np.ndarray | None:
-    """The user's stroke image an image-style pack carries."""
+    """The user's stroke image an image-style pack carries (read by :func:`load_pack`)."""
     if params.style != "image":
         return None
-    if pack.path is None or not pack.manifest.get("stroke_image"):
+    return pack_stroke_image(pack)
+
+
+def pack_stroke_image(pack: Pack) -> np.ndarray:
+    """Coverage of the stroke image ``pack`` carries, as the generator drew with it.
+
+    Raises PackError when the pack carries none.
+    """
+    data = pack.attachments.get(STROKE_IMAGE_NAME)
+    if data is None:
         raise PackError(f"pack {pack.name} was drawn with a stroke image that it does "
-                        "not carry; regenerate it")
-    return load_stroke_image(Path(pack.path) / pack.manifest["stroke_image"])
+                        f"not carry ({STROKE_IMAGE_NAME}); regenerate it")
+    return load_stroke_image(f"{STROKE_IMAGE_NAME} of pack {pack.name}", data=data)
 
 
 def replay_columns(pack: Pack) -> list[list[np.ndarray]]:

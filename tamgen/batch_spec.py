@@ -244,8 +244,7 @@ def _expand(entry: Any, defaults: dict[str, Any], label: str, base: Path,
             axes.append((key, _values(value, f"set.{key}", label, fail)))
         else:
             fixed[key] = value
-    if "stroke_image" in fixed:
-        fixed["stroke_image"] = _stroke_path(fixed["stroke_image"], base, label, fail)
+    if "stroke_image" in fixed or "stroke_image" in dict(axes):
         fixed.setdefault("style", "image")
 
     jobs = []
@@ -257,6 +256,8 @@ def _expand(entry: Any, defaults: dict[str, Any], label: str, base: Path,
         swept = {key: value for (key, _), value in zip(axes, combo)}
         seed = swept.get("seed", seeds[0])
         overrides = {**fixed, **{k: v for k, v in swept.items() if k != "seed"}}
+        if "stroke_image" in overrides:
+            overrides["stroke_image"] = _stroke_path(overrides["stroke_image"], base, label, fail)
         pack_name = _pack_name(name, swept, {"seed": seed, "preset": preset, **overrides},
                                label, fail, several=len(combos) > 1)
         where = f"{label}" if pack_name == name else f"{label} ({pack_name})"
@@ -359,12 +360,31 @@ def _pack_name(template: str, swept: dict[str, Any], keys: dict[str, Any], label
 
 
 def _stroke_path(value: Any, base: Path, label: str, fail) -> str:
+    """A spec's stroke image: a file inside the spec's folder, named relative to it.
+
+    A spec travels with its images, and one downloaded from anywhere must not
+    make tamgen read a file elsewhere on disk (and copy it into a pack): an
+    absolute path, ``..``, ``~`` or a link that leads out of the folder is refused.
+    """
     if not isinstance(value, str) or not value:
         raise fail(f"{label}: set.stroke_image: give the path of a stroke image")
-    path = Path(value).expanduser()
-    if not path.is_absolute():
-        # Relative to the spec, so a spec and its images travel together.
-        path = base / path
+    relative = Path(value)
+    if (relative.is_absolute() or relative.drive or ".." in relative.parts
+            or value.startswith("~") or "\0" in value):
+        raise fail(f"{label}: set.stroke_image: {value!r} is outside the spec's folder; "
+                   "copy the image beside the spec (or into a folder below it) and name it "
+                   "relative to the spec, e.g. \"pen.png\"")
+    path = base / relative
+    try:
+        inside = path.resolve().is_relative_to(base.resolve())
+    except (OSError, RuntimeError):
+        inside = False
+    if not inside:
+        raise fail(f"{label}: set.stroke_image: {value!r} is a link that leads outside the "
+                   "spec's folder; copy the image itself beside the spec")
+    if path.exists() and not path.is_file():
+        raise fail(f"{label}: set.stroke_image: {value!r} is not a regular file; "
+                   "give a PNG or JPEG of a dark stroke on white")
     return str(path)
 
 

@@ -9,9 +9,7 @@ every finer one, so every stroke of a coarse level stays in every finer level.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,7 +17,7 @@ import numpy as np
 from . import __version__, kernels
 from .errors import ParameterError
 from .levels import LevelStack
-from .pack import Pack
+from .pack import STROKE_IMAGE_NAME, Pack
 from .params import Params, make_params
 from .placement import ScoreFields
 from .strokes import Stroke, load_stroke_image, tone_gain
@@ -71,7 +69,7 @@ def generate(preset: str = "pencil", seed: int = 0, params: Params | None = None
     attachments: dict[str, bytes] = {}
     if params.style == "image":
         stroke_image = load_stroke_image(params.stroke_image)
-        attachments["stroke.png"] = _coverage_png(stroke_image)
+        attachments[STROKE_IMAGE_NAME] = _coverage_png(stroke_image)
 
     images, strokes = _fill(params, seed, stroke_image, progress or (lambda n: None))
     manifest = {
@@ -86,8 +84,8 @@ def generate(preset: str = "pencil", seed: int = 0, params: Params | None = None
         "tolerance": 0.02,
     }
     if stroke_image is not None:
-        manifest["stroke_image"] = "stroke.png"
-        manifest["params"]["stroke_image"] = "stroke.png"
+        manifest["stroke_image"] = STROKE_IMAGE_NAME
+        manifest["params"]["stroke_image"] = STROKE_IMAGE_NAME
     return Pack(images=images, manifest=manifest,
                 strokes=[s.to_json() for s in strokes], attachments=attachments)
 
@@ -266,12 +264,6 @@ def _land_on_target(stack: LevelStack, stroke: Stroke, level: int, tones: list[f
         else:
             hi = mid
     return best, best_stamps, best_gains
-
-
-def stroke_image_path(pack_path: str | os.PathLike, manifest: dict[str, Any]) -> Path | None:
-    """The stroke image a pack was made with, inside the pack folder."""
-    name = manifest.get("stroke_image")
-    return None if not name else Path(pack_path) / name
 
 
 # -- the same placement for re-baking at another size (tamgen.resize) --------------

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import stat
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +33,10 @@ FORMAT_NAME = "tamgen-pack"
 FORMAT_VERSION = 1
 IMAGE_NAME = "tone{t}_mip{m}.png"
 _IMAGE_RE = re.compile(r"^tone(\d+)_mip(\d+)\.png$")
+# The one name under which a pack carries a user's stroke image (``--stroke``).
+STROKE_IMAGE_NAME = "stroke.png"
+# A stroke image is a scan of one stroke: far larger is not a stroke but a mistake or an attack.
+_MAX_ATTACHMENT_BYTES = 64 << 20
 
 
 def image_name(tone: int, level: int) -> str:
@@ -54,7 +59,8 @@ class Pack:
     path : Path or None
         The folder the pack was read from.
     attachments : dict of str to bytes
-        Other files the pack carries (a user's stroke image), written beside the images.
+        Other files the pack carries, written beside the images: a user's stroke
+        image as :data:`STROKE_IMAGE_NAME`.  Keys are plain file names.
     """
 
     images: list[list[np.ndarray]]
@@ -97,6 +103,47 @@ class Pack:
         if self.manifest.get("name"):
             return str(self.manifest["name"])
         return self.path.name if self.path is not None else "pack"
+
+
+def plain_file_name(name: Any, what: str, where: str) -> str:
+    """``name`` if it is a plain file name (no folder, no ``..``, not absolute), else PackError.
+
+    Every file name a pack or a caller gives for a file inside a pack goes
+    through here, so that a crafted manifest can name no file outside its folder.
+    """
+    if (not isinstance(name, str) or not name or name in (".", "..") or name.strip() != name
+            or any(c in name for c in "/\\:\0") or any(ord(c) < 32 for c in name)):
+        raise PackError(f"{where}: {what} {name!r} is not a plain file name inside the pack "
+                        "(no folders, no '..', not absolute); a pack names only its own files, "
+                        "so regenerate it with `tamgen generate`")
+    return name
+
+
+def pack_member(folder: Path, name: Any, what: str) -> Path:
+    """The regular file ``name`` directly inside the pack ``folder``, checked.
+
+    Raises PackError when ``name`` is not a plain file name, when the file is
+    missing, when it is a link that leads out of the folder, or when it is not
+    a regular file (a FIFO or a device would hang or feed a read forever).
+    """
+    plain_file_name(name, what, str(folder))
+    path = folder / name
+    try:
+        real = path.resolve(strict=True)
+        mode = os.stat(real).st_mode
+    except FileNotFoundError:
+        raise PackError(f"pack {folder} names {what} {name} but does not carry it; "
+                        "regenerate the pack") from None
+    except (OSError, RuntimeError) as exc:
+        raise PackError(f"pack {folder}: {what} {name} cannot be read ({exc}); "
+                        "regenerate the pack") from None
+    if real.parent != folder.resolve():
+        raise PackError(f"pack {folder}: {what} {name} is a link to {real}, outside the pack; "
+                        "a pack reads only its own files: replace the link with the file")
+    if not stat.S_ISREG(mode):
+        raise PackError(f"pack {folder}: {what} {name} is not a regular file; "
+                        "replace it with the file itself")
+    return path
 
 
 def _read_png(path: Path) -> np.ndarray:
@@ -189,10 +236,13 @@ def load_pack(path: str | os.PathLike) -> Pack:
                         + ("; ..." if len(problems) > 6 else "")
                         + "; regenerate it or add the missing images")
 
+    # Each image is a regular file of the pack itself, never a link out of it.
+    files = [pack_member(path, found[(t, m)].name, "image")
+             for t in range(n_tones) for m in range(n_levels)]
+    attachments = _read_attachments(path, manifest)
     # zlib releases the GIL: both cores decode.
     with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
-        flat = list(pool.map(_read_png, [found[(t, m)] for t in range(n_tones)
-                                         for m in range(n_levels)]))
+        flat = list(pool.map(_read_png, files))
     images = [flat[t * n_levels:(t + 1) * n_levels] for t in range(n_tones)]
     size0 = images[0][0].shape
     if size0[0] != size0[1]:
@@ -220,7 +270,37 @@ def load_pack(path: str | os.PathLike) -> Pack:
         manifest = {"format": FORMAT_NAME, "format_version": FORMAT_VERSION,
                     "tones": n_tones, "sizes": [img.shape[0] for img in images[0]],
                     "hand_made": True}
-    return Pack(images=images, manifest=manifest, strokes=strokes, path=path)
+    return Pack(images=images, manifest=manifest, strokes=strokes, path=path,
+                attachments=attachments)
+
+
+def _read_attachments(folder: Path, manifest: dict[str, Any]) -> dict[str, bytes]:
+    """The stroke image an image-style pack carries, read once.
+
+    A pack carries its stroke image as :data:`STROKE_IMAGE_NAME` and names it
+    so in its manifest (``stroke_image`` and ``params.stroke_image``): any other
+    name, above all a path, is refused, so a crafted pack names no other file.
+    """
+    name = manifest.get("stroke_image")
+    params = manifest.get("params")
+    given = params.get("stroke_image") if isinstance(params, dict) else None
+    for key, value in (("stroke_image", name), ("params.stroke_image", given)):
+        if value is not None and value != STROKE_IMAGE_NAME:
+            raise PackError(f"pack {folder}: {key} is {value!r}, but a pack carries its stroke "
+                            f"image as {STROKE_IMAGE_NAME} and names no other file; "
+                            "regenerate it with `tamgen generate --stroke IMAGE`")
+    if name is None or not os.path.lexists(folder / name):
+        return {}  # what needs the image (bake, SVG) says it is missing
+    member = pack_member(folder, name, "stroke image")
+    if member.stat().st_size > _MAX_ATTACHMENT_BYTES:
+        raise PackError(f"pack {folder}: stroke image {name} is larger than "
+                        f"{_MAX_ATTACHMENT_BYTES >> 20} MB; a stroke image is one scanned "
+                        "stroke: crop it and regenerate the pack")
+    try:
+        return {STROKE_IMAGE_NAME: member.read_bytes()}
+    except OSError as exc:
+        raise PackError(f"pack {folder}: stroke image {name} cannot be read ({exc}); "
+                        "regenerate the pack") from None
 
 
 def channel_image(pack: Pack, level: int, first_tone: int, channels: int) -> np.ndarray:
@@ -319,5 +399,6 @@ def write_pack(pack: Pack, out: str | os.PathLike, force: bool = False) -> Path:
             write_json({"format": FORMAT_NAME + "-strokes", "format_version": FORMAT_VERSION,
                         "strokes": pack.strokes}, tmp / "strokes.json")
         for name, data in sorted(pack.attachments.items()):
-            (tmp / name).write_bytes(data)
+            # Only a plain name: tmp / "/abs" would be /abs.
+            (tmp / plain_file_name(name, "attachment", str(out))).write_bytes(data)
     return out

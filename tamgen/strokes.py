@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -206,18 +207,25 @@ def paper_tooth(seed: int, size: int) -> np.ndarray:
     return np.clip(0.5 + 0.3 * noise, 0.0, 1.0)
 
 
-def load_stroke_image(path) -> np.ndarray:
+def load_stroke_image(path, data: bytes | None = None) -> np.ndarray:
     """Coverage of a user's stroke image (a dark stroke on white), cropped to its ink.
 
     The stroke is expected to run left to right; a taller-than-wide image is
-    turned so that it does.
+    turned so that it does.  With ``data``, the image is decoded from those
+    bytes and ``path`` only names it in messages.
     """
+    import io
+
     from PIL import Image, UnidentifiedImageError
 
     from .errors import TamgenError
 
+    if data is None and os.path.exists(path) and not os.path.isfile(path):
+        # A FIFO or a device would block the read, or feed it forever.
+        raise TamgenError(f"stroke image {path} is not a regular file; give a PNG or JPEG "
+                          "of a dark stroke on white")
     try:
-        with Image.open(path) as im:
+        with Image.open(path if data is None else io.BytesIO(data)) as im:
             im.load()
             if im.mode in ("RGBA", "LA") or (im.mode == "P" and "transparency" in im.info):
                 rgba = im.convert("RGBA")

@@ -134,10 +134,10 @@ def ink_factor(pack, level: int) -> float:
     if style == "pencil" and float(params.get("grain", 0.0)) > 0:
         tooth = paper_tooth(int(pack.manifest.get("seed", 0)), pack.sizes[level])
         return float(1.0 - float(params["grain"]) * (1.0 - tooth.mean()))
-    if style == "image" and pack.path is not None and pack.manifest.get("stroke_image"):
-        from ..strokes import load_stroke_image
+    if style == "image":
+        from ..baking import pack_stroke_image
 
-        image = load_stroke_image(pack.path / pack.manifest["stroke_image"])
+        image = pack_stroke_image(pack)
         # The raster samples the image bilinearly between its edge pixels, so its
         # mean over the stroke is the trapezoid-rule mean (edge rows count half).
         rows = np.ones(image.shape[0])
