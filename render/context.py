@@ -73,16 +73,7 @@ def flush(ctx: moderngl.Context) -> None:
     """
     function = _flushes.get(ctx)
     if function is None:
-        function = _no_flush
-        loader = getattr(getattr(ctx, "mglo", None), "_context", None)
-        try:
-            address = loader.load("glFlush") if loader is not None else 0
-        except Exception:  # a loader of another kind: flushing is only a hint
-            address = 0
-        if address:
-            import ctypes
-
-            function = ctypes.CFUNCTYPE(None)(address)
+        function = gl_function(ctx, "glFlush", ()) or _no_flush
         _flushes[ctx] = function
     function()
 
@@ -92,6 +83,32 @@ def _no_flush() -> None:
 
 
 _flushes: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per context
+
+
+def gl_function(ctx: moderngl.Context, name: str, argtypes: tuple) -> Any | None:
+    """An OpenGL entry point moderngl does not wrap, from the context's own loader.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    name : str
+        The GL function, e.g. ``"glTexSubImage3D"``.
+    argtypes : tuple of ctypes types
+        Its parameters (it returns nothing).
+
+    Returns
+    -------
+    callable or None
+        None when the context has no loader that knows the function.
+    """
+    import ctypes
+
+    loader = getattr(getattr(ctx, "mglo", None), "_context", None)
+    try:
+        address = loader.load(name) if loader is not None else 0
+    except Exception:  # a loader of another kind
+        address = 0
+    return ctypes.CFUNCTYPE(None, *argtypes)(address) if address else None
 
 
 def max_samples(ctx: moderngl.Context, wanted: int) -> int:

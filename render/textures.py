@@ -83,28 +83,51 @@ def upload_pack(ctx: moderngl.Context, pack: Pack) -> PackTextures:
                         tile_px=size0)
 
 
-def upload_thresholds(ctx: moderngl.Context, tmap: ThresholdMap) -> moderngl.Texture:
-    """Upload a threshold map as one 16-bit RG texture whose mip chain is the pack's levels.
+def upload_thresholds(ctx: moderngl.Context, tmap: ThresholdMap) -> moderngl.TextureArray:
+    """Upload a threshold map as a 16-bit RGBA array texture, the pack's levels as mip chain.
 
-    R is the threshold, G the ink value (see :mod:`tamgen.threshold`): one fetch
-    reads both.
+    Layer ``k`` is interval ``k`` of :func:`tamgen.threshold.tone_layers` (lighter
+    tone, darker tone, the stroke's span): one fetch reads all four
+    (``shaders/tam_threshold.glsl``).  moderngl writes only level 0 of an array
+    texture, so the pack's coarser levels go in through ``glTexSubImage3D``
+    from the context's own loader; a context without one keeps GL's generated
+    levels (averaged: right at the pack's tones, blurred between them).
     """
+    import ctypes
+
     import moderngl
 
-    def texels(m: int) -> bytes:
-        # 16 bits: every texel of a 256 px level keeps its own threshold step.
-        rg = np.stack([tmap.levels[m], tmap.ink[m]], axis=-1)
-        quantised = np.round(np.clip(rg, 0.0, 1.0) * 65535.0).astype(np.uint16)
-        return np.ascontiguousarray(quantised[::-1]).tobytes()
+    from .context import gl_function
 
-    size0 = tmap.sizes[0]
-    tex = ctx.texture((size0, size0), 2, data=texels(0), dtype="nu2")
-    tex.build_mipmaps(base=0, max_level=len(tmap.levels) - 1)  # allocate; see upload_pack
-    for m in range(len(tmap.levels)):
-        tex.write(texels(m), level=m)
+    def texels(m: int) -> np.ndarray:
+        # Rows flipped per layer, as upload_pack flips them.
+        return np.ascontiguousarray(tmap.layers(m)[:, ::-1])
+
+    size0, layers, levels = tmap.sizes[0], tmap.n_tones, len(tmap.sizes)
+    tex = ctx.texture_array((size0, size0, layers), 4, data=texels(0).tobytes(), dtype="nu2")
+    tex.build_mipmaps(base=0, max_level=levels - 1)  # allocate; see upload_pack
+    uint, sint, ptr = ctypes.c_uint, ctypes.c_int, ctypes.c_void_p
+    sub_image = gl_function(ctx, "glTexSubImage3D", (uint, sint, sint, sint, sint, sint, sint,
+                                                     sint, uint, uint, ptr))
+    bind_buffer = gl_function(ctx, "glBindBuffer", (uint, uint))
+    if sub_image is not None and levels > 1:
+        tex.use(location=0)
+        if bind_buffer is not None:
+            bind_buffer(_GL_PIXEL_UNPACK_BUFFER, 0)
+        for m in range(1, levels):
+            data = texels(m)
+            size = tmap.sizes[m]
+            sub_image(_GL_TEXTURE_2D_ARRAY, m, 0, 0, 0, size, size, layers, _GL_RGBA,
+                      _GL_UNSIGNED_SHORT, data.ctypes.data)
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     tex.repeat_x = tex.repeat_y = True
     return tex
+
+
+_GL_TEXTURE_2D_ARRAY = 0x8C1A
+_GL_PIXEL_UNPACK_BUFFER = 0x88EC
+_GL_RGBA = 0x1908
+_GL_UNSIGNED_SHORT = 0x1403
 
 
 def upload_base_color(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:

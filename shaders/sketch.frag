@@ -19,7 +19,7 @@
 #endif
 
 #if TONE_THRESHOLD
-uniform sampler2D u_thresholds;
+uniform sampler2DArray u_thresholds;  // tamgen.threshold.tone_layers, see tam_threshold.glsl
 #else
 uniform sampler2D u_tam[TAM_TEXTURES];
 #endif
@@ -43,12 +43,12 @@ in vec2 v_uv2;
 #define SURFACE_BLEND(fetch) fetch(v_uv0)
 #endif
 #if TONE_THRESHOLD
-float surfaceThreshold(float centre) {
-#define SURFACE_FETCH(uv) tamSampleThreshold(u_thresholds, centre, uv)
+float surfaceThreshold(float tone) {
+#define SURFACE_FETCH(uv) tamSampleTone(u_thresholds, tone, uv)
     return SURFACE_BLEND(SURFACE_FETCH);
 #undef SURFACE_FETCH
 }
-#define TAM_SAMPLE_THRESHOLD(c) surfaceThreshold(c)
+#define TAM_SAMPLE_THRESHOLD(tone) surfaceThreshold(tone)
 #else
 float surfaceTam(vec3 w[TAM_TEXTURES]) {
 #define SURFACE_FETCH(uv) tamSample(u_tam, w, uv)
@@ -64,10 +64,10 @@ float surfaceTam(vec3 w[TAM_TEXTURES]) {
 #endif
 #if THRESHOLD_EXACT
 // One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
+#define TAM_SAMPLE_THRESHOLD(tone) tamSampleTone(u_thresholds, tone, v_uv)
 #else
 uniform float u_tam_max_level;  // the pack's coarsest level
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThresholdFiltered(u_thresholds, c, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
+#define TAM_SAMPLE_THRESHOLD(tone) tamSampleToneFiltered(u_thresholds, tone, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
 #endif
 #endif
 #if MESH_UV
@@ -91,9 +91,9 @@ in float v_intensity;
 in float v_intensity_back;
 #endif
 #elif TONE_THRESHOLD
-in float v_ramp_centre;
+in float v_tone;
 #if TWO_SIDED
-in float v_ramp_centre_back;
+in float v_tone_back;
 #endif
 #else
 in vec3 v_w[TAM_TEXTURES];
@@ -116,7 +116,7 @@ void main() {
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(tamRampCentre(tamDarkness(intensity)));
+    float paper = TAM_SAMPLE_THRESHOLD(tamToneIndex(tamDarkness(intensity)));
 #else
     vec3 w[TAM_TEXTURES];
     float tone = tamTone(intensity);
@@ -126,7 +126,7 @@ void main() {
     float paper = TAM_SAMPLE(w);
 #endif
 #elif TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_ramp_centre, v_ramp_centre_back));
+    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_tone, v_tone_back));
 #elif TWO_SIDED
     vec3 w[TAM_TEXTURES];
     for (int k = 0; k < TAM_TEXTURES; ++k) {

@@ -1,7 +1,8 @@
 #version 330
 // Pen-and-ink / pencil sketch shading with a tonal art map.
 // Defines: TAM_TONES, PER_PIXEL (0 or 1), MESH_UV (0 or 1), SURFACE_UV (0 or 1),
-// TONE_THRESHOLD (0 = Praun's blend of tones, 1 = Webb's threshold map),
+// TONE_THRESHOLD (0 = Praun's blend of tones, 1 = the threshold map: the pack's own
+// images, its strokes turning on one by one between tones),
 // MODULATE (0; 1 = the mesh's colours darken the tone; 2 = its base-colour texture does),
 // TWO_SIDED (0 or 1: per-vertex tone of the back side too, for meshes whose back faces can
 // show; see lighting.glsl).
@@ -9,13 +10,9 @@
 #define TWO_SIDED 1
 #endif
 #include "lighting.glsl"
-// Included here, outside the #if: #include expands every file once, textually.
-#include "tone_map.glsl"
-#if TONE_THRESHOLD
-#include "tam_threshold.glsl"
-#else
+// The tone map, and the blend's weights; the threshold map is sampled in the
+// fragment stage alone (tam_threshold.glsl), which only needs the tone index.
 #include "tam_sampling.glsl"
-#endif
 
 uniform mat4 u_mv;
 uniform mat4 u_proj;
@@ -71,9 +68,9 @@ out float v_intensity;
 out float v_intensity_back;
 #endif
 #elif TONE_THRESHOLD
-out float v_ramp_centre;
+out float v_tone;  // tone index, interpolated like the blend weights
 #if TWO_SIDED
-out float v_ramp_centre_back;
+out float v_tone_back;
 #endif
 #else
 out vec3 v_w[TAM_TEXTURES];
@@ -113,9 +110,9 @@ void main() {
     v_intensity_back = diffuseIntensity(-normal_eye);
 #endif
 #elif TONE_THRESHOLD
-    v_ramp_centre = tamRampCentre(tamDarkness(diffuseIntensity(normal_eye)));
+    v_tone = tamToneIndex(tamDarkness(diffuseIntensity(normal_eye)));
 #if TWO_SIDED
-    v_ramp_centre_back = tamRampCentre(tamDarkness(diffuseIntensity(-normal_eye)));
+    v_tone_back = tamToneIndex(tamDarkness(diffuseIntensity(-normal_eye)));
 #endif
 #else
     float tone = tamTone(diffuseIntensity(normal_eye));

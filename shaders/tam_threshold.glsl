@@ -1,83 +1,80 @@
-// Sampling a threshold TAM (Webb, Praun, Finkelstein, Hoppe: "Fine Tone Control
-// in Hardware Hatching", NPAR 2002): one texture fetch per pixel.
+// Sampling a threshold TAM (after Webb, Praun, Finkelstein, Hoppe: "Fine Tone
+// Control in Hardware Hatching", NPAR 2002): the pack's own images, its strokes
+// turning on one by one between tones, one texture fetch per pixel.
 //
-// Texture layout: one two-channel texture whose mip levels are the pack's
-// levels (the previewer's upload; `tamgen export --format threshold` writes
-// the two channels as threshold_mip{m}.png and ink_mip{m}.png):
-//   R = threshold: the darkness (0..1) at which the texel turns to ink;
-//   G = ink value: the darkness the texel shows once on (its darkness in the
-//       pack's darkest tone: the strokes keep their grain and soft edges).
-// Thresholds spread the ink evenly, so turning on every texel below darkness D
-// gives mean darkness D at every level.  Filter LINEAR_MIPMAP_LINEAR, wrap
-// REPEAT, linear data (no sRGB decode).
+// Texture layout (tamgen.threshold.tone_layers; the previewer's upload, the web
+// viewer's, and `tamgen export --format threshold`): a 2D array texture of
+// TAM_TONES layers whose mip levels are the pack's levels, RGBA 16-bit UNORM,
+// linear data (no sRGB decode), wrap REPEAT, filter LINEAR_MIPMAP_LINEAR.
+// Layer k is the interval from tone k - 1 (blank paper for k = 0) to tone k:
+//   R = the lighter tone's image (1 = paper, 0 = full ink),
+//   G = the darker tone's image,
+//   B, A = start and end of the span of that interval in which the stroke the
+//          texel belongs to turns on (fractions of the interval; the strokes'
+//          spans tile 0..1 in an order spread evenly over the tile).
+// At a pack tone every texel shows that tone's image; between two tones a texel
+// shows the lighter image until its stroke turns on, then the darker one, so the
+// darker tone's strokes appear whole, one after another, and the mean darkness
+// follows the tone map linearly.
 //
-// A narrow linear ramp of width u_tam_ramp around the threshold keeps the
-// switch soft; tamRampCentre() places it so the mean stays exactly D.
-// Vertex stage: centre = tamRampCentre(tamDarkness(intensity)), to a varying.
-// Fragment stage: tamSampleThreshold(map, centre, uv), one fetch.
-// Define TAM_TONES before including this file.
+// Vertex stage: tone = tamToneIndex(tamDarkness(intensity)) (tone_map.glsl), to a
+// varying.  Fragment stage: tamSampleTone(layers, tone, uv), one fetch; or
+// tamSampleToneFiltered where strokes are drawn smaller than the pack's finest
+// level (it filters the result level by level).  Define TAM_TONES first.
 
 #ifndef TAM_TONES
 #define TAM_TONES 6
 #endif
 #include "tone_map.glsl"
 
-uniform float u_tam_ramp;  // width of the soft ramp, in darkness (e.g. 0.03)
-
-// Where to centre the ramp so that the mean ink over an even spread of
-// thresholds is exactly the darkness D (no ink at all at D = 0).  Computed
-// per vertex; it is linear in D except below D = ramp / 2.
-float tamRampCentre(float darkness) {
-    float w = u_tam_ramp;
-    return darkness < 0.5 * w ? sqrt(2.0 * w * max(darkness, 0.0)) : darkness + 0.5 * w;
+// (layer, fraction): the interval a tone index in [-1, TAM_TONES-1] falls in and
+// how far into it; a tone of the pack is the end of its own interval.
+vec2 tamToneLayer(float tone) {
+    float t = clamp(tone, -1.0, float(TAM_TONES - 1));
+    float layer = clamp(ceil(t), 0.0, float(TAM_TONES - 1));
+    return vec2(layer, clamp(t - layer + 1.0, 0.0, 1.0));
 }
 
-// How far the texel is on (0 = paper, 1 = its full ink value).
-float tamThresholdOn(float threshold, float centre) {
-    return clamp((centre - threshold) / u_tam_ramp, 0.0, 1.0);
+// How far a texel's stroke is on at `fraction` of its interval: it ramps on over
+// its own span (on a flat face at most one stroke is half on), widened to
+// `soft` -- the tone's change across about a pixel -- where the tone varies
+// over the surface, so the edge of the lit region is anti-aliased.  Exactly
+// off at the interval's start, on at its end.
+float tamStrokeOn(vec2 span, float fraction, float soft) {
+    float width = clamp(max(span.y - span.x, soft), 1e-6, 1.0);
+    float lo = clamp(0.5 * (span.x + span.y) - 0.5 * width, 0.0, 1.0 - width);
+    return clamp((fraction - lo) / width, 0.0, 1.0);
 }
 
-// The TAM value (1 = paper, 0 = full ink) of a texel (threshold, ink value).
-float tamThresholdPaper(vec2 thresholdInk, float centre) {
-    return 1.0 - tamThresholdOn(thresholdInk.x, centre) * thresholdInk.y;
+// The TAM value (1 = paper) of one texel of a layer.
+float tamToneTexel(vec4 texel, float fraction, float soft) {
+    return mix(texel.r, texel.g, tamStrokeOn(texel.ba, fraction, soft));
 }
 
-// The TAM value at uv, for centre = tamRampCentre(darkness), one filtered fetch.
-// Exact where every pixel reads one texel (one texel per pixel, at its centre);
-// elsewhere the filter blends thresholds before the ramp, which shifts the tone
-// (by up to 0.1 between levels): use tamSampleThresholdFiltered there.
-float tamSampleThreshold(sampler2D thresholdInk, float centre, vec2 uv) {
-    return tamThresholdPaper(texture(thresholdInk, uv).rg, centre);
+// One filtered fetch.  Exact where every pixel reads one texel (one texel per
+// pixel, at its centre) and at every tone of the pack; elsewhere the filter
+// blends the spans of neighbouring texels and levels before the switch (the
+// tones themselves stay exact).
+float tamSampleTone(sampler2DArray layers, float tone, vec2 uv) {
+    vec2 lf = tamToneLayer(tone);
+    return tamToneTexel(texture(layers, vec3(uv, lf.x)), lf.y, fwidth(tone));
 }
 
-// One level, bilinear over the four texels' results (REPEAT wrap): filtering
-// the result, not the threshold, keeps the mean tone exact at any scale.
-float tamThresholdLevel(sampler2D thresholdInk, float centre, vec2 uv, int level) {
-    ivec2 size = textureSize(thresholdInk, level);
-    vec2 st = uv * vec2(size) - 0.5;
-    vec2 cell = floor(st);
-    vec2 f = st - cell;
-    ivec2 i0 = ivec2(mod(cell, vec2(size)));
-    ivec2 i1 = ivec2(mod(cell + 1.0, vec2(size)));
-    float p00 = tamThresholdPaper(texelFetch(thresholdInk, i0, level).rg, centre);
-    float p10 = tamThresholdPaper(texelFetch(thresholdInk, ivec2(i1.x, i0.y), level).rg, centre);
-    float p01 = tamThresholdPaper(texelFetch(thresholdInk, ivec2(i0.x, i1.y), level).rg, centre);
-    float p11 = tamThresholdPaper(texelFetch(thresholdInk, i1, level).rg, centre);
-    return mix(mix(p00, p10, f.x), mix(p01, p11, f.x), f.y);
-}
-
-// Trilinear filtering of the result over the pack's levels 0..maxLevel.  GL's
-// level of detail from the derivatives of uv (pass dFdx(uv), dFdy(uv) from the
-// fragment stage).
-float tamSampleThresholdFiltered(sampler2D thresholdInk, float centre, vec2 uv,
-                                 vec2 duvdx, vec2 duvdy, float maxLevel) {
-    vec2 size = vec2(textureSize(thresholdInk, 0));
+// The switch evaluated per level, the two levels then blended: the level of
+// detail from the derivatives of uv (pass dFdx(uv), dFdy(uv)), as GL's trilinear
+// filter picks it, over the pack's levels 0..maxLevel.
+float tamSampleToneFiltered(sampler2DArray layers, float tone, vec2 uv,
+                            vec2 duvdx, vec2 duvdy, float maxLevel) {
+    vec2 size = vec2(textureSize(layers, 0).xy);
     float rho = max(length(duvdx * size), length(duvdy * size));
     float lod = clamp(log2(max(rho, 1e-8)), 0.0, maxLevel);
     float lo = floor(lod);
-    float paper = tamThresholdLevel(thresholdInk, centre, uv, int(lo));
+    vec2 lf = tamToneLayer(tone);
+    float soft = fwidth(tone);
+    float paper = tamToneTexel(textureLod(layers, vec3(uv, lf.x), lo), lf.y, soft);
     if (lod > lo) {
-        paper = mix(paper, tamThresholdLevel(thresholdInk, centre, uv, int(lo) + 1), lod - lo);
+        float next = tamToneTexel(textureLod(layers, vec3(uv, lf.x), lo + 1.0), lf.y, soft);
+        paper = mix(paper, next, lod - lo);
     }
     return paper;
 }

@@ -9,9 +9,6 @@ in vec3 v_normal;
 #elif MODULATE
 in float v_intensity;
 in float v_intensity_back;
-#elif TONE_THRESHOLD
-in float v_darkness;
-in float v_darkness_back;
 #else
 in float v_tone;
 in float v_tone_back;
@@ -26,8 +23,6 @@ void main() {
     float intensity = gl_FrontFacing ? v_intensity : v_intensity_back;
 #endif
     float tone = tamTone(intensity * surfaceLightness());
-#elif TONE_THRESHOLD
-    float tone = tamToneIndex(gl_FrontFacing ? v_darkness : v_darkness_back);
 #else
     float tone = gl_FrontFacing ? v_tone : v_tone_back;
 #endif

@@ -2,10 +2,11 @@
 // The sketch shader's tone, written out per pixel instead of the hatching: the
 // SVG writer clips the pack's strokes against it (render/frame_buffers.py).
 // The lighting, tone map and modulation are sketch.vert's, and so is where the
-// tone is found: per vertex and interpolated like the sketch shader's blend
-// weights (whose mean tone index is the interpolated index) or its threshold
-// darkness, per fragment with PER_PIXEL or MODULATE.
-// Defines: TAM_TONES, PER_PIXEL, TONE_THRESHOLD, MODULATE (as sketch.vert).  Two-sided
+// tone is found: per vertex and interpolated as the sketch shader interpolates
+// it in both tone modes (its blend weights, whose mean tone index is the
+// interpolated index, or its threshold tone index), per fragment with PER_PIXEL
+// or MODULATE.
+// Defines: TAM_TONES, PER_PIXEL, MODULATE (as sketch.vert).  Two-sided
 // like the sketch shader: the back side's value too, picked per fragment.
 #include "lighting.glsl"
 #include "tam_sampling.glsl"
@@ -29,9 +30,6 @@ out vec3 v_normal;
 #elif MODULATE
 out float v_intensity;
 out float v_intensity_back;
-#elif TONE_THRESHOLD
-out float v_darkness;
-out float v_darkness_back;
 #else
 out float v_tone;
 out float v_tone_back;
@@ -51,9 +49,6 @@ void main() {
 #elif MODULATE
     v_intensity = diffuseIntensity(normal_eye);
     v_intensity_back = diffuseIntensity(-normal_eye);
-#elif TONE_THRESHOLD
-    v_darkness = tamDarkness(diffuseIntensity(normal_eye));
-    v_darkness_back = tamDarkness(diffuseIntensity(-normal_eye));
 #else
     v_tone = tamTone(diffuseIntensity(normal_eye));
     v_tone_back = tamTone(diffuseIntensity(-normal_eye));

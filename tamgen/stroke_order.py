@@ -1,7 +1,7 @@
 """The order in which a threshold TAM's strokes appear between two tones.
 
-Between two tones of a threshold map (:mod:`tamgen.threshold`) the new
-strokes of the darker tone turn on one after another.  Every prefix of that
+Between two tones of a threshold map (:mod:`tamgen.threshold`) the strokes
+the darker tone adds turn on one after another.  Every prefix of that
 order is a tone a renderer shows: a flat face lit between two tones shows
 exactly such a prefix.  If the prefix clumps, the face reads as uneven even
 though the two tones themselves are even.
@@ -45,13 +45,16 @@ class EvenOrder:
     Parameters
     ----------
     ink : ndarray float (size, size)
-        Darkness each texel shows once on.  Not modified.
+        Darkness each texel adds once on.  Not modified.
+    older : ndarray float (size, size), optional
+        Darkness already on the paper (the lighter tone's image), which the
+        first strokes are placed around.  Not modified.
 
-    Call :meth:`tone` once per tone, in order: the strokes of each tone are
-    placed around the ink of every earlier tone's texels.
+    Call :meth:`tone` once per group of strokes, in order: the strokes of each
+    call are placed around ``older`` and the ink of every earlier call's strokes.
     """
 
-    def __init__(self, ink: np.ndarray) -> None:
+    def __init__(self, ink: np.ndarray, older: np.ndarray | None = None) -> None:
         size = ink.shape[0]
         cell = _cell_size(size)
         self.grid = -(-size // cell)
@@ -62,6 +65,10 @@ class EvenOrder:
                                           dtype=np.int64)
         self._ink = np.array(ink, dtype=np.float64).ravel()
         self._covered = np.zeros(self.grid * self.grid)
+        if older is not None:
+            # Summed texel by texel in raster order: the same bits every run.
+            self._covered += np.bincount(self._cell, weights=np.asarray(
+                older, dtype=np.float64).ravel(), minlength=self.grid * self.grid)
         # The Gaussian truncated at three sigma, as scipy.ndimage.gaussian_filter builds it.
         radius = int(3.0 * self.sigma + 0.5)
         x = np.arange(-radius, radius + 1, dtype=np.float64)

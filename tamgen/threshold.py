@@ -1,43 +1,48 @@
-"""Threshold TAMs (Webb, Praun, Finkelstein, Hoppe: "Fine Tone Control in Hardware Hatching", 2002).
+"""Threshold TAMs: the pack's own images, with its strokes turning on one by one between tones.
 
-Because a pack's tones nest, every texel of a level turns to ink at some
-darkness and stays ink in every darker tone.  A threshold map stores, per
-level, that darkness for every texel: a renderer inks a texel where the
-wanted darkness exceeds its threshold, with one texture fetch, and the tone
-becomes continuous instead of N blended steps, with no half-grey ghosts of
-the next tone's strokes.
+After Webb, Praun, Finkelstein, Hoppe ("Fine Tone Control in Hardware
+Hatching", NPAR 2002): a threshold map decides *when* a texel turns to ink as
+the wanted darkness grows, so the tone is continuous and strokes switch
+instead of fading in as half-grey ghosts.  What a texel shows is taken from
+the pack itself: between two of the pack's tones it shows the lighter tone's
+image until the stroke it belongs to turns on, then the darker tone's image.
+So at each of the pack's tones the renderer draws that tone's image exactly,
+grain, pressure, anti-aliased edges and tapered tails included, and between
+two tones only the strokes the darker tone adds change, whole, one after
+another.
 
-What a texel shows once it is on is its *ink value*: its darkness in the
-pack's darkest tone.  So the strokes keep their own look at every tone --
-pencil's graphite grain and pressure, the anti-aliased edges of ink -- and the
-darkest tone is reproduced exactly.  The previewer keeps both maps in one
-two-channel texture (threshold in R, ink value in G), one fetch per pixel.
+Per level and per *interval* ``k`` (from tone ``k - 1`` to tone ``k``, with
+blank paper before tone 0):
 
-How the map is derived from the images alone (any nesting pack, hand-made
-ones too):
+1. The texels the darker tone changes are grouped into its new strokes.  A
+   pack made by ``tamgen generate`` carries its strokes (``strokes.json``):
+   each changed texel belongs to the new stroke of largest coverage there
+   (redrawn as the generator drew it), so strokes that cross or touch stay
+   apart.  A pack without strokes (hand-made, or whose images no longer match
+   its strokes) is read from its images alone: cores grown through the older
+   ink they cross, on the torus (:func:`tamgen.threshold_kernels.interval_labels`).
+   Texels no stroke covers (faint edges) join the nearest stroke through
+   changed texels.
+2. The strokes get an order in which every prefix is spread evenly over the
+   tile, placed around the lighter tone's ink (:class:`tamgen.stroke_order.EvenOrder`).
+3. Each stroke gets a *span* of the interval: its share of the ink the
+   interval adds, one after another in that order, so the spans tile
+   ``[0, 1]``.  At fraction ``f`` of the interval a texel shows
+   ``mix(lighter, darker, clamp((f - start) / (end - start), 0, 1))``: the
+   mean darkness grows linearly from one tone to the next, and on a flat
+   face at most one stroke is half on at any moment, on a 1024 px pack as on
+   a 256 px one.
 
-1. A texel *turns on* in the first tone where it reaches a quarter of its
-   darkness in the darkest tone (texels that stay near paper never turn on): a
-   stroke's core and its anti-aliased edge turn on with the stroke.
-2. The texels that turn on in one tone are grouped into strokes (8-connected
-   components, pieces cut apart by older strokes they cross joined again, and
-   joined across the toroidal wrap).  The strokes of a tone get an order in
-   which every prefix is spread evenly over the tile
-   (:class:`tamgen.stroke_order.EvenOrder`), so that between two tones whole
-   strokes appear one after another, filling the gaps, instead of all fading
-   in together or clumping.
-3. Every texel is ordered by (the tone it turns on in, its stroke's order,
-   darker first; texels never on last), and its threshold is the ink of all
-   texels before it: the cumulative ink value over that order, per texel of
-   the level.  Inking every texel below ``D`` then gives mean darkness exactly
-   ``D``, at every level, up to the darkest tone.
+Every texel of an interval stores its stroke's ``(start, end)`` (texels the
+interval leaves unchanged take a changed neighbour's, so filtering keeps a
+stroke's edge with its core).  Renderers keep, per level, one layer per
+interval of ``(lighter tone, darker tone, start, end)`` as 16-bit UNORM
+(:func:`tone_layers`): the previewer and the web viewer as a 2D array texture,
+one fetch per pixel (``shaders/tam_threshold.glsl``); ``tamgen export
+--format threshold`` writes the same layers.
 
-A renderer keeps edges soft with a narrow linear ramp around the threshold
-(:func:`ramp_centre` and ``shaders/tam_threshold.glsl``), placed so that the
-mean darkness stays ``D``.
-
-The loops are compiled (:mod:`tamgen.threshold_kernels`): a 1024 px pack
-derives in a few tenths of a second (``benchmarks/bench_render.py``).
+The loops are compiled (:mod:`tamgen.threshold_kernels`) and the maps cached
+by content (:func:`cached_threshold`).
 """
 
 from __future__ import annotations
@@ -50,44 +55,63 @@ from .errors import PackError
 from .pack import Pack
 from .stroke_order import EvenOrder
 
-# A texel whose darkest tone stays below this never turns to ink (paper grain).
+# A texel whose lighter tone is at least this dark holds older ink new strokes cross.
 FAINT = 0.04
-# A texel turns on in the first tone where it has this share of its darkest-tone
-# darkness: low enough that a thin line split over two rows of texels turns on
-# in both (at one half, it breaks into dashes where it crosses between rows).
-TURN_ON = 0.25
-# Width of the soft ramp around the threshold, in darkness (see ramp_darkness).
-DEFAULT_RAMP = 0.03
-# Pieces of one new stroke separated by up to twice this many texels of older
-# ink (the strokes it crosses) are kept together as one stroke.
-STROKE_GAP = 1
-# A stroke's core: the texels at least this share as dark as they end up.  Strokes
-# are the components of their cores, so two parallel strokes whose faint edges
-# touch stay two strokes; an edge texel joins the core within two texels of it.
+# Read from the images alone, a stroke's core is darker in the darker tone by at
+# least this share of its darkness there (new ink, not an overlap on older ink) ...
 CORE = 0.5
+# ... and by at least this much (not a faint edge).
+CORE_MIN = 0.2
+# Pieces of one new stroke separated by up to twice this many texels of older
+# ink (the strokes it crosses) are kept together as one stroke (images alone).
+STROKE_GAP = 2
+# strokes.json describes the images when its strokes cover all but this share of
+# the ink an interval adds; otherwise the images alone decide.
+UNCOVERED = 0.02
+# Spans are stored as 16-bit UNORM: 1/65535 steps, thousands of strokes per interval.
+UNORM16 = 65535
+# Width of the previous design's soft ramp (uniform u_tam_ramp), kept for callers
+# that still set it; the spans make it unnecessary.
+DEFAULT_RAMP = 0.03
 
 
 @dataclass(frozen=True)
 class ThresholdMap:
-    """Per-level threshold maps of a pack.
+    """When each stroke of a pack turns on, per level and per interval between tones.
 
     Attributes
     ----------
-    levels : list of ndarray
-        ``float32`` (size_m, size_m) arrays, finest first: the darkness (0..1)
-        at which the texel turns to ink.  Inking every texel below ``D`` (with
-        its ink value) gives mean darkness ``D``, up to the darkest tone.
-    ink : list of ndarray
-        ``float32`` (size_m, size_m) arrays: the darkness a texel shows once on
-        (its darkness in the pack's darkest tone).
+    spans : list of ndarray
+        ``uint16`` (n_tones, size_m, size_m, 2) arrays, finest level first:
+        for interval ``k`` (tone ``k - 1``, or paper, to tone ``k``) the
+        ``(start, end)`` of the span, in UNORM (``/ 65535``: fractions of the
+        interval), of the stroke each texel belongs to.
+    strokes : list of list of int
+        ``strokes[m][k]``: how many strokes interval ``k`` of level ``m`` turns on.
+    source : str
+        ``"strokes"`` when the pack's strokes.json grouped the texels of every
+        interval, ``"images"`` when the images alone did, ``"mixed"`` otherwise.
+    images : list of ndarray
+        ``uint8`` (n_tones, size_m, size_m): the pack's tones at every level,
+        which :meth:`layers` combines with the spans.
     """
 
-    levels: list[np.ndarray]
-    ink: list[np.ndarray]
+    spans: list[np.ndarray]
+    strokes: list[list[int]]
+    source: str
+    images: list[np.ndarray]
 
     @property
     def sizes(self) -> list[int]:
-        return [int(lv.shape[0]) for lv in self.levels]
+        return [int(lv.shape[1]) for lv in self.spans]
+
+    @property
+    def n_tones(self) -> int:
+        return int(self.spans[0].shape[0])
+
+    def layers(self, level: int) -> np.ndarray:
+        """:func:`tone_layers` of ``level``, what a renderer uploads: uint16 (tones, s, s, 4)."""
+        return tone_layers(self.images[level], self.spans[level])
 
 
 def check_nesting(pack: Pack) -> None:
@@ -105,47 +129,175 @@ def check_nesting(pack: Pack) -> None:
                     "nested tones: regenerate the pack with `tamgen generate`")
 
 
-def derive_level(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The threshold map and ink values of one level.
+def _darkness(image: np.ndarray) -> np.ndarray:
+    return 1.0 - image.astype(np.float64) / 255.0
+
+
+def lighter_tone(stack: np.ndarray, k: int) -> np.ndarray:
+    """The image an interval starts from: tone ``k - 1``, or blank paper for ``k = 0``."""
+    return stack[k - 1] if k > 0 else np.full_like(stack[0], 255)
+
+
+class _PackStrokes:
+    """The strokes of a generated pack, redrawn per level as the generator drew them."""
+
+    def __init__(self, pack: Pack) -> None:
+        from .baking import _stroke_image, load_strokes, pack_params
+        from .levels import LevelStack
+
+        params = pack_params(pack)
+        if list(params.level_sizes()) != list(pack.sizes):
+            raise PackError(f"pack {pack.name}: its parameters do not give its level sizes")
+        self.strokes = load_strokes(pack, pack.n_tones, pack.n_levels)
+        self.stack = LevelStack.for_params(params, params.level_sizes(),
+                                           int(pack.manifest.get("seed", 0)),
+                                           stroke_image=_stroke_image(pack, params))
+
+    def labels(self, tone: int, level: int) -> np.ndarray:
+        """Per texel, the stroke of ``tone`` visible at ``level`` with the most coverage there.
+
+        Strokes numbered 1.. in id order (ties keep the earlier stroke); 0 = none.
+        """
+        size = self.stack.sizes[level]
+        best = np.zeros(size * size)
+        labels = np.zeros(size * size, dtype=np.int64)
+        n = 0
+        for stroke in self.strokes:
+            if stroke.tone != tone or stroke.level < level:
+                continue
+            flat, cover = self.stack.stamp(stroke, level)
+            n += 1
+            better = cover > best[flat]
+            best[flat[better]] = cover[better]
+            labels[flat[better]] = n
+        return labels.reshape(size, size)
+
+
+def _pack_strokes(pack: Pack) -> _PackStrokes | None:
+    if not pack.strokes:
+        return None
+    try:
+        return _PackStrokes(pack)
+    except PackError:
+        return None  # strokes.json that does not fit: the images alone decide
+
+
+def _compact(labels: np.ndarray) -> tuple[np.ndarray, int]:
+    """Labels renumbered 1..n in order of their old numbers (strokes with no texel dropped)."""
+    used = np.unique(labels[labels > 0])
+    remap = np.zeros(int(labels.max()) + 1 if labels.size else 1, dtype=np.int64)
+    remap[used] = np.arange(1, len(used) + 1)
+    return remap[labels], len(used)
+
+
+def interval_labels(prev: np.ndarray, cur: np.ndarray,
+                    stroke_labels: np.ndarray | None = None) -> tuple[np.ndarray, int, bool]:
+    """The strokes interval ``prev -> cur`` adds: (labels 1..n on changed texels, n, from strokes).
+
+    Parameters
+    ----------
+    prev, cur : ndarray
+        ``uint8`` (size, size) images, ``cur`` nowhere lighter.  Not modified.
+    stroke_labels : ndarray, optional
+        The new strokes' footprints from strokes.json (see ``_PackStrokes.labels``);
+        used when they cover all but :data:`UNCOVERED` of the added ink.
+    """
+    from . import threshold_kernels as kernels
+
+    prev = np.ascontiguousarray(prev, dtype=np.uint8)
+    cur = np.ascontiguousarray(cur, dtype=np.uint8)
+    changed = cur < prev
+    gain = _darkness(cur) - _darkness(prev)
+    if stroke_labels is not None:
+        labels = np.where(changed, stroke_labels, 0)
+        total = float(gain.sum())
+        uncovered = float(gain[changed & (labels == 0)].sum())
+        if uncovered <= UNCOVERED * total:
+            labels, n = _compact(labels)
+            labels = np.ascontiguousarray(labels, dtype=np.int64)
+            n = kernels.attach(labels, np.ascontiguousarray(changed), n)
+            return labels, int(n), True
+    labels, n = kernels.interval_labels(prev, cur, np.float32(FAINT), np.float32(CORE),
+                                        np.float32(CORE_MIN), STROKE_GAP)
+    return labels, int(n), False
+
+
+def interval_spans(prev: np.ndarray, cur: np.ndarray, labels: np.ndarray,
+                   n: int) -> np.ndarray:
+    """``uint16`` (size, size, 2): the (start, end) span of every texel's stroke in the interval.
+
+    The strokes are ordered evenly around ``prev``'s ink (:class:`EvenOrder`);
+    each stroke's span is its share of the ink the interval adds, in that
+    order.  Unchanged texels take the span of their darkest-changing
+    8-neighbour (for filtering), or (0, 0).
+    """
+    size = prev.shape[0]
+    gain = _darkness(cur) - _darkness(prev)
+    flat = labels.ravel()
+    spans = np.zeros((size, size, 2), dtype=np.float64)
+    if n:
+        order = EvenOrder(gain, older=_darkness(prev)).tone(labels, n)
+        ink = np.bincount(flat, weights=gain.ravel(), minlength=n + 1)[1:]
+        total = float(ink.sum())
+        ranked = np.argsort(order[1:], kind="stable")
+        ends = np.cumsum(ink[ranked]) / total if total > 0 else np.ones(n)
+        start = np.zeros(n + 1)
+        end = np.zeros(n + 1)
+        end[1 + ranked] = ends
+        start[1 + ranked] = np.concatenate([[0.0], ends[:-1]])
+        end[1:] = np.minimum(end[1:], 1.0)
+        spans[..., 0] = start[labels]
+        spans[..., 1] = end[labels]
+    quantised = np.round(np.clip(spans, 0.0, 1.0) * UNORM16).astype(np.uint16)
+    # Unchanged texels beside a stroke take its span: bilinear filtering then keeps
+    # a stroke's edge switching with its core.
+    unchanged = labels == 0
+    best = np.where(unchanged, -1.0, np.inf)
+    out = quantised.copy()
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr == 0 and dc == 0:
+                continue
+            their_gain = np.roll(np.where(labels > 0, gain, -1.0), (dr, dc), axis=(0, 1))
+            take = unchanged & (their_gain > best)
+            best = np.where(take, their_gain, best)
+            out[take] = np.roll(quantised, (dr, dc), axis=(0, 1))[take]
+    return out
+
+
+def derive_level(stack: np.ndarray, strokes: list[np.ndarray | None] | None = None
+                 ) -> tuple[np.ndarray, list[int], list[bool]]:
+    """The spans of every interval of one level.
 
     Parameters
     ----------
     stack : ndarray
         ``uint8`` (tones, size, size), lightest tone first, 255 = paper; nested.
         Not modified.
+    strokes : list of ndarray or None, optional
+        Per tone, the footprints of the strokes it adds (from strokes.json).
 
     Returns
     -------
-    (ndarray, ndarray)
-        ``float32`` (size, size) thresholds and ink values.
+    (ndarray, list of int, list of bool)
+        ``uint16`` (tones, size, size, 2) spans; the stroke count of every
+        interval; whether strokes.json grouped it.
     """
-    from . import threshold_kernels as kernels
-
     stack = np.ascontiguousarray(stack, dtype=np.uint8)
-    n_tones = stack.shape[0]
-    # First tone a texel is on in (nesting makes it stay on); n_tones = never.
-    turn_on, final = kernels.tone_onsets(stack, np.float32(FAINT), np.float32(TURN_ON))
-    # Every texel's slot in the order: its tone's strokes one after another, in
-    # the even order, tone after tone; -1 = never on (after every slot).
-    slot_of = np.full(final.shape, -1, dtype=np.int64)
-    orderer = EvenOrder(final)
-    slots = 0
-    for t in range(n_tones):
-        labels, n = kernels.stroke_labels(stack[t], final, turn_on, t, STROKE_GAP,
-                                          np.float32(CORE))
-        order = orderer.tone(labels, n)
-        if n:
-            slot = np.zeros(n + 1, dtype=np.int64)
-            slot[1 + np.argsort(order[1:], kind="stable")] = np.arange(n)
-            kernels.mark_slots(slot_of, labels, slot, slots)
-            slots += n
-    # Ordered by slot, then darker first (a stroke's core before its edge), the
-    # threshold of a texel is the ink of every texel before it plus half its own.
-    return kernels.thresholds(slot_of, slots, final, stack[-1]), final
+    n_tones, size = stack.shape[0], stack.shape[1]
+    spans = np.zeros((n_tones, size, size, 2), dtype=np.uint16)
+    counts, from_strokes = [], []
+    for k in range(n_tones):
+        prev, cur = lighter_tone(stack, k), stack[k]
+        labels, n, used = interval_labels(prev, cur, None if strokes is None else strokes[k])
+        spans[k] = interval_spans(prev, cur, labels, n)
+        counts.append(n)
+        from_strokes.append(used)
+    return spans, counts, from_strokes
 
 
 def derive_threshold(pack: Pack) -> ThresholdMap:
-    """Derive the threshold map of every level of a nesting pack.
+    """Derive when every stroke of a nesting pack turns on, at every level.
 
     Parameters
     ----------
@@ -162,59 +314,121 @@ def derive_threshold(pack: Pack) -> ThresholdMap:
         When the tones do not nest (naming the first tone pair that breaks it).
     """
     check_nesting(pack)
-    levels, ink = [], []
+    drawn = _pack_strokes(pack)
+    spans, strokes, used = [], [], []
     for m in range(pack.n_levels):
-        thresholds, values = derive_level(
-            np.stack([pack.images[t][m] for t in range(pack.n_tones)]))
-        levels.append(thresholds)
-        ink.append(values)
-    return ThresholdMap(levels=levels, ink=ink)
+        footprints = None if drawn is None else [drawn.labels(t, m) for t in range(pack.n_tones)]
+        level, counts, from_strokes = derive_level(_stack(pack, m), footprints)
+        spans.append(level)
+        strokes.append(counts)
+        used.extend(from_strokes)
+    source = "strokes" if all(used) else ("images" if not any(used) else "mixed")
+    return ThresholdMap(spans=spans, strokes=strokes, source=source,
+                        images=[_stack(pack, m) for m in range(pack.n_levels)])
+
+
+def _stack(pack: Pack, level: int) -> np.ndarray:
+    return np.stack([pack.images[t][level] for t in range(pack.n_tones)])
 
 
 # Bump when derive_threshold's results change: cached maps of older code are ignored.
-# 3: compiled derivation (tamgen/threshold_kernels.py): other float sums in the
-# stroke order's blur, and a stroke's texels strictly before the next stroke's.
-VERSION = "3"
+# 3: compiled derivation (tamgen/threshold_kernels.py).
+# 4: per interval, the strokes' spans (the texel shows the pack's own tones).
+VERSION = "4"
 
 
 def cached_threshold(pack: Pack) -> ThresholdMap:
-    """:func:`derive_threshold`, kept in tamgen's cache keyed by the pack's images.
+    """:func:`derive_threshold`, kept in tamgen's cache keyed by the pack's content.
 
-    The key is a SHA-256 of every image and :data:`VERSION`
-    (see :mod:`tamgen.cache`), so an edited pack or newer code derives afresh;
-    a missing, corrupt or unwritable cache only costs the derivation.
+    The key is a SHA-256 of every image, the strokes, the parameters and stroke
+    image they are redrawn with, and :data:`VERSION` (see :mod:`tamgen.cache`),
+    so an edited pack or newer code derives afresh; a missing, corrupt or
+    unwritable cache only costs the derivation.
     """
     from . import cache
 
     check_nesting(pack)
     arrays = {f"t{t}m{m}": img for t, levels in enumerate(pack.images)
               for m, img in enumerate(levels)}
-    key = cache.cache_key("threshold", VERSION, arrays, {})
+    for name, data in sorted(pack.attachments.items()):
+        arrays[f"attachment:{name}"] = np.frombuffer(data, dtype=np.uint8)
+    params = {"strokes": pack.strokes, "params": pack.manifest.get("params"),
+              "seed": pack.manifest.get("seed")}
+    key = cache.cache_key("threshold", VERSION, arrays, params)
     hit = cache.load(key)
     n = pack.n_levels
-    if hit is not None and all(f"h{m}" in hit and f"i{m}" in hit for m in range(n)):
-        return ThresholdMap(levels=[hit[f"h{m}"] for m in range(n)],
-                            ink=[hit[f"i{m}"] for m in range(n)])
+    if hit is not None and all(f"s{m}" in hit for m in range(n)) and "strokes" in hit \
+            and "source" in hit:
+        spans = [hit[f"s{m}"] for m in range(n)]
+        if all(s.dtype == np.uint16 and s.shape == (pack.n_tones, size, size, 2)
+               for s, size in zip(spans, pack.sizes)):
+            return ThresholdMap(spans=spans, strokes=hit["strokes"].tolist(),
+                                source=str(hit["source"]),
+                                images=[_stack(pack, m) for m in range(n)])
     tmap = derive_threshold(pack)
-    cache.store(key, {**{f"h{m}": lv for m, lv in enumerate(tmap.levels)},
-                      **{f"i{m}": lv for m, lv in enumerate(tmap.ink)}})
+    cache.store(key, {**{f"s{m}": lv for m, lv in enumerate(tmap.spans)},
+                      "strokes": np.array(tmap.strokes, dtype=np.int64),
+                      "source": np.array(tmap.source)})
     return tmap
 
 
-def ramp_centre(darkness: np.ndarray | float, ramp: float = DEFAULT_RAMP) -> np.ndarray:
-    """Where to centre the soft ramp so that the mean darkness is ``darkness``.
+def tone_layers(stack: np.ndarray, spans: np.ndarray) -> np.ndarray:
+    """The layers a renderer samples at one level: ``uint16`` (tones, size, size, 4).
 
-    A texel with threshold ``h`` is on by ``clamp((s - h) / ramp, 0, 1)``.
-    Thresholds spread ink evenly over 0..darkest, so the mean darkness is
-    ``s - ramp / 2`` once ``s >= ramp`` and ``s**2 / (2 ramp)`` below; ``s`` is
-    the inverse of that (no ink at darkness 0).  The shader does the same.
+    Layer ``k`` holds, as 16-bit UNORM: R = tone ``k - 1`` (paper for ``k = 0``),
+    G = tone ``k`` (8-bit values widened exactly, ``value * 257``), B and A =
+    the start and end of the texel's stroke span.
+
+    Parameters
+    ----------
+    stack : ndarray
+        ``uint8`` (tones, size, size) images of the level, lightest first.
+    spans : ndarray
+        ``uint16`` (tones, size, size, 2), :attr:`ThresholdMap.spans` of the level.
     """
-    d = np.asarray(darkness, dtype=np.float64)
-    return np.where(d < 0.5 * ramp, np.sqrt(2.0 * ramp * np.maximum(d, 0.0)), d + 0.5 * ramp)
+    stack = np.asarray(stack, dtype=np.uint8)
+    out = np.empty((*spans.shape[:3], 4), dtype=np.uint16)
+    for k in range(stack.shape[0]):
+        out[k, ..., 0] = lighter_tone(stack, k).astype(np.uint16) * 257
+        out[k, ..., 1] = stack[k].astype(np.uint16) * 257
+    out[..., 2:] = spans
+    return out
 
 
-def render_level(thresholds: np.ndarray, ink: np.ndarray, darkness: float,
-                 ramp: float = DEFAULT_RAMP) -> np.ndarray:
-    """Darkness of every texel of a level drawn at ``darkness`` (the CPU reference)."""
-    s = ramp_centre(darkness, ramp)
-    return np.clip((s - thresholds) / ramp, 0.0, 1.0) * ink
+def tone_layer_index(tone: float, n_tones: int) -> tuple[int, float]:
+    """The interval (layer) a tone index in ``[-1, n_tones - 1]`` falls in, and the fraction.
+
+    As ``tamToneLayer`` in ``shaders/tam_threshold.glsl``: layer ``ceil(tone)``
+    clamped to ``0 .. n_tones - 1``, fraction ``tone - (layer - 1)``; a tone of
+    the pack itself is the end of its own interval (fraction 1).
+    """
+    t = float(np.clip(tone, -1.0, n_tones - 1))
+    layer = int(np.clip(np.ceil(t), 0, n_tones - 1))
+    return layer, float(np.clip(t - (layer - 1), 0.0, 1.0))
+
+
+def stroke_on(start: np.ndarray, end: np.ndarray, fraction: float,
+              soft: float = 0.0) -> np.ndarray:
+    """How far a texel's stroke is on at ``fraction`` of its interval (``tamStrokeOn``).
+
+    The stroke ramps on across its own span; ``soft`` (the tone's change over
+    about a pixel) widens the ramp, centred on the span, where the tone varies
+    across the surface.  Exactly off at the interval's start and on at its end.
+    """
+    start = np.asarray(start, dtype=np.float64)
+    end = np.asarray(end, dtype=np.float64)
+    width = np.clip(np.maximum(end - start, soft), 1e-6, 1.0)
+    lo = np.clip(0.5 * (start + end) - 0.5 * width, 0.0, 1.0 - width)
+    return np.clip((fraction - lo) / width, 0.0, 1.0)
+
+
+def render_level(layers: np.ndarray, tone: float) -> np.ndarray:
+    """Paper value (1 = paper, 0 = ink) of every texel of a level drawn at a tone index.
+
+    The CPU reference of ``tamSampleTone``: ``layers`` from :func:`tone_layers`,
+    ``tone`` in ``[-1, n_tones - 1]`` (``tamToneIndex`` of the darkness).
+    """
+    layer, fraction = tone_layer_index(tone, layers.shape[0])
+    texels = layers[layer].astype(np.float64) / UNORM16
+    on = stroke_on(texels[..., 2], texels[..., 3], fraction)
+    return texels[..., 0] + on * (texels[..., 1] - texels[..., 0])

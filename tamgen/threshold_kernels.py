@@ -1,28 +1,19 @@
 """Compiled loops of threshold-map derivation (:mod:`tamgen.threshold`, :mod:`tamgen.stroke_order`).
 
-In numpy and scipy, deriving the map of a 1024 px pack took about a second,
-spent in hundreds of small array calls: per tone, a dilation, a labelling, a
-5x5 maximum over the edge texels, a sparse footprint of the strokes; per round
-of :class:`tamgen.stroke_order.EvenOrder`, a Gaussian blur, a sort, a minimum
-filter and sparse products; per level, a stable sort of every texel.  These
-kernels do the same work in a few calls per tone, in about a quarter of the
-time:
+Per interval between two tones of a level:
 
-* :func:`tone_onsets`: the tone every texel turns on in, and its ink value;
-* :func:`stroke_labels`: the strokes of one tone (8-connected components on the
-  torus, through older ink, edge texels joined to the core next to them),
-  numbered as the scipy version numbered them (raster order of their first texel);
-* :func:`order_tone`: one tone's stroke footprints and the rounds that order
-  them.  The same rounds as before, computed with less work: the blurred ink
-  is blurred once per tone and then grows by each placed stroke's blurred
-  footprint; the round's candidates (the best quarter) are the head of one
-  stable sort of the waiting strokes' scores (not ``np.partition``, whose
-  compile alone took about 3 s of a cold start); "no better candidate within
-  reach" is a stamp on the cells around each candidate's footprint, not a
-  minimum filter of the whole grid;
-* :func:`mark_slots` and :func:`thresholds`: each texel's place in the final
-  order (a two-pass counting sort instead of a comparison sort) and the
-  cumulative ink over that order.
+* :func:`interval_labels`: the strokes the darker tone adds, found from the
+  images alone (packs without strokes.json): cores grown through the older
+  ink they cross, components on the torus, the remaining changed texels
+  joined to the nearest stroke through changed texels;
+* :func:`attach`: that last step alone, for the texels the strokes of
+  strokes.json leave uncovered;
+* :func:`order_tone`: the strokes' footprints and the rounds that order them
+  (:class:`tamgen.stroke_order.EvenOrder`): the blurred ink is blurred once
+  and then grows by each placed stroke's blurred footprint; the round's
+  candidates (the best quarter) are the head of one stable sort of the
+  waiting strokes' scores; "no better candidate within reach" is a stamp on
+  the cells around each candidate's footprint.
 
 Compiled for fixed signatures on first use and cached under
 ``$XDG_CACHE_HOME/tamgen/kernels`` (:mod:`tamgen.jit`).  Determinism: no
@@ -171,61 +162,88 @@ def _blur_wrap(src, grid, weights, tmp, out):
 # -- kernels -----------------------------------------------------------------------
 
 
-def _tone_onsets(stack, faint, share):
-    """(first tone each texel is on in, ``n_tones`` = never; its darkness in the darkest tone).
-
-    On: at least ``share`` of its darkest-tone darkness, and that darkness above ``faint``.
-    """
-    n_tones, size = stack.shape[0], stack.shape[1]
-    turn_on = np.empty((size, size), np.int64)
-    final = np.empty((size, size), np.float32)
-    for r in range(size):
-        for c in range(size):
-            f = _dark(stack[n_tones - 1, r, c])
-            final[r, c] = f
-            first = n_tones
-            if f > faint:
-                need = share * f
-                for t in range(n_tones):
-                    if _dark(stack[t, r, c]) >= need:
-                        first = t
-                        break
-            turn_on[r, c] = first
-    return turn_on, final
-
-
-# What a texel is to the strokes of one tone (_stroke_labels).
-_OLDER = 1      # ink of an earlier tone
-_EDGE = 2       # turns on in this tone, lighter than a core
-_STRAY = 3      # an edge texel with no core within two texels
+# What a texel is to the strokes of one interval (_interval_labels).
+_UNCHANGED = 0  # the same in both tones, paper or ink
+_OLDER = 1      # unchanged ink of the lighter tone, which a new stroke may cross
+_CHANGED = 2    # darker in the darker tone, but mostly the lighter tone's ink (an
+                # overlap) or too faint to be a stroke's core (an edge, a tail)
 _GROWN = 4      # older ink a core grew into
-_CORE = 5       # turns on in this tone, at least core_share as dark as it ends up
+_CORE = 5       # darker by at least core_share of its darkness and by core_min
 _GROWING = 6    # older ink a core grows into during the current step
 
 
-def _stroke_labels(tone, final, turn_on, t, reach, core_share):
-    """The strokes of the texels turning on in tone ``t``: (labels 1..n, 0 elsewhere; n).
+def _attach_impl(labels, changed, n):
+    """Label every changed texel; returns the new stroke count.
 
-    Cores (texels at least ``core_share`` as dark as they end up) grow ``reach``
-    texels through older ink (not through this tone's edge texels), so pieces
-    of one stroke cut by the strokes it crosses stay one; components on the
-    torus.  An edge texel takes the largest core label within two texels; edge
-    texels with none are strokes of their own.
+    A changed texel without a label takes the label of the labelled texel that
+    reaches it first through changed texels (8-connected, on the torus;
+    breadth first from the labelled texels in raster order, neighbours in a
+    fixed order), so a stroke's faint edge and tapered tail turn on with it.
+    Changed texels no label reaches become strokes of their own: their
+    8-connected components, numbered after the ``n`` strokes.
     """
-    size = tone.shape[0]
+    size = labels.shape[0]
+    texels = size * size
+    flat = labels.reshape(texels)
+    queue = np.empty(texels, np.int64)
+    tail = 0
+    for p in range(texels):
+        if flat[p] > 0:
+            queue[tail] = p
+            tail += 1
+    head = 0
+    while head < tail:
+        p = queue[head]
+        head += 1
+        r, c = p // size, p % size
+        for dr in range(-1, 2):
+            rr = _wrap(r + dr, size)
+            for dc in range(-1, 2):
+                cc = _wrap(c + dc, size)
+                if changed[rr, cc] and labels[rr, cc] == 0:
+                    labels[rr, cc] = flat[p]
+                    queue[tail] = rr * size + cc
+                    tail += 1
     kind = np.zeros((size, size), np.uint8)
+    strays = 0
     for r in range(size):
         for c in range(size):
-            first = turn_on[r, c]
-            if first == t:
-                if _dark(tone[r, c]) >= core_share * final[r, c]:
+            if changed[r, c] and labels[r, c] == 0:
+                kind[r, c] = 1
+                strays += 1
+    if strays:
+        n += _torus_components(kind, 1, 1, labels, n)
+    return n
+
+
+def _interval_labels(prev, cur, faint, core_share, core_min, reach):
+    """The strokes the darker tone ``cur`` adds to ``prev``, from the images alone.
+
+    Cores (texels darker by at least ``core_share`` of their darkness in
+    ``cur`` and by ``core_min``) grow ``reach`` texels through the lighter
+    tone's unchanged ink, so pieces of one stroke cut by an older stroke they
+    cross stay one; their components on the torus are the strokes.  The other
+    changed texels (edges, tails, overlaps on older ink) join the nearest
+    stroke through changed texels (:func:`_attach`).
+    Returns (labels 1..n, 0 on unchanged texels; n).
+    """
+    size = prev.shape[0]
+    kind = np.zeros((size, size), np.uint8)
+    changed = np.zeros((size, size), np.bool_)
+    for r in range(size):
+        for c in range(size):
+            before = _dark(prev[r, c])
+            after = _dark(cur[r, c])
+            if cur[r, c] < prev[r, c]:
+                changed[r, c] = True
+                gain = after - before
+                if gain >= core_share * after and gain >= core_min:
                     kind[r, c] = _CORE
                 else:
-                    kind[r, c] = _EDGE
-            elif first < t:
+                    kind[r, c] = _CHANGED
+            elif before > faint:
                 kind[r, c] = _OLDER
     for _ in range(reach):
-        # Each core (and older ink grown into before) grows into the older ink around it.
         for r in range(size):
             for c in range(size):
                 if kind[r, c] == _GROWN or kind[r, c] == _CORE:
@@ -241,28 +259,17 @@ def _stroke_labels(tone, final, turn_on, t, reach, core_share):
                     kind[r, c] = _GROWN
     labels = np.zeros((size, size), np.int64)
     n = _torus_components(kind, _GROWN, _CORE, labels, 0)
-    strays = 0
     for r in range(size):
         for c in range(size):
             if kind[r, c] == _GROWN:
                 labels[r, c] = 0
-    for r in range(size):
-        for c in range(size):
-            if kind[r, c] == _EDGE:
-                near = 0
-                for dr in range(-2, 3):
-                    rr = _wrap(r + dr, size)
-                    for dc in range(-2, 3):
-                        cc = _wrap(c + dc, size)
-                        if kind[rr, cc] == _CORE and labels[rr, cc] > near:
-                            near = labels[rr, cc]
-                labels[r, c] = near
-                if near == 0:
-                    kind[r, c] = _STRAY
-                    strays += 1
-    if strays:
-        n += _torus_components(kind, _STRAY, _STRAY, labels, n)
+    n = _attach_impl(labels, changed, n)
     return labels, n
+
+
+def _attach(labels, changed, n):
+    """:func:`_attach_impl` as a kernel of its own (for strokes found from strokes.json)."""
+    return _attach_impl(labels, changed, n)
 
 
 def _order_tone(labels, n, cell, ink, covered, grid, weights, reach, share):
@@ -398,79 +405,21 @@ def _order_tone(labels, n, cell, ink, covered, grid, weights, reach, share):
     return order
 
 
-def _mark_slots(slot_of, labels, slot, base):
-    """``slot_of = base + slot[label]`` wherever ``labels`` has a stroke."""
-    size = labels.shape[0]
-    for r in range(size):
-        for c in range(size):
-            k = labels[r, c]
-            if k > 0:
-                slot_of[r, c] = base + slot[k]
-
-
-def _thresholds(slot_of, slots, final, shade):
-    """Cumulative ink, over the order (slot, darker first, texel index), of every texel.
-
-    ``slot_of`` -1 (never on) sorts after every slot; ``shade`` is the uint8
-    darkest tone (lower = darker).  Threshold = the ink before a texel plus
-    half its own, over the texel count.
-    """
-    size = final.shape[0]
-    texels = size * size
-    slot_flat = slot_of.reshape(texels)
-    shade_flat = shade.reshape(texels)
-    final_flat = final.reshape(texels)
-    # Two stable counting passes, least significant key first: shade, then slot.
-    start = np.zeros(257, np.int64)
-    for p in range(texels):
-        start[shade_flat[p] + 1] += 1
-    for v in range(256):
-        start[v + 1] += start[v]
-    by_shade = np.empty(texels, np.int64)
-    for p in range(texels):
-        v = shade_flat[p]
-        by_shade[start[v]] = p
-        start[v] += 1
-    bucket = np.zeros(slots + 2, np.int64)
-    for p in range(texels):
-        b = slot_flat[p] if slot_flat[p] >= 0 else slots
-        bucket[b + 1] += 1
-    for b in range(slots + 1):
-        bucket[b + 1] += bucket[b]
-    order = np.empty(texels, np.int64)
-    for i in range(texels):
-        p = by_shade[i]
-        b = slot_flat[p] if slot_flat[p] >= 0 else slots
-        order[bucket[b]] = p
-        bucket[b] += 1
-    out = np.empty((size, size), np.float32)
-    out_flat = out.reshape(texels)
-    acc = 0.0
-    for i in range(texels):
-        p = order[i]
-        value = np.float64(final_flat[p])
-        acc += value
-        out_flat[p] = np.float32((acc - 0.5 * value) / texels)
-    return out
-
-
 # -- compilation -------------------------------------------------------------------
 
 _I1 = "int64[::1]"
 _I2 = "int64[:, ::1]"
 _F1 = "float64[::1]"
-_F2 = "float32[:, ::1]"
+_B2 = "boolean[:, ::1]"
 _U2 = "uint8[:, ::1]"
 _SIGNATURES = {
-    "_tone_onsets": f"Tuple(({_I2}, {_F2}))(uint8[:, :, ::1], float32, float32)",
-    "_stroke_labels": f"Tuple(({_I2}, int64))({_U2}, {_F2}, {_I2}, int64, int64, float32)",
+    "_interval_labels": f"Tuple(({_I2}, int64))({_U2}, {_U2}, float32, float32, float32, int64)",
+    "_attach": f"int64({_I2}, {_B2}, int64)",
     "_order_tone": f"{_F1}({_I2}, int64, {_I1}, {_F1}, {_F1}, int64, {_F1}, int64, float64)",
-    "_mark_slots": f"void({_I2}, {_I2}, {_I1}, int64)",
-    "_thresholds": f"{_F2}({_I2}, int64, {_F2}, {_U2})",
 }
 # Small helpers inlined into their callers; the larger ones compiled once and linked.
 _INLINE = ("_dark", "_wrap", "_is", "_find", "_union")
-_SHARED = ("_torus_components", "_blur_wrap")
+_SHARED = ("_torus_components", "_blur_wrap", "_attach_impl")
 _PYTHON = {name: globals()[name] for name in (*_SIGNATURES, *_INLINE, *_SHARED)}
 
 jit.compile_kernels(sys.modules[__name__], (__file__, jit.__file__),

@@ -9,7 +9,7 @@ from PIL import Image
 import tamgen
 from tamgen.bundled import resolve_pack
 from tamgen.export import export_pack, read_manifest, read_threshold, read_threshold_dds
-from tamgen.threshold import derive_threshold, render_level
+from tamgen.threshold import cached_threshold, render_level
 
 QUAD = np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype="f4")
 
@@ -24,23 +24,26 @@ def export(ink_pack, tmp_path_factory):
     return export_pack(ink_pack, tmp_path_factory.mktemp("e") / "thr", "threshold")
 
 
-def test_levels_round_trip_at_their_bit_depth(export, ink_pack):
+def test_layers_round_trip_in_png_and_dds(export, ink_pack):
     manifest = read_manifest(export)
-    derived = derive_threshold(ink_pack)
-    thresholds, ink = read_threshold(export)
-    assert [f["bits"] for f in manifest["files"]] == [16, 16, 16, 16, 8, 8]
-    for m, (entry, got, want) in enumerate(zip(manifest["files"], thresholds, derived.levels)):
-        with Image.open(export / entry["file"]) as im:
-            assert im.mode == ("L" if entry["bits"] == 8 else "I;16"), entry
-        step = 1.0 / ((1 << entry["bits"]) - 1)
-        assert got.shape == want.shape
-        assert np.abs(got - want).max() <= 0.5 * step + 1e-6
-        # The ink map is the darkest tone, as darkness.
-        assert np.array_equal(np.round(ink[m] * 255), 255 - ink_pack.images[-1][m].astype(float))
-    # The DDS carries the same levels (8-bit ones widened exactly) plus the padding to 1 px.
-    for a, b in zip(thresholds, read_threshold_dds(export)):
-        assert np.abs(a - b).max() < 1e-9
+    derived = cached_threshold(ink_pack)
+    layers = read_threshold(export)
+    assert [f["bits"] for f in manifest["files"]] == [16] * ink_pack.n_levels
+    assert manifest["slices"]["columns"] == ink_pack.n_tones
+    for m, got in enumerate(layers):
+        assert got.dtype == np.uint16
+        assert np.array_equal(got, derived.layers(m)), m
+        # R and G are the pack's own tones, widened exactly; layer 0 starts from paper.
+        for k in range(ink_pack.n_tones):
+            lighter = ink_pack.images[k - 1][m] if k else np.full_like(ink_pack.images[0][m], 255)
+            assert np.array_equal(got[k, ..., 0], lighter.astype(np.uint16) * 257)
+            assert np.array_equal(got[k, ..., 1], ink_pack.images[k][m].astype(np.uint16) * 257)
+    # The DDS carries the same array, plus every layer's padding down to 1 px.
+    for a, b in zip(layers, read_threshold_dds(export), strict=True):
+        assert np.array_equal(a, b)
     assert manifest["dds"]["mip_levels_in_file"] == 9  # 256 .. 1 px
+    assert manifest["dds"]["array_size"] == ink_pack.n_tones
+    assert manifest["threshold"]["strokes_from"] == "strokes"
     assert manifest["tone_map"]["u_tam_tones"][-1] == pytest.approx(
         float(ink_pack.darkness(5, 0).mean()), abs=1e-6)
 
@@ -82,53 +85,54 @@ def _draw(ctx, prog, size):
     return out
 
 
-@pytest.mark.parametrize("intensity", [1.0, 0.87, 0.5, 0.17])
-def test_threshold_snippet_reproduces_the_measured_tone(export, intensity):
+def _upload_layers(ctx, layers: np.ndarray):
+    """One level of the exported array as an RGBA16 texture array (NEAREST: one texel a pixel)."""
     import moderngl
+
+    n, size = layers.shape[0], layers.shape[1]
+    tex = ctx.texture_array((size, size, n), 4, np.ascontiguousarray(layers).tobytes(),
+                            dtype="nu2")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return tex
+
+
+@pytest.mark.parametrize("tone", [-1.0, -0.5, 0.0, 1.0, 2.5, 3.0, 3.25, 4.8, 5.0])
+def test_threshold_snippet_draws_the_packs_tones_and_whole_strokes_between(export, ink_pack,
+                                                                           tone):
     from tamgen.render.context import offscreen_context
 
     ctx = offscreen_context()
     manifest = read_manifest(export)
     snippet = (export / manifest["glsl"]).read_text()
     # The exported files themselves, as an engine would load them.
-    with Image.open(export / "threshold_mip0.png") as im:
-        texels = np.asarray(im, dtype=np.uint16)
-    with Image.open(export / "ink_mip0.png") as im:
-        ink_texels = np.asarray(im, dtype=np.uint8)
-    size = texels.shape[0]
-    tex = ctx.texture((size, size), 1, texels.tobytes(), dtype="nu2")
-    ink_tex = ctx.texture((size, size), 1, ink_texels.tobytes())
-    for unit, t in enumerate((tex, ink_tex)):
-        t.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        t.use(unit)
+    layers = read_threshold(export)[0]
+    size = layers.shape[1]
+    tex = _upload_layers(ctx, layers)
+    tex.use(0)
     prog = _program(ctx, snippet, f"""
-uniform sampler2D thresholds;
-uniform sampler2D ink;
-uniform float intensity;
+uniform sampler2DArray layers;
+uniform float tone;
 out vec4 color;
 void main() {{
     vec2 uv = gl_FragCoord.xy / {float(size)};
-    float centre = tamRampCentre(tamDarkness(intensity));
-    color = vec4(tamSampleThresholdInk(thresholds, ink, centre, uv));
+    color = vec4(tamSampleTone(layers, tone, uv));
 }}
 """)
-    prog["thresholds"].value = 0
-    prog["ink"].value = 1
-    prog["intensity"].value = intensity
-    prog["u_tam_tones"].value = manifest["tone_map"]["u_tam_tones"]
-    prog["u_tam_contrast"].value = manifest["tone_map"]["u_tam_contrast"]
-    prog["u_tam_ramp"].value = manifest["threshold"]["u_tam_ramp"]
+    prog["layers"].value = 0
+    prog["tone"].value = tone
     # Texture row i was uploaded from array row i and is drawn at framebuffer row i.
     paper = _draw(ctx, prog, size)
-    darkest = manifest["tone_map"]["u_tam_tones"][-1]
-    want = (1.0 - intensity) * darkest
-    assert 1.0 - paper.mean() == pytest.approx(want, abs=0.005)
-    # Pixel for pixel what the CPU reference computes from the exported thresholds.
-    thresholds, ink = read_threshold(export)
-    ref = 1.0 - render_level(thresholds[0], ink[0], want, manifest["threshold"]["u_tam_ramp"])
-    assert np.abs(paper - ref).max() < 2e-3
+    if tone == round(tone) and tone >= 0:
+        # A tone of the pack: its own image, texel for texel.
+        assert np.abs(paper - ink_pack.images[int(tone)][0] / 255.0).max() < 1e-3
+    # Pixel for pixel what the CPU reference computes from the exported layers.
+    assert np.abs(paper - render_level(layers, tone)).max() < 2e-3
+    # The mean darkness the tone map asks for at this tone index.
+    tones = [0.0, *manifest["tone_map"]["u_tam_tones"]]
+    lo = int(np.floor(tone)) + 1
+    want = tones[lo] + (tone + 1 - lo) * (tones[min(lo + 1, len(tones) - 1)] - tones[lo])
+    assert 1.0 - paper.mean() == pytest.approx(want, abs=0.003)
     tex.release()
-    ink_tex.release()
     prog.release()
 
 

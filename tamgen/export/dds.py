@@ -172,6 +172,94 @@ def decode_dds(data: bytes) -> list[np.ndarray]:
     return levels
 
 
+DXGI_R16G16B16A16_UNORM = 11
+D3D10_RESOURCE_DIMENSION_TEXTURE2D = 3
+PIXEL_FORMAT_RGBA16_ARRAY = ("DX10 header, DXGI_FORMAT_R16G16B16A16_UNORM, a 2D texture "
+                             "array; four channels, little-endian, linear")
+
+
+def _downsample_rgba(image: np.ndarray) -> np.ndarray:
+    return np.stack([downsample(image[..., c]) for c in range(image.shape[2])], axis=-1)
+
+
+def encode_dds_array(layers: list[list[np.ndarray]]) -> bytes:
+    """Encode a 2D array texture of ``uint16`` RGBA mip chains as an uncompressed DX10 DDS.
+
+    Parameters
+    ----------
+    layers : list of list of ndarray
+        ``layers[k][m]``: level ``m`` of array layer ``k``, ``uint16`` (h, w, 4),
+        finest first; every layer has the same chain.  Written layer by layer,
+        each with all its levels, as the DDS format orders arrays.
+    """
+    if not layers or not layers[0]:
+        raise ValueError("a DDS array needs at least one layer and one level")
+    height, width = layers[0][0].shape[:2]
+    count = len(layers[0])
+    for k, chain in enumerate(layers):
+        for m, level in enumerate(chain):
+            expect = (max(1, height >> m), max(1, width >> m), 4)
+            if level.shape != expect or level.dtype != np.uint16 or len(chain) != count:
+                raise ValueError(f"layer {k} level {m} is {level.dtype} {level.shape}, "
+                                 f"expected uint16 {expect}")
+    flags = DDSD_CAPS | DDSD_HEIGHT | DDSD_WIDTH | DDSD_PIXELFORMAT | DDSD_PITCH
+    caps = DDSCAPS_TEXTURE
+    if count > 1:
+        flags |= DDSD_MIPMAPCOUNT
+        caps |= DDSCAPS_COMPLEX | DDSCAPS_MIPMAP
+    pixel_format = struct.pack("<2I4s5I", PIXELFORMAT_SIZE, DDPF_FOURCC, b"DX10", 0, 0, 0, 0, 0)
+    header = (struct.pack("<7I", HEADER_SIZE, flags, height, width, width * 8, 0, count)
+              + bytes(4 * 11) + pixel_format + struct.pack("<5I", caps, 0, 0, 0, 0))
+    dx10 = struct.pack("<5I", DXGI_R16G16B16A16_UNORM, D3D10_RESOURCE_DIMENSION_TEXTURE2D, 0,
+                       len(layers), 0)
+    body = b"".join(np.ascontiguousarray(level, dtype="<u2").tobytes()
+                    for chain in layers for level in chain)
+    return DDS_MAGIC + header + dx10 + body
+
+
+def full_chain_rgba(levels: list[np.ndarray]) -> list[np.ndarray]:
+    """RGBA ``levels`` extended down to 1x1 by 2x2 box averages of the coarsest."""
+    chain = list(levels)
+    while min(chain[-1].shape[:2]) > 1:
+        chain.append(_downsample_rgba(chain[-1]))
+    return chain
+
+
+def decode_dds_array(data: bytes) -> list[list[np.ndarray]]:
+    """Parse a DX10 R16G16B16A16_UNORM 2D array DDS into ``layers[k][m]`` (uint16 (h, w, 4)).
+
+    Raises
+    ------
+    TamgenError
+        When the file is not such a DDS, or is truncated.
+    """
+    if len(data) < 4 + HEADER_SIZE + 20 or data[:4] != DDS_MAGIC:
+        raise TamgenError("not a DX10 DDS file (bad magic or short header)")
+    _, flags, height, width, _pitch, _depth, count = struct.unpack_from("<7I", data, 4)
+    fourcc = data[4 + 80:4 + 84]
+    fmt, dim, _, n_layers, _ = struct.unpack_from("<5I", data, 4 + HEADER_SIZE)
+    if fourcc != b"DX10" or fmt != DXGI_R16G16B16A16_UNORM or \
+            dim != D3D10_RESOURCE_DIMENSION_TEXTURE2D:
+        raise TamgenError(f"unsupported DDS (fourcc {fourcc!r}, DXGI format {fmt}); this reader "
+                          "takes DX10 R16G16B16A16_UNORM 2D arrays")
+    if not flags & DDSD_MIPMAPCOUNT or count == 0:
+        count = 1
+    offset = 4 + HEADER_SIZE + 20
+    layers = []
+    for k in range(max(1, n_layers)):
+        chain = []
+        for m in range(count):
+            h, w = max(1, height >> m), max(1, width >> m)
+            end = offset + h * w * 8
+            if end > len(data):
+                raise TamgenError(f"DDS file is truncated at layer {k}, mip level {m}")
+            level = np.frombuffer(data, dtype="<u2", count=h * w * 4, offset=offset)
+            chain.append(level.reshape(h, w, 4).astype(np.uint16))
+            offset = end
+        layers.append(chain)
+    return layers
+
+
 def write_into(pack: Pack, folder: Path, progress: Progress,
                pad: bool = True) -> dict[str, Any]:
     """Write one DDS per tone, the manifest and the GLSL snippet into ``folder``.

@@ -144,20 +144,12 @@ def dds_snippet(n_tones: int) -> str:
 
 
 _THRESHOLD = """
-// The `threshold` export: two single-channel textures whose mip levels are the
-// pack's levels: threshold_mip{m}.png / threshold.dds (the darkness at which a
-// texel turns on) and ink_mip{m}.png / ink.dds (the darkness it then shows).
-// Vertex stage: centre = tamRampCentre(tamDarkness(intensity)), to a varying.
-// Fragment stage: tamSampleThresholdInk(thresholds, ink, centre, uv); or, with
-// the two maps packed as R and G of one texture, tamSampleThreshold (one fetch).
-// Set u_tam_ramp to the manifest's threshold.u_tam_ramp.
-"""
-
-_THRESHOLD_TWO = """
-// The TAM value (1 = paper) from the two exported maps bound separately.
-float tamSampleThresholdInk(sampler2D thresholds, sampler2D ink, float centre, vec2 uv) {
-    return tamThresholdPaper(vec2(texture(thresholds, uv).r, texture(ink, uv).r), centre);
-}
+// The `threshold` export: one 2D texture array, 16-bit RGBA, a slice per tone
+// whose mip levels are the pack's levels (threshold_mip{m}.png cut into its
+// slices, or threshold.dds): slice k = (tone k-1, tone k, stroke span start, end).
+// Vertex stage: tone = tamToneIndex(tamDarkness(intensity)), to a varying.
+// Fragment stage: tamSampleTone(layers, tone, uv) (one fetch), or
+// tamSampleToneFiltered where strokes are drawn smaller than the finest level.
 """
 
 
@@ -166,4 +158,4 @@ def threshold_snippet(n_tones: int) -> str:
     body = glsl_snippet("tam_threshold.glsl").decode("utf-8")
     # The header already carries the tone map; the sampler's own copy would repeat it.
     body = body.replace(glsl_snippet("tone_map.glsl").decode("utf-8"), "")
-    return header("threshold", n_tones) + _THRESHOLD + "\n" + body + _THRESHOLD_TWO
+    return header("threshold", n_tones) + _THRESHOLD + "\n" + body

@@ -1,29 +1,28 @@
-"""``threshold``: the pack's threshold map (Webb et al. 2002), one channel per level.
+"""``threshold``: the pack's threshold map (after Webb et al. 2002) as a 2D texture array.
 
-Every level ``m`` is ``threshold_mip{m}.png``, a single-channel PNG whose
-texel value (as UNORM, 0..1) is the darkness at which that texel turns to
-ink (see :mod:`tamgen.threshold`), and ``ink_mip{m}.png``, the darkness the
-texel shows once on (8-bit, 255 = full ink: the pack's darkest tone,
-inverted).  Bit depth of the threshold levels:
+What the previewer and the web viewer sample (:func:`tamgen.threshold.tone_layers`,
+``shaders/tam_threshold.glsl``), for engines: a 2D array texture of one layer
+per tone, 16-bit RGBA UNORM, whose mip levels are the pack's levels.  Layer
+``k`` is the interval from tone ``k - 1`` (blank paper for ``k = 0``) to tone
+``k``: R = the lighter tone's image, G = the darker tone's image (1 = paper),
+B and A = the start and end of the span of the interval in which the
+texel's stroke turns on.  At each tone of the pack a renderer draws that
+tone's image exactly; between two tones the darker tone's strokes appear
+whole, one after another.
 
-* **16-bit** for every level with more than 256 texels (above 16 px): the
-  thresholds of a level are its texels' ranks, so 8 bits would give a 256 px
-  level only 256 steps and whole strokes (about 256 texels each) that the
-  map orders one after another would switch on at the same darkness;
-* **8-bit** for the levels of at most 256 texels (16 px and below), where
-  every texel keeps its own step.
-
-``threshold.dds`` holds the threshold chain as one uncompressed 16-bit
-single-channel DDS (legacy L16, the bytes of ``R16_UNORM``; 8-bit levels
-are widened exactly, value * 257) and ``ink.dds`` the ink chain (L8), both
-padded to 1 px with 2x2 box averages like the ``dds`` export (clamp the LOD
-to ``real_levels - 1``).
-
-``tam_sampling_threshold.glsl`` samples them: ``tamRampCentre(tamDarkness(I))``
-per vertex (through the pack's measured tones, uniform array ``u_tam_tones``),
-``tamSampleThresholdInk(thresholds, ink, centre, uv)`` per fragment.  Packing
-the two maps as R and G of one RG16 texture (as the previewer does) makes it
-one fetch: ``tamSampleThreshold(map, centre, uv)``.
+* ``threshold_mip{m}.png``: level ``m`` of every layer, 16-bit RGBA PNG, the
+  layers side by side as a strip (layer ``k`` at column ``k``, wrapping into
+  a grid beyond 8192 px like the ``array`` export): Unity imports it as a
+  Texture2DArray with Columns = N, Godot with slices/horizontal = N.  16 bits:
+  a 1024 px level has thousands of strokes per interval, each with its own
+  span, and the tone values (8-bit in the pack) are widened exactly
+  (``value * 257``).
+* ``threshold.dds``: the same array as one uncompressed DX10 DDS
+  (``R16G16B16A16_UNORM``, array size N), every layer's chain padded to 1 px
+  with 2x2 box averages (clamp the LOD to ``real_levels - 1``).
+* ``tam_sampling_threshold.glsl``: ``tamToneIndex(tamDarkness(I))`` per vertex
+  (through the pack's measured tones, uniform array ``u_tam_tones``),
+  ``tamSampleTone(layers, tone, uv)`` per fragment.
 """
 
 from __future__ import annotations
@@ -33,46 +32,34 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PIL import Image
 
 from ..errors import TamgenError
 from ..pack import Pack
 from ..progress import Progress
-from ..threshold import DEFAULT_RAMP, cached_threshold
-from .dds import PIXEL_FORMAT, PIXEL_FORMAT_16, encode_dds, full_chain, read_dds_file
+from ..threshold import cached_threshold
+from .array import grid_shape
+from .dds import PIXEL_FORMAT_RGBA16_ARRAY, decode_dds_array, encode_dds_array, full_chain_rgba
 from .glsl import THRESHOLD_NAME, threshold_snippet
 from .manifest import base_manifest, read_manifest, write_manifest
+from .png16 import decode_png16, encode_rgba16
 
 FORMAT = "threshold"
 FILE_NAME = "threshold_mip{m}.png"
-INK_NAME = "ink_mip{m}.png"
 DDS_FILE = "threshold.dds"
-INK_DDS_FILE = "ink.dds"
-# Levels with at most this many texels fit 8 bits: one step per texel.
-MAX_8BIT_TEXELS = 256
 
 
-def bits_for(size: int) -> int:
-    """Bits per texel of a ``size`` px level: 8 when every texel keeps its own step, else 16."""
-    return 8 if size * size <= MAX_8BIT_TEXELS else 16
-
-
-def quantise(level: np.ndarray, bits: int) -> np.ndarray:
-    """Thresholds (0..1 floats) as UNORM ``uint8`` or ``uint16``."""
-    top = (1 << bits) - 1
-    dtype = np.uint8 if bits == 8 else np.uint16
-    return np.round(np.clip(level, 0.0, 1.0) * top).astype(dtype)
-
-
-def _write_png(array: np.ndarray, path: Path) -> None:
-    """A single-channel 8- or 16-bit PNG, the same bytes every time."""
-    # Pillow infers L from uint8 and I;16 (16-bit greyscale PNG) from uint16.
-    Image.fromarray(np.ascontiguousarray(array)).save(
-        path, format="PNG", optimize=False, compress_level=6)
+def strip(layers: np.ndarray, columns: int, rows: int) -> np.ndarray:
+    """The layers of one level (tones, s, s, 4) as one (rows s, columns s, 4) image."""
+    n, size = layers.shape[0], layers.shape[1]
+    image = np.zeros((rows * size, columns * size, 4), dtype=np.uint16)
+    for k in range(n):
+        r, c = divmod(k, columns)
+        image[r * size:(r + 1) * size, c * size:(c + 1) * size] = layers[k]
+    return image
 
 
 def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
-    """Derive the threshold map and write PNGs, DDS, manifest and GLSL into ``folder``.
+    """Derive the threshold map and write the PNGs, the DDS, manifest and GLSL into ``folder``.
 
     Raises
     ------
@@ -80,73 +67,76 @@ def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
         When the pack's tones do not nest (no threshold map exists).
     """
     tmap = cached_threshold(pack)
-    files, chain16, ink_chain = [], [], []
-    for m, level in enumerate(tmap.levels):
-        bits = bits_for(level.shape[0])
-        texels = quantise(level, bits)
-        ink = quantise(tmap.ink[m], 8)
-        name, ink_name = FILE_NAME.format(m=m), INK_NAME.format(m=m)
-        _write_png(texels, folder / name)
-        _write_png(ink, folder / ink_name)
-        files.append({"level": m, "file": name, "ink_file": ink_name,
-                      "size": int(level.shape[0]), "bits": bits, "ink_bits": 8})
-        chain16.append(texels.astype(np.uint16) * 257 if bits == 8 else texels)
-        ink_chain.append(ink)
+    columns, rows = grid_shape(pack.n_tones, pack.sizes[0])
+    files, chains = [], [[] for _ in range(pack.n_tones)]
+    for m in range(pack.n_levels):
+        layers = tmap.layers(m)
+        name = FILE_NAME.format(m=m)
+        (folder / name).write_bytes(encode_rgba16(strip(layers, columns, rows)))
+        files.append({"level": m, "file": name, "tile": pack.sizes[m],
+                      "width": columns * pack.sizes[m], "height": rows * pack.sizes[m],
+                      "bits": 16})
+        for k in range(pack.n_tones):
+            chains[k].append(layers[k])
         progress.update(1)
-    chain = full_chain(chain16)
-    (folder / DDS_FILE).write_bytes(encode_dds(chain))
-    (folder / INK_DDS_FILE).write_bytes(encode_dds(full_chain(ink_chain)))
+    (folder / DDS_FILE).write_bytes(encode_dds_array([full_chain_rgba(c) for c in chains]))
     progress.update(1)
     manifest = base_manifest(pack, FORMAT)
     manifest["files"] = files
-    manifest["bit_depth_note"] = (
-        "16-bit PNG for levels of more than 256 texels: their thresholds are texel ranks, and "
-        "8 bits would switch whole strokes on together; 8-bit for levels of at most 256 texels "
-        "(16 px and below), where every texel keeps its own step. Read values as UNORM "
-        "(value / 255 or value / 65535)")
+    manifest["slices"] = {
+        "count": pack.n_tones, "columns": columns, "rows": rows,
+        "order": "left to right, then top to bottom; slice k = interval k (tone k-1 to tone k)",
+        "unity": f"Texture Shape 2D Array, Columns {columns}, Rows {rows}, sRGB off, "
+                 "16 bits per channel",
+        "godot": f"Texture2DArray, slices/horizontal {columns}, slices/vertical {rows}",
+    }
     manifest["dds"] = {
-        "file": DDS_FILE, "pixel_format": PIXEL_FORMAT_16, "ink_file": INK_DDS_FILE,
-        "ink_pixel_format": PIXEL_FORMAT, "mip_levels_in_file": len(chain),
+        "file": DDS_FILE, "pixel_format": PIXEL_FORMAT_RGBA16_ARRAY,
+        "array_size": pack.n_tones, "mip_levels_in_file": len(full_chain_rgba(chains[0])),
         "real_levels": pack.n_levels,
         "padding_note": ("levels from real_levels on are 2x2 box averages down to 1x1 for "
                          "loaders that need a full chain (Godot); clamp the LOD to "
                          "real_levels - 1 so they are never sampled")}
     manifest["threshold"] = {
-        "meaning": ("threshold texel = the darkness (0 = paper, 1 = full ink) at which the "
-                    "texel turns on; ink texel = the darkness it then shows (the pack's darkest "
-                    "tone). Thresholds spread the ink evenly, so turning on every texel below "
-                    "darkness D gives mean darkness D, up to the darkest tone"),
-        "sampling": ("LINEAR_MIPMAP_LINEAR, REPEAT, linear data (no sRGB) for both maps; "
-                     "darkness = clamp((s - threshold) / u_tam_ramp, 0, 1) * ink, with s = "
-                     "tamRampCentre(D) placing the soft ramp so the mean stays D; pack the two "
-                     "maps as R and G of one texture for one fetch per pixel"),
-        "u_tam_ramp": DEFAULT_RAMP,
-        "source": "derived from the pack's nested tones (Webb, Praun, Finkelstein, Hoppe 2002)",
+        "meaning": ("slice k, as 16-bit UNORM: R = tone k-1 (1 = paper; blank paper for k = 0), "
+                    "G = tone k, B and A = start and end of the span of the interval (0..1) in "
+                    "which the texel's stroke turns on; the spans of an interval's strokes "
+                    "tile 0..1 in an order spread evenly over the tile"),
+        "sampling": ("tone = tamToneIndex(D) in [-1, N-1]; slice = clamp(ceil(tone), 0, N-1), "
+                     "f = tone - slice + 1; paper = mix(R, G, clamp((f - B) / (A - B), 0, 1)) "
+                     "(tamSampleTone); LINEAR_MIPMAP_LINEAR, REPEAT, linear data (no sRGB)"),
+        "strokes_per_interval": tmap.strokes,
+        "strokes_from": tmap.source,
+        "source": "derived from the pack's nested tones and strokes (after Webb, Praun, "
+                  "Finkelstein, Hoppe 2002)",
     }
-    manifest["layout"] = ("two single-channel textures: files[m].file (or mip m of "
-                          "threshold.dds) is mip level m of the threshold map, files[m].ink_file "
-                          "(or mip m of ink.dds) of the ink map")
+    manifest["layout"] = ("a 2D texture array of N slices: cut files[m].file into columns x rows "
+                          "tiles of files[m].tile pixels, tile (row, column) is mip m of slice "
+                          "row * columns + column; or load threshold.dds as the whole array")
     write_manifest(manifest, folder, (THRESHOLD_NAME, threshold_snippet(pack.n_tones)))
     return manifest
 
 
 def n_files(pack: Pack) -> int:
     """Number of images :func:`write_into` writes (for the progress bar)."""
-    return pack.n_levels + 1  # the level images, then the DDS files
+    return pack.n_levels + 1  # the level images, then the DDS
 
 
-def _read_png(path: Path) -> np.ndarray:
+def _read_png16(path: Path) -> np.ndarray:
     try:
-        with Image.open(path) as im:
-            im.load()
-            if im.mode == "L":
-                return np.asarray(im, dtype=np.uint8).copy()
-            return np.asarray(im, dtype=np.uint16).copy()
-    except (OSError, SyntaxError, ValueError) as exc:
-        raise TamgenError(f"{path} is not a readable PNG ({exc}); re-run `tamgen export`") from None
+        data = path.read_bytes()
+    except OSError as exc:
+        raise TamgenError(f"cannot read {path} ({exc.strerror or exc})") from None
+    try:
+        image = decode_png16(data)
+    except TamgenError as exc:
+        raise TamgenError(f"{path}: {exc}; re-run `tamgen export`") from None
+    if image.shape[2] != 4:
+        raise TamgenError(f"{path} is not RGBA; re-run `tamgen export`")
+    return image
 
 
-def read_threshold(path: str | os.PathLike) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def read_threshold(path: str | os.PathLike) -> list[np.ndarray]:
     """Read a ``threshold`` export's PNGs back, finest level first.
 
     Parameters
@@ -156,23 +146,31 @@ def read_threshold(path: str | os.PathLike) -> tuple[list[np.ndarray], list[np.n
 
     Returns
     -------
-    (list of ndarray, list of ndarray)
-        The thresholds and the ink values of every level: ``float64``
-        (size_m, size_m) arrays of UNORM values in 0..1.
+    list of ndarray
+        ``uint16`` (tones, size_m, size_m, 4) layers of every level, as
+        :func:`tamgen.threshold.tone_layers` gives them.
     """
     path = Path(path)
     manifest = read_manifest(path, expect=FORMAT)
-    thresholds, ink = [], []
+    slices = manifest["slices"]
+    out = []
     for entry in manifest["files"]:
-        texels = _read_png(path / entry["file"])
-        thresholds.append(texels.astype(np.float64) / ((1 << int(entry["bits"])) - 1))
-        ink.append(_read_png(path / entry["ink_file"]).astype(np.float64) / 255.0)
-    return thresholds, ink
+        image, size = _read_png16(path / entry["file"]), int(entry["tile"])
+        cells = [divmod(k, slices["columns"]) for k in range(slices["count"])]
+        out.append(np.stack([image[r * size:(r + 1) * size, c * size:(c + 1) * size]
+                             for r, c in cells]))
+    return out
 
 
 def read_threshold_dds(path: str | os.PathLike) -> list[np.ndarray]:
-    """The real levels of ``threshold.dds`` in an export folder, as float thresholds."""
+    """The real levels of ``threshold.dds`` in an export folder, as :func:`read_threshold`."""
     path = Path(path)
     manifest = read_manifest(path, expect=FORMAT)
-    levels = read_dds_file(path / manifest["dds"]["file"])[:int(manifest["dds"]["real_levels"])]
-    return [lv.astype(np.float64) / 65535.0 for lv in levels]
+    try:
+        data = (path / manifest["dds"]["file"]).read_bytes()
+    except OSError as exc:
+        raise TamgenError(f"cannot read {path / manifest['dds']['file']} "
+                          f"({exc.strerror or exc})") from None
+    layers = decode_dds_array(data)
+    real = int(manifest["dds"]["real_levels"])
+    return [np.stack([chain[m] for chain in layers]) for m in range(real)]
