@@ -219,8 +219,8 @@ class WebFrames:
 
     def frame(self, intensity: float) -> np.ndarray:
         light = list(light_for(intensity))
+        frames = self.page.evaluate("tamViewer.frames")  # before the change: no race
         self.page.evaluate(f"tamViewer.set({{ambient: 0, light: {json.dumps(light)}}})")
-        frames = self.page.evaluate("tamViewer.frames")
         self.page.wait_for(f"tamViewer.frames > {frames}", timeout=60)
         shot = self.page.screenshot()
         h, w = shot.shape[:2]

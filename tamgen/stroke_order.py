@@ -23,6 +23,8 @@ number: the same images give the same order.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 # Evenness is judged over about this many texels (a viewer's ~10 px at 1:1).
@@ -31,6 +33,16 @@ BLUR_TEXELS = 8.0
 MAX_GRID = 128
 # Each round places at most this share of the strokes still waiting.
 ROUND_SHARE = 0.25
+
+
+@functools.lru_cache(maxsize=8)
+def _cells(size: int) -> np.ndarray:
+    """Grid cell of every texel of a ``size`` tile, raster order (shared: never modified)."""
+    cell = _cell_size(size)
+    grid = -(-size // cell)
+    rows, cols = np.indices((size, size))
+    out = np.ascontiguousarray(((rows // cell) * grid + cols // cell).ravel(), dtype=np.int64)
+    return out
 
 
 def _cell_size(size: int) -> int:
@@ -60,9 +72,7 @@ class EvenOrder:
         self.grid = -(-size // cell)
         self.sigma = max(min(BLUR_TEXELS, size / 16.0) / cell, 0.5)
         self.reach = int(np.ceil(self.sigma))
-        rows, cols = np.indices(ink.shape)
-        self._cell = np.ascontiguousarray(((rows // cell) * self.grid + cols // cell).ravel(),
-                                          dtype=np.int64)
+        self._cell = _cells(size)
         self._ink = np.array(ink, dtype=np.float64).ravel()
         self._covered = np.zeros(self.grid * self.grid)
         if older is not None:

@@ -158,6 +158,8 @@ class _PackStrokes:
 
         Strokes numbered 1.. in id order (ties keep the earlier stroke); 0 = none.
         """
+        from . import threshold_kernels as kernels
+
         size = self.stack.sizes[level]
         best = np.zeros(size * size)
         labels = np.zeros(size * size, dtype=np.int64)
@@ -167,9 +169,7 @@ class _PackStrokes:
                 continue
             flat, cover = self.stack.stamp(stroke, level)
             n += 1
-            better = cover > best[flat]
-            best[flat[better]] = cover[better]
-            labels[flat[better]] = n
+            kernels.stamp_label(labels, best, flat, cover, n)
         return labels.reshape(size, size)
 
 
@@ -184,10 +184,11 @@ def _pack_strokes(pack: Pack) -> _PackStrokes | None:
 
 def _compact(labels: np.ndarray) -> tuple[np.ndarray, int]:
     """Labels renumbered 1..n in order of their old numbers (strokes with no texel dropped)."""
-    used = np.unique(labels[labels > 0])
-    remap = np.zeros(int(labels.max()) + 1 if labels.size else 1, dtype=np.int64)
-    remap[used] = np.arange(1, len(used) + 1)
-    return remap[labels], len(used)
+    present = np.bincount(labels.ravel(), minlength=1) > 0
+    present[0] = False
+    remap = np.zeros(len(present), dtype=np.int64)
+    remap[present] = np.arange(1, int(present.sum()) + 1)
+    return remap[labels], int(present.sum())
 
 
 def interval_labels(prev: np.ndarray, cur: np.ndarray,
@@ -228,41 +229,25 @@ def interval_spans(prev: np.ndarray, cur: np.ndarray, labels: np.ndarray,
 
     The strokes are ordered evenly around ``prev``'s ink (:class:`EvenOrder`);
     each stroke's span is its share of the ink the interval adds, in that
-    order.  Unchanged texels take the span of their darkest-changing
-    8-neighbour (for filtering), or (0, 0).
+    order.  Unchanged texels take the span of the neighbour that changes most
+    (bilinear filtering then keeps a stroke's edge switching with its core),
+    or (0, 0).
     """
-    size = prev.shape[0]
-    gain = _darkness(cur) - _darkness(prev)
-    flat = labels.ravel()
-    spans = np.zeros((size, size, 2), dtype=np.float64)
+    from . import threshold_kernels as kernels
+
+    gain = np.ascontiguousarray(_darkness(cur) - _darkness(prev))
+    start = np.zeros(n + 1, dtype=np.uint16)
+    end = np.zeros(n + 1, dtype=np.uint16)
     if n:
         order = EvenOrder(gain, older=_darkness(prev)).tone(labels, n)
-        ink = np.bincount(flat, weights=gain.ravel(), minlength=n + 1)[1:]
+        ink = np.bincount(labels.ravel(), weights=gain.ravel(), minlength=n + 1)[1:]
         total = float(ink.sum())
         ranked = np.argsort(order[1:], kind="stable")
-        ends = np.cumsum(ink[ranked]) / total if total > 0 else np.ones(n)
-        start = np.zeros(n + 1)
-        end = np.zeros(n + 1)
-        end[1 + ranked] = ends
-        start[1 + ranked] = np.concatenate([[0.0], ends[:-1]])
-        end[1:] = np.minimum(end[1:], 1.0)
-        spans[..., 0] = start[labels]
-        spans[..., 1] = end[labels]
-    quantised = np.round(np.clip(spans, 0.0, 1.0) * UNORM16).astype(np.uint16)
-    # Unchanged texels beside a stroke take its span: bilinear filtering then keeps
-    # a stroke's edge switching with its core.
-    unchanged = labels == 0
-    best = np.where(unchanged, -1.0, np.inf)
-    out = quantised.copy()
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if dr == 0 and dc == 0:
-                continue
-            their_gain = np.roll(np.where(labels > 0, gain, -1.0), (dr, dc), axis=(0, 1))
-            take = unchanged & (their_gain > best)
-            best = np.where(take, their_gain, best)
-            out[take] = np.roll(quantised, (dr, dc), axis=(0, 1))[take]
-    return out
+        ends = np.cumsum(ink[ranked]) / total if total > 0 else np.linspace(1 / n, 1, n)
+        starts = np.concatenate([[0.0], ends[:-1]])
+        end[1 + ranked] = np.round(np.clip(ends, 0.0, 1.0) * UNORM16)
+        start[1 + ranked] = np.round(np.clip(starts, 0.0, 1.0) * UNORM16)
+    return kernels.texel_spans(np.ascontiguousarray(labels, dtype=np.int64), gain, start, end)
 
 
 def derive_level(stack: np.ndarray, strokes: list[np.ndarray | None] | None = None

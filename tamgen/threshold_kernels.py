@@ -8,6 +8,8 @@ Per interval between two tones of a level:
   joined to the nearest stroke through changed texels;
 * :func:`attach`: that last step alone, for the texels the strokes of
   strokes.json leave uncovered;
+* :func:`texel_spans`: every texel's stroke span, unchanged texels taking
+  their neighbour's;
 * :func:`order_tone`: the strokes' footprints and the rounds that order them
   (:class:`tamgen.stroke_order.EvenOrder`): the blurred ink is blurred once
   and then grows by each placed stroke's blurred footprint; the round's
@@ -272,6 +274,40 @@ def _attach(labels, changed, n):
     return _attach_impl(labels, changed, n)
 
 
+def _stamp_label(labels, best, flat, cover, k):
+    """Label ``k`` wherever the stamp covers a texel more than every stroke before it."""
+    for i in range(len(flat)):
+        p = flat[i]
+        if cover[i] > best[p]:
+            best[p] = cover[i]
+            labels[p] = k
+
+
+def _texel_spans(labels, gain, start, end):
+    """Every texel's (start, end): its stroke's, or for an unchanged texel the span of
+    the 8-neighbour (on the torus) that changes most (ties: the first in raster order
+    of the offsets), or (0, 0) where none changes."""
+    size = labels.shape[0]
+    out = np.zeros((size, size, 2), np.uint16)
+    for r in range(size):
+        for c in range(size):
+            k = labels[r, c]
+            if k == 0:
+                best = -1.0
+                for dr in range(-1, 2):
+                    rr = _wrap(r + dr, size)
+                    for dc in range(-1, 2):
+                        cc = _wrap(c + dc, size)
+                        j = labels[rr, cc]
+                        if j > 0 and gain[rr, cc] > best:
+                            best = gain[rr, cc]
+                            k = j
+            if k > 0:
+                out[r, c, 0] = start[k]
+                out[r, c, 1] = end[k]
+    return out
+
+
 def _order_tone(labels, n, cell, ink, covered, grid, weights, reach, share):
     """Order of one tone's strokes ``1..n`` (``position / n``; index 0 unused).
 
@@ -415,6 +451,8 @@ _U2 = "uint8[:, ::1]"
 _SIGNATURES = {
     "_interval_labels": f"Tuple(({_I2}, int64))({_U2}, {_U2}, float32, float32, float32, int64)",
     "_attach": f"int64({_I2}, {_B2}, int64)",
+    "_stamp_label": f"void({_I1}, {_F1}, {_I1}, {_F1}, int64)",
+    "_texel_spans": f"uint16[:, :, ::1]({_I2}, float64[:, ::1], uint16[::1], uint16[::1])",
     "_order_tone": f"{_F1}({_I2}, int64, {_I1}, {_F1}, {_F1}, int64, {_F1}, int64, float64)",
 }
 # Small helpers inlined into their callers; the larger ones compiled once and linked.

@@ -7,6 +7,7 @@ must be spread evenly over the tile, not clumped.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import os
 import subprocess
 import sys
@@ -20,16 +21,17 @@ from tamgen import threshold
 from tamgen.bundled import resolve_pack
 from tamgen.stroke_order import EvenOrder
 
-DARKNESSES = np.linspace(0.12, 0.78, 23)
+# Tone indices between the pack's tones (a quarter, a half, three quarters of the way).
+TONES = [t + f for t in range(5) for f in (0.25, 0.5, 0.75)]
 
 
 def _unevenness(tmap: threshold.ThresholdMap) -> float:
-    """Mean spread of the finest level after a 10-texel blur, over many darknesses."""
+    """Mean spread of the finest level after a 10-texel blur, between the tones."""
     from scipy import ndimage
 
-    h, ink = tmap.levels[0], tmap.ink[0]
-    return float(np.mean([ndimage.gaussian_filter(threshold.render_level(h, ink, d), 10,
-                                                  mode="wrap").std() for d in DARKNESSES]))
+    layers = tmap.layers(0)
+    return float(np.mean([ndimage.gaussian_filter(threshold.render_level(layers, tone), 10,
+                                                  mode="wrap").std() for tone in TONES]))
 
 
 class _RandomOrder(EvenOrder):
@@ -48,7 +50,6 @@ def test_strokes_between_tones_fill_the_gaps_evenly(name, monkeypatch):
     even = _unevenness(threshold.derive_threshold(pack))
     monkeypatch.setattr(threshold, "EvenOrder", _RandomOrder)
     shuffled = _unevenness(threshold.derive_threshold(pack))
-    # Measured: pencil 0.027 against 0.038 shuffled, ink 0.023 against 0.033.
     assert even <= 0.8 * shuffled, (even, shuffled)
 
 
@@ -79,9 +80,8 @@ def test_the_order_is_a_deterministic_permutation_filling_around_older_ink():
 
 def _digest(tmap: threshold.ThresholdMap) -> str:
     digest = hashlib.sha256()
-    for level, ink in zip(tmap.levels, tmap.ink):
+    for level in tmap.spans:
         digest.update(level.tobytes())
-        digest.update(ink.tobytes())
     return digest.hexdigest()
 
 
@@ -92,9 +92,8 @@ from tamgen.bundled import resolve_pack
 from tamgen.threshold import derive_threshold
 tmap = derive_threshold(tamgen.bake(tamgen.load_pack(resolve_pack("pencil")), size=512))
 digest = hashlib.sha256()
-for level, ink in zip(tmap.levels, tmap.ink):
+for level in tmap.spans:
     digest.update(level.tobytes())
-    digest.update(ink.tobytes())
 print(digest.hexdigest())
 """
 
@@ -114,7 +113,7 @@ def _paint(img: np.ndarray, rows, cols, darkness: float) -> None:
 
 
 class _CountingOrder(EvenOrder):
-    """EvenOrder, noting how many strokes each tone has."""
+    """EvenOrder, noting how many strokes each interval has."""
 
     counts: ClassVar[list[int]] = []
 
@@ -123,9 +122,9 @@ class _CountingOrder(EvenOrder):
         return super().tone(labels, n)
 
 
-def test_strokes_stay_whole_across_the_wrap_and_older_ink_and_parallel_strokes_stay_two(
-        monkeypatch):
-    """Each new stroke of a tone turns on as one piece, in one run of thresholds."""
+def test_strokes_found_in_the_images_stay_whole_across_the_wrap_and_older_ink(monkeypatch):
+    """A pack without strokes.json: each new stroke turns on as one piece, and
+    parallel strokes whose faint edges touch stay two."""
     size = 64
     tones = np.full((3, size, size), 255, dtype=np.uint8)
     _paint(tones[0], range(30, 32), range(size), 1.0)  # an older stroke across the tile
@@ -140,8 +139,7 @@ def test_strokes_stay_whole_across_the_wrap_and_older_ink_and_parallel_strokes_s
     for k, (rows, cores, edges) in enumerate(strokes.values(), start=1):
         for t in (1, 2):
             _paint(tones[t], rows, cores, 1.0)
-            # Anti-aliased edges: a third of their final darkness in tone 1.
-            _paint(tones[t], rows, edges, 0.3 if t == 1 else 0.9)
+            _paint(tones[t], rows, edges, 0.15)  # anti-aliased edges, faint
         new = np.zeros((size, size), dtype=bool)
         new[np.ix_(rows, cores + edges)] = True
         truth[new & (tones[0] == 255)] = k
@@ -149,15 +147,46 @@ def test_strokes_stay_whole_across_the_wrap_and_older_ink_and_parallel_strokes_s
     tones[1] = np.minimum(tones[1], tones[0])
     monkeypatch.setattr(threshold, "EvenOrder", _CountingOrder)
     monkeypatch.setattr(_CountingOrder, "counts", [])
-    thresholds, _ = threshold.derive_level(tones)
-    assert _CountingOrder.counts == [1, len(strokes), 0]
-    # In threshold order, the new texels go stroke by stroke: three changes of stroke.
-    new = truth > 0
-    by_threshold = truth[new][np.argsort(thresholds[new], kind="stable")]
-    assert np.count_nonzero(np.diff(by_threshold)) == len(strokes) - 1, by_threshold
-    # Within a stroke the core (darker) comes before its edge.
+    spans, counts, from_strokes = threshold.derive_level(tones)
+    assert counts == [1, len(strokes), 0] and not any(from_strokes)
+    assert _CountingOrder.counts == [1, len(strokes)]
+    # Interval 1 (tone 0 to tone 1): every stroke, edges and the part across the
+    # older stroke included, has one span; the spans tile the interval.
+    seen = []
     for k in range(1, len(strokes) + 1):
-        mine = truth == k
-        order = np.argsort(thresholds[mine], kind="stable")
-        dark = 255 - tones[2][mine][order].astype(int)
-        assert np.all(np.diff(dark) <= 0), k
+        mine = spans[1][truth == k]
+        assert (mine == mine[0]).all(), list(strokes)[k - 1]
+        seen.append(tuple(int(v) for v in mine[0]))
+    crossing = spans[1][np.ix_(range(30, 32), [10])]
+    assert (crossing == np.array(seen[0])).all()
+    seen.sort()
+    assert seen[0][0] == 0 and seen[-1][1] == threshold.UNORM16
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(seen))
+
+
+def test_strokes_of_a_generated_pack_come_from_its_strokes_json():
+    # Crossing and touching strokes of one tone stay apart: one span per stroke of
+    # strokes.json that the tone adds at the level.
+    for name in ("pencil", "ink"):
+        pack = tamgen.load_pack(resolve_pack(name))
+        tmap = threshold.derive_threshold(pack)
+        assert tmap.source == "strokes"
+        for m in (0, 2):
+            drawn = [sum(1 for s in pack.strokes if s["tone"] == k and s["level"] >= m)
+                     for k in range(pack.n_tones)]
+            assert tmap.strokes[m] == drawn, (name, m)
+
+
+def test_a_pack_whose_images_left_its_strokes_behind_is_read_from_the_images():
+    pack = tamgen.load_pack(resolve_pack("ink"))
+    images = [list(levels) for levels in pack.images]
+    for t in range(3, pack.n_tones):  # a hand-drawn blot from tone 3 on, in no stroke
+        images[t][0] = images[t][0].copy()
+        images[t][0][100:140, 100:140] = 0
+    edited = tamgen.Pack(images=images, manifest=dict(pack.manifest), strokes=pack.strokes)
+    tmap = threshold.derive_threshold(edited)
+    assert tmap.source == "mixed"
+    layers = tmap.layers(0)
+    for t in range(pack.n_tones):  # every tone still drawn exactly
+        drawn = threshold.render_level(layers, float(t))
+        assert np.abs(drawn - images[t][0] / 255.0).max() < 1e-6, t

@@ -222,7 +222,9 @@ def test_mode_and_pack_switches(browser, export_dir):
     assert page.evaluate("tamViewer.state.tone") == "blend"
     page.wait_for("tamViewer.drawn.tone === 'blend'")
     blend = settle(page)
-    assert (np.abs(blend.astype(int) - sketch.astype(int)).max(axis=2) > 64).mean() > 0.02
+    # Both draw the pack's tones; between them the blend fades strokes in as grey.
+    assert (np.abs(blend.astype(int) - sketch.astype(int)).max(axis=2) > 32).mean() > 0.005
+    assert_matches_previewer(blend, "sketch", "blend", (30.0, 30.0), (0.0, 15.0))
     page.key("p")
     assert page.evaluate("tamViewer.state.pack") == 1
     page.wait_for("tamViewer.frames >= 4")
@@ -358,7 +360,8 @@ def test_tam_material_in_three(browser, export_dir, tmp_path, request, version):
             part = mask[:, half]
             assert part.mean() > 0.05, "an object is missing"
             step = np.abs(np.diff(g[:, half], axis=1))[part[:, 1:] & part[:, :-1]]
-            assert (step > 100).mean() > 0.05, "no strokes"
+            # Edges of strokes (pencil's own greys, not only black), not a flat tone.
+            assert (step > 64).mean() > 0.05, "no strokes"
         # Light from the right: the right half of the left object is lighter.
         _ys, xs = np.nonzero(mask[:, : W // 2])
         cx = int(np.median(xs))

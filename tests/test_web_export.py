@@ -145,20 +145,29 @@ def test_also_adds_packs_to_switch_to(tmp_path, capsys):
 
 def test_packs_carry_the_previewers_threshold_map_and_tone_map():
     import base64
+    import io
 
+    from PIL import Image
     from tamgen.render.tone_map import measured_tones
 
-    from tamgen.threshold import derive_threshold
+    from tamgen.threshold import cached_threshold
 
     pack = tamgen.load_pack(tamgen.bundled.bundled_pack_path("pencil"))
     rec = web.pack_record(pack)
     assert rec["measured"] == pytest.approx(list(measured_tones(pack)))
-    tmap = derive_threshold(pack)
-    level = np.frombuffer(base64.b64decode(rec["thresholds"][2]), "<u2").reshape(
-        pack.sizes[2], pack.sizes[2])
-    # As render/textures.upload_thresholds uploads it: 16 bits, rows bottom first.
-    expect = np.round(np.clip(tmap.levels[2], 0, 1) * 65535).astype(np.uint16)[::-1]
-    assert np.array_equal(level, expect)
+    tmap = cached_threshold(pack)
+    assert len(rec["thresholds"]) == pack.n_levels
+    for m in (0, 2):
+        for k in range(pack.n_tones):
+            entry = rec["thresholds"][m][k]
+            with Image.open(io.BytesIO(base64.b64decode(entry["index"]))) as im:
+                rgb = np.asarray(im.convert("RGB"), dtype=np.int64)
+            index = rgb[..., 0] * 256 + rgb[..., 1]
+            start = np.frombuffer(base64.b64decode(entry["start"]), "<u2")
+            end = np.frombuffer(base64.b64decode(entry["end"]), "<u2")
+            # What render/textures.upload_thresholds uploads, span for span.
+            assert np.array_equal(start[index], tmap.spans[m][k, ..., 0]), (m, k)
+            assert np.array_equal(end[index], tmap.spans[m][k, ..., 1]), (m, k)
 
 
 def test_a_pack_that_does_not_nest_has_no_threshold_map():

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..errors import TamgenError
 from ..pack import Pack
 from ..progress import Progress
 from . import glsl_es
@@ -40,6 +41,7 @@ from .packed_rgb import n_images, pack_level
 
 if TYPE_CHECKING:
     from tamgen.render.meshes import MeshData
+    from tamgen.threshold import ThresholdMap
 
 FORMAT = "web"
 ASSETS = "webassets"
@@ -144,23 +146,21 @@ def pack_record(pack: Pack) -> dict[str, Any]:
 
     ``images[k][m]``: RGB image k at level m in the packed-rgb layout (PNG,
     base64); ``measured``: the mean darkness of every tone (the previewer's
-    tone map); ``thresholds[m]``: the threshold map of level m as the
-    previewer uploads it (16-bit, rows bottom first, base64), or None when
-    the pack's tones do not nest.
+    tone map); ``thresholds[m][k]``: the threshold map's spans of level m,
+    interval k (:func:`threshold_record`), or None when the pack's tones do
+    not nest.
     """
     from tamgen.render.tone_map import measured_tones
-    from tamgen.threshold import derive_threshold
+    from tamgen.threshold import cached_threshold
 
     from ..errors import PackError
 
     try:
-        tmap = derive_threshold(pack)
+        tmap = cached_threshold(pack)
     except PackError:
         thresholds = None
     else:
-        thresholds = [_b64(np.ascontiguousarray(
-            np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype("<u2")[::-1]).tobytes())
-            for level in tmap.levels]
+        thresholds = threshold_record(tmap)
     return {
         "name": pack.name,
         "tones": pack.n_tones,
@@ -170,6 +170,34 @@ def pack_record(pack: Pack) -> dict[str, Any]:
                    for k in range(n_images(pack.n_tones))],
         "thresholds": thresholds,
     }
+
+
+def threshold_record(tmap: ThresholdMap) -> list[list[dict[str, str]]]:
+    """The spans of a threshold map as the page reads them, per level and interval.
+
+    Each interval's spans are a handful of distinct (start, end) pairs, one
+    per stroke: ``index`` is a PNG (rows top first, like the pack's images)
+    whose R and G hold the high and low byte of each texel's entry in the
+    tables ``start`` and ``end`` (16-bit UNORM, base64).  The page rebuilds
+    :func:`tamgen.threshold.tone_layers` from them and the pack's own images.
+    """
+    levels = []
+    for spans in tmap.spans:
+        intervals = []
+        for k in range(spans.shape[0]):
+            code = (spans[k, ..., 0].astype(np.uint32) << 16) | spans[k, ..., 1]
+            table, index = np.unique(code, return_inverse=True)
+            if len(table) > 1 << 16:
+                raise TamgenError(f"a level of this pack has {len(table)} strokes in one "
+                                  "interval, more than the web viewer's 65536")
+            index = index.reshape(code.shape).astype(np.uint16)
+            rgb = np.stack([index >> 8, index & 0xFF, np.zeros_like(index)], axis=-1)
+            intervals.append({
+                "index": _b64(png_bytes(rgb.astype(np.uint8))),
+                "start": _b64((table >> 16).astype("<u2").tobytes()),
+                "end": _b64((table & 0xFFFF).astype("<u2").tobytes())})
+        levels.append(intervals)
+    return levels
 
 
 def _script(variable: str, value: Any) -> str:
@@ -211,9 +239,7 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
         if p is pack:
             progress.update(n_images(p.n_tones) * p.n_levels)
     meshes = [mesh_record(m) for m in content.meshes]
-    from tamgen.threshold import DEFAULT_RAMP
-
-    data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP}
+    data = {"packs": records, "meshes": meshes}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
@@ -226,8 +252,7 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     material_shaders = {f"{name}.{stage}": glsl_es.es_source(name, stage, version=False)
                         for name in ("sketch", "toon") for stage in glsl_es.STAGES}
     material = asset_text("tam-material.js").replace(
-        "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1)).replace(
-        "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP))
+        "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
     for name in STATIC_FILES:
         target = folder / name

@@ -10,17 +10,17 @@
 // tam_sampling.glsl and lighting.glsl), translated to GLSL ES 3.00 when this
 // file was exported, as a RawShaderMaterial (a ShaderMaterial that adds no
 // code of its own): per-vertex tone -> floor/ceiling weights blended per
-// fragment (or the threshold map's continuous tone), the pack's levels as the
+// fragment (or the threshold map: the pack's own tones, its strokes turning on
+// one by one between them), the pack's levels as the
 // textures' own mip chain (never regenerated), screen-space or mesh UVs, the
 // light as a uniform.  Tested
 // with three.js r160, r170 (shipped in three/) and r187; needs WebGL2.
 
-import { DataTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter,
-         NoColorSpace, RawShaderMaterial, RGFormat, RepeatWrapping, Texture, Vector2,
-         Vector3 } from "three";
+import { DataArrayTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType, LinearFilter,
+         LinearMipmapLinearFilter, NoColorSpace, RawShaderMaterial, RGBAFormat, RepeatWrapping,
+         Texture, Vector2, Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
-const THRESHOLD_RAMP = /*TAMGEN:RAMP*/0.03;
 
 // three.js's names for what tamgen's shaders call their inputs.
 const THREE_NAMES = {
@@ -67,8 +67,10 @@ export async function loadTamPack(source) {
   } else {
     const levels = await Promise.all(source.images.map((imgs) =>
       Promise.all(imgs.map((b64) => bitmap(base64Blob(b64))))));
+    const index = source.thresholds ? await Promise.all(source.thresholds.map((level) =>
+      Promise.all(level.map((interval) => bitmap(base64Blob(interval.index)))))) : null;
     rec = {name: source.name, tones: source.tones, sizes: source.sizes, levels,
-           measured: source.measured, thresholds: source.thresholds};
+           measured: source.measured, thresholds: source.thresholds, index};
   }
   const textures = rec.levels.map((levels) => {
     const tex = withMipChain(new Texture(levels[0]), levels);
@@ -80,28 +82,68 @@ export async function loadTamPack(source) {
           measured: rec.measured, thresholds: rec.thresholds ? thresholdTexture(rec) : null};
 }
 
-// The threshold map (Webb et al. 2002) as tamgen's previewer uploads it, in
-// half floats: R the threshold (16 bits in tamgen-data.js), G the ink value,
-// the darkness of the pack's darkest tone (read from its own decoded levels),
-// the pack's levels as its mipmaps.
+function pixels(image, size) {  // RGBA bytes of a decoded (flipped) image: rows bottom first
+  const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
+  ctx.drawImage(image, 0, 0);
+  return ctx.getImageData(0, 0, size, size).data;
+}
+
+function u16(b64) {
+  const bin = atob(b64), out = new Uint16Array(bin.length / 2);
+  for (let i = 0; i < out.length; i++) out[i] = bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8);
+  return out;
+}
+
+// The threshold map as tamgen's previewer uploads it (tamgen.threshold.tone_layers),
+// in half floats: a 2D array texture, layer k = the interval from tone k-1 (paper for
+// k = 0) to tone k, RGBA = (lighter tone, darker tone, start and end of the texel's
+// stroke span), the pack's levels as its mip chain.  The tones come from the pack's
+// own decoded levels, the spans from each texel's stroke number (a PNG) and the
+// strokes' span tables in tamgen-data.js.  three.js uploads only level 0 of an array
+// texture; TamMaterial uploads the others on first use (userData.tamLevels).
 function thresholdTexture(rec) {
-  const darkest = rec.tones - 1, channel = darkest % 3;
-  const mipmaps = rec.thresholds.map((b64, m) => {
-    const size = rec.sizes[m], bin = atob(b64), n = bin.length / 2;
-    const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
-    ctx.drawImage(rec.levels[Math.floor(darkest / 3)][m], 0, 0);  // flipped: rows bottom first
-    const ink = ctx.getImageData(0, 0, size, size).data;
-    const data = new Uint16Array(2 * n);
-    for (let i = 0; i < n; i++) {
-      const threshold = (bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8)) / 65535;
-      data[2 * i] = DataUtils.toHalfFloat(threshold);
-      data[2 * i + 1] = DataUtils.toHalfFloat((255 - ink[4 * i + channel]) / 255);
+  const n = rec.tones;
+  const mipmaps = rec.sizes.map((size, m) => {
+    const texels = size * size, data = new Uint16Array(4 * n * texels);
+    const tones = rec.levels.map((lv) => pixels(lv[m], size));
+    for (let k = 0; k < n; k++) {
+      const ids = pixels(rec.index[m][k], size);
+      const start = u16(rec.thresholds[m][k].start), end = u16(rec.thresholds[m][k].end);
+      const dark = tones[Math.floor(k / 3)], dc = k % 3;
+      const light = k ? tones[Math.floor((k - 1) / 3)] : null, lc = (k - 1) % 3;
+      for (let i = 0; i < texels; i++) {
+        const j = ids[4 * i] * 256 + ids[4 * i + 1], o = 4 * (k * texels + i);
+        data[o] = DataUtils.toHalfFloat(light ? light[4 * i + lc] / 255 : 1);
+        data[o + 1] = DataUtils.toHalfFloat(dark[4 * i + dc] / 255);
+        data[o + 2] = DataUtils.toHalfFloat(start[j] / 65535);
+        data[o + 3] = DataUtils.toHalfFloat(end[j] / 65535);
+      }
     }
-    return {data, width: size, height: size};
+    return {data, width: size, height: size, depth: n};
   });
-  // Rows bottom first, as tamgen uploads them.
-  return withMipChain(new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RGFormat,
-                                      HalfFloatType), mipmaps);
+  const tex = new DataArrayTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], n);
+  tex.format = RGBAFormat;
+  tex.type = HalfFloatType;
+  tex.userData.tamLevels = mipmaps;
+  return withMipChain(tex, mipmaps);  // rows bottom first, as tamgen uploads them
+}
+
+// The coarser levels of a threshold map (see thresholdTexture), once.
+function uploadLevels(renderer, tex) {
+  const levels = tex.userData.tamLevels;
+  if (!levels) return;
+  renderer.initTexture(tex);
+  const gl = renderer.getContext(), glTexture = renderer.properties.get(tex).__webglTexture;
+  renderer.state.bindTexture(gl.TEXTURE_2D_ARRAY, glTexture);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+  gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+  for (let m = 1; m < levels.length; m++) {
+    const lv = levels[m];
+    gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, m, 0, 0, 0, lv.width, lv.height, lv.depth, gl.RGBA,
+                     gl.HALF_FLOAT, lv.data);
+  }
+  delete tex.userData.tamLevels;
 }
 
 // A texture whose mipmaps are the pack's own levels, uploaded one by one and never
@@ -162,7 +204,7 @@ export class TamMaterial extends RawShaderMaterial {
       uniforms: {
         u_tam: {value: pack.textures},
         u_thresholds: {value: pack.thresholds},
-        u_tam_ramp: {value: THRESHOLD_RAMP},
+        u_tam_max_level: {value: pack.sizes.length - 1},
         u_tam_tones: {value: toneMap(pack.measured)},
         u_tam_contrast: {value: options.contrast || 1},
         u_light: {value: new Vector3(0, 0, 1)},
@@ -191,6 +233,7 @@ export class TamMaterial extends RawShaderMaterial {
   // Screen UVs are centred on the object's screen position and scaled with
   // the pixel ratio (and, with referenceDistance, with the object's distance).
   onBeforeRender(renderer, scene, camera, geometry, object) {
+    if (this.tone === "threshold") uploadLevels(renderer, this.pack.thresholds);
     const size = renderer.getDrawingBufferSize(new Vector2());
     const centre = new Vector3().setFromMatrixPosition(object.matrixWorld);
     const distance = centre.distanceTo(new Vector3().setFromMatrixPosition(camera.matrixWorld));

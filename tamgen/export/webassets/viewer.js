@@ -129,18 +129,26 @@
 
   // PNG decoding runs off the main thread; it starts before the GL context
   // exists (creating one can take the GPU process a second).
+  // flipY: row 0 of the texture is the PNG's last row, as the previewer uploads it.
+  function pngBitmap(b64) {
+    return createImageBitmap(new Blob([bytes(b64)], {type: "image/png"}),
+      {premultiplyAlpha: "none", colorSpaceConversion: "none", imageOrientation: "flipY"});
+  }
+
+  // {images: [k][m], index: [m][k] or null}: the pack's RGB images and the threshold
+  // map's stroke-number images, decoded.
   function decodePack(rec) {
     if (!rec.bitmaps) {
       api.timings.packStart = api.timings.packStart || performance.now();
-      rec.bitmaps = Promise.all(rec.images.map(function (imgs) {
-        return Promise.all(imgs.map(function (b64) {
-          // flipY: row 0 of the texture is the PNG's last row, as the previewer uploads it.
-          return createImageBitmap(new Blob([bytes(b64)], {type: "image/png"}),
-            {premultiplyAlpha: "none", colorSpaceConversion: "none", imageOrientation: "flipY"});
-        }));
-      })).then(function (bitmaps) {
+      var images = Promise.all(rec.images.map(function (imgs) {
+        return Promise.all(imgs.map(pngBitmap));
+      }));
+      var index = rec.thresholds ? Promise.all(rec.thresholds.map(function (level) {
+        return Promise.all(level.map(function (interval) { return pngBitmap(interval.index); }));
+      })) : Promise.resolve(null);
+      rec.bitmaps = Promise.all([images, index]).then(function (both) {
         api.timings.decoded = api.timings.decoded || performance.now();
-        return bitmaps;
+        return {images: both[0], index: both[1]};
       });
     }
     return rec.bitmaps;
@@ -309,7 +317,7 @@
       var levels = rec.sizes.length;
       return decodePack(rec).then(function (bitmaps) {
         api.timings.decoded = api.timings.decoded || performance.now();
-        var textures = bitmaps.map(function (lv) {
+        var textures = bitmaps.images.map(function (lv) {
           var tex = gl.createTexture();
           gl.bindTexture(gl.TEXTURE_2D, tex);
           gl.texStorage2D(gl.TEXTURE_2D, levels, gl.RGB8, rec.sizes[0], rec.sizes[0]);
@@ -322,7 +330,7 @@
           return tex;
         });
         delete rec.bitmaps;
-        var thresholds = rec.thresholds ? uploadThresholds(rec, textures) : null;
+        var thresholds = rec.thresholds ? uploadThresholds(rec, textures, bitmaps.index) : null;
         if (api.timings.pack === undefined) api.timings.pack = performance.now();
         packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
                            tile: rec.sizes[0], levels: levels, measured: rec.measured};
@@ -330,15 +338,18 @@
       });
     }
 
-    // The threshold map (Webb et al.) as the previewer uploads it: a two-channel
-    // texture, R the threshold (16 bits, shipped in tamgen-data.js), G the ink
-    // value, which is the darkness of the pack's darkest tone (read back here
-    // from its own uploaded texture, bit for bit), the pack's levels as mip
-    // chain.  Exact where EXT_texture_norm16 exists, else as 32-bit floats
-    // (filterable with OES_texture_float_linear) or half floats.
+    // The threshold map as the previewer uploads it (tamgen.threshold.tone_layers,
+    // render/textures.upload_thresholds): a 2D array texture, layer k = the interval
+    // from tone k-1 (paper for k = 0) to tone k, RGBA = (lighter tone, darker tone,
+    // start and end of the texel's stroke span), the pack's levels as mip chain.  The
+    // tones are read back from the pack's own uploaded textures (bit for bit); the
+    // spans come as each texel's stroke number (a PNG, high byte in R, low in G) and
+    // a table of the strokes' spans (16 bits, in tamgen-data.js).  Exact where
+    // EXT_texture_norm16 exists, else 32-bit floats (filterable with
+    // OES_texture_float_linear) or half floats.
     var norm16 = gl.getExtension("EXT_texture_norm16");
     var floatLinear = gl.getExtension("OES_texture_float_linear");
-    api.thresholdFormat = norm16 ? "RG16" : floatLinear ? "RG32F" : "RG16F";
+    api.thresholdFormat = norm16 ? "RGBA16" : floatLinear ? "RGBA32F" : "RGBA16F";
     function halfBits(v) {  // v in [0, 1]
       if (v < 6.104e-5) return Math.round(v / 5.96046e-8);
       var e = Math.floor(Math.log2(v)), m = Math.round((v / Math.pow(2, e) - 1) * 1024);
@@ -354,28 +365,51 @@
       gl.deleteFramebuffer(fb);
       return px;
     }
-    function uploadThresholds(rec, textures) {
-      var darkest = rec.tones - 1, source = textures[Math.floor(darkest / 3)];
-      var channel = darkest % 3, levels = rec.sizes.length, tex = gl.createTexture();
-      var fmt = norm16 ? norm16.RG16_EXT : floatLinear ? gl.RG32F : gl.RG16F;
-      var inks = rec.sizes.map(function (size, m) { return readTexture(source, m, size); });
-      gl.bindTexture(gl.TEXTURE_2D, tex);
-      gl.texStorage2D(gl.TEXTURE_2D, levels, fmt, rec.sizes[0], rec.sizes[0]);
+    function readBitmap(bitmap, size, scratch) {  // an RGB PNG's bytes, rows bottom first
+      gl.bindTexture(gl.TEXTURE_2D, scratch);
+      gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, size, size, 0, gl.RGBA, gl.UNSIGNED_BYTE, bitmap);
+      bitmap.close();
+      return readTexture(scratch, 0, size);
+    }
+    function uploadThresholds(rec, textures, index) {
+      var n = rec.tones, levels = rec.sizes.length, tex = gl.createTexture();
+      var fmt = norm16 ? norm16.RGBA16_EXT : floatLinear ? gl.RGBA32F : gl.RGBA16F;
+      var type = norm16 ? gl.UNSIGNED_SHORT : floatLinear ? gl.FLOAT : gl.HALF_FLOAT;
+      var scratch = gl.createTexture();
+      gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
+      gl.texStorage3D(gl.TEXTURE_2D_ARRAY, levels, fmt, rec.sizes[0], rec.sizes[0], n);
       gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
       for (var m = 0; m < levels; m++) {
-        var raw = typed(rec.thresholds[m], "u16"), size = rec.sizes[m], n = raw.length;
-        var ink = inks[m], data, type = norm16 ? gl.UNSIGNED_SHORT : floatLinear ? gl.FLOAT
-          : gl.HALF_FLOAT;
-        data = floatLinear && !norm16 ? new Float32Array(2 * n) : new Uint16Array(2 * n);
-        for (var i = 0; i < n; i++) {
-          var v = 255 - ink[4 * i + channel];  // darkness in the darkest tone, 0..255
-          if (norm16) { data[2 * i] = raw[i]; data[2 * i + 1] = v * 257; }
-          else if (floatLinear) { data[2 * i] = raw[i] / 65535; data[2 * i + 1] = v / 255; }
-          else { data[2 * i] = halfBits(raw[i] / 65535); data[2 * i + 1] = halfBits(v / 255); }
+        var size = rec.sizes[m], texels = size * size;
+        var tones = textures.map(function (t) { return readTexture(t, m, size); });
+        var out = floatLinear && !norm16 ? new Float32Array(4 * n * texels)
+          : new Uint16Array(4 * n * texels);
+        for (var k = 0; k < n; k++) {
+          var ids = readBitmap(index[m][k], size, scratch);
+          var start = typed(rec.thresholds[m][k].start, "u16");
+          var end = typed(rec.thresholds[m][k].end, "u16");
+          var dark = tones[Math.floor(k / 3)], dc = k % 3;
+          var light = k ? tones[Math.floor((k - 1) / 3)] : null, lc = (k - 1) % 3;
+          for (var i = 0; i < texels; i++) {
+            var j = ids[4 * i] * 256 + ids[4 * i + 1], o = 4 * (k * texels + i);
+            var v = [257 * (light ? light[4 * i + lc] : 255), 257 * dark[4 * i + dc],
+                     start[j], end[j]];
+            for (var c = 0; c < 4; c++) {
+              out[o + c] = norm16 ? v[c] : floatLinear ? v[c] / 65535 : halfBits(v[c] / 65535);
+            }
+          }
         }
-        gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, size, gl.RG, type, data);
+        gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
+        gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, m, 0, 0, 0, size, size, n, gl.RGBA, type, out);
       }
-      mipChainSampling(levels);
+      gl.deleteTexture(scratch);
+      gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_BASE_LEVEL, 0);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAX_LEVEL, levels - 1);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_WRAP_S, gl.REPEAT);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_WRAP_T, gl.REPEAT);
       return tex;
     }
 
@@ -514,16 +548,16 @@
         var scale = state.strokeScale * (meshUV ? 1 : Math.min(1, state.zoom));
         // Scene._tam_filter: at scale >= 1 GL samples level 0 everywhere anyway.
         var minFilter = (!meshUV && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
-        var units = [];
+        var units = [], target = threshold ? gl.TEXTURE_2D_ARRAY : gl.TEXTURE_2D;
         (threshold ? [pack.thresholds] : pack.textures).forEach(function (tex, k) {
           gl.activeTexture(gl.TEXTURE0 + k);
-          gl.bindTexture(gl.TEXTURE_2D, tex);
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, minFilter);
+          gl.bindTexture(target, tex);
+          gl.texParameteri(target, gl.TEXTURE_MIN_FILTER, minFilter);
           units.push(k);
         });
         if (u.u_tam) gl.uniform1iv(u.u_tam, units);
         if (u.u_thresholds) gl.uniform1i(u.u_thresholds, 0);
-        if (u.u_tam_ramp) gl.uniform1f(u.u_tam_ramp, data.threshold_ramp);
+        if (u.u_tam_max_level) gl.uniform1f(u.u_tam_max_level, pack.levels - 1);
         // render/tone_map.py: the measured tones, made non-decreasing.
         if (u.u_tam_tones) gl.uniform1fv(u.u_tam_tones, toneMap(pack.measured));
         if (u.u_tam_contrast) gl.uniform1f(u.u_tam_contrast, state.contrast);
