@@ -14,14 +14,16 @@ and compared:
 * ``between``: at the midpoint of two tones, the share of 25-75 % grey
   pixels over the mean share of the two tones' own images (bar <= 1.25), and
   the standard deviation of darkness after a 16 px Gaussian blur over the
-  larger of the two tones' own (bar <= 1.25);
+  larger of the two tones' own (bar <= 1.25); and the share of pixels that
+  are neither the lighter nor the darker tone's (within 1.5/255): strokes
+  part way on, half-grey ghosts (``neither_share``);
 * ``tone_error``: the largest difference between the crop's mean darkness
   and the darkness asked for, over the tones, the midpoints and six light
   levels (bar <= 0.03).
 
 Packs: the bundled pencil and ink, the crosshatch preset, a pack made from a
-user's own tapered stroke image, and a pack with uneven ``--targets``
-(generated once with fixed seeds, kept in ``--packs-dir``).  Modes: every
+user's own tapered stroke image, a pack with uneven ``--targets``, and a
+1024 px ink pack (generated once with fixed seeds, kept in ``--packs-dir``).  Modes: every
 sketch tone mode of the installed code (``--modes``).  ``--baseline-python``
 runs the same measurement with another installation's interpreter (e.g. a
 checkout of the previous release in its own venv) in the same run, its lines
@@ -55,7 +57,7 @@ MARGIN = 32  # frame pixels around the tile-sized crop
 BLUR_SIGMA = 16.0
 GREY = (0.25, 0.75)
 INTENSITIES = (0.87, 0.64, 0.5, 0.34, 0.17)
-PACKS = ("pencil", "ink", "crosshatch", "stroke-image", "uneven")
+PACKS = ("pencil", "ink", "crosshatch", "stroke-image", "uneven", "ink-1024")
 UNEVEN_TARGETS = [0.05, 0.12, 0.4, 0.46, 0.75]
 
 
@@ -96,6 +98,8 @@ def load_packs(names: list[str], folder: Path) -> dict:
                                                                 "stroke_image": str(stroke)})
         elif name == "uneven":
             pack = tamgen.generate("ink", seed=1, overrides={"targets": UNEVEN_TARGETS})
+        elif name == "ink-1024":
+            pack = tamgen.generate("ink", seed=1, overrides={"size": 1024, "candidates": 16})
         else:
             raise SystemExit(f"unknown pack {name!r}; choose from {', '.join(PACKS)}")
         pack.manifest["name"] = name
@@ -254,12 +258,15 @@ def measure(pack, frames, save: Path | None, label: str) -> dict:
         corr.append(round(r, 4))
         mad.append(round(m, 4))
         errors.append(abs(float(c.mean()) - float(tones[t])))
-    grey_ratio, blur_ratio, mid_grey, mid_blur = [], [], [], []
+    grey_ratio, blur_ratio, mid_grey, mid_blur, neither = [], [], [], [], []
     for t in range(pack.n_tones - 1):
         want = 0.5 * float(tones[t] + tones[t + 1])
         c = crop(frames.frame(intensity_for(want, darkest)), tile)
         crops[f"mid{t}-{t + 1}"] = c
         errors.append(abs(float(c.mean()) - want))
+        shifted = align(c, images[t + 1])
+        off = np.minimum(np.abs(shifted - images[t]), np.abs(shifted - images[t + 1]))
+        neither.append(round(float((off > 1.5 / 255).mean()), 4))
         own_grey = 0.5 * (grey_share(images[t]) + grey_share(images[t + 1]))
         own_blur = max(blur_std(images[t]), blur_std(images[t + 1]))
         mid_grey.append(round(grey_share(c), 4))
@@ -276,6 +283,7 @@ def measure(pack, frames, save: Path | None, label: str) -> dict:
     return {"corr_min": min(corr), "mad_max": max(mad), "corr": corr, "mad": mad,
             "grey_ratio_max": max(grey_ratio), "blur_ratio_max": max(blur_ratio),
             "grey_ratio": grey_ratio, "blur_ratio": blur_ratio,
+            "neither_share_max": max(neither), "neither_share": neither,
             "mid_grey_share": mid_grey, "mid_blur_std": mid_blur,
             "light_levels": list(INTENSITIES), "blur_std_at_light_levels": light_blur,
             "own_blur_std": [round(blur_std(d), 4) for d in images],

@@ -89,22 +89,158 @@ def test_mean_darkness_follows_the_measured_tones(tone, which, uneven_pack):
     scene.release()
 
 
-def test_threshold_strokes_are_crisp_where_blend_ghosts():
+def tile_crop(image, tile):
+    """Darkness of the tile-sized crop in the middle of the frame."""
+    lo = (FRAME - tile) // 2
+    return 1.0 - image[lo:lo + tile, lo:lo + tile].astype(np.float64).mean(axis=2) / 255.0
+
+
+def aligned(crop, darkness):
+    """``crop`` shifted onto ``darkness`` (screen UVs: the frame is a shift of the tile)."""
+    xc = np.fft.irfft2(np.fft.rfft2(crop - crop.mean()) *
+                       np.conj(np.fft.rfft2(darkness - darkness.mean())), s=crop.shape)
+    dy, dx = np.unravel_index(int(np.argmax(xc)), xc.shape)
+    return np.roll(crop, (-dy, -dx), axis=(0, 1))
+
+
+def lit_at(scene, pack, darkness):
+    return lit(scene, 1.0 - darkness / darkest_tone(pack))
+
+
+def lens_stroke_pack():
+    """A pack from a user's tapered, lens-shaped brush (faint tails at both ends)."""
+    import tempfile
+
+    from PIL import Image
+
+    w, h = 300, 24
+    x = (np.arange(w) + 0.5) / w
+    half = 0.5 * (h - 4) * np.sin(np.pi * x) ** 0.8
+    y = np.abs(np.arange(h)[:, None] + 0.5 - h / 2)
+    cover = np.clip(half[None, :] - y + 0.5, 0.0, 1.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = f"{tmp}/lens.png"
+        Image.fromarray(np.rint(255 * (1.0 - 0.9 * cover)).astype(np.uint8)).save(path)
+        return tamgen.generate("pencil", seed=2, overrides={
+            "style": "image", "stroke_image": path, "size": 128, "min_size": 8,
+            "candidates": 16})
+
+
+@pytest.fixture(scope="module")
+def lens_pack():
+    return lens_stroke_pack()
+
+
+@pytest.mark.parametrize("tone", ["threshold", "blend"])
+@pytest.mark.parametrize("which", ["pencil", "ink", "uneven", "lens"])
+def test_at_every_tone_of_the_pack_the_frame_is_that_tones_image(tone, which, uneven_pack,
+                                                                 lens_pack):
+    pack = {"uneven": uneven_pack, "lens": lens_pack}.get(which) or load_bundled(which)
     from tamgen.render.tone_map import measured_tones
+
+    scene = quad_scene(pack, tone)
+    for t, darkness in enumerate(measured_tones(pack)):
+        image = 1.0 - pack.images[t][0] / 255.0
+        crop = aligned(tile_crop(lit_at(scene, pack, darkness), pack.sizes[0]), image)
+        assert np.abs(crop - image).mean() <= 0.002, (t, np.abs(crop - image).mean())
+        assert np.corrcoef(crop.ravel(), image.ravel())[0, 1] >= 0.999, t
+    scene.release()
+
+
+def test_tapered_tails_keep_their_own_grey(lens_pack):
+    # The brush's faint tails and soft edges: at each tone drawn at the tone's own
+    # darkness, not switched off, nor inked at the darkest tone's.
+    from tamgen.render.tone_map import measured_tones
+
+    scene = quad_scene(lens_pack, "threshold")
+    for t in (1, 3, 5):
+        image = 1.0 - lens_pack.images[t][0] / 255.0
+        crop = aligned(tile_crop(lit_at(scene, lens_pack, measured_tones(lens_pack)[t]),
+                                 lens_pack.sizes[0]), image)
+        faint = (image > 0.04) & (image < 0.3)
+        assert faint.mean() > 0.01, t  # the pack has such texels
+        assert np.abs(crop[faint] - image[faint]).max() <= 2.5 / 255, t
+    scene.release()
+
+
+def test_between_two_tones_only_whole_strokes_of_the_darker_tone_change():
+    from tamgen.render.tone_map import measured_tones
+
+    from tamgen.threshold import cached_threshold
 
     pack = load_bundled("ink")
     tones = measured_tones(pack)
-    # Halfway between tones 2 and 3: blend shows tone 3's strokes as grey ghosts.
-    intensity = 1.0 - 0.5 * (tones[2] + tones[3]) / tones[-1]
-    grey, dark = {}, {}
-    for tone in ("blend", "threshold"):
-        scene = quad_scene(pack, tone)
-        lum = window(lit(scene, intensity), pack.sizes[0])
-        grey[tone] = float(((lum > 0.25) & (lum < 0.75)).mean())
-        dark[tone] = 1.0 - float(lum.mean())
+    spans = cached_threshold(pack).spans[0][3]  # interval from tone 2 to tone 3
+    lighter, darker = (1.0 - pack.images[t][0] / 255.0 for t in (2, 3))
+    own_grey = 0.5 * sum(float(((d > 0.25) & (d < 0.75)).mean()) for d in (lighter, darker))
+    grey = {}
+    for mode in ("threshold", "blend"):
+        scene = quad_scene(pack, mode)
+        for f in (0.25, 0.5, 0.75):
+            want = tones[2] + f * (tones[3] - tones[2])
+            crop = aligned(tile_crop(lit_at(scene, pack, want), pack.sizes[0]), darker)
+            assert abs(crop.mean() - want) <= 0.003, (mode, f)
+            if mode == "threshold":
+                # Each pixel is the lighter or the darker tone's: strokes switch whole,
+                # one of them part way (the one whose span holds f).
+                either = np.minimum(np.abs(crop - lighter), np.abs(crop - darker)) <= 1.5 / 255
+                partly = {tuple(v) for v in spans[~either]}
+                assert len(partly) <= 1 and either.mean() >= 0.98, (f, partly, either.mean())
+                changed = np.abs(crop - lighter) > 1.5 / 255
+                assert 0.9 * f < (crop - lighter)[changed].sum() / (darker - lighter).sum() \
+                    < 1.1 * f
+            if f == 0.5:
+                grey[mode] = float(((crop > 0.25) & (crop < 0.75)).mean()) / own_grey
         scene.release()
-    assert abs(dark["threshold"] - dark["blend"]) <= 0.03, dark
-    assert grey["threshold"] <= 0.5 * grey["blend"], grey
+    # The issue's bar, and the blend's half-grey ghosts.
+    assert grey["threshold"] <= 1.25 and grey["blend"] > grey["threshold"], grey
+
+
+def test_a_1024_px_pack_switches_one_stroke_at_a_time():
+    # The old threshold map's fixed 0.03 ramp spanned dozens of a 1024 px tile's
+    # strokes at once: grey strokes between tones.  Each stroke now ramps over its
+    # own span, which the interval's strokes tile.
+    from tamgen.threshold import cached_threshold, stroke_on
+
+    size = 1024
+    pack = tamgen.generate("ink", seed=4, overrides={"size": size, "min_size": 256,
+                                                      "candidates": 4})
+    tmap = cached_threshold(pack)
+    assert sum(tmap.strokes[0]) > 1000
+    for k in range(pack.n_tones):
+        spans = tmap.spans[0][k].reshape(-1, 2).astype(np.float64) / 65535
+        table = np.unique(spans, axis=0)
+        table = table[table[:, 1] > table[:, 0]]
+        for f in np.linspace(0.03, 0.97, 17):
+            partly = stroke_on(table[:, 0], table[:, 1], f)
+            assert np.count_nonzero((partly > 0) & (partly < 1)) <= 1, (k, f)
+    # And drawn: at the midpoint of two tones, no more grey than the tones' own.
+    from tamgen.render import Scene
+    from tamgen.render.tone_map import measured_tones
+
+    frame = size + 64
+    scene = Scene(frame, frame)
+    scene.set_mesh(face_on_quad())
+    scene.set_pack(pack)
+    scene.rotation, scene.zoom, scene.ambient, scene.silhouettes = (0.0, 0.0), 2.4, 0.0, False
+    tones = measured_tones(pack)
+    want = 0.5 * (tones[3] + tones[4])
+    scene.light = (0.0, math.degrees(math.acos(1.0 - want / tones[-1])))
+    lo = (frame - size) // 2
+    lighter, darker = (1.0 - pack.images[t][0] / 255.0 for t in (3, 4))
+    crop = aligned(1.0 - scene.render()[lo:lo + size, lo:lo + size].astype(np.float64).mean(
+        axis=2) / 255, darker)
+    # Every pixel the lighter or the darker tone's but those of one stroke, part way on.
+    either = np.minimum(np.abs(crop - lighter), np.abs(crop - darker)) <= 1.5 / 255
+    assert len({tuple(v) for v in tmap.spans[0][4][~either]}) <= 1
+    assert either.mean() >= 0.995
+
+    def grey_share(d):
+        return float(((d > 0.25) & (d < 0.75)).mean())
+
+    assert grey_share(crop) <= 1.25 * 0.5 * (grey_share(lighter) + grey_share(darker))
+    assert abs(crop.mean() - want) <= 0.003
+    scene.release()
 
 
 def test_contrast_darkens_mid_tones_and_keeps_highlights_white():
@@ -193,43 +329,44 @@ def test_threshold_map_reproduces_every_darkness_and_is_deterministic():
     pack = load_bundled("ink")
     first, second = derive_threshold(pack), derive_threshold(pack)
     for m, size in enumerate(pack.sizes):
-        a, ink = first.levels[m], first.ink[m]
-        assert a.dtype == np.float32 and a.shape == (size, size)
-        assert np.array_equal(a, second.levels[m]) and np.array_equal(ink, second.ink[m])
-        darkest = float(pack.darkness(pack.n_tones - 1, m).mean())
-        for d in (0.05, 0.1, 0.37, 0.6, darkest - 0.02):
-            assert abs(float(render_level(a, ink, d).mean()) - d) <= 2e-3, (m, d)
-        # Unlit, it is the darkest tone itself (the ramp's last half-width aside).
-        assert abs(float(render_level(a, ink, darkest).mean()) - darkest) <= 0.005
-    # At a tone's own darkness, the ink drawn lies on that tone's strokes.
-    for t in (1, 3, 5):
-        d = float(pack.darkness(t, 0).mean())
-        drawn = render_level(first.levels[0], first.ink[0], d)
-        on_strokes = drawn[pack.darkness(t, 0) > 0.1].sum() / drawn.sum()
-        assert on_strokes > 0.9, (t, on_strokes)
+        spans = first.spans[m]
+        assert spans.dtype == np.uint16 and spans.shape == (pack.n_tones, size, size, 2)
+        assert np.array_equal(spans, second.spans[m])
+        layers = first.layers(m)
+        tones = [0.0] + [float(pack.darkness(t, m).mean()) for t in range(pack.n_tones)]
+        for tone in (-0.7, -0.2, 0.0, 0.4, 1.5, 2.0, 3.3, 4.9, 5.0):
+            lo = int(np.floor(tone)) + 1
+            want = tones[lo] + (tone + 1 - lo) * (tones[min(lo + 1, pack.n_tones)] - tones[lo])
+            drawn = 1.0 - render_level(layers, tone)
+            # Whole strokes switch: within a stroke's ink of linear (coarse levels hold few).
+            assert abs(float(drawn.mean()) - want) <= (2e-3 if size >= 64 else 0.02), (m, tone)
+            if tone == round(tone) and tone >= 0:
+                assert np.abs(drawn - pack.darkness(int(tone), m)).max() < 1e-6
 
 
 def test_the_threshold_map_is_cached_by_content_and_recomputed_when_corrupt():
     from tamgen import cache
-    from tamgen.threshold import VERSION, cached_threshold, derive_threshold
+    from tamgen.threshold import cached_threshold, derive_threshold
 
     pack = load_bundled("pencil")
     fresh = derive_threshold(pack)
+    before = {p.name for p in cache.entries() if p.name.startswith("threshold-")}
     first = cached_threshold(pack)
-    entries = [p for p in cache.entries() if p.name.startswith(cache.cache_key(
-        "threshold", VERSION, {f"t{t}m{m}": img for t, lv in enumerate(pack.images)
-                           for m, img in enumerate(lv)}, {}))]
-    assert len(entries) == 1
+    entries = [p for p in cache.entries()
+               if p.name.startswith("threshold-") and p.name not in before]
+    assert len(entries) <= 1  # one new entry (none when an earlier test cached it)
     again = cached_threshold(pack)
-    for a, b, c in zip(fresh.levels, first.levels, again.levels):
+    assert first.source == again.source == "strokes" and first.strokes == fresh.strokes
+    for a, b, c in zip(fresh.spans, first.spans, again.spans):
         assert np.array_equal(a, b) and np.array_equal(a, c)
-    entries[0].write_bytes(b"not an npz")  # corrupt: recomputed, never trusted
-    assert np.array_equal(cached_threshold(pack).levels[0], fresh.levels[0])
+    for entry in [p for p in cache.entries() if p.name.startswith("threshold-")]:
+        entry.write_bytes(b"not an npz")  # corrupt: recomputed, never trusted
+    assert np.array_equal(cached_threshold(pack).spans[0], fresh.spans[0])
     # Another pack (one image changed) gets its own entry.
     images = [list(lv) for lv in pack.images]
     images[5][0] = np.minimum(images[5][0], 100).astype(np.uint8)
     other = cached_threshold(tamgen.Pack(images=images))
-    assert not np.array_equal(other.levels[0], fresh.levels[0])
+    assert not np.array_equal(other.spans[0], fresh.spans[0])
 
 
 @pytest.mark.parametrize("stroke_scale", [0.7, 1.5])
