@@ -147,6 +147,23 @@ def test_at_every_tone_of_the_pack_the_frame_is_that_tones_image(tone, which, un
     scene.release()
 
 
+@pytest.mark.parametrize("tone", ["threshold", "blend"])
+def test_strokes_at_half_size_draw_the_packs_own_next_level(tone):
+    # At stroke scale 0.5 every pixel reads one texel of level 1 at its centre: the
+    # frame is level 1's image at each tone, and between tones its strokes switch
+    # (the coarse levels of the array texture are the pack's own).
+    from tamgen.render.tone_map import measured_tones
+
+    pack = load_bundled("pencil")
+    scene = quad_scene(pack, tone)
+    scene.stroke_scale = 0.5
+    for t, darkness in enumerate(measured_tones(pack)):
+        image = 1.0 - pack.images[t][1] / 255.0
+        crop = aligned(tile_crop(lit_at(scene, pack, darkness), pack.sizes[1]), image)
+        assert np.abs(crop - image).mean() <= 0.002, (t, np.abs(crop - image).mean())
+    scene.release()
+
+
 def test_tapered_tails_keep_their_own_grey(lens_pack):
     # The brush's faint tails and soft edges: at each tone drawn at the tone's own
     # darkness, not switched off, nor inked at the darkest tone's.
