@@ -63,8 +63,9 @@ float surfaceTam(vec3 w[TAM_TEXTURES]) {
 #define THRESHOLD_EXACT 0
 #endif
 #if THRESHOLD_EXACT
-// One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
-#define TAM_SAMPLE_THRESHOLD(tone) tamSampleTone(u_thresholds, tone, v_uv)
+// One texel per pixel at its centre: one unfiltered fetch is exact (see
+// Scene.tam_mag_filter).
+#define TAM_SAMPLE_THRESHOLD(tone) tamSampleToneTexel(u_thresholds, tone, v_uv)
 #else
 uniform float u_tam_max_level;  // the pack's coarsest level
 #define TAM_SAMPLE_THRESHOLD(tone) tamSampleToneFiltered(u_thresholds, tone, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)

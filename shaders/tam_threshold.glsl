@@ -20,7 +20,8 @@
 // Vertex stage: tone = tamToneIndex(tamDarkness(intensity)) (tone_map.glsl), to a
 // varying.  Fragment stage: tamSampleTone(layers, tone, uv), one fetch; or
 // tamSampleToneFiltered where strokes are drawn smaller than the pack's finest
-// level (it filters the result level by level).  Define TAM_TONES first.
+// level (it filters the result level by level); tamSampleToneTexel where every
+// pixel reads one texel at its centre.  Define TAM_TONES first.
 
 #ifndef TAM_TONES
 #define TAM_TONES 6
@@ -58,6 +59,16 @@ float tamToneTexel(vec4 texel, float fraction, float soft) {
 float tamSampleTone(sampler2DArray layers, float tone, vec2 uv) {
     vec2 lf = tamToneLayer(tone);
     return tamToneTexel(texture(layers, vec3(uv, lf.x)), lf.y, fwidth(tone));
+}
+
+// Where every pixel reads one texel of level 0 at its centre (the previewer's
+// screen-space coordinates at stroke scale 1, THRESHOLD_EXACT): that texel,
+// fetched without filtering -- what the filter would return there, for less work.
+float tamSampleToneTexel(sampler2DArray layers, float tone, vec2 uv) {
+    vec2 lf = tamToneLayer(tone);
+    vec2 size = vec2(textureSize(layers, 0).xy);
+    ivec2 texel = ivec2(mod(floor(uv * size), size));
+    return tamToneTexel(texelFetch(layers, ivec3(texel, int(lf.x)), 0), lf.y, fwidth(tone));
 }
 
 // The switch evaluated per level, the two levels then blended: the level of

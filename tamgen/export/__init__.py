@@ -190,9 +190,8 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                  "{}x{} slices".format(*array.grid_shape(pack.n_tones, pack.sizes[0])),
         "dds": f"{pack.n_tones} DDS files",
         "zip": "one archive",
-        "threshold": f"{pack.n_levels} single-channel threshold PNGs (16-bit above 16 px, "
-                     f"8-bit at 16 px and below) and {pack.n_levels} 8-bit ink PNGs + "
-                     "threshold.dds (L16) and ink.dds (L8) with the mip chain",
+        "threshold": f"{pack.n_levels} 16-bit RGBA level strips of {pack.n_tones} array slices "
+                     "+ threshold.dds (the texture array with its mip chain)",
         "svg": f"{svg.n_files(pack)} SVG tiles and layered sheets",
         "web": "index.html (WebGL2 viewer), tam-material.js (three.js) and "
                "three-example.html",
