@@ -1,15 +1,22 @@
-"""Compile a module's numba kernels once and cache them under XDG.
+"""Set a kernel module's numba kernels: the ones built with the package, or compiled here.
 
-Shared by the generator's kernels (:mod:`tamgen.kernels`), the surface
-preprocessing's (:mod:`tamgen.render.surface_kernels`) and the line pass's
-(:mod:`tamgen.render.chain_kernels`).  Kernels are compiled
-for fixed signatures when their module is first imported and cached under
+Shared by the generator's kernels (:mod:`tamgen.kernels`), the threshold-map
+derivation's (:mod:`tamgen.threshold_kernels`), the surface preprocessing's
+(:mod:`tamgen.render.surface_kernels`), the line pass's
+(:mod:`tamgen.render.chain_kernels`) and the silhouette walk's.  Each kernel module
+hands :func:`compile_kernels` its kernels and their fixed signatures when it is
+first imported.
+
+First choice: the extension module that ``pip install`` compiled from the same
+source (:mod:`tamgen.native`), loaded in milliseconds without importing numba.
+Without one (no C compiler at installation, a kernel edited since the build, or
+``TAMGEN_JIT=1``), numba compiles the kernels on first use and caches them under
 ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default ``~/.cache/tamgen``), never
 inside the installed package.  The key hashes the source files the kernels
 depend on and the numba and Python versions, so a changed kernel is
 recompiled; a cache that fails to load is deleted and rebuilt once.  No
-``fastmath``: LLVM neither reorders sums nor fuses multiply-adds, so a kernel
-gives the same bits on every run.
+``fastmath`` either way: LLVM neither reorders sums nor fuses multiply-adds, so a
+kernel gives the same bits on every run, compiled ahead of time or here.
 """
 
 from __future__ import annotations
@@ -62,7 +69,7 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
                     inline: Mapping[str, Callable[..., Any]] | None = None,
                     shared: Mapping[str, Callable[..., Any]] | None = None,
                     label: str | None = None) -> None:
-    """Compile ``kernels`` into attributes of ``module``, cached on disk.
+    """Set ``kernels`` as attributes of ``module``: built with the package, or compiled.
 
     Parameters
     ----------
@@ -83,17 +90,29 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
         What the kernels do, for the notice a cold compile prints ("the line
         pass"); the module's name by default.
 
-    A compile that finds no cache (the first run on a machine, or after a
-    kernel's source changed) takes seconds: it says so on a terminal
-    (:func:`tamgen.messages.notice`), so the wait is not a silent stall.
+    The kernels that ``pip install`` compiled from the same sources are loaded
+    when there are any (:func:`tamgen.native.load`).  Otherwise numba compiles
+    them, cached on disk: a compile that finds no cache (the first run on a
+    machine, or after a kernel's source changed) takes seconds, and says so on a
+    terminal (:func:`tamgen.messages.notice`), so the wait is not a silent stall.
     """
+    from . import native, native_build
+
+    sources = tuple(sources)
+    if native_build.collect(module, sources, kernels, inline, shared):
+        return  # a build is reading the kernels (setup.py), not running them
+    why = native.load(module, sources, kernels)
+    if why is None:
+        return  # the kernels built with the package
+    # Why a developer's tree compiles (its extensions are older than its kernels).
+    aside = why if why == native.STALE else None
     directory = kernel_cache_dir(sources)
     helpers = dict(inline or {})
     called = dict(shared or {})
     what = label or module.__name__
     cold = not is_cached(directory)
     if cold:
-        _announce(what, directory)
+        _announce(what, directory, aside)
     try:
         _compile(module, directory, helpers, kernels, called)
     except Exception:
@@ -101,8 +120,33 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
         # (announced, unless the cold start already was).
         shutil.rmtree(directory, ignore_errors=True)
         if not cold:
-            _announce(what, directory)
+            _announce(what, directory, aside)
         _compile(module, directory, helpers, kernels, called)
+
+
+def compile_uncached(module_name: str) -> dict[str, Any]:
+    """A kernel module's kernels compiled afresh by numba, uncached, one per signature.
+
+    numba's machine code can be inspected only for what it compiled in this process
+    (``dispatcher.inspect_asm()``): the determinism tests look at it.  Returns
+    ``{name: dispatcher}`` (``name__i`` for the i-th of several signatures).
+    """
+    import numba
+
+    from . import native, native_build
+
+    spec = native_build.kernel_spec(module_name)
+    for name, func in spec.inline.items():
+        setattr(spec.module, name, numba.njit(inline="always")(func))
+    for name, func in spec.shared.items():
+        setattr(spec.module, name, numba.njit(nogil=True)(func))
+    fresh = {}
+    for name, (func, signature) in spec.kernels.items():
+        signatures = signature if isinstance(signature, (list, tuple)) else [signature]
+        for i, sig in enumerate(signatures):
+            key = name if len(signatures) == 1 else native.variant_name(name, i)
+            fresh[key] = numba.njit(sig, nogil=True)(func)
+    return fresh
 
 
 def is_cached(directory: Path) -> bool:
@@ -110,11 +154,11 @@ def is_cached(directory: Path) -> bool:
     return directory.is_dir() and any(directory.rglob("*.nbi"))
 
 
-def _announce(what: str, directory: Path) -> None:
+def _announce(what: str, directory: Path, aside: str | None = None) -> None:
     from .messages import notice
 
     notice(f"compiling {what} for this machine, once (a few seconds); "
-           f"later runs load it from {directory.parent}")
+           f"later runs load it from {directory.parent}" + (f" ({aside})" if aside else ""))
 
 
-__all__ = ["compile_kernels", "is_cached", "kernel_cache_dir"]
+__all__ = ["compile_kernels", "compile_uncached", "is_cached", "kernel_cache_dir"]

@@ -7,15 +7,18 @@ import json
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tamgen.render
+from native_modules import built_kernel_modules
 
 import tamgen
-from tamgen import detmath, kernels
+from tamgen import detmath, jit, kernels
 from tamgen.generator import GENERATOR_VERSION
 from tamgen.strokes import Stroke, _fold, rasterize
 
@@ -79,7 +82,9 @@ def test_two_processes_write_identical_bytes(tmp_path):
 
 
 def test_kernels_are_cached_under_xdg_and_a_corrupt_cache_is_rebuilt(tmp_path):
-    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    # The JIT's cache: what a machine that could not build the kernels at installation
+    # (no C compiler) uses, and what TAMGEN_JIT=1 asks for.
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "xdg"), "TAMGEN_JIT": "1"}
     out = [tmp_path / "a", tmp_path / "b"]
     subprocess.run([sys.executable, "-c", _WRITE, str(out[0])], check=True, env=env)
     cached = [p for p in (tmp_path / "xdg" / "tamgen" / "kernels").rglob("*") if p.is_file()]
@@ -90,21 +95,36 @@ def test_kernels_are_cached_under_xdg_and_a_corrupt_cache_is_rebuilt(tmp_path):
                          capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert pack_checksum(out[0]) == pack_checksum(out[1])
+    # The JIT's kernels give the bytes the built ones give (the committed checksum).
+    assert pack_checksum(out[0]) == CHECKSUMS[GENERATOR_VERSION]["pencil"]
     # Nothing is compiled into the installed package.
     package = Path(kernels.__file__).parent
     assert not list(package.rglob("*.nbi"))
 
 
+_FMA = re.compile(r"\bv?f(n?)m(add|sub)\w*")
+
+
 def test_kernels_fuse_no_multiply_adds():
     # A fused multiply-add rounds once where a multiply and an add round twice: a
     # kernel compiled with one (fastmath) would place strokes differently on CPUs with
-    # and without FMA.  Compile afresh (cached code cannot be inspected) and look.
-    import numba
-
-    for name, signature in kernels._SIGNATURES.items():
-        fresh = numba.njit(signature)(kernels._PYTHON[name])
+    # and without FMA.  The JIT (a machine that could not build the kernels): compile
+    # afresh (cached code cannot be inspected) and look.
+    for name, fresh in jit.compile_uncached("tamgen.kernels").items():
         asm = "".join(fresh.inspect_asm().values())
-        assert asm and not re.search(r"\bv?f(n?)m(add|sub)\w*", asm), name
+        assert asm and not _FMA.search(asm), name
+
+
+@pytest.mark.skipif(shutil.which("objdump") is None, reason="needs objdump (binutils)")
+def test_the_kernels_built_with_the_package_fuse_no_multiply_adds():
+    # The same for what a command runs: the extensions setup.py compiled ahead of time.
+    built = sorted(Path(tamgen.__file__).parent.glob("_*_native.*"))
+    built += sorted(Path(tamgen.render.__file__).parent.glob("_*_native.*"))
+    assert len(built) == len(built_kernel_modules()), built
+    for path in built:
+        asm = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(path)],
+                             capture_output=True, text=True, check=True).stdout
+        assert "ret" in asm and not _FMA.search(asm), path.name
 
 
 def test_deterministic_sine_cosine_and_log_are_accurate():

@@ -1,0 +1,204 @@
+"""Build tamgen's compiled kernels with the package (everything else is in pyproject.toml).
+
+Each kernel module's numba kernels are compiled ahead of time into an extension
+module beside it, so that no command compiles on a user's first run
+(``tamgen/native_build.py`` says how they are built, ``tamgen/native.py`` how
+they are loaded).  A machine that cannot
+build them (no C compiler, a numba without ``numba.pycc``) gets a note and a
+working package: its kernels are then compiled on first use, once, and cached.
+
+The kernel modules compile in worker processes, one per core: numba compiles one
+function at a time in a process.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import multiprocessing
+import os
+import shutil
+import sys
+import types
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+ROOT = Path(__file__).resolve().parent
+
+# The modules that call tamgen.jit.compile_kernels (a test checks that none is missing).
+KERNEL_MODULES = (
+    "tamgen.kernels",
+    "tamgen.threshold_kernels",
+    "tamgen.render.chain_kernels",
+    "tamgen.render.silhouette_kernels",
+    "tamgen.render.surface_kernels",
+)
+# Where the packages' sources are (pyproject.toml's package-dir).
+PACKAGE_DIRS = {"tamgen": "tamgen", "tamgen.render": "render"}
+
+
+def _folder(package: str) -> Path:
+    """The source folder of ``package``, after PACKAGE_DIRS."""
+    for prefix in sorted(PACKAGE_DIRS, key=len, reverse=True):
+        if package == prefix or package.startswith(prefix + "."):
+            rest = package[len(prefix) + 1:]
+            return ROOT / PACKAGE_DIRS[prefix] / Path(*rest.split(".") if rest else ())
+    raise KeyError(package)
+
+
+def _recipe():
+    """tamgen.native_build from this tree.  The packages on the way to the kernel modules are
+    stand-ins whose ``__init__`` files do not run: a build environment has numpy and
+    numba, not the rest of tamgen's dependencies."""
+    for module in KERNEL_MODULES:
+        parts = module.split(".")
+        for i in range(1, len(parts)):
+            package = ".".join(parts[:i])
+            if package not in sys.modules:
+                stub = types.ModuleType(package)
+                stub.__path__ = [str(_folder(package))]
+                sys.modules[package] = stub
+    import tamgen.native_build
+
+    return tamgen.native_build
+
+
+def _kernel_module(extension: str) -> str:
+    """``pkg._mod_native`` -> ``pkg.mod``."""
+    package, _, leaf = extension.rpartition(".")
+    return f"{package}.{leaf.removeprefix('_').removesuffix('_native')}"
+
+
+def _note(text: str) -> None:
+    print(f"note: tamgen: {text}", file=sys.stderr)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())[:300] or type(exc).__name__
+
+
+class BuildKernels(build_ext):
+    """Compile the kernels; what fails to build is left to compile on first use."""
+
+    def build_extensions(self) -> None:
+        try:
+            recipe = _recipe()
+            todo = [ext for ext in self.extensions if not self._up_to_date(recipe, ext)]
+        except Exception as exc:
+            _note(f"could not prepare the kernels' build ({_one_line(exc)})")
+            self._fallback(len(self.extensions), len(self.extensions))
+            self._keep_built(set())
+            return
+        if not todo:
+            return
+        missing = self._compilers_missing()
+        if missing:
+            _note(f"no working {missing} compiler ({self.compiler.compiler_so[0]})")
+            self._fallback(len(todo), len(todo))
+            self._keep_built(set())
+            return
+        compiled = self._compile(recipe, todo)
+        for ext in todo:
+            if ext.name not in compiled:
+                continue
+            objects, link = compiled[ext.name]
+            for key, value in link.items():
+                setattr(ext, key, value)
+            ext.extra_objects = objects
+            ext.depends = [*ext.depends, *objects]  # else distutils thinks it up to date
+            try:
+                self.build_extension(ext)
+            except Exception as exc:
+                _note(f"could not build {ext.name} ({_one_line(exc)})")
+                compiled.pop(ext.name)
+        self._fallback(len(todo) - len(compiled), len(todo))
+        self._keep_built(set(compiled))
+
+    def _keep_built(self, built: set[str]) -> None:
+        """Forget what was not built: setuptools would copy it into the tree or the wheel."""
+        self.extensions = [ext for ext in self.extensions
+                           if ext.name in built or Path(self.get_ext_fullpath(ext.name)).is_file()]
+
+    def _compile(self, recipe, todo: list[Extension]) -> dict[str, tuple[list[str], dict]]:
+        """Each extension's object file (LLVM), in parallel where the platform forks."""
+        names = {ext.name: _kernel_module(ext.name) for ext in todo}
+        for module in names.values():
+            recipe.kernel_spec(module)  # read before forking, so each worker has them
+        temp = {name: os.path.join(self.build_temp, name) for name in names}
+        compiled: dict[str, tuple[list[str], dict]] = {}
+        workers = min(len(todo), os.cpu_count() or 1)
+        if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
+            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
+            with pool:
+                jobs = {name: pool.submit(recipe.compile_objects, module, temp[name])
+                        for name, module in names.items()}
+                for name, job in jobs.items():
+                    try:
+                        compiled[name] = job.result()
+                    except Exception as exc:
+                        _note(f"could not compile {name} ({_one_line(exc)})")
+            return compiled
+        for name, module in names.items():
+            try:
+                compiled[name] = recipe.compile_objects(module, temp[name])
+            except Exception as exc:
+                _note(f"could not compile {name} ({_one_line(exc)})")
+        return compiled
+
+    def _compilers_missing(self) -> str | None:
+        """"C" or "C++" if that compiler cannot build a trivial file (the extensions' C
+        runtime has both), else None: checked before the minutes of LLVM work."""
+        temp = Path(self.build_temp) / "compiler-check"
+        temp.mkdir(parents=True, exist_ok=True)
+        for language, name, text in (("C", "check.c", "int tamgen_check(void) { return 0; }\n"),
+                                     ("C++", "check.cpp", "extern \"C\" int tamgen_check() "
+                                                          "{ return 0; }\n")):
+            source = temp / name
+            source.write_text(text)
+            try:
+                self.compiler.compile([str(source)], output_dir=str(temp))
+            except Exception:
+                return language
+        return None
+
+    def _fallback(self, missing: int, total: int) -> None:
+        if missing:
+            _note(f"{missing} of {total} kernel modules were not built ahead of time; tamgen "
+                  "compiles them with numba on first use instead (seconds per command, once, "
+                  "then cached). To build them, install a C and C++ compiler (gcc, g++) and "
+                  "reinstall tamgen.")
+
+    def _up_to_date(self, recipe, ext: Extension) -> bool:
+        """Whether ``ext`` already holds this tree's kernels; one built in place is copied.
+
+        A wheel built from a tree whose in-place extensions (``pip install -e``) are
+        current reuses them instead of compiling the same code again.
+        """
+        target = Path(self.get_ext_fullpath(ext.name))
+        inplace = _folder(ext.name.rpartition(".")[0]) / target.name
+        key = recipe.source_key(recipe.kernel_spec(_kernel_module(ext.name)).sources)
+        for candidate in dict.fromkeys((target, inplace)):
+            if candidate.is_file() and _built_from(ext.name, candidate) == key:
+                if candidate != target:
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copyfile(candidate, target)
+                return True
+        return False
+
+
+def _built_from(extension: str, path: Path) -> int | None:
+    """The source key an extension file records (None if it cannot be loaded here)."""
+    try:
+        spec = importlib.util.spec_from_file_location(extension, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module.source_key()
+    except Exception:
+        return None
+
+
+setup(ext_modules=[Extension(f"{module.rpartition('.')[0]}._{module.rpartition('.')[2]}_native",
+                             sources=[]) for module in KERNEL_MODULES],
+      cmdclass={"build_ext": BuildKernels})
