@@ -13,8 +13,12 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from typing import TYPE_CHECKING
+
 from .errors import OutputExistsError, PackError, TamgenError
-from .pack import Pack, load_pack, write_pack
+
+if TYPE_CHECKING:
+    from .pack import Pack, load_pack, write_pack
 
 __all__ = [
     "OutputExistsError",
@@ -32,7 +36,11 @@ __all__ = [
 
 
 def __getattr__(name: str):
-    # The generator and the quality report pull in scipy/skimage; load them on use.
+    # Each part loads on first use: `tamgen --help` imports no numpy, the generator
+    # and the quality report pull in scipy/skimage.
+    if name in ("Pack", "load_pack", "write_pack"):
+        from . import pack
+        return getattr(pack, name)
     if name == "generate":
         from .generator import generate
         return generate

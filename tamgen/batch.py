@@ -38,7 +38,7 @@ from . import __version__
 from .atomic import atomic_file
 from .batch_spec import BatchJob, read_spec
 from .errors import PackError, TamgenError
-from .messages import say
+from .messages import say, waited
 from .options import quiet_option
 from .pack import FORMAT_NAME, image_name, write_json, write_pack
 
@@ -631,7 +631,6 @@ def batch_cmd(spec, output, jobs, force, quiet):
 
     spec_path = Path(spec)
     batch = read_spec(spec_path)
-    start = time.perf_counter()
     todo, _, _ = plan_batch(batch, output, force)
 
     def on_failure(name: str, why: str) -> None:
@@ -645,7 +644,7 @@ def batch_cmd(spec, output, jobs, force, quiet):
         done += f", {len(result.skipped)} already complete"
     if result.failed:
         done += f", {len(result.failed)} failed"
-    say(f"wrote {output}: {len(batch)} packs ({done}) in {time.perf_counter() - start:.1f} s; "
+    say(f"wrote {output}: {len(batch)} packs ({done}) in {waited():.1f} s; "
         f"pick one from {Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)", quiet)
     if result.failed:
         raise PackError(f"{len(result.failed)} of {len(batch)} packs failed: "

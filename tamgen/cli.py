@@ -15,18 +15,35 @@ import click
 from . import __version__
 from .errors import TamgenError
 
-# name -> "module:attribute"; each module owns its command.
+# name -> ("module:attribute", the command's short help); each module owns its command.
+# The help lines are copied here so that `tamgen --help` imports no command module
+# (numpy, OpenGL, ...): tests/test_cli_consistency.py checks them against the commands.
 COMMANDS = {
-    "generate": "tamgen.commands:generate_cmd",
-    "inspect": "tamgen.commands:inspect_cmd",
-    "bake": "tamgen.commands:bake_cmd",
-    "render": "tamgen.render.cli:render_cmd",
-    "view": "tamgen.render.cli:view_cmd",
-    "models": "tamgen.render.cli:models_cmd",
-    "export": "tamgen.export.cli:export_cmd",
-    "demo": "tamgen.demo:demo_cmd",
-    "cache": "tamgen.cache_cli:cache_cmd",
-    "batch": "tamgen.batch:batch_cmd",
+    "generate": ("tamgen.commands:generate_cmd",
+                 "Generate a tonal art map pack into OUTPUT, after Praun, Hoppe, Webb, "
+                 "Finkelstein 2001."),
+    "inspect": ("tamgen.commands:inspect_cmd",
+                "Quality report of PACK (a folder or a bundled pack name)."),
+    "bake": ("tamgen.commands:bake_cmd", "Re-render PACK from its strokes.json into OUTPUT."),
+    "render": ("tamgen.render.cli:render_cmd",
+               "Render MESH (a mesh file: OBJ, PLY, STL, OFF, GLB, glTF) or a bundled MODEL "
+               "(see `tamgen models`; default goblet) to a PNG, an SVG drawing (-o x.svg: "
+               "hatching and lines as vector paths, one Inkscape layer per tone and line "
+               "set), or a turntable GIF."),
+    "view": ("tamgen.render.cli:view_cmd",
+             "Open a window showing MESH or a bundled MODEL (default goblet) with a pack; the "
+             "pack is reloaded when it changes on disk."),
+    "models": ("tamgen.render.cli:models_cmd",
+               "List the bundled models (use a name wherever a mesh is asked for)."),
+    "export": ("tamgen.export.cli:export_cmd",
+               "Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip "
+               "levels."),
+    "demo": ("tamgen.demo:demo_cmd",
+             "Render the demo gallery: every bundled model in sketch and cartoon shading."),
+    "cache": ("tamgen.cache_cli:cache_cmd",
+              "The on-disk cache ($XDG_CACHE_HOME/tamgen): surface fields, compiled kernels."),
+    "batch": ("tamgen.batch:batch_cmd",
+              "Generate every pack listed in SPEC (TOML or JSON) into OUTPUT."),
 }
 
 
@@ -37,17 +54,15 @@ class LazyGroup(click.Group):
         return list(COMMANDS)
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
-        target = COMMANDS.get(cmd_name)
-        if target is None:
+        if cmd_name not in COMMANDS:
             return None
-        module_name, attr = target.split(":")
+        module_name, attr = COMMANDS[cmd_name][0].split(":")
         return getattr(importlib.import_module(module_name), attr)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         # Click cuts each description to the terminal width with "..."; show the
         # whole first sentence and let the formatter wrap it instead.
-        rows = [(name, self.get_command(ctx, name).get_short_help_str(limit=10_000))
-                for name in self.list_commands(ctx)]
+        rows = [(name, COMMANDS[name][1]) for name in self.list_commands(ctx)]
         with formatter.section("Commands"):
             formatter.write_dl(rows)
 

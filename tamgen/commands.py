@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import click
@@ -11,7 +10,7 @@ import click
 from .atomic import check_target
 from .bundled import resolve_pack
 from .errors import ParameterError, TamgenError
-from .messages import say, warn
+from .messages import say, waited, warn
 from .options import force_option, quiet_option
 from .pack import load_pack, write_pack
 from .params import PRESETS, load_preset, make_params, parse_set
@@ -37,6 +36,7 @@ def _targets(text: str | None) -> list[float] | None:
 
 
 def _summary(pack, seconds: float | None = None) -> str:
+    """What a pack holds; ``seconds``: the whole command's time so far (``waited``)."""
     sizes = pack.sizes
     text = (f"{pack.n_tones} tones x {len(sizes)} levels ({sizes[0]}..{sizes[-1]} px), "
             f"{len(pack.strokes or [])} strokes")
@@ -105,12 +105,11 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
         overrides["stroke_image"] = str(stroke_path)
     params = make_params(preset, overrides)
     check_target(output, force, folder=True)
-    start = time.perf_counter()
     with progress_bar(progress_steps(params), "generating", quiet) as bar:
         pack = generate(preset=preset, seed=seed, params=params, progress=bar.update)
     pack.manifest["name"] = name or preset
     write_pack(pack, output, force=force)
-    say(f"wrote {output}: {_summary(pack, time.perf_counter() - start)}; "
+    say(f"wrote {output}: {_summary(pack, waited())}; "
         f"check it with `tamgen inspect {output}`", quiet)
 
 
@@ -164,13 +163,12 @@ def bake_cmd(pack, size, keep_width, name, output, force, quiet):
 
     source = load_pack(resolve_pack(pack))
     check_target(output, force, folder=True)
-    start = time.perf_counter()
     with progress_bar(source.n_tones, "baking", quiet) as bar:
         baked = bake(source, size=size, progress=bar.update,
                      mode="keep-width" if keep_width else "scale")
     baked.manifest["name"] = name or source.name
     write_pack(baked, output, force=force)
-    say(f"wrote {output}: {_summary(baked, time.perf_counter() - start)}", quiet)
+    say(f"wrote {output}: {_summary(baked, waited())}", quiet)
     targets = baked.targets or []
     worst = max((abs(v - targets[t]) for t, row in enumerate(baked.measured())
                  for v in row), default=0.0) if len(targets) == baked.n_tones else 0.0

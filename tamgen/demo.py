@@ -22,7 +22,7 @@ from PIL import Image, ImageDraw
 from .atomic import atomic_dir, check_target
 from .bundled import BUNDLED_PACKS, bundled_pack_path
 from .export.web import write_viewer
-from .messages import say, warn
+from .messages import say, waited, warn
 from .options import force_option, quiet_option
 from .pack import load_pack, write_pack
 from .progress import progress_bar
@@ -240,8 +240,7 @@ def demo_cmd(output, size, force, quiet):
     each shading), the packs' contact sheets, a turntable GIF, index.html and
     one overview.png.
     """
-    start = time.perf_counter()
     paths = build_gallery(output, force=force, quiet=quiet, size=size)
-    lines = [f"wrote {output} in {time.perf_counter() - start:.0f} s:"]
+    lines = [f"wrote {output} in {waited():.0f} s:"]
     lines += [f"  {key:<9} {paths[key]}" for key in ("index", "overview", "turntable")]
     say("\n".join(lines), quiet)

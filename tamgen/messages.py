@@ -13,11 +13,33 @@ through :func:`set_quiet`, which the shared ``-q`` option calls.
 
 from __future__ import annotations
 
+import os
 import sys
+import time
 
 import click
 
 _quiet = False
+# When this module was first imported: the start of the clock where /proc is missing.
+_IMPORTED = time.monotonic()
+
+
+def waited() -> float:
+    """Seconds since this process started: what a command's user has waited so far.
+
+    A summary line reports this ("wrote p: ..., 1.3 s"), not the time of its main
+    step, which would leave out the imports and a first run's kernel compile.  On
+    Linux the process's start comes from /proc (10 ms steps); elsewhere the clock
+    starts when tamgen's messages were first imported, early in any command.
+    """
+    try:
+        with open("/proc/self/stat", "rb") as stat, open("/proc/uptime", "rb") as uptime:
+            # The process name (field 2) may hold spaces: fields are counted after it.
+            started = int(stat.read().rsplit(b")", 1)[1].split()[19])
+            since_boot = float(uptime.read().split()[0])
+        return max(0.0, since_boot - started / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, AttributeError):
+        return time.monotonic() - _IMPORTED
 
 
 def say(text: str, quiet: bool = False) -> None:

@@ -23,7 +23,7 @@ SMALL = ["--size", "32", "--min-size", "8", "--candidates", "8"]
 
 
 def command(name: str) -> click.Command:
-    module, attr = COMMANDS[name].split(":")
+    module, attr = COMMANDS[name][0].split(":")
     return getattr(importlib.import_module(module), attr)
 
 
@@ -77,6 +77,30 @@ def test_top_level_help_cuts_nothing_short(capsys):
     for name in COMMANDS:
         first = command(name).get_short_help_str(limit=10_000)
         assert " ".join(first.split()) in flat, name
+
+
+_IMPORTS = """
+import sys
+from tamgen.cli import main
+try:
+    main(sys.argv[1:])
+except SystemExit as exc:
+    assert exc.code == 0, exc.code
+print("IMPORTED=" + ",".join(sorted(m for m in ("numba", "moderngl", "skimage", "numpy")
+                                   if m in sys.modules)))
+"""
+
+
+@pytest.mark.parametrize("argv, allowed", [(["--help"], ""), (["models", "-q"], "numpy"),
+                                           (["models"], "numpy")])
+def test_help_and_models_import_no_heavy_package(tmp_path, argv, allowed):
+    # A command imports only what it uses: --help not even numpy, the model list no
+    # compiler, no OpenGL and no scikit-image.
+    result = subprocess.run([sys.executable, "-c", _IMPORTS, *argv], capture_output=True,
+                            text=True, cwd=tmp_path,
+                            env={**os.environ, "XDG_CACHE_HOME": str(tmp_path)})
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.strip().splitlines()[-1] == f"IMPORTED={allowed}"
 
 
 def test_quiet_prints_nothing_for_every_writer(capsys, tmp_path, pack_dir):

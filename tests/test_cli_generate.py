@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -261,3 +265,23 @@ def test_a_stroke_image_keeps_its_aspect_ratio_unless_a_width_is_set(tmp_path, c
     code, text, _ = run(["generate", "--help"], capsys)
     assert code == 0
     assert "aspect" in text and "--set width=PX" in " ".join(text.split())
+
+
+_SLOW_START = """
+import sys, time
+time.sleep(1.5)  # a slow start (imports, a first run's compile) the user waits through
+from tamgen.cli import main
+main(sys.argv[1:])
+"""
+
+
+def test_the_summary_reports_the_time_the_user_waited(tmp_path):
+    # It once timed only generate() itself: "0.4 s" after a 12 s first run.
+    argv = ["generate", "--size", "32", "--min-size", "8", "--candidates", "4",
+            "-o", str(tmp_path / "p")]
+    result = subprocess.run([sys.executable, "-c", _SLOW_START, *argv], capture_output=True,
+                            text=True, cwd=tmp_path,
+                            env={**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")})
+    assert result.returncode == 0, result.stderr[-2000:]
+    seconds = float(re.search(r"strokes, (\d+\.\d) s;", result.stderr).group(1))
+    assert seconds >= 1.5, result.stderr
