@@ -5,24 +5,36 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# The kernels compiled ahead of time (setup.py): rebuilt in place when their source changes.
+NATIVE := $(VENV)/.native
+KERNEL_SOURCES := setup.py tamgen/jit.py tamgen/native_build.py tamgen/detmath.py \
+	$(wildcard tamgen/*kernels.py render/*kernels.py render/*/*kernels.py)
 SEED ?= 1
 
 .PHONY: demo test lint bench packs docs readme clean
 
 # PYTHONWARNINGS: setuptools prints an "Editable installation" notice even with --quiet.
+# The install compiles the kernels (a minute or two on 2 cores, once).
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+# An edited kernel is compiled again (the package would otherwise fall back to the JIT).
+$(NATIVE): $(STAMP) $(KERNEL_SOURCES)
+	$(BIN)/python setup.py --quiet build_ext --inplace
+	touch $(NATIVE)
+
+demo: $(NATIVE)
 	$(BIN)/tamgen demo -o gallery --force
 	@echo "tamgen is installed in $(VENV), not on your PATH: run $(BIN)/tamgen --help, or activate it with . $(BIN)/activate"
 
-test: $(STAMP)
+# Tests run on every core (pytest-xdist), a test file per worker at a time, so that a
+# file's shared fixtures are made once.
+test: $(NATIVE)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -53,3 +65,4 @@ docs: demo
 
 clean:
 	rm -rf $(VENV) gallery build *.egg-info
+	find tamgen render -name '_*_native.*' -delete
