@@ -6,7 +6,10 @@ so that a caller's trimesh object is never modified.
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import os
+import sys
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -350,21 +353,85 @@ def resolve_mesh(spec: object) -> MeshData:
     -------
     MeshData
     """
-    import trimesh
-
-    from . import models
-
     if isinstance(spec, MeshData):
         return spec
-    if isinstance(spec, trimesh.Scene | trimesh.Trimesh):
-        return prepare(_geometries(spec, "the mesh"), name="mesh")
     if isinstance(spec, str | os.PathLike):
         path = Path(spec)
         # A bare word (no folder, no suffix) that is not a file is a model name.
         bare = isinstance(spec, str) and not path.suffix and os.sep not in spec \
             and "/" not in spec
         if bare and not path.exists():
-            return prepare(models.load_model(spec), name=spec)
+            return bundled_model(spec)
         return prepare(read_mesh_file(path), name=path.name)
+    # A trimesh object comes from a caller who imported trimesh already.
+    trimesh = sys.modules.get("trimesh")
+    if trimesh is not None and isinstance(spec, trimesh.Scene | trimesh.Trimesh):
+        return prepare(_geometries(spec, "the mesh"), name="mesh")
     raise MeshError(f"cannot use a {type(spec).__name__} as a mesh; "
                     "give a file path, a model name or a trimesh.Trimesh")
+
+
+# What a prepared bundled model depends on: the code that builds and prepares it.
+_MODEL_SOURCES = ("models.py", "meshes.py", "normals.py")
+_TOPOLOGY_FIELDS = ("tri", "unit", "angles", "first", "second", "unpaired", "shell",
+                    "open_shell")
+_OPTIONAL_FIELDS = ("uv", "colors", "normals_given", "base_color")
+
+
+def bundled_model(name: str) -> MeshData:
+    """The bundled model ``name``, prepared: read from the cache, or built once.
+
+    Building one takes trimesh (about a second to import, and the model's own
+    construction); the prepared arrays are cached under ``$XDG_CACHE_HOME/tamgen``,
+    keyed by the code that builds them and trimesh's version, so a later run
+    draws it without importing trimesh.
+
+    Raises
+    ------
+    MeshError
+        For an unknown name, listing the known ones.
+    """
+    from importlib import metadata
+
+    from tamgen import cache
+
+    from . import models
+
+    if name not in models.list_models():
+        models.load_model(name)  # raises the MeshError that lists the models
+    here = Path(__file__).parent
+    digest = hashlib.sha256()
+    for source in _MODEL_SOURCES:
+        digest.update((here / source).read_bytes())
+    key = cache.cache_key("model", "1", {}, {"name": name, "code": digest.hexdigest(),
+                                             "trimesh": metadata.version("trimesh")})
+    stored = cache.load(key)
+    if stored is not None:
+        with contextlib.suppress(KeyError, ValueError, TypeError):
+            return _from_arrays(name, stored)
+    mesh = prepare(models.load_model(name), name=name)
+    cache.store(key, _to_arrays(mesh))
+    return mesh
+
+
+def _to_arrays(mesh: MeshData) -> dict[str, np.ndarray]:
+    arrays = {"positions": mesh.positions, "normals": mesh.normals, "faces": mesh.faces}
+    arrays.update({f: getattr(mesh, f) for f in _OPTIONAL_FIELDS
+                   if getattr(mesh, f) is not None})
+    if mesh.topology is not None:
+        arrays["topology.n_points"] = np.array(mesh.topology.n_points, np.int64)
+        arrays.update({f"topology.{f}": getattr(mesh.topology, f) for f in _TOPOLOGY_FIELDS})
+    return arrays
+
+
+def _from_arrays(name: str, arrays: dict[str, np.ndarray]) -> MeshData:
+    """A :class:`MeshData` from :func:`_to_arrays`'s arrays (KeyError if one is missing)."""
+    from .normals import Topology
+
+    topology = None
+    if "topology.n_points" in arrays:
+        topology = Topology(n_points=int(arrays["topology.n_points"]),
+                            **{f: arrays[f"topology.{f}"] for f in _TOPOLOGY_FIELDS})
+    return MeshData(positions=arrays["positions"], normals=arrays["normals"],
+                    faces=arrays["faces"], name=name, topology=topology,
+                    **{f: arrays.get(f) for f in _OPTIONAL_FIELDS})

@@ -57,12 +57,34 @@ def check_smooth_angle(angle: object) -> float:
 
 
 def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Connected-component label (0..k-1) of each of ``n`` nodes joined by pairs (a, b)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    """Connected-component label (0..k-1) of each of ``n`` nodes joined by pairs (a, b).
 
-    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n)).tocsr()
-    return connected_components(graph, directed=False)[1]
+    Components are numbered by their smallest node, as scipy's
+    ``connected_components`` numbers them (it visits nodes in order): the same
+    labels, without importing scipy.sparse (a quarter of a second) on a render's
+    way to its first frame.  Union by hooking, vectorised: every pair's larger
+    root points to the smaller, then pointers are jumped until each node points
+    at its root; a few rounds, each a few array operations, whatever the graph's
+    shape.  Pointers only ever go to smaller nodes, so each component's root is
+    its smallest node.
+    """
+    a = np.asarray(a, dtype=np.int64)
+    b = np.asarray(b, dtype=np.int64)
+    parent = np.arange(n, dtype=np.int64)
+    while True:
+        root_a, root_b = parent[a], parent[b]
+        apart = root_a != root_b
+        if not apart.any():
+            break
+        high = np.maximum(root_a[apart], root_b[apart])
+        low = np.minimum(root_a[apart], root_b[apart])
+        np.minimum.at(parent, high, low)
+        while True:
+            jumped = parent[parent]
+            if np.array_equal(jumped, parent):
+                break
+            parent = jumped
+    return np.unique(parent, return_inverse=True)[1].reshape(n)
 
 
 @dataclass(frozen=True)

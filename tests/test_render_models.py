@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
+from tamgen.render.models import list_models, load_model
 from test_render_helpers import assert_not_blank
 
 
@@ -174,3 +179,38 @@ def test_fractal_has_many_silhouette_edges():
     sc.set_mesh("cc-cube")
     assert many > 5 * len(sc.silhouette_edges())
     sc.release()
+
+
+_WARM_MODEL = """
+import sys
+from tamgen.render.meshes import bundled_model
+mesh = bundled_model(sys.argv[1])
+print(len(mesh.faces), "trimesh" in sys.modules, "scipy" in sys.modules)
+"""
+
+
+def test_a_bundled_model_is_prepared_once_then_read_without_trimesh(tmp_path, monkeypatch):
+    from dataclasses import fields
+
+    from tamgen.render.meshes import bundled_model, prepare
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    for name in list_models():
+        fresh = prepare(load_model(name), name=name)
+        for mesh in (bundled_model(name), bundled_model(name)):  # built, then cached
+            for f in fields(fresh):
+                want, got = getattr(fresh, f.name), getattr(mesh, f.name)
+                if f.name == "topology":
+                    for g in fields(want):
+                        assert np.array_equal(getattr(want, g.name), getattr(got, g.name))
+                elif isinstance(want, np.ndarray):
+                    assert want.dtype == got.dtype and np.array_equal(want, got), f.name
+                else:
+                    assert want == got, f.name
+    # A later process draws it without importing trimesh (a second) or scipy.
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    result = subprocess.run([sys.executable, "-c", _WARM_MODEL, "goblet"], env=env,
+                            capture_output=True, text=True, check=True)
+    faces, trimesh_loaded, scipy_loaded = result.stdout.split()
+    assert int(faces) == len(load_model("goblet").faces)
+    assert (trimesh_loaded, scipy_loaded) == ("False", "False")

@@ -435,3 +435,24 @@ def test_view_key_n_cycles_asked_flat_and_smooth():
     assert seen == [0.0, 180.0, None, 0.0]
     assert [next_normals(a, 45.0) for a in (45.0, 0.0, 180.0)] == [0.0, 180.0, 45.0]
     assert next_normals(0.0, 0.0) == 180.0 and next_normals(180.0, 0.0) == 0.0
+
+
+def test_components_are_numbered_as_scipy_numbers_them():
+    # The fans and shells were labelled by scipy.sparse.csgraph; the labels order the
+    # split vertices, so the numpy version must give the very same numbers.
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from tamgen.render.normals import _components
+
+    rng = np.random.default_rng(5)
+    for trial in range(200):
+        n = int(rng.integers(1, 300))
+        if trial % 3 == 0:  # a long chain in shuffled order: the worst case for hooking
+            order = rng.permutation(n)
+            a, b = order[:-1], order[1:]
+        else:
+            m = int(rng.integers(0, 2 * n))
+            a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+        graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(n, n)).tocsr()
+        expected = connected_components(graph, directed=False)[1]
+        assert np.array_equal(_components(n, a, b), expected), trial
