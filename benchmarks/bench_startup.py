@@ -11,8 +11,10 @@ Prints one JSON object per line:
   ``runs`` times, with ``min_s`` and ``median_s`` of the wall time, the target it is
   held to, and ``cache``: ``cold`` runs each get an empty ``XDG_CACHE_HOME`` (a
   first run after installing), ``warm`` ones share one filled by a run before them.
-  ``heavy`` lists the heavy packages (numba, moderngl, scikit-image, scipy,
-  trimesh) the command imported; ``said`` is the summary line it printed;
+  ``cpu_median_s`` is the command's CPU time (user + system, its threads and
+  children included), which a loaded machine inflates less.  ``heavy`` lists the
+  heavy packages (numba, moderngl, scikit-image, scipy, trimesh) the command
+  imported; ``said`` is the summary line it printed;
 * the baselines, in the same run: ``python -c pass`` and ``python -c "import numpy"``.
 
 The install is a non-editable one in a virtual environment of its own, whose
@@ -30,6 +32,7 @@ import itertools
 import json
 import os
 import platform
+import resource
 import shutil
 import statistics
 import subprocess
@@ -117,7 +120,7 @@ _fresh = itertools.count()
 
 
 def run_case(python: Path, args: list[str], cache: str, runs: int, work: Path) -> dict:
-    times, said, heavy = [], "", []
+    times, cpus, said, heavy = [], [], "", []
     for i in range(runs + (1 if cache == "warm" else 0)):
         xdg = work / (f"xdg-cold-{next(_fresh)}" if cache == "cold" else "xdg-warm")
         out = work / "out" / f"{time.monotonic_ns()}"
@@ -125,10 +128,10 @@ def run_case(python: Path, args: list[str], cache: str, runs: int, work: Path) -
         argv = [a.replace("{out}", str(out)) for a in args]
         env = {**os.environ, "XDG_CACHE_HOME": str(xdg)}
         env.pop("TAMGEN_JIT", None)
-        start = time.perf_counter()
+        start, before = time.perf_counter(), _children_cpu()
         result = subprocess.run([str(python), "-c", _RUN.format(heavy=HEAVY), *argv],
                                 capture_output=True, text=True, env=env, cwd=work)
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, _children_cpu() - before
         if result.returncode != 0:
             raise RuntimeError(f"tamgen {' '.join(argv)} failed: {result.stderr[-2000:]}")
         lines = [line for line in result.stderr.splitlines() if line.strip()]
@@ -138,18 +141,29 @@ def run_case(python: Path, args: list[str], cache: str, runs: int, work: Path) -
         if cache == "warm" and i == 0:
             continue  # fills the cache
         times.append(wall)
+        cpus.append(cpu)
     return {"runs": len(times), "min_s": round(min(times), 3),
-            "median_s": round(statistics.median(times), 3), "heavy": heavy, "said": said}
+            "median_s": round(statistics.median(times), 3),
+            "cpu_median_s": round(statistics.median(cpus), 3), "heavy": heavy, "said": said}
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of this process's finished children: on a loaded
+    machine the wall time includes waiting for a core, the CPU time does not."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def baseline(python: Path, code: str, runs: int) -> dict:
-    times = []
+    times, cpus = [], []
     for _ in range(runs):
-        start = time.perf_counter()
+        start, before = time.perf_counter(), _children_cpu()
         subprocess.run([str(python), "-c", code], check=True)
         times.append(time.perf_counter() - start)
+        cpus.append(_children_cpu() - before)
     return {"runs": runs, "min_s": round(min(times), 3),
-            "median_s": round(statistics.median(times), 3)}
+            "median_s": round(statistics.median(times), 3),
+            "cpu_median_s": round(statistics.median(cpus), 3)}
 
 
 def main() -> None:
