@@ -143,8 +143,8 @@ def bench_silhouettes(et, label: str, n_faces: int, frames: int) -> dict:
     the faces of the undecided clusters, a share that shrinks as the mesh gets
     finer; the build is linear too (a radix sort and counting sorts).
     """
-    from tamgen.render.edges import COMPILED_WALK_FACES
-    from tamgen.render.silhouette_kernels import build_clusters
+    from tamgen.render.lines.edges import COMPILED_WALK_FACES
+    from tamgen.render.lines.silhouette_kernels import build_clusters
 
     t0, c0 = time.perf_counter(), time.process_time()
     clusters = build_clusters(et.points, et.edges, et.pair_edge, et.pair_a, et.pair_b,
@@ -185,7 +185,8 @@ def bench_line_pass(scene, label: str, frames: int) -> dict:
     :func:`chains.gl_instances` (the same runs through numpy: the baseline).
     Median wall and CPU milliseconds over ``frames`` views.
     """
-    from tamgen.render import camera, chains
+    from tamgen.render import camera
+    from tamgen.render.lines import chains
 
     et = scene.edges
     scene.mode, scene.silhouettes = "lambert", True
@@ -245,9 +246,9 @@ def bench_preparation(label: str, mesh, repeats: int) -> dict:
     table every mesh has always needed: the baseline.  ``trimesh_normals`` is
     the smooth-normal computation ``prepare`` used to delegate to trimesh.
     """
-    from tamgen.render.edges import build_edge_table
-    from tamgen.render.meshes import prepare
-    from tamgen.render.normals import DEFAULT_SMOOTH_ANGLE, shading_mesh
+    from tamgen.render.lines.edges import build_edge_table
+    from tamgen.render.mesh.meshes import prepare
+    from tamgen.render.mesh.normals import DEFAULT_SMOOTH_ANGLE, shading_mesh
 
     parts: dict[str, list[float]] = {"prepare": [], "split": [], "edge_table": [],
                                      "trimesh_normals": []}
@@ -315,8 +316,8 @@ def main() -> None:
     args = parser.parse_args()
 
     from tamgen.render import Scene
-    from tamgen.render.context import offscreen_context
-    from tamgen.render.models import torus
+    from tamgen.render.gl.context import offscreen_context
+    from tamgen.render.mesh.models import torus
 
     ctx = offscreen_context()
     info = {"case": "machine", "renderer": ctx.info.get("GL_RENDERER"),
@@ -329,7 +330,7 @@ def main() -> None:
     meshes = [("goblet", "goblet"), ("torus-100k", torus(250, 200))]
     if not args.quick:
         meshes.append(("torus-1m", torus(1000, 500)))
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     for label, mesh in meshes:
         trimesh_mesh = load_model(mesh) if isinstance(mesh, str) else mesh

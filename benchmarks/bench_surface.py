@@ -46,10 +46,10 @@ def _load() -> float:
 
 
 def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
-    from tamgen.render.edges import build_edge_table
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.models import torus
-    from tamgen.render.surface import surface_map
+    from tamgen.render.lines.edges import build_edge_table
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.models import torus
+    from tamgen.render.surface.mapping import surface_map
 
     from tamgen import cache
 
@@ -87,7 +87,6 @@ def bench_kernels() -> dict:
 
     numba_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    import tamgen.render.surface_kernels  # noqa: F401
 
     cold = time.perf_counter() - t0
     # A second process finds them compiled in the cache, as every run after the first does.
@@ -167,7 +166,7 @@ def main() -> None:
         return
 
     from tamgen.render import Scene
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     ctx = offscreen_context()
     print(json.dumps({"case": "renderer", "renderer": ctx.info.get("GL_RENDERER")}), flush=True)

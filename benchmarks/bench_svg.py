@@ -40,8 +40,7 @@ def median_seconds(fn, repeats: int) -> float:
 
 def bench_mesh(label: str, mesh, repeats: int, uv: str = "screen") -> dict:
     from tamgen.render import Scene
-
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     scene = Scene(WIDTH, HEIGHT)
     scene.set_mesh(mesh)
@@ -79,9 +78,8 @@ def bench_mesh(label: str, mesh, repeats: int, uv: str = "screen") -> dict:
 def bench_stages(repeats: int) -> dict:
     """Where the goblet's SVG time goes."""
     from tamgen.render import Scene
-    from tamgen.render.frame_buffers import read_frame_buffers
-
-    from tamgen.svg import drawing
+    from tamgen.render.svg import drawing
+    from tamgen.render.svg.frame_buffers import read_frame_buffers
 
     scene = Scene(WIDTH, HEIGHT)
     scene.set_mesh("goblet")
@@ -115,8 +113,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per case")
     args = parser.parse_args()
 
-    from tamgen.render.context import offscreen_context
-    from tamgen.render.models import torus
+    from tamgen.render.gl.context import offscreen_context
+    from tamgen.render.mesh.models import torus
 
     ctx = offscreen_context()
     print(json.dumps({"case": "machine", "renderer": ctx.info.get("GL_RENDERER")}), flush=True)

@@ -52,13 +52,14 @@ def first_frame(url: str, expression: str) -> float:
 
 
 def export(folder: Path, mesh) -> Path:
+    from tamgen.render.web import export as web
+
     import tamgen
     from tamgen.bundled import bundled_pack_path
-    from tamgen.export import export_pack, web
 
     pack = tamgen.load_pack(bundled_pack_path("pencil"))
     content = web.WebContent(meshes=(mesh,))  # what `tamgen export pencil --format web` holds
-    return export_pack(pack, folder, "web", web_content=content)
+    return web.export_web(pack, folder, content)
 
 
 def main() -> None:
@@ -67,9 +68,8 @@ def main() -> None:
     args = parser.parse_args()
 
     from headless_chromium import find_chromium
-    from tamgen.render.models import torus
-
-    from tamgen.export import web
+    from tamgen.render.mesh.models import torus
+    from tamgen.render.web import export as web
 
     if find_chromium() is None:
         raise SystemExit("no chromium; apt-get install chromium")

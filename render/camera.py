@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from . import settings
+
 FOV_Y_DEG = 30.0
 _MARGIN = 1.08  # fraction of the frame the unit sphere may fill, inverted
 
@@ -104,3 +106,50 @@ def to_window(points: np.ndarray, mv: np.ndarray, proj: np.ndarray, width: int, 
     ndc = clip[:, :3] / w[:, None]
     return np.stack([(ndc[:, 0] * 0.5 + 0.5) * width, (0.5 - ndc[:, 1] * 0.5) * height,
                      ndc[:, 2] * 0.5 + 0.5, w], axis=1)
+
+
+class Camera:
+    """Where the model is seen from: its rotation and the zoom (a scene's ``camera``).
+
+    Parameters
+    ----------
+    rotation : (float, float)
+        Model (yaw, pitch) in degrees.
+    zoom : float
+        1 fits the model's bounding sphere in the frame; 2 is twice as close.
+    """
+
+    rotation = settings.pair()
+    zoom = settings.number(0.0, low_open=True)
+
+    def __init__(self, rotation: tuple[float, float] = (0.0, 15.0), zoom: float = 1.0) -> None:
+        self.rotation = rotation
+        self.zoom = zoom
+
+    def view(self, width: int, height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """(model-view, projection, eye in model space, eye distance) for a frame size."""
+        return view_setup(width, height, *self.rotation, float(self.zoom))
+
+
+class Lighting:
+    """The light on the model: one directional light and an ambient floor (a scene's ``lighting``).
+
+    Parameters
+    ----------
+    direction : (float, float)
+        (azimuth, elevation) in degrees: azimuth 0 = from the viewer, +90 =
+        from the viewer's right; elevation up from the horizontal.
+    ambient : float
+        Light intensity of surfaces turned away from the light (0..1).
+    """
+
+    direction = settings.pair()
+    ambient = settings.number(0.0, 1.0)
+
+    def __init__(self, direction: tuple[float, float] = (30.0, 30.0), ambient: float = 0.1) -> None:
+        self.direction = direction
+        self.ambient = ambient
+
+    def vector(self) -> np.ndarray:
+        """Unit vector towards the light in eye space."""
+        return light_direction(*self.direction)

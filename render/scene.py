@@ -16,27 +16,29 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from tamgen.threshold import DEFAULT_RAMP
+from tamgen.tone_map import DEFAULT_TONE, TONE_MODES, ToneMap, measured_tones
 
-from . import camera, chains, settings
+from . import camera, settings
 from .colors import RGB, ColorLike, parse_color, parse_ramp
-from .context import flush, max_samples, offscreen_context
-from .direction_field import direction_setting
-from .edges import EdgeTable, build_edge_table
 from .errors import RenderError
-from .line_visibility import GpuDepthProbe, build_probe_program
-from .meshes import MeshData, check_up, orient, resolve_mesh
-from .normals import check_smooth_angle, shading_mesh
-from .program_set import ProgramSet
-from .programs import build_program
-from .surface import SurfaceDraw, SurfaceMap, surface_anisotropy, surface_programs
-from .textures import (
+from .gl.context import flush, max_samples, offscreen_context
+from .gl.program_set import ProgramSet
+from .gl.programs import build_program
+from .lines import chains
+from .lines.edges import EdgeTable, build_edge_table
+from .lines.visibility import GpuDepthProbe, build_probe_program
+from .materials.textures import (
     PackTextures,
     ramp_texture,
     upload_base_color,
     upload_pack,
     upload_thresholds,
 )
-from .tone_map import DEFAULT_TONE, TONE_MODES, ToneMap, measured_tones
+from .mesh.data import MeshData
+from .mesh.meshes import check_up, orient, resolve_mesh
+from .mesh.normals import check_smooth_angle, shading_mesh
+from .surface.direction_field import direction_setting
+from .surface.mapping import SurfaceDraw, SurfaceMap, surface_anisotropy, surface_programs
 
 if TYPE_CHECKING:
     import moderngl
@@ -368,8 +370,8 @@ class Scene:
         the mesh or the direction changes.  ``progress`` is called with step
         counts (:data:`render.surface.STAGES` in all).
         """
-        from .direction_field import DEFAULT_DIRECTION, parse_direction
-        from .surface import surface_map
+        from .surface.direction_field import DEFAULT_DIRECTION, parse_direction
+        from .surface.mapping import surface_map
 
         if self._mesh is None:
             self.set_mesh("goblet")
@@ -621,8 +623,8 @@ class Scene:
     def _surface_uniforms(self, prog: moderngl.Program, tile_px: int) -> None:
         import math
 
-        from .lapped import BLEND_WIDTH
-        from .surface import default_tiles, first_hatch_angle
+        from .surface.lapped import BLEND_WIDTH
+        from .surface.mapping import default_tiles, first_hatch_angle
 
         tiles = default_tiles(tile_px) if self.tiles is None else float(self.tiles)
         if not tiles > 0:

@@ -1,9 +1,11 @@
-"""Checked attributes of :class:`tamgen.render.Scene`: a bad value fails where it is set.
+"""Checked settings of the scene and its parts: a bad value fails where it is set.
 
-``scene.mode = "cartoon"`` raises at once, with the allowed values, instead of
-at the next ``render()``. The error is a :class:`SettingError`: a ``ValueError``
-for Python code, and a :class:`tamgen.TamgenError` so that the command line
-reports it in one line.
+``scene.mode = "cartoon"`` or ``material.tone = "dither"`` raises at once,
+with the allowed values, instead of at the next ``render()``.  The error is a
+:class:`SettingError`: a ``ValueError`` for Python code, and a
+:class:`tamgen.TamgenError` so that the command line reports it in one line.
+The message names the setting as it was written (``Scene.tone`` through the
+scene's shorthand, ``SketchMaterial.tone`` on the material itself).
 """
 
 from __future__ import annotations
@@ -20,7 +22,11 @@ class SettingError(RenderError, ValueError):
 
 
 class Checked:
-    """A data descriptor that passes every assigned value through ``check(name, value)``."""
+    """A data descriptor that passes every assigned value through ``check(label, value)``.
+
+    ``label`` is ``Owner.name`` (the class the setting belongs to, then its
+    name): the words the error message uses.
+    """
 
     def __init__(self, check: Callable[[str, Any], Any]) -> None:
         self.check = check
@@ -35,7 +41,28 @@ class Checked:
         return obj.__dict__[self.name]
 
     def __set__(self, obj: Any, value: Any) -> None:
-        obj.__dict__[self.name] = self.check(self.name, value)
+        self.assign(obj, value, f"{type(obj).__name__}.{self.name}")
+
+    def assign(self, obj: Any, value: Any, label: str) -> None:
+        """Check ``value`` and store it on ``obj``; a mistake's message names ``label``."""
+        obj.__dict__[self.name] = self.check(label, value)
+
+
+def settings_of(cls: type) -> dict[str, Checked]:
+    """The checked settings a class declares (its own and its bases'), by name."""
+    found: dict[str, Checked] = {}
+    for klass in reversed(cls.__mro__):
+        found.update({k: v for k, v in vars(klass).items() if isinstance(v, Checked)})
+    return found
+
+
+def flag() -> Checked:
+    """True or False (0 and 1 too), kept as a bool."""
+    def check(name: str, value: Any) -> bool:
+        if value not in (True, False):  # bool, numpy bool, 0 or 1
+            raise SettingError(f"{name} must be True or False, not {value!r}")
+        return bool(value)
+    return Checked(check)
 
 
 def choice(values: Sequence[str]) -> Checked:
@@ -43,7 +70,7 @@ def choice(values: Sequence[str]) -> Checked:
     def check(name: str, value: Any) -> Any:
         if value not in values:
             allowed = ", ".join(repr(v) for v in values)
-            raise SettingError(f"Scene.{name} must be one of {allowed}, not {value!r}")
+            raise SettingError(f"{name} must be one of {allowed}, not {value!r}")
         return value
     return Checked(check)
 
@@ -54,7 +81,7 @@ def pair() -> Checked:
         try:
             a, b = (float(v) for v in value)
         except (TypeError, ValueError):
-            raise SettingError(f"Scene.{name} must be two numbers, e.g. (30.0, 20.0), "
+            raise SettingError(f"{name} must be two numbers, e.g. (30.0, 20.0), "
                                f"not {value!r}") from None
         return a, b
     return Checked(check)
@@ -76,7 +103,7 @@ def number(low: float | None = None, high: float | None = None, *, low_open: boo
             lo = "" if low is None else f"{'>' if low_open else '>='} {low:g}"
             hi = "" if high is None else f"{'<' if high_open else '<='} {high:g}"
             rule = " and ".join(p for p in (lo, hi) if p)
-            raise SettingError(f"Scene.{name} must be a number {rule}, not {value!r}")
+            raise SettingError(f"{name} must be a number {rule}, not {value!r}")
         return value
     return Checked(check)
 
@@ -89,6 +116,6 @@ def color(optional: bool = False) -> Checked:
         try:
             parse_color(value)
         except RenderError as exc:
-            raise SettingError(f"Scene.{name}: {exc}") from None
+            raise SettingError(f"{name}: {exc}") from None
         return value
     return Checked(check)

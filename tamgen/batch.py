@@ -1,4 +1,4 @@
-"""``tamgen batch SPEC -o DIR``: many packs from one spec, on a pool of processes.
+"""Batches: many packs from one spec, on a pool of processes (``tamgen batch SPEC -o DIR``).
 
 The spec (:mod:`tamgen.batch_spec`) is read, expanded and checked before
 anything runs.  Each pack is generated in a worker process and written
@@ -21,7 +21,6 @@ import multiprocessing
 import os
 import queue as queue_module
 import signal
-import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -31,24 +30,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import click
-import numpy as np
-
-from . import __version__
-from .atomic import atomic_file
-from .batch_spec import BatchJob, read_spec
-from .errors import PackError, TamgenError
-from .messages import say
-from .options import quiet_option
-from .pack import FORMAT_NAME, image_name, write_json, write_pack
-
-INDEX_FORMAT = "tamgen-batch"
-INDEX_VERSION = 1
-INDEX_JSON = "index.json"
-INDEX_PNG = "index.png"
-# Thumbnails show the pack's own level of this size (strokes keep their pixel
-# width, so every pack is seen at the same scale).
-THUMB = 128
+from .batch_index import INDEX_FORMAT, INDEX_JSON, pack_manifest, write_index
+from .batch_spec import BatchJob
+from .errors import TamgenError
+from .pack import write_pack
 
 
 @dataclass
@@ -119,7 +104,7 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
     progress = progress or (lambda n: None)
     on_failure = on_failure or (lambda name, why: None)
     result = BatchResult(skipped=skipped)
-    _write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
+    write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
 
     def finished(job: BatchJob, error: str | None) -> None:
         if error is None:
@@ -139,7 +124,7 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
         _run_pool(todo, out, replace, min(n_jobs, len(todo)), progress, finished)
     order = {job.name: i for i, job in enumerate(jobs)}
     result.generated.sort(key=order.get)
-    result.index = _write_index(out, jobs, result.failed, spec_name)
+    result.index = write_index(out, jobs, result.failed, spec_name)
     return result
 
 
@@ -202,7 +187,7 @@ def pack_state(folder: Path, job: BatchJob, force: bool = False) -> str:
 
     if not folder.exists() and not folder.is_symlink():
         return "missing"
-    manifest = _manifest(folder)
+    manifest = pack_manifest(folder)
     batch = (manifest or {}).get("batch")
     complete = (isinstance(batch, dict) and batch.get("fingerprint") == job.fingerprint()
                 and all((folder / name).is_file() for row in manifest.get("files", [])
@@ -214,16 +199,6 @@ def pack_state(folder: Path, job: BatchJob, force: bool = False) -> str:
             raise TamgenError(f"{folder} {reason}; move it (or those files) away or rename "
                               "the entry")
     return state
-
-
-def _manifest(folder: Path) -> dict[str, Any] | None:
-    try:
-        data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
-        return None
-    if folder.is_symlink() or not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
-        return None
-    return data
 
 
 def _check_folder(out: Path) -> Path:
@@ -463,191 +438,3 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
     pool.shutdown(wait=True)
     with contextlib.suppress(Exception):
         progress_queue.close()
-
-
-# -- the index -----------------------------------------------------------------
-
-def _write_index(out: Path, jobs: list[BatchJob], failed: dict[str, str],
-                 spec_name: str | None, pending: set[str] | None = None) -> Path:
-    """Write ``index.json`` and ``index.png`` from what is in ``out`` now."""
-    entries = []
-    for job in jobs:
-        entry = job.to_json()
-        entry["path"] = job.name
-        manifest = None if pending and job.name in pending else _manifest(out / job.name)
-        batch = (manifest or {}).get("batch", {})
-        if manifest is not None and batch.get("fingerprint") == job.fingerprint():
-            entry.update(status="ok", **_summary(manifest))
-        elif pending and job.name in pending:
-            entry["status"] = "pending"
-        else:
-            entry["status"] = "failed"
-            entry["error"] = failed.get(job.name, "not generated")
-        entries.append(entry)
-    index = {
-        "format": INDEX_FORMAT,
-        "format_version": INDEX_VERSION,
-        "generator": f"tamgen {__version__}",
-        "spec": spec_name,
-        "contact_sheet": INDEX_PNG,
-        "ok": sum(e["status"] == "ok" for e in entries),
-        "failed": sum(e["status"] == "failed" for e in entries),
-        "packs": entries,
-    }
-    if pending is None:
-        with atomic_file(out / INDEX_PNG, force=True) as tmp:
-            _save_png(contact_sheet(out, entries), tmp)
-    # JSON carries no signature: the index is tamgen's when it reads as one
-    # (_prepare_folder refused any other folder), so replace it directly.
-    fd, name = tempfile.mkstemp(prefix=f".{INDEX_JSON}.tmp-", dir=out)
-    os.close(fd)
-    try:
-        write_json(index, Path(name))
-        os.chmod(name, 0o644)
-        os.replace(name, out / INDEX_JSON)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(name)
-        raise
-    return out / INDEX_JSON
-
-
-def _summary(manifest: dict[str, Any]) -> dict[str, Any]:
-    targets = manifest.get("targets") or []
-    measured = manifest.get("measured") or []
-    worst = max((abs(v - targets[t]) for t, row in enumerate(measured) for v in row
-                 if t < len(targets)), default=None)
-    return {"tones": manifest.get("tones"), "sizes": manifest.get("sizes"),
-            "targets": targets, "worst_tone_error": None if worst is None else round(worst, 4),
-            "contact": f"{manifest.get('name')}/{manifest.get('contact_sheet', 'contact.png')}"}
-
-
-def _thumbnail(folder: Path, tone: int, sizes: list[int]) -> np.ndarray:
-    """The pack's own drawing at THUMB px: its level of that size, else the nearest."""
-    from PIL import Image
-
-    level = min(range(len(sizes)), key=lambda m: (abs(np.log2(sizes[m] / THUMB)), m))
-    with Image.open(folder / image_name(tone, level)) as im:
-        img = np.asarray(im.convert("L"))
-    size = sizes[level]
-    if size < THUMB:
-        reps = THUMB // size
-        return np.tile(img, (reps, reps))
-    if size > THUMB:
-        f = size // THUMB
-        return img.reshape(THUMB, f, THUMB, f).mean(axis=(1, 3)).round().astype(np.uint8)
-    return img
-
-
-LABEL_WIDTH = 240
-MARGIN = 8
-
-
-def contact_sheet(out: Path, entries: list[dict[str, Any]]) -> np.ndarray:
-    """One row per pack: its name, preset, seed and swept values, then every tone.
-
-    Parameters
-    ----------
-    out : Path
-        The batch folder.
-    entries : list of dict
-        The index's ``packs``.
-
-    Returns
-    -------
-    ndarray
-        ``uint8`` greyscale sheet.
-    """
-    from PIL import Image, ImageDraw, ImageFont
-
-    columns = max([e.get("tones") or 1 for e in entries] + [1])
-    row_h = THUMB + MARGIN
-    width = LABEL_WIDTH + columns * (THUMB + MARGIN) + MARGIN
-    sheet = Image.new("L", (width, MARGIN + len(entries) * row_h), 200)
-    draw = ImageDraw.Draw(sheet)
-    font = ImageFont.load_default()
-    for row, entry in enumerate(entries):
-        y = MARGIN + row * row_h
-        lines = [entry["name"], f"{entry['preset']}, seed {entry['seed']}"]
-        lines += [f"{k} = {v}" for k, v in entry["swept"].items() if k != "seed"]
-        if entry["status"] == "ok":
-            lines.append(f"{entry['sizes'][0]} px, tone error {entry['worst_tone_error']}")
-            for t in range(entry["tones"]):
-                try:
-                    thumb = _thumbnail(out / entry["path"], t, entry["sizes"])
-                except (OSError, ValueError):
-                    continue
-                sheet.paste(Image.fromarray(thumb, mode="L"),
-                            (LABEL_WIDTH + MARGIN + t * (THUMB + MARGIN), y))
-        else:
-            lines.append(f"{entry['status']}: {entry.get('error', '')}")
-        for i, line in enumerate(lines):
-            draw.text((MARGIN, y + 4 + 14 * i), _fit(draw, font, line), fill=0, font=font)
-    return np.asarray(sheet)
-
-
-def _fit(draw, font, text: str) -> str:
-    """``text`` cut to the label column."""
-    limit = LABEL_WIDTH - 2 * MARGIN
-    if draw.textlength(text, font=font) <= limit:
-        return text
-    while text and draw.textlength(text + "...", font=font) > limit:
-        text = text[:-1]
-    return text + "..."
-
-
-def _save_png(array: np.ndarray, path: Path) -> None:
-    from PIL import Image
-
-    from .ownership import png_info
-
-    Image.fromarray(array, mode="L").save(path, format="PNG", optimize=False, compress_level=6,
-                                          pnginfo=png_info())
-
-
-# -- the command ---------------------------------------------------------------
-
-@click.command("batch")
-@click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
-              help="Batch folder: one pack folder per entry, plus index.json and index.png.")
-@click.option("-j", "--jobs", type=click.IntRange(1, None), default=default_jobs,
-              show_default="the number of CPUs", help="Packs generated at once, one process each.")
-@click.option("--force", is_flag=True,
-              help="Regenerate packs that are already complete, and replace packs in the "
-                   "folder made with other parameters.")
-@quiet_option("No progress bar or summary (failures and warnings still show).")
-def batch_cmd(spec, output, jobs, force, quiet):
-    """Generate every pack listed in SPEC (TOML or JSON) into OUTPUT.
-
-    Each entry names a pack and gives its preset, seed and parameter
-    overrides (`set`); a range of seeds or values expands into several packs.
-    Packs already complete in OUTPUT are skipped.  A pack that fails is
-    reported by name and the others carry on; the exit code is then 1.
-    OUTPUT/index.json lists every pack and OUTPUT/index.png shows them all.
-    See the README for the spec's format.
-    """
-    from .progress import progress_bar
-
-    spec_path = Path(spec)
-    batch = read_spec(spec_path)
-    start = time.perf_counter()
-    todo, _, _ = plan_batch(batch, output, force)
-
-    def on_failure(name: str, why: str) -> None:
-        click.echo(f"tamgen: batch: pack {name} failed: {why}", err=True)
-
-    with progress_bar(batch_steps(todo), f"batch ({len(todo)} packs)", quiet) as bar:
-        result = run_batch(batch, output, n_jobs=jobs, force=force, progress=bar.update,
-                           on_failure=on_failure, spec_name=spec_path.name)
-    done = f"{len(result.generated)} generated"
-    if result.skipped:
-        done += f", {len(result.skipped)} already complete"
-    if result.failed:
-        done += f", {len(result.failed)} failed"
-    say(f"wrote {output}: {len(batch)} packs ({done}) in {time.perf_counter() - start:.1f} s; "
-        f"pick one from {Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)", quiet)
-    if result.failed:
-        raise PackError(f"{len(result.failed)} of {len(batch)} packs failed: "
-                        + ", ".join(result.failed) + f"; the others are in {output}")
-    return 0

@@ -13,9 +13,9 @@ through :func:`set_quiet`, which the shared ``-q`` option calls.
 
 from __future__ import annotations
 
-import sys
-
 import click
+
+from .progress import end_bar_line, on_terminal
 
 _quiet = False
 
@@ -42,11 +42,6 @@ def is_quiet() -> bool:
     return _quiet
 
 
-def on_terminal() -> bool:
-    """Whether stderr is a terminal (notices and progress bars only show there)."""
-    return sys.stderr.isatty()
-
-
 def notice(text: str) -> None:
     """A one-off notice on stderr about a wait the user did not ask for.
 
@@ -54,7 +49,5 @@ def notice(text: str) -> None:
     nothing), and never under ``--quiet``.
     """
     if not _quiet and on_terminal():
-        from .progress import end_bar_line
-
         # An open progress bar's line is ended first, or the notice runs on after it.
         click.echo(f"{end_bar_line()}tamgen: {text}", err=True)

@@ -1,4 +1,9 @@
-"""One progress bar style for every long job (``--quiet`` turns it off)."""
+"""One progress bar style for every long job (``--quiet`` turns it off).
+
+This module owns what the terminal shows of a running command's progress:
+whether stderr is a terminal at all, and whether a bar's line is open.
+:mod:`tamgen.messages` prints through it, never the other way round.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +16,11 @@ import click
 
 # A bar's line is on screen without its newline (click redraws it in place).
 _line_open = False
+
+
+def on_terminal() -> bool:
+    """Whether stderr is a terminal (notices and progress bars only show there)."""
+    return sys.stderr.isatty()
 
 
 class Progress(Protocol):
@@ -47,8 +57,6 @@ def progress_bar(length: int, label: str, quiet: bool = False) -> Iterator[Progr
     quiet : bool
         Show nothing (nothing is shown off a terminal either).
     """
-    from .messages import on_terminal
-
     if quiet or not on_terminal():
         # Off a terminal a bar is only noise in a log; the command's summary says enough.
         yield _Silent()

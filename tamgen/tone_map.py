@@ -11,7 +11,8 @@ is paper white, a pack with uneven ``--targets`` renders the darkness asked
 for, and the blend of the two bracketing tones has mean darkness ``D``.
 
 This module holds the numbers (the CPU reference) and the uniforms that
-``shaders/tone_map.glsl`` reads, for the previewer and the exported snippets.
+``shaders/tone_map.glsl`` reads, for the previewer and the exported snippets
+(so it is core: the exports use it without the previewer).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import RenderError
+from .errors import TamgenError
 
 if TYPE_CHECKING:
     from tamgen.pack import Pack
@@ -55,9 +56,9 @@ class ToneMap:
 
     def __post_init__(self) -> None:
         if not self.tones:
-            raise RenderError("a tone map needs at least one measured tone")
+            raise TamgenError("a tone map needs at least one measured tone")
         if not (np.isfinite(self.contrast) and self.contrast > 0.0):
-            raise RenderError(f"contrast {self.contrast} must be a positive number (1 = linear)")
+            raise TamgenError(f"contrast {self.contrast} must be a positive number (1 = linear)")
         tones = np.maximum.accumulate(np.clip(np.asarray(self.tones, np.float64), 0.0, 1.0))
         object.__setattr__(self, "tones", tuple(float(v) for v in tones))
 

@@ -92,7 +92,7 @@ def test_quiet_prints_nothing_for_every_writer(capsys, tmp_path, pack_dir):
         assert code == 0, err
         assert out == "" and err == "", argv
     code, out, _ = run(["models", "-q"], capsys)
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
 
     assert code == 0 and out.split() == list_models()
 

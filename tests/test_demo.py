@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from tamgen.cli import main
-from tamgen.demo import TURNTABLE_FRAMES, TURNTABLE_MODEL, VIEWS
+from tamgen.cli.demo import TURNTABLE_FRAMES, TURNTABLE_MODEL, VIEWS
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +23,7 @@ def gallery(tmp_path_factory):
 
 
 def test_gallery_has_every_model_in_every_view(gallery):
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
 
     models = list_models()
     # The seed's seven: goblet, X29, fractal, Catmull-Clark cube, cross, VW, spring.
@@ -80,7 +80,7 @@ def test_existing_gallery_is_refused_without_force(gallery, capsys):
 def test_gallery_embeds_the_live_viewer_with_every_model_and_pack(gallery):
     import json
 
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
 
     from tamgen.bundled import BUNDLED_PACKS
 

@@ -24,7 +24,6 @@ from tamgen.export import (
     read_dds_file,
     read_manifest,
     read_packed_rgb,
-    read_web,
     read_zip,
 )
 from tamgen.export import array as array_format
@@ -76,12 +75,31 @@ def assert_same_images(got: list[list[np.ndarray]], pack: tamgen.Pack) -> None:
             assert np.array_equal(got[t][m], pack.images[t][m]), f"tone {t} level {m} differs"
 
 
+# Every format that holds the pack's images bit for bit: the core's, and the web page's.
+ROUND_TRIP_FORMATS = (*IMAGE_FORMATS, "web")
+
+
+def read_web(path):
+    from tamgen.render.web import read_web
+
+    return read_web(path)
+
+
+def export(pack, out, fmt):
+    """``fmt`` written as the command line writes it (the web page by the previewer's side)."""
+    if fmt == "web":
+        from tamgen.render.web import export_web
+
+        return export_web(pack, out)
+    return export_pack(pack, out, fmt)
+
+
 READERS = {
     "packed-rgb": read_packed_rgb,
     "array": read_array,
     "dds": read_dds,
     "zip": lambda path: read_zip(path).images,
-    "web": read_web,
+    "web": lambda path: read_web(path),
 }
 
 
@@ -90,11 +108,11 @@ def out_path(tmp_path: Path, fmt: str, tag: str = "out") -> Path:
 
 
 @pytest.mark.parametrize("n_tones", [1, 2, 4, 6, 7])
-@pytest.mark.parametrize("fmt", IMAGE_FORMATS)
+@pytest.mark.parametrize("fmt", ROUND_TRIP_FORMATS)
 def test_every_format_round_trips_level_by_level(tmp_path, fmt, n_tones):
     pack_path = tamgen.write_pack(synthetic_pack(n_tones, seed=n_tones), tmp_path / "pack")
     pack = tamgen.load_pack(pack_path)
-    out = export_pack(pack_path, out_path(tmp_path, fmt), fmt)
+    out = export(pack_path, out_path(tmp_path, fmt), fmt)
     assert out.exists()
     assert_same_images(READERS[fmt](out), pack)
 
@@ -109,10 +127,10 @@ def test_the_test_pack_has_distinct_real_levels():
     assert len({lv[0].tobytes() for lv in pack.images}) == pack.n_tones
 
 
-@pytest.mark.parametrize("fmt", IMAGE_FORMATS)
+@pytest.mark.parametrize("fmt", ROUND_TRIP_FORMATS)
 def test_exports_are_byte_identical_for_the_same_pack(tmp_path, pack_dir, fmt):
-    a = export_pack(pack_dir, out_path(tmp_path, fmt, "a"), fmt)
-    b = export_pack(pack_dir, out_path(tmp_path, fmt, "b"), fmt)
+    a = export(pack_dir, out_path(tmp_path, fmt, "a"), fmt)
+    b = export(pack_dir, out_path(tmp_path, fmt, "b"), fmt)
     if fmt == "zip":
         assert a.read_bytes() == b.read_bytes()
         return
@@ -297,8 +315,8 @@ def test_zip_is_the_pack_folder_deterministically(tmp_path, pack_dir):
 def test_export_takes_a_pack_object_and_leaves_its_arrays_alone(tmp_path):
     pack = synthetic_pack(3)
     before = [[img.copy() for img in lv] for lv in pack.images]
-    for fmt in IMAGE_FORMATS:
-        export_pack(pack, out_path(tmp_path, fmt), fmt)
+    for fmt in ROUND_TRIP_FORMATS:
+        export(pack, out_path(tmp_path, fmt), fmt)
     for t in range(3):
         for m in range(4):
             assert np.array_equal(pack.images[t][m], before[t][m])
@@ -327,7 +345,7 @@ def test_export_api_errors_are_tamgen_errors(tmp_path, pack_dir):
 @pytest.fixture
 def gl():
     import moderngl
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     # The project's one shared context; the tests render for real.
     yield moderngl, offscreen_context()

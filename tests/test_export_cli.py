@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tamgen.render.web import export as web
 
 import tamgen
 import tamgen.bundled
@@ -16,12 +17,12 @@ from tamgen.cli import main
 from tamgen.export import (
     FORMATS,
     IMAGE_FORMATS,
+    SCENE_FORMATS,
     array,
     dds,
     packed_rgb,
     read_dds,
     threshold,
-    web,
 )
 
 
@@ -74,7 +75,7 @@ def out_for(tmp_path: Path, fmt: str) -> Path:
     return tmp_path / ("out.zip" if fmt == "zip" else "out")
 
 
-@pytest.mark.parametrize("fmt", [*IMAGE_FORMATS, "threshold"])  # svg: tests/test_svg.py
+@pytest.mark.parametrize("fmt", [*IMAGE_FORMATS, *SCENE_FORMATS, "threshold"])  # svg: test_svg.py
 def test_export_prints_one_summary_line(tmp_path, pack_dir, capsys, fmt):
     out = out_for(tmp_path, fmt)
     code, stdout, stderr = run(["export", str(pack_dir), "--format", fmt, "-o", str(out)],
@@ -126,7 +127,7 @@ def test_a_bundled_pack_not_generated_yet_is_one_line(tmp_path, capsys, monkeypa
     assert not (tmp_path / "p.zip").exists()
 
 
-@pytest.mark.parametrize("fmt", list(FORMATS))
+@pytest.mark.parametrize("fmt", [*FORMATS, *SCENE_FORMATS])
 def test_existing_output_is_refused_and_untouched(tmp_path, pack_dir, capsys, fmt):
     out = out_for(tmp_path, fmt)
     if fmt == "zip":
@@ -191,7 +192,7 @@ def _break_writer(monkeypatch, fmt: str) -> None:
                             _fail_on_second_call(zipfile.ZipFile.writestr))
 
 
-@pytest.mark.parametrize("fmt", [*IMAGE_FORMATS, "threshold"])  # svg: tests/test_svg.py
+@pytest.mark.parametrize("fmt", [*IMAGE_FORMATS, *SCENE_FORMATS, "threshold"])  # svg: test_svg.py
 def test_failure_mid_write_leaves_nothing_behind(tmp_path, pack_dir, capsys, monkeypatch, fmt):
     _break_writer(monkeypatch, fmt)
     out = out_for(tmp_path, fmt)

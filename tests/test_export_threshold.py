@@ -85,7 +85,7 @@ def _draw(ctx, prog, size):
 @pytest.mark.parametrize("intensity", [1.0, 0.87, 0.5, 0.17])
 def test_threshold_snippet_reproduces_the_measured_tone(export, intensity):
     import moderngl
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     ctx = offscreen_context()
     manifest = read_manifest(export)
@@ -134,8 +134,9 @@ void main() {{
 
 @pytest.mark.parametrize("fmt", ["packed-rgb", "array", "dds", "threshold"])
 def test_every_snippet_maps_light_through_the_measured_tones(tmp_path, fmt):
-    from tamgen.render.context import offscreen_context
-    from tamgen.render.tone_map import ToneMap
+    from tamgen.render.gl.context import offscreen_context
+
+    from tamgen.tone_map import ToneMap
 
     # Uneven measured tones: an index mapping would put the tones in the wrong place.
     greys = [235, 215, 120, 60]
@@ -168,7 +169,7 @@ void main() {{
 
 
 def test_blend_snippets_give_paper_its_share_below_the_lightest_tone(tmp_path):
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     from tamgen.export.glsl import PACKED_RGB_NAME
 

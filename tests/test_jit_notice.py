@@ -89,9 +89,9 @@ def test_the_viewer_loads_its_frame_kernels_before_opening_the_window():
     # So a cold compile is a notice in the terminal, not a frozen first frame.
     code = ("import sys\n"
             "from tamgen.render.window import _load_frame_kernels\n"
-            "walk = 'tamgen.render.silhouette_kernels'\n"
+            "walk = 'tamgen.render.lines.silhouette_kernels'\n"
             "_load_frame_kernels(100)\n"
-            "small = walk in sys.modules, 'tamgen.render.chain_kernels' in sys.modules\n"
+            "small = walk in sys.modules, 'tamgen.render.lines.chain_kernels' in sys.modules\n"
             "_load_frame_kernels(200_000)\n"
             "print(*small, walk in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

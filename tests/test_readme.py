@@ -39,7 +39,7 @@ def test_regenerating_refreshes_a_stale_section():
 
 
 def test_the_models_section_lists_every_model_with_its_real_size():
-    from tamgen.render.models import list_models, load_model
+    from tamgen.render.mesh.models import list_models, load_model
 
     body = _update_readme().sections(README)["tamgen models"]
     for name in list_models():
@@ -48,7 +48,7 @@ def test_the_models_section_lists_every_model_with_its_real_size():
 
 
 def test_readme_and_egl_error_name_the_same_system_packages(monkeypatch):
-    import tamgen.render.context as context
+    import tamgen.render.gl.context as context
     from tamgen.render.errors import GLUnavailableError
 
     assert context.SYSTEM_PACKAGES in README
@@ -68,7 +68,7 @@ def test_readme_says_how_to_run_tamgen_and_make_demo_prints_it():
 
 
 def test_demo_page_names_the_renderer_it_ran_on(tmp_path):
-    from tamgen.demo import _index
+    from tamgen.cli.demo import _index
 
     _index(tmp_path, [], [], [], "turntable.gif", "Imaginary GPU 9000")
     page = (tmp_path / "index.html").read_text()

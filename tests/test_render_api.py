@@ -9,7 +9,7 @@ from test_render_helpers import assert_not_blank, synthetic_pack
 
 def test_scene_api_round_trip(tmp_path):
     from tamgen.render import Scene
-    from tamgen.render.models import list_models, load_model
+    from tamgen.render.mesh.models import list_models, load_model
 
     import tamgen
 

@@ -6,8 +6,8 @@ import itertools
 
 import numpy as np
 import pytest
-from tamgen.render import chains
-from tamgen.render.chains import Run, chain_edges, clean_runs, gl_instances
+from tamgen.render.lines import chains
+from tamgen.render.lines.chains import Run, chain_edges, clean_runs, gl_instances
 
 
 def test_chains_hold_every_edge_once_and_stop_at_junctions():
@@ -165,8 +165,8 @@ def test_gpu_depth_probe_makes_the_cpu_test(model, rotation):
     """The previewer tests line samples on the GPU; the SVG tests them against a
     read-back depth array.  Both must keep the same samples."""
     from tamgen.render import Scene
-    from tamgen.render.chains import _visible
-    from tamgen.render.line_visibility import GpuDepthProbe, build_probe_program
+    from tamgen.render.lines.chains import _visible
+    from tamgen.render.lines.visibility import GpuDepthProbe, build_probe_program
 
     sc = Scene(width=320, height=240)
     sc.set_mesh(model)
@@ -265,7 +265,7 @@ def test_the_probe_keeps_its_buffers_from_frame_to_frame():
 
 def compiled_clean(runs, line_width):
     """The compiled cleaning and capping of render/chain_kernels.py on a list of runs."""
-    from tamgen.render import chain_kernels
+    from tamgen.render.lines import chain_kernels
 
     pts = np.ascontiguousarray(np.concatenate([r.points for r in runs]), dtype=np.float64)
     start = np.r_[0, np.cumsum([len(r.points) for r in runs])].astype(np.int64)

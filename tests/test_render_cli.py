@@ -142,7 +142,7 @@ def test_existing_output_is_kept_and_force_replaces_it(capsys, tmp_path, pack_di
 
 
 def test_no_gl_is_one_clear_line(capsys, tmp_path, monkeypatch):
-    import tamgen.render.context as context
+    import tamgen.render.gl.context as context
 
     monkeypatch.setattr(context, "_offscreen", None)
     monkeypatch.setenv("TAMGEN_GL_BACKEND", "no-such-backend")

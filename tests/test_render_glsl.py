@@ -13,8 +13,8 @@ void main() { gl_Position = vec4(in_pos, 0.0, 1.0); }
 
 @pytest.mark.parametrize("n_tones", [2, 3, 5, 6, 9, 24])
 def test_snippet_compiles_alone_and_blends_floor_and_ceiling(n_tones):
-    from tamgen.render.context import offscreen_context
-    from tamgen.render.programs import preprocess, shader_source
+    from tamgen.render.gl.context import offscreen_context
+    from tamgen.shaders import preprocess, shader_source
 
     ctx = offscreen_context()
     k = (n_tones + 2) // 3
@@ -54,7 +54,7 @@ def test_snippet_compiles_alone_and_blends_floor_and_ceiling(n_tones):
 
 
 def test_the_sketch_shader_uses_the_snippet_verbatim():
-    from tamgen.render.programs import preprocess, shader_source
+    from tamgen.shaders import preprocess, shader_source
 
     snippet = preprocess(shader_source("tam_sampling.glsl"))
     for stage in ("sketch.vert", "sketch.frag"):

@@ -9,7 +9,7 @@ from test_render_helpers import assert_not_blank, sphere
 
 @pytest.mark.parametrize("suffix", [".obj", ".ply", ".stl", ".off", ".glb"])
 def test_every_format_loads_centred_and_scaled(tmp_path, suffix):
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     mesh = sphere(2)
     mesh.apply_scale(7.0)
@@ -28,7 +28,7 @@ def test_every_format_loads_centred_and_scaled(tmp_path, suffix):
 
 def test_gltf_scene_is_concatenated_with_its_transforms(tmp_path):
     import trimesh
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     a, b = sphere(1), sphere(1)
     scene = trimesh.Scene()
@@ -85,7 +85,7 @@ def test_callers_mesh_is_not_modified():
 
 def test_a_million_faces():
     from tamgen.render import Scene
-    from tamgen.render.models import torus as make_torus
+    from tamgen.render.mesh.models import torus as make_torus
 
     torus = make_torus(1000, 500, minor=0.3)  # 1,000,000 triangles
     sc = Scene(width=96, height=96)
@@ -105,7 +105,7 @@ def test_a_million_faces():
 ])
 def test_unreadable_empty_and_faceless_files(tmp_path, content, match):
     from tamgen.render.errors import MeshError
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     path = tmp_path / "bad.obj"
     path.write_bytes(content)
@@ -115,7 +115,7 @@ def test_unreadable_empty_and_faceless_files(tmp_path, content, match):
 
 def test_corrupt_binary_file(tmp_path):
     from tamgen.render.errors import MeshError
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     path = tmp_path / "broken.glb"
     path.write_bytes(b"glTF\x02\x00\x00\x00" + bytes(range(200)))
@@ -154,7 +154,7 @@ def test_up_turns_a_z_up_scan_upright():
 
 
 def test_up_keeps_the_mesh_a_proper_rotation():
-    from tamgen.render.meshes import UP_AXES, orient, resolve_mesh
+    from tamgen.render.mesh.meshes import UP_AXES, orient, resolve_mesh
 
     data = resolve_mesh(_cone_z_up())
     for up in UP_AXES:

@@ -11,7 +11,7 @@ from test_render_helpers import assert_not_blank
                                   "spring"])
 def test_models_are_closed_consistent_and_small(name):
     import trimesh
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     mesh = load_model(name)
     assert 2000 <= len(mesh.faces) <= 10000
@@ -36,7 +36,7 @@ def _silhouette_from(name: str, rotation: tuple[float, float]) -> np.ndarray:
 
 
 def test_x29_has_forward_swept_wings_canards_and_one_fin():
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     mesh = resolve_mesh("x29")
     p = mesh.positions  # nose at +x, span along z, y up
@@ -57,7 +57,7 @@ def test_x29_has_forward_swept_wings_canards_and_one_fin():
 
 
 def test_vw_has_a_round_body_fenders_and_four_wheels():
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     mesh = resolve_mesh("vw")
     p = mesh.positions  # front at +x, y up
@@ -83,9 +83,9 @@ def test_vw_has_a_round_body_fenders_and_four_wheels():
 @pytest.mark.parametrize("name", ["x29", "vw"])
 def test_vehicles_have_creases_where_the_real_ones_do(name):
     import trimesh
-    from tamgen.render.edges import build_edge_table
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.models import load_model
+    from tamgen.render.lines.edges import build_edge_table
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.models import load_model
 
     # Wing, canard and fin edges; running boards, bumpers, tyre and hub-cap rims:
     # the previewer's crease line set finds them...
@@ -100,7 +100,7 @@ def test_vehicles_have_creases_where_the_real_ones_do(name):
 
 
 def test_goblet_is_about_3k_triangles_and_a_surface_of_revolution():
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     mesh = load_model("goblet")
     assert 2500 <= len(mesh.faces) <= 3500
@@ -111,7 +111,7 @@ def test_goblet_is_about_3k_triangles_and_a_surface_of_revolution():
 
 
 def test_load_model_returns_copies():
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     a = load_model("cross")
     a.vertices[:] = 0.0
@@ -119,7 +119,7 @@ def test_load_model_returns_copies():
 
 
 def test_catmull_clark_on_a_cube():
-    from tamgen.render.models import catmull_clark
+    from tamgen.render.mesh.models import catmull_clark
 
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
     quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1],
@@ -136,7 +136,7 @@ def test_catmull_clark_on_a_cube():
     # The model: the cube as 2 x 2 quads a face (24), three steps → 24 * 4^3 quads,
     # two triangles each; the limit is a rounded cube: corners well out beyond
     # the face centres, yet no sharp edges left.
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     cc = load_model("cc-cube")
     assert len(cc.faces) == 2 * 24 * 4 ** 3
@@ -148,7 +148,7 @@ def test_catmull_clark_on_a_cube():
 
 def test_every_model_renders_in_both_modes():
     from tamgen.render import Scene
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
     from test_render_helpers import synthetic_pack
 
     import tamgen

@@ -64,8 +64,8 @@ def _scene(width=W, height=H, **attrs):
 
 
 def test_stl_cube_splits_into_flat_faces(cube_stl):
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.normals import shading_mesh
 
     data = resolve_mesh(str(cube_stl))
     assert len(data.positions) == 8  # STL shares the corners after reading
@@ -158,8 +158,8 @@ def test_sphere_stays_smooth(tmp_path):
 
 def test_files_own_normals_are_kept_unless_an_angle_is_asked_for(tmp_path):
     import trimesh
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.normals import shading_mesh
 
     box = trimesh.creation.box()
     # Smooth normals written into the file, as a modeller does for a rounded look.
@@ -176,7 +176,7 @@ def test_files_own_normals_are_kept_unless_an_angle_is_asked_for(tmp_path):
 
 def test_file_normals_against_the_winding_are_turned(tmp_path):
     import trimesh
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     ball = sphere(2)
     inward = trimesh.Trimesh(ball.vertices, ball.faces, vertex_normals=-ball.vertex_normals,
@@ -190,8 +190,8 @@ def test_file_normals_against_the_winding_are_turned(tmp_path):
 
 def test_face_colours_and_uvs_survive_the_split():
     import trimesh
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.normals import shading_mesh
 
     box = trimesh.creation.box()
     rgb = np.array([[255, 0, 0, 255], [0, 255, 0, 255], [0, 0, 255, 255]] * 4, np.uint8)
@@ -398,8 +398,8 @@ def test_cli_notes_a_flipped_mesh(capsys, tmp_path):
 
 
 def test_split_is_deterministic_and_leaves_the_input_alone():
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.normals import shading_mesh
 
     data = resolve_mesh("goblet")
     before = data.positions.copy(), data.normals.copy(), data.faces.copy()
@@ -414,8 +414,8 @@ def test_split_is_deterministic_and_leaves_the_input_alone():
 def test_edges_at_exactly_the_smoothing_angle_stay_smooth(sections, side_fans):
     """A 12-sided cylinder turns exactly 30 degrees a facet: smooth whatever the rounding."""
     import trimesh
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.normals import shading_mesh
 
     tube = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=sections)
     tube.apply_transform(trimesh.transformations.rotation_matrix(0.7, (0.3, 0.8, 0.5)))
@@ -426,7 +426,7 @@ def test_edges_at_exactly_the_smoothing_angle_stay_smooth(sections, side_fans):
 
 
 def test_view_key_n_cycles_asked_flat_and_smooth():
-    from tamgen.render.window import next_normals
+    from tamgen.render.app.window import next_normals
 
     seen, angle = [], None
     for _ in range(4):

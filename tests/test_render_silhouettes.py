@@ -90,7 +90,7 @@ def test_hidden_silhouettes_stay_hidden():
 
 
 def test_silhouette_edges_of_a_sphere_are_on_the_tangent_cone():
-    from tamgen.render.edges import build_edge_table
+    from tamgen.render.lines.edges import build_edge_table
 
     mesh = sphere(4)
     et = build_edge_table(mesh.vertices, mesh.faces)
@@ -106,7 +106,7 @@ def test_silhouette_edges_of_a_sphere_are_on_the_tangent_cone():
 
 
 def test_edge_table_keeps_boundary_and_non_manifold_edges():
-    from tamgen.render.edges import build_edge_table
+    from tamgen.render.lines.edges import build_edge_table
 
     # Three triangles on one edge (non-manifold), one of them duplicated, one
     # degenerate; split vertices that must be welded.

@@ -9,14 +9,14 @@ from test_render_helpers import constant_pack, luminance, sphere, synthetic_pack
 
 @pytest.fixture(scope="module")
 def ctx():
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     return offscreen_context()
 
 
 @pytest.mark.parametrize("n_tones", [3, 6, 7])
 def test_every_level_on_the_gpu_is_the_packs_own(ctx, n_tones):
-    from tamgen.render.textures import read_level, upload_pack
+    from tamgen.render.materials.textures import read_level, upload_pack
 
     pack = synthetic_pack(n_tones=n_tones, size=64, n_levels=4, seed=n_tones)
     gpu = upload_pack(ctx, pack)
@@ -34,7 +34,7 @@ def test_every_level_on_the_gpu_is_the_packs_own(ctx, n_tones):
 
 def test_texture_state_is_trilinear_and_repeating(ctx):
     import moderngl
-    from tamgen.render.textures import upload_pack
+    from tamgen.render.materials.textures import upload_pack
 
     gpu = upload_pack(ctx, synthetic_pack(size=32, n_levels=3))
     for tex in gpu.textures:
@@ -94,7 +94,7 @@ def test_a_pack_tile_wraps_seamlessly_across_the_screen():
 
 def test_packs_with_too_many_tones_are_refused(ctx):
     from tamgen.render.errors import RenderError
-    from tamgen.render.textures import upload_pack
+    from tamgen.render.materials.textures import upload_pack
 
     with pytest.raises(RenderError, match="at most 24"):
         upload_pack(ctx, constant_pack([[128, 128]] * 25))

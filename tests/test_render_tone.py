@@ -62,7 +62,7 @@ def window(image, tile):
 
 
 def darkest_tone(pack):
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     return float(measured_tones(pack)[-1])
 
@@ -90,7 +90,7 @@ def test_mean_darkness_follows_the_measured_tones(tone, which, uneven_pack):
 
 
 def test_threshold_strokes_are_crisp_where_blend_ghosts():
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     pack = load_bundled("ink")
     tones = measured_tones(pack)

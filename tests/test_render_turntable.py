@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image
 from tamgen.render import Scene
-from tamgen.render.turntable import save_gif, turntable_frames
+from tamgen.render.app.turntable import save_gif, turntable_frames
 
 
 def test_light_orbit_moves_the_light_and_restores_the_scene(tmp_path):

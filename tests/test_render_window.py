@@ -47,7 +47,7 @@ def test_view_without_a_display_is_one_clear_line(tmp_path):
 
 def test_pack_change_on_disk_is_noticed_and_reloaded(tmp_path):
     from tamgen.render import Scene
-    from tamgen.render.window import PackWatcher, _maybe_reload
+    from tamgen.render.app.window import PackWatcher, _maybe_reload
 
     path = tamgen.write_pack(synthetic_pack(size=32, n_levels=3, seed=1), tmp_path / "pack")
     sc = Scene(width=64, height=64)
@@ -119,7 +119,7 @@ def test_window_reloads_a_regenerated_pack(tmp_path):
 def test_screenshot_writes_a_new_png_each_time(tmp_path, monkeypatch):
     from PIL import Image
     from tamgen.render import Scene
-    from tamgen.render.window import _Input, _screenshot
+    from tamgen.render.app.window import _Input, _screenshot
 
     monkeypatch.chdir(tmp_path)
     sc = Scene(width=48, height=32)

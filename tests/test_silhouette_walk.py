@@ -17,13 +17,13 @@ SIZES = (8, 64)
 
 
 def _table(vertices, faces):
-    from tamgen.render.edges import build_edge_table
+    from tamgen.render.lines.edges import build_edge_table
 
     return build_edge_table(np.asarray(vertices, float), np.asarray(faces, np.int64))
 
 
 def _clusters(et, size):
-    from tamgen.render.silhouette_kernels import build_clusters
+    from tamgen.render.lines.silhouette_kernels import build_clusters
 
     return build_clusters(et.points, et.edges, et.pair_edge, et.pair_a, et.pair_b,
                           et.face_normals, et.face_offsets, size)
@@ -79,8 +79,8 @@ def _assert_bounds_hold(clusters, eyes):
 
 @pytest.mark.parametrize("name", ["goblet", "x29", "fractal", "cc-cube", "cross", "vw", "spring"])
 def test_bundled_models(name):
-    from tamgen.render.meshes import prepare
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.meshes import prepare
+    from tamgen.render.mesh.models import load_model
 
     data = prepare(load_model(name), name)
     et = _table(data.positions, data.faces)
@@ -91,7 +91,7 @@ def test_bundled_models(name):
 
 def test_cube_and_torus():
     import trimesh
-    from tamgen.render.models import torus
+    from tamgen.render.mesh.models import torus
 
     box = trimesh.creation.box()
     et = _table(box.vertices, box.faces)
@@ -142,7 +142,7 @@ def test_non_manifold_mesh():
 
 
 def test_open_mesh_with_boundaries():
-    from tamgen.render.models import torus
+    from tamgen.render.mesh.models import torus
 
     v, f = _sheet(30, seed=4)
     ring = torus(40, 20)
@@ -177,7 +177,7 @@ def test_degenerate_faces():
 
 
 def test_planes_the_bound_does_not_cover_and_eyes_it_refuses():
-    from tamgen.render.models import torus
+    from tamgen.render.mesh.models import torus
 
     ring = torus(30, 16)
     et = _table(ring.vertices, ring.faces)
@@ -201,8 +201,8 @@ def test_every_face_decided_as_numpy_decides_it():
     """With the bound off, every face is tested by the compiled expression: on and a
     hair off the face planes its float32 decision is numpy's (a face decided
     otherwise would flip each of its pairs)."""
-    from tamgen.render.meshes import prepare
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.meshes import prepare
+    from tamgen.render.mesh.models import load_model
 
     data = prepare(load_model("spring"), "spring")
     et = _table(data.positions, data.faces)
@@ -214,7 +214,7 @@ def test_every_face_decided_as_numpy_decides_it():
 
 
 def test_a_distant_eye_tests_few_faces_one_by_one():
-    from tamgen.render.models import torus
+    from tamgen.render.mesh.models import torus
 
     ring = torus(250, 200)
     et = _table(ring.vertices, ring.faces)
@@ -227,8 +227,8 @@ def test_a_distant_eye_tests_few_faces_one_by_one():
 
 
 def test_edge_table_walk_is_the_reference_call_after_call():
-    from tamgen.render.edges import COMPILED_WALK_FACES
-    from tamgen.render.models import torus
+    from tamgen.render.lines.edges import COMPILED_WALK_FACES
+    from tamgen.render.mesh.models import torus
 
     ring = torus(160, 80)
     assert len(ring.faces) >= COMPILED_WALK_FACES  # so that the compiled walk is used
@@ -240,7 +240,7 @@ def test_edge_table_walk_is_the_reference_call_after_call():
 
 
 def test_building_clusters_is_deterministic_and_leaves_inputs_alone():
-    from tamgen.render.models import torus
+    from tamgen.render.mesh.models import torus
 
     ring = torus(40, 20)
     et = _table(ring.vertices, ring.faces)

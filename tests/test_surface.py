@@ -69,7 +69,7 @@ def scene():
 # ------------------------------------------------------------------ direction field
 
 def test_curvature_field_runs_around_a_cylinder():
-    from tamgen.render.direction_field import direction_field
+    from tamgen.render.surface.direction_field import direction_field
 
     m = cylinder()
     field = direction_field(m.vertices, m.vertex_normals, m.faces)
@@ -81,7 +81,7 @@ def test_curvature_field_runs_around_a_cylinder():
 
 def test_fixed_direction_is_projected_onto_the_tangent_planes():
     import trimesh
-    from tamgen.render.direction_field import direction_field
+    from tamgen.render.surface.direction_field import direction_field
 
     s = trimesh.creation.icosphere(subdivisions=3)
     field = direction_field(s.vertices, s.vertex_normals, s.faces, (0, 1, 0))
@@ -94,7 +94,7 @@ def test_fixed_direction_is_projected_onto_the_tangent_planes():
 
 def test_a_sphere_is_umbilic_and_takes_the_default_direction():
     import trimesh
-    from tamgen.render.direction_field import direction_field
+    from tamgen.render.surface.direction_field import direction_field
 
     s = trimesh.creation.icosphere(subdivisions=4)
     field = direction_field(s.vertices, s.vertex_normals, s.faces)
@@ -104,8 +104,8 @@ def test_a_sphere_is_umbilic_and_takes_the_default_direction():
 
 @pytest.mark.parametrize("bad", ["0,0,0", "a,b,c", "1,2", "1,2,3,4", "nan,0,1", ""])
 def test_bad_directions_are_refused(bad):
-    from tamgen.render.direction_field import parse_direction
     from tamgen.render.errors import RenderError
+    from tamgen.render.surface.direction_field import parse_direction
 
     with pytest.raises(RenderError, match="direction"):
         parse_direction(bad)
@@ -130,8 +130,8 @@ def _gradients(smap, layer=0):
 
 
 def test_plane_coordinates_follow_the_direction_at_unit_scale():
-    from tamgen.render.meshes import prepare
-    from tamgen.render.surface import surface_map
+    from tamgen.render.mesh.meshes import prepare
+    from tamgen.render.surface.mapping import surface_map
 
     data = prepare(plane())
     smap = surface_map(data, (0, 1, 0), use_cache=False)
@@ -144,8 +144,8 @@ def test_plane_coordinates_follow_the_direction_at_unit_scale():
 @pytest.mark.parametrize("which", ["two faces", "messy scan", "spring"])
 def test_coordinates_cover_awkward_meshes(which):
     import trimesh
-    from tamgen.render.meshes import prepare, resolve_mesh
-    from tamgen.render.surface import surface_map
+    from tamgen.render.mesh.meshes import prepare, resolve_mesh
+    from tamgen.render.surface.mapping import surface_map
 
     if which == "two faces":
         data = prepare(trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
@@ -166,7 +166,7 @@ def test_coordinates_cover_awkward_meshes(which):
 @pytest.mark.parametrize("model", ["goblet", "cross"])
 def test_neighbouring_faces_agree_on_patch_weights(model):
     """No seams: at a shared vertex every face gives each patch (almost) the same weight."""
-    from tamgen.render.surface import surface_map, weld
+    from tamgen.render.surface.mapping import surface_map, weld
 
     smap = surface_map(model, use_cache=False)
     mesh = smap.mesh
@@ -187,8 +187,8 @@ def test_neighbouring_faces_agree_on_patch_weights(model):
 
 
 def test_same_seed_same_coordinates_and_another_seed_differs():
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.surface import surface_map
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.surface.mapping import surface_map
 
     data = resolve_mesh("cc-cube")
     a = surface_map(data, seed=3, use_cache=False)
@@ -201,8 +201,8 @@ def test_same_seed_same_coordinates_and_another_seed_differs():
 # ------------------------------------------------------------------ cache
 
 def test_cache_is_reused_keyed_by_content_and_recomputed_when_corrupt(tmp_path, monkeypatch):
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.surface import surface_map
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.surface.mapping import surface_map
 
     from tamgen import cache
 
@@ -224,7 +224,7 @@ def test_cache_is_reused_keyed_by_content_and_recomputed_when_corrupt(tmp_path, 
 
 
 def test_cache_clear_and_info_commands(tmp_path, monkeypatch, capsys):
-    from tamgen.render.surface import surface_map
+    from tamgen.render.surface.mapping import surface_map
 
     from tamgen.cli import main
 
@@ -265,7 +265,7 @@ def _front(scene, mesh, uv, yaw, direction="curvature"):
 
 def test_hatching_moves_with_a_turning_cylinder(scene):
     """Turned 5 degrees, surface hatching moves as far as a texture on the cylinder's own UVs."""
-    from tamgen.render.meshes import prepare
+    from tamgen.render.mesh.meshes import prepare
 
     textured = prepare(cylinder(with_uv=True), name="uv-cylinder")
     bare = prepare(cylinder(), name="cylinder")
@@ -287,7 +287,7 @@ def test_hatching_moves_with_a_turning_cylinder(scene):
 @pytest.mark.parametrize(("direction", "expect"), [("curvature", (0.0, 90.0)),
                                                    ((0, 1, 0), (90.0,))])
 def test_strokes_follow_the_direction_field(scene, direction, expect):
-    from tamgen.render.meshes import prepare
+    from tamgen.render.mesh.meshes import prepare
 
     bare = prepare(cylinder(), name="cylinder")
     window = _front(scene, bare, "surface", 0.0, direction)  # lit from above: a light tone
@@ -298,7 +298,7 @@ def test_strokes_follow_the_direction_field(scene, direction, expect):
 
 def test_zooming_out_keeps_stroke_width_and_tone(scene):
     """The pack's coarser levels take over: same pixel width, same tone, on a plane."""
-    from tamgen.render.meshes import prepare
+    from tamgen.render.mesh.meshes import prepare
 
     scene.set_mesh(prepare(plane(), name="plane"))
     scene.uv, scene.direction = "surface", (0, 1, 0)
@@ -374,7 +374,7 @@ def test_cli_surface_with_tiles(tmp_path, capsys):
 
 def test_viewer_key_toggles_screen_and_surface(capsys):
     from tamgen.render import Scene
-    from tamgen.render.window import toggle_surface
+    from tamgen.render.app.window import toggle_surface
 
     with Scene(width=160, height=120) as s:
         s.set_mesh("cross")

@@ -14,7 +14,7 @@ import pytest
 
 @pytest.fixture(scope="module")
 def cube_map():
-    from tamgen.render.surface import surface_map
+    from tamgen.render.surface.mapping import surface_map
 
     return surface_map("cc-cube", use_cache=False)
 
@@ -124,7 +124,7 @@ def test_a_disc_facing_up_is_hatched_in_rings_or_spokes_not_quadrants():
     """The goblet's foot faces up, along the default direction: its crosses are polar
     (rings and spokes).  Combed by one fixed horizontal it fell into four quadrants,
     rings in two and spokes in the other two; all round it is now one of them."""
-    from tamgen.render.surface import surface_map
+    from tamgen.render.surface.mapping import surface_map
 
     smap = surface_map("goblet", use_cache=False)
     mesh = smap.mesh

@@ -33,7 +33,7 @@ def single_sampled():
 
 def _model_pixels(scene) -> tuple[np.ndarray, np.ndarray]:
     """(grey frame 0..1, mask of the pixels the model covers)."""
-    from tamgen.render.surface_buffers import dominant_patch
+    from tamgen.render.svg.patch_buffers import dominant_patch
 
     img = scene.render()[..., 0].astype(float) / 255.0
     face, _ = dominant_patch(scene, scene.surface_map())
@@ -64,7 +64,7 @@ def _one_layer_frames(scene) -> list[np.ndarray]:
     """The frame drawn with every face showing its k-th layer only, k = 0, 1, 2."""
     import dataclasses
 
-    from tamgen.render.surface import SurfaceDraw
+    from tamgen.render.surface.mapping import SurfaceDraw
 
     drawn = scene._surface
     frames = []
@@ -118,8 +118,8 @@ def test_dropped_layers_can_never_win_anywhere_on_their_face(model):
     """visible_layers keeps every layer that is the nearest at some point of a face, so
     drawing only those changes no pixel; and the fraying moves borders without tearing
     them (a patch keeps the same distance at a corner in every face)."""
-    from tamgen.render.surface import surface_map, weld
-    from tamgen.render.surface_layers import FRAY_AMPLITUDE, fray, visible_layers
+    from tamgen.render.surface.layers import FRAY_AMPLITUDE, fray, visible_layers
+    from tamgen.render.surface.mapping import surface_map, weld
 
     smap = surface_map(model, use_cache=False)
     mesh = smap.mesh
@@ -174,8 +174,8 @@ def test_faces_are_drawn_once_grouped_by_layer_count(scene):
 
 
 def test_program_set_sets_each_variant_what_it_kept():
-    from tamgen.render.context import offscreen_context
-    from tamgen.render.program_set import ProgramSet
+    from tamgen.render.gl.context import offscreen_context
+    from tamgen.render.gl.program_set import ProgramSet
 
     ctx = offscreen_context()
     vert = """#version 330
@@ -216,7 +216,7 @@ def test_culling_the_back_of_a_closed_mesh_keeps_the_frame(scene, model, mode, u
     multisampled silhouette pixels where a back face's sliver had covered some samples, and
     a pixel or two where a crack between faces shows another hidden face than before."""
     import moderngl
-    from tamgen.render.surface_buffers import dominant_patch
+    from tamgen.render.svg.patch_buffers import dominant_patch
 
     scene.set_mesh(model)
     scene.mode, scene.uv, scene.tone = mode, uv, "threshold"

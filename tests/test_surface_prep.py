@@ -30,7 +30,7 @@ def _laplacian_system(n_side: int, seed: int = 0):
 
 def test_multigrid_cg_matches_a_direct_solve_in_few_iterations():
     from scipy.sparse.linalg import spsolve
-    from tamgen.render.sparse_solve import Multigrid, conjugate_gradient
+    from tamgen.render.surface.sparse_solve import Multigrid, conjugate_gradient
 
     matrix, pos, h, rhs = _laplacian_system(90)
     exact = np.stack([spsolve(matrix.tocsc(), rhs[:, k]) for k in range(3)], axis=1)
@@ -52,7 +52,7 @@ def test_multigrid_cg_matches_a_direct_solve_in_few_iterations():
 def test_multigrid_never_merges_groups():
     """Two copies of one system in different groups are solved as two independent systems."""
     import scipy.sparse as sp
-    from tamgen.render.sparse_solve import Multigrid, conjugate_gradient
+    from tamgen.render.surface.sparse_solve import Multigrid, conjugate_gradient
 
     matrix, pos, h, rhs = _laplacian_system(40)
     n = matrix.shape[0]
@@ -73,10 +73,10 @@ def test_every_vertex_is_covered_by_a_seed():
     """Seeding stops only when every vertex is within its reach of a seed (it used to stop
     after a fixed number of rounds with much of the surface uncovered)."""
     from scipy.sparse.csgraph import dijkstra
-    from tamgen.render import lapped
-    from tamgen.render.direction_field import direction_field
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.surface import MAX_EDGE, refine, weld
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.surface import lapped
+    from tamgen.render.surface.direction_field import direction_field
+    from tamgen.render.surface.mapping import MAX_EDGE, refine, weld
 
     data = refine(resolve_mesh("spring"), MAX_EDGE)
     pos, faces, nrm, _ = weld(data.positions, data.faces, data.normals)
@@ -97,9 +97,9 @@ def test_every_vertex_is_covered_by_a_seed():
 def test_field_running_around_a_tube_does_not_count_as_turning():
     """The turn cost measures the field's turn within the surface: circles around a
     cylinder are straight in its unrolled plane, so they add nothing."""
-    from tamgen.render import lapped
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.surface import weld
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.surface import lapped
+    from tamgen.render.surface.mapping import weld
 
     data = resolve_mesh(cylinder(sections=64, rings=8))
     pos, faces, nrm, _ = weld(data.positions, data.faces, data.normals)
@@ -117,10 +117,10 @@ def test_a_crease_is_not_read_as_curvature():
     there, no vertex shows curvature; with the normals averaged across the crease, as
     the mesh and welding leave them, every edge would look like a tight cylinder."""
     import trimesh
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.refine import refine
-    from tamgen.render.surface import MAX_EDGE, crease_normals, weld
-    from tamgen.render.surface_kernels import curvature_tensors
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.refine import refine
+    from tamgen.render.surface.kernels import curvature_tensors
+    from tamgen.render.surface.mapping import MAX_EDGE, crease_normals, weld
 
     data = refine(resolve_mesh(trimesh.creation.box()), MAX_EDGE)
     pos, faces, nrm, _ = weld(data.positions, data.faces, data.normals)
@@ -133,10 +133,10 @@ def test_a_crease_is_not_read_as_curvature():
 @pytest.mark.parametrize("model", ["goblet", "spring"])
 def test_compiled_curvature_matches_the_per_face_fit(model):
     """The compiled loop gives Rusinkiewicz's fit as written with numpy (to rounding)."""
-    from tamgen.render.direction_field import face_geometry
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.surface import weld
-    from tamgen.render.surface_kernels import curvature_tensors
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.surface.direction_field import face_geometry
+    from tamgen.render.surface.kernels import curvature_tensors
+    from tamgen.render.surface.mapping import weld
 
     data = resolve_mesh(model)
     pos, faces, nrm, _ = weld(data.positions, data.faces, data.normals)
@@ -175,7 +175,7 @@ def test_multigrid_with_many_tiny_groups_solves_them_directly():
     into voxels: the hierarchy stops there and solves that level directly (it used to
     grow the voxels for ever)."""
     import scipy.sparse as sp
-    from tamgen.render.sparse_solve import Multigrid, conjugate_gradient
+    from tamgen.render.surface.sparse_solve import Multigrid, conjugate_gradient
 
     n_groups = 3000
     block = sp.csr_matrix(np.array([[2.0, -1.0], [-1.0, 2.0]]))

@@ -58,9 +58,8 @@ def grey(image: np.ndarray) -> np.ndarray:
 def check_svg_matches_png(scene, min_darkness: float):
     """The scene's SVG, rasterised: the PNG's mean darkness over the model within 0.05,
     nothing drawn off the model (clipped in geometry, not hidden by fills)."""
-    from tamgen.render.frame_buffers import read_frame_buffers
-
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
+    from tamgen.render.svg.frame_buffers import read_frame_buffers
 
     png = grey(scene.render())
     drawing = render_svg(scene)
@@ -88,7 +87,7 @@ def test_goblet_outline_matches_the_png(goblet):
 def check_outline_matches_png(goblet):
     """With white ink the frame is lines only: 90% of the PNG's line pixels have SVG ink
     within 2 px, and the SVG has no line the PNG lacks."""
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     goblet.ink = "white"
     try:
@@ -104,7 +103,7 @@ def check_outline_matches_png(goblet):
 
 
 def test_document_is_plain_svg_with_layers_and_units(goblet):
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     text = render_svg(goblet, paper="A4").svg
     root = ET.fromstring(text)  # valid XML
@@ -126,7 +125,7 @@ def test_document_is_plain_svg_with_layers_and_units(goblet):
 
 
 def test_plotter_writes_centrelines_at_one_width(goblet):
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     root = ET.fromstring(render_svg(goblet, plotter=True).svg)
     layers = [g for g in root.iter(SVG_NS + "g") if g.get(INK_NS + "groupmode") == "layer"]
@@ -137,7 +136,7 @@ def test_plotter_writes_centrelines_at_one_width(goblet):
 
 
 def test_same_input_same_bytes(goblet):
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     assert render_svg(goblet).svg == render_svg(goblet).svg
 
@@ -179,7 +178,7 @@ VPYPE = shutil.which("vpype", path=str(Path(sys.executable).parent)) or shutil.w
 
 @pytest.mark.skipif(VPYPE is None, reason="vpype is not installed (pip install vpype)")
 def test_vpype_reads_the_drawing(tmp_path, goblet):
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     path = tmp_path / "drawing.svg"
     path.write_text(render_svg(goblet, paper="A4", plotter=True).svg)
@@ -297,9 +296,8 @@ def test_export_svg_failure_mid_write_leaves_nothing(capsys, tmp_path, monkeypat
 
 @pytest.mark.parametrize("zoom, tone, level", [(0.5, "threshold", 1), (0.3, "blend", 2)])
 def test_a_farther_model_draws_the_coarser_level_like_the_png(goblet, zoom, tone, level):
-    from tamgen.render.frame_buffers import read_frame_buffers
-
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
+    from tamgen.render.svg.frame_buffers import read_frame_buffers
 
     goblet.zoom, goblet.tone = zoom, tone
     try:
@@ -333,7 +331,7 @@ def test_export_of_a_stroke_image_pack_keeps_its_tones(capsys, tmp_path):
 
 
 def test_depth_scaled_lines_keep_their_widths(goblet):
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     goblet.depth_scaled_lines, goblet.zoom = True, 0.5
     try:

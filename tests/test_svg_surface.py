@@ -41,7 +41,7 @@ def goblet():
 @pytest.fixture(scope="module")
 def tube():
     from tamgen.render import Scene
-    from tamgen.render.meshes import prepare
+    from tamgen.render.mesh.meshes import prepare
 
     sc = Scene(512, 384)
     sc.set_pack("pencil")
@@ -77,7 +77,7 @@ def hatch_segments(svg: str) -> np.ndarray:
 def test_strokes_follow_the_surface_direction(tube):
     """On a tube hatched along its axis, the hatch paths run vertically, not at the
     pack's screen angle; most of their length within 15 degrees of vertical."""
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     tube.rotation = (0.0, 0.0)
     seg = hatch_segments(render_svg(tube, plotter=True).svg)
@@ -92,7 +92,7 @@ def test_strokes_follow_the_surface_direction(tube):
 def test_strokes_move_with_a_turning_surface(tube):
     """Turned 5 degrees, the SVG's strokes move as the surface-mode PNG's do (not fixed
     to the screen): the same phase shift in the middle of the tube."""
-    from tamgen.svg import render_svg
+    from tamgen.render.svg import render_svg
 
     shifts = {}
     for what in ("png", "svg"):

@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 from headless_chromium import Browser, find_chromium
 from tamgen.render.camera import camera_distance
+from tamgen.render.web import export as web
+from tamgen.render.web import glsl_es
 
 import tamgen
 from tamgen.bundled import bundled_pack_path
-from tamgen.export import export_pack, glsl_es, web
 
 pytestmark = pytest.mark.skipif(find_chromium() is None,
                                 reason="no chromium executable (apt-get install chromium)")
@@ -38,8 +39,8 @@ def browser():
 def export_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("web") / "pencil-web"
     pencil = tamgen.load_pack(bundled_pack_path("pencil"))
-    content = web.web_content(pencil, "web", None, ("ink",))  # the goblet, + ink
-    export_pack(pencil, out, "web", web_content=content)
+    content = web.web_content(None, ("ink",))  # the goblet, + ink
+    web.export_web(pencil, out, content)
     return out
 
 
@@ -326,7 +327,7 @@ class _Quiet:
 
 def test_vendored_three_is_the_npm_release(request):
     npm_build = three_build(request.config.cache, web.THREE_VERSION)
-    vendored = (Path(web.__file__).parent / "webassets" / "three" / "three.module.min.js")
+    vendored = (Path(web.__file__).parent / "assets" / "three" / "three.module.min.js")
     assert vendored.read_bytes() == (npm_build / "three.module.min.js").read_bytes()
 
 
@@ -400,7 +401,7 @@ def test_three_example_from_a_file_says_how_to_serve_it(browser, export_dir):
 
 
 def test_gallery_viewer_draws_every_model_with_every_pack(browser, tmp_path):
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
 
     from tamgen.bundled import BUNDLED_PACKS
 

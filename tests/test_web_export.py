@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from tamgen.render.programs import preprocess, shader_source
+from tamgen.render.web import export as web
+from tamgen.render.web import glsl_es, read_web
+from tamgen.shaders import preprocess, shader_source
 
 import tamgen
 from tamgen.cli import main
-from tamgen.export import export_pack, glsl_es, read_web, web
 from tamgen.export.packed_rgb import pack_level
 
 MB = 1 << 20
@@ -99,9 +100,7 @@ def test_insert_defines_goes_after_the_version():
 @pytest.fixture(scope="module")
 def default_export(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("web") / "pencil-web"
-    export_pack("pencil", out, "web",
-                web_content=web.web_content(tamgen.load_pack(
-                    tamgen.bundled.bundled_pack_path("pencil")), "web", None, ()))
+    web.export_web("pencil", out, web.web_content())
     return out
 
 
@@ -146,9 +145,8 @@ def test_also_adds_packs_to_switch_to(tmp_path, capsys):
 def test_packs_carry_the_previewers_threshold_map_and_tone_map():
     import base64
 
-    from tamgen.render.tone_map import measured_tones
-
     from tamgen.threshold import derive_threshold
+    from tamgen.tone_map import measured_tones
 
     pack = tamgen.load_pack(tamgen.bundled.bundled_pack_path("pencil"))
     rec = web.pack_record(pack)
@@ -180,7 +178,7 @@ def test_page_shaders_are_the_translated_ones(default_export):
 
 
 def test_mesh_arrays_round_trip(tmp_path):
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.mesh.normals import shading_mesh
 
     mesh = web.prepare_mesh("cross")
     rec = web.mesh_record(mesh)

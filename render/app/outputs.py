@@ -1,4 +1,8 @@
-"""``tamgen render MESH -o drawing.svg``: the command-line side of the SVG drawing."""
+"""Writing a rendered frame to a file: PNG, turntable GIF, SVG drawing.
+
+Each is written to a temporary sibling and renamed into place
+(:mod:`tamgen.atomic`), so a failure leaves nothing half-written.
+"""
 
 from __future__ import annotations
 
@@ -21,9 +25,9 @@ def write_svg(opts: dict[str, Any], make_scene: Callable[[dict[str, Any], tuple[
         Builds the configured Scene from the options and the frame size.
     """
     from tamgen.atomic import atomic_file, check_target
+    from tamgen.vector.document import SvgOptionError, layout
 
-    from .document import SvgOptionError, layout
-    from .drawing import render_svg
+    from ..svg.drawing import render_svg
 
     out: Path = opts["output"]
     if opts["mode"] != "sketch":
@@ -46,3 +50,24 @@ def write_svg(opts: dict[str, Any], make_scene: Callable[[dict[str, Any], tuple[
         click.echo(f"wrote {out} ({st['paths']} paths: {st['hatching_paths']} hatching, "
                    f"{st['line_paths']} lines; pen-up travel {st['travel_before_mm']:g} -> "
                    f"{st['travel_after_mm']:g} mm after ordering)", err=True)
+
+
+def write_png(image: Any, out: Path, force: bool) -> None:
+    """Write an RGB frame as a tagged PNG, atomically (``force`` replaces tamgen's own)."""
+    from PIL import Image
+
+    from tamgen.atomic import atomic_file
+    from tamgen.ownership import png_info
+
+    with atomic_file(out, force) as tmp:
+        Image.fromarray(image, mode="RGB").save(tmp, format="PNG", pnginfo=png_info())
+
+
+def write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
+    """Write turntable frames as an animated GIF, atomically."""
+    from tamgen.atomic import atomic_file
+
+    from .turntable import save_gif
+
+    with atomic_file(out, force) as tmp:
+        save_gif(frames, tmp, fps)

@@ -90,11 +90,11 @@ def _load_frame_kernels(n_faces: int) -> None:
     the compiled silhouette walk serves meshes of ``COMPILED_WALK_FACES`` faces
     or more (render/edges.py), the line pass every mesh.
     """
-    from . import chain_kernels  # noqa: F401
-    from .edges import COMPILED_WALK_FACES
+    from ..lines import chain_kernels  # noqa: F401
+    from ..lines.edges import COMPILED_WALK_FACES
 
     if n_faces >= COMPILED_WALK_FACES:
-        from . import silhouette_kernels  # noqa: F401
+        from ..lines import silhouette_kernels  # noqa: F401
 
 
 def run_viewer(opts: dict[str, Any]) -> None:
@@ -108,10 +108,10 @@ def run_viewer(opts: dict[str, Any]) -> None:
     from tamgen.bundled import resolve_pack
     from tamgen.pack import load_pack
 
-    from .cli import configure, mesh_notes, prepare_surface
-    from .context import window_context
-    from .meshes import resolve_mesh
-    from .scene import Scene
+    from ..gl.context import window_context
+    from ..mesh.meshes import resolve_mesh
+    from ..scene import Scene
+    from .configure import configure, mesh_notes, prepare_surface
 
     # The user's inputs first: a missing mesh or pack is the mistake to report,
     # not a missing display.
@@ -203,7 +203,7 @@ def _maybe_reload(scene: Any, watcher: PackWatcher, quiet: bool = False) -> None
 
 
 def _screenshot(scene: Any, state: _Input) -> None:
-    from .cli import _write_png
+    from .outputs import write_png
 
     stamp = time.strftime("%Y%m%d-%H%M%S")
     while True:
@@ -211,13 +211,13 @@ def _screenshot(scene: Any, state: _Input) -> None:
         out = Path(f"tamgen-view-{stamp}-{state.shots}.png")
         if not out.exists():
             break
-    _write_png(scene.render(), out, force=False)
+    write_png(scene.render(), out, force=False)
     say(f"tamgen view: wrote {out}", state.quiet)
 
 
 def toggle_surface(scene: Any) -> None:
     """The U key: screen-space <-> surface texture coordinates (mesh UVs go to screen)."""
-    from .cli import prepare_surface
+    from .configure import prepare_surface
 
     if scene.uv == "surface":
         scene.uv = "screen"

@@ -12,7 +12,7 @@ import os
 import weakref
 from typing import TYPE_CHECKING, Any
 
-from .errors import GLUnavailableError
+from ..errors import GLUnavailableError
 
 if TYPE_CHECKING:
     import moderngl

@@ -1,46 +1,19 @@
-"""GLSL programs from the files in the ``shaders`` package.
+"""GL programs compiled from the shader files (``tamgen.shaders``).
 
-The sources are package data read through importlib.resources, so an
-installed (non-editable) tamgen renders too.  A tiny preprocessor adds
-``#define`` lines after ``#version`` and expands ``#include "file"``.
+The shader text and its ``#include`` / ``#define`` preprocessing live with the
+files in :mod:`tamgen.shaders`; this module only hands the result to GL.
 """
 
 from __future__ import annotations
 
-import functools
-import re
-from importlib import resources
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
+
+from tamgen.shaders import preprocess, shader_source
 
 if TYPE_CHECKING:
     import moderngl
 
-_INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
-
-
-@functools.cache
-def shader_source(name: str) -> str:
-    """The text of ``shaders/<name>``."""
-    return resources.files("tamgen.shaders").joinpath(name).read_text(encoding="utf-8")
-
-
-def preprocess(source: str, defines: dict[str, int | float | str] | None = None) -> str:
-    """Expand includes (each file once) and insert ``defines`` after ``#version``."""
-    seen: set[str] = set()
-
-    def expand(match: re.Match[str]) -> str:
-        name = match.group(1)
-        if name in seen:
-            return ""
-        seen.add(name)
-        return _INCLUDE.sub(expand, shader_source(name))
-
-    body = _INCLUDE.sub(expand, source)
-    lines = body.split("\n")
-    head = [f"#define {k} {v}" for k, v in (defines or {}).items()]
-    if lines and lines[0].startswith("#version"):
-        return "\n".join([lines[0], *head, *lines[1:]])
-    return "\n".join([*head, *lines])
+__all__ = ["build_program", "set_uniform"]
 
 
 def build_program(ctx: moderngl.Context, name: str,
@@ -50,3 +23,15 @@ def build_program(ctx: moderngl.Context, name: str,
         vertex_shader=preprocess(shader_source(f"{name}.vert"), defines),
         fragment_shader=preprocess(shader_source(f"{name}.frag"), defines),
     )
+
+
+def set_uniform(prog: moderngl.Program, name: str, value: Any) -> None:
+    """Set a uniform if the compiled program kept it (drivers drop unused ones)."""
+    if name in prog:
+        member = prog[name]
+        if isinstance(value, bytes):
+            member.write(value)
+        elif isinstance(value, tuple) and len(value) == 1 and member.array_length == 1:
+            member.value = value[0]  # a one-element array (a one-tone pack) takes a scalar
+        else:
+            member.value = value

@@ -494,8 +494,8 @@ def frame_lines(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarra
     -------
     FrameLines
     """
+    from ..camera import to_window
     from . import chain_kernels as kernels
-    from .camera import to_window
 
     h, w = depth.shape
     names = list(sets)
@@ -549,7 +549,7 @@ def frame_runs_reference(points: np.ndarray, edges: np.ndarray, sets: dict[str, 
     require both to give the same runs bit for bit, and the benchmark times one
     against the other.  Same parameters and result as :func:`frame_runs`.
     """
-    from .camera import to_window
+    from ..camera import to_window
 
     h, w = depth.shape
     used = np.unique(edges[np.concatenate(list(sets.values()))])

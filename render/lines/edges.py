@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..mesh.weld import weld
+
 if TYPE_CHECKING:
     from .silhouette_kernels import SilhouetteClusters
 
@@ -137,20 +139,6 @@ class EdgeTable:
         """End points of edges as a float32 (n, 6) array, ready to upload."""
         ends = self.points[self.edges[edge_ids]]
         return np.ascontiguousarray(ends.reshape(-1, 6), dtype=np.float32)
-
-
-def weld(positions: np.ndarray, tolerance: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """Merge vertices closer than ``tolerance`` (on a grid); return (points, index map)."""
-    q = np.round(np.asarray(positions, dtype=np.float64) / tolerance).astype(np.int64)
-    q -= q.min(axis=0)
-    span = q.max(axis=0) + 1
-    if np.prod(span.astype(np.float64)) < 2.0 ** 62:
-        # One int64 key per vertex: a 1-D unique is far faster than unique(axis=0).
-        key = (q[:, 0] * span[1] + q[:, 1]) * span[2] + q[:, 2]
-        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    else:
-        _, first, inverse = np.unique(q, axis=0, return_index=True, return_inverse=True)
-    return np.asarray(positions, dtype=np.float32)[first], inverse.ravel()
 
 
 def build_edge_table(positions: np.ndarray, faces: np.ndarray) -> EdgeTable:

@@ -14,8 +14,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-
-from .programs import preprocess, shader_source
+from tamgen.shaders import preprocess, shader_source
 
 if TYPE_CHECKING:
     import moderngl

@@ -9,7 +9,7 @@ import numpy as np
 
 from tamgen.pack import channel_image
 
-from .errors import RenderError
+from ..errors import RenderError
 
 if TYPE_CHECKING:
     import moderngl

@@ -8,19 +8,18 @@ from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..errors import MeshError, MeshWarning
 from . import normals as shading
-from .errors import MeshError, MeshWarning
+from .data import MeshData
 
 if TYPE_CHECKING:
     import trimesh
-
-    from .normals import Topology
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
@@ -35,49 +34,6 @@ _UP_ROTATIONS = {  # proper rotations (det +1) taking the named axis to +y
     "x": ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
     "-x": ((0, 1, 0), (-1, 0, 0), (0, 0, 1)),
 }
-
-
-@dataclass(frozen=True)
-class MeshData:
-    """A triangle mesh ready to draw, centred at the origin inside the unit sphere.
-
-    Attributes
-    ----------
-    positions : ndarray, float32 (V, 3)
-    normals : ndarray, float32 (V, 3)
-        Unit vertex normals (the file's, or corner-angle weighted smooth ones),
-        pointing the way the faces wind.
-    faces : ndarray, uint32 (F, 3)
-    uv : ndarray, float32 (V, 2) or None
-        The mesh's own texture coordinates, when it has them.
-    colors : ndarray, float32 (V, 3) or None
-        Linear 0..1 material colour per vertex (vertex, face or material
-        colour of the file), ``None`` when the file has none.
-    name : str
-    normals_given : ndarray of bool (V,) or None
-        Vertices whose normals the file (or trimesh object) carried; the
-        others have smooth ones and are split by the scene's smoothing angle
-        (:mod:`render.normals`).  ``None`` when no vertex has its own.
-    topology : render.normals.Topology or None
-        Welded connectivity, computed once for orientation and normal splitting.
-    base_color : ndarray, uint8 (H, W, 3) or None
-        The base-colour texture (top row first) that ``uv`` maps onto the
-        surface, when the file has one (one texture per mesh).
-    """
-
-    positions: np.ndarray
-    normals: np.ndarray
-    faces: np.ndarray
-    uv: np.ndarray | None
-    colors: np.ndarray | None
-    name: str
-    normals_given: np.ndarray | None = None
-    topology: Topology | None = field(default=None, repr=False, compare=False)
-    base_color: np.ndarray | None = None
-
-    @property
-    def n_faces(self) -> int:
-        return int(self.faces.shape[0])
 
 
 def _visual_arrays(geom: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import MeshError
+from ..errors import MeshError
 
 if TYPE_CHECKING:
     import trimesh

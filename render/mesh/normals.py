@@ -29,10 +29,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .edges import weld
+from .weld import weld
 
 if TYPE_CHECKING:
-    from .meshes import MeshData
+    from .data import MeshData
 
 # Blender's auto smooth ("Smooth by Angle") default, so meshes look as they did
 # in the modeller.  Tessellated curved surfaces stay at or under it (a 12-sided

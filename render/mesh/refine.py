@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from .meshes import MeshData
+from .data import MeshData
 
 MAX_FACES = 4_000_000  # refinement stops before growing a mesh beyond this
 

@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import RenderError
+from ..errors import RenderError
 from .sparse_solve import Multigrid, conjugate_gradient
 
 DEFAULT_DIRECTION = (0.0, 1.0, 0.0)
@@ -132,13 +132,13 @@ def parse_direction(value: str | Sequence[float] | None) -> str | tuple[float, f
 
 
 def direction_setting(name: str, value: Any) -> str | tuple[float, float, float]:
-    """The check of ``Scene.direction``: a bad value fails where it is assigned."""
-    from .settings import SettingError
+    """The check of a ``direction`` setting: a bad value fails where it is assigned."""
+    from ..settings import SettingError
 
     try:
         return parse_direction(value)
     except RenderError as exc:
-        raise SettingError(f"Scene.{name}: {exc}") from None
+        raise SettingError(f"{name}: {exc}") from None
 
 
 def face_geometry(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -261,7 +261,7 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     t1, t2 = tangent_frames(nrm)
     n = len(pos)
     # Compiled kernels load numba: only a surface preprocess pays for that.
-    from .surface_kernels import curvature_tensors
+    from .kernels import curvature_tensors
 
     shape_op, areas = curvature_tensors(pos, nrm, fcs, corner_normals)
     # Eigen-decomposition in the tangent plane: the principal curvatures k1 >= k2.

@@ -302,7 +302,7 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     dmin = cand_d.min(axis=1)
     rel = np.where(np.isfinite(cand_d), cand_d - np.where(np.isfinite(dmin), dmin, 0.0)[:, None],
                    np.inf)                                   # (V, C), inf = unreachable
-    from .surface_kernels import face_layer_scores
+    from .kernels import face_layer_scores
 
     q, r_q, score = face_layer_scores(rel, cand_p, fcs, BLEND_WIDTH)   # (F, C), (F, 3, C)
     n_layers = min(LAYERS, n_colours)
@@ -440,7 +440,7 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     # face's plane, the normal equations' matrix is the weighted FEM stiffness
     # w grad_i . grad_j whatever the direction: assembled directly, pair by pair.
     weight = farea[pair_face] * face_weight[pair_face] * ok
-    from .surface_kernels import fit_terms
+    from .kernels import fit_terms
 
     rows, cols, vals, rhs_uv, mass = fit_terms(
         pair_face, pair_patch, fcs, unk_index, n_unk, fdir, np.cross(fnormal, fdir), grad,

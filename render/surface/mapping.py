@@ -17,12 +17,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import camera
+from .. import camera
+from ..gl.program_set import ProgramSet
+from ..mesh.data import MeshData
+from ..mesh.meshes import resolve_mesh
+from ..mesh.refine import refine
 from .direction_field import direction_field, edge_list, parse_direction
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
-from .meshes import MeshData, resolve_mesh
-from .program_set import ProgramSet
-from .refine import refine
 
 if TYPE_CHECKING:
     import moderngl
@@ -210,7 +211,7 @@ def crease_normals(data: MeshData) -> np.ndarray:
     cube whose 8 corners share averaged normals (an STL), those normals, and
     the ones refinement interpolates from them, bend across every face.
     """
-    from .normals import DEFAULT_SMOOTH_ANGLE, build_topology, split_normals
+    from ..mesh.normals import DEFAULT_SMOOTH_ANGLE, build_topology, split_normals
 
     topo = data.topology if data.topology is not None else \
         build_topology(data.positions, data.faces)
@@ -343,7 +344,7 @@ class SurfaceDraw:
 
     def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
                  corner_normals: np.ndarray | None = None) -> None:
-        from .surface_layers import fray, visible_layers
+        from .layers import fray, visible_layers
 
         self.ctx = ctx
         self.map = smap
@@ -446,7 +447,7 @@ class SurfaceDraw:
         """
         import moderngl
 
-        from .surface_layers import BORDER_SOFT
+        from .layers import BORDER_SOFT
 
         if "u_border_soft" in programs:
             programs["u_border_soft"].value = BORDER_SOFT
@@ -473,7 +474,7 @@ class SurfaceDraw:
 
 def surface_programs(ctx: moderngl.Context, defines: dict[str, Any]) -> ProgramSet:
     """The sketch program compiled for faces blending 1, 2 and 3 patch layers."""
-    from .programs import build_program
+    from ..gl.programs import build_program
 
     return ProgramSet([build_program(ctx, "sketch", {**defines, "SURFACE_LAYERS": k})
                        for k in range(1, LAYERS + 1)])

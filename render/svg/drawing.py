@@ -20,15 +20,22 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
 from tamgen.render import camera
 from tamgen.render.colors import parse_color
 from tamgen.render.errors import RenderError
-from tamgen.render.frame_buffers import FrameBuffers, read_frame_buffers
+from tamgen.render.svg.frame_buffers import FrameBuffers, read_frame_buffers
 
-from . import hatching
-from .document import Layer, Page, layout, path_data, to_subunits, width_attr, write_document
-from .ordering import order_paths, pen_up_travel
+from tamgen.vector import hatching
+from tamgen.vector.document import (
+    Layer,
+    Page,
+    layout,
+    path_data,
+    to_subunits,
+    width_attr,
+    write_document,
+)
+from tamgen.vector.ordering import order_paths, pen_up_travel
 
 if TYPE_CHECKING:
     from tamgen.render.scene import Scene

@@ -14,12 +14,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import camera
-from .errors import RenderError
-from .programs import build_program
+from .. import camera
+from ..errors import RenderError
+from ..gl.programs import build_program
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ def read_frame_buffers(scene: Scene) -> FrameBuffers:
     """
     import moderngl
 
-    from .tone_map import ToneMap
+    from tamgen.tone_map import ToneMap
 
     mesh, pack = scene.mesh, scene.pack
     if mesh is None or pack is None:

@@ -15,13 +15,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import camera
-from .programs import build_program
-from .surface_layers import fray
+from .. import camera
+from ..gl.programs import build_program
+from ..surface.layers import fray
 
 if TYPE_CHECKING:
-    from .scene import Scene
-    from .surface import SurfaceMap
+    from ..scene import Scene
+    from ..surface.mapping import SurfaceMap
 
 
 def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarray]:

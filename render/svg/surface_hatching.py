@@ -25,11 +25,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import hatching
+from tamgen.vector import hatching
 
 if TYPE_CHECKING:
-    from tamgen.render.frame_buffers import FrameBuffers
     from tamgen.render.scene import Scene
+    from tamgen.render.svg.frame_buffers import FrameBuffers
 
 STEP_TEXELS = 0.75  # axis samples this far apart, in texels of the patch's level (~ pixels)
 COARSE_STEP_TEXELS = 4.0  # first look at which strokes show at all
@@ -167,8 +167,8 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
         Centrelines instead of filled outlines.
     """
     from tamgen.render import camera
-    from tamgen.render.surface import default_tiles, first_hatch_angle
-    from tamgen.render.surface_buffers import dominant_patch
+    from tamgen.render.surface.mapping import default_tiles, first_hatch_angle
+    from tamgen.render.svg.patch_buffers import dominant_patch
 
     pack = scene.pack
     assert pack is not None

@@ -15,7 +15,7 @@ scripts.  Its files::
     three/              three.js r170 (MIT), so the example needs no network
     manifest.json       what the folder holds
 
-Shaders are never written by hand for the web: :mod:`tamgen.export.glsl_es`
+Shaders are never written by hand for the web: :mod:`tamgen.render.web.glsl_es`
 translates the previewer's own files, so the page renders what the
 previewer renders.
 """
@@ -32,18 +32,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..pack import Pack
-from ..progress import Progress
+from tamgen.export.manifest import base_manifest, png_bytes, write_manifest
+from tamgen.export.packed_rgb import n_images, pack_level
+from tamgen.pack import Pack
+from tamgen.progress import Progress
+
 from . import glsl_es
-from .manifest import base_manifest, png_bytes, write_manifest
-from .packed_rgb import n_images, pack_level
 
 if TYPE_CHECKING:
-    from tamgen.render.meshes import MeshData
+    from tamgen.render.mesh.data import MeshData
 
 FORMAT = "web"
-ASSETS = "webassets"
-THREE_VERSION = "0.170.0"  # the vendored build in webassets/three/
+ASSETS = "assets"
+THREE_VERSION = "0.170.0"  # the vendored build in assets/three/
 # Programs the page compiles; the test compiles every program in shaders/.
 PAGE_PROGRAMS = ("sketch", "toon", "lines", "depth_copy")
 # Copied as they are; index.html and tam-material.js are filled in.
@@ -62,12 +63,12 @@ class WebContent:
 
 
 def asset_text(name: str) -> str:
-    """The text of ``tamgen/export/webassets/<name>``."""
-    return (resources.files("tamgen.export") / ASSETS / name).read_text(encoding="utf-8")
+    """The text of ``render/web/assets/<name>``."""
+    return (resources.files(__package__) / ASSETS / name).read_text(encoding="utf-8")
 
 
 def _asset_bytes(name: str) -> bytes:
-    return (resources.files("tamgen.export") / ASSETS / name).read_bytes()
+    return (resources.files(__package__) / ASSETS / name).read_bytes()
 
 
 def shader_sources() -> dict[str, str]:
@@ -94,7 +95,7 @@ def _floats(a: np.ndarray) -> str:
 
 def prepare_mesh(spec: Any) -> MeshData:
     """A mesh as the previewer's Scene holds it (read, centred, turned y-up)."""
-    from tamgen.render.meshes import orient, resolve_mesh
+    from tamgen.render.mesh.meshes import orient, resolve_mesh
 
     return orient(resolve_mesh(spec), "y")
 
@@ -106,8 +107,8 @@ def mesh_record(mesh: MeshData) -> dict[str, Any]:
     default smoothing angle makes a crease, render/normals.py); the edge table
     is built from the unsplit mesh, as the previewer builds it.
     """
-    from tamgen.render.edges import build_edge_table
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.lines.edges import build_edge_table
+    from tamgen.render.mesh.normals import shading_mesh
 
     edges = build_edge_table(mesh.positions, mesh.faces)
     drawn = shading_mesh(mesh)
@@ -148,10 +149,9 @@ def pack_record(pack: Pack) -> dict[str, Any]:
     previewer uploads it (16-bit, rows bottom first, base64), or None when
     the pack's tones do not nest.
     """
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.errors import PackError
     from tamgen.threshold import derive_threshold
-
-    from ..errors import PackError
+    from tamgen.tone_map import measured_tones
 
     try:
         tmap = derive_threshold(pack)
@@ -250,6 +250,43 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     return manifest
 
 
+def export_web(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike,
+               content: WebContent | None = None, force: bool = False,
+               progress: Progress | None = None) -> Path:
+    """Write the WebGL2 viewer page of a pack (``tamgen export --format web``).
+
+    Parameters
+    ----------
+    pack_or_path : Pack, str or path-like
+        The pack, its folder, or the name of a bundled pack.
+    out : path-like
+        The folder to create.
+    content : WebContent, optional
+        The meshes (default: the bundled goblet) and further packs the page shows.
+    force : bool
+        Replace an existing ``out`` that tamgen wrote.
+    progress : Progress, optional
+        Advanced once per file written (:func:`n_files` steps).
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    from tamgen.export import write_export
+
+    return write_export(pack_or_path, out, FORMAT, force, progress,
+                        lambda pack, folder, bar: write_into(pack, folder, bar, content))
+
+
+def describe(pack: Pack, out: Path) -> str:
+    """The command line's summary of a web export."""
+    from tamgen.export import described
+
+    return described(pack, FORMAT, out, "index.html (WebGL2 viewer), tam-material.js "
+                     "(three.js) and three-example.html", " + manifest.json")
+
+
 def _html_escape(text: str) -> str:
     import html
 
@@ -271,22 +308,14 @@ def page_size(folder: Path) -> dict[str, int]:
     return {"page": page, "total": total}
 
 
-def web_content(pack: Pack, fmt: str, mesh: str | None,
-                also: tuple[str, ...] | list[str]) -> WebContent | None:
-    """The command line's ``--mesh`` / ``--also`` as :class:`WebContent` (None for other formats).
+def web_content(mesh: str | None = None, also: tuple[str, ...] | list[str] = ()) -> WebContent:
+    """The command line's ``--mesh`` / ``--also`` as :class:`WebContent`.
 
     Everything is read here, before any output exists, so a bad mesh or pack
     costs one line and writes nothing.
     """
-    import click
+    from tamgen.export import resolve
 
-    from . import resolve
-
-    if fmt != FORMAT:
-        if mesh is not None or also:
-            flag = "--mesh" if mesh is not None else "--also"
-            raise click.UsageError(f"{flag} only applies to --format web")
-        return None
     meshes = (prepare_mesh(mesh),) if mesh is not None else (default_mesh(),)
     extra = tuple(resolve(name) for name in also)
     return WebContent(meshes=meshes, packs=extra)
@@ -306,7 +335,7 @@ def read_web(path: str | os.PathLike, pack: int = 0) -> list[list[np.ndarray]]:
 
     from PIL import Image
 
-    from ..errors import TamgenError
+    from tamgen.errors import TamgenError
 
     path = Path(path)
     script = path / "tamgen-data.js"

@@ -3,7 +3,7 @@
 The browser viewer and the three.js material never carry shader code of
 their own: at export time every program is taken from the same files the
 moderngl previewer compiles (``#include`` expanded by
-:func:`tamgen.render.programs.preprocess`) and translated here, so the two
+:func:`tamgen.shaders.preprocess`) and translated here, so the two
 cannot drift apart.  The translation is textual and generic; it covers what
 GLSL 3.30 core has and GLSL ES 3.00 lacks or spells differently:
 
@@ -29,7 +29,7 @@ from __future__ import annotations
 import re
 from importlib import resources
 
-from tamgen.render.programs import preprocess, shader_source
+from tamgen.shaders import preprocess, shader_source
 
 ES_VERSION = "#version 300 es"
 # Defines forced in ES: WebGL2 has no sampler2DMS (GLSL ES 3.10+ only).

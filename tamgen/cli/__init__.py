@@ -1,7 +1,11 @@
-"""The ``tamgen`` command line.
+"""The ``tamgen`` command line: the top of the house.
 
-Sub-commands live beside the code they drive and are imported only when
-used, so that ``tamgen generate`` never loads OpenGL.
+One module per group of commands (:mod:`.packs`: generate, inspect, bake;
+:mod:`.render`: render, view, models; :mod:`.export`, :mod:`.batch`,
+:mod:`.cache`, :mod:`.demo`), each imported only when its command runs, so
+that ``tamgen generate`` never loads OpenGL.  The command line may import
+anything below it (the core, the previewer, its writers and its application);
+nothing imports the command line.
 """
 
 from __future__ import annotations
@@ -12,21 +16,21 @@ import sys
 
 import click
 
-from . import __version__
-from .errors import TamgenError
+from .. import __version__
+from ..errors import TamgenError
 
 # name -> "module:attribute"; each module owns its command.
 COMMANDS = {
-    "generate": "tamgen.commands:generate_cmd",
-    "inspect": "tamgen.commands:inspect_cmd",
-    "bake": "tamgen.commands:bake_cmd",
-    "render": "tamgen.render.cli:render_cmd",
-    "view": "tamgen.render.cli:view_cmd",
-    "models": "tamgen.render.cli:models_cmd",
-    "export": "tamgen.export.cli:export_cmd",
-    "demo": "tamgen.demo:demo_cmd",
-    "cache": "tamgen.cache_cli:cache_cmd",
-    "batch": "tamgen.batch:batch_cmd",
+    "generate": "tamgen.cli.packs:generate_cmd",
+    "inspect": "tamgen.cli.packs:inspect_cmd",
+    "bake": "tamgen.cli.packs:bake_cmd",
+    "render": "tamgen.cli.render:render_cmd",
+    "view": "tamgen.cli.render:view_cmd",
+    "models": "tamgen.cli.render:models_cmd",
+    "export": "tamgen.cli.export:export_cmd",
+    "demo": "tamgen.cli.demo:demo_cmd",
+    "cache": "tamgen.cli.cache:cache_cmd",
+    "batch": "tamgen.cli.batch:batch_cmd",
 }
 
 
@@ -103,7 +107,3 @@ def main(argv: list[str] | None = None) -> None:
     except BrokenPipeError:
         sys.exit(1)
     sys.exit(rv if isinstance(rv, int) else 0)
-
-
-if __name__ == "__main__":
-    main()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from . import cache
+from .. import cache
 from .options import quiet_option
 
 

@@ -19,13 +19,14 @@ from pathlib import Path
 import click
 from PIL import Image, ImageDraw
 
-from .atomic import atomic_dir, check_target
-from .bundled import BUNDLED_PACKS, bundled_pack_path
-from .export.web import write_viewer
-from .messages import say, warn
+from tamgen.render.web.export import write_viewer
+
+from ..atomic import atomic_dir, check_target
+from ..bundled import BUNDLED_PACKS, bundled_pack_path
+from ..messages import say, warn
+from ..pack import load_pack, write_pack
+from ..progress import progress_bar
 from .options import force_option, quiet_option
-from .pack import load_pack, write_pack
-from .progress import progress_bar
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ THUMB = (256, 192)
 
 def _packs(tmp: Path, quiet: bool) -> dict[str, Path]:
     """The bundled packs, generated into the gallery if the install lacks them."""
-    from .generator import generate
+    from ..generator import generate
 
     packs = {}
     for name in BUNDLED_PACKS:
@@ -97,7 +98,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
         ``index``, ``overview`` and ``turntable`` paths inside ``out``.
     """
     from tamgen.render import Scene
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
 
     out = check_target(out, force, folder=True)
     models = list_models()
@@ -136,7 +137,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
 
 
 def _turntable(scene, path: Path, bar) -> Path:
-    from tamgen.render.turntable import save_gif, turntable_frames
+    from tamgen.render.app.turntable import save_gif, turntable_frames
 
     scene.set_mesh(TURNTABLE_MODEL)
     # On the surface, so the strokes are seen travelling with it.

@@ -5,16 +5,15 @@ from __future__ import annotations
 import click
 from click.core import ParameterSource
 
+from ..export import FORMATS, SCENE_FORMATS, describe, export_pack, n_steps, output_path, resolve
 from ..messages import say
-from ..options import force_option, quiet_option
 from ..progress import progress_bar
-from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
-from .web import web_content
+from .options import force_option, quiet_option
 
 
 @click.command("export")
 @click.argument("pack")
-@click.option("--format", "-f", "fmt", required=True, type=click.Choice(list(FORMATS)),
+@click.option("--format", "-f", "fmt", required=True, type=click.Choice([*FORMATS, *SCENE_FORMATS]),
               help="packed-rgb: 3 tones per RGB image (Praun); array: one strip of all "
                    "tones per level; dds: one L8 DDS per tone with the mip chain; "
                    "zip: the pack folder as one archive; threshold: the pack's threshold map "
@@ -46,8 +45,19 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     loaded = resolve(pack)
     # Only a --mesh the user gave is refused for formats other than web.
     given = click.get_current_context().get_parameter_source("mesh")
-    content = web_content(loaded, fmt, None if given == ParameterSource.DEFAULT else mesh, also)
-    # progress_bar draws nothing off a terminal (logs, pipes) or under --quiet.
-    with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet) as bar:
-        path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)
-    say(describe(loaded, fmt, path), quiet)
+    mesh = None if given == ParameterSource.DEFAULT else mesh
+    if fmt not in SCENE_FORMATS:
+        if mesh is not None or also:
+            flag = "--mesh" if mesh is not None else "--also"
+            raise click.UsageError(f"{flag} only applies to --format web")
+        # progress_bar draws nothing off a terminal (logs, pipes) or under --quiet.
+        with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet) as bar:
+            path = export_pack(loaded, target, fmt, force=force, progress=bar)
+        say(describe(loaded, fmt, path), quiet)
+        return
+    from tamgen.render import web
+
+    content = web.web_content(mesh, also)
+    with progress_bar(web.export.n_files(loaded), f"exporting {fmt}", quiet) as bar:
+        path = web.export_web(loaded, target, content, force=force, progress=bar)
+    say(web.export.describe(loaded, path), quiet)

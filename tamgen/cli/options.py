@@ -21,7 +21,7 @@ def quiet_option(help: str = QUIET_HELP) -> Callable[[Any], Any]:
 
 
 def _record_quiet(ctx: click.Context, param: click.Parameter, value: bool) -> bool:
-    from .messages import set_quiet
+    from ..messages import set_quiet
 
     set_quiet(value)
     return value

@@ -8,14 +8,14 @@ from pathlib import Path
 
 import click
 
-from .atomic import check_target
-from .bundled import resolve_pack
-from .errors import ParameterError, TamgenError
-from .messages import say, warn
+from ..atomic import check_target
+from ..bundled import resolve_pack
+from ..errors import ParameterError, TamgenError
+from ..messages import say, warn
+from ..pack import load_pack, write_pack
+from ..params import PRESETS, load_preset, make_params, parse_set
+from ..progress import progress_bar
 from .options import force_option, quiet_option
-from .pack import load_pack, write_pack
-from .params import PRESETS, load_preset, make_params, parse_set
-from .progress import progress_bar
 
 
 def _preset_default(key: str) -> str:
@@ -82,7 +82,7 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
     stroke of a lighter tone or coarser level stays in place in every darker
     tone and finer level, and tiles wrap.
     """
-    from .generator import generate, progress_steps
+    from ..generator import generate, progress_steps
 
     if tones is not None and targets is not None:
         raise click.UsageError("give either --tones or --targets, not both")
@@ -95,7 +95,7 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
         if not Path(stroke_path).is_file():
             raise ParameterError(f"--stroke: {stroke_path} does not exist; give a PNG or JPEG "
                                  "of a dark stroke on white")
-        from .strokes import load_stroke_image
+        from ..strokes import load_stroke_image
 
         try:  # unreadable or blank is the same usage mistake as missing (exit 2)
             load_stroke_image(stroke_path)
@@ -126,7 +126,7 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
     Exits with 1 when the pack breaks nesting or wrapping or misses a target
     by more than the tolerance.
     """
-    from .quality import format_report, inspect_pack
+    from ..quality import format_report, inspect_pack
 
     report = inspect_pack(load_pack(resolve_pack(pack)), tolerance=tolerance)
     if quiet:
@@ -160,7 +160,7 @@ def bake_cmd(pack, size, keep_width, name, output, force, quiet):
     keep their pixel width), and every level is re-fitted to its tone with the
     generator's own placement; the levels run down to the pack's minimum size.
     """
-    from .baking import bake
+    from ..baking import bake
 
     source = load_pack(resolve_pack(pack))
     check_target(output, force, folder=True)

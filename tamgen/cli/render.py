@@ -6,19 +6,17 @@ Heavy modules (moderngl, trimesh) are imported inside the commands so that
 
 from __future__ import annotations
 
-import contextlib
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
+from tamgen.cli.options import force_option, quiet_option
 from tamgen.errors import TamgenError
 from tamgen.messages import say
-from tamgen.options import force_option, quiet_option
-
-from .tone_options import configure_tone, tone_options
+from tamgen.tone_map import DEFAULT_TONE, TONE_MODES
 
 CONVENTIONS = (
     "Conventions: --light AZ,EL in degrees, azimuth 0 = light from the viewer, "
@@ -66,7 +64,7 @@ def parse_rotate(ctx: click.Context, param: click.Parameter, value: str | None):
 def parse_smooth_angle(ctx: click.Context, param: click.Parameter, value: str | None):
     if value is None:
         return None
-    from .normals import check_smooth_angle
+    from tamgen.render.mesh.normals import check_smooth_angle
 
     try:
         return check_smooth_angle(value)
@@ -91,7 +89,7 @@ def _option_parser(name: str) -> Callable[..., Any]:
     def callback(ctx: click.Context, param: click.Parameter, value: str | None):
         if value is None:
             return None
-        from . import colors
+        from tamgen.render import colors
 
         try:
             return getattr(colors, name)(value)
@@ -101,7 +99,7 @@ def _option_parser(name: str) -> Callable[..., Any]:
 
 
 def parse_direction_option(ctx: click.Context, param: click.Parameter, value: str | None):
-    from .direction_field import parse_direction
+    from tamgen.render.surface.direction_field import parse_direction
 
     try:
         return parse_direction(value)
@@ -115,7 +113,7 @@ parse_ramp_option = _option_parser("parse_ramp")
 
 def parse_paper_option(ctx: click.Context, param: click.Parameter, value: str | None):
     """A paper colour (an RGB triple), or a paper size for SVG output (kept as text)."""
-    from tamgen.svg.document import is_paper_size
+    from tamgen.vector.document import is_paper_size
 
     if value is not None and is_paper_size(value):
         return value
@@ -128,6 +126,24 @@ def parse_paper_option(ctx: click.Context, param: click.Parameter, value: str | 
 
 
 # ------------------------------------------------------------------ shared options
+
+def tone_options() -> list[Any]:
+    """``--tone``, ``--contrast`` and ``--no-texture-tone`` as click decorators."""
+    return [
+        click.option("--tone", type=click.Choice(list(TONE_MODES)), default=DEFAULT_TONE,
+                     show_default=True,
+                     help="Sketch: threshold = one fetch of the pack's threshold map per pixel "
+                          "(continuous tone, crisp strokes; Webb et al. 2002); blend = Praun's "
+                          "blend of the two nearest tones."),
+        click.option("--contrast", type=click.FloatRange(0.1, 10.0), default=1.0,
+                     show_default=True,
+                     help="Sketch: exponent on the light before it becomes darkness "
+                          "(above 1: darker shadows and mid-tones; highlights stay white)."),
+        click.option("--no-texture-tone", is_flag=True,
+                     help="Sketch: do not darken the tone by the mesh's vertex colours or "
+                          "base-colour texture."),
+    ]
+
 
 def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """The options that set how a frame looks, shared by render and view."""
@@ -209,73 +225,6 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
     return func
 
 
-def configure(scene: Any, opts: dict[str, Any]) -> None:
-    """Apply the look options to a :class:`render.Scene`."""
-    scene.mode = opts["mode"]
-    scene.light = opts["light"]
-    scene.rotation = opts["rotate"]
-    scene.up = opts["up"]
-    scene.zoom = opts["zoom"]
-    scene.silhouettes = not opts["no_silhouettes"]
-    scene.boundaries = opts["boundaries"]
-    scene.creases = opts["creases"]
-    scene.line_width = opts["line_width"]
-    scene.depth_scaled_lines = opts["depth_lines"]
-    scene.line_color = opts["line_color"]
-    scene.background = opts["background"]
-    if not isinstance(opts["paper"], str):  # a paper size is the SVG writer's business
-        scene.paper = opts["paper"]
-    scene.ink = opts["ink"]
-    scene.ambient = opts["ambient"]
-    scene.per_pixel = opts["per_pixel"]
-    scene.smooth_angle = smooth_angle(opts)
-    configure_tone(scene, opts)
-    scene.uv = opts["uv"]
-    scene.direction = opts["direction"]
-    scene.tiles = opts["tiles"]
-    scene.stroke_scale = opts["stroke_scale"]
-    scene.ramp = opts["ramp"]
-    scene.color = opts["color"]
-    scene.threshold = opts["threshold"]
-
-
-def smooth_angle(opts: dict[str, Any]) -> float | None:
-    """The smoothing angle that --smooth-angle, --flat or --smooth ask for (one at most)."""
-    given = [name for name in ("smooth_angle", "flat", "smooth")
-             if opts.get(name) not in (None, False)]
-    if len(given) > 1:
-        names = " and ".join("--" + name.replace("_", "-") for name in given)
-        raise click.UsageError(f"{names} contradict each other; give one")
-    if opts.get("flat"):
-        return 0.0
-    if opts.get("smooth"):
-        return 180.0
-    return opts.get("smooth_angle")
-
-
-@contextlib.contextmanager
-def mesh_notes() -> Iterator[None]:
-    """Print each repair made while reading a mesh inside the block as one stderr line."""
-    import warnings
-
-    from .errors import MeshWarning
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", MeshWarning)
-        yield
-    for w in caught:
-        if issubclass(w.category, MeshWarning):
-            click.echo(f"note: {w.message}", err=True)
-        else:
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-
-
-def set_mesh_with_notes(scene: Any, mesh: Any) -> None:
-    """``scene.set_mesh(mesh)``, printing each repair made on reading (see :func:`mesh_notes`)."""
-    with mesh_notes():
-        scene.set_mesh(mesh)
-
-
 def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     def wrap(func: Callable[..., Any]) -> Callable[..., Any]:
         func.__doc__ = text
@@ -322,9 +271,10 @@ def render_cmd(**opts: Any) -> None:
                 raise click.UsageError(f"--{name} only applies to a turntable; add "
                                        "--turntable N (and -o NAME.gif) or drop it")
     if suffix == ".svg" and opts["turntable"] is None:
-        from tamgen.svg.cli import write_svg
+        from tamgen.render.app.configure import make_scene
+        from tamgen.render.app.outputs import write_svg
 
-        return write_svg(opts, _make_scene)
+        return write_svg(opts, make_scene)
     if isinstance(opts["paper"], str):
         raise click.BadParameter(f"a paper size ({opts['paper']}) is for .svg output; "
                                  "give a colour, or write a .svg", param_hint="'--paper'")
@@ -336,68 +286,17 @@ def render_cmd(**opts: Any) -> None:
                                  param_hint="'-o'")
     check_target(out, opts["force"], folder=False)  # fail before the (slow) rendering, not after
 
-    scene = _make_scene(opts, opts["size"])
+    from tamgen.render.app.configure import make_scene, render_turntable
+    from tamgen.render.app.outputs import write_gif, write_png
+
+    scene = make_scene(opts, opts["size"])
     if opts["turntable"] is None:
-        _write_png(scene.render(), out, opts["force"])
+        write_png(scene.render(), out, opts["force"])
         say(f"wrote {out}", opts["quiet"])
         return
-    frames = _turntable(scene, opts["turntable"], opts["orbit"], opts["quiet"])
-    _write_gif(frames, out, opts["fps"], opts["force"])
+    frames = render_turntable(scene, opts["turntable"], opts["orbit"], opts["quiet"])
+    write_gif(frames, out, opts["fps"], opts["force"])
     say(f"wrote {out} ({len(frames)} frames)", opts["quiet"])
-
-
-def _make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) -> Any:
-    from .scene import Scene
-
-    scene = Scene(width=size[0], height=size[1], ctx=ctx)
-    configure(scene, opts)  # option mistakes end before the mesh is read
-    set_mesh_with_notes(scene, opts["mesh"])
-    if opts["mode"] == "sketch":
-        scene.set_pack(opts["tam"])
-        if opts["uv"] == "surface":
-            prepare_surface(scene, opts.get("quiet", False))
-    return scene
-
-
-def prepare_surface(scene: Any, quiet: bool) -> None:
-    """Compute (or read from the cache) the surface coordinates, with a progress bar and notes."""
-    from tamgen.progress import progress_bar
-
-    from .surface import STAGES
-
-    with progress_bar(STAGES, "preparing surface coordinates", quiet) as bar:
-        scene.surface_map(progress=bar.update)
-    for note in scene.notes:
-        click.echo(note, err=True)
-    scene.notes.clear()
-
-
-def _turntable(scene: Any, n: int, orbit: str, quiet: bool) -> list[Any]:
-    from tamgen.progress import progress_bar
-
-    from .turntable import turntable_frames
-
-    with progress_bar(n, "rendering turntable", quiet) as bar:
-        return turntable_frames(scene, n, orbit, progress=bar.update)
-
-
-def _write_png(image: Any, out: Path, force: bool) -> None:
-    from PIL import Image
-
-    from tamgen.atomic import atomic_file
-    from tamgen.ownership import png_info
-
-    with atomic_file(out, force) as tmp:
-        Image.fromarray(image, mode="RGB").save(tmp, format="PNG", pnginfo=png_info())
-
-
-def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
-    from tamgen.atomic import atomic_file
-
-    from .turntable import save_gif
-
-    with atomic_file(out, force) as tmp:
-        save_gif(frames, tmp, fps)
 
 
 @click.command("view")
@@ -414,7 +313,7 @@ def _write_gif(frames: list[Any], out: Path, fps: float, force: bool) -> None:
     "Open a window showing MESH or a bundled MODEL (default goblet) with a pack; the "
     "pack is reloaded when it changes on disk.\n\n" + VIEW_KEYS + "\n\n" + CONVENTIONS)
 def view_cmd(**opts: Any) -> None:
-    from .window import run_viewer
+    from tamgen.render.app.window import run_viewer
 
     if isinstance(opts["paper"], str):
         raise click.BadParameter(f"a paper size ({opts['paper']}) is for `tamgen render -o "
@@ -426,7 +325,7 @@ def view_cmd(**opts: Any) -> None:
 @quiet_option("Only the names, one per line.")
 def models_cmd(quiet: bool) -> None:
     """List the bundled models (use a name wherever a mesh is asked for)."""
-    from .models import describe_model, list_models, load_model
+    from tamgen.render.mesh.models import describe_model, list_models, load_model
 
     for name in list_models():
         if quiet:

@@ -1,5 +1,4 @@
-"""Export packs to engine-ready formats (packed-rgb, array, dds, zip, threshold), as SVG and
-for the web.
+"""Export packs to engine-ready formats (packed-rgb, array, dds, zip, threshold) and as SVG tiles.
 
 ::
 
@@ -12,12 +11,18 @@ a GLSL snippet sampling its layout and a copy of the reference
 ``shaders/tam_sampling.glsl`` beside the images (``zip``: the pack's own
 manifest and the reference snippet, inside the archive). Outputs are
 written atomically and are byte-identical for the same pack.
+
+These formats need only the pack, so they are part of the core.  The web
+export draws a mesh with the previewer's shaders: it lives with the previewer,
+as :func:`tamgen.render.web.export_web`, and writes through the same
+:func:`write_export`.
 """
 
 from __future__ import annotations
 
 import errno
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -28,14 +33,13 @@ from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
 from ..progress import Progress
-from . import archive, array, dds, packed_rgb, svg, threshold, web
+from . import archive, array, dds, packed_rgb, svg, threshold
 from .archive import read_zip
 from .array import read_array
 from .dds import decode_dds, encode_dds, read_dds, read_dds_file
 from .manifest import read_manifest
 from .packed_rgb import read_packed_rgb
 from .threshold import read_threshold, read_threshold_dds
-from .web import read_web
 
 # Format name -> module; ``zip`` writes one file, the others a folder.
 FORMATS = {
@@ -45,10 +49,13 @@ FORMATS = {
     "zip": archive,
     "threshold": threshold,
     "svg": svg,
-    "web": web,
 }
-# The formats that hold any pack's images bit for bit; svg draws from strokes.json instead.
-IMAGE_FORMATS = ("packed-rgb", "array", "dds", "zip", "web")
+# Formats written by the previewer's side (tamgen.render.web), named here so that the
+# command line can offer them and export_pack can say where they are.
+SCENE_FORMATS = ("web",)
+# The formats that hold any pack's images bit for bit; svg draws from strokes.json instead
+# (and web holds them too: tamgen.render.web.read_web).
+IMAGE_FORMATS = ("packed-rgb", "array", "dds", "zip")
 
 __all__ = [
     "FORMATS",
@@ -65,10 +72,10 @@ __all__ = [
     "read_packed_rgb",
     "read_threshold",
     "read_threshold_dds",
-    "read_web",
     "read_zip",
     "resolve",
     "validate",
+    "write_export",
 ]
 
 
@@ -121,8 +128,7 @@ def output_path(out: str | os.PathLike, format: str) -> Path:
 
 
 def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, format: str,
-                force: bool = False, progress: Progress | None = None,
-                web_content: web.WebContent | None = None) -> Path:
+                force: bool = False, progress: Progress | None = None) -> Path:
     """Export a pack in one of :data:`FORMATS`.
 
     Parameters
@@ -133,13 +139,12 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
         The folder to create (the archive file for ``zip``: ``.zip`` is appended
         when ``out`` does not end in it).
     format : str
-        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"``, ``"svg"`` or ``"web"``.
+        ``"packed-rgb"``, ``"array"``, ``"dds"``, ``"zip"``, ``"threshold"`` or ``"svg"``
+        (the web viewer: :func:`tamgen.render.web.export_web`).
     force : bool
         Replace an existing ``out``.
     progress : Progress, optional
         Advanced once per file written (see :func:`n_steps`).
-    web_content : tamgen.export.web.WebContent, optional
-        ``web`` only: the meshes (default: the goblet) and further packs the page shows.
 
     Returns
     -------
@@ -152,26 +157,43 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
         With one line when the format is unknown, the pack does not load, ``out``
         exists without ``force``, or writing fails; nothing is left half-written.
     """
+    if format in SCENE_FORMATS:
+        raise TamgenError(f"the {format} export draws a mesh with the previewer; call "
+                          f"tamgen.render.web.export_web(pack, out) instead")
     if format not in FORMATS:
         raise TamgenError(f"unknown export format {format!r}; choose one of "
-                          + ", ".join(FORMATS))
+                          + ", ".join([*FORMATS, *SCENE_FORMATS]))
+    module = FORMATS[format]
+    if format == "zip":
+        return write_export(pack_or_path, out, format, force, progress, module.write_zip_file,
+                            folder=False)
+    return write_export(pack_or_path, out, format, force, progress, module.write_into)
+
+
+def write_export(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, format: str,
+                 force: bool, progress: Progress | None,
+                 write: Callable[[Pack, Path, Progress], Any], folder: bool = True) -> Path:
+    """Write one export of a pack atomically: what every export format shares.
+
+    The existing output is refused (unless ``force`` and tamgen wrote it)
+    before the pack is loaded; ``write(pack, target, progress)`` then fills a
+    temporary folder (or file, when ``folder`` is False) that is renamed into
+    place, and a write error (a full disk, a read-only folder) becomes one line
+    with nothing left behind.
+    """
     out = output_path(out, format)
     # Refuse an existing output before loading anything, so the mistake costs nothing.
-    check_target(out, force, folder=format != "zip")
+    check_target(out, force, folder=folder)
     pack = resolve(pack_or_path)
     validate(pack)
     bar = progress if progress is not None else _NoProgress()
-    module = FORMATS[format]
     try:
-        if format == "zip":
-            with atomic_file(out, force=force) as tmp:
-                module.write_zip_file(pack, tmp, bar)
-        else:
+        if folder:
             with atomic_dir(out, force=force, kind=f"export {format}") as tmp:
-                if format == "web":
-                    web.write_into(pack, tmp, bar, web_content)
-                else:
-                    module.write_into(pack, tmp, bar)
+                write(pack, tmp, bar)
+        else:
+            with atomic_file(out, force=force) as tmp:
+                write(pack, tmp, bar)
     except OSError as exc:
         reason = exc.strerror or str(exc)
         fix = ("free some space or choose another output"
@@ -182,7 +204,6 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
 
 def describe(pack: Pack, format: str, out: Path) -> str:
     """One line saying what :func:`export_pack` wrote (for the command line)."""
-    sizes = f"{pack.sizes[0]}-{pack.sizes[-1]} px" if pack.n_levels > 1 else f"{pack.sizes[0]} px"
     what: dict[str, Any] = {
         "packed-rgb": f"{packed_rgb.n_files(pack)} RGB images "
                       f"({packed_rgb.n_images(pack.n_tones)} x {pack.n_levels} levels)",
@@ -194,11 +215,15 @@ def describe(pack: Pack, format: str, out: Path) -> str:
                      f"8-bit at 16 px and below) and {pack.n_levels} 8-bit ink PNGs + "
                      "threshold.dds (L16) and ink.dds (L8) with the mip chain",
         "svg": f"{svg.n_files(pack)} SVG tiles and layered sheets",
-        "web": "index.html (WebGL2 viewer), tam-material.js (three.js) and "
-               "three-example.html",
     }
-    extra = {"zip": "", "web": " + manifest.json"}.get(format, " + manifest.json + GLSL snippets")
+    return described(pack, format, out, what[format],
+                     "" if format == "zip" else " + manifest.json + GLSL snippets")
+
+
+def described(pack: Pack, format: str, out: Path, what: str, extra: str) -> str:
+    """The summary line of an export: ``exported NAME (tones, levels, sizes) as F to OUT: ...``."""
+    sizes = f"{pack.sizes[0]}-{pack.sizes[-1]} px" if pack.n_levels > 1 else f"{pack.sizes[0]} px"
     # The folder the user named (a pack's own name is its preset's unless --name set it).
     source = pack.path.name if pack.path is not None else pack.name
     return (f"exported {source} ({pack.n_tones} tones, {pack.n_levels} levels, {sizes}) "
-            f"as {format} to {out}: {what[format]}{extra}")
+            f"as {format} to {out}: {what}{extra}")

@@ -43,7 +43,7 @@ MIP_NOTE = ("the levels are the generator's own drawings (constant stroke width 
 
 def glsl_snippet(name: str = GLSL_NAME) -> bytes:
     """A GLSL snippet shipped in ``shaders/``, its includes expanded (self-contained)."""
-    from ..render.programs import preprocess
+    from tamgen.shaders import preprocess
 
     try:
         source = (resources.files("tamgen.shaders") / name).read_text(encoding="utf-8")
@@ -55,7 +55,7 @@ def glsl_snippet(name: str = GLSL_NAME) -> bytes:
 
 def tone_map_fields(pack: Pack) -> dict[str, Any]:
     """The uniforms of the snippets' tone map (measured tones at the finest level)."""
-    from ..render.tone_map import ToneMap
+    from ..tone_map import ToneMap
 
     tones = ToneMap.from_pack(pack)
     return {

@@ -24,8 +24,8 @@ LAYERS_NAME = "layers_mip{m}.svg"
 
 def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
     """Write the tiles, the layered sheets and the manifest into the (empty) ``folder``."""
-    from ..svg.hatching import pack_strokes
-    from ..svg.tiles import layers_tile, level_pieces, tone_tile
+    from ..vector.hatching import pack_strokes
+    from ..vector.tiles import layers_tile, level_pieces, tone_tile
 
     strokes = pack_strokes(pack)
     tiles = [[""] * pack.n_levels for _ in range(pack.n_tones)]

@@ -1,0 +1,125 @@
+"""A Scene set up from the options ``tamgen render`` and ``tamgen view`` share.
+
+The command line (:mod:`tamgen.cli.render`) parses the options; the window
+(:mod:`.window`) and the render command both turn them into a scene here, so
+the two draw the same frame for the same options.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from typing import Any
+
+import click
+
+
+def configure(scene: Any, opts: dict[str, Any]) -> None:
+    """Apply the look options to a :class:`render.Scene`."""
+    scene.mode = opts["mode"]
+    scene.light = opts["light"]
+    scene.rotation = opts["rotate"]
+    scene.up = opts["up"]
+    scene.zoom = opts["zoom"]
+    scene.silhouettes = not opts["no_silhouettes"]
+    scene.boundaries = opts["boundaries"]
+    scene.creases = opts["creases"]
+    scene.line_width = opts["line_width"]
+    scene.depth_scaled_lines = opts["depth_lines"]
+    scene.line_color = opts["line_color"]
+    scene.background = opts["background"]
+    if not isinstance(opts["paper"], str):  # a paper size is the SVG writer's business
+        scene.paper = opts["paper"]
+    scene.ink = opts["ink"]
+    scene.ambient = opts["ambient"]
+    scene.per_pixel = opts["per_pixel"]
+    scene.smooth_angle = smooth_angle(opts)
+    configure_tone(scene, opts)
+    scene.uv = opts["uv"]
+    scene.direction = opts["direction"]
+    scene.tiles = opts["tiles"]
+    scene.stroke_scale = opts["stroke_scale"]
+    scene.ramp = opts["ramp"]
+    scene.color = opts["color"]
+    scene.threshold = opts["threshold"]
+
+
+def smooth_angle(opts: dict[str, Any]) -> float | None:
+    """The smoothing angle that --smooth-angle, --flat or --smooth ask for (one at most)."""
+    given = [name for name in ("smooth_angle", "flat", "smooth")
+             if opts.get(name) not in (None, False)]
+    if len(given) > 1:
+        names = " and ".join("--" + name.replace("_", "-") for name in given)
+        raise click.UsageError(f"{names} contradict each other; give one")
+    if opts.get("flat"):
+        return 0.0
+    if opts.get("smooth"):
+        return 180.0
+    return opts.get("smooth_angle")
+
+
+@contextlib.contextmanager
+def mesh_notes() -> Iterator[None]:
+    """Print each repair made while reading a mesh inside the block as one stderr line."""
+    import warnings
+
+    from ..errors import MeshWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshWarning)
+        yield
+    for w in caught:
+        if issubclass(w.category, MeshWarning):
+            click.echo(f"note: {w.message}", err=True)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+
+
+def set_mesh_with_notes(scene: Any, mesh: Any) -> None:
+    """``scene.set_mesh(mesh)``, printing each repair made on reading (see :func:`mesh_notes`)."""
+    with mesh_notes():
+        scene.set_mesh(mesh)
+
+
+def configure_tone(scene: Any, opts: dict[str, Any]) -> None:
+    """Apply the tone options to a :class:`render.Scene`."""
+    scene.tone = opts["tone"]
+    scene.contrast = opts["contrast"]
+    scene.texture_tone = not opts["no_texture_tone"]
+
+
+def make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) -> Any:
+    """A Scene of ``size`` set up from the look options, its mesh read and pack loaded."""
+    from ..scene import Scene
+
+    scene = Scene(width=size[0], height=size[1], ctx=ctx)
+    configure(scene, opts)  # option mistakes end before the mesh is read
+    set_mesh_with_notes(scene, opts["mesh"])
+    if opts["mode"] == "sketch":
+        scene.set_pack(opts["tam"])
+        if opts["uv"] == "surface":
+            prepare_surface(scene, opts.get("quiet", False))
+    return scene
+
+
+def prepare_surface(scene: Any, quiet: bool) -> None:
+    """Compute (or read from the cache) the surface coordinates, with a progress bar and notes."""
+    from tamgen.progress import progress_bar
+
+    from ..surface.mapping import STAGES
+
+    with progress_bar(STAGES, "preparing surface coordinates", quiet) as bar:
+        scene.surface_map(progress=bar.update)
+    for note in scene.notes:
+        click.echo(note, err=True)
+    scene.notes.clear()
+
+
+def render_turntable(scene: Any, n: int, orbit: str, quiet: bool) -> list[Any]:
+    """``n`` frames of a full orbit of the model or the light, under a progress bar."""
+    from tamgen.progress import progress_bar
+
+    from .turntable import turntable_frames
+
+    with progress_bar(n, "rendering turntable", quiet) as bar:
+        return turntable_frames(scene, n, orbit, progress=bar.update)
