@@ -87,11 +87,12 @@ def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
         scene.per_pixel = name in PER_PIXEL_CASES
         if tone is not None:
             scene.tone = tone
-        scene.__dict__.pop("_tam_filter", None)
+        sketch = scene.sketch
+        sketch.__dict__.pop("tam_filter", None)
         if trilinear:
-            # Minification trilinear; magnification as the scene picks it.
-            scene._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR,
-                                           scene.tam_mag_filter(s))
+            # Minification trilinear; magnification as the material picks it.
+            sketch.tam_filter = lambda s, w, h: (moderngl.LINEAR_MIPMAP_LINEAR,
+                                                 sketch.tam_mag_filter(s, w, h))
 
     for name in CASES:
         setup(name)

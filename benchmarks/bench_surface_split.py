@@ -119,7 +119,7 @@ def main() -> None:
     scene.uv, scene.tone, scene.silhouettes = "surface", "threshold", False
     scene.mode = "sketch"
     scene.render()
-    whole = scene._surface
+    whole = scene.sketch._surface
     assert whole is not None
     draws = {"whole": whole}
     for name, same in (("cut", False), ("cut-same-layers", True)):
@@ -134,7 +134,7 @@ def main() -> None:
             for name in names:
                 scene.mode = "lambert" if name == "lambert" else "sketch"
                 if name != "lambert":
-                    scene._surface = draws[name]
+                    scene.sketch._surface = draws[name]
                 scene.rotation = (yaw0 + 7.0 * i, pitch)
                 t0, c0 = time.perf_counter(), time.process_time()
                 scene.render()
@@ -154,7 +154,7 @@ def main() -> None:
                 "baseline": "lambert, same scene and run", "ratio": round(ms / base, 3),
                 "cpu_ratio": round(cpu_ms / base_cpu, 3),
                 "load": [round(v, 2) for v in os.getloadavg()]}), flush=True)
-    scene._surface = whole
+    scene.sketch._surface = whole
     for draw in draws.values():
         if draw is not whole:
             draw.release()

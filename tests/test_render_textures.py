@@ -114,15 +114,16 @@ def test_level0_shortcut_gives_the_same_pixels_as_trilinear(scale, tone):
     fast = sc.render()
 
     def texture():
-        return sc.pack_textures().textures[0] if tone == "blend" else sc._thresholds()
+        return (sc.pack_textures().textures[0] if tone == "blend"
+                else sc.sketch._threshold_texture(sc.ctx))
 
     # At exactly one texel per pixel every pixel reads a texel centre: NEAREST.
     mag = moderngl.NEAREST if scale == 1.0 else moderngl.LINEAR
     assert texture().filter == (moderngl.LINEAR, mag)
     # Force trilinear (and LINEAR magnification) for this frame by bypassing the shortcut.
-    sc._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    sc.sketch.tam_filter = lambda s, w, h: (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
     assert np.array_equal(sc.render(), fast)
-    del sc._tam_filter
+    del sc.sketch.tam_filter
     sc.stroke_scale = 0.5  # minification: the pack's levels are needed, trilinear
     sc.render()
     assert texture().filter == (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)

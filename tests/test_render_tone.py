@@ -239,7 +239,7 @@ def test_threshold_tone_holds_between_levels_and_magnified(stroke_scale):
     pack = load_bundled("ink")
     scene = quad_scene(pack, "threshold")
     scene.stroke_scale = stroke_scale
-    assert not scene.threshold_reads_one_texel()
+    assert not scene.sketch.threshold_reads_one_texel(scene.width, scene.height, scene.zoom)
     darkest = darkest_tone(pack)
     for intensity in (0.87, 0.5, 0.17):
         lum = lit(scene, intensity)[16:-16, 16:-16].astype(np.float64).mean(axis=2) / 255.0

@@ -66,18 +66,18 @@ def _one_layer_frames(scene) -> list[np.ndarray]:
 
     from tamgen.render.surface.mapping import SurfaceDraw
 
-    drawn = scene._surface
+    drawn = scene.sketch._surface
     frames = []
     try:
         for k in range(3):
             d = np.ones_like(drawn.map.distance)
             d[:, :, k] = 0.0
-            scene._surface = SurfaceDraw(scene.ctx, dataclasses.replace(drawn.map, distance=d),
-                                         drawn.corner_normals)
+            scene.sketch._surface = SurfaceDraw(
+                scene.ctx, dataclasses.replace(drawn.map, distance=d), drawn.corner_normals)
             frames.append(scene.render()[..., 0].astype(int))
-            scene._surface.release()
+            scene.sketch._surface.release()
     finally:
-        scene._surface = drawn
+        scene.sketch._surface = drawn
     return frames
 
 
@@ -161,7 +161,7 @@ def test_faces_are_drawn_once_grouped_by_layer_count(scene):
     scene.set_mesh("goblet")
     scene.tone = "threshold"
     scene.render()
-    draw = scene._surface
+    draw = scene.sketch._surface
     assert draw is not None
     counts = [layers for layers, _, _ in draw.groups]
     assert counts == sorted(counts) and len(set(counts)) == len(counts)

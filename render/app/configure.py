@@ -15,33 +15,39 @@ import click
 
 
 def configure(scene: Any, opts: dict[str, Any]) -> None:
-    """Apply the look options to a :class:`render.Scene`."""
+    """Apply the look options to a :class:`tamgen.render.Scene`: its parts, then each material."""
     scene.mode = opts["mode"]
-    scene.light = opts["light"]
-    scene.rotation = opts["rotate"]
     scene.up = opts["up"]
-    scene.zoom = opts["zoom"]
-    scene.silhouettes = not opts["no_silhouettes"]
-    scene.boundaries = opts["boundaries"]
-    scene.creases = opts["creases"]
-    scene.line_width = opts["line_width"]
-    scene.depth_scaled_lines = opts["depth_lines"]
-    scene.line_color = opts["line_color"]
+    scene.smooth_angle = smooth_angle(opts)
     scene.background = opts["background"]
     if not isinstance(opts["paper"], str):  # a paper size is the SVG writer's business
         scene.paper = opts["paper"]
     scene.ink = opts["ink"]
-    scene.ambient = opts["ambient"]
-    scene.per_pixel = opts["per_pixel"]
-    scene.smooth_angle = smooth_angle(opts)
-    configure_tone(scene, opts)
-    scene.uv = opts["uv"]
-    scene.direction = opts["direction"]
-    scene.tiles = opts["tiles"]
-    scene.stroke_scale = opts["stroke_scale"]
-    scene.ramp = opts["ramp"]
-    scene.color = opts["color"]
-    scene.threshold = opts["threshold"]
+    scene.camera.rotation = opts["rotate"]
+    scene.camera.zoom = opts["zoom"]
+    scene.lighting.direction = opts["light"]
+    scene.lighting.ambient = opts["ambient"]
+    lines = scene.lines
+    lines.silhouettes = not opts["no_silhouettes"]
+    lines.boundaries = opts["boundaries"]
+    lines.creases = opts["creases"]
+    lines.width = opts["line_width"]
+    lines.depth_scaled = opts["depth_lines"]
+    lines.color = opts["line_color"]
+    sketch = scene.material_of("sketch")
+    sketch.per_pixel = opts["per_pixel"]
+    sketch.tone = opts["tone"]
+    sketch.contrast = opts["contrast"]
+    sketch.texture_tone = not opts["no_texture_tone"]
+    sketch.uv = opts["uv"]
+    sketch.direction = opts["direction"]
+    sketch.tiles = opts["tiles"]
+    sketch.stroke_scale = opts["stroke_scale"]
+    toon = scene.material_of("toon")
+    toon.per_pixel = opts["per_pixel"]
+    toon.ramp = opts["ramp"]
+    toon.color = opts["color"]
+    toon.threshold = opts["threshold"]
 
 
 def smooth_angle(opts: dict[str, Any]) -> float | None:
@@ -79,13 +85,6 @@ def set_mesh_with_notes(scene: Any, mesh: Any) -> None:
     """``scene.set_mesh(mesh)``, printing each repair made on reading (see :func:`mesh_notes`)."""
     with mesh_notes():
         scene.set_mesh(mesh)
-
-
-def configure_tone(scene: Any, opts: dict[str, Any]) -> None:
-    """Apply the tone options to a :class:`render.Scene`."""
-    scene.tone = opts["tone"]
-    scene.contrast = opts["contrast"]
-    scene.texture_tone = not opts["no_texture_tone"]
 
 
 def make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) -> Any:

@@ -1,19 +1,16 @@
-"""``MeshData``: a triangle mesh as the previewer draws it (the type every mesh stage shares).
+"""``MeshData`` and its ``Topology``: a triangle mesh as the previewer draws it.
 
-It sits alone so that reading (:mod:`.meshes`), shading normals
-(:mod:`.normals`) and refining (:mod:`.refine`) can all name it without
+These are the types every mesh stage shares; they sit alone so that reading
+(:mod:`.meshes`), shading normals (:mod:`.normals`, which computes a
+:class:`Topology`) and refining (:mod:`.refine`) can all name them without
 importing each other.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from .normals import Topology
 
 
 @dataclass(frozen=True)
@@ -37,7 +34,7 @@ class MeshData:
         Vertices whose normals the file (or trimesh object) carried; the
         others have smooth ones and are split by the scene's smoothing angle
         (:mod:`render.normals`).  ``None`` when no vertex has its own.
-    topology : render.normals.Topology or None
+    topology : Topology or None
         Welded connectivity, computed once for orientation and normal splitting.
     base_color : ndarray, uint8 (H, W, 3) or None
         The base-colour texture (top row first) that ``uv`` maps onto the
@@ -57,3 +54,51 @@ class MeshData:
     @property
     def n_faces(self) -> int:
         return int(self.faces.shape[0])
+
+
+@dataclass(frozen=True)
+class Topology:
+    """The welded connectivity of a mesh and its per-face geometry.
+
+    Attributes
+    ----------
+    n_points : int
+        Vertices after welding by position.
+    tri : ndarray, int64 (F, 3)
+        Faces in welded vertex ids.
+    unit : ndarray, float64 (F, 3)
+        Unit face normals by winding (zero for zero-area faces).
+    angles : ndarray, float64 (F, 3)
+        Interior angle at every corner (the weight of a face in a vertex normal).
+    first, second : ndarray, int64 (P,)
+        Half-edges (``3 * face + k`` runs from corner ``k`` to corner
+        ``k + 1``) of every edge with exactly two faces wound against each
+        other, as in a consistently wound surface.
+    unpaired : ndarray, int64
+        Every other half-edge: boundary, non-manifold or wound against its
+        neighbour.  Faces never join across them.
+    shell : ndarray, int64 (F,)
+        Connected piece of every face.
+    open_shell : ndarray of bool (S,)
+        Shells with a boundary, non-manifold or inconsistently wound edge.
+    """
+
+    n_points: int
+    tri: np.ndarray
+    unit: np.ndarray
+    angles: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+    unpaired: np.ndarray
+    shell: np.ndarray
+    open_shell: np.ndarray
+
+    @property
+    def closed(self) -> bool:
+        """Every shell closed and consistently wound: no back face shows from outside."""
+        return not bool(self.open_shell.any())
+
+    def rotated(self, rotation: np.ndarray) -> Topology:
+        """The topology of the mesh turned by the proper rotation ``rotation`` (3, 3)."""
+        unit = self.unit @ np.asarray(rotation, dtype=np.float64).T
+        return replace(self, unit=unit)

@@ -25,14 +25,11 @@ grows as F log F (see ``benchmarks/bench_render.py``).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .data import MeshData, Topology
 from .weld import weld
-
-if TYPE_CHECKING:
-    from .data import MeshData
 
 # Blender's auto smooth ("Smooth by Angle") default, so meshes look as they did
 # in the modeller.  Tessellated curved surfaces stay at or under it (a 12-sided
@@ -63,54 +60,6 @@ def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
     graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n)).tocsr()
     return connected_components(graph, directed=False)[1]
-
-
-@dataclass(frozen=True)
-class Topology:
-    """The welded connectivity of a mesh and its per-face geometry.
-
-    Attributes
-    ----------
-    n_points : int
-        Vertices after welding by position.
-    tri : ndarray, int64 (F, 3)
-        Faces in welded vertex ids.
-    unit : ndarray, float64 (F, 3)
-        Unit face normals by winding (zero for zero-area faces).
-    angles : ndarray, float64 (F, 3)
-        Interior angle at every corner (the weight of a face in a vertex normal).
-    first, second : ndarray, int64 (P,)
-        Half-edges (``3 * face + k`` runs from corner ``k`` to corner
-        ``k + 1``) of every edge with exactly two faces wound against each
-        other, as in a consistently wound surface.
-    unpaired : ndarray, int64
-        Every other half-edge: boundary, non-manifold or wound against its
-        neighbour.  Faces never join across them.
-    shell : ndarray, int64 (F,)
-        Connected piece of every face.
-    open_shell : ndarray of bool (S,)
-        Shells with a boundary, non-manifold or inconsistently wound edge.
-    """
-
-    n_points: int
-    tri: np.ndarray
-    unit: np.ndarray
-    angles: np.ndarray
-    first: np.ndarray
-    second: np.ndarray
-    unpaired: np.ndarray
-    shell: np.ndarray
-    open_shell: np.ndarray
-
-    @property
-    def closed(self) -> bool:
-        """Every shell closed and consistently wound: no back face shows from outside."""
-        return not bool(self.open_shell.any())
-
-    def rotated(self, rotation: np.ndarray) -> Topology:
-        """The topology of the mesh turned by the proper rotation ``rotation`` (3, 3)."""
-        unit = self.unit @ np.asarray(rotation, dtype=np.float64).T
-        return replace(self, unit=unit)
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:

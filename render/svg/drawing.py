@@ -205,7 +205,7 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     pack = scene.pack
     assert pack is not None
     strokes = hatching.pack_strokes(pack)
-    scale = float(scene.stroke_scale) * scene.depth_scale()
+    scale = float(scene.stroke_scale) * scene.sketch.depth_scale(scene.zoom)
     level = mip_level(scale, pack.n_levels)
     out: list[tuple[list[np.ndarray], list[float]]] = [([], []) for _ in range(pack.n_tones)]
     covered = np.isfinite(frame.tone)

@@ -76,7 +76,8 @@ def read_frame_buffers(scene: Scene) -> FrameBuffers:
     yaw, pitch = (float(v) for v in scene.rotation)
     mv, proj, eye, _ = camera.view_setup(w, h, yaw, pitch, float(scene.zoom))
     mesh = scene.shaded_mesh  # the normals the frame is drawn with, split by the smoothing angle
-    modulate, base_texture = scene.tone_inputs()
+    base_texture = scene.base_color_texture
+    modulate = scene.sketch.modulation(scene.mesh, base_texture)
     prog = build_program(ctx, "tone", {"TAM_TONES": pack.n_tones,
                                        "PER_PIXEL": int(bool(scene.per_pixel)),
                                        "TONE_THRESHOLD": int(scene.tone == "threshold"),
