@@ -197,12 +197,12 @@ def bench_line_pass(scene, label: str, frames: int) -> dict:
     edges = runs = 0
     for i in range(frames):
         scene.rotation = (yaw0 + 7.0 * i, pitch)
-        targets = scene.draw()
+        scene.draw()
         scene.ctx.finish()
         mv, proj, eye, _ = camera.view_setup(scene.width, scene.height, *scene.rotation,
                                              float(scene.zoom))
         sets = scene.line_sets(eye)
-        probe = scene._depth_probe(targets)
+        probe = scene.depth_probe()
         width = float(scene.line_width)
 
         def compiled_pass(sets=sets, mv=mv, proj=proj, probe=probe, width=width):
@@ -318,7 +318,7 @@ def main() -> None:
 
     from tamgen.render import Scene
     from tamgen.render.gl.context import offscreen_context
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     ctx = offscreen_context()
     info = {"case": "machine", "renderer": ctx.info.get("GL_RENDERER"),

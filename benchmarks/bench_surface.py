@@ -48,7 +48,7 @@ def _load() -> float:
 def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
     from tamgen.render.lines.edges import build_edge_table
     from tamgen.render.mesh.meshes import resolve_mesh
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
     from tamgen.render.surface.mapping import surface_map
 
     from tamgen import cache
@@ -90,7 +90,7 @@ def bench_kernels() -> dict:
 
     cold = time.perf_counter() - t0
     # A second process finds them compiled in the cache, as every run after the first does.
-    probe = ("import time; t = time.perf_counter(); import tamgen.render.surface_kernels; "
+    probe = ("import time; t = time.perf_counter(); import tamgen.render.surface.kernels; "
              "print(time.perf_counter() - t)")
     warm = float(subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True,
                                 text=True).stdout)

@@ -3,7 +3,7 @@
 In surface mode a face that a patch border crosses is drawn by the program that
 fetches the TAM once per layer that can show on it, over the whole face, though
 the handover between two layers is a ramp at most ``BORDER_SOFT`` wide
-(render/surface_layers.py).  Distances and layer coordinates are affine on a
+(render/surface/layers.py).  Distances and layer coordinates are affine on a
 face, so a face can be cut along the two lines where the layers' distance
 margin is ``+-LAYER_MARGIN``: the strip between them drawn with both layers,
 the two sides with one each.  This script measures that on the goblet at

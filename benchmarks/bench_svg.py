@@ -114,7 +114,7 @@ def main() -> None:
     args = parser.parse_args()
 
     from tamgen.render.gl.context import offscreen_context
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     ctx = offscreen_context()
     print(json.dumps({"case": "machine", "renderer": ctx.info.get("GL_RENDERER")}), flush=True)

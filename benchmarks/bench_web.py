@@ -68,7 +68,7 @@ def main() -> None:
     args = parser.parse_args()
 
     from headless_chromium import find_chromium
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
     from tamgen.render.web import export as web
 
     if find_chromium() is None:

@@ -29,6 +29,7 @@ from .gl.context import flush, max_samples, offscreen_context
 from .gl.programs import set_uniform
 from .lines.edges import EdgeTable, build_edge_table
 from .lines.line_pass import Lines
+from .lines.visibility import GpuDepthProbe
 from .materials import MATERIALS, Frame, Material, SketchMaterial
 from .materials.base import unit_rgb
 from .materials.textures import PackTextures, upload_base_color
@@ -46,67 +47,6 @@ if TYPE_CHECKING:
 
 MODES = tuple(MATERIALS)
 UV_MODES = ("screen", "mesh", "surface")
-
-
-class _PartSetting:
-    """``scene.<name>``: a shorthand for a setting of one of the scene's parts.
-
-    Reading gives the part's value; assigning checks it as the part does, with
-    the message naming ``Scene.<name>`` (the words the caller wrote).
-    """
-
-    def __init__(self, part: str, setting: str) -> None:
-        self.part, self.setting = part, setting
-        self.name = ""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    def __get__(self, scene: Scene | None, owner: type | None = None) -> Any:
-        if scene is None:
-            return self
-        return getattr(getattr(scene, self.part), self.setting)
-
-    def __set__(self, scene: Scene, value: Any) -> None:
-        part = getattr(scene, self.part)
-        settings.settings_of(type(part))[self.setting].assign(part, value, f"Scene.{self.name}")
-
-
-class _MaterialSetting:
-    """``scene.<name>``: a shorthand for a setting that materials declare (``scene.tone``).
-
-    Assigning sets it on the scene's material of every kind that declares it
-    (``per_pixel`` is sketch's and toon's), so switching :attr:`Scene.mode`
-    keeps it; reading gives the current material's value, else the first kind's.
-    """
-
-    def __init__(self, kinds: tuple[str, ...]) -> None:
-        self.kinds = kinds
-        self.name = ""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    def __get__(self, scene: Scene | None, owner: type | None = None) -> Any:
-        if scene is None:
-            return self
-        kind = scene.mode if scene.mode in self.kinds else self.kinds[0]
-        return getattr(scene.material_of(kind), self.name)
-
-    def __set__(self, scene: Scene, value: Any) -> None:
-        for kind in self.kinds:
-            material = scene.material_of(kind)
-            settings.settings_of(type(material))[self.name].assign(
-                material, value, f"Scene.{self.name}")
-
-
-def _material_shorthands() -> dict[str, _MaterialSetting]:
-    """One shorthand per setting name any registered material declares."""
-    kinds: dict[str, list[str]] = {}
-    for kind, cls in MATERIALS.items():
-        for name in settings.settings_of(cls):
-            kinds.setdefault(name, []).append(kind)
-    return {name: _MaterialSetting(tuple(found)) for name, found in kinds.items()}
 
 
 class Scene:
@@ -179,16 +119,16 @@ class Scene:
     paper, ink = settings.color(), settings.color()
     background = settings.color(optional=True)
 
-    rotation = _PartSetting("camera", "rotation")
-    zoom = _PartSetting("camera", "zoom")
-    light = _PartSetting("lighting", "direction")
-    ambient = _PartSetting("lighting", "ambient")
-    silhouettes = _PartSetting("lines", "silhouettes")
-    creases = _PartSetting("lines", "creases")
-    boundaries = _PartSetting("lines", "boundaries")
-    line_width = _PartSetting("lines", "width")
-    line_color = _PartSetting("lines", "color")
-    depth_scaled_lines = _PartSetting("lines", "depth_scaled")
+    rotation = settings.PartSetting("camera", "rotation")
+    zoom = settings.PartSetting("camera", "zoom")
+    light = settings.PartSetting("lighting", "direction")
+    ambient = settings.PartSetting("lighting", "ambient")
+    silhouettes = settings.PartSetting("lines", "silhouettes")
+    creases = settings.PartSetting("lines", "creases")
+    boundaries = settings.PartSetting("lines", "boundaries")
+    line_width = settings.PartSetting("lines", "width")
+    line_color = settings.PartSetting("lines", "color")
+    depth_scaled_lines = settings.PartSetting("lines", "depth_scaled")
 
     def __init__(self, width: int = 1024, height: int = 768, *, samples: int = 4,
                  ctx: moderngl.Context | None = None) -> None:
@@ -436,6 +376,10 @@ class Scene:
         assert self._edges is not None
         return self._edges.segments(np.sort(np.concatenate(list(sets.values()))))
 
+    def depth_probe(self) -> GpuDepthProbe:
+        """The GPU probe that tests line samples against the frame's depth, as the line pass."""
+        return self.lines.depth_probe(self.ctx, self._ensure_targets(), self._programs)
+
     def render(self) -> np.ndarray:
         """Draw one frame and read it back.
 
@@ -605,6 +549,6 @@ class Scene:
         self._programs.clear()
 
 
-for _name, _shorthand in _material_shorthands().items():
+for _name, _shorthand in settings.material_shorthands(MATERIALS).items():
     _shorthand.__set_name__(Scene, _name)
     setattr(Scene, _name, _shorthand)

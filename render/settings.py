@@ -119,3 +119,66 @@ def color(optional: bool = False) -> Checked:
             raise SettingError(f"{name}: {exc}") from None
         return value
     return Checked(check)
+
+
+# -- shorthands: the scene's flat names for its parts' settings ---------------------
+
+class PartSetting:
+    """``scene.<name>``: a shorthand for a setting of one of the scene's parts.
+
+    Reading gives the part's value; assigning checks it as the part does, with
+    the message naming ``Scene.<name>`` (the words the caller wrote).
+    """
+
+    def __init__(self, part: str, setting: str) -> None:
+        self.part, self.setting = part, setting
+        self.name = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, scene: Any, owner: type | None = None) -> Any:
+        if scene is None:
+            return self
+        return getattr(getattr(scene, self.part), self.setting)
+
+    def __set__(self, scene: Any, value: Any) -> None:
+        part = getattr(scene, self.part)
+        settings_of(type(part))[self.setting].assign(part, value, f"Scene.{self.name}")
+
+
+class MaterialSetting:
+    """``scene.<name>``: a shorthand for a setting that materials declare (``scene.tone``).
+
+    Assigning sets it on the scene's material of every kind that declares it
+    (``per_pixel`` is sketch's and toon's), so switching :attr:`Scene.mode`
+    keeps it; reading gives the current material's value, else the first kind's.
+    """
+
+    def __init__(self, kinds: tuple[str, ...]) -> None:
+        self.kinds = kinds
+        self.name = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, scene: Any, owner: type | None = None) -> Any:
+        if scene is None:
+            return self
+        kind = scene.mode if scene.mode in self.kinds else self.kinds[0]
+        return getattr(scene.material_of(kind), self.name)
+
+    def __set__(self, scene: Any, value: Any) -> None:
+        for kind in self.kinds:
+            material = scene.material_of(kind)
+            settings_of(type(material))[self.name].assign(
+                material, value, f"Scene.{self.name}")
+
+
+def material_shorthands(materials: dict[str, type]) -> dict[str, MaterialSetting]:
+    """One shorthand per setting name any registered material declares."""
+    kinds: dict[str, list[str]] = {}
+    for kind, cls in materials.items():
+        for name in settings_of(cls):
+            kinds.setdefault(name, []).append(kind)
+    return {name: MaterialSetting(tuple(found)) for name, found in kinds.items()}

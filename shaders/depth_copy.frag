@@ -1,7 +1,7 @@
 #version 330
 // The frame's depth as a colour, texel for texel: WebGL2 cannot read a depth
 // buffer back, and the web page's line pass needs it on the CPU to cut the
-// lines to their visible runs as render/chains.py does for the previewer
+// lines to their visible runs as render/lines/chains.py does for the previewer
 // (which reads its depth directly).
 uniform sampler2D u_depth;
 

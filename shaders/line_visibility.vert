@@ -1,5 +1,5 @@
 #version 330
-// The hidden-line test of lines.frag (and render/chains.py's CPU twin) at the
+// The hidden-line test of lines.frag (and render/lines/chains.py's CPU twin) at the
 // sample points along a frame's line chains, run as a transform-feedback pass:
 // the previewer then needs no resolve and read-back of the whole depth buffer
 // each frame, which cost more than the rest of the line pass together.

@@ -7,7 +7,7 @@
 // outline always has background or the far side of the fold beside it.
 // Looking only across (not along) the line keeps a line that runs behind an
 // occluder from showing a pixel past the occluder's outline.
-// render/chains.py has already cut the lines to their visible runs with this
+// render/lines/chains.py has already cut the lines to their visible runs with this
 // same test on the CPU; repeating it here costs little and keeps every
 // fragment honest against the multisampled depth.
 // Defines: MSAA (0 or 1).

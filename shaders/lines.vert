@@ -1,7 +1,7 @@
 #version 330
 // Silhouette, boundary and crease lines as screen-space quads: core profile
 // OpenGL has no wide lines. The lines arrive already chained, cut to their
-// visible runs and cleaned of hooks on the CPU (render/chains.py), in window
+// visible runs and cleaned of hooks on the CPU (render/lines/chains.py), in window
 // coordinates: one instance per segment of a run, four corners per instance.
 // Where two segments of a run meet, both quads end on the mitre line of the
 // joint, so the joint is closed and nothing overlaps; the ends of a run are

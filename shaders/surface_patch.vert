@@ -1,5 +1,5 @@
 #version 330
-// Which lapped patch is drawn at each pixel (render/surface_buffers.py): the
+// Which lapped patch is drawn at each pixel (render/svg/patch_buffers.py): the
 // mesh drawn one vertex per face corner, as the sketch shader's SURFACE_UV path
 // draws it, carrying the corner's face index and its distances beyond the
 // nearest patch, per layer.  (The face comes in as an attribute, not

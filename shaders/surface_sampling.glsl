@@ -1,11 +1,11 @@
 // Fragment stage of lapped-texture surface coordinates (see surface_uv.glsl).
 // A face carries up to three patch layers, and each pixel shows the patch
 // nearest it (the least distance beyond the nearest patch; the distances
-// carry lapped.py's splotch noise and render/surface_layers.py's finer
+// carry lapped.py's splotch noise and render/surface/layers.py's finer
 // fraying, so borders wander like the edges of splotches), handing over to
 // the next one across a ramp about 1.5 px wide.  The scene draws each face
 // once, in a draw call that groups the faces on which the same number of
-// layers can show (render/surface.py, render/surface_layers.py), with this
+// layers can show (render/surface/mapping.py, render/surface/layers.py), with this
 // file compiled for that many (SURFACE_LAYERS: a software rasteriser runs
 // both sides of every branch, even on a uniform).  So a pixel inside one
 // patch costs one TAM fetch, as screen-space hatching does, a pixel on a face

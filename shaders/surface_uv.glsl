@@ -1,4 +1,4 @@
-// Lapped-texture surface coordinates (render/lapped.py): every face carries
+// Lapped-texture surface coordinates (render/surface/lapped.py): every face carries
 // three patch layers, each with its own texture coordinates (model units, u
 // along the hatching direction field), and per corner each layer's distance
 // beyond the corner's nearest patch.  The blend weights are taken per pixel

@@ -1,6 +1,6 @@
 #version 330
 // The sketch shader's tone, written out per pixel instead of the hatching: the
-// SVG writer clips the pack's strokes against it (render/frame_buffers.py).
+// SVG writer clips the pack's strokes against it (render/svg/frame_buffers.py).
 // The lighting, tone map and modulation are sketch.vert's, and so is where the
 // tone is found: per vertex and interpolated like the sketch shader's blend
 // weights (whose mean tone index is the interpolated index) or its threshold

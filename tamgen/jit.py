@@ -1,8 +1,8 @@
 """Compile a module's numba kernels once and cache them under XDG.
 
 Shared by the generator's kernels (:mod:`tamgen.kernels`), the surface
-preprocessing's (:mod:`tamgen.render.surface_kernels`) and the line pass's
-(:mod:`tamgen.render.chain_kernels`).  Kernels are compiled
+preprocessing's (:mod:`tamgen.render.surface.kernels`) and the line pass's
+(:mod:`tamgen.render.lines.chain_kernels`).  Kernels are compiled
 for fixed signatures when their module is first imported and cached under
 ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default ``~/.cache/tamgen``), never
 inside the installed package.  The key hashes the source files the kernels

@@ -9,7 +9,7 @@ import types
 import pytest
 from click.testing import CliRunner
 
-from tamgen import jit, messages
+from tamgen import jit, messages, progress
 
 
 def _twice(x):
@@ -20,6 +20,7 @@ def _twice(x):
 def terminal(monkeypatch):
     """stderr as a terminal, and no --quiet left over from another test."""
     monkeypatch.setattr(messages, "on_terminal", lambda: True)
+    monkeypatch.setattr(progress, "on_terminal", lambda: True)  # the bars ask it there
     monkeypatch.setattr(messages, "_quiet", False)
 
 
@@ -77,7 +78,7 @@ def test_the_quiet_option_reaches_notices(monkeypatch):
 def test_importing_the_previewer_compiles_nothing():
     # numba and the compiled kernels load when a frame needs them (the line pass,
     # a surface preprocess), not when a script imports tamgen.
-    code = ("import sys, tamgen, tamgen.cli, tamgen.render, tamgen.render.cli\n"
+    code = ("import sys, tamgen, tamgen.cli, tamgen.render, tamgen.cli.render\n"
             "from tamgen.render import Scene\n"
             "print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -88,7 +89,7 @@ def test_importing_the_previewer_compiles_nothing():
 def test_the_viewer_loads_its_frame_kernels_before_opening_the_window():
     # So a cold compile is a notice in the terminal, not a frozen first frame.
     code = ("import sys\n"
-            "from tamgen.render.window import _load_frame_kernels\n"
+            "from tamgen.render.app.window import _load_frame_kernels\n"
             "walk = 'tamgen.render.lines.silhouette_kernels'\n"
             "_load_frame_kernels(100)\n"
             "small = walk in sys.modules, 'tamgen.render.lines.chain_kernels' in sys.modules\n"

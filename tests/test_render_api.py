@@ -1,4 +1,4 @@
-"""The Python API the demo gallery uses: ``render.Scene`` and ``render.models``."""
+"""The Python API the demo gallery uses: ``tamgen.render.Scene`` and the bundled models."""
 
 from __future__ import annotations
 

@@ -213,7 +213,7 @@ def assert_same_runs(expected, got):
     ("fractal", None, [(20.0, 15.0)]),
 ])
 def test_the_compiled_line_pass_gives_the_reference_runs(model, creases, views):
-    """The previewer's compiled line pass (render/chain_kernels.py) against the numpy
+    """The previewer's compiled line pass (render/lines/chain_kernels.py) against the numpy
     functions it compiles: the same runs, point for point, and the same GL quads;
     with the GPU depth probe the scene draws with, and with a read-back depth array."""
     from tamgen.render import Scene
@@ -234,7 +234,7 @@ def test_the_compiled_line_pass_gives_the_reference_runs(model, creases, views):
             sets = sc.line_sets(eye)
             et = sc.edges
             frame = (et.points, et.edges, sets, mv, proj)
-            probe = sc._depth_probe(targets)
+            probe = sc.depth_probe()
             expected = chains.frame_runs_reference(*frame, probe, width)
             assert_same_runs(expected, sc.last_line_runs)
             lines = chains.frame_lines(*frame, probe, width)
@@ -256,15 +256,15 @@ def test_the_probe_keeps_its_buffers_from_frame_to_frame():
         sc.set_mesh("goblet")
         sc.mode = "lambert"
         sc.render()
-        probe = sc._depth_probe(sc._ensure_targets())
+        probe = sc.depth_probe()
         buffers = probe._buffers
         sc.rotation = (40.0, 10.0)
         sc.render()
-        assert sc._depth_probe(sc._ensure_targets()) is probe and probe._buffers is buffers
+        assert sc.depth_probe() is probe and probe._buffers is buffers
 
 
 def compiled_clean(runs, line_width):
-    """The compiled cleaning and capping of render/chain_kernels.py on a list of runs."""
+    """The compiled cleaning and capping of render/lines/chain_kernels.py on a list of runs."""
     from tamgen.render.lines import chain_kernels
 
     pts = np.ascontiguousarray(np.concatenate([r.points for r in runs]), dtype=np.float64)

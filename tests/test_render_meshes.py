@@ -85,7 +85,7 @@ def test_callers_mesh_is_not_modified():
 
 def test_a_million_faces():
     from tamgen.render import Scene
-    from tamgen.render.mesh.models import torus as make_torus
+    from tamgen.render.mesh.shapes import torus as make_torus
 
     torus = make_torus(1000, 500, minor=0.3)  # 1,000,000 triangles
     sc = Scene(width=96, height=96)

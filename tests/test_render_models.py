@@ -119,7 +119,7 @@ def test_load_model_returns_copies():
 
 
 def test_catmull_clark_on_a_cube():
-    from tamgen.render.mesh.models import catmull_clark
+    from tamgen.render.mesh.shapes import catmull_clark
 
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
     quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1],

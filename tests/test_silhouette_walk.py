@@ -91,7 +91,7 @@ def test_bundled_models(name):
 
 def test_cube_and_torus():
     import trimesh
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     box = trimesh.creation.box()
     et = _table(box.vertices, box.faces)
@@ -142,7 +142,7 @@ def test_non_manifold_mesh():
 
 
 def test_open_mesh_with_boundaries():
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     v, f = _sheet(30, seed=4)
     ring = torus(40, 20)
@@ -177,7 +177,7 @@ def test_degenerate_faces():
 
 
 def test_planes_the_bound_does_not_cover_and_eyes_it_refuses():
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     ring = torus(30, 16)
     et = _table(ring.vertices, ring.faces)
@@ -214,7 +214,7 @@ def test_every_face_decided_as_numpy_decides_it():
 
 
 def test_a_distant_eye_tests_few_faces_one_by_one():
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     ring = torus(250, 200)
     et = _table(ring.vertices, ring.faces)
@@ -228,7 +228,7 @@ def test_a_distant_eye_tests_few_faces_one_by_one():
 
 def test_edge_table_walk_is_the_reference_call_after_call():
     from tamgen.render.lines.edges import COMPILED_WALK_FACES
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     ring = torus(160, 80)
     assert len(ring.faces) >= COMPILED_WALK_FACES  # so that the compiled walk is used
@@ -240,7 +240,7 @@ def test_edge_table_walk_is_the_reference_call_after_call():
 
 
 def test_building_clusters_is_deterministic_and_leaves_inputs_alone():
-    from tamgen.render.mesh.models import torus
+    from tamgen.render.mesh.shapes import torus
 
     ring = torus(40, 20)
     et = _table(ring.vertices, ring.faces)

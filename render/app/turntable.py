@@ -15,7 +15,7 @@ def turntable_frames(scene: Any, n: int, orbit: str = "model",
 
     Parameters
     ----------
-    scene : render.Scene
+    scene : tamgen.render.Scene
         The scene to render; its rotation and light are restored afterwards.
     n : int
         Number of frames.

@@ -1,6 +1,6 @@
 """``tamgen view``: the interactive window (GLFW), with pack hot-reload.
 
-The window shows a :class:`render.Scene` drawn into the scene's own
+The window shows a :class:`tamgen.render.Scene` drawn into the scene's own
 multisampled framebuffer and blitted to the window, so the window looks
 exactly like ``tamgen render``'s pictures.
 """
@@ -88,7 +88,7 @@ def _load_frame_kernels(n_faces: int) -> None:
     A cold compile takes seconds.  Done before the window opens, it is a
     notice in the terminal rather than a window frozen on its first frames;
     the compiled silhouette walk serves meshes of ``COMPILED_WALK_FACES`` faces
-    or more (render/edges.py), the line pass every mesh.
+    or more (render/lines/edges.py), the line pass every mesh.
     """
     from ..lines import chain_kernels  # noqa: F401
     from ..lines.edges import COMPILED_WALK_FACES
@@ -103,7 +103,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
     Parameters
     ----------
     opts : dict
-        The options of ``tamgen view`` (see :func:`render.cli.look_options`).
+        The options of ``tamgen view`` (see :func:`tamgen.cli.render.look_options`).
     """
     from tamgen.bundled import resolve_pack
     from tamgen.pack import load_pack

@@ -1,7 +1,7 @@
 """Several compiled variants of one program that take the same uniforms.
 
 The sketch shader on surface coordinates is compiled once per number of patch
-layers a face needs (``SURFACE_LAYERS`` 1..3, see render/surface.py): a
+layers a face needs (``SURFACE_LAYERS`` 1..3, see render/surface/mapping.py): a
 software rasteriser such as llvmpipe runs both sides of every branch, even
 on a uniform, so a variant with one texture fetch is the only way to make
 the faces inside one patch cost one fetch.  The scene sets its uniforms on a

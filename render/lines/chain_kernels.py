@@ -1,6 +1,6 @@
 """Compiled per-frame line work: chaining, sampling, cutting, cleaning, GL packing.
 
-:mod:`render.chains` states what a frame's lines are in numpy: readable, but a
+:mod:`tamgen.render.lines.chains` states what a frame's lines are in numpy: readable, but a
 few hundred small array calls per frame (several milliseconds on the goblet,
 more than llvmpipe needs to draw the lines).  These numba kernels do the same
 work in four calls with the same arithmetic in the same order (numpy's
@@ -15,6 +15,13 @@ Data travel flat: all runs' points in one ``(n, 4)`` array, run ``k`` being
 
 Compiled once per source version and cached under XDG (:mod:`tamgen.jit`).
 Determinism: no ``fastmath`` and every loop in a fixed order.
+
+Why one file of some 800 lines: the four kernels share the compiled helpers
+at the top (numba inlines a helper into each kernel that calls it, so the
+helpers must be importable by every kernel's module), and they are compiled,
+cached and versioned as one unit, keyed by this file's text (one first-run
+compile and one notice for the line pass).  Split, each part would carry or
+import the same helpers and the line pass would compile in several pieces.
 """
 
 from __future__ import annotations
@@ -100,7 +107,7 @@ def _pairwise_sum(a, lo, n):
 
 
 def _polyline_length(points, lo, hi, scratch):
-    """:attr:`render.chains.Run.length` of ``points[lo:hi]``: numpy's sum of the segments."""
+    """:attr:`.chains.Run.length` of ``points[lo:hi]``: numpy's sum of the segments."""
     n = hi - lo - 1
     for i in range(n):
         scratch[i] = math.hypot(points[lo + i + 1, 0] - points[lo + i, 0],
@@ -109,7 +116,7 @@ def _polyline_length(points, lo, hi, scratch):
 
 
 def _resample(points, start, sel, step):
-    """:func:`render.chains.resample_runs` of the runs ``sel``: (xy, owner slot, arc, first).
+    """:func:`.chains.resample_runs` of the runs ``sel``: (xy, owner slot, arc, first).
 
     The arc lengths come, as there, from one running sum over all the runs
     concatenated.
@@ -244,7 +251,7 @@ def _touches(px, py, radius, k, own_arc, gap, gxy, gowner, garc, grid, cell):
 
 def _point_at(points, lo, hi, s, col, cum):
     """Column ``col`` of the point at arc length ``s`` along ``points[lo:hi]`` (``cum``: its
-    running arc lengths), as :func:`render.chains._cut` interpolates it."""
+    running arc lengths), as :func:`.chains._cut` interpolates it."""
     n = hi - lo
     # searchsorted(cum[:n], s, side="right") - 1, by bisection.
     a, b = 0, n
@@ -273,10 +280,10 @@ def _running_arc(points, lo, hi, cum):
 def _chain_samples(edges, set_start, window, step):
     """Chains of every line set and their visibility test samples.
 
-    :func:`render.chains.chain_edges` on each set ``edges[set_start[s]:set_start[s + 1]]``
+    :func:`.chains.chain_edges` on each set ``edges[set_start[s]:set_start[s + 1]]``
     (vertex indices into ``window``, numbered in the order of the mesh's own), chains
     through a vertex with a NaN window row dropped, then the samples of
-    :func:`render.chains.visible_runs` along the rest.
+    :func:`.chains.visible_runs` along the rest.
 
     Returns
     -------
@@ -449,7 +456,7 @@ def _chain_samples(edges, set_start, window, step):
 def _emit_run(samples, is_vertex, index, n_index, is_closed, c, points, start, closed, chain,
               n_runs, n_pts):
     """Append the run through the chain vertices among ``samples[index[:n_index]]`` (its two
-    ends kept), as :func:`render.chains._run` makes it; returns the new point count."""
+    ends kept), as :func:`.chains._run` makes it; returns the new point count."""
     for j in range(n_index):
         q = index[j]
         if is_vertex[q] or j == 0 or j == n_index - 1:
@@ -463,7 +470,7 @@ def _emit_run(samples, is_vertex, index, n_index, is_closed, c, points, start, c
 
 
 def _visible_runs(samples, is_vertex, chain_start, chain_closed, visible):
-    """:func:`render.chains.visible_runs`'s runs from the samples' visibility.
+    """:func:`.chains.visible_runs`'s runs from the samples' visibility.
 
     Returns
     -------
@@ -532,7 +539,7 @@ def _visible_runs(samples, is_vertex, chain_start, chain_closed, visible):
 
 def _clean(points, start, closed, lw, line_width, spur_cos, spur_widths, tail_widths,
            joint_widths, min_run_widths):
-    """:func:`render.chains.clean_runs_keep_slots` then :func:`render.chains.cap_joints`.
+    """:func:`.chains.clean_runs_keep_slots` then :func:`.chains.cap_joints`.
 
     ``lw`` is the clamped width the cleaning thresholds use, ``line_width`` the one
     the caps extend by.  Returns (points, start, closed, alive): one slot per input
@@ -768,7 +775,7 @@ def _clean(points, start, closed, lw, line_width, spur_cos, spur_widths, tail_wi
 
 
 def _gl_instances(points, start, closed, alive, height):
-    """:func:`render.chains.gl_instances` of the live runs: (segments, 16) float32."""
+    """:func:`.chains.gl_instances` of the live runs: (segments, 16) float32."""
     n_seg = 0
     for k in range(len(start) - 1):
         if alive[k]:

@@ -23,7 +23,7 @@ two-point paths.  Here, once per frame:
    butt ends at the ends.
 
 The GL pass (render/scene.py) draws exactly these runs and the SVG writer
-writes them (tamgen/svg/drawing.py), so both show the same lines.
+writes them (render/svg/drawing.py), so both show the same lines.
 """
 
 from __future__ import annotations
@@ -166,7 +166,7 @@ def visible_runs(window: np.ndarray, chains: Chains, depth: np.ndarray,
     depth : ndarray float (H, W) or GpuDepthProbe
         Window depth of the frame's surfaces, top row first; 1 = background;
         or a probe that makes the same test on the GPU
-        (:class:`render.line_visibility.GpuDepthProbe`).
+        (:class:`tamgen.render.lines.visibility.GpuDepthProbe`).
     step : float
         Test spacing along the lines in pixels.
 
@@ -235,7 +235,7 @@ def visible_runs(window: np.ndarray, chains: Chains, depth: np.ndarray,
 
 def _visible(samples: np.ndarray, normal: np.ndarray, depth: np.ndarray) -> np.ndarray:
     """The hidden-line test of shaders/lines.frag at every sample."""
-    if hasattr(depth, "visible"):  # a GPU probe (render/line_visibility.py)
+    if hasattr(depth, "visible"):  # a GPU probe (render/lines/visibility.py)
         return depth.visible(samples, normal)
     h, w = depth.shape
     farthest = np.zeros(len(samples))
@@ -472,7 +472,7 @@ def frame_lines(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarra
 
     The steps of the module's functions (:func:`chain_edges`, :func:`visible_runs`,
     :func:`clean_runs_keep_slots`, :func:`cap_joints`, :func:`gl_instances`), with
-    the same results, compiled into a few calls (render/chain_kernels.py): the
+    the same results, compiled into a few calls (render/lines/chain_kernels.py): the
     previewer runs this every frame.
 
     Parameters
@@ -510,7 +510,7 @@ def frame_lines(points: np.ndarray, edges: np.ndarray, sets: dict[str, np.ndarra
     window = np.ascontiguousarray(to_window(points[used], mv, proj, w, h, pull=LINE_PULL))
     samples, normals, probe, is_vertex, chain_start, chain_closed, chain_set = \
         kernels.chain_samples(local, set_start, window, 0.5)
-    if hasattr(depth, "test"):  # a GPU probe (render/line_visibility.py)
+    if hasattr(depth, "test"):  # a GPU probe (render/lines/visibility.py)
         visible = depth.test(probe)
     else:
         visible = _visible(samples, normals, depth)

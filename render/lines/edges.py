@@ -13,7 +13,7 @@ The reference system walks every edge each frame, and so does
 :meth:`EdgeTable.silhouettes_reference` (numpy).  :meth:`EdgeTable.silhouettes`
 does so only for small meshes; from the second walk of a larger one on, it
 culls clusters of faces that are certainly all front- or all back-facing
-(:mod:`tamgen.render.silhouette_kernels`), with the same answer bit for bit.
+(:mod:`tamgen.render.lines.silhouette_kernels`), with the same answer bit for bit.
 """
 
 from __future__ import annotations

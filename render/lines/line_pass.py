@@ -102,12 +102,12 @@ class Lines:
         ``programs`` is the scene's program cache (released with the scene).
         """
         lines = chains.frame_lines(edges.points, edges.edges, sets, mv, proj,
-                                   self._depth_probe(ctx, targets, programs), float(self.width))
+                                   self.depth_probe(ctx, targets, programs), float(self.width))
         if len(lines.instances):
             self._draw_quads(ctx, lines.instances, targets, programs, frame_size)
         return lines.runs
 
-    def _depth_probe(self, ctx: moderngl.Context, targets: dict[str, Any],
+    def depth_probe(self, ctx: moderngl.Context, targets: dict[str, Any],
                      programs: dict[tuple, Any]) -> GpuDepthProbe:
         """The frame's depth for cutting line runs, tested where the samples are."""
         msaa = targets["samples"] > 0

@@ -449,7 +449,7 @@ def build_clusters(points: np.ndarray, edges: np.ndarray, pair_edge: np.ndarray,
     Parameters
     ----------
     points, edges, pair_edge, pair_a, pair_b, face_normals, face_offsets
-        The :class:`~tamgen.render.edges.EdgeTable` fields of the same names. Not modified.
+        The :class:`~tamgen.render.lines.edges.EdgeTable` fields of the same names. Not modified.
     size : int
         Faces per cluster.
 

@@ -1,12 +1,12 @@
 """The frame's depth as the line pass tests it, probed on the GPU.
 
-:func:`render.chains.visible_runs` cuts line chains where the surface hides
+:func:`tamgen.render.lines.chains.visible_runs` cuts line chains where the surface hides
 them, testing points every half pixel along the lines.  Against a depth array
 that needs the multisampled depth resolved and read back every frame, which on
 a software rasteriser costs more than drawing the lines.  :class:`GpuDepthProbe`
 answers the same test with a transform-feedback pass over just the sample
 points (``shaders/line_visibility.vert``), reading the multisampled depth where
-it lies.  The SVG writer keeps using a depth array (``render/frame_buffers.py``).
+it lies.  The SVG writer keeps using a depth array (``render/svg/frame_buffers.py``).
 """
 
 from __future__ import annotations

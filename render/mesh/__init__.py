@@ -7,7 +7,7 @@
 * :mod:`.normals`: normals split by the smoothing angle, welded topology;
 * :mod:`.weld`: coinciding vertices merged;
 * :mod:`.refine`: long edges split (for the surface parametrisation);
-* :mod:`.models`: the bundled models, built procedurally.
+* :mod:`.models`: the bundled models by name, built by :mod:`.shapes` and :mod:`.vehicles`.
 
 It imports only the previewer's errors: everything else builds on it.
 """

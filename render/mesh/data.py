@@ -33,7 +33,7 @@ class MeshData:
     normals_given : ndarray of bool (V,) or None
         Vertices whose normals the file (or trimesh object) carried; the
         others have smooth ones and are split by the scene's smoothing angle
-        (:mod:`render.normals`).  ``None`` when no vertex has its own.
+        (:mod:`tamgen.render.mesh.normals`).  ``None`` when no vertex has its own.
     topology : Topology or None
         Welded connectivity, computed once for orientation and normal splitting.
     base_color : ndarray, uint8 (H, W, 3) or None

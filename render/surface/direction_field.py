@@ -29,7 +29,7 @@ Poisson problem
 blends the reliable crosses into their neighbourhood (``L`` a
 length-weighted graph Laplacian, ``A`` vertex areas, ``r`` the reliability,
 ``W = A r``), solved by CG with a multigrid preconditioner
-(:mod:`render.sparse_solve`).  Far from anything reliable, the ``eps`` term
+(:mod:`tamgen.render.surface.sparse_solve`).  Far from anything reliable, the ``eps`` term
 hands over to the fixed default direction's cross; it does not pull
 reliable vertices.  Each face is fitted with its own corner normals split at
 creases, so an edge is not mistaken for a tight cylinder.
@@ -44,7 +44,7 @@ of a quarter turn each), where they do not show.  The cross is then combed
 into the strokes' line (:func:`comb_cross`): one direction per face of a
 box, around a cylinder; the patches follow the cross from their seeds, so
 the combing's quarter-turn switches fall between patches and read as a
-hatcher changing direction on a new plane (:mod:`render.lapped`).
+hatcher changing direction on a new plane (:mod:`tamgen.render.surface.lapped`).
 
 ``direction=(x, y, z)`` skips the curvature and projects that model-space
 direction onto each tangent plane (with a perpendicular axis taking over
@@ -91,7 +91,7 @@ class DirectionField:
     symmetry : int
         4 when ``directions`` is one arm of a cross field (the curvature's:
         the strokes may turn a quarter turn between patches, see
-        :mod:`render.lapped`); 2 for a line field (a fixed direction).
+        :mod:`tamgen.render.surface.lapped`); 2 for a line field (a fixed direction).
     """
 
     directions: np.ndarray
@@ -272,7 +272,7 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     k1, k2 = mean + half_gap, mean - half_gap
     if spec != "curvature":
         # The curvature still sizes the patches (small on thin stems and tubes, see
-        # render/lapped.py), whatever direction the strokes take.
+        # render/surface/lapped.py), whatever direction the strokes take.
         axis, _ = principal_axis(_default_tensors(nrm, np.asarray(spec, float)), t1, t2)
         kmax = np.nan_to_num(np.maximum(np.abs(k1), np.abs(k2)))
         return DirectionField(axis.astype(np.float32), np.zeros(n, np.float32),

@@ -324,7 +324,7 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
               area: np.ndarray, orientation: tuple, directions: np.ndarray,
               perpendicular: np.ndarray, seed_dir: np.ndarray, symmetry: int = 2
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The patch fit's normal equations, pair by pair (see :func:`render.lapped._fit_patches`).
+    """The patch fit's normal equations, pair by pair (see :func:`.lapped._fit_patches`).
 
     Parameters
     ----------

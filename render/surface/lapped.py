@@ -31,7 +31,7 @@ are splotch-shaped rather than straight bisectors.  Neighbouring patches
 are given different "colours" and Dijkstra is run once per colour, which
 yields every vertex's nearest patch of each colour (hence its nearest
 patches) in a few vectorised passes.  Edges much longer than the blend are
-split first (render/refine.py), so a face never spans more than a patch
+split first (render/mesh/refine.py), so a face never spans more than a patch
 corner.
 """
 

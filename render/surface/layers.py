@@ -1,6 +1,6 @@
 """Which of a face's lapped patch layers can show, and the frayed borders between them.
 
-Every face carries three patch layers (render/lapped.py) with per-corner
+Every face carries three patch layers (render/surface/lapped.py) with per-corner
 distances beyond the nearest patch, and the sketch shader shows, at each
 pixel, the layer with the least interpolated distance, handing over to the
 next across a ramp of at most ``BORDER_SOFT`` in distance (about 1.5 px;
@@ -103,7 +103,7 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
     ----------
     distance : ndarray (F, 3, L)
         Per corner and layer, the distance beyond the corner's nearest patch
-        (:attr:`render.surface.SurfaceMap.distance`); not modified.
+        (:attr:`tamgen.render.surface.SurfaceMap.distance`); not modified.
     patch : ndarray (F, L)
         Each layer's patch; a layer repeating an earlier layer's patch is
         unused (it never shows).
@@ -139,7 +139,7 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
         nearest = d[none].mean(axis=1).argmin(axis=1)
         can_show[np.flatnonzero(none), nearest] = True
     # Shown layers first, by patch: neighbouring faces showing the same patches then
-    # list them alike, so their shared corners can share one vertex (render/surface.py).
+    # list them alike, so their shared corners can share one vertex (render/surface/mapping.py).
     key = np.where(can_show, patch.astype(np.int64), np.iinfo(np.int64).max)
     order = np.lexsort((np.arange(n_layers)[None, :].repeat(n_face, 0), key), axis=1)
     return order, can_show.sum(axis=1)

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 
 # Bump when the field or the patches change, so cached entries are recomputed.
 SURFACE_VERSION = "10"
-# Longest edge the patches work on; longer ones are split (render/refine.py).
+# Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
 # A third of a patch radius: a face still meets at most the three patches it
 # carries (faces wanting a fourth were as few as at a quarter on the goblet,
 # cc-cube, vw and x29), a frayed border still bends every face or two, and
@@ -51,7 +51,7 @@ class SurfaceMap:
     mesh : MeshData
         The mesh the arrays refer to: the given one, or a refinement of it
         when some of its edges were long against the patches (see
-        :mod:`render.refine`; an exporter writes this mesh).
+        :mod:`tamgen.render.mesh.refine`; an exporter writes this mesh).
     directions : ndarray, float32 (V, 3)
         Unit tangent line field per vertex of ``mesh`` (sign meaningless).
     reliability : ndarray, float32 (V,)
@@ -60,7 +60,7 @@ class SurfaceMap:
         ``uv[face, corner, layer]`` in model units: u along the field, v
         across it.  Each face carries the three patches it may show (most
         weight first); the previewer shows, per pixel, the nearest one
-        (see :mod:`render.surface_layers`).
+        (see :mod:`tamgen.render.surface.layers`).
     distance : ndarray, float32 (F, 3, 3)
         Per corner and layer, the distance beyond the corner's nearest patch
         (model units, capped at ``3 * blend_width``).
@@ -94,7 +94,7 @@ class SurfaceMap:
         falling to 0 at ``2 * blend_width`` beyond the nearest patch, for an
         exporter that cross-fades the layers.  (The previewer does not: it shows
         each pixel's nearest patch, with hard frayed borders that keep strokes
-        crisp; see :mod:`render.surface_layers`.)"""
+        crisp; see :mod:`tamgen.render.surface.layers`.)"""
         r = self.distance - self.distance.min(axis=-1, keepdims=True)
         t = np.clip(1.0 - r / (2.0 * self.blend_width), 0.0, 1.0)
         w = t * t * (3.0 - 2.0 * t)
@@ -324,7 +324,7 @@ class SurfaceDraw:
     """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner).
 
     Each face is drawn once.  Its layers are reordered so that those which
-    can show on it come first (:func:`render.surface_layers.visible_layers`),
+    can show on it come first (:func:`tamgen.render.surface.layers.visible_layers`),
     and faces are stored grouped by that count: one draw call per group, with
     the sketch program compiled for that many layers, each pixel showing the
     nearest patch with a 1.5 px handover (shaders/surface_sampling.glsl).  A
@@ -411,7 +411,7 @@ class SurfaceDraw:
         distance : ndarray (F, 3, L)
             The frayed distances the shader compares.
         layer_order, counts : ndarray (F, L), (F,)
-            From :func:`render.surface_layers.visible_layers`.
+            From :func:`tamgen.render.surface.layers.visible_layers`.
 
         Returns
         -------

@@ -1,12 +1,12 @@
 """A scene's sketch frame as an SVG drawing (``tamgen render MESH -o drawing.svg``).
 
 The scene draws its frame as for the PNG, which leaves the frame's lines
-chained, cut to what its depth shows and cleaned of hooks (render/chains.py):
+chained, cut to what its depth shows and cleaned of hooks (render/lines/chains.py):
 those runs are the drawing's lines.  The frame is then rendered once more as
-per-pixel tone (render/frame_buffers.py); the pack's strokes are laid over it
+per-pixel tone (render/svg/frame_buffers.py); the pack's strokes are laid over it
 as the sketch shader maps the texture (screen-space coordinates, the mip level
 the frame's scale selects; or, with ``--uv surface``, through the lapped
-patches onto the surface: tamgen/svg/surface_hatching.py) and cut, in
+patches onto the surface: render/svg/surface_hatching.py) and cut, in
 geometry, to where the tone reaches each stroke's tone.  The SVG therefore
 shows the PNG's tones and visibility by construction.  Every
 hatching tone and every line set is its own Inkscape layer (one pen each),

@@ -2,7 +2,7 @@
 
 In surface mode every face carries up to three patch layers, and each pixel
 shows the one with the least interpolated (frayed) distance beyond the
-nearest patch (shaders/surface_sampling.glsl, render/surface_layers.py).  The
+nearest patch (shaders/surface_sampling.glsl, render/surface/layers.py).  The
 SVG writer maps each patch's strokes onto the surface and keeps them where
 their patch is the one drawn, so it needs, per pixel, the visible face and
 that layer: one single-sampled pass over the mesh with the frame's camera
@@ -51,7 +51,7 @@ def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarr
     prog = build_program(ctx, "surface_patch")
     corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1)
     pos = ctx.buffer(np.ascontiguousarray(mesh.positions[corners], np.float32).tobytes())
-    # The frayed distances the sketch shader compares (render/surface_layers.py).
+    # The frayed distances the sketch shader compares (render/surface/layers.py).
     frayed = fray(smap.distance, smap.patch, mesh.positions[mesh.faces])
     distance = ctx.buffer(np.ascontiguousarray(frayed.reshape(-1, 3), np.float32).tobytes())
     face_of = ctx.buffer(np.repeat(np.arange(len(mesh.faces), dtype=np.float32), 3).tobytes())

@@ -1,7 +1,7 @@
 """The pack's strokes mapped onto the surface through its lapped patches (``--uv surface``).
 
 In surface mode the sketch shader samples the pack in each face's patch
-layers (render/surface.py): texture coordinates per corner, up to three layers per
+layers (render/surface/mapping.py): texture coordinates per corner, up to three layers per
 face blended per pixel.  Here the same strokes are laid out periodically in
 each visible patch's texture space and carried onto the frame through every
 face's texture-to-screen affine map (barycentric), so they bend, shrink and
@@ -9,7 +9,7 @@ foreshorten with the surface as the texture does.
 
 A stroke is sampled along its axis in texture space; each sample is located
 in the face of its patch that holds it, mapped to the frame and kept where
-that patch is the one drawn at the pixel (render/surface_buffers.py: the
+that patch is the one drawn at the pixel (render/svg/patch_buffers.py: the
 layer with the most weight, on the visible face) and where the tone
 reaches the stroke's tone.  Runs of kept samples are the pieces, so a stroke
 crossing many faces of its patch stays one path.  Each patch takes the pack
@@ -162,7 +162,7 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     scene : Scene
         In sketch mode with ``uv == "surface"``, its mesh and pack set.
     frame : FrameBuffers
-        The frame's tone (render/frame_buffers.py).
+        The frame's tone (render/svg/frame_buffers.py).
     plotter : bool
         Centrelines instead of filled outlines.
     """

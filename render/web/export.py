@@ -104,7 +104,7 @@ def mesh_record(mesh: MeshData) -> dict[str, Any]:
     """A mesh and its edge table as the page reads them (binary arrays, base64).
 
     The triangles are the ones the previewer draws (vertices split where the
-    default smoothing angle makes a crease, render/normals.py); the edge table
+    default smoothing angle makes a crease, render/mesh/normals.py); the edge table
     is built from the unsplit mesh, as the previewer builds it.
     """
     from tamgen.render.lines.edges import build_edge_table

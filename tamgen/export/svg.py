@@ -5,7 +5,7 @@ stroke outlines (opacity = the stroke's ink), with the pieces of strokes that
 wrap across the tile's edge clipped to the tile, so each file tiles
 seamlessly; ``layers_mip{m}.svg`` holds level m with one Inkscape layer per
 tone (the strokes that tone introduced). Units are the level's pixels.
-See tamgen/svg/tiles.py.
+See tamgen/vector/tiles.py.
 """
 
 from __future__ import annotations

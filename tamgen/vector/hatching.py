@@ -158,7 +158,7 @@ def ink_ranks(strokes: list[Stroke]) -> np.ndarray:
     The generator added a tone's strokes in id order until the tone reached
     its target, so between two tones (or paper and the lightest) the darkness
     grows through them in that order; a stroke of rank r in tone t shows where
-    the tone index is at least ``t - 1 + r`` (render/tone_map.py: index -1 is
+    the tone index is at least ``t - 1 + r`` (tamgen/tone_map.py: index -1 is
     paper), which gives the mean darkness of the PNG's blend or threshold map.
     """
     tone = np.array([s.tone for s in strokes], dtype=np.int64)
@@ -257,7 +257,7 @@ def clip_to_tone(batch: StrokeBatch, tone: np.ndarray, step: float = 0.5) -> Pie
     ----------
     batch : StrokeBatch
     tone : ndarray float (H, W)
-        The frame's tone, top row first (see render/frame_buffers.py).
+        The frame's tone, top row first (see render/svg/frame_buffers.py).
     step : float
         Sampling distance along the stroke in pixels.
     """

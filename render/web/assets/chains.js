@@ -1,5 +1,5 @@
 // A frame's silhouette edges as visible, cleaned polylines: a line-for-line
-// port of tamgen's render/chains.py (and camera.to_window), so that the page
+// port of tamgen's render/lines/chains.py (and camera.to_window), so that the page
 // draws the lines the previewer draws.  Once per frame:
 //   1. chainEdges: walk the edge set into chains (through vertices where
 //      exactly two edges meet; closed loops stay closed);

@@ -118,7 +118,7 @@ function withMipChain(tex, mipmaps) {
   return tex;
 }
 
-// render/tone_map.py: the measured tones, made non-decreasing.
+// tamgen/tone_map.py: the measured tones, made non-decreasing.
 function toneMap(measured) {
   let top = 0;
   return measured.map((v) => (top = Math.max(top, Math.min(1, Math.max(0, v)))));

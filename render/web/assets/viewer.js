@@ -6,8 +6,8 @@
 // texture, since WebGL2 cannot sample a multisampled one).  The shaders are
 // GLSL ES 3.00 translated at export time from tamgen's shaders/ folder
 // (tamgen-shaders.js); the camera, light and silhouette walk below are
-// line-for-line ports of render/camera.py and render/edges.py, and chains.js
-// ports render/chains.py (the lines' chaining, visibility cut and clean-up).
+// line-for-line ports of render/camera.py and render/lines/edges.py, and chains.js
+// ports render/lines/chains.py (the lines' chaining, visibility cut and clean-up).
 // A classic script, not a module: browsers run modules from file:// only
 // with a server, and this page must open with a double click.
 (function () {
@@ -524,7 +524,7 @@
         if (u.u_tam) gl.uniform1iv(u.u_tam, units);
         if (u.u_thresholds) gl.uniform1i(u.u_thresholds, 0);
         if (u.u_tam_ramp) gl.uniform1f(u.u_tam_ramp, data.threshold_ramp);
-        // render/tone_map.py: the measured tones, made non-decreasing.
+        // tamgen/tone_map.py: the measured tones, made non-decreasing.
         if (u.u_tam_tones) gl.uniform1fv(u.u_tam_tones, toneMap(pack.measured));
         if (u.u_tam_contrast) gl.uniform1f(u.u_tam_contrast, state.contrast);
         if (u.u_tile_px) gl.uniform1f(u.u_tile_px, pack.tile * scale * dpr);
@@ -573,7 +573,7 @@
       api.ready = true;
     }
 
-    // The frame's resolved depth on the CPU, top row first (render/chains.py cuts
+    // The frame's resolved depth on the CPU, top row first (render/lines/chains.py cuts
     // the lines against it); all background where float colour buffers are
     // missing, leaving the hidden-line test to shaders/lines.frag alone.
     var floatTargets = gl.getExtension("EXT_color_buffer_float");
