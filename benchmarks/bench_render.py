@@ -16,7 +16,7 @@ CPU time (``cpu_ms_per_frame``, llvmpipe's threads included), whose ratio
 stays meaningful when other work shares the cores.
 
 "forced-trilinear" cases set the minification filter to LINEAR_MIPMAP_LINEAR
-whatever the scene would choose (the level-0 shortcut of Scene._tam_filter
+whatever the scene would choose (the level-0 shortcut of SketchMaterial.tam_filter
 off); "minified" cases draw strokes at 0.7 of their size, so GL really blends
 two of the pack's levels at every pixel.
 
