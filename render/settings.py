@@ -21,7 +21,16 @@ class SettingError(RenderError, ValueError):
     """A Scene attribute was given a value it cannot take; the message lists what it can."""
 
 
-class Checked:
+class _Named:
+    """A descriptor that knows the attribute name it was given in its class."""
+
+    name = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+
+class Checked(_Named):
     """A data descriptor that passes every assigned value through ``check(label, value)``.
 
     ``label`` is ``Owner.name`` (the class the setting belongs to, then its
@@ -30,10 +39,6 @@ class Checked:
 
     def __init__(self, check: Callable[[str, Any], Any]) -> None:
         self.check = check
-        self.name = ""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
 
     def __get__(self, obj: Any, owner: type | None = None) -> Any:
         if obj is None:
@@ -123,7 +128,7 @@ def color(optional: bool = False) -> Checked:
 
 # -- shorthands: the scene's flat names for its parts' settings ---------------------
 
-class PartSetting:
+class PartSetting(_Named):
     """``scene.<name>``: a shorthand for a setting of one of the scene's parts.
 
     Reading gives the part's value; assigning checks it as the part does, with
@@ -132,10 +137,6 @@ class PartSetting:
 
     def __init__(self, part: str, setting: str) -> None:
         self.part, self.setting = part, setting
-        self.name = ""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
 
     def __get__(self, scene: Any, owner: type | None = None) -> Any:
         if scene is None:
@@ -147,7 +148,7 @@ class PartSetting:
         settings_of(type(part))[self.setting].assign(part, value, f"Scene.{self.name}")
 
 
-class MaterialSetting:
+class MaterialSetting(_Named):
     """``scene.<name>``: a shorthand for a setting that materials declare (``scene.tone``).
 
     Assigning sets it on the scene's material of every kind that declares it
@@ -157,10 +158,6 @@ class MaterialSetting:
 
     def __init__(self, kinds: tuple[str, ...]) -> None:
         self.kinds = kinds
-        self.name = ""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
 
     def __get__(self, scene: Any, owner: type | None = None) -> Any:
         if scene is None:
