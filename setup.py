@@ -31,9 +31,9 @@ ROOT = Path(__file__).resolve().parent
 KERNEL_MODULES = (
     "tamgen.kernels",
     "tamgen.threshold_kernels",
-    "tamgen.render.chain_kernels",
-    "tamgen.render.silhouette_kernels",
-    "tamgen.render.surface_kernels",
+    "tamgen.render.lines.chain_kernels",
+    "tamgen.render.lines.silhouette_kernels",
+    "tamgen.render.surface.kernels",
 )
 # Where the packages' sources are (pyproject.toml's package-dir).
 PACKAGE_DIRS = {"tamgen": "tamgen", "tamgen.render": "render"}

@@ -2,8 +2,8 @@
 
 Shared by the generator's kernels (:mod:`tamgen.kernels`), the threshold-map
 derivation's (:mod:`tamgen.threshold_kernels`), the surface preprocessing's
-(:mod:`tamgen.render.surface_kernels`), the line pass's
-(:mod:`tamgen.render.chain_kernels`) and the silhouette walk's.  Each kernel module
+(:mod:`tamgen.render.surface.kernels`), the line pass's
+(:mod:`tamgen.render.lines.chain_kernels`) and the silhouette walk's.  Each kernel module
 hands :func:`compile_kernels` its kernels and their fixed signatures when it is
 first imported.
 

@@ -119,7 +119,7 @@ def test_kernels_fuse_no_multiply_adds():
 def test_the_kernels_built_with_the_package_fuse_no_multiply_adds():
     # The same for what a command runs: the extensions setup.py compiled ahead of time.
     built = sorted(Path(tamgen.__file__).parent.glob("_*_native.*"))
-    built += sorted(Path(tamgen.render.__file__).parent.glob("_*_native.*"))
+    built += sorted(Path(tamgen.render.__file__).parent.rglob("_*_native.*"))
     assert len(built) == len(built_kernel_modules()), built
     for path in built:
         asm = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(path)],

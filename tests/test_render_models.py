@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from tamgen.render.models import list_models, load_model
+from tamgen.render.mesh.models import list_models, load_model
 from test_render_helpers import assert_not_blank
 
 
@@ -16,7 +16,7 @@ from test_render_helpers import assert_not_blank
                                   "spring"])
 def test_models_are_closed_consistent_and_small(name):
     import trimesh
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     mesh = load_model(name)
     assert 2000 <= len(mesh.faces) <= 10000
@@ -41,7 +41,7 @@ def _silhouette_from(name: str, rotation: tuple[float, float]) -> np.ndarray:
 
 
 def test_x29_has_forward_swept_wings_canards_and_one_fin():
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     mesh = resolve_mesh("x29")
     p = mesh.positions  # nose at +x, span along z, y up
@@ -62,7 +62,7 @@ def test_x29_has_forward_swept_wings_canards_and_one_fin():
 
 
 def test_vw_has_a_round_body_fenders_and_four_wheels():
-    from tamgen.render.meshes import resolve_mesh
+    from tamgen.render.mesh.meshes import resolve_mesh
 
     mesh = resolve_mesh("vw")
     p = mesh.positions  # front at +x, y up
@@ -88,9 +88,9 @@ def test_vw_has_a_round_body_fenders_and_four_wheels():
 @pytest.mark.parametrize("name", ["x29", "vw"])
 def test_vehicles_have_creases_where_the_real_ones_do(name):
     import trimesh
-    from tamgen.render.edges import build_edge_table
-    from tamgen.render.meshes import resolve_mesh
-    from tamgen.render.models import load_model
+    from tamgen.render.lines.edges import build_edge_table
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.mesh.models import load_model
 
     # Wing, canard and fin edges; running boards, bumpers, tyre and hub-cap rims:
     # the previewer's crease line set finds them...
@@ -105,7 +105,7 @@ def test_vehicles_have_creases_where_the_real_ones_do(name):
 
 
 def test_goblet_is_about_3k_triangles_and_a_surface_of_revolution():
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     mesh = load_model("goblet")
     assert 2500 <= len(mesh.faces) <= 3500
@@ -116,7 +116,7 @@ def test_goblet_is_about_3k_triangles_and_a_surface_of_revolution():
 
 
 def test_load_model_returns_copies():
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     a = load_model("cross")
     a.vertices[:] = 0.0
@@ -124,7 +124,7 @@ def test_load_model_returns_copies():
 
 
 def test_catmull_clark_on_a_cube():
-    from tamgen.render.models import catmull_clark
+    from tamgen.render.mesh.shapes import catmull_clark
 
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
     quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1],
@@ -141,7 +141,7 @@ def test_catmull_clark_on_a_cube():
     # The model: the cube as 2 x 2 quads a face (24), three steps → 24 * 4^3 quads,
     # two triangles each; the limit is a rounded cube: corners well out beyond
     # the face centres, yet no sharp edges left.
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     cc = load_model("cc-cube")
     assert len(cc.faces) == 2 * 24 * 4 ** 3
@@ -153,7 +153,7 @@ def test_catmull_clark_on_a_cube():
 
 def test_every_model_renders_in_both_modes():
     from tamgen.render import Scene
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
     from test_render_helpers import synthetic_pack
 
     import tamgen
@@ -183,7 +183,7 @@ def test_fractal_has_many_silhouette_edges():
 
 _WARM_MODEL = """
 import sys
-from tamgen.render.meshes import bundled_model
+from tamgen.render.mesh.meshes import bundled_model
 mesh = bundled_model(sys.argv[1])
 print(len(mesh.faces), "trimesh" in sys.modules, "scipy" in sys.modules)
 """
@@ -192,7 +192,7 @@ print(len(mesh.faces), "trimesh" in sys.modules, "scipy" in sys.modules)
 def test_a_bundled_model_is_prepared_once_then_read_without_trimesh(tmp_path, monkeypatch):
     from dataclasses import fields
 
-    from tamgen.render.meshes import bundled_model, prepare
+    from tamgen.render.mesh.meshes import bundled_model, prepare
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     for name in list_models():

@@ -1,0 +1,484 @@
+"""Surface coordinates for hatching: the direction field plus lapped patches, cached.
+
+:func:`surface_map` is the public entry point: it returns a mesh's line
+field and its lapped-texture coordinates (two layers per face corner),
+computing them once per mesh and parameters and caching them on disk (see
+:mod:`tamgen.cache`).  :class:`SurfaceDraw` holds the GPU buffers the
+sketch shader's ``SURFACE_UV`` path reads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import camera
+from ..gl.program_set import ProgramSet
+from ..mesh.data import MeshData
+from ..mesh.meshes import resolve_mesh
+from ..mesh.refine import refine
+from .direction_field import direction_field, edge_list, parse_direction
+from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
+
+if TYPE_CHECKING:
+    import moderngl
+
+# Bump when the field or the patches change, so cached entries are recomputed.
+SURFACE_VERSION = "10"
+# Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
+# A third of a patch radius: a face still meets at most the three patches it
+# carries (faces wanting a fourth were as few as at a quarter on the goblet,
+# cc-cube, vw and x29), a frayed border still bends every face or two, and
+# meshes whose edges are already that short are drawn as they are (a quarter
+# split the goblet's 2944 faces into 4352, and every face costs llvmpipe its
+# setup and its partly covered pixel blocks: about 0.08x of a Lambert frame).
+MAX_EDGE = PATCH_RADIUS / 3.0
+REFERENCE_FRAME = (1024, 768)
+STAGES = 6  # progress steps reported by surface_map
+
+
+@dataclass(frozen=True)
+class SurfaceMap:
+    """A mesh's hatching direction field and lapped-texture surface coordinates.
+
+    Attributes
+    ----------
+    mesh : MeshData
+        The mesh the arrays refer to: the given one, or a refinement of it
+        when some of its edges were long against the patches (see
+        :mod:`tamgen.render.mesh.refine`; an exporter writes this mesh).
+    directions : ndarray, float32 (V, 3)
+        Unit tangent line field per vertex of ``mesh`` (sign meaningless).
+    reliability : ndarray, float32 (V,)
+        How much each vertex's curvature estimate was trusted (0..1).
+    uv : ndarray, float32 (F, 3, 3, 2)
+        ``uv[face, corner, layer]`` in model units: u along the field, v
+        across it.  Each face carries the three patches it may show (most
+        weight first); the previewer shows, per pixel, the nearest one
+        (see :mod:`tamgen.render.surface.layers`).
+    distance : ndarray, float32 (F, 3, 3)
+        Per corner and layer, the distance beyond the corner's nearest patch
+        (model units, capped at ``3 * blend_width``).
+    patch : ndarray, int32 (F, 3)
+        Patch of each face's layers (an unused layer repeats layer 0's).
+    estimated : bool
+        False when the curvature could not be estimated and the fixed default
+        direction was used instead.
+    direction : "curvature" or (x, y, z)
+    blend_width : float
+    from_cache : bool
+    """
+
+    mesh: MeshData
+    directions: np.ndarray
+    reliability: np.ndarray
+    uv: np.ndarray
+    distance: np.ndarray
+    patch: np.ndarray
+    estimated: bool
+    direction: Any
+    blend_width: float = BLEND_WIDTH
+    from_cache: bool = False
+
+    @property
+    def n_patches(self) -> int:
+        return int(self.patch.max()) + 1 if self.patch.size else 0
+
+    def layer_weights(self) -> np.ndarray:
+        """Per-corner weights (F, 3, 3) of the layers, summing to 1: a soft blend
+        falling to 0 at ``2 * blend_width`` beyond the nearest patch, for an
+        exporter that cross-fades the layers.  (The previewer does not: it shows
+        each pixel's nearest patch, with hard frayed borders that keep strokes
+        crisp; see :mod:`tamgen.render.surface.layers`.)"""
+        r = self.distance - self.distance.min(axis=-1, keepdims=True)
+        t = np.clip(1.0 - r / (2.0 * self.blend_width), 0.0, 1.0)
+        w = t * t * (3.0 - 2.0 * t)
+        return w / w.sum(axis=-1, keepdims=True)
+
+    def tile_uv(self, tiles: float, hatch_angle: float = 0.0) -> np.ndarray:
+        """Texture coordinates (F, 3, 2, 2) in TAM tiles, as the previewer samples them.
+
+        Parameters
+        ----------
+        tiles : float
+            TAM tiles across the model's bounding-sphere diameter (2 model units).
+        hatch_angle : float
+            The pack's first hatch angle in degrees (counter-clockwise from +x,
+            y down in the tile image); the field maps onto it.
+        """
+        rot = hatch_rotation(hatch_angle)
+        return (0.5 * float(tiles)) * np.einsum("ij,...j->...i", rot, self.uv)
+
+
+def hatch_rotation(angle_deg: float) -> np.ndarray:
+    """The 2x2 map from (field, perpendicular) to GL texture axes for a hatch angle.
+
+    A stroke at ``angle`` runs along ``(cos a, sin a)`` in image pixels with y
+    down; GL's t axis points up the image, so that is ``(cos a, -sin a)`` in
+    (s, t).  The field axis goes there, the perpendicular 90 degrees further.
+    """
+    a = math.radians(float(angle_deg))
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, s], [-s, c]])
+
+
+def first_hatch_angle(pack: Any) -> float:
+    """The angle of a pack's first hatching layer (0 for hand-made packs without one)."""
+    params = getattr(pack, "manifest", {}).get("params", {}) if pack is not None else {}
+    try:
+        return float(params["hatching"][0]["angles"][0])
+    except (KeyError, IndexError, TypeError, ValueError):
+        return 0.0
+
+
+def default_tiles(tile_px: int) -> float:
+    """Tiles across the model that make one texel about one pixel at zoom 1 and 1024x768."""
+    w, h = REFERENCE_FRAME
+    d = camera.camera_distance(w, h, 1.0)
+    f = 1.0 / math.tan(math.radians(camera.FOV_Y_DEG) / 2.0)
+    px_per_unit = 0.5 * h * f / d  # at the model's centre, facing the viewer
+    return 2.0 * px_per_unit / float(tile_px)
+
+
+_SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
+
+
+def surface_anisotropy(ctx: Any) -> float:
+    """Anisotropic filtering for surface coordinates: 16x where the driver offers it.
+
+    Software rasterisers are the exception: llvmpipe offers the extension, but
+    its anisotropic sampler costs minutes per frame for the three-layer
+    sketch shader (measured: 16x, 4x and 2x all time out at 512x384), so
+    there the trilinear filter over the pack's own levels does it alone.
+    """
+    info = ctx.info
+    renderer = str(info.get("GL_RENDERER", "")).lower()
+    if any(name in renderer for name in _SOFTWARE_RENDERERS):
+        return 1.0
+    return float(min(16.0, info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+
+
+def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
+         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One vertex per position: (positions, faces, normals, original -> welded index)."""
+    pos = np.ascontiguousarray(positions, dtype=np.float32) + np.float32(0.0)  # -0 is 0
+    # Equal positions have equal bits: sort the rows' bit patterns (5x faster than
+    # np.unique(axis=0)); the order is the bits', a fixed one.
+    bits = pos.view(np.uint32)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))
+    sorted_bits = bits[order]
+    first = np.ones(len(pos), dtype=bool)
+    first[1:] = np.any(sorted_bits[1:] != sorted_bits[:-1], axis=1)
+    inverse = np.empty(len(pos), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    uniq = pos[order[first]]
+    n = len(uniq)
+    acc = np.zeros((n, 3))
+    for k in range(3):
+        acc[:, k] = np.bincount(inverse, weights=normals[:, k], minlength=n)
+    length = np.linalg.norm(acc, axis=1, keepdims=True)
+    welded_faces = inverse[np.asarray(faces, dtype=np.int64)]
+    fallback = np.zeros((n, 3))
+    p = uniq.astype(np.float64)
+    fn = np.cross(p[welded_faces[:, 1]] - p[welded_faces[:, 0]],
+                  p[welded_faces[:, 2]] - p[welded_faces[:, 0]])
+    for k in range(3):
+        fallback[:, k] = np.bincount(welded_faces.ravel(), weights=np.repeat(fn[:, k], 3),
+                                     minlength=n)
+    use_fb = length[:, 0] < 1e-6
+    acc[use_fb] = fallback[use_fb]
+    length = np.linalg.norm(acc, axis=1, keepdims=True)
+    nrm = np.divide(acc, length, out=np.tile([0.0, 0.0, 1.0], (n, 1)), where=length > 1e-20)
+    return p, welded_faces, nrm, inverse
+
+
+_MESH_ARRAYS = ("positions", "normals", "faces", "uv", "colors", "normals_given")
+
+
+def crease_normals(data: MeshData) -> np.ndarray:
+    """Each face's corner normals (F, 3, 3) with the vertices split along creases.
+
+    Creases are edges sharper than the previewer's default smooth angle; the
+    normals are the faces' angle-weighted ones around each fan of faces, or
+    a file's own where it gives them.  The curvature fit uses these so that a
+    crease (a box's edge, a scan's sharp rim) does not read as a tight
+    cylinder whose direction then spreads over the flat faces around it: on a
+    cube whose 8 corners share averaged normals (an STL), those normals, and
+    the ones refinement interpolates from them, bend across every face.
+    """
+    from ..mesh.normals import DEFAULT_SMOOTH_ANGLE, build_topology, split_normals
+
+    topo = data.topology if data.topology is not None else \
+        build_topology(data.positions, data.faces)
+    split = split_normals(data.faces, topo, DEFAULT_SMOOTH_ANGLE, data.normals,
+                          getattr(data, "normals_given", None))
+    return split.normals[split.faces]
+
+
+def _compute(data: MeshData, spec: Any, seed: int,
+             tick: Callable[[int], None]) -> dict[str, np.ndarray]:
+    fine = refine(data, MAX_EDGE)
+    pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
+    tick(1)
+    edges = edge_list(faces)
+    field = direction_field(pos, nrm, faces, spec, edges=edges,
+                            corner_normals=crease_normals(fine))
+    tick(1)
+    lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
+                                seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges,
+                                symmetry=field.symmetry)
+    mesh = {f"mesh_{k}": getattr(fine, k) for k in _MESH_ARRAYS
+            if fine is not data and getattr(fine, k) is not None}
+    return {
+        **mesh,
+        "directions": field.directions[inverse],
+        "reliability": field.reliability[inverse],
+        "uv": lapped.uv,
+        "distance": lapped.distance,
+        "patch": lapped.patch,
+        "estimated": np.array(field.estimated),
+    }
+
+
+def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, seed: int = 0,
+                use_cache: bool = True,
+                progress: Callable[[int], None] | None = None) -> SurfaceMap:
+    """A mesh's hatching direction field and lapped-texture surface coordinates.
+
+    Parameters
+    ----------
+    mesh : MeshData, trimesh.Trimesh, path or model name
+        As :meth:`Scene.set_mesh` takes; not modified.  Arrays refer to the
+        prepared (centred, unit-sphere) mesh's vertices and faces.
+    direction : "curvature" or (x, y, z) or "X,Y,Z"
+        Principal curvature directions, or a fixed model-space direction.
+    seed : int
+        Seed of the random patch placement.
+    use_cache : bool
+        Read and write the on-disk cache (``$XDG_CACHE_HOME/tamgen``).
+    progress : callable, optional
+        Called with a step count; :data:`STAGES` steps in all.
+
+    Returns
+    -------
+    SurfaceMap
+    """
+    from tamgen import cache
+
+    data = mesh if isinstance(mesh, MeshData) else resolve_mesh(mesh)
+    spec = parse_direction(direction)
+    tick = progress or (lambda n: None)
+    params = {"direction": spec if spec == "curvature" else list(spec), "seed": int(seed),
+              "radius": PATCH_RADIUS, "blend": BLEND_WIDTH, "max_edge": MAX_EDGE}
+    key = cache.cache_key("surface", SURFACE_VERSION,
+                          {"positions": data.positions, "faces": data.faces,
+                           "normals": data.normals}, params)
+    arrays = cache.load(key) if use_cache else None
+    hit = arrays is not None and _valid(arrays, data)
+    if not hit:
+        arrays = _compute(data, spec, int(seed), tick)
+        if use_cache:
+            cache.store(key, arrays)
+    else:
+        tick(STAGES)
+    assert arrays is not None
+    return SurfaceMap(mesh=_mesh_of(arrays, data), directions=arrays["directions"],
+                      reliability=arrays["reliability"],
+                      uv=arrays["uv"], distance=arrays["distance"], patch=arrays["patch"],
+                      estimated=bool(arrays["estimated"]), direction=spec, from_cache=hit)
+
+
+def _mesh_of(arrays: dict[str, np.ndarray], data: MeshData) -> MeshData:
+    """The (refined) mesh an entry's arrays refer to."""
+    if "mesh_faces" not in arrays:
+        return data
+    return dataclasses.replace(data, topology=None,
+                               **{k: arrays.get(f"mesh_{k}") for k in _MESH_ARRAYS})
+
+
+def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
+    """An entry that has every array in the right shape and finite values."""
+    try:
+        mesh = _mesh_of(arrays, data)
+    except TypeError:
+        return False
+    n_v, n_f = len(mesh.positions), len(mesh.faces)
+    if mesh is not data and (mesh.normals.shape != (n_v, 3) or mesh.faces.shape != (n_f, 3)
+                             or int(mesh.faces.max(initial=0)) >= n_v):
+        return False
+    shapes = {"directions": (n_v, 3), "reliability": (n_v,), "uv": (n_f, 3, LAYERS, 2),
+              "distance": (n_f, 3, LAYERS), "patch": (n_f, LAYERS), "estimated": ()}
+    try:
+        return all(arrays[k].shape == s for k, s in shapes.items()) and \
+            bool(np.isfinite(arrays["uv"]).all()) and bool(np.isfinite(arrays["distance"]).all())
+    except KeyError:
+        return False
+
+
+class SurfaceDraw:
+    """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner).
+
+    Each face is drawn once.  Its layers are reordered so that those which
+    can show on it come first (:func:`tamgen.render.surface.layers.visible_layers`),
+    and faces are stored grouped by that count: one draw call per group, with
+    the sketch program compiled for that many layers, each pixel showing the
+    nearest patch with a 1.5 px handover (shaders/surface_sampling.glsl).  A
+    face inside one patch costs one TAM fetch per pixel, a face a border
+    crosses one per layer; there is no second pass over the same pixels.
+
+    Attributes
+    ----------
+    groups : list of (layers, first index, index count)
+        The draw calls, fewest layers first.
+    corner_normals : ndarray (3 F, 3)
+        The shading normal of every face corner, in the mesh's face order.
+    n_vertices : int
+        Vertices in the buffers: corners that agree on every attribute their
+        program reads share one.
+    """
+
+    def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
+                 corner_normals: np.ndarray | None = None) -> None:
+        from .layers import fray, visible_layers
+
+        self.ctx = ctx
+        self.map = smap
+        data = smap.mesh
+        distance = fray(smap.distance, smap.patch, data.positions[data.faces])
+        if corner_normals is None:  # else the shading normals of every corner, split or not
+            corner_normals = data.normals[data.faces.reshape(-1)]
+        self.corner_normals = np.asarray(corner_normals).reshape(-1, 3)
+        face, bary, layer_order, counts = self.triangles(distance,
+                                                         *visible_layers(distance, smap.patch))
+        order = np.argsort(counts, kind="stable")
+        face, layer_order, counts = face[order], layer_order[order], counts[order]
+        bary = None if bary is None else bary[order]
+        n = 3 * len(face)
+
+        def drawn(at_face_corners: np.ndarray) -> np.ndarray:
+            """Values at each drawn triangle's face corners (T, 3, ...), at its corners (n, ...)."""
+            if bary is not None:
+                at_face_corners = np.einsum("tvc,tc...->tv...", bary, at_face_corners)
+            return at_face_corners.reshape(n, *at_face_corners.shape[2:])
+
+        corners = data.faces[face]                                          # (T, 3)
+        uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
+        colors = data.colors if data.colors is not None else \
+            np.ones((len(data.positions), 3), np.float32)
+        corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (T, 3, L)
+        layer_uv = drawn(np.take_along_axis(smap.uv[face], corner_layers[..., None], axis=2))
+        layer_distance = drawn(np.take_along_axis(distance[face], corner_layers, axis=2))
+        # Layers a triangle's program never reads are zeroed, so that corners which
+        # agree on everything read can share one vertex (fewer vertices shaded).
+        unused = np.repeat(np.arange(LAYERS) >= counts[:, None], 3, axis=0)   # (n, L)
+        layer_uv = np.where(unused[..., None], 0.0, layer_uv)
+        layer_distance = np.where(unused, 0.0, layer_distance)
+        columns = {
+            "in_position": (drawn(data.positions[corners]), "3f"),
+            "in_normal": (drawn(self.corner_normals.reshape(-1, 3, 3)[face]), "3f"),
+            "in_uv": (drawn(uv[corners]), "2f"),          # base-colour texture modulation
+            "in_color": (drawn(colors[corners]), "3f"),
+            **{f"in_uv{k}": (layer_uv[:, k, :], "2f") for k in range(LAYERS)},
+            "in_distance": (layer_distance, "3f"),
+        }
+        rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
+                               for a, _ in columns.values()], axis=1)
+        unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+        widths = np.cumsum([0] + [int(fmt[0]) for _, fmt in columns.values()])
+        self._buffers = {
+            name: (ctx.buffer(np.ascontiguousarray(unique[:, a:b]).tobytes()), fmt)
+            for (name, (_, fmt)), a, b in zip(columns.items(), widths[:-1], widths[1:],
+                                              strict=True)}
+        self._index = ctx.buffer(inverse.reshape(-1).astype(np.int32).tobytes())
+        self.n_vertices = len(unique)
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+        ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
+        starts = np.concatenate([[0], ends[:-1]])
+        self.groups = [(k + 1, 3 * int(a), 3 * int(b - a))
+                       for k, (a, b) in enumerate(zip(starts, ends, strict=True)) if b > a]
+
+    def triangles(self, distance: np.ndarray, layer_order: np.ndarray, counts: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+        """The triangles drawn: one per face, with the layers that can show on it.
+
+        Parameters
+        ----------
+        distance : ndarray (F, 3, L)
+            The frayed distances the shader compares.
+        layer_order, counts : ndarray (F, L), (F,)
+            From :func:`tamgen.render.surface.layers.visible_layers`.
+
+        Returns
+        -------
+        face : ndarray int (T,)
+            The face each triangle lies in.
+        bary : ndarray (T, 3, 3) or None
+            Each triangle corner's barycentric coordinates in its face (None: the
+            face's own corners); every attribute is interpolated with them.
+        layer_order, counts : ndarray (T, L), (T,)
+            The layers each triangle's program reads, and how many.
+
+        Cutting border faces along their borders, so that a thin strip alone
+        pays for two layers, measured slower on llvmpipe: the extra triangles'
+        setup and partly covered pixel blocks cost more than the fetches saved
+        (``benchmarks/bench_surface_split.py`` cuts them through this method).
+        """
+        return np.arange(len(counts)), None, layer_order, counts
+
+    def render(self, programs: ProgramSet) -> None:
+        """Draw every face once: one call per layer count, with that count's program.
+
+        Parameters
+        ----------
+        programs : ProgramSet
+            ``programs.programs[k]`` is the sketch program compiled with
+            ``SURFACE_LAYERS = k + 1`` (see :func:`surface_programs`), its
+            uniforms set.
+
+        Faces go in layer-count order, not front to back: on a closed mesh
+        the scene culls back faces (Scene.draw), or about half the hidden
+        side would be shaded, one TAM fetch per pixel, before the near side
+        covers it.
+        """
+        import moderngl
+
+        from .layers import BORDER_SOFT
+
+        if "u_border_soft" in programs:
+            programs["u_border_soft"].value = BORDER_SOFT
+        for layers, first, count in self.groups:
+            prog = programs.programs[layers - 1]
+            vao = self._vaos.get(prog.glo)
+            if vao is None:
+                content = [(buf, fmt, name) for name, (buf, fmt) in self._buffers.items()
+                           if name in prog]
+                vao = self.ctx.vertex_array(prog, content, index_buffer=self._index,
+                                            index_element_size=4)
+                self._vaos[prog.glo] = vao
+            vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for buf, _ in self._buffers.values():
+            buf.release()
+        self._buffers = {}
+        self._index.release()
+
+
+def surface_programs(ctx: moderngl.Context, defines: dict[str, Any]) -> ProgramSet:
+    """The sketch program compiled for faces blending 1, 2 and 3 patch layers."""
+    from ..gl.programs import build_program
+
+    return ProgramSet([build_program(ctx, "sketch", {**defines, "SURFACE_LAYERS": k})
+                       for k in range(1, LAYERS + 1)])
+
+
+__all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "default_tiles", "first_hatch_angle",
+           "hatch_rotation", "surface_anisotropy", "surface_map", "surface_programs"]
