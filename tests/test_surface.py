@@ -206,8 +206,8 @@ def test_cache_is_reused_keyed_by_content_and_recomputed_when_corrupt(tmp_path, 
 
     from tamgen import cache
 
+    data = resolve_mesh("cross")  # (its prepared model is cached apart, before the count)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    data = resolve_mesh("cross")
     first = surface_map(data)
     assert not first.from_cache
     files = cache.entries()
@@ -224,12 +224,14 @@ def test_cache_is_reused_keyed_by_content_and_recomputed_when_corrupt(tmp_path, 
 
 
 def test_cache_clear_and_info_commands(tmp_path, monkeypatch, capsys):
+    from tamgen.render.mesh.meshes import resolve_mesh
     from tamgen.render.surface.mapping import surface_map
 
     from tamgen.cli import main
 
+    cross = resolve_mesh("cross")  # (its prepared model is cached apart, before the count)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    surface_map("cross")
+    surface_map(cross)
     (tmp_path / "xdg" / "tamgen" / "keep.txt").write_text("not ours")
     with pytest.raises(SystemExit) as exit_:
         main(["cache", "info"])
