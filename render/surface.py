@@ -319,6 +319,124 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
         return False
 
 
+@dataclass(frozen=True)
+class SurfaceVertices:
+    """A surface map as the sketch shader's ``SURFACE_UV`` path reads it, on the CPU.
+
+    What :class:`SurfaceDraw` uploads and what an exporter writes (the glTF
+    asset): one triangle per face, its layers reordered so that those which
+    can show come first, faces grouped by that count.
+
+    Attributes
+    ----------
+    columns : dict of str to ndarray float32 (n_vertices, k)
+        ``in_position``, ``in_normal``, ``in_uv``, ``in_color``, ``in_uv0`` ..
+        ``in_uv2`` (model units), ``in_distance`` (the frayed distances the
+        shader compares), plus any extra columns asked for.  Layers a
+        triangle's program never reads are zero.
+    index : ndarray int64 (3 T,)
+        The triangles, in group order.
+    groups : list of (layers, first index, index count)
+    corner_normals : ndarray (3 F, 3)
+        The shading normal of every face corner, in the mesh's face order.
+    face : ndarray int64 (T,)
+        The face of every triangle, in group order.
+    layer_order : ndarray int64 (T, L)
+        Each triangle's layers, those that can show first.
+    """
+
+    columns: dict[str, np.ndarray]
+    index: np.ndarray
+    groups: list[tuple[int, int, int]]
+    corner_normals: np.ndarray
+    face: np.ndarray
+    layer_order: np.ndarray
+
+    @property
+    def n_vertices(self) -> int:
+        return len(next(iter(self.columns.values())))
+
+
+def surface_vertices(smap: SurfaceMap, corner_normals: np.ndarray | None = None,
+                     extra: Callable[[np.ndarray, np.ndarray, np.ndarray], dict[str, np.ndarray]]
+                     | None = None, triangles: Callable[..., Any] | None = None
+                     ) -> SurfaceVertices:
+    """The vertex columns, index and draw groups of a surface map (see :class:`SurfaceVertices`).
+
+    Parameters
+    ----------
+    smap : SurfaceMap
+    corner_normals : ndarray (3 F, 3), optional
+        The shading normals of every face corner (split by a smoothing angle);
+        the mesh's vertex normals by default.
+    extra : callable, optional
+        ``extra(face, layer_order, counts)`` -> more per-corner columns
+        ``{name: (3 T, k)}`` for triangles in draw order (an exporter's own);
+        they take part in the sharing of vertices.
+    triangles : callable, optional
+        :meth:`SurfaceDraw.triangles`'s signature: how faces become triangles.
+    """
+    from .surface_layers import fray, visible_layers
+
+    data = smap.mesh
+    distance = fray(smap.distance, smap.patch, data.positions[data.faces])
+    if corner_normals is None:  # else the shading normals of every corner, split or not
+        corner_normals = data.normals[data.faces.reshape(-1)]
+    corner_normals = np.asarray(corner_normals).reshape(-1, 3)
+    order_, counts_ = visible_layers(distance, smap.patch)
+    if triangles is None:
+        face, bary, layer_order, counts = np.arange(len(counts_)), None, order_, counts_
+    else:
+        face, bary, layer_order, counts = triangles(distance, order_, counts_)
+    order = np.argsort(counts, kind="stable")
+    face, layer_order, counts = face[order], layer_order[order], counts[order]
+    bary = None if bary is None else bary[order]
+    n = 3 * len(face)
+
+    def drawn(at_face_corners: np.ndarray) -> np.ndarray:
+        """Values at each drawn triangle's face corners (T, 3, ...), at its corners (n, ...)."""
+        if bary is not None:
+            at_face_corners = np.einsum("tvc,tc...->tv...", bary, at_face_corners)
+        return at_face_corners.reshape(n, *at_face_corners.shape[2:])
+
+    corners = data.faces[face]                                          # (T, 3)
+    uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
+    colors = data.colors if data.colors is not None else \
+        np.ones((len(data.positions), 3), np.float32)
+    corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (T, 3, L)
+    layer_uv = drawn(np.take_along_axis(smap.uv[face], corner_layers[..., None], axis=2))
+    layer_distance = drawn(np.take_along_axis(distance[face], corner_layers, axis=2))
+    # Layers a triangle's program never reads are zeroed, so that corners which
+    # agree on everything read can share one vertex (fewer vertices shaded).
+    unused = np.repeat(np.arange(LAYERS) >= counts[:, None], 3, axis=0)   # (n, L)
+    layer_uv = np.where(unused[..., None], 0.0, layer_uv)
+    layer_distance = np.where(unused, 0.0, layer_distance)
+    columns = {
+        "in_position": drawn(data.positions[corners]),
+        "in_normal": drawn(corner_normals.reshape(-1, 3, 3)[face]),
+        "in_uv": drawn(uv[corners]),          # base-colour texture modulation
+        "in_color": drawn(colors[corners]),
+        **{f"in_uv{k}": layer_uv[:, k, :] for k in range(LAYERS)},
+        "in_distance": layer_distance,
+    }
+    if extra is not None:
+        columns.update(extra(face, layer_order, counts))
+    rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
+                           for a in columns.values()], axis=1)
+    unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+    widths = np.cumsum([0] + [int(np.asarray(a).reshape(n, -1).shape[1])
+                              for a in columns.values()])
+    shared = {name: np.ascontiguousarray(unique[:, a:b])
+              for name, a, b in zip(columns, widths[:-1], widths[1:], strict=True)}
+    ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
+    starts = np.concatenate([[0], ends[:-1]])
+    groups = [(k + 1, 3 * int(a), 3 * int(b - a))
+              for k, (a, b) in enumerate(zip(starts, ends, strict=True)) if b > a]
+    return SurfaceVertices(columns=shared, index=inverse.reshape(-1).astype(np.int64),
+                           groups=groups, corner_normals=corner_normals, face=face,
+                           layer_order=layer_order)
+
+
 class SurfaceDraw:
     """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner).
 
@@ -343,63 +461,17 @@ class SurfaceDraw:
 
     def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
                  corner_normals: np.ndarray | None = None) -> None:
-        from .surface_layers import fray, visible_layers
-
         self.ctx = ctx
         self.map = smap
-        data = smap.mesh
-        distance = fray(smap.distance, smap.patch, data.positions[data.faces])
-        if corner_normals is None:  # else the shading normals of every corner, split or not
-            corner_normals = data.normals[data.faces.reshape(-1)]
-        self.corner_normals = np.asarray(corner_normals).reshape(-1, 3)
-        face, bary, layer_order, counts = self.triangles(distance,
-                                                         *visible_layers(distance, smap.patch))
-        order = np.argsort(counts, kind="stable")
-        face, layer_order, counts = face[order], layer_order[order], counts[order]
-        bary = None if bary is None else bary[order]
-        n = 3 * len(face)
-
-        def drawn(at_face_corners: np.ndarray) -> np.ndarray:
-            """Values at each drawn triangle's face corners (T, 3, ...), at its corners (n, ...)."""
-            if bary is not None:
-                at_face_corners = np.einsum("tvc,tc...->tv...", bary, at_face_corners)
-            return at_face_corners.reshape(n, *at_face_corners.shape[2:])
-
-        corners = data.faces[face]                                          # (T, 3)
-        uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
-        colors = data.colors if data.colors is not None else \
-            np.ones((len(data.positions), 3), np.float32)
-        corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (T, 3, L)
-        layer_uv = drawn(np.take_along_axis(smap.uv[face], corner_layers[..., None], axis=2))
-        layer_distance = drawn(np.take_along_axis(distance[face], corner_layers, axis=2))
-        # Layers a triangle's program never reads are zeroed, so that corners which
-        # agree on everything read can share one vertex (fewer vertices shaded).
-        unused = np.repeat(np.arange(LAYERS) >= counts[:, None], 3, axis=0)   # (n, L)
-        layer_uv = np.where(unused[..., None], 0.0, layer_uv)
-        layer_distance = np.where(unused, 0.0, layer_distance)
-        columns = {
-            "in_position": (drawn(data.positions[corners]), "3f"),
-            "in_normal": (drawn(self.corner_normals.reshape(-1, 3, 3)[face]), "3f"),
-            "in_uv": (drawn(uv[corners]), "2f"),          # base-colour texture modulation
-            "in_color": (drawn(colors[corners]), "3f"),
-            **{f"in_uv{k}": (layer_uv[:, k, :], "2f") for k in range(LAYERS)},
-            "in_distance": (layer_distance, "3f"),
-        }
-        rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
-                               for a, _ in columns.values()], axis=1)
-        unique, inverse = np.unique(rows, axis=0, return_inverse=True)
-        widths = np.cumsum([0] + [int(fmt[0]) for _, fmt in columns.values()])
+        verts = surface_vertices(smap, corner_normals, triangles=self.triangles)
+        self.corner_normals = verts.corner_normals
         self._buffers = {
-            name: (ctx.buffer(np.ascontiguousarray(unique[:, a:b]).tobytes()), fmt)
-            for (name, (_, fmt)), a, b in zip(columns.items(), widths[:-1], widths[1:],
-                                              strict=True)}
-        self._index = ctx.buffer(inverse.reshape(-1).astype(np.int32).tobytes())
-        self.n_vertices = len(unique)
+            name: (ctx.buffer(np.ascontiguousarray(column).tobytes()), f"{column.shape[1]}f")
+            for name, column in verts.columns.items()}
+        self._index = ctx.buffer(verts.index.astype(np.int32).tobytes())
+        self.n_vertices = verts.n_vertices
         self._vaos: dict[int, moderngl.VertexArray] = {}
-        ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
-        starts = np.concatenate([[0], ends[:-1]])
-        self.groups = [(k + 1, 3 * int(a), 3 * int(b - a))
-                       for k, (a, b) in enumerate(zip(starts, ends, strict=True)) if b > a]
+        self.groups = verts.groups
 
     def triangles(self, distance: np.ndarray, layer_order: np.ndarray, counts: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
@@ -479,5 +551,6 @@ def surface_programs(ctx: moderngl.Context, defines: dict[str, Any]) -> ProgramS
                        for k in range(1, LAYERS + 1)])
 
 
-__all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "default_tiles", "first_hatch_angle",
-           "hatch_rotation", "surface_anisotropy", "surface_map", "surface_programs"]
+__all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "SurfaceVertices", "default_tiles",
+           "first_hatch_angle", "hatch_rotation", "surface_anisotropy", "surface_map",
+           "surface_programs", "surface_vertices"]
