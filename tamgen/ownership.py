@@ -3,10 +3,10 @@
 Every folder tamgen writes (a pack, an export, a gallery, any future output
 folder written through :func:`tamgen.atomic.atomic_dir`) carries a record,
 :data:`RECORD_NAME`, listing every file in it with its size and SHA-256.
-Every single file tamgen writes (a PNG, a GIF, a zip, an SVG) carries a
+Every single file tamgen writes (a PNG, a GIF, a zip, an SVG, a glTF) carries a
 signature in its own format's metadata (:data:`SIGNATURE`: a PNG ``Software``
-text chunk, a GIF comment, a zip comment; :data:`XML_SIGNATURE`, an XML/HTML
-comment within the first KiB, for SVG and other text formats).
+text chunk, a GIF comment, a zip comment, a glTF ``asset.generator`` "tamgen X.Y";
+:data:`XML_SIGNATURE`, an XML/HTML comment within the first KiB, for SVG and other text formats).
 
 An existing output may be replaced only when :func:`owned_by_tamgen` says so:
 
@@ -203,6 +203,20 @@ def _png_signed(path: Path) -> bool:
                 return True
 
 
+def _glb_signed(path: Path) -> bool:
+    """A binary glTF whose ``asset.generator`` is tamgen's (its JSON chunk comes first)."""
+    with open(path, "rb") as fh:
+        head = fh.read(20)
+        if len(head) < 20:
+            return False
+        length, kind = struct.unpack("<II", head[12:20])
+        if kind != 0x4E4F534A or length > 1 << 26:
+            return False
+        doc = json.loads(fh.read(length).decode("utf-8"))
+    generator = doc.get("asset", {}).get("generator", "") if isinstance(doc, dict) else ""
+    return isinstance(generator, str) and generator.startswith(SIGNATURE + " ")
+
+
 def _file_signed(path: Path) -> bool:
     """Whether a single file carries tamgen's signature in its own metadata."""
     try:
@@ -218,6 +232,8 @@ def _file_signed(path: Path) -> bool:
             with Image.open(path) as im:
                 comment = im.info.get("comment", b"")
             return comment == SIGNATURE.encode()
+        if magic.startswith(b"glTF"):
+            return _glb_signed(path)
         if magic.startswith(b"PK"):
             with zipfile.ZipFile(path) as zf:
                 return zf.comment == SIGNATURE.encode()

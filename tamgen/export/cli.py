@@ -2,38 +2,89 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import click
 from click.core import ParameterSource
 
+from ..errors import TamgenError
 from ..messages import say
 from ..options import force_option, quiet_option
 from ..progress import progress_bar
 from . import FORMATS, describe, export_pack, n_steps, output_path, resolve
 from .web import web_content
 
+# Written by the previewer's glTF writer (tamgen.render.gltf), not by tamgen.export.
+GLTF = "gltf"
+# Options that only a mesh export reads, and the formats that read them.
+MESH_OPTIONS = ("uv", "direction", "tiles", "smooth_angle", "up")
+
+
+def _smooth_angle(ctx: click.Context, param: click.Parameter, value: str | None) -> Any:
+    if value is None:
+        return None
+    from tamgen.render.normals import check_smooth_angle
+
+    try:
+        return check_smooth_angle(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc)) from None
+
+
+def _direction(ctx: click.Context, param: click.Parameter, value: str | None) -> Any:
+    if value is None:
+        return "curvature"
+    from tamgen.render.direction_field import parse_direction
+
+    try:
+        return parse_direction(value)
+    except TamgenError as exc:
+        raise click.BadParameter(str(exc)) from None
+
 
 @click.command("export")
 @click.argument("pack")
-@click.option("--format", "-f", "fmt", required=True, type=click.Choice(list(FORMATS)),
+@click.option("--format", "-f", "fmt", required=True,
+              type=click.Choice([*FORMATS, GLTF]),
               help="packed-rgb: 3 tones per RGB image (Praun); array: one strip of all "
                    "tones per level; dds: one L8 DDS per tone with the mip chain; "
                    "zip: the pack folder as one archive; threshold: the pack's threshold map "
                    "(Webb et al. 2002), one single-channel PNG per level and DDS files; svg: "
                    "every image as a seamless vector tile from strokes.json, and a sheet per "
                    "level with a layer per tone; web: a WebGL2 viewer page (index.html, works "
-                   "from file://) and a three.js material.")
+                   "from file://) and a three.js material; gltf: the pack on --mesh as one "
+                   "binary glTF 2.0 file (.glb) with its surface hatching coordinates.")
 @click.option("--output", "-o", "out", required=True, type=click.Path(),
               help="Folder to create (the archive for --format zip; .zip is added when "
-                   "missing).")
+                   "missing; the .glb file for --format gltf).")
 @click.option("--mesh", "mesh", default="goblet", show_default=True, metavar="FILE|MODEL",
-              help="web: the mesh the page shows (a mesh file or a bundled model).")
+              help="web, gltf: the mesh (a mesh file tamgen render reads, or a bundled model).")
 @click.option("--also", "also", multiple=True, metavar="PACK",
               help="web: another pack the page can switch to (repeatable, e.g. "
                    "--also ink).")
+@click.option("--uv", type=click.Choice(["screen", "mesh", "surface"]), default=None,
+              help="gltf: the hatching coordinates: surface (lapped patches along a "
+                   "direction field, the default) or mesh (the mesh's own UVs); web: "
+                   "surface also carries the surface coordinates and opens in that mode "
+                   "[default: screen].")
+@click.option("--direction", callback=_direction, default=None, metavar="curvature|X,Y,Z",
+              help="gltf, web --uv surface: strokes follow the direction of largest "
+                   "curvature, or a fixed model-space direction (0,1,0 = vertical) "
+                   "[default: curvature].")
+@click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
+              metavar="N", help="gltf --uv surface: TAM tiles across the model [default: one "
+                                "texel about one pixel at 1024x768].")
+@click.option("--smooth-angle", "smooth_angle", callback=_smooth_angle, default=None,
+              metavar="DEG", help="gltf: split normals at edges sharper than DEG "
+                                  "[default: the file's own normals, else 30].")
+@click.option("--up", type=click.Choice(["y", "z", "x", "-y", "-z", "-x"]), default="y",
+              show_default=True, help="gltf: the model axis that points up (z for most "
+                                      "scans and CAD files).")
 @force_option()
 @quiet_option()
 def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str, ...],
-               force: bool, quiet: bool) -> None:
+               uv: str | None, direction: Any, tiles: float | None, smooth_angle: float | None,
+               up: str, force: bool, quiet: bool) -> None:
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.
 
     Every export carries manifest.json (tones, channels or slices, levels,
@@ -41,13 +92,73 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     """
     from ..atomic import check_target
 
+    ctx = click.get_current_context()
+    given = {name for name in ("mesh", *MESH_OPTIONS)
+             if ctx.get_parameter_source(name) not in (ParameterSource.DEFAULT, None)}
+    if fmt == GLTF:
+        _export_gltf(pack, out, mesh or "goblet", uv or "surface", direction, tiles,
+                     smooth_angle, up, force, quiet, also)
+        return
+    web_options = {"uv", "direction"} if fmt == "web" else set()
+    if given & set(MESH_OPTIONS) - web_options:
+        flag = "--" + sorted(given & set(MESH_OPTIONS) - web_options)[0].replace("_", "-")
+        where = "--format gltf" if flag not in ("--uv", "--direction") else \
+            "--format gltf or web"
+        raise click.UsageError(f"{flag} only applies to {where}")
+    if fmt == "web" and uv == "mesh":
+        raise click.UsageError("--uv mesh applies to --format gltf; the web page switches "
+                               "to mesh UVs itself")
     # Refuse an existing output before loading the pack: the cheap mistake first.
     target = check_target(output_path(out, fmt), force, folder=fmt != "zip")
     loaded = resolve(pack)
     # Only a --mesh the user gave is refused for formats other than web.
-    given = click.get_current_context().get_parameter_source("mesh")
-    content = web_content(loaded, fmt, None if given == ParameterSource.DEFAULT else mesh, also)
+    content = web_content(loaded, fmt, mesh if "mesh" in given else None, also)
     # progress_bar draws nothing off a terminal (logs, pipes) or under --quiet.
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet) as bar:
         path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)
     say(describe(loaded, fmt, path), quiet)
+
+
+def _export_gltf(pack: str, out: str, mesh: str, uv: str, direction: Any, tiles: float | None,
+                 smooth_angle: float | None, up: str, force: bool, quiet: bool,
+                 also: tuple[str, ...]) -> None:
+    from tamgen.render import gltf
+
+    from ..atomic import check_target
+
+    if also:
+        raise click.UsageError("--also only applies to --format web")
+    if uv == "screen":
+        raise click.UsageError("--uv screen has no coordinates to store; use --uv surface "
+                               "or --uv mesh with --format gltf")
+    if tiles is not None and uv != "surface":
+        raise click.UsageError("--tiles only applies to --uv surface")
+    check_target(out, force, folder=False)  # the cheap mistake first
+    loaded = resolve(pack)
+    prepared = _read_mesh(mesh, up)
+    with progress_bar(gltf.n_steps(loaded), "exporting gltf", quiet) as bar:
+        result = gltf.write_glb(loaded, prepared, out, uv=uv, direction=direction, tiles=tiles,
+                                smooth_angle=smooth_angle, up="y", force=force, progress=bar)
+    for note in result.notes:
+        click.echo(note, err=True)
+    source = loaded.path.name if loaded.path is not None else loaded.name
+    say(f"exported {source} on {prepared.name} as gltf to {result.path}: {result.faces} "
+        f"triangles ({result.source_faces} in the mesh), {result.vertices} vertices, "
+        f"{loaded.n_tones} tones x {loaded.n_levels} levels, {uv} coordinates, "
+        f"{result.bytes / 1e6:.2f} MB", quiet)
+
+
+def _read_mesh(mesh: str, up: str) -> Any:
+    """The mesh, read and turned as `tamgen render` reads it, its repairs printed as notes."""
+    import warnings
+
+    from tamgen.render.errors import MeshWarning
+    from tamgen.render.gltf import prepare
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshWarning)
+        prepared = prepare(mesh, up)
+    for w in caught:
+        if issubclass(w.category, MeshWarning):
+            click.echo(f"note: {w.message}", err=True)
+    return prepared

@@ -1,0 +1,355 @@
+"""The glTF asset of a pack on a mesh: the mesh as sketch shading draws it, the pack, the options.
+
+Layout of the ``.glb`` (the vendor extension :data:`EXTENSION`, listed in
+``extensionsUsed`` only, so that any viewer shows the mesh with the plain
+fallback material and ignores the rest):
+
+* one mesh, in the previewer's model space (centred, inside the unit
+  sphere, ``--up`` turned to +Y, as glTF has it), one primitive per number
+  of patch layers that can show on its faces (1, 2, 3), each with its own
+  material (``extensions.TAMGEN_hatching.surface_layers``): the triangles
+  and vertices :func:`tamgen.render.surface.surface_vertices` gives the
+  previewer, normals split by the smoothing angle;
+* per vertex: ``POSITION``, ``NORMAL``, the mesh's own UVs as ``TEXCOORD_0``
+  (when it has them), ``COLOR_0`` (when it has colours), each layer's
+  surface coordinates as the next ``TEXCOORD_n`` (in TAM tiles, glTF's
+  convention: v down the image), ``_TAMGEN_DISTANCE`` (per layer, the
+  frayed distance beyond the nearest patch that the previewer compares per
+  pixel: the nearest layer shows, with a handover ``border_soft`` wide) and
+  ``_TAMGEN_WEIGHTS`` (a soft cross-fade of the layers summing to 1, for an
+  engine that blends them instead);
+* every level of the pack as a PNG image in Praun's packed-rgb layout
+  (tone t = channel ``"rgb"[t % 3]`` of image ``t // 3``): the mip chain is
+  the pack's own, never to be regenerated;
+* the threshold map (Webb et al. 2002), one view per level of little-endian
+  uint16 (darkness x 65535, top row first) and the measured tones.
+
+With ``uv="mesh"`` the mesh's own UVs are the hatching coordinates and the
+asset has one primitive, drawn with the smoothing angle's normals.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tamgen import __version__
+from tamgen.pack import Pack
+
+from ..errors import RenderError
+from ..meshes import MeshData
+from .glb import ELEMENT_ARRAY_BUFFER, GlbBuilder
+
+EXTENSION = "TAMGEN_hatching"
+EXTENSION_VERSION = 1
+UV_MODES = ("surface", "mesh")
+GENERATOR = f"tamgen {__version__}"
+DEFAULT_UV_REPEAT = 4.0  # Scene.uv_repeat
+FALLBACK_COLOR = [0.8, 0.8, 0.8, 1.0]
+
+
+@dataclass(frozen=True)
+class GltfOptions:
+    """What shaped the asset (``tamgen export --format gltf`` options).
+
+    Attributes
+    ----------
+    uv : {"surface", "mesh"}
+    direction : "curvature" or (x, y, z)
+    tiles : float or None
+        TAM tiles across the model's diameter; None: one texel about one
+        pixel at zoom 1 and 1024x768 (the previewer's default).
+    smooth_angle : float or None
+    up : str
+    uv_repeat : float
+        ``uv="mesh"``: tile repeats per unit of UV.
+    """
+
+    uv: str = "surface"
+    direction: Any = "curvature"
+    tiles: float | None = None
+    smooth_angle: float | None = None
+    up: str = "y"
+    uv_repeat: float = DEFAULT_UV_REPEAT
+
+
+@dataclass
+class GltfAsset:
+    """A built asset: the ``.glb`` bytes and what a user should know about it."""
+
+    data: bytes
+    faces: int
+    vertices: int
+    source_faces: int
+    notes: list[str] = field(default_factory=list)
+    primitives: list[dict[str, int]] = field(default_factory=list)
+
+
+def _f32(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype="<f4")
+
+
+def _unit_normals(n: np.ndarray) -> np.ndarray:
+    """float32 normals of unit length to float32 precision (the validator checks them)."""
+    n = np.asarray(n, np.float64)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    out = np.divide(n, length, out=np.tile([0.0, 1.0, 0.0], (len(n), 1)), where=length > 1e-12)
+    return _f32(out)
+
+
+def _gltf_uv(uv: np.ndarray) -> np.ndarray:
+    """GL texture coordinates (t up the image) in glTF's convention (v down)."""
+    out = np.array(uv, dtype=np.float64)
+    out[:, 1] = 1.0 - out[:, 1]
+    return _f32(out)
+
+
+def _pack_images(b: GlbBuilder, pack: Pack, tick: Any) -> list[list[int]]:
+    from tamgen.export.manifest import png_bytes
+    from tamgen.export.packed_rgb import n_images, pack_level
+
+    images = []
+    for k in range(n_images(pack.n_tones)):
+        row = []
+        for m in range(pack.n_levels):
+            row.append(b.image(png_bytes(pack_level(pack, k, m)),
+                               f"{pack.name} tones {3 * k}-{min(3 * k + 2, pack.n_tones - 1)} "
+                               f"level {m}"))
+            tick(1)
+        images.append(row)
+    return images
+
+
+def _thresholds(b: GlbBuilder, pack: Pack) -> list[int] | None:
+    from tamgen.errors import PackError
+    from tamgen.threshold import cached_threshold
+
+    try:
+        tmap = cached_threshold(pack)
+    except PackError:
+        return None  # tones that do not nest have no threshold map: blend only
+    return [b.view(np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype("<u2").tobytes())
+            for level in tmap.levels]
+
+
+def pack_record(b: GlbBuilder, pack: Pack, tick: Any) -> dict[str, Any]:
+    """The extension's ``pack``: images, threshold views and tones, stored in ``b``."""
+    from tamgen.threshold import DEFAULT_RAMP
+
+    from ..tone_map import ToneMap, measured_tones
+
+    measured = [float(v) for v in measured_tones(pack)]
+    thresholds = _thresholds(b, pack)
+    return {
+        "name": pack.name,
+        "tones": pack.n_tones,
+        "sizes": [int(s) for s in pack.sizes],
+        "layout": "packed-rgb: tone t is channel 'rgb'[t % 3] of images[t // 3]; "
+                  "images[k][m] is level m (the mip chain, never regenerated); texel 1 = "
+                  "paper, 0 = ink, linear data (no sRGB decode); REPEAT, "
+                  "LINEAR_MIPMAP_LINEAR",
+        "images": _pack_images(b, pack, tick),
+        "measured": measured,
+        "tone_map": list(ToneMap(tuple(measured)).tones),
+        "thresholds": thresholds,
+        "threshold_format": None if thresholds is None else (
+            "bufferView per level: uint16 little-endian, darkness x 65535 at which the "
+            "texel turns to ink, top row first; its ink value is the darkness of the "
+            "darkest tone's texel"),
+        "threshold_ramp": DEFAULT_RAMP,
+    }
+
+
+def _direction_json(direction: Any) -> Any:
+    return direction if isinstance(direction, str) else [float(v) for v in direction]
+
+
+def build_asset(pack: Pack, mesh: MeshData, options: GltfOptions, *,
+                progress: Any = None) -> GltfAsset:
+    """The ``.glb`` of ``pack`` on the prepared ``mesh`` (see the module docstring).
+
+    Parameters
+    ----------
+    pack : Pack
+    mesh : MeshData
+        Prepared as the previewer prepares it (read, centred, turned by ``options.up``).
+    options : GltfOptions
+    progress : callable, optional
+        Called with step counts: :data:`tamgen.render.surface.STAGES` for the
+        surface map, then one per image.
+
+    Raises
+    ------
+    RenderError
+        The mesh has no faces, or ``uv="mesh"`` and the mesh has no UVs.
+    """
+    from ..normals import shading_mesh
+
+    tick = progress or (lambda n: None)
+    if options.uv not in UV_MODES:
+        raise RenderError(f"unknown uv mode {options.uv!r}; choose surface or mesh")
+    if mesh.n_faces == 0:
+        raise RenderError(f"{mesh.name} has no faces; a glTF asset needs a triangle mesh")
+    closed = bool(mesh.topology is not None and mesh.topology.closed)
+    b = GlbBuilder()
+    notes: list[str] = []
+    ext: dict[str, Any] = {"version": EXTENSION_VERSION, "uv": options.uv}
+    opts: dict[str, Any] = {"up": options.up, "smooth_angle": options.smooth_angle}
+    has_uv = mesh.uv is not None
+    if options.uv == "surface":
+        primitives, surface, extra_notes = _surface_primitives(b, pack, mesh, options, tick)
+        notes += extra_notes
+        ext["surface"] = surface
+        opts.update(direction=_direction_json(surface.pop("direction")),
+                    tiles=surface["tiles"], tiles_default=options.tiles is None,
+                    hatch_angle=surface["hatch_angle"], seed=0)
+        n_vertices, n_faces, source = surface.pop("n_vertices"), surface.pop("n_faces"), \
+            mesh.n_faces
+    else:
+        if not has_uv:
+            raise RenderError(f"{mesh.name} has no texture coordinates; export it with "
+                              "--uv surface (lapped coordinates) instead")
+        drawn = shading_mesh(mesh, options.smooth_angle)
+        attributes = {
+            "POSITION": b.accessor(_f32(drawn.positions), bounds=True),
+            "NORMAL": b.accessor(_unit_normals(drawn.normals)),
+            "TEXCOORD_0": b.accessor(_gltf_uv(drawn.uv)),
+        }
+        if drawn.colors is not None:
+            attributes["COLOR_0"] = b.accessor(_f32(drawn.colors))
+        primitives = [{"attributes": attributes, "layers": 0,
+                       "indices": _indices(b, drawn.faces.reshape(-1), len(drawn.positions))}]
+        opts["uv_repeat"] = float(options.uv_repeat)
+        n_vertices, n_faces, source = len(drawn.positions), drawn.n_faces, mesh.n_faces
+        tick(6)
+    ext["options"] = opts
+    ext["pack"] = pack_record(b, pack, tick)
+    ext["mesh"] = {"name": mesh.name, "closed": closed, "source_faces": int(source),
+                   "faces": int(n_faces), "vertices": int(n_vertices),
+                   "space": "the previewer's model space: centred, scaled into the unit "
+                            "sphere, the --up axis turned to +Y"}
+    materials, gl_primitives = [], []
+    for prim in primitives:
+        material = {
+            "name": f"{pack.name} hatching" + (f" ({prim['layers']} layers)"
+                                               if prim["layers"] else ""),
+            "pbrMetallicRoughness": {"baseColorFactor": FALLBACK_COLOR, "metallicFactor": 0.0,
+                                     "roughnessFactor": 1.0},
+            "doubleSided": not closed,
+            "extensions": {EXTENSION: {"surface_layers": prim["layers"]}},
+        }
+        materials.append(material)
+        gl_primitives.append({"attributes": prim["attributes"], "indices": prim["indices"],
+                              "material": len(materials) - 1, "mode": 4})
+    document = {
+        "asset": {"version": "2.0", "generator": GENERATOR},
+        "extensionsUsed": [EXTENSION],
+        "extensions": {EXTENSION: ext},
+        "scene": 0,
+        "scenes": [{"name": mesh.name, "nodes": [0]}],
+        "nodes": [{"name": mesh.name, "mesh": 0}],
+        "meshes": [{"name": mesh.name, "primitives": gl_primitives}],
+        "materials": materials,
+    }
+    return GltfAsset(data=b.glb(document), faces=int(n_faces), vertices=int(n_vertices),
+                     source_faces=int(source), notes=notes,
+                     primitives=[{"layers": p["layers"], "triangles": p["triangles"]}
+                                 for p in primitives if "triangles" in p])
+
+
+def _indices(b: GlbBuilder, index: np.ndarray, n_vertices: int) -> int:
+    kind = "<u2" if n_vertices < 65536 else "<u4"
+    return b.accessor(np.ascontiguousarray(index, dtype=kind), target=ELEMENT_ARRAY_BUFFER)
+
+
+def _surface_primitives(b: GlbBuilder, pack: Pack, mesh: MeshData, options: GltfOptions,
+                        tick: Any) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:
+    from ..direction_field import DEFAULT_DIRECTION, parse_direction
+    from ..lapped import LAYERS
+    from ..normals import shading_mesh
+    from ..surface import (
+        default_tiles,
+        first_hatch_angle,
+        hatch_rotation,
+        surface_map,
+        surface_vertices,
+    )
+    from ..surface_layers import BORDER_SOFT
+
+    notes = []
+    spec = parse_direction(options.direction)
+    smap = surface_map(mesh, spec, progress=tick)
+    if not smap.estimated:
+        axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
+        notes.append(f"note: the curvature of {mesh.name} cannot be estimated (flat, "
+                     f"degenerate or too few faces); strokes follow the fixed direction {axis}")
+    # The shading normals of the mesh the coordinates refer to, as Scene.surface_map takes them.
+    shaded = shading_mesh(smap.mesh, options.smooth_angle)
+    corner_normals = shaded.normals[shaded.faces.reshape(-1)]
+    weights = smap.layer_weights()
+
+    def soft_weights(face: np.ndarray, layer_order: np.ndarray, counts: np.ndarray
+                     ) -> dict[str, np.ndarray]:
+        w = np.take_along_axis(weights[face], np.repeat(layer_order[:, None, :], 3, axis=1),
+                               axis=2)                                     # (T, 3, L)
+        w = np.where(np.arange(LAYERS)[None, None, :] >= counts[:, None, None], 0.0, w)
+        total = w.sum(axis=-1, keepdims=True)
+        w = np.where(total > 0, w / np.where(total > 0, total, 1.0), [1.0, 0.0, 0.0])
+        return {"weights": w.reshape(-1, LAYERS)}
+
+    verts = surface_vertices(smap, corner_normals, extra=soft_weights)
+    tiles = default_tiles(pack.sizes[0]) if options.tiles is None else float(options.tiles)
+    if not (math.isfinite(tiles) and tiles > 0):
+        raise RenderError(f"tiles {options.tiles} must be a positive number")
+    angle = first_hatch_angle(pack)
+    to_tiles = 0.5 * tiles * hatch_rotation(angle)
+    c = verts.columns
+    attributes = {"POSITION": b.accessor(_f32(c["in_position"]), bounds=True),
+                  "NORMAL": b.accessor(_unit_normals(c["in_normal"]))}
+    slot = 0
+    if mesh.uv is not None and smap.mesh.uv is not None:
+        attributes["TEXCOORD_0"] = b.accessor(_gltf_uv(c["in_uv"]))
+        slot = 1
+    if smap.mesh.colors is not None:
+        attributes["COLOR_0"] = b.accessor(_f32(c["in_color"]))
+    layer_names = []
+    for k in range(LAYERS):
+        st = c[f"in_uv{k}"].astype(np.float64) @ to_tiles.T
+        st[:, 1] = -st[:, 1]  # glTF's v runs down the image: the tiles repeat, so v = -t
+        name = f"TEXCOORD_{slot + k}"
+        attributes[name] = b.accessor(_f32(st))
+        layer_names.append(name)
+    attributes["_TAMGEN_DISTANCE"] = b.accessor(_f32(c["in_distance"]))
+    attributes["_TAMGEN_WEIGHTS"] = b.accessor(_f32(c["weights"]))
+    n_vertices = verts.n_vertices
+    kind = "<u2" if n_vertices < 65536 else "<u4"
+    index = np.ascontiguousarray(verts.index, dtype=kind)
+    view = b.view(index.tobytes(), ELEMENT_ARRAY_BUFFER)
+    primitives = []
+    for layers, first, count in verts.groups:
+        acc = b.accessor(index[first:first + count], view=view, offset=first * index.itemsize,
+                         count=count, target=None)
+        primitives.append({"attributes": attributes, "indices": acc, "layers": layers,
+                           "triangles": count // 3})
+    surface = {
+        "layers": layer_names,
+        "distance": "_TAMGEN_DISTANCE",
+        "weights": "_TAMGEN_WEIGHTS",
+        "border_soft": BORDER_SOFT,
+        "coordinates": "TAM tiles, glTF convention (v down the image); layer k of a "
+                       "primitive with surface_layers L is read for k < L only",
+        "tiles": tiles,
+        "hatch_angle": angle,
+        "estimated": bool(smap.estimated),
+        "patches": smap.n_patches,
+        "direction": spec,
+        "n_vertices": n_vertices,
+        "n_faces": len(verts.face),
+    }
+    return primitives, surface, notes
+
+
+__all__ = ["EXTENSION", "GENERATOR", "UV_MODES", "GltfAsset", "GltfOptions", "build_asset"]
