@@ -260,8 +260,15 @@ def build_asset(pack: Pack, mesh: MeshData, options: GltfOptions, *,
                                  for p in primitives if "triangles" in p])
 
 
+def _proper(tri: np.ndarray) -> np.ndarray:
+    """Triangles (n, 3) with three distinct vertices."""
+    return (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])
+
+
 def _indices(b: GlbBuilder, index: np.ndarray, n_vertices: int) -> int:
     kind = "<u2" if n_vertices < 65536 else "<u4"
+    tri = np.asarray(index).reshape(-1, 3)
+    index = tri[_proper(tri)].reshape(-1)
     return b.accessor(np.ascontiguousarray(index, dtype=kind), target=ELEMENT_ARRAY_BUFFER)
 
 
@@ -326,14 +333,25 @@ def _surface_primitives(b: GlbBuilder, pack: Pack, mesh: MeshData, options: Gltf
     attributes["_TAMGEN_WEIGHTS"] = b.accessor(_f32(c["weights"]))
     n_vertices = verts.n_vertices
     kind = "<u2" if n_vertices < 65536 else "<u4"
-    index = np.ascontiguousarray(verts.index, dtype=kind)
+    # Triangles whose corners are one vertex draw nothing (zero-area faces of a
+    # scan): left out, as glTF's validator asks.
+    groups, kept = [], []
+    for layers, first, count in verts.groups:
+        tri = verts.index[first:first + count].reshape(-1, 3)
+        tri = tri[_proper(tri)]
+        if len(tri):
+            groups.append((layers, sum(len(k) for k in kept), 3 * len(tri)))
+            kept.append(tri.reshape(-1))
+    index = np.ascontiguousarray(np.concatenate(kept) if kept else np.zeros(0), dtype=kind)
     view = b.view(index.tobytes(), ELEMENT_ARRAY_BUFFER)
     primitives = []
-    for layers, first, count in verts.groups:
+    for layers, first, count in groups:
         acc = b.accessor(index[first:first + count], view=view, offset=first * index.itemsize,
                          count=count, target=None)
         primitives.append({"attributes": attributes, "indices": acc, "layers": layers,
                            "triangles": count // 3})
+    if not primitives:
+        raise RenderError(f"{mesh.name} has no faces to draw; a glTF asset needs triangles")
     surface = {
         "layers": layer_names,
         "distance": "_TAMGEN_DISTANCE",
@@ -347,7 +365,7 @@ def _surface_primitives(b: GlbBuilder, pack: Pack, mesh: MeshData, options: Gltf
         "patches": smap.n_patches,
         "direction": spec,
         "n_vertices": n_vertices,
-        "n_faces": len(verts.face),
+        "n_faces": len(index) // 3,
     }
     return primitives, surface, notes
 
