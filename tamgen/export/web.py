@@ -48,7 +48,9 @@ THREE_VERSION = "0.170.0"  # the vendored build in webassets/three/
 PAGE_PROGRAMS = ("sketch", "toon", "lines", "depth_copy")
 # Copied as they are; index.html and tam-material.js are filled in.
 STATIC_FILES = ("viewer.js", "chains.js", "three-example.html", "three-example.js",
+                "tam-gltf.js", "gltf-example.html", "gltf-example.js",
                 "three/three.module.min.js",
+                "three/addons/loaders/GLTFLoader.js", "three/addons/utils/BufferGeometryUtils.js",
                 "three/LICENSE")
 DEFAULT_MESH = "goblet"
 
@@ -227,7 +229,8 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
                         for name in ("sketch", "toon") for stage in glsl_es.STAGES}
     material = asset_text("tam-material.js").replace(
         "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1)).replace(
-        "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP))
+        "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP)).replace(
+        "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft()))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
     for name in STATIC_FILES:
         target = folder / name
@@ -248,6 +251,12 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
                           "shaders are GLSL ES 3.00 generated from tamgen's shaders/")
     write_manifest(manifest, folder)
     return manifest
+
+
+def _border_soft() -> float:
+    from tamgen.render.surface_layers import BORDER_SOFT
+
+    return float(BORDER_SOFT)
 
 
 def _html_escape(text: str) -> str:

@@ -12,19 +12,25 @@
 // code of its own): per-vertex tone -> floor/ceiling weights blended per
 // fragment (or the threshold map's continuous tone), the pack's levels as the
 // textures' own mip chain (never regenerated), screen-space or mesh UVs, the
-// light as a uniform.  Tested
-// with three.js r160, r170 (shipped in three/) and r187; needs WebGL2.
+// light as a uniform; screen-space, mesh or lapped surface UVs (the
+// attributes of a `tamgen export --format gltf` asset, see tam-gltf.js);
+// TamToonMaterial is the previewer's toon shader.  Uniform names are the
+// previewer's (u_light, u_tam_tones, u_uv_scale, ...).  Tested with three.js
+// r160, r170 (shipped in three/) and r187; needs WebGL2.
 
-import { DataTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter,
-         NoColorSpace, RawShaderMaterial, RGFormat, RepeatWrapping, Texture, Vector2,
+import { ClampToEdgeWrapping, DataTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType,
+         LinearFilter, LinearMipmapLinearFilter, NearestFilter, NoColorSpace, RawShaderMaterial,
+         RGBAFormat, RGFormat, RepeatWrapping, Texture, UnsignedByteType, Vector2,
          Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
 const THRESHOLD_RAMP = /*TAMGEN:RAMP*/0.03;
+// render/surface_layers.py BORDER_SOFT: widest handover between two patch layers.
+const BORDER_SOFT = /*TAMGEN:BORDER_SOFT*/0.006;
 
 // three.js's names for what tamgen's shaders call their inputs.
 const THREE_NAMES = {
-  in_position: "position", in_normal: "normal", in_uv: "uv",
+  in_position: "position", in_normal: "normal", in_uv: "uv", in_color: "color",
   u_mv: "modelViewMatrix", u_proj: "projectionMatrix", u_normal_matrix: "normalMatrix"
 };
 
@@ -70,14 +76,7 @@ export async function loadTamPack(source) {
     rec = {name: source.name, tones: source.tones, sizes: source.sizes, levels,
            measured: source.measured, thresholds: source.thresholds};
   }
-  const textures = rec.levels.map((levels) => {
-    const tex = withMipChain(new Texture(levels[0]), levels);
-    tex.flipY = false;                 // done by createImageBitmap
-    tex.premultiplyAlpha = false;
-    return tex;
-  });
-  return {name: rec.name, tones: rec.tones, sizes: rec.sizes, textures,
-          measured: rec.measured, thresholds: rec.thresholds ? thresholdTexture(rec) : null};
+  return makeTamPack(rec);  // flipped by createImageBitmap: rows bottom first
 }
 
 // The threshold map (Webb et al. 2002) as tamgen's previewer uploads it, in
@@ -87,13 +86,15 @@ export async function loadTamPack(source) {
 function thresholdTexture(rec) {
   const darkest = rec.tones - 1, channel = darkest % 3;
   const mipmaps = rec.thresholds.map((b64, m) => {
-    const size = rec.sizes[m], bin = atob(b64), n = bin.length / 2;
+    const size = rec.sizes[m], raw = thresholdValues(b64), n = raw.length;
     const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
-    ctx.drawImage(rec.levels[Math.floor(darkest / 3)][m], 0, 0);  // flipped: rows bottom first
+    // Rows in the order of the thresholds' (bottom first from tamgen-data.js with
+    // flipped images, top first from a glTF asset's views and unflipped images).
+    ctx.drawImage(rec.levels[Math.floor(darkest / 3)][m], 0, 0);
     const ink = ctx.getImageData(0, 0, size, size).data;
     const data = new Uint16Array(2 * n);
     for (let i = 0; i < n; i++) {
-      const threshold = (bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8)) / 65535;
+      const threshold = raw[i] / 65535;
       data[2 * i] = DataUtils.toHalfFloat(threshold);
       data[2 * i + 1] = DataUtils.toHalfFloat((255 - ink[4 * i + channel]) / 255);
     }
@@ -102,6 +103,31 @@ function thresholdTexture(rec) {
   // Rows bottom first, as tamgen uploads them.
   return withMipChain(new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RGFormat,
                                       HalfFloatType), mipmaps);
+}
+
+// 16-bit thresholds: base64 little-endian (tamgen-data.js) or a Uint16Array (a glTF view).
+function thresholdValues(source) {
+  if (typeof source !== "string") return source;
+  const bin = atob(source), out = new Uint16Array(bin.length / 2);
+  for (let i = 0; i < out.length; i++) out[i] = bin.charCodeAt(2 * i) | (bin.charCodeAt(2 * i + 1) << 8);
+  return out;
+}
+
+/**
+ * A pack from decoded parts (what loadTamPack and tam-gltf.js build):
+ * {name, tones, sizes, measured, levels: levels[k][m] ImageBitmaps of the RGB images,
+ *  thresholds: per level a Uint16Array (or base64) or null}.  The bitmaps' row order
+ * is the texture's: rows bottom first for tamgen's GL coordinates, top first for glTF's.
+ */
+export function makeTamPack(rec) {
+  const textures = rec.levels.map((levels) => {
+    const tex = withMipChain(new Texture(levels[0]), levels);
+    tex.flipY = false;                 // the bitmaps are in texture row order already
+    tex.premultiplyAlpha = false;
+    return tex;
+  });
+  return {name: rec.name, tones: rec.tones, sizes: rec.sizes, textures,
+          measured: rec.measured, thresholds: rec.thresholds ? thresholdTexture(rec) : null};
 }
 
 // A texture whose mipmaps are the pack's own levels, uploaded one by one and never
@@ -126,33 +152,44 @@ function toneMap(measured) {
 
 /**
  * A pack as a material.  Options:
- *   uv: "screen" (planar in screen space, tamgen's default) or "mesh" (the geometry's uv)
+ *   uv: "screen" (planar in screen space, tamgen's default), "mesh" (the geometry's uv)
+ *     or "surface" (lapped patch layers: a tamgen glTF asset's coordinates)
  *   tone: "threshold" (one fetch of the threshold map, continuous tone; the default when
  *     the pack has one) or "blend" (Praun's blend of the two nearest tones)
  *   contrast: exponent on the light before it becomes darkness (1)
  *   light: [azimuth, elevation] in degrees (view space), or a view-space Vector3
  *   perPixel: light per pixel instead of per vertex
  *   ambient (0.1), paper ("#fff" as [r, g, b] 0..1), ink ([0, 0, 0])
+ *   vertexColors: the geometry's color attribute darkens the tone (tamgen's texture tone)
  *   strokeScale: screen pixels per texel of the finest level (screen UVs; 1)
  *   referenceDistance: camera distance where strokeScale holds; farther objects get
  *     denser coordinates and the pack's coarser levels, as tamgen's previewer does
  *   uvRepeat: tile repeats per unit of mesh UV (4)
  *   side: FrontSide (default) or DoubleSide (back faces drawn and lit on their own side)
+ * Surface UVs (uv: "surface"):
+ *   surfaceLayers: patch layers the faces of this geometry can show (1, 2 or 3)
+ *   surfaceAttributes: the geometry's attribute names of the layers' coordinates and
+ *     distances: {uv0, uv1, uv2, distance} (tam-gltf.js fills them in)
+ *   uvScale: tiles per coordinate unit (1: a glTF asset's coordinates are in tiles);
+ *     hatchAngle: degrees the coordinates are turned by (0); borderSoft: widest handover
+ *     between two layers, in distance units (tamgen's 0.006)
  */
 export class TamMaterial extends RawShaderMaterial {
   constructor(pack, options = {}) {
     const uv = options.uv || "screen";
-    if (uv !== "screen" && uv !== "mesh") throw new Error(`uv must be "screen" or "mesh"`);
+    if (uv !== "screen" && uv !== "mesh" && uv !== "surface")
+      throw new Error(`uv must be "screen", "mesh" or "surface"`);
     const tone = options.tone || (pack.thresholds ? "threshold" : "blend");
     if (tone !== "threshold" && tone !== "blend") throw new Error(`tone must be "threshold" or "blend"`);
     if (tone === "threshold" && !pack.thresholds)
       throw new Error(`pack ${pack.name} has no threshold map; use tone: "blend"`);
     const defines = Object.assign({}, THREE_NAMES, {
       TAM_TONES: pack.tones, PER_PIXEL: options.perPixel ? 1 : 0, MESH_UV: uv === "mesh" ? 1 : 0,
-      TONE_THRESHOLD: tone === "threshold" ? 1 : 0, MODULATE: 0, SURFACE_UV: 0,
+      TONE_THRESHOLD: tone === "threshold" ? 1 : 0, MODULATE: options.vertexColors ? 1 : 0,
+      SURFACE_UV: uv === "surface" ? 1 : 0,
       // Back faces get their own tone only when they are drawn (side: DoubleSide).
       TWO_SIDED: options.side === DoubleSide ? 1 : 0
-    });
+    }, uv === "surface" ? surfaceDefines(options) : {});
     super({
       glslVersion: GLSL3,
       side: options.side !== undefined ? options.side : FrontSide,
@@ -163,6 +200,7 @@ export class TamMaterial extends RawShaderMaterial {
         u_tam: {value: pack.textures},
         u_thresholds: {value: pack.thresholds},
         u_tam_ramp: {value: THRESHOLD_RAMP},
+        u_tam_max_level: {value: pack.sizes.length - 1},
         u_tam_tones: {value: toneMap(pack.measured)},
         u_tam_contrast: {value: options.contrast || 1},
         u_light: {value: new Vector3(0, 0, 1)},
@@ -171,10 +209,14 @@ export class TamMaterial extends RawShaderMaterial {
         u_ink: {value: new Vector3(...(options.ink || [0, 0, 0]))},
         u_tile_px: {value: pack.sizes[0]},
         u_uv_origin: {value: new Vector2(0, 0)},
-        u_uv_repeat: {value: options.uvRepeat !== undefined ? options.uvRepeat : 4}
+        u_uv_repeat: {value: options.uvRepeat !== undefined ? options.uvRepeat : 4},
+        u_uv_scale: {value: options.uvScale !== undefined ? options.uvScale : 1},
+        u_hatch_axis: {value: hatchAxis(options.hatchAngle || 0)},
+        u_border_soft: {value: options.borderSoft !== undefined ? options.borderSoft : BORDER_SOFT}
       }
     });
     this.pack = pack;
+    this.options = Object.assign({}, options);
     this.uvMode = uv;
     this.tone = tone;
     this.strokeScale = options.strokeScale || 1;
@@ -188,9 +230,20 @@ export class TamMaterial extends RawShaderMaterial {
     this.uniforms.u_light.value.copy(v.normalize());
   }
 
+  // GLTFLoader clones every material it assigns; a clone is the same pack and options.
+  clone() {
+    const copy = new this.constructor(this.pack, this.options);
+    copy.name = this.name;
+    copy.uniforms.u_light.value.copy(this.uniforms.u_light.value);
+    copy.strokeScale = this.strokeScale;
+    copy.referenceDistance = this.referenceDistance;
+    return copy;
+  }
+
   // Screen UVs are centred on the object's screen position and scaled with
   // the pixel ratio (and, with referenceDistance, with the object's distance).
   onBeforeRender(renderer, scene, camera, geometry, object) {
+    if (this.uvMode !== "screen") return;
     const size = renderer.getDrawingBufferSize(new Vector2());
     const centre = new Vector3().setFromMatrixPosition(object.matrixWorld);
     const distance = centre.distanceTo(new Vector3().setFromMatrixPosition(camera.matrixWorld));
@@ -202,4 +255,81 @@ export class TamMaterial extends RawShaderMaterial {
       scale *= Math.min(1, this.referenceDistance / distance);
     this.uniforms.u_tile_px.value = this.pack.sizes[0] * scale;
   }
+}
+
+// (cos, sin) of the angle the surface coordinates are turned by (shaders/surface_uv.glsl).
+function hatchAxis(degrees) {
+  const a = degrees * Math.PI / 180;
+  return new Vector2(Math.cos(a), Math.sin(a));
+}
+
+// The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names.
+function surfaceDefines(options) {
+  const layers = options.surfaceLayers || 3;
+  if (!(layers >= 1 && layers <= 3)) throw new Error("surfaceLayers must be 1, 2 or 3");
+  const names = Object.assign({uv0: "tamUV0", uv1: "tamUV1", uv2: "tamUV2",
+                               distance: "tamDistance"}, options.surfaceAttributes || {});
+  return {SURFACE_LAYERS: layers, in_uv0: names.uv0, in_uv1: names.uv1, in_uv2: names.uv2,
+          in_distance: names.distance};
+}
+
+/**
+ * tamgen's toon shading (shaders/toon.*): the light intensity indexes a
+ * two-colour ramp, NEAREST-sampled, so the shadow edge is hard.  Options:
+ *   color: the lit colour [r, g, b] 0..1 (tamgen's #e0a040), shadow: the shadow
+ *   band's brightness relative to it (0.55), threshold: intensity where lit turns
+ *   to shadow (0.5), light, ambient (0.1), perPixel, side, vertexColors (tint by the
+ *   geometry's color attribute: lit white, shadow grey, as tamgen does)
+ */
+export class TamToonMaterial extends RawShaderMaterial {
+  constructor(options = {}) {
+    const shadow = options.shadow !== undefined ? options.shadow : 0.55;
+    const lit = options.vertexColors ? [1, 1, 1] : (options.color || [224 / 255, 160 / 255, 64 / 255]);
+    // As tamgen rounds the ramp's texels (numpy's half-to-even on 0..255).
+    const byte = (v) => roundHalfEven(v);
+    const litBytes = lit.map((c) => Math.round(c * 255));
+    const shadowBytes = options.vertexColors ? [1, 1, 1].map(() => byte(255 * shadow))
+      : litBytes.map((c) => byte(c * shadow));
+    const ramp = new DataTexture(new Uint8Array([...shadowBytes, 255, ...litBytes, 255]), 2, 1,
+                                 RGBAFormat, UnsignedByteType);
+    ramp.magFilter = ramp.minFilter = NearestFilter;
+    ramp.wrapS = ramp.wrapT = ClampToEdgeWrapping;
+    ramp.colorSpace = NoColorSpace;
+    ramp.generateMipmaps = false;
+    ramp.needsUpdate = true;
+    super({
+      glslVersion: GLSL3,
+      side: options.side !== undefined ? options.side : FrontSide,
+      vertexShader: SHADERS["toon.vert"],
+      fragmentShader: SHADERS["toon.frag"],
+      defines: Object.assign({}, THREE_NAMES, {PER_PIXEL: options.perPixel ? 1 : 0}),
+      uniforms: {
+        u_ramp: {value: ramp},
+        u_bands: {value: 2},
+        u_threshold: {value: options.threshold !== undefined ? options.threshold : 0.5},
+        u_use_vertex_color: {value: options.vertexColors ? 1 : 0},
+        u_light: {value: new Vector3(0, 0, 1)},
+        u_ambient: {value: options.ambient !== undefined ? options.ambient : 0.1}
+      }
+    });
+    this.options = Object.assign({}, options);
+    this.setLight(options.light || [30, 30]);
+  }
+
+  setLight(light) {
+    const v = Array.isArray(light) ? lightDirection(light[0], light[1]) : light.clone();
+    this.uniforms.u_light.value.copy(v.normalize());
+  }
+
+  clone() {
+    const copy = new this.constructor(this.options);
+    copy.name = this.name;
+    copy.uniforms.u_light.value.copy(this.uniforms.u_light.value);
+    return copy;
+  }
+}
+
+function roundHalfEven(x) {  // numpy's rounding, so ramp colours match the previewer's
+  const r = Math.round(x);
+  return (Math.abs(x % 1) === 0.5 && r % 2 !== 0) ? r - 1 : r;
 }
