@@ -1,0 +1,206 @@
+"""A tamgen glTF asset in three.js: stock GLTFLoader + tam-gltf.js, in headless Chromium.
+
+three.js comes from npm (the oldest release tam-material.js supports and the
+newest), GLTFLoader from the same release.  At 1024x768 the page draws what
+``tamgen render MODEL --uv surface`` draws (the previewer through llvmpipe;
+the page through SwiftShader), without the outline (three.js users bring
+their own): the issue's figures are a mean grey-level difference of at most
+0.05 of full scale and at most 2% of pixels off by more than 32.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from headless_chromium import Browser, find_chromium
+from npm_packages import npm_package
+from test_web_browser import _Quiet
+
+import tamgen
+from tamgen.bundled import bundled_pack_path
+from tamgen.export import export_pack, web
+
+pytestmark = pytest.mark.skipif(find_chromium() is None,
+                                reason="no chromium executable (apt-get install chromium)")
+
+W, H = 1024, 768
+OLDEST, NEWEST = "0.160.0", "0.187.0"
+MODELS = ("goblet", "spring")
+LIGHT, ROTATE = (35.0, 30.0), (20.0, 15.0)
+# The issue's bar, and what the page reaches (SwiftShader against llvmpipe).
+MAX_MEAN, MAX_OFF = 0.05, 0.02
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with Browser(W, H) as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def assets(tmp_path_factory) -> Path:
+    """A web export (tam-gltf.js and its example page) plus each model's .glb."""
+    from tamgen.render.gltf import write_glb
+
+    folder = tmp_path_factory.mktemp("gltf-site") / "site"
+    pencil = tamgen.load_pack(bundled_pack_path("pencil"))
+    export_pack(pencil, folder, "web")
+    for model in MODELS:
+        write_glb(pencil, model, folder / f"{model}.glb")
+    return folder
+
+
+def site_with_three(assets: Path, tmp_path: Path, request, version: str) -> Path:
+    """The export with three.js ``version`` from npm (its build and GLTFLoader) in three/."""
+    package = npm_package(request.config.cache, "three", version)
+    site = tmp_path / "site"
+    shutil.copytree(assets, site)
+    shutil.rmtree(site / "three")
+    shutil.copytree(package / "build", site / "three")
+    if not (site / "three" / "three.module.min.js").exists():
+        # r180+ ship no minified build: serve the module under the import map's name.
+        shutil.copyfile(site / "three" / "three.module.js", site / "three" / "three.module.min.js")
+    jsm = package / "examples" / "jsm"
+    addons = site / "three" / "addons"
+    shutil.rmtree(addons, ignore_errors=True)
+    (addons / "loaders").mkdir(parents=True)
+    shutil.copyfile(jsm / "loaders" / "GLTFLoader.js", addons / "loaders" / "GLTFLoader.js")
+    shutil.copytree(jsm / "utils", addons / "utils")  # r180+ also import SkeletonUtils.js
+    return site
+
+
+def open_page(browser, url: str):
+    page = browser.new_page()
+    page.goto(url)
+    page.wait_for("window.tamGltf && (tamGltf.ready || tamGltf.error)", 180)
+    assert page.evaluate("tamGltf.error") is None
+    return page
+
+
+def settle(page) -> np.ndarray:
+    page.wait_for("new Promise(r => requestAnimationFrame(() => requestAnimationFrame("
+                  "() => r(true))))")
+    return page.screenshot()
+
+
+def previewer(model: str, **settings) -> np.ndarray:
+    from tamgen.render import Scene
+
+    with Scene(W, H) as scene:
+        scene.set_mesh(model)
+        scene.set_pack("pencil")
+        scene.uv, scene.light, scene.rotation, scene.silhouettes = \
+            "surface", LIGHT, ROTATE, False
+        for key, value in settings.items():
+            setattr(scene, key, value)
+        return scene.render()
+
+
+def figures(shot: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
+    """(mean grey-level difference / 255, fraction of pixels off by more than 32)."""
+    grey = np.abs(shot.astype(float).mean(axis=2) - ref.astype(float).mean(axis=2))
+    off = np.abs(shot.astype(int) - ref.astype(int)).max(axis=2) > 32
+    return float(grey.mean() / 255.0), float(off.mean())
+
+
+def assert_drawn(img: np.ndarray) -> None:
+    ink = img.astype(float).mean(axis=2) < 250
+    assert ink.mean() > 0.05, "the model is missing"
+
+
+@pytest.mark.parametrize("version", [OLDEST, NEWEST])
+@pytest.mark.parametrize("model", MODELS)
+def test_plugin_draws_what_the_previewer_draws(browser, assets, tmp_path, request, version,
+                                               model):
+    site = site_with_three(assets, tmp_path, request, version)
+    with _Quiet(site) as server:
+        page = open_page(browser, f"{server.url}gltf-example.html?glb={model}.glb&ui=0"
+                                  f"&light={LIGHT[0]},{LIGHT[1]}&rotate={ROTATE[0]},{ROTATE[1]}")
+        assert page.evaluate("tamGltf.three") == version.split(".")[1]
+        # Every primitive got a tamgen material, one program per layer count.
+        layers = page.evaluate("tamGltf.materials.map(m => m.defines.SURFACE_LAYERS)")
+        assert sorted(set(layers)) == sorted(layers) and set(layers) <= {1, 2, 3}, layers
+        shot = settle(page)
+        assert_drawn(shot)
+        mean, off = figures(shot, previewer(model))
+        print(f"{model} three r{version.split('.')[1]}: mean grey difference {mean:.4f}, "
+              f"pixels off by > 32: {off:.4%}")
+        assert mean <= MAX_MEAN and off <= MAX_OFF, (mean, off)
+        # Moving the light is a uniform: the frame changes.
+        page.evaluate("tamGltf.setLight(-80, 10)")
+        moved = settle(page)
+        assert (np.abs(moved.astype(int) - shot.astype(int)).max(axis=2) > 64).mean() > 0.02
+        assert page.console_errors() == [] or all("favicon" in e or "404" in e
+                                                  for e in page.console_errors())
+
+
+def test_blend_tone_and_toon_match_the_previewer(browser, assets, tmp_path, request):
+    site = site_with_three(assets, tmp_path, request, NEWEST)
+    with _Quiet(site) as server:
+        page = open_page(browser, f"{server.url}gltf-example.html?glb=goblet.glb&ui=0&tone=blend"
+                                  f"&light={LIGHT[0]},{LIGHT[1]}&rotate={ROTATE[0]},{ROTATE[1]}")
+        shot = settle(page)
+        mean, off = figures(shot, previewer("goblet", tone="blend"))
+        assert mean <= MAX_MEAN and off <= MAX_OFF, ("blend", mean, off)
+        # Toon: TamToonMaterial on the same meshes, the previewer's ramp and threshold.
+        page.evaluate(f"""import('./tam-material.js').then(({{TamToonMaterial}}) => {{
+            tamGltf.model.traverse((o) => {{
+                if (o.isMesh) o.material = new TamToonMaterial({{light: [{LIGHT[0]}, {LIGHT[1]}]}});
+            }});
+            tamGltf.setLight({LIGHT[0]}, {LIGHT[1]});
+            return true;
+        }})""")
+        toon = settle(page)
+        mean, off = figures(toon, previewer("goblet", mode="toon"))
+        assert mean <= MAX_MEAN and off <= MAX_OFF, ("toon", mean, off)
+        rgb = toon.astype(int)
+        assert (rgb[:, :, 0] - rgb[:, :, 2] > 80).mean() > 0.05  # the orange toon colour
+
+
+def test_any_viewer_shows_the_mesh_with_the_fallback_material(browser, assets, tmp_path,
+                                                              request):
+    """Stock GLTFLoader without the plugin: the mesh, in its plain material."""
+    site = site_with_three(assets, tmp_path, request, NEWEST)
+    (site / "plain.html").write_text("""<!doctype html><html><body style="margin:0">
+<script type="importmap">{"imports": {"three": "./three/three.module.min.js",
+                                      "three/addons/": "./three/addons/"}}</script>
+<script type="module">
+import * as THREE from "three";
+import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+const r = new THREE.WebGLRenderer({antialias: true});
+r.setSize(innerWidth, innerHeight); r.setClearColor(0xffffff); document.body.append(r.domElement);
+const scene = new THREE.Scene();
+scene.add(new THREE.HemisphereLight(0xffffff, 0x444444, 3));
+const cam = new THREE.PerspectiveCamera(30, innerWidth / innerHeight, 0.1, 20);
+cam.position.z = 4.2;
+new GLTFLoader().loadAsync("goblet.glb").then((g) => {
+  scene.add(g.scene); r.render(scene, cam);
+  const kinds = []; g.scene.traverse((o) => { if (o.isMesh) kinds.push(o.material.type); });
+  window.tamGltf = {ready: true, error: null, kinds};
+}, (e) => { window.tamGltf = {error: String(e)}; });
+</script></body></html>""")
+    with _Quiet(site) as server:
+        page = open_page(browser, server.url + "plain.html")
+        kinds = page.evaluate("tamGltf.kinds")
+        assert kinds and set(kinds) == {"MeshStandardMaterial"}, kinds
+        img = settle(page)
+        assert_drawn(img)
+        assert not [e for e in page.console_errors() if "favicon" not in e and "404" not in e]
+
+
+def test_gltf_example_from_a_file_says_how_to_serve_it(browser, assets):
+    page = browser.new_page()
+    page.goto((assets / "gltf-example.html").as_uri())
+    text = page.wait_for("window.tamGltf && tamGltf.error", 60)
+    assert "python3 -m http.server" in text
+
+
+def test_vendored_gltf_loader_is_the_npm_release(request):
+    package = npm_package(request.config.cache, "three", web.THREE_VERSION)
+    vendored = Path(web.__file__).parent / "webassets" / "three" / "addons"
+    for name in ("loaders/GLTFLoader.js", "utils/BufferGeometryUtils.js"):
+        assert (vendored / name).read_bytes() == \
+            (package / "examples" / "jsm" / name).read_bytes()
