@@ -112,7 +112,8 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     target = check_target(output_path(out, fmt), force, folder=fmt != "zip")
     loaded = resolve(pack)
     # Only a --mesh the user gave is refused for formats other than web.
-    content = web_content(loaded, fmt, mesh if "mesh" in given else None, also)
+    content = web_content(loaded, fmt, mesh if "mesh" in given else None, also,
+                          uv=uv or "screen", direction=direction)
     # progress_bar draws nothing off a terminal (logs, pipes) or under --quiet.
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet) as bar:
         path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)

@@ -57,10 +57,18 @@ DEFAULT_MESH = "goblet"
 
 @dataclass(frozen=True)
 class WebContent:
-    """What a web export shows besides its main pack."""
+    """What a web export shows besides its main pack.
+
+    ``surface``: also carry each mesh's lapped surface coordinates (what
+    ``tamgen render --uv surface`` draws, along ``direction``), so the page can
+    switch between screen and surface coordinates; ``uv`` is the one it opens with.
+    """
 
     meshes: tuple[MeshData, ...]
     packs: tuple[Pack, ...] = ()
+    surface: bool = False
+    direction: Any = "curvature"
+    uv: str = "screen"
 
 
 def asset_text(name: str) -> str:
@@ -141,6 +149,39 @@ def mesh_record(mesh: MeshData) -> dict[str, Any]:
     return rec
 
 
+def surface_record(mesh: MeshData, direction: Any = "curvature") -> dict[str, Any]:
+    """A mesh's surface coordinates as the page draws them (the previewer's own arrays).
+
+    The vertices, layers and draw groups of
+    :func:`tamgen.render.surface.surface_vertices`: per vertex the refined
+    mesh's position, its normal split at the default smoothing angle, colour,
+    each layer's coordinates (model units) and frayed distance; the triangles
+    grouped by the number of layers that can show on them.
+    """
+    from tamgen.render.normals import shading_mesh
+    from tamgen.render.surface import surface_map, surface_vertices
+
+    smap = surface_map(mesh, direction)
+    shaded = shading_mesh(smap.mesh)
+    verts = surface_vertices(smap, shaded.normals[shaded.faces.reshape(-1)])
+    c = verts.columns
+    rec: dict[str, Any] = {
+        "vertices": verts.n_vertices,
+        "triangles": len(verts.index) // 3,
+        "position": _floats(c["in_position"]),
+        "normal": _floats(c["in_normal"]),
+        "color": None if smap.mesh.colors is None else _b64(
+            np.clip(np.round(c["in_color"] * 255.0), 0, 255).astype(np.uint8).tobytes()),
+        **{f"uv{k}": _floats(c[f"in_uv{k}"]) for k in range(3)},
+        "distance": _floats(c["in_distance"]),
+        "groups": [list(g) for g in verts.groups],
+        "estimated": bool(smap.estimated),
+    }
+    kind, rec["index"] = _index_array(verts.index)
+    rec["index_type"] = kind
+    return rec
+
+
 def pack_record(pack: Pack) -> dict[str, Any]:
     """A pack as the page reads it.
 
@@ -163,10 +204,15 @@ def pack_record(pack: Pack) -> dict[str, Any]:
         thresholds = [_b64(np.ascontiguousarray(
             np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype("<u2")[::-1]).tobytes())
             for level in tmap.levels]
+    from tamgen.render.surface import default_tiles, first_hatch_angle
+
     return {
         "name": pack.name,
         "tones": pack.n_tones,
         "sizes": list(pack.sizes),
+        # Surface coordinates: the previewer's default tiles and the first hatch angle.
+        "surface_tiles": default_tiles(pack.sizes[0]),
+        "hatch_angle": first_hatch_angle(pack),
         "measured": [float(v) for v in measured_tones(pack)],
         "images": [[_b64(png_bytes(pack_level(pack, k, m))) for m in range(pack.n_levels)]
                    for k in range(n_images(pack.n_tones))],
@@ -213,9 +259,13 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
         if p is pack:
             progress.update(n_images(p.n_tones) * p.n_levels)
     meshes = [mesh_record(m) for m in content.meshes]
+    if content.surface:
+        for rec, m in zip(meshes, content.meshes, strict=True):
+            rec["surface"] = surface_record(m, content.direction)
     from tamgen.threshold import DEFAULT_RAMP
 
-    data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP}
+    data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP,
+            "border_soft": _border_soft(), "uv": content.uv if content.surface else "screen"}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
@@ -242,8 +292,12 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     manifest["packs"] = [{"name": p.name, "tones": p.n_tones, "sizes": list(p.sizes)}
                          for p in packs]
     manifest["meshes"] = [{"name": m["name"], "vertices": m["vertices"],
-                           "triangles": m["triangles"]} for m in meshes]
+                           "triangles": m["triangles"],
+                           **({"surface": {"vertices": m["surface"]["vertices"],
+                                           "triangles": m["surface"]["triangles"]}}
+                              if "surface" in m else {})} for m in meshes]
     manifest["three_js"] = {"module": "tam-material.js", "example": "three-example.html",
+                            "gltf_plugin": "tam-gltf.js", "gltf_example": "gltf-example.html",
                             "vendored": f"three/three.module.min.js (three.js {THREE_VERSION}, "
                                         "MIT, three/LICENSE)"}
     manifest["layout"] = ("packs in the packed-rgb layout (tone t = channel 'rgb'[t % 3] of "
@@ -281,7 +335,8 @@ def page_size(folder: Path) -> dict[str, int]:
 
 
 def web_content(pack: Pack, fmt: str, mesh: str | None,
-                also: tuple[str, ...] | list[str]) -> WebContent | None:
+                also: tuple[str, ...] | list[str], uv: str = "screen",
+                direction: Any = "curvature") -> WebContent | None:
     """The command line's ``--mesh`` / ``--also`` as :class:`WebContent` (None for other formats).
 
     Everything is read here, before any output exists, so a bad mesh or pack
@@ -298,7 +353,8 @@ def web_content(pack: Pack, fmt: str, mesh: str | None,
         return None
     meshes = (prepare_mesh(mesh),) if mesh is not None else (default_mesh(),)
     extra = tuple(resolve(name) for name in also)
-    return WebContent(meshes=meshes, packs=extra)
+    return WebContent(meshes=meshes, packs=extra, surface=uv == "surface",
+                      direction=direction, uv=uv)
 
 
 def read_web(path: str | os.PathLike, pack: int = 0) -> list[list[np.ndarray]]:
@@ -345,6 +401,8 @@ def write_viewer(folder: str | os.PathLike, packs: list[Pack], models: list[str]
     """
     folder = Path(folder)
     folder.mkdir()
-    content = WebContent(meshes=tuple(prepare_mesh(m) for m in models), packs=tuple(packs[1:]))
+    # The gallery's live viewer switches to surface coordinates too (its surface column).
+    content = WebContent(meshes=tuple(prepare_mesh(m) for m in models), packs=tuple(packs[1:]),
+                         surface=True)
     write_into(packs[0], folder, _NoProgress(), content)
     return folder

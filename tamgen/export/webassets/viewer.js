@@ -15,7 +15,7 @@
 
   var DEFAULTS = {
     mode: "sketch", light: [30, 30], rotate: [0, 15], zoom: 1, silhouettes: true,
-    perPixel: false, meshUV: false, lineWidth: 2, ambient: 0.1, strokeScale: 1,
+    perPixel: false, meshUV: false, surface: false, lineWidth: 2, ambient: 0.1, strokeScale: 1,
     tone: "threshold", contrast: 1, textureTone: true,
     uvRepeat: 4, paper: [255, 255, 255], ink: [0, 0, 0], lineColor: [0, 0, 0],
     toonColor: [224, 160, 64], shadow: 0.55, threshold: 0.5, model: 0, pack: 0, ui: true
@@ -97,12 +97,26 @@
       uv: rec.uv ? typed(rec.uv, "f32") : null,
       color: rec.color ? typed(rec.color, "u8") : null,
       index: typed(rec.index, rec.index_type), indexType: rec.index_type,
+      surface: rec.surface ? decodeSurface(rec.surface) : null,
       edges: {
         points: typed(e.points, "f32"), edges: typed(e.edges, e.edges_type),
         pairEdge: typed(e.pair_edge, e.pair_edge_type), pairA: typed(e.pair_a, e.pair_a_type),
         pairB: typed(e.pair_b, e.pair_b_type), faceNormals: typed(e.face_normals, "f32"),
         faceOffsets: typed(e.face_offsets, "f32"), nonManifold: e.non_manifold
       }
+    };
+  }
+
+  // Lapped surface coordinates (render/surface.py surface_vertices): one vertex per
+  // corner that differs, each layer's coordinates and frayed distance, and the
+  // triangles grouped by how many layers can show on them ([layers, first, count]).
+  function decodeSurface(rec) {
+    return {
+      position: typed(rec.position, "f32"), normal: typed(rec.normal, "f32"),
+      color: rec.color ? typed(rec.color, "u8") : null,
+      uv0: typed(rec.uv0, "f32"), uv1: typed(rec.uv1, "f32"), uv2: typed(rec.uv2, "f32"),
+      distance: typed(rec.distance, "f32"), groups: rec.groups, triangles: rec.triangles,
+      index: typed(rec.index, rec.index_type), indexType: rec.index_type
     };
   }
 
@@ -175,6 +189,8 @@
       s.lineWidth = Number(q.get("linewidth"));
     flag("silhouettes", "silhouettes"); flag("perpixel", "perPixel"); flag("ui", "ui");
     s.meshUV = q.get("uv") === "mesh";
+    // Surface coordinates: the export's own choice (--uv surface), or ?uv=surface / screen.
+    s.surface = q.has("uv") ? q.get("uv") === "surface" : data.uv === "surface";
     index("model", data.meshes); index("pack", data.packs);
     s.initial = {light: s.light.slice(), rotate: s.rotate.slice(), zoom: s.zoom};
     return s;
@@ -454,6 +470,132 @@
       return {tex: ramp, useVertex: useVertex};
     }
 
+    // ---------------------------------------------------------- surface coordinates
+
+    function surfaceShown(mesh) {
+      return state.mode === "sketch" && state.surface && !!mesh.surface;
+    }
+
+    // The sketch program of group k's layer count (k < 0: not surface coordinates).
+    function surfaceDefines(defines, mesh, k) {
+      if (k < 0) return defines;
+      var out = Object.assign({}, defines);
+      out.SURFACE_UV = 1;
+      out.MESH_UV = 0;
+      out.SURFACE_LAYERS = mesh.surface.groups[k][0];
+      return out;
+    }
+
+    var gpuSurface = null;
+    function uploadSurface(m) {
+      var sf = m.surface;
+      if (gpuSurface && gpuSurface.surface === sf) return gpuSurface;
+      if (gpuSurface) Object.keys(gpuSurface.buffers).forEach(function (k) {
+        gl.deleteBuffer(gpuSurface.buffers[k]);
+      });
+      function buffer(target, arr) {
+        var b = gl.createBuffer();
+        gl.bindBuffer(target, b);
+        gl.bufferData(target, arr, gl.STATIC_DRAW);
+        return b;
+      }
+      var colors = null;
+      if (sf.color) {
+        colors = new Float32Array(sf.color.length);
+        for (var i = 0; i < colors.length; i++) colors[i] = sf.color[i] / 255;
+      }
+      var buffers = {in_position: buffer(gl.ARRAY_BUFFER, sf.position),
+                     in_normal: buffer(gl.ARRAY_BUFFER, sf.normal),
+                     in_uv0: buffer(gl.ARRAY_BUFFER, sf.uv0), in_uv1: buffer(gl.ARRAY_BUFFER, sf.uv1),
+                     in_uv2: buffer(gl.ARRAY_BUFFER, sf.uv2),
+                     in_distance: buffer(gl.ARRAY_BUFFER, sf.distance),
+                     index: buffer(gl.ELEMENT_ARRAY_BUFFER, sf.index)};
+      if (colors) buffers.in_color = buffer(gl.ARRAY_BUFFER, colors);
+      gpuSurface = {surface: sf, id: Math.random(), buffers: buffers, vaos: {},
+                    type: sf.indexType === "u16" ? gl.UNSIGNED_SHORT : gl.UNSIGNED_INT,
+                    bytes: sf.indexType === "u16" ? 2 : 4};
+      return gpuSurface;
+    }
+
+    function surfaceVao(info, gs) {
+      var key = gs.id;
+      if (info.surfaceVao && info.surfaceId === key) return info.surfaceVao;
+      if (info.surfaceVao) gl.deleteVertexArray(info.surfaceVao);
+      var vao = gl.createVertexArray();
+      gl.bindVertexArray(vao);
+      [["in_position", 3], ["in_normal", 3], ["in_uv0", 2], ["in_uv1", 2], ["in_uv2", 2],
+       ["in_distance", 3], ["in_color", 3], ["in_uv", 2]].forEach(function (a) {
+        var loc = gl.getAttribLocation(info.prog, a[0]);
+        if (loc < 0) return;
+        var buf = gs.buffers[a[0]];
+        if (buf) {
+          gl.bindBuffer(gl.ARRAY_BUFFER, buf);
+          gl.enableVertexAttribArray(loc);
+          gl.vertexAttribPointer(loc, a[1], gl.FLOAT, false, 0, 0);
+        } else {  // what the previewer uploads for a mesh without it
+          gl.disableVertexAttribArray(loc);
+          if (a[1] === 3) gl.vertexAttrib3f(loc, 1, 1, 1);
+          else gl.vertexAttrib2f(loc, 0, 0);
+        }
+      });
+      gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, gs.buffers.index);
+      gl.bindVertexArray(null);
+      info.surfaceVao = vao; info.surfaceId = key;
+      return vao;
+    }
+
+    // Every uniform of one program set on another (the layer-count programs of a
+    // frame share all their values; the first one was set by draw()).
+    function copyUniforms(from, to) {
+      var n = gl.getProgramParameter(from.prog, gl.ACTIVE_UNIFORMS);
+      gl.useProgram(to.prog);
+      for (var i = 0; i < n; i++) {
+        var u = gl.getActiveUniform(from.prog, i), base = u.name.replace(/\[0\]$/, "");
+        for (var e = 0; e < u.size; e++) {
+          var name = u.size > 1 ? base + "[" + e + "]" : u.name;
+          var src = gl.getUniformLocation(from.prog, name), dst = gl.getUniformLocation(to.prog, name);
+          if (!src || !dst) continue;
+          var v = gl.getUniform(from.prog, src);
+          switch (u.type) {
+            case gl.FLOAT: gl.uniform1f(dst, v); break;
+            case gl.FLOAT_VEC2: gl.uniform2fv(dst, v); break;
+            case gl.FLOAT_VEC3: gl.uniform3fv(dst, v); break;
+            case gl.FLOAT_VEC4: gl.uniform4fv(dst, v); break;
+            case gl.FLOAT_MAT3: gl.uniformMatrix3fv(dst, false, v); break;
+            case gl.FLOAT_MAT4: gl.uniformMatrix4fv(dst, false, v); break;
+            default: gl.uniform1i(dst, v);  // int, bool, samplers (their texture units)
+          }
+        }
+      }
+    }
+
+    // Scene._surface_uniforms: TAM tiles per model unit (the model's diameter is 2)
+    // and the pack's first hatch angle; the layers' handover width.
+    function surfaceUniforms(info, rec) {
+      var u = info.uniforms, a = (rec.hatch_angle || 0) * RAD;
+      if (u.u_uv_scale) gl.uniform1f(u.u_uv_scale, 0.5 * rec.surface_tiles);
+      if (u.u_hatch_axis) gl.uniform2f(u.u_hatch_axis, Math.cos(a), Math.sin(a));
+      if (u.u_border_soft) gl.uniform1f(u.u_border_soft, data.border_soft);
+    }
+
+    // SurfaceDraw.render: each face once, one draw call per layer count with that
+    // count's program; back faces of closed meshes culled, as the previewer does.
+    function drawSurface(first, pack, mesh, threshold) {
+      var gs = uploadSurface(mesh), rec = data.packs[state.pack];
+      var base = sketchDefines(pack, mesh, false, threshold);
+      if (mesh.closed) { gl.enable(gl.CULL_FACE); gl.cullFace(gl.BACK); gl.frontFace(gl.CCW); }
+      surfaceUniforms(first, rec);
+      mesh.surface.groups.forEach(function (group, k) {
+        var info = k === 0 ? first : compile("sketch", surfaceDefines(base, mesh, k));
+        if (info !== first) copyUniforms(first, info);
+        gl.useProgram(info.prog);
+        gl.bindVertexArray(surfaceVao(info, gs));
+        gl.drawElements(gl.TRIANGLES, group[2], gs.type, group[1] * gs.bytes);
+      });
+      gl.bindVertexArray(null);
+      gl.disable(gl.CULL_FACE);
+    }
+
     function sketchDefines(pack, mesh, meshUV, threshold) {
       return {TAM_TONES: pack.tones, PER_PIXEL: state.perPixel ? 1 : 0, MESH_UV: meshUV ? 1 : 0,
               TONE_THRESHOLD: threshold ? 1 : 0,
@@ -495,10 +637,12 @@
       gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
 
       var info, u;
-      var meshUV = state.meshUV && !!mesh.uv;
+      var surface = surfaceShown(mesh);
+      var meshUV = state.meshUV && !!mesh.uv && !surface;
       var threshold = state.tone === "threshold" && !!pack && !!pack.thresholds;
       if (state.mode === "sketch") {
-        info = compile("sketch", sketchDefines(pack, mesh, meshUV, threshold));
+        info = compile("sketch", surfaceDefines(sketchDefines(pack, mesh, meshUV, threshold),
+                                                mesh, surface ? 0 : -1));
       } else {
         info = compile("toon", {PER_PIXEL: state.perPixel ? 1 : 0});
       }
@@ -513,7 +657,7 @@
         // Scene.depth_scale: screen-space hatching shrinks with distance, never grows.
         var scale = state.strokeScale * (meshUV ? 1 : Math.min(1, state.zoom));
         // Scene._tam_filter: at scale >= 1 GL samples level 0 everywhere anyway.
-        var minFilter = (!meshUV && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
+        var minFilter = (!meshUV && !surface && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
         var units = [];
         (threshold ? [pack.thresholds] : pack.textures).forEach(function (tex, k) {
           gl.activeTexture(gl.TEXTURE0 + k);
@@ -541,9 +685,12 @@
         if (u.u_threshold) gl.uniform1f(u.u_threshold, state.threshold);
         if (u.u_use_vertex_color) gl.uniform1f(u.u_use_vertex_color, r.useVertex ? 1 : 0);
       }
-      gl.bindVertexArray(meshVao(info, g));
-      gl.drawElements(gl.TRIANGLES, g.count, g.type, 0);
-      gl.bindVertexArray(null);
+      if (surface) drawSurface(info, pack, mesh, threshold);
+      else {
+        gl.bindVertexArray(meshVao(info, g));
+        gl.drawElements(gl.TRIANGLES, g.count, g.type, 0);
+        gl.bindVertexArray(null);
+      }
 
       var lines = 0;
       if (api.frames === 0) api.timings.mesh = performance.now();
@@ -563,6 +710,7 @@
       api.glError = gl.getError();
       api.frames++;
       api.drawn = {model: state.model, pack: state.pack, mode: state.mode,
+                   uv: surface ? "surface" : meshUV ? "mesh" : "screen",
                    tone: state.mode === "sketch" ? (threshold ? "threshold" : "blend") : null};
       if (api.firstFrameMs === null) {
         var px = new Uint8Array(4);
@@ -745,6 +893,7 @@
       el("meshuv").disabled = !hasUV;
       el("meshuv").checked = state.meshUV && hasUV;
       el("meshuv-label").title = hasUV ? "" : "this mesh has no texture coordinates";
+      syncSurfacePanel();
       drawLightPad();
     }
 
@@ -835,6 +984,7 @@
         state.tone = state.tone === "threshold" ? "blend" : "threshold"; redraw();
       }
       else if (k === "l") { state.perPixel = !state.perPixel; redraw(); }
+      else if (k === "u") { state.surface = !state.surface; redraw(); }  // as in `tamgen view`
       else if (k === "p") cycle("pack", data.packs.length);
       else if (k === "m") cycle("model", data.meshes.length);
       else if (k === "+" || k === "=") { state.zoom = Math.min(50, state.zoom * 1.1); redraw(); }
@@ -855,6 +1005,21 @@
     el("silhouettes").addEventListener("change", function (e) { state.silhouettes = e.target.checked; redraw(); });
     el("perpixel").addEventListener("change", function (e) { state.perPixel = e.target.checked; redraw(); });
     el("meshuv").addEventListener("change", function (e) { state.meshUV = e.target.checked; redraw(); });
+    document.querySelectorAll("input[name=uv]").forEach(function (r) {
+      r.addEventListener("change", function () {
+        if (r.checked) { state.surface = r.value === "surface"; redraw(); }
+      });
+    });
+
+    function syncSurfacePanel() {
+      var has = !!meshAt(state.model).surface;
+      document.querySelectorAll("input[name=uv]").forEach(function (r) {
+        r.checked = (r.value === "surface") === (state.surface && has);
+        if (r.value === "surface") r.disabled = !has;
+      });
+      var label = el("surface-label");
+      if (label) label.title = has ? "" : "export with --uv surface to carry surface coordinates";
+    }
     el("reset").addEventListener("click", reset);
     window.addEventListener("resize", redraw);
 
