@@ -7,7 +7,8 @@ navigation began) when the first frame's pixels are read back, so the GPU
 work is done.  The baseline, in the same run and taking turns with the
 cases, is a blank WebGL2 page that creates its context, clears and reads
 one pixel: the cost of WebGL2 itself on SwiftShader.  The cases are the
-default export (pencil + goblet, 2.9k triangles) and the same pack on
+default export (pencil + goblet, 2.9k triangles), the goblet in surface
+mode (``--uv surface``: lapped coordinates, the page opens with them) and the same pack on
 bigger meshes (fractal 9k, a 100k-triangle torus), so the cost of data size
 shows; the page size is reported too.
 
@@ -51,13 +52,15 @@ def first_frame(url: str, expression: str) -> float:
         return float(value)
 
 
-def export(folder: Path, mesh) -> Path:
+def export(folder: Path, mesh, surface: bool = False) -> Path:
     import tamgen
     from tamgen.bundled import bundled_pack_path
     from tamgen.export import export_pack, web
 
     pack = tamgen.load_pack(bundled_pack_path("pencil"))
-    content = web.WebContent(meshes=(mesh,))  # what `tamgen export pencil --format web` holds
+    # What `tamgen export pencil --format web [--uv surface]` holds.
+    content = web.WebContent(meshes=(mesh,), surface=surface, uv="surface" if surface else "screen")
+    folder.parent.mkdir(parents=True, exist_ok=True)
     return export_pack(pack, folder, "web", web_content=content)
 
 
@@ -76,10 +79,13 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench-web-"))
     (tmp / "blank.html").write_text(BLANK)
     cases = {"blank-webgl2 (baseline)": (tmp / "blank.html", "window.firstFrameMs", None)}
-    for name, spec in (("goblet", "goblet"), ("fractal", "fractal"),
-                       ("torus-100k", torus(250, 200))):
+    for name, spec, surface in (("goblet", "goblet", False),
+                                ("goblet surface (--uv surface)", "goblet", True),
+                                ("fractal", "fractal", False),
+                                ("torus-100k", torus(250, 200), False)):
         mesh = web.prepare_mesh(spec)
-        folder = export(tmp / name, mesh)
+        folder = export(tmp / name.split()[0] / ("surface" if surface else "screen"), mesh,
+                        surface)
         cases[f"page {name}"] = (folder / "index.html", "tamViewer.firstFrameMs",
                                  (folder, mesh.n_faces))
     times: dict[str, list[float]] = {name: [] for name in cases}

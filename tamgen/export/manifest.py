@@ -24,6 +24,7 @@ EXPORT_FORMAT_NAME = "tamgen-export"
 EXPORT_FORMAT_VERSION = 1
 MANIFEST_NAME = "manifest.json"
 GLSL_NAME = "tam_sampling.glsl"
+HLSL_NAME = "tam_sampling.hlsl"
 
 COLOUR_SPACE = "linear"
 COLOUR_SPACE_NOTE = ("values are linear coverage, not sRGB colour: 255 (1.0) = paper, "
@@ -51,6 +52,17 @@ def glsl_snippet(name: str = GLSL_NAME) -> bytes:
     except (OSError, ModuleNotFoundError) as exc:
         raise TamgenError(f"the GLSL snippet shaders/{name} is missing ({exc}); "
                           "reinstall tamgen") from None
+
+
+def hlsl_snippet(n_tones: int) -> bytes:
+    """``shaders/tam_sampling.hlsl`` with its default tone count set to ``n_tones``."""
+    try:
+        source = (resources.files("tamgen.shaders") / HLSL_NAME).read_text(encoding="utf-8")
+    except (OSError, ModuleNotFoundError) as exc:
+        raise TamgenError(f"the HLSL snippet shaders/{HLSL_NAME} is missing ({exc}); "
+                          "reinstall tamgen") from None
+    default = "#ifndef TAM_TONES\n#define TAM_TONES 6\n#endif"
+    return source.replace(default, default.replace("6", str(int(n_tones)))).encode("utf-8")
 
 
 def tone_map_fields(pack: Pack) -> dict[str, Any]:
@@ -99,6 +111,7 @@ def base_manifest(pack: Pack, export_format: str) -> dict[str, Any]:
                       "note": MIP_NOTE},
         "glsl": GLSL_NAME,
         "glsl_reference": GLSL_NAME,
+        "hlsl": HLSL_NAME,
         "measured": [[round(v, 6) for v in row] for row in pack.measured()],
         "tone_map": tone_map_fields(pack),
     }
@@ -135,6 +148,8 @@ def write_manifest(manifest: dict[str, Any], folder: Path,
     (folder / MANIFEST_NAME).write_text(json.dumps(manifest, indent=1, ensure_ascii=False) + "\n",
                                         encoding="utf-8", newline="\n")
     (folder / GLSL_NAME).write_bytes(glsl_snippet())
+    # The same sampling functions in HLSL (Unity, Unreal, Direct3D), beside the GLSL.
+    (folder / HLSL_NAME).write_bytes(hlsl_snippet(int(manifest.get("tones", 6))))
 
 
 def read_manifest(path: str | os.PathLike, expect: str | None = None) -> dict[str, Any]:

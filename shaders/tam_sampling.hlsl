@@ -1,0 +1,229 @@
+// HLSL (Shader Model 5; Unity, Unreal, Direct3D) versions of tamgen's sampling
+// functions: the same arithmetic as the GLSL the previewer compiles
+// (tone_map.glsl, tam_sampling.glsl, tam_threshold.glsl, surface_uv.glsl,
+// surface_sampling.glsl), so an engine draws what `tamgen render` draws.
+// No entry point: include it, or paste it into a custom node.
+//
+// Conventions (Direct3D's): texture coordinate v runs down the image, as
+// glTF's, Unity's imported meshes' and the images' own rows do; texel 1 =
+// paper, 0 = full ink, linear data (import without sRGB); every texture's mip
+// chain is the pack's own levels, never regenerated; filter trilinear, wrap.
+//
+//   Tone:    tamTone(intensity) -> index in [-1, N-1] (-1 = paper) through the
+//            measured tones (set tam_tones[] to the manifest's tone_map.u_tam_tones).
+//   Blend:   Praun's layout (tone t in channel t % 3 of image t / 3, the packed-rgb
+//            export and a glTF asset's images): tamWeightsRGB per vertex, then
+//            tamSampleRGB per pixel.
+//   Threshold (Webb et al. 2002): tamRampCentre(tamDarkness(I)) per vertex,
+//            tamSampleThreshold (one fetch; exact at one texel per pixel) or
+//            tamSampleThresholdFiltered per pixel.  The texture holds R = threshold,
+//            G = ink value (the threshold export's two maps).
+//   UVs:     tamScreenUV (screen-space hatching, SV_Position), tamMeshUV (the mesh's
+//            own UVs), and lapped surface coordinates: a glTF asset's TEXCOORD layers
+//            (in tiles already) or model units through tamSurfaceTileUV, blended per
+//            pixel by tamSurfaceLayerWeights* from the layers' interpolated distances.
+//
+// Define TAM_TONES (the pack's tone count) before including this file.
+
+#ifndef TAM_TONES
+#define TAM_TONES 6
+#endif
+#define TAM_TEXTURES ((TAM_TONES + 2) / 3)
+
+// ------------------------------------------------------------------ tone map
+
+float tam_tones[TAM_TONES];   // measured mean darkness of each tone, lightest first
+float tam_contrast;           // 1 = linear; above 1 darker shadows
+
+// The darkness to draw at light intensity I (0 = unlit, 1 = fully lit).
+float tamDarkness(float intensity) {
+    float lit = pow(saturate(intensity), tam_contrast);
+    return (1.0 - lit) * tam_tones[TAM_TONES - 1];
+}
+
+// Darkness to a tone index in [-1, TAM_TONES-1]: -1 = paper, t = tone t.
+float tamToneIndex(float darkness) {
+    float index = -1.0;
+    float below = 0.0;
+    [unroll] for (int t = 0; t < TAM_TONES; ++t) {
+        float above = tam_tones[t];
+        index += saturate((darkness - below) / max(above - below, 1e-6));
+        below = above;
+    }
+    return index;
+}
+
+float tamTone(float intensity) {
+    return tamToneIndex(tamDarkness(intensity));
+}
+
+// Diffuse lighting as the previewer's: light in view space, ambient floor.
+float tamDiffuse(float3 normalView, float3 lightView, float ambient) {
+    float lambert = max(dot(normalize(normalView), lightView), 0.0);
+    return saturate(ambient + (1.0 - ambient) * lambert);
+}
+
+// ------------------------------------------------------------------ blend of tones
+
+// Vertex stage: the weights of image k's three tones (floor 1 - frac, ceiling
+// frac, 0 elsewhere and for the unused channels past the last tone).
+float3 tamWeightsRGB(float tone, int k) {
+    tone = clamp(tone, -1.0, float(TAM_TONES - 1));
+    float3 index = float3(0.0, 1.0, 2.0) + 3.0 * float(k);
+    float3 w = max(1.0 - abs(tone - index), 0.0);
+    return w * float3(index < float(TAM_TONES));
+}
+
+// Fragment stage: one fetch per image, blended; paper gets what the tones leave.
+float tamSampleRGB(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[TAM_TEXTURES],
+                   float2 uv) {
+    float v = 1.0;
+    [unroll] for (int k = 0; k < TAM_TEXTURES; ++k) {
+        v += dot(tam[k].Sample(s, uv).rgb - 1.0, w[k]);
+    }
+    return v;
+}
+
+// The same with explicit derivatives (a surface layer's own, in a branch).
+float tamSampleRGBGrad(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[TAM_TEXTURES],
+                       float2 uv, float2 dx, float2 dy) {
+    float v = 1.0;
+    [unroll] for (int k = 0; k < TAM_TEXTURES; ++k) {
+        v += dot(tam[k].SampleGrad(s, uv, dx, dy).rgb - 1.0, w[k]);
+    }
+    return v;
+}
+
+// ------------------------------------------------------------------ threshold map
+
+float tam_ramp;  // width of the soft ramp in darkness (the manifest's u_tam_ramp, 0.03)
+
+// Vertex stage: where to centre the ramp so that the mean ink is exactly darkness D.
+float tamRampCentre(float darkness) {
+    float w = tam_ramp;
+    return darkness < 0.5 * w ? sqrt(2.0 * w * max(darkness, 0.0)) : darkness + 0.5 * w;
+}
+
+float tamThresholdOn(float threshold, float centre) {
+    return saturate((centre - threshold) / tam_ramp);
+}
+
+// The TAM value (1 = paper) of a texel (threshold, ink value).
+float tamThresholdPaper(float2 thresholdInk, float centre) {
+    return 1.0 - tamThresholdOn(thresholdInk.x, centre) * thresholdInk.y;
+}
+
+// One filtered fetch: exact where every pixel reads one texel centre.
+float tamSampleThreshold(Texture2D thresholdInk, SamplerState s, float centre, float2 uv) {
+    return tamThresholdPaper(thresholdInk.Sample(s, uv).rg, centre);
+}
+
+float tamSampleThresholdGrad(Texture2D thresholdInk, SamplerState s, float centre, float2 uv,
+                             float2 dx, float2 dy) {
+    return tamThresholdPaper(thresholdInk.SampleGrad(s, uv, dx, dy).rg, centre);
+}
+
+// One level, bilinear over the four texels' results (wrapped): filtering the
+// result, not the threshold, keeps the mean tone exact at any scale.
+float tamThresholdLevel(Texture2D thresholdInk, float centre, float2 uv, int level) {
+    uint w, h, levels;
+    thresholdInk.GetDimensions(level, w, h, levels);
+    float2 size = float2(w, h);
+    float2 st = uv * size - 0.5;
+    float2 cell = floor(st);
+    float2 f = st - cell;
+    int2 i0 = int2(cell - size * floor(cell / size));
+    int2 i1 = int2((cell + 1.0) - size * floor((cell + 1.0) / size));
+    float p00 = tamThresholdPaper(thresholdInk.Load(int3(i0, level)).rg, centre);
+    float p10 = tamThresholdPaper(thresholdInk.Load(int3(i1.x, i0.y, level)).rg, centre);
+    float p01 = tamThresholdPaper(thresholdInk.Load(int3(i0.x, i1.y, level)).rg, centre);
+    float p11 = tamThresholdPaper(thresholdInk.Load(int3(i1, level)).rg, centre);
+    return lerp(lerp(p00, p10, f.x), lerp(p01, p11, f.x), f.y);
+}
+
+// Trilinear filtering of the result over the pack's levels 0..maxLevel.
+float tamSampleThresholdFiltered(Texture2D thresholdInk, float centre, float2 uv,
+                                 float2 dx, float2 dy, float maxLevel) {
+    uint w, h, levels;
+    thresholdInk.GetDimensions(0, w, h, levels);
+    float2 size = float2(w, h);
+    float rho = max(length(dx * size), length(dy * size));
+    float lod = clamp(log2(max(rho, 1e-8)), 0.0, maxLevel);
+    float lo = floor(lod);
+    float paper = tamThresholdLevel(thresholdInk, centre, uv, int(lo));
+    if (lod > lo) {
+        paper = lerp(paper, tamThresholdLevel(thresholdInk, centre, uv, int(lo) + 1), lod - lo);
+    }
+    return paper;
+}
+
+// ------------------------------------------------------------------ texture coordinates
+
+// Screen space (the previewer's default): window position scaled by the
+// on-screen pixels per tile, centred on the model's screen position.  With
+// SV_Position (y down) and v down the image this is the previewer's picture.
+float2 tamScreenUV(float2 svPosition, float2 origin, float tilePx) {
+    return (svPosition - origin) / tilePx;
+}
+
+// The mesh's own UVs, repeated.
+float2 tamMeshUV(float2 uv, float repeats) {
+    return uv * repeats;
+}
+
+// Lapped surface coordinates in model units (u along the field) to TAM tiles:
+// the field runs along the pack's first hatch angle, hatchAxis = (cos, sin).
+// A glTF asset's layers are in tiles already (and v down): use them as they are.
+float2 tamSurfaceTileUV(float2 uvModel, float tilesPerUnit, float2 hatchAxis) {
+    return tilesPerUnit * float2(hatchAxis.x * uvModel.x + hatchAxis.y * uvModel.y,
+                                 -hatchAxis.y * uvModel.x + hatchAxis.x * uvModel.y);
+}
+
+// A face shows, per pixel, the patch layer nearest it (the least interpolated
+// distance beyond the nearest patch: the asset's _TAMGEN_DISTANCE), handing
+// over to the next across a ramp about 1.5 px wide and at most borderSoft
+// (the asset's border_soft) in distance.  lead = distance0 - distance1 (and
+// distance0 - distance2), taken per vertex.
+float tamSurfaceRamp(float margin, float borderSoft) {
+    return saturate(0.5 + margin / clamp(1.5 * fwidth(margin), 1e-7, borderSoft));
+}
+
+// Two layers: the weight of layer 1 (layer 0 gets 1 minus it).
+float tamSurfaceLayerWeight1(float lead, float borderSoft) {
+    return tamSurfaceRamp(lead, borderSoft);
+}
+
+// Three layers: the weights of layers 0, 1, 2, summing to 1.
+float3 tamSurfaceLayerWeights(float2 lead, float borderSoft) {
+    float3 score = float3(0.0, lead);
+    float3 margin = score - max(score.yzx, score.zxy);
+    float3 w = float3(tamSurfaceRamp(margin.x, borderSoft), tamSurfaceRamp(margin.y, borderSoft),
+                      tamSurfaceRamp(margin.z, borderSoft));
+    return w / (w.x + w.y + w.z);
+}
+
+// The soft alternative for an engine that cross-fades: the asset's
+// _TAMGEN_WEIGHTS, interpolated, normalised (the previewer keeps borders hard).
+float3 tamSurfaceSoftWeights(float3 weights) {
+    return weights / max(weights.x + weights.y + weights.z, 1e-6);
+}
+
+// The surface blend of both tone modes over three layers (fewer: pass 0 leads
+// that lose, or call the single-layer sampler).  Each layer samples with its
+// own derivatives, taken outside any branch.
+float tamSampleSurfaceRGB(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[TAM_TEXTURES],
+                          float2 uv0, float2 uv1, float2 uv2, float2 lead, float borderSoft) {
+    float3 lw = tamSurfaceLayerWeights(lead, borderSoft);
+    return lw.x * tamSampleRGBGrad(tam, s, w, uv0, ddx(uv0), ddy(uv0))
+         + lw.y * tamSampleRGBGrad(tam, s, w, uv1, ddx(uv1), ddy(uv1))
+         + lw.z * tamSampleRGBGrad(tam, s, w, uv2, ddx(uv2), ddy(uv2));
+}
+
+float tamSampleSurfaceThreshold(Texture2D thresholdInk, SamplerState s, float centre,
+                                float2 uv0, float2 uv1, float2 uv2, float2 lead,
+                                float borderSoft) {
+    float3 lw = tamSurfaceLayerWeights(lead, borderSoft);
+    return lw.x * tamSampleThresholdGrad(thresholdInk, s, centre, uv0, ddx(uv0), ddy(uv0))
+         + lw.y * tamSampleThresholdGrad(thresholdInk, s, centre, uv1, ddx(uv1), ddy(uv1))
+         + lw.z * tamSampleThresholdGrad(thresholdInk, s, centre, uv2, ddx(uv2), ddy(uv2));
+}
