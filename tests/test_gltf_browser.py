@@ -47,7 +47,9 @@ def assets(tmp_path_factory) -> Path:
 
     folder = tmp_path_factory.mktemp("gltf-site") / "site"
     pencil = tamgen.load_pack(bundled_pack_path("pencil"))
-    export_pack(pencil, folder, "web")
+    # --uv surface: the export then holds gltf-example.html and three.js's GLTFLoader.
+    export_pack(pencil, folder, "web", web_content=web.WebContent(
+        meshes=(web.default_mesh(),), surface=True, uv="surface"))
     for model in MODELS:
         write_glb(pencil, model, folder / f"{model}.glb")
     return folder

@@ -11,7 +11,9 @@ scripts.  Its files::
     tamgen-shaders.js   GLSL ES 3.00 generated from shaders/ at export time
     tamgen-data.js      the packs and meshes
     tam-material.js     ES module: a pack as a three.js material (shaders inside)
+    tam-gltf.js         ES module: a GLTFLoader plugin for `tamgen export --format gltf` assets
     three-example.html  tam-material.js on a three.js scene (serve the folder over http)
+    gltf-example.html   with --uv surface: a .glb through GLTFLoader + tam-gltf.js
     three/              three.js r170 (MIT), so the example needs no network
     manifest.json       what the folder holds
 
@@ -48,10 +50,11 @@ THREE_VERSION = "0.170.0"  # the vendored build in webassets/three/
 PAGE_PROGRAMS = ("sketch", "toon", "lines", "depth_copy")
 # Copied as they are; index.html and tam-material.js are filled in.
 STATIC_FILES = ("viewer.js", "chains.js", "three-example.html", "three-example.js",
-                "tam-gltf.js", "gltf-example.html", "gltf-example.js",
-                "three/three.module.min.js",
-                "three/addons/loaders/GLTFLoader.js", "three/addons/utils/BufferGeometryUtils.js",
-                "three/LICENSE")
+                "tam-gltf.js", "three/three.module.min.js", "three/LICENSE")
+# With surface coordinates (--uv surface), also the page that draws a tamgen .glb through
+# three.js's GLTFLoader (r170, MIT) and tam-gltf.js (left out otherwise: 140 kB).
+GLTF_FILES = ("gltf-example.html", "gltf-example.js", "three/addons/loaders/GLTFLoader.js",
+              "three/addons/utils/BufferGeometryUtils.js")
 DEFAULT_MESH = "goblet"
 
 
@@ -282,7 +285,7 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
         "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP)).replace(
         "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft()))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
-    for name in STATIC_FILES:
+    for name in STATIC_FILES + (GLTF_FILES if content.surface else ()):
         target = folder / name
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(_asset_bytes(name))
@@ -297,7 +300,10 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
                                            "triangles": m["surface"]["triangles"]}}
                               if "surface" in m else {})} for m in meshes]
     manifest["three_js"] = {"module": "tam-material.js", "example": "three-example.html",
-                            "gltf_plugin": "tam-gltf.js", "gltf_example": "gltf-example.html",
+                            "gltf_plugin": "tam-gltf.js",
+                            **({"gltf_example": "gltf-example.html (opens model.glb or "
+                                                "?glb=NAME.glb beside it)"}
+                               if content.surface else {}),
                             "vendored": f"three/three.module.min.js (three.js {THREE_VERSION}, "
                                         "MIT, three/LICENSE)"}
     manifest["layout"] = ("packs in the packed-rgb layout (tone t = channel 'rgb'[t % 3] of "
