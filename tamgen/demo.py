@@ -200,8 +200,10 @@ silhouette edges, rendered through OpenGL by {esc(renderer)}. Generated {time.st
         "%Y-%m-%d")}. <a href="overview.png">All in one picture</a>.</p>
 <h2>Live viewer</h2>
 <p>The same shaders in your browser (WebGL2, no server needed): drag to turn the model, right
-or shift drag to move the light, wheel to zoom; pick any bundled model and pack.
-<a href="viewer/index.html">Open it on its own</a>.</p>
+or shift drag to move the light, wheel to zoom; pick any bundled model and pack, and screen
+or surface coordinates (U: the surface column, strokes along the form).
+<a href="viewer/index.html">Open it on its own</a>, or
+<a href="viewer/index.html?uv=surface">on the surface</a>.</p>
 <iframe src="viewer/index.html" title="live viewer: every bundled model and pack"
  width="960" height="600" style="border: 1px solid #ddd; max-width: 100%;"></iframe>
 <h2>Turntable</h2>

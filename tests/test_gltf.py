@@ -155,7 +155,7 @@ def test_goblet_size(pencil, tmp_path):
 
 def test_command_line(tmp_path, capsys):
     out = tmp_path / "goblet.glb"
-    code, stdout, err = run(["export", "pencil", "--format", "gltf", "--mesh", "goblet",
+    code, _, err = run(["export", "pencil", "--format", "gltf", "--mesh", "goblet",
                              "-o", out, "--direction", "0,1,0", "--tiles", "3",
                              "--smooth-angle", "40"], capsys)
     assert code == 0, err
@@ -181,8 +181,11 @@ def test_command_line(tmp_path, capsys):
 def test_bad_input_is_one_line(tmp_path, capsys):
     empty = tmp_path / "empty.obj"
     empty.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    line = tmp_path / "line.obj"
+    line.write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3\nf 2 3 4\n")
     cases = [
         (["--mesh", empty], 1),
+        (["--mesh", line], 1),                  # faces, but none with area
         (["--mesh", tmp_path / "missing.obj"], 1),
         (["--uv", "mesh"], 1),                  # the goblet has no UVs
         (["--uv", "screen"], 2),

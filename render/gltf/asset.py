@@ -193,6 +193,11 @@ def build_asset(pack: Pack, mesh: MeshData, options: GltfOptions, *,
         raise RenderError(f"unknown uv mode {options.uv!r}; choose surface or mesh")
     if mesh.n_faces == 0:
         raise RenderError(f"{mesh.name} has no faces; a glTF asset needs a triangle mesh")
+    p = np.asarray(mesh.positions, np.float64)[np.asarray(mesh.faces, np.int64)]
+    if not (np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1) > 1e-12).any():
+        raise RenderError(f"every face of {mesh.name} is degenerate (no area: its corners lie "
+                          "on a line or a point), so it has no surface to hatch; give a mesh "
+                          "with real faces")
     closed = bool(mesh.topology is not None and mesh.topology.closed)
     b = GlbBuilder()
     notes: list[str] = []

@@ -114,6 +114,8 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     # Only a --mesh the user gave is refused for formats other than web.
     content = web_content(loaded, fmt, mesh if "mesh" in given else None, also,
                           uv=uv or "screen", direction=direction)
+    if content is not None and content.surface:
+        _surface_notes(content)
     # progress_bar draws nothing off a terminal (logs, pipes) or under --quiet.
     with progress_bar(n_steps(loaded, fmt), f"exporting {fmt}", quiet) as bar:
         path = export_pack(loaded, target, fmt, force=force, progress=bar, web_content=content)
@@ -147,6 +149,22 @@ def _export_gltf(pack: str, out: str, mesh: str, uv: str, direction: Any, tiles:
         f"triangles ({result.source_faces} in the mesh), {result.vertices} vertices, "
         f"{loaded.n_tones} tones x {loaded.n_levels} levels, {uv} coordinates, "
         f"{result.bytes / 1e6:.2f} MB", quiet)
+
+
+def _surface_notes(content: Any) -> None:
+    """The note `render --uv surface` prints for a mesh whose curvature cannot be estimated.
+
+    The surface maps computed here are cached, so the export reads them back.
+    """
+    from tamgen.render.direction_field import DEFAULT_DIRECTION
+    from tamgen.render.surface import surface_map
+
+    for mesh in content.meshes:
+        if not surface_map(mesh, content.direction).estimated:
+            axis = ",".join(f"{v:g}" for v in DEFAULT_DIRECTION)
+            click.echo(f"note: the curvature of {mesh.name} cannot be estimated (flat, "
+                       f"degenerate or too few faces); strokes follow the fixed direction "
+                       f"{axis}", err=True)
 
 
 def _read_mesh(mesh: str, up: str) -> Any:
