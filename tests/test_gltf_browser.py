@@ -52,6 +52,11 @@ def assets(tmp_path_factory) -> Path:
         meshes=(web.default_mesh(),), surface=True, uv="surface"))
     for model in MODELS:
         write_glb(pencil, model, folder / f"{model}.glb")
+    from surface_meshes import cylinder
+
+    tube = folder.parent / "tube.obj"
+    cylinder(with_uv=True).export(tube)
+    write_glb(pencil, tube, folder / "tube-mesh.glb", uv="mesh")
     return folder
 
 
@@ -206,3 +211,18 @@ def test_vendored_gltf_loader_is_the_npm_release(request):
     for name in ("loaders/GLTFLoader.js", "utils/BufferGeometryUtils.js"):
         assert (vendored / name).read_bytes() == \
             (package / "examples" / "jsm" / name).read_bytes()
+
+
+def test_mesh_uvs_through_the_plugin(browser, assets, tmp_path, request):
+    """``--uv mesh``: the plugin samples the mesh's own UVs (TEXCOORD_0), strokes and all."""
+    site = site_with_three(assets, tmp_path, request, OLDEST)
+    with _Quiet(site) as server:
+        page = open_page(browser, f"{server.url}gltf-example.html?glb=tube-mesh.glb&ui=0"
+                                  "&light=70,10&rotate=0,20")
+        assert page.evaluate("tamGltf.materials.map(m => m.uvMode)") == ["mesh"]
+        img = settle(page)
+        assert_drawn(img)
+        g = img.astype(float).mean(axis=2)
+        ink = g < 250
+        step = np.abs(np.diff(g, axis=1))[ink[:, 1:] & ink[:, :-1]]
+        assert (step > 100).mean() > 0.05, "no strokes"
