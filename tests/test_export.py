@@ -143,7 +143,7 @@ def test_manifest_describes_the_export(tmp_path, pack_dir, fmt):
         assert part.strip() in reference
     assert "#define TAM_TONES 6" in (out / manifest["glsl"]).read_text()
     # Every file the manifest names exists, and nothing else was written.
-    named = {"manifest.json", manifest["glsl"], manifest["glsl_reference"]}
+    named = {"manifest.json", manifest["glsl"], manifest["glsl_reference"], manifest["hlsl"]}
     if fmt == "packed-rgb":
         named |= {f for image in manifest["images"] for f in image["files"]}
     else:
