@@ -88,7 +88,10 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     """Export PACK (a pack folder, or the bundled `pencil` / `ink`) with its own mip levels.
 
     Every export carries manifest.json (tones, channels or slices, levels,
-    linear colour space) and tam_sampling.glsl, the GLSL that blends the tones.
+    linear colour space), tam_sampling.glsl, the GLSL that blends the tones,
+    and tam_sampling.hlsl, the same in HLSL. --format gltf writes one .glb
+    instead: the pack on --mesh with its surface coordinates, for engines and
+    three.js (tam-gltf.js in a web export reads it).
     """
     from ..atomic import check_target
 
