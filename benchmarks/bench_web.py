@@ -53,15 +53,16 @@ def first_frame(url: str, expression: str) -> float:
 
 
 def export(folder: Path, mesh, surface: bool = False) -> Path:
+    from tamgen.render.web import export as web
+
     import tamgen
     from tamgen.bundled import bundled_pack_path
-    from tamgen.export import export_pack, web
 
     pack = tamgen.load_pack(bundled_pack_path("pencil"))
     # What `tamgen export pencil --format web [--uv surface]` holds.
     content = web.WebContent(meshes=(mesh,), surface=surface, uv="surface" if surface else "screen")
     folder.parent.mkdir(parents=True, exist_ok=True)
-    return export_pack(pack, folder, "web", web_content=content)
+    return web.export_web(pack, folder, content)
 
 
 def main() -> None:
@@ -70,9 +71,8 @@ def main() -> None:
     args = parser.parse_args()
 
     from headless_chromium import find_chromium
-    from tamgen.render.models import torus
-
-    from tamgen.export import web
+    from tamgen.render.mesh.shapes import torus
+    from tamgen.render.web import export as web
 
     if find_chromium() is None:
         raise SystemExit("no chromium; apt-get install chromium")

@@ -18,7 +18,7 @@ from npm_packages import validate_gltf
 from PIL import Image
 from surface_meshes import cylinder, messy_scan, plane
 from tamgen.render.gltf import EXTENSION, accessor_array, read_glb, view_bytes, write_glb
-from tamgen.render.models import list_models
+from tamgen.render.mesh.models import list_models
 
 import tamgen
 from tamgen.bundled import bundled_pack_path
@@ -83,9 +83,9 @@ def test_real_meshes_and_mesh_uvs_validate(pencil, tmp_path, request):
 
 
 def test_asset_holds_what_the_previewer_draws(pencil, tmp_path):
-    from tamgen.render.meshes import orient, resolve_mesh
-    from tamgen.render.normals import shading_mesh
-    from tamgen.render.surface import default_tiles, surface_map, surface_vertices
+    from tamgen.render.mesh.meshes import orient, resolve_mesh
+    from tamgen.render.mesh.normals import shading_mesh
+    from tamgen.render.surface.mapping import default_tiles, surface_map, surface_vertices
 
     from tamgen.export.packed_rgb import pack_level
     from tamgen.threshold import cached_threshold

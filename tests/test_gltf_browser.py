@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from headless_chromium import Browser, find_chromium
 from npm_packages import npm_package
+from tamgen.render import web
 from test_web_browser import _Quiet
 
 import tamgen
 from tamgen.bundled import bundled_pack_path
-from tamgen.export import export_pack, web
 
 pytestmark = pytest.mark.skipif(find_chromium() is None,
                                 reason="no chromium executable (apt-get install chromium)")
@@ -48,8 +48,8 @@ def assets(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("gltf-site") / "site"
     pencil = tamgen.load_pack(bundled_pack_path("pencil"))
     # --uv surface: the export then holds gltf-example.html and three.js's GLTFLoader.
-    export_pack(pencil, folder, "web", web_content=web.WebContent(
-        meshes=(web.default_mesh(),), surface=True, uv="surface"))
+    web.export_web(pencil, folder, web.WebContent(
+        meshes=(web.export.default_mesh(),), surface=True, uv="surface"))
     for model in MODELS:
         write_glb(pencil, model, folder / f"{model}.glb")
     from surface_meshes import cylinder
@@ -206,8 +206,8 @@ def test_gltf_example_from_a_file_says_how_to_serve_it(browser, assets):
 
 
 def test_vendored_gltf_loader_is_the_npm_release(request):
-    package = npm_package(request.config.cache, "three", web.THREE_VERSION)
-    vendored = Path(web.__file__).parent / "webassets" / "three" / "addons"
+    package = npm_package(request.config.cache, "three", web.export.THREE_VERSION)
+    vendored = Path(web.export.__file__).parent / "assets" / "three" / "addons"
     for name in ("loaders/GLTFLoader.js", "utils/BufferGeometryUtils.js"):
         assert (vendored / name).read_bytes() == \
             (package / "examples" / "jsm" / name).read_bytes()

@@ -97,8 +97,11 @@ def test_the_compiler_rejects_a_broken_shader(tmp_path):
 
 def test_every_export_ships_the_hlsl(tmp_path):
     pencil = tamgen.load_pack(bundled_pack_path("pencil"))
+    from tamgen.render.web import export_web
+
     for fmt in ("packed-rgb", "array", "dds", "threshold", "web"):
-        out = export_pack(pencil, tmp_path / fmt, fmt)
+        out = export_web(pencil, tmp_path / fmt) if fmt == "web" else \
+            export_pack(pencil, tmp_path / fmt, fmt)
         text = (out / HLSL_NAME).read_text()
         assert "float tamSampleSurfaceThreshold(" in text and "#define TAM_TONES 6" in text
         import json

@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from cli_run import run
 from headless_chromium import Browser, find_chromium
+from tamgen.render import web
 from test_gltf_browser import MAX_MEAN, MAX_OFF, figures
 
 import tamgen
 from tamgen.bundled import bundled_pack_path
-from tamgen.export import web
 
 pytestmark = pytest.mark.skipif(find_chromium() is None,
                                 reason="no chromium executable (apt-get install chromium)")
@@ -87,10 +87,8 @@ def test_surface_mode_matches_the_previewer(browser, tmp_path, capsys, model):
 
 
 def test_without_surface_coordinates_the_switch_is_off(browser, tmp_path):
-    from tamgen.export import export_pack
-
     pencil = tamgen.load_pack(bundled_pack_path("pencil"))
-    out = export_pack(pencil, tmp_path / "web", "web")
+    out = web.export_web(pencil, tmp_path / "web")
     page = open_viewer(browser, out, "uv=surface")
     assert page.evaluate("tamViewer.drawn.uv") == "screen"
     assert page.evaluate("document.querySelector('input[name=uv][value=surface]').disabled")
@@ -98,7 +96,7 @@ def test_without_surface_coordinates_the_switch_is_off(browser, tmp_path):
 
 
 def test_gallery_viewer_shows_the_surface_column(browser, tmp_path):
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.models import list_models
 
     models = list_models()
     folder = web.write_viewer(tmp_path / "viewer",

@@ -42,14 +42,14 @@ def n_steps(pack: Any) -> int:
     """Progress steps of :func:`write_glb`: the surface map's, then one per image."""
     from tamgen.export.packed_rgb import n_images
 
-    from ..surface import STAGES
+    from ..surface.mapping import STAGES
 
     return STAGES + n_images(pack.n_tones) * pack.n_levels
 
 
 def prepare(mesh: Any, up: str = "y") -> Any:
     """A mesh (file, bundled model name, trimesh or MeshData) as the previewer prepares it."""
-    from ..meshes import check_up, orient, resolve_mesh
+    from ..mesh.meshes import check_up, orient, resolve_mesh
 
     return orient(resolve_mesh(mesh), check_up(up))
 
@@ -93,9 +93,9 @@ def write_glb(pack: Any, mesh: Any, out: str | os.PathLike, *, uv: str = "surfac
     from tamgen.errors import TamgenError
     from tamgen.export import resolve, validate
 
-    from ..direction_field import parse_direction
     from ..errors import RenderError
-    from ..normals import check_smooth_angle
+    from ..mesh.normals import check_smooth_angle
+    from ..surface.direction_field import parse_direction
 
     out = Path(out)
     # Refuse an existing output first, before the slow work (as every export does).

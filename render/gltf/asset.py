@@ -8,7 +8,7 @@ fallback material and ignores the rest):
   sphere, ``--up`` turned to +Y, as glTF has it), one primitive per number
   of patch layers that can show on its faces (1, 2, 3), each with its own
   material (``extensions.TAMGEN_hatching.surface_layers``): the triangles
-  and vertices :func:`tamgen.render.surface.surface_vertices` gives the
+  and vertices :func:`tamgen.render.surface.mapping.surface_vertices` gives the
   previewer, normals split by the smoothing angle;
 * per vertex: ``POSITION``, ``NORMAL``, the mesh's own UVs as ``TEXCOORD_0``
   (when it has them), ``COLOR_0`` (when it has colours), each layer's
@@ -40,7 +40,7 @@ from tamgen import __version__
 from tamgen.pack import Pack
 
 from ..errors import RenderError
-from ..meshes import MeshData
+from ..mesh.data import MeshData
 from .glb import ELEMENT_ARRAY_BUFFER, GlbBuilder
 
 EXTENSION = "TAMGEN_hatching"
@@ -138,8 +138,7 @@ def _thresholds(b: GlbBuilder, pack: Pack) -> list[int] | None:
 def pack_record(b: GlbBuilder, pack: Pack, tick: Any) -> dict[str, Any]:
     """The extension's ``pack``: images, threshold views and tones, stored in ``b``."""
     from tamgen.threshold import DEFAULT_RAMP
-
-    from ..tone_map import ToneMap, measured_tones
+    from tamgen.tone_map import ToneMap, measured_tones
 
     measured = [float(v) for v in measured_tones(pack)]
     thresholds = _thresholds(b, pack)
@@ -186,7 +185,7 @@ def build_asset(pack: Pack, mesh: MeshData, options: GltfOptions, *,
     RenderError
         The mesh has no faces, or ``uv="mesh"`` and the mesh has no UVs.
     """
-    from ..normals import shading_mesh
+    from ..mesh.normals import shading_mesh
 
     tick = progress or (lambda n: None)
     if options.uv not in UV_MODES:
@@ -279,17 +278,17 @@ def _indices(b: GlbBuilder, index: np.ndarray, n_vertices: int) -> int:
 
 def _surface_primitives(b: GlbBuilder, pack: Pack, mesh: MeshData, options: GltfOptions,
                         tick: Any) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:
-    from ..direction_field import DEFAULT_DIRECTION, parse_direction
-    from ..lapped import LAYERS
-    from ..normals import shading_mesh
-    from ..surface import (
+    from ..mesh.normals import shading_mesh
+    from ..surface.direction_field import DEFAULT_DIRECTION, parse_direction
+    from ..surface.lapped import LAYERS
+    from ..surface.layers import BORDER_SOFT
+    from ..surface.mapping import (
         default_tiles,
         first_hatch_angle,
         hatch_rotation,
         surface_map,
         surface_vertices,
     )
-    from ..surface_layers import BORDER_SOFT
 
     notes = []
     spec = parse_direction(options.direction)
