@@ -11,7 +11,9 @@ scripts.  Its files::
     tamgen-shaders.js   GLSL ES 3.00 generated from shaders/ at export time
     tamgen-data.js      the packs and meshes
     tam-material.js     ES module: a pack as a three.js material (shaders inside)
+    tam-gltf.js         ES module: a GLTFLoader plugin for `tamgen export --format gltf` assets
     three-example.html  tam-material.js on a three.js scene (serve the folder over http)
+    gltf-example.html   with --uv surface: a .glb through GLTFLoader + tam-gltf.js
     three/              three.js r170 (MIT), so the example needs no network
     manifest.json       what the folder holds
 
@@ -49,17 +51,28 @@ THREE_VERSION = "0.170.0"  # the vendored build in assets/three/
 PAGE_PROGRAMS = ("sketch", "toon", "lines", "depth_copy")
 # Copied as they are; index.html and tam-material.js are filled in.
 STATIC_FILES = ("viewer.js", "chains.js", "three-example.html", "three-example.js",
-                "three/three.module.min.js",
-                "three/LICENSE")
+                "tam-gltf.js", "three/three.module.min.js", "three/LICENSE")
+# With surface coordinates (--uv surface), also the page that draws a tamgen .glb through
+# three.js's GLTFLoader (r170, MIT) and tam-gltf.js (left out otherwise: 140 kB).
+GLTF_FILES = ("gltf-example.html", "gltf-example.js", "three/addons/loaders/GLTFLoader.js",
+              "three/addons/utils/BufferGeometryUtils.js")
 DEFAULT_MESH = "goblet"
 
 
 @dataclass(frozen=True)
 class WebContent:
-    """What a web export shows besides its main pack."""
+    """What a web export shows besides its main pack.
+
+    ``surface``: also carry each mesh's lapped surface coordinates (what
+    ``tamgen render --uv surface`` draws, along ``direction``), so the page can
+    switch between screen and surface coordinates; ``uv`` is the one it opens with.
+    """
 
     meshes: tuple[MeshData, ...]
     packs: tuple[Pack, ...] = ()
+    surface: bool = False
+    direction: Any = "curvature"
+    uv: str = "screen"
 
 
 def asset_text(name: str) -> str:
@@ -140,6 +153,39 @@ def mesh_record(mesh: MeshData) -> dict[str, Any]:
     return rec
 
 
+def surface_record(mesh: MeshData, direction: Any = "curvature") -> dict[str, Any]:
+    """A mesh's surface coordinates as the page draws them (the previewer's own arrays).
+
+    The vertices, layers and draw groups of
+    :func:`tamgen.render.surface.mapping.surface_vertices`: per vertex the refined
+    mesh's position, its normal split at the default smoothing angle, colour,
+    each layer's coordinates (model units) and frayed distance; the triangles
+    grouped by the number of layers that can show on them.
+    """
+    from tamgen.render.mesh.normals import shading_mesh
+    from tamgen.render.surface.mapping import surface_map, surface_vertices
+
+    smap = surface_map(mesh, direction)
+    shaded = shading_mesh(smap.mesh)
+    verts = surface_vertices(smap, shaded.normals[shaded.faces.reshape(-1)])
+    c = verts.columns
+    rec: dict[str, Any] = {
+        "vertices": verts.n_vertices,
+        "triangles": len(verts.index) // 3,
+        "position": _floats(c["in_position"]),
+        "normal": _floats(c["in_normal"]),
+        "color": None if smap.mesh.colors is None else _b64(
+            np.clip(np.round(c["in_color"] * 255.0), 0, 255).astype(np.uint8).tobytes()),
+        **{f"uv{k}": _floats(c[f"in_uv{k}"]) for k in range(3)},
+        "distance": _floats(c["in_distance"]),
+        "groups": [list(g) for g in verts.groups],
+        "estimated": bool(smap.estimated),
+    }
+    kind, rec["index"] = _index_array(verts.index)
+    rec["index_type"] = kind
+    return rec
+
+
 def pack_record(pack: Pack) -> dict[str, Any]:
     """A pack as the page reads it.
 
@@ -161,10 +207,15 @@ def pack_record(pack: Pack) -> dict[str, Any]:
         thresholds = [_b64(np.ascontiguousarray(
             np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype("<u2")[::-1]).tobytes())
             for level in tmap.levels]
+    from tamgen.render.surface.mapping import default_tiles, first_hatch_angle
+
     return {
         "name": pack.name,
         "tones": pack.n_tones,
         "sizes": list(pack.sizes),
+        # Surface coordinates: the previewer's default tiles and the first hatch angle.
+        "surface_tiles": default_tiles(pack.sizes[0]),
+        "hatch_angle": first_hatch_angle(pack),
         "measured": [float(v) for v in measured_tones(pack)],
         "images": [[_b64(png_bytes(pack_level(pack, k, m))) for m in range(pack.n_levels)]
                    for k in range(n_images(pack.n_tones))],
@@ -211,9 +262,13 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
         if p is pack:
             progress.update(n_images(p.n_tones) * p.n_levels)
     meshes = [mesh_record(m) for m in content.meshes]
+    if content.surface:
+        for rec, m in zip(meshes, content.meshes, strict=True):
+            rec["surface"] = surface_record(m, content.direction)
     from tamgen.threshold import DEFAULT_RAMP
 
-    data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP}
+    data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP,
+            "border_soft": _border_soft(), "uv": content.uv if content.surface else "screen"}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
@@ -227,9 +282,10 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
                         for name in ("sketch", "toon") for stage in glsl_es.STAGES}
     material = asset_text("tam-material.js").replace(
         "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1)).replace(
-        "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP))
+        "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP)).replace(
+        "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft()))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
-    for name in STATIC_FILES:
+    for name in STATIC_FILES + (GLTF_FILES if content.surface else ()):
         target = folder / name
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(_asset_bytes(name))
@@ -239,8 +295,15 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     manifest["packs"] = [{"name": p.name, "tones": p.n_tones, "sizes": list(p.sizes)}
                          for p in packs]
     manifest["meshes"] = [{"name": m["name"], "vertices": m["vertices"],
-                           "triangles": m["triangles"]} for m in meshes]
+                           "triangles": m["triangles"],
+                           **({"surface": {"vertices": m["surface"]["vertices"],
+                                           "triangles": m["surface"]["triangles"]}}
+                              if "surface" in m else {})} for m in meshes]
     manifest["three_js"] = {"module": "tam-material.js", "example": "three-example.html",
+                            "gltf_plugin": "tam-gltf.js",
+                            **({"gltf_example": "gltf-example.html (opens model.glb or "
+                                                "?glb=NAME.glb beside it)"}
+                               if content.surface else {}),
                             "vendored": f"three/three.module.min.js (three.js {THREE_VERSION}, "
                                         "MIT, three/LICENSE)"}
     manifest["layout"] = ("packs in the packed-rgb layout (tone t = channel 'rgb'[t % 3] of "
@@ -248,6 +311,12 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
                           "shaders are GLSL ES 3.00 generated from tamgen's shaders/")
     write_manifest(manifest, folder)
     return manifest
+
+
+def _border_soft() -> float:
+    from tamgen.render.surface.layers import BORDER_SOFT
+
+    return float(BORDER_SOFT)
 
 
 def export_web(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike,
@@ -308,8 +377,9 @@ def page_size(folder: Path) -> dict[str, int]:
     return {"page": page, "total": total}
 
 
-def web_content(mesh: str | None = None, also: tuple[str, ...] | list[str] = ()) -> WebContent:
-    """The command line's ``--mesh`` / ``--also`` as :class:`WebContent`.
+def web_content(mesh: str | None = None, also: tuple[str, ...] | list[str] = (),
+                uv: str = "screen", direction: Any = "curvature") -> WebContent:
+    """The command line's ``--mesh`` / ``--also`` / ``--uv`` / ``--direction`` as WebContent.
 
     Everything is read here, before any output exists, so a bad mesh or pack
     costs one line and writes nothing.
@@ -318,7 +388,8 @@ def web_content(mesh: str | None = None, also: tuple[str, ...] | list[str] = ())
 
     meshes = (prepare_mesh(mesh),) if mesh is not None else (default_mesh(),)
     extra = tuple(resolve(name) for name in also)
-    return WebContent(meshes=meshes, packs=extra)
+    return WebContent(meshes=meshes, packs=extra, surface=uv == "surface",
+                      direction=direction, uv=uv)
 
 
 def read_web(path: str | os.PathLike, pack: int = 0) -> list[list[np.ndarray]]:
@@ -365,6 +436,8 @@ def write_viewer(folder: str | os.PathLike, packs: list[Pack], models: list[str]
     """
     folder = Path(folder)
     folder.mkdir()
-    content = WebContent(meshes=tuple(prepare_mesh(m) for m in models), packs=tuple(packs[1:]))
+    # The gallery's live viewer switches to surface coordinates too (its surface column).
+    content = WebContent(meshes=tuple(prepare_mesh(m) for m in models), packs=tuple(packs[1:]),
+                         surface=True)
     write_into(packs[0], folder, _NoProgress(), content)
     return folder
