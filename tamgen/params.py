@@ -142,8 +142,9 @@ class Params:
         if self.style == "image" and not self.stroke_image:
             bad("style", "the image style needs a stroke image: set stroke_image to its path "
                 "(--stroke PATH on the command line)")
-        if not _is_pow2(self.size) or not 32 <= self.size <= 2048:
-            bad("size", f"{self.size} is not a power of two from 32 to 2048 (try 256)")
+        lo, hi = BOUNDS["size"]
+        if not _is_pow2(self.size) or not lo <= self.size <= hi:
+            bad("size", f"{self.size} is not a power of two from {lo} to {hi} (try 256)")
         if not _is_pow2(self.min_size) or not 1 <= self.min_size <= self.size:
             bad("min_size", f"{self.min_size} must be a power of two from 1 to the size "
                 f"({self.size}); try 8")
@@ -154,8 +155,9 @@ class Params:
             if any(b <= a for a, b in itertools.pairwise(t)):
                 bad("targets", "targets must increase from light to dark, e.g. 0.1,0.3,0.5")
             self.tones = len(t)
-        if not 1 <= self.tones <= 64:
-            bad("tones", f"{self.tones} is out of range; use 1 to 64 tones")
+        lo, hi = BOUNDS["tones"]
+        if not lo <= self.tones <= hi:
+            bad("tones", f"{self.tones} is out of range; use {lo} to {hi} tones")
         lo, hi = _pair(self.tone_range, "tone_range")
         if not 0.0 < lo <= hi < 1.0:
             bad("tone_range", "give two darknesses 0 < light <= dark < 1")
@@ -164,8 +166,9 @@ class Params:
         lmin, lmax = _pair(self.length_range, "length_range")
         if not 0.0 < lmin <= lmax <= 1.0:
             bad("length_range", "give two tile fractions 0 < shortest <= longest <= 1")
-        if not 0.1 <= self.width <= 32:
-            bad("width", f"{self.width} px is out of range; use 0.1 to 32 px")
+        lo, hi = BOUNDS["width"]
+        if not lo <= self.width <= hi:
+            bad("width", f"{self.width} px is out of range; use {lo:g} to {hi:g} px")
         dmin, dmax = _pair(self.darkness_range, "darkness_range")
         if not 0.0 < dmin <= dmax <= 1.0:
             bad("darkness_range", "give two coverages 0 < min <= max <= 1")
@@ -178,15 +181,32 @@ class Params:
             bad("hatching", 'give a list like [{"from_tone": 0, "angles": [40]}, '
                 '{"from_tone": 3, "angles": [130]}]')
         for name in ("pressure", "bend", "wobble", "grain", "angle_jitter", "overshoot"):
-            if getattr(self, name) < 0:
+            if getattr(self, name) < BOUNDS[name][0]:
                 bad(name, "must not be negative")
-        if self.grain > 1 or self.pressure > 1:
-            bad("grain" if self.grain > 1 else "pressure", "must be between 0 and 1")
+        for name in ("grain", "pressure"):
+            if getattr(self, name) > BOUNDS[name][1]:
+                bad(name, "must be between 0 and 1")
         if not _is_pow2(self.pyramid_min):
             bad("pyramid_min", "must be a power of two")
         if self.pyramid_weight < 0:
             bad("pyramid_weight", "must not be negative")
         return self
+
+
+# The ranges validate() checks, as data: a user interface shows them as its controls
+# limits (tamgen author) while the messages stay validate()'s own.  (low, high), None
+# unbounded; a pair field's bounds hold for both its values; sizes and pyramid_min must
+# also be powers of two, tone_range, targets, length_range, darkness_range and
+# taper_range exclude 0 (and tone_range and targets 1).
+BOUNDS: dict[str, tuple[Any, Any]] = {
+    "tones": (1, 64), "size": (32, 2048), "min_size": (1, 2048),
+    "candidates": (1, None), "candidates_dark": (1, None),
+    "width": (0.1, 32.0), "angle_jitter": (0.0, None),
+    "pressure": (0.0, 1.0), "grain": (0.0, 1.0), "bend": (0.0, None), "wobble": (0.0, None),
+    "overshoot": (0.0, None), "pyramid_weight": (0.0, None), "pyramid_min": (1, None),
+    "targets": (0.0, 1.0), "tone_range": (0.0, 1.0), "length_range": (0.0, 1.0),
+    "darkness_range": (0.0, 1.0), "taper_range": (0.0, 1.0),
+}
 
 
 def _is_pow2(n: Any) -> bool:
