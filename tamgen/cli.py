@@ -27,6 +27,7 @@ COMMANDS = {
     "demo": "tamgen.demo:demo_cmd",
     "cache": "tamgen.cache_cli:cache_cmd",
     "batch": "tamgen.batch:batch_cmd",
+    "author": "tamgen.author.cli:author_cmd",
 }
 
 

@@ -190,7 +190,7 @@
       return;
     }
     var first = parseState(data);
-    if (window.createImageBitmap) decodePack(data.packs[first.pack]);
+    if (window.createImageBitmap && !data.packs[first.pack].live) decodePack(data.packs[first.pack]);
     var canvas = document.getElementById("view");
     var gl = canvas.getContext("webgl2", {antialias: false, depth: false, alpha: false,
                                           preserveDrawingBuffer: true});
@@ -307,6 +307,7 @@
       if (packTextures[i]) return Promise.resolve(packTextures[i]);
       var rec = data.packs[i];
       var levels = rec.sizes.length;
+      if (rec.live) return Promise.resolve(uploadLivePack(i, rec));
       return decodePack(rec).then(function (bitmaps) {
         api.timings.decoded = api.timings.decoded || performance.now();
         var textures = bitmaps.map(function (lv) {
@@ -363,7 +364,8 @@
       gl.texStorage2D(gl.TEXTURE_2D, levels, fmt, rec.sizes[0], rec.sizes[0]);
       gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
       for (var m = 0; m < levels; m++) {
-        var raw = typed(rec.thresholds[m], "u16"), size = rec.sizes[m], n = raw.length;
+        var raw = typeof rec.thresholds[m] === "string" ? typed(rec.thresholds[m], "u16")
+          : rec.thresholds[m], size = rec.sizes[m], n = raw.length;
         var ink = inks[m], data, type = norm16 ? gl.UNSIGNED_SHORT : floatLinear ? gl.FLOAT
           : gl.HALF_FLOAT;
         data = floatLinear && !norm16 ? new Float32Array(2 * n) : new Uint16Array(2 * n);
@@ -482,6 +484,39 @@
       if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
       var mesh = meshAt(state.model), pack = packTextures[state.pack];
       if (state.mode === "sketch" && !pack) { requestPack(); return; }
+      // Two packs side by side (tamgen author): the same model, view and light in each half.
+      var compare = state.compare === null || state.compare === undefined ||
+        !data.packs[state.compare] ? null : state.compare;
+      var other = compare === null ? null : packTextures[compare];
+      if (compare !== null && state.mode === "sketch" && !other) { requestPack(compare); return; }
+      var threshold;
+      if (compare === null) {
+        threshold = drawView(mesh, pack, w, h, 0, dpr);
+      } else {
+        var half = Math.max(1, Math.floor(w / 2)), paper = unit(state.paper);
+        gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+        gl.clearColor(paper[0], paper[1], paper[2], 1);
+        gl.clear(gl.COLOR_BUFFER_BIT);
+        threshold = drawView(mesh, pack, half, h, 0, dpr);
+        drawView(mesh, other, half, h, w - half, dpr);
+      }
+      api.glError = gl.getError();
+      api.frames++;
+      api.drawn = {model: state.model, pack: state.pack, mode: state.mode, compare: compare,
+                   tone: state.mode === "sketch" ? (threshold ? "threshold" : "blend") : null};
+      if (api.firstFrameMs === null) {
+        var px = new Uint8Array(4);
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);  // wait for the GPU
+        api.firstFrameMs = api.timings.frame = performance.now();
+        setTimeout(api.warmUp, 0);
+      }
+      api.ready = true;
+      if (api.onFrame) api.onFrame(api.frames);
+    }
+
+    // One view of the model with one pack into the canvas's columns x0 .. x0 + w;
+    // returns whether it was drawn with the threshold map.
+    function drawView(mesh, pack, w, h, x0, dpr) {
       var t = ensureTargets(w, h), g = uploadMesh(mesh);
       var view = viewSetup(w, h, state.rotate[0], state.rotate[1], state.zoom);
       var paper = unit(state.paper);
@@ -558,19 +593,9 @@
       gl.blitFramebuffer(0, 0, w, h, 0, 0, w, h, gl.COLOR_BUFFER_BIT, gl.NEAREST);
       gl.bindFramebuffer(gl.READ_FRAMEBUFFER, t.resolveFbo);
       gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
-      gl.blitFramebuffer(0, 0, w, h, 0, 0, w, h, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+      gl.blitFramebuffer(0, 0, w, h, x0, 0, x0 + w, h, gl.COLOR_BUFFER_BIT, gl.NEAREST);
       gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-      api.glError = gl.getError();
-      api.frames++;
-      api.drawn = {model: state.model, pack: state.pack, mode: state.mode,
-                   tone: state.mode === "sketch" ? (threshold ? "threshold" : "blend") : null};
-      if (api.firstFrameMs === null) {
-        var px = new Uint8Array(4);
-        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);  // wait for the GPU
-        api.firstFrameMs = api.timings.frame = performance.now();
-        setTimeout(api.warmUp, 0);
-      }
-      api.ready = true;
+      return threshold;
     }
 
     // The frame's resolved depth on the CPU, top row first (render/chains.py cuts
@@ -681,8 +706,8 @@
       try { draw(); } catch (err) { fail(err); }
     }
 
-    function requestPack() {
-      var i = state.pack;
+    function requestPack(which) {
+      var i = which === undefined ? state.pack : which;
       if (packLoading === i) return;
       packLoading = i;
       loadPack(i).then(function () { packLoading = null; redraw(); }, fail);
@@ -708,6 +733,54 @@
             for (var c = 0; c < 3; c++) out.push(px[4 * (y * size + x) + c]);
         return out;
       });
+    };
+
+    // ------------------------------------------------------------ live content
+    // tamgen author hands the page new packs and meshes while it is open.  A live
+    // pack record carries its levels as raw arrays instead of PNGs: rec.live.rgb[k][m]
+    // (RGB bytes, rows bottom first) and rec.live.thresholds[m] (16-bit, rows bottom
+    // first) or null; rec.thresholds is truthy when the threshold map is there.
+
+    function uploadLivePack(i, rec) {
+      var levels = rec.sizes.length;
+      gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+      var textures = rec.live.rgb.map(function (lv) {
+        var tex = gl.createTexture();
+        gl.bindTexture(gl.TEXTURE_2D, tex);
+        gl.texStorage2D(gl.TEXTURE_2D, levels, gl.RGB8, rec.sizes[0], rec.sizes[0]);
+        for (var m = 0; m < levels; m++)
+          gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, rec.sizes[m], rec.sizes[m], gl.RGB,
+                           gl.UNSIGNED_BYTE, lv[m]);
+        mipChainSampling(levels);
+        return tex;
+      });
+      var thresholds = rec.live.thresholds ? uploadThresholds(
+        {tones: rec.tones, sizes: rec.sizes, thresholds: rec.live.thresholds}, textures) : null;
+      packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
+                         tile: rec.sizes[0], levels: levels, measured: rec.measured};
+      return packTextures[i];
+    }
+
+    function releasePack(i) {
+      var p = packTextures[i];
+      if (!p) return;
+      p.textures.forEach(function (tex) { gl.deleteTexture(tex); });
+      if (p.thresholds) gl.deleteTexture(p.thresholds);
+      delete packTextures[i];
+    }
+
+    // Put pack record ``rec`` in slot i (a new slot when i === data.packs.length).
+    api.putPack = function (i, rec) {
+      releasePack(i);
+      data.packs[i] = rec;
+      if (packLoading === i) packLoading = null;
+      redraw();
+    };
+    // Put mesh record ``rec`` (as tamgen export --format web writes it) in slot i.
+    api.putMesh = function (i, rec) {
+      data.meshes[i] = rec;
+      decoded[i] = undefined;
+      redraw();
     };
 
     canvas.addEventListener("webglcontextlost", function (e) {
@@ -820,6 +893,8 @@
     }
     window.addEventListener("keydown", function (e) {
       if (e.ctrlKey || e.metaKey || e.altKey) return;
+      // A page around the viewer may keep keys for its own controls (tamgen author).
+      if (e.target && e.target.closest && e.target.closest("[data-own-keys]")) return;
       var tag = e.target && e.target.tagName;
       if (tag === "INPUT" || tag === "SELECT" || tag === "TEXTAREA") {
         if (e.key.length === 1 && e.target.type !== "checkbox" && e.target.type !== "radio") return;

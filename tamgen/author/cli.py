@@ -1,0 +1,99 @@
+"""``tamgen author``: a page that makes a pack live, on your own model, in the browser."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ..options import quiet_option
+
+
+@click.command("author")
+@click.option("--pack", "pack", metavar="PACK",
+              help="Start from this pack's preset, seed and parameters (a pack folder or a "
+                   "bundled pack).  [default: the pencil preset, seed 0]")
+@click.option("--mesh", "mesh", default="goblet", show_default=True, metavar="FILE|MODEL",
+              help="The model the page shows first (a mesh file or a bundled model; the "
+                   "page can switch, or take an uploaded OBJ, STL, PLY or GLB).")
+@click.option("--save-dir", "save_dir", type=click.Path(file_okay=False, exists=True),
+              help="The folder Save and Export write into (each under a name given on the "
+                   "page).  [default: chosen in a folder dialog on the first Save]")
+@click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="Port on 127.0.0.1 (0: any free port).")
+@click.option("--no-browser", is_flag=True,
+              help="Print the page's address instead of opening a browser.")
+@quiet_option()
+def author_cmd(pack: str | None, mesh: str, save_dir: str | None, port: int,
+               no_browser: bool, quiet: bool) -> None:
+    """Open a page that regenerates the pack as you change its parameters, on your model.
+
+    The server listens on 127.0.0.1 only; the page's address carries a random
+    token that every request needs.  The address is printed on stdout.  Ctrl-C
+    stops it.
+    """
+    from ..messages import say
+    from .server import AuthorServer
+    from .session import Session
+
+    session = Session(Path(save_dir) if save_dir else None)
+    try:
+        start = _start(session, pack, mesh)
+        server = AuthorServer(session, port, start)
+    except BaseException:
+        session.close()
+        raise
+    try:
+        # Warm: the generator's kernels loaded and the first pack made before the page asks.
+        session.make(session.request(start["controls"]))
+        click.echo(server.url)
+        say(f"tamgen author: serving on 127.0.0.1:{server.port}; open the address above "
+            "(it carries this session's token); Ctrl-C stops", quiet)
+        if not no_browser:
+            import webbrowser
+
+            webbrowser.open(server.url)
+        server.serve_forever(poll_interval=0.2)
+    finally:
+        server.server_close()
+        session.close()
+
+
+def _start(session: Any, pack: str | None, mesh: str) -> dict[str, Any]:
+    """The page's first controls and model, from ``--pack`` and ``--mesh``."""
+    from tamgen.render.meshes import orient, resolve_mesh
+    from tamgen.render.models import list_models
+
+    from ..bundled import resolve_pack
+    from ..messages import warn
+    from ..pack import STROKE_IMAGE_NAME, load_pack
+    from ..params import PRESETS
+
+    controls: dict[str, Any] = {"preset": "pencil", "seed": 0, "values": {}}
+    if pack is not None:
+        loaded = load_pack(resolve_pack(pack))
+        manifest = loaded.manifest
+        params = manifest.get("params")
+        if manifest.get("preset") in PRESETS and isinstance(params, dict):
+            values = {k: v for k, v in params.items() if k != "stroke_image"}
+            controls = {"preset": manifest["preset"], "seed": int(manifest.get("seed", 0)),
+                        "values": values}
+            if params.get("style") == "image":
+                data = loaded.attachments.get(STROKE_IMAGE_NAME)
+                if data is None:
+                    warn(f"{pack} names a stroke image it does not carry; starting from the "
+                         "preset's strokes")
+                    controls["values"].pop("style", None)
+                else:
+                    controls["stroke"] = session.add_stroke(data, STROKE_IMAGE_NAME)["id"]
+        else:
+            warn(f"{pack} records no generator parameters (a hand-made pack?); starting from "
+                 "the pencil preset")
+    if mesh in list_models():
+        mesh_id = f"model-{mesh}"
+    else:
+        data = resolve_mesh(mesh)  # the user named this file on the command line
+        mesh_id = "file-" + Path(mesh).name
+        session.meshes[mesh_id] = orient(data, "y")
+    return {"controls": controls, "mesh": mesh_id}
