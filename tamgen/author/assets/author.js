@@ -320,6 +320,7 @@
       head.sizes[0] + ".." + head.sizes[head.sizes.length - 1] + " px)";
     api("api/figures?key=" + encodeURIComponent(head.key)).then(function (f) {
       if (author.shown !== head) return;
+      f.key = head.key;
       author.figures = f;
       drawPlot(f); drawFigures(f);
     }, function (err) { showError(err.message); });
