@@ -20,7 +20,7 @@ import numpy as np
 from ..pack import Pack, channel_image
 
 
-def pack_body(pack: Pack, header: dict[str, Any]) -> bytes:
+def pack_body(pack: Pack, header: dict[str, Any], since: float | None = None) -> bytes:
     """The pack as the page reads it: header length, JSON header, raw level buffers.
 
     Parameters
@@ -28,7 +28,12 @@ def pack_body(pack: Pack, header: dict[str, Any]) -> bytes:
     pack : Pack
     header : dict
         Extra fields for the header (the pack's id, its command line, ...).
+    since : float, optional
+        A ``time.perf_counter()`` reading: the header's ``server_seconds`` is the
+        time from it to the body being ready.
     """
+    import time
+
     from tamgen.render.tone_map import measured_tones
 
     from ..errors import PackError
@@ -60,6 +65,8 @@ def pack_body(pack: Pack, header: dict[str, Any]) -> bytes:
             "measured": [float(v) for v in measured_tones(pack)],
             "levels": [[float(v) for v in row] for row in pack.measured()],
             "targets": pack.targets, "rgb": rgb, "thresholds": thresholds}
+    if since is not None:
+        head["server_seconds"] = time.perf_counter() - since
     text = json.dumps(head, separators=(",", ":")).encode("utf-8")
     # The buffers start 4-byte aligned, so the page views them as Uint16Array in place.
     pad = (-(4 + len(text))) % 4

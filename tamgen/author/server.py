@@ -261,6 +261,9 @@ def schema(h: Handler) -> None:
 
 
 def generate(h: Handler) -> None:
+    import time
+
+    start = time.perf_counter()
     body = h.json_body()
     session = h.server.session
     req = session.request(body)
@@ -274,7 +277,9 @@ def generate(h: Handler) -> None:
     header = {"key": made.key, "seconds": made.seconds, "preview_of": made.preview_of,
               "command": req.command_line(), "batch": req.batch_entry(),
               "changed": req.changed, "width": made.pack.manifest["params"]["width"]}
-    h.send(200, records.pack_body(made.pack, header), "application/octet-stream")
+    # The server's whole share (parsing, generating, the threshold map) goes in the header.
+    data = records.pack_body(made.pack, header, since=start)
+    h.send(200, data, "application/octet-stream")
 
 
 def progress(h: Handler) -> None:

@@ -311,13 +311,21 @@
     var frames = window.tamViewer && tamViewer.frames;
     author.drawnKey = null;
     author.pendingKey = head.key;
+    // The model first: the strip and inspect's figures once its frame is drawn, so
+    // that neither the page nor the server works on them while the frame is made.
+    author.afterFrame = function () { glance(got); };
     if (window.tamViewer && tamViewer.putPack) tamViewer.putPack(0, got.rec);
     else startViewer(got.rec);
     author.framesBefore = frames || 0;
-    drawStrip(got.rec);
     showCopies(head);
     el("summary").textContent = head.tones + " tones × " + head.sizes.length + " levels (" +
       head.sizes[0] + ".." + head.sizes[head.sizes.length - 1] + " px)";
+  }
+
+  function glance(got) {
+    var head = got.head;
+    if (author.shown !== head) return;
+    drawStrip(got.rec);
     api("api/figures?key=" + encodeURIComponent(head.key)).then(function (f) {
       if (author.shown !== head) return;
       f.key = head.key;
@@ -620,9 +628,15 @@
         tamViewer.onFrame = function () {
           author.drawnKey = author.pendingKey;
           author.lastFrameAt = performance.now();
+          var next = author.afterFrame;
+          author.afterFrame = null;
+          if (next) setTimeout(next, 0);
         };
         author.drawnKey = author.pendingKey;
         author.ready = true;
+        var first = author.afterFrame;
+        author.afterFrame = null;
+        if (first) first();
       }, 20);
     };
     document.body.appendChild(s);

@@ -776,6 +776,11 @@
       if (packLoading === i) packLoading = null;
       redraw();
     };
+    // Wait for the GPU to finish what was drawn (one pixel read back); the time it did.
+    api.sync = function () {
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+      return performance.now();
+    };
     // Put mesh record ``rec`` (as tamgen export --format web writes it) in slot i.
     api.putMesh = function (i, rec) {
       data.meshes[i] = rec;
