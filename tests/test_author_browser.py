@@ -330,3 +330,34 @@ def test_save_writes_a_pack_inspect_passes_and_export_writes_every_format(browse
     assert set(IMAGE_FORMATS) <= set(FORMATS)
     assert head["command"].startswith("tamgen generate --preset pencil --seed 0 --size 128")
     assert page.console_errors() == []
+
+
+# ----------------------------------------------------------------- surface UVs
+
+
+def test_surface_uvs_draw_what_the_previewer_draws(server):
+    """Sketch on the surface (lapped patches along the goblet's curvature), threshold
+    and blend tone: the page's frame against ``tamgen render --uv surface``'s."""
+    from tamgen.render import Scene
+
+    left, right = 290, 330  # the two panels: the canvas is 640 x 480
+    with Browser(left + 640 + right, 480) as b:
+        page = open_page(b, server)
+        head = shown(page)
+        assert page.evaluate("tamAuthor.setUV('surface')", timeout=600) == "surface"
+        pack = cli_pack(head["command"], Path(server.session._private) / "surface-ref")
+        for tone in ("threshold", "blend"):
+            page.evaluate(f"tamViewer.set({{tone: '{tone}'}})")
+            page.wait_for(f"tamViewer.drawn.tone === '{tone}'")
+            shot = settle(page)[:, left:left + 640]
+            scene = Scene(width=640, height=480)
+            scene.set_mesh("goblet")
+            scene.set_pack(pack)
+            scene.mode, scene.uv, scene.tone = "sketch", "surface", tone
+            scene.light, scene.rotation = (30.0, 30.0), (0.0, 15.0)
+            ref = scene.render()
+            scene.release()
+            diff = np.abs(shot.astype(int) - ref.astype(int)).max(axis=2)
+            assert diff.mean() < 0.5, (tone, diff.mean())
+            assert (diff > 32).mean() < 0.003, (tone, (diff > 32).mean())
+        assert page.console_errors() == []

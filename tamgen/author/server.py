@@ -25,6 +25,7 @@ print, and the server keeps running.  Routes, below the token::
     GET  /api/progress          the running generation's progress
     GET  /api/figures?key=K     inspect's figures of a pack
     GET  /api/mesh?id=ID        a mesh as the web viewer reads it
+    GET  /api/surface?id=ID     its surface texture coordinates (see surface.py)
     POST /api/upload/stroke     a stroke image (body: the file's bytes)
     POST /api/upload/mesh       a mesh file (body: the file's bytes)
     POST /api/save              {key, name, force} -> DIR/NAME, inspected
@@ -56,6 +57,7 @@ DRAIN_LIMIT = 512 << 20
 ASSETS = {
     "author.js": ("tamgen.author", "assets/author.js", "text/javascript"),
     "author.css": ("tamgen.author", "assets/author.css", "text/css"),
+    "surface.js": ("tamgen.author", "assets/surface.js", "text/javascript"),
     "viewer.js": ("tamgen.export", "webassets/viewer.js", "text/javascript"),
     "chains.js": ("tamgen.export", "webassets/chains.js", "text/javascript"),
 }
@@ -263,6 +265,8 @@ def schema(h: Handler) -> None:
 def generate(h: Handler) -> None:
     import time
 
+    from .surface import surface_uniforms
+
     start = time.perf_counter()
     body = h.json_body()
     session = h.server.session
@@ -276,7 +280,8 @@ def generate(h: Handler) -> None:
         size = None
     header = {"key": made.key, "seconds": made.seconds, "preview_of": made.preview_of,
               "command": req.command_line(), "batch": req.batch_entry(),
-              "changed": req.changed, "width": made.pack.manifest["params"]["width"]}
+              "changed": req.changed, "width": made.pack.manifest["params"]["width"],
+              "surface": surface_uniforms(made.pack)}
     # The server's whole share (parsing, generating, the threshold map) goes in the header.
     data = records.pack_body(made.pack, header, since=start)
     h.send(200, data, "application/octet-stream")
@@ -296,6 +301,17 @@ def mesh(h: Handler) -> None:
 
     m = h.server.session.mesh(h.query.get("id", ""))
     h.send_json(200, mesh_record(m))
+
+
+def surface(h: Handler) -> None:
+    from .surface import surface_body
+
+    session = h.server.session
+    mid = h.query.get("id", "")
+    body = session.surfaces.get(mid)
+    if body is None:
+        body = session.surfaces[mid] = surface_body(session.mesh(mid))
+    h.send(200, body, "application/octet-stream")
 
 
 def upload_stroke(h: Handler) -> None:
@@ -350,6 +366,7 @@ ROUTES = {
     "GET /api/progress": progress,
     "GET /api/figures": figures,
     "GET /api/mesh": mesh,
+    "GET /api/surface": surface,
     "POST /api/upload/stroke": upload_stroke,
     "POST /api/upload/mesh": upload_mesh,
     "POST /api/save": save,

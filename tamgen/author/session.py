@@ -91,6 +91,7 @@ class Session:
         self._packs: OrderedDict[str, Made] = OrderedDict()
         self._strokes: dict[str, tuple[str, Path]] = {}  # id -> (display name, file)
         self.meshes: dict[str, Any] = {}  # id -> MeshData
+        self.surfaces: dict[str, bytes] = {}  # id -> its surface coordinates for the page
         self._lock = threading.Lock()
         self._run = threading.Lock()
         self._latest: Job | None = None

@@ -241,7 +241,7 @@
     }) : null;
     return {head: head, rec: {name: head.name, tones: head.tones, sizes: head.sizes,
                               measured: head.measured, thresholds: !!thr,
-                              live: {rgb: rgb, thresholds: thr}}};
+                              surface: head.surface, live: {rgb: rgb, thresholds: thr}}};
   }
 
   function fetchPack(s) {
@@ -561,6 +561,7 @@
       document.querySelector("input[name=uv][value=mesh]").disabled = !hasUV;
       if (!hasUV && uvMode() === "mesh") setUV("screen");
       status("model " + rec.name + " (" + rec.triangles + " triangles)");
+      if (uvMode() === "surface") return loadSurface(id).then(function () { return rec.name; });
       return rec.name;
     }, function (err) { showError(err.message); });
   }
@@ -571,7 +572,32 @@
   }
   function setUV(mode) {
     document.querySelectorAll("input[name=uv]").forEach(function (r) { r.checked = r.value === mode; });
-    tamViewer.set({meshUV: mode === "mesh", surfaceUV: mode === "surface"});
+    if (mode !== "surface") {
+      tamViewer.set({meshUV: mode === "mesh", surfaceUV: false});
+      return Promise.resolve(mode);
+    }
+    return loadSurface(author.meshId);
+  }
+  author.setUV = setUV;
+
+  // The model's surface coordinates: computed on the server once per model (and
+  // cached on disk), then drawn by surface.js.
+  var surfaces = {};
+  function loadSurface(id) {
+    var known = surfaces[id];
+    if (!known) {
+      status("computing the surface coordinates of the model (once per model)…");
+      known = surfaces[id] = api("api/surface?id=" + encodeURIComponent(id)).then(
+        tamSurface.decode, function (err) { delete surfaces[id]; throw err; });
+    }
+    return known.then(function (s) {
+      if (author.meshId !== id || uvMode() !== "surface") return null;
+      tamViewer.setSurface(0, s);
+      tamViewer.set({meshUV: false, surfaceUV: true});
+      author.surfaceOf = id;
+      status("surface coordinates: " + s.head.patches + " patches");
+      return "surface";
+    }, function (err) { showError(err.message); return null; });
   }
 
   // ---------------------------------------------------------------- out
@@ -625,6 +651,7 @@
       var wait = setInterval(function () {
         if (!window.tamViewer || !(tamViewer.ready || tamViewer.error)) return;
         clearInterval(wait);
+        tamSurface.install();
         tamViewer.onFrame = function () {
           author.drawnKey = author.pendingKey;
           author.lastFrameAt = performance.now();

@@ -529,14 +529,30 @@
       gl.depthMask(true);
       gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
 
-      var info, u;
-      var meshUV = state.meshUV && !!mesh.uv;
+      var infos;
+      // Surface coordinates, where a page supplies them (api.surface, tamgen author).
+      var surface = state.mode === "sketch" && state.surfaceUV && mesh.surface && api.surface
+        ? mesh.surface : null;
+      var meshUV = !surface && state.meshUV && !!mesh.uv;
       var threshold = state.tone === "threshold" && !!pack && !!pack.thresholds;
       if (state.mode === "sketch") {
-        info = compile("sketch", sketchDefines(pack, mesh, meshUV, threshold));
+        var defines = sketchDefines(pack, mesh, meshUV, threshold);
+        infos = surface ? api.surface.programs(surface, defines, compile)
+          : [compile("sketch", defines)];
       } else {
-        info = compile("toon", {PER_PIXEL: state.perPixel ? 1 : 0});
+        infos = [compile("toon", {PER_PIXEL: state.perPixel ? 1 : 0})];
       }
+      infos.forEach(function (info) { if (info) setUniforms(info); });
+      if (surface) {
+        api.surface.draw(gl, infos, surface);
+      } else {
+        gl.bindVertexArray(meshVao(infos[0], g));
+        gl.drawElements(gl.TRIANGLES, g.count, g.type, 0);
+        gl.bindVertexArray(null);
+      }
+
+      function setUniforms(info) {
+      var u;
       gl.useProgram(info.prog);
       u = info.uniforms;
       if (u.u_mv) gl.uniformMatrix4fv(u.u_mv, false, view.mv);
@@ -546,9 +562,10 @@
       if (u.u_ambient) gl.uniform1f(u.u_ambient, state.ambient);
       if (state.mode === "sketch") {
         // Scene.depth_scale: screen-space hatching shrinks with distance, never grows.
-        var scale = state.strokeScale * (meshUV ? 1 : Math.min(1, state.zoom));
+        var screen = !meshUV && !surface;
+        var scale = state.strokeScale * (screen ? Math.min(1, state.zoom) : 1);
         // Scene._tam_filter: at scale >= 1 GL samples level 0 everywhere anyway.
-        var minFilter = (!meshUV && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
+        var minFilter = (screen && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
         var units = [];
         (threshold ? [pack.thresholds] : pack.textures).forEach(function (tex, k) {
           gl.activeTexture(gl.TEXTURE0 + k);
@@ -567,6 +584,7 @@
         if (u.u_uv_repeat) gl.uniform1f(u.u_uv_repeat, state.uvRepeat);
         if (u.u_paper) gl.uniform3fv(u.u_paper, paper);
         if (u.u_ink) gl.uniform3fv(u.u_ink, unit(state.ink));
+        if (surface) api.surface.uniforms(gl, info, pack.surface);
       } else {
         var r = rampTexture(mesh);
         gl.activeTexture(gl.TEXTURE10);
@@ -576,9 +594,7 @@
         if (u.u_threshold) gl.uniform1f(u.u_threshold, state.threshold);
         if (u.u_use_vertex_color) gl.uniform1f(u.u_use_vertex_color, r.useVertex ? 1 : 0);
       }
-      gl.bindVertexArray(meshVao(info, g));
-      gl.drawElements(gl.TRIANGLES, g.count, g.type, 0);
-      gl.bindVertexArray(null);
+      }
 
       var lines = 0;
       if (api.frames === 0) api.timings.mesh = performance.now();
@@ -757,7 +773,8 @@
       var thresholds = rec.live.thresholds ? uploadThresholds(
         {tones: rec.tones, sizes: rec.sizes, thresholds: rec.live.thresholds}, textures) : null;
       packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
-                         tile: rec.sizes[0], levels: levels, measured: rec.measured};
+                         tile: rec.sizes[0], levels: levels, measured: rec.measured,
+                         surface: rec.surface || null};
       return packTextures[i];
     }
 
@@ -785,6 +802,11 @@
     api.putMesh = function (i, rec) {
       data.meshes[i] = rec;
       decoded[i] = undefined;
+      redraw();
+    };
+    // Give mesh slot i the surface coordinates api.surface draws (tamgen author).
+    api.setSurface = function (i, surface) {
+      meshAt(i).surface = surface;
       redraw();
     };
 
