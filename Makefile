@@ -34,6 +34,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_ownership.py
 	$(BIN)/python benchmarks/bench_svg.py
+	$(BIN)/python benchmarks/bench_author.py
 
 # Regenerate the bundled packs with the tool itself (they are committed).
 packs: $(STAMP)
