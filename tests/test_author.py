@@ -266,3 +266,54 @@ def test_cli_registers_the_command(capsys):
     assert done.value.code == 0
     assert "127.0.0.1" in capsys.readouterr().out
     assert sys.modules.get("tamgen.author.cli") is not None
+
+
+def test_starting_from_a_pack_remakes_it(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from tamgen.author.cli import _start
+
+    yy = np.mgrid[0:24, 0:300][0]
+    Image.fromarray(np.where(np.abs(yy - 12) < 6, 30, 255).astype(np.uint8)).save(
+        tmp_path / "pen.png")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit):
+        main(["generate", "--preset", "ink", "--seed", "5", "--size", "64", "--stroke", "pen.png",
+              "--set", "grain=0.2", "-o", "mine", "-q"])
+    session = Session(None)
+    try:
+        start = _start(session, str(tmp_path / "mine"), "goblet")
+        assert start["mesh"] == "model-goblet"
+        made = session.make(session.request(start["controls"]))
+        ours = tamgen.load_pack(tmp_path / "mine")
+        assert all(np.array_equal(a, b) for ca, cb in zip(made.pack.images, ours.images)
+                   for a, b in zip(ca, cb))
+        assert made.pack.attachments == ours.attachments
+    finally:
+        session.close()
+
+
+def test_ctrl_c_stops_the_server_cleanly(tmp_path):
+    import signal
+    import subprocess
+
+    proc = subprocess.Popen([sys.executable, "-m", "tamgen.cli", "author", "--no-browser",
+                             "--save-dir", str(tmp_path), "--mesh", "cross"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = proc.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:"), proc.stderr.read()
+        host = url.split("/")[2]
+        conn = http.client.HTTPConnection(host, timeout=60)
+        conn.request("GET", "/" + url.split("/")[3] + "/api/schema", headers={"Host": host})
+        reply = json.loads(conn.getresponse().read())
+        assert reply["start"]["mesh"] == "model-cross"
+        conn.close()
+        proc.send_signal(signal.SIGINT)
+        err = proc.communicate(timeout=60)[1]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130
+    assert "tamgen: interrupted" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []

@@ -322,7 +322,7 @@ def upload_stroke(h: Handler) -> None:
 def upload_mesh(h: Handler) -> None:
     data = h.body(MAX_MESH_BYTES)
     session = h.server.session
-    mid = session.add_mesh(data, h.query.get("name", "mesh"))
+    mid = session.add_mesh(data, h.query.get("name", "mesh"), h.query.get("up", "y"))
     m = session.meshes[mid]
     h.send_json(200, {"id": mid, "name": m.name, "triangles": int(m.n_faces)})
 

@@ -130,11 +130,14 @@ class Session:
             raise ParameterError("the stroke image is no longer on the server; upload it again")
         return self._strokes[sid]
 
-    def add_mesh(self, data: bytes, name: str) -> str:
-        """Parse an uploaded mesh file from memory; returns its id."""
+    def add_mesh(self, data: bytes, name: str, up: str = "y") -> str:
+        """Parse an uploaded mesh file from memory, turned so that ``up`` is up; its id."""
         import trimesh
 
-        from tamgen.render.meshes import _geometries, prepare
+        from tamgen.render.meshes import UP_AXES, _geometries, orient, prepare
+
+        if up not in UP_AXES:
+            raise ParameterError(f"up: {up!r} is not an axis; choose one of {', '.join(UP_AXES)}")
 
         if len(data) > MAX_MESH_BYTES:
             raise ParameterError(f"mesh {name!r} is {len(data) >> 20} MB; the limit is "
@@ -154,14 +157,14 @@ class Session:
             if sum(len(g.faces) for g in geoms) > MAX_MESH_FACES:
                 raise ParameterError(f"mesh {shown!r} has more than {MAX_MESH_FACES} "
                                      "triangles; decimate it first")
-            mesh = prepare(geoms, name=shown)
+            mesh = orient(prepare(geoms, name=shown), up)
         except TamgenError as exc:
             raise ParameterError(str(exc)) from None
         except Exception as exc:  # trimesh raises anything on a corrupt file
             detail = " ".join(str(exc).split())[:120] or type(exc).__name__
             raise ParameterError(f"cannot read mesh {shown!r} ({detail}); check the file or "
                                  "re-export it as OBJ, STL, PLY or GLB") from None
-        mid = "upload-" + hashlib.sha256(data).hexdigest()[:16]
+        mid = f"upload-{up}-" + hashlib.sha256(data).hexdigest()[:16]
         self.meshes[mid] = mesh
         return mid
 

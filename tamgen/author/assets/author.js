@@ -535,7 +535,8 @@
   }
   function uploadMesh(file) {
     status("reading " + file.name + "…");
-    return api("api/upload/mesh?name=" + encodeURIComponent(file.name),
+    return api("api/upload/mesh?name=" + encodeURIComponent(file.name) + "&up=" +
+               encodeURIComponent(el("mesh-up").value),
                {method: "POST", body: file}).then(function (m) {
       meshes.push({id: m.id, name: m.name + " (yours, " + m.triangles + " triangles)"});
       fillModels();
