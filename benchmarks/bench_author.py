@@ -40,7 +40,8 @@ CHANGE = """(async (value) => {
       && tamAuthor.drawnKey === tamAuthor.shown.key) ? r() : setTimeout(tick, 1); tick(); });
   const t1 = tamViewer.sync();
   return {ms: t1 - t0, generator_s: tamAuthor.shown.seconds,
-          server_s: tamAuthor.shown.server_seconds, sizes: tamAuthor.shown.sizes};
+          server_s: tamAuthor.shown.server_seconds, sizes: tamAuthor.shown.sizes,
+          received_ms: tamAuthor.times.received - t0, t1: t1 - t0};
 })"""
 
 
@@ -98,6 +99,8 @@ def main() -> None:
             "server_median_ms": round(statistics.median(served), 1),
             "page_share_median_ms": round(statistics.median(m - v for m, v in zip(ms, served)),
                                           1),
+            "received_to_drawn_median_ms": round(statistics.median(
+                r["ms"] - r["received_ms"] for r in runs), 1),
             "runs_ms": [round(m, 1) for m in ms], "target_ms": 600 if size == 256 else None,
             "canvas": canvas, "window": f"{WIDTH}x{HEIGHT}", "cold_page_s": round(cold, 2),
             "browser": "headless chromium, SwiftShader WebGL2",

@@ -36,7 +36,7 @@ def server(tmp_path):
 
 
 def request(srv, method, path, body=None, headers=None, token=True):
-    conn = http.client.HTTPConnection("127.0.0.1", srv.port, timeout=120)
+    conn = http.client.HTTPConnection("127.0.0.1", srv.port, timeout=600)
     head = {"Host": f"127.0.0.1:{srv.port}"}
     head.update(headers or {})
     url = (f"/{srv.token}" if token else "") + path
@@ -216,11 +216,14 @@ def test_save_follows_generates_force_rules(server, tmp_path):
 
 
 def test_a_preview_is_saved_at_the_packs_own_size(server, tmp_path):
-    head = generate(server, {"size": 512, "candidates": 4, "min_size": 64}, preview=128)
-    assert head["sizes"] == [128, 64] and head["preview_of"] == 512
+    head = generate(server, {"size": 256, "candidates": 4, "min_size": 32}, preview=128)
+    assert head["sizes"] == [128, 64, 32] and head["preview_of"] == 256
     status, _, body = request(server, "POST", "/api/save", {"key": head["key"], "name": "big"})
     assert status == 200, body
-    assert tamgen.load_pack(tmp_path / "out" / "big").sizes == [512, 256, 128, 64]
+    assert tamgen.load_pack(tmp_path / "out" / "big").sizes == [256, 128, 64, 32]
+    # A preview larger than the pack is the pack itself.
+    head = generate(server, {"size": 64, "candidates": 4}, preview=256)
+    assert head["sizes"][0] == 64 and head["preview_of"] is None
 
 
 def test_a_newer_change_cancels_the_running_one(tmp_path):

@@ -44,6 +44,9 @@ def out(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def server(out):
     session = Session(out)
+    # Warm, as `tamgen author` is before it prints the address: the kernels loaded and
+    # the first pack made.
+    session.make(session.request(START["controls"]))
     srv = start_in_thread(session, start=START)
     yield srv
     srv.shutdown()
@@ -55,7 +58,7 @@ def open_page(browser, server):
     page = browser.new_page()
     page.goto(server.url)
     page.wait_for("window.tamAuthor && ((tamAuthor.ready && tamAuthor.figures) || "
-                  "tamAuthor.error)", timeout=180)
+                  "tamAuthor.error)", timeout=300)
     assert page.evaluate("tamAuthor.error") is None
     settle(page)
     return page

@@ -275,9 +275,6 @@ def generate(h: Handler) -> None:
     if size is not None and size not in controls.PREVIEW_SIZES:
         size = None
     made = session.make(req, size=size)
-    if size is not None and made.pack.sizes[0] >= (made.preview_of or 0) and \
-            made.preview_of is None:
-        size = None
     header = {"key": made.key, "seconds": made.seconds, "preview_of": made.preview_of,
               "command": req.command_line(), "batch": req.batch_entry(),
               "changed": req.changed, "width": made.pack.manifest["params"]["width"],

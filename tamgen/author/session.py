@@ -202,12 +202,16 @@ class Session:
         """
         from ..generator import generate, progress_steps
 
-        args = req.args(req.stroke_path, size=size)
-        preset, seed, params = controls.parse_args(args)
         full = None
         if size is not None:
+            # A preview only ever makes a pack smaller than the one it stands for.
             _, _, whole = controls.parse_args(req.args(req.stroke_path))
-            full = whole.size if whole.size != params.size else None
+            if size < whole.size:
+                full = whole.size
+            else:
+                size = None
+        args = req.args(req.stroke_path, size=size)
+        preset, seed, params = controls.parse_args(args)
         key = _key(preset, seed, params)
         with self._lock:
             made = self._packs.get(key)

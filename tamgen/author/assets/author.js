@@ -261,6 +261,7 @@
       if (reply && reply.cancelled) return null;
       if (mine !== seq) return null;  // a newer change is on its way
       var got = parsePack(reply);
+      author.times = {sent: started, received: performance.now(), drawn: null};
       showError("");
       show(got, s);
       if (record) remember(s, got.head);
@@ -656,6 +657,7 @@
         tamViewer.onFrame = function () {
           author.drawnKey = author.pendingKey;
           author.lastFrameAt = performance.now();
+          if (author.times && author.times.drawn === null) author.times.drawn = author.lastFrameAt;
           var next = author.afterFrame;
           author.afterFrame = null;
           if (next) setTimeout(next, 0);

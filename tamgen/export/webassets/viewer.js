@@ -359,7 +359,11 @@
       var darkest = rec.tones - 1, source = textures[Math.floor(darkest / 3)];
       var channel = darkest % 3, levels = rec.sizes.length, tex = gl.createTexture();
       var fmt = norm16 ? norm16.RG16_EXT : floatLinear ? gl.RG32F : gl.RG16F;
-      var inks = rec.sizes.map(function (size, m) { return readTexture(source, m, size); });
+      // The darkest tone's texels: read back from the GPU, or (a live pack) from its
+      // own RGB levels, which are exactly what was uploaded.
+      var stride = rec.rgb ? 3 : 4;
+      var inks = rec.rgb ? rec.rgb[Math.floor(darkest / 3)]
+        : rec.sizes.map(function (size, m) { return readTexture(source, m, size); });
       gl.bindTexture(gl.TEXTURE_2D, tex);
       gl.texStorage2D(gl.TEXTURE_2D, levels, fmt, rec.sizes[0], rec.sizes[0]);
       gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
@@ -370,7 +374,7 @@
           : gl.HALF_FLOAT;
         data = floatLinear && !norm16 ? new Float32Array(2 * n) : new Uint16Array(2 * n);
         for (var i = 0; i < n; i++) {
-          var v = 255 - ink[4 * i + channel];  // darkness in the darkest tone, 0..255
+          var v = 255 - ink[stride * i + channel];  // darkness in the darkest tone, 0..255
           if (norm16) { data[2 * i] = raw[i]; data[2 * i + 1] = v * 257; }
           else if (floatLinear) { data[2 * i] = raw[i] / 65535; data[2 * i + 1] = v / 255; }
           else { data[2 * i] = halfBits(raw[i] / 65535); data[2 * i + 1] = halfBits(v / 255); }
@@ -771,7 +775,8 @@
         return tex;
       });
       var thresholds = rec.live.thresholds ? uploadThresholds(
-        {tones: rec.tones, sizes: rec.sizes, thresholds: rec.live.thresholds}, textures) : null;
+        {tones: rec.tones, sizes: rec.sizes, thresholds: rec.live.thresholds, rgb: rec.live.rgb},
+        textures) : null;
       packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
                          tile: rec.sizes[0], levels: levels, measured: rec.measured,
                          surface: rec.surface || null};
