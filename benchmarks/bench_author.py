@@ -44,6 +44,15 @@ CHANGE = """(async (value) => {
           received_ms: tamAuthor.times.received - t0, t1: t1 - t0};
 })"""
 
+# The same frame redrawn with the light moved: what drawing alone costs (SwiftShader).
+REDRAW = """(async (azimuth) => {
+  const frames = tamViewer.frames, t0 = performance.now();
+  tamViewer.set({light: [azimuth, 30]});
+  await new Promise(r => { const tick = () => tamViewer.frames > frames ? r()
+      : setTimeout(tick, 1); tick(); });
+  return tamViewer.sync() - t0;
+})"""
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -80,6 +89,7 @@ def main() -> None:
                     width = round(width + 0.1, 1) if width < 4.0 else 1.0
                     runs.append(page.evaluate(f"{CHANGE}({width})", timeout=300))
                     time.sleep(0.3)  # figures and the tone strip settle between changes
+                redraws = [page.evaluate(f"{REDRAW}({30 + 2 * i})") for i in range(8)]
                 errors = page.console_errors()
                 if errors:
                     raise SystemExit(f"console errors: {errors}")
@@ -99,6 +109,7 @@ def main() -> None:
             "server_median_ms": round(statistics.median(served), 1),
             "page_share_median_ms": round(statistics.median(m - v for m, v in zip(ms, served)),
                                           1),
+            "redraw_only_median_ms": round(statistics.median(redraws), 1),
             "received_to_drawn_median_ms": round(statistics.median(
                 r["ms"] - r["received_ms"] for r in runs), 1),
             "runs_ms": [round(m, 1) for m in ms], "target_ms": 600 if size == 256 else None,
