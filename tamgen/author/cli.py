@@ -33,6 +33,7 @@ def author_cmd(pack: str | None, mesh: str, save_dir: str | None, port: int,
     token that every request needs.  The address is printed on stdout.  Ctrl-C
     stops it.
     """
+    from ..errors import TamgenError
     from ..messages import say
     from .server import AuthorServer
     from .session import Session
@@ -40,7 +41,11 @@ def author_cmd(pack: str | None, mesh: str, save_dir: str | None, port: int,
     session = Session(Path(save_dir) if save_dir else None)
     try:
         start = _start(session, pack, mesh)
-        server = AuthorServer(session, port, start)
+        try:
+            server = AuthorServer(session, port, start)
+        except OSError as exc:
+            raise TamgenError(f"cannot listen on 127.0.0.1:{port} ({exc.strerror or exc}); "
+                              "choose another --port, or 0 for any free one") from None
     except BaseException:
         session.close()
         raise
