@@ -14,7 +14,7 @@ from .errors import ParameterError, TamgenError
 from .messages import say, warn
 from .options import force_option, quiet_option
 from .pack import load_pack, write_pack
-from .params import PRESETS, Params, load_preset, make_params, parse_set
+from .params import PRESETS, load_preset, make_params, parse_set
 from .progress import progress_bar
 
 
@@ -43,37 +43,6 @@ def _summary(pack, seconds: float | None = None) -> str:
     if seconds is not None:
         text += f", {seconds:.1f} s"
     return text
-
-
-def generate_params(preset: str, tones: int | None, targets: str | None, size: int | None,
-                    min_size: int | None, candidates: int | None, stroke_path: str | None,
-                    sets: tuple[str, ...] | list[str]) -> Params:
-    """The checked parameters ``tamgen generate``'s options give (as click parsed them).
-
-    The one place that turns the command line into parameters, so that
-    ``tamgen author`` (which parses the command line it shows with this
-    command's own parser) gives exactly the pack ``tamgen generate`` gives.
-    """
-    if tones is not None and targets is not None:
-        raise click.UsageError("give either --tones or --targets, not both")
-    overrides = parse_set(sets)
-    for key, value in (("tones", tones), ("targets", _targets(targets)), ("size", size),
-                       ("min_size", min_size), ("candidates", candidates)):
-        if value is not None:
-            overrides[key] = value
-    if stroke_path is not None:
-        if not Path(stroke_path).is_file():
-            raise ParameterError(f"--stroke: {stroke_path} does not exist; give a PNG or JPEG "
-                                 "of a dark stroke on white")
-        from .strokes import load_stroke_image
-
-        try:  # unreadable or blank is the same usage mistake as missing (exit 2)
-            load_stroke_image(stroke_path)
-        except TamgenError as exc:
-            raise ParameterError(f"--stroke: {exc}") from None
-        overrides["style"] = "image"
-        overrides["stroke_image"] = str(stroke_path)
-    return make_params(preset, overrides)
 
 
 @click.command("generate")
@@ -115,8 +84,26 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
     """
     from .generator import generate, progress_steps
 
-    params = generate_params(preset, tones, targets, size, min_size, candidates, stroke_path,
-                             sets)
+    if tones is not None and targets is not None:
+        raise click.UsageError("give either --tones or --targets, not both")
+    overrides = parse_set(sets)
+    for key, value in (("tones", tones), ("targets", _targets(targets)), ("size", size),
+                       ("min_size", min_size), ("candidates", candidates)):
+        if value is not None:
+            overrides[key] = value
+    if stroke_path is not None:
+        if not Path(stroke_path).is_file():
+            raise ParameterError(f"--stroke: {stroke_path} does not exist; give a PNG or JPEG "
+                                 "of a dark stroke on white")
+        from .strokes import load_stroke_image
+
+        try:  # unreadable or blank is the same usage mistake as missing (exit 2)
+            load_stroke_image(stroke_path)
+        except TamgenError as exc:
+            raise ParameterError(f"--stroke: {exc}") from None
+        overrides["style"] = "image"
+        overrides["stroke_image"] = str(stroke_path)
+    params = make_params(preset, overrides)
     check_target(output, force, folder=True)
     start = time.perf_counter()
     with progress_bar(progress_steps(params), "generating", quiet) as bar:

@@ -147,8 +147,10 @@ def test_values_get_the_command_lines_messages(server):
     for values, field, text in [
         ({"width": 40.0}, "width", "width: 40.0 px is out of range; use 0.1 to 32 px"),
         ({"size": 100}, "size", "size: 100 is not a power of two from 32 to 2048 (try 256)"),
-        ({"tones": 65}, "tones", "'--tones': 65 is not in the range 1<=x<=64"),
-        ({"candidates": 0}, "candidates", "'--candidates': 0 is not in the range x>=1"),
+        ({"tones": 65}, "tones", "tones: 65 is out of range; use 1 to 64 tones"),
+        ({"candidates": 0}, "candidates", "candidates: needs at least 1 candidate per stroke"),
+        ({"hatching": [{"from_tone": 0, "angles": [None]}]}, "hatching", "every angle"),
+        ({"targets": ["a"]}, "targets", "give increasing darknesses"),
         ({"targets": [0.5, 0.2]}, "targets", "targets must increase"),
     ]:
         status, _, body = request(server, "POST", "/api/generate",
@@ -253,6 +255,31 @@ def test_a_newer_change_cancels_the_running_one(tmp_path):
         assert quick.pack.sizes[0] == 32
     finally:
         session.close()
+
+
+@pytest.mark.parametrize("preset,values", [
+    ("pencil", {}),
+    ("ink", {"width": 2.5, "tones": 3, "size": 512, "min_size": 16, "candidates": 40}),
+    ("crosshatch", {"targets": [0.05, 0.3, 0.62], "tone_range": [0.2, 0.7], "grain": 0.0,
+                    "hatching": [{"from_tone": 1, "angles": [12.5, 100]}],
+                    "candidates_dark": 16, "style": "ink", "length_range": [0.1, 0.5]}),
+])
+def test_the_copied_command_line_parses_to_the_pages_parameters(preset, values):
+    from tamgen.commands import generate_cmd
+
+    req = controls.read_request({"preset": preset, "seed": 4, "values": values})
+    args = shlex.split(req.command_line())[2:]
+    ctx = generate_cmd.make_context("generate", args)
+    p = ctx.params
+    overrides = tamgen.params.parse_set(p["sets"])
+    for key in ("tones", "size", "min_size", "candidates"):
+        if p[key] is not None:
+            overrides[key] = p[key]
+    if p["targets"] is not None:
+        overrides["targets"] = [float(v) for v in p["targets"].split(",")]
+    cli = tamgen.params.make_params(p["preset"], overrides)
+    assert (p["preset"], p["seed"]) == (preset, 4)
+    assert cli.to_json() == req.params().to_json()
 
 
 def test_request_names_only_changes_from_the_preset():

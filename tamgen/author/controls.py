@@ -1,13 +1,13 @@
 """The author page's controls: every generator parameter, as the command line takes it.
 
 The page sends its controls as plain values (``{"preset": "pencil", "seed": 3,
-"values": {"width": 2.2, ...}}``).  They become the ``tamgen generate``
-command line that makes the same pack (:func:`command_args`), and that command
-line is parsed by ``generate``'s own click parser and turned into parameters
-by :func:`tamgen.commands.generate_params`, the function ``generate`` itself
-calls (:func:`parse_args`).  So the page has the command line's ranges and
-error messages, and a pack saved from the page is byte-identical to the one
-the copied command line makes: there is only one path from options to a pack.
+"values": {"width": 2.2, ...}}``).  The fields that differ from the preset's
+become the overrides :func:`tamgen.params.make_params` checks, with the
+generator's own rules and messages (:meth:`Request.params`), and the
+``tamgen generate`` command line (and ``tamgen batch`` entry) that names the
+same overrides, each as generate's option or ``--set KEY=JSON``
+(:meth:`Request.args`): that command line makes the same pack byte for byte
+(tests/test_author.py runs it).
 """
 
 from __future__ import annotations
@@ -19,10 +19,8 @@ import shlex
 from dataclasses import dataclass
 from typing import Any
 
-import click
-
 from ..errors import ParameterError, TamgenError
-from ..params import BOUNDS, FIELD_NAMES, PRESETS, Params, load_preset
+from ..params import BOUNDS, FIELD_NAMES, PRESETS, Params, load_preset, make_params
 
 # The README's groups ("Generator parameters"), in its order.  Each control:
 # (field, label, kind, slider step).  kind: int, float, pair, pow2, choice, hatching, targets.
@@ -139,19 +137,41 @@ class Request:
     stroke_name: str | None = None
     stroke_path: str | None = None
 
-    def args(self, stroke: str | None = None, size: int | None = None) -> list[str]:
-        """``tamgen generate``'s arguments (without ``-o``), ``stroke`` naming the image.
-
-        ``size`` replaces the size (a preview); the coarsest level stays as given
-        unless it would be larger.
-        """
-        out = ["--preset", self.preset, "--seed", str(self.seed)]
+    def at_size(self, size: int | None) -> dict[str, Any]:
+        """The changed fields, with the size replaced by ``size`` (a preview) when given;
+        the coarsest level stays as given unless it would be larger."""
         changed = dict(self.changed)
         if size is not None:
             changed["size"] = size
             given = changed.get("min_size", load_preset(self.preset)["params"].get("min_size"))
             if isinstance(given, int) and given > size:
                 changed["min_size"] = size
+        return changed
+
+    def params(self, size: int | None = None) -> Params:
+        """The checked parameters (at ``size``, a preview, when given), as generate makes them.
+
+        Raises
+        ------
+        ParameterError
+            The generator's own message for a value it refuses.
+        """
+        overrides = self.at_size(size)
+        if self.stroke_path is not None:
+            from ..strokes import load_stroke_image
+
+            try:  # as generate checks --stroke
+                load_stroke_image(self.stroke_path)
+            except TamgenError as exc:
+                raise ParameterError(f"--stroke: {exc}") from None
+            overrides["style"] = "image"
+            overrides["stroke_image"] = self.stroke_path
+        return make_params(self.preset, overrides)
+
+    def args(self, stroke: str | None = None, size: int | None = None) -> list[str]:
+        """``tamgen generate``'s arguments (without ``-o``), ``stroke`` naming the image."""
+        out = ["--preset", self.preset, "--seed", str(self.seed)]
+        changed = self.at_size(size)
         for name in FIELD_NAMES:
             if name not in changed:
                 continue
@@ -183,6 +203,10 @@ class Request:
             lines.append("set = { " + ", ".join(f"{k} = {_toml(v)}"
                                                 for k, v in values.items()) + " }")
         return "\n".join(lines) + "\n"
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _number(value: Any) -> str:
@@ -231,7 +255,7 @@ def read_request(body: Any, stroke_path: str | None = None,
         raise ParameterError(f"preset: unknown preset {preset!r}; choose one of "
                              + ", ".join(PRESETS))
     seed = body.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int):
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ParameterError(f"seed: {seed!r} must be a whole number >= 0")
     values = body.get("values", {})
     if not isinstance(values, dict):
@@ -241,9 +265,15 @@ def read_request(body: Any, stroke_path: str | None = None,
     for name, value in values.items():
         if name not in FIELD_NAMES or name in NOT_CONTROLS:
             raise ParameterError(f"unknown parameter {name!r}")
-        if name == "targets" and value is not None and not isinstance(value, list):
+        if name == "targets" and value is not None and (
+                not isinstance(value, list) or not all(_is_number(v) for v in value)):
             raise ParameterError("targets: give increasing darknesses separated by commas, "
                                  "e.g. 0.1,0.3,0.5")
+        if name == "hatching" and isinstance(value, list) and not all(
+                isinstance(h, dict) and isinstance(h.get("angles"), list)
+                and all(_is_number(a) for a in h["angles"]) for h in value):
+            raise ParameterError('hatching: every angle must be a number of degrees, e.g. '
+                                 '[{"from_tone": 0, "angles": [40]}]')
         if not _same(value, base[name]):
             changed[name] = value
     if "targets" in changed and changed["targets"] is not None:
@@ -254,33 +284,6 @@ def read_request(body: Any, stroke_path: str | None = None,
         changed.pop("style", None)  # --stroke makes it the image style
     return Request(preset=preset, seed=seed, changed=changed, stroke_name=stroke_name,
                    stroke_path=stroke_path)
-
-
-def parse_args(args: list[str]) -> tuple[str, int, Params]:
-    """``tamgen generate``'s arguments as that command reads them: preset, seed, parameters.
-
-    Raises
-    ------
-    ParameterError
-        The command line's own message (click's for an option, generate's for a value).
-    """
-    from ..cli import _one_line
-    from ..commands import generate_cmd, generate_params
-    from ..messages import is_quiet, set_quiet
-
-    quiet = is_quiet()  # generate's -q option records its own (absent) value
-    try:
-        ctx = generate_cmd.make_context("generate", [*args, "-o", "unused"])
-        p = ctx.params
-        params = generate_params(p["preset"], p["tones"], p["targets"], p["size"],
-                                 p["min_size"], p["candidates"], p["stroke_path"], p["sets"])
-    except click.ClickException as exc:
-        raise ParameterError(_one_line(exc.format_message())) from None
-    except TamgenError as exc:
-        raise ParameterError(_one_line(str(exc))) from None
-    finally:
-        set_quiet(quiet)
-    return p["preset"], p["seed"], params
 
 
 def field_of(message: str) -> str | None:

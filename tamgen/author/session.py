@@ -66,7 +66,6 @@ class Made:
     key: str
     pack: Pack
     request: controls.Request
-    args: list[str]
     seconds: float
     preview_of: int | None  # the full size, when this pack is a smaller preview
 
@@ -205,13 +204,13 @@ class Session:
         full = None
         if size is not None:
             # A preview only ever makes a pack smaller than the one it stands for.
-            _, _, whole = controls.parse_args(req.args(req.stroke_path))
+            whole = req.params()
             if size < whole.size:
                 full = whole.size
             else:
                 size = None
-        args = req.args(req.stroke_path, size=size)
-        preset, seed, params = controls.parse_args(args)
+        params = req.params(size)
+        preset, seed = req.preset, req.seed
         key = _key(preset, seed, params)
         with self._lock:
             made = self._packs.get(key)
@@ -237,7 +236,7 @@ class Session:
             finally:
                 self.current = None
         pack.manifest["name"] = preset  # as generate without --name
-        made = Made(key, pack, req, args, seconds, full)
+        made = Made(key, pack, req, seconds, full)
         with self._lock:
             self._packs[key] = made
             while len(self._packs) > 1 and sum(_nbytes(m.pack) for m in self._packs.values()) \
