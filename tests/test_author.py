@@ -301,7 +301,7 @@ def test_cli_registers_the_command(capsys):
 def test_starting_from_a_pack_remakes_it(tmp_path, monkeypatch):
     from PIL import Image
 
-    from tamgen.author.cli import _start
+    from tamgen.author.app import first_controls
 
     yy = np.mgrid[0:24, 0:300][0]
     Image.fromarray(np.where(np.abs(yy - 12) < 6, 30, 255).astype(np.uint8)).save(
@@ -312,7 +312,7 @@ def test_starting_from_a_pack_remakes_it(tmp_path, monkeypatch):
               "--set", "grain=0.2", "-o", "mine", "-q"])
     session = Session(None)
     try:
-        start = _start(session, str(tmp_path / "mine"), "goblet")
+        start = first_controls(session, str(tmp_path / "mine"), "goblet")
         assert start["mesh"] == "model-goblet"
         made = session.make(session.request(start["controls"]))
         ours = tamgen.load_pack(tmp_path / "mine")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import click
 
@@ -35,12 +34,13 @@ def author_cmd(pack: str | None, mesh: str, save_dir: str | None, port: int,
     """
     from ..errors import TamgenError
     from ..messages import say
+    from .app import first_controls
     from .server import AuthorServer
     from .session import Session
 
     session = Session(Path(save_dir) if save_dir else None)
     try:
-        start = _start(session, pack, mesh)
+        start = first_controls(session, pack, mesh)
         try:
             server = AuthorServer(session, port, start)
         except OSError as exc:
@@ -63,42 +63,3 @@ def author_cmd(pack: str | None, mesh: str, save_dir: str | None, port: int,
     finally:
         server.server_close()
         session.close()
-
-
-def _start(session: Any, pack: str | None, mesh: str) -> dict[str, Any]:
-    """The page's first controls and model, from ``--pack`` and ``--mesh``."""
-    from tamgen.render.meshes import orient, resolve_mesh
-    from tamgen.render.models import list_models
-
-    from ..bundled import resolve_pack
-    from ..messages import warn
-    from ..pack import STROKE_IMAGE_NAME, load_pack
-    from ..params import PRESETS
-
-    controls: dict[str, Any] = {"preset": "pencil", "seed": 0, "values": {}}
-    if pack is not None:
-        loaded = load_pack(resolve_pack(pack))
-        manifest = loaded.manifest
-        params = manifest.get("params")
-        if manifest.get("preset") in PRESETS and isinstance(params, dict):
-            values = {k: v for k, v in params.items() if k != "stroke_image"}
-            controls = {"preset": manifest["preset"], "seed": int(manifest.get("seed", 0)),
-                        "values": values}
-            if params.get("style") == "image":
-                data = loaded.attachments.get(STROKE_IMAGE_NAME)
-                if data is None:
-                    warn(f"{pack} names a stroke image it does not carry; starting from the "
-                         "preset's strokes")
-                    controls["values"].pop("style", None)
-                else:
-                    controls["stroke"] = session.add_stroke(data, STROKE_IMAGE_NAME)["id"]
-        else:
-            warn(f"{pack} records no generator parameters (a hand-made pack?); starting from "
-                 "the pencil preset")
-    if mesh in list_models():
-        mesh_id = f"model-{mesh}"
-    else:
-        data = resolve_mesh(mesh)  # the user named this file on the command line
-        mesh_id = "file-" + Path(mesh).name
-        session.meshes[mesh_id] = orient(data, "y")
-    return {"controls": controls, "mesh": mesh_id}
