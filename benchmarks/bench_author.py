@@ -57,7 +57,9 @@ REDRAW = """(async (azimuth) => {
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--changes", type=int, default=15, help="changes at 256 px (median)")
+    parser.add_argument("--sizes", default="256,512,1024", help="pack sizes, e.g. 256")
     args = parser.parse_args()
+    sizes = [int(v) for v in args.sizes.split(",")]
 
     from headless_chromium import Browser, find_chromium
 
@@ -66,8 +68,7 @@ def main() -> None:
 
     if find_chromium() is None:
         raise SystemExit("no chromium; apt-get install chromium")
-    cases = [(256, args.changes), (512, max(3, args.changes // 3)),
-             (1024, max(3, args.changes // 5))]
+    cases = [(size, max(3, args.changes * 256 * 256 // (size * size))) for size in sizes]
     width = 1.6
     for size, changes in cases:
         session = Session(None)
