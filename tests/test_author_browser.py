@@ -364,3 +364,21 @@ def test_surface_uvs_draw_what_the_previewer_draws(server):
             assert diff.mean() < 0.5, (tone, diff.mean())
             assert (diff > 32).mean() < 0.003, (tone, (diff > 32).mean())
         assert page.console_errors() == []
+
+
+def test_a_large_pack_shows_progress_and_the_next_change_cancels_it(browser, server):
+    page = open_page(browser, server)
+    key = shown(page)["key"]
+    set_control(page, "c-size", 2048)
+    # The bar appears and fills while the server generates.
+    page.wait_for("document.getElementById('bar').className === 'shown' && "
+                  "parseFloat(document.getElementById('bar-fill').style.width) > 0", timeout=120)
+    assert page.evaluate("document.getElementById('status').textContent").startswith(
+        "generating")
+    assert server.session.progress()["running"]
+    set_control(page, "c-size", 64)
+    head = wait_drawn(page, key, timeout=300)
+    assert head["sizes"][0] == 64
+    assert not server.session.progress()["running"]  # the 2048 px pack was dropped, not finished
+    assert all(m.pack.sizes[0] != 2048 for m in server.session._packs.values())
+    assert page.console_errors() == []
