@@ -37,7 +37,9 @@ def first_controls(session: Any, pack: str | None, mesh: str) -> dict[str, Any]:
                          "preset's strokes")
                     controls["values"].pop("style", None)
                 else:
-                    controls["stroke"] = session.add_stroke(data, STROKE_IMAGE_NAME)["id"]
+                    stroke = session.add_stroke(data, STROKE_IMAGE_NAME)
+                    controls["stroke"] = stroke["id"]
+                    controls["stroke_info"] = stroke
         else:
             warn(f"{pack} records no generator parameters (a hand-made pack?); starting from "
                  "the pencil preset")

@@ -741,8 +741,7 @@
       schema = s;
       wire();
       var first = s.start.controls;
-      if (first.stroke) author.strokes[first.stroke] = {id: first.stroke, name: "stroke.png",
-                                                         width: 0, height: 0};
+      if (first.stroke) author.strokes[first.stroke] = first.stroke_info;
       applyState(first);
       fillModels();
       el("author-model").value = s.start.mesh;
