@@ -7,7 +7,9 @@ Prints one JSON object per line.  A warm author server (in this process, as
 history), and the time runs in the page from the control's change event to
 the frame showing the new pack, read back from the GPU (the page's own
 ``performance.now()``).  In the same run, for the same changes, the
-generator's own time (``generate`` inside the server) is the baseline; the
+generator's own time (``generate`` inside the server, wall clock and its
+thread's CPU time: their ratio says how much the machine's load stretched
+everything) is the baseline; the
 server's whole share (parsing the controls, generating, the threshold map) and
 the page's (receiving, uploading the textures, drawing) are given apart.
 Sizes 256 (the target: median <= 0.6 s), 512 and 1024 px show how the cost
@@ -40,6 +42,7 @@ CHANGE = """(async (value) => {
       && tamAuthor.drawnKey === tamAuthor.shown.key) ? r() : setTimeout(tick, 1); tick(); });
   const t1 = tamViewer.sync();
   return {ms: t1 - t0, generator_s: tamAuthor.shown.seconds,
+          generator_cpu_s: tamAuthor.shown.cpu_seconds,
           server_s: tamAuthor.shown.server_seconds, sizes: tamAuthor.shown.sizes,
           received_ms: tamAuthor.times.received - t0, t1: t1 - t0};
 })"""
@@ -107,6 +110,8 @@ def main() -> None:
             "changes": len(runs), "median_ms": round(statistics.median(ms), 1),
             "p90_ms": round(sorted(ms)[int(0.9 * (len(ms) - 1))], 1),
             "generator_median_ms": round(statistics.median(gen), 1),
+            "generator_cpu_median_ms": round(statistics.median(
+                1000 * r["generator_cpu_s"] for r in runs), 1),
             "server_median_ms": round(statistics.median(served), 1),
             "page_share_median_ms": round(statistics.median(m - v for m, v in zip(ms, served)),
                                           1),

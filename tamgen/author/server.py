@@ -275,7 +275,8 @@ def generate(h: Handler) -> None:
     if size is not None and size not in controls.PREVIEW_SIZES:
         size = None
     made = session.make(req, size=size)
-    header = {"key": made.key, "seconds": made.seconds, "preview_of": made.preview_of,
+    header = {"key": made.key, "seconds": made.seconds, "cpu_seconds": made.cpu_seconds,
+              "preview_of": made.preview_of,
               "command": req.command_line(), "batch": req.batch_entry(),
               "changed": req.changed, "width": made.pack.manifest["params"]["width"],
               "surface": surface_uniforms(made.pack)}

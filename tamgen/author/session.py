@@ -68,6 +68,7 @@ class Made:
     request: controls.Request
     seconds: float
     preview_of: int | None  # the full size, when this pack is a smaller preview
+    cpu_seconds: float = 0.0  # the generator's own CPU time (its thread's)
 
 
 def _nbytes(pack: Pack) -> int:
@@ -230,13 +231,14 @@ class Session:
                 return made
             self.current = job
             try:
-                start = time.perf_counter()
+                start, cpu = time.perf_counter(), time.thread_time()
                 pack = generate(preset=preset, seed=seed, params=params, progress=job.tick)
                 seconds = time.perf_counter() - start
+                cpu = time.thread_time() - cpu
             finally:
                 self.current = None
         pack.manifest["name"] = preset  # as generate without --name
-        made = Made(key, pack, req, seconds, full)
+        made = Made(key, pack, req, seconds, full, cpu)
         with self._lock:
             self._packs[key] = made
             while len(self._packs) > 1 and sum(_nbytes(m.pack) for m in self._packs.values()) \
