@@ -382,3 +382,38 @@ def test_a_large_pack_shows_progress_and_the_next_change_cancels_it(browser, ser
     assert not server.session.progress()["running"]  # the 2048 px pack was dropped, not finished
     assert all(m.pack.sizes[0] != 2048 for m in server.session._packs.values())
     assert page.console_errors() == []
+
+
+def tube_obj(path: Path, n: int = 24, m: int = 12) -> Path:
+    """An open tube with texture coordinates (u around, v along)."""
+    lines = []
+    for j in range(m + 1):
+        for i in range(n + 1):
+            a = 2 * np.pi * i / n
+            lines.append(f"v {np.cos(a):.5f} {-1 + 2 * j / m:.5f} {np.sin(a):.5f}")
+    lines += [f"vt {i / n:.5f} {j / m:.5f}" for j in range(m + 1) for i in range(n + 1)]
+    for j in range(m):
+        for i in range(n):
+            a = j * (n + 1) + i + 1
+            b, c, d = a + 1, a + n + 1, a + n + 2
+            lines += [f"f {a}/{a} {c}/{c} {b}/{b}", f"f {b}/{b} {c}/{c} {d}/{d}"]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_mesh_uvs_of_an_uploaded_model(browser, server, tmp_path):
+    page = open_page(browser, server)
+    upload(page, "#mesh-file", tube_obj(tmp_path / "tube.obj"))
+    page.wait_for("tamAuthor.meshId && tamAuthor.meshId.startsWith('upload-') && "
+                  "!document.querySelector('input[name=uv][value=mesh]').disabled", timeout=120)
+    time.sleep(0.5)
+    screen = settle(page)
+    frames = page.evaluate("tamViewer.frames")
+    page.evaluate("tamAuthor.setUV('mesh')")
+    assert page.evaluate("tamViewer.state.meshUV") is True
+    page.wait_for(f"tamViewer.frames > {frames}")
+    mesh = settle(page)
+    # The tile now follows the tube's own coordinates: the hatching changes.
+    assert changed(screen, mesh) > 0.02
+    assert (model_area(mesh).mean(axis=2) < 128).mean() > 0.01
+    assert page.console_errors() == []
