@@ -16,7 +16,7 @@ CPU time (``cpu_ms_per_frame``, llvmpipe's threads included), whose ratio
 stays meaningful when other work shares the cores.
 
 "forced-trilinear" cases set the minification filter to LINEAR_MIPMAP_LINEAR
-whatever the scene would choose (the level-0 shortcut of Scene._tam_filter
+whatever the scene would choose (the level-0 shortcut of SketchMaterial.tam_filter
 off); "minified" cases draw strokes at 0.7 of their size, so GL really blends
 two of the pack's levels at every pixel.
 
@@ -87,11 +87,12 @@ def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
         scene.per_pixel = name in PER_PIXEL_CASES
         if tone is not None:
             scene.tone = tone
-        scene.__dict__.pop("_tam_filter", None)
+        sketch = scene.sketch
+        sketch.__dict__.pop("tam_filter", None)
         if trilinear:
-            # Minification trilinear; magnification as the scene picks it.
-            scene._tam_filter = lambda s: (moderngl.LINEAR_MIPMAP_LINEAR,
-                                           scene.tam_mag_filter(s))
+            # Minification trilinear; magnification as the material picks it.
+            sketch.tam_filter = lambda s, w, h: (moderngl.LINEAR_MIPMAP_LINEAR,
+                                                 sketch.tam_mag_filter(s, w, h))
 
     for name in CASES:
         setup(name)
@@ -143,8 +144,8 @@ def bench_silhouettes(et, label: str, n_faces: int, frames: int) -> dict:
     the faces of the undecided clusters, a share that shrinks as the mesh gets
     finer; the build is linear too (a radix sort and counting sorts).
     """
-    from tamgen.render.edges import COMPILED_WALK_FACES
-    from tamgen.render.silhouette_kernels import build_clusters
+    from tamgen.render.lines.edges import COMPILED_WALK_FACES
+    from tamgen.render.lines.silhouette_kernels import build_clusters
 
     t0, c0 = time.perf_counter(), time.process_time()
     clusters = build_clusters(et.points, et.edges, et.pair_edge, et.pair_a, et.pair_b,
@@ -185,7 +186,8 @@ def bench_line_pass(scene, label: str, frames: int) -> dict:
     :func:`chains.gl_instances` (the same runs through numpy: the baseline).
     Median wall and CPU milliseconds over ``frames`` views.
     """
-    from tamgen.render import camera, chains
+    from tamgen.render import camera
+    from tamgen.render.lines import chains
 
     et = scene.edges
     scene.mode, scene.silhouettes = "lambert", True
@@ -195,12 +197,12 @@ def bench_line_pass(scene, label: str, frames: int) -> dict:
     edges = runs = 0
     for i in range(frames):
         scene.rotation = (yaw0 + 7.0 * i, pitch)
-        targets = scene.draw()
+        scene.draw()
         scene.ctx.finish()
         mv, proj, eye, _ = camera.view_setup(scene.width, scene.height, *scene.rotation,
                                              float(scene.zoom))
         sets = scene.line_sets(eye)
-        probe = scene._depth_probe(targets)
+        probe = scene.depth_probe()
         width = float(scene.line_width)
 
         def compiled_pass(sets=sets, mv=mv, proj=proj, probe=probe, width=width):
@@ -245,9 +247,9 @@ def bench_preparation(label: str, mesh, repeats: int) -> dict:
     table every mesh has always needed: the baseline.  ``trimesh_normals`` is
     the smooth-normal computation ``prepare`` used to delegate to trimesh.
     """
-    from tamgen.render.edges import build_edge_table
-    from tamgen.render.meshes import prepare
-    from tamgen.render.normals import DEFAULT_SMOOTH_ANGLE, shading_mesh
+    from tamgen.render.lines.edges import build_edge_table
+    from tamgen.render.mesh.meshes import prepare
+    from tamgen.render.mesh.normals import DEFAULT_SMOOTH_ANGLE, shading_mesh
 
     parts: dict[str, list[float]] = {"prepare": [], "split": [], "edge_table": [],
                                      "trimesh_normals": []}
@@ -315,8 +317,8 @@ def main() -> None:
     args = parser.parse_args()
 
     from tamgen.render import Scene
-    from tamgen.render.context import offscreen_context
-    from tamgen.render.models import torus
+    from tamgen.render.gl.context import offscreen_context
+    from tamgen.render.mesh.shapes import torus
 
     ctx = offscreen_context()
     info = {"case": "machine", "renderer": ctx.info.get("GL_RENDERER"),
@@ -329,7 +331,7 @@ def main() -> None:
     meshes = [("goblet", "goblet"), ("torus-100k", torus(250, 200))]
     if not args.quick:
         meshes.append(("torus-1m", torus(1000, 500)))
-    from tamgen.render.models import load_model
+    from tamgen.render.mesh.models import load_model
 
     for label, mesh in meshes:
         trimesh_mesh = load_model(mesh) if isinstance(mesh, str) else mesh

@@ -3,7 +3,7 @@
 In surface mode a face that a patch border crosses is drawn by the program that
 fetches the TAM once per layer that can show on it, over the whole face, though
 the handover between two layers is a ramp at most ``BORDER_SOFT`` wide
-(render/surface_layers.py).  Distances and layer coordinates are affine on a
+(render/surface/layers.py).  Distances and layer coordinates are affine on a
 face, so a face can be cut along the two lines where the layers' distance
 margin is ``+-LAYER_MARGIN``: the strip between them drawn with both layers,
 the two sides with one each.  This script measures that on the goblet at
@@ -75,8 +75,8 @@ def _pieces(g: np.ndarray, margin: float) -> tuple[list, list, list]:
 
 def cut_draw(same_layers: bool):
     """A SurfaceDraw subclass whose two-layer faces are drawn as strip and sides."""
-    from tamgen.render.surface import SurfaceDraw
-    from tamgen.render.surface_layers import LAYER_MARGIN
+    from tamgen.render.surface.layers import LAYER_MARGIN
+    from tamgen.render.surface.mapping import SurfaceDraw
 
     class CutDraw(SurfaceDraw):
         def triangles(self, distance, layer_order, counts):
@@ -119,7 +119,7 @@ def main() -> None:
     scene.uv, scene.tone, scene.silhouettes = "surface", "threshold", False
     scene.mode = "sketch"
     scene.render()
-    whole = scene._surface
+    whole = scene.sketch._surface
     assert whole is not None
     draws = {"whole": whole}
     for name, same in (("cut", False), ("cut-same-layers", True)):
@@ -134,7 +134,7 @@ def main() -> None:
             for name in names:
                 scene.mode = "lambert" if name == "lambert" else "sketch"
                 if name != "lambert":
-                    scene._surface = draws[name]
+                    scene.sketch._surface = draws[name]
                 scene.rotation = (yaw0 + 7.0 * i, pitch)
                 t0, c0 = time.perf_counter(), time.process_time()
                 scene.render()
@@ -154,7 +154,7 @@ def main() -> None:
                 "baseline": "lambert, same scene and run", "ratio": round(ms / base, 3),
                 "cpu_ratio": round(cpu_ms / base_cpu, 3),
                 "load": [round(v, 2) for v in os.getloadavg()]}), flush=True)
-    scene._surface = whole
+    scene.sketch._surface = whole
     for draw in draws.values():
         if draw is not whole:
             draw.release()

@@ -169,7 +169,7 @@ def test_schema_groups_every_parameter_with_the_generators_limits(server):
     assert (width["min"], width["max"]) == (0.1, 32.0)
     assert schema["presets"]["ink"]["values"]["width"] == 1.2
     assert "goblet" in [m["name"] for m in schema["models"]]
-    assert schema["formats"] == list(tamgen.export.FORMATS)
+    assert schema["formats"] == [*tamgen.export.FORMATS, *tamgen.export.SCENE_FORMATS]
 
 
 def test_copied_command_line_and_batch_entry_make_the_saved_pack(server, tmp_path, monkeypatch):
@@ -265,7 +265,7 @@ def test_a_newer_change_cancels_the_running_one(tmp_path):
                     "candidates_dark": 16, "style": "ink", "length_range": [0.1, 0.5]}),
 ])
 def test_the_copied_command_line_parses_to_the_pages_parameters(preset, values):
-    from tamgen.commands import generate_cmd
+    from tamgen.cli.packs import generate_cmd
 
     req = controls.read_request({"preset": preset, "seed": 4, "values": values})
     args = shlex.split(req.command_line())[2:]
@@ -295,7 +295,7 @@ def test_cli_registers_the_command(capsys):
         main(["author", "--help"])
     assert done.value.code == 0
     assert "127.0.0.1" in capsys.readouterr().out
-    assert sys.modules.get("tamgen.author.cli") is not None
+    assert sys.modules.get("tamgen.cli.author") is not None
 
 
 def test_starting_from_a_pack_remakes_it(tmp_path, monkeypatch):

@@ -304,7 +304,10 @@ def test_oversized_and_corrupt_uploads_are_one_message(browser, server, tmp_path
 
 
 def test_save_writes_a_pack_inspect_passes_and_export_writes_every_format(browser, server, out):
-    from tamgen.export import FORMATS, IMAGE_FORMATS, read_packed_rgb
+    from tamgen.export import FORMATS as CORE_FORMATS
+    from tamgen.export import IMAGE_FORMATS, SCENE_FORMATS, read_packed_rgb
+
+    FORMATS = [*CORE_FORMATS, *SCENE_FORMATS]
 
     page = open_page(browser, server)
     set_control(page, "c-size", 128)

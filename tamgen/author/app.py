@@ -13,8 +13,8 @@ def first_controls(session: Any, pack: str | None, mesh: str) -> dict[str, Any]:
     its stroke image, kept as an upload), so the page remakes it byte for byte; a
     mesh file named on the command line is read from its path (the user named it).
     """
-    from tamgen.render.meshes import orient, resolve_mesh
-    from tamgen.render.models import list_models
+    from tamgen.render.mesh.meshes import orient, resolve_mesh
+    from tamgen.render.mesh.models import list_models
 
     from ..bundled import resolve_pack
     from ..messages import warn

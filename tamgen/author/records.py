@@ -34,7 +34,7 @@ def pack_body(pack: Pack, header: dict[str, Any], since: float | None = None) ->
     """
     import time
 
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     from ..errors import PackError
     from ..threshold import derive_threshold

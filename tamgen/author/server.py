@@ -58,8 +58,8 @@ ASSETS = {
     "author.js": ("tamgen.author", "assets/author.js", "text/javascript"),
     "author.css": ("tamgen.author", "assets/author.css", "text/css"),
     "surface.js": ("tamgen.author", "assets/surface.js", "text/javascript"),
-    "viewer.js": ("tamgen.export", "webassets/viewer.js", "text/javascript"),
-    "chains.js": ("tamgen.export", "webassets/chains.js", "text/javascript"),
+    "viewer.js": ("tamgen.render.web", "assets/viewer.js", "text/javascript"),
+    "chains.js": ("tamgen.render.web", "assets/chains.js", "text/javascript"),
 }
 
 
@@ -87,7 +87,7 @@ class AuthorServer(ThreadingHTTPServer):
 
     def shaders_script(self) -> str:
         if self._shaders is None:
-            from ..export import web
+            from tamgen.render.web import export as web
 
             self._shaders = ("window.TAMGEN_SHADERS = "
                              + json.dumps(web.shader_sources()).replace("</", "<\\/") + ";\n")
@@ -245,15 +245,15 @@ def shaders(h: Handler) -> None:
 
 
 def schema(h: Handler) -> None:
-    from tamgen.render.models import describe_model, list_models
+    from tamgen.render.mesh.models import describe_model, list_models
 
-    from ..export import FORMATS
+    from ..export import FORMATS, SCENE_FORMATS
     from ..threshold import DEFAULT_RAMP
 
     out = controls.schema()
     out["models"] = [{"id": f"model-{m}", "name": m, "about": describe_model(m)}
                      for m in list_models()]
-    out["formats"] = list(FORMATS)
+    out["formats"] = [*FORMATS, *SCENE_FORMATS]
     out["threshold_ramp"] = DEFAULT_RAMP
     out["save_dir"] = None if h.server.session.save_dir is None else \
         str(h.server.session.save_dir)
@@ -295,7 +295,7 @@ def figures(h: Handler) -> None:
 
 
 def mesh(h: Handler) -> None:
-    from ..export.web import mesh_record
+    from tamgen.render.web.export import mesh_record
 
     m = h.server.session.mesh(h.query.get("id", ""))
     h.send_json(200, mesh_record(m))

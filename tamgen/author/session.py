@@ -134,7 +134,7 @@ class Session:
         """Parse an uploaded mesh file from memory, turned so that ``up`` is up; its id."""
         import trimesh
 
-        from tamgen.render.meshes import UP_AXES, _geometries, orient, prepare
+        from tamgen.render.mesh.meshes import UP_AXES, _geometries, orient, prepare
 
         if up not in UP_AXES:
             raise ParameterError(f"up: {up!r} is not an axis; choose one of {', '.join(UP_AXES)}")
@@ -170,8 +170,8 @@ class Session:
 
     def mesh(self, mid: str) -> Any:
         """A mesh by id: ``model-NAME`` for a bundled model, ``upload-...`` for an upload."""
-        from tamgen.render.meshes import orient, resolve_mesh
-        from tamgen.render.models import list_models
+        from tamgen.render.mesh.meshes import orient, resolve_mesh
+        from tamgen.render.mesh.models import list_models
 
         if mid in self.meshes:
             return self.meshes[mid]
@@ -292,21 +292,22 @@ class Session:
     def export(self, made: Made, name: Any, fmt: Any, force: bool,
                mesh_id: str | None) -> dict[str, Any]:
         """``tamgen export`` of the pack into the save folder (``export``'s own code)."""
-        from ..export import FORMATS, describe, export_pack, output_path
-        from ..export.web import WebContent
+        from tamgen.render.web import export as web
 
-        if fmt not in FORMATS:
-            raise ParameterError(f"unknown export format {fmt!r}; choose one of "
-                                 + ", ".join(FORMATS))
-        out = output_path(self.target(name), fmt)
         from ..atomic import check_target
+        from ..export import FORMATS, SCENE_FORMATS, describe, export_pack, output_path
 
+        if fmt not in FORMATS and fmt not in SCENE_FORMATS:
+            raise ParameterError(f"unknown export format {fmt!r}; choose one of "
+                                 + ", ".join([*FORMATS, *SCENE_FORMATS]))
+        out = output_path(self.target(name), fmt)
         check_target(out, force, folder=fmt != "zip")
         made = self.full(made)
-        content = None
-        if fmt == "web":
-            content = WebContent(meshes=(self.mesh(mesh_id or "model-goblet"),))
-        path = export_pack(made.pack, out, fmt, force=force, web_content=content)
+        if fmt == web.FORMAT:
+            content = web.WebContent(meshes=(self.mesh(mesh_id or "model-goblet"),))
+            path = web.export_web(made.pack, out, content=content, force=force)
+            return {"path": str(path), "message": web.describe(made.pack, path)}
+        path = export_pack(made.pack, out, fmt, force=force)
         return {"path": str(path), "message": describe(made.pack, fmt, path)}
 
 

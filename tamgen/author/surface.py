@@ -4,7 +4,7 @@ The web export does not carry ``--uv surface`` yet, so the author server sends
 the page what :class:`tamgen.render.surface.SurfaceDraw` uploads to the GPU:
 the mesh's lapped-texture coordinates (:func:`tamgen.render.surface.surface_map`,
 cached on disk) as one vertex per face corner, with each face's patch layers
-ordered and counted by :func:`tamgen.render.surface_layers.visible_layers` and
+ordered and counted by :func:`tamgen.render.surface.layers.visible_layers` and
 the faces grouped by that count, one draw call per group (``SURFACE_LAYERS``).
 Kept apart from the viewer's own code (``assets/surface.js`` draws it) so that
 it can give way to the web export's surface mode when that lands.
@@ -31,10 +31,10 @@ def surface_body(mesh: Any) -> bytes:
     name -> [offset, components]; ``groups``: [layers, first vertex, count];
     ``vertices``), then float32 arrays, 4-byte aligned.
     """
-    from tamgen.render.lapped import LAYERS
-    from tamgen.render.normals import shading_mesh
+    from tamgen.render.mesh.normals import shading_mesh
     from tamgen.render.surface import surface_map
-    from tamgen.render.surface_layers import fray, visible_layers
+    from tamgen.render.surface.lapped import LAYERS
+    from tamgen.render.surface.layers import fray, visible_layers
 
     smap = surface_map(mesh)
     data = smap.mesh
@@ -79,9 +79,9 @@ def surface_body(mesh: Any) -> bytes:
 
 def surface_uniforms(pack: Any) -> dict[str, Any]:
     """The pack's surface uniforms, as the previewer sets them (Scene._surface_uniforms)."""
-    from tamgen.render.lapped import BLEND_WIDTH
-    from tamgen.render.surface import default_tiles, first_hatch_angle
-    from tamgen.render.surface_layers import BORDER_SOFT
+    from tamgen.render.surface.lapped import BLEND_WIDTH
+    from tamgen.render.surface.layers import BORDER_SOFT
+    from tamgen.render.surface.mapping import default_tiles, first_hatch_angle
 
     angle = math.radians(first_hatch_angle(pack))
     return {"u_uv_scale": 0.5 * default_tiles(pack.sizes[0]),

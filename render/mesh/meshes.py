@@ -1,0 +1,326 @@
+"""Meshes for the previewer: read with trimesh, centred, scaled and flattened to arrays.
+
+Everything the GPU and the edge table need is copied into a :class:`MeshData`
+so that a caller's trimesh object is never modified.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import MeshError, MeshWarning
+from . import normals as shading
+from .data import MeshData
+
+if TYPE_CHECKING:
+    import trimesh
+
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+
+# Which model axis points up on screen.  The previewer draws +y up, as glTF's
+# spec fixes; scans and CAD files (STL, many PLYs) are often +z up.
+UP_AXES = ("y", "z", "x", "-y", "-z", "-x")
+_UP_ROTATIONS = {  # proper rotations (det +1) taking the named axis to +y
+    "y": ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+    "-y": ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+    "z": ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+    "-z": ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+    "x": ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+    "-x": ((0, 1, 0), (-1, 0, 0), (0, 0, 1)),
+}
+
+
+def _visual_arrays(geom: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(uv, colours) of one geometry, either may be None."""
+    visual = getattr(geom, "visual", None)
+    n = len(geom.vertices)
+    uv = colors = None
+    if visual is None:
+        return None, None
+    kind = getattr(visual, "kind", None)
+    if kind == "texture":
+        raw_uv = getattr(visual, "uv", None)
+        if raw_uv is not None and len(raw_uv) == n:
+            uv = np.asarray(raw_uv, dtype=np.float32)[:, :2]
+        material = getattr(visual, "material", None)
+        main = getattr(material, "main_color", None)
+        if main is not None:
+            colors = np.tile(np.asarray(main, dtype=np.float32)[:3] / 255.0, (n, 1))
+    elif kind == "vertex":
+        vc = np.asarray(visual.vertex_colors)
+        if len(vc) == n:
+            colors = vc[:, :3].astype(np.float32) / 255.0
+    return uv, colors
+
+
+def _base_color_image(geom: trimesh.Trimesh) -> np.ndarray | None:
+    """The base-colour texture of a textured geometry as (H, W, 3) uint8, else None."""
+    visual = getattr(geom, "visual", None)
+    if getattr(visual, "kind", None) != "texture" or getattr(visual, "uv", None) is None:
+        return None
+    material = getattr(visual, "material", None)
+    # glTF PBR materials keep it as baseColorTexture, OBJ/MTL ones as image.
+    image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
+    if image is None:
+        return None
+    return np.asarray(image.convert("RGB"), dtype=np.uint8)
+
+
+def _geometries(loaded: object, label: str) -> list[trimesh.Trimesh]:
+    import trimesh
+
+    if isinstance(loaded, trimesh.Scene):
+        # dump() applies every node's transform; meshes are kept apart so each
+        # keeps its own material colour.
+        geoms = [g for g in loaded.dump(concatenate=False) if isinstance(g, trimesh.Trimesh)]
+    elif isinstance(loaded, trimesh.Trimesh):
+        geoms = [loaded]
+    elif isinstance(loaded, list | tuple):
+        geoms = [g for g in loaded if isinstance(g, trimesh.Trimesh)]
+    else:
+        geoms = []
+    if not geoms:
+        raise MeshError(f"{label} holds no triangle mesh (only points or lines?); "
+                        "give a file with faces")
+    return geoms
+
+
+def read_mesh_file(path: str | os.PathLike) -> list[trimesh.Trimesh]:
+    """Read a mesh file with trimesh; every failure becomes one :class:`MeshError` line."""
+    import trimesh
+
+    path = Path(path)
+    if not path.exists():
+        raise MeshError(f"mesh {path} does not exist; give a mesh file or a bundled model "
+                        "(see `tamgen models`)")
+    if path.is_dir():
+        raise MeshError(f"{path} is a folder; give a mesh file ({', '.join(MESH_SUFFIXES)})")
+    if path.stat().st_size == 0:
+        raise MeshError(f"mesh {path} is empty; re-export it")
+    try:
+        loaded = trimesh.load(str(path), process=True)
+    except Exception as exc:  # trimesh's loaders raise anything from ValueError to KeyError
+        detail = " ".join(str(exc).split())[:160] or type(exc).__name__
+        raise MeshError(f"cannot read mesh {path} ({detail}); check the file or re-export it "
+                        f"as one of {', '.join(MESH_SUFFIXES)}") from None
+    return _geometries(loaded, f"mesh {path}")
+
+
+def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") -> MeshData:
+    """Concatenate, clean and normalise trimesh geometry into :class:`MeshData`.
+
+    Parameters
+    ----------
+    geoms : trimesh.Trimesh or list of trimesh.Trimesh
+        Not modified.
+    name : str
+        Shown in messages and window titles.
+
+    Returns
+    -------
+    MeshData
+        Centred on its bounding-box centre and scaled into the unit sphere.
+    """
+    if not isinstance(geoms, list | tuple):
+        geoms = [geoms]
+    pos_parts, nrm_parts, face_parts, uv_parts, col_parts = [], [], [], [], []
+    textures = []
+    offset = 0
+    for geom in geoms:
+        verts = np.asarray(geom.vertices, dtype=np.float64)
+        faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
+        if len(verts) == 0 or len(faces) == 0:
+            continue
+        if faces.min() < 0 or faces.max() >= len(verts):
+            raise MeshError(f"{name} has faces that index missing vertices; re-export it")
+        face_ok = np.isfinite(verts).all(axis=1)[faces].all(axis=1)
+        faces = faces[face_ok]
+        normals = _carried_normals(geom)
+        uv, colors = _visual_arrays(geom)
+        textures.append(_base_color_image(geom))
+        visual = getattr(geom, "visual", None)
+        if getattr(visual, "kind", None) == "face" and len(visual.face_colors) == len(face_ok):
+            # Face colours stay exact: every face gets its own three vertices
+            # (normals and the edge table work on the mesh re-welded by position).
+            face_rgb = np.asarray(visual.face_colors)[face_ok, :3].astype(np.float32) / 255.0
+            flat = faces.ravel()
+            verts = verts[flat]
+            normals = None if normals is None else normals[flat]
+            uv = None if uv is None else uv[flat]
+            colors = np.repeat(face_rgb, 3, axis=0)
+            faces = np.arange(len(flat), dtype=np.int64).reshape(-1, 3)
+        pos_parts.append(verts)
+        nrm_parts.append(normals)
+        face_parts.append(faces + offset)
+        uv_parts.append(uv)
+        col_parts.append(colors)
+        offset += len(verts)
+    if not face_parts or sum(len(f) for f in face_parts) == 0:
+        raise MeshError(f"{name} has no faces; give a mesh with triangles")
+
+    positions = np.concatenate(pos_parts)
+    faces = np.concatenate(face_parts)
+    used = np.zeros(len(positions), dtype=bool)
+    used[faces.ravel()] = True
+    lo = positions[used].min(axis=0)
+    hi = positions[used].max(axis=0)
+    centre = (lo + hi) / 2.0
+    radius = float(np.sqrt(((positions[used] - centre) ** 2).sum(axis=1).max()))
+    if not np.isfinite(radius) or radius <= 0.0:
+        raise MeshError(f"{name} has no extent (all vertices at one point); check the file")
+    positions = np.where(np.isfinite(positions), (positions - centre) / radius, 0.0)
+
+    positions = positions.astype(np.float32)
+    oriented, normals, given = _orient_and_smooth(positions, faces, pos_parts, nrm_parts, name)
+
+    uv = None
+    if any(u is not None for u in uv_parts):
+        uv = np.concatenate([u if u is not None else np.zeros((len(p), 2), np.float32)
+                             for u, p in zip(uv_parts, pos_parts, strict=True)])
+    colors = None
+    if any(c is not None for c in col_parts):
+        colors = np.concatenate([c if c is not None else np.ones((len(p), 3), np.float32)
+                                 for c, p in zip(col_parts, pos_parts, strict=True)])
+    return MeshData(
+        positions=np.ascontiguousarray(positions, dtype=np.float32),
+        normals=np.ascontiguousarray(normals, dtype=np.float32),
+        faces=np.ascontiguousarray(oriented.faces, dtype=np.uint32),
+        uv=None if uv is None else np.ascontiguousarray(uv, dtype=np.float32),
+        colors=None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
+        name=name,
+        normals_given=given,
+        topology=oriented.topology,
+        base_color=_one_texture(textures),
+    )
+
+
+def _carried_normals(geom: trimesh.Trimesh) -> np.ndarray | None:
+    """The vertex normals a geometry carries (read from its file or set on it), or None.
+
+    trimesh keeps loaded or assigned normals in its cache and computes smooth
+    ones on first access, so the cache is asked without computing.  (A
+    trimesh object whose ``vertex_normals`` were read before carries those.)
+    """
+    cache = getattr(getattr(geom, "_cache", None), "cache", None)
+    if not isinstance(cache, dict) or "vertex_normals" not in cache:
+        return None
+    normals = np.asarray(cache["vertex_normals"], dtype=np.float64)
+    if normals.shape != (len(geom.vertices), 3):
+        return None
+    return normals
+
+
+def _orient_and_smooth(positions: np.ndarray, faces: np.ndarray, pos_parts: list,
+                       nrm_parts: list, name: str) -> tuple[shading.Orientation, np.ndarray,
+                                                           np.ndarray | None]:
+    """Flip inside-out shells (with a warning) and settle every vertex's normal.
+
+    Returns the orientation (faces and topology), unit normals and which
+    vertices carry their own (``None`` when none do).
+    """
+    topo = shading.build_topology(positions, faces)
+    oriented = shading.orient(positions, faces, topo)
+    if oriented.inverted:
+        shells = len(oriented.topology.open_shell)
+        what = (f"{name} is inside out (negative volume); flipped its faces" if shells == 1
+                else f"{oriented.inverted} of the {shells} pieces of {name} are inside out "
+                "(negative volume); flipped their faces")
+        warnings.warn(f"{what} to face outward", MeshWarning, stacklevel=2)
+    topo = oriented.topology
+    normals = shading.vertex_normals(oriented.faces, topo, len(positions))
+    given = np.zeros(len(positions), dtype=bool)
+    start = 0
+    for part, carried in zip(pos_parts, nrm_parts, strict=True):
+        stop = start + len(part)
+        if carried is not None:
+            size = np.linalg.norm(carried, axis=1)
+            ok = np.isfinite(size) & (size > 1e-12)
+            given[start:stop] = ok
+            normals[start:stop][ok] = carried[ok] / size[ok, None]
+        start = stop
+    if given.any():
+        normals = shading.agree_with_winding(oriented.faces, topo, normals, given)
+    normals[~normals.any(axis=1)] = (0.0, 0.0, 1.0)  # unused or zero-area: any unit vector
+    return oriented, normals, (given if given.any() else None)
+
+
+def _one_texture(textures: list[np.ndarray | None]) -> np.ndarray | None:
+    """The mesh's base-colour texture when every part shares one (the GPU binds one)."""
+    found = [t for t in textures if t is not None]
+    if not found or len(found) != len(textures):
+        return None
+    first = found[0]
+    return first if all(t.shape == first.shape and np.array_equal(t, first) for t in found) \
+        else None
+
+
+def check_up(up: str) -> str:
+    """``up`` if it names an axis of :data:`UP_AXES`, else a ValueError saying which do."""
+    if up not in _UP_ROTATIONS:
+        raise ValueError(f"up must be one of {', '.join(UP_AXES)}, not {up!r}")
+    return up
+
+
+def orient(mesh: MeshData, up: str) -> MeshData:
+    """A copy of ``mesh`` turned so that its axis ``up`` points up (+y).
+
+    Parameters
+    ----------
+    mesh : MeshData
+        Not modified.
+    up : {"y", "z", "x", "-y", "-z", "-x"}
+        The model axis that is up: ``"y"`` for glTF and most game assets,
+        ``"z"`` for most scans and CAD exports.
+
+    Returns
+    -------
+    MeshData
+        ``mesh`` itself for ``"y"``; otherwise a rotated copy (a proper
+        rotation, so winding and facing are kept).
+    """
+    check_up(up)
+    if up == "y":
+        return mesh
+    rot = np.array(_UP_ROTATIONS[up], dtype=np.float32)
+    topology = None if mesh.topology is None else mesh.topology.rotated(rot)
+    return replace(mesh, positions=np.ascontiguousarray(mesh.positions @ rot.T),
+                   normals=np.ascontiguousarray(mesh.normals @ rot.T), topology=topology)
+
+
+def resolve_mesh(spec: object) -> MeshData:
+    """A mesh from a :class:`MeshData`, a trimesh object, a file path or a model name.
+
+    Parameters
+    ----------
+    spec : MeshData, trimesh.Trimesh, trimesh.Scene, str or path-like
+        A bare word (no folder, no suffix) that is not an existing file is
+        looked up among the bundled models.
+
+    Returns
+    -------
+    MeshData
+    """
+    import trimesh
+
+    from . import models
+
+    if isinstance(spec, MeshData):
+        return spec
+    if isinstance(spec, trimesh.Scene | trimesh.Trimesh):
+        return prepare(_geometries(spec, "the mesh"), name="mesh")
+    if isinstance(spec, str | os.PathLike):
+        path = Path(spec)
+        # A bare word (no folder, no suffix) that is not a file is a model name.
+        bare = isinstance(spec, str) and not path.suffix and os.sep not in spec \
+            and "/" not in spec
+        if bare and not path.exists():
+            return prepare(models.load_model(spec), name=spec)
+        return prepare(read_mesh_file(path), name=path.name)
+    raise MeshError(f"cannot use a {type(spec).__name__} as a mesh; "
+                    "give a file path, a model name or a trimesh.Trimesh")
