@@ -25,7 +25,7 @@ print, and the server keeps running.  Routes, below the token::
     GET  /api/progress          the running generation's progress
     GET  /api/figures?key=K     inspect's figures of a pack
     GET  /api/mesh?id=ID        a mesh as the web viewer reads it
-    GET  /api/surface?id=ID     its surface texture coordinates (see surface.py)
+    GET  /api/surface?id=ID     its surface texture coordinates (the web export's record)
     POST /api/upload/stroke     a stroke image (body: the file's bytes)
     POST /api/upload/mesh       a mesh file (body: the file's bytes)
     POST /api/save              {key, name, force} -> DIR/NAME, inspected
@@ -57,7 +57,6 @@ DRAIN_LIMIT = 512 << 20
 ASSETS = {
     "author.js": ("tamgen.author", "assets/author.js", "text/javascript"),
     "author.css": ("tamgen.author", "assets/author.css", "text/css"),
-    "surface.js": ("tamgen.author", "assets/surface.js", "text/javascript"),
     "viewer.js": ("tamgen.render.web", "assets/viewer.js", "text/javascript"),
     "chains.js": ("tamgen.render.web", "assets/chains.js", "text/javascript"),
 }
@@ -249,12 +248,14 @@ def schema(h: Handler) -> None:
 
     from ..export import FORMATS, SCENE_FORMATS
     from ..threshold import DEFAULT_RAMP
+    from .surface import border_soft
 
     out = controls.schema()
     out["models"] = [{"id": f"model-{m}", "name": m, "about": describe_model(m)}
                      for m in list_models()]
     out["formats"] = [*FORMATS, *SCENE_FORMATS]
     out["threshold_ramp"] = DEFAULT_RAMP
+    out["border_soft"] = border_soft()
     out["save_dir"] = None if h.server.session.save_dir is None else \
         str(h.server.session.save_dir)
     out["start"] = h.server.start
@@ -265,7 +266,7 @@ def schema(h: Handler) -> None:
 def generate(h: Handler) -> None:
     import time
 
-    from .surface import surface_uniforms
+    from .surface import surface_fields
 
     start = time.perf_counter()
     body = h.json_body()
@@ -279,7 +280,7 @@ def generate(h: Handler) -> None:
               "preview_of": made.preview_of,
               "command": req.command_line(), "batch": req.batch_entry(),
               "changed": req.changed, "width": made.pack.manifest["params"]["width"],
-              "surface": surface_uniforms(made.pack)}
+              **surface_fields(made.pack)}
     # The server's whole share (parsing, generating, the threshold map) goes in the header.
     data = records.pack_body(made.pack, header, since=start)
     h.send(200, data, "application/octet-stream")
@@ -302,14 +303,14 @@ def mesh(h: Handler) -> None:
 
 
 def surface(h: Handler) -> None:
-    from .surface import surface_body
+    from .surface import surface_json
 
     session = h.server.session
     mid = h.query.get("id", "")
     body = session.surfaces.get(mid)
     if body is None:
-        body = session.surfaces[mid] = surface_body(session.mesh(mid))
-    h.send(200, body, "application/octet-stream")
+        body = session.surfaces[mid] = json.dumps(surface_json(session.mesh(mid))).encode()
+    h.send(200, body, "application/json")
 
 
 def upload_stroke(h: Handler) -> None:

@@ -241,7 +241,8 @@
     }) : null;
     return {head: head, rec: {name: head.name, tones: head.tones, sizes: head.sizes,
                               measured: head.measured, thresholds: !!thr,
-                              surface: head.surface, live: {rgb: rgb, thresholds: thr}}};
+                              surface_tiles: head.surface_tiles, hatch_angle: head.hatch_angle,
+                              live: {rgb: rgb, thresholds: thr}}};
   }
 
   function fetchPack(s) {
@@ -557,6 +558,7 @@
     status("loading the model…");
     return api("api/mesh?id=" + encodeURIComponent(id)).then(function (rec) {
       author.meshId = id;
+      author.meshRec = rec;
       tamViewer.putMesh(0, rec);
       var hasUV = !!rec.uv;
       el("uv-mesh-label").title = hasUV ? "" : "this mesh has no texture coordinates";
@@ -575,7 +577,7 @@
   function setUV(mode) {
     document.querySelectorAll("input[name=uv]").forEach(function (r) { r.checked = r.value === mode; });
     if (mode !== "surface") {
-      tamViewer.set({meshUV: mode === "mesh", surfaceUV: false});
+      tamViewer.set({meshUV: mode === "mesh", surface: false});
       return Promise.resolve(mode);
     }
     return loadSurface(author.meshId);
@@ -583,21 +585,24 @@
   author.setUV = setUV;
 
   // The model's surface coordinates: computed on the server once per model (and
-  // cached on disk), then drawn by surface.js.
+  // cached on disk), drawn by the viewer's own surface mode.
   var surfaces = {};
   function loadSurface(id) {
     var known = surfaces[id];
     if (!known) {
       status("computing the surface coordinates of the model (once per model)…");
       known = surfaces[id] = api("api/surface?id=" + encodeURIComponent(id)).then(
-        tamSurface.decode, function (err) { delete surfaces[id]; throw err; });
+        null, function (err) { delete surfaces[id]; throw err; });
     }
     return known.then(function (s) {
       if (author.meshId !== id || uvMode() !== "surface") return null;
-      tamViewer.setSurface(0, s);
-      tamViewer.set({meshUV: false, surfaceUV: true});
+      var rec = {};
+      Object.keys(author.meshRec).forEach(function (k) { rec[k] = author.meshRec[k]; });
+      rec.surface = s;
+      tamViewer.putMesh(0, rec);
+      tamViewer.set({meshUV: false, surface: true});
       author.surfaceOf = id;
-      status("surface coordinates: " + s.head.patches + " patches");
+      status("surface coordinates: " + s.triangles + " triangles");
       return "surface";
     }, function (err) { showError(err.message); return null; });
   }
@@ -646,14 +651,13 @@
 
   function startViewer(rec) {
     window.TAMGEN_DATA = {packs: [rec], meshes: [author.firstMesh],
-                          threshold_ramp: schema.threshold_ramp};
+                          threshold_ramp: schema.threshold_ramp, border_soft: schema.border_soft};
     var s = document.createElement("script");
     s.src = "asset?name=viewer.js";
     s.onload = function () {
       var wait = setInterval(function () {
         if (!window.tamViewer || !(tamViewer.ready || tamViewer.error)) return;
         clearInterval(wait);
-        tamSurface.install();
         tamViewer.onFrame = function () {
           author.drawnKey = author.pendingKey;
           author.lastFrameAt = performance.now();
@@ -754,6 +758,7 @@
       return api("api/mesh?id=" + encodeURIComponent(s.start.mesh));
     }).then(function (rec) {
       author.firstMesh = rec;
+      author.meshRec = rec;
       document.querySelector("input[name=uv][value=mesh]").disabled = !rec.uv;
       return generate(state(), true);
     }).catch(function (err) {
