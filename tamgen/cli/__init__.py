@@ -48,6 +48,9 @@ COMMANDS = {
               "The on-disk cache ($XDG_CACHE_HOME/tamgen): surface fields, compiled kernels."),
     "batch": ("tamgen.cli.batch:batch_cmd",
               "Generate every pack listed in SPEC (TOML or JSON) into OUTPUT."),
+    "author": ("tamgen.cli.author:author_cmd",
+               "Open a page that regenerates the pack as you change its parameters, on your "
+               "model."),
 }
 
 
