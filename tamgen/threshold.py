@@ -70,9 +70,6 @@ STROKE_GAP = 2
 UNCOVERED = 0.02
 # Spans are stored as 16-bit UNORM: 1/65535 steps, thousands of strokes per interval.
 UNORM16 = 65535
-# Width of the previous design's soft ramp (uniform u_tam_ramp), kept for callers
-# that still set it; the spans make it unnecessary.
-DEFAULT_RAMP = 0.03
 
 
 @dataclass(frozen=True)
@@ -378,6 +375,37 @@ def tone_layers(stack: np.ndarray, spans: np.ndarray) -> np.ndarray:
         out[k, ..., 1] = stack[k].astype(np.uint16) * 257
     out[..., 2:] = spans
     return out
+
+
+def span_tables(spans: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One interval's spans as each texel's stroke number and the strokes' span tables.
+
+    An interval's spans are a handful of distinct ``(start, end)`` pairs, one
+    per stroke, so they travel compactly (the web page and the glTF asset) as
+    an index image and two tables: ``start[index] , end[index]`` gives back
+    ``spans``.
+
+    Parameters
+    ----------
+    spans : ndarray
+        ``uint16`` (size, size, 2): :attr:`ThresholdMap.spans` of one level and interval.
+
+    Returns
+    -------
+    index : ndarray
+        ``uint16`` (size, size).
+    start, end : ndarray
+        ``uint16`` tables, one entry per distinct span.
+    """
+    spans = np.asarray(spans, dtype=np.uint16)
+    code = (spans[..., 0].astype(np.uint32) << 16) | spans[..., 1]
+    table, index = np.unique(code, return_inverse=True)
+    if len(table) > 1 << 16:
+        raise PackError(f"a level of this pack has {len(table)} strokes in one tone "
+                        "interval, more than a 16-bit stroke index holds (65536); "
+                        "use a smaller --size")
+    return (index.reshape(code.shape).astype(np.uint16), (table >> 16).astype(np.uint16),
+            (table & 0xFFFF).astype(np.uint16))
 
 
 def tone_layer_index(tone: float, n_tones: int) -> tuple[int, float]:

@@ -99,7 +99,7 @@ def _upload_layers(ctx, layers: np.ndarray):
 @pytest.mark.parametrize("tone", [-1.0, -0.5, 0.0, 1.0, 2.5, 3.0, 3.25, 4.8, 5.0])
 def test_threshold_snippet_draws_the_packs_tones_and_whole_strokes_between(export, ink_pack,
                                                                            tone):
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     ctx = offscreen_context()
     manifest = read_manifest(export)
@@ -138,8 +138,9 @@ void main() {{
 
 @pytest.mark.parametrize("fmt", ["packed-rgb", "array", "dds", "threshold"])
 def test_every_snippet_maps_light_through_the_measured_tones(tmp_path, fmt):
-    from tamgen.render.context import offscreen_context
-    from tamgen.render.tone_map import ToneMap
+    from tamgen.render.gl.context import offscreen_context
+
+    from tamgen.tone_map import ToneMap
 
     # Uneven measured tones: an index mapping would put the tones in the wrong place.
     greys = [235, 215, 120, 60]
@@ -172,7 +173,7 @@ void main() {{
 
 
 def test_blend_snippets_give_paper_its_share_below_the_lightest_tone(tmp_path):
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     from tamgen.export.glsl import PACKED_RGB_NAME
 

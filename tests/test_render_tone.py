@@ -62,7 +62,7 @@ def window(image, tile):
 
 
 def darkest_tone(pack):
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     return float(measured_tones(pack)[-1])
 
@@ -136,7 +136,7 @@ def lens_pack():
 def test_at_every_tone_of_the_pack_the_frame_is_that_tones_image(tone, which, uneven_pack,
                                                                  lens_pack):
     pack = {"uneven": uneven_pack, "lens": lens_pack}.get(which) or load_bundled(which)
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     scene = quad_scene(pack, tone)
     for t, darkness in enumerate(measured_tones(pack)):
@@ -152,7 +152,7 @@ def test_strokes_at_half_size_draw_the_packs_own_next_level(tone):
     # At stroke scale 0.5 every pixel reads one texel of level 1 at its centre: the
     # frame is level 1's image at each tone, and between tones its strokes switch
     # (the coarse levels of the array texture are the pack's own).
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     pack = load_bundled("pencil")
     scene = quad_scene(pack, tone)
@@ -167,7 +167,7 @@ def test_strokes_at_half_size_draw_the_packs_own_next_level(tone):
 def test_tapered_tails_keep_their_own_grey(lens_pack):
     # The brush's faint tails and soft edges: at each tone drawn at the tone's own
     # darkness, not switched off, nor inked at the darkest tone's.
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     scene = quad_scene(lens_pack, "threshold")
     for t in (1, 3, 5):
@@ -181,7 +181,7 @@ def test_tapered_tails_keep_their_own_grey(lens_pack):
 
 
 def test_between_two_tones_only_whole_strokes_of_the_darker_tone_change():
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     from tamgen.threshold import cached_threshold
 
@@ -233,7 +233,7 @@ def test_a_1024_px_pack_switches_one_stroke_at_a_time():
             assert np.count_nonzero((partly > 0) & (partly < 1)) <= 1, (k, f)
     # And drawn: at the midpoint of two tones, no more grey than the tones' own.
     from tamgen.render import Scene
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     frame = size + 64
     scene = Scene(frame, frame)
@@ -393,7 +393,7 @@ def test_threshold_tone_holds_between_levels_and_magnified(stroke_scale):
     pack = load_bundled("ink")
     scene = quad_scene(pack, "threshold")
     scene.stroke_scale = stroke_scale
-    assert not scene.threshold_reads_one_texel()
+    assert not scene.sketch.threshold_reads_one_texel(scene.width, scene.height, scene.zoom)
     darkest = darkest_tone(pack)
     for intensity in (0.87, 0.5, 0.17):
         lum = lit(scene, intensity)[16:-16, 16:-16].astype(np.float64).mean(axis=2) / 255.0
