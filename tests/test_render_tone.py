@@ -181,9 +181,8 @@ def test_tapered_tails_keep_their_own_grey(lens_pack):
 
 
 def test_between_two_tones_only_whole_strokes_of_the_darker_tone_change():
-    from tamgen.tone_map import measured_tones
-
     from tamgen.threshold import cached_threshold
+    from tamgen.tone_map import measured_tones
 
     pack = load_bundled("ink")
     tones = measured_tones(pack)
@@ -233,6 +232,7 @@ def test_a_1024_px_pack_switches_one_stroke_at_a_time():
             assert np.count_nonzero((partly > 0) & (partly < 1)) <= 1, (k, f)
     # And drawn: at the midpoint of two tones, no more grey than the tones' own.
     from tamgen.render import Scene
+
     from tamgen.tone_map import measured_tones
 
     frame = size + 64

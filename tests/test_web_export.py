@@ -147,9 +147,9 @@ def test_packs_carry_the_previewers_threshold_map_and_tone_map():
     import io
 
     from PIL import Image
-    from tamgen.tone_map import measured_tones
 
     from tamgen.threshold import cached_threshold
+    from tamgen.tone_map import measured_tones
 
     pack = tamgen.load_pack(tamgen.bundled.bundled_pack_path("pencil"))
     rec = web.pack_record(pack)

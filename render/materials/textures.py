@@ -97,7 +97,7 @@ def upload_thresholds(ctx: moderngl.Context, tmap: ThresholdMap) -> moderngl.Tex
 
     import moderngl
 
-    from .context import gl_function
+    from ..gl.context import gl_function
 
     def texels(m: int) -> np.ndarray:
         # Rows flipped per layer, as upload_pack flips them.

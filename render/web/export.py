@@ -43,6 +43,7 @@ from . import glsl_es
 
 if TYPE_CHECKING:
     from tamgen.render.mesh.data import MeshData
+
     from tamgen.threshold import ThresholdMap
 
 FORMAT = "web"
@@ -196,8 +197,9 @@ def pack_record(pack: Pack) -> dict[str, Any]:
     interval k (:func:`threshold_record`), or None when the pack's tones do
     not nest.
     """
-    from tamgen.errors import PackError
     from tamgen.render.surface.mapping import default_tiles, first_hatch_angle
+
+    from tamgen.errors import PackError
     from tamgen.threshold import cached_threshold
     from tamgen.tone_map import measured_tones
 
@@ -288,7 +290,8 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     if content.surface:
         for rec, m in zip(meshes, content.meshes, strict=True):
             rec["surface"] = surface_record(m, content.direction)
-    data = {"packs": records, "meshes": meshes, "border_soft": _border_soft(), "uv": content.uv if content.surface else "screen"}
+    data = {"packs": records, "meshes": meshes, "border_soft": _border_soft(),
+            "uv": content.uv if content.surface else "screen"}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
