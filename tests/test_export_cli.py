@@ -186,7 +186,8 @@ def _break_writer(monkeypatch, fmt: str) -> None:
     elif fmt == "web":
         monkeypatch.setattr(web, "png_bytes", _fail_on_second_call(web.png_bytes))
     elif fmt == "threshold":
-        monkeypatch.setattr(threshold, "_write_png", _fail_on_second_call(threshold._write_png))
+        monkeypatch.setattr(threshold, "encode_rgba16",
+                            _fail_on_second_call(threshold.encode_rgba16))
     else:
         monkeypatch.setattr(zipfile.ZipFile, "writestr",
                             _fail_on_second_call(zipfile.ZipFile.writestr))

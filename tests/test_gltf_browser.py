@@ -225,4 +225,7 @@ def test_mesh_uvs_through_the_plugin(browser, assets, tmp_path, request):
         g = img.astype(float).mean(axis=2)
         ink = g < 250
         step = np.abs(np.diff(g, axis=1))[ink[:, 1:] & ink[:, :-1]]
-        assert (step > 100).mean() > 0.05, "no strokes"
+        # Strokes, not a flat grey: a flat tone has no steps at all.  (The old
+        # threshold map drew this tube jagged and blotchy, 5.5 % of steps above
+        # 100; the pack's own minified levels, as drawn now, 1.5 %, 17 % above 50.)
+        assert (step > 50).mean() > 0.08, "no strokes"
