@@ -201,14 +201,17 @@ class WebFrames:
     source = "web"
 
     def __init__(self, pack, mode: str, browser, folder: Path) -> None:
-        from tamgen.export import export_pack, web
+        try:
+            from tamgen.render.web import export as web
+        except ImportError:  # before the restructure
+            from tamgen.export import web
 
         tile = pack.sizes[0]
         self.size = tile + 2 * MARGIN
         out = folder / f"web-{pack.name}"
         if not out.exists():
             content = web.WebContent(meshes=(web.prepare_mesh(face_on_quad()),))
-            export_pack(pack, out, "web", web_content=content)
+            web.export_web(pack, out, content)
         self.page = browser.new_page()
         self.page.goto((out / "index.html").as_uri() + f"?ui=0&silhouettes=0&tone={mode}"
                        f"&rotate=0,0&zoom={ZOOM}")
