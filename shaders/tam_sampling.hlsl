@@ -14,10 +14,11 @@
 //   Blend:   Praun's layout (tone t in channel t % 3 of image t / 3, the packed-rgb
 //            export and a glTF asset's images): tamWeightsRGB per vertex, then
 //            tamSampleRGB per pixel.
-//   Threshold (Webb et al. 2002): tamRampCentre(tamDarkness(I)) per vertex,
-//            tamSampleThreshold (one fetch; exact at one texel per pixel) or
-//            tamSampleThresholdFiltered per pixel.  The texture holds R = threshold,
-//            G = ink value (the threshold export's two maps).
+//   Threshold (Webb et al. 2002): tamTone(I) per vertex (interpolated), then
+//            tamSampleTone (one fetch; exact at one texel per pixel) or
+//            tamSampleToneFiltered per pixel, on the threshold export's
+//            Texture2DArray (slice per tone interval: lighter tone, darker tone,
+//            stroke span).
 //   UVs:     tamScreenUV (screen-space hatching, SV_Position), tamMeshUV (the mesh's
 //            own UVs), and lapped surface coordinates: a glTF asset's TEXCOORD layers
 //            (in tiles already) or model units through tamSurfaceTileUV, blended per
@@ -95,64 +96,64 @@ float tamSampleRGBGrad(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[TAM
 }
 
 // ------------------------------------------------------------------ threshold map
+// The pack's own images with its strokes turning on one by one between tones
+// (tam_threshold.glsl).  The threshold export's Texture2DArray (threshold.dds,
+// R16G16B16A16_UNORM, the pack's levels as its mips): slice k is the interval
+// from tone k-1 (paper for k = 0) to tone k; R = the lighter tone's image, G =
+// the darker tone's, B and A = start and end of the span of the interval in
+// which the texel's stroke turns on.
 
-float tam_ramp;  // width of the soft ramp in darkness (the manifest's u_tam_ramp, 0.03)
-
-// Vertex stage: where to centre the ramp so that the mean ink is exactly darkness D.
-float tamRampCentre(float darkness) {
-    float w = tam_ramp;
-    return darkness < 0.5 * w ? sqrt(2.0 * w * max(darkness, 0.0)) : darkness + 0.5 * w;
+// (slice, fraction): the interval a tone index in [-1, TAM_TONES-1] falls in and
+// how far into it; a tone of the pack is the end of its own interval.
+float2 tamToneLayer(float tone) {
+    float t = clamp(tone, -1.0, float(TAM_TONES - 1));
+    float layer = clamp(ceil(t), 0.0, float(TAM_TONES - 1));
+    return float2(layer, saturate(t - layer + 1.0));
 }
 
-float tamThresholdOn(float threshold, float centre) {
-    return saturate((centre - threshold) / tam_ramp);
+// How far a texel's stroke is on at `fraction` of its interval, over its own
+// span widened to `soft` (the tone's change across about a pixel).
+float tamStrokeOn(float2 span, float fraction, float soft) {
+    float width = clamp(max(span.y - span.x, soft), 1e-6, 1.0);
+    float lo = clamp(0.5 * (span.x + span.y) - 0.5 * width, 0.0, 1.0 - width);
+    return saturate((fraction - lo) / width);
 }
 
-// The TAM value (1 = paper) of a texel (threshold, ink value).
-float tamThresholdPaper(float2 thresholdInk, float centre) {
-    return 1.0 - tamThresholdOn(thresholdInk.x, centre) * thresholdInk.y;
+// The TAM value (1 = paper) of one texel of a slice.
+float tamToneTexel(float4 texel, float fraction, float soft) {
+    return lerp(texel.r, texel.g, tamStrokeOn(texel.ba, fraction, soft));
 }
 
-// One filtered fetch: exact where every pixel reads one texel centre.
-float tamSampleThreshold(Texture2D thresholdInk, SamplerState s, float centre, float2 uv) {
-    return tamThresholdPaper(thresholdInk.Sample(s, uv).rg, centre);
+// One filtered fetch (tone: tamTone(intensity), interpolated from the vertices).
+// Exact at one texel per pixel and at every tone of the pack.
+float tamSampleTone(Texture2DArray layers, SamplerState s, float tone, float2 uv) {
+    float2 lf = tamToneLayer(tone);
+    return tamToneTexel(layers.Sample(s, float3(uv, lf.x)), lf.y, fwidth(tone));
 }
 
-float tamSampleThresholdGrad(Texture2D thresholdInk, SamplerState s, float centre, float2 uv,
-                             float2 dx, float2 dy) {
-    return tamThresholdPaper(thresholdInk.SampleGrad(s, uv, dx, dy).rg, centre);
+float tamSampleToneGrad(Texture2DArray layers, SamplerState s, float tone, float2 uv,
+                        float2 dx, float2 dy) {
+    float2 lf = tamToneLayer(tone);
+    return tamToneTexel(layers.SampleGrad(s, float3(uv, lf.x), dx, dy), lf.y, fwidth(tone));
 }
 
-// One level, bilinear over the four texels' results (wrapped): filtering the
-// result, not the threshold, keeps the mean tone exact at any scale.
-float tamThresholdLevel(Texture2D thresholdInk, float centre, float2 uv, int level) {
-    uint w, h, levels;
-    thresholdInk.GetDimensions(level, w, h, levels);
-    float2 size = float2(w, h);
-    float2 st = uv * size - 0.5;
-    float2 cell = floor(st);
-    float2 f = st - cell;
-    int2 i0 = int2(cell - size * floor(cell / size));
-    int2 i1 = int2((cell + 1.0) - size * floor((cell + 1.0) / size));
-    float p00 = tamThresholdPaper(thresholdInk.Load(int3(i0, level)).rg, centre);
-    float p10 = tamThresholdPaper(thresholdInk.Load(int3(i1.x, i0.y, level)).rg, centre);
-    float p01 = tamThresholdPaper(thresholdInk.Load(int3(i0.x, i1.y, level)).rg, centre);
-    float p11 = tamThresholdPaper(thresholdInk.Load(int3(i1, level)).rg, centre);
-    return lerp(lerp(p00, p10, f.x), lerp(p01, p11, f.x), f.y);
-}
-
-// Trilinear filtering of the result over the pack's levels 0..maxLevel.
-float tamSampleThresholdFiltered(Texture2D thresholdInk, float centre, float2 uv,
-                                 float2 dx, float2 dy, float maxLevel) {
-    uint w, h, levels;
-    thresholdInk.GetDimensions(0, w, h, levels);
+// The switch evaluated per level, the two levels then blended (where strokes are
+// drawn smaller than the pack's finest level): the level of detail from dx, dy as
+// the trilinear filter picks it, over the pack's levels 0..maxLevel.
+float tamSampleToneFiltered(Texture2DArray layers, SamplerState s, float tone, float2 uv,
+                            float2 dx, float2 dy, float maxLevel) {
+    uint w, h, n, levels;
+    layers.GetDimensions(0, w, h, n, levels);
     float2 size = float2(w, h);
     float rho = max(length(dx * size), length(dy * size));
     float lod = clamp(log2(max(rho, 1e-8)), 0.0, maxLevel);
     float lo = floor(lod);
-    float paper = tamThresholdLevel(thresholdInk, centre, uv, int(lo));
+    float2 lf = tamToneLayer(tone);
+    float soft = fwidth(tone);
+    float paper = tamToneTexel(layers.SampleLevel(s, float3(uv, lf.x), lo), lf.y, soft);
     if (lod > lo) {
-        paper = lerp(paper, tamThresholdLevel(thresholdInk, centre, uv, int(lo) + 1), lod - lo);
+        float next = tamToneTexel(layers.SampleLevel(s, float3(uv, lf.x), lo + 1.0), lf.y, soft);
+        paper = lerp(paper, next, lod - lo);
     }
     return paper;
 }
@@ -219,11 +220,11 @@ float tamSampleSurfaceRGB(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[
          + lw.z * tamSampleRGBGrad(tam, s, w, uv2, ddx(uv2), ddy(uv2));
 }
 
-float tamSampleSurfaceThreshold(Texture2D thresholdInk, SamplerState s, float centre,
+float tamSampleSurfaceThreshold(Texture2DArray layers, SamplerState s, float tone,
                                 float2 uv0, float2 uv1, float2 uv2, float2 lead,
                                 float borderSoft) {
     float3 lw = tamSurfaceLayerWeights(lead, borderSoft);
-    return lw.x * tamSampleThresholdGrad(thresholdInk, s, centre, uv0, ddx(uv0), ddy(uv0))
-         + lw.y * tamSampleThresholdGrad(thresholdInk, s, centre, uv1, ddx(uv1), ddy(uv1))
-         + lw.z * tamSampleThresholdGrad(thresholdInk, s, centre, uv2, ddx(uv2), ddy(uv2));
+    return lw.x * tamSampleToneGrad(layers, s, tone, uv0, ddx(uv0), ddy(uv0))
+         + lw.y * tamSampleToneGrad(layers, s, tone, uv1, ddx(uv1), ddy(uv1))
+         + lw.z * tamSampleToneGrad(layers, s, tone, uv2, ddx(uv2), ddy(uv2));
 }

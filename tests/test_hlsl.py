@@ -26,7 +26,7 @@ needs_glslang = pytest.mark.skipif(GLSLANG is None, reason="no glslangValidator 
 
 PIXEL = """
 Texture2D tam[TAM_TEXTURES];
-Texture2D thresholdInk;
+Texture2DArray thresholdLayers;
 SamplerState trilinear;
 float2 origin; float tilePx; float borderSoft; float maxLevel;
 struct PSIn {
@@ -40,14 +40,14 @@ float4 main(PSIn i) : SV_Target {
     float2 screen = tamScreenUV(i.pos.xy, origin, tilePx);
     float2 mesh = tamMeshUV(i.uv, 4.0);
     float v = tamSampleRGB(tam, trilinear, w, screen) + tamSampleRGB(tam, trilinear, w, mesh)
-        + tamSampleThreshold(thresholdInk, trilinear, i.centre, mesh)
-        + tamSampleThresholdFiltered(thresholdInk, i.centre, screen, ddx(screen), ddy(screen),
-                                     maxLevel)
+        + tamSampleTone(thresholdLayers, trilinear, i.tone, mesh)
+        + tamSampleToneFiltered(thresholdLayers, trilinear, i.tone, screen, ddx(screen),
+                                ddy(screen), maxLevel)
         + tamSampleSurfaceRGB(tam, trilinear, w, i.uv0, i.uv1, i.uv2, i.lead, borderSoft)
-        + tamSampleSurfaceThreshold(thresholdInk, trilinear, i.centre, i.uv0, i.uv1, i.uv2,
+        + tamSampleSurfaceThreshold(thresholdLayers, trilinear, i.tone, i.uv0, i.uv1, i.uv2,
                                     i.lead, borderSoft)
-        + lerp(tamSampleThreshold(thresholdInk, trilinear, i.centre, i.uv0),
-               tamSampleThreshold(thresholdInk, trilinear, i.centre, i.uv1),
+        + lerp(tamSampleTone(thresholdLayers, trilinear, i.tone, i.uv0),
+               tamSampleTone(thresholdLayers, trilinear, i.tone, i.uv1),
                tamSurfaceLayerWeight1(i.lead.x, borderSoft))
         + tamSurfaceSoftWeights(i.soft).y
         + tamSurfaceTileUV(i.uv0, 1.3, float2(0.8, 0.6)).x;
@@ -63,7 +63,7 @@ VSOut main(float3 p : POSITION, float3 n : NORMAL) {
     o.pos = mul(mvp, float4(p, 1.0));
     float intensity = tamDiffuse(n, light, 0.1);
     o.w0 = tamWeightsRGB(tamTone(intensity), 0);
-    o.centre = tamRampCentre(tamDarkness(intensity));
+    o.centre = tamTone(intensity);
     return o;
 }
 """

@@ -15,7 +15,6 @@ import math
 import os
 from typing import TYPE_CHECKING, Any
 
-from tamgen.threshold import DEFAULT_RAMP
 from tamgen.tone_map import DEFAULT_TONE, TONE_MODES, ToneMap, measured_tones
 
 from .. import settings
@@ -243,7 +242,6 @@ class SketchMaterial(Material):
                 thresholds.anisotropy = aniso
             thresholds.use(location=TAM_UNIT0)
             set_uniform(program, "u_thresholds", TAM_UNIT0)
-            set_uniform(program, "u_tam_ramp", DEFAULT_RAMP)
             set_uniform(program, "u_tam_max_level", float(tex.n_levels - 1))
         for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
             if t.filter != filt:

@@ -5,8 +5,9 @@ page uploads it to WebGL2 in milliseconds): a little-endian ``uint32`` header
 length, the header (JSON), then the buffers it lists.  The levels are the
 packed-RGB layout the web viewer draws (tones 3k..3k+2 in R, G, B of texture
 k), rows bottom first as GL takes them, and the previewer's threshold map
-(16-bit, :func:`tamgen.threshold.derive_threshold`), so the page draws the
-pack exactly as ``tamgen export --format web`` would show it.
+(its 16-bit stroke spans per tone interval, :attr:`tamgen.threshold.ThresholdMap.spans`,
+which the page combines with the levels as the previewer does), so the page
+draws the pack exactly as ``tamgen export --format web`` would show it.
 """
 
 from __future__ import annotations
@@ -58,9 +59,8 @@ def pack_body(pack: Pack, header: dict[str, Any], since: float | None = None) ->
     except PackError:
         thresholds = None  # tones that do not nest: blend tone only
     else:
-        thresholds = [add(np.ascontiguousarray(np.round(np.clip(level, 0.0, 1.0) * 65535.0)
-                                               .astype("<u2")[::-1]).tobytes())
-                      for level in tmap.levels]
+        thresholds = [add(np.ascontiguousarray(spans[:, ::-1]).astype("<u2").tobytes())
+                      for spans in tmap.spans]
     head = {**header, "name": pack.name, "tones": pack.n_tones, "sizes": list(pack.sizes),
             "measured": [float(v) for v in measured_tones(pack)],
             "levels": [[float(v) for v in row] for row in pack.measured()],
