@@ -316,13 +316,15 @@
 
     // Sampling of a texture whose mip chain is exactly the pack's levels: GL must
     // not look below the coarsest (TEXTURE_MAX_LEVEL), trilinear, tiled.
-    function mipChainSampling(levels) {
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+    // target: TEXTURE_2D (the pack's images) or TEXTURE_2D_ARRAY (its threshold map).
+    function mipChainSampling(levels, target) {
+      target = target || gl.TEXTURE_2D;
+      gl.texParameteri(target, gl.TEXTURE_BASE_LEVEL, 0);
+      gl.texParameteri(target, gl.TEXTURE_MAX_LEVEL, levels - 1);
+      gl.texParameteri(target, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+      gl.texParameteri(target, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+      gl.texParameteri(target, gl.TEXTURE_WRAP_S, gl.REPEAT);
+      gl.texParameteri(target, gl.TEXTURE_WRAP_T, gl.REPEAT);
     }
 
     // The pack's levels as the textures' own mip chain, uploaded level by level:
@@ -442,12 +444,7 @@
       }
       gl.deleteTexture(scratch);
       gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
-      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_BASE_LEVEL, 0);
-      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAX_LEVEL, levels - 1);
-      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_WRAP_S, gl.REPEAT);
-      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_WRAP_T, gl.REPEAT);
+      mipChainSampling(levels, gl.TEXTURE_2D_ARRAY);
       return tex;
     }
 
