@@ -228,7 +228,9 @@ def test_mode_and_pack_switches(browser, export_dir):
     assert_matches_previewer(blend, "sketch", "blend", (30.0, 30.0), (0.0, 15.0))
     page.key("p")
     assert page.evaluate("tamViewer.state.pack") == 1
-    page.wait_for("tamViewer.frames >= 4")
+    # Not a frame count: the blend switch above drew the fourth frame, and the ink pack
+    # is decoded before it is drawn (later on a loaded machine).
+    page.wait_for("tamViewer.drawn.pack === 1")
     ink = settle(page)
     assert (np.abs(ink.astype(int) - sketch.astype(int)).max(axis=2) > 64).mean() > 0.02
     # The panel's own switches are there for people without a keyboard.

@@ -216,6 +216,11 @@
     var first = parseState(data);
     if (window.createImageBitmap && !data.packs[first.pack].live) decodePack(data.packs[first.pack]);
     var canvas = document.getElementById("view");
+    // The drawing buffer gets its size before the context exists: resizing it after
+    // makes SwiftShader allocate it twice (0.5-0.7 s of a 3 s first frame).
+    var dpr0 = window.devicePixelRatio || 1;
+    canvas.width = Math.max(1, Math.round(canvas.clientWidth * dpr0));
+    canvas.height = Math.max(1, Math.round(canvas.clientHeight * dpr0));
     var gl = canvas.getContext("webgl2", {antialias: false, depth: false, alpha: false,
                                           preserveDrawingBuffer: true});
     api.timings.context = performance.now();
