@@ -7,6 +7,14 @@ a folder written by :func:`atomic_dir` carries a record of its files, so a
 user's file added inside it, or any folder tamgen did not write, is refused
 with one line instead of deleted.
 
+A temporary name carries the writing process's id (``.NAME.tmp-PID-XXXXXXXX``,
+``.NAME.old-PID-XXXXXXXX``), so a later run can tell the leftovers of a run that
+was killed (SIGKILL, a power cut) from those of a run still going:
+:func:`recover_leftovers`, called by :func:`check_target`, puts back an output
+that a kill between the folder swap's two renames left aside, removes the rest,
+and says so.  A write that fails (a full disk, a read-only folder) ends in one
+line naming the output and the fix (:func:`write_failure`), with nothing written.
+
 Every writer of an output goes through these three::
 
     target = check_target(out, force)          # early: refuse before the slow work
@@ -19,16 +27,107 @@ Every writer of an output goes through these three::
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 from .errors import NotOwnedError, OutputExistsError, ParameterError, TamgenError
-from .ownership import not_owned_reason, owned_by_tamgen, write_record
+from .ownership import not_owned_reason, owned_by_tamgen, seal_file, write_record
 
-__all__ = ["atomic_dir", "atomic_file", "check_target", "owned_by_tamgen"]
+__all__ = ["atomic_dir", "atomic_file", "check_target", "owned_by_tamgen", "recover_leftovers",
+           "temp_prefix", "write_failure"]
+
+# A temporary sibling: ".NAME.tmp-PID-" or ".NAME.old-PID-" and tempfile's random part.
+_LEFTOVER_RE = re.compile(r"\.(?P<name>.+)\.(?P<kind>tmp|old)-(?:(?P<pid>\d+)-)?[a-z0-9_]{8}"
+                          r"(?:\.[^./]*)?")
+# The errors that mean the place cannot take the output (rather than a bug).
+_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+def write_failure(exc: OSError, out: str | os.PathLike) -> TamgenError:
+    """The one line a failed write ends in: what could not be written, why, and the fix.
+
+    Shared by every writer (export, generate, bake, render, demo, batch).
+    """
+    reason = exc.strerror or str(exc)
+    if exc.errno in _SPACE:
+        fix = "free some space or choose another output"
+    elif exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+        fix = "choose an output in a folder you can write to"
+    else:
+        fix = "choose another output"
+    return TamgenError(f"could not write {out} ({reason}); nothing was written, {fix}")
+
+
+def temp_prefix(target: Path, kind: str) -> str:
+    """The start of a temporary sibling's name: ``.NAME.tmp-PID-`` (or ``old``)."""
+    return f".{target.name}.{kind}-{os.getpid()}-"
+
+
+def _alive(pid: int) -> bool:
+    from .signals import process_alive
+
+    # This very process: a write in progress, never a leftover.
+    return pid == os.getpid() or process_alive(pid)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+
+
+def recover_leftovers(target: str | os.PathLike, quiet: bool = False) -> list[str]:
+    """Clean up after a run that was killed while writing ``target``; say what was done.
+
+    A kill between the folder swap's two renames leaves ``target`` missing, the
+    previous output in ``.NAME.old-*/x`` and the new one in ``.NAME.tmp-*``: the
+    previous output is moved back.  Every other temporary sibling of ``target``
+    that a dead process left is removed.  Those of a process still running
+    (another tamgen writing the same output) are left alone.
+
+    Returns
+    -------
+    list of str
+        What was done, one phrase each (also printed as a warning unless ``quiet``).
+    """
+    target = Path(target)
+    parent = Path(os.path.abspath(target)).parent
+    try:
+        names = [e.name for e in os.scandir(parent)
+                 if e.name.startswith((f".{target.name}.tmp-", f".{target.name}.old-"))]
+    except OSError:
+        return []
+    done: list[str] = []
+    for name in sorted(names, key=lambda n: ".old-" not in n):  # an old output first
+        match = _LEFTOVER_RE.fullmatch(name)
+        if match is None or match["name"] != target.name:
+            continue
+        if match["pid"] is not None and _alive(int(match["pid"])):
+            continue
+        leftover = parent / name
+        moved_aside = leftover / "x"
+        if (match["kind"] == "old" and os.path.lexists(moved_aside)
+                and not os.path.lexists(target)):
+            try:
+                os.rename(moved_aside, target)
+                done.append(f"put back {target}, which an interrupted run had moved aside")
+            except OSError:
+                continue
+        _remove(leftover)
+        if not os.path.lexists(leftover):
+            done.append(f"removed {name}, left by an interrupted run")
+    if done and not quiet:
+        from .messages import warn
+
+        warn("; ".join(done))
+    return done
 
 
 def _holds_cwd(target: Path) -> bool:
@@ -62,6 +161,7 @@ def check_target(target: str | os.PathLike, force: bool, folder: bool | None = N
         The folder ``target`` goes into does not exist.
     """
     target = Path(target)
+    recover_leftovers(target)
     if _holds_cwd(target):
         raise ParameterError(f"the output {target} is the folder you are in (or holds it); "
                              "tamgen writes a new folder and moves it into place, so name a "
@@ -93,7 +193,7 @@ def _replace(tmp: Path, target: Path) -> None:
     if target.is_dir() and not target.is_symlink():
         # Move the old tree aside first so that a failure leaves either the old
         # or the new tree in place, never a mix.
-        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+        old = Path(tempfile.mkdtemp(prefix=temp_prefix(target, "old"), dir=target.parent))
         os.rename(target, old / "x")
         try:
             os.rename(tmp, target)
@@ -133,13 +233,21 @@ def atomic_dir(target: str | os.PathLike, force: bool = False,
     """
     target = check_target(target, force, folder=True)
     parent = Path(os.path.abspath(target)).parent
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(target, "tmp"), dir=parent))
+    except OSError as exc:
+        raise write_failure(exc, target) from None
     try:
         yield tmp
         write_record(tmp, kind)
         os.chmod(tmp, 0o755)
         _recheck(target, force, True)
         _replace(tmp, target)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if _is_write_failure(exc, tmp):
+            raise write_failure(exc, target) from None
+        raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -149,20 +257,46 @@ def atomic_dir(target: str | os.PathLike, force: bool = False,
 def atomic_file(target: str | os.PathLike, force: bool = False) -> Iterator[Path]:
     """Yield a temporary file path beside ``target``; rename it into place on success.
 
-    ``force`` replaces an existing ``target`` only if tamgen wrote it: the writer
-    embeds :data:`tamgen.ownership.SIGNATURE` in the file's metadata.
+    ``force`` replaces an existing ``target`` only if tamgen wrote it unchanged
+    since: the writer embeds :data:`tamgen.ownership.SIGNATURE` in the file's
+    metadata, and the digest of the finished file is sealed into it here.
     """
     target = check_target(target, force, folder=False)
     parent = Path(os.path.abspath(target)).parent
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.tmp-", suffix=target.suffix, dir=parent)
+    try:
+        fd, name = tempfile.mkstemp(prefix=temp_prefix(target, "tmp"), suffix=target.suffix,
+                                    dir=parent)
+    except OSError as exc:
+        raise write_failure(exc, target) from None
     os.close(fd)
     tmp = Path(name)
     try:
         yield tmp
+        seal_file(tmp)
         os.chmod(tmp, 0o644)
         _recheck(target, force, False)
         os.replace(tmp, target)
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        if _is_write_failure(exc, tmp):
+            raise write_failure(exc, target) from None
+        raise
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def _is_write_failure(exc: OSError, tmp: Path) -> bool:
+    """Whether ``exc`` is the place refusing the output (full, read-only) while writing ``tmp``.
+
+    Other errors (a mesh that cannot be read inside the block) keep their own message.
+    """
+    if exc.errno in (*_SPACE, errno.EROFS, errno.EIO):
+        return True
+    if exc.errno in (errno.EACCES, errno.EPERM):
+        written = {exc.filename, getattr(exc, "filename2", None)}
+        return any(isinstance(f, (str, os.PathLike)) and
+                   os.path.abspath(f).startswith(os.path.abspath(tmp)) for f in written)
+    return False

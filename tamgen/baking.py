@@ -9,6 +9,7 @@ to the pack's minimum size.
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -18,8 +19,8 @@ import numpy as np
 from .errors import PackError, ParameterError
 from .levels import LevelStack, to_uint8
 from .pack import STROKE_IMAGE_NAME, Pack, load_pack
-from .params import Params
-from .strokes import Stroke, load_stroke_image
+from .params import Params, params_from_json
+from .strokes import STYLES, Stroke, load_stroke_image
 
 
 def pack_params(pack: Pack) -> Params:
@@ -29,9 +30,9 @@ def pack_params(pack: Pack) -> Params:
         raise PackError(f"pack {pack.name} has no strokes.json and parameters; only packs "
                         "made by `tamgen generate` can be re-baked")
     try:
-        return Params(**data)
-    except TypeError as exc:
-        raise PackError(f"pack {pack.name} has unreadable parameters ({exc}); "
+        return params_from_json(copy.deepcopy(data))
+    except ParameterError as exc:
+        raise PackError(f"pack {pack.name} has unusable parameters ({exc}); "
                         "regenerate it") from None
 
 
@@ -42,6 +43,12 @@ def load_strokes(pack: Pack, n_tones: int, n_levels: int) -> list[Stroke]:
     except (TypeError, KeyError, ValueError) as exc:
         raise PackError(f"pack {pack.name}: strokes.json has a malformed stroke ({exc}); "
                         "regenerate the pack") from None
+    size = pack.sizes[0] if pack.images else 0
+    for s in strokes:
+        why = stroke_problem(s, size)
+        if why is not None:
+            raise PackError(f"pack {pack.name}: strokes.json has a stroke that cannot be "
+                            f"drawn ({why}); regenerate the pack")
     strokes.sort(key=lambda s: s.id)
     last_tone = 0
     for s in strokes:
@@ -50,6 +57,36 @@ def load_strokes(pack: Pack, n_tones: int, n_levels: int) -> list[Stroke]:
                             "does not fit the pack; regenerate it")
         last_tone = s.tone
     return strokes
+
+
+def stroke_problem(stroke: Stroke, size: int) -> str | None:
+    """What makes a stroke read from a file undrawable at a ``size`` px tile, or None.
+
+    Every number is finite and in the range generation gives it, so a crafted
+    strokes.json cannot make one stroke cover gigapixels or loop forever.
+    """
+    def number(v: object) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+    def whole(v: object) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool)
+
+    sid = stroke.id if whole(stroke.id) else "?"
+    if not (whole(stroke.id) and whole(stroke.tone) and whole(stroke.level)):
+        return f"stroke {sid}: id, tone and level must be whole numbers"
+    if stroke.style not in STYLES:
+        return f"stroke {sid}: unknown style {str(stroke.style)[:20]!r}"
+    scalars = {"x": (-1.0, 2.0), "y": (-1.0, 2.0), "angle": (-1e6, 1e6), "length": (0.0, 2.0),
+               "width": (0.0, max(1.0, float(size))), "darkness": (0.0, 1.0),
+               "taper": (0.0, 1.0), "bend": (-10.0, 10.0)}
+    for name, (lo, hi) in scalars.items():
+        value = getattr(stroke, name)
+        if not number(value) or not lo <= value <= hi:
+            return f"stroke {sid}: {name} {str(value)[:20]} is not a number from {lo:g} to {hi:g}"
+    if (len(stroke.pressure) != 2 or len(stroke.wobble) != 3
+            or not all(number(v) and abs(v) <= 1e3 for v in (*stroke.pressure, *stroke.wobble))):
+        return f"stroke {sid}: pressure and wobble must be 2 and 3 numbers"
+    return None
 
 
 def bake(pack: Pack | str | Path, size: int | None = None,

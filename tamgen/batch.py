@@ -16,7 +16,6 @@ order in which workers finish, and so do the index and its contact sheet.
 from __future__ import annotations
 
 import contextlib
-import json
 import multiprocessing
 import os
 import queue as queue_module
@@ -35,12 +34,14 @@ import click
 import numpy as np
 
 from . import __version__
-from .atomic import atomic_file
+from .atomic import atomic_file, recover_leftovers, temp_prefix
 from .batch_spec import BatchJob, read_spec
+from .documents import DocumentError, read_json
 from .errors import PackError, TamgenError
 from .messages import say
 from .options import quiet_option
 from .pack import FORMAT_NAME, image_name, write_json, write_pack
+from .signals import ENDING, interrupt_of, process_alive
 
 INDEX_FORMAT = "tamgen-batch"
 INDEX_VERSION = 1
@@ -163,7 +164,13 @@ def plan_batch(jobs: list[BatchJob], out: str | os.PathLike, force: bool = False
         did not write, or packs made with other parameters are in the way
         without ``force``.
     """
-    out = _check_folder(Path(out))
+    out = Path(out)
+    if out.is_dir():
+        # A run killed midway left temporary packs and index files: clean them first
+        # (only names of tamgen's own pattern, .NAME.tmp-PID-*, of dead processes).
+        for name in (INDEX_JSON, INDEX_PNG, *(job.name for job in jobs)):
+            recover_leftovers(out / name)
+    out = _check_folder(out)
     todo, replace, skipped, stale = [], set(), [], []
     for job in jobs:
         state = pack_state(out / job.name, job, force)
@@ -218,8 +225,8 @@ def pack_state(folder: Path, job: BatchJob, force: bool = False) -> str:
 
 def _manifest(folder: Path) -> dict[str, Any] | None:
     try:
-        data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
+        data = read_json(folder / "manifest.json", 4 << 20)
+    except (OSError, DocumentError):
         return None
     if folder.is_symlink() or not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
         return None
@@ -243,8 +250,8 @@ def _check_folder(out: Path) -> Path:
 
 def _read_index(path: Path) -> dict[str, Any] | None:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
+        data = read_json(path, 64 << 20)
+    except (OSError, DocumentError):
         return None
     return data if isinstance(data, dict) and data.get("format") == INDEX_FORMAT else None
 
@@ -259,11 +266,42 @@ _interrupted = False
 _REPORTS_PER_PACK = 200
 
 
-def _init_worker(progress_queue) -> None:
+# Set in a worker while it draws a pack, so that a worker whose parent died
+# finishes cleaning up that pack before it exits.
+_busy = False
+# How often a worker looks whether its parent is still there, and how long it
+# then gives the pack it is drawing to stop and clean up.
+_PARENT_POLL = 0.25
+_CLEAN_UP_TIME = 30.0
+
+
+def _init_worker(progress_queue, parent: int | None = None) -> None:
     global _progress_queue
     _progress_queue = progress_queue
-    signal.signal(signal.SIGINT, _on_interrupt)
+    for signum in (signal.SIGINT, *ENDING):
+        signal.signal(signum, _on_interrupt)
+    if parent is not None:
+        threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
+                         name="tamgen-parent-watch").start()
     progress_queue.put((None, os.getpid()))  # up: Ctrl-C may now reach it
+
+
+def _exit_with_parent(parent: int) -> None:
+    """End this worker when the batch that started it is gone (killed, even by SIGKILL).
+
+    A worker comes from the fork server, not from the batch, and holds pipes the
+    pool would wait on forever: without this it outlives a killed batch,
+    blocked, with its memory (and the fork server with it).  The pack being drawn
+    stops at its next progress report and removes its temporary folder first.
+    """
+    global _interrupted
+    while process_alive(parent):
+        time.sleep(_PARENT_POLL)
+    _interrupted = True
+    deadline = time.monotonic() + _CLEAN_UP_TIME
+    while _busy and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os._exit(1)
 
 
 def _on_interrupt(signum, frame) -> None:
@@ -279,8 +317,10 @@ def _run_one(data: dict[str, Any], out: str, replace: bool,
     """Generate and write one pack; ``None`` on success, else the reason it failed."""
     from .generator import generate, progress_steps
 
+    global _busy
     if _interrupted:
         return "interrupted"
+    _busy = True
     try:
         job = BatchJob.from_json(data)
         if progress is None:
@@ -303,7 +343,11 @@ def _run_one(data: dict[str, Any], out: str, replace: bool,
     except OSError as exc:
         return f"could not write the pack ({exc.strerror or exc})"
     except Exception as exc:  # a bug: still report it by name, never stop the batch
+        if interrupt_of(exc) is not None:  # Ctrl-C inside a compiled kernel (numba wraps it)
+            return "interrupted"
         return f"internal error {type(exc).__name__}: {exc}"
+    finally:
+        _busy = False
 
 
 class _Tally:
@@ -416,7 +460,7 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
                 report(name, n)
 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                               initializer=_init_worker, initargs=(progress_queue,))
+                               initializer=_init_worker, initargs=(progress_queue, os.getpid()))
     died = "its worker process died (out of memory?); run fewer --jobs"
     try:
         futures = {}
@@ -495,11 +539,15 @@ def _write_index(out: Path, jobs: list[BatchJob], failed: dict[str, str],
         "packs": entries,
     }
     if pending is None:
+        from .ownership import signed_by_older_tamgen
+
+        if signed_by_older_tamgen(out / INDEX_PNG):
+            (out / INDEX_PNG).unlink()  # this batch folder's own, from an earlier tamgen
         with atomic_file(out / INDEX_PNG, force=True) as tmp:
             _save_png(contact_sheet(out, entries), tmp)
     # JSON carries no signature: the index is tamgen's when it reads as one
     # (_prepare_folder refused any other folder), so replace it directly.
-    fd, name = tempfile.mkstemp(prefix=f".{INDEX_JSON}.tmp-", dir=out)
+    fd, name = tempfile.mkstemp(prefix=temp_prefix(out / INDEX_JSON, "tmp"), dir=out)
     os.close(fd)
     try:
         write_json(index, Path(name))

@@ -45,9 +45,9 @@ from .errors import ParameterError, TamgenError
 from .params import FIELD_NAMES, PRESETS, Params, make_params
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    pass
 else:  # pragma: no cover - Python 3.10 reads TOML through the tomli backport
-    import tomli as tomllib
+    pass
 
 TOP_KEYS = ("defaults", "packs")
 ENTRY_KEYS = ("name", "preset", "seed", "set")
@@ -55,6 +55,8 @@ DEFAULT_KEYS = ("preset", "seed", "set")
 RANGE_KEYS = ("values", "from", "to", "steps", "step")
 # A typo in a range (to = 1e6) should not start a million packs.
 MAX_PACKS = 10_000
+# A spec of 10,000 entries is a few MB.
+MAX_SPEC_BYTES = 16 << 20
 # Names become folders beside index.json: no separators, no hidden names.
 _NAME_RE = re.compile(r"[\w][\w.+=,@-]*")
 _RESERVED = {"index.json", "index.png"}
@@ -192,18 +194,18 @@ def _parse(path: Path) -> Any:
     suffix = path.suffix.lower()
     if suffix not in (".toml", ".json"):
         raise SpecError(f"{path.name}: give a .toml or .json spec")
+    from .documents import DocumentError, parse_json, parse_toml, read_text
+
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text(path, MAX_SPEC_BYTES)
     except FileNotFoundError:
         raise SpecError(f"spec {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"spec {path} cannot be read ({exc})") from None
+    except DocumentError as exc:
+        raise SpecError(f"spec {path} {exc}") from None
     try:
-        return tomllib.loads(text) if suffix == ".toml" else json.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path.name}: not valid TOML: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise SpecError(f"{path.name}: not valid JSON: {exc}") from None
+        return parse_toml(text) if suffix == ".toml" else parse_json(text)
+    except DocumentError as exc:
+        raise SpecError(f"{path.name} {exc}") from None
 
 
 def _expand(entry: Any, defaults: dict[str, Any], label: str, base: Path,

@@ -6,6 +6,7 @@ used, so that ``tamgen generate`` never loads OpenGL.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import re
 import sys
@@ -75,14 +76,18 @@ def _one_line(text: str) -> str:
 def main(argv: list[str] | None = None) -> None:
     """Run the command line; a user's mistake ends in one line, never a traceback.
 
-    Exit codes: 0 done, 1 a failure, 2 a usage mistake, 130 interrupted (Ctrl-C).
+    Exit codes: 0 done, 1 a failure, 2 a usage mistake, 130 interrupted (Ctrl-C),
+    143 terminated (SIGTERM), 129 hung up (SIGHUP); the last three clean up as
+    Ctrl-C does.
     """
+    from .signals import interrupts_from_signals
+
     try:
-        rv = cli.main(args=argv, prog_name="tamgen", standalone_mode=False)
-    except click.exceptions.Abort:
+        with interrupts_from_signals():
+            rv = cli.main(args=argv, prog_name="tamgen", standalone_mode=False)
+    except click.exceptions.Abort as exc:
         # Click turns Ctrl-C (and end of input at a prompt) into Abort.
-        click.echo("tamgen: interrupted", err=True)
-        sys.exit(130)
+        _interrupted(exc)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
     except click.UsageError as exc:
@@ -97,12 +102,28 @@ def main(argv: list[str] | None = None) -> None:
     except TamgenError as exc:
         click.echo(f"tamgen: error: {_one_line(exc)}", err=True)
         sys.exit(getattr(exc, "exit_code", 1))
-    except KeyboardInterrupt:
-        click.echo("tamgen: interrupted", err=True)
-        sys.exit(130)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc)
     except BrokenPipeError:
         sys.exit(1)
+    except SystemError as exc:
+        # A Ctrl-C that landed inside a compiled kernel comes out wrapped by numba.
+        from .signals import interrupt_of
+
+        if interrupt_of(exc) is None:
+            raise
+        _interrupted(exc)
     sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _interrupted(exc: BaseException) -> None:
+    """End with one line and 128 + the signal's number (130 for Ctrl-C)."""
+    from .signals import describe, exit_code, interrupt_of
+
+    interrupt = interrupt_of(exc) or KeyboardInterrupt()
+    with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
+        click.echo(f"tamgen: {describe(interrupt)}", err=True)
+    sys.exit(exit_code(interrupt))
 
 
 if __name__ == "__main__":

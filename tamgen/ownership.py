@@ -3,20 +3,24 @@
 Every folder tamgen writes (a pack, an export, a gallery, any future output
 folder written through :func:`tamgen.atomic.atomic_dir`) carries a record,
 :data:`RECORD_NAME`, listing every file in it with its size and SHA-256.
-Every single file tamgen writes (a PNG, a GIF, a zip, an SVG) carries a
-signature in its own format's metadata (:data:`SIGNATURE`: a PNG ``Software``
-text chunk, a GIF comment, a zip comment; :data:`XML_SIGNATURE`, an XML/HTML
-comment within the first KiB, for SVG and other text formats).
+Every single file tamgen writes (a PNG, a GIF, a zip, an SVG) carries a mark
+in its own format's metadata (:data:`SIGNATURE`: a PNG ``Software`` text
+chunk, a GIF comment, a zip comment; :data:`XML_SIGNATURE`, an XML/HTML
+comment within the first KiB, for SVG and other text formats) that holds the
+SHA-256 of the rest of the file, written in by :func:`seal_file` when the
+file is complete.  The mark alone proves nothing (an edited PNG keeps its
+text chunks, a zip its comment): the digest must match too.
 
 An existing output may be replaced only when :func:`owned_by_tamgen` says so:
 
-* an empty folder, or an empty file;
+* an empty folder (never an empty file: a user may keep one on purpose);
 * a folder whose every file is listed in its record, unchanged (a user's file
   added inside, or a file edited since, makes it the user's);
 * a folder written before the record existed: a pack or an export whose
   ``manifest.json`` is tamgen's and names every file present, or a demo gallery
   whose ``index.html`` links every file present;
-* a file carrying the signature.
+* a regular file whose mark holds the digest of its content, unchanged since
+  (a FIFO, a device node or a file a user touched is never tamgen's).
 
 The public interface::
 
@@ -26,7 +30,8 @@ The public interface::
 
 :func:`tamgen.atomic.check_target` and :func:`tamgen.atomic.atomic_dir` apply
 this to every output, so a new writer only has to write through them (and,
-for a single file, embed :data:`SIGNATURE`: see :func:`png_info`).
+for a single file, embed :data:`SIGNATURE` and let atomic_file seal it: see
+:func:`png_info`).
 """
 
 from __future__ import annotations
@@ -35,16 +40,24 @@ import hashlib
 import json
 import os
 import re
+import stat
 import struct
 import zipfile
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 RECORD_NAME = ".tamgen-written.json"
 RECORD_FORMAT = "tamgen-written"
-SIGNATURE = "tamgen"
-XML_SIGNATURE = "<!-- written by tamgen -->"
+# The mark a single file carries: its digest is written into the blank by
+# tamgen.atomic.atomic_file (seal_file) once the file is complete.
+_BLANK = "0" * 64
+SIGNATURE = "tamgen sha256=" + _BLANK
+XML_SIGNATURE = f"<!-- written by {SIGNATURE} -->"
+# The bare marks an earlier tamgen wrote, with no digest.
+LEGACY_SIGNATURE = "tamgen"
+_LEGACY_XML = "<!-- written by tamgen -->"
 # Files a pack carries beside those its manifest names (written by every tamgen).
 _PACK_FILES = {"manifest.json", "strokes.json", "contact.png", "stroke.png"}
 _LINK_RE = re.compile(r'(?:src|href)="([^"]+)"')
@@ -107,21 +120,28 @@ def write_record(folder: str | os.PathLike, kind: str) -> Path:
 
 
 def _read_json(path: Path) -> Any:
+    """A record or manifest, or None when it is unreadable (then it proves nothing)."""
+    from .documents import DocumentError, read_json
+
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
+        return read_json(path, 64 << 20)
+    except (OSError, DocumentError):
         return None
 
 
 def _strings(value: Any) -> set[str]:
-    """Every string anywhere inside a JSON value."""
-    if isinstance(value, str):
-        return {value}
-    if isinstance(value, dict):
-        return set().union(*(_strings(v) for v in value.values())) if value else set()
-    if isinstance(value, list):
-        return set().union(*(_strings(v) for v in value)) if value else set()
-    return set()
+    """Every string anywhere inside a JSON value (walked without recursing)."""
+    found: set[str] = set()
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):
+            found.add(item)
+        elif isinstance(item, dict):
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+    return found
 
 
 def _recorded_foreign(folder: Path, listed: dict, name: str) -> str | None:
@@ -186,46 +206,155 @@ def _foreign_files(folder: Path, limit: int = 4) -> list[str]:
     return foreign
 
 
-def _png_signed(path: Path) -> bool:
+_SEAL_RE = re.compile(rb"tamgen sha256=([0-9a-f]{64})")
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+# A PNG leaves out its mark's digest and the chunk CRC after it.
+_PNG_SKIP = 64 + 4
+# A mark sits near the start of a PNG, GIF or SVG and at the very end of a zip.
+_HEAD = 1 << 16
+
+
+def _digest_span(path: Path, size: int) -> tuple[int, int, str] | None:
+    """Where a file's mark keeps its digest: (offset, bytes the digest leaves out, digest).
+
+    A PNG's mark is the ``Software`` text of a chunk before the image data, and its
+    chunk CRC (which covers the digest) is left out with it; a zip's is its comment,
+    the last bytes of the file; a GIF's comment and an XML comment come first.
+    """
     with open(path, "rb") as fh:
-        if fh.read(8) != b"\x89PNG\r\n\x1a\n":
-            return False
-        while True:
-            head = fh.read(8)
-            if len(head) < 8:
-                return False
-            length, kind = struct.unpack(">I4s", head)
-            if kind in (b"IDAT", b"IEND"):
-                return False
-            data = fh.read(length)
-            fh.read(4)  # CRC
-            if kind == b"tEXt" and data == b"Software\x00" + SIGNATURE.encode():
-                return True
+        head = fh.read(_HEAD)
+        if head.startswith(_PNG_MAGIC):
+            at = 8
+            while at + 8 <= len(head):
+                length, kind = struct.unpack(">I4s", head[at:at + 8])
+                if kind in (b"IDAT", b"IEND"):
+                    return None
+                data = head[at + 8:at + 8 + length]
+                prefix = b"Software\x00"
+                match = _SEAL_RE.fullmatch(data, len(prefix)) if kind == b"tEXt" else None
+                if match and data.startswith(prefix):
+                    return at + 8 + match.start(1), _PNG_SKIP, match.group(1).decode()
+                at += 12 + length
+            return None
+        if head.startswith(b"PK"):
+            fh.seek(max(0, size - len(SIGNATURE)))
+            tail = fh.read()
+            match = _SEAL_RE.search(tail)
+            if match is None or match.end() != len(tail):
+                return None
+            return size - 64, 64, match.group(1).decode()
+    match = _SEAL_RE.search(head[:4096])
+    if match is None:
+        return None
+    return match.start(1), 64, match.group(1).decode()
 
 
-def _file_signed(path: Path) -> bool:
-    """Whether a single file carries tamgen's signature in its own metadata."""
+def _content_digest(path: Path, offset: int, skip: int) -> str:
+    """SHA-256 of the file without the ``skip`` bytes at ``offset`` (the digest itself)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        left = offset
+        while left > 0:
+            block = fh.read(min(left, 1 << 20))
+            if not block:
+                break
+            digest.update(block)
+            left -= len(block)
+        fh.seek(offset + skip)
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def seal_file(path: str | os.PathLike) -> bool:
+    """Write the content digest into the blank mark of a file tamgen just wrote.
+
+    Called by :func:`tamgen.atomic.atomic_file` before the rename, so every single
+    file tamgen writes records its own content: ``--force`` replaces it only while
+    it is unchanged.  Returns False when the file carries no blank mark.
+    """
+    path = Path(path)
+    span = _digest_span(path, path.stat().st_size)
+    if span is None or span[2] != _BLANK:
+        return False
+    offset, skip, _ = span
+    digest = _content_digest(path, offset, skip).encode()
+    with open(path, "r+b") as fh:
+        fh.seek(offset)
+        fh.write(digest)
+        if skip == _PNG_SKIP:
+            # The chunk's CRC covers its type and data, digest included; the chunk
+            # data ends with the digest, so the CRC follows it.
+            text = b"Software\x00" + SIGNATURE.removesuffix(_BLANK).encode() + digest
+            fh.write(struct.pack(">I", zlib.crc32(b"tEXt" + text) & 0xFFFFFFFF))
+    return True
+
+
+def _legacy_signed(path: Path) -> bool:
+    """Whether a file carries the bare mark of a tamgen that kept no digest."""
     try:
-        if path.stat().st_size == 0:
-            return True
         with open(path, "rb") as fh:
-            magic = fh.read(8)
-        if magic.startswith(b"\x89PNG"):
-            return _png_signed(path)
-        if magic.startswith(b"GIF8"):
-            from PIL import Image
-
-            with Image.open(path) as im:
-                comment = im.info.get("comment", b"")
-            return comment == SIGNATURE.encode()
-        if magic.startswith(b"PK"):
-            with zipfile.ZipFile(path) as zf:
-                return zf.comment == SIGNATURE.encode()
-        with open(path, "rb") as fh:
-            return XML_SIGNATURE.encode() in fh.read(1024)
+            head = fh.read(_HEAD)
+            if head.startswith(_PNG_MAGIC):
+                return _png_text(head) == LEGACY_SIGNATURE.encode()
+            if head.startswith(b"GIF8"):
+                return b"\xfe\x06" + LEGACY_SIGNATURE.encode() + b"\x00" in head
+            if head.startswith(b"PK"):
+                with zipfile.ZipFile(path) as zf:
+                    return zf.comment == LEGACY_SIGNATURE.encode()
+            return _LEGACY_XML.encode() in head[:1024]
     except (OSError, ValueError, zipfile.BadZipFile, struct.error):
         return False
-    return False
+
+
+def signed_by_older_tamgen(path: str | os.PathLike) -> bool:
+    """Whether ``path`` carries the bare mark an earlier tamgen wrote (no digest).
+
+    Such a file cannot be told apart from one edited since; only a writer that
+    owns it for another reason (a batch folder's own ``index.png``) may replace it.
+    """
+    path = Path(path)
+    return path.is_file() and not path.is_symlink() and _legacy_signed(path)
+
+
+def _png_text(head: bytes) -> bytes | None:
+    """The ``Software`` text of a PNG's leading chunks."""
+    at = 8
+    while at + 8 <= len(head):
+        length, kind = struct.unpack(">I4s", head[at:at + 8])
+        if kind in (b"IDAT", b"IEND"):
+            return None
+        data = head[at + 8:at + 8 + length]
+        if kind == b"tEXt" and data.startswith(b"Software\x00"):
+            return data[len(b"Software\x00"):]
+        at += 12 + length
+    return None
+
+
+def _file_reason(path: Path) -> str | None:
+    """Why tamgen may not replace the single file ``path``, or None when it may."""
+    try:
+        info = path.stat()
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    if not stat.S_ISREG(info.st_mode):
+        return ("is not a regular file (a FIFO, a device or a socket), so not something "
+                "tamgen wrote")
+    if info.st_size == 0:
+        return "is an empty file, not something tamgen wrote"
+    try:
+        span = _digest_span(path, info.st_size)
+        if span is not None and span[2] != _BLANK:
+            offset, skip, recorded = span
+            if _content_digest(path, offset, skip) == recorded:
+                return None
+            return "was changed since tamgen wrote it"
+    except (OSError, struct.error) as exc:
+        return f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
+    if _legacy_signed(path):
+        return ("carries the mark of an older tamgen that kept no record of its content, so an "
+                "edit since cannot be told apart; delete it yourself if nothing in it is yours")
+    return "was not written by tamgen"
 
 
 def not_owned_reason(path: str | os.PathLike) -> str | None:
@@ -250,11 +379,9 @@ def not_owned_reason(path: str | os.PathLike) -> str | None:
             return None
         shown = ", ".join(foreign[:3]) + (" and more" if len(foreign) > 3 else "")
         return f"holds files tamgen did not write: {shown}"
-    if not path.exists():
+    if not os.path.lexists(path):
         return None
-    if _file_signed(path):
-        return None
-    return "was not written by tamgen"
+    return _file_reason(path)
 
 
 def owned_by_tamgen(path: str | os.PathLike) -> bool:

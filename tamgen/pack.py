@@ -14,7 +14,9 @@ A hand-made folder of PNGs that follows the naming loads too.
 
 from __future__ import annotations
 
+import io
 import json
+import math
 import os
 import re
 import stat
@@ -37,6 +39,15 @@ _IMAGE_RE = re.compile(r"^tone(\d+)_mip(\d+)\.png$")
 STROKE_IMAGE_NAME = "stroke.png"
 # A stroke image is a scan of one stroke: far larger is not a stroke but a mistake or an attack.
 _MAX_ATTACHMENT_BYTES = 64 << 20
+# Bounds on what a pack may state, checked before anything is allocated: tamgen
+# generates up to 64 tones and 2048 px (a hand-made pack may be 4096 px).
+MAX_TONES = 64
+MAX_SIDE = 4096
+MAX_LEVELS = 13  # 4096 px down to 1 px
+# A 2048 px pack of 64 tones lists well under a million strokes.
+MAX_STROKES = 2_000_000
+_MANIFEST_BYTES = 4 << 20
+_STROKES_BYTES = 512 << 20
 
 
 def image_name(tone: int, level: int) -> str:
@@ -146,9 +157,18 @@ def pack_member(folder: Path, name: Any, what: str) -> Path:
     return path
 
 
-def _read_png(path: Path) -> np.ndarray:
+def _read_png(path: Path, side: int) -> np.ndarray:
+    """The greyscale image at ``path``, refused before decoding when it is not ``side`` px square.
+
+    A PNG's header states its size: a few hundred bytes can claim 30000 x 30000
+    pixels (a decompression bomb), so the size is checked before any pixel is.
+    """
     try:
         with Image.open(path) as im:
+            if im.size != (side, side):
+                raise PackError(f"pack {path.parent}: {path.name} is {im.size[0]}x{im.size[1]}, "
+                                f"expected {side}x{side} (each level halves the one above); "
+                                "regenerate the pack")
             im.load()
             if im.mode in ("I;16", "I;16B", "I"):
                 arr = np.asarray(im, dtype=np.float64)
@@ -162,16 +182,105 @@ def _read_png(path: Path) -> np.ndarray:
             else:
                 im2 = im.convert("L")
             return np.asarray(im2, dtype=np.uint8).copy()
-    except (OSError, SyntaxError, ValueError) as exc:
+    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as exc:
         raise PackError(f"{path} is not a readable PNG ({exc}); "
                         "re-export or regenerate it") from None
 
 
-def _read_json(path: Path) -> Any:
+def _read_json(path: Path, limit: int) -> Any:
+    from .documents import DocumentError, read_json
+
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PackError(f"{path} is not valid JSON ({exc}); regenerate the pack") from None
+        return read_json(path, limit)
+    except (OSError, DocumentError) as exc:
+        raise PackError(f"{path} {exc}; regenerate the pack") from None
+
+
+def _image_side(path: Path) -> int:
+    """The edge of ``tone0_mip0.png`` in a hand-made pack, from its header."""
+    try:
+        with Image.open(path) as im:
+            w, h = im.size
+    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as exc:
+        raise PackError(f"{path} is not a readable PNG ({exc}); "
+                        "re-export or regenerate it") from None
+    if w != h:
+        raise PackError(f"pack {path.parent} is inconsistent: {path.name} is {w}x{h}, "
+                        "tiles must be square")
+    if not 1 <= w <= MAX_SIDE:
+        raise PackError(f"pack {path.parent}: {path.name} is {w}x{h}; a pack's images are at "
+                        f"most {MAX_SIDE} px a side")
+    return w
+
+
+def _is_whole(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _check_manifest(manifest: Any, path: Path) -> dict[str, Any]:
+    """The manifest, every field tamgen reads checked for type and bounds before use.
+
+    A crafted or damaged manifest can make tamgen allocate nothing and loop over
+    nothing on its word: counts and sizes are bounded here, before any file is
+    listed or any image read.
+    """
+    where = path / "manifest.json"
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT_NAME:
+        raise PackError(f"{where} is not a {FORMAT_NAME} manifest; "
+                        "remove it or regenerate the pack")
+
+    def bad(key: str, why: str) -> PackError:
+        return PackError(f"{where}: {key} {why}; regenerate the pack (or fix the manifest)")
+
+    version = manifest.get("format_version")
+    if not _is_whole(version):
+        raise bad("format_version", f"is {version!r}, not a whole number (this tamgen reads "
+                  f"format version {FORMAT_VERSION})")
+    if version != FORMAT_VERSION:
+        raise PackError(f"{path} uses pack format version {version}, this tamgen reads "
+                        f"version {FORMAT_VERSION}; re-bake it with a matching tamgen")
+    tones = manifest.get("tones")
+    if not _is_whole(tones) or not 1 <= tones <= MAX_TONES:
+        raise bad("tones", f"is {_shown(tones)}, not a whole number of tones from 1 to "
+                  f"{MAX_TONES}")
+    sizes = manifest.get("sizes")
+    if (not isinstance(sizes, list) or not 1 <= len(sizes) <= MAX_LEVELS
+            or not all(_is_whole(s) for s in sizes)):
+        raise bad("sizes", f"is {_shown(sizes)}, not a list of 1 to {MAX_LEVELS} level sizes "
+                  "in px, finest first (e.g. [256, 128, 64])")
+    if not (1 <= sizes[0] <= MAX_SIDE and sizes[0] & (sizes[0] - 1) == 0
+            and all(s == max(1, sizes[0] >> m) for m, s in enumerate(sizes))):
+        raise bad("sizes", f"is {_shown(sizes)}: the finest must be a power of two up to "
+                  f"{MAX_SIDE} px and each level half the one before")
+    targets = manifest.get("targets")
+    if targets is not None and (
+            not isinstance(targets, list) or len(targets) != tones
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                       and math.isfinite(v) and 0.0 <= v <= 1.0 for v in targets)):
+        raise bad("targets", f"is {_shown(targets)}, not {tones} darknesses from 0 to 1 "
+                  "(one per tone)")
+    seed = manifest.get("seed", 0)
+    if not _is_whole(seed) or seed < 0:
+        raise bad("seed", f"is {_shown(seed)}, not a whole number >= 0")
+    name = manifest.get("name")
+    if name is not None and not isinstance(name, str):
+        raise bad("name", f"is {_shown(name)}, not text")
+    params = manifest.get("params")
+    if params is not None:
+        from .errors import ParameterError
+        from .params import params_from_json
+
+        try:
+            params_from_json(params)
+        except ParameterError as exc:
+            raise bad("params", f"are unusable ({exc})") from None
+    return manifest
+
+
+def _shown(value: Any) -> str:
+    """A value for a message, cut short: a crafted one may be megabytes long."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def load_pack(path: str | os.PathLike) -> Pack:
@@ -191,7 +300,9 @@ def load_pack(path: str | os.PathLike) -> Pack:
     Raises
     ------
     PackError
-        With one line listing what is missing or inconsistent.
+        With one line listing what is missing or inconsistent.  Every count and
+        size the folder or its manifest states is bounded (:data:`MAX_TONES`,
+        :data:`MAX_LEVELS`, :data:`MAX_SIDE`) before anything is allocated.
     """
     from .bundled import resolve_pack
 
@@ -203,30 +314,36 @@ def load_pack(path: str | os.PathLike) -> Pack:
         raise PackError(f"pack {path} is not a folder; a pack is a folder of "
                         "tone{t}_mip{m}.png images")
     found: dict[tuple[int, int], Path] = {}
-    for entry in path.iterdir():
+    beyond: list[str] = []
+    try:
+        entries = list(os.scandir(path))
+    except OSError as exc:
+        raise PackError(f"pack {path} cannot be read ({exc.strerror or exc})") from None
+    for entry in entries:
         match = _IMAGE_RE.match(entry.name)
         if match:
-            found[(int(match.group(1)), int(match.group(2)))] = entry
+            t, m = int(match.group(1)), int(match.group(2))
+            if t >= MAX_TONES or m >= MAX_LEVELS:
+                beyond.append(entry.name)
+            else:
+                found[(t, m)] = path / entry.name
+    if beyond:
+        raise PackError(f"pack {path} holds {sorted(beyond)[0]}, but a pack has at most "
+                        f"{MAX_TONES} tones and {MAX_LEVELS} levels; remove it")
     if not found:
         raise PackError(f"pack {path} holds no tone{{t}}_mip{{m}}.png images; "
                         "generate one with `tamgen generate`")
 
     manifest: dict[str, Any] = {}
-    if (path / "manifest.json").exists():
-        manifest = _read_json(path / "manifest.json")
-        if not isinstance(manifest, dict) or manifest.get("format") != FORMAT_NAME:
-            raise PackError(f"{path / 'manifest.json'} is not a {FORMAT_NAME} manifest; "
-                            "remove it or regenerate the pack")
-        version = manifest.get("format_version")
-        if version != FORMAT_VERSION:
-            raise PackError(f"{path} uses pack format version {version}, this tamgen reads "
-                            f"version {FORMAT_VERSION}; re-bake it with a matching tamgen")
+    if os.path.lexists(path / "manifest.json"):
+        manifest = _check_manifest(_read_json(path / "manifest.json", _MANIFEST_BYTES), path)
 
-    n_tones = max(t for t, _ in found) + 1
-    n_levels = max(m for _, m in found) + 1
     if manifest:
-        n_tones = int(manifest.get("tones", n_tones))
-        n_levels = len(manifest.get("sizes", [None] * n_levels))
+        n_tones = manifest["tones"]
+        n_levels = len(manifest["sizes"])
+    else:
+        n_tones = max(t for t, _ in found) + 1
+        n_levels = max(m for _, m in found) + 1
     problems = [image_name(t, m) + " is missing"
                 for t in range(n_tones) for m in range(n_levels) if (t, m) not in found]
     extra = sorted(k for k in found if k[0] >= n_tones or k[1] >= n_levels)
@@ -239,33 +356,26 @@ def load_pack(path: str | os.PathLike) -> Pack:
     # Each image is a regular file of the pack itself, never a link out of it.
     files = [pack_member(path, found[(t, m)].name, "image")
              for t in range(n_tones) for m in range(n_levels)]
+    size0 = manifest["sizes"][0] if manifest else _image_side(files[0])
+    if not manifest and n_levels > 1 and size0 >> (n_levels - 1) < 1:
+        raise PackError(f"pack {path} is inconsistent: {n_levels} levels cannot halve "
+                        f"{size0} px (the last would be under 1 px)")
     attachments = _read_attachments(path, manifest)
+    sides = [max(1, size0 >> m) for m in range(n_levels)] * n_tones
     # zlib releases the GIL: both cores decode.
     with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
-        flat = list(pool.map(_read_png, files))
+        flat = list(pool.map(_read_png, files, sides))
     images = [flat[t * n_levels:(t + 1) * n_levels] for t in range(n_tones)]
-    size0 = images[0][0].shape
-    if size0[0] != size0[1]:
-        problems.append(f"{image_name(0, 0)} is {size0[1]}x{size0[0]}, tiles must be square")
-    for t in range(n_tones):
-        for m in range(n_levels):
-            expect = max(1, size0[0] >> m)
-            shape = images[t][m].shape
-            if shape != (expect, expect):
-                problems.append(f"{image_name(t, m)} is {shape[1]}x{shape[0]}, "
-                                f"expected {expect}x{expect} (each level halves the one above)")
-    if manifest and list(manifest.get("sizes", [])) != [img.shape[0] for img in images[0]]:
-        problems.append("manifest sizes do not match the images")
-    if problems:
-        raise PackError(f"pack {path} is inconsistent: " + "; ".join(problems[:4])
-                        + ("; ..." if len(problems) > 4 else ""))
 
     strokes = None
-    if (path / "strokes.json").exists():
-        data = _read_json(path / "strokes.json")
+    if os.path.lexists(path / "strokes.json"):
+        data = _read_json(path / "strokes.json", _STROKES_BYTES)
         strokes = data.get("strokes") if isinstance(data, dict) else None
-        if not isinstance(strokes, list):
+        if not isinstance(strokes, list) or not all(isinstance(s, dict) for s in strokes):
             raise PackError(f"{path / 'strokes.json'} has no stroke list; regenerate the pack")
+        if len(strokes) > MAX_STROKES:
+            raise PackError(f"{path / 'strokes.json'} lists {len(strokes)} strokes, more than "
+                            f"the {MAX_STROKES} a pack can hold; regenerate the pack")
     if not manifest:
         manifest = {"format": FORMAT_NAME, "format_version": FORMAT_VERSION,
                     "tones": n_tones, "sizes": [img.shape[0] for img in images[0]],
@@ -348,14 +458,64 @@ def contact_sheet(pack: Pack, margin: int = 8) -> np.ndarray:
     return sheet
 
 
-def _write_png(array: np.ndarray, path: Path) -> None:
+def _png_bytes(array: np.ndarray) -> bytes:
+    buf = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(array, dtype=np.uint8), mode="L").save(
-        path, format="PNG", optimize=False, compress_level=6)
+        buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
+
+
+def _json_text(obj: Any) -> str:
+    return json.dumps(obj, indent=1, ensure_ascii=False) + "\n"
 
 
 def write_json(obj: Any, path: Path) -> None:
     """Write JSON the same way every time (stable for byte-identical packs)."""
-    path.write_text(json.dumps(obj, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    path.write_text(_json_text(obj), encoding="utf-8")
+
+
+def pack_files(pack: Pack, where: str = "pack") -> dict[str, bytes]:
+    """Every file of ``pack`` as :func:`write_pack` writes it: name -> bytes.
+
+    Parameters
+    ----------
+    pack : Pack
+        The images, manifest, strokes and attachments.
+    where : str
+        What to call the pack in an error (an attachment with a bad name).
+
+    Returns
+    -------
+    dict of str to bytes
+        Images, ``contact.png``, ``manifest.json``, ``strokes.json`` (when the
+        pack has strokes) and the attachments, in a fixed order.
+    """
+    manifest = dict(pack.manifest)
+    manifest["format"] = FORMAT_NAME
+    manifest["format_version"] = FORMAT_VERSION
+    manifest["tones"] = pack.n_tones
+    manifest["sizes"] = pack.sizes
+    manifest["measured"] = [[round(v, 6) for v in row] for row in pack.measured()]
+    manifest["files"] = [[image_name(t, m) for m in range(pack.n_levels)]
+                         for t in range(pack.n_tones)]
+    manifest["contact_sheet"] = "contact.png"
+    manifest.setdefault("colour_space", "linear coverage (not sRGB): 255 = paper, 0 = full ink")
+    names = [image_name(t, m) for t in range(pack.n_tones) for m in range(pack.n_levels)]
+    arrays = [pack.images[t][m] for t in range(pack.n_tones) for m in range(pack.n_levels)]
+    names.append("contact.png")
+    arrays.append(contact_sheet(pack))
+    # zlib releases the GIL: both cores compress.  Each file is the same either way.
+    with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
+        files = dict(zip(names, pool.map(_png_bytes, arrays)))
+    files["manifest.json"] = _json_text(manifest).encode("utf-8")
+    if pack.strokes is not None:
+        files["strokes.json"] = _json_text(
+            {"format": FORMAT_NAME + "-strokes", "format_version": FORMAT_VERSION,
+             "strokes": pack.strokes}).encode("utf-8")
+    for name, data in sorted(pack.attachments.items()):
+        # Only a plain name: tmp / "/abs" would be /abs.
+        files[plain_file_name(name, "attachment", where)] = bytes(data)
+    return files
 
 
 def write_pack(pack: Pack, out: str | os.PathLike, force: bool = False) -> Path:
@@ -376,29 +536,7 @@ def write_pack(pack: Pack, out: str | os.PathLike, force: bool = False) -> Path:
         The written folder.
     """
     out = Path(out)
-    manifest = dict(pack.manifest)
-    manifest["format"] = FORMAT_NAME
-    manifest["format_version"] = FORMAT_VERSION
-    manifest["tones"] = pack.n_tones
-    manifest["sizes"] = pack.sizes
-    manifest["measured"] = [[round(v, 6) for v in row] for row in pack.measured()]
-    manifest["files"] = [[image_name(t, m) for m in range(pack.n_levels)]
-                         for t in range(pack.n_tones)]
-    manifest["contact_sheet"] = "contact.png"
-    manifest.setdefault("colour_space", "linear coverage (not sRGB): 255 = paper, 0 = full ink")
     with atomic_dir(out, force=force, kind="pack") as tmp:
-        images = [(pack.images[t][m], tmp / image_name(t, m))
-                  for t in range(pack.n_tones) for m in range(pack.n_levels)]
-        images.append((contact_sheet(pack), tmp / "contact.png"))
-        # zlib releases the GIL: both cores compress.  Each file is the same either way.
-        with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
-            for _ in pool.map(lambda job: _write_png(*job), images):
-                pass
-        write_json(manifest, tmp / "manifest.json")
-        if pack.strokes is not None:
-            write_json({"format": FORMAT_NAME + "-strokes", "format_version": FORMAT_VERSION,
-                        "strokes": pack.strokes}, tmp / "strokes.json")
-        for name, data in sorted(pack.attachments.items()):
-            # Only a plain name: tmp / "/abs" would be /abs.
-            (tmp / plain_file_name(name, "attachment", str(out))).write_bytes(data)
+        for name, data in pack_files(pack, str(out)).items():
+            (tmp / name).write_bytes(data)
     return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import difflib
 import itertools
 import json
+import math
 from dataclasses import asdict, dataclass, field, fields
 from importlib import resources
 from typing import Any
@@ -132,61 +133,140 @@ class Params:
         return asdict(self)
 
     # -- checking ---------------------------------------------------------
-    def validate(self) -> Params:
-        """Check every field; raise ParameterError naming the field and the fix."""
+    def validate(self, loaded: bool = False) -> Params:
+        """Check every field; raise ParameterError naming the field and the fix.
+
+        Every number is bounded, not only its sign: a crafted ``--set`` or pack
+        must not make the generator allocate gigabytes or place strokes that add
+        no ink for minutes.  ``loaded`` checks the parameters a pack records,
+        whose width :func:`tamgen.bake` may have scaled with the tile.
+        """
         def bad(name: str, why: str) -> None:
             raise ParameterError(f"{name}: {why}")
 
+        _coerce(self)
         if self.style not in STYLES:
             bad("style", f"unknown style {self.style!r}; choose one of {', '.join(STYLES)}")
         if self.style == "image" and not self.stroke_image:
             bad("style", "the image style needs a stroke image: set stroke_image to its path "
                 "(--stroke PATH on the command line)")
-        if not _is_pow2(self.size) or not 32 <= self.size <= 2048:
-            bad("size", f"{self.size} is not a power of two from 32 to 2048 (try 256)")
+        if not _is_pow2(self.size):
+            bad("size", f"{_shown(self.size)} is not a power of two; use a power of two from "
+                f"{MIN_SIZE} to {MAX_SIZE} (try 256)")
+        if not MIN_SIZE <= self.size <= MAX_SIZE:
+            bad("size", f"{self.size} is out of range; use a power of two from {MIN_SIZE} to "
+                f"{MAX_SIZE} (try 256)")
         if not _is_pow2(self.min_size) or not 1 <= self.min_size <= self.size:
-            bad("min_size", f"{self.min_size} must be a power of two from 1 to the size "
+            bad("min_size", f"{_shown(self.min_size)} must be a power of two from 1 to the size "
                 f"({self.size}); try 8")
         if self.targets is not None:
             t = self.targets
-            if len(t) < 1 or any(not 0.0 < v < 1.0 for v in t):
+            if (not isinstance(t, list) or not 1 <= len(t) <= MAX_TONES
+                    or not all(_is_number(v) for v in t)):
+                bad("targets", f"give 1 to {MAX_TONES} increasing darknesses, e.g. 0.1,0.3,0.5")
+            if any(not 0.0 < v < 1.0 for v in t):
                 bad("targets", "every target must be a darkness strictly between 0 and 1")
             if any(b <= a for a, b in itertools.pairwise(t)):
                 bad("targets", "targets must increase from light to dark, e.g. 0.1,0.3,0.5")
             self.tones = len(t)
-        if not 1 <= self.tones <= 64:
-            bad("tones", f"{self.tones} is out of range; use 1 to 64 tones")
+        if not 1 <= self.tones <= MAX_TONES:
+            bad("tones", f"{self.tones} is out of range; use 1 to {MAX_TONES} tones")
         lo, hi = _pair(self.tone_range, "tone_range")
         if not 0.0 < lo <= hi < 1.0:
             bad("tone_range", "give two darknesses 0 < light <= dark < 1")
-        if self.candidates < 1 or (self.candidates_dark is not None and self.candidates_dark < 1):
-            bad("candidates", "needs at least 1 candidate per stroke (100 or more looks best)")
+        for name in ("candidates", "candidates_dark"):
+            value = getattr(self, name)
+            if value is not None and not 1 <= value <= MAX_CANDIDATES:
+                bad(name, f"{_shown(value)} is out of range; use 1 to {MAX_CANDIDATES} "
+                    "candidates per stroke (100 or more looks best)")
         lmin, lmax = _pair(self.length_range, "length_range")
-        if not 0.0 < lmin <= lmax <= 1.0:
-            bad("length_range", "give two tile fractions 0 < shortest <= longest <= 1")
-        if not 0.1 <= self.width <= 32:
-            bad("width", f"{self.width} px is out of range; use 0.1 to 32 px")
+        if not MIN_LENGTH <= lmin <= lmax <= 1.0:
+            bad("length_range", f"give two tile fractions {MIN_LENGTH} <= shortest <= longest "
+                "<= 1, e.g. [0.3, 1.0]")
+        if loaded:
+            if not 0.0 < self.width <= self.size:
+                bad("width", f"{_shown(self.width)} px is not a width from 0 to the tile "
+                    f"({self.size} px)")
+        elif not 0.1 <= self.width <= 32:
+            bad("width", f"{_shown(self.width)} px is out of range; use 0.1 to 32 px")
         dmin, dmax = _pair(self.darkness_range, "darkness_range")
         if not 0.0 < dmin <= dmax <= 1.0:
             bad("darkness_range", "give two coverages 0 < min <= max <= 1")
         tmin, tmax = _pair(self.taper_range, "taper_range")
         if not 0.0 < tmin <= tmax <= 1.0:
             bad("taper_range", "give two fractions 0 < min <= max <= 1")
-        if not isinstance(self.hatching, list) or not self.hatching or not all(
-                isinstance(h, dict) and isinstance(h.get("from_tone"), int)
-                and isinstance(h.get("angles"), list) and h["angles"] for h in self.hatching):
-            bad("hatching", 'give a list like [{"from_tone": 0, "angles": [40]}, '
-                '{"from_tone": 3, "angles": [130]}]')
-        for name in ("pressure", "bend", "wobble", "grain", "angle_jitter", "overshoot"):
-            if getattr(self, name) < 0:
-                bad(name, "must not be negative")
-        if self.grain > 1 or self.pressure > 1:
-            bad("grain" if self.grain > 1 else "pressure", "must be between 0 and 1")
-        if not _is_pow2(self.pyramid_min):
-            bad("pyramid_min", "must be a power of two")
-        if self.pyramid_weight < 0:
-            bad("pyramid_weight", "must not be negative")
+        _check_hatching(self.hatching, bad)
+        for name, top, unit in _BOUNDED:
+            value = getattr(self, name)
+            if not 0.0 <= value <= top:  # NaN fails too
+                bad(name, f"{_shown(value)} is out of range; use 0 to {top:g}{unit}")
+        if not _is_pow2(self.pyramid_min) or self.pyramid_min > self.size:
+            bad("pyramid_min", f"{_shown(self.pyramid_min)} must be a power of two from 1 to "
+                f"the size ({self.size})")
+        self._check_work(bad)
         return self
+
+    def _check_work(self, bad) -> None:
+        """Refuse parameters whose strokes add so little ink that a level would never fill.
+
+        A stroke covers about (mean length x tile) x width pixels at its mean
+        darkness; the darkest target over that is how many strokes the finest
+        level needs, overlap aside.  ``length_range = [1e-300, 1e-300]`` needed
+        600,000 strokes that added nothing (85 s) before the generator gave up.
+        """
+        lmin, lmax = self.length_range
+        dmin, dmax = self.darkness_range
+        ink = 0.5 * (lmin + lmax) * self.size * self.width * 0.5 * (dmin + dmax)
+        darkest = max(self.resolved_targets())
+        needed = darkest * self.size * self.size / max(ink, 1e-300)
+        if needed > MAX_STROKES_ESTIMATE:
+            bad("length_range", f"strokes this short, thin or light ({lmin:g}-{lmax:g} of the "
+                f"tile, {self.width:g} px, darkness {dmin:g}-{dmax:g}) would need about "
+                f"{needed:.3g} strokes to fill a {self.size} px level, more than "
+                f"{MAX_STROKES_ESTIMATE}; make them longer, wider or darker")
+
+
+# Bounds of the numbers a pack is made from (see Params.validate).
+MIN_SIZE, MAX_SIZE = 32, 2048
+MAX_TONES = 64
+MAX_CANDIDATES = 10_000
+MIN_LENGTH = 0.002
+# A level needing more strokes than this (by Params._check_work's estimate)
+# could not be filled; generator.MAX_STROKES_PER_LEVEL is the hard stop.
+MAX_STROKES_ESTIMATE = 200_000
+# (field, largest value, unit for the message); all of them are >= 0.
+_BOUNDED = (("pressure", 1.0, ""), ("grain", 1.0, ""), ("bend", 1.0, " of a stroke's length"),
+            ("wobble", 32.0, " px"), ("angle_jitter", 90.0, " degrees"),
+            ("overshoot", 0.5, ""), ("pyramid_weight", 100.0, ""))
+_MAX_HATCHING_STEPS = 64
+_MAX_ANGLES = 16
+
+
+def _is_number(value: Any) -> bool:
+    """A finite int or float (not a bool)."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def _shown(value: Any) -> str:
+    """A value for a message, cut short: a crafted one may be megabytes long."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _check_hatching(hatching: Any, bad) -> None:
+    example = ('give a list like [{"from_tone": 0, "angles": [40]}, '
+               '{"from_tone": 3, "angles": [130]}]')
+    if (not isinstance(hatching, list) or not 1 <= len(hatching) <= _MAX_HATCHING_STEPS
+            or not all(isinstance(h, dict) for h in hatching)):
+        bad("hatching", example)
+    for step in hatching:
+        tone, angles = step.get("from_tone"), step.get("angles")
+        if not (isinstance(tone, int) and not isinstance(tone, bool) and 0 <= tone < MAX_TONES
+                and isinstance(angles, list) and 1 <= len(angles) <= _MAX_ANGLES
+                and all(_is_number(a) and abs(a) <= 3600 for a in angles)):
+            bad("hatching", f"{_shown(step)}: every step needs a from_tone from 0 to "
+                f"{MAX_TONES - 1} and 1 to {_MAX_ANGLES} angles in degrees; " + example)
 
 
 def _is_pow2(n: Any) -> bool:
@@ -195,7 +275,7 @@ def _is_pow2(n: Any) -> bool:
 
 def _pair(value: Any, name: str) -> tuple[float, float]:
     if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or not all(isinstance(v, (int, float)) for v in value)):
+            or not all(_is_number(v) for v in value)):
         raise ParameterError(f"{name}: give two numbers, e.g. [0.3, 1.0]")
     return float(value[0]), float(value[1])
 
@@ -213,6 +293,21 @@ def load_preset(name: str) -> dict[str, Any]:
 
 
 FIELD_NAMES = tuple(f.name for f in fields(Params))
+
+
+def params_from_json(data: Any) -> Params:
+    """The parameters a pack's manifest records, checked as generation checks them.
+
+    The width may differ from the generator's range: :func:`tamgen.bake` scales
+    it with the tile.  Raises ParameterError naming the field at fault.
+    """
+    if not isinstance(data, dict):
+        raise ParameterError(f"{_shown(data)} is not a table of generator parameters")
+    for key in data:
+        if key not in FIELD_NAMES:
+            raise ParameterError(f"unknown parameter {_shown(key)}")
+    params = Params(**data)
+    return params.validate(loaded=True)
 
 
 def make_params(preset: str = "pencil", overrides: dict[str, Any] | None = None) -> Params:
@@ -281,14 +376,22 @@ def _coerce(params: Params) -> None:
 
 def parse_set(items: tuple[str, ...] | list[str]) -> dict[str, Any]:
     """``["width=2", "hatching=[...]"]`` to a dict; values are JSON, else strings."""
+    from .documents import MAX_DEPTH, depth
+
     out: dict[str, Any] = {}
     for item in items:
         key, sep, raw = item.partition("=")
         if not sep or not key.strip():
-            raise ParameterError(f"--set {item!r}: write KEY=VALUE, e.g. --set width=2.0")
+            raise ParameterError(f"--set {_shown(item)}: write KEY=VALUE, e.g. --set width=2.0")
         try:
             value = json.loads(raw)
+            too_deep = depth(value) > MAX_DEPTH
         except json.JSONDecodeError:
-            value = raw
+            value, too_deep = raw, False
+        except RecursionError:  # nested past the parser's own limit
+            too_deep = True
+        if too_deep:
+            raise ParameterError(f"--set {_shown(key.strip())}: the value nests lists or tables "
+                                 f"more than {MAX_DEPTH} deep; no parameter takes that")
         out[key.strip()] = value
     return out

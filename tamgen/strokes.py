@@ -22,6 +22,11 @@ from typing import Any
 import numpy as np
 
 STYLES = ("pencil", "ink", "image")
+# A scanned stroke, even a long one at 600 dpi, is far smaller than this; a
+# larger image is a mistake or a decompression bomb (a 30000 x 30000 PNG fits
+# in 1 MB and decodes to gigabytes).
+MAX_STROKE_SIDE = 16384
+MAX_STROKE_PIXELS = 16_000_000
 
 
 @dataclass
@@ -226,6 +231,13 @@ def load_stroke_image(path, data: bytes | None = None) -> np.ndarray:
                           "of a dark stroke on white")
     try:
         with Image.open(path if data is None else io.BytesIO(data)) as im:
+            # The header states the size: refuse a bomb before decoding a pixel of it.
+            w, h = im.size
+            if w * h > MAX_STROKE_PIXELS or max(w, h) > MAX_STROKE_SIDE:
+                raise TamgenError(f"stroke image {path} is {w}x{h} pixels, more than a "
+                                  f"stroke needs (at most {MAX_STROKE_SIDE} px long and "
+                                  f"{MAX_STROKE_PIXELS // 1_000_000} megapixels); crop it to "
+                                  "the stroke or scale it down")
             im.load()
             if im.mode in ("RGBA", "LA") or (im.mode == "P" and "transparency" in im.info):
                 rgba = im.convert("RGBA")
@@ -235,7 +247,8 @@ def load_stroke_image(path, data: bytes | None = None) -> np.ndarray:
     except FileNotFoundError:
         raise TamgenError(f"stroke image {path} does not exist; give a PNG or JPEG of a "
                           "dark stroke on white") from None
-    except (UnidentifiedImageError, OSError) as exc:
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError,
+            Image.DecompressionBombError) as exc:
         raise TamgenError(f"stroke image {path} cannot be read ({exc}); give a PNG or JPEG "
                           "of a dark stroke on white") from None
     cover = 1.0 - grey / 255.0

@@ -16,14 +16,13 @@ written atomically and are byte-identical for the same pack.
 
 from __future__ import annotations
 
-import errno
 import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_dir, atomic_file, check_target
+from ..atomic import atomic_dir, atomic_file, check_target, write_failure
 from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
@@ -173,10 +172,7 @@ def export_pack(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike, 
                 else:
                     module.write_into(pack, tmp, bar)
     except OSError as exc:
-        reason = exc.strerror or str(exc)
-        fix = ("free some space or choose another output"
-               if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "choose another output")
-        raise TamgenError(f"could not write {out} ({reason}); nothing was written, {fix}") from None
+        raise write_failure(exc, out) from None
     return out
 
 

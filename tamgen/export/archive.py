@@ -1,7 +1,9 @@
 """``zip``: the pack folder as one deterministic archive, ready to share.
 
 The archive holds one folder named after the pack with the pack exactly as
-``tamgen.write_pack`` writes it (its ``manifest.json`` is the pack
+``tamgen.write_pack`` writes it (:func:`tamgen.pack.pack_files`: the images,
+``contact.png``, ``manifest.json``, ``strokes.json`` and the stroke image a
+``--stroke`` pack carries) (its ``manifest.json`` is the pack
 manifest: tones, sizes, the file of every image, colour space) plus the GLSL
 sampling snippet. Unzipped, it loads with ``tamgen.load_pack``.
 
@@ -20,8 +22,8 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from ..errors import PackError, TamgenError
-from ..ownership import RECORD_NAME, SIGNATURE
-from ..pack import Pack, load_pack, write_pack
+from ..ownership import SIGNATURE
+from ..pack import Pack, load_pack, pack_files
 from ..progress import Progress
 from .manifest import GLSL_NAME, glsl_snippet
 
@@ -57,10 +59,9 @@ def write_zip_file(pack: Pack, target: Path, progress: Progress) -> dict[str, An
         A summary: top folder and entry names.
     """
     top = folder_name(pack)
-    with tempfile.TemporaryDirectory(prefix="tamgen-zip-") as tmp:
-        staged = write_pack(pack, Path(tmp) / top)
-        files = {p.name: p.read_bytes() for p in staged.iterdir()
-                 if p.is_file() and p.name != RECORD_NAME}
+    # The pack's files are made in memory: nothing is staged on disk (a killed
+    # export used to leave tamgen-zip-* folders in the system temp folder).
+    files = pack_files(pack, str(target))
     progress.update(1)
     files[GLSL_NAME] = glsl_snippet()
     names = sorted(files)

@@ -156,9 +156,11 @@ def read_manifest(path: str | os.PathLike, expect: str | None = None) -> dict[st
     path = Path(path)
     if path.is_dir():
         path = path / MANIFEST_NAME
+    from ..documents import DocumentError, read_json
+
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        manifest = read_json(path, 16 << 20)
+    except (OSError, DocumentError) as exc:
         raise TamgenError(f"{path} is not a readable export manifest ({exc}); "
                           "re-run `tamgen export`") from None
     if not isinstance(manifest, dict) or manifest.get("format") != EXPORT_FORMAT_NAME:

@@ -1,0 +1,118 @@
+"""JSON and TOML from files anyone may have written, read within bounds.
+
+A pack's ``manifest.json`` and ``strokes.json``, a batch spec, a ``--set``
+value and an output's record may come from anywhere.  Python's parsers recurse
+once per level of nesting, so a document nested 100,000 deep used to end in a
+``RecursionError`` traceback, and a document within the parser's limit could
+still exhaust the stack of whatever walked it next.  Here a document is read
+only up to a size, parsed with the recursion caught, and refused when nested
+deeper than any document tamgen writes (:data:`MAX_DEPTH`).  Every failure is
+a :class:`DocumentError` whose message completes "FILE ...", for the caller to
+put into its own one-line error.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import sys
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10 reads TOML through the tomli backport
+    import tomli as tomllib
+
+# tamgen's own documents nest at most 5 deep (a batch spec's ranges, a pack's hatching).
+MAX_DEPTH = 32
+
+
+class DocumentError(ValueError):
+    """A document that cannot be read: its message says why ("is not valid JSON (...)")."""
+
+
+def depth(value: Any) -> int:
+    """How deeply lists and tables nest in ``value`` (a scalar is 0), without recursing."""
+    deepest = 0
+    stack = [(value, 1)]
+    while stack:
+        item, level = stack.pop()
+        if isinstance(item, dict):
+            children = item.values()
+        elif isinstance(item, (list, tuple)):
+            children = item
+        else:
+            continue
+        deepest = max(deepest, level)
+        if deepest > MAX_DEPTH:
+            return deepest
+        stack.extend((child, level + 1) for child in children)
+    return deepest
+
+
+def _bounded(value: Any) -> Any:
+    if depth(value) > MAX_DEPTH:
+        raise DocumentError(f"nests lists or tables more than {MAX_DEPTH} deep; tamgen writes "
+                            "nothing like it")
+    return value
+
+
+def parse_json(text: str) -> Any:
+    """``text`` as JSON, refused when malformed or nested too deeply."""
+    try:
+        return _bounded(json.loads(text))
+    except RecursionError:
+        raise DocumentError(f"nests lists or tables more than {MAX_DEPTH} deep; tamgen writes "
+                            "nothing like it") from None
+    except json.JSONDecodeError as exc:
+        raise DocumentError(f"is not valid JSON ({exc})") from None
+
+
+def parse_toml(text: str) -> Any:
+    """``text`` as TOML, refused when malformed or nested too deeply."""
+    try:
+        return _bounded(tomllib.loads(text))
+    except RecursionError:
+        raise DocumentError(f"nests lists or tables more than {MAX_DEPTH} deep; tamgen writes "
+                            "nothing like it") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise DocumentError(f"is not valid TOML ({exc})") from None
+
+
+def read_text(path: str | os.PathLike, limit: int) -> str:
+    """A UTF-8 file of at most ``limit`` bytes (a larger one is refused before it is read).
+
+    Raises FileNotFoundError when it is missing, DocumentError otherwise.
+    """
+    path = Path(path)
+    try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            # A FIFO or a device would block the read, or feed it forever.
+            raise DocumentError("is not a regular file")
+        with open(path, "rb") as fh:
+            info = os.fstat(fh.fileno())
+            if info.st_size > limit:
+                raise DocumentError(f"is {info.st_size >> 20} MB, more than the "
+                                    f"{limit >> 20} MB such a file can be")
+            data = fh.read(limit + 1)
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise DocumentError(f"cannot be read ({exc.strerror or exc})") from None
+    if len(data) > limit:  # not a regular file, or it grew
+        raise DocumentError(f"is more than the {limit >> 20} MB such a file can be")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DocumentError(f"is not UTF-8 text ({exc})") from None
+
+
+def read_json(path: str | os.PathLike, limit: int) -> Any:
+    """A JSON file of at most ``limit`` bytes, parsed within bounds."""
+    return parse_json(read_text(path, limit))
+
+
+__all__ = ["MAX_DEPTH", "DocumentError", "depth", "parse_json", "parse_toml", "read_json",
+           "read_text"]

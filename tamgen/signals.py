@@ -1,0 +1,116 @@
+"""Signals that end a command: SIGTERM and SIGHUP end it as Ctrl-C does.
+
+Ctrl-C raises KeyboardInterrupt wherever the command is, and every writer
+cleans up on the way out (:mod:`tamgen.atomic` removes its temporary folder).
+A ``kill`` (SIGTERM) or a closed terminal (SIGHUP) used to end the process at
+once and leave those folders behind; :func:`interrupts_from_signals` makes them
+raise :class:`Interrupted`, a KeyboardInterrupt, so the same clean-up runs and
+the command exits with 128 + the signal's number (143, 129), as a shell expects.
+
+:func:`interrupt_of` finds the interrupt behind an error that wraps it: numba's
+dispatcher turns a Ctrl-C that lands inside a compiled kernel into
+``SystemError: CPUDispatcher(...) returned a result with an exception set``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+from collections.abc import Iterator
+
+# The signals that end a command cleanly, besides SIGINT (Ctrl-C).
+ENDING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
+class Interrupted(KeyboardInterrupt):
+    """A command ended by a signal other than Ctrl-C (SIGTERM, SIGHUP).
+
+    Attributes
+    ----------
+    signum : int
+        The signal's number; the command exits with ``128 + signum``.
+    """
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def exit_code(interrupt: KeyboardInterrupt) -> int:
+    """128 + the signal's number: 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP."""
+    return 128 + getattr(interrupt, "signum", signal.SIGINT)
+
+
+def describe(interrupt: KeyboardInterrupt) -> str:
+    """What ended the command, for its last line."""
+    signum = getattr(interrupt, "signum", signal.SIGINT)
+    if signum == getattr(signal, "SIGTERM", None):
+        return "terminated (SIGTERM)"
+    if signum == getattr(signal, "SIGHUP", None):
+        return "hung up (SIGHUP)"
+    return "interrupted"
+
+
+def interrupt_of(exc: BaseException | None) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt ``exc`` is, or that caused it (``__cause__``, ``__context__``)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
+def process_alive(pid: int) -> bool:
+    """Whether the process ``pid`` is still running (a zombie, killed but not yet
+    reaped by its parent, is not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's process
+    except (OverflowError, ValueError):
+        return False
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            # "pid (name) state ...": the name may hold spaces and parentheses.
+            return fh.read().rpartition(b")")[2].split()[:1] != [b"Z"]
+    except OSError:
+        return True  # no /proc here: kill's answer stands
+
+
+@contextlib.contextmanager
+def interrupts_from_signals() -> Iterator[None]:
+    """Within the block, SIGTERM and SIGHUP raise :class:`Interrupted` (main thread only).
+
+    Only the first such signal raises: a second one during the clean-up it
+    started is ignored, so the clean-up finishes (SIGKILL still ends it).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    raised = []
+
+    def handler(signum, frame):
+        if not raised:
+            raised.append(signum)
+            raise Interrupted(signum)
+
+    previous = {}
+    for signum in ENDING:
+        with contextlib.suppress(OSError, ValueError):
+            previous[signum] = signal.signal(signum, handler)
+    try:
+        yield
+    finally:
+        for signum, old in previous.items():
+            with contextlib.suppress(OSError, ValueError, TypeError):
+                signal.signal(signum, old)
+
+
+__all__ = ["ENDING", "Interrupted", "describe", "exit_code", "interrupt_of",
+           "interrupts_from_signals", "process_alive"]
