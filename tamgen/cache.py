@@ -22,8 +22,8 @@ import contextlib
 import hashlib
 import json
 import os
+import shutil
 import tempfile
-import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -88,7 +88,7 @@ def load(key: str) -> dict[str, np.ndarray] | None:
             if _KEY_FIELD not in data.files or str(data[_KEY_FIELD]) != key:
                 raise ValueError("key mismatch")
             return {name: data[name] for name in data.files if name != _KEY_FIELD}
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+    except Exception:  # a corrupt file can raise anything from zipfile's, zlib's or numpy's parsers
         with contextlib.suppress(OSError):
             path.unlink()
         return None
@@ -107,6 +107,8 @@ def store(key: str, arrays: Mapping[str, np.ndarray]) -> Path | None:
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, **{_KEY_FIELD: np.array(key)}, **arrays)
         path = entry_path(key)
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)  # a folder in its place: never a hit again
         os.replace(tmp, path)
         return path
     except OSError:

@@ -7,16 +7,26 @@ for fixed signatures when their module is first imported and cached under
 ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default ``~/.cache/tamgen``), never
 inside the installed package.  The key hashes the source files the kernels
 depend on and the numba and Python versions, so a changed kernel is
-recompiled; a cache that fails to load is deleted and rebuilt once.  No
+recompiled; a cache that fails to load is deleted and rebuilt once.
+
+numba unpickles and links a cached kernel's machine code as it is: 32 flipped
+bytes in an ``.nbc`` file crashed every later run (a segfault, an LLVM abort)
+until the cache was cleared.  So every cache file gets its SHA-256 written
+beside it (``NAME.sha256``) once compiled, and is checked before numba may load
+it (:func:`verify_cache`): a file that does not match, has no digest, or is a
+folder where a file belongs is removed, and numba compiles that kernel again.  No
 ``fastmath``: LLVM neither reorders sums nor fuses multiply-adds, so a kernel
 gives the same bits on every run.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import os
 import shutil
 import sys
+import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from types import ModuleType
@@ -91,6 +101,7 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
     helpers = dict(inline or {})
     called = dict(shared or {})
     what = label or module.__name__
+    verify_cache(directory)
     cold = not is_cached(directory)
     if cold:
         _announce(what, directory)
@@ -103,6 +114,91 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
         if not cold:
             _announce(what, directory)
         _compile(module, directory, helpers, kernels, called)
+    seal_cache(directory)
+
+
+# numba's cache files: an index per function and its compiled overloads.
+_CACHE_SUFFIXES = (".nbi", ".nbc")
+_DIGEST_SUFFIX = ".sha256"
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _recorded(path: Path) -> str | None:
+    try:
+        return Path(str(path) + _DIGEST_SUFFIX).read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
+def verify_cache(directory: Path) -> list[Path]:
+    """Remove every cache file under ``directory`` that numba must not load; return them.
+
+    A file is kept only when it is a regular file whose SHA-256 matches the
+    digest written beside it when it was compiled (:func:`seal_cache`).  A
+    mismatch (a flipped byte, a torn write), a missing digest (a cache from
+    before digests) or a folder in place of a file is removed, so numba compiles
+    that kernel again instead of loading it.
+    """
+    removed: list[Path] = []
+    if not directory.is_dir():
+        return removed
+    for path in sorted(directory.rglob("*")):
+        if path.name.endswith(_DIGEST_SUFFIX):
+            if not os.path.lexists(path.with_name(path.name[:-len(_DIGEST_SUFFIX)])):
+                _discard(path)  # a digest whose file is gone
+            continue
+        if not path.name.endswith(_CACHE_SUFFIXES):
+            continue
+        try:
+            ok = (path.is_file() and not path.is_symlink()
+                  and _recorded(path) == _digest(path))
+        except OSError:
+            ok = False
+        if not ok:
+            _discard(path)
+            _discard(Path(str(path) + _DIGEST_SUFFIX))
+            removed.append(path)
+    return removed
+
+
+def seal_cache(directory: Path) -> None:
+    """Write the digest of every cache file under ``directory`` that lacks a matching one.
+
+    Called once the kernels are compiled or loaded: a file without a matching
+    digest then is one numba has just written (they write to a temporary name
+    and rename), never one it loaded, since :func:`verify_cache` ran first.
+    An unwritable cache only costs the check on the next run.
+    """
+    if not directory.is_dir():
+        return
+    for path in directory.rglob("*"):
+        if not path.name.endswith(_CACHE_SUFFIXES) or not path.is_file():
+            continue
+        tmp = None
+        try:
+            digest = _digest(path)
+            if _recorded(path) == digest:
+                continue
+            side = Path(str(path) + _DIGEST_SUFFIX)
+            fd, tmp = tempfile.mkstemp(prefix=f".{side.name}.", suffix=".tmp", dir=path.parent)
+            with os.fdopen(fd, "w", encoding="ascii") as fh:
+                fh.write(digest + "\n")
+            os.replace(tmp, side)
+        except OSError:
+            if tmp is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+
+
+def _discard(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
 
 
 def is_cached(directory: Path) -> bool:
@@ -117,4 +213,4 @@ def _announce(what: str, directory: Path) -> None:
            f"later runs load it from {directory.parent}")
 
 
-__all__ = ["compile_kernels", "is_cached", "kernel_cache_dir"]
+__all__ = ["compile_kernels", "is_cached", "kernel_cache_dir", "seal_cache", "verify_cache"]

@@ -164,7 +164,7 @@ def _read_png(path: Path, side: int) -> np.ndarray:
     pixels (a decompression bomb), so the size is checked before any pixel is.
     """
     try:
-        with Image.open(path) as im:
+        with _open_image(path, side) as im:
             if im.size != (side, side):
                 raise PackError(f"pack {path.parent}: {path.name} is {im.size[0]}x{im.size[1]}, "
                                 f"expected {side}x{side} (each level halves the one above); "
@@ -187,6 +187,24 @@ def _read_png(path: Path, side: int) -> np.ndarray:
                         "re-export or regenerate it") from None
 
 
+def _open_image(path: Path, side: int) -> Image.Image:
+    """``Image.open``, with PIL's decompression-bomb refusal worded as the size check is."""
+    try:
+        return Image.open(path)
+    except Image.DecompressionBombError:
+        with open(path, "rb") as fh:
+            w, h = png_header_size(fh.read(24))
+        raise PackError(f"pack {path.parent}: {path.name} is {w}x{h}, expected {side}x{side} "
+                        "(each level halves the one above); regenerate the pack") from None
+
+
+def png_header_size(head: bytes) -> tuple[int, int]:
+    """Width and height a PNG's first 24 bytes state, without decoding (0, 0 for no PNG)."""
+    if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return 0, 0
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
 def _read_json(path: Path, limit: int) -> Any:
     from .documents import DocumentError, read_json
 
@@ -199,9 +217,9 @@ def _read_json(path: Path, limit: int) -> Any:
 def _image_side(path: Path) -> int:
     """The edge of ``tone0_mip0.png`` in a hand-made pack, from its header."""
     try:
-        with Image.open(path) as im:
+        with _open_image(path, MAX_SIDE) as im:
             w, h = im.size
-    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as exc:
+    except (OSError, SyntaxError, ValueError) as exc:
         raise PackError(f"{path} is not a readable PNG ({exc}); "
                         "re-export or regenerate it") from None
     if w != h:

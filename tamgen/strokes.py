@@ -13,6 +13,7 @@ overlap costs what it costs on paper.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import math
 import os
@@ -212,6 +213,16 @@ def paper_tooth(seed: int, size: int) -> np.ndarray:
     return np.clip(0.5 + 0.3 * noise, 0.0, 1.0)
 
 
+def _header_size(path, data: bytes | None) -> tuple[int, int]:
+    """The size a PNG's header states (0 x 0 for another format)."""
+    from .pack import png_header_size
+
+    if data is None:
+        with open(path, "rb") as fh:
+            data = fh.read(24)
+    return png_header_size(data[:24])
+
+
 def load_stroke_image(path, data: bytes | None = None) -> np.ndarray:
     """Coverage of a user's stroke image (a dark stroke on white), cropped to its ink.
 
@@ -230,10 +241,14 @@ def load_stroke_image(path, data: bytes | None = None) -> np.ndarray:
         raise TamgenError(f"stroke image {path} is not a regular file; give a PNG or JPEG "
                           "of a dark stroke on white")
     try:
-        with Image.open(path if data is None else io.BytesIO(data)) as im:
+        try:
+            im = Image.open(path if data is None else io.BytesIO(data))
+        except Image.DecompressionBombError:
+            im = None  # PIL's own limit: far past ours
+        with im or contextlib.nullcontext() as im:
             # The header states the size: refuse a bomb before decoding a pixel of it.
-            w, h = im.size
-            if w * h > MAX_STROKE_PIXELS or max(w, h) > MAX_STROKE_SIDE:
+            w, h = im.size if im is not None else _header_size(path, data)
+            if im is None or w * h > MAX_STROKE_PIXELS or max(w, h) > MAX_STROKE_SIDE:
                 raise TamgenError(f"stroke image {path} is {w}x{h} pixels, more than a "
                                   f"stroke needs (at most {MAX_STROKE_SIDE} px long and "
                                   f"{MAX_STROKE_PIXELS // 1_000_000} megapixels); crop it to "

@@ -1,0 +1,232 @@
+"""Every count, size and parameter anyone can hand tamgen is bounded before use (issue 25, 2, 5).
+
+A crafted manifest (``"tones": 1e9``) made ``inspect`` grow past 4 GB; a
+30000 x 30000 PNG of 874 KB gave PIL's DecompressionBombError traceback;
+``--set candidates=1000000000`` raised MemoryError; JSON or TOML nested 100,000
+deep a RecursionError.  Each now ends in one line, fast, with nothing written.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import struct
+import time
+import zlib
+
+import numpy as np
+import pytest
+from cli_run import one_line, run
+from conftest import SMALL
+from PIL import Image
+
+import tamgen
+from tamgen.errors import PackError
+
+TINY = ["--size", "32", "--min-size", "8", "--candidates", "4", "-q"]
+DEEP = 100_000
+
+
+def bomb_png(path, side=30_000):
+    """A PNG whose header claims ``side`` x ``side`` greyscale pixels, in a few hundred bytes."""
+    def chunk(kind, data):
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+    rows = zlib.compress(b"\0" * (side + 1) * 64)  # the first rows; the rest is missing
+    path.write_bytes(b"\x89PNG\r\n\x1a\n"
+                     + chunk(b"IHDR", struct.pack(">IIBBBBB", side, side, 8, 0, 0, 0, 0))
+                     + chunk(b"IDAT", rows) + chunk(b"IEND", b""))
+    return path
+
+
+@pytest.fixture(scope="module")
+def pack_dir(tmp_path_factory):
+    pack = tamgen.generate("pencil", seed=4, overrides={**SMALL, "size": 32})
+    return tamgen.write_pack(pack, tmp_path_factory.mktemp("pack") / "pack")
+
+
+def _edited(pack_dir, tmp_path, edit):
+    """A copy of the pack whose manifest ``edit`` changed."""
+    copy = tmp_path / "crafted"
+    shutil.copytree(pack_dir, copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    edit(manifest)
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    return copy
+
+
+def _set(key, value):
+    def edit(manifest):
+        target = manifest
+        *path, last = key.split(".")
+        for part in path:
+            target = target[part]
+        target[last] = value
+    return edit
+
+
+BAD_MANIFESTS = {
+    "tones 1e9": (_set("tones", 10 ** 9), "tones"),
+    "tones 2**62": (_set("tones", 2 ** 62), "tones"),
+    "tones six": (_set("tones", "six"), "tones"),
+    "tones null": (_set("tones", None), "tones"),
+    "tones [6]": (_set("tones", [6]), "tones"),
+    "sizes 5": (_set("sizes", 5), "sizes"),
+    "sizes huge": (_set("sizes", [2 ** 40, 2 ** 39]), "sizes"),
+    "targets string": (_set("targets", "0.1,0.2"), "targets"),
+    "targets NaN": (_set("targets", [float("nan")] * 6), "targets"),
+    "seed seven": (_set("seed", "seven"), "seed"),
+    "params.size big": (_set("params.size", "big"), "params"),
+    "params.size 2**30": (_set("params.size", 2 ** 30), "size"),
+    "params.candidates 1e9": (_set("params.candidates", 10 ** 9), "candidates"),
+    "format_version '1'": (_set("format_version", "1"), "format_version"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_MANIFESTS))
+@pytest.mark.parametrize("command", ["inspect", "export", "bake"])
+def test_a_crafted_manifest_ends_in_one_line_at_once(pack_dir, tmp_path, capsys, case, command):
+    edit, word = BAD_MANIFESTS[case]
+    crafted = _edited(pack_dir, tmp_path, edit)
+    out = tmp_path / "out"
+    argv = {"inspect": ["inspect", crafted],
+            "export": ["export", crafted, "-f", "packed-rgb", "-o", out, "-q"],
+            "bake": ["bake", crafted, "--size", "64", "-o", out, "-q"]}[command]
+    start = time.perf_counter()
+    code, _, err = run(argv, capsys)
+    assert code == 1
+    line = one_line(err)
+    assert word in line and "manifest.json" in line
+    assert time.perf_counter() - start < 10
+    assert not out.exists()
+
+
+def test_the_version_message_says_what_is_wrong(pack_dir, tmp_path):
+    crafted = _edited(pack_dir, tmp_path, _set("format_version", "1"))
+    with pytest.raises(PackError) as exc:
+        tamgen.load_pack(crafted)
+    # Not "uses pack format version 1, this tamgen reads version 1".
+    assert "'1'" in str(exc.value) and "not a whole number" in str(exc.value)
+
+
+def test_a_hand_made_pack_with_a_huge_tone_number_is_refused_first(pack_dir, tmp_path):
+    crafted = tmp_path / "hand"
+    crafted.mkdir()
+    shutil.copy(pack_dir / "tone0_mip0.png", crafted / "tone0_mip0.png")
+    shutil.copy(pack_dir / "tone0_mip0.png", crafted / "tone999999999_mip0.png")
+    with pytest.raises(PackError, match="at most 64 tones"):
+        tamgen.load_pack(crafted)
+
+
+@pytest.mark.parametrize("where", ["manifest", "strokes"])
+def test_deeply_nested_pack_files_are_refused(pack_dir, tmp_path, capsys, where):
+    crafted = tmp_path / "deep"
+    shutil.copytree(pack_dir, crafted)
+    name = "manifest.json" if where == "manifest" else "strokes.json"
+    (crafted / name).write_text('{"format": "tamgen-pack", "x": ' + "[" * DEEP + "]" * DEEP + "}")
+    code, _, err = run(["inspect", crafted], capsys)
+    assert code == 1
+    assert "deep" in one_line(err) and name in one_line(err)
+
+
+def test_a_stroke_that_cannot_be_drawn_is_refused_by_bake(pack_dir, tmp_path, capsys):
+    crafted = tmp_path / "strokes"
+    shutil.copytree(pack_dir, crafted)
+    data = json.loads((crafted / "strokes.json").read_text())
+    data["strokes"][0]["width"] = 1e12  # one stroke covering the whole tile a million times
+    (crafted / "strokes.json").write_text(json.dumps(data))
+    code, _, err = run(["bake", crafted, "-o", tmp_path / "out", "-q"], capsys)
+    assert code == 1 and "width" in one_line(err)
+
+
+def test_a_tone_image_bomb_is_refused_before_decoding(pack_dir, tmp_path, capsys):
+    crafted = tmp_path / "bomb"
+    shutil.copytree(pack_dir, crafted)
+    bomb_png(crafted / "tone2_mip0.png")
+    for argv in (["inspect", crafted], ["export", crafted, "-f", "dds", "-o", tmp_path / "o"]):
+        code, _, err = run(argv, capsys)
+        assert code == 1
+        assert "30000x30000" in one_line(err) and "32x32" in one_line(err)
+
+
+def test_a_stroke_image_bomb_is_refused_in_one_line(tmp_path, capsys):
+    bomb = bomb_png(tmp_path / "pen.png")
+    code, _, err = run(["generate", *TINY, "--stroke", bomb, "-o", tmp_path / "p"], capsys)
+    assert code == 2
+    assert "30000x30000" in one_line(err) and "crop" in one_line(err)
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[[packs]]\nname = "a"\nset = { size = 32, stroke_image = "pen.png" }\n')
+    code, _, err = run(["batch", spec, "-o", tmp_path / "b", "-q"], capsys)
+    assert code == 2 and "30000x30000" in one_line(err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pen.png", "spec.toml"]
+
+
+def test_a_packs_own_stroke_image_bomb_is_refused_by_bake(tmp_path, capsys):
+    pen = tmp_path / "pen.png"
+    stroke = np.full((12, 80), 255, np.uint8)
+    stroke[3:9, 2:78] = 30
+    Image.fromarray(stroke).save(pen)
+    pack = tamgen.generate("pencil", seed=2, overrides={**SMALL, "size": 32, "style": "image",
+                                                         "stroke_image": str(pen)})
+    folder = tamgen.write_pack(pack, tmp_path / "pack")
+    bomb_png(folder / "stroke.png")
+    code, _, err = run(["bake", folder, "-o", tmp_path / "out", "-q"], capsys)
+    assert code == 1 and "30000x30000" in one_line(err)
+
+
+@pytest.mark.parametrize("setting,word", [
+    ("candidates=1000000000", "candidates"),
+    ("candidates_dark=1000000000", "candidates_dark"),
+    ("angle_jitter=1e308", "angle_jitter"),
+    ("bend=1e308", "bend"),
+    ("wobble=Infinity", "wobble"),
+    ("pressure=NaN", "pressure"),
+    ("length_range=[1e-300,1e-300]", "length_range"),
+    ("width=0.1", "length_range"),  # light strokes at 2048 px: 2.5 million to fill a level
+    ("targets=[0.1,NaN]", "targets"),
+    ("targets=\"0.1\"", "targets"),
+    ("hatching=" + "[" * DEEP + "]" * DEEP, "deep"),
+    ("hatching=[{\"from_tone\": 0, \"angles\": [1e400]}]", "hatching"),
+    ("tone_range=[0.1,Infinity]", "tone_range"),
+])
+def test_crafted_parameters_end_in_one_line_at_once(tmp_path, capsys, setting, word):
+    extra = (["--set", "darkness_range=[0.01,0.01]", "--set", "size=2048"]
+             if setting.startswith("width") else [])
+    start = time.perf_counter()
+    code, _, err = run(["generate", "-q", "--set", setting, *extra, "-o", tmp_path / "p"],
+                       capsys)
+    assert code == 2
+    assert word in one_line(err)
+    assert time.perf_counter() - start < 10
+    assert not (tmp_path / "p").exists()
+
+
+def test_the_size_message_is_right_for_a_power_of_two(tmp_path, capsys):
+    code, _, err = run(["generate", *TINY, "--size", "4096", "-o", tmp_path / "p"], capsys)
+    assert code == 2
+    line = one_line(err)
+    assert "4096 is out of range" in line and "not a power of two" not in line
+    code, _, err = run(["generate", *TINY, "--size", "300", "-o", tmp_path / "p"], capsys)
+    assert "300 is not a power of two" in one_line(err)
+
+
+@pytest.mark.parametrize("suffix", [".json", ".toml"])
+def test_a_deeply_nested_batch_spec_is_refused(tmp_path, capsys, suffix):
+    spec = tmp_path / f"spec{suffix}"
+    if suffix == ".json":
+        spec.write_text('{"packs": ' + "[" * DEEP + "]" * DEEP + "}")
+    else:
+        spec.write_text("packs = " + "[" * DEEP + "]" * DEEP + "\n")
+    code, _, err = run(["batch", spec, "-o", tmp_path / "out"], capsys)
+    assert code == 2
+    assert "deep" in one_line(err)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_record_nested_deeply_makes_force_refuse_not_crash(pack_dir, tmp_path, capsys):
+    out = tmp_path / "p"
+    shutil.copytree(pack_dir, out)
+    (out / ".tamgen-written.json").write_text("[" * DEEP + "]" * DEEP)
+    code, _, err = run(["generate", *TINY, "-o", out, "--force"], capsys)
+    assert code == 1 and "did not write" in one_line(err)
