@@ -101,7 +101,8 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
     helpers = dict(inline or {})
     called = dict(shared or {})
     what = label or module.__name__
-    verify_cache(directory)
+    own = numba_cache_folder(directory, module)
+    verify_cache(own)
     cold = not is_cached(directory)
     if cold:
         _announce(what, directory)
@@ -114,12 +115,28 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
         if not cold:
             _announce(what, directory)
         _compile(module, directory, helpers, kernels, called)
-    seal_cache(directory)
+    seal_cache(own)
 
 
 # numba's cache files: an index per function and its compiled overloads.
 _CACHE_SUFFIXES = (".nbi", ".nbc")
 _DIGEST_SUFFIX = ".sha256"
+
+
+def numba_cache_folder(directory: Path, module: ModuleType) -> Path:
+    """The folder under ``directory`` where numba keeps ``module``'s kernels.
+
+    numba files a function's cache under a folder named after (a hash of) the
+    folder of its source, so two checkouts of the same source share the key
+    ``directory`` but not this folder: each verifies only its own (another,
+    older tamgen may keep its files without digests).
+    """
+    try:
+        from numba.core.caching import _CacheLocator
+
+        return directory / _CacheLocator.get_suitable_cache_subpath(module.__file__)
+    except Exception:  # another numba: check the whole key folder
+        return directory
 
 
 def _digest(path: Path) -> str:
@@ -213,4 +230,5 @@ def _announce(what: str, directory: Path) -> None:
            f"later runs load it from {directory.parent}")
 
 
-__all__ = ["compile_kernels", "is_cached", "kernel_cache_dir", "seal_cache", "verify_cache"]
+__all__ = ["compile_kernels", "is_cached", "kernel_cache_dir", "numba_cache_folder", "seal_cache",
+           "verify_cache"]
