@@ -34,7 +34,7 @@ import click
 import numpy as np
 
 from . import __version__
-from .atomic import atomic_file, recover_leftovers, temp_prefix
+from .atomic import atomic_file, recover_leftovers, temp_prefix, write_failure
 from .batch_spec import BatchJob, read_spec
 from .documents import DocumentError, read_json
 from .errors import PackError, TamgenError
@@ -115,12 +115,19 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
     """
     out = Path(out)
     todo, replace, skipped = plan_batch(jobs, out, force)
-    if not out.is_dir():
-        out.mkdir()
     progress = progress or (lambda n: None)
     on_failure = on_failure or (lambda name, why: None)
     result = BatchResult(skipped=skipped)
-    _write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
+    created = not out.is_dir()
+    try:
+        if created:
+            out.mkdir()
+        _write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
+    except OSError as exc:
+        if created:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # only while nothing is in it
+        raise write_failure(exc, out) from None
 
     def finished(job: BatchJob, error: str | None) -> None:
         if error is None:
@@ -140,7 +147,10 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
         _run_pool(todo, out, replace, min(n_jobs, len(todo)), progress, finished)
     order = {job.name: i for i, job in enumerate(jobs)}
     result.generated.sort(key=order.get)
-    result.index = _write_index(out, jobs, result.failed, spec_name)
+    try:
+        result.index = _write_index(out, jobs, result.failed, spec_name)
+    except OSError as exc:
+        raise write_failure(exc, out / INDEX_JSON) from None
     return result
 
 
@@ -340,7 +350,7 @@ def _run_one(data: dict[str, Any], out: str, replace: bool,
         return str(exc)
     except MemoryError:
         return "out of memory; lower size or candidates, or run fewer --jobs"
-    except OSError as exc:
+    except OSError as exc:  # atomic_dir words a full disk itself: this is anything else
         return f"could not write the pack ({exc.strerror or exc})"
     except Exception as exc:  # a bug: still report it by name, never stop the batch
         if interrupt_of(exc) is not None:  # Ctrl-C inside a compiled kernel (numba wraps it)
