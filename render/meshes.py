@@ -151,6 +151,10 @@ def read_mesh_file(path: str | os.PathLike) -> list[trimesh.Trimesh]:
         loaded = trimesh.load(str(path), process=True)
     except Exception as exc:  # trimesh's loaders raise anything from ValueError to KeyError
         detail = " ".join(str(exc).split())[:160] or type(exc).__name__
+        if isinstance(exc, ImportError):
+            # trimesh reports a file it cannot decode through the optional module it
+            # would have tried next ("No module named 'charset_normalizer'").
+            detail = "not text or binary that any mesh reader understands"
         raise MeshError(f"cannot read mesh {path} ({detail}); check the file or re-export it "
                         f"as one of {', '.join(MESH_SUFFIXES)}") from None
     return _geometries(loaded, f"mesh {path}")
