@@ -265,7 +265,7 @@ OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"
 @FUZZ
 @given(data=st.data())
 def test_mutated_meshes(tmp_path, data):
-    from tamgen.render.meshes import MeshError, prepare, read_mesh_file
+    from tamgen.render.mesh.meshes import MeshError, prepare, read_mesh_file
 
     suffix = data.draw(st.sampled_from([".obj", ".stl"]))
     if suffix == ".obj":
