@@ -230,3 +230,41 @@ def test_a_record_nested_deeply_makes_force_refuse_not_crash(pack_dir, tmp_path,
     (out / ".tamgen-written.json").write_text("[" * DEEP + "]" * DEEP)
     code, _, err = run(["generate", *TINY, "-o", out, "--force"], capsys)
     assert code == 1 and "did not write" in one_line(err)
+
+
+DEGENERATE_OBJ = "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 1 4\nf 4 4 4\n"
+
+
+@pytest.mark.parametrize("argv", [
+    ["render", "--size", "32x24", "-q", "-o", "OUT.png"],
+    ["render", "--size", "32x24", "--uv", "surface", "-q", "-o", "OUT.png"],
+    ["render", "--size", "32x24", "-q", "-o", "OUT.svg"],
+])
+def test_a_mesh_of_degenerate_triangles_only_is_one_line(tmp_path, capsys, argv):
+    mesh = tmp_path / "flat.obj"
+    mesh.write_text(DEGENERATE_OBJ)
+    out = str(tmp_path / "out")
+    code, _, err = run([argv[0], mesh, *[a.replace("OUT", out) for a in argv[1:]]], capsys)
+    assert code != 0
+    assert "no triangle with an area" in one_line(err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["flat.obj"]
+
+
+def test_a_junk_mesh_is_named_as_such(tmp_path, capsys):
+    junk = tmp_path / "junk.stl"
+    junk.write_bytes(bytes(range(256)) * 3)
+    code, _, err = run(["render", junk, "--size", "32x24", "-q", "-o", tmp_path / "r.png"],
+                       capsys)
+    assert code != 0
+    assert "charset_normalizer" not in one_line(err) and "junk.stl" in one_line(err)
+
+
+def test_control_characters_never_make_an_svg_malformed(tmp_path, capsys):
+    import xml.dom.minidom
+
+    mesh = tmp_path / "bad\x01\x1bname.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    out = tmp_path / "d.svg"
+    code, _, err = run(["render", mesh, "--size", "48x36", "-q", "-o", out], capsys)
+    assert code == 0, err
+    xml.dom.minidom.parseString(out.read_bytes())  # well-formed

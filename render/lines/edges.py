@@ -166,6 +166,12 @@ def build_edge_table(positions: np.ndarray, faces: np.ndarray) -> EdgeTable:
     offsets = np.einsum("ij,ij->i", normals, p[tri[:, 0]])
 
     n_f = len(tri)
+    if n_f == 0:  # degenerate faces only: no edges (prepare refuses such a mesh earlier)
+        none = np.zeros(0, dtype=np.int64)
+        return EdgeTable(points=points, edges=np.zeros((0, 2), dtype=np.int64), pair_edge=none,
+                         pair_a=none, pair_b=none, boundary=none,
+                         face_normals=np.zeros((0, 3), dtype=np.float32),
+                         face_offsets=np.zeros(0, dtype=np.float32), non_manifold=False)
     a = tri.ravel()
     b = tri[:, [1, 2, 0]].ravel()
     lo, hi = np.minimum(a, b), np.maximum(a, b)

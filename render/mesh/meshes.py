@@ -116,6 +116,15 @@ def read_mesh_file(path: str | os.PathLike) -> list[trimesh.Trimesh]:
     return _geometries(loaded, f"mesh {path}")
 
 
+def _has_area(positions: np.ndarray, faces: np.ndarray, chunk: int = 1 << 18) -> bool:
+    """Whether any face has an area (looked for a chunk at a time: usually the first)."""
+    for start in range(0, len(faces), chunk):
+        p = positions[faces[start:start + chunk]]
+        if np.any(np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1) > 1e-12):
+            return True
+    return False
+
+
 def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") -> MeshData:
     """Concatenate, clean and normalise trimesh geometry into :class:`MeshData`.
 
@@ -179,6 +188,10 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
     if not np.isfinite(radius) or radius <= 0.0:
         raise MeshError(f"{name} has no extent (all vertices at one point); check the file")
     positions = np.where(np.isfinite(positions), (positions - centre) / radius, 0.0)
+    if not _has_area(positions, faces):
+        # Collinear or repeated-index triangles only: nothing has a side to face the light.
+        raise MeshError(f"{name} has no triangle with an area (every face is collinear or "
+                        "repeats a corner); check the file or re-export it")
 
     positions = positions.astype(np.float32)
     oriented, normals, given = _orient_and_smooth(positions, faces, pos_parts, nrm_parts, name)

@@ -198,9 +198,9 @@ def write_document(layers: list[Layer], width: float, height: float, unit: str,
            f'viewBox="0 0 {vw} {vh}">',
            f"<title>{_escape(title)}</title>"]
     for i, layer in enumerate(layers):
-        attrs = " ".join(f"{k}={quoteattr(v)}" for k, v in layer.style.items())
+        attrs = " ".join(f"{k}={quoteattr(xml_text(v))}" for k, v in layer.style.items())
         out.append(f'<g inkscape:groupmode="layer" id="layer{i + 1}" '
-                   f"inkscape:label={quoteattr(layer.name)} {attrs}>")
+                   f"inkscape:label={quoteattr(xml_text(layer.name))} {attrs}>")
         names = list(layer.per_path)
         for i, d in enumerate(layer.paths):
             attrs = "".join(f'{n}="{_fmt(layer.per_path[n][i])}" ' for n in names)
@@ -210,7 +210,18 @@ def write_document(layers: list[Layer], width: float, height: float, unit: str,
     return "\n".join(out) + "\n"
 
 
+# What XML 1.0 forbids anywhere in a document, even escaped: control characters
+# (a tab, a newline and a carriage return aside), surrogates and U+FFFE/U+FFFF.
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def xml_text(text: str) -> str:
+    """``text`` without the characters XML cannot hold (a ``--name`` or a file name may)."""
+    return _NOT_XML.sub("", str(text))
+
+
 def _escape(text: str) -> str:
+    text = xml_text(text)
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
