@@ -19,18 +19,17 @@ from conftest import SMALL
 from PIL import Image
 
 import tamgen
-from tamgen.export import (
-    IMAGE_FORMATS,
-    export_pack,
-    read_array,
-    read_dds,
-    read_packed_rgb,
-    read_web,
-    read_zip,
-)
+from tamgen.export import IMAGE_FORMATS, read_array, read_dds, read_packed_rgb, read_zip
+
+
+def _read_web(path):
+    from tamgen.render.web import read_web
+
+    return read_web(path)
+
 
 READERS = {"packed-rgb": read_packed_rgb, "array": read_array, "dds": read_dds,
-           "zip": lambda path: read_zip(path).images, "web": read_web}
+           "zip": lambda path: read_zip(path).images, "web": _read_web}
 
 
 @pytest.fixture(scope="module")
@@ -46,9 +45,12 @@ def stroke_pack_dir(tmp_path_factory):
     return tamgen.write_pack(pack, root / "pack")
 
 
-@pytest.mark.parametrize("fmt", IMAGE_FORMATS)
-def test_every_image_export_of_a_stroke_pack_holds_its_images(stroke_pack_dir, tmp_path, fmt):
-    out = export_pack(stroke_pack_dir, tmp_path / "out", fmt)
+@pytest.mark.parametrize("fmt", sorted({*IMAGE_FORMATS, "web"}))
+def test_every_image_export_of_a_stroke_pack_holds_its_images(stroke_pack_dir, tmp_path, capsys,
+                                                              fmt):
+    out = tmp_path / ("out.zip" if fmt == "zip" else "out")
+    code, _, err = run(["export", stroke_pack_dir, "-f", fmt, "-o", out, "-q"], capsys)
+    assert code == 0, err
     original = tamgen.load_pack(stroke_pack_dir).images
     back = READERS[fmt](out)
     assert len(back) == len(original)

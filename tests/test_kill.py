@@ -50,13 +50,13 @@ def _warm(tmp_path_factory):
     """Run each command once in this process, so that every fork starts warm (its kernels
     and modules loaded)."""
     import tamgen.batch
-    from tamgen.export import export_pack
 
     root = tmp_path_factory.mktemp("warm")
     pack = tamgen.write_pack(tamgen.generate("ink", seed=1, overrides={
         "size": 32, "min_size": 8, "candidates": 4}), root / "pack")
     for fmt in ("web", "zip"):
-        export_pack(pack, root / fmt, fmt)
+        with pytest.raises(SystemExit):
+            main(["export", str(pack), "-f", fmt, "-q", "-o", str(root / fmt)])
     assert tamgen.batch
 
 
