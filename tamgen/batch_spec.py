@@ -205,7 +205,7 @@ def _parse(path: Path) -> Any:
     try:
         return parse_toml(text) if suffix == ".toml" else parse_json(text)
     except DocumentError as exc:
-        raise SpecError(f"{path.name} {exc}") from None
+        raise SpecError(f"{path.name}: {str(exc).removeprefix('is ')}") from None
 
 
 def _expand(entry: Any, defaults: dict[str, Any], label: str, base: Path,
