@@ -1,4 +1,4 @@
-"""JSON and TOML from files anyone may have written, read within bounds.
+"""JSON and TOML (and PNG headers) from files anyone may have written, read within bounds.
 
 A pack's ``manifest.json`` and ``strokes.json``, a batch spec, a ``--set``
 value and an output's record may come from anywhere.  Python's parsers recurse
@@ -8,7 +8,8 @@ still exhaust the stack of whatever walked it next.  Here a document is read
 only up to a size, parsed with the recursion caught, and refused when nested
 deeper than any document tamgen writes (:data:`MAX_DEPTH`).  Every failure is
 a :class:`DocumentError` whose message completes "FILE ...", for the caller to
-put into its own one-line error.
+put into its own one-line error.  :func:`png_header_size` reads the size a PNG
+claims before any pixel is decoded (a decompression bomb claims gigapixels).
 """
 
 from __future__ import annotations
@@ -109,10 +110,17 @@ def read_text(path: str | os.PathLike, limit: int) -> str:
         raise DocumentError(f"is not UTF-8 text ({exc})") from None
 
 
+def png_header_size(head: bytes) -> tuple[int, int]:
+    """Width and height a PNG's first 24 bytes state, without decoding (0, 0 for no PNG)."""
+    if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return 0, 0
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
 def read_json(path: str | os.PathLike, limit: int) -> Any:
     """A JSON file of at most ``limit`` bytes, parsed within bounds."""
     return parse_json(read_text(path, limit))
 
 
-__all__ = ["MAX_DEPTH", "DocumentError", "depth", "parse_json", "parse_toml", "read_json",
-           "read_text"]
+__all__ = ["MAX_DEPTH", "DocumentError", "depth", "parse_json", "parse_toml", "png_header_size",
+           "read_json", "read_text"]

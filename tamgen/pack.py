@@ -192,17 +192,12 @@ def _open_image(path: Path, side: int) -> Image.Image:
     try:
         return Image.open(path)
     except Image.DecompressionBombError:
+        from .documents import png_header_size
+
         with open(path, "rb") as fh:
             w, h = png_header_size(fh.read(24))
         raise PackError(f"pack {path.parent}: {path.name} is {w}x{h}, expected {side}x{side} "
                         "(each level halves the one above); regenerate the pack") from None
-
-
-def png_header_size(head: bytes) -> tuple[int, int]:
-    """Width and height a PNG's first 24 bytes state, without decoding (0, 0 for no PNG)."""
-    if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
-        return 0, 0
-    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
 
 
 def _read_json(path: Path, limit: int) -> Any:

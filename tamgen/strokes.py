@@ -215,7 +215,7 @@ def paper_tooth(seed: int, size: int) -> np.ndarray:
 
 def _header_size(path, data: bytes | None) -> tuple[int, int]:
     """The size a PNG's header states (0 x 0 for another format)."""
-    from .pack import png_header_size
+    from .documents import png_header_size
 
     if data is None:
         with open(path, "rb") as fh:

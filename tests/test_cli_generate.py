@@ -190,25 +190,25 @@ def test_existing_output_is_refused_without_force(tmp_path, capsys):
 def test_a_failed_write_leaves_nothing_half_written(tmp_path, monkeypatch):
     pack = tamgen.generate("ink", overrides={"size": 32, "min_size": 8, "candidates": 8})
     calls = {"n": 0}
-    real = pack_module._write_png
+    real = pack_module._png_bytes  # each image is encoded, then written
 
-    def failing(array, path):
+    def failing(array):
         calls["n"] += 1
         if calls["n"] == 5:
             raise OSError("disk full")
-        real(array, path)
+        return real(array)
 
-    monkeypatch.setattr(pack_module, "_write_png", failing)
+    monkeypatch.setattr(pack_module, "_png_bytes", failing)
     with pytest.raises(OSError):
         tamgen.write_pack(pack, tmp_path / "p")
     assert list(tmp_path.iterdir()) == []
 
     # Replacing an existing pack that fails midway keeps the old one intact.
-    monkeypatch.setattr(pack_module, "_write_png", real)
+    monkeypatch.setattr(pack_module, "_png_bytes", real)
     tamgen.write_pack(pack, tmp_path / "p")
     before = sorted((p.name, p.read_bytes()) for p in (tmp_path / "p").iterdir())
     calls["n"] = 0
-    monkeypatch.setattr(pack_module, "_write_png", failing)
+    monkeypatch.setattr(pack_module, "_png_bytes", failing)
     with pytest.raises(OSError):
         tamgen.write_pack(pack, tmp_path / "p", force=True)
     assert sorted((p.name, p.read_bytes()) for p in (tmp_path / "p").iterdir()) == before
