@@ -3,13 +3,14 @@
 Every folder tamgen writes (a pack, an export, a gallery, any future output
 folder written through :func:`tamgen.atomic.atomic_dir`) carries a record,
 :data:`RECORD_NAME`, listing every file in it with its size and SHA-256.
-Every single file tamgen writes (a PNG, a GIF, a zip, an SVG) carries a mark
-in its own format's metadata (:data:`SIGNATURE`: a PNG ``Software`` text
-chunk, a GIF comment, a zip comment; :data:`XML_SIGNATURE`, an XML/HTML
-comment within the first KiB, for SVG and other text formats) that holds the
-SHA-256 of the rest of the file, written in by :func:`seal_file` when the
-file is complete.  The mark alone proves nothing (an edited PNG keeps its
-text chunks, a zip its comment): the digest must match too.
+Every single file tamgen writes (a PNG, a GIF, a zip, an SVG, a binary glTF)
+carries a mark in its own format's metadata (:data:`SIGNATURE`: a PNG
+``Software`` text chunk, a GIF comment, a zip comment, a glTF's
+``asset.extras.written_by`` beside its ``asset.generator`` "tamgen X.Y";
+:data:`XML_SIGNATURE`, an XML/HTML comment within the first KiB, for SVG and
+other text formats) that holds the SHA-256 of the rest of the file, written in
+by :func:`seal_file` when the file is complete.  The mark alone proves nothing
+(an edited PNG keeps its text chunks, a zip its comment): the digest must match too.
 
 An existing output may be replaced only when :func:`owned_by_tamgen` says so:
 
@@ -212,6 +213,21 @@ _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 _PNG_SKIP = 64 + 4
 # A mark sits near the start of a PNG, GIF or SVG and at the very end of a zip.
 _HEAD = 1 << 16
+# A binary glTF's mark is in its JSON chunk, the first after the 12-byte header.
+_GLB_MAGIC = b"glTF"
+_GLB_JSON = 0x4E4F534A
+_GLB_JSON_LIMIT = 1 << 26
+
+
+def _glb_json(fh: Any, head: bytes) -> tuple[int, bytes] | None:
+    """(offset, bytes) of a binary glTF's JSON chunk, or None when it has none."""
+    if len(head) < 20:
+        return None
+    length, kind = struct.unpack("<II", head[12:20])
+    if kind != _GLB_JSON or length > _GLB_JSON_LIMIT:
+        return None
+    fh.seek(20)
+    return 20, fh.read(length)
 
 
 def _digest_span(path: Path, size: int) -> tuple[int, int, str] | None:
@@ -219,10 +235,17 @@ def _digest_span(path: Path, size: int) -> tuple[int, int, str] | None:
 
     A PNG's mark is the ``Software`` text of a chunk before the image data, and its
     chunk CRC (which covers the digest) is left out with it; a zip's is its comment,
-    the last bytes of the file; a GIF's comment and an XML comment come first.
+    the last bytes of the file; a GIF's comment and an XML comment come first; a
+    binary glTF's is a string of its JSON chunk (never looked for in its binary one).
     """
     with open(path, "rb") as fh:
         head = fh.read(_HEAD)
+        if head.startswith(_GLB_MAGIC):
+            chunk = _glb_json(fh, head)
+            match = None if chunk is None else _SEAL_RE.search(chunk[1])
+            if match is None:
+                return None
+            return chunk[0] + match.start(1), 64, match.group(1).decode()
         if head.startswith(_PNG_MAGIC):
             at = 8
             while at + 8 <= len(head):
@@ -302,8 +325,14 @@ def _legacy_signed(path: Path) -> bool:
             if head.startswith(b"PK"):
                 with zipfile.ZipFile(path) as zf:
                     return zf.comment == LEGACY_SIGNATURE.encode()
+            if head.startswith(_GLB_MAGIC):
+                chunk = _glb_json(fh, head)
+                doc = None if chunk is None else json.loads(chunk[1].decode("utf-8"))
+                asset = doc.get("asset") if isinstance(doc, dict) else None
+                generator = asset.get("generator", "") if isinstance(asset, dict) else ""
+                return isinstance(generator, str) and generator.startswith(LEGACY_SIGNATURE + " ")
             return _LEGACY_XML.encode() in head[:1024]
-    except (OSError, ValueError, zipfile.BadZipFile, struct.error):
+    except (OSError, ValueError, zipfile.BadZipFile, struct.error, RecursionError):
         return False
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import click
@@ -11,7 +10,7 @@ from ..batch import batch_steps, default_jobs, plan_batch, run_batch
 from ..batch_index import INDEX_JSON, INDEX_PNG
 from ..batch_spec import read_spec
 from ..errors import PackError
-from ..messages import say
+from ..messages import say, waited
 from .options import quiet_option
 
 
@@ -39,7 +38,6 @@ def batch_cmd(spec, output, jobs, force, quiet):
 
     spec_path = Path(spec)
     batch = read_spec(spec_path)
-    start = time.perf_counter()
     todo, _, _ = plan_batch(batch, output, force)
 
     def on_failure(name: str, why: str) -> None:
@@ -53,7 +51,7 @@ def batch_cmd(spec, output, jobs, force, quiet):
         done += f", {len(result.skipped)} already complete"
     if result.failed:
         done += f", {len(result.failed)} failed"
-    say(f"wrote {output}: {len(batch)} packs ({done}) in {time.perf_counter() - start:.1f} s; "
+    say(f"wrote {output}: {len(batch)} packs ({done}) in {waited():.1f} s; "
         f"pick one from {Path(output) / INDEX_PNG} ({INDEX_JSON} lists them)", quiet)
     if result.failed:
         raise PackError(f"{len(result.failed)} of {len(batch)} packs failed: "
