@@ -168,7 +168,10 @@ def test_batch_workers_exit_when_the_batch_is_killed(tmp_path):
     out = tmp_path / "out"
     proc = _start(["batch", str(spec), "-o", str(out), "-j", "2", "-q"], tmp_path)
     _wait_for_temp(out if out.exists() else tmp_path, proc, timeout=300)
-    while not out.exists() or not any(".tmp-" in p.name for p in out.iterdir()):
+    # Until a worker writes a pack (not just the batch's own index.json, written
+    # through a temporary name before any worker is up).
+    while not out.exists() or not any(p.name.startswith(".p-seed") and ".tmp-" in p.name
+                                      for p in out.iterdir()):
         assert proc.poll() is None
         time.sleep(0.01)
     workers = _descendants(proc.pid)
