@@ -269,6 +269,21 @@ def _check_hatching(hatching: Any, bad) -> None:
                 f"{MAX_TONES - 1} and 1 to {_MAX_ANGLES} angles in degrees; " + example)
 
 
+# The ranges validate() checks, as data: a user interface shows them as its controls
+# limits (tamgen author) while the messages stay validate()'s own.  (low, high), None
+# unbounded; a pair field's bounds hold for both its values; sizes and pyramid_min must
+# also be powers of two (pyramid_min no larger than the size), tone_range, targets,
+# darkness_range and taper_range exclude 0 (and tone_range and targets 1).
+BOUNDS: dict[str, tuple[Any, Any]] = {
+    "tones": (1, MAX_TONES), "size": (MIN_SIZE, MAX_SIZE), "min_size": (1, MAX_SIZE),
+    "candidates": (1, MAX_CANDIDATES), "candidates_dark": (1, MAX_CANDIDATES),
+    "width": (0.1, 32.0), "pyramid_min": (1, None),
+    **{name: (0.0, top) for name, top, _ in _BOUNDED},
+    "targets": (0.0, 1.0), "tone_range": (0.0, 1.0), "length_range": (MIN_LENGTH, 1.0),
+    "darkness_range": (0.0, 1.0), "taper_range": (0.0, 1.0),
+}
+
+
 def _is_pow2(n: Any) -> bool:
     return isinstance(n, int) and not isinstance(n, bool) and n > 0 and n & (n - 1) == 0
 
