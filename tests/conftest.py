@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+
 import pytest
 
 import tamgen
@@ -15,13 +19,30 @@ def small_pack(preset: str = "pencil", seed: int = 3, **overrides):
     return tamgen.generate(preset, seed=seed, overrides={**SMALL, **overrides})
 
 
-@pytest.fixture(autouse=True, scope="session")
-def _private_cache(tmp_path_factory):
-    """Every test caches into its own folder, never the user's ~/.cache/tamgen."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
-    yield
-    mp.undo()
+def pytest_configure(config):
+    """The test run caches into a folder of its own, never the user's ~/.cache/tamgen.
+
+    Set before collection, not in a fixture: a test module that imports a kernel
+    module at collection time fixes the kernels' cache folder then (under
+    ``TAMGEN_JIT=1``, or with kernels edited since the build, numba compiles into
+    it), and a module-level pack or mesh may reach the data cache.  Each xdist
+    worker configures its own.
+    """
+    config._tamgen_saved_xdg = os.environ.get("XDG_CACHE_HOME")
+    config._tamgen_xdg = tempfile.mkdtemp(prefix="pytest-xdg-cache-")
+    os.environ["XDG_CACHE_HOME"] = config._tamgen_xdg
+
+
+def pytest_unconfigure(config):
+    folder = getattr(config, "_tamgen_xdg", None)
+    if folder is None:
+        return
+    saved = config._tamgen_saved_xdg
+    if saved is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = saved
+    shutil.rmtree(folder, ignore_errors=True)
 
 
 @pytest.fixture(scope="session", params=["pencil", "ink", "crosshatch"])
