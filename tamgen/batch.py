@@ -16,6 +16,7 @@ order in which workers finish, and so do the index and its contact sheet.
 from __future__ import annotations
 
 import contextlib
+import errno
 import multiprocessing
 import os
 import queue as queue_module
@@ -161,6 +162,8 @@ def plan_batch(jobs: list[BatchJob], out: str | os.PathLike, force: bool = False
         without ``force``.
     """
     out = Path(out)
+    _look_up(out)
+    _check_lengths(out, jobs)
     if out.is_dir():
         # A run killed midway left temporary packs and index files: clean them first
         # (only names of tamgen's own pattern, .NAME.tmp-PID-*, of dead processes).
@@ -219,8 +222,53 @@ def pack_state(folder: Path, job: BatchJob, force: bool = False) -> str:
     return state
 
 
+def _look_up(path: Path) -> None:
+    """Refuse, in one line, a path the system cannot look up (not one that is missing).
+
+    ``Path.exists`` says False for a link loop or a name too long, so such an output
+    used to pass every check and fail at ``mkdir`` ("File exists") or in a traceback.
+    """
+    try:
+        os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        if os.path.islink(path):
+            raise TamgenError(f"{path} is a symbolic link to nothing (its target is "
+                              "missing); remove it or give another folder") from None
+    except OSError as exc:
+        shown = str(path) if len(str(path)) <= 120 else str(path)[:100] + "..."
+        if exc.errno == errno.ELOOP:
+            raise TamgenError(f"{shown}: too many levels of symbolic links (a link loop); "
+                              "give a real folder") from None
+        if exc.errno == errno.ENAMETOOLONG:
+            raise TamgenError(f"{shown} ({len(os.fsencode(path))} bytes): the path is too "
+                              "long for this system; give a shorter output folder or pack "
+                              "names") from None
+        raise TamgenError(f"{shown}: {exc.strerror}") from None
+
+
+# The longest path a pack writes below the batch folder, beyond the pack's own name:
+# the temporary sibling's ".NAME.tmp-PID-XXXXXXXX/" and a level file's name.
+_PACK_PATH_EXTRA = len("/..tmp-4194304-xxxxxxxx/tone63_mip11.png.tmp-xxxxxxxx")
+
+
+def _check_lengths(out: Path, jobs: list[BatchJob]) -> None:
+    """Refuse up front a batch whose pack paths would be longer than the system allows."""
+    try:
+        limit = os.pathconf(out if out.is_dir() else (out.parent if str(out.parent) else "."),
+                            "PC_PATH_MAX")
+    except (OSError, ValueError):
+        limit = 4096
+    base = len(os.fsencode(os.path.abspath(out)))
+    for job in jobs:
+        if base + len(os.fsencode(job.name)) + _PACK_PATH_EXTRA >= limit:
+            raise TamgenError(f"pack {job.name[:40]!r}: its files' paths in the batch folder "
+                              f"would be longer than this system's {limit} bytes; give a "
+                              "shorter output folder or pack names")
+
+
 def _check_folder(out: Path) -> Path:
     """Refuse a batch folder that is a file, another folder's content, or has no parent."""
+    _look_up(out)
     if out.exists() and not out.is_dir():
         raise TamgenError(f"{out} is a file; give a folder for the batch")
     if out.is_dir():
@@ -229,6 +277,7 @@ def _check_folder(out: Path) -> Path:
                               "choose a new or empty folder")
         return out
     parent = out.parent if str(out.parent) else Path(".")
+    _look_up(parent)
     if not parent.is_dir():
         raise TamgenError(f"the folder {parent} does not exist; create it first")
     return out

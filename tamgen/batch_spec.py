@@ -60,6 +60,9 @@ MAX_SPEC_BYTES = 16 << 20
 # Names become folders beside index.json: no separators, no hidden names.
 _NAME_RE = re.compile(r"[\w][\w.+=,@-]*")
 _RESERVED = {"index.json", "index.png"}
+# A pack's name is a folder name, and its temporary sibling (.NAME.tmp-PID-XXXXXXXX) must
+# fit in the file system's 255 bytes too.
+MAX_NAME_BYTES = 200
 
 
 class SpecError(ParameterError):
@@ -178,7 +181,7 @@ def read_spec(path: str | Path) -> list[BatchJob]:
     for i, entry in enumerate(entries):
         label = f"packs[{i}]"
         if isinstance(entry, dict) and isinstance(entry.get("name"), str) and entry["name"]:
-            label = f"pack {entry['name']!r}"
+            label = f"pack {_shown_name(entry['name'])}"
         for job in _expand(entry, defaults, label, path.parent, fail):
             if job.name in seen:
                 raise fail(f"{label}: name: {job.name!r} is also made by {seen[job.name]}; "
@@ -355,10 +358,20 @@ def _pack_name(template: str, swept: dict[str, Any], keys: dict[str, Any], label
         name = template + "".join(f"-{k}{_format(v)}" for k, v in swept.items())
     else:
         name = template
+    size = len(name.encode("utf-8", "surrogatepass"))
+    if size > MAX_NAME_BYTES:
+        raise fail(f"{label}: name: {size} bytes is too long for the name of a pack's "
+                   f"folder; keep it to {MAX_NAME_BYTES} bytes")
     if not _NAME_RE.fullmatch(name) or name in _RESERVED:
-        raise fail(f"{label}: name: {name!r} is not a usable folder name; use letters, "
-                   "digits and - _ . + = , @ (no / and not starting with a dot)")
+        raise fail(f"{label}: name: {_shown_name(name)} is not a usable folder name; use "
+                   "letters, digits and - _ . + = , @ (no / and not starting with a dot)")
     return name
+
+
+def _shown_name(name: str) -> str:
+    """A name for a message, cut short: a crafted one may be thousands of characters."""
+    text = repr(name)
+    return text if len(text) <= 60 else text[:50] + "...' (" + f"{len(name)} characters)"
 
 
 def _stroke_path(value: Any, base: Path, label: str, fail) -> str:

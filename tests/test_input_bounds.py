@@ -9,6 +9,7 @@ deep a RecursionError.  Each now ends in one line, fast, with nothing written.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import struct
 import time
@@ -268,3 +269,46 @@ def test_control_characters_never_make_an_svg_malformed(tmp_path, capsys):
     code, _, err = run(["render", mesh, "--size", "48x36", "-q", "-o", out], capsys)
     assert code == 0, err
     xml.dom.minidom.parseString(out.read_bytes())  # well-formed
+
+
+_ONE_PACK = '[[packs]]\nname = "{name}"\nset = {{ size = 32, min_size = 8, candidates = 4 }}\n'
+
+
+@pytest.mark.parametrize("length", [300, 5000])
+def test_a_batch_name_too_long_for_a_folder_is_refused_at_the_spec(tmp_path, capsys, length):
+    # 300 bytes failed at write time ("File name too long"), 5000 (> PATH_MAX) in a
+    # traceback from the folder check.
+    spec = tmp_path / "spec.toml"
+    spec.write_text(_ONE_PACK.format(name="a" * length))
+    code, _, err = run(["batch", spec, "-o", tmp_path / "out", "-q"], capsys)
+    line = one_line(err)
+    assert code == 2 and f"{length} bytes is too long" in line and len(line) < 300
+    assert not (tmp_path / "out").exists()
+
+
+def test_batch_paths_longer_than_the_system_allows_are_refused_up_front(tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(_ONE_PACK.format(name="p"))
+    deep = tmp_path.joinpath(*["d"] * 2100)  # longer than PATH_MAX
+    code, _, err = run(["batch", spec, "-o", deep / "out", "-q"], capsys)
+    assert code == 1 and "too long for this system" in one_line(err)
+    # A folder that fits, but whose packs' files would not.
+    near = tmp_path / ("n" * 200) / ("n" * 200)
+    shallow = near
+    while len(str(shallow)) < 3990:
+        shallow = shallow / ("n" * 200)
+    os.makedirs(shallow.parent)
+    code, _, err = run(["batch", spec, "-o", shallow, "-q"], capsys)
+    assert code == 1 and "longer than this system's" in one_line(err)
+    assert not shallow.exists()
+
+
+@pytest.mark.parametrize("below", [False, True])
+def test_a_batch_folder_in_a_symlink_loop_is_one_line(tmp_path, capsys, below):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(_ONE_PACK.format(name="p"))
+    (tmp_path / "a").symlink_to("b")
+    (tmp_path / "b").symlink_to("a")
+    out = tmp_path / "a" / "out" if below else tmp_path / "a"
+    code, _, err = run(["batch", spec, "-o", out, "-q"], capsys)
+    assert code == 1 and "symbolic links (a link loop)" in one_line(err)
