@@ -15,10 +15,13 @@ dispatcher turns a Ctrl-C that lands inside a compiled kernel into
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator
+from types import ModuleType
 
 # The signals that end a command cleanly, besides SIGINT (Ctrl-C).
 ENDING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
@@ -112,5 +115,50 @@ def interrupts_from_signals() -> Iterator[None]:
                 signal.signal(signum, old)
 
 
-__all__ = ["ENDING", "Interrupted", "describe", "exit_code", "interrupt_of",
-           "interrupts_from_signals", "process_alive"]
+@contextlib.contextmanager
+def interrupts_held() -> Iterator[None]:
+    """Within the block, Ctrl-C, SIGTERM and SIGHUP wait; the first is delivered after it.
+
+    For code that swallows ``KeyboardInterrupt``: trimesh imports its optional
+    dependencies under ``except BaseException``, so a Ctrl-C during its import
+    (0.6-0.9 s into ``tamgen render``) was caught there and the render went on to
+    exit 0.  The held signal is raised again once the block ends, so whatever
+    handler was in place before (KeyboardInterrupt, :class:`Interrupted`, the
+    default) sees it as if it had just arrived.  Main thread only; a signal that
+    was ignored stays ignored.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+
+    def hold(signum, frame):
+        pending.append(signum)
+
+    previous = {}
+    for signum in (signal.SIGINT, *ENDING):
+        with contextlib.suppress(OSError, ValueError, TypeError):
+            if signal.getsignal(signum) not in (signal.SIG_IGN, None):
+                previous[signum] = signal.signal(signum, hold)
+    try:
+        yield
+    finally:
+        for signum, old in previous.items():
+            with contextlib.suppress(OSError, ValueError, TypeError):
+                signal.signal(signum, old)
+        if pending:
+            signal.raise_signal(pending[0])
+
+
+def import_holding_interrupts(name: str) -> ModuleType:
+    """``import name`` with :func:`interrupts_held`: for a module whose import swallows
+    Ctrl-C (trimesh).  Already imported, it is returned at once."""
+    module = sys.modules.get(name)
+    if module is not None:
+        return module
+    with interrupts_held():
+        return importlib.import_module(name)
+
+
+__all__ = ["ENDING", "Interrupted", "describe", "exit_code", "import_holding_interrupts",
+           "interrupt_of", "interrupts_from_signals", "interrupts_held", "process_alive"]

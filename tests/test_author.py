@@ -146,9 +146,11 @@ def test_unknown_routes_and_methods(server):
 def test_values_get_the_command_lines_messages(server):
     for values, field, text in [
         ({"width": 40.0}, "width", "width: 40.0 px is out of range; use 0.1 to 32 px"),
-        ({"size": 100}, "size", "size: 100 is not a power of two; use a power of two from 32 to 2048 (try 256)"),
+        ({"size": 100}, "size",
+         "size: 100 is not a power of two; use a power of two from 32 to 2048 (try 256)"),
         ({"tones": 65}, "tones", "tones: 65 is out of range; use 1 to 64 tones"),
-        ({"candidates": 0}, "candidates", "candidates: 0 is out of range; use 1 to 10000 candidates per stroke"),
+        ({"candidates": 0}, "candidates",
+         "candidates: 0 is out of range; use 1 to 10000 candidates per stroke"),
         ({"hatching": [{"from_tone": 0, "angles": [None]}]}, "hatching", "every angle"),
         ({"targets": ["a"]}, "targets", "give increasing darknesses"),
         ({"targets": [0.5, 0.2]}, "targets", "targets must increase"),

@@ -145,6 +145,30 @@ def test_a_ctrl_c_inside_a_compiled_kernel_exits_130_in_one_line(tmp_path, capsy
     assert leftovers(tmp_path) == []
 
 
+def test_a_ctrl_c_during_trimeshs_optional_imports_is_not_lost(tmp_path):
+    # trimesh imports its optional parts under `except BaseException`: a Ctrl-C that
+    # landed there (0.6-0.9 s into render) was swallowed and the render exited 0.
+    # The Ctrl-C arrives as trimesh imports its path loaders, inside such a block.
+    out = tmp_path / "frame.png"
+    script = textwrap.dedent(f"""
+        import os, signal, sys
+        class CtrlC:
+            def find_spec(self, name, path=None, target=None):
+                if name == "trimesh.path.exchange.load":
+                    sys.meta_path.remove(self)
+                    os.kill(os.getpid(), signal.SIGINT)
+                return None
+        sys.meta_path.insert(0, CtrlC())
+        from tamgen.cli import main
+        main(["render", "goblet", "--size", "48x48", "-q", "-o", {str(out)!r}])
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 130, done.stderr
+    assert [line for line in done.stderr.splitlines() if line.strip()] == ["tamgen: interrupted"]
+    assert list(tmp_path.iterdir()) == []
+
+
 def _descendants(pid: int) -> set[int]:
     """Every process whose chain of parents reaches ``pid`` (or whose group is ``pid``'s)."""
     found = set()

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from tamgen.signals import import_holding_interrupts
+
 from ..errors import MeshError, MeshWarning
 from . import normals as shading
 from .data import MeshData
@@ -76,7 +78,7 @@ def _base_color_image(geom: trimesh.Trimesh) -> np.ndarray | None:
 
 
 def _geometries(loaded: object, label: str) -> list[trimesh.Trimesh]:
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     if isinstance(loaded, trimesh.Scene):
         # dump() applies every node's transform; meshes are kept apart so each
@@ -96,7 +98,7 @@ def _geometries(loaded: object, label: str) -> list[trimesh.Trimesh]:
 
 def read_mesh_file(path: str | os.PathLike) -> list[trimesh.Trimesh]:
     """Read a mesh file with trimesh; every failure becomes one :class:`MeshError` line."""
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     path = Path(path)
     if not path.exists():

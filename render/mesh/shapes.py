@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from tamgen.signals import import_holding_interrupts
+
 if TYPE_CHECKING:
     import trimesh
 
@@ -19,7 +21,7 @@ if TYPE_CHECKING:
 
 def _mesh(vertices: np.ndarray, faces: np.ndarray,
           normals: np.ndarray | None = None) -> trimesh.Trimesh:
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     if normals is None:
         # Merge and smooth: the models are smooth surfaces unless normals are given.
@@ -274,7 +276,7 @@ def fractal() -> trimesh.Trimesh:
                            (size - 1) * size + (size - 1) - np.arange(0, size - 1) * size,
                            (size - 1) - np.arange(0, size - 1)])                # back to 0
     base_y = -0.35
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     top_normals = np.asarray(trimesh.Trimesh(top, np.concatenate(faces), process=False)
                              .vertex_normals)
@@ -306,7 +308,7 @@ def torus(n_major: int, n_minor: int, major: float = 1.0, minor: float = 0.35):
     Not a bundled model: a mesh of any size for tests and benchmarks of
     large meshes (``torus(1000, 500)`` has a million triangles).
     """
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     u = np.linspace(0.0, 2.0 * np.pi, n_major, endpoint=False)
     v = np.linspace(0.0, 2.0 * np.pi, n_minor, endpoint=False)

@@ -10,6 +10,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from tamgen.signals import import_holding_interrupts
+
 from .shapes import torus
 
 if TYPE_CHECKING:
@@ -45,7 +47,7 @@ def _loft(rings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _part(verts: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
     """A closed part, merged and wound outward."""
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     mesh = trimesh.Trimesh(vertices=verts, faces=faces, process=True)
     mesh.update_faces(mesh.nondegenerate_faces())
@@ -56,7 +58,7 @@ def _part(verts: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
 
 def _assemble(parts: list[trimesh.Trimesh]) -> trimesh.Trimesh:
     """Concatenate parts and split their normals at creases."""
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     whole = trimesh.util.concatenate(parts)
     return trimesh.graph.smooth_shade(whole, angle=np.radians(_CREASE_DEG), facet_minarea=None)
@@ -224,7 +226,7 @@ def vw() -> trimesh.Trimesh:
 
 
 def _box(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> trimesh.Trimesh:
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     lo_a, hi_a = np.asarray(lo, float), np.asarray(hi, float)
     box = trimesh.creation.box(extents=hi_a - lo_a)

@@ -31,6 +31,7 @@ from typing import Any
 
 from ..errors import ParameterError, TamgenError
 from ..pack import Pack
+from ..signals import import_holding_interrupts
 from . import controls
 
 MAX_STROKE_BYTES = 16 << 20
@@ -132,7 +133,7 @@ class Session:
 
     def add_mesh(self, data: bytes, name: str, up: str = "y") -> str:
         """Parse an uploaded mesh file from memory, turned so that ``up`` is up; its id."""
-        import trimesh
+        trimesh = import_holding_interrupts("trimesh")
 
         from tamgen.render.mesh.meshes import UP_AXES, _geometries, orient, prepare
 
