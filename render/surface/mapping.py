@@ -220,9 +220,24 @@ def crease_normals(data: MeshData) -> np.ndarray:
     return split.normals[split.faces]
 
 
+# Peak memory of surface coordinates per face of the refined mesh: the growth of
+# `tamgen render --uv surface`'s peak RSS from 100k to 400k faces (2.3-2.5 KB a face,
+# the coordinates, their draw arrays and their upload); 5.24M faces took 12.3 GB.
+SURFACE_BYTES_PER_FACE = 2600
+
+
 def _compute(data: MeshData, spec: Any, seed: int,
              tick: Callable[[int], None]) -> dict[str, np.ndarray]:
+    from tamgen.memory import check_memory
+
+    def check(n_faces: int) -> None:
+        check_memory(f"surface coordinates for {n_faces:,} faces",
+                     n_faces * SURFACE_BYTES_PER_FACE,
+                     "simplify the mesh (fewer faces), or use --uv screen")
+
+    check(len(data.faces))  # refinement only adds faces: refuse before it, too
     fine = refine(data, MAX_EDGE)
+    check(len(fine.faces))
     pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
     edges = edge_list(faces)

@@ -223,6 +223,39 @@ def pack_record(pack: Pack) -> dict[str, Any]:
     }
 
 
+# Bytes of tamgen-data.js per face of a mesh (base64 arrays: vertices, normals,
+# indices, the edge table), measured at 200k-400k faces: 103 in screen coordinates,
+# 170 with surface coordinates as well.  A 6.47M-face mesh made 657 MB.
+PAGE_BYTES_PER_FACE = 105
+PAGE_SURFACE_BYTES_PER_FACE = 175
+# The longest script a browser can load: a JavaScript string holds at most 2**29 - 24
+# characters in V8 (Chromium, Node), so a larger tamgen-data.js never runs.
+MAX_PAGE_SCRIPT = 2**29 - 24
+
+
+def check_page_size(content: WebContent | None) -> None:
+    """Refuse, before any work, meshes whose page data no browser could load.
+
+    Raises
+    ------
+    TamgenError
+        One line: the estimated size, the browser's limit and how many faces fit.
+    """
+    from tamgen.errors import TamgenError
+
+    if content is None:
+        return
+    per_face = PAGE_SURFACE_BYTES_PER_FACE if content.surface else PAGE_BYTES_PER_FACE
+    faces = sum(len(m.faces) for m in content.meshes)
+    size = faces * per_face
+    if size > MAX_PAGE_SCRIPT:
+        raise TamgenError(
+            f"the meshes' {faces:,} faces would make a page script (tamgen-data.js) of about "
+            f"{size / 1e6:.0f} MB, more than a browser can load ({MAX_PAGE_SCRIPT / 1e6:.0f} "
+            f"MB, the longest JavaScript string); simplify the mesh to fewer than about "
+            f"{MAX_PAGE_SCRIPT // per_face:,} faces (e.g. Blender's Decimate modifier)")
+
+
 def _script(variable: str, value: Any) -> str:
     body = json.dumps(value, separators=(",", ":"), ensure_ascii=True)
     # "</" never closes a script here, but keep the file safe to inline anyway.
@@ -344,6 +377,7 @@ def export_web(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike,
     """
     from tamgen.export import write_export
 
+    check_page_size(content)
     return write_export(pack_or_path, out, FORMAT, force, progress,
                         lambda pack, folder, bar: write_into(pack, folder, bar, content))
 
