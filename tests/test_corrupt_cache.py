@@ -1,14 +1,24 @@
-"""A corrupt cache never crashes a later run (issue 25, 4).
+"""A corrupt cache never crashes a later run (issue 25, 4, and "a corrupt-cache test").
 
-numba loads a cached kernel's machine code as it finds it: 32 flipped bytes
-inside an ``.nbc`` file used to give a segfault (exit 139) or an LLVM abort on
-every later run, until ``tamgen cache clear``.  Now each cache file's digest is
-checked before numba loads it; a file that fails is compiled afresh.  Data cache
-entries (threshold maps, surface maps) are checked by their stored key and zip
-CRCs, and a folder in place of any entry is replaced.
+What tamgen caches on disk today: the data cache (``threshold-*``, ``surface-*``
+and ``model-*`` entries, ``.npz``), and, when the kernels built with the package
+cannot be used (no compiler at installation, a kernel edited since, or
+``TAMGEN_JIT=1``), numba's compiled kernels with the digest written beside each
+file.  32 flipped bytes inside an ``.nbc`` used to give a segfault (exit 139) or
+an LLVM abort on every later run, until ``tamgen cache clear``.
 
-``make test`` corrupts a few seeded files; ``TAMGEN_FUZZ_SCALE=N`` (N > 1)
-corrupts every kernel and data file.
+The fixture fills a cache of its own: the generator's and the threshold
+derivation's kernels compiled by numba (``TAMGEN_JIT=1``, as a machine without
+the built kernels runs), and the data entries of a threshold export and a
+``render --uv surface``.  The tests flip random bytes in every one of those
+files (index, machine code, digest and data entry alike) and check that the
+next runs succeed with the same bytes out, and that a folder in place of a cache
+file is repaired.  ``make test`` corrupts every kernel's machine code (inside an
+intact file: the case that crashed, rc 139 without the digests) and every data
+entry at once;
+``TAMGEN_FUZZ_SCALE=N`` (N > 1) also compiles the previewer's kernels (surface
+coordinates, lines) with numba, corrupts index and digest files too, and each file
+on its own.
 """
 
 from __future__ import annotations
@@ -16,14 +26,15 @@ from __future__ import annotations
 import os
 import random
 import shutil
+import struct
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
 
-import tamgen
-from tamgen import cache, detmath, jit, kernels, threshold_kernels
+from tamgen import jit
 
 SCALE = int(os.environ.get("TAMGEN_FUZZ_SCALE", "1"))
 TAMGEN = [sys.executable, "-m", "tamgen.cli"]
@@ -31,112 +42,178 @@ GENERATE = ["generate", "--preset", "ink", "--size", "32", "--min-size", "8",
             "--candidates", "4", "--seed", "5", "-q"]
 
 
-def _keys() -> list[str]:
-    """The kernel cache folders `generate` and `export --format threshold` load, by name."""
-    return [jit.kernel_cache_dir((kernels.__file__, detmath.__file__)).name,
-            jit.kernel_cache_dir((threshold_kernels.__file__, jit.__file__)).name]
+def _tamgen(argv, xdg: Path, compiled: bool) -> subprocess.CompletedProcess:
+    """``tamgen ARGV`` with the cache ``xdg``; ``compiled``: numba's kernels, not the built."""
+    env = dict(os.environ, XDG_CACHE_HOME=str(xdg))
+    env.pop("TAMGEN_JIT", None)
+    if compiled:
+        env["TAMGEN_JIT"] = "1"
+    return subprocess.run([*TAMGEN, *map(str, argv)], capture_output=True, text=True,
+                          env=env, timeout=1800)
+
+
+def _tree(path: Path):
+    if path.is_file():
+        return path.read_bytes()
+    return {p.relative_to(path).as_posix(): p.read_bytes()
+            for p in sorted(path.rglob("*")) if p.is_file()}
+
+
+def _runs(root: Path, pack: Path) -> list[tuple[list, Path, bool]]:
+    """What the tests run: (argv, output, with numba's kernels)."""
+    render = ["render", "goblet", "--tam", pack, "--uv", "surface", "--size", "96x96", "-q",
+              "-o"]
+    return [([*GENERATE, "-o"], root / "pack.out", True),
+            (["export", pack, "-f", "threshold", "-q", "-o"], root / "threshold.out", True),
+            ([*render], root / "frame.png", SCALE > 1)]
+
+
+def _run_all(xdg: Path, pack: Path, root: Path) -> dict[str, object]:
+    outputs = {}
+    for argv, out, compiled in _runs(root, pack):
+        if out.exists():
+            shutil.rmtree(out) if out.is_dir() else out.unlink()
+        done = _tamgen([*argv, out], xdg, compiled)
+        assert done.returncode == 0, (argv, done.returncode, done.stderr[-2000:])
+        outputs[out.name] = _tree(out)
+    return outputs
 
 
 @pytest.fixture(scope="module")
 def warm_cache(tmp_path_factory):
-    """A copy of the compiled kernels, plus the data cache of one threshold export."""
+    """A cache of its own, filled by the runs; what they wrote."""
     root = tmp_path_factory.mktemp("warm")
-    pack = tamgen.write_pack(tamgen.generate("ink", seed=5, overrides={
-        "size": 32, "min_size": 8, "candidates": 4}), root / "pack")
     xdg = root / "xdg"
-    # The modules compiled when first imported, into whichever cache was set then
-    # (this session's, or the one of the run that imported them at collection).
-    homes = [cache.cache_dir(), Path.home() / ".cache" / "tamgen"]
-    for key in _keys():
-        found = [h / "kernels" / key for h in homes if jit.is_cached(h / "kernels" / key)]
-        if found:
-            shutil.copytree(found[0], xdg / "tamgen" / "kernels" / key)
-    reference = _tamgen(["export", str(pack), "-f", "threshold", "-o", str(root / "t"), "-q"],
-                        xdg)
-    assert reference.returncode == 0, reference.stderr
-    assert list((xdg / "tamgen").glob("threshold-*.npz"))
-    return {"xdg": xdg, "pack": pack, "threshold": _tree(root / "t")}
+    pack = root / "pack"
+    done = _tamgen([*GENERATE, "-o", pack], xdg, compiled=True)
+    assert done.returncode == 0, done.stderr
+    reference = _run_all(xdg, pack, root)
+    kernels = _kernel_files(xdg)
+    # The generator's kernels and the threshold derivation's, each with its digest.
+    assert {p.name.split(".")[0] for p in kernels} >= {"kernels", "threshold_kernels"}
+    assert any(p.suffix == ".nbc" for p in kernels) and any(p.suffix == ".nbi" for p in kernels)
+    assert all(Path(str(p) + ".sha256").is_file() for p in kernels)
+    kinds = {p.name.split("-")[0] for p in _data_files(xdg)}
+    assert kinds >= {"threshold", "surface", "model"}, kinds
+    return {"xdg": xdg, "pack": pack, "outputs": reference}
 
 
-def _tamgen(argv, xdg: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, XDG_CACHE_HOME=str(xdg))
-    return subprocess.run([*TAMGEN, *argv], capture_output=True, text=True, env=env,
-                          timeout=900)
+def _kernel_files(xdg: Path) -> list[Path]:
+    return sorted(p for p in (xdg / "tamgen" / "kernels").rglob("*")
+                  if p.name.endswith((".nbi", ".nbc")))
 
 
-def _tree(folder: Path) -> dict[str, bytes]:
-    return {p.relative_to(folder).as_posix(): p.read_bytes()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+def _data_files(xdg: Path) -> list[Path]:
+    return sorted((xdg / "tamgen").glob("*.npz"))
+
+
+def _every_file(xdg: Path) -> list[Path]:
+    kernels = _kernel_files(xdg)
+    return kernels + [Path(str(p) + ".sha256") for p in kernels] + _data_files(xdg)
 
 
 def _flip(path: Path, rng: random.Random, n: int = 32) -> None:
+    """Flip ``n`` random bytes anywhere in ``path`` (header, body or end)."""
     data = bytearray(path.read_bytes())
-    middle = len(data) // 4
-    for i in rng.sample(range(middle, len(data) - middle), min(n, len(data) // 2)):
+    for i in rng.sample(range(len(data)), min(n, len(data))):
         data[i] ^= rng.randrange(1, 256)
     path.write_bytes(bytes(data))
 
 
-def _own(xdg: Path) -> list[Path]:
-    """This checkout's kernel folders in the copied cache (others may share the key)."""
-    out = []
-    for module in (kernels, threshold_kernels):
-        key = _keys()[module is threshold_kernels]
-        out.append(jit.numba_cache_folder(xdg / "tamgen" / "kernels" / key, module))
-    return out
+def _machine_code(data: bytes) -> list[int]:
+    """Offsets of the machine code inside a numba ``.nbc`` file.
+
+    The file is a pickle holding the kernel's ELF object file; its executable
+    sections (``SHF_EXECINSTR``) are the instructions numba links and runs as
+    they are.
+    """
+    elf = data.find(b"\x7fELF")
+    assert elf >= 0 and data[elf + 4] == 2 and data[elf + 5] == 1  # 64-bit, little-endian
+    (shoff,) = struct.unpack_from("<Q", data, elf + 0x28)
+    entsize, count = struct.unpack_from("<HH", data, elf + 0x3A)
+    offsets: list[int] = []
+    for k in range(count):
+        _, _, flags, _, start, size = struct.unpack_from("<IIQQQQ", data,
+                                                          elf + shoff + k * entsize)
+        if flags & 0x4:
+            offsets.extend(range(elf + start, elf + start + size))
+    assert offsets
+    return offsets
 
 
-def _files(xdg: Path) -> list[Path]:
-    kernel_files = [p for folder in _own(xdg) for p in folder.iterdir()
-                    if p.name.endswith((".nbi", ".nbc"))]
-    return sorted(kernel_files + list((xdg / "tamgen").glob("*.npz")))
+def _flip_machine_code(path: Path, rng: random.Random, n: int = 32) -> None:
+    """Flip ``n`` random bytes of the instructions in ``path``, the rest left whole.
+
+    What crashed every later run: bytes flipped elsewhere mostly make numba's
+    unpickling or LLVM's linking fail, and numba recompiles; flipped instructions
+    behind an intact index and object file are linked and run (a segfault, rc 139).
+    """
+    data = bytearray(path.read_bytes())
+    for i in rng.sample(_machine_code(bytes(data)), n):
+        data[i] ^= rng.randrange(1, 256)
+    path.write_bytes(bytes(data))
 
 
-def _check_runs(xdg: Path, warm_cache, tmp_path: Path) -> None:
-    done = _tamgen([*GENERATE, "-o", str(tmp_path / "p")], xdg)
-    assert done.returncode == 0, done.stderr
-    assert _tree(tmp_path / "p") == _tree(warm_cache["pack"])  # the same kernels, the same bytes
-    done = _tamgen(["export", str(warm_cache["pack"]), "-f", "threshold", "-o",
-                    str(tmp_path / "t"), "-q"], xdg)
-    assert done.returncode == 0, done.stderr
-    assert _tree(tmp_path / "t") == warm_cache["threshold"]
-
-
-def test_flipped_bytes_in_cache_files_never_crash_a_later_run(warm_cache, tmp_path):
+def _copy(warm_cache, tmp_path: Path) -> Path:
     xdg = tmp_path / "xdg"
     shutil.copytree(warm_cache["xdg"], xdg)
+    return xdg
+
+
+def _check_whole_again(xdg: Path) -> None:
+    """Every kernel file matches its digest again, and every data entry reads."""
+    for folder in {p.parent for p in _kernel_files(xdg)}:
+        assert jit.verify_cache(folder) == [], folder
+    for path in _data_files(xdg):
+        with zipfile.ZipFile(path) as entry:
+            assert entry.testzip() is None, path
+
+
+def test_flipped_bytes_in_compiled_kernels_and_data_entries_never_crash_a_later_run(
+        warm_cache, tmp_path):
+    # Every kernel's machine code and every data entry corrupt at once.
+    xdg = _copy(warm_cache, tmp_path)
     rng = random.Random(25)
-    files = _files(xdg)
-    chosen = files if SCALE > 1 else rng.sample(files, 3) + [
-        p for p in files if p.suffix == ".npz"][:1]
-    for path in chosen:
+    for path in _kernel_files(xdg):
+        if path.suffix == ".nbc":
+            _flip_machine_code(path, rng)
+    for path in _data_files(xdg):
         _flip(path, rng)
-    _check_runs(xdg, warm_cache, tmp_path)
-    # Every kernel file that was corrupt is whole again, and so is its digest.
-    for path in chosen:
-        if path.suffix != ".npz":
-            assert path.is_file() and jit.verify_cache(path.parent) == []
+    assert _run_all(xdg, warm_cache["pack"], tmp_path) == warm_cache["outputs"]
+    _check_whole_again(xdg)
+    assert all(p.is_file() for p in _kernel_files(xdg))  # recompiled, not dropped
 
 
-def test_every_compiled_kernel_corrupt_at_once_is_rebuilt(warm_cache, tmp_path):
-    # What crashed the old cache every time: 32 bytes flipped inside every .nbc.
-    xdg = tmp_path / "xdg"
-    shutil.copytree(warm_cache["xdg"], xdg)
-    rng = random.Random(7)
-    for path in _own(xdg)[0].glob("*.nbc"):
+@pytest.mark.skipif(SCALE < 2, reason="another compile of every kernel: TAMGEN_FUZZ_SCALE=2")
+def test_flipped_bytes_in_every_cache_file_never_crash_a_later_run(warm_cache, tmp_path):
+    # Index files and digests too, anywhere in each file.
+    xdg = _copy(warm_cache, tmp_path)
+    rng = random.Random(27)
+    for path in _every_file(xdg):
         _flip(path, rng)
-    done = _tamgen([*GENERATE, "-o", str(tmp_path / "p")], xdg)
-    assert done.returncode == 0, done.stderr
-    assert _tree(tmp_path / "p") == _tree(warm_cache["pack"])
+    assert _run_all(xdg, warm_cache["pack"], tmp_path) == warm_cache["outputs"]
+    _check_whole_again(xdg)
+
+
+@pytest.mark.skipif(SCALE < 2, reason="a run per cache file: TAMGEN_FUZZ_SCALE=2 or more")
+def test_flipped_bytes_in_any_one_cache_file_never_crash_a_later_run(warm_cache, tmp_path):
+    rng = random.Random(26)
+    for i, name in enumerate(p.relative_to(warm_cache["xdg"])
+                             for p in _every_file(warm_cache["xdg"])):
+        xdg = _copy(warm_cache, tmp_path / str(i))
+        (_flip_machine_code if name.suffix == ".nbc" else _flip)(xdg / name, rng)
+        assert _run_all(xdg, warm_cache["pack"], tmp_path / str(i)) == warm_cache["outputs"]
+        _check_whole_again(xdg)
 
 
 def test_a_folder_in_place_of_a_cache_file_is_repaired(warm_cache, tmp_path):
-    xdg = tmp_path / "xdg"
-    shutil.copytree(warm_cache["xdg"], xdg)
-    index = sorted(_own(xdg)[0].glob("*.nbi"))[0]
-    entry = sorted((xdg / "tamgen").glob("threshold-*.npz"))[0]
-    for path in (index, entry):
+    xdg = _copy(warm_cache, tmp_path)
+    index = next(p for p in _kernel_files(xdg) if p.suffix == ".nbi")
+    entries = [next(p for p in _data_files(xdg) if p.name.startswith(kind))
+               for kind in ("threshold", "surface")]
+    for path in (index, *entries):
         path.unlink()
         (path / "junk").mkdir(parents=True)
-    _check_runs(xdg, warm_cache, tmp_path)
-    assert index.is_file() and entry.is_file()  # repaired, not recomputed on every run
+    assert _run_all(xdg, warm_cache["pack"], tmp_path) == warm_cache["outputs"]
+    assert all(p.is_file() for p in (index, *entries))  # repaired, not recomputed every run
+    _check_whole_again(xdg)
