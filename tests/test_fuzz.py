@@ -321,3 +321,39 @@ def test_stroke_images_from_bytes(sources):
 
     case()
     assert io  # (io is kept for readers who extend the cases with in-memory images)
+
+
+# Seeded mutation where hypothesis samples: every place of a pack's documents,
+# replaced by each kind of wrong value in turn (or deleted).  hypothesis's dozen
+# draws per target reach a given field rarely: a `sizes` of ["x", 16, 8] passed
+# them all while load_pack raised TypeError on it.
+WRONG = [None, True, "x", -1, 2 ** 62, 1e308, float("nan"), [], {}]
+
+
+@pytest.mark.parametrize("name,which", [("manifest.json", "plain"), ("manifest.json", "image"),
+                                        ("strokes.json", "plain")])
+def test_every_place_of_a_pack_document_with_each_wrong_value(sources, tmp_path, name, which):
+    from tamgen.baking import load_strokes, pack_params
+
+    folder = _copy(sources[which], tmp_path)
+    text = (folder / name).read_text()
+    document = json.loads(text)
+    failures = []
+    for where in _paths(document):
+        for new in [*WRONG, *([Ellipsis] if where else [])]:
+            (folder / name).write_text(json.dumps(_mutate(document, where, new),
+                                                  allow_nan=True))
+            start = time.process_time()
+            try:
+                pack = tamgen.load_pack(folder)
+                pack_params(pack)
+                if pack.strokes is not None:
+                    load_strokes(pack, pack.n_tones, pack.n_levels)
+            except TamgenError:
+                pass
+            except Exception as exc:  # what the test is looking for
+                failures.append(f"{where} = {new!r}: {type(exc).__name__}: {exc}")
+            if time.process_time() - start > CASE_SECONDS:
+                failures.append(f"{where} = {new!r}: took too long")
+    (folder / name).write_text(text)
+    assert failures == []
