@@ -247,14 +247,12 @@ def schema(h: Handler) -> None:
     from tamgen.render.mesh.models import describe_model, list_models
 
     from ..export import FORMATS, SCENE_FORMATS
-    from ..threshold import DEFAULT_RAMP
     from .surface import border_soft
 
     out = controls.schema()
     out["models"] = [{"id": f"model-{m}", "name": m, "about": describe_model(m)}
                      for m in list_models()]
     out["formats"] = [*FORMATS, *SCENE_FORMATS]
-    out["threshold_ramp"] = DEFAULT_RAMP
     out["border_soft"] = border_soft()
     out["save_dir"] = None if h.server.session.save_dir is None else \
         str(h.server.session.save_dir)

@@ -45,7 +45,7 @@ export class TamGLTFPlugin {
   }
 
   // The pack: images decoded without flipping (glTF's rows, top first, match the
-  // asset's coordinates, v down), threshold views as 16-bit arrays, top row first.
+  // asset's coordinates, v down), the threshold map's stroke numbers and spans alike.
   loadPack() {
     if (this.pack) return this.pack;
     const parser = this.parser, json = parser.json, rec = this.extension().pack;
@@ -53,12 +53,19 @@ export class TamGLTFPlugin {
       .then((buf) => createImageBitmap(new Blob([buf], {type: json.images[index].mimeType}),
                                        {premultiplyAlpha: "none", colorSpaceConversion: "none"}));
     const levels = Promise.all(rec.images.map((row) => Promise.all(row.map(bitmap))));
-    const thresholds = rec.thresholds ? Promise.all(rec.thresholds.map((view) =>
-      parser.getDependency("bufferView", view).then((buf) => new Uint16Array(buf.slice(0)))))
+    // Threshold map: per level and interval, the stroke-number image and span tables.
+    const view = (index) => parser.getDependency("bufferView", index)
+      .then((buf) => new Uint16Array(buf.slice(0)));
+    const thresholds = rec.thresholds ? Promise.all(rec.thresholds.map((level) =>
+      Promise.all(level.map((iv) => Promise.all([view(iv.start), view(iv.end)])
+        .then(([start, end]) => ({start, end}))))))
       : Promise.resolve(null);
-    this.pack = Promise.all([levels, thresholds]).then(([lv, th]) => {
+    const index = rec.thresholds ? Promise.all(rec.thresholds.map((level) =>
+      Promise.all(level.map((iv) => bitmap(iv.index))))) : Promise.resolve(null);
+    this.pack = Promise.all([levels, thresholds, index]).then(([lv, th, ix]) => {
       const pack = makeTamPack({name: rec.name, tones: rec.tones, sizes: rec.sizes,
-                                measured: rec.measured, levels: lv, thresholds: th});
+                                measured: rec.measured, levels: lv, thresholds: th,
+                                index: ix});
       const aniso = this.options.anisotropy || 1;
       for (const tex of [...pack.textures, pack.thresholds]) if (tex) tex.anisotropy = aniso;
       return pack;

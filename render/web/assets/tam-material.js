@@ -10,7 +10,8 @@
 // tam_sampling.glsl and lighting.glsl), translated to GLSL ES 3.00 when this
 // file was exported, as a RawShaderMaterial (a ShaderMaterial that adds no
 // code of its own): per-vertex tone -> floor/ceiling weights blended per
-// fragment (or the threshold map's continuous tone), the pack's levels as the
+// fragment (or the threshold map: the pack's own tones, its strokes turning on
+// one by one between them), the pack's levels as the
 // textures' own mip chain (never regenerated), screen-space or mesh UVs, the
 // light as a uniform; screen-space, mesh or lapped surface UVs (the
 // attributes of a `tamgen export --format gltf` asset, see tam-gltf.js);
@@ -18,13 +19,12 @@
 // previewer's (u_light, u_tam_tones, u_uv_scale, ...).  Tested with three.js
 // r160, r170 (shipped in three/) and r187; needs WebGL2.
 
-import { ClampToEdgeWrapping, DataTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType,
-         LinearFilter, LinearMipmapLinearFilter, NearestFilter, NoColorSpace, RawShaderMaterial,
-         RGBAFormat, RGFormat, RepeatWrapping, Texture, UnsignedByteType, Vector2,
-         Vector3 } from "three";
+import { ClampToEdgeWrapping, DataArrayTexture, DataTexture, DataUtils, DoubleSide, FrontSide,
+         GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter, NearestFilter,
+         NoColorSpace, RawShaderMaterial, RGBAFormat, RepeatWrapping, Texture,
+         UnsignedByteType, Vector2, Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
-const THRESHOLD_RAMP = /*TAMGEN:RAMP*/0.03;
 // render/surface_layers.py BORDER_SOFT: widest handover between two patch layers.
 const BORDER_SOFT = /*TAMGEN:BORDER_SOFT*/0.006;
 
@@ -73,39 +73,74 @@ export async function loadTamPack(source) {
   } else {
     const levels = await Promise.all(source.images.map((imgs) =>
       Promise.all(imgs.map((b64) => bitmap(base64Blob(b64))))));
+    const index = source.thresholds ? await Promise.all(source.thresholds.map((level) =>
+      Promise.all(level.map((interval) => bitmap(base64Blob(interval.index)))))) : null;
     rec = {name: source.name, tones: source.tones, sizes: source.sizes, levels,
-           measured: source.measured, thresholds: source.thresholds};
+           measured: source.measured, thresholds: source.thresholds, index};
   }
   return makeTamPack(rec);  // flipped by createImageBitmap: rows bottom first
 }
 
-// The threshold map (Webb et al. 2002) as tamgen's previewer uploads it, in
-// half floats: R the threshold (16 bits in tamgen-data.js), G the ink value,
-// the darkness of the pack's darkest tone (read from its own decoded levels),
-// the pack's levels as its mipmaps.
-function thresholdTexture(rec) {
-  const darkest = rec.tones - 1, channel = darkest % 3;
-  const mipmaps = rec.thresholds.map((b64, m) => {
-    const size = rec.sizes[m], raw = thresholdValues(b64), n = raw.length;
-    const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
-    // Rows in the order of the thresholds' (bottom first from tamgen-data.js with
-    // flipped images, top first from a glTF asset's views and unflipped images).
-    ctx.drawImage(rec.levels[Math.floor(darkest / 3)][m], 0, 0);
-    const ink = ctx.getImageData(0, 0, size, size).data;
-    const data = new Uint16Array(2 * n);
-    for (let i = 0; i < n; i++) {
-      const threshold = raw[i] / 65535;
-      data[2 * i] = DataUtils.toHalfFloat(threshold);
-      data[2 * i + 1] = DataUtils.toHalfFloat((255 - ink[4 * i + channel]) / 255);
-    }
-    return {data, width: size, height: size};
-  });
-  // Rows bottom first, as tamgen uploads them.
-  return withMipChain(new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RGFormat,
-                                      HalfFloatType), mipmaps);
+function pixels(image, size) {  // RGBA bytes of a decoded (flipped) image: rows bottom first
+  const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
+  ctx.drawImage(image, 0, 0);
+  return ctx.getImageData(0, 0, size, size).data;
 }
 
-// 16-bit thresholds: base64 little-endian (tamgen-data.js) or a Uint16Array (a glTF view).
+// The threshold map as tamgen's previewer uploads it (tamgen.threshold.tone_layers),
+// in half floats: a 2D array texture, layer k = the interval from tone k-1 (paper for
+// k = 0) to tone k, RGBA = (lighter tone, darker tone, start and end of the texel's
+// stroke span), the pack's levels as its mip chain.  The tones come from the pack's
+// own decoded levels, the spans from each texel's stroke number (a PNG) and the
+// strokes' span tables in tamgen-data.js.  three.js uploads only level 0 of an array
+// texture; TamMaterial uploads the others on first use (userData.tamLevels).
+function thresholdTexture(rec) {
+  const n = rec.tones;
+  const mipmaps = rec.sizes.map((size, m) => {
+    const texels = size * size, data = new Uint16Array(4 * n * texels);
+    const tones = rec.levels.map((lv) => pixels(lv[m], size));
+    for (let k = 0; k < n; k++) {
+      const ids = pixels(rec.index[m][k], size);
+      const start = thresholdValues(rec.thresholds[m][k].start);
+      const end = thresholdValues(rec.thresholds[m][k].end);
+      const dark = tones[Math.floor(k / 3)], dc = k % 3;
+      const light = k ? tones[Math.floor((k - 1) / 3)] : null, lc = (k - 1) % 3;
+      for (let i = 0; i < texels; i++) {
+        const j = ids[4 * i] * 256 + ids[4 * i + 1], o = 4 * (k * texels + i);
+        data[o] = DataUtils.toHalfFloat(light ? light[4 * i + lc] / 255 : 1);
+        data[o + 1] = DataUtils.toHalfFloat(dark[4 * i + dc] / 255);
+        data[o + 2] = DataUtils.toHalfFloat(start[j] / 65535);
+        data[o + 3] = DataUtils.toHalfFloat(end[j] / 65535);
+      }
+    }
+    return {data, width: size, height: size, depth: n};
+  });
+  const tex = new DataArrayTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], n);
+  tex.format = RGBAFormat;
+  tex.type = HalfFloatType;
+  tex.userData.tamLevels = mipmaps;
+  return withMipChain(tex, mipmaps);  // rows bottom first, as tamgen uploads them
+}
+
+// The coarser levels of a threshold map (see thresholdTexture), once.
+function uploadLevels(renderer, tex) {
+  const levels = tex.userData.tamLevels;
+  if (!levels) return;
+  renderer.initTexture(tex);
+  const gl = renderer.getContext(), glTexture = renderer.properties.get(tex).__webglTexture;
+  renderer.state.bindTexture(gl.TEXTURE_2D_ARRAY, glTexture);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+  gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+  for (let m = 1; m < levels.length; m++) {
+    const lv = levels[m];
+    gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, m, 0, 0, 0, lv.width, lv.height, lv.depth, gl.RGBA,
+                     gl.HALF_FLOAT, lv.data);
+  }
+  delete tex.userData.tamLevels;
+}
+
+// 16-bit span tables: base64 little-endian (tamgen-data.js) or a Uint16Array (a glTF view).
 function thresholdValues(source) {
   if (typeof source !== "string") return source;
   const bin = atob(source), out = new Uint16Array(bin.length / 2);
@@ -116,7 +151,8 @@ function thresholdValues(source) {
 /**
  * A pack from decoded parts (what loadTamPack and tam-gltf.js build):
  * {name, tones, sizes, measured, levels: levels[k][m] ImageBitmaps of the RGB images,
- *  thresholds: per level a Uint16Array (or base64) or null}.  The bitmaps' row order
+ *  thresholds: per level and interval {start, end} span tables (Uint16Array or base64)
+ *  with index: index[m][k] ImageBitmaps of each texel's stroke number, or null}.  The bitmaps' row order
  * is the texture's: rows bottom first for tamgen's GL coordinates, top first for glTF's.
  */
 export function makeTamPack(rec) {
@@ -199,7 +235,6 @@ export class TamMaterial extends RawShaderMaterial {
       uniforms: {
         u_tam: {value: pack.textures},
         u_thresholds: {value: pack.thresholds},
-        u_tam_ramp: {value: THRESHOLD_RAMP},
         u_tam_max_level: {value: pack.sizes.length - 1},
         u_tam_tones: {value: toneMap(pack.measured)},
         u_tam_contrast: {value: options.contrast || 1},
@@ -243,6 +278,7 @@ export class TamMaterial extends RawShaderMaterial {
   // Screen UVs are centred on the object's screen position and scaled with
   // the pixel ratio (and, with referenceDistance, with the object's distance).
   onBeforeRender(renderer, scene, camera, geometry, object) {
+    if (this.tone === "threshold") uploadLevels(renderer, this.pack.thresholds);
     if (this.uvMode !== "screen") return;
     const size = renderer.getDrawingBufferSize(new Vector2());
     const centre = new Vector3().setFromMatrixPosition(object.matrixWorld);
