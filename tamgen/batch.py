@@ -16,7 +16,7 @@ order in which workers finish, and so do the index and its contact sheet.
 from __future__ import annotations
 
 import contextlib
-import json
+import errno
 import multiprocessing
 import os
 import queue as queue_module
@@ -30,10 +30,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .batch_index import INDEX_FORMAT, INDEX_JSON, pack_manifest, write_index
+from .atomic import recover_leftovers, write_failure
+from .batch_index import INDEX_FORMAT, INDEX_JSON, INDEX_PNG, pack_manifest, write_index
 from .batch_spec import BatchJob
+from .documents import DocumentError, read_json
 from .errors import TamgenError
 from .pack import write_pack
+from .signals import ENDING, interrupt_of, process_alive
 
 
 @dataclass
@@ -99,12 +102,19 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
     """
     out = Path(out)
     todo, replace, skipped = plan_batch(jobs, out, force)
-    if not out.is_dir():
-        out.mkdir()
     progress = progress or (lambda n: None)
     on_failure = on_failure or (lambda name, why: None)
     result = BatchResult(skipped=skipped)
-    write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
+    created = not out.is_dir()
+    try:
+        if created:
+            out.mkdir()
+        write_index(out, jobs, {}, spec_name, pending={j.name for j in todo})
+    except OSError as exc:
+        if created:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # only while nothing is in it
+        raise write_failure(exc, out) from None
 
     def finished(job: BatchJob, error: str | None) -> None:
         if error is None:
@@ -124,7 +134,10 @@ def run_batch(jobs: list[BatchJob], out: str | os.PathLike, n_jobs: int = 1,
         _run_pool(todo, out, replace, min(n_jobs, len(todo)), progress, finished)
     order = {job.name: i for i, job in enumerate(jobs)}
     result.generated.sort(key=order.get)
-    result.index = write_index(out, jobs, result.failed, spec_name)
+    try:
+        result.index = write_index(out, jobs, result.failed, spec_name)
+    except OSError as exc:
+        raise write_failure(exc, out / INDEX_JSON) from None
     return result
 
 
@@ -148,7 +161,15 @@ def plan_batch(jobs: list[BatchJob], out: str | os.PathLike, force: bool = False
         did not write, or packs made with other parameters are in the way
         without ``force``.
     """
-    out = _check_folder(Path(out))
+    out = Path(out)
+    _look_up(out)
+    _check_lengths(out, jobs)
+    if out.is_dir():
+        # A run killed midway left temporary packs and index files: clean them first
+        # (only names of tamgen's own pattern, .NAME.tmp-PID-*, of dead processes).
+        for name in (INDEX_JSON, INDEX_PNG, *(job.name for job in jobs)):
+            recover_leftovers(out / name)
+    out = _check_folder(out)
     todo, replace, skipped, stale = [], set(), [], []
     for job in jobs:
         state = pack_state(out / job.name, job, force)
@@ -201,8 +222,53 @@ def pack_state(folder: Path, job: BatchJob, force: bool = False) -> str:
     return state
 
 
+def _look_up(path: Path) -> None:
+    """Refuse, in one line, a path the system cannot look up (not one that is missing).
+
+    ``Path.exists`` says False for a link loop or a name too long, so such an output
+    used to pass every check and fail at ``mkdir`` ("File exists") or in a traceback.
+    """
+    try:
+        os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        if os.path.islink(path):
+            raise TamgenError(f"{path} is a symbolic link to nothing (its target is "
+                              "missing); remove it or give another folder") from None
+    except OSError as exc:
+        shown = str(path) if len(str(path)) <= 120 else str(path)[:100] + "..."
+        if exc.errno == errno.ELOOP:
+            raise TamgenError(f"{shown}: too many levels of symbolic links (a link loop); "
+                              "give a real folder") from None
+        if exc.errno == errno.ENAMETOOLONG:
+            raise TamgenError(f"{shown} ({len(os.fsencode(path))} bytes): the path is too "
+                              "long for this system; give a shorter output folder or pack "
+                              "names") from None
+        raise TamgenError(f"{shown}: {exc.strerror}") from None
+
+
+# The longest path a pack writes below the batch folder, beyond the pack's own name:
+# the temporary sibling's ".NAME.tmp-PID-XXXXXXXX/" and a level file's name.
+_PACK_PATH_EXTRA = len("/..tmp-4194304-xxxxxxxx/tone63_mip11.png.tmp-xxxxxxxx")
+
+
+def _check_lengths(out: Path, jobs: list[BatchJob]) -> None:
+    """Refuse up front a batch whose pack paths would be longer than the system allows."""
+    try:
+        limit = os.pathconf(out if out.is_dir() else (out.parent if str(out.parent) else "."),
+                            "PC_PATH_MAX")
+    except (OSError, ValueError):
+        limit = 4096
+    base = len(os.fsencode(os.path.abspath(out)))
+    for job in jobs:
+        if base + len(os.fsencode(job.name)) + _PACK_PATH_EXTRA >= limit:
+            raise TamgenError(f"pack {job.name[:40]!r}: its files' paths in the batch folder "
+                              f"would be longer than this system's {limit} bytes; give a "
+                              "shorter output folder or pack names")
+
+
 def _check_folder(out: Path) -> Path:
     """Refuse a batch folder that is a file, another folder's content, or has no parent."""
+    _look_up(out)
     if out.exists() and not out.is_dir():
         raise TamgenError(f"{out} is a file; give a folder for the batch")
     if out.is_dir():
@@ -211,6 +277,7 @@ def _check_folder(out: Path) -> Path:
                               "choose a new or empty folder")
         return out
     parent = out.parent if str(out.parent) else Path(".")
+    _look_up(parent)
     if not parent.is_dir():
         raise TamgenError(f"the folder {parent} does not exist; create it first")
     return out
@@ -218,8 +285,8 @@ def _check_folder(out: Path) -> Path:
 
 def _read_index(path: Path) -> dict[str, Any] | None:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
+        data = read_json(path, 64 << 20)
+    except (OSError, DocumentError):
         return None
     return data if isinstance(data, dict) and data.get("format") == INDEX_FORMAT else None
 
@@ -234,11 +301,42 @@ _interrupted = False
 _REPORTS_PER_PACK = 200
 
 
-def _init_worker(progress_queue) -> None:
+# Set in a worker while it draws a pack, so that a worker whose parent died
+# finishes cleaning up that pack before it exits.
+_busy = False
+# How often a worker looks whether its parent is still there, and how long it
+# then gives the pack it is drawing to stop and clean up.
+_PARENT_POLL = 0.25
+_CLEAN_UP_TIME = 30.0
+
+
+def _init_worker(progress_queue, parent: int | None = None) -> None:
     global _progress_queue
     _progress_queue = progress_queue
-    signal.signal(signal.SIGINT, _on_interrupt)
+    for signum in (signal.SIGINT, *ENDING):
+        signal.signal(signum, _on_interrupt)
+    if parent is not None:
+        threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
+                         name="tamgen-parent-watch").start()
     progress_queue.put((None, os.getpid()))  # up: Ctrl-C may now reach it
+
+
+def _exit_with_parent(parent: int) -> None:
+    """End this worker when the batch that started it is gone (killed, even by SIGKILL).
+
+    A worker comes from the fork server, not from the batch, and holds pipes the
+    pool would wait on forever: without this it outlives a killed batch,
+    blocked, with its memory (and the fork server with it).  The pack being drawn
+    stops at its next progress report and removes its temporary folder first.
+    """
+    global _interrupted
+    while process_alive(parent):
+        time.sleep(_PARENT_POLL)
+    _interrupted = True
+    deadline = time.monotonic() + _CLEAN_UP_TIME
+    while _busy and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os._exit(1)
 
 
 def _on_interrupt(signum, frame) -> None:
@@ -254,8 +352,10 @@ def _run_one(data: dict[str, Any], out: str, replace: bool,
     """Generate and write one pack; ``None`` on success, else the reason it failed."""
     from .generator import generate, progress_steps
 
+    global _busy
     if _interrupted:
         return "interrupted"
+    _busy = True
     try:
         job = BatchJob.from_json(data)
         if progress is None:
@@ -275,10 +375,14 @@ def _run_one(data: dict[str, Any], out: str, replace: bool,
         return str(exc)
     except MemoryError:
         return "out of memory; lower size or candidates, or run fewer --jobs"
-    except OSError as exc:
+    except OSError as exc:  # atomic_dir words a full disk itself: this is anything else
         return f"could not write the pack ({exc.strerror or exc})"
     except Exception as exc:  # a bug: still report it by name, never stop the batch
+        if interrupt_of(exc) is not None:  # Ctrl-C inside a compiled kernel (numba wraps it)
+            return "interrupted"
         return f"internal error {type(exc).__name__}: {exc}"
+    finally:
+        _busy = False
 
 
 class _Tally:
@@ -391,7 +495,7 @@ def _run_pool(todo: list[BatchJob], out: Path, replace: set[str], workers: int,
                 report(name, n)
 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                               initializer=_init_worker, initargs=(progress_queue,))
+                               initializer=_init_worker, initargs=(progress_queue, os.getpid()))
     died = "its worker process died (out of memory?); run fewer --jobs"
     try:
         futures = {}

@@ -8,7 +8,6 @@ the same bytes whatever ``--jobs`` and whichever order the workers finished in.
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import tempfile
 from pathlib import Path
@@ -17,7 +16,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import __version__
-from .atomic import atomic_file
+from .atomic import atomic_file, temp_prefix
+from .documents import DocumentError, read_json
 from .pack import FORMAT_NAME, image_name, write_json
 
 if TYPE_CHECKING:
@@ -35,8 +35,8 @@ THUMB = 128
 def pack_manifest(folder: Path) -> dict[str, Any] | None:
     """The manifest of the pack in ``folder``, or None if it holds no readable pack."""
     try:
-        data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
+        data = read_json(folder / "manifest.json", 4 << 20)
+    except (OSError, DocumentError):
         return None
     if folder.is_symlink() or not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
         return None
@@ -71,11 +71,15 @@ def write_index(out: Path, jobs: list[BatchJob], failed: dict[str, str],
         "packs": entries,
     }
     if pending is None:
+        from .ownership import signed_by_older_tamgen
+
+        if signed_by_older_tamgen(out / INDEX_PNG):
+            (out / INDEX_PNG).unlink()  # this batch folder's own, from an earlier tamgen
         with atomic_file(out / INDEX_PNG, force=True) as tmp:
             _save_png(contact_sheet(out, entries), tmp)
     # JSON carries no signature: the index is tamgen's when it reads as one
     # (_prepare_folder refused any other folder), so replace it directly.
-    fd, name = tempfile.mkstemp(prefix=f".{INDEX_JSON}.tmp-", dir=out)
+    fd, name = tempfile.mkstemp(prefix=temp_prefix(out / INDEX_JSON, "tmp"), dir=out)
     os.close(fd)
     try:
         write_json(index, Path(name))

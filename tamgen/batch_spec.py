@@ -45,9 +45,9 @@ from .errors import ParameterError, TamgenError
 from .params import FIELD_NAMES, PRESETS, Params, make_params
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    pass
 else:  # pragma: no cover - Python 3.10 reads TOML through the tomli backport
-    import tomli as tomllib
+    pass
 
 TOP_KEYS = ("defaults", "packs")
 ENTRY_KEYS = ("name", "preset", "seed", "set")
@@ -55,9 +55,14 @@ DEFAULT_KEYS = ("preset", "seed", "set")
 RANGE_KEYS = ("values", "from", "to", "steps", "step")
 # A typo in a range (to = 1e6) should not start a million packs.
 MAX_PACKS = 10_000
+# A spec of 10,000 entries is a few MB.
+MAX_SPEC_BYTES = 16 << 20
 # Names become folders beside index.json: no separators, no hidden names.
 _NAME_RE = re.compile(r"[\w][\w.+=,@-]*")
 _RESERVED = {"index.json", "index.png"}
+# A pack's name is a folder name, and its temporary sibling (.NAME.tmp-PID-XXXXXXXX) must
+# fit in the file system's 255 bytes too.
+MAX_NAME_BYTES = 200
 
 
 class SpecError(ParameterError):
@@ -176,7 +181,7 @@ def read_spec(path: str | Path) -> list[BatchJob]:
     for i, entry in enumerate(entries):
         label = f"packs[{i}]"
         if isinstance(entry, dict) and isinstance(entry.get("name"), str) and entry["name"]:
-            label = f"pack {entry['name']!r}"
+            label = f"pack {_shown_name(entry['name'])}"
         for job in _expand(entry, defaults, label, path.parent, fail):
             if job.name in seen:
                 raise fail(f"{label}: name: {job.name!r} is also made by {seen[job.name]}; "
@@ -192,18 +197,18 @@ def _parse(path: Path) -> Any:
     suffix = path.suffix.lower()
     if suffix not in (".toml", ".json"):
         raise SpecError(f"{path.name}: give a .toml or .json spec")
+    from .documents import DocumentError, parse_json, parse_toml, read_text
+
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text(path, MAX_SPEC_BYTES)
     except FileNotFoundError:
         raise SpecError(f"spec {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"spec {path} cannot be read ({exc})") from None
+    except DocumentError as exc:
+        raise SpecError(f"spec {path} {exc}") from None
     try:
-        return tomllib.loads(text) if suffix == ".toml" else json.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path.name}: not valid TOML: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise SpecError(f"{path.name}: not valid JSON: {exc}") from None
+        return parse_toml(text) if suffix == ".toml" else parse_json(text)
+    except DocumentError as exc:
+        raise SpecError(f"{path.name}: {str(exc).removeprefix('is ')}") from None
 
 
 def _expand(entry: Any, defaults: dict[str, Any], label: str, base: Path,
@@ -353,10 +358,20 @@ def _pack_name(template: str, swept: dict[str, Any], keys: dict[str, Any], label
         name = template + "".join(f"-{k}{_format(v)}" for k, v in swept.items())
     else:
         name = template
+    size = len(name.encode("utf-8", "surrogatepass"))
+    if size > MAX_NAME_BYTES:
+        raise fail(f"{label}: name: {size} bytes is too long for the name of a pack's "
+                   f"folder; keep it to {MAX_NAME_BYTES} bytes")
     if not _NAME_RE.fullmatch(name) or name in _RESERVED:
-        raise fail(f"{label}: name: {name!r} is not a usable folder name; use letters, "
-                   "digits and - _ . + = , @ (no / and not starting with a dot)")
+        raise fail(f"{label}: name: {_shown_name(name)} is not a usable folder name; use "
+                   "letters, digits and - _ . + = , @ (no / and not starting with a dot)")
     return name
+
+
+def _shown_name(name: str) -> str:
+    """A name for a message, cut short: a crafted one may be thousands of characters."""
+    text = repr(name)
+    return text if len(text) <= 60 else text[:50] + "...' (" + f"{len(name)} characters)"
 
 
 def _stroke_path(value: Any, base: Path, label: str, fail) -> str:

@@ -14,16 +14,28 @@ Without one (no C compiler at installation, a kernel edited since the build, or
 ``$XDG_CACHE_HOME/tamgen/kernels/<key>`` (default ``~/.cache/tamgen``), never
 inside the installed package.  The key hashes the source files the kernels
 depend on and the numba and Python versions, so a changed kernel is
-recompiled; a cache that fails to load is deleted and rebuilt once.  No
-``fastmath`` either way: LLVM neither reorders sums nor fuses multiply-adds, so a
-kernel gives the same bits on every run, compiled ahead of time or here.
+recompiled; a cache that fails to load is deleted and rebuilt once.
+
+numba unpickles and links a cached kernel's machine code as it is: 32 flipped
+bytes in an ``.nbc`` file crashed every later run (a segfault, an LLVM abort)
+until the cache was cleared.  So on the JIT path every cache file gets its
+SHA-256 written beside it (``NAME.sha256``) once compiled, and is checked before
+numba may load it (:func:`verify_cache`): a file that does not match, has no
+digest, or is a folder where a file belongs is removed, and numba compiles that
+kernel again.  The extensions built with the package are package files, not
+cache files, and are not checked.  No ``fastmath`` either way: LLVM neither
+reorders sums nor fuses multiply-adds, so a kernel gives the same bits on every
+run, compiled ahead of time or here.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import os
 import shutil
 import sys
+import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from types import ModuleType
@@ -110,6 +122,8 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
     helpers = dict(inline or {})
     called = dict(shared or {})
     what = label or module.__name__
+    own = numba_cache_folder(directory, module)
+    verify_cache(own)
     cold = not is_cached(directory)
     if cold:
         _announce(what, directory, aside)
@@ -122,6 +136,107 @@ def compile_kernels(module: ModuleType, sources: Iterable[str | Path],
         if not cold:
             _announce(what, directory, aside)
         _compile(module, directory, helpers, kernels, called)
+    seal_cache(own)
+
+
+# numba's cache files: an index per function and its compiled overloads.
+_CACHE_SUFFIXES = (".nbi", ".nbc")
+_DIGEST_SUFFIX = ".sha256"
+
+
+def numba_cache_folder(directory: Path, module: ModuleType) -> Path:
+    """The folder under ``directory`` where numba keeps ``module``'s kernels.
+
+    numba files a function's cache under a folder named after (a hash of) the
+    folder of its source, so two checkouts of the same source share the key
+    ``directory`` but not this folder: each verifies only its own (another,
+    older tamgen may keep its files without digests).
+    """
+    try:
+        from numba.core.caching import _CacheLocator
+
+        return directory / _CacheLocator.get_suitable_cache_subpath(module.__file__)
+    except Exception:  # another numba: check the whole key folder
+        return directory
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _recorded(path: Path) -> str | None:
+    try:
+        return Path(str(path) + _DIGEST_SUFFIX).read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
+def verify_cache(directory: Path) -> list[Path]:
+    """Remove every cache file under ``directory`` that numba must not load; return them.
+
+    A file is kept only when it is a regular file whose SHA-256 matches the
+    digest written beside it when it was compiled (:func:`seal_cache`).  A
+    mismatch (a flipped byte, a torn write), a missing digest (a cache from
+    before digests) or a folder in place of a file is removed, so numba compiles
+    that kernel again instead of loading it.
+    """
+    removed: list[Path] = []
+    if not directory.is_dir():
+        return removed
+    for path in sorted(directory.rglob("*")):
+        if path.name.endswith(_DIGEST_SUFFIX):
+            if not os.path.lexists(path.with_name(path.name[:-len(_DIGEST_SUFFIX)])):
+                _discard(path)  # a digest whose file is gone
+            continue
+        if not path.name.endswith(_CACHE_SUFFIXES):
+            continue
+        try:
+            ok = (path.is_file() and not path.is_symlink()
+                  and _recorded(path) == _digest(path))
+        except OSError:
+            ok = False
+        if not ok:
+            _discard(path)
+            _discard(Path(str(path) + _DIGEST_SUFFIX))
+            removed.append(path)
+    return removed
+
+
+def seal_cache(directory: Path) -> None:
+    """Write the digest of every cache file under ``directory`` that lacks a matching one.
+
+    Called once the kernels are compiled or loaded: a file without a matching
+    digest then is one numba has just written (they write to a temporary name
+    and rename), never one it loaded, since :func:`verify_cache` ran first.
+    An unwritable cache only costs the check on the next run.
+    """
+    if not directory.is_dir():
+        return
+    for path in directory.rglob("*"):
+        if not path.name.endswith(_CACHE_SUFFIXES) or not path.is_file():
+            continue
+        tmp = None
+        try:
+            digest = _digest(path)
+            if _recorded(path) == digest:
+                continue
+            side = Path(str(path) + _DIGEST_SUFFIX)
+            fd, tmp = tempfile.mkstemp(prefix=f".{side.name}.", suffix=".tmp", dir=path.parent)
+            with os.fdopen(fd, "w", encoding="ascii") as fh:
+                fh.write(digest + "\n")
+            os.replace(tmp, side)
+        except OSError:
+            if tmp is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+
+
+def _discard(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
 
 
 def compile_uncached(module_name: str) -> dict[str, Any]:
@@ -161,4 +276,5 @@ def _announce(what: str, directory: Path, aside: str | None = None) -> None:
            f"later runs load it from {directory.parent}" + (f" ({aside})" if aside else ""))
 
 
-__all__ = ["compile_kernels", "compile_uncached", "is_cached", "kernel_cache_dir"]
+__all__ = ["compile_kernels", "compile_uncached", "is_cached", "kernel_cache_dir",
+           "numba_cache_folder", "seal_cache", "verify_cache"]

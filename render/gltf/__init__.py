@@ -87,10 +87,7 @@ def write_glb(pack: Any, mesh: Any, out: str | os.PathLike, *, uv: str = "surfac
         One line for the user's mistakes (existing output, unreadable mesh,
         a mesh without faces, ``uv="mesh"`` without UVs); nothing is written.
     """
-    import errno
-
-    from tamgen.atomic import atomic_file, check_target
-    from tamgen.errors import TamgenError
+    from tamgen.atomic import atomic_file, check_target, write_failure
     from tamgen.export import resolve, validate
 
     from ..errors import RenderError
@@ -118,11 +115,7 @@ def write_glb(pack: Any, mesh: Any, out: str | os.PathLike, *, uv: str = "surfac
         with atomic_file(out, force=force) as tmp:
             Path(tmp).write_bytes(asset.data)
     except OSError as exc:
-        reason = exc.strerror or str(exc)
-        fix = ("free some space or choose another output"
-               if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "choose another output")
-        raise TamgenError(f"could not write {out} ({reason}); nothing was written, {fix}") \
-            from None
+        raise write_failure(exc, out) from None
     return GltfResult(path=out, bytes=len(asset.data), faces=asset.faces,
                       vertices=asset.vertices, source_faces=asset.source_faces,
                       notes=asset.notes)

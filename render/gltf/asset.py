@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from tamgen import __version__
+from tamgen.ownership import SIGNATURE
 from tamgen.pack import Pack
 
 from ..errors import RenderError
@@ -264,7 +265,9 @@ def build_asset(pack: Pack, mesh: MeshData, options: GltfOptions, *,
         gl_primitives.append({"attributes": prim["attributes"], "indices": prim["indices"],
                               "material": len(materials) - 1, "mode": 4})
     document = {
-        "asset": {"version": "2.0", "generator": GENERATOR},
+        # The mark's blank digest is filled in once the file is written (atomic_file
+        # seals it), so `--force` replaces the file only while it is unchanged.
+        "asset": {"version": "2.0", "generator": GENERATOR, "extras": {"written_by": SIGNATURE}},
         "extensionsUsed": [EXTENSION],
         "extensions": {EXTENSION: ext},
         "scene": 0,

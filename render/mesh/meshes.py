@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from tamgen.signals import import_holding_interrupts
+
 from ..errors import MeshError, MeshWarning
 from . import normals as shading
 from .data import MeshData
@@ -76,7 +78,7 @@ def _base_color_image(geom: trimesh.Trimesh) -> np.ndarray | None:
 
 
 def _geometries(loaded: object, label: str) -> list[trimesh.Trimesh]:
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     if isinstance(loaded, trimesh.Scene):
         # dump() applies every node's transform; meshes are kept apart so each
@@ -96,7 +98,7 @@ def _geometries(loaded: object, label: str) -> list[trimesh.Trimesh]:
 
 def read_mesh_file(path: str | os.PathLike) -> list[trimesh.Trimesh]:
     """Read a mesh file with trimesh; every failure becomes one :class:`MeshError` line."""
-    import trimesh
+    trimesh = import_holding_interrupts("trimesh")
 
     path = Path(path)
     if not path.exists():
@@ -110,9 +112,22 @@ def read_mesh_file(path: str | os.PathLike) -> list[trimesh.Trimesh]:
         loaded = trimesh.load(str(path), process=True)
     except Exception as exc:  # trimesh's loaders raise anything from ValueError to KeyError
         detail = " ".join(str(exc).split())[:160] or type(exc).__name__
+        if isinstance(exc, ImportError):
+            # trimesh reports a file it cannot decode through the optional module it
+            # would have tried next ("No module named 'charset_normalizer'").
+            detail = "not text or binary that any mesh reader understands"
         raise MeshError(f"cannot read mesh {path} ({detail}); check the file or re-export it "
                         f"as one of {', '.join(MESH_SUFFIXES)}") from None
     return _geometries(loaded, f"mesh {path}")
+
+
+def _has_area(positions: np.ndarray, faces: np.ndarray, chunk: int = 1 << 18) -> bool:
+    """Whether any face has an area (looked for a chunk at a time: usually the first)."""
+    for start in range(0, len(faces), chunk):
+        p = positions[faces[start:start + chunk]]
+        if np.any(np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1) > 1e-12):
+            return True
+    return False
 
 
 def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") -> MeshData:
@@ -178,6 +193,10 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
     if not np.isfinite(radius) or radius <= 0.0:
         raise MeshError(f"{name} has no extent (all vertices at one point); check the file")
     positions = np.where(np.isfinite(positions), (positions - centre) / radius, 0.0)
+    if not _has_area(positions, faces):
+        # Collinear or repeated-index triangles only: nothing has a side to face the light.
+        raise MeshError(f"{name} has no triangle with an area (every face is collinear or "
+                        "repeats a corner); check the file or re-export it")
 
     positions = positions.astype(np.float32)
     oriented, normals, given = _orient_and_smooth(positions, faces, pos_parts, nrm_parts, name)

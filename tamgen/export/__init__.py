@@ -20,7 +20,6 @@ as :func:`tamgen.render.web.export_web`, and writes through the same
 
 from __future__ import annotations
 
-import errno
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -28,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_dir, atomic_file, check_target
+from ..atomic import atomic_dir, atomic_file, check_target, write_failure
 from ..bundled import resolve_pack
 from ..errors import PackError, TamgenError
 from ..pack import Pack, load_pack
@@ -195,10 +194,7 @@ def write_export(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike,
             with atomic_file(out, force=force) as tmp:
                 write(pack, tmp, bar)
     except OSError as exc:
-        reason = exc.strerror or str(exc)
-        fix = ("free some space or choose another output"
-               if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "choose another output")
-        raise TamgenError(f"could not write {out} ({reason}); nothing was written, {fix}") from None
+        raise write_failure(exc, out) from None
     return out
 
 
