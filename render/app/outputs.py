@@ -48,8 +48,13 @@ def write_svg(opts: dict[str, Any], make_scene: Callable[[dict[str, Any], tuple[
     if not opts["quiet"]:
         st = drawing.stats
         click.echo(f"wrote {out} ({st['paths']} paths: {st['hatching_paths']} hatching, "
-                   f"{st['line_paths']} lines; pen-up travel {st['travel_before_mm']:g} -> "
-                   f"{st['travel_after_mm']:g} mm after ordering)", err=True)
+                   f"{st['line_paths']} lines; pen-up travel {plain_mm(st['travel_before_mm'])}"
+                   f" -> {plain_mm(st['travel_after_mm'])} after ordering)", err=True)
+
+
+def plain_mm(value: float) -> str:
+    """A length in mm as people write it: ``3716910 mm``, ``38.5 mm`` (never ``3.7e+06``)."""
+    return f"{value:.0f} mm" if abs(value) >= 100 else f"{value:.1f} mm"
 
 
 def write_png(image: Any, out: Path, force: bool) -> None:

@@ -15,6 +15,7 @@ and each layer's paths are ordered to cut pen-up travel.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -36,11 +37,13 @@ from tamgen.vector.document import (
     write_document,
 )
 from tamgen.vector.ordering import order_paths, pen_up_travel
+from tamgen.vector.profile import pack_profile
 
 if TYPE_CHECKING:
     from tamgen.render.scene import Scene
 
 LINE_SETS = ("silhouettes", "creases", "boundaries")
+MAX_BATCH = 5000  # placed strokes clipped at once (their samples: ~20 MB per 1000 strokes)
 
 
 @dataclass(frozen=True)
@@ -103,9 +106,9 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
         scene.set_mesh("goblet")
     if scene.pack is None:
         scene.set_pack("pencil")
-    scene.draw()  # the PNG's own frame: its line runs are the drawing's lines
-    line_runs = scene.last_line_runs
     frame = read_frame_buffers(scene)
+    line_runs = frame_line_runs(scene, frame)
+    frame = dataclasses.replace(frame, depth=None)  # a print-sized frame's depth is large
     ink = _hex(parse_color(scene.ink))
     pen_mm = float(scene.line_width) * page.scale
     layers: list[Layer] = []
@@ -153,8 +156,27 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
     stats["paths"] = stats["hatching_paths"] + stats["line_paths"]
     stats["travel_before_mm"] = round(stats["travel_before_mm"], 1)
     stats["travel_after_mm"] = round(stats["travel_after_mm"], 1)
-    stats["bytes"] = len(svg.encode("utf-8"))
+    stats["bytes"] = len(svg) if svg.isascii() else len(svg.encode("utf-8"))
     return Drawing(svg=svg, stats=stats)
+
+
+def frame_line_runs(scene: Scene, frame: FrameBuffers) -> dict[str, list[Any]]:
+    """The frame's lines as the line pass draws them: chained, cut to what the depth
+    shows, cleaned of hooks (render/lines/chains.py), in frame pixels.
+
+    Tested against the frame's depth array rather than drawn, so a print-sized
+    frame needs no multisampled framebuffer of its size.
+    """
+    from tamgen.render.lines import chains
+
+    edges = scene.edges
+    if edges is None:
+        return {}
+    sets = scene.line_sets(frame.eye)
+    if not sum(len(ids) for ids in sets.values()):
+        return {}
+    return chains.frame_lines(edges.points, edges.edges, sets, frame.mv, frame.proj,
+                              frame.depth, float(scene.line_width)).runs
 
 
 def _hex(rgb: tuple[int, int, int]) -> str:
@@ -225,19 +247,27 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     j0 = math.floor((rows[0] - origin[1] - reach) / tile_px)
     j1 = math.ceil((rows[-1] + 1 - origin[1] + reach) / tile_px)
     offsets = np.array([(i, j) for j in range(j0, j1 + 1) for i in range(i0, i1 + 1)])
-    batch = hatching.place(chosen, pack.sizes[level], tile_px, origin, offsets,
-                           hatching.ink_factor(pack, level), opaque=scene.tone == "threshold")
-    r = hatching.reach(batch)
-    near = ((batch.cx + r >= cols[0]) & (batch.cx - r <= cols[-1] + 1)
-            & (batch.cy + r >= rows[0]) & (batch.cy - r <= rows[-1] + 1)
-            & (batch.tone <= max_tone))
-    batch = batch.take(np.flatnonzero(near))
-    pieces = hatching.clip_to_tone(batch, frame.tone)
-    shapes = (hatching.centrelines(batch, pieces) if plotter
-              else hatching.outlines(batch, pieces))
-    for k, shape in enumerate(shapes):
-        row = pieces.row[k]
-        t = int(batch.tone[row])
-        out[t][0].append(shape)
-        out[t][1].append(float(batch.alpha[row]))
+    ink, profile = hatching.ink_factor(pack, level), pack_profile(pack)
+    # A print-sized frame holds many repeats of the tile: they are placed, clipped and
+    # outlined a few at a time, so the samples along the strokes never all exist at once.
+    per_chunk = max(1, MAX_BATCH // len(chosen))
+    for first in range(0, len(offsets), per_chunk):
+        batch = hatching.place(chosen, pack.sizes[level], tile_px, origin,
+                               offsets[first:first + per_chunk], ink,
+                               opaque=scene.tone == "threshold", profile=profile)
+        r = hatching.reach(batch)
+        near = ((batch.cx + r >= cols[0]) & (batch.cx - r <= cols[-1] + 1)
+                & (batch.cy + r >= rows[0]) & (batch.cy - r <= rows[-1] + 1)
+                & (batch.tone <= max_tone))
+        if not near.any():
+            continue
+        batch = batch.take(np.flatnonzero(near))
+        pieces = hatching.clip_to_tone(batch, frame.tone)
+        shapes = (hatching.centrelines(batch, pieces) if plotter
+                  else hatching.outlines(batch, pieces))
+        for k, shape in enumerate(shapes):
+            row = pieces.row[k]
+            t = int(batch.tone[row])
+            out[t][0].append(shape)
+            out[t][1].append(float(batch.alpha[row]))
     return level, out

@@ -4,7 +4,11 @@ The SVG writer clips the pack's strokes against the tone the sketch shader
 would blend at every pixel, and the lines against the depth the line pass
 tests, so a vector drawing has the PNG's tones and visibility by
 construction.  Both come from one single-sampled pass over the scene's mesh
-with the scene's own camera and light (``shaders/tone.*``).
+with the scene's own camera and light (``shaders/tone.*``), drawn in tiles of
+at most :data:`TILE` pixels a side (the frame's own projection, the viewport
+shifted under each tile: the same pixels as one pass), so a print-sized frame
+needs its two float arrays and one tile of GPU memory, not a whole frame of
+multisampled buffers.
 """
 
 from __future__ import annotations
@@ -21,6 +25,15 @@ from ..gl.programs import build_program
 if TYPE_CHECKING:
     from ..scene import Scene
 
+TILE = 2048  # pixels a side of one GPU pass
+
+
+def tiles(width: int, height: int, tile: int):
+    """``(x0, y0, w, h)`` of the tiles covering a frame, top row first (image rows)."""
+    for y0 in range(0, height, tile):
+        for x0 in range(0, width, tile):
+            yield x0, y0, min(tile, width - x0), min(tile, height - y0)
+
 
 @dataclass(frozen=True)
 class FrameBuffers:
@@ -34,8 +47,9 @@ class FrameBuffers:
         Continuous tone index (-1 = paper, 0 = the lightest tone .. n_tones - 1)
         where the mesh is, NaN over the background: the sketch shader's tone
         map, contrast, modulation and per-pixel setting.
-    depth : ndarray float32 (height, width)
-        Window depth (0 = near plane, 1 = far plane / background).
+    depth : ndarray float32 (height, width) or None
+        Window depth (0 = near plane, 1 = far plane / background); None once
+        the lines are cut (the SVG writer drops it before hatching).
     mv, proj : ndarray (4, 4)
         The frame's model-view and projection matrices (row-major).
     eye : ndarray (3,)
@@ -45,7 +59,7 @@ class FrameBuffers:
     width: int
     height: int
     tone: np.ndarray
-    depth: np.ndarray
+    depth: np.ndarray | None
     mv: np.ndarray
     proj: np.ndarray
     eye: np.ndarray
@@ -92,9 +106,6 @@ def read_frame_buffers(scene: Scene) -> FrameBuffers:
     buffers = {name: ctx.buffer(np.ascontiguousarray(a, np.float32).tobytes())
                for name, (a, _) in arrays.items() if name in prog}
     index = ctx.buffer(np.ascontiguousarray(mesh.faces, np.uint32).tobytes())
-    color = ctx.texture((w, h), 4, dtype="f4")
-    depth = ctx.depth_texture((w, h))
-    fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
     vao = ctx.vertex_array(prog, [(buf, arrays[name][1], name) for name, buf in buffers.items()],
                            index, index_element_size=4)
     uniforms: dict[str, object] = {
@@ -104,11 +115,13 @@ def read_frame_buffers(scene: Scene) -> FrameBuffers:
         "u_ambient": float(scene.ambient),
         **ToneMap.from_pack(pack, float(scene.contrast)).uniforms(),
     }
+    tone = np.empty((h, w), dtype=np.float32)
+    z = np.empty((h, w), dtype=np.float32)
+    tw, th = min(w, TILE), min(h, TILE)
+    color = ctx.texture((tw, th), 4, dtype="f4")
+    depth = ctx.depth_texture((tw, th))
+    fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
     try:
-        fbo.use()
-        ctx.viewport = (0, 0, w, h)
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        ctx.enable_only(moderngl.DEPTH_TEST)
         for name, value in uniforms.items():
             if name in prog:
                 if isinstance(value, bytes):
@@ -118,12 +131,21 @@ def read_frame_buffers(scene: Scene) -> FrameBuffers:
         if base_texture is not None and "u_base_color" in prog:
             base_texture.use(location=0)
             prog["u_base_color"].value = 0
-        vao.render(moderngl.TRIANGLES)
-        rgba = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
-        z = np.frombuffer(depth.read(), dtype=np.float32).reshape(h, w)[::-1]
+        fbo.use()
+        for x0, y0, cw, ch in tiles(w, h, TILE):
+            # GL's rows run up: the tile's bottom edge is h - y0 - ch rows above the frame's.
+            ctx.viewport = (-x0, -(h - y0 - ch), w, h)
+            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            ctx.enable_only(moderngl.DEPTH_TEST)
+            vao.render(moderngl.TRIANGLES)
+            rgba = np.frombuffer(fbo.read(viewport=(0, 0, cw, ch), components=4, dtype="f4"),
+                                 dtype=np.float32).reshape(ch, cw, 4)[::-1]
+            zt = np.frombuffer(fbo.read(viewport=(0, 0, cw, ch), components=1, attachment=-1,
+                                        dtype="f4"), dtype=np.float32).reshape(ch, cw)[::-1]
+            tone[y0:y0 + ch, x0:x0 + cw] = np.where(rgba[:, :, 1] > 0.5, rgba[:, :, 0], np.nan)
+            z[y0:y0 + ch, x0:x0 + cw] = zt
     finally:
         for obj in (vao, fbo, color, depth, prog, index, *buffers.values()):
             obj.release()
-    tone = np.where(rgba[:, :, 1] > 0.5, rgba[:, :, 0], np.nan).astype(np.float32)
-    return FrameBuffers(width=w, height=h, tone=tone, depth=z.copy(), mv=mv, proj=proj,
+    return FrameBuffers(width=w, height=h, tone=tone, depth=z, mv=mv, proj=proj,
                         eye=np.asarray(eye, dtype=np.float64))

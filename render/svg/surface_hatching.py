@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from tamgen.vector import hatching
+from tamgen.vector.profile import pack_profile
 
 if TYPE_CHECKING:
     from tamgen.render.scene import Scene
@@ -272,6 +273,7 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opa
     Returns the batch and, per row, its patch and its level's size in texels.
     """
     strokes = hatching.pack_strokes(pack)
+    profile = pack_profile(pack)
     lo_all, hi_all = entries.tri.min(axis=1), entries.tri.max(axis=1)
     order = np.argsort(entries.patch, kind="stable")
     patches, starts = np.unique(entries.patch[order], return_index=True)
@@ -304,7 +306,7 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opa
         at, stroke = np.nonzero(near)
         b = hatching.place(chosen, size, float(size), (0.0, 0.0), off,
                            hatching.ink_factor(pack, level), opaque=opaque,
-                           pairs=(stroke, at))
+                           pairs=(stroke, at), profile=profile)
         batches.append(b)
         patch_rows.append(own[at])
         size_rows.append(np.full(len(b), float(size)))

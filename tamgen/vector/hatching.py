@@ -21,8 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..strokes import Stroke, paper_tooth
+from .profile import ImageProfile, pack_profile
 
 MAX_POINTS = 24  # outline points per side of a whole stroke
+IMAGE_MAX_POINTS = 48  # a user's traced stroke image has more shape to keep
 POINT_SPACING_PX = 3.0  # outline points at most this far apart (drawing pixels)
 
 
@@ -47,13 +49,19 @@ class StrokeBatch:
     taper, slope, curve : ndarray
         Width profile and pressure.
     pencil, image : ndarray of bool
-        Style flags (pencil lifts off at its ends; image strokes keep their width).
+        Style flags (pencil lifts off at its ends; image strokes take the
+        traced shape of the pack's stroke image, :attr:`profile`).
+    across : ndarray
+        Full width of the stroke in drawing pixels, before any thinning
+        (where an image stroke's ink is centred scales with it).
     alpha : ndarray
         Fill opacity of the outline.
     tone : ndarray of int
         The tone column that introduced the stroke.
     rank : ndarray
         Where the stroke falls among its tone's strokes, by ink: (0, 1].
+    profile : ImageProfile or None
+        The pack's stroke image traced (for the rows with ``image``); not per row.
     """
 
     cx: np.ndarray
@@ -75,39 +83,60 @@ class StrokeBatch:
     alpha: np.ndarray
     tone: np.ndarray
     rank: np.ndarray
+    across: np.ndarray
+    profile: ImageProfile | None = None
 
     def __len__(self) -> int:
         return len(self.cx)
 
+    def _rows(self) -> dict[str, np.ndarray]:
+        return {k: v for k, v in self.__dict__.items() if k != "profile"}
+
     def take(self, index: np.ndarray) -> StrokeBatch:
         """The rows ``index`` (a new batch)."""
-        return StrokeBatch(**{k: v[index] for k, v in self.__dict__.items()})
+        return StrokeBatch(**{k: v[index] for k, v in self._rows().items()},
+                           profile=self.profile)
 
     @staticmethod
     def concat(batches: list[StrokeBatch]) -> StrokeBatch:
-        """The rows of ``batches`` one after the other (a new batch)."""
+        """The rows of ``batches`` one after the other (a new batch; one pack's profile)."""
+        profile = next((b.profile for b in batches if b.profile is not None), None)
         return StrokeBatch(**{k: np.concatenate([b.__dict__[k] for b in batches])
-                              for k in batches[0].__dict__})
+                              for k in batches[0]._rows()}, profile=profile)
+
+    def _along(self, row: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.clip(u / np.maximum(self.half[row], 1e-9), -1.0, 1.0)
 
     def axis(self, row: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Points of the centreline of strokes ``row`` at axis parameters ``u``."""
-        half = self.half[row]
-        along = np.clip(u / np.maximum(half, 1e-9), -1.0, 1.0)
+        """Points of the centreline of strokes ``row`` at axis parameters ``u``.
+
+        For an image stroke the centreline runs through its ink's centre across.
+        """
+        along = self._along(row, u)
         offset = self.bend[row] * (1.0 - along * along)
         phase = 2.0 * np.pi * self.wob_cycles[row] * (u / np.maximum(self.length[row], 1e-9))
         offset = offset + self.wob_amp[row] * np.sin(phase + self.wob_phase[row])
+        if self.profile is not None:
+            image = self.image[row]
+            offset = offset + np.where(image, self.profile.centre_at(along), 0.0) \
+                * self.across[row]
         c, s = self.c[row], self.s[row]
         return (self.cx[row] + u * c - offset * s, self.cy[row] + u * s + offset * c)
 
     def half_width(self, row: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Half width of strokes ``row`` at ``u``: taper times pressure (as the raster's ink)."""
-        along = np.clip(u / np.maximum(self.half[row], 1e-9), -1.0, 1.0)
+        """Half width of strokes ``row`` at ``u``: taper times pressure (as the raster's ink),
+        or for an image stroke its traced image's."""
+        along = self._along(row, u)
         end = np.clip((1.0 - np.abs(along)) / np.maximum(self.taper[row], 1e-6), 0.0, 1.0)
         shape = np.sqrt(end)
         press = np.clip(1.0 + self.slope[row] * along - self.curve[row] * along * along,
                         0.3, 1.0)
         press = np.where(self.pencil[row], press * (0.55 + 0.45 * shape), press)
-        return np.where(self.image[row], self.hw[row], self.hw[row] * shape * press)
+        drawn = self.hw[row] * shape * press
+        if self.profile is None:
+            return np.where(self.image[row], self.hw[row], drawn)
+        return np.where(self.image[row], 2.0 * self.hw[row] * self.profile.half_at(along),
+                        drawn)
 
 
 def pack_strokes(pack) -> list[Stroke]:
@@ -126,8 +155,9 @@ def ink_factor(pack, level: int) -> float:
 
     Pencil strokes lose ink where the paper's tooth is low
     (``1 - grain * (1 - tooth)``); a vector fill has one opacity, so it takes
-    the tooth's mean.  Image strokes take their image's mean coverage as the
-    raster samples it.
+    the tooth's mean.  Image strokes take the opacity of their traced image
+    (:class:`~tamgen.vector.profile.ImageProfile`; the outline's width carries
+    the rest of the image's ink).
     """
     params = pack.manifest.get("params") or {}
     style = params.get("style", "pencil")
@@ -135,15 +165,9 @@ def ink_factor(pack, level: int) -> float:
         tooth = paper_tooth(int(pack.manifest.get("seed", 0)), pack.sizes[level])
         return float(1.0 - float(params["grain"]) * (1.0 - tooth.mean()))
     if style == "image":
-        from ..baking import pack_stroke_image
-
-        image = pack_stroke_image(pack)
-        # The raster samples the image bilinearly between its edge pixels, so its
-        # mean over the stroke is the trapezoid-rule mean (edge rows count half).
-        rows = np.ones(image.shape[0])
-        cols = np.ones(image.shape[1])
-        rows[[0, -1]] = cols[[0, -1]] = 0.5
-        return float(rows @ image @ cols / (rows.sum() * cols.sum()))
+        profile = pack_profile(pack)
+        assert profile is not None
+        return profile.coverage
     return 1.0
 
 
@@ -173,8 +197,8 @@ def ink_ranks(strokes: list[Stroke]) -> np.ndarray:
 
 def place(strokes: list[Stroke], level_size: int, tile_px: float,
           origin: tuple[float, float], offsets: np.ndarray, alpha_scale: float,
-          opaque: bool = False, pairs: tuple[np.ndarray, np.ndarray] | None = None
-          ) -> StrokeBatch:
+          opaque: bool = False, pairs: tuple[np.ndarray, np.ndarray] | None = None,
+          profile: ImageProfile | None = None) -> StrokeBatch:
     """Place strokes of one level at tile ``offsets`` (k, 2) in drawing coordinates.
 
     Parameters
@@ -197,8 +221,14 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
     pairs : (ndarray, ndarray), optional
         Place only these (stroke index, offset index) pairs, instead of every
         stroke at every offset (offset-major).
+    profile : ImageProfile, optional
+        The pack's traced stroke image (:func:`~tamgen.vector.profile.pack_profile`),
+        the shape of its image strokes; without it they are drawn as rectangles.
     """
     k = tile_px / level_size  # drawing pixels per level pixel
+    if profile is None and any(s.style == "image" for s in strokes):
+        raise ValueError("image strokes take their shape from the pack's traced stroke "
+                         "image: pass profile=pack_profile(pack)")
     rank = ink_ranks(strokes) if strokes else np.zeros(0)
     cols = np.array([[s.x, s.y, s.angle, s.length, s.width, s.bend, s.wobble[0], s.wobble[1],
                       s.wobble[2], s.taper, s.pressure[0], s.pressure[1], s.darkness, s.tone]
@@ -224,12 +254,18 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
         pencil=(style == "pencil")[rep], image=(style == "image")[rep],
         alpha=alpha / thin,
         tone=col[:, 13].astype(np.int64), rank=rank[rep],
+        across=col[:, 4] * k, profile=profile,
     )
 
 
 def reach(batch: StrokeBatch) -> np.ndarray:
     """A radius around each centre that holds the whole stroke (drawing pixels)."""
-    return batch.half + np.abs(batch.bend) + np.abs(batch.wob_amp) + batch.hw + 1.0
+    side = batch.hw
+    if batch.profile is not None:
+        # A traced image may lean off the axis, and a dense column may be wider.
+        lean = float(np.max(np.abs(batch.profile.centre) + batch.profile.half))
+        side = np.where(batch.image, np.maximum(batch.hw, lean * batch.across), batch.hw)
+    return batch.half + np.abs(batch.bend) + np.abs(batch.wob_amp) + side + 1.0
 
 
 @dataclass(frozen=True)
@@ -322,7 +358,9 @@ def piece_params(batch: StrokeBatch, pieces: Pieces) -> tuple[np.ndarray, np.nda
     """(piece per point, u per point, points per piece) along every piece, ends included."""
     full = np.maximum(batch.length[pieces.row], 1e-9)
     frac = (pieces.u1 - pieces.u0) / full
-    per = np.maximum(np.ceil(np.maximum(frac * MAX_POINTS,
+    most = np.where(batch.image[pieces.row] & (batch.profile is not None), IMAGE_MAX_POINTS,
+                    MAX_POINTS)
+    per = np.maximum(np.ceil(np.maximum(frac * most,
                                         (pieces.u1 - pieces.u0) / POINT_SPACING_PX)), 1)
     n_pts = per.astype(np.int64) + 1
     piece = np.repeat(np.arange(len(pieces.row)), n_pts)

@@ -16,6 +16,7 @@ from ..pack import Pack
 from ..strokes import Stroke
 from . import hatching
 from .document import Layer, path_data, to_subunits, write_document
+from .profile import pack_profile
 
 
 def level_pieces(pack: Pack, strokes: list[Stroke], level: int
@@ -35,7 +36,7 @@ def level_pieces(pack: Pack, strokes: list[Stroke], level: int
     if not chosen:
         return [], np.zeros(0, np.int64), np.zeros(0)
     batch = hatching.place(chosen, size, float(size), (0.0, 0.0), np.zeros((1, 2)),
-                           hatching.ink_factor(pack, level))
+                           hatching.ink_factor(pack, level), profile=pack_profile(pack))
     copies = hatching.tile_offsets(batch.cx, batch.cy, hatching.reach(batch), float(size))
     polys, tones, alphas = [], [], []
     shifts = [(dx, dy) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
