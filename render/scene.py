@@ -91,8 +91,10 @@ class Scene:
         faces seen from behind are lit from the viewer's side.
     paper, ink : colour
         The drawing's paper and ink (``#RRGGBB``, a CSS name or an (r, g, b) triple).
-    background : colour or None
-        The frame's background; None means the paper colour.
+    background : colour, "transparent" or None
+        The frame's background; None means the paper colour; ``"transparent"``
+        leaves it clear (``render(alpha=True)`` gives its alpha; the RGB
+        shows the paper there).
     last_line_count : int
         Read only: edges in the line sets of the last frame drawn.
     last_line_runs : dict of str to list of chains.Run
@@ -117,7 +119,7 @@ class Scene:
     """
 
     paper, ink = settings.color(), settings.color()
-    background = settings.color(optional=True)
+    background = settings.background()
 
     rotation = settings.PartSetting("camera", "rotation")
     zoom = settings.PartSetting("camera", "zoom")
@@ -380,19 +382,42 @@ class Scene:
         """The GPU probe that tests line samples against the frame's depth, as the line pass."""
         return self.lines.depth_probe(self.ctx, self._ensure_targets(), self._programs)
 
-    def render(self) -> np.ndarray:
+    def render(self, alpha: bool = False) -> np.ndarray:
         """Draw one frame and read it back.
+
+        Parameters
+        ----------
+        alpha : bool
+            Also return the frame's alpha: 0 where a ``"transparent"``
+            background shows, 255 where the model and lines are (edges in
+            between, as multisampling covers them), colours unpremultiplied.
 
         Returns
         -------
-        ndarray (height, width, 3) uint8
+        ndarray (height, width, 3) or (height, width, 4) uint8
             Top row first.
         """
         targets = self.draw()
         self.ctx.copy_framebuffer(targets["resolve"], targets["fbo"])
-        data = targets["resolve"].read(components=3, alignment=1)
-        img = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
-        return img[::-1].copy()
+        data = targets["resolve"].read(components=4 if alpha else 3, alignment=1)
+        img = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, -1)[::-1]
+        if not alpha:
+            return img.copy()
+        # The background was cleared to the paper colour at alpha 0: take it back out.
+        a = img[:, :, 3:].astype(np.float64) / 255.0
+        bg = np.array(self._background_rgb(), dtype=np.float64)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rgb = np.where(a > 0, (img[:, :, :3] - (1.0 - a) * bg) / a, bg)
+        out = np.empty_like(img)
+        out[:, :, :3] = np.clip(np.rint(rgb), 0, 255).astype(np.uint8)
+        out[:, :, 3] = img[:, :, 3]
+        return out
+
+    def _background_rgb(self) -> tuple[int, int, int]:
+        """The colour the frame is cleared to (the paper's behind a transparent background)."""
+        if self.background is None or self.background == "transparent":
+            return parse_color(self.paper)
+        return parse_color(self.background)
 
     def frame(self) -> Frame:
         """What the material is given to draw the current frame (the mesh uploaded first)."""
@@ -433,11 +458,11 @@ class Scene:
         targets = self._ensure_targets()
         w, h = self.width, self.height
         mv, proj, eye, _ = self.view()
-        background = parse_color(self.background) if self.background is not None else frame.paper
         targets["fbo"].use()
         ctx.viewport = (0, 0, w, h)
-        bg = unit_rgb(background)
-        targets["fbo"].clear(bg[0], bg[1], bg[2], 1.0, depth=1.0)
+        bg = unit_rgb(self._background_rgb())
+        opaque = 0.0 if self.background == "transparent" else 1.0
+        targets["fbo"].clear(bg[0], bg[1], bg[2], opaque, depth=1.0)
         if not frame.two_sided:
             # Closed, outward-wound shells never show a back face: skipping them
             # spares shading the hidden side wherever it is drawn first.

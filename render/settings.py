@@ -126,6 +126,21 @@ def color(optional: bool = False) -> Checked:
     return Checked(check)
 
 
+def background() -> Checked:
+    """A colour, ``"transparent"`` (a frame with alpha) or None (the paper colour)."""
+    colour = color(optional=True).check
+
+    def check(name: str, value: Any) -> Any:
+        if isinstance(value, str) and value.strip().lower() == "transparent":
+            return "transparent"
+        try:
+            return colour(name, value)
+        except SettingError:
+            raise SettingError(f"{name} must be a colour (#RRGGBB or a CSS name), "
+                               f"'transparent' or None, not {value!r}") from None
+    return Checked(check)
+
+
 # -- shorthands: the scene's flat names for its parts' settings ---------------------
 
 class PartSetting(_Named):

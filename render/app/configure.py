@@ -87,17 +87,28 @@ def set_mesh_with_notes(scene: Any, mesh: Any) -> None:
         scene.set_mesh(mesh)
 
 
-def make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None) -> Any:
-    """A Scene of ``size`` set up from the look options, its mesh read and pack loaded."""
+def make_scene(opts: dict[str, Any], size: tuple[int, int], ctx: Any = None,
+               scale: float = 1.0, pack: bool = False) -> Any:
+    """A Scene of ``size`` set up from the look options, its mesh read and pack loaded.
+
+    ``scale`` grows the lines, strokes and tiles with a frame drawn that many
+    times larger (render/app/scale.py); ``pack`` loads the pack in toon mode too.
+    """
     from ..scene import Scene
+    from .scale import apply_scale
 
     scene = Scene(width=size[0], height=size[1], ctx=ctx)
     configure(scene, opts)  # option mistakes end before the mesh is read
     set_mesh_with_notes(scene, opts["mesh"])
-    if opts["mode"] == "sketch":
+    quiet = opts.get("quiet", False)
+    if opts["mode"] == "sketch" or pack:
         scene.set_pack(opts["tam"])
-        if opts["uv"] == "surface":
-            prepare_surface(scene, opts.get("quiet", False))
+    apply_scale(scene, opts, scale, quiet)
+    if scene.pack is not None and opts["uv"] == "surface":
+        prepare_surface(scene, quiet)
+    for note in scene.notes:
+        click.echo(note, err=True)
+    scene.notes.clear()
     return scene
 
 
@@ -114,11 +125,12 @@ def prepare_surface(scene: Any, quiet: bool) -> None:
     scene.notes.clear()
 
 
-def render_turntable(scene: Any, n: int, orbit: str, quiet: bool) -> list[Any]:
+def render_turntable(scene: Any, n: int, orbit: str, quiet: bool,
+                     alpha: bool = False) -> list[Any]:
     """``n`` frames of a full orbit of the model or the light, under a progress bar."""
     from tamgen.progress import progress_bar
 
     from .turntable import turntable_frames
 
     with progress_bar(n, "rendering turntable", quiet) as bar:
-        return turntable_frames(scene, n, orbit, progress=bar.update)
+        return turntable_frames(scene, n, orbit, progress=bar.update, alpha=alpha)

@@ -1,4 +1,4 @@
-"""Turntables: a full orbit of the model or the light, and its animated GIF."""
+"""Turntables: a full orbit of the model or the light, as an animated GIF or a PNG sequence."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import numpy as np
 
 
 def turntable_frames(scene: Any, n: int, orbit: str = "model",
-                     progress: Callable[[int], None] | None = None) -> list[np.ndarray]:
+                     progress: Callable[[int], None] | None = None,
+                     alpha: bool = False) -> list[np.ndarray]:
     """``n`` frames of a full orbit, starting from the scene's current view.
 
     Parameters
@@ -23,6 +24,8 @@ def turntable_frames(scene: Any, n: int, orbit: str = "model",
         Spin the model about its vertical axis, or swing the light's azimuth.
     progress : callable, optional
         Called with 1 after every frame.
+    alpha : bool
+        RGBA frames (``scene.render(alpha=True)``: a transparent background).
     """
     if orbit not in ("model", "light"):
         raise ValueError(f"orbit must be 'model' or 'light', not {orbit!r}")
@@ -37,7 +40,7 @@ def turntable_frames(scene: Any, n: int, orbit: str = "model",
                 scene.rotation = (yaw0 + step, pitch)
             else:
                 scene.light = (az0 + step, el)
-            frames.append(scene.render())
+            frames.append(scene.render(alpha=alpha))
             if progress is not None:
                 progress(1)
     finally:

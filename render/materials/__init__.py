@@ -4,6 +4,7 @@
   (screen, mesh or surface UVs; threshold or blend tone);
 * :mod:`.toon`: :class:`ToonMaterial`, cartoon bands from a colour ramp;
 * :mod:`.lambert`: :class:`LambertMaterial`, plain diffuse shading (the baseline);
+* :mod:`.holdout`: :class:`HoldoutMaterial`, depth only (the lines pass of ``--passes``);
 * :mod:`.base`: :class:`Material` and the :class:`Frame` a material draws;
 * :mod:`.textures`: packs, threshold maps, ramps and base colours on the GPU.
 
@@ -17,13 +18,15 @@ tone mapping, never the scene.
 from __future__ import annotations
 
 from .base import Frame, Material
+from .holdout import HoldoutMaterial
 from .lambert import LambertMaterial
 from .sketch import SketchMaterial
 from .toon import ToonMaterial
 
 #: Every material the scene knows, by the name ``scene.mode`` takes.
 MATERIALS: dict[str, type[Material]] = {
-    cls.name: cls for cls in (SketchMaterial, ToonMaterial, LambertMaterial)
+    cls.name: cls for cls in (SketchMaterial, ToonMaterial, LambertMaterial, HoldoutMaterial)
 }
 
-__all__ = ["MATERIALS", "Frame", "LambertMaterial", "Material", "SketchMaterial", "ToonMaterial"]
+__all__ = ["MATERIALS", "Frame", "HoldoutMaterial", "LambertMaterial", "Material",
+           "SketchMaterial", "ToonMaterial"]

@@ -28,6 +28,7 @@ from tamgen.render.svg.frame_buffers import FrameBuffers, read_frame_buffers
 
 from tamgen.vector import hatching
 from tamgen.vector.document import (
+    PX_MM,
     Layer,
     Page,
     layout,
@@ -82,7 +83,7 @@ def mip_level(scale: float, n_levels: int) -> int:
 
 
 def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None = None,
-               plotter: bool = False) -> Drawing:
+               plotter: bool = False, pixel_mm: float = PX_MM) -> Drawing:
     """Draw ``scene``'s frame as SVG.
 
     Parameters
@@ -95,13 +96,16 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
         Blank border in mm (default 10 on paper, 0 without).
     plotter : bool
         Centrelines only, no fills, every path at the line width.
+    pixel_mm : float
+        Without paper: millimetres per frame pixel (default 96 px per inch; a
+        frame drawn at a resolution scale S takes ``PX_MM / S``).
 
     Returns
     -------
     Drawing
     """
     check_scene(scene)
-    page = layout(scene.width, scene.height, paper, margin_mm)
+    page = layout(scene.width, scene.height, paper, margin_mm, pixel_mm)
     if scene.mesh is None:
         scene.set_mesh("goblet")
     if scene.pack is None:

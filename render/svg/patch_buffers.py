@@ -18,6 +18,7 @@ import numpy as np
 from .. import camera
 from ..gl.programs import build_program
 from ..surface.layers import fray
+from .frame_buffers import TILE, tiles
 
 if TYPE_CHECKING:
     from ..scene import Scene
@@ -36,9 +37,9 @@ def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarr
 
     Returns
     -------
-    face : ndarray int64 (H, W)
+    face : ndarray int32 (H, W)
         Visible face of ``smap.mesh``, -1 over the background.
-    patch : ndarray int64 (H, W)
+    patch : ndarray int32 (H, W)
         The patch the sketch shader draws there, -1 over the background.
     """
     import moderngl
@@ -55,26 +56,31 @@ def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarr
     frayed = fray(smap.distance, smap.patch, mesh.positions[mesh.faces])
     distance = ctx.buffer(np.ascontiguousarray(frayed.reshape(-1, 3), np.float32).tobytes())
     face_of = ctx.buffer(np.repeat(np.arange(len(mesh.faces), dtype=np.float32), 3).tobytes())
-    color = ctx.texture((w, h), 4, dtype="f4")
-    depth = ctx.depth_renderbuffer((w, h))
+    face = np.empty((h, w), dtype=np.int32)
+    layer = np.empty((h, w), dtype=np.int32)
+    tw, th = min(w, TILE), min(h, TILE)
+    color = ctx.texture((tw, th), 4, dtype="f4")
+    depth = ctx.depth_renderbuffer((tw, th))
     fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
     vao = ctx.vertex_array(prog, [(pos, "3f", "in_position"), (face_of, "1f", "in_face"),
                                   (distance, "3f", "in_distance")])
     try:
-        fbo.use()
-        ctx.viewport = (0, 0, w, h)
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        ctx.enable_only(moderngl.DEPTH_TEST)
         prog["u_mv"].write(camera.gl_matrix(mv))
         prog["u_proj"].write(camera.gl_matrix(proj))
-        vao.render(moderngl.TRIANGLES, vertices=len(corners))
-        rg = np.frombuffer(color.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
+        fbo.use()
+        for x0, y0, cw, ch in tiles(w, h, TILE):  # as frame_buffers draws its tiles
+            ctx.viewport = (-x0, -(h - y0 - ch), w, h)
+            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            ctx.enable_only(moderngl.DEPTH_TEST)
+            vao.render(moderngl.TRIANGLES, vertices=len(corners))
+            rg = np.frombuffer(fbo.read(viewport=(0, 0, cw, ch), components=4, dtype="f4"),
+                               dtype=np.float32).reshape(ch, cw, 4)[::-1]
+            face[y0:y0 + ch, x0:x0 + cw] = np.rint(rg[:, :, 0]) - 1
+            layer[y0:y0 + ch, x0:x0 + cw] = np.rint(rg[:, :, 1])
     finally:
         for obj in (vao, fbo, color, depth, prog, pos, face_of, distance):
             obj.release()
-    face = np.rint(rg[:, :, 0]).astype(np.int64) - 1
     on = face >= 0
-    layer = np.rint(rg[:, :, 1]).astype(np.int64)
-    patch = np.full((h, w), -1, dtype=np.int64)
+    patch = np.full((h, w), -1, dtype=np.int32)
     patch[on] = smap.patch[face[on], layer[on]]
     return face, patch

@@ -108,7 +108,24 @@ def parse_direction_option(ctx: click.Context, param: click.Parameter, value: st
 
 
 parse_color_option = _option_parser("parse_color")
+
+
+def parse_background_option(ctx: click.Context, param: click.Parameter, value: str | None):
+    """A colour, or ``transparent`` (PNG alpha)."""
+    if value is not None and value.strip().lower() == "transparent":
+        return "transparent"
+    return parse_color_option(ctx, param, value)
 parse_ramp_option = _option_parser("parse_ramp")
+
+
+def one_pack(ctx: click.Context, param: click.Parameter, value: tuple[str, ...]) -> str:
+    """``--tam`` once: a second one would silently win over the first."""
+    if len(value) > 1:
+        more = (" (`tamgen view` takes more packs with --extra-tam)"
+                if ctx.info_name == "view" else "")
+        raise click.BadParameter(f"given {len(value)} times ({', '.join(value)}); give one "
+                                 f"pack{more}")
+    return value[0] if value else "pencil"
 
 
 def parse_paper_option(ctx: click.Context, param: click.Parameter, value: str | None):
@@ -173,9 +190,12 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      help="Thin lines with distance (Lake et al.) instead of one width."),
         click.option("--line-color", callback=parse_color_option, default="black",
                      show_default=True, metavar="C", help="Line colour."),
-        click.option("--background", callback=parse_color_option, default=None, metavar="C",
-                     help="Background colour [default: the paper colour, white]."),
-        click.option("--tam", "tam", default="pencil", show_default=True, metavar="PACK",
+        click.option("--background", callback=parse_background_option, default=None,
+                     metavar="C|transparent",
+                     help="Background colour, or transparent (PNG alpha) [default: the paper "
+                          "colour, white]."),
+        click.option("--tam", "tam", default=("pencil",), multiple=True, callback=one_pack,
+                     show_default=True, metavar="PACK",
                      help="Pack folder, or a bundled pack: pencil, ink."),
         click.option("--paper", callback=parse_paper_option, default="white",
                      metavar="C|A4|A3|letter|WxHmm", show_default=True,
@@ -237,66 +257,183 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
 @click.command("render")
 @look_options
 @click.option("--size", callback=parse_size, default="1024x768", show_default=True,
-              metavar="WxH", help="Frame size in pixels.")
+              metavar="WxH", help="Frame size in pixels (the drawing's; --scale multiplies it).")
+@click.option("--scale", type=click.FloatRange(min=0.1, max=16.0), default=None, metavar="S",
+              help="Draw the frame S times larger than --size: lines, strokes and tiles grow "
+                   "with it (the pack is redrawn larger, so strokes stay crisp): the same "
+                   "drawing at S times the detail, e.g. 4 for print  [default: 1].")
+@click.option("--dpi", type=click.FloatRange(min=10.0, max=4800.0), default=None, metavar="D",
+              help="With a paper size (--paper A4, A3, letter, WxHmm): fill the paper inside "
+                   "--margin with the --size drawing at D dots per inch (the scale follows); "
+                   "a .png is then the whole page, tagged with its dpi.")
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
-              help="Output .png, .svg (a vector drawing) or .gif (with --turntable).")
+              help="Output .png, .svg (a vector drawing), or with --turntable a .gif or a "
+                   "folder (a PNG sequence).")
 @click.option("--turntable", type=click.IntRange(min=2, max=720), default=None, metavar="N",
-              help="Write an animated GIF of N frames of a full orbit "
-                   "[default: one PNG, no turntable].")
+              help="Write N frames of a full orbit: an animated GIF (-o NAME.gif) or a "
+                   "numbered PNG sequence (-o FOLDER) [default: one image, no turntable].")
 @click.option("--orbit", type=click.Choice(["model", "light"]), default="model",
               show_default=True, help="Turntable: spin the model or orbit the light.")
 @click.option("--fps", type=click.FloatRange(min=1.0, max=60.0), default=20.0,
-              show_default=True, help="Turntable: frames per second of the GIF.")
+              show_default=True, help="Turntable GIF: frames per second.")
+@click.option("--passes", is_flag=True,
+              help="PNG: also write the passes to composite, aligned with it: NAME.hatching.png, "
+                   "NAME.lines.png, NAME.toon.png (RGBA on transparent) and NAME.depth.png "
+                   "(16-bit distance, near = black).")
 @click.option("--margin", type=float, default=None, metavar="MM",
-              help="SVG: blank border in millimetres [default: 10 on paper, else 0].")
+              help="SVG, or a --dpi page: blank border in millimetres [default: 10 on paper, "
+                   "else 0].")
 @click.option("--plotter", is_flag=True,
-              help="SVG: centrelines only, no fills, every path at the line width.")
+              help="SVG: centrelines only, no fills, at the line width; strokes are thinned "
+                   "or dropped to keep the PNG's tone.")
 @force_option()
 @quiet_option()
 @_command_help(
     "Render MESH (a mesh file: OBJ, PLY, STL, OFF, GLB, glTF) or a bundled MODEL "
     "(see `tamgen models`; default goblet) to a PNG, an SVG drawing (-o x.svg: "
     "hatching and lines as vector paths, one Inkscape layer per tone and line set), "
-    "or a turntable GIF.\n\n"
+    "or a turntable (GIF or PNG sequence).\n\n"
     + CONVENTIONS)
 def render_cmd(**opts: Any) -> None:
     from tamgen.atomic import check_target
 
     out: Path = opts["output"]
     suffix = out.suffix.lower()
-    if opts["turntable"] is None:
-        source = click.get_current_context().get_parameter_source
-        for name in ("orbit", "fps"):
-            if source(name) == click.core.ParameterSource.COMMANDLINE:
-                raise click.UsageError(f"--{name} only applies to a turntable; add "
-                                       "--turntable N (and -o NAME.gif) or drop it")
+    check_render_options(opts)
+    opts["print_frame"] = _print_frame(opts)
     if suffix == ".svg" and opts["turntable"] is None:
         from tamgen.render.app.configure import make_scene
         from tamgen.render.app.outputs import write_svg
 
         return write_svg(opts, make_scene)
-    if isinstance(opts["paper"], str):
-        raise click.BadParameter(f"a paper size ({opts['paper']}) is for .svg output; "
-                                 "give a colour, or write a .svg", param_hint="'--paper'")
     if opts["turntable"] is None and suffix != ".png":
-        raise click.BadParameter(f"{out} must end in .png or .svg (--turntable N: .gif)",
-                                 param_hint="'-o'")
-    if opts["turntable"] is not None and suffix != ".gif":
-        raise click.BadParameter(f"a turntable is an animated GIF; name it .gif, not {out}",
-                                 param_hint="'-o'")
-    check_target(out, opts["force"], folder=False)  # fail before the (slow) rendering, not after
+        raise click.BadParameter(f"{out} must end in .png or .svg (--turntable N: .gif or a "
+                                 "folder)", param_hint="'-o'")
+    if opts["turntable"] is not None and suffix not in (".gif", ""):
+        raise click.BadParameter(f"a turntable is an animated GIF (NAME.gif) or a folder of "
+                                 f"PNGs (a name without a suffix), not {out}", param_hint="'-o'")
+    sequence = opts["turntable"] is not None and suffix == ""
+    check_target(out, opts["force"], folder=sequence)  # fail before the (slow) rendering
+    if opts["passes"]:
+        from tamgen.render.app.passes import pass_paths
+
+        for path in pass_paths(out).values():
+            check_target(path, opts["force"], folder=False)
 
     from tamgen.render.app.configure import make_scene, render_turntable
-    from tamgen.render.app.outputs import write_gif, write_png
+    from tamgen.render.app.outputs import write_gif, write_png, write_sequence
 
-    scene = make_scene(opts, opts["size"])
+    frame = opts["print_frame"]
+    scene = make_scene(opts, frame.size, scale=frame.scale, pack=opts["passes"])
+    alpha = opts["background"] == "transparent"
     if opts["turntable"] is None:
-        write_png(scene.render(), out, opts["force"])
-        say(f"wrote {out}", opts["quiet"])
+        write_png(_paged(scene.render(alpha=alpha), frame, opts), out, opts["force"],
+                  dpi=frame.dpi)
+        wrote = [str(out)]
+        if opts["passes"]:
+            from tamgen.render.app.passes import pass_paths, render_passes
+
+            paths = pass_paths(out)
+            for name, (image, text) in render_passes(scene).items():
+                path = paths[name]
+                write_png(_paged(image, frame, opts, clear=True), path, opts["force"],
+                          dpi=frame.dpi, text=text)
+                wrote.append(path.name)
+        say(f"wrote {', '.join(wrote)}", opts["quiet"])
         return
-    frames = render_turntable(scene, opts["turntable"], opts["orbit"], opts["quiet"])
+    frames = render_turntable(scene, opts["turntable"], opts["orbit"], opts["quiet"],
+                              alpha=alpha)
+    if sequence:
+        write_sequence([_paged(f, frame, opts) for f in frames], out, opts["force"],
+                       dpi=frame.dpi)
+        say(f"wrote {out}/ ({len(frames)} frames: frame-000.png .. "
+            f"frame-{len(frames) - 1:03d}.png)", opts["quiet"])
+        return
     write_gif(frames, out, opts["fps"], opts["force"])
     say(f"wrote {out} ({len(frames)} frames)", opts["quiet"])
+
+
+# Options that only change some outputs: (option, applies?, where it applies).  Given where
+# it changes nothing, an option is a usage mistake (exit 2), as a typo would be: one rule.
+def _sketch(o: dict[str, Any]) -> bool:
+    return o["mode"] == "sketch" or o["passes"]
+
+
+def _svg(o: dict[str, Any]) -> bool:
+    return o["output"].suffix.lower() == ".svg" and o["turntable"] is None
+
+
+RENDER_OPTION_RULES: list[tuple[str, Callable[[dict[str, Any]], bool], str]] = [
+    ("tone", _sketch, "sketch mode (--mode sketch)"),
+    ("contrast", _sketch, "sketch mode (--mode sketch)"),
+    ("no_texture_tone", _sketch, "sketch mode (--mode sketch)"),
+    ("ink", _sketch, "sketch mode (--mode sketch)"),
+    ("uv", _sketch, "sketch mode (--mode sketch)"),
+    ("direction", lambda o: _sketch(o) and o["uv"] == "surface", "--uv surface"),
+    ("tiles", lambda o: _sketch(o) and o["uv"] == "surface", "--uv surface"),
+    ("stroke_scale", lambda o: _sketch(o) and o["uv"] == "screen",
+     "screen coordinates (--uv screen, the default)"),
+    ("ramp", lambda o: o["mode"] == "toon" or o["passes"], "toon mode (--mode toon)"),
+    ("color", lambda o: o["mode"] == "toon" or o["passes"], "toon mode (--mode toon)"),
+    ("threshold", lambda o: o["mode"] == "toon" or o["passes"], "toon mode (--mode toon)"),
+    ("plotter", _svg, "an .svg output"),
+    ("margin", lambda o: _svg(o) or o["dpi"] is not None, "an .svg output or a --dpi page"),
+    ("orbit", lambda o: o["turntable"] is not None, "a turntable (--turntable N)"),
+    ("fps", lambda o: o["turntable"] is not None and o["output"].suffix.lower() == ".gif",
+     "a turntable GIF (--turntable N -o NAME.gif)"),
+    ("passes", lambda o: o["output"].suffix.lower() == ".png" and o["turntable"] is None,
+     "a .png output"),
+]
+
+
+def check_render_options(opts: dict[str, Any]) -> None:
+    """Refuse an option given where it changes nothing (see :data:`RENDER_OPTION_RULES`)."""
+    source = click.get_current_context().get_parameter_source
+    for name, applies, where in RENDER_OPTION_RULES:
+        if source(name) in (None, click.core.ParameterSource.DEFAULT):
+            continue
+        if not applies(opts):
+            flag = "--" + name.replace("_", "-")
+            raise click.UsageError(f"{flag} only applies to {where}; change that or drop {flag}")
+    if opts["background"] == "transparent" and (
+            _svg(opts) or (opts["turntable"] is not None
+                           and opts["output"].suffix.lower() == ".gif")):
+        raise click.UsageError("--background transparent is for PNG output (an SVG has no "
+                               "background; a GIF has no alpha: write a PNG sequence, "
+                               "-o FOLDER)")
+
+
+def _print_frame(opts: dict[str, Any]) -> Any:
+    """The frame ``--size``, ``--scale``, ``--dpi`` and ``--paper`` ask for (usage mistakes: 2)."""
+    from tamgen.render.app.scale import ScaleError, print_frame
+    from tamgen.vector.document import SvgOptionError
+
+    paper = opts["paper"] if isinstance(opts["paper"], str) else None
+    if paper is not None and opts["dpi"] is None and opts["output"].suffix.lower() != ".svg":
+        raise click.BadParameter(f"a paper size ({paper}) is for .svg output or a --dpi page; "
+                                 "give a colour, add --dpi D, or write a .svg",
+                                 param_hint="'--paper'")
+    try:
+        return print_frame(opts["size"], opts["scale"], opts["dpi"], paper, opts["margin"])
+    except (ScaleError, SvgOptionError) as exc:
+        raise click.UsageError(str(exc)) from None
+
+
+def _paged(image: Any, frame: Any, opts: dict[str, Any], clear: bool = False) -> Any:
+    """``image`` on its --dpi page (paper, background or clear around it), else as it is."""
+    if frame.page is None:
+        return image
+    from tamgen.render.app.outputs import on_page
+    from tamgen.render.colors import parse_color
+
+    if image.ndim == 2:  # the depth pass: far
+        fill: tuple[int, ...] = (65535,)
+    elif image.shape[2] == 4:
+        fill = (255, 255, 255, 0) if clear or opts["background"] == "transparent" else (
+            *parse_color(opts["background"] or "white"), 255)
+    else:
+        fill = parse_color(opts["background"] or "white")
+    return on_page(image, frame.page, frame.offset, fill[0] if image.ndim == 2 else fill)
 
 
 @click.command("view")

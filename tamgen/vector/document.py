@@ -91,7 +91,7 @@ class Page:
 
 
 def layout(frame_w: int, frame_h: int, paper: str | None = None,
-           margin_mm: float | None = None) -> Page:
+           margin_mm: float | None = None, pixel_mm: float = PX_MM) -> Page:
     """Fit a frame on paper (centred, inside the margin) or size the page to it.
 
     Parameters
@@ -103,6 +103,9 @@ def layout(frame_w: int, frame_h: int, paper: str | None = None,
         for a landscape frame.  Without it the page is the frame at 96 px per inch.
     margin_mm : float, optional
         Blank border; 10 mm on paper by default, none without paper.
+    pixel_mm : float
+        Without paper: millimetres per frame pixel (96 px per inch; a frame
+        drawn at ``--scale S`` takes ``PX_MM / S``, the 1x drawing's page).
 
     Raises
     ------
@@ -113,8 +116,8 @@ def layout(frame_w: int, frame_h: int, paper: str | None = None,
     if not margin >= 0.0:
         raise SvgOptionError(f"margin {margin_mm} must be zero or more millimetres")
     if paper is None:
-        w, h = frame_w * PX_MM + 2 * margin, frame_h * PX_MM + 2 * margin
-        return Page(w, h, PX_MM, (margin, margin))
+        w, h = frame_w * pixel_mm + 2 * margin, frame_h * pixel_mm + 2 * margin
+        return Page(w, h, pixel_mm, (margin, margin))
     w, h, named = parse_paper(paper)
     if named and (frame_w > frame_h) != (w > h):
         w, h = h, w
