@@ -121,8 +121,13 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
 
     level, tones = _hatching(scene, frame, plotter)
     stats["level"] = level
-    for t, polys in enumerate(tones):
-        paths, alphas = polys
+    pen_px = float(scene.line_width)
+    for t, drawn in enumerate(tones):
+        if plotter:
+            # One pen at the line width: drop strokes (evenly) so that it lays the PNG's ink.
+            costs = [hatching.pen_ink(c, pen_px) for c in drawn.shapes]
+            drawn = drawn.keep(np.flatnonzero(hatching.plotter_keep(drawn.ink, costs)))
+        paths, alphas = drawn.shapes, drawn.alphas
         if plotter:
             style = {"fill": "none", "stroke": ink, "stroke-width": width_attr(pen_mm),
                      "stroke-linecap": "round", "stroke-linejoin": "round"}
@@ -222,8 +227,8 @@ def _layer(name: str, style: dict[str, str], polylines: list[np.ndarray],
 
 
 def _hatching(scene: Scene, frame: FrameBuffers,
-              plotter: bool) -> tuple[int, list[tuple[list[np.ndarray], list[float]]]]:
-    """The mip level drawn and, per tone, its pieces (outlines or centrelines) and opacities."""
+              plotter: bool) -> tuple[int, list[hatching.ToneShapes]]:
+    """The mip level drawn and, per tone, its pieces (outlines or centrelines), opacities, ink."""
     if scene.uv == "surface":
         from .surface_hatching import surface_hatching
 
@@ -233,7 +238,7 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     strokes = hatching.pack_strokes(pack)
     scale = float(scene.stroke_scale) * scene.sketch.depth_scale(scene.zoom)
     level = mip_level(scale, pack.n_levels)
-    out: list[tuple[list[np.ndarray], list[float]]] = [([], []) for _ in range(pack.n_tones)]
+    out = [hatching.ToneShapes() for _ in range(pack.n_tones)]
     covered = np.isfinite(frame.tone)
     if not covered.any():
         return level, out
@@ -267,11 +272,9 @@ def _hatching(scene: Scene, frame: FrameBuffers,
             continue
         batch = batch.take(np.flatnonzero(near))
         pieces = hatching.clip_to_tone(batch, frame.tone)
-        shapes = (hatching.centrelines(batch, pieces) if plotter
-                  else hatching.outlines(batch, pieces))
+        outlines = hatching.outlines(batch, pieces)
+        shapes = hatching.centrelines(batch, pieces) if plotter else outlines
         for k, shape in enumerate(shapes):
             row = pieces.row[k]
-            t = int(batch.tone[row])
-            out[t][0].append(shape)
-            out[t][1].append(float(batch.alpha[row]))
+            out[int(batch.tone[row])].add(shape, float(batch.alpha[row]), outlines[k])
     return level, out

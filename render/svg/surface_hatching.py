@@ -155,8 +155,8 @@ def patch_levels(entries: PatchFaces, size0: int, n_levels: int) -> dict[int, in
 
 
 def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
-                     ) -> tuple[int, list[tuple[list[np.ndarray], list[float]]]]:
-    """The level most of the surface is drawn from and, per tone, its shapes and opacities.
+                     ) -> tuple[int, list[hatching.ToneShapes]]:
+    """The level most of the surface is drawn from and, per tone, its shapes, opacities, ink.
 
     Parameters
     ----------
@@ -173,7 +173,7 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
 
     pack = scene.pack
     assert pack is not None
-    out: list[tuple[list[np.ndarray], list[float]]] = [([], []) for _ in range(pack.n_tones)]
+    out = [hatching.ToneShapes() for _ in range(pack.n_tones)]
     smap = scene.surface_map()
     mesh = smap.mesh  # refined where its edges were long against the patches
     face_px, patch_px = dominant_patch(scene, smap)
@@ -252,11 +252,9 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     if len(pieces.row) == 0:
         return max(levels.values(), key=list(levels.values()).count), out
 
-    shapes, rows = _shapes(batch, pieces, locator, patch_of, size_of, plotter)
-    for shape, r in zip(shapes, rows.tolist()):
-        t = int(batch.tone[r])
-        out[t][0].append(shape)
-        out[t][1].append(float(batch.alpha[r]))
+    shapes, outlines, rows = _shapes(batch, pieces, locator, patch_of, size_of, plotter)
+    for shape, outline, r in zip(shapes, outlines, rows.tolist()):
+        out[int(batch.tone[r])].add(shape, float(batch.alpha[r]), outline)
     counts = np.bincount(np.array(list(levels.values())), minlength=pack.n_levels)
     return int(np.argmax(counts)), out
 
@@ -318,8 +316,9 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opa
 
 def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locator,
             patch_of: np.ndarray, size_of: np.ndarray, plotter: bool
-            ) -> tuple[list[np.ndarray], np.ndarray]:
-    """Pieces as frame-pixel outlines (or centrelines), and the stroke row of each."""
+            ) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
+    """Pieces as frame-pixel shapes (centrelines for a plotter, else outlines), their
+    outlines, and the stroke row of each."""
     piece, u, n_pts = hatching.piece_params(batch, pieces)
     row = pieces.row[piece]
     x, y = batch.axis(row, u)
@@ -338,13 +337,14 @@ def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locat
     located = use >= 0
     entry = np.where(located, entry[np.maximum(use, 0)], -1)
     whole = np.bincount(piece, weights=~located, minlength=len(n_pts)) == 0
+    e = np.maximum(entry, 0)
+    _, left, right, _ = hatching.outline_sides(batch, pieces)
+    outlines = hatching.closed_outlines(locator.to_frame(e, left / size),
+                                        locator.to_frame(e, right / size), n_pts)
     if plotter:
-        pts = locator.to_frame(np.maximum(entry, 0), centre)
-        shapes = np.split(pts, np.cumsum(n_pts)[:-1])
+        shapes = np.split(locator.to_frame(e, centre), np.cumsum(n_pts)[:-1])
     else:
-        _, left, right, _ = hatching.outline_sides(batch, pieces)
-        e = np.maximum(entry, 0)
-        shapes = hatching.closed_outlines(locator.to_frame(e, left / size),
-                                          locator.to_frame(e, right / size), n_pts)
-    keep = np.flatnonzero(whole)
-    return [shapes[k] for k in keep.tolist()], pieces.row[keep]
+        shapes = outlines
+    keep = np.flatnonzero(whole).tolist()
+    return ([shapes[k] for k in keep], [outlines[k] for k in keep],
+            pieces.row[np.array(keep, dtype=np.int64)])

@@ -265,7 +265,8 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
 @click.option("--dpi", type=click.FloatRange(min=10.0, max=4800.0), default=None, metavar="D",
               help="With a paper size (--paper A4, A3, letter, WxHmm): fill the paper inside "
                    "--margin with the --size drawing at D dots per inch (the scale follows); "
-                   "a .png is then the whole page, tagged with its dpi.")
+                   "a .png is then the whole page, tagged with its dpi  [default: no page; 96 "
+                   "dpi, times --scale]")
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
               help="Output .png, .svg (a vector drawing), or with --turntable a .gif or a "
                    "folder (a PNG sequence).")

@@ -16,7 +16,7 @@ the centre): clipping never shortens the taper of what remains.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -421,6 +421,61 @@ def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
         return []
     _, left, right, n_pts = outline_sides(batch, pieces)
     return closed_outlines(left, right, n_pts)
+
+
+@dataclass
+class ToneShapes:
+    """One tone's drawn pieces: outlines (or centrelines) with their opacity and ink.
+
+    ``ink`` is each piece's ink as the raster lays it: its outline's area
+    times its opacity, in drawing pixels squared (what a plotter's pen must
+    match, :func:`plotter_keep`).
+    """
+
+    shapes: list[np.ndarray] = field(default_factory=list)
+    alphas: list[float] = field(default_factory=list)
+    ink: list[float] = field(default_factory=list)
+
+    def add(self, shape: np.ndarray, alpha: float, outline: np.ndarray) -> None:
+        self.shapes.append(shape)
+        self.alphas.append(alpha)
+        self.ink.append(polygon_area(outline) * alpha)
+
+    def keep(self, index: np.ndarray) -> ToneShapes:
+        """Only the pieces ``index`` (in that order)."""
+        idx = [int(i) for i in index]
+        return ToneShapes([self.shapes[i] for i in idx], [self.alphas[i] for i in idx],
+                          [self.ink[i] for i in idx])
+
+
+def polygon_area(poly: np.ndarray) -> float:
+    """Area of a closed polygon (n, 2), shoelace."""
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def pen_ink(centreline: np.ndarray, pen: float) -> float:
+    """Ink a round pen of width ``pen`` lays along a centreline (its length and two caps)."""
+    length = float(np.hypot(*np.diff(centreline, axis=0).T).sum())
+    return length * pen + 0.25 * np.pi * pen * pen
+
+
+def plotter_keep(ink: list[float], pen: list[float]) -> np.ndarray:
+    """Which pieces a fixed pen draws so that its ink matches the raster's: error diffusion.
+
+    Walking the pieces in their order (a tile's strokes one after another,
+    spread over it by the generator), a piece is drawn once the raster's ink
+    owed reaches half of what the pen would lay for it; drawing it pays that.
+    Where the pen is no wider than the strokes' ink, every piece is drawn.
+    """
+    keep = np.zeros(len(ink), dtype=bool)
+    owed = 0.0
+    for i, (want, cost) in enumerate(zip(ink, pen)):
+        owed += want
+        if owed >= 0.5 * cost:
+            keep[i] = True
+            owed -= cost
+    return keep
 
 
 def clip_polygon_to_box(poly: np.ndarray, size: float) -> np.ndarray:
