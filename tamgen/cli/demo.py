@@ -23,7 +23,7 @@ from tamgen.render.web.export import write_viewer
 
 from ..atomic import atomic_dir, check_target
 from ..bundled import BUNDLED_PACKS, bundled_pack_path
-from ..messages import say, warn
+from ..messages import say, waited, warn
 from ..pack import load_pack, write_pack
 from ..progress import progress_bar
 from .options import force_option, quiet_option
@@ -201,8 +201,10 @@ silhouette edges, rendered through OpenGL by {esc(renderer)}. Generated {time.st
         "%Y-%m-%d")}. <a href="overview.png">All in one picture</a>.</p>
 <h2>Live viewer</h2>
 <p>The same shaders in your browser (WebGL2, no server needed): drag to turn the model, right
-or shift drag to move the light, wheel to zoom; pick any bundled model and pack.
-<a href="viewer/index.html">Open it on its own</a>.</p>
+or shift drag to move the light, wheel to zoom; pick any bundled model and pack, and screen
+or surface coordinates (U: the surface column, strokes along the form).
+<a href="viewer/index.html">Open it on its own</a>, or
+<a href="viewer/index.html?uv=surface">on the surface</a>.</p>
 <iframe src="viewer/index.html" title="live viewer: every bundled model and pack"
  width="960" height="600" style="border: 1px solid #ddd; max-width: 100%;"></iframe>
 <h2>Turntable</h2>
@@ -241,8 +243,7 @@ def demo_cmd(output, size, force, quiet):
     each shading), the packs' contact sheets, a turntable GIF, index.html and
     one overview.png.
     """
-    start = time.perf_counter()
     paths = build_gallery(output, force=force, quiet=quiet, size=size)
-    lines = [f"wrote {output} in {time.perf_counter() - start:.0f} s:"]
+    lines = [f"wrote {output} in {waited():.0f} s:"]
     lines += [f"  {key:<9} {paths[key]}" for key in ("index", "overview", "turntable")]
     say("\n".join(lines), quiet)
