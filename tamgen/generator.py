@@ -20,6 +20,7 @@ from .levels import LevelStack
 from .pack import STROKE_IMAGE_NAME, Pack
 from .params import Params, make_params
 from .placement import ScoreFields
+from .stroke_image import coverage_png
 from .strokes import Stroke, load_stroke_image, tone_gain
 
 # A level that cannot reach its target (e.g. asked for more darkness than the
@@ -69,7 +70,7 @@ def generate(preset: str = "pencil", seed: int = 0, params: Params | None = None
     attachments: dict[str, bytes] = {}
     if params.style == "image":
         stroke_image = load_stroke_image(params.stroke_image)
-        attachments[STROKE_IMAGE_NAME] = _coverage_png(stroke_image)
+        attachments[STROKE_IMAGE_NAME] = coverage_png(stroke_image)
 
     images, strokes = _fill(params, seed, stroke_image, progress or (lambda n: None))
     manifest = {
@@ -100,17 +101,6 @@ def _level_steps(params: Params) -> list[int]:
 def progress_steps(params: Params) -> int:
     """How many progress steps :func:`generate` reports."""
     return params.tones * sum(_level_steps(params))
-
-
-def _coverage_png(cover: np.ndarray) -> bytes:
-    import io
-
-    from PIL import Image
-
-    buf = io.BytesIO()
-    grey = np.rint((1.0 - np.clip(cover, 0, 1)) * 255).astype(np.uint8)
-    Image.fromarray(grey, mode="L").save(buf, format="PNG")
-    return buf.getvalue()
 
 
 def _fill(params: Params, seed: int, stroke_image: np.ndarray | None,

@@ -14,6 +14,8 @@ import numpy as np
 from .errors import ParameterError
 from .strokes import STYLES
 
+MIN_WIDTH, MAX_WIDTH = 0.1, 32.0  # stroke width in px
+
 
 def _default_hatching() -> list[dict[str, Any]]:
     return [{"from_tone": 0, "angles": [40.0]},
@@ -164,7 +166,7 @@ class Params:
         lmin, lmax = _pair(self.length_range, "length_range")
         if not 0.0 < lmin <= lmax <= 1.0:
             bad("length_range", "give two tile fractions 0 < shortest <= longest <= 1")
-        if not 0.1 <= self.width <= 32:
+        if not MIN_WIDTH <= self.width <= MAX_WIDTH:
             bad("width", f"{self.width} px is out of range; use 0.1 to 32 px")
         dmin, dmax = _pair(self.darkness_range, "darkness_range")
         if not 0.0 < dmin <= dmax <= 1.0:
@@ -256,10 +258,14 @@ def width_from_stroke_image(path: str, length_range: list[float], size: int) -> 
     """
     from .strokes import load_stroke_image
 
-    cover = load_stroke_image(path)
+    width = stroke_image_width(load_stroke_image(path), length_range, size)
+    return float(min(MAX_WIDTH, max(MIN_WIDTH, round(width, 3))))
+
+
+def stroke_image_width(cover: np.ndarray, length_range: list[float], size: int) -> float:
+    """The width (px, unclamped) that keeps the cleaned stroke image's aspect ratio."""
     rows, cols = cover.shape
-    width = rows / cols * 0.5 * (length_range[0] + length_range[1]) * size
-    return float(min(32.0, max(0.1, round(width, 3))))
+    return rows / cols * 0.5 * (length_range[0] + length_range[1]) * size
 
 
 def _coerce(params: Params) -> None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -207,46 +206,15 @@ def paper_tooth(seed: int, size: int) -> np.ndarray:
     return np.clip(0.5 + 0.3 * noise, 0.0, 1.0)
 
 
-def load_stroke_image(path, data: bytes | None = None) -> np.ndarray:
-    """Coverage of a user's stroke image (a dark stroke on white), cropped to its ink.
+def load_stroke_image(path, data: bytes | None = None,
+                      threshold: float | None = None) -> np.ndarray:
+    """Coverage of a user's stroke image (a dark stroke on paper), cleaned and cropped.
 
-    The stroke is expected to run left to right; a taller-than-wide image is
-    turned so that it does.  With ``data``, the image is decoded from those
-    bytes and ``path`` only names it in messages.
+    The paper is levelled to white, its grain and specks dropped, the image
+    cropped to its ink, and a taller-than-wide image turned to run left to
+    right (:mod:`tamgen.stroke_image`).  With ``data``, the image is decoded
+    from those bytes and ``path`` only names it in messages.
     """
-    import io
+    from .stroke_image import read_stroke_image
 
-    from PIL import Image, UnidentifiedImageError
-
-    from .errors import TamgenError
-
-    if data is None and os.path.exists(path) and not os.path.isfile(path):
-        # A FIFO or a device would block the read, or feed it forever.
-        raise TamgenError(f"stroke image {path} is not a regular file; give a PNG or JPEG "
-                          "of a dark stroke on white")
-    try:
-        with Image.open(path if data is None else io.BytesIO(data)) as im:
-            im.load()
-            if im.mode in ("RGBA", "LA") or (im.mode == "P" and "transparency" in im.info):
-                rgba = im.convert("RGBA")
-                white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
-                im = Image.alpha_composite(white, rgba)
-            grey = np.asarray(im.convert("L"), dtype=np.float64)
-    except FileNotFoundError:
-        raise TamgenError(f"stroke image {path} does not exist; give a PNG or JPEG of a "
-                          "dark stroke on white") from None
-    except (UnidentifiedImageError, OSError) as exc:
-        raise TamgenError(f"stroke image {path} cannot be read ({exc}); give a PNG or JPEG "
-                          "of a dark stroke on white") from None
-    cover = 1.0 - grey / 255.0
-    cover[cover < 0.02] = 0.0
-    rows = np.flatnonzero(cover.max(axis=1) > 0)
-    cols = np.flatnonzero(cover.max(axis=0) > 0)
-    if len(rows) == 0:
-        raise TamgenError(f"stroke image {path} is blank; draw a dark stroke on white")
-    cover = cover[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
-    if cover.shape[0] > cover.shape[1]:
-        cover = cover.T.copy()
-    if min(cover.shape) < 2:
-        cover = np.pad(cover, 1)
-    return cover
+    return read_stroke_image(path, data, threshold).cover

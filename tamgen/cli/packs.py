@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import click
@@ -59,10 +60,17 @@ def _summary(pack, seconds: float | None = None) -> str:
 @click.option("--candidates", type=click.IntRange(1, None),
               help="Random candidates per stroke (best of K)." + _preset_default("candidates"))
 @click.option("--stroke", "stroke_path", type=click.Path(dir_okay=False),
-              help="Your own stroke image (a dark stroke on white, running left to right), "
-                   "stretched to each stroke's length; its width keeps the image's aspect "
-                   "ratio at the mean stroke length (600x30 px at 256 px: 8.3 px); "
-                   "--set width=PX sets it yourself.  [default: the preset's drawn strokes]")
+              help="Your own stroke image (a dark stroke on light paper, a scan or photo; "
+                   "running left to right), stretched to each stroke's length: its paper is "
+                   "levelled to white and it is cropped to its ink; its width keeps the "
+                   "ink's aspect ratio at the mean stroke length (600x30 px at 256 px: "
+                   "8.3 px); --set width=PX sets it yourself.  [default: the preset's drawn "
+                   "strokes]")
+@click.option("--stroke-threshold", type=click.FloatRange(0.0, 1.0, max_open=True),
+              default=None, metavar="T",
+              help="--stroke: coverage (0..1) below which the scan counts as paper, after "
+                   "its paper is levelled to white  [default: three of the paper's own "
+                   "deviations, at least 0.02]")
 @click.option("--seed", type=click.IntRange(0, None), default=0, show_default=True,
               help="Random seed: the same seed and parameters give a byte-identical pack.")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
@@ -74,8 +82,8 @@ def _summary(pack, seconds: float | None = None) -> str:
               help="Pack folder to write.")
 @force_option()
 @quiet_option()
-def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path, seed, sets,
-                 name, output, force, quiet):
+def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path,
+                 stroke_threshold, seed, sets, name, output, force, quiet):
     """Generate a tonal art map pack into OUTPUT, after Praun, Hoppe, Webb, Finkelstein 2001.
 
     Columns are tones light to dark, rows mip levels fine to coarse; every
@@ -91,26 +99,79 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
                        ("min_size", min_size), ("candidates", candidates)):
         if value is not None:
             overrides[key] = value
-    if stroke_path is not None:
-        if not Path(stroke_path).is_file():
-            raise ParameterError(f"--stroke: {stroke_path} does not exist; give a PNG or JPEG "
-                                 "of a dark stroke on white")
-        from ..strokes import load_stroke_image
+    if stroke_threshold is not None and stroke_path is None:
+        raise click.UsageError("--stroke-threshold only applies to a stroke image; add "
+                               "--stroke PATH or drop --stroke-threshold")
+    with tempfile.TemporaryDirectory(prefix="tamgen-stroke-") as tmp:
+        scan = None
+        if stroke_path is not None:
+            scan = _read_stroke(stroke_path, stroke_threshold, quiet)
+            # The generator draws with the cleaned stroke (cleaning it again changes nothing).
+            cleaned = Path(tmp) / "stroke.png"
+            from ..stroke_image import coverage_png
 
-        try:  # unreadable or blank is the same usage mistake as missing (exit 2)
-            load_stroke_image(stroke_path)
-        except TamgenError as exc:
-            raise ParameterError(f"--stroke: {exc}") from None
-        overrides["style"] = "image"
-        overrides["stroke_image"] = str(stroke_path)
-    params = make_params(preset, overrides)
-    check_target(output, force, folder=True)
-    with progress_bar(progress_steps(params), "generating", quiet) as bar:
-        pack = generate(preset=preset, seed=seed, params=params, progress=bar.update)
+            cleaned.write_bytes(coverage_png(scan.cover))
+            overrides["style"] = "image"
+            overrides["stroke_image"] = str(cleaned)
+        params = make_params(preset, overrides)
+        if scan is not None and "width" not in overrides:
+            _warn_clamped_width(stroke_path, scan.cover, params)
+        _warn_preview_tones(params.tones)
+        check_target(output, force, folder=True)
+        with progress_bar(progress_steps(params), "generating", quiet) as bar:
+            pack = generate(preset=preset, seed=seed, params=params, progress=bar.update)
     pack.manifest["name"] = name or preset
     write_pack(pack, output, force=force)
     say(f"wrote {output}: {_summary(pack, waited())}; "
         f"check it with `tamgen inspect {output}`", quiet)
+
+
+def _read_stroke(path: str, threshold: float | None, quiet: bool):
+    """The user's stroke image, cleaned; its warnings and what was done, on stderr."""
+    from ..stroke_image import read_stroke_image
+
+    if not Path(path).is_file():
+        raise ParameterError(f"--stroke: {path} does not exist; give a PNG or JPEG of a dark "
+                             "stroke on white")
+    try:  # unreadable or blank is the same usage mistake as missing (exit 2)
+        scan = read_stroke_image(path, threshold=threshold)
+    except TamgenError as exc:
+        raise ParameterError(f"--stroke: {exc}") from None
+    for note in scan.notes:
+        warn(note)
+    h, w = scan.source_shape
+    if scan.levelled or scan.cover.size < 0.5 * h * w:
+        levelled = (f"paper at grey {scan.paper:.0f} +- {scan.noise:.0f} levelled to white, "
+                    if scan.levelled else "")
+        say(f"note: stroke image {path}: {levelled}ink below {100 * scan.threshold:.0f}% "
+            f"coverage taken as paper (--stroke-threshold), cropped from {w}x{h} to its ink, "
+            f"{scan.cover.shape[1]}x{scan.cover.shape[0]} px", quiet)
+    return scan
+
+
+def _warn_clamped_width(path: str, cover, params) -> None:
+    """A warning when the stroke image's aspect ratio asks for a width out of range."""
+    from ..params import MAX_WIDTH, MIN_WIDTH, stroke_image_width
+
+    wanted = stroke_image_width(cover, params.length_range, params.size)
+    if not MIN_WIDTH <= wanted <= MAX_WIDTH:
+        warn(f"stroke image {path}: its ink ({cover.shape[1]}x{cover.shape[0]} px) asks for "
+             f"strokes {wanted:.1f} px wide at {params.size} px; clamped to {params.width:g} "
+             f"px, so they are {'thinner' if wanted > MAX_WIDTH else 'wider'} than the image; "
+             "crop it closer to its ink, change --size, or set --set width=PX")
+
+
+def _warn_preview_tones(tones: int) -> None:
+    """A warning when the previewer cannot show every tone of the pack."""
+    if tones <= 8:
+        return
+    from tamgen.render.materials.textures import MAX_TAM_TEXTURES, TONES_PER_TEXTURE
+
+    most = MAX_TAM_TEXTURES * TONES_PER_TEXTURE
+    if tones > most:
+        warn(f"{tones} tones: the pack is written, but `tamgen render` and `view` draw at "
+             f"most {most} tones (exports take them all); use --tones {most} or fewer to "
+             "preview it")
 
 
 @click.command("inspect")
