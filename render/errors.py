@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from tamgen.errors import TamgenError
+from tamgen.errors import InputNotFoundError, TamgenError
 
 
 class RenderError(TamgenError):
@@ -15,6 +15,10 @@ class GLUnavailableError(RenderError):
 
 class MeshError(RenderError):
     """A mesh file or model name cannot be turned into triangles."""
+
+
+class MeshNotFoundError(MeshError, InputNotFoundError):
+    """The mesh file or bundled model named does not exist (a usage mistake, exit 2)."""
 
 
 class MeshWarning(UserWarning):

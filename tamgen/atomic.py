@@ -25,7 +25,13 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from .errors import NotOwnedError, OutputExistsError, ParameterError, TamgenError
+from .errors import (
+    InputNotFoundError,
+    NotOwnedError,
+    OutputExistsError,
+    ParameterError,
+    TamgenError,
+)
 from .ownership import not_owned_reason, owned_by_tamgen, write_record
 
 __all__ = ["atomic_dir", "atomic_file", "check_target", "owned_by_tamgen"]
@@ -85,7 +91,7 @@ def check_target(target: str | os.PathLike, force: bool, folder: bool | None = N
         shown = target.parent if str(target.parent) not in ("", ".") else parent
         if parent.exists():
             raise TamgenError(f"{shown} is a file, not a folder; give an output inside a folder")
-        raise TamgenError(f"the folder {shown} does not exist; create it first")
+        raise InputNotFoundError(f"the folder {shown} does not exist; create it first")
     return target
 
 

@@ -26,8 +26,14 @@ def pack_params(pack: Pack) -> Params:
     """The generator parameters recorded in a pack's manifest."""
     data = pack.manifest.get("params")
     if not isinstance(data, dict) or pack.strokes is None:
-        raise PackError(f"pack {pack.name} has no strokes.json and parameters; only packs "
-                        "made by `tamgen generate` can be re-baked")
+        # Name what is missing: a pack that lost its manifest still has its strokes.
+        missing = [name for name, absent in (
+            ("manifest.json (with the generator's parameters)",
+             pack.manifest.get("hand_made") or "params" not in pack.manifest),
+            ("strokes.json", pack.strokes is None)) if absent]
+        raise PackError(f"pack {pack.name} has no {' and no '.join(missing)}; only a pack made "
+                        "by `tamgen generate`, with both files, can be re-baked: regenerate it "
+                        "or copy the missing file back")
     try:
         return Params(**data)
     except TypeError as exc:

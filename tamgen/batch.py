@@ -32,7 +32,7 @@ from typing import Any
 
 from .batch_index import INDEX_FORMAT, INDEX_JSON, pack_manifest, write_index
 from .batch_spec import BatchJob
-from .errors import TamgenError
+from .errors import InputNotFoundError, TamgenError
 from .pack import write_pack
 
 
@@ -212,7 +212,7 @@ def _check_folder(out: Path) -> Path:
         return out
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
-        raise TamgenError(f"the folder {parent} does not exist; create it first")
+        raise InputNotFoundError(f"the folder {parent} does not exist; create it first")
     return out
 
 

@@ -27,7 +27,7 @@ import numpy as np
 from PIL import Image
 
 from .atomic import atomic_dir
-from .errors import PackError
+from .errors import PackError, PackNotFoundError
 
 FORMAT_NAME = "tamgen-pack"
 FORMAT_VERSION = 1
@@ -217,19 +217,16 @@ def load_pack(path: str | os.PathLike) -> Pack:
 
     path = resolve_pack(os.fspath(path))
     if not path.exists():
-        raise PackError(f"pack {path} does not exist; make one with `tamgen generate -o {path}` "
-                        "(or tamgen.write_pack)")
+        raise PackNotFoundError(_not_found(path))
     if not path.is_dir():
-        raise PackError(f"pack {path} is not a folder; a pack is a folder of "
-                        "tone{t}_mip{m}.png images")
+        raise PackError(_not_a_pack(path))
     found: dict[tuple[int, int], Path] = {}
     for entry in path.iterdir():
         match = _IMAGE_RE.match(entry.name)
         if match:
             found[(int(match.group(1)), int(match.group(2)))] = entry
     if not found:
-        raise PackError(f"pack {path} holds no tone{{t}}_mip{{m}}.png images; "
-                        "generate one with `tamgen generate`")
+        raise PackError(_not_a_pack(path))
 
     manifest: dict[str, Any] = {}
     if (path / "manifest.json").exists():
@@ -292,6 +289,47 @@ def load_pack(path: str | os.PathLike) -> Pack:
                     "hand_made": True}
     return Pack(images=images, manifest=manifest, strokes=strokes, path=path,
                 attachments=attachments)
+
+
+def _not_found(path: Path) -> str:
+    """A missing pack: how to make it (a preset's name makes that preset's pack)."""
+    from .bundled import BUNDLED_PACKS
+    from .params import PRESETS
+
+    name = str(path)
+    if name in PRESETS:
+        return (f"pack {name} does not exist: {name} is a preset, not a bundled pack (bundled: "
+                f"{', '.join(BUNDLED_PACKS)}); make it with `tamgen generate --preset {name} "
+                f"-o {name}`")
+    return (f"pack {name} does not exist; make one with `tamgen generate -o {name}` "
+            f"(or tamgen.write_pack), or use a bundled pack: {', '.join(BUNDLED_PACKS)}")
+
+
+def _not_a_pack(path: Path) -> str:
+    """What a file or folder given as a pack is instead, and what to give."""
+    if path.is_file():
+        if path.suffix.lower() == ".zip":
+            return (f"{path} is a zip archive, not a pack folder; unzip it and give the folder "
+                    "it holds")
+        return (f"pack {path} is a file, not a folder; a pack is a folder of "
+                "tone{t}_mip{m}.png images")
+    manifest = path / "manifest.json"
+    if manifest.is_file():
+        try:
+            data = json.loads(manifest.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+            data = None
+        if isinstance(data, dict) and data.get("format") == "tamgen-export":
+            return (f"{path} is a pack exported as {data.get('export', 'an engine format')}, "
+                    "not a pack folder; give the pack it was exported from")
+    packs = sorted(p.name for p in path.iterdir()
+                   if p.is_dir() and any(p.glob("tone*_mip*.png")))
+    if packs:
+        shown = ", ".join(packs[:4]) + (", ..." if len(packs) > 4 else "")
+        return (f"{path} holds packs ({shown}), not a pack's images; give one of them, e.g. "
+                f"{path / packs[0]}")
+    return (f"pack {path} holds no tone{{t}}_mip{{m}}.png images; give a pack folder, or "
+            "generate one with `tamgen generate`")
 
 
 def _read_attachments(folder: Path, manifest: dict[str, Any]) -> dict[str, bytes]:

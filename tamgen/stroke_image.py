@@ -93,7 +93,7 @@ def read_stroke_image(path, data: bytes | None = None,
 def _decode(path, data: bytes | None) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
-    from .errors import TamgenError
+    from .errors import InputNotFoundError, TamgenError
 
     if data is None and os.path.exists(path) and not os.path.isfile(path):
         # A FIFO or a device would block the read, or feed it forever.
@@ -108,7 +108,7 @@ def _decode(path, data: bytes | None) -> np.ndarray:
                 im = Image.alpha_composite(white, rgba)
             return np.asarray(im.convert("L"), dtype=np.float64)
     except FileNotFoundError:
-        raise TamgenError(f"stroke image {path} does not exist; give a PNG or JPEG of a "
+        raise InputNotFoundError(f"stroke image {path} does not exist; give a PNG or JPEG of a "
                           "dark stroke on white") from None
     except (UnidentifiedImageError, OSError) as exc:
         raise TamgenError(f"stroke image {path} cannot be read ({exc}); give a PNG or JPEG "
@@ -191,10 +191,15 @@ def clean(grey: np.ndarray, name: str, threshold: float | None = None) -> Stroke
 
 
 def coverage_png(cover: np.ndarray) -> bytes:
-    """The coverage as the grey PNG a pack carries (``stroke.png``: ink dark on white)."""
+    """The coverage as the grey PNG a pack carries (``stroke.png``: ink dark on white).
+
+    A pixel of white paper goes round it: a stroke whose ink fills its crop
+    (a solid bar) would otherwise have no paper to find when it is read back,
+    and be taken for grey paper itself.  Read back, the border is cropped away.
+    """
     from PIL import Image
 
     buf = io.BytesIO()
-    grey = np.rint((1.0 - np.clip(cover, 0, 1)) * 255).astype(np.uint8)
+    grey = np.rint((1.0 - np.clip(np.pad(cover, 1), 0, 1)) * 255).astype(np.uint8)
     Image.fromarray(grey, mode="L").save(buf, format="PNG")
     return buf.getvalue()

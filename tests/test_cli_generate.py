@@ -148,7 +148,7 @@ def test_usage_mistakes_exit_2_with_one_line(tmp_path, monkeypatch, capsys, argv
 def test_failures_exit_1_with_one_line(tmp_path, small_pack_dir, capsys):
     missing = tmp_path / "nothing"
     code, _, err = run(["inspect", str(missing)], capsys)
-    assert code == 1 and "does not exist" in err
+    assert code == 2 and "does not exist" in err  # named but not there: a usage mistake
     assert_one_line_error(err)
 
     corrupt = tmp_path / "corrupt"

@@ -110,7 +110,7 @@ def test_a_pack_that_fails_to_load_is_one_line(tmp_path, pack_dir, capsys, damag
         target.write_text("hello")
     out = tmp_path / "out"
     code, _, stderr = run(["export", str(target), "--format", "dds", "-o", str(out)], capsys)
-    assert code == 1
+    assert code == (2 if damage == "missing" else 1)  # named but not there: a usage mistake
     assert_one_error_line(stderr)
     assert not out.exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]
@@ -224,6 +224,6 @@ def test_failure_mid_write_with_force_keeps_the_old_output(tmp_path, pack_dir, c
 def test_output_in_a_missing_folder_is_one_line(tmp_path, pack_dir, capsys):
     out = tmp_path / "no" / "such" / "out.zip"
     code, _, stderr = run(["export", str(pack_dir), "-f", "zip", "-o", str(out)], capsys)
-    assert code == 1
+    assert code == 2  # a folder that is not there: a usage mistake
     assert_one_error_line(stderr, "does not exist", "create it")
     assert not (tmp_path / "no").exists()

@@ -186,7 +186,7 @@ def test_bad_input_is_one_line(tmp_path, capsys):
     cases = [
         (["--mesh", empty], 1),
         (["--mesh", line], 1),                  # faces, but none with area
-        (["--mesh", tmp_path / "missing.obj"], 1),
+        (["--mesh", tmp_path / "missing.obj"], 2),  # not there: a usage mistake
         (["--uv", "mesh"], 1),                  # the goblet has no UVs
         (["--uv", "screen"], 2),
         (["--also", "ink"], 2),
@@ -197,7 +197,7 @@ def test_bad_input_is_one_line(tmp_path, capsys):
         out = tmp_path / "x.glb"
         code, _, err = run(["export", "pencil", "-f", "gltf", "-o", out, *extra], capsys)
         assert code == want, (extra, err)
-        one_line(err) if want == 1 else None
+        one_line(err)
         assert "Traceback" not in err
         assert not out.exists(), extra
     # Options of a mesh export are refused by the formats that take no mesh.

@@ -82,11 +82,12 @@ def bad_inputs(tmp_path, pack_dir):
     existing.write_bytes(b"keep me")
     out = str(tmp_path / "out.png")
     return {
-        "missing mesh": (["render", str(tmp_path / "nope.obj"), "-o", out], 1, "does not exist"),
+        # Exit 2: the command line names something that is not there (a usage mistake).
+        "missing mesh": (["render", str(tmp_path / "nope.obj"), "-o", out], 2, "does not exist"),
         "corrupt mesh": (["render", str(corrupt), "-o", out], 1, "cannot read mesh"),
         "empty mesh": (["render", str(empty), "-o", out], 1, "empty"),
-        "unknown model": (["render", "teapot", "-o", out], 1, "unknown model 'teapot'"),
-        "missing pack": (["render", "--tam", str(tmp_path / "nopack"), "-o", out], 1,
+        "unknown model": (["render", "teapot", "-o", out], 2, "unknown model 'teapot'"),
+        "missing pack": (["render", "--tam", str(tmp_path / "nopack"), "-o", out], 2,
                          "does not exist"),
         "bad pack": (["render", "--tam", str(incomplete), "-o", out], 1, "incomplete"),
         "bad size": (["render", "--size", "big", "-o", out], 2, "WIDTHxHEIGHT"),
@@ -98,7 +99,7 @@ def bad_inputs(tmp_path, pack_dir):
         "existing output": (["render", "-o", str(existing)], 1, "already exists"),
         "gif without turntable": (["render", "-o", str(tmp_path / "a.gif")], 2, ".png"),
         "png turntable": (["render", "--turntable", "3", "-o", out], 2, ".gif"),
-        "output folder missing": (["render", "-o", str(tmp_path / "no" / "a.png")], 1,
+        "output folder missing": (["render", "-o", str(tmp_path / "no" / "a.png")], 2,
                                   "does not exist"),
     }
 
@@ -167,7 +168,7 @@ def test_help_states_the_conventions(capsys):
 def test_a_missing_file_with_an_unknown_suffix_is_not_called_a_model(capsys, tmp_path):
     code, _, err = run(capsys, "render", str(tmp_path / "scan.xyz"), "-o",
                        str(tmp_path / "a.png"))
-    assert code == 1 and "does not exist" in err and "unknown model" not in err
+    assert code == 2 and "does not exist" in err and "unknown model" not in err
 
 
 def test_render_up_option_and_its_help(tmp_path, capsys):

@@ -34,6 +34,10 @@ def write_svg(opts: dict[str, Any], make_scene: Callable[[dict[str, Any], tuple[
     if opts["mode"] != "sketch":
         raise click.BadParameter(f"SVG output draws sketch mode only, not {opts['mode']}; "
                                  "use --mode sketch, or write a .png", param_hint="'-o'")
+    if opts["uv"] not in ("screen", "surface"):
+        raise click.BadParameter(f"SVG output maps the pack with screen or surface "
+                                 f"coordinates, not --uv {opts['uv']}; use --uv screen or --uv "
+                                 "surface, or write a .png", param_hint="'-o'")
     paper = opts["paper"] if isinstance(opts["paper"], str) else None  # else a colour
     frame = opts["print_frame"]
     pixel_mm = PX_MM / frame.scale  # without paper: the 1x drawing's page

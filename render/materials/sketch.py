@@ -197,8 +197,9 @@ class SketchMaterial(Material):
         assert self._textures is not None
         mesh_uv = self.uv == "mesh"
         if mesh_uv and frame.mesh.uv is None:
-            raise RenderError(f"{frame.mesh.name} has no texture coordinates; "
-                              "use uv 'screen' (screen-space coordinates)")
+            raise RenderError(f"{frame.mesh.name} has no texture coordinates for --uv mesh; "
+                              "use --uv screen or --uv surface (in Python: scene.uv = "
+                              "'screen')")
         modulate = self.modulation(frame.mesh, frame.base_texture)
         surface_uv = self.uv == "surface"
         # Back-side tones only for meshes whose back faces can show.

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import MeshError, MeshWarning
+from ..errors import MeshError, MeshNotFoundError, MeshWarning
 from . import normals as shading
 from .data import MeshData
 
@@ -100,19 +100,51 @@ def read_mesh_file(path: str | os.PathLike) -> list[trimesh.Trimesh]:
 
     path = Path(path)
     if not path.exists():
-        raise MeshError(f"mesh {path} does not exist; give a mesh file or a bundled model "
-                        "(see `tamgen models`)")
+        raise MeshNotFoundError(f"mesh {path} does not exist; give a mesh file or a bundled "
+                                "model (see `tamgen models`)")
     if path.is_dir():
         raise MeshError(f"{path} is a folder; give a mesh file ({', '.join(MESH_SUFFIXES)})")
     if path.stat().st_size == 0:
         raise MeshError(f"mesh {path} is empty; re-export it")
     try:
-        loaded = trimesh.load(str(path), process=True)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            loaded = trimesh.load(str(path), process=True)
+        for w in caught:
+            if not issubclass(w.category, RuntimeWarning):
+                warnings.warn(w.message, w.category, stacklevel=2)
+        if any(issubclass(w.category, RuntimeWarning) for w in caught):
+            # trimesh merges vertices on a 1e-8 grid in int64: coordinates beyond about
+            # 1e10 overflow it (numpy's "invalid value encountered in cast"), and vertices
+            # could merge wrongly.  prepare() normalises the raw file instead.
+            loaded = trimesh.load(str(path), process=False)
     except Exception as exc:  # trimesh's loaders raise anything from ValueError to KeyError
         detail = " ".join(str(exc).split())[:160] or type(exc).__name__
         raise MeshError(f"cannot read mesh {path} ({detail}); check the file or re-export it "
                         f"as one of {', '.join(MESH_SUFFIXES)}") from None
-    return _geometries(loaded, f"mesh {path}")
+    geoms = _geometries(loaded, f"mesh {path}")
+    if not sum(len(g.faces) for g in geoms) and _has_non_finite(path):
+        # trimesh drops faces on NaN or infinite vertices while loading: say why none are left.
+        raise MeshError(f"every face of mesh {path} has a vertex with a NaN or infinite "
+                        "coordinate; fix those vertices or re-export the mesh")
+    return geoms
+
+
+def _has_non_finite(path: Path) -> bool:
+    """Whether the file's own faces, read without trimesh's clean-up, use a non-finite vertex."""
+    import trimesh
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            raw = _geometries(trimesh.load(str(path), process=False), str(path))
+    except Exception:  # the processed read worked; this one is only for the message
+        return False
+    for geom in raw:
+        verts, faces = np.asarray(geom.vertices), np.asarray(geom.faces, dtype=np.int64)
+        if len(faces) and not np.isfinite(verts[faces.ravel()]).all():
+            return True
+    return False
 
 
 def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") -> MeshData:
@@ -135,6 +167,7 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
     pos_parts, nrm_parts, face_parts, uv_parts, col_parts = [], [], [], [], []
     textures = []
     offset = 0
+    non_finite = 0  # faces dropped for a NaN or infinite vertex
     for geom in geoms:
         verts = np.asarray(geom.vertices, dtype=np.float64)
         faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
@@ -143,6 +176,7 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         if faces.min() < 0 or faces.max() >= len(verts):
             raise MeshError(f"{name} has faces that index missing vertices; re-export it")
         face_ok = np.isfinite(verts).all(axis=1)[faces].all(axis=1)
+        non_finite += int((~face_ok).sum())
         faces = faces[face_ok]
         normals = _carried_normals(geom)
         uv, colors = _visual_arrays(geom)
@@ -165,7 +199,13 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
         col_parts.append(colors)
         offset += len(verts)
     if not face_parts or sum(len(f) for f in face_parts) == 0:
+        if non_finite:
+            raise MeshError(f"every face of {name} has a vertex with a NaN or infinite "
+                            "coordinate; fix those vertices or re-export the mesh")
         raise MeshError(f"{name} has no faces; give a mesh with triangles")
+    if non_finite:
+        warnings.warn(MeshWarning(f"{name}: dropped {non_finite} faces whose vertices have NaN "
+                                  "or infinite coordinates"), stacklevel=2)
 
     positions = np.concatenate(pos_parts)
     faces = np.concatenate(face_parts)
@@ -174,7 +214,10 @@ def prepare(geoms: trimesh.Trimesh | list[trimesh.Trimesh], name: str = "mesh") 
     lo = positions[used].min(axis=0)
     hi = positions[used].max(axis=0)
     centre = (lo + hi) / 2.0
-    radius = float(np.sqrt(((positions[used] - centre) ** 2).sum(axis=1).max()))
+    # Measured in units of the largest offset, so that 1e200 coordinates do not overflow.
+    offsets = positions[used] - centre
+    span = float(np.abs(offsets).max())
+    radius = span * float(np.sqrt(((offsets / span) ** 2).sum(axis=1).max())) if span else 0.0
     if not np.isfinite(radius) or radius <= 0.0:
         raise MeshError(f"{name} has no extent (all vertices at one point); check the file")
     positions = np.where(np.isfinite(positions), (positions - centre) / radius, 0.0)

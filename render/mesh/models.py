@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import MeshError
+from ..errors import MeshError, MeshNotFoundError
 from .shapes import cc_cube, cross, fractal, goblet, spring
 from .vehicles import vw, x29
 
@@ -72,7 +72,7 @@ def load_model(name: str) -> trimesh.Trimesh:
         For an unknown name, listing the known ones.
     """
     if name not in _MODELS:
-        raise MeshError(f"unknown model {name!r}; choose one of {', '.join(_MODELS)} "
+        raise MeshNotFoundError(f"unknown model {name!r}; choose one of {', '.join(_MODELS)} "
                         "or give a mesh file")
     model = _cached(name)
     copy = model.copy()

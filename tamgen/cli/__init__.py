@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import re
 import sys
+from typing import Any
 
 import click
 
@@ -33,7 +34,7 @@ COMMANDS = {
                "Render MESH (a mesh file: OBJ, PLY, STL, OFF, GLB, glTF) or a bundled MODEL "
                "(see `tamgen models`; default goblet) to a PNG, an SVG drawing (-o x.svg: "
                "hatching and lines as vector paths, one Inkscape layer per tone and line "
-               "set), or a turntable GIF."),
+               "set), or a turntable (GIF or PNG sequence)."),
     "view": ("tamgen.cli.render:view_cmd",
              "Open a window showing MESH or a bundled MODEL (default goblet) with a pack; the "
              "pack is reloaded when it changes on disk."),
@@ -65,6 +66,16 @@ class LazyGroup(click.Group):
             return None
         module_name, attr = COMMANDS[cmd_name][0].split(":")
         return getattr(importlib.import_module(module_name), attr)
+
+    def resolve_command(self, ctx: click.Context, args: list[str]) -> Any:
+        name = args[0] if args else ""
+        if name not in COMMANDS and not name.startswith("-"):
+            import difflib
+
+            close = difflib.get_close_matches(name, list(COMMANDS), n=1, cutoff=0.6)
+            hint = f"did you mean `tamgen {close[0]}`?" if close else "see `tamgen --help`"
+            raise click.UsageError(f"no such command {name!r}; {hint}")
+        return super().resolve_command(ctx, args)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         # Click cuts each description to the terminal width with "..."; show the
@@ -109,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(exc.exit_code)
     except click.UsageError as exc:
         hint = ""
-        if exc.ctx is not None:
+        if exc.ctx is not None and "`tamgen" not in exc.format_message():
             hint = f" (see `{exc.ctx.command_path} --help`)"
         click.echo(f"tamgen: error: {_one_line(exc.format_message())}{hint}", err=True)
         sys.exit(exc.exit_code)

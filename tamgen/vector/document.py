@@ -15,7 +15,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..errors import TamgenError
+from ..errors import UsageMistake
 from ..ownership import XML_SIGNATURE
 
 SUBUNITS = 100  # integer coordinates per document unit
@@ -32,10 +32,8 @@ PAPER_SIZES = {
 _CUSTOM = re.compile(r"\s*(\d+(?:\.\d+)?)\s*[xX]\s*(\d+(?:\.\d+)?)\s*mm\s*")
 
 
-class SvgOptionError(TamgenError):
+class SvgOptionError(UsageMistake):
     """A paper, margin or other SVG option that cannot work: a usage mistake (exit 2)."""
-
-    exit_code = 2
 
 
 def parse_paper(text: str) -> tuple[float, float, bool]:
