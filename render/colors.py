@@ -79,8 +79,8 @@ def parse_ramp(value: str | os.PathLike | Sequence[ColorLike] | np.ndarray) -> n
         return row[::-1].copy()
     if isinstance(value, str) and "," not in value and (
             Path(value).suffix.lower() in _IMAGE_SUFFIXES or os.sep in value):
-        raise InputNotFoundError(f"ramp image {value} does not exist; give an image file, or colours "
-                          "lit first such as '#f0c080,#805020'")
+        raise InputNotFoundError(f"ramp image {value} does not exist; give an image file, or "
+                                 "colours lit first such as '#f0c080,#805020'")
     parts = value.split(",") if isinstance(value, str) else list(value)
     colors = [parse_color(p) for p in parts if not (isinstance(p, str) and not p.strip())]
     if len(colors) < 2:

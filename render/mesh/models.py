@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import MeshError, MeshNotFoundError
+from ..errors import MeshNotFoundError
 from .shapes import cc_cube, cross, fractal, goblet, spring
 from .vehicles import vw, x29
 
