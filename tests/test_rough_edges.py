@@ -212,3 +212,37 @@ def test_view_names_the_folder(packs):
                           capture_output=True, text=True, timeout=120, env=env)
     assert proc.returncode == 0, proc.stderr
     assert "pack mypack;" in proc.stderr and "pack pencil" not in proc.stderr
+
+
+# ------------------------------------------------------------------ ignored options (item 5)
+
+@pytest.mark.parametrize("args, flag", [
+    (["--plotter"], "--plotter"),
+    (["--margin", "5"], "--margin"),
+    (["--mode", "toon", "--tone", "blend"], "--tone"),
+    (["--mode", "toon", "--uv", "surface"], "--uv"),
+    (["--tiles", "4"], "--tiles"),
+    (["--uv", "surface", "--stroke-scale", "2"], "--stroke-scale"),
+    (["--ramp", "red,blue"], "--ramp"),
+    (["--fps", "10"], "--fps"),
+])
+def test_an_option_that_changes_nothing_is_a_usage_mistake(capsys, tmp_path, args, flag):
+    out = tmp_path / "x.png"
+    code, _, err = run(capsys, "render", "--size", "32x32", *args, "-o", out)
+    line = one_line(err)
+    assert code == 2 and f"{flag} only applies to" in line and f"drop {flag}" in line
+    assert not out.exists()
+
+
+def test_a_repeated_tam_is_a_usage_mistake(capsys, tmp_path):
+    code, _, err = run(capsys, "render", "--tam", "pencil", "--tam", "ink", "-o",
+                       tmp_path / "x.png")
+    assert code == 2 and "given 2 times (pencil, ink); give one pack" in one_line(err)
+
+
+def test_the_same_options_where_they_apply_are_taken(capsys, tmp_path):
+    for args in (["--mode", "toon", "--ramp", "red,blue"], ["--uv", "surface", "--tiles", "4"],
+                 ["--tone", "blend", "--stroke-scale", "2"]):
+        code, _, err = run(capsys, "render", "--size", "32x32", *args, "-o",
+                           tmp_path / "x.png", "--force", "-q")
+        assert code == 0, (args, err)
