@@ -2,9 +2,13 @@
 // Cartoon shading (Lake, Marshall, Harris, Blackstein, NPAR 2000): the
 // per-vertex light intensity is the coordinate into a tiny ramp texture.
 // Defines: PER_PIXEL (0 or 1: light per pixel, so the shadow boundary follows
-// a smooth curve instead of the triangles).
+// a smooth curve instead of the triangles); BASE_TEXTURE (0 or 1: the mesh's
+// base-colour texture tints the bands).
 #ifndef PER_PIXEL
 #define PER_PIXEL 0
+#endif
+#ifndef BASE_TEXTURE
+#define BASE_TEXTURE 0
 #endif
 #include "lighting.glsl"
 #include "toon_ramp.glsl"
@@ -17,6 +21,10 @@ uniform float u_use_vertex_color; // 1: tint the ramp by the mesh's colours
 in vec3 in_position;
 in vec3 in_normal;
 in vec3 in_color;
+#if BASE_TEXTURE
+in vec2 in_uv;
+out vec2 v_base_uv;
+#endif
 
 #if PER_PIXEL
 out vec3 v_normal;
@@ -36,4 +44,7 @@ void main() {
     v_u.y = toonCoordinate(diffuseIntensity(-normal_eye));
 #endif
     v_color = mix(vec3(1.0), in_color, u_use_vertex_color);
+#if BASE_TEXTURE
+    v_base_uv = in_uv;
+#endif
 }

@@ -246,3 +246,45 @@ def test_the_same_options_where_they_apply_are_taken(capsys, tmp_path):
         code, _, err = run(capsys, "render", "--size", "32x32", *args, "-o",
                            tmp_path / "x.png", "--force", "-q")
         assert code == 0, (args, err)
+
+
+# ------------------------------------------------------------------ toon textures (item 1)
+
+def _textured(tmp_path, kind: str):
+    """A box whose front face shows a texture: left half red, right half blue."""
+    import trimesh
+    from PIL import Image
+
+    texture = np.zeros((64, 64, 3), np.uint8)
+    texture[:, :32], texture[:, 32:] = (220, 40, 40), (40, 60, 220)
+    box = trimesh.creation.box()
+    uv = np.c_[box.vertices[:, 0] + 0.5, box.vertices[:, 1] + 0.5]
+    if kind == "glb":  # a PBR material with a baseColorTexture and no baseColorFactor
+        material = trimesh.visual.material.PBRMaterial(baseColorTexture=Image.fromarray(texture))
+    else:  # an OBJ with its MTL's map_Kd (trimesh writes Kd 0.4 beside it)
+        material = trimesh.visual.material.SimpleMaterial(image=Image.fromarray(texture))
+    box.visual = trimesh.visual.TextureVisuals(uv=uv, material=material)
+    path = tmp_path / f"box.{kind}"
+    box.export(path)
+    return path
+
+
+@pytest.mark.parametrize("kind", ["glb", "obj"])
+def test_toon_shows_the_base_colour_texture(capsys, tmp_path, kind):
+    from PIL import Image
+
+    mesh = _textured(tmp_path, kind)
+    out = tmp_path / "toon.png"
+    code, _, err = run(capsys, "render", mesh, "--mode", "toon", "--rotate", "0,0", "--light",
+                       "0,0", "--no-silhouettes", "--size", "200x200", "-o", out, "-q")
+    assert code == 0, err
+    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    left, right = image[100, 75], image[100, 125]  # the front face, fully lit
+    assert np.abs(left - (220, 40, 40)).max() <= 12, left  # not trimesh's grey (102, 102, 102)
+    assert np.abs(right - (40, 60, 220)).max() <= 12, right
+    # --color still overrides the mesh's own colours.
+    code, _, err = run(capsys, "render", mesh, "--mode", "toon", "--rotate", "0,0", "--light",
+                       "0,0", "--color", "white", "--size", "200x200", "-o", out, "--force",
+                       "-q")
+    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    assert (image[100, 75] > 240).all() and (image[100, 125] > 240).all()

@@ -10,7 +10,7 @@ from .. import settings
 from ..colors import parse_color, parse_ramp
 from ..errors import RenderError
 from ..gl.programs import set_uniform
-from ..gl.units import RAMP_UNIT
+from ..gl.units import BASE_COLOR_UNIT, RAMP_UNIT
 from .base import Frame, Material
 from .textures import ramp_texture
 
@@ -37,7 +37,7 @@ class ToonMaterial(Material):
     ----------
     color : colour or None
         The material colour, overriding the mesh's own (default: the mesh's
-        colours, else gold).
+        base-colour texture and colours, else gold).
     ramp : colours, a ramp image or None
         Band colours lit first, or an image whose middle row runs from shadow
         (left) to lit (right); None makes a ramp from ``color`` and ``shadow``.
@@ -68,16 +68,27 @@ class ToonMaterial(Material):
         self._ramp_tex: moderngl.Texture | None = None
         self._ramp_key: bytes | None = None
 
-    def program(self, frame: Frame) -> moderngl.Program:
-        per_pixel = bool(self.per_pixel)
-        return frame.program(("toon", per_pixel), "toon", {"PER_PIXEL": int(per_pixel)})
+    def textured(self, frame: Frame) -> bool:
+        """Whether the mesh's base-colour texture colours the bands (no --color or --ramp)."""
+        return (self.color is None and self.ramp is None and frame.base_texture is not None
+                and frame.mesh.uv is not None)
 
-    def ramp_colors(self, mesh_colors: np.ndarray | None) -> tuple[np.ndarray, bool]:
-        """(ramp colours lit first, whether the mesh's colours tint it)."""
+    def program(self, frame: Frame) -> moderngl.Program:
+        per_pixel, textured = bool(self.per_pixel), self.textured(frame)
+        return frame.program(("toon", per_pixel, textured), "toon",
+                             {"PER_PIXEL": int(per_pixel), "BASE_TEXTURE": int(textured)})
+
+    def ramp_colors(self, mesh_colors: np.ndarray | None,
+                    textured: bool = False) -> tuple[np.ndarray, bool]:
+        """(ramp colours lit first, whether the mesh's colours tint it).
+
+        With ``textured`` (the mesh's base-colour texture shows), the bands are
+        grey and the texture (and the mesh's colours, if any) tints them.
+        """
         if self.ramp is not None:
             return parse_ramp(self.ramp), False
         shadow = float(self.shadow)
-        if self.color is None and mesh_colors is not None:
+        if self.color is None and (mesh_colors is not None or textured):
             grey = np.array([[255, 255, 255], [round(255 * shadow)] * 3], dtype=np.uint8)
             return grey, True
         lit = np.array(parse_color(self.color if self.color is not None else DEFAULT_TOON_COLOR),
@@ -85,7 +96,12 @@ class ToonMaterial(Material):
         return np.stack([lit, lit * shadow]).round().astype(np.uint8), False
 
     def apply(self, program: moderngl.Program, frame: Frame) -> None:
-        ramp, use_vertex = self.ramp_colors(frame.mesh.colors)
+        textured = self.textured(frame)
+        ramp, use_vertex = self.ramp_colors(frame.mesh.colors, textured)
+        if textured:
+            assert frame.base_texture is not None
+            frame.base_texture.use(location=BASE_COLOR_UNIT)
+            set_uniform(program, "u_base_color", BASE_COLOR_UNIT)
         key = ramp.tobytes()
         if self._ramp_key != key:
             if self._ramp_tex is not None:

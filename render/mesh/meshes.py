@@ -52,7 +52,7 @@ def _visual_arrays(geom: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray
         if raw_uv is not None and len(raw_uv) == n:
             uv = np.asarray(raw_uv, dtype=np.float32)[:, :2]
         material = getattr(visual, "material", None)
-        main = getattr(material, "main_color", None)
+        main = _material_color(material)
         if main is not None:
             colors = np.tile(np.asarray(main, dtype=np.float32)[:3] / 255.0, (n, 1))
     elif kind == "vertex":
@@ -60,6 +60,28 @@ def _visual_arrays(geom: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray
         if len(vc) == n:
             colors = vc[:, :3].astype(np.float32) / 255.0
     return uv, colors
+
+
+def _material_color(material: object) -> np.ndarray | None:
+    """The colour a textured geometry's material states, or None where it states none.
+
+    trimesh fills a missing one with its placeholder grey (102, 102, 102), which
+    is no colour of the model's: with a base-colour texture that grey would
+    darken it.  glTF multiplies the texture by ``baseColorFactor`` only when
+    given; an OBJ's ``Kd`` beside a ``map_Kd`` is ignored, as Blender's importer
+    does (exporters write a nominal 0.8 or trimesh's 0.4 there).
+    """
+    if material is None:
+        return None
+    if hasattr(material, "baseColorFactor"):  # glTF's PBR material
+        if material.baseColorFactor is not None:
+            return np.asarray(material.main_color)
+        if getattr(material, "baseColorTexture", None) is not None:
+            return None
+    elif getattr(material, "image", None) is not None:  # OBJ/MTL with map_Kd
+        return None
+    main = getattr(material, "main_color", None)
+    return None if main is None else np.asarray(main)
 
 
 def _base_color_image(geom: trimesh.Trimesh) -> np.ndarray | None:
