@@ -34,8 +34,9 @@ def test_regenerating_refreshes_a_stale_section():
     # The README's state before issue 12: a hand-written count.
     stale = re.sub(r"^(cross\s+)\d+", r"\g<1>1728", README, flags=re.M)
     assert stale != README
-    assert tool.regenerated(stale) == tool.regenerated(README)
-    assert tool.regenerated(README) == README
+    fresh = tool.without_seconds
+    assert fresh(tool.regenerated(stale)) == fresh(tool.regenerated(README))
+    assert fresh(tool.regenerated(README)) == fresh(README)
 
 
 def test_the_models_section_lists_every_model_with_its_real_size():
@@ -73,3 +74,41 @@ def test_demo_page_names_the_renderer_it_ran_on(tmp_path):
     _index(tmp_path, [], [], [], "turntable.gif", "Imaginary GPU 9000")
     page = (tmp_path / "index.html").read_text()
     assert "Imaginary GPU 9000" in page and "llvmpipe" not in page
+
+
+def test_the_tour_shows_what_the_commands_print_now():
+    """Every session (the tour's generate, inspect, render, export and mistakes) is real output."""
+    tool = _update_readme()
+    bodies = tool.session_bodies(README)
+    assert len(bodies) >= 3
+    commands = [c for body in bodies for c in tool.session_commands(body)]
+    assert "tamgen generate --preset pencil --seed 7 -o mypack" in commands
+    assert "tamgen inspect mypack" in commands
+    for shown, now in zip(bodies, tool.render_sessions(bodies), strict=True):
+        assert tool.without_seconds(shown) == tool.without_seconds(now), \
+            "the README's tour is stale; run `make readme`"
+
+
+def test_a_stale_tour_is_caught():
+    """The README before issue 24 showed 846 strokes for the pack the tour makes (838 now)."""
+    tool = _update_readme()
+    body = tool.session_bodies(README)[0]
+    stale = re.sub(r"\d+ strokes", "846 strokes", body)
+    assert stale != body
+    assert tool.without_seconds(stale) != tool.without_seconds(tool.render_sessions([body])[0])
+
+
+def test_help_counts_and_lists_what_it_describes(capsys):
+    from cli_run import run
+
+    from tamgen.cli.demo import VIEWS
+    from tamgen.cli.render import PAPER_NAMES
+    from tamgen.vector.document import PAPER_SIZES
+
+    numbers = ("no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
+    _, out, _ = run(["demo", "--help"], capsys)
+    assert f"{numbers[len(VIEWS)].capitalize()} views per model" in " ".join(out.split())
+    assert tuple(PAPER_SIZES) == PAPER_NAMES
+    _, out, _ = run(["render", "--help"], capsys)
+    text = " ".join(out.split())
+    assert ", ".join(PAPER_SIZES) + " or WxHmm" in text

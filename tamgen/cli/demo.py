@@ -237,13 +237,17 @@ def _parse_size(ctx, param, value: str) -> tuple[int, int]:
 @force_option()
 @quiet_option()
 def demo_cmd(output, size, force, quiet):
-    """Render the demo gallery: every bundled model in sketch and cartoon shading.
-
-    Six views per model (the seed's: lit, light moved to the left, rotated, in
-    each shading), the packs' contact sheets, a turntable GIF, index.html and
-    one overview.png.
-    """
+    # The help (below) counts VIEWS, so that it cannot fall behind them.
     paths = build_gallery(output, force=force, quiet=quiet, size=size)
     lines = [f"wrote {output} in {waited():.0f} s:"]
     lines += [f"  {key:<9} {paths[key]}" for key in ("index", "overview", "turntable")]
     say("\n".join(lines), quiet)
+
+
+_NUMBERS = ("no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
+demo_cmd.help = (
+    "Render the demo gallery: every bundled model in sketch and cartoon shading.\n\n"
+    f"{_NUMBERS[len(VIEWS)].capitalize()} views per model ("
+    + "; ".join(view.caption for view in VIEWS)
+    + "), the packs' contact sheets, a turntable GIF, index.html and one overview.png."
+)

@@ -26,6 +26,9 @@ CONVENTIONS = (
     "Up is +y, as glTF's spec has it; --up z turns a Z-up scan or CAD file upright. "
     "Colours are #RRGGBB or a CSS name (black, steelblue, ...)."
 )
+# The paper sizes tamgen.vector.document.PAPER_SIZES takes, for the help (kept here so that
+# `tamgen render --help` does not import numpy; tests/test_rough_edges.py checks them).
+PAPER_NAMES = ("A5", "A4", "A3", "A2", "letter", "legal", "tabloid")
 VIEW_KEYS = (
     "Mouse: left drag rotates the model, right drag (or shift + left drag) moves the light, "
     "wheel zooms. Keys: arrows move the light, T toggles sketch/toon, S silhouettes on/off, "
@@ -138,8 +141,7 @@ def parse_paper_option(ctx: click.Context, param: click.Parameter, value: str | 
         return parse_color_option(ctx, param, value)
     except click.BadParameter:
         raise click.BadParameter(f"{value!r} is neither a colour (#RRGGBB or a CSS name) nor "
-                                 "a paper size (A5, A4, A3, A2, letter, legal, tabloid or "
-                                 "WxHmm)") from None
+                                 f"a paper size ({', '.join(PAPER_NAMES)} or WxHmm)") from None
 
 
 # ------------------------------------------------------------------ shared options
@@ -198,9 +200,10 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      show_default=True, metavar="PACK",
                      help="Pack folder, or a bundled pack: pencil, ink."),
         click.option("--paper", callback=parse_paper_option, default="white",
-                     metavar="C|A4|A3|letter|WxHmm", show_default=True,
-                     help="Sketch: paper colour; for an .svg output also the paper size "
-                          "(turned to the frame; default: the frame at 96 px per inch)."),
+                     metavar="C|SIZE", show_default=True,
+                     help="Sketch: paper colour; for an .svg output or a --dpi page also the "
+                          f"paper size: {', '.join(PAPER_NAMES)} or WxHmm (turned to the "
+                          "frame; default: the frame at 96 px per inch)."),
         click.option("--ink", callback=parse_color_option, default="black", metavar="C",
                      show_default=True, help="Sketch: ink colour."),
         click.option("--ambient", type=click.FloatRange(0.0, 1.0), default=0.1,
@@ -263,7 +266,7 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
                    "with it (the pack is redrawn larger, so strokes stay crisp): the same "
                    "drawing at S times the detail, e.g. 4 for print  [default: 1].")
 @click.option("--dpi", type=click.FloatRange(min=10.0, max=4800.0), default=None, metavar="D",
-              help="With a paper size (--paper A4, A3, letter, WxHmm): fill the paper inside "
+              help="With a paper size (--paper A4, letter, WxHmm, ...): fill the paper inside "
                    "--margin with the --size drawing at D dots per inch (the scale follows); "
                    "a .png is then the whole page, tagged with its dpi  [default: no page; 96 "
                    "dpi, times --scale]")
