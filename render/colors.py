@@ -47,14 +47,18 @@ def parse_color(value: ColorLike) -> RGB:
 
 
 def parse_ramp(value: str | os.PathLike | Sequence[ColorLike] | np.ndarray) -> np.ndarray:
-    """A cartoon ramp as (n, 3) uint8, **lit first** (the order ``--ramp`` takes).
+    """A cartoon ramp as (n, 3) uint8, **shadow first**: one order for every form.
+
+    A colour list reads as a ramp image does, left to right: from the deepest
+    shadow to fully lit, like a 1D texture indexed by light intensity (and
+    like the ramps of toon shaders in engines and DCC tools).
 
     Parameters
     ----------
     value : str, path-like, sequence of colours or ndarray
-        ``"C1,C2,..."`` (lit to shadow), a list of colours (lit to shadow), or
-        a ramp image file whose middle row runs from shadow (left) to lit
-        (right), like a 1D texture indexed by light intensity.
+        ``"C1,C2,..."`` or a list of colours (shadow to lit), an (n, 3) array
+        (shadow to lit), or a ramp image file whose middle row runs from shadow
+        (left) to lit (right).
 
     Returns
     -------
@@ -76,14 +80,14 @@ def parse_ramp(value: str | os.PathLike | Sequence[ColorLike] | np.ndarray) -> n
         row = rgb[rgb.shape[0] // 2]
         if len(row) < 2:
             raise RenderError(f"ramp image {value} is narrower than 2 pixels")
-        return row[::-1].copy()
+        return row.copy()
     if isinstance(value, str) and "," not in value and (
             Path(value).suffix.lower() in _IMAGE_SUFFIXES or os.sep in value):
         raise InputNotFoundError(f"ramp image {value} does not exist; give an image file, or "
-                                 "colours lit first such as '#f0c080,#805020'")
+                                 "colours shadow first such as '#805020,#f0c080'")
     parts = value.split(",") if isinstance(value, str) else list(value)
     colors = [parse_color(p) for p in parts if not (isinstance(p, str) and not p.strip())]
     if len(colors) < 2:
-        raise RenderError("a ramp needs at least 2 colours, lit first: e.g. "
-                          "'#f0c080,#805020'")
+        raise RenderError("a ramp needs at least 2 colours, shadow first: e.g. "
+                          "'#805020,#f0c080'")
     return np.array(colors, dtype=np.uint8)

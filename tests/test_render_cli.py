@@ -37,7 +37,7 @@ def test_render_png(capsys, tmp_path, pack_dir):
 def test_render_toon_with_options(capsys, tmp_path):
     out = tmp_path / "spring.png"
     code, _, err = run(capsys, "render", "spring", "--mode", "toon", "--size", "64x64",
-                       "--ramp", "gold,#604000", "--line-color", "navy", "--creases", "45",
+                       "--ramp", "#604000,gold", "--line-color", "navy", "--creases", "45",
                        "--line-width", "3", "--background", "#eeeeee", "--rotate", "30,10",
                        "-o", str(out), "-q")
     assert code == 0, err

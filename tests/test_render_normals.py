@@ -289,7 +289,7 @@ def test_single_sided_sheet_seen_from_behind_is_lit(mode, tone, colored, per_pix
     sc = _scene(width=160, height=120, mode=mode, tone=tone, per_pixel=per_pixel,
                 silhouettes=False, light=(0.0, 0.0), ambient=0.1)
     if mode == "toon":
-        sc.ramp = ["white", "black"]
+        sc.ramp = ["black", "white"]
     sc.set_mesh(sheet)
     tone = {}
     for yaw in (0.0, 180.0):  # its front faces the viewer, then its back
@@ -326,7 +326,7 @@ def test_toon_per_pixel_shadow_edge_follows_a_smooth_curve():
     sc = Scene(width=400, height=400, samples=0)
     sc.set_mesh(trimesh.creation.icosphere(subdivisions=1))  # 80 big triangles
     sc.mode, sc.rotation, sc.light = "toon", (10.0, 5.0), (70.0, 10.0)
-    sc.ramp, sc.silhouettes, sc.background = ["white", "black"], False, "red"
+    sc.ramp, sc.silhouettes, sc.background = ["black", "white"], False, "red"
     roughness = {}
     for per_pixel in (False, True):
         sc.per_pixel = per_pixel

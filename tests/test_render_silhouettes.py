@@ -18,7 +18,7 @@ def _scene(mesh, **kw):
     sc = Scene(width=SIZE, height=SIZE, samples=0)
     sc.set_mesh(mesh)
     sc.mode, sc.rotation, sc.light = "toon", (0.0, 0.0), (40.0, 30.0)
-    sc.ramp = ["#c0c0c0", "#808080"]
+    sc.ramp = ["#808080", "#c0c0c0"]
     sc.line_color, sc.background = RED, CYAN
     for k, v in kw.items():
         setattr(sc, k, v)

@@ -29,7 +29,7 @@ def _colors(img: np.ndarray) -> set[tuple[int, int, int]]:
 
 
 def test_only_ramp_colours_and_line_colour(scene):
-    scene.ramp = ["#3366cc", "#112244"]  # lit, shadow
+    scene.ramp = ["#112244", "#3366cc"]  # shadow, lit
     img = scene.render()
     assert_not_blank(img)
     found = _colors(img)
@@ -44,7 +44,7 @@ def test_multisampled_toon_is_still_banded():
     sc = Scene(width=SIZE, height=SIZE)  # 4x MSAA: edges blend, bands must not
     sc.set_mesh(sphere())
     sc.mode, sc.rotation, sc.light, sc.silhouettes = "toon", (0, 0), (60.0, 20.0), False
-    sc.ramp = ["#3366cc", "#112244"]
+    sc.ramp = ["#112244", "#3366cc"]
     img = sc.render()
     ramp = np.array([[0x33, 0x66, 0xCC], [0x11, 0x22, 0x44]])
     inside = ~(img == 255).all(axis=2)
@@ -54,7 +54,7 @@ def test_multisampled_toon_is_still_banded():
 
 
 def test_threshold_moves_the_shadow_boundary(scene):
-    scene.ramp, scene.silhouettes = ["white", "black"], False
+    scene.ramp, scene.silhouettes = ["black", "white"], False
     lit = {}
     for threshold in (0.2, 0.5, 0.8):
         scene.threshold = threshold
@@ -66,7 +66,7 @@ def test_threshold_moves_the_shadow_boundary(scene):
 
 
 def test_n_band_ramp_shows_every_band(scene):
-    bands = ["#ffd000", "#c08000", "#804000", "#402000"]
+    bands = ["#402000", "#804000", "#c08000", "#ffd000"]
     scene.ramp, scene.silhouettes = ",".join(bands), False
     scene.light = (90.0, 0.0)
     img = scene.render()

@@ -288,3 +288,24 @@ def test_toon_shows_the_base_colour_texture(capsys, tmp_path, kind):
                        "-q")
     image = np.asarray(Image.open(out).convert("RGB")).astype(int)
     assert (image[100, 75] > 240).all() and (image[100, 125] > 240).all()
+
+
+# ------------------------------------------------------------------ --ramp's order (item 6)
+
+def test_a_colour_list_and_a_ramp_image_read_in_one_order(capsys, tmp_path):
+    from PIL import Image
+
+    strip = np.zeros((1, 2, 3), np.uint8)
+    strip[0, 0], strip[0, 1] = (0, 0, 128), (135, 206, 235)  # navy (left), skyblue (right)
+    Image.fromarray(strip).save(tmp_path / "ramp.png")
+    images = []
+    for ramp in ("navy,skyblue", str(tmp_path / "ramp.png")):
+        out = tmp_path / f"t{len(images)}.png"
+        code, _, err = run(capsys, "render", "--mode", "toon", "--ramp", ramp, "--light", "0,0",
+                           "--rotate", "0,0", "--size", "96x96", "--no-silhouettes", "-o", out,
+                           "-q")
+        assert code == 0, err
+        images.append(np.asarray(Image.open(out).convert("RGB")))
+    assert np.array_equal(images[0], images[1])
+    # Shadow first: lit from the viewer, the middle of the goblet's cup is the last colour.
+    assert tuple(images[0][40, 48]) == (135, 206, 235), images[0][40, 48]

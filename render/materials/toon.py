@@ -21,7 +21,7 @@ DEFAULT_TOON_COLOR = "#e0a040"
 
 
 def _ramp_setting(name: str, value: Any) -> Any:
-    """A ramp (colours lit first, or a ramp image), or None; checked, kept as given."""
+    """A ramp (colours shadow first, or a ramp image), or None; checked, kept as given."""
     if value is not None:
         try:
             parse_ramp(value)
@@ -39,7 +39,8 @@ class ToonMaterial(Material):
         The material colour, overriding the mesh's own (default: the mesh's
         base-colour texture and colours, else gold).
     ramp : colours, a ramp image or None
-        Band colours lit first, or an image whose middle row runs from shadow
+        Band colours shadow first (as an image reads, left to right), or an
+        image whose middle row runs from shadow
         (left) to lit (right); None makes a ramp from ``color`` and ``shadow``.
     threshold : float
         For 2-band ramps: the light intensity where lit turns into shadow.
@@ -80,7 +81,7 @@ class ToonMaterial(Material):
 
     def ramp_colors(self, mesh_colors: np.ndarray | None,
                     textured: bool = False) -> tuple[np.ndarray, bool]:
-        """(ramp colours lit first, whether the mesh's colours tint it).
+        """(ramp colours shadow first, whether the mesh's colours tint it).
 
         With ``textured`` (the mesh's base-colour texture shows), the bands are
         grey and the texture (and the mesh's colours, if any) tints them.
@@ -89,11 +90,11 @@ class ToonMaterial(Material):
             return parse_ramp(self.ramp), False
         shadow = float(self.shadow)
         if self.color is None and (mesh_colors is not None or textured):
-            grey = np.array([[255, 255, 255], [round(255 * shadow)] * 3], dtype=np.uint8)
+            grey = np.array([[round(255 * shadow)] * 3, [255, 255, 255]], dtype=np.uint8)
             return grey, True
         lit = np.array(parse_color(self.color if self.color is not None else DEFAULT_TOON_COLOR),
                        dtype=np.float64)
-        return np.stack([lit, lit * shadow]).round().astype(np.uint8), False
+        return np.stack([lit * shadow, lit]).round().astype(np.uint8), False
 
     def apply(self, program: moderngl.Program, frame: Frame) -> None:
         textured = self.textured(frame)
@@ -106,8 +107,8 @@ class ToonMaterial(Material):
         if self._ramp_key != key:
             if self._ramp_tex is not None:
                 self._ramp_tex.release()
-            # Stored shadow first: the texture coordinate is the light intensity.
-            self._ramp_tex = ramp_texture(frame.ctx, ramp[::-1])
+            # Shadow first, as the texture coordinate (the light intensity) runs.
+            self._ramp_tex = ramp_texture(frame.ctx, ramp)
             self._ramp_key = key
         assert self._ramp_tex is not None
         self._ramp_tex.use(location=RAMP_UNIT)

@@ -234,8 +234,9 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      default=1.0, show_default=True,
                      help="Sketch, screen UVs: screen pixels per texel of the pack."),
         click.option("--ramp", callback=parse_ramp_option, default=None, metavar="C1,C2,…",
-                     help="Toon: band colours, lit first, or a ramp image (left = shadow, "
-                          "right = lit) [default: --color lit and a darker shadow]."),
+                     help="Toon: band colours, shadow first (as a ramp image reads, left to "
+                          "right), or a ramp image (left = shadow, right = lit) [default: "
+                          "--color lit and a darker shadow]."),
         click.option("--color", callback=parse_color_option, default=None, metavar="C",
                      help="Toon: material colour [default: the mesh's colours, else gold]."),
         click.option("--threshold", type=click.FloatRange(0.0, 1.0, min_open=True,
