@@ -309,3 +309,30 @@ def test_a_colour_list_and_a_ramp_image_read_in_one_order(capsys, tmp_path):
     assert np.array_equal(images[0], images[1])
     # Shadow first: lit from the viewer, the middle of the goblet's cup is the last colour.
     assert tuple(images[0][40, 48]) == (135, 206, 235), images[0][40, 48]
+
+
+# ------------------------------------------------------------------ open meshes (item 12)
+
+def test_an_open_mesh_is_outlined_where_it_ends_by_default(capsys, tmp_path):
+    import trimesh
+    from PIL import Image
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    bowl = sphere.submesh([np.flatnonzero(sphere.triangles_center[:, 1] > -0.2)], append=True)
+    bowl.export(tmp_path / "bowl.obj")
+    inked = {}
+    for name, extra in (("default", []), ("off", ["--no-boundaries"])):
+        out = tmp_path / f"{name}.png"
+        code, _, err = run(capsys, "render", tmp_path / "bowl.obj", "--ink", "white", "--size",
+                           "160x120", "--rotate", "20,30", *extra, "-o", out, "-q")
+        assert code == 0, err
+        inked[name] = (np.asarray(Image.open(out).convert("L")) < 128).sum()
+    # The rim, where the shell is cut, is drawn as well as the silhouette.
+    assert inked["default"] > 1.2 * inked["off"], inked
+    # A closed mesh has no boundary: the default changes nothing there.
+    from tamgen.render import Scene
+
+    with Scene(64, 48) as scene:
+        assert scene.boundaries
+        scene.set_mesh("goblet")
+        assert len(scene.edges.boundary) == 0

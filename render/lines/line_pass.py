@@ -35,7 +35,10 @@ class Lines:
     Parameters
     ----------
     silhouettes, boundaries : bool
-        Draw silhouette edges / open-boundary edges.
+        Draw silhouette edges / open-boundary edges.  Boundaries are on by
+        default: where an open mesh (a sheet, a cut-away shell, a scan with
+        holes) ends is part of its outline, which silhouettes alone never
+        draw; a closed mesh has none, so the default changes nothing there.
     creases : float or None
         Also draw edges whose dihedral angle exceeds this many degrees.
     width : float
@@ -54,7 +57,7 @@ class Lines:
     depth_scaled = settings.flag()
 
     def __init__(self, silhouettes: bool = True, creases: float | None = None,
-                 boundaries: bool = False, width: float = 2.0, color: Any = "#000000",
+                 boundaries: bool = True, width: float = 2.0, color: Any = "#000000",
                  depth_scaled: bool = False) -> None:
         self.silhouettes = silhouettes
         self.creases = creases

@@ -181,7 +181,9 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--zoom", type=click.FloatRange(min=0.05, max=50.0), default=1.0,
                      show_default=True, help="Camera zoom; 1 fits the model."),
         click.option("--no-silhouettes", is_flag=True, help="Do not draw silhouette edges."),
-        click.option("--boundaries", is_flag=True, help="Also draw open boundary edges."),
+        click.option("--boundaries/--no-boundaries", default=True, show_default=True,
+                     help="Draw open boundary edges, where an open mesh ends (part of its "
+                          "outline; a closed mesh has none)."),
         click.option("--creases", type=click.FloatRange(min=0.0, max=180.0, min_open=True),
                      metavar="DEG", default=None,
                      help="Also draw edges whose dihedral angle exceeds DEG degrees "
