@@ -89,3 +89,22 @@ def test_gallery_embeds_the_live_viewer_with_every_model_and_pack(gallery):
     manifest = json.loads((gallery / "viewer" / "manifest.json").read_text())
     assert [m["name"] for m in manifest["meshes"]] == list_models()
     assert [p["name"] for p in manifest["packs"]] == list(BUNDLED_PACKS)
+
+
+def test_the_gallerys_toon_is_lit_per_pixel(gallery):
+    """Per vertex, the shadow edge climbs the goblet's foot in stair steps (issue 24)."""
+    from tamgen.render import Scene
+
+    view = next(v for v in VIEWS if v.key == "toon-light-left")
+    shown = np.asarray(Image.open(gallery / f"goblet-{view.key}.png").convert("RGB"))
+    drawn = {}
+    with Scene(256, 192) as scene:
+        scene.set_pack("pencil")
+        scene.set_mesh("goblet")
+        scene.mode, scene.light, scene.rotation = "toon", view.light, view.rotation
+        for per_pixel in (False, True):
+            scene.per_pixel = per_pixel
+            drawn[per_pixel] = scene.render()
+    assert not np.array_equal(drawn[False], drawn[True])
+    assert np.abs(shown.astype(int) - drawn[True]).max() <= 1
+    assert all(v.per_pixel for v in VIEWS if v.mode == "toon")

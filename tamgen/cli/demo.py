@@ -39,6 +39,9 @@ class View:
     light: tuple[float, float]
     rotation: tuple[float, float]
     uv: str = "screen"
+    # Toon lights per pixel: lit per vertex, its shadow edge follows the triangles, a
+    # stair step across the goblet's foot and the cube's faces (`--per-pixel`).
+    per_pixel: bool = False
 
 
 # The seed shows each model lit, with the light moved to the left, and rotated.
@@ -52,9 +55,10 @@ VIEWS = (
     View("sketch-rotated", "sketch, rotated", "sketch", LIGHT, ROTATED),
     View("sketch-surface", "sketch on the surface (--uv surface)", "sketch", LIGHT, ROTATION,
          "surface"),
-    View("toon", "cartoon shading", "toon", LIGHT, ROTATION),
-    View("toon-light-left", "cartoon, light moved to the left", "toon", LIGHT_LEFT, ROTATION),
-    View("toon-rotated", "cartoon, rotated", "toon", LIGHT, ROTATED),
+    View("toon", "cartoon shading", "toon", LIGHT, ROTATION, per_pixel=True),
+    View("toon-light-left", "cartoon, light moved to the left", "toon", LIGHT_LEFT, ROTATION,
+         per_pixel=True),
+    View("toon-rotated", "cartoon, rotated", "toon", LIGHT, ROTATED, per_pixel=True),
 )
 TURNTABLE_FRAMES = 36
 # Not a surface of revolution: a spinning goblet looks frozen (its outline never changes).
@@ -116,6 +120,7 @@ def build_gallery(out: str | Path, force: bool = False, quiet: bool = False,
                 scene.light = view.light
                 scene.rotation = view.rotation
                 scene.uv = view.uv
+                scene.per_pixel = view.per_pixel
                 name = f"{model}-{view.key}.png"
                 picture = Image.fromarray(scene.render())
                 picture.save(tmp / name)
