@@ -336,3 +336,16 @@ def test_an_open_mesh_is_outlined_where_it_ends_by_default(capsys, tmp_path):
         assert scene.boundaries
         scene.set_mesh("goblet")
         assert len(scene.edges.boundary) == 0
+
+
+# ------------------------------------------------------------------ bake --size 64 (item 11)
+
+def test_baking_strokes_below_a_pixel_is_warned(capsys, tmp_path):
+    code, _, err = run(capsys, "bake", "pencil", "--size", "64", "-o", tmp_path / "a", "-q")
+    assert code == 0, err
+    assert "warning" in err and "0.4 px wide (from 1.6 px at 256 px)" in err
+    assert "--keep-width" in err  # the fix, and -q never hides a warning
+    for extra in (["--size", "128"], ["--size", "64", "--keep-width"]):
+        code, _, err = run(capsys, "bake", "pencil", *extra, "-o", tmp_path / "b", "--force",
+                           "-q")
+        assert code == 0 and "warning" not in err, (extra, err)

@@ -174,6 +174,23 @@ def _warn_preview_tones(tones: int) -> None:
              "preview it")
 
 
+# A stroke thinner than this covers no pixel fully: scaled down, the hatching is a grey haze.
+THIN_STROKE_PX = 0.75
+
+
+def _warn_thin_strokes(source, baked, keep_width: bool) -> None:
+    """A warning when scaling a pack down makes its strokes thinner than a pixel can draw."""
+    before = (source.manifest.get("params") or {}).get("width")
+    after = (baked.manifest.get("params") or {}).get("width")
+    if keep_width or not isinstance(after, (int, float)) or after >= THIN_STROKE_PX:
+        return
+    was = f" (from {before:g} px at {source.sizes[0]} px)" if isinstance(before, (int, float)) \
+        else ""
+    warn(f"at {baked.sizes[0]} px the strokes are {after:.2g} px wide{was}, thinner than a "
+         "pixel draws: a grey haze rather than lines; add --keep-width to keep their width "
+         "(the pack's own levels of that size), or bake at a larger size")
+
+
 @click.command("inspect")
 @click.argument("pack")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON (on stdout).")
@@ -231,6 +248,7 @@ def bake_cmd(pack, size, keep_width, name, output, force, quiet):
         baked.manifest["name"] = name
     write_pack(baked, output, force=force)
     say(f"wrote {output}: {_summary(baked, waited())}", quiet)
+    _warn_thin_strokes(source, baked, keep_width)
     targets = baked.targets or []
     worst = max((abs(v - targets[t]) for t, row in enumerate(baked.measured())
                  for v in row), default=0.0) if len(targets) == baked.n_tones else 0.0
