@@ -120,6 +120,12 @@ class Scene:
 
     paper, ink = settings.color(), settings.color()
     background = settings.background()
+    # Checked where they are set, as every setting: a bad one fails here, not at render().
+    smooth_angle = settings.number(0.0, 180.0, optional=True)
+    width, height = settings.integer(1, 16384), settings.integer(1, 16384)
+    camera = settings.instance(Camera)
+    lighting = settings.instance(Lighting)
+    lines = settings.instance(Lines)
 
     rotation = settings.PartSetting("camera", "rotation")
     zoom = settings.PartSetting("camera", "zoom")

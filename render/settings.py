@@ -10,6 +10,7 @@ scene's shorthand, ``SketchMaterial.tone`` on the material itself).
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -109,6 +110,26 @@ def number(low: float | None = None, high: float | None = None, *, low_open: boo
             hi = "" if high is None else f"{'<' if high_open else '<='} {high:g}"
             rule = " and ".join(p for p in (lo, hi) if p)
             raise SettingError(f"{name} must be a number {rule}, not {value!r}")
+        return value
+    return Checked(check)
+
+
+def integer(low: int, high: int) -> Checked:
+    """A whole number within ``low``..``high``, kept as an int."""
+    def check(name: str, value: Any) -> int:
+        if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+                or not low <= value <= high or value != int(value)):
+            raise SettingError(f"{name} must be a whole number from {low} to {high}, "
+                               f"not {value!r}")
+        return int(value)
+    return Checked(check)
+
+
+def instance(kind: type) -> Checked:
+    """An instance of ``kind`` (a part of the scene: its camera, lighting or lines)."""
+    def check(name: str, value: Any) -> Any:
+        if not isinstance(value, kind):
+            raise SettingError(f"{name} must be a {kind.__name__}, not {value!r}")
         return value
     return Checked(check)
 

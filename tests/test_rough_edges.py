@@ -349,3 +349,32 @@ def test_baking_strokes_below_a_pixel_is_warned(capsys, tmp_path):
         code, _, err = run(capsys, "bake", "pencil", *extra, "-o", tmp_path / "b", "--force",
                            "-q")
         assert code == 0 and "warning" not in err, (extra, err)
+
+
+# ------------------------------------------------------------------ the API (item 10)
+
+@pytest.mark.parametrize("name, bad", [
+    ("smooth_angle", 500), ("smooth_angle", "sharp"), ("width", 0), ("height", 2.5),
+    ("width", float("nan")), ("camera", "front"), ("lighting", None), ("lines", 3),
+    ("zoom", 0), ("line_width", -1), ("mode", "cartoon"), ("tone", "dither"),
+    ("light", "north"), ("paper", "blurple"), ("creases", 500),
+])
+def test_a_scene_setting_is_checked_where_it_is_assigned(name, bad):
+    from tamgen.render import Scene
+    from tamgen.render.settings import SettingError
+
+    with Scene(32, 32) as scene:
+        before = getattr(scene, name)
+        with pytest.raises(SettingError, match=name):
+            setattr(scene, name, bad)
+        assert getattr(scene, name) == before or before != before  # unchanged
+
+
+def test_good_settings_still_render():
+    from tamgen.render import Scene
+
+    with Scene(32, 32) as scene:
+        scene.smooth_angle, scene.width = 45, np.int64(40)
+        assert scene.render().shape == (32, 40, 3)
+        scene.smooth_angle = None
+        assert scene.render().shape == (32, 40, 3)
