@@ -378,3 +378,26 @@ def test_good_settings_still_render():
         assert scene.render().shape == (32, 40, 3)
         scene.smooth_angle = None
         assert scene.render().shape == (32, 40, 3)
+
+
+# ------------------------------------------------------------------ the web export (item 9)
+
+def test_web_export_warns_about_packs_that_do_not_nest_and_large_pages(capsys, tmp_path,
+                                                                        packs, monkeypatch):
+    from tamgen.render.web import export as web
+
+    bad = tmp_path / "bad_nonest"
+    tamgen.write_pack(tamgen.load_pack(packs["mypack"]), bad)
+    (bad / "tone2_mip1.png").write_bytes((bad / "tone0_mip1.png").read_bytes())
+    code, _, err = run(capsys, "export", bad, "-f", "web", "-o", tmp_path / "w", "-q")
+    assert code == 0, err
+    assert "warning: pack bad_nonest: tones 1 and 2 do not nest" in err and "blend only" in err
+    # A page larger than the limit names what makes it large (a 2048 px pack: ~50 MB).
+    monkeypatch.setattr(web, "SIZE_WARNING_BYTES", 500_000)
+    code, _, err = run(capsys, "export", packs["mypack"], "-f", "web", "--also", "ink", "-o",
+                       tmp_path / "w2", "-q")
+    assert code == 0 and "MB (pack ink (256 px)" in err and "tamgen bake" in err, err
+    monkeypatch.undo()
+    code, _, err = run(capsys, "export", packs["mypack"], "-f", "web", "-o", tmp_path / "w3",
+                       "-q")
+    assert code == 0 and not err.strip(), err

@@ -422,3 +422,41 @@ def test_gallery_viewer_draws_every_model_with_every_pack(browser, tmp_path):
                 assert model_mask(img).mean() > 0.01, (model, pack, mode)
                 assert page.evaluate("tamViewer.lastLineCount") > 0, model
     assert page.console_errors() == []
+
+
+def test_the_panel_sits_beside_the_model(browser, export_dir):
+    """Issue 24: the control panel covered the model; now the canvas starts beside it."""
+    page = browser.new_page()
+    page.goto((export_dir / "index.html").as_uri())
+    page.wait_for("window.tamViewer && (tamViewer.ready || tamViewer.error)", timeout=120)
+    panel = page.evaluate("(() => { const r = document.getElementById('panel')"
+                          ".getBoundingClientRect(); return [r.left, r.right, r.bottom]; })()")
+    view = page.evaluate("(() => { const r = document.getElementById('view')"
+                         ".getBoundingClientRect(); return [r.left, r.width]; })()")
+    assert view[0] >= panel[1] and view[0] + view[1] <= W + 1, (panel, view)
+    img = settle(page)
+    model = model_mask(img[:, int(panel[1]) + 4:])
+    assert model.mean() > 0.05  # the model is drawn in the canvas beside the panel
+    # Hidden (I), the panel gives the whole window back to the model.
+    page.key("i")
+    page.wait_for("document.getElementById('view').getBoundingClientRect().left === 0")
+    assert page.console_errors() == []
+
+
+def test_a_pack_that_does_not_nest_shows_blend_on_the_page(browser, tmp_path):
+    pencil = tamgen.load_pack(bundled_pack_path("pencil"))
+    images = [list(levels) for levels in pencil.images]
+    images[3][1] = images[0][1].copy()  # tone 3 lighter than tone 2 at level 1
+    broken = tamgen.Pack(images=images, manifest=dict(pencil.manifest))
+    out = tmp_path / "web"
+    web.export_web(broken, out)
+    page = browser.new_page()
+    page.goto((out / "index.html").as_uri())
+    page.wait_for("window.tamViewer && (tamViewer.ready || tamViewer.error)", timeout=120)
+    assert page.evaluate("tamViewer.drawn.tone") == "blend"
+    radios = page.evaluate("[...document.querySelectorAll('input[name=tone]')]"
+                           ".map(r => [r.value, r.checked, r.disabled])")
+    # What is drawn is what is selected; the button that cannot work is off, and says why.
+    assert radios == [["threshold", False, True], ["blend", True, False]]
+    assert "do not nest" in page.evaluate(
+        "document.querySelector('input[value=threshold]').parentNode.title")

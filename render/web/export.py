@@ -367,6 +367,42 @@ def default_mesh() -> MeshData:
     return prepare_mesh(DEFAULT_MESH)
 
 
+# A page larger than this is slow to open over a network (a 2048 px pack: about 50 MB).
+SIZE_WARNING_BYTES = 25_000_000
+
+
+def export_notes(packs: list[Pack]) -> list[str]:
+    """Warnings for packs the page cannot draw fully: tones that do not nest (blend only)."""
+    from tamgen.errors import PackError
+    from tamgen.threshold import check_nesting
+
+    notes = []
+    for pack in packs:
+        try:
+            check_nesting(pack)
+        except PackError as exc:
+            notes.append(f"{exc}; the page draws pack {pack.name} with blend only (its "
+                         "threshold button is off)")
+    return notes
+
+
+def size_note(folder: Path) -> str | None:
+    """A warning when the page is large to load, naming what makes it large, else None."""
+    total = page_size(folder)["total"]
+    if total <= SIZE_WARNING_BYTES:
+        return None
+    text = (Path(folder) / "tamgen-data.js").read_text(encoding="utf-8")
+    data = json.loads(text[text.index("=") + 1:].strip().rstrip(";"))
+    parts = [(len(json.dumps(p)), f"pack {p['name']} ({max(p['sizes'])} px)")
+             for p in data["packs"]]
+    parts += [(len(json.dumps(m)), f"mesh {m['name']} ({m['triangles']} triangles)")
+              for m in data["meshes"]]
+    parts.sort(reverse=True)
+    shown = ", ".join(f"{what} {size / 1e6:.0f} MB" for size, what in parts[:2])
+    return (f"{folder} is {total / 1e6:.0f} MB ({shown}): slow to open over a network; "
+            "bake the pack smaller (tamgen bake PACK --size 512) or simplify the mesh")
+
+
 def page_size(folder: Path) -> dict[str, int]:
     """Bytes the viewer page loads (``page``) and the whole folder holds (``total``)."""
     folder = Path(folder)

@@ -9,7 +9,7 @@ from click.core import ParameterSource
 
 from ..errors import TamgenError
 from ..export import FORMATS, SCENE_FORMATS, describe, export_pack, n_steps, output_path, resolve
-from ..messages import say
+from ..messages import say, warn
 from ..progress import progress_bar
 from .options import force_option, quiet_option
 
@@ -129,9 +129,13 @@ def export_cmd(pack: str, fmt: str, out: str, mesh: str | None, also: tuple[str,
     content = web.web_content(mesh_given, also, uv=uv or "screen", direction=direction)
     if content.surface:
         _surface_notes(content)
+    notes = web.export.export_notes([loaded, *[p for p in content.packs if p is not loaded]])
     with progress_bar(web.export.n_files(loaded), f"exporting {fmt}", quiet) as bar:
         path = web.export_web(loaded, target, content, force=force, progress=bar)
     say(web.export.describe(loaded, path), quiet)
+    for note in [*notes, web.export.size_note(path)]:
+        if note:
+            warn(note)
 
 
 def _export_gltf(pack: str, out: str, mesh: str, uv: str, direction: Any, tiles: float | None,

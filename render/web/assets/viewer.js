@@ -968,9 +968,14 @@
       document.querySelectorAll("input[name=mode]").forEach(function (r) {
         r.checked = r.value === state.mode;
       });
+      // A pack whose tones do not nest has no threshold map: it is drawn with blend, and
+      // the panel says so (blend selected, threshold unavailable and why).
+      var nested = !!data.packs[state.pack].thresholds;
       document.querySelectorAll("input[name=tone]").forEach(function (r) {
-        r.checked = r.value === state.tone;
-        r.disabled = !data.packs[state.pack].thresholds;
+        r.checked = r.value === (nested ? state.tone : "blend");
+        r.disabled = r.value === "threshold" && !nested;
+        r.parentNode.title = r.disabled ? "this pack's tones do not nest, so it has no " +
+          "threshold map: regenerate it with tamgen generate" : "";
       });
       el("silhouettes").checked = state.silhouettes;
       el("perpixel").checked = state.perPixel;
