@@ -140,10 +140,18 @@ def test_passes_are_aligned_images_to_composite(capsys, tmp_path):
     depth = np.asarray(Image.open(tmp_path / "g.depth.png"))
     assert hatching.shape == lines.shape == toon.shape == (240, 320, 4)
     assert depth.shape == (240, 320) and depth.dtype == np.uint16
-    model = hatching[:, :, 3] > 0
-    # The same silhouette in every pass.
-    assert (model == (toon[:, :, 3] > 0)).mean() > 0.995
+    model = toon[:, :, 3] > 0
+    # The same silhouette in every pass; the hatching is ink inside it, paper left clear.
     assert (model == (depth < 65535)).mean() > 0.99
+    assert not (hatching[:, :, 3] > 0)[~model].any()
+    inked = hatching[:, :, 3][model]
+    assert 0.2 < (inked == 0).mean() < 0.9 and (inked > 128).mean() > 0.05
+    assert (hatching[:, :, :3][hatching[:, :, 3] > 0] == 0).all()  # black ink
+    # Over the toon pass, the toon colour shows between the strokes.
+    a = hatching[:, :, 3:] / 255.0
+    over = hatching[:, :, :3] * a + toon[:, :, :3] * (1 - a)
+    clear = model & (hatching[:, :, 3] == 0)
+    assert np.abs(over[clear] - toon[:, :, :3][clear]).max() == 0
     # Lines alone: a thin outline, and no hatching in it.
     drawn = lines[:, :, 3] > 0
     assert 0.005 < drawn.mean() < 0.1 and (lines[drawn][:, :3] < 60).all()

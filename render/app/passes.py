@@ -1,6 +1,8 @@
 """The passes an illustrator composites (``render --passes``), each its own aligned image.
 
-* ``hatching``: the sketch shading with no lines, RGBA over a transparent background;
+* ``hatching``: the sketch shading with no lines: the ink alone, its coverage in
+  the alpha channel, so that it goes over the toon colour (or any other) as
+  strokes on it, and over the paper colour gives the main image back;
 * ``lines``: the lines alone (the surface hides those behind it but draws
   nothing, :class:`~tamgen.render.materials.HoldoutMaterial`), RGBA;
 * ``toon``: the toon colour with no lines, RGBA;
@@ -41,6 +43,7 @@ def render_passes(scene: Any) -> dict[str, tuple[np.ndarray, dict[str, str]]]:
         for name, mode in (("hatching", "sketch"), ("toon", "toon")):
             scene.mode = mode
             out[name] = (scene.render(alpha=True), {})
+        out["hatching"] = (ink_layer(out["hatching"][0], scene.paper, scene.ink), {})
         scene.mode = "holdout"
         scene.lines.silhouettes, scene.lines.creases, scene.lines.boundaries = saved[2:]
         out["lines"] = (scene.render(alpha=True), {})
@@ -50,6 +53,30 @@ def render_passes(scene: Any) -> dict[str, tuple[np.ndarray, dict[str, str]]]:
         scene.mode, scene.background = saved[0], saved[1]
         scene.lines.silhouettes, scene.lines.creases, scene.lines.boundaries = saved[2:]
     return {name: out[name] for name in PASSES}
+
+
+def ink_layer(rgba: np.ndarray, paper: Any, ink: Any) -> np.ndarray:
+    """The sketch frame ``rgba`` (paper and ink mixed) as ink whose alpha is its coverage.
+
+    The shader draws ``mix(ink, paper, p)``: the coverage ``1 - p`` comes back as
+    the colour's distance from paper towards ink (least squares over the three
+    channels), times the model's own alpha (its antialiased outline).  Not modified.
+    """
+    from ..colors import parse_color
+
+    paper_rgb = np.asarray(parse_color(paper), dtype=np.float64)
+    ink_rgb = np.asarray(parse_color(ink), dtype=np.float64)
+    span = paper_rgb - ink_rgb
+    if not span.any():  # ink the colour of the paper: nothing shows
+        return np.zeros_like(rgba)
+    colour = rgba[:, :, :3].astype(np.float64)  # unpremultiplied (Scene.render)
+    a = rgba[:, :, 3].astype(np.float64) / 255.0
+    cover = ((paper_rgb - colour) * span).sum(axis=2) / (span * span).sum()
+    alpha = np.clip(cover, 0.0, 1.0) * a
+    out = np.empty_like(rgba)
+    out[:, :, :3] = np.rint(ink_rgb).astype(np.uint8)
+    out[:, :, 3] = np.rint(alpha * 255.0).astype(np.uint8)
+    return out
 
 
 def depth_pass(scene: Any) -> tuple[np.ndarray, dict[str, str]]:

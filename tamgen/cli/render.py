@@ -284,9 +284,9 @@ def _command_help(text: str) -> Callable[[Callable[..., Any]], Callable[..., Any
 @click.option("--fps", type=click.FloatRange(min=1.0, max=60.0), default=20.0,
               show_default=True, help="Turntable GIF: frames per second.")
 @click.option("--passes", is_flag=True,
-              help="PNG: also write the passes to composite, aligned with it: NAME.hatching.png, "
-                   "NAME.lines.png, NAME.toon.png (RGBA on transparent) and NAME.depth.png "
-                   "(16-bit distance, near = black).")
+              help="PNG: also write the passes to composite, aligned with it: NAME.hatching.png "
+                   "(the ink, its coverage as alpha), NAME.lines.png, NAME.toon.png (RGBA on "
+                   "transparent) and NAME.depth.png (16-bit distance, near = black).")
 @click.option("--margin", type=float, default=None, metavar="MM",
               help="SVG, or a --dpi page: blank border in millimetres [default: 10 on paper, "
                    "else 0].")
