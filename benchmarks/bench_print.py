@@ -10,7 +10,7 @@ Prints one JSON object per line:
   frame (the baseline, same run).  The target: 8192^2 under 2 GB, and memory
   growing no faster than the file;
 * ``scale``: the goblet at ``--size 1024x768`` drawn at ``--scale`` 1, 2 and
-  4: its darkness over the model, the outline's width in pixels (lines alone,
+  4: its darkness over the frame and over the model, the outline's width in pixels (lines alone,
   white ink) and the command's wall seconds, cold (the pack re-baked at the
   larger size) and warm (read back from the cache).  The target: within 0.03
   of the 1x darkness, the outline S times as wide;
@@ -97,9 +97,18 @@ def outline_width(image: np.ndarray) -> float:
     return float(lines.sum() / max(skeletonize(lines).sum(), 1))
 
 
+def filled(mask: np.ndarray) -> np.ndarray:
+    """Each row's span from its first to its last marked pixel (the goblet: convex rows)."""
+    out = np.zeros_like(mask)
+    for y in np.flatnonzero(mask.any(axis=1)):
+        xs = np.flatnonzero(mask[y])
+        out[y, xs[0]:xs[-1] + 1] = True
+    return out
+
+
 def bench_scale(tmp: Path) -> None:
     base = ["render", "goblet", "--size", "1024x768", "--force", "-q"]
-    ref_dark = ref_width = None
+    ref_dark = ref_width = ref_model = ref_model_dark = None
     for s in (1, 2, 4):
         extra = [] if s == 1 else ["--scale", str(s)]
         cache = tmp / f"cache-{s}"  # cold: nothing baked or derived yet
@@ -109,11 +118,19 @@ def bench_scale(tmp: Path) -> None:
         img = grey(tmp / "s.png")
         dark = 1.0 - float(img.mean())
         width = outline_width(grey(tmp / "l.png"))
+        # Over the model alone (the 1x frame's filled silhouette), the S x frame
+        # averaged back onto the 1x pixels: what the eye compares.
+        small = img.reshape(768, s, 1024, s).mean(axis=(1, 3))
         if s == 1:
-            ref_dark, ref_width = dark, width
+            ref_model = filled(img < 0.999)
+        model_dark = 1.0 - float(small[ref_model].mean())
+        if s == 1:
+            ref_dark, ref_width, ref_model_dark = dark, width, model_dark
         print(json.dumps({
             "case": "scale", "scale": s, "frame": f"{img.shape[1]}x{img.shape[0]}",
             "darkness": round(dark, 4), "darkness_vs_1x": round(dark - ref_dark, 4),
+            "model_darkness": round(model_dark, 4),
+            "model_darkness_vs_1x": round(model_dark - ref_model_dark, 4),
             "outline_px": round(width, 2), "outline_vs_1x": round(width / ref_width, 2),
             "cold_wall_s": cold["wall_s"], "warm_wall_s": warm["wall_s"],
             "warm_cpu_s": warm["cpu_s"], "lines_run_peak_mb": lines["peak_mb"],

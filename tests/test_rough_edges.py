@@ -401,3 +401,15 @@ def test_web_export_warns_about_packs_that_do_not_nest_and_large_pages(capsys, t
     code, _, err = run(capsys, "export", packs["mypack"], "-f", "web", "-o", tmp_path / "w3",
                        "-q")
     assert code == 0 and not err.strip(), err
+
+
+# ------------------------------------------------------------------ 64 tones (item 3)
+
+def test_more_tones_than_the_previewer_draws_are_warned_about(capsys, tmp_path):
+    small = ["--size", "32", "--min-size", "32", "--candidates", "2", "-q"]
+    code, _, err = run(capsys, "generate", "--tones", "30", *small, "-o", tmp_path / "a")
+    assert code == 0, err
+    assert "warning: 30 tones" in err and "at most 24 tones" in err and "--tones 24" in err
+    assert tamgen.load_pack(tmp_path / "a").n_tones == 30  # written all the same
+    code, _, err = run(capsys, "generate", "--tones", "24", *small, "-o", tmp_path / "b")
+    assert code == 0 and "warning" not in err, err
