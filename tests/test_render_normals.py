@@ -345,9 +345,11 @@ def test_smooth_angle_outside_0_180_is_refused():
     sc = _scene(width=32, height=32)
     sc.set_mesh(sphere(1))
     for bad in (-1.0, 180.5, float("nan"), "wide"):
-        sc.smooth_angle = bad
-        with pytest.raises(RenderError, match="smooth angle"):
-            sc.render()
+        # Refused where it is set (issue 24), not at the next render().
+        with pytest.raises(RenderError, match="smooth_angle"):
+            sc.smooth_angle = bad
+        assert sc.smooth_angle is None
+    sc.render()
     sc.release()
 
 
