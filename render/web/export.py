@@ -44,6 +44,8 @@ from . import glsl_es
 if TYPE_CHECKING:
     from tamgen.render.mesh.data import MeshData
 
+    from tamgen.threshold import ThresholdMap
+
 FORMAT = "web"
 ASSETS = "assets"
 THREE_VERSION = "0.170.0"  # the vendored build in assets/three/
@@ -191,24 +193,22 @@ def pack_record(pack: Pack) -> dict[str, Any]:
 
     ``images[k][m]``: RGB image k at level m in the packed-rgb layout (PNG,
     base64); ``measured``: the mean darkness of every tone (the previewer's
-    tone map); ``thresholds[m]``: the threshold map of level m as the
-    previewer uploads it (16-bit, rows bottom first, base64), or None when
-    the pack's tones do not nest.
+    tone map); ``thresholds[m][k]``: the threshold map's spans of level m,
+    interval k (:func:`threshold_record`), or None when the pack's tones do
+    not nest.
     """
+    from tamgen.render.surface.mapping import default_tiles, first_hatch_angle
+
     from tamgen.errors import PackError
-    from tamgen.threshold import derive_threshold
+    from tamgen.threshold import cached_threshold
     from tamgen.tone_map import measured_tones
 
     try:
-        tmap = derive_threshold(pack)
+        tmap = cached_threshold(pack)
     except PackError:
         thresholds = None
     else:
-        thresholds = [_b64(np.ascontiguousarray(
-            np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype("<u2")[::-1]).tobytes())
-            for level in tmap.levels]
-    from tamgen.render.surface.mapping import default_tiles, first_hatch_angle
-
+        thresholds = threshold_record(tmap)
     return {
         "name": pack.name,
         "tones": pack.n_tones,
@@ -221,6 +221,31 @@ def pack_record(pack: Pack) -> dict[str, Any]:
                    for k in range(n_images(pack.n_tones))],
         "thresholds": thresholds,
     }
+
+
+def threshold_record(tmap: ThresholdMap) -> list[list[dict[str, str]]]:
+    """The spans of a threshold map as the page reads them, per level and interval.
+
+    Each interval's spans are a handful of distinct (start, end) pairs, one
+    per stroke: ``index`` is a PNG (rows top first, like the pack's images)
+    whose R and G hold the high and low byte of each texel's entry in the
+    tables ``start`` and ``end`` (16-bit UNORM, base64).  The page rebuilds
+    :func:`tamgen.threshold.tone_layers` from them and the pack's own images.
+    """
+    from tamgen.threshold import span_tables
+
+    levels = []
+    for spans in tmap.spans:
+        intervals = []
+        for k in range(spans.shape[0]):
+            index, start, end = span_tables(spans[k])
+            rgb = np.stack([index >> 8, index & 0xFF, np.zeros_like(index)], axis=-1)
+            intervals.append({
+                "index": _b64(png_bytes(rgb.astype(np.uint8))),
+                "start": _b64(start.astype("<u2").tobytes()),
+                "end": _b64(end.astype("<u2").tobytes())})
+        levels.append(intervals)
+    return levels
 
 
 def _script(variable: str, value: Any) -> str:
@@ -265,10 +290,8 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     if content.surface:
         for rec, m in zip(meshes, content.meshes, strict=True):
             rec["surface"] = surface_record(m, content.direction)
-    from tamgen.threshold import DEFAULT_RAMP
-
-    data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP,
-            "border_soft": _border_soft(), "uv": content.uv if content.surface else "screen"}
+    data = {"packs": records, "meshes": meshes, "border_soft": _border_soft(),
+            "uv": content.uv if content.surface else "screen"}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
@@ -282,7 +305,6 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
                         for name in ("sketch", "toon") for stage in glsl_es.STAGES}
     material = asset_text("tam-material.js").replace(
         "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1)).replace(
-        "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP)).replace(
         "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft()))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
     for name in STATIC_FILES + (GLTF_FILES if content.surface else ()):
