@@ -63,10 +63,16 @@ def test_a_4x_frame_is_the_1x_drawing_at_4x_the_detail(scaled):
     blur = 1.5
     a, b = ndimage.gaussian_filter(x1, blur)[model], ndimage.gaussian_filter(small, blur)[model]
     assert np.corrcoef(a, b)[0, 1] > 0.65  # the 1x frame against one without --scale: 0.3
-    # Not a magnified texture: at 4x the strokes have crisp edges (few grey pixels).
+    # Not a magnified texture: at 4x the strokes have crisp edges, a step from one pixel
+    # to the next where the 1x frame magnified 4x ramps over four.  (Not "few grey
+    # pixels": pencil strokes are grey with grain, and the previewer draws them so.)
     inside = ndimage.binary_erosion(ndimage.zoom(model, 4, order=0), iterations=8)
-    grey_share = ((x4[inside] > 0.2) & (x4[inside] < 0.8)).mean()
-    assert grey_share < 0.25, grey_share
+
+    def sharpness(img):
+        return np.abs(np.diff(img, axis=1))[inside[:, 1:]].mean()
+
+    magnified = ndimage.zoom(x1, 4, order=1)
+    assert sharpness(x4) > 2.0 * sharpness(magnified), (sharpness(x4), sharpness(magnified))
 
 
 def line_width(image: np.ndarray) -> float:
