@@ -100,9 +100,29 @@ class Pack:
 
     @property
     def name(self) -> str:
-        if self.manifest.get("name"):
-            return str(self.manifest["name"])
-        return self.path.name if self.path is not None else "pack"
+        """What the pack is called: the name given to it (``generate --name``), else its folder's.
+
+        ``generate`` without ``--name`` keeps the preset's name in the manifest
+        (so a pack's bytes never depend on where it was written); a name that
+        is only the preset's is not one the user gave, and the folder's name
+        says which of several pencil packs this is.
+        """
+        given = self.given_name
+        if given is not None:
+            return given
+        if self.path is not None:
+            return self.path.resolve().name or str(self.path)
+        return str(self.manifest.get("name") or "pack")
+
+    @property
+    def given_name(self) -> str | None:
+        """The name the pack was given (``--name``), None where it holds only its preset's."""
+        name = self.manifest.get("name")
+        if not name or not isinstance(name, str):
+            return None
+        if name == self.manifest.get("preset") and self.path is not None:
+            return None
+        return name
 
 
 def plain_file_name(name: Any, what: str, where: str) -> str:

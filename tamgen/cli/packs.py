@@ -67,9 +67,9 @@ def _summary(pack, seconds: float | None = None) -> str:
               help="Random seed: the same seed and parameters give a byte-identical pack.")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override any preset field; VALUE is JSON (e.g. width=2.0). Repeatable.")
-@click.option("--name", help="The pack's name, kept in its manifest (not taken from the folder, "
-                             "so the bytes do not depend on where it is written).  "
-                             "[default: the preset's name]")
+@click.option("--name", help="The pack's name, kept in its manifest.  [default: the "
+                             "folder's name is shown; the manifest keeps the preset's, so the "
+                             "bytes do not depend on where the pack is written]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
 @force_option()
@@ -146,7 +146,7 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
                    "new sizes stay as they are) instead of scaling the whole tile; best "
                    "for shrinking.")
 @click.option("--name", help="The baked pack's name, kept in its manifest.  "
-                             "[default: the source pack's name]")
+                             "[default: the source pack's given name, else the folder's]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
 @force_option()
@@ -166,7 +166,8 @@ def bake_cmd(pack, size, keep_width, name, output, force, quiet):
     with progress_bar(source.n_tones, "baking", quiet) as bar:
         baked = bake(source, size=size, progress=bar.update,
                      mode="keep-width" if keep_width else "scale")
-    baked.manifest["name"] = name or source.name
+    if name:  # else the source's own, copied (a preset's name shows the folder's: Pack.name)
+        baked.manifest["name"] = name
     write_pack(baked, output, force=force)
     say(f"wrote {output}: {_summary(baked, waited())}", quiet)
     targets = baked.targets or []

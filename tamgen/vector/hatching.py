@@ -8,6 +8,11 @@ the stroke's darkness (the same multiplicative ink as the raster: paper
 ``p`` under a stroke of coverage ``c`` becomes ``p * (1 - c)``), or, for a
 plotter, its centreline.
 
+A stroke of a user's stroke image (style ``image``) is the image's traced ink
+contours laid along its path as the raster lays the image
+(:mod:`tamgen.vector.brush`, :func:`filled_shapes`), a few nested paths whose
+opacities stack to the image's ink.
+
 Strokes are handled as a batch (:class:`StrokeBatch`, one row per placed
 stroke) so that sampling, clipping and outlining are array operations.
 Pieces of a stroke are ranges of its axis parameter ``u`` (level pixels from
@@ -21,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..strokes import Stroke, paper_tooth
+from .brush import BrushTrace, pack_brush
 
 MAX_POINTS = 24  # outline points per side of a whole stroke
 POINT_SPACING_PX = 3.0  # outline points at most this far apart (drawing pixels)
@@ -47,9 +53,14 @@ class StrokeBatch:
     taper, slope, curve : ndarray
         Width profile and pressure.
     pencil, image : ndarray of bool
-        Style flags (pencil lifts off at its ends; image strokes keep their width).
+        Style flags (pencil lifts off at its ends; image strokes take the shape
+        of the pack's traced stroke image, see :func:`filled_shapes`).
     alpha : ndarray
         Fill opacity of the outline.
+    darkness : ndarray
+        The stroke's own darkness (peak coverage), before any ink factor.
+    opaque : ndarray of bool
+        Drawn at full ink, thinned by its darkness (see :func:`place`).
     tone : ndarray of int
         The tone column that introduced the stroke.
     rank : ndarray
@@ -75,6 +86,8 @@ class StrokeBatch:
     alpha: np.ndarray
     tone: np.ndarray
     rank: np.ndarray
+    darkness: np.ndarray
+    opaque: np.ndarray
 
     def __len__(self) -> int:
         return len(self.cx)
@@ -126,8 +139,10 @@ def ink_factor(pack, level: int) -> float:
 
     Pencil strokes lose ink where the paper's tooth is low
     (``1 - grain * (1 - tooth)``); a vector fill has one opacity, so it takes
-    the tooth's mean.  Image strokes take their image's mean coverage as the
-    raster samples it.
+    the tooth's mean.  Image strokes take the mean coverage inside their
+    traced image's outer contour (:meth:`BrushTrace.outer_coverage`): the ink
+    of one solid outline, which thins an opaque stroke (:func:`place`); drawn
+    with all its contours a stroke stacks the bands' own opacities instead.
     """
     params = pack.manifest.get("params") or {}
     style = params.get("style", "pencil")
@@ -135,15 +150,9 @@ def ink_factor(pack, level: int) -> float:
         tooth = paper_tooth(int(pack.manifest.get("seed", 0)), pack.sizes[level])
         return float(1.0 - float(params["grain"]) * (1.0 - tooth.mean()))
     if style == "image":
-        from ..baking import pack_stroke_image
-
-        image = pack_stroke_image(pack)
-        # The raster samples the image bilinearly between its edge pixels, so its
-        # mean over the stroke is the trapezoid-rule mean (edge rows count half).
-        rows = np.ones(image.shape[0])
-        cols = np.ones(image.shape[1])
-        rows[[0, -1]] = cols[[0, -1]] = 0.5
-        return float(rows @ image @ cols / (rows.sum() * cols.sum()))
+        brush = pack_brush(pack)
+        assert brush is not None
+        return brush.outer_coverage()
     return 1.0
 
 
@@ -224,6 +233,7 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
         pencil=(style == "pencil")[rep], image=(style == "image")[rep],
         alpha=alpha / thin,
         tone=col[:, 13].astype(np.int64), rank=rank[rep],
+        darkness=col[:, 12].copy(), opaque=np.full(len(rep), bool(opaque)),
     )
 
 
@@ -383,6 +393,146 @@ def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
         return []
     _, left, right, n_pts = outline_sides(batch, pieces)
     return closed_outlines(left, right, n_pts)
+
+
+@dataclass(frozen=True)
+class FilledShapes:
+    """Closed outlines of pieces, each vertex with the axis parameter it hangs from.
+
+    Attributes
+    ----------
+    xy : ndarray (n, 2)
+        Every outline's vertices, one outline after the other (drawing pixels).
+    u : ndarray (n,)
+        Each vertex's axis parameter: it sits off the centreline point at ``u``
+        (a surface maps it through the face that holds that point).
+    counts : ndarray of int64
+        Vertices per outline.
+    piece : ndarray of int64
+        The piece (index into the Pieces) of each outline.
+    alpha : ndarray
+        Each outline's fill opacity.
+    """
+
+    xy: np.ndarray
+    u: np.ndarray
+    counts: np.ndarray
+    piece: np.ndarray
+    alpha: np.ndarray
+
+    def polygons(self, xy: np.ndarray | None = None) -> list[np.ndarray]:
+        """The outlines as (k, 2) arrays, of ``xy`` (default: :attr:`xy`)."""
+        pts = self.xy if xy is None else xy
+        return np.split(pts, np.cumsum(self.counts)[:-1]) if len(self.counts) else []
+
+
+def filled_shapes(batch: StrokeBatch, pieces: Pieces,
+                  brush: BrushTrace | None = None) -> FilledShapes:
+    """Every piece as filled outlines, in piece order: what the SVG fills.
+
+    A drawn stroke's piece is one outline (:func:`outline_sides`) at the stroke's
+    opacity.  An image stroke's piece is each of ``brush``'s contours laid along
+    the stroke as the raster lays the image (``u`` along, ``dv`` across the
+    straight axis's normal), cut to the piece, at the opacities that stack to the
+    image's ink (:meth:`BrushTrace.opacities`); an opaque one (:func:`place`) is
+    its outer contour, thinned, at full ink.
+    """
+    image = batch.image[pieces.row] if len(pieces.row) else np.zeros(0, bool)
+    if image.any() and brush is None:
+        raise ValueError("image strokes take their shape from the pack's traced stroke "
+                         "image: pass brush=pack_brush(pack)")
+    parts = []  # (piece index, xy, u, counts, alpha)
+    drawn = np.flatnonzero(~image)
+    if len(drawn):
+        sub = Pieces(pieces.row[drawn], pieces.u0[drawn], pieces.u1[drawn])
+        _, left, right, n_pts = outline_sides(batch, sub)
+        _, u, _ = piece_params(batch, sub)
+        xy = np.concatenate(closed_outlines(left, right, n_pts))
+        uu = np.concatenate(closed_outlines(u[:, None], u[:, None], n_pts))[:, 0]
+        parts.append((drawn, xy, uu, 2 * n_pts, batch.alpha[sub.row]))
+    traced = np.flatnonzero(image)
+    if len(traced):
+        parts.extend(_laid_brush(batch, pieces, traced, brush))
+    if not parts:
+        return FilledShapes(np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64),
+                            np.zeros(0, np.int64), np.zeros(0))
+    # Outlines in piece order (a piece's contours outermost first), as the SVG writes them.
+    index = np.concatenate([p[0] for p in parts])
+    order = np.argsort(index, kind="stable")
+    counts = np.concatenate([p[3] for p in parts])
+    starts = np.r_[0, np.cumsum(counts)[:-1]]
+    xy_all = np.concatenate([p[1] for p in parts])
+    u_all = np.concatenate([p[2] for p in parts])
+    n = counts[order]
+    take = np.arange(int(n.sum())) + np.repeat(starts[order] - np.r_[0, np.cumsum(n)[:-1]], n)
+    return FilledShapes(xy_all[take], u_all[take], n, index[order],
+                        np.concatenate([p[4] for p in parts])[order])
+
+
+def _laid_brush(batch: StrokeBatch, pieces: Pieces, traced: np.ndarray, brush: BrushTrace):
+    """The brush's contours on the image pieces ``traced``: (piece, xy, u, counts, alpha)."""
+    row = pieces.row[traced]
+    half = np.maximum(batch.half[row], 1e-9)
+    lo = np.clip(pieces.u0[traced] / half, -1.0, 1.0)
+    hi = np.clip(pieces.u1[traced] / half, -1.0, 1.0)
+    opaque = batch.opaque[row]
+    alphas = brush.opacities(batch.darkness[row])
+    out = []
+    for k, band in enumerate(brush.bands):
+        use = np.flatnonzero(~opaque) if k else np.arange(len(row))
+        if not len(use):
+            continue
+        pts, counts = clip_to_slab(band.points, lo[use], hi[use])
+        keep = counts >= 3
+        owner = np.repeat(use, counts)
+        pts = pts[np.repeat(keep, counts)]
+        owner = owner[np.repeat(keep, counts)]
+        use, counts = use[keep], counts[keep]
+        r = row[owner]
+        u = pts[:, 0] * batch.half[r]
+        dv = pts[:, 1] * 2.0 * batch.hw[r]
+        x, y = batch.axis(r, u)
+        xy = np.stack([x - dv * batch.s[r], y + dv * batch.c[r]], axis=1)
+        alpha = np.where(opaque[use], 1.0, alphas[use, k])
+        out.append((traced[use], xy, u, counts, alpha))
+    return out
+
+
+def clip_to_slab(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                 chunk: int = 2048) -> tuple[np.ndarray, np.ndarray]:
+    """A closed polygon cut to ``lo[i] <= x <= hi[i]`` for every i (Liang-Barsky per edge).
+
+    Returns every cut polygon's points one after the other and how many each has.
+    The slab is convex and unbounded in y, so each edge keeps one segment; where
+    the polygon leaves and comes back it does so across the same side, and the
+    cut joins them along it.
+    """
+    p = poly
+    q = np.roll(poly, -1, axis=0)
+    x0, dx = p[:, 0][None, :], (q[:, 0] - p[:, 0])[None, :]
+    pts_out, counts_out = [], []
+    for a in range(0, len(lo), chunk):
+        lo_c, hi_c = lo[a:a + chunk, None], hi[a:a + chunk, None]
+        whole = (lo_c[:, 0] <= poly[:, 0].min()) & (hi_c[:, 0] >= poly[:, 0].max())
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta, tb = (lo_c - x0) / dx, (hi_c - x0) / dx
+        flat = dx == 0
+        inside = (x0 >= lo_c) & (x0 <= hi_c)
+        t_in = np.where(flat, np.where(inside, 0.0, 1.0), np.maximum(np.minimum(ta, tb), 0.0))
+        t_out = np.where(flat, np.where(inside, 1.0, 0.0), np.minimum(np.maximum(ta, tb), 1.0))
+        some = t_in <= t_out
+        d = (q - p)[None, :, :]
+        enter = p[None] + t_in[..., None] * d
+        leave = p[None] + t_out[..., None] * d
+        mask = np.stack([some & (t_in > 0.0), some], axis=2)
+        both = np.stack([enter, leave], axis=2)  # (m, n, 2 points, 2 coords)
+        mask[whole] = False
+        mask[whole, :, 1] = True  # a whole polygon: each edge's end, i.e. the vertices
+        both[whole, :, 1] = np.roll(poly, -1, axis=0)[None]
+        m = mask.reshape(len(lo_c), -1)
+        pts_out.append(both.reshape(len(lo_c), -1, 2)[m])
+        counts_out.append(m.sum(axis=1))
+    return np.concatenate(pts_out), np.concatenate(counts_out).astype(np.int64)
 
 
 def clip_polygon_to_box(poly: np.ndarray, size: float) -> np.ndarray:

@@ -15,6 +15,7 @@ import numpy as np
 from ..pack import Pack
 from ..strokes import Stroke
 from . import hatching
+from .brush import pack_brush
 from .document import Layer, path_data, to_subunits, write_document
 
 
@@ -39,8 +40,8 @@ def level_pieces(pack: Pack, strokes: list[Stroke], level: int
     copies = hatching.tile_offsets(batch.cx, batch.cy, hatching.reach(batch), float(size))
     polys, tones, alphas = [], [], []
     shifts = [(dx, dy) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
-    outlines = hatching.outlines(batch, hatching.Pieces.whole(batch))
-    for i, poly in enumerate(outlines):
+    shapes = hatching.filled_shapes(batch, hatching.Pieces.whole(batch), pack_brush(pack))
+    for poly, i, alpha in zip(shapes.polygons(), shapes.piece.tolist(), shapes.alpha.tolist()):
         for k in np.flatnonzero(copies[i]).tolist():
             shifted = poly + np.array(shifts[k], dtype=np.float64) * size
             lo, hi = shifted.min(axis=0), shifted.max(axis=0)
@@ -51,7 +52,7 @@ def level_pieces(pack: Pack, strokes: list[Stroke], level: int
             if len(piece) >= 3 and _area(piece) > 1e-6:
                 polys.append(piece)
                 tones.append(int(batch.tone[i]))
-                alphas.append(float(batch.alpha[i]))
+                alphas.append(float(alpha))
     return polys, np.array(tones, dtype=np.int64), np.array(alphas)
 
 
@@ -60,10 +61,23 @@ def _area(poly: np.ndarray) -> float:
     return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
 
 
-def _layer(name: str, polys: list[np.ndarray], alphas: np.ndarray) -> Layer:
+def _traced(pack: Pack) -> bool:
+    return (pack.manifest.get("params") or {}).get("style") == "image"
+
+
+def _holds(pack: Pack, tone: int) -> str:
+    """What a tile shows, for its title."""
+    tones = "tone 0" if tone == 0 else f"tones 0-{tone}"
+    kind = "its stroke image's traced contours" if _traced(pack) else "their outlines"
+    return f"the strokes of {tones} of {pack.n_tones} as {kind}, repeating seamlessly"
+
+
+def _layer(name: str, polys: list[np.ndarray], alphas: np.ndarray, traced: bool) -> Layer:
     d = path_data([to_subunits(p) for p in polys], closed=True)
-    return Layer(name, {"fill": "#000000", "stroke": "none"}, d,
-                 {"fill-opacity": [round(float(a), 3) for a in alphas]})
+    style = {"fill": "#000000", "stroke": "none"}
+    if traced:  # a contour of several loops is one path (tamgen/vector/brush.py)
+        style["fill-rule"] = "evenodd"
+    return Layer(name, style, d, {"fill-opacity": [round(float(a), 3) for a in alphas]})
 
 
 def tone_tile(pack: Pack, level: int, tone: int,
@@ -72,9 +86,10 @@ def tone_tile(pack: Pack, level: int, tone: int,
     polys, tones, alphas = pieces
     keep = np.flatnonzero(tones <= tone).tolist()
     size = pack.sizes[level]
-    layer = _layer(f"tone {tone}", [polys[i] for i in keep], alphas[keep])
+    layer = _layer(f"tone {tone}", [polys[i] for i in keep], alphas[keep], _traced(pack))
     return write_document([layer], size, size, "px",
-                          f"{pack.name} tone {tone} level {level} ({size} px tile)")
+                          f"{pack.name} tone {tone} level {level} ({size} px tile): "
+                          f"{_holds(pack, tone)}")
 
 
 def layers_tile(pack: Pack, level: int,
@@ -84,8 +99,10 @@ def layers_tile(pack: Pack, level: int,
     layers = []
     for t in range(pack.n_tones):
         keep = np.flatnonzero(tones == t).tolist()
-        layers.append(_layer(f"tone {t}", [polys[i] for i in keep], alphas[keep]))
+        layers.append(_layer(f"tone {t}", [polys[i] for i in keep], alphas[keep],
+                             _traced(pack)))
     size = pack.sizes[level]
     return write_document(layers, size, size, "px",
-                          f"{pack.name} level {level} ({size} px tile): show layers 0..t "
+                          f"{pack.name} level {level} ({size} px tile): one layer per tone "
+                          f"of {pack.n_tones} with the strokes it adds; show layers 0..t "
                           "for tone t")
