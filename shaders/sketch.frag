@@ -43,8 +43,28 @@ in vec2 v_uv2;
 #define SURFACE_BLEND(fetch) fetch(v_uv0)
 #endif
 #if TONE_THRESHOLD
+uniform float u_tam_max_level;  // the pack's coarsest level
+uniform float u_tam_anisotropy;  // the sampler's anisotropy (1 where the driver has none)
+// One layer's threshold result, filtered level by level as tamSampleThresholdFiltered
+// does: a filtered fetch would blend the thresholds before the ramp, which shifts
+// the tone (lighter in the light tones, darker in the dark, by up to 0.1 on a
+// face-on quad).  The level is the one GL's anisotropic filter would take: the
+// footprint's minor axis, up to the anisotropy limit.
+float surfaceThresholdLayer(float centre, vec2 uv) {
+    vec2 size = vec2(textureSize(u_thresholds, 0));
+    float a = length(dFdx(uv) * size);
+    float b = length(dFdy(uv) * size);
+    float rho = max(max(a, b) / max(u_tam_anisotropy, 1.0), min(a, b));
+    float lod = clamp(log2(max(rho, 1e-8)), 0.0, u_tam_max_level);
+    float lo = floor(lod);
+    float paper = tamThresholdLevel(u_thresholds, centre, uv, int(lo));
+    if (lod > lo) {
+        paper = mix(paper, tamThresholdLevel(u_thresholds, centre, uv, int(lo) + 1), lod - lo);
+    }
+    return paper;
+}
 float surfaceThreshold(float centre) {
-#define SURFACE_FETCH(uv) tamSampleThreshold(u_thresholds, centre, uv)
+#define SURFACE_FETCH(uv) surfaceThresholdLayer(centre, uv)
     return SURFACE_BLEND(SURFACE_FETCH);
 #undef SURFACE_FETCH
 }

@@ -245,6 +245,7 @@ class SketchMaterial(Material):
             set_uniform(program, "u_thresholds", TAM_UNIT0)
             set_uniform(program, "u_tam_ramp", DEFAULT_RAMP)
             set_uniform(program, "u_tam_max_level", float(tex.n_levels - 1))
+            set_uniform(program, "u_tam_anisotropy", aniso)
         for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
             if t.filter != filt:
                 t.filter = filt

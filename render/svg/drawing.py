@@ -26,6 +26,7 @@ from tamgen.render.errors import RenderError
 from tamgen.render.svg.frame_buffers import FrameBuffers, read_frame_buffers
 
 from tamgen.vector import hatching
+from tamgen.vector.brush import pack_brush
 from tamgen.vector.document import (
     Layer,
     Page,
@@ -121,6 +122,8 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
                      "stroke-linecap": "round", "stroke-linejoin": "round"}
         else:
             style = {"fill": ink, "stroke": "none"}
+            if pack_brush(scene.pack) is not None:  # traced contours of several loops
+                style["fill-rule"] = "evenodd"
         layer = _layer(f"tone {t}", style, paths, {} if plotter else {"fill-opacity": alphas},
                        page, closed=not plotter,
                        stats=stats)
@@ -233,11 +236,15 @@ def _hatching(scene: Scene, frame: FrameBuffers,
             & (batch.tone <= max_tone))
     batch = batch.take(np.flatnonzero(near))
     pieces = hatching.clip_to_tone(batch, frame.tone)
-    shapes = (hatching.centrelines(batch, pieces) if plotter
-              else hatching.outlines(batch, pieces))
-    for k, shape in enumerate(shapes):
-        row = pieces.row[k]
-        t = int(batch.tone[row])
-        out[t][0].append(shape)
-        out[t][1].append(float(batch.alpha[row]))
+    if plotter:
+        for k, line in enumerate(hatching.centrelines(batch, pieces)):
+            row = pieces.row[k]
+            out[int(batch.tone[row])][0].append(line)
+            out[int(batch.tone[row])][1].append(float(batch.alpha[row]))
+        return level, out
+    shapes = hatching.filled_shapes(batch, pieces, pack_brush(pack))
+    for poly, k, alpha in zip(shapes.polygons(), shapes.piece.tolist(), shapes.alpha.tolist()):
+        t = int(batch.tone[pieces.row[k]])
+        out[t][0].append(poly)
+        out[t][1].append(alpha)
     return level, out

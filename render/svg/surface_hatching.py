@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from tamgen.vector import hatching
+from tamgen.vector.brush import BrushTrace, pack_brush
 
 if TYPE_CHECKING:
     from tamgen.render.scene import Scene
@@ -251,11 +252,12 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     if len(pieces.row) == 0:
         return max(levels.values(), key=list(levels.values()).count), out
 
-    shapes, rows = _shapes(batch, pieces, locator, patch_of, size_of, plotter)
-    for shape, r in zip(shapes, rows.tolist()):
+    shapes, rows, alphas = _shapes(batch, pieces, locator, patch_of, size_of, plotter,
+                                   pack_brush(pack))
+    for shape, r, a in zip(shapes, rows.tolist(), alphas.tolist()):
         t = int(batch.tone[r])
         out[t][0].append(shape)
-        out[t][1].append(float(batch.alpha[r]))
+        out[t][1].append(float(a))
     counts = np.bincount(np.array(list(levels.values())), minlength=pack.n_levels)
     return int(np.argmax(counts)), out
 
@@ -315,11 +317,25 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opa
 
 
 def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locator,
-            patch_of: np.ndarray, size_of: np.ndarray, plotter: bool
-            ) -> tuple[list[np.ndarray], np.ndarray]:
-    """Pieces as frame-pixel outlines (or centrelines), and the stroke row of each."""
-    piece, u, n_pts = hatching.piece_params(batch, pieces)
-    row = pieces.row[piece]
+            patch_of: np.ndarray, size_of: np.ndarray, plotter: bool,
+            brush: BrushTrace | None = None
+            ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Pieces as frame-pixel outlines (or centrelines), the stroke row and opacity of each.
+
+    ``brush`` is the pack's traced stroke image, for image strokes
+    (:func:`tamgen.vector.hatching.filled_shapes`).
+    """
+    if plotter:
+        piece, u, n_pts = hatching.piece_params(batch, pieces)
+        owner = pieces.row
+    else:
+        # Each outline vertex hangs off the centreline point at its u: it goes
+        # through the map of the face that holds that point.
+        filled = hatching.filled_shapes(batch, pieces, brush)
+        piece = np.repeat(np.arange(len(filled.counts)), filled.counts)
+        u, n_pts = filled.u, filled.counts
+        owner = pieces.row[filled.piece]
+    row = owner[piece]
     x, y = batch.axis(row, u)
     size = size_of[row, None]
     centre = np.stack([x, y], axis=1) / size
@@ -336,13 +352,12 @@ def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locat
     located = use >= 0
     entry = np.where(located, entry[np.maximum(use, 0)], -1)
     whole = np.bincount(piece, weights=~located, minlength=len(n_pts)) == 0
+    e = np.maximum(entry, 0)
     if plotter:
-        pts = locator.to_frame(np.maximum(entry, 0), centre)
-        shapes = np.split(pts, np.cumsum(n_pts)[:-1])
+        shapes = np.split(locator.to_frame(e, centre), np.cumsum(n_pts)[:-1])
+        alpha = batch.alpha[owner]
     else:
-        _, left, right, _ = hatching.outline_sides(batch, pieces)
-        e = np.maximum(entry, 0)
-        shapes = hatching.closed_outlines(locator.to_frame(e, left / size),
-                                          locator.to_frame(e, right / size), n_pts)
+        shapes = filled.polygons(locator.to_frame(e, filled.xy / size))
+        alpha = filled.alpha
     keep = np.flatnonzero(whole)
-    return [shapes[k] for k in keep.tolist()], pieces.row[keep]
+    return [shapes[k] for k in keep.tolist()], owner[keep], alpha[keep]

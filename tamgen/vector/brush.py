@@ -217,7 +217,7 @@ def _join(loops: list[np.ndarray]) -> np.ndarray:
         return loops[0]
     parts = [np.vstack([loop, loop[:1]]) for loop in loops]
     back = np.array([loop[0] for loop in loops[-2:0:-1]]).reshape(-1, 2)
-    return np.vstack(parts + [back])
+    return np.vstack([*parts, back])
 
 
 _CACHE: dict[tuple[bytes, float, float, int], BrushTrace] = {}
