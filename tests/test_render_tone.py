@@ -89,6 +89,26 @@ def test_mean_darkness_follows_the_measured_tones(tone, which, uneven_pack):
     scene.release()
 
 
+@pytest.mark.parametrize("tone", ["blend", "threshold"])
+def test_surface_uvs_follow_the_measured_tones(tone):
+    """Surface UVs on a face-on plane: the tone map's darkness, as with screen UVs.  Surface
+    threshold used to fetch the thresholds filtered, which blends them before the ramp:
+    0.126 where 0.234 was asked, 0.700 where 0.595 was (issue 18)."""
+    from surface_meshes import plane
+    from tamgen.render.mesh.meshes import prepare
+
+    pack = load_bundled("pencil")
+    scene = quad_scene(pack, tone, prepare(plane(), name="plane"))
+    scene.uv, scene.zoom = "surface", 1.0
+    darkest = darkest_tone(pack)
+    for intensity in (0.87, 0.64, 0.34, 0.17):
+        grey = lit(scene, intensity).astype(np.float64).mean(axis=2) / 255.0
+        middle = grey[FRAME // 2 - 80:FRAME // 2 + 80, FRAME // 2 - 80:FRAME // 2 + 80]
+        want = (1.0 - intensity) * darkest
+        assert abs((1.0 - middle.mean()) - want) <= 0.03, (intensity, 1.0 - middle.mean(), want)
+    scene.release()
+
+
 def test_threshold_strokes_are_crisp_where_blend_ghosts():
     from tamgen.tone_map import measured_tones
 

@@ -121,3 +121,38 @@ def test_surface_svg_is_deterministic_and_cli_writes_it(capsys, tmp_path):
                             "-q", "--force", "-o", str(out)], capsys)
     assert int(code or 0) == 0, err
     assert out.read_bytes() == first
+
+
+def test_tube_at_a_pitch_draws_the_pngs_tone_at_every_tone():
+    """Issue 18's defect: the surface SVG of a tube at pitch 10 was off the PNG by 0.04-0.055
+    overall, up to 0.1 in a band of tones.  The PNG was off: surface threshold
+    filtered the thresholds before the ramp (lighter light tones, darker dark ones).
+    Now the two agree overall and in every band of the frame's tone index."""
+    from scipy import ndimage
+    from tamgen.render import Scene
+    from tamgen.render.mesh.meshes import prepare
+    from tamgen.render.svg import render_svg
+    from tamgen.render.svg.frame_buffers import read_frame_buffers
+
+    with Scene(1024, 768) as sc:
+        sc.set_pack("pencil")
+        sc.set_mesh(prepare(cylinder(), name="cylinder"))
+        sc.uv, sc.direction, sc.silhouettes = "surface", (0, 1, 0), False
+        sc.rotation, sc.light, sc.tone = (20.0, 10.0), (30.0, 30.0), "threshold"
+        png = grey(sc.render())
+        svg = rasterise(render_svg(sc).svg, 1024, 768)
+        tone = read_frame_buffers(sc).tone
+    model = np.isfinite(tone) & ~ndimage.binary_dilation(~np.isfinite(tone), iterations=4)
+    assert abs(svg[model].mean() - png[model].mean()) < 0.01, (svg[model].mean(),
+                                                               png[model].mean())
+    bands = 0
+    for lo in np.arange(-1.0, 5.0, 0.5):
+        band = model & (tone >= lo) & (tone < lo + 0.5)
+        if band.sum() >= 5000:
+            bands += 1
+            # Was up to 0.10.  What is left (up to 0.046, in one band) is the threshold
+            # map's own unevenness over a strip of the tile: blend draws the same band
+            # within 0.005 of the SVG.
+            assert abs(svg[band].mean() - png[band].mean()) < 0.06, (lo, svg[band].mean(),
+                                                                     png[band].mean())
+    assert bands >= 6
