@@ -152,12 +152,23 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
 
     unit = "mm"
     svg = write_document(layers, page.width_mm, page.height_mm, unit,
-                         f"{scene.mesh.name} drawn with {scene.pack.name} by tamgen")
+                         _title(scene, plotter, [layer.name for layer in layers[len(tones):]]))
     stats["paths"] = stats["hatching_paths"] + stats["line_paths"]
     stats["travel_before_mm"] = round(stats["travel_before_mm"], 1)
     stats["travel_after_mm"] = round(stats["travel_after_mm"], 1)
     stats["bytes"] = len(svg.encode("utf-8"))
     return Drawing(svg=svg, stats=stats)
+
+
+def _title(scene: Scene, plotter: bool, line_sets: list[str]) -> str:
+    """What the drawing is and holds: ``goblet drawn with mybrush by tamgen: ...``."""
+    assert scene.mesh is not None and scene.pack is not None
+    kind = "centrelines" if plotter else "filled outlines"
+    if not plotter and pack_brush(scene.pack) is not None:
+        kind = "the stroke image's traced contours"
+    lines = f", and {', '.join(line_sets)}" if line_sets else ""
+    return (f"{scene.mesh.name} drawn with {scene.pack.name} by tamgen: hatching as {kind}, "
+            f"one layer per tone of {scene.pack.n_tones} ({scene.uv} coordinates){lines}")
 
 
 def _hex(rgb: tuple[int, int, int]) -> str:
@@ -242,7 +253,10 @@ def _hatching(scene: Scene, frame: FrameBuffers,
             out[int(batch.tone[row])][0].append(line)
             out[int(batch.tone[row])][1].append(float(batch.alpha[row]))
         return level, out
-    shapes = hatching.filled_shapes(batch, pieces, pack_brush(pack))
+    k = tile_px / pack.sizes[level]  # drawing pixels per level pixel
+    brush = pack_brush(pack, max(s.length for s in chosen) * tile_px,
+                       max(s.width for s in chosen) * k)
+    shapes = hatching.filled_shapes(batch, pieces, brush)
     for poly, k, alpha in zip(shapes.polygons(), shapes.piece.tolist(), shapes.alpha.tolist()):
         t = int(batch.tone[pieces.row[k]])
         out[t][0].append(poly)

@@ -252,8 +252,9 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     if len(pieces.row) == 0:
         return max(levels.values(), key=list(levels.values()).count), out
 
-    shapes, rows, alphas = _shapes(batch, pieces, locator, patch_of, size_of, plotter,
-                                   pack_brush(pack))
+    # The trace at the finest level drawn, about a pixel per texel (as patch_levels picks).
+    brush = pack_brush(pack, float(np.max(batch.length)), float(np.max(2.0 * batch.hw)))
+    shapes, rows, alphas = _shapes(batch, pieces, locator, patch_of, size_of, plotter, brush)
     for shape, r, a in zip(shapes, rows.tolist(), alphas.tolist()):
         t = int(batch.tone[r])
         out[t][0].append(shape)

@@ -34,9 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 
 BANDS = 3  # nested contours per stroke: soft edge, body, dense core
-TOLERANCE_PX = 0.08  # largest distance of the simplified trace from the contour
+TOLERANCE_PX = 0.15  # largest distance of the simplified trace from the contour (pixels)
 SMOOTH_PX = 0.6  # the image is traced as seen blurred by this much at the largest stroke
-SPACING_PX = 8.0  # trace points at most this far apart (the arc and wobble bend it: < 0.02 px off)
+SPACING_PX = 16.0  # trace points at most this far apart: the arc and wobble bend it, < 0.05 px off
 MIN_LOOP_SHARE = 0.002  # loops smaller than this share of their band are dropped (grain)
 
 
@@ -223,10 +223,19 @@ def _join(loops: list[np.ndarray]) -> np.ndarray:
 _CACHE: dict[tuple[bytes, float, float, int], BrushTrace] = {}
 
 
-def pack_brush(pack) -> BrushTrace | None:
+def pack_brush(pack, length_px: float | None = None,
+               width_px: float | None = None) -> BrushTrace | None:
     """The traced stroke image of an image-style pack (None for drawn strokes).
 
-    Traced once per stroke image and size (kept for the process).
+    Parameters
+    ----------
+    pack : Pack
+    length_px, width_px : float, optional
+        How large the pack's longest stroke is drawn, in drawing pixels (default:
+        at its finest level, one pixel per texel).  The trace keeps the detail
+        that size shows, no more: a coarse level's strokes take fewer points.
+
+    Traced once per stroke image and (power-of-two rounded) size, kept for the process.
     """
     params = pack.manifest.get("params") or {}
     if params.get("style") != "image":
@@ -234,11 +243,18 @@ def pack_brush(pack) -> BrushTrace | None:
     from ..baking import pack_stroke_image
 
     image = pack_stroke_image(pack)
-    size = float(pack.sizes[0])
-    length = float((params.get("length_range") or [0.3, 1.0])[1]) * size
-    width = float(params.get("width", 8.0))
+    if length_px is None:
+        length_px = float((params.get("length_range") or [0.3, 1.0])[1]) * pack.sizes[0]
+    if width_px is None:
+        width_px = float(params.get("width", 8.0))
+    length, width = _rounded_up(length_px), _rounded_up(width_px)
     key = (hashlib.sha256(np.ascontiguousarray(image).tobytes()).digest()
            + repr(image.shape).encode(), length, width, BANDS)
     if key not in _CACHE:
         _CACHE[key] = BrushTrace.from_image(image, length, width)
     return _CACHE[key]
+
+
+def _rounded_up(px: float) -> float:
+    """``px`` up to a power of two (at least 4): a few traces cover every zoom."""
+    return float(2.0 ** np.ceil(np.log2(max(float(px), 4.0))))

@@ -140,9 +140,9 @@ def ink_factor(pack, level: int) -> float:
     Pencil strokes lose ink where the paper's tooth is low
     (``1 - grain * (1 - tooth)``); a vector fill has one opacity, so it takes
     the tooth's mean.  Image strokes take the mean coverage inside their
-    traced image's outer contour (:meth:`BrushTrace.outer_coverage`): the ink
-    of one solid outline, which thins an opaque stroke (:func:`place`); drawn
-    with all its contours a stroke stacks the bands' own opacities instead.
+    traced image's outer contour (:meth:`BrushTrace.outer_coverage`), the
+    opacity of one solid outline; :func:`filled_shapes` draws them with all
+    their contours, whose own opacities stack to the image's ink.
     """
     params = pack.manifest.get("params") or {}
     style = params.get("style", "pencil")
@@ -221,7 +221,8 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
     theta = np.radians(col[:, 2])
     length = col[:, 3] * level_size * k
     alpha = np.clip(col[:, 12] * alpha_scale, 0.0, 1.0)
-    thin = alpha if opaque else np.ones_like(alpha)
+    # An image stroke is thinned by its own traced shape (filled_shapes).
+    thin = np.where(style[rep] == "image", 1.0, alpha) if opaque else np.ones_like(alpha)
     return StrokeBatch(
         cx=origin[0] + (col[:, 0] + off[:, 0]) * tile_px,
         cy=origin[1] + (col[:, 1] + off[:, 1]) * tile_px,
@@ -490,7 +491,10 @@ def _laid_brush(batch: StrokeBatch, pieces: Pieces, traced: np.ndarray, brush: B
         use, counts = use[keep], counts[keep]
         r = row[owner]
         u = pts[:, 0] * batch.half[r]
-        dv = pts[:, 1] * 2.0 * batch.hw[r]
+        # Opaque: full ink in the outer contour, narrowed to hold the stroke's ink.
+        thin = np.where(batch.opaque[r],
+                        np.minimum(batch.darkness[r] * brush.outer_coverage(), 1.0), 1.0)
+        dv = pts[:, 1] * 2.0 * batch.hw[r] * thin
         x, y = batch.axis(r, u)
         xy = np.stack([x - dv * batch.s[r], y + dv * batch.c[r]], axis=1)
         alpha = np.where(opaque[use], 1.0, alphas[use, k])

@@ -40,7 +40,9 @@ def level_pieces(pack: Pack, strokes: list[Stroke], level: int
     copies = hatching.tile_offsets(batch.cx, batch.cy, hatching.reach(batch), float(size))
     polys, tones, alphas = [], [], []
     shifts = [(dx, dy) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
-    shapes = hatching.filled_shapes(batch, hatching.Pieces.whole(batch), pack_brush(pack))
+    brush = pack_brush(pack, max(s.length for s in chosen) * size,
+                       max(s.width for s in chosen))
+    shapes = hatching.filled_shapes(batch, hatching.Pieces.whole(batch), brush)
     for poly, i, alpha in zip(shapes.polygons(), shapes.piece.tolist(), shapes.alpha.tolist()):
         for k in np.flatnonzero(copies[i]).tolist():
             shifted = poly + np.array(shifts[k], dtype=np.float64) * size
@@ -68,7 +70,7 @@ def _traced(pack: Pack) -> bool:
 def _holds(pack: Pack, tone: int) -> str:
     """What a tile shows, for its title."""
     tones = "tone 0" if tone == 0 else f"tones 0-{tone}"
-    kind = "its stroke image's traced contours" if _traced(pack) else "their outlines"
+    kind = "the stroke image's traced contours" if _traced(pack) else "filled outlines"
     return f"the strokes of {tones} of {pack.n_tones} as {kind}, repeating seamlessly"
 
 
