@@ -19,7 +19,7 @@
 #endif
 
 #if TONE_THRESHOLD
-uniform sampler2D u_thresholds;
+uniform sampler2DArray u_thresholds;  // tamgen.threshold.tone_layers, see tam_threshold.glsl
 #else
 uniform sampler2D u_tam[TAM_TEXTURES];
 #endif
@@ -43,32 +43,12 @@ in vec2 v_uv2;
 #define SURFACE_BLEND(fetch) fetch(v_uv0)
 #endif
 #if TONE_THRESHOLD
-uniform float u_tam_max_level;  // the pack's coarsest level
-uniform float u_tam_anisotropy;  // the sampler's anisotropy (1 where the driver has none)
-// One layer's threshold result, filtered level by level as tamSampleThresholdFiltered
-// does: a filtered fetch would blend the thresholds before the ramp, which shifts
-// the tone (lighter in the light tones, darker in the dark, by up to 0.1 on a
-// face-on quad).  The level is the one GL's anisotropic filter would take: the
-// footprint's minor axis, up to the anisotropy limit.
-float surfaceThresholdLayer(float centre, vec2 uv) {
-    vec2 size = vec2(textureSize(u_thresholds, 0));
-    float a = length(dFdx(uv) * size);
-    float b = length(dFdy(uv) * size);
-    float rho = max(max(a, b) / max(u_tam_anisotropy, 1.0), min(a, b));
-    float lod = clamp(log2(max(rho, 1e-8)), 0.0, u_tam_max_level);
-    float lo = floor(lod);
-    float paper = tamThresholdLevel(u_thresholds, centre, uv, int(lo));
-    if (lod > lo) {
-        paper = mix(paper, tamThresholdLevel(u_thresholds, centre, uv, int(lo) + 1), lod - lo);
-    }
-    return paper;
-}
-float surfaceThreshold(float centre) {
-#define SURFACE_FETCH(uv) surfaceThresholdLayer(centre, uv)
+float surfaceThreshold(float tone) {
+#define SURFACE_FETCH(uv) tamSampleTone(u_thresholds, tone, uv)
     return SURFACE_BLEND(SURFACE_FETCH);
 #undef SURFACE_FETCH
 }
-#define TAM_SAMPLE_THRESHOLD(c) surfaceThreshold(c)
+#define TAM_SAMPLE_THRESHOLD(tone) surfaceThreshold(tone)
 #else
 float surfaceTam(vec3 w[TAM_TEXTURES]) {
 #define SURFACE_FETCH(uv) tamSample(u_tam, w, uv)
@@ -83,11 +63,12 @@ float surfaceTam(vec3 w[TAM_TEXTURES]) {
 #define THRESHOLD_EXACT 0
 #endif
 #if THRESHOLD_EXACT
-// One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
+// One texel per pixel at its centre: one unfiltered fetch is exact (see
+// Scene.tam_mag_filter).
+#define TAM_SAMPLE_THRESHOLD(tone) tamSampleToneTexel(u_thresholds, tone, v_uv)
 #else
 uniform float u_tam_max_level;  // the pack's coarsest level
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThresholdFiltered(u_thresholds, c, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
+#define TAM_SAMPLE_THRESHOLD(tone) tamSampleToneFiltered(u_thresholds, tone, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
 #endif
 #endif
 #if MESH_UV
@@ -111,9 +92,9 @@ in float v_intensity;
 in float v_intensity_back;
 #endif
 #elif TONE_THRESHOLD
-in float v_ramp_centre;
+in float v_tone;
 #if TWO_SIDED
-in float v_ramp_centre_back;
+in float v_tone_back;
 #endif
 #else
 in vec3 v_w[TAM_TEXTURES];
@@ -136,7 +117,7 @@ void main() {
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(tamRampCentre(tamDarkness(intensity)));
+    float paper = TAM_SAMPLE_THRESHOLD(tamToneIndex(tamDarkness(intensity)));
 #else
     vec3 w[TAM_TEXTURES];
     float tone = tamTone(intensity);
@@ -146,7 +127,7 @@ void main() {
     float paper = TAM_SAMPLE(w);
 #endif
 #elif TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_ramp_centre, v_ramp_centre_back));
+    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_tone, v_tone_back));
 #elif TWO_SIDED
     vec3 w[TAM_TEXTURES];
     for (int k = 0; k < TAM_TEXTURES; ++k) {

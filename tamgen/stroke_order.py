@@ -1,7 +1,7 @@
 """The order in which a threshold TAM's strokes appear between two tones.
 
-Between two tones of a threshold map (:mod:`tamgen.threshold`) the new
-strokes of the darker tone turn on one after another.  Every prefix of that
+Between two tones of a threshold map (:mod:`tamgen.threshold`) the strokes
+the darker tone adds turn on one after another.  Every prefix of that
 order is a tone a renderer shows: a flat face lit between two tones shows
 exactly such a prefix.  If the prefix clumps, the face reads as uneven even
 though the two tones themselves are even.
@@ -23,6 +23,8 @@ number: the same images give the same order.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 # Evenness is judged over about this many texels (a viewer's ~10 px at 1:1).
@@ -31,6 +33,16 @@ BLUR_TEXELS = 8.0
 MAX_GRID = 128
 # Each round places at most this share of the strokes still waiting.
 ROUND_SHARE = 0.25
+
+
+@functools.lru_cache(maxsize=8)
+def _cells(size: int) -> np.ndarray:
+    """Grid cell of every texel of a ``size`` tile, raster order (shared: never modified)."""
+    cell = _cell_size(size)
+    grid = -(-size // cell)
+    rows, cols = np.indices((size, size))
+    out = np.ascontiguousarray(((rows // cell) * grid + cols // cell).ravel(), dtype=np.int64)
+    return out
 
 
 def _cell_size(size: int) -> int:
@@ -45,23 +57,28 @@ class EvenOrder:
     Parameters
     ----------
     ink : ndarray float (size, size)
-        Darkness each texel shows once on.  Not modified.
+        Darkness each texel adds once on.  Not modified.
+    older : ndarray float (size, size), optional
+        Darkness already on the paper (the lighter tone's image), which the
+        first strokes are placed around.  Not modified.
 
-    Call :meth:`tone` once per tone, in order: the strokes of each tone are
-    placed around the ink of every earlier tone's texels.
+    Call :meth:`tone` once per group of strokes, in order: the strokes of each
+    call are placed around ``older`` and the ink of every earlier call's strokes.
     """
 
-    def __init__(self, ink: np.ndarray) -> None:
+    def __init__(self, ink: np.ndarray, older: np.ndarray | None = None) -> None:
         size = ink.shape[0]
         cell = _cell_size(size)
         self.grid = -(-size // cell)
         self.sigma = max(min(BLUR_TEXELS, size / 16.0) / cell, 0.5)
         self.reach = int(np.ceil(self.sigma))
-        rows, cols = np.indices(ink.shape)
-        self._cell = np.ascontiguousarray(((rows // cell) * self.grid + cols // cell).ravel(),
-                                          dtype=np.int64)
+        self._cell = _cells(size)
         self._ink = np.array(ink, dtype=np.float64).ravel()
         self._covered = np.zeros(self.grid * self.grid)
+        if older is not None:
+            # Summed texel by texel in raster order: the same bits every run.
+            self._covered += np.bincount(self._cell, weights=np.asarray(
+                older, dtype=np.float64).ravel(), minlength=self.grid * self.grid)
         # The Gaussian truncated at three sigma, as scipy.ndimage.gaussian_filter builds it.
         radius = int(3.0 * self.sigma + 0.5)
         x = np.arange(-radius, radius + 1, dtype=np.float64)

@@ -124,10 +124,11 @@ def test_surface_svg_is_deterministic_and_cli_writes_it(capsys, tmp_path):
 
 
 def test_tube_at_a_pitch_draws_the_pngs_tone_at_every_tone():
-    """Issue 18's defect: the surface SVG of a tube at pitch 10 was off the PNG by 0.04-0.055
-    overall, up to 0.1 in a band of tones.  The PNG was off: surface threshold
-    filtered the thresholds before the ramp (lighter light tones, darker dark ones).
-    Now the two agree overall and in every band of the frame's tone index."""
+    """Issue 18's defect: the surface SVG of a tube at pitch 10 was off the PNG by 0.03-0.055
+    overall and up to 0.1 in a band of tones.  The PNG was off: the old threshold map,
+    fetched filtered on surfaces, blended thresholds before the ramp (lighter light
+    tones, darker dark ones; the SVG followed the tone map, as blend mode does).
+    With the new threshold map the two agree overall and in every band of tones."""
     from scipy import ndimage
     from tamgen.render import Scene
     from tamgen.render.mesh.meshes import prepare
@@ -150,9 +151,6 @@ def test_tube_at_a_pitch_draws_the_pngs_tone_at_every_tone():
         band = model & (tone >= lo) & (tone < lo + 0.5)
         if band.sum() >= 5000:
             bands += 1
-            # Was up to 0.10.  What is left (up to 0.046, in one band) is the threshold
-            # map's own unevenness over a strip of the tile: blend draws the same band
-            # within 0.005 of the SVG.
-            assert abs(svg[band].mean() - png[band].mean()) < 0.06, (lo, svg[band].mean(),
+            assert abs(svg[band].mean() - png[band].mean()) < 0.03, (lo, svg[band].mean(),
                                                                      png[band].mean())
     assert bands >= 6

@@ -21,8 +21,10 @@ fallback material and ignores the rest):
 * every level of the pack as a PNG image in Praun's packed-rgb layout
   (tone t = channel ``"rgb"[t % 3]`` of image ``t // 3``): the mip chain is
   the pack's own, never to be regenerated;
-* the threshold map (Webb et al. 2002), one view per level of little-endian
-  uint16 (darkness x 65535, top row first) and the measured tones.
+* the threshold map (Webb et al. 2002: when each stroke turns on between two
+  tones), per level and tone interval a PNG of each texel's stroke number and
+  the strokes' span tables as little-endian uint16 views (what the previewer
+  and the web viewer sample, see :mod:`tamgen.threshold`), and the measured tones.
 
 With ``uv="mesh"`` the mesh's own UVs are the hatching coordinates and the
 asset has one primitive, drawn with the smoothing angle's normals.
@@ -123,21 +125,32 @@ def _pack_images(b: GlbBuilder, pack: Pack, tick: Any) -> list[list[int]]:
     return images
 
 
-def _thresholds(b: GlbBuilder, pack: Pack) -> list[int] | None:
+def _thresholds(b: GlbBuilder, pack: Pack) -> list[list[dict[str, int]]] | None:
     from tamgen.errors import PackError
-    from tamgen.threshold import cached_threshold
+    from tamgen.export.manifest import png_bytes
+    from tamgen.threshold import cached_threshold, span_tables
 
     try:
         tmap = cached_threshold(pack)
     except PackError:
         return None  # tones that do not nest have no threshold map: blend only
-    return [b.view(np.round(np.clip(level, 0.0, 1.0) * 65535.0).astype("<u2").tobytes())
-            for level in tmap.levels]
+    levels = []
+    for m, spans in enumerate(tmap.spans):
+        intervals = []
+        for k in range(spans.shape[0]):
+            index, start, end = span_tables(spans[k])
+            rgb = np.stack([index >> 8, index & 0xFF, np.zeros_like(index)], axis=-1)
+            intervals.append({
+                "index": b.image(png_bytes(rgb.astype(np.uint8)),
+                                 f"{pack.name} threshold interval {k} level {m}"),
+                "start": b.view(start.astype("<u2").tobytes()),
+                "end": b.view(end.astype("<u2").tobytes())})
+        levels.append(intervals)
+    return levels
 
 
 def pack_record(b: GlbBuilder, pack: Pack, tick: Any) -> dict[str, Any]:
     """The extension's ``pack``: images, threshold views and tones, stored in ``b``."""
-    from tamgen.threshold import DEFAULT_RAMP
     from tamgen.tone_map import ToneMap, measured_tones
 
     measured = [float(v) for v in measured_tones(pack)]
@@ -155,10 +168,12 @@ def pack_record(b: GlbBuilder, pack: Pack, tick: Any) -> dict[str, Any]:
         "tone_map": list(ToneMap(tuple(measured)).tones),
         "thresholds": thresholds,
         "threshold_format": None if thresholds is None else (
-            "bufferView per level: uint16 little-endian, darkness x 65535 at which the "
-            "texel turns to ink, top row first; its ink value is the darkness of the "
-            "darkest tone's texel"),
-        "threshold_ramp": DEFAULT_RAMP,
+            "thresholds[m][k]: level m, interval k (tone k-1, or paper, to tone k). "
+            "index: an image whose R and G are the high and low byte of each texel's "
+            "stroke number (top row first); start, end: bufferViews of uint16 "
+            "little-endian tables, the stroke's span of the interval (x 65535). At "
+            "fraction f of the interval the texel shows mix(tone k-1, tone k, "
+            "clamp((f - start) / (end - start), 0, 1)); see tamgen.threshold"),
     }
 
 

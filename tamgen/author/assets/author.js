@@ -651,7 +651,7 @@
 
   function startViewer(rec) {
     window.TAMGEN_DATA = {packs: [rec], meshes: [author.firstMesh],
-                          threshold_ramp: schema.threshold_ramp, border_soft: schema.border_soft};
+                          border_soft: schema.border_soft};
     var s = document.createElement("script");
     s.src = "asset?name=viewer.js";
     s.onload = function () {
