@@ -111,10 +111,13 @@ def lit_at_tone(pack, t: int) -> float:
     return float(np.degrees(np.arccos(1.0 - d / tones[-1])))
 
 
+@pytest.mark.parametrize("tone", ["blend", "threshold"])
 @pytest.mark.parametrize("uv", ["screen", "surface"])
-def test_a_rendered_drawing_traces_the_brush(brush_pack, uv):
-    """A face-on plane lit to exactly tone 1, blended: the SVG has the PNG's tone and
-    strokes, and (screen UVs, where the strokes' places are known) the PNG's ends."""
+def test_a_rendered_drawing_traces_the_brush(brush_pack, uv, tone):
+    """A face-on plane lit to exactly tone 1: the SVG has the PNG's tone and strokes, and
+    (screen UVs, where the strokes' places are known) the PNG's ends.  In threshold
+    mode too: the threshold map shows the pack's own images, so the SVG's strokes
+    keep their own ink (not solid and thinned, as for the old map)."""
     from surface_meshes import plane
     from tamgen.render import Scene
     from tamgen.render.mesh.meshes import prepare
@@ -126,7 +129,7 @@ def test_a_rendered_drawing_traces_the_brush(brush_pack, uv):
         scene.set_pack(pack.path)
         scene.rotation, scene.ambient, scene.silhouettes = (0.0, 0.0), 0.0, False
         scene.light = (0.0, lit_at_tone(pack, 1))
-        scene.tone, scene.uv = "blend", uv
+        scene.tone, scene.uv = tone, uv
         png = grey(scene.render())
         drawing = render_svg(scene)
     svg = rasterise(drawing.svg, 320, 320)
@@ -137,7 +140,9 @@ def test_a_rendered_drawing_traces_the_brush(brush_pack, uv):
         ndimage.binary_closing(on, iterations=8)), iterations=6)
     assert box.mean() > 0.2
     assert abs(svg[box].mean() - png[box].mean()) < 0.01, (svg[box].mean(), png[box].mean())
-    assert np.corrcoef(svg[box], png[box])[0, 1] > (0.9 if uv == "screen" else 0.6)
+    # Rectangles: 0.73 (screen), 0.74 (surface); threshold strokes solid and thinned: 0.89,
+    # 0.85.  Surface SVG strokes end at the patch borders the PNG blends across.
+    assert np.corrcoef(svg[box], png[box])[0, 1] > (0.97 if uv == "screen" else 0.9)
     if uv != "screen":
         return
     # Screen UVs at stroke scale 1: the tile repeats from the frame's centre, one

@@ -239,8 +239,10 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     j0 = math.floor((rows[0] - origin[1] - reach) / tile_px)
     j1 = math.ceil((rows[-1] + 1 - origin[1] + reach) / tile_px)
     offsets = np.array([(i, j) for j in range(j0, j1 + 1) for i in range(i0, i1 + 1)])
+    # Both tone modes draw every stroke at its own ink: the threshold map shows the
+    # pack's own images, whole strokes turning on in the generator's order (as cut here).
     batch = hatching.place(chosen, pack.sizes[level], tile_px, origin, offsets,
-                           hatching.ink_factor(pack, level), opaque=scene.tone == "threshold")
+                           hatching.ink_factor(pack, level))
     r = hatching.reach(batch)
     near = ((batch.cx + r >= cols[0]) & (batch.cx - r <= cols[-1] + 1)
             & (batch.cy + r >= rows[0]) & (batch.cy - r <= rows[-1] + 1)

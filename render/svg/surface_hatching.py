@@ -206,8 +206,8 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     locator = Locator(entries)
     levels = patch_levels(entries, size0, pack.n_levels)
     max_tone = int(math.ceil(float(np.nanmax(frame.tone[covered]))))
-    batch, patch_of, size_of = _place(pack, entries, levels, max_tone,
-                                      opaque=scene.tone == "threshold")
+    # Each stroke at its own ink in both tone modes (see drawing._hatching).
+    batch, patch_of, size_of = _place(pack, entries, levels, max_tone)
     if batch is None:
         return 0, out
 
@@ -268,8 +268,8 @@ def _take(batch: hatching.StrokeBatch, patch_of: np.ndarray, size_of: np.ndarray
     return batch.take(index), patch_of[index], size_of[index]
 
 
-def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opaque: bool
-           ) -> tuple[hatching.StrokeBatch | None, np.ndarray, np.ndarray]:
+def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int,
+           opaque: bool = False) -> tuple[hatching.StrokeBatch | None, np.ndarray, np.ndarray]:
     """Each patch's strokes tiled over its texture-space extent (level texels, y down).
 
     Returns the batch and, per row, its patch and its level's size in texels.
