@@ -165,3 +165,27 @@ def test_a_rendered_drawing_traces_the_brush(brush_pack, uv, tone):
     ends_png = end_to_middle(png, picks, size, False)
     assert np.median(ends_png) < 0.5
     assert abs(np.median(ends_svg) - np.median(ends_png)) < 0.08, (ends_svg, ends_png)
+
+
+@pytest.mark.parametrize("uv", ["screen", "surface"])
+def test_a_wide_brush_stays_on_the_model(brush_pack, uv):
+    """A stroke is cut where its centreline leaves the model; a wide brush's sides would
+    reach past the silhouette (1.2% of the goblet's ink, spikes along its outline),
+    where the PNG draws nothing.  They are drawn in onto the model."""
+    from tamgen.render import Scene
+    from tamgen.render.svg import render_svg
+    from tamgen.render.svg.frame_buffers import read_frame_buffers
+
+    pack, _ = brush_pack
+    with Scene(512, 384) as scene:
+        scene.set_mesh("goblet")
+        scene.set_pack(pack.path)
+        scene.rotation, scene.light, scene.silhouettes, scene.uv = (20.0, 15.0), (30.0, 30.0), \
+            False, uv
+        png = grey(scene.render())
+        svg = rasterise(render_svg(scene).svg, 512, 384)
+        model = np.isfinite(read_frame_buffers(scene).tone)
+    off = ~ndimage.binary_dilation(model, iterations=1)
+    ink = 1.0 - svg
+    assert ink[off].sum() < 0.0005 * ink.sum(), ink[off].sum() / ink.sum()
+    assert abs(svg[model].mean() - png[model].mean()) < 0.04

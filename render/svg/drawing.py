@@ -259,8 +259,23 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     brush = pack_brush(pack, max(s.length for s in chosen) * tile_px,
                        max(s.width for s in chosen) * k)
     shapes = hatching.filled_shapes(batch, pieces, brush)
-    for poly, k, alpha in zip(shapes.polygons(), shapes.piece.tolist(), shapes.alpha.tolist()):
+    # A wide stroke's sides reach past the silhouette where its centreline was cut:
+    # drawn in onto the model, where the PNG draws them.
+    cx, cy = batch.axis(np.repeat(pieces.row[shapes.piece], shapes.counts), shapes.u)
+    xy = hatching.pull_inside(shapes.xy, np.stack([cx, cy], axis=1),
+                              lambda pts, _: _on_model(frame.tone, pts))
+    for poly, k, alpha in zip(shapes.polygons(xy), shapes.piece.tolist(),
+                              shapes.alpha.tolist()):
         t = int(batch.tone[pieces.row[k]])
         out[t][0].append(poly)
         out[t][1].append(alpha)
     return level, out
+
+
+def _on_model(tone: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Whether frame points ``pts`` fall on the model (its tone is NaN off it)."""
+    h, w = tone.shape
+    ix, iy = np.floor(pts[:, 0]).astype(np.int64), np.floor(pts[:, 1]).astype(np.int64)
+    on = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    on[on] = np.isfinite(tone[iy[on], ix[on]])
+    return on

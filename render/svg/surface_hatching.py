@@ -254,7 +254,17 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
 
     # The trace at the finest level drawn, about a pixel per texel (as patch_levels picks).
     brush = pack_brush(pack, float(np.max(batch.length)), float(np.max(2.0 * batch.hw)))
-    shapes, rows, alphas = _shapes(batch, pieces, locator, patch_of, size_of, plotter, brush)
+    def on_model(pts: np.ndarray) -> np.ndarray:
+        """Frame points on the model.  (Not "where the stroke's patch is drawn": across a
+        patch border the PNG's frayed edge lets sides through, and cutting them there
+        would thin every stroke along it.)"""
+        ix, iy = np.floor(pts[:, 0]).astype(np.int64), np.floor(pts[:, 1]).astype(np.int64)
+        on = (ix >= 0) & (ix < frame.width) & (iy >= 0) & (iy < frame.height)
+        on[on] = covered[iy[on], ix[on]]
+        return on
+
+    shapes, rows, alphas = _shapes(batch, pieces, locator, patch_of, size_of, plotter, brush,
+                                   on_model)
     for shape, r, a in zip(shapes, rows.tolist(), alphas.tolist()):
         t = int(batch.tone[r])
         out[t][0].append(shape)
@@ -319,12 +329,14 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int,
 
 def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locator,
             patch_of: np.ndarray, size_of: np.ndarray, plotter: bool,
-            brush: BrushTrace | None = None
+            brush: BrushTrace | None = None, on_model=None
             ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """Pieces as frame-pixel outlines (or centrelines), the stroke row and opacity of each.
 
     ``brush`` is the pack's traced stroke image, for image strokes
-    (:func:`tamgen.vector.hatching.filled_shapes`).
+    (:func:`tamgen.vector.hatching.filled_shapes`); ``on_model(points)`` tells
+    frame points on the model, and outline vertices off it are drawn in towards
+    their centreline (:func:`tamgen.vector.hatching.pull_inside`).
     """
     if plotter:
         piece, u, n_pts = hatching.piece_params(batch, pieces)
@@ -358,7 +370,11 @@ def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locat
         shapes = np.split(locator.to_frame(e, centre), np.cumsum(n_pts)[:-1])
         alpha = batch.alpha[owner]
     else:
-        shapes = filled.polygons(locator.to_frame(e, filled.xy / size))
+        xy = locator.to_frame(e, filled.xy / size)
+        if on_model is not None:
+            xy = hatching.pull_inside(xy, locator.to_frame(e, centre),
+                                      lambda pts, _: on_model(pts))
+        shapes = filled.polygons(xy)
         alpha = filled.alpha
     keep = np.flatnonzero(whole)
     return [shapes[k] for k in keep.tolist()], owner[keep], alpha[keep]

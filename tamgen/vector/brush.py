@@ -188,6 +188,43 @@ class BrushTrace:
         return min(self.ink / max(self.bands[0].area, 1e-12), 1.0)
 
 
+def clip_to_slab(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                 chunk: int = 2048) -> tuple[np.ndarray, np.ndarray]:
+    """A closed polygon cut to ``lo[i] <= x <= hi[i]`` for every i (Liang-Barsky per edge).
+
+    Returns every cut polygon's points one after the other and how many each has.
+    The slab is convex and unbounded in y, so each edge keeps one segment; where
+    the polygon leaves and comes back it does so across the same side, and the
+    cut joins them along it.
+    """
+    p = poly
+    q = np.roll(poly, -1, axis=0)
+    x0, dx = p[:, 0][None, :], (q[:, 0] - p[:, 0])[None, :]
+    pts_out, counts_out = [], []
+    for a in range(0, len(lo), chunk):
+        lo_c, hi_c = lo[a:a + chunk, None], hi[a:a + chunk, None]
+        whole = (lo_c[:, 0] <= poly[:, 0].min()) & (hi_c[:, 0] >= poly[:, 0].max())
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta, tb = (lo_c - x0) / dx, (hi_c - x0) / dx
+        flat = dx == 0
+        inside = (x0 >= lo_c) & (x0 <= hi_c)
+        t_in = np.where(flat, np.where(inside, 0.0, 1.0), np.maximum(np.minimum(ta, tb), 0.0))
+        t_out = np.where(flat, np.where(inside, 1.0, 0.0), np.minimum(np.maximum(ta, tb), 1.0))
+        some = t_in <= t_out
+        d = (q - p)[None, :, :]
+        enter = p[None] + t_in[..., None] * d
+        leave = p[None] + t_out[..., None] * d
+        mask = np.stack([some & (t_in > 0.0), some], axis=2)
+        both = np.stack([enter, leave], axis=2)  # (m, n, 2 points, 2 coords)
+        mask[whole] = False
+        mask[whole, :, 1] = True  # a whole polygon: each edge's end, i.e. the vertices
+        both[whole, :, 1] = np.roll(poly, -1, axis=0)[None]
+        m = mask.reshape(len(lo_c), -1)
+        pts_out.append(both.reshape(len(lo_c), -1, 2)[m])
+        counts_out.append(m.sum(axis=1))
+    return np.concatenate(pts_out), np.concatenate(counts_out).astype(np.int64)
+
+
 def _trapezoid(n: int) -> np.ndarray:
     weights = np.ones(n)
     if n > 1:

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..strokes import Stroke, paper_tooth
-from .brush import BrushTrace, pack_brush
+from .brush import BrushTrace, clip_to_slab, pack_brush
 
 MAX_POINTS = 24  # outline points per side of a whole stroke
 POINT_SPACING_PX = 3.0  # outline points at most this far apart (drawing pixels)
@@ -502,41 +502,26 @@ def _laid_brush(batch: StrokeBatch, pieces: Pieces, traced: np.ndarray, brush: B
     return out
 
 
-def clip_to_slab(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                 chunk: int = 2048) -> tuple[np.ndarray, np.ndarray]:
-    """A closed polygon cut to ``lo[i] <= x <= hi[i]`` for every i (Liang-Barsky per edge).
+def pull_inside(xy: np.ndarray, centre: np.ndarray, inside, steps: int = 8) -> np.ndarray:
+    """Outline vertices drawn in towards their centreline points until ``inside``.
 
-    Returns every cut polygon's points one after the other and how many each has.
-    The slab is convex and unbounded in y, so each edge keeps one segment; where
-    the polygon leaves and comes back it does so across the same side, and the
-    cut joins them along it.
+    The SVG cuts a piece where its centreline leaves what draws it (the model, the
+    tone, the patch); a wide stroke's sides would still reach past that edge, where
+    the PNG draws nothing.  Each vertex for which ``inside(points, index)`` (a bool
+    per point; ``index`` the vertex) fails moves to the farthest of ``steps`` points
+    towards its centre point that passes, or onto the centre point.  A new array.
     """
-    p = poly
-    q = np.roll(poly, -1, axis=0)
-    x0, dx = p[:, 0][None, :], (q[:, 0] - p[:, 0])[None, :]
-    pts_out, counts_out = [], []
-    for a in range(0, len(lo), chunk):
-        lo_c, hi_c = lo[a:a + chunk, None], hi[a:a + chunk, None]
-        whole = (lo_c[:, 0] <= poly[:, 0].min()) & (hi_c[:, 0] >= poly[:, 0].max())
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ta, tb = (lo_c - x0) / dx, (hi_c - x0) / dx
-        flat = dx == 0
-        inside = (x0 >= lo_c) & (x0 <= hi_c)
-        t_in = np.where(flat, np.where(inside, 0.0, 1.0), np.maximum(np.minimum(ta, tb), 0.0))
-        t_out = np.where(flat, np.where(inside, 1.0, 0.0), np.minimum(np.maximum(ta, tb), 1.0))
-        some = t_in <= t_out
-        d = (q - p)[None, :, :]
-        enter = p[None] + t_in[..., None] * d
-        leave = p[None] + t_out[..., None] * d
-        mask = np.stack([some & (t_in > 0.0), some], axis=2)
-        both = np.stack([enter, leave], axis=2)  # (m, n, 2 points, 2 coords)
-        mask[whole] = False
-        mask[whole, :, 1] = True  # a whole polygon: each edge's end, i.e. the vertices
-        both[whole, :, 1] = np.roll(poly, -1, axis=0)[None]
-        m = mask.reshape(len(lo_c), -1)
-        pts_out.append(both.reshape(len(lo_c), -1, 2)[m])
-        counts_out.append(m.sum(axis=1))
-    return np.concatenate(pts_out), np.concatenate(counts_out).astype(np.int64)
+    out = np.array(xy, dtype=np.float64, copy=True)
+    off = np.flatnonzero(~inside(out, np.arange(len(out))))
+    if not len(off):
+        return out
+    p, c = out[off], centre[off]
+    best = np.zeros(len(off))
+    for t in np.linspace(1.0, 0.0, steps + 1)[1:-1][::-1]:  # nearest the centre first
+        ok = inside(c + t * (p - c), off)
+        best = np.where(ok, t, best)
+    out[off] = c + best[:, None] * (p - c)
+    return out
 
 
 def clip_polygon_to_box(poly: np.ndarray, size: float) -> np.ndarray:
