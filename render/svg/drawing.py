@@ -27,6 +27,7 @@ from tamgen.render.errors import RenderError
 from tamgen.render.svg.frame_buffers import FrameBuffers, read_frame_buffers
 
 from tamgen.vector import hatching
+from tamgen.vector.brush import pack_brush
 from tamgen.vector.document import (
     PX_MM,
     Layer,
@@ -38,7 +39,6 @@ from tamgen.vector.document import (
     write_document,
 )
 from tamgen.vector.ordering import order_paths, pen_up_travel
-from tamgen.vector.profile import pack_profile
 
 if TYPE_CHECKING:
     from tamgen.render.scene import Scene
@@ -133,6 +133,8 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
                      "stroke-linecap": "round", "stroke-linejoin": "round"}
         else:
             style = {"fill": ink, "stroke": "none"}
+            if pack_brush(scene.pack) is not None:  # traced contours of several loops
+                style["fill-rule"] = "evenodd"
         layer = _layer(f"tone {t}", style, paths, {} if plotter else {"fill-opacity": alphas},
                        page, closed=not plotter,
                        stats=stats)
@@ -161,7 +163,7 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
 
     unit = "mm"
     svg = write_document(layers, page.width_mm, page.height_mm, unit,
-                         f"{scene.mesh.name} drawn with {scene.pack.name} by tamgen")
+                         _title(scene, plotter, [layer.name for layer in layers[len(tones):]]))
     stats["paths"] = stats["hatching_paths"] + stats["line_paths"]
     stats["travel_before_mm"] = round(stats["travel_before_mm"], 1)
     stats["travel_after_mm"] = round(stats["travel_after_mm"], 1)
@@ -186,6 +188,17 @@ def frame_line_runs(scene: Scene, frame: FrameBuffers) -> dict[str, list[Any]]:
         return {}
     return chains.frame_lines(edges.points, edges.edges, sets, frame.mv, frame.proj,
                               frame.depth, float(scene.line_width)).runs
+
+
+def _title(scene: Scene, plotter: bool, line_sets: list[str]) -> str:
+    """What the drawing is and holds: ``goblet drawn with mybrush by tamgen: ...``."""
+    assert scene.mesh is not None and scene.pack is not None
+    kind = "centrelines" if plotter else "filled outlines"
+    if not plotter and pack_brush(scene.pack) is not None:
+        kind = "the stroke image's traced contours"
+    lines = f", and {', '.join(line_sets)}" if line_sets else ""
+    return (f"{scene.mesh.name} drawn with {scene.pack.name} by tamgen: hatching as {kind}, "
+            f"one layer per tone of {scene.pack.n_tones} ({scene.uv} coordinates){lines}")
 
 
 def _hex(rgb: tuple[int, int, int]) -> str:
@@ -256,14 +269,18 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     j0 = math.floor((rows[0] - origin[1] - reach) / tile_px)
     j1 = math.ceil((rows[-1] + 1 - origin[1] + reach) / tile_px)
     offsets = np.array([(i, j) for j in range(j0, j1 + 1) for i in range(i0, i1 + 1)])
-    ink, profile = hatching.ink_factor(pack, level), pack_profile(pack)
+    ink = hatching.ink_factor(pack, level)
+    k = tile_px / pack.sizes[level]  # drawing pixels per level pixel
+    brush = pack_brush(pack, max(s.length for s in chosen) * tile_px,
+                       max(s.width for s in chosen) * k)
     # A print-sized frame holds many repeats of the tile: they are placed, clipped and
     # outlined a few at a time, so the samples along the strokes never all exist at once.
+    # Both tone modes draw every stroke at its own ink: the threshold map shows the
+    # pack's own images, whole strokes turning on in the generator's order (as cut here).
     per_chunk = max(1, MAX_BATCH // len(chosen))
     for first in range(0, len(offsets), per_chunk):
         batch = hatching.place(chosen, pack.sizes[level], tile_px, origin,
-                               offsets[first:first + per_chunk], ink,
-                               opaque=scene.tone == "threshold", profile=profile)
+                               offsets[first:first + per_chunk], ink)
         r = hatching.reach(batch)
         near = ((batch.cx + r >= cols[0]) & (batch.cx - r <= cols[-1] + 1)
                 & (batch.cy + r >= rows[0]) & (batch.cy - r <= rows[-1] + 1)
@@ -272,9 +289,31 @@ def _hatching(scene: Scene, frame: FrameBuffers,
             continue
         batch = batch.take(np.flatnonzero(near))
         pieces = hatching.clip_to_tone(batch, frame.tone)
-        outlines = hatching.outlines(batch, pieces)
-        shapes = hatching.centrelines(batch, pieces) if plotter else outlines
-        for k, shape in enumerate(shapes):
-            row = pieces.row[k]
-            out[int(batch.tone[row])].add(shape, float(batch.alpha[row]), outlines[k])
+        if plotter:
+            # The pen's centrelines, each with the ink the raster lays for its piece.
+            outlines = hatching.outlines(batch, pieces)
+            fill = hatching.outline_ink(batch, pieces.row, brush)
+            for j, line in enumerate(hatching.centrelines(batch, pieces)):
+                row = pieces.row[j]
+                out[int(batch.tone[row])].add(line, float(batch.alpha[row]),
+                                              hatching.polygon_area(outlines[j]) * fill[j])
+            continue
+        shapes = hatching.filled_shapes(batch, pieces, brush)
+        # A wide stroke's sides reach past the silhouette where its centreline was cut:
+        # drawn in onto the model, where the PNG draws them.
+        cx, cy = batch.axis(np.repeat(pieces.row[shapes.piece], shapes.counts), shapes.u)
+        xy = hatching.pull_inside(shapes.xy, np.stack([cx, cy], axis=1),
+                                  lambda pts, _: _on_model(frame.tone, pts))
+        for poly, j, alpha in zip(shapes.polygons(xy), shapes.piece.tolist(),
+                                  shapes.alpha.tolist()):
+            out[int(batch.tone[pieces.row[j]])].add(poly, alpha)
     return level, out
+
+
+def _on_model(tone: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Whether frame points ``pts`` fall on the model (its tone is NaN off it)."""
+    h, w = tone.shape
+    ix, iy = np.floor(pts[:, 0]).astype(np.int64), np.floor(pts[:, 1]).astype(np.int64)
+    on = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    on[on] = np.isfinite(tone[iy[on], ix[on]])
+    return on

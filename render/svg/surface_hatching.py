@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from tamgen.vector import hatching
-from tamgen.vector.profile import pack_profile
+from tamgen.vector.brush import BrushTrace, pack_brush
 
 if TYPE_CHECKING:
     from tamgen.render.scene import Scene
@@ -206,8 +206,8 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     locator = Locator(entries)
     levels = patch_levels(entries, size0, pack.n_levels)
     max_tone = int(math.ceil(float(np.nanmax(frame.tone[covered]))))
-    batch, patch_of, size_of = _place(pack, entries, levels, max_tone,
-                                      opaque=scene.tone == "threshold")
+    # Each stroke at its own ink in both tone modes (see drawing._hatching).
+    batch, patch_of, size_of = _place(pack, entries, levels, max_tone)
     if batch is None:
         return 0, out
 
@@ -252,9 +252,21 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     if len(pieces.row) == 0:
         return max(levels.values(), key=list(levels.values()).count), out
 
-    shapes, outlines, rows = _shapes(batch, pieces, locator, patch_of, size_of, plotter)
-    for shape, outline, r in zip(shapes, outlines, rows.tolist()):
-        out[int(batch.tone[r])].add(shape, float(batch.alpha[r]), outline)
+    # The trace at the finest level drawn, about a pixel per texel (as patch_levels picks).
+    brush = pack_brush(pack, float(np.max(batch.length)), float(np.max(2.0 * batch.hw)))
+    def on_model(pts: np.ndarray) -> np.ndarray:
+        """Frame points on the model.  (Not "where the stroke's patch is drawn": across a
+        patch border the PNG's frayed edge lets sides through, and cutting them there
+        would thin every stroke along it.)"""
+        ix, iy = np.floor(pts[:, 0]).astype(np.int64), np.floor(pts[:, 1]).astype(np.int64)
+        on = (ix >= 0) & (ix < frame.width) & (iy >= 0) & (iy < frame.height)
+        on[on] = covered[iy[on], ix[on]]
+        return on
+
+    shapes, rows, alphas, inks = _shapes(batch, pieces, locator, patch_of, size_of, plotter,
+                                         brush, on_model)
+    for shape, r, a, i in zip(shapes, rows.tolist(), alphas.tolist(), inks.tolist()):
+        out[int(batch.tone[r])].add(shape, float(a), float(i))
     counts = np.bincount(np.array(list(levels.values())), minlength=pack.n_levels)
     return int(np.argmax(counts)), out
 
@@ -264,14 +276,13 @@ def _take(batch: hatching.StrokeBatch, patch_of: np.ndarray, size_of: np.ndarray
     return batch.take(index), patch_of[index], size_of[index]
 
 
-def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opaque: bool
-           ) -> tuple[hatching.StrokeBatch | None, np.ndarray, np.ndarray]:
+def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int,
+           opaque: bool = False) -> tuple[hatching.StrokeBatch | None, np.ndarray, np.ndarray]:
     """Each patch's strokes tiled over its texture-space extent (level texels, y down).
 
     Returns the batch and, per row, its patch and its level's size in texels.
     """
     strokes = hatching.pack_strokes(pack)
-    profile = pack_profile(pack)
     lo_all, hi_all = entries.tri.min(axis=1), entries.tri.max(axis=1)
     order = np.argsort(entries.patch, kind="stable")
     patches, starts = np.unique(entries.patch[order], return_index=True)
@@ -304,7 +315,7 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opa
         at, stroke = np.nonzero(near)
         b = hatching.place(chosen, size, float(size), (0.0, 0.0), off,
                            hatching.ink_factor(pack, level), opaque=opaque,
-                           pairs=(stroke, at), profile=profile)
+                           pairs=(stroke, at))
         batches.append(b)
         patch_rows.append(own[at])
         size_rows.append(np.full(len(b), float(size)))
@@ -315,12 +326,29 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opa
 
 
 def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locator,
-            patch_of: np.ndarray, size_of: np.ndarray, plotter: bool
-            ) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
-    """Pieces as frame-pixel shapes (centrelines for a plotter, else outlines), their
-    outlines, and the stroke row of each."""
-    piece, u, n_pts = hatching.piece_params(batch, pieces)
-    row = pieces.row[piece]
+            patch_of: np.ndarray, size_of: np.ndarray, plotter: bool,
+            brush: BrushTrace | None = None, on_model=None
+            ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
+    """Pieces as frame-pixel outlines (or centrelines), the stroke row and opacity of each,
+    and for a plotter's centrelines the ink the raster lays for the piece (frame pixels
+    squared; zero for outlines, which carry their own).
+
+    ``brush`` is the pack's traced stroke image, for image strokes
+    (:func:`tamgen.vector.hatching.filled_shapes`); ``on_model(points)`` tells
+    frame points on the model, and outline vertices off it are drawn in towards
+    their centreline (:func:`tamgen.vector.hatching.pull_inside`).
+    """
+    if plotter:
+        piece, u, n_pts = hatching.piece_params(batch, pieces)
+        owner = pieces.row
+    else:
+        # Each outline vertex hangs off the centreline point at its u: it goes
+        # through the map of the face that holds that point.
+        filled = hatching.filled_shapes(batch, pieces, brush)
+        piece = np.repeat(np.arange(len(filled.counts)), filled.counts)
+        u, n_pts = filled.u, filled.counts
+        owner = pieces.row[filled.piece]
+    row = owner[piece]
     x, y = batch.axis(row, u)
     size = size_of[row, None]
     centre = np.stack([x, y], axis=1) / size
@@ -338,13 +366,21 @@ def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locat
     entry = np.where(located, entry[np.maximum(use, 0)], -1)
     whole = np.bincount(piece, weights=~located, minlength=len(n_pts)) == 0
     e = np.maximum(entry, 0)
-    _, left, right, _ = hatching.outline_sides(batch, pieces)
-    outlines = hatching.closed_outlines(locator.to_frame(e, left / size),
-                                        locator.to_frame(e, right / size), n_pts)
     if plotter:
         shapes = np.split(locator.to_frame(e, centre), np.cumsum(n_pts)[:-1])
+        alpha = batch.alpha[owner]
+        _, left, right, _ = hatching.outline_sides(batch, pieces)
+        outlines = hatching.closed_outlines(locator.to_frame(e, left / size),
+                                            locator.to_frame(e, right / size), n_pts)
+        ink = np.array([hatching.polygon_area(o) for o in outlines]) \
+            * hatching.outline_ink(batch, owner, brush)
     else:
-        shapes = outlines
-    keep = np.flatnonzero(whole).tolist()
-    return ([shapes[k] for k in keep], [outlines[k] for k in keep],
-            pieces.row[np.array(keep, dtype=np.int64)])
+        xy = locator.to_frame(e, filled.xy / size)
+        if on_model is not None:
+            xy = hatching.pull_inside(xy, locator.to_frame(e, centre),
+                                      lambda pts, _: on_model(pts))
+        shapes = filled.polygons(xy)
+        alpha = filled.alpha
+        ink = np.zeros(len(alpha))
+    keep = np.flatnonzero(whole)
+    return [shapes[k] for k in keep.tolist()], owner[keep], alpha[keep], ink[keep]

@@ -8,6 +8,11 @@ the stroke's darkness (the same multiplicative ink as the raster: paper
 ``p`` under a stroke of coverage ``c`` becomes ``p * (1 - c)``), or, for a
 plotter, its centreline.
 
+A stroke of a user's stroke image (style ``image``) is the image's traced ink
+contours laid along its path as the raster lays the image
+(:mod:`tamgen.vector.brush`, :func:`filled_shapes`), a few nested paths whose
+opacities stack to the image's ink.
+
 Strokes are handled as a batch (:class:`StrokeBatch`, one row per placed
 stroke) so that sampling, clipping and outlining are array operations.
 Pieces of a stroke are ranges of its axis parameter ``u`` (level pixels from
@@ -21,10 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..strokes import Stroke, paper_tooth
-from .profile import ImageProfile, pack_profile
+from .brush import BrushTrace, clip_to_slab, pack_brush
 
 MAX_POINTS = 24  # outline points per side of a whole stroke
-IMAGE_MAX_POINTS = 48  # a user's traced stroke image has more shape to keep
 POINT_SPACING_PX = 3.0  # outline points at most this far apart (drawing pixels)
 
 
@@ -49,19 +53,18 @@ class StrokeBatch:
     taper, slope, curve : ndarray
         Width profile and pressure.
     pencil, image : ndarray of bool
-        Style flags (pencil lifts off at its ends; image strokes take the
-        traced shape of the pack's stroke image, :attr:`profile`).
-    across : ndarray
-        Full width of the stroke in drawing pixels, before any thinning
-        (where an image stroke's ink is centred scales with it).
+        Style flags (pencil lifts off at its ends; image strokes take the shape
+        of the pack's traced stroke image, see :func:`filled_shapes`).
     alpha : ndarray
         Fill opacity of the outline.
+    darkness : ndarray
+        The stroke's own darkness (peak coverage), before any ink factor.
+    opaque : ndarray of bool
+        Drawn at full ink, thinned by its darkness (see :func:`place`).
     tone : ndarray of int
         The tone column that introduced the stroke.
     rank : ndarray
         Where the stroke falls among its tone's strokes, by ink: (0, 1].
-    profile : ImageProfile or None
-        The pack's stroke image traced (for the rows with ``image``); not per row.
     """
 
     cx: np.ndarray
@@ -83,60 +86,41 @@ class StrokeBatch:
     alpha: np.ndarray
     tone: np.ndarray
     rank: np.ndarray
-    across: np.ndarray
-    profile: ImageProfile | None = None
+    darkness: np.ndarray
+    opaque: np.ndarray
 
     def __len__(self) -> int:
         return len(self.cx)
 
-    def _rows(self) -> dict[str, np.ndarray]:
-        return {k: v for k, v in self.__dict__.items() if k != "profile"}
-
     def take(self, index: np.ndarray) -> StrokeBatch:
         """The rows ``index`` (a new batch)."""
-        return StrokeBatch(**{k: v[index] for k, v in self._rows().items()},
-                           profile=self.profile)
+        return StrokeBatch(**{k: v[index] for k, v in self.__dict__.items()})
 
     @staticmethod
     def concat(batches: list[StrokeBatch]) -> StrokeBatch:
-        """The rows of ``batches`` one after the other (a new batch; one pack's profile)."""
-        profile = next((b.profile for b in batches if b.profile is not None), None)
+        """The rows of ``batches`` one after the other (a new batch)."""
         return StrokeBatch(**{k: np.concatenate([b.__dict__[k] for b in batches])
-                              for k in batches[0]._rows()}, profile=profile)
-
-    def _along(self, row: np.ndarray, u: np.ndarray) -> np.ndarray:
-        return np.clip(u / np.maximum(self.half[row], 1e-9), -1.0, 1.0)
+                              for k in batches[0].__dict__})
 
     def axis(self, row: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Points of the centreline of strokes ``row`` at axis parameters ``u``.
-
-        For an image stroke the centreline runs through its ink's centre across.
-        """
-        along = self._along(row, u)
+        """Points of the centreline of strokes ``row`` at axis parameters ``u``."""
+        half = self.half[row]
+        along = np.clip(u / np.maximum(half, 1e-9), -1.0, 1.0)
         offset = self.bend[row] * (1.0 - along * along)
         phase = 2.0 * np.pi * self.wob_cycles[row] * (u / np.maximum(self.length[row], 1e-9))
         offset = offset + self.wob_amp[row] * np.sin(phase + self.wob_phase[row])
-        if self.profile is not None:
-            image = self.image[row]
-            offset = offset + np.where(image, self.profile.centre_at(along), 0.0) \
-                * self.across[row]
         c, s = self.c[row], self.s[row]
         return (self.cx[row] + u * c - offset * s, self.cy[row] + u * s + offset * c)
 
     def half_width(self, row: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Half width of strokes ``row`` at ``u``: taper times pressure (as the raster's ink),
-        or for an image stroke its traced image's."""
-        along = self._along(row, u)
+        """Half width of strokes ``row`` at ``u``: taper times pressure (as the raster's ink)."""
+        along = np.clip(u / np.maximum(self.half[row], 1e-9), -1.0, 1.0)
         end = np.clip((1.0 - np.abs(along)) / np.maximum(self.taper[row], 1e-6), 0.0, 1.0)
         shape = np.sqrt(end)
         press = np.clip(1.0 + self.slope[row] * along - self.curve[row] * along * along,
                         0.3, 1.0)
         press = np.where(self.pencil[row], press * (0.55 + 0.45 * shape), press)
-        drawn = self.hw[row] * shape * press
-        if self.profile is None:
-            return np.where(self.image[row], self.hw[row], drawn)
-        return np.where(self.image[row], 2.0 * self.hw[row] * self.profile.half_at(along),
-                        drawn)
+        return np.where(self.image[row], self.hw[row], self.hw[row] * shape * press)
 
 
 def pack_strokes(pack) -> list[Stroke]:
@@ -155,9 +139,10 @@ def ink_factor(pack, level: int) -> float:
 
     Pencil strokes lose ink where the paper's tooth is low
     (``1 - grain * (1 - tooth)``); a vector fill has one opacity, so it takes
-    the tooth's mean.  Image strokes take the opacity of their traced image
-    (:class:`~tamgen.vector.profile.ImageProfile`; the outline's width carries
-    the rest of the image's ink).
+    the tooth's mean.  Image strokes take the mean coverage inside their
+    traced image's outer contour (:meth:`BrushTrace.outer_coverage`), the
+    opacity of one solid outline; :func:`filled_shapes` draws them with all
+    their contours, whose own opacities stack to the image's ink.
     """
     params = pack.manifest.get("params") or {}
     style = params.get("style", "pencil")
@@ -165,9 +150,9 @@ def ink_factor(pack, level: int) -> float:
         tooth = paper_tooth(int(pack.manifest.get("seed", 0)), pack.sizes[level])
         return float(1.0 - float(params["grain"]) * (1.0 - tooth.mean()))
     if style == "image":
-        profile = pack_profile(pack)
-        assert profile is not None
-        return profile.coverage
+        brush = pack_brush(pack)
+        assert brush is not None
+        return brush.outer_coverage()
     return 1.0
 
 
@@ -197,8 +182,8 @@ def ink_ranks(strokes: list[Stroke]) -> np.ndarray:
 
 def place(strokes: list[Stroke], level_size: int, tile_px: float,
           origin: tuple[float, float], offsets: np.ndarray, alpha_scale: float,
-          opaque: bool = False, pairs: tuple[np.ndarray, np.ndarray] | None = None,
-          profile: ImageProfile | None = None) -> StrokeBatch:
+          opaque: bool = False, pairs: tuple[np.ndarray, np.ndarray] | None = None
+          ) -> StrokeBatch:
     """Place strokes of one level at tile ``offsets`` (k, 2) in drawing coordinates.
 
     Parameters
@@ -221,14 +206,8 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
     pairs : (ndarray, ndarray), optional
         Place only these (stroke index, offset index) pairs, instead of every
         stroke at every offset (offset-major).
-    profile : ImageProfile, optional
-        The pack's traced stroke image (:func:`~tamgen.vector.profile.pack_profile`),
-        the shape of its image strokes; without it they are drawn as rectangles.
     """
     k = tile_px / level_size  # drawing pixels per level pixel
-    if profile is None and any(s.style == "image" for s in strokes):
-        raise ValueError("image strokes take their shape from the pack's traced stroke "
-                         "image: pass profile=pack_profile(pack)")
     rank = ink_ranks(strokes) if strokes else np.zeros(0)
     cols = np.array([[s.x, s.y, s.angle, s.length, s.width, s.bend, s.wobble[0], s.wobble[1],
                       s.wobble[2], s.taper, s.pressure[0], s.pressure[1], s.darkness, s.tone]
@@ -242,7 +221,8 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
     theta = np.radians(col[:, 2])
     length = col[:, 3] * level_size * k
     alpha = np.clip(col[:, 12] * alpha_scale, 0.0, 1.0)
-    thin = alpha if opaque else np.ones_like(alpha)
+    # An image stroke is thinned by its own traced shape (filled_shapes).
+    thin = np.where(style[rep] == "image", 1.0, alpha) if opaque else np.ones_like(alpha)
     return StrokeBatch(
         cx=origin[0] + (col[:, 0] + off[:, 0]) * tile_px,
         cy=origin[1] + (col[:, 1] + off[:, 1]) * tile_px,
@@ -254,18 +234,13 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
         pencil=(style == "pencil")[rep], image=(style == "image")[rep],
         alpha=alpha / thin,
         tone=col[:, 13].astype(np.int64), rank=rank[rep],
-        across=col[:, 4] * k, profile=profile,
+        darkness=col[:, 12].copy(), opaque=np.full(len(rep), bool(opaque)),
     )
 
 
 def reach(batch: StrokeBatch) -> np.ndarray:
     """A radius around each centre that holds the whole stroke (drawing pixels)."""
-    side = batch.hw
-    if batch.profile is not None:
-        # A traced image may lean off the axis, and a dense column may be wider.
-        lean = float(np.max(np.abs(batch.profile.centre) + batch.profile.half))
-        side = np.where(batch.image, np.maximum(batch.hw, lean * batch.across), batch.hw)
-    return batch.half + np.abs(batch.bend) + np.abs(batch.wob_amp) + side + 1.0
+    return batch.half + np.abs(batch.bend) + np.abs(batch.wob_amp) + batch.hw + 1.0
 
 
 @dataclass(frozen=True)
@@ -358,9 +333,7 @@ def piece_params(batch: StrokeBatch, pieces: Pieces) -> tuple[np.ndarray, np.nda
     """(piece per point, u per point, points per piece) along every piece, ends included."""
     full = np.maximum(batch.length[pieces.row], 1e-9)
     frac = (pieces.u1 - pieces.u0) / full
-    most = np.where(batch.image[pieces.row] & (batch.profile is not None), IMAGE_MAX_POINTS,
-                    MAX_POINTS)
-    per = np.maximum(np.ceil(np.maximum(frac * most,
+    per = np.maximum(np.ceil(np.maximum(frac * MAX_POINTS,
                                         (pieces.u1 - pieces.u0) / POINT_SPACING_PX)), 1)
     n_pts = per.astype(np.int64) + 1
     piece = np.repeat(np.arange(len(pieces.row)), n_pts)
@@ -423,6 +396,134 @@ def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
     return closed_outlines(left, right, n_pts)
 
 
+@dataclass(frozen=True)
+class FilledShapes:
+    """Closed outlines of pieces, each vertex with the axis parameter it hangs from.
+
+    Attributes
+    ----------
+    xy : ndarray (n, 2)
+        Every outline's vertices, one outline after the other (drawing pixels).
+    u : ndarray (n,)
+        Each vertex's axis parameter: it sits off the centreline point at ``u``
+        (a surface maps it through the face that holds that point).
+    counts : ndarray of int64
+        Vertices per outline.
+    piece : ndarray of int64
+        The piece (index into the Pieces) of each outline.
+    alpha : ndarray
+        Each outline's fill opacity.
+    """
+
+    xy: np.ndarray
+    u: np.ndarray
+    counts: np.ndarray
+    piece: np.ndarray
+    alpha: np.ndarray
+
+    def polygons(self, xy: np.ndarray | None = None) -> list[np.ndarray]:
+        """The outlines as (k, 2) arrays, of ``xy`` (default: :attr:`xy`)."""
+        pts = self.xy if xy is None else xy
+        return np.split(pts, np.cumsum(self.counts)[:-1]) if len(self.counts) else []
+
+
+def filled_shapes(batch: StrokeBatch, pieces: Pieces,
+                  brush: BrushTrace | None = None) -> FilledShapes:
+    """Every piece as filled outlines, in piece order: what the SVG fills.
+
+    A drawn stroke's piece is one outline (:func:`outline_sides`) at the stroke's
+    opacity.  An image stroke's piece is each of ``brush``'s contours laid along
+    the stroke as the raster lays the image (``u`` along, ``dv`` across the
+    straight axis's normal), cut to the piece, at the opacities that stack to the
+    image's ink (:meth:`BrushTrace.opacities`); an opaque one (:func:`place`) is
+    its outer contour, thinned, at full ink.
+    """
+    image = batch.image[pieces.row] if len(pieces.row) else np.zeros(0, bool)
+    if image.any() and brush is None:
+        raise ValueError("image strokes take their shape from the pack's traced stroke "
+                         "image: pass brush=pack_brush(pack)")
+    parts = []  # (piece index, xy, u, counts, alpha)
+    drawn = np.flatnonzero(~image)
+    if len(drawn):
+        sub = Pieces(pieces.row[drawn], pieces.u0[drawn], pieces.u1[drawn])
+        _, left, right, n_pts = outline_sides(batch, sub)
+        _, u, _ = piece_params(batch, sub)
+        xy = np.concatenate(closed_outlines(left, right, n_pts))
+        uu = np.concatenate(closed_outlines(u[:, None], u[:, None], n_pts))[:, 0]
+        parts.append((drawn, xy, uu, 2 * n_pts, batch.alpha[sub.row]))
+    traced = np.flatnonzero(image)
+    if len(traced):
+        parts.extend(_laid_brush(batch, pieces, traced, brush))
+    if not parts:
+        return FilledShapes(np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64),
+                            np.zeros(0, np.int64), np.zeros(0))
+    # Outlines in piece order (a piece's contours outermost first), as the SVG writes them.
+    index = np.concatenate([p[0] for p in parts])
+    order = np.argsort(index, kind="stable")
+    counts = np.concatenate([p[3] for p in parts])
+    starts = np.r_[0, np.cumsum(counts)[:-1]]
+    xy_all = np.concatenate([p[1] for p in parts])
+    u_all = np.concatenate([p[2] for p in parts])
+    n = counts[order]
+    take = np.arange(int(n.sum())) + np.repeat(starts[order] - np.r_[0, np.cumsum(n)[:-1]], n)
+    return FilledShapes(xy_all[take], u_all[take], n, index[order],
+                        np.concatenate([p[4] for p in parts])[order])
+
+
+def _laid_brush(batch: StrokeBatch, pieces: Pieces, traced: np.ndarray, brush: BrushTrace):
+    """The brush's contours on the image pieces ``traced``: (piece, xy, u, counts, alpha)."""
+    row = pieces.row[traced]
+    half = np.maximum(batch.half[row], 1e-9)
+    lo = np.clip(pieces.u0[traced] / half, -1.0, 1.0)
+    hi = np.clip(pieces.u1[traced] / half, -1.0, 1.0)
+    opaque = batch.opaque[row]
+    alphas = brush.opacities(batch.darkness[row])
+    out = []
+    for k, band in enumerate(brush.bands):
+        use = np.flatnonzero(~opaque) if k else np.arange(len(row))
+        if not len(use):
+            continue
+        pts, counts = clip_to_slab(band.points, lo[use], hi[use])
+        keep = counts >= 3
+        owner = np.repeat(use, counts)
+        pts = pts[np.repeat(keep, counts)]
+        owner = owner[np.repeat(keep, counts)]
+        use, counts = use[keep], counts[keep]
+        r = row[owner]
+        u = pts[:, 0] * batch.half[r]
+        # Opaque: full ink in the outer contour, narrowed to hold the stroke's ink.
+        thin = np.where(batch.opaque[r],
+                        np.minimum(batch.darkness[r] * brush.outer_coverage(), 1.0), 1.0)
+        dv = pts[:, 1] * 2.0 * batch.hw[r] * thin
+        x, y = batch.axis(r, u)
+        xy = np.stack([x - dv * batch.s[r], y + dv * batch.c[r]], axis=1)
+        alpha = np.where(opaque[use], 1.0, alphas[use, k])
+        out.append((traced[use], xy, u, counts, alpha))
+    return out
+
+
+def pull_inside(xy: np.ndarray, centre: np.ndarray, inside, steps: int = 8) -> np.ndarray:
+    """Outline vertices drawn in towards their centreline points until ``inside``.
+
+    The SVG cuts a piece where its centreline leaves what draws it (the model, the
+    tone, the patch); a wide stroke's sides would still reach past that edge, where
+    the PNG draws nothing.  Each vertex for which ``inside(points, index)`` (a bool
+    per point; ``index`` the vertex) fails moves to the farthest of ``steps`` points
+    towards its centre point that passes, or onto the centre point.  A new array.
+    """
+    out = np.array(xy, dtype=np.float64, copy=True)
+    off = np.flatnonzero(~inside(out, np.arange(len(out))))
+    if not len(off):
+        return out
+    p, c = out[off], centre[off]
+    best = np.zeros(len(off))
+    for t in np.linspace(1.0, 0.0, steps + 1)[1:-1][::-1]:  # nearest the centre first
+        ok = inside(c + t * (p - c), off)
+        best = np.where(ok, t, best)
+    out[off] = c + best[:, None] * (p - c)
+    return out
+
+
 @dataclass
 class ToneShapes:
     """One tone's drawn pieces: outlines (or centrelines) with their opacity and ink.
@@ -436,16 +537,31 @@ class ToneShapes:
     alphas: list[float] = field(default_factory=list)
     ink: list[float] = field(default_factory=list)
 
-    def add(self, shape: np.ndarray, alpha: float, outline: np.ndarray) -> None:
+    def add(self, shape: np.ndarray, alpha: float, ink: float = 0.0) -> None:
         self.shapes.append(shape)
         self.alphas.append(alpha)
-        self.ink.append(polygon_area(outline) * alpha)
+        self.ink.append(ink)
 
     def keep(self, index: np.ndarray) -> ToneShapes:
         """Only the pieces ``index`` (in that order)."""
         idx = [int(i) for i in index]
         return ToneShapes([self.shapes[i] for i in idx], [self.alphas[i] for i in idx],
                           [self.ink[i] for i in idx])
+
+
+def outline_ink(batch: StrokeBatch, row: np.ndarray, brush: BrushTrace | None) -> np.ndarray:
+    """Mean ink the raster lays inside each of strokes ``row``'s :func:`outlines`.
+
+    A drawn stroke's outline holds its opacity.  An image stroke's outline is its
+    whole rectangle, over which the raster lays the image's mean coverage
+    (:attr:`BrushTrace.ink`) times the stroke's darkness; its fill opacity
+    (:attr:`StrokeBatch.alpha`) is that of the traced outer contour, denser.
+    """
+    alpha = batch.alpha[row]
+    image = batch.image[row]
+    if brush is None or not image.any():
+        return alpha
+    return np.where(image, np.clip(batch.darkness[row] * brush.ink, 0.0, 1.0), alpha)
 
 
 def polygon_area(poly: np.ndarray) -> float:
