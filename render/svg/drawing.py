@@ -124,9 +124,14 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
     pen_px = float(scene.line_width)
     for t, drawn in enumerate(tones):
         if plotter:
-            # One pen at the line width: drop strokes (evenly) so that it lays the PNG's ink.
-            costs = [hatching.pen_ink(c, pen_px) for c in drawn.shapes]
-            drawn = drawn.keep(np.flatnonzero(hatching.plotter_keep(drawn.ink, costs)))
+            # One pen at the line width lays the PNG's ink: strokes thinner than the pen
+            # are dropped (evenly), a brush wider than it is filled with side-by-side lines.
+            costs = [hatching.pen_ink(hatching.pen_passes(o, 1), pen_px) for o in drawn.shapes]
+            most = [hatching.pen_fit(o, pen_px) for o in drawn.shapes]
+            passes = hatching.plotter_passes(drawn.ink, costs, most)
+            drawn = hatching.ToneShapes(
+                [hatching.pen_passes(drawn.shapes[i], int(passes[i]))
+                 for i in np.flatnonzero(passes).tolist()])
         paths, alphas = drawn.shapes, drawn.alphas
         if plotter:
             style = {"fill": "none", "stroke": ink, "stroke-width": width_attr(pen_mm),
@@ -290,13 +295,13 @@ def _hatching(scene: Scene, frame: FrameBuffers,
         batch = batch.take(np.flatnonzero(near))
         pieces = hatching.clip_to_tone(batch, frame.tone)
         if plotter:
-            # The pen's centrelines, each with the ink the raster lays for its piece.
-            outlines = hatching.outlines(batch, pieces)
+            # Outlines, each with the ink the raster lays for its piece: render_svg
+            # draws the pen lines along them that lay as much.
             fill = hatching.outline_ink(batch, pieces.row, brush)
-            for j, line in enumerate(hatching.centrelines(batch, pieces)):
+            for j, outline in enumerate(hatching.outlines(batch, pieces)):
                 row = pieces.row[j]
-                out[int(batch.tone[row])].add(line, float(batch.alpha[row]),
-                                              hatching.polygon_area(outlines[j]) * fill[j])
+                out[int(batch.tone[row])].add(outline, float(batch.alpha[row]),
+                                              hatching.polygon_area(outline) * fill[j])
             continue
         shapes = hatching.filled_shapes(batch, pieces, brush)
         # A wide stroke's sides reach past the silhouette where its centreline was cut:

@@ -329,9 +329,9 @@ def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locat
             patch_of: np.ndarray, size_of: np.ndarray, plotter: bool,
             brush: BrushTrace | None = None, on_model=None
             ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
-    """Pieces as frame-pixel outlines (or centrelines), the stroke row and opacity of each,
-    and for a plotter's centrelines the ink the raster lays for the piece (frame pixels
-    squared; zero for outlines, which carry their own).
+    """Pieces as frame-pixel filled outlines, the stroke row and opacity of each, and the
+    ink the raster lays for the piece (frame pixels squared) where a plotter's pen lines
+    are drawn along them (zero for filled outlines, which carry their own).
 
     ``brush`` is the pack's traced stroke image, for image strokes
     (:func:`tamgen.vector.hatching.filled_shapes`); ``on_model(points)`` tells
@@ -367,12 +367,13 @@ def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locat
     whole = np.bincount(piece, weights=~located, minlength=len(n_pts)) == 0
     e = np.maximum(entry, 0)
     if plotter:
-        shapes = np.split(locator.to_frame(e, centre), np.cumsum(n_pts)[:-1])
+        # The outlines (each face's map is affine, so their sides' midpoints are the
+        # mapped centreline): render_svg lays pen lines along them.
         alpha = batch.alpha[owner]
         _, left, right, _ = hatching.outline_sides(batch, pieces)
-        outlines = hatching.closed_outlines(locator.to_frame(e, left / size),
-                                            locator.to_frame(e, right / size), n_pts)
-        ink = np.array([hatching.polygon_area(o) for o in outlines]) \
+        shapes = hatching.closed_outlines(locator.to_frame(e, left / size),
+                                          locator.to_frame(e, right / size), n_pts)
+        ink = np.array([hatching.polygon_area(o) for o in shapes]) \
             * hatching.outline_ink(batch, owner, brush)
     else:
         xy = locator.to_frame(e, filled.xy / size)

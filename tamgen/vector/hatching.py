@@ -526,11 +526,12 @@ def pull_inside(xy: np.ndarray, centre: np.ndarray, inside, steps: int = 8) -> n
 
 @dataclass
 class ToneShapes:
-    """One tone's drawn pieces: outlines (or centrelines) with their opacity and ink.
+    """One tone's drawn pieces: outlines with their opacity and ink (for a plotter, the
+    outlines its pen lines are laid along, :func:`pen_passes`).
 
     ``ink`` is each piece's ink as the raster lays it: its outline's area
     times its opacity, in drawing pixels squared (what a plotter's pen must
-    match, :func:`plotter_keep`).
+    match, :func:`plotter_passes`).
     """
 
     shapes: list[np.ndarray] = field(default_factory=list)
@@ -576,22 +577,49 @@ def pen_ink(centreline: np.ndarray, pen: float) -> float:
     return length * pen + 0.25 * np.pi * pen * pen
 
 
-def plotter_keep(ink: list[float], pen: list[float]) -> np.ndarray:
-    """Which pieces a fixed pen draws so that its ink matches the raster's: error diffusion.
+def pen_passes(outline: np.ndarray, n: int) -> np.ndarray:
+    """``n`` pen lines across a piece's outline, joined into one path (boustrophedon).
 
-    Walking the pieces in their order (a tile's strokes one after another,
-    spread over it by the generator), a piece is drawn once the raster's ink
-    owed reaches half of what the pen would lay for it; drawing it pays that.
-    Where the pen is no wider than the strokes' ink, every piece is drawn.
+    ``outline`` is the closed outline of :func:`outlines` (its left side, then its
+    right side back).  Line ``i`` runs at ``(i + 0.5) / n`` of the way from the left
+    side to the right, every other one backwards so the pen never lifts; one line is
+    the centreline.
     """
-    keep = np.zeros(len(ink), dtype=bool)
+    half = len(outline) // 2
+    left, right = outline[:half], outline[half:2 * half][::-1]
+    lines = []
+    for i in range(max(int(n), 1)):
+        f = (i + 0.5) / max(int(n), 1)
+        line = left + f * (right - left)
+        lines.append(line[::-1] if i % 2 else line)
+    return np.concatenate(lines)
+
+
+def pen_fit(outline: np.ndarray, pen: float) -> int:
+    """How many lines of a pen ``pen`` wide fit side by side across the outline's widest."""
+    half = len(outline) // 2
+    left, right = outline[:half], outline[half:2 * half][::-1]
+    widest = float(np.max(np.hypot(*(right - left).T))) if half else 0.0
+    return max(1, int(widest / max(pen, 1e-9)))
+
+
+def plotter_passes(ink: list[float], pen: list[float], most: list[int]) -> np.ndarray:
+    """How many pen lines to draw along each piece so that their ink matches the raster's.
+
+    Error diffusion: walking the pieces in their order (a tile's strokes one after
+    another, spread over it by the generator), the raster's ink owed is paid in
+    whole pen lines, rounded, at most ``most`` for a piece (as many as fit across
+    it).  Strokes thinner than the pen get one line or none (fewer strokes); a
+    brush wider than the pen is filled with several, side by side.
+    """
+    counts = np.zeros(len(ink), dtype=np.int64)
     owed = 0.0
-    for i, (want, cost) in enumerate(zip(ink, pen)):
+    for i, (want, cost, cap) in enumerate(zip(ink, pen, most)):
         owed += want
-        if owed >= 0.5 * cost:
-            keep[i] = True
-            owed -= cost
-    return keep
+        n = min(int(cap), max(0, int(np.floor(owed / max(cost, 1e-12) + 0.5))))
+        counts[i] = n
+        owed -= n * cost
+    return counts
 
 
 def clip_polygon_to_box(poly: np.ndarray, size: float) -> np.ndarray:
