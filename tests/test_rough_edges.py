@@ -411,5 +411,11 @@ def test_more_tones_than_the_previewer_draws_are_warned_about(capsys, tmp_path):
     assert code == 0, err
     assert "warning: 30 tones" in err and "at most 24 tones" in err and "--tones 24" in err
     assert tamgen.load_pack(tmp_path / "a").n_tones == 30  # written all the same
+    # Rendered anyway, it is refused in one line that says what to do instead.
+    code, _, err = run(capsys, "render", "goblet", "--tam", tmp_path / "a", "-o",
+                       tmp_path / "a.png")
+    line = one_line(err)
+    assert code == 1 and "30 tones" in line and "--tones 24" in line and "--format web" in line
+    assert not (tmp_path / "a.png").exists()
     code, _, err = run(capsys, "generate", "--tones", "24", *small, "-o", tmp_path / "b")
     assert code == 0 and "warning" not in err, err

@@ -57,8 +57,11 @@ def upload_pack(ctx: moderngl.Context, pack: Pack) -> PackTextures:
 
     n_tex = -(-pack.n_tones // TONES_PER_TEXTURE)
     if n_tex > MAX_TAM_TEXTURES:
+        most = TONES_PER_TEXTURE * MAX_TAM_TEXTURES
         raise RenderError(f"pack {pack.name} has {pack.n_tones} tones; the previewer draws "
-                          f"at most {TONES_PER_TEXTURE * MAX_TAM_TEXTURES}")
+                          f"at most {most}: make it with --tones {most} or fewer, or see "
+                          f"every tone in its web export (tamgen export {pack.name} "
+                          "--format web)")
     textures = []
     size0 = pack.sizes[0]
     for k in range(n_tex):
