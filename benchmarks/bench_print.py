@@ -14,11 +14,13 @@ Prints one JSON object per line:
   white ink) and the command's wall seconds, cold (the pack re-baked at the
   larger size) and warm (read back from the cache).  The target: within 0.03
   of the 1x darkness, the outline S times as wide;
-* ``plotter``: pencil and ink on the goblet, screen and surface coordinates:
-  the PNG's darkness over the model against the filled SVG's and the plotter
-  SVG's, rasterised (target: within 0.05).
+* ``plotter``: pencil, ink and a pack drawn with a user's stroke image (an 8 px
+  lens brush, wider than the 2 px pen: ``generate --stroke``) on the goblet,
+  screen and surface coordinates: the PNG's darkness over the model against
+  the filled SVG's and the plotter SVG's, rasterised (target: within 0.05).
 
     python benchmarks/bench_print.py [--sizes 2048,4096,8192] [--skip-memory]
+                                     [--only memory,scale,plotter]
 """
 
 from __future__ import annotations
@@ -137,7 +139,7 @@ def bench_scale(tmp: Path) -> None:
             "load": load()}), flush=True)
 
 
-def bench_plotter() -> None:
+def bench_plotter(tmp: Path) -> None:
     import resvg_py
     from PIL import Image
     from tamgen.render import Scene
@@ -149,7 +151,10 @@ def bench_plotter() -> None:
                                     dpi=96)
         return np.asarray(Image.open(io.BytesIO(bytes(png))).convert("L"), float) / 255
 
-    for pack in ("pencil", "ink"):
+    from bench_svg import lens_brush_pack  # benchmarks/ is the script's folder
+
+    packs = {"pencil": "pencil", "ink": "ink", "lens-brush": lens_brush_pack(tmp)}
+    for label, pack in packs.items():
         for uv in ("screen", "surface"):
             with Scene(1024, 768) as scene:
                 scene.set_mesh("goblet")
@@ -163,7 +168,7 @@ def bench_plotter() -> None:
             d_fill = 1 - raster(fill.svg, 1024, 768)[model].mean()
             d_plot = 1 - raster(plot.svg, 1024, 768)[model].mean()
             print(json.dumps({
-                "case": "plotter", "pack": pack, "uv": uv, "png_darkness": round(d_png, 3),
+                "case": "plotter", "pack": label, "uv": uv, "png_darkness": round(d_png, 3),
                 "svg_darkness": round(d_fill, 3), "plotter_darkness": round(d_plot, 3),
                 "plotter_vs_png": round(d_plot - d_png, 3),
                 "svg_paths": fill.stats["hatching_paths"],
@@ -176,7 +181,10 @@ def main() -> None:
     parser.add_argument("--sizes", default="2048,4096,8192",
                         help="SVG frame sizes to measure memory at")
     parser.add_argument("--skip-memory", action="store_true")
+    parser.add_argument("--only", default="memory,scale,plotter",
+                        help="the cases to run, comma-separated")
     args = parser.parse_args()
+    only = set(args.only.split(","))
 
     from tamgen.render.gl.context import offscreen_context
 
@@ -186,10 +194,12 @@ def main() -> None:
                       "self_peak_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
                                             / 1024)}), flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        if not args.skip_memory:
+        if "memory" in only and not args.skip_memory:
             bench_memory([int(v) for v in args.sizes.split(",")], Path(tmp))
-        bench_scale(Path(tmp))
-    bench_plotter()
+        if "scale" in only:
+            bench_scale(Path(tmp))
+        if "plotter" in only:
+            bench_plotter(Path(tmp))
 
 
 if __name__ == "__main__":
