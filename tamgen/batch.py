@@ -34,7 +34,7 @@ from .atomic import recover_leftovers, write_failure
 from .batch_index import INDEX_FORMAT, INDEX_JSON, INDEX_PNG, pack_manifest, write_index
 from .batch_spec import BatchJob
 from .documents import DocumentError, read_json
-from .errors import TamgenError
+from .errors import InputNotFoundError, TamgenError
 from .pack import write_pack
 from .signals import ENDING, interrupt_of, process_alive
 
@@ -279,7 +279,7 @@ def _check_folder(out: Path) -> Path:
     parent = out.parent if str(out.parent) else Path(".")
     _look_up(parent)
     if not parent.is_dir():
-        raise TamgenError(f"the folder {parent} does not exist; create it first")
+        raise InputNotFoundError(f"the folder {parent} does not exist; create it first")
     return out
 
 

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from tamgen.vector import hatching
+from tamgen.vector.brush import BrushTrace, pack_brush
 
 if TYPE_CHECKING:
     from tamgen.render.scene import Scene
@@ -154,8 +155,8 @@ def patch_levels(entries: PatchFaces, size0: int, n_levels: int) -> dict[int, in
 
 
 def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
-                     ) -> tuple[int, list[tuple[list[np.ndarray], list[float]]]]:
-    """The level most of the surface is drawn from and, per tone, its shapes and opacities.
+                     ) -> tuple[int, list[hatching.ToneShapes]]:
+    """The level most of the surface is drawn from and, per tone, its shapes, opacities, ink.
 
     Parameters
     ----------
@@ -172,7 +173,7 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
 
     pack = scene.pack
     assert pack is not None
-    out: list[tuple[list[np.ndarray], list[float]]] = [([], []) for _ in range(pack.n_tones)]
+    out = [hatching.ToneShapes() for _ in range(pack.n_tones)]
     smap = scene.surface_map()
     mesh = smap.mesh  # refined where its edges were long against the patches
     face_px, patch_px = dominant_patch(scene, smap)
@@ -205,8 +206,8 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     locator = Locator(entries)
     levels = patch_levels(entries, size0, pack.n_levels)
     max_tone = int(math.ceil(float(np.nanmax(frame.tone[covered]))))
-    batch, patch_of, size_of = _place(pack, entries, levels, max_tone,
-                                      opaque=scene.tone == "threshold")
+    # Each stroke at its own ink in both tone modes (see drawing._hatching).
+    batch, patch_of, size_of = _place(pack, entries, levels, max_tone)
     if batch is None:
         return 0, out
 
@@ -251,11 +252,21 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     if len(pieces.row) == 0:
         return max(levels.values(), key=list(levels.values()).count), out
 
-    shapes, rows = _shapes(batch, pieces, locator, patch_of, size_of, plotter)
-    for shape, r in zip(shapes, rows.tolist()):
-        t = int(batch.tone[r])
-        out[t][0].append(shape)
-        out[t][1].append(float(batch.alpha[r]))
+    # The trace at the finest level drawn, about a pixel per texel (as patch_levels picks).
+    brush = pack_brush(pack, float(np.max(batch.length)), float(np.max(2.0 * batch.hw)))
+    def on_model(pts: np.ndarray) -> np.ndarray:
+        """Frame points on the model.  (Not "where the stroke's patch is drawn": across a
+        patch border the PNG's frayed edge lets sides through, and cutting them there
+        would thin every stroke along it.)"""
+        ix, iy = np.floor(pts[:, 0]).astype(np.int64), np.floor(pts[:, 1]).astype(np.int64)
+        on = (ix >= 0) & (ix < frame.width) & (iy >= 0) & (iy < frame.height)
+        on[on] = covered[iy[on], ix[on]]
+        return on
+
+    shapes, rows, alphas, inks = _shapes(batch, pieces, locator, patch_of, size_of, plotter,
+                                         brush, on_model)
+    for shape, r, a, i in zip(shapes, rows.tolist(), alphas.tolist(), inks.tolist()):
+        out[int(batch.tone[r])].add(shape, float(a), float(i))
     counts = np.bincount(np.array(list(levels.values())), minlength=pack.n_levels)
     return int(np.argmax(counts)), out
 
@@ -265,8 +276,8 @@ def _take(batch: hatching.StrokeBatch, patch_of: np.ndarray, size_of: np.ndarray
     return batch.take(index), patch_of[index], size_of[index]
 
 
-def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opaque: bool
-           ) -> tuple[hatching.StrokeBatch | None, np.ndarray, np.ndarray]:
+def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int,
+           opaque: bool = False) -> tuple[hatching.StrokeBatch | None, np.ndarray, np.ndarray]:
     """Each patch's strokes tiled over its texture-space extent (level texels, y down).
 
     Returns the batch and, per row, its patch and its level's size in texels.
@@ -315,11 +326,29 @@ def _place(pack, entries: PatchFaces, levels: dict[int, int], max_tone: int, opa
 
 
 def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locator,
-            patch_of: np.ndarray, size_of: np.ndarray, plotter: bool
-            ) -> tuple[list[np.ndarray], np.ndarray]:
-    """Pieces as frame-pixel outlines (or centrelines), and the stroke row of each."""
-    piece, u, n_pts = hatching.piece_params(batch, pieces)
-    row = pieces.row[piece]
+            patch_of: np.ndarray, size_of: np.ndarray, plotter: bool,
+            brush: BrushTrace | None = None, on_model=None
+            ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
+    """Pieces as frame-pixel filled outlines, the stroke row and opacity of each, and the
+    ink the raster lays for the piece (frame pixels squared) where a plotter's pen lines
+    are drawn along them (zero for filled outlines, which carry their own).
+
+    ``brush`` is the pack's traced stroke image, for image strokes
+    (:func:`tamgen.vector.hatching.filled_shapes`); ``on_model(points)`` tells
+    frame points on the model, and outline vertices off it are drawn in towards
+    their centreline (:func:`tamgen.vector.hatching.pull_inside`).
+    """
+    if plotter:
+        piece, u, n_pts = hatching.piece_params(batch, pieces)
+        owner = pieces.row
+    else:
+        # Each outline vertex hangs off the centreline point at its u: it goes
+        # through the map of the face that holds that point.
+        filled = hatching.filled_shapes(batch, pieces, brush)
+        piece = np.repeat(np.arange(len(filled.counts)), filled.counts)
+        u, n_pts = filled.u, filled.counts
+        owner = pieces.row[filled.piece]
+    row = owner[piece]
     x, y = batch.axis(row, u)
     size = size_of[row, None]
     centre = np.stack([x, y], axis=1) / size
@@ -336,13 +365,23 @@ def _shapes(batch: hatching.StrokeBatch, pieces: hatching.Pieces, locator: Locat
     located = use >= 0
     entry = np.where(located, entry[np.maximum(use, 0)], -1)
     whole = np.bincount(piece, weights=~located, minlength=len(n_pts)) == 0
+    e = np.maximum(entry, 0)
     if plotter:
-        pts = locator.to_frame(np.maximum(entry, 0), centre)
-        shapes = np.split(pts, np.cumsum(n_pts)[:-1])
-    else:
+        # The outlines (each face's map is affine, so their sides' midpoints are the
+        # mapped centreline): render_svg lays pen lines along them.
+        alpha = batch.alpha[owner]
         _, left, right, _ = hatching.outline_sides(batch, pieces)
-        e = np.maximum(entry, 0)
         shapes = hatching.closed_outlines(locator.to_frame(e, left / size),
                                           locator.to_frame(e, right / size), n_pts)
+        ink = np.array([hatching.polygon_area(o) for o in shapes]) \
+            * hatching.outline_ink(batch, owner, brush)
+    else:
+        xy = locator.to_frame(e, filled.xy / size)
+        if on_model is not None:
+            xy = hatching.pull_inside(xy, locator.to_frame(e, centre),
+                                      lambda pts, _: on_model(pts))
+        shapes = filled.polygons(xy)
+        alpha = filled.alpha
+        ink = np.zeros(len(alpha))
     keep = np.flatnonzero(whole)
-    return [shapes[k] for k in keep.tolist()], pieces.row[keep]
+    return [shapes[k] for k in keep.tolist()], owner[keep], alpha[keep], ink[keep]

@@ -8,6 +8,11 @@ the stroke's darkness (the same multiplicative ink as the raster: paper
 ``p`` under a stroke of coverage ``c`` becomes ``p * (1 - c)``), or, for a
 plotter, its centreline.
 
+A stroke of a user's stroke image (style ``image``) is the image's traced ink
+contours laid along its path as the raster lays the image
+(:mod:`tamgen.vector.brush`, :func:`filled_shapes`), a few nested paths whose
+opacities stack to the image's ink.
+
 Strokes are handled as a batch (:class:`StrokeBatch`, one row per placed
 stroke) so that sampling, clipping and outlining are array operations.
 Pieces of a stroke are ranges of its axis parameter ``u`` (level pixels from
@@ -16,11 +21,12 @@ the centre): clipping never shortens the taper of what remains.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..strokes import Stroke, paper_tooth
+from .brush import BrushTrace, clip_to_slab, pack_brush
 
 MAX_POINTS = 24  # outline points per side of a whole stroke
 POINT_SPACING_PX = 3.0  # outline points at most this far apart (drawing pixels)
@@ -47,9 +53,14 @@ class StrokeBatch:
     taper, slope, curve : ndarray
         Width profile and pressure.
     pencil, image : ndarray of bool
-        Style flags (pencil lifts off at its ends; image strokes keep their width).
+        Style flags (pencil lifts off at its ends; image strokes take the shape
+        of the pack's traced stroke image, see :func:`filled_shapes`).
     alpha : ndarray
         Fill opacity of the outline.
+    darkness : ndarray
+        The stroke's own darkness (peak coverage), before any ink factor.
+    opaque : ndarray of bool
+        Drawn at full ink, thinned by its darkness (see :func:`place`).
     tone : ndarray of int
         The tone column that introduced the stroke.
     rank : ndarray
@@ -75,6 +86,8 @@ class StrokeBatch:
     alpha: np.ndarray
     tone: np.ndarray
     rank: np.ndarray
+    darkness: np.ndarray
+    opaque: np.ndarray
 
     def __len__(self) -> int:
         return len(self.cx)
@@ -126,8 +139,10 @@ def ink_factor(pack, level: int) -> float:
 
     Pencil strokes lose ink where the paper's tooth is low
     (``1 - grain * (1 - tooth)``); a vector fill has one opacity, so it takes
-    the tooth's mean.  Image strokes take their image's mean coverage as the
-    raster samples it.
+    the tooth's mean.  Image strokes take the mean coverage inside their
+    traced image's outer contour (:meth:`BrushTrace.outer_coverage`), the
+    opacity of one solid outline; :func:`filled_shapes` draws them with all
+    their contours, whose own opacities stack to the image's ink.
     """
     params = pack.manifest.get("params") or {}
     style = params.get("style", "pencil")
@@ -135,15 +150,9 @@ def ink_factor(pack, level: int) -> float:
         tooth = paper_tooth(int(pack.manifest.get("seed", 0)), pack.sizes[level])
         return float(1.0 - float(params["grain"]) * (1.0 - tooth.mean()))
     if style == "image":
-        from ..baking import pack_stroke_image
-
-        image = pack_stroke_image(pack)
-        # The raster samples the image bilinearly between its edge pixels, so its
-        # mean over the stroke is the trapezoid-rule mean (edge rows count half).
-        rows = np.ones(image.shape[0])
-        cols = np.ones(image.shape[1])
-        rows[[0, -1]] = cols[[0, -1]] = 0.5
-        return float(rows @ image @ cols / (rows.sum() * cols.sum()))
+        brush = pack_brush(pack)
+        assert brush is not None
+        return brush.outer_coverage()
     return 1.0
 
 
@@ -212,7 +221,8 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
     theta = np.radians(col[:, 2])
     length = col[:, 3] * level_size * k
     alpha = np.clip(col[:, 12] * alpha_scale, 0.0, 1.0)
-    thin = alpha if opaque else np.ones_like(alpha)
+    # An image stroke is thinned by its own traced shape (filled_shapes).
+    thin = np.where(style[rep] == "image", 1.0, alpha) if opaque else np.ones_like(alpha)
     return StrokeBatch(
         cx=origin[0] + (col[:, 0] + off[:, 0]) * tile_px,
         cy=origin[1] + (col[:, 1] + off[:, 1]) * tile_px,
@@ -224,6 +234,7 @@ def place(strokes: list[Stroke], level_size: int, tile_px: float,
         pencil=(style == "pencil")[rep], image=(style == "image")[rep],
         alpha=alpha / thin,
         tone=col[:, 13].astype(np.int64), rank=rank[rep],
+        darkness=col[:, 12].copy(), opaque=np.full(len(rep), bool(opaque)),
     )
 
 
@@ -383,6 +394,232 @@ def outlines(batch: StrokeBatch, pieces: Pieces) -> list[np.ndarray]:
         return []
     _, left, right, n_pts = outline_sides(batch, pieces)
     return closed_outlines(left, right, n_pts)
+
+
+@dataclass(frozen=True)
+class FilledShapes:
+    """Closed outlines of pieces, each vertex with the axis parameter it hangs from.
+
+    Attributes
+    ----------
+    xy : ndarray (n, 2)
+        Every outline's vertices, one outline after the other (drawing pixels).
+    u : ndarray (n,)
+        Each vertex's axis parameter: it sits off the centreline point at ``u``
+        (a surface maps it through the face that holds that point).
+    counts : ndarray of int64
+        Vertices per outline.
+    piece : ndarray of int64
+        The piece (index into the Pieces) of each outline.
+    alpha : ndarray
+        Each outline's fill opacity.
+    """
+
+    xy: np.ndarray
+    u: np.ndarray
+    counts: np.ndarray
+    piece: np.ndarray
+    alpha: np.ndarray
+
+    def polygons(self, xy: np.ndarray | None = None) -> list[np.ndarray]:
+        """The outlines as (k, 2) arrays, of ``xy`` (default: :attr:`xy`)."""
+        pts = self.xy if xy is None else xy
+        return np.split(pts, np.cumsum(self.counts)[:-1]) if len(self.counts) else []
+
+
+def filled_shapes(batch: StrokeBatch, pieces: Pieces,
+                  brush: BrushTrace | None = None) -> FilledShapes:
+    """Every piece as filled outlines, in piece order: what the SVG fills.
+
+    A drawn stroke's piece is one outline (:func:`outline_sides`) at the stroke's
+    opacity.  An image stroke's piece is each of ``brush``'s contours laid along
+    the stroke as the raster lays the image (``u`` along, ``dv`` across the
+    straight axis's normal), cut to the piece, at the opacities that stack to the
+    image's ink (:meth:`BrushTrace.opacities`); an opaque one (:func:`place`) is
+    its outer contour, thinned, at full ink.
+    """
+    image = batch.image[pieces.row] if len(pieces.row) else np.zeros(0, bool)
+    if image.any() and brush is None:
+        raise ValueError("image strokes take their shape from the pack's traced stroke "
+                         "image: pass brush=pack_brush(pack)")
+    parts = []  # (piece index, xy, u, counts, alpha)
+    drawn = np.flatnonzero(~image)
+    if len(drawn):
+        sub = Pieces(pieces.row[drawn], pieces.u0[drawn], pieces.u1[drawn])
+        _, left, right, n_pts = outline_sides(batch, sub)
+        _, u, _ = piece_params(batch, sub)
+        xy = np.concatenate(closed_outlines(left, right, n_pts))
+        uu = np.concatenate(closed_outlines(u[:, None], u[:, None], n_pts))[:, 0]
+        parts.append((drawn, xy, uu, 2 * n_pts, batch.alpha[sub.row]))
+    traced = np.flatnonzero(image)
+    if len(traced):
+        parts.extend(_laid_brush(batch, pieces, traced, brush))
+    if not parts:
+        return FilledShapes(np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64),
+                            np.zeros(0, np.int64), np.zeros(0))
+    # Outlines in piece order (a piece's contours outermost first), as the SVG writes them.
+    index = np.concatenate([p[0] for p in parts])
+    order = np.argsort(index, kind="stable")
+    counts = np.concatenate([p[3] for p in parts])
+    starts = np.r_[0, np.cumsum(counts)[:-1]]
+    xy_all = np.concatenate([p[1] for p in parts])
+    u_all = np.concatenate([p[2] for p in parts])
+    n = counts[order]
+    take = np.arange(int(n.sum())) + np.repeat(starts[order] - np.r_[0, np.cumsum(n)[:-1]], n)
+    return FilledShapes(xy_all[take], u_all[take], n, index[order],
+                        np.concatenate([p[4] for p in parts])[order])
+
+
+def _laid_brush(batch: StrokeBatch, pieces: Pieces, traced: np.ndarray, brush: BrushTrace):
+    """The brush's contours on the image pieces ``traced``: (piece, xy, u, counts, alpha)."""
+    row = pieces.row[traced]
+    half = np.maximum(batch.half[row], 1e-9)
+    lo = np.clip(pieces.u0[traced] / half, -1.0, 1.0)
+    hi = np.clip(pieces.u1[traced] / half, -1.0, 1.0)
+    opaque = batch.opaque[row]
+    alphas = brush.opacities(batch.darkness[row])
+    out = []
+    for k, band in enumerate(brush.bands):
+        use = np.flatnonzero(~opaque) if k else np.arange(len(row))
+        if not len(use):
+            continue
+        pts, counts = clip_to_slab(band.points, lo[use], hi[use])
+        keep = counts >= 3
+        owner = np.repeat(use, counts)
+        pts = pts[np.repeat(keep, counts)]
+        owner = owner[np.repeat(keep, counts)]
+        use, counts = use[keep], counts[keep]
+        r = row[owner]
+        u = pts[:, 0] * batch.half[r]
+        # Opaque: full ink in the outer contour, narrowed to hold the stroke's ink.
+        thin = np.where(batch.opaque[r],
+                        np.minimum(batch.darkness[r] * brush.outer_coverage(), 1.0), 1.0)
+        dv = pts[:, 1] * 2.0 * batch.hw[r] * thin
+        x, y = batch.axis(r, u)
+        xy = np.stack([x - dv * batch.s[r], y + dv * batch.c[r]], axis=1)
+        alpha = np.where(opaque[use], 1.0, alphas[use, k])
+        out.append((traced[use], xy, u, counts, alpha))
+    return out
+
+
+def pull_inside(xy: np.ndarray, centre: np.ndarray, inside, steps: int = 8) -> np.ndarray:
+    """Outline vertices drawn in towards their centreline points until ``inside``.
+
+    The SVG cuts a piece where its centreline leaves what draws it (the model, the
+    tone, the patch); a wide stroke's sides would still reach past that edge, where
+    the PNG draws nothing.  Each vertex for which ``inside(points, index)`` (a bool
+    per point; ``index`` the vertex) fails moves to the farthest of ``steps`` points
+    towards its centre point that passes, or onto the centre point.  A new array.
+    """
+    out = np.array(xy, dtype=np.float64, copy=True)
+    off = np.flatnonzero(~inside(out, np.arange(len(out))))
+    if not len(off):
+        return out
+    p, c = out[off], centre[off]
+    best = np.zeros(len(off))
+    for t in np.linspace(1.0, 0.0, steps + 1)[1:-1][::-1]:  # nearest the centre first
+        ok = inside(c + t * (p - c), off)
+        best = np.where(ok, t, best)
+    out[off] = c + best[:, None] * (p - c)
+    return out
+
+
+@dataclass
+class ToneShapes:
+    """One tone's drawn pieces: outlines with their opacity and ink (for a plotter, the
+    outlines its pen lines are laid along, :func:`pen_passes`).
+
+    ``ink`` is each piece's ink as the raster lays it: its outline's area
+    times its opacity, in drawing pixels squared (what a plotter's pen must
+    match, :func:`plotter_passes`).
+    """
+
+    shapes: list[np.ndarray] = field(default_factory=list)
+    alphas: list[float] = field(default_factory=list)
+    ink: list[float] = field(default_factory=list)
+
+    def add(self, shape: np.ndarray, alpha: float, ink: float = 0.0) -> None:
+        self.shapes.append(shape)
+        self.alphas.append(alpha)
+        self.ink.append(ink)
+
+    def keep(self, index: np.ndarray) -> ToneShapes:
+        """Only the pieces ``index`` (in that order)."""
+        idx = [int(i) for i in index]
+        return ToneShapes([self.shapes[i] for i in idx], [self.alphas[i] for i in idx],
+                          [self.ink[i] for i in idx])
+
+
+def outline_ink(batch: StrokeBatch, row: np.ndarray, brush: BrushTrace | None) -> np.ndarray:
+    """Mean ink the raster lays inside each of strokes ``row``'s :func:`outlines`.
+
+    A drawn stroke's outline holds its opacity.  An image stroke's outline is its
+    whole rectangle, over which the raster lays the image's mean coverage
+    (:attr:`BrushTrace.ink`) times the stroke's darkness; its fill opacity
+    (:attr:`StrokeBatch.alpha`) is that of the traced outer contour, denser.
+    """
+    alpha = batch.alpha[row]
+    image = batch.image[row]
+    if brush is None or not image.any():
+        return alpha
+    return np.where(image, np.clip(batch.darkness[row] * brush.ink, 0.0, 1.0), alpha)
+
+
+def polygon_area(poly: np.ndarray) -> float:
+    """Area of a closed polygon (n, 2), shoelace."""
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def pen_ink(centreline: np.ndarray, pen: float) -> float:
+    """Ink a round pen of width ``pen`` lays along a centreline (its length and two caps)."""
+    length = float(np.hypot(*np.diff(centreline, axis=0).T).sum())
+    return length * pen + 0.25 * np.pi * pen * pen
+
+
+def pen_passes(outline: np.ndarray, n: int) -> np.ndarray:
+    """``n`` pen lines across a piece's outline, joined into one path (boustrophedon).
+
+    ``outline`` is the closed outline of :func:`outlines` (its left side, then its
+    right side back).  Line ``i`` runs at ``(i + 0.5) / n`` of the way from the left
+    side to the right, every other one backwards so the pen never lifts; one line is
+    the centreline.
+    """
+    half = len(outline) // 2
+    left, right = outline[:half], outline[half:2 * half][::-1]
+    lines = []
+    for i in range(max(int(n), 1)):
+        f = (i + 0.5) / max(int(n), 1)
+        line = left + f * (right - left)
+        lines.append(line[::-1] if i % 2 else line)
+    return np.concatenate(lines)
+
+
+def pen_fit(outline: np.ndarray, pen: float) -> int:
+    """How many lines of a pen ``pen`` wide fit side by side across the outline's widest."""
+    half = len(outline) // 2
+    left, right = outline[:half], outline[half:2 * half][::-1]
+    widest = float(np.max(np.hypot(*(right - left).T))) if half else 0.0
+    return max(1, int(widest / max(pen, 1e-9)))
+
+
+def plotter_passes(ink: list[float], pen: list[float], most: list[int]) -> np.ndarray:
+    """How many pen lines to draw along each piece so that their ink matches the raster's.
+
+    Error diffusion: walking the pieces in their order (a tile's strokes one after
+    another, spread over it by the generator), the raster's ink owed is paid in
+    whole pen lines, rounded, at most ``most`` for a piece (as many as fit across
+    it).  Strokes thinner than the pen get one line or none (fewer strokes); a
+    brush wider than the pen is filled with several, side by side.
+    """
+    counts = np.zeros(len(ink), dtype=np.int64)
+    owed = 0.0
+    for i, (want, cost, cap) in enumerate(zip(ink, pen, most)):
+        owed += want
+        n = min(int(cap), max(0, int(np.floor(owed / max(cost, 1e-12) + 0.5))))
+        counts[i] = n
+        owed -= n * cost
+    return counts
 
 
 def clip_polygon_to_box(poly: np.ndarray, size: float) -> np.ndarray:
