@@ -497,4 +497,52 @@ def nearest_arm(cross: np.ndarray, normals: np.ndarray, prefer: np.ndarray) -> n
     return np.where((across > along)[:, None], other, cross)
 
 
-__all__ = ["DEFAULT_DIRECTION", "DirectionField", "direction_field", "parse_direction"]
+def face_indices(positions: np.ndarray, faces: np.ndarray, directions: np.ndarray,
+                 symmetry: int = 4) -> np.ndarray:
+    """Index of a ``symmetry``-fold direction field around every face (F,).
+
+    The corners' directions are projected onto the face's plane and the turn
+    from corner to corner, reduced modulo ``2 pi / symmetry``, is summed round
+    the face: a multiple of ``2 pi / symmetry``.  Non-zero at a singularity
+    (``+1/4``: three quadrants of a cross field meet; ``+1``: a pole the
+    strokes converge to or circle), zero elsewhere.
+    """
+    pos = np.asarray(positions, np.float64)
+    fcs = np.asarray(faces, np.int64)
+    fn, _ = face_geometry(pos, fcs)
+    e = pos[fcs[:, 1]] - pos[fcs[:, 0]]
+    t1 = e / np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-30)
+    t2 = np.cross(fn, t1)
+    d = np.asarray(directions, np.float64)[fcs]                    # (F, 3, 3)
+    angle = np.arctan2(np.einsum("fki,fi->fk", d, t2), np.einsum("fki,fi->fk", d, t1))
+    period = 2.0 * np.pi / symmetry
+    turn = np.roll(angle, -1, axis=1) - angle
+    turn = (turn + 0.5 * period) % period - 0.5 * period
+    return np.rint(turn.sum(axis=1) / period) / symmetry
+
+
+def singularities(smap: Any) -> dict[str, Any]:
+    """A surface map's field singularities: count, total index and where they are.
+
+    Parameters
+    ----------
+    smap : render.surface.SurfaceMap
+
+    Returns
+    -------
+    dict
+        ``count``, ``total_index`` (2 for a closed genus-0 surface),
+        ``indices`` (sorted, at most 16) and ``positions`` (model units, at
+        most 16: face centres).
+    """
+    mesh = smap.mesh
+    index = face_indices(mesh.positions, mesh.faces, smap.directions, 4)
+    where = np.flatnonzero(index != 0)
+    centres = mesh.positions[mesh.faces[where]].astype(np.float64).mean(axis=1)
+    return {"count": int(len(where)), "total_index": float(index.sum()),
+            "indices": sorted(float(v) for v in index[where][:16]),
+            "positions": [[round(float(c), 3) for c in p] for p in centres[:16]]}
+
+
+__all__ = ["DEFAULT_DIRECTION", "DirectionField", "direction_field", "face_indices",
+           "parse_direction", "singularities"]

@@ -1,0 +1,442 @@
+"""Surface hatching quality, measured from the rendered PNGs against screen UVs.
+
+Prints one JSON object per line.  Every figure is measured on the frame's
+pixels alone (darkness = 1 - luminance), with the screen-UV render of the
+same scene as the baseline in the same run, for the ink and pencil packs:
+
+* ``quad/<pack>/<tone mode>``: a square facing the viewer, lit (ambient 0)
+  so that the wanted darkness is each of the pack's measured tones; inside a
+  400 px crop: the mean darkness against the wanted one, the evenness (std of
+  darkness after a 16 px Gaussian blur) and the strokes' skeleton piece
+  lengths (ink above 50 %, skeletonised, split at crossings: every skeleton
+  pixel with three or more neighbours is cut out with its neighbours).
+* ``model/<model>/<pack>``: the same piece lengths over the pixels of the
+  goblet and the spring at the default view and light, lines off.
+* ``flat/<mesh>/<pack>``: a box read from an STL file (12 triangles) and a
+  plane, lit light enough for one hatching direction; the strokes'
+  orientation in 64 px windows inside each visible face (structure tensor
+  of the darkness), and the share of windows within 15 degrees of the
+  face's median.
+* ``sphere/icosphere``: a clean icosphere (5120 faces): the notes the scene
+  printed and the singularities of the field (their count and the largest
+  curvature they sit at, against the median).
+* ``grazing/cc-cube``: the rounded cube's top face seen at a grazing angle:
+  darkness against the wanted one and piece lengths on that face, with the
+  frame's time.
+
+    python benchmarks/bench_surface_quality.py [--quick] [--save DIR]
+
+``--save DIR`` writes every render as a PNG there, to look at.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+WIDTH, HEIGHT = 1024, 768
+CROP = 400               # quad crop (px), centred
+BLUR = 16.0              # evenness: Gaussian sigma in px
+WINDOW = 64              # flat faces: structure tensor window (px)
+WITHIN_DEG = 15.0
+PACKS = ("ink", "pencil")
+SAVE: Path | None = None
+
+
+def _load() -> float:
+    return round(os.getloadavg()[0], 2)
+
+
+def _save(name: str, image: np.ndarray) -> None:
+    if SAVE is not None:
+        from PIL import Image
+
+        SAVE.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(image).save(SAVE / f"{name}.png")
+
+
+# ------------------------------------------------------------------ measures
+
+
+def darkness(image: np.ndarray) -> np.ndarray:
+    """1 - luminance (0 = paper, 1 = ink) of an (H, W, 3) uint8 frame."""
+    return 1.0 - image[..., :3].astype(np.float64).mean(axis=2) / 255.0
+
+
+def skeleton_pieces(dark: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    """Lengths (px) of the ink's skeleton pieces, split at crossings.
+
+    Ink is darkness above 0.5; its skeleton's pixels with three or more
+    skeleton neighbours (crossings, branches), and their neighbours, are cut
+    out; each 8-connected piece that remains counts its pixels.  ``mask``
+    limits the ink to those pixels first.
+    """
+    from scipy import ndimage as ndi
+    from skimage.morphology import skeletonize
+
+    ink = dark > 0.5
+    if mask is not None:
+        ink &= mask
+    skel = skeletonize(ink)
+    neighbours = ndi.convolve(skel.astype(np.int32), np.ones((3, 3), np.int32),
+                              mode="constant") - 1
+    branch = ndi.binary_dilation(skel & (neighbours >= 3)) & skel
+    label, _ = ndi.label(skel & ~branch, structure=np.ones((3, 3)))
+    sizes = np.bincount(label.ravel())[1:]
+    return sizes[sizes > 0]
+
+
+def piece_stats(dark: np.ndarray, mask: np.ndarray | None = None) -> dict:
+    sizes = skeleton_pieces(dark, mask)
+    if len(sizes) == 0:
+        return {"pieces": 0, "piece_mean_px": 0.0, "piece_median_px": 0.0}
+    return {"pieces": int(len(sizes)), "piece_mean_px": round(float(sizes.mean()), 1),
+            "piece_median_px": float(np.median(sizes))}
+
+
+def evenness(dark: np.ndarray) -> float:
+    """Std of darkness after a Gaussian blur of BLUR px (margin of 2 sigma dropped)."""
+    from scipy import ndimage as ndi
+
+    blurred = ndi.gaussian_filter(dark, BLUR)
+    m = int(2 * BLUR)
+    return float(blurred[m:-m, m:-m].std())
+
+
+def window_orientations(dark: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Stroke orientation (degrees, 0..180, y up) in each WINDOW px window fully inside
+    ``mask`` with some ink: the structure tensor's minor axis."""
+    from scipy import ndimage as ndi
+
+    gx = ndi.sobel(dark, axis=1)
+    gy = -ndi.sobel(dark, axis=0)   # y up
+    angles = []
+    h, w = dark.shape
+    for y in range(0, h - WINDOW + 1, WINDOW // 2):
+        for x in range(0, w - WINDOW + 1, WINDOW // 2):
+            if not mask[y:y + WINDOW, x:x + WINDOW].all():
+                continue
+            if dark[y:y + WINDOW, x:x + WINDOW].mean() < 0.02:
+                continue
+            a, b = gx[y:y + WINDOW, x:x + WINDOW], gy[y:y + WINDOW, x:x + WINDOW]
+            jxx, jyy, jxy = (a * a).sum(), (b * b).sum(), (a * b).sum()
+            gradient = 0.5 * math.degrees(math.atan2(2.0 * jxy, jxx - jyy))
+            angles.append((gradient + 90.0) % 180.0)
+    return np.array(angles)
+
+
+def within_median(angles: np.ndarray, tolerance: float = WITHIN_DEG) -> tuple[float, float]:
+    """(share of ``angles`` within ``tolerance`` of their median line, that median)."""
+    if len(angles) == 0:
+        return float("nan"), float("nan")
+    doubled = np.exp(2j * np.radians(angles))
+    ref = math.degrees(0.5 * np.angle(doubled.sum()))
+    off = (angles - ref + 90.0) % 180.0 - 90.0
+    median = ref + float(np.median(off))
+    off = np.abs((angles - median + 90.0) % 180.0 - 90.0)
+    return float(np.mean(off <= tolerance)), median % 180.0
+
+
+# ------------------------------------------------------------------ scenes
+
+
+def face_on_quad():
+    import trimesh
+
+    verts = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+    return trimesh.Trimesh(vertices=verts, faces=[[0, 1, 2], [0, 2, 3]], process=False)
+
+
+def light_for(scene, wanted: float, darkest: float) -> None:
+    """Light a face-on surface (ambient 0) so that the wanted darkness is ``wanted``."""
+    intensity = min(max(1.0 - wanted / darkest, 0.0), 1.0)
+    scene.light = (0.0, math.degrees(math.acos(intensity)))
+
+
+def quad_rows(scene, pack: str, tone: str) -> dict:
+    from tamgen.render.tone_map import measured_tones
+
+    scene.set_mesh(face_on_quad())
+    scene.set_pack(pack)
+    scene.tone = tone
+    scene.rotation, scene.zoom, scene.ambient = (0.0, 0.0), 1.0, 0.0
+    tones = measured_tones(scene.pack)
+    lo_y, lo_x = (HEIGHT - CROP) // 2, (WIDTH - CROP) // 2
+    row: dict = {"case": f"quad/{pack}/{tone}", "crop_px": CROP, "tones": []}
+    for t, wanted in enumerate(tones):
+        light_for(scene, float(wanted), float(tones[-1]))
+        entry = {"tone": t, "wanted": round(float(wanted), 4)}
+        for uv in ("screen", "surface"):
+            scene.uv = uv
+            t0 = time.perf_counter()
+            img = scene.render()
+            entry[f"{uv}_s"] = round(time.perf_counter() - t0, 2)
+            _save(f"quad-{pack}-{tone}-t{t}-{uv}", img)
+            dark = darkness(img)[lo_y:lo_y + CROP, lo_x:lo_x + CROP]
+            stats = piece_stats(dark)
+            entry[f"{uv}_darkness"] = round(float(dark.mean()), 4)
+            entry[f"{uv}_evenness"] = round(evenness(dark), 4)
+            entry[f"{uv}_piece_mean_px"] = stats["piece_mean_px"]
+            entry[f"{uv}_piece_median_px"] = stats["piece_median_px"]
+        entry["surface_tone_error"] = round(abs(entry["surface_darkness"] - wanted), 4)
+        entry["piece_ratio"] = round(entry["surface_piece_mean_px"]
+                                     / max(entry["screen_piece_mean_px"], 1e-9), 2)
+        entry["evenness_ratio"] = round(entry["surface_evenness"]
+                                        / max(entry["screen_evenness"], 1e-9), 2)
+        row["tones"].append(entry)
+    inked = [e for e in row["tones"]]
+    row["worst_surface_tone_error"] = max(e["surface_tone_error"] for e in inked)
+    row["worst_evenness_ratio"] = max(e["evenness_ratio"] for e in inked)
+    row["tone1_piece_ratio"] = row["tones"][1]["piece_ratio"]
+    row["min_piece_ratio"] = min(e["piece_ratio"] for e in inked)
+    row["load_avg_1min"] = _load()
+    return row
+
+
+def model_mask(scene) -> np.ndarray:
+    """Pixels the model covers (a Lambert frame on a black background)."""
+    mode, background = scene.mode, scene.background
+    scene.mode, scene.background = "lambert", "black"
+    img = scene.render()
+    scene.mode, scene.background = mode, background
+    return img.max(axis=2) > 0
+
+
+def model_row(scene, model: str, pack: str) -> dict:
+    from scipy import ndimage as ndi
+
+    scene.set_mesh(model)
+    scene.set_pack(pack)
+    scene.tone = "threshold"
+    scene.rotation, scene.zoom, scene.ambient = (20.0, 15.0), 1.0, 0.1
+    scene.light = (30.0, 30.0)
+    mask = ndi.binary_erosion(model_mask(scene), iterations=3)
+    row: dict = {"case": f"model/{model}/{pack}", "pixels": int(mask.sum())}
+    for uv in ("screen", "surface"):
+        scene.uv = uv
+        img = scene.render()
+        _save(f"model-{model}-{pack}-{uv}", img)
+        dark = darkness(img)
+        stats = piece_stats(dark, mask)
+        row[f"{uv}_piece_mean_px"] = stats["piece_mean_px"]
+        row[f"{uv}_piece_median_px"] = stats["piece_median_px"]
+        row[f"{uv}_darkness"] = round(float(dark[mask].mean()), 4)
+    row["piece_ratio"] = round(row["surface_piece_mean_px"] / max(row["screen_piece_mean_px"],
+                                                                  1e-9), 2)
+    row["load_avg_1min"] = _load()
+    return row
+
+
+def box_stl(folder: Path) -> Path:
+    import trimesh
+
+    path = folder / "box.stl"
+    trimesh.creation.box(extents=(1.0, 1.0, 1.0)).export(path)
+    return path
+
+
+def plane_mesh(facing: str = "front"):
+    """A 40 x 40 grid square facing the viewer (+z) or up (+y, a floor)."""
+    import trimesh
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from surface_meshes import plane
+
+    mesh = plane(40)
+    if facing == "up":
+        v = mesh.vertices.copy()
+        mesh = trimesh.Trimesh(np.stack([v[:, 0], v[:, 2], -v[:, 1]], axis=1), mesh.faces,
+                               process=False)
+    return mesh
+
+
+def visible_groups(scene) -> np.ndarray:
+    """Per pixel, which flat face of the model shows (faces grouped by their normal;
+    -1 off the model), from the surface mesh's visible face ids."""
+    from tamgen.render.surface_buffers import dominant_patch
+
+    smap = scene.surface_map()
+    face, _ = dominant_patch(scene, smap)
+    mesh = smap.mesh
+    p = mesh.positions[mesh.faces].astype(np.float64)
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    _, group = np.unique(np.round(n, 2), axis=0, return_inverse=True)
+    out = np.where(face >= 0, group.reshape(-1)[np.maximum(face, 0)], -1)
+    return out
+
+
+def flat_row(scene, label: str, mesh, pack: str, rotation=(20.0, 15.0),
+             light=(0.0, 0.0), ambient: float = 0.0) -> dict:
+    from scipy import ndimage as ndi
+
+    scene.set_mesh(mesh)
+    scene.set_pack(pack)
+    scene.tone = "threshold"
+    scene.rotation, scene.zoom = rotation, 1.0
+    # Lit so that every visible face is drawn with the pack's first hatching
+    # direction alone (darkness below its third tone), but not blank.
+    scene.ambient, scene.light = ambient, light
+    scene.uv = "surface"
+    notes_before = len(scene.notes)
+    img = scene.render()
+    notes = scene.notes[notes_before:]
+    _save(f"flat-{label}-{pack}", img)
+    groups = visible_groups(scene)
+    dark = darkness(img)
+    row: dict = {"case": f"flat/{label}/{pack}", "notes": notes, "faces": []}
+    for g in np.unique(groups[groups >= 0]):
+        inside = ndi.binary_erosion(groups == g, iterations=4)
+        if inside.sum() < WINDOW * WINDOW:
+            continue
+        angles = window_orientations(dark, inside)
+        share, median = within_median(angles)
+        row["faces"].append({"face": int(g), "windows": int(len(angles)),
+                             "within_15deg": round(share, 3),
+                             "median_deg": round(median, 1)})
+    shares = [f["within_15deg"] for f in row["faces"] if f["windows"]]
+    row["worst_within_15deg"] = min(shares) if shares else None
+    row["load_avg_1min"] = _load()
+    return row
+
+
+def sphere_row(scene) -> dict:
+    import trimesh
+    from tamgen.render.direction_field import singularities
+
+    mesh = trimesh.creation.icosphere(subdivisions=4)
+    scene.set_mesh(mesh)
+    scene.set_pack("ink")
+    scene.rotation, scene.zoom, scene.ambient, scene.light = (20.0, 15.0), 1.0, 0.1, (30.0, 30.0)
+    scene.uv = "surface"
+    notes_before = len(scene.notes)
+    img = scene.render()
+    _save("sphere-icosphere-ink", img)
+    notes = scene.notes[notes_before:]
+    smap = scene.surface_map()
+    sing = singularities(smap)
+    return {"case": "sphere/icosphere", "faces": int(len(mesh.faces)),
+            "estimated": bool(smap.estimated),
+            "cannot_be_estimated_note": any("cannot be estimated" in n for n in notes),
+            "notes": notes, "singularities": sing, "load_avg_1min": _load()}
+
+
+def grazing_row(scene, pack: str) -> dict:
+    """The rounded cube's top face at a grazing angle: tone and pieces on it."""
+    from scipy import ndimage as ndi
+    from tamgen.render.tone_map import ToneMap
+
+    scene.set_mesh("cc-cube")
+    scene.set_pack(pack)
+    scene.tone = "threshold"
+    pitch = 12.0
+    scene.rotation, scene.zoom, scene.ambient = (30.0, pitch), 1.0, 0.0
+    # The top face lit to about 0.3 darkness: intensity sin(elevation + pitch).
+    scene.light = (0.0, 27.0)
+    scene.uv = "surface"
+    smap = scene.surface_map()
+    mesh = smap.mesh
+    # The top face: its pixels show faces whose normal is +y.
+    from tamgen.render.surface_buffers import dominant_patch
+
+    face, _ = dominant_patch(scene, smap)
+    p = mesh.positions[mesh.faces].astype(np.float64)
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    top_face = n[:, 1] > 0.95
+    top = (face >= 0) & top_face[np.maximum(face, 0)]
+    top = ndi.binary_erosion(top, iterations=3)
+    # The wanted darkness on the top face: its normal (0, 1, 0) under this light.
+    from tamgen.render import camera
+
+    mv, _, _, _ = camera.view_setup(WIDTH, HEIGHT, *scene.rotation, 1.0)
+    normal_eye = mv[:3, :3] @ np.array([0.0, 1.0, 0.0])
+    normal_eye /= np.linalg.norm(normal_eye)
+    light = np.asarray(camera.light_direction(*scene.light))
+    intensity = max(float(normal_eye @ light), 0.0)
+    wanted = float(ToneMap.from_pack(scene.pack).darkness(intensity))
+    row: dict = {"case": f"grazing/cc-cube/{pack}", "top_pixels": int(top.sum()),
+                 "wanted": round(wanted, 4)}
+    scene.render()
+    t0 = time.perf_counter()
+    img = scene.render()
+    row["frame_s"] = round(time.perf_counter() - t0, 3)
+    _save(f"grazing-cc-cube-{pack}", img)
+    dark = darkness(img)
+    row["top_darkness"] = round(float(dark[top].mean()), 4)
+    row["tone_error"] = round(abs(row["top_darkness"] - wanted), 4)
+    row.update({f"top_{k}": v for k, v in piece_stats(dark, top).items()})
+    scene.uv = "screen"
+    img = scene.render()
+    _save(f"grazing-cc-cube-{pack}-screen", img)
+    dark = darkness(img)
+    row["screen_top_darkness"] = round(float(dark[top].mean()), 4)
+    row.update({f"screen_top_{k}": v for k, v in piece_stats(dark, top).items()})
+    row["load_avg_1min"] = _load()
+    return row
+
+
+def main() -> None:
+    global SAVE
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="ink only, threshold only")
+    parser.add_argument("--save", type=Path, default=None, help="write every render here")
+    parser.add_argument("--only", default=None,
+                        help="comma-separated case prefixes (quad, model, flat, sphere, grazing)")
+    args = parser.parse_args()
+    SAVE = args.save
+    os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="tamgen-bench-cache-"))
+    only = set(args.only.split(",")) if args.only else None
+
+    def wanted(kind: str) -> bool:
+        return only is None or kind in only
+
+    from tamgen.render import Scene
+    from tamgen.render.context import offscreen_context
+
+    ctx = offscreen_context()
+    print(json.dumps({"case": "machine", "cpus": os.cpu_count(),
+                      "renderer": ctx.info.get("GL_RENDERER"), "load_avg_1min": _load()}),
+          flush=True)
+    packs = PACKS[:1] if args.quick else PACKS
+    scene = Scene(WIDTH, HEIGHT)
+    scene.silhouettes = False
+    if wanted("quad"):
+        for pack in packs:
+            for tone in ("threshold",) if args.quick else ("threshold", "blend"):
+                print(json.dumps(quad_rows(scene, pack, tone)), flush=True)
+    if wanted("model"):
+        for model in ("goblet", "spring"):
+            for pack in packs:
+                print(json.dumps(model_row(scene, model, pack)), flush=True)
+    if wanted("flat"):
+        with tempfile.TemporaryDirectory() as tmp:
+            stl = box_stl(Path(tmp))
+            for pack in packs:
+                print(json.dumps(flat_row(scene, "box-stl", str(stl), pack,
+                                          rotation=(30.0, 35.0), ambient=0.3)), flush=True)
+                print(json.dumps(flat_row(scene, "plane-front", plane_mesh("front"), pack,
+                                          rotation=(10.0, 10.0), light=(0.0, 40.0))),
+                      flush=True)
+                print(json.dumps(flat_row(scene, "plane-up", plane_mesh("up"), pack,
+                                          rotation=(10.0, 50.0))), flush=True)
+    if wanted("sphere"):
+        print(json.dumps(sphere_row(scene)), flush=True)
+    if wanted("grazing"):
+        for pack in packs:
+            print(json.dumps(grazing_row(scene, pack)), flush=True)
+    scene.release()
+
+
+if __name__ == "__main__":
+    main()
