@@ -212,16 +212,16 @@ def model_mask(scene) -> np.ndarray:
     return img.max(axis=2) > 0
 
 
-def model_row(scene, model: str, pack: str) -> dict:
+def model_row(scene, model: str, pack: str, tone: str = "threshold") -> dict:
     from scipy import ndimage as ndi
 
     scene.set_mesh(model)
     scene.set_pack(pack)
-    scene.tone = "threshold"
+    scene.tone = tone
     scene.rotation, scene.zoom, scene.ambient = (20.0, 15.0), 1.0, 0.1
     scene.light = (30.0, 30.0)
     mask = ndi.binary_erosion(model_mask(scene), iterations=3)
-    row: dict = {"case": f"model/{model}/{pack}", "pixels": int(mask.sum())}
+    row: dict = {"case": f"model/{model}/{pack}/{tone}", "pixels": int(mask.sum())}
     for uv in ("screen", "surface"):
         scene.uv = uv
         img = scene.render()

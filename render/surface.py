@@ -38,6 +38,10 @@ SURFACE_VERSION = "10"
 # setup and its partly covered pixel blocks: about 0.08x of a Lambert frame).
 MAX_EDGE = PATCH_RADIUS / 3.0
 REFERENCE_FRAME = (1024, 768)
+# The footprint along the strokes may be this many times the footprint across them
+# before the level of detail follows it (shaders/surface_sampling.glsl).
+MAX_ANISOTROPY = 4.0
+TONE_UNIT = 12  # texture unit of the tone slices (render/surface_tone.py)
 STAGES = 6  # progress steps reported by surface_map
 
 
@@ -429,7 +433,7 @@ class SurfaceDraw:
         """
         return np.arange(len(counts)), None, layer_order, counts
 
-    def render(self, programs: ProgramSet) -> None:
+    def render(self, programs: ProgramSet, tone: Any = None) -> None:
         """Draw every face once: one call per layer count, with that count's program.
 
         Parameters
@@ -450,6 +454,15 @@ class SurfaceDraw:
 
         if "u_border_soft" in programs:
             programs["u_border_soft"].value = BORDER_SOFT
+        if "u_max_anisotropy" in programs:
+            programs["u_max_anisotropy"].value = MAX_ANISOTROPY
+        if "u_stroke_across" in programs and "u_hatch_axis" in programs:
+            # The field runs along the first hatch angle, (cos a, -sin a) in GL's
+            # tile axes (surface_uv.glsl); across it is (sin a, cos a).
+            c, s = programs["u_hatch_axis"].value
+            programs["u_stroke_across"].value = (s, c)
+        if tone is not None:
+            tone.use(programs, TONE_UNIT)
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)
@@ -471,11 +484,17 @@ class SurfaceDraw:
         self._index.release()
 
 
-def surface_programs(ctx: moderngl.Context, defines: dict[str, Any]) -> ProgramSet:
-    """The sketch program compiled for faces blending 1, 2 and 3 patch layers."""
+def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *, slices: bool = False,
+                     quality: int = 1) -> ProgramSet:
+    """The sketch program compiled for faces blending 1, 2 and 3 patch layers.
+
+    ``slices``: the threshold tone comes from tone slices (render/surface_tone.py);
+    ``quality`` 0 reads the nearest slice, 1 blends the two around the darkness.
+    """
     from .programs import build_program
 
-    return ProgramSet([build_program(ctx, "sketch", {**defines, "SURFACE_LAYERS": k})
+    extra = {"SURFACE_SLICES": int(bool(slices)), "SURFACE_QUALITY": int(quality)}
+    return ProgramSet([build_program(ctx, "sketch", {**defines, **extra, "SURFACE_LAYERS": k})
                        for k in range(1, LAYERS + 1)])
 
 

@@ -42,16 +42,35 @@ in vec2 v_uv2;
 #else
 #define SURFACE_BLEND(fetch) fetch(v_uv0)
 #endif
+// One layer's TAM value at its coordinates, at the level surfaceGradients() chooses.
 #if TONE_THRESHOLD
+#if SURFACE_SLICES
+float surfaceFetch(float centre, vec2 uv) {
+    vec2 dx, dy;
+    surfaceGradients(dFdx(uv), dFdy(uv), dx, dy);
+    return surfaceThresholdTone(surfaceDarkness(centre), uv, dx, dy);
+}
+#else
+float surfaceFetch(float centre, vec2 uv) {
+    vec2 dx, dy;
+    surfaceGradients(dFdx(uv), dFdy(uv), dx, dy);
+    return tamThresholdPaper(textureGrad(u_thresholds, uv, dx, dy).rg, centre);
+}
+#endif
 float surfaceThreshold(float centre) {
-#define SURFACE_FETCH(uv) tamSampleThreshold(u_thresholds, centre, uv)
+#define SURFACE_FETCH(uv) surfaceFetch(centre, uv)
     return SURFACE_BLEND(SURFACE_FETCH);
 #undef SURFACE_FETCH
 }
 #define TAM_SAMPLE_THRESHOLD(c) surfaceThreshold(c)
 #else
+float surfaceFetch(vec3 w[TAM_TEXTURES], vec2 uv) {
+    vec2 dx, dy;
+    surfaceGradients(dFdx(uv), dFdy(uv), dx, dy);
+    return surfaceTamSampleGrad(u_tam, w, uv, dx, dy);
+}
 float surfaceTam(vec3 w[TAM_TEXTURES]) {
-#define SURFACE_FETCH(uv) tamSample(u_tam, w, uv)
+#define SURFACE_FETCH(uv) surfaceFetch(w, uv)
     return SURFACE_BLEND(SURFACE_FETCH);
 #undef SURFACE_FETCH
 }

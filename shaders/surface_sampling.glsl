@@ -18,7 +18,114 @@
 // a hatcher's overlapping passes do.  The narrow ramp keeps those ends from
 // stepping pixel by pixel when the model turns.
 //
-// Include in the fragment stage of a program compiled with SURFACE_UV.
+// The level of detail (surfaceGradients) follows the pixel's footprint
+// across the strokes, not GL's longer axis: a surface seen at a grazing angle
+// along its strokes keeps them thin instead of reading a coarser level whose
+// strokes, magnified across, turn into dark dashes.  The footprint along the
+// strokes may be up to u_max_anisotropy times longer than across; past that
+// the level follows it (the cross-hatching's strokes, which run across, would
+// break up).  GPUs then filter the rest anisotropically (the TAM textures'
+// anisotropy); llvmpipe point-samples it along the strokes, which a stroke,
+// continuous along its length, survives.
+//
+// The threshold tone (TONE_THRESHOLD) is read from the tone slices
+// (SURFACE_SLICES, render/surface_tone.py: the tone drawn ahead at a ladder
+// of darknesses and filtered by GL after thresholding: exact, one or two
+// fetches); without them, from the threshold map filtered before
+// thresholding, which shifts the tone.
+//
+// Include in the fragment stage of a program compiled with SURFACE_UV, after
+// the tone sampling (tam_threshold.glsl or tam_sampling.glsl).
+
+#ifndef SURFACE_SLICES
+#define SURFACE_SLICES 0   // 1: the threshold tone comes from u_tone_slices
+#endif
+#ifndef SURFACE_QUALITY
+#define SURFACE_QUALITY 1  // 0: the nearest tone slice; 1: the two around the darkness
+#endif
+
+uniform vec2 u_stroke_across;     // unit vector across the pack's first hatching (tile space)
+uniform float u_max_anisotropy;   // footprint along / across the strokes read at one level
+
+// The derivatives (tiles per pixel) a layer's TAM fetch takes for uv's true ones.
+void surfaceGradients(vec2 dx_true, vec2 dy_true, out vec2 dx, out vec2 dy) {
+    vec2 a = u_stroke_across;
+    vec2 b = vec2(-a.y, a.x);
+    float across = length(vec2(dot(dx_true, a), dot(dy_true, a)));
+    float along = length(vec2(dot(dx_true, b), dot(dy_true, b)));
+    float footprint = max(across, along / u_max_anisotropy);
+    // GL's isotropic level is log2 of the longer derivative: scale both so that it
+    // is the chosen footprint (their ratio, which an anisotropic filter reads, stays).
+    float s = footprint / max(max(length(dx_true), length(dy_true)), 1e-20);
+    dx = dx_true * s;
+    dy = dy_true * s;
+}
+
+#if TONE_THRESHOLD && SURFACE_SLICES
+uniform sampler2D u_tone_slices;  // render/surface_tone.py: n slices stacked along t
+uniform float u_slices;           // n
+uniform float u_slice_darkness;   // the darkness of the last slice (the darkest tone's)
+
+// The darkness a ramp centre (tamRampCentre) stands for.
+float surfaceDarkness(float centre) {
+    float w = u_tam_ramp;
+    return centre < w ? centre * centre / (2.0 * w) : centre - 0.5 * w;
+}
+
+// Slice j (0 .. n-1; slice -1 is paper) at uv, filtered at the derivatives dx, dy.
+float surfaceSlice(vec2 uv, vec2 dx, vec2 dy, float j) {
+    vec2 st = vec2(uv.x, (clamp(j, 0.0, u_slices - 1.0) + fract(uv.y)) / u_slices);
+    vec2 scale = vec2(1.0, 1.0 / u_slices);
+    float paper = textureGrad(u_tone_slices, st, dx * scale, dy * scale).r;
+    return j < 0.0 ? 1.0 : paper;
+}
+
+// The threshold tone at darkness d.  SURFACE_QUALITY 0: the nearest slice (one
+// fetch); 1: the two slices around d blended (two fetches).
+float surfaceThresholdTone(float d, vec2 uv, vec2 dx, vec2 dy) {
+    float j = d / u_slice_darkness * u_slices - 1.0;
+#if SURFACE_QUALITY
+    float lo = floor(j);
+    return mix(surfaceSlice(uv, dx, dy, lo), surfaceSlice(uv, dx, dy, lo + 1.0), j - lo);
+#else
+    return surfaceSlice(uv, dx, dy, floor(j + 0.5));
+#endif
+}
+#endif
+
+#if !TONE_THRESHOLD
+// tamSample() at explicit derivatives.
+float surfaceTamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
+                           vec2 dx, vec2 dy) {
+    float paper = 1.0;
+    for (int k = 0; k < TAM_TEXTURES; ++k) {
+        paper -= w[k].x + w[k].y + w[k].z;
+    }
+    float v = paper + dot(textureGrad(tam[0], uv, dx, dy).rgb, w[0]);
+#if TAM_TEXTURES > 1
+    v += dot(textureGrad(tam[1], uv, dx, dy).rgb, w[1]);
+#endif
+#if TAM_TEXTURES > 2
+    v += dot(textureGrad(tam[2], uv, dx, dy).rgb, w[2]);
+#endif
+#if TAM_TEXTURES > 3
+    v += dot(textureGrad(tam[3], uv, dx, dy).rgb, w[3]);
+#endif
+#if TAM_TEXTURES > 4
+    v += dot(textureGrad(tam[4], uv, dx, dy).rgb, w[4]);
+#endif
+#if TAM_TEXTURES > 5
+    v += dot(textureGrad(tam[5], uv, dx, dy).rgb, w[5]);
+#endif
+#if TAM_TEXTURES > 6
+    v += dot(textureGrad(tam[6], uv, dx, dy).rgb, w[6]);
+#endif
+#if TAM_TEXTURES > 7
+    v += dot(textureGrad(tam[7], uv, dx, dy).rgb, w[7]);
+#endif
+    return v;
+}
+#endif
 
 #ifndef SURFACE_LAYERS
 #define SURFACE_LAYERS 3  // layers the faces of this draw need (1, 2 or 3)
