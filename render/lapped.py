@@ -45,10 +45,19 @@ import numpy as np
 from .direction_field import edge_list, face_geometry, mean_edge_length
 from .sparse_solve import Multigrid, conjugate_gradient
 
-PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
+# Patch radius on flat and gently curved parts, model units (the mesh fills the
+# unit sphere).  A patch's chart is exact where the surface is flat and the field
+# constant, and a patch border cuts every stroke it crosses, so patches are as
+# large as the charts allow: 0.8 cut the face-on quad's strokes half as often as
+# 0.4 (mean skeleton piece 0.62x -> 0.97x of screen-space hatching's, blend tone).
+PATCH_RADIUS = 0.8
+# Patch radius where the surface curves strongly (distances are stretched by
+# 1 + PATCH_RADIUS * curvature, at most PATCH_RADIUS / MIN_PATCH_RADIUS): small
+# enough that a patch never wraps around a thin tube (the spring's), whose
+# chart would fold.
+MIN_PATCH_RADIUS = 0.1
 BLEND_WIDTH = 0.025       # half-width of the soft border, model units
 _SPLOTCH = 0.12           # amplitude of the border's wobble, in patch radii
-_CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
 LAYERS = 3                # patches blended per face (three meet at a patch corner)
 _TURN_COST = 2.0          # patch radii of distance per right angle the field turns
@@ -81,6 +90,11 @@ class LappedCoordinates:
     distance: np.ndarray
     patch: np.ndarray
     n_patches: int
+
+
+def curve_stretch(radius: float = PATCH_RADIUS) -> float:
+    """The most a curved region's distances are stretched, for patches of ``radius``."""
+    return max(1.0, float(radius) / MIN_PATCH_RADIUS)
 
 
 def _vertex_graph(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
@@ -249,7 +263,7 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     used = np.zeros(n_vert, dtype=bool)
     used[fcs.ravel()] = True
     kappa = np.where(np.isfinite(curvature), curvature, 0.0)
-    stretch = np.minimum(1.0 + radius * kappa, _CURVE_STRETCH)
+    stretch = np.minimum(1.0 + radius * kappa, curve_stretch(radius))
     # A patch should not span a large turn of the field: its one chart cannot
     # follow it without distorting the texture.
     graph, edges = _vertex_graph(pos, nrm, fcs, stretch, np.asarray(directions, np.float64),
@@ -464,4 +478,5 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     return uv
 
 
-__all__ = ["BLEND_WIDTH", "LAYERS", "PATCH_RADIUS", "LappedCoordinates", "lapped_coordinates"]
+__all__ = ["BLEND_WIDTH", "LAYERS", "MIN_PATCH_RADIUS", "PATCH_RADIUS", "LappedCoordinates",
+           "curve_stretch", "lapped_coordinates"]

@@ -28,15 +28,16 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "10"
+SURFACE_VERSION = "11"
 # Longest edge the patches work on; longer ones are split (render/refine.py).
-# A third of a patch radius: a face still meets at most the three patches it
+# 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
+# and 0.1 on curved ones): a face still meets at most the three patches it
 # carries (faces wanting a fourth were as few as at a quarter on the goblet,
 # cc-cube, vw and x29), a frayed border still bends every face or two, and
 # meshes whose edges are already that short are drawn as they are (a quarter
 # split the goblet's 2944 faces into 4352, and every face costs llvmpipe its
 # setup and its partly covered pixel blocks: about 0.08x of a Lambert frame).
-MAX_EDGE = PATCH_RADIUS / 3.0
+MAX_EDGE = 0.4 / 3.0
 REFERENCE_FRAME = (1024, 768)
 # The footprint along the strokes may be this many times the footprint across them
 # before the level of detail follows it (shaders/surface_sampling.glsl).

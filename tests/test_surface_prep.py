@@ -82,7 +82,7 @@ def test_every_vertex_is_covered_by_a_seed():
     pos, faces, nrm, _ = weld(data.positions, data.faces, data.normals)
     field = direction_field(pos, nrm, faces)
     radius = lapped.PATCH_RADIUS
-    stretch = np.minimum(1.0 + radius * field.curvature, lapped._CURVE_STRETCH)
+    stretch = np.minimum(1.0 + radius * field.curvature, lapped.curve_stretch(radius))
     graph, _ = lapped._vertex_graph(pos, nrm, faces, stretch, field.directions.astype(float),
                                     lapped._TURN_COST * radius)
     used = np.zeros(len(pos), bool)
@@ -185,3 +185,35 @@ def test_multigrid_with_many_tiny_groups_solves_them_directly():
     rhs = np.ones((2 * n_groups, 1))
     x = conjugate_gradient(matrix, rhs, np.zeros_like(rhs), tol=1e-10, precondition=mg)
     assert np.allclose(x, 1.0)
+
+
+def _chart_stretch(smap) -> tuple[np.ndarray, np.ndarray]:
+    """|grad u| and |grad v| of every face's first layer (1 = the texture at its scale)."""
+    mesh = smap.mesh
+    p = mesh.positions[mesh.faces].astype(np.float64)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    n = np.cross(e1, e2)
+    twice_area = np.linalg.norm(n, axis=1)
+    n /= twice_area[:, None]
+
+    def grad(values):
+        d1, d2 = values[:, 1] - values[:, 0], values[:, 2] - values[:, 0]
+        return (np.cross(e2, n) * d1[:, None] + np.cross(n, e1) * d2[:, None]) / twice_area[:, None]
+
+    uv = smap.uv[:, :, 0, :].astype(np.float64)
+    return np.linalg.norm(grad(uv[..., 0]), axis=1), np.linalg.norm(grad(uv[..., 1]), axis=1)
+
+
+@pytest.mark.parametrize("model", ["spring", "goblet", "cc-cube"])
+def test_no_patch_wraps_around_a_tube_or_folds(model):
+    """Patches are large where the surface is flat and small where it curves: every
+    chart keeps the texture at its scale (a patch that wrapped around the spring's tube
+    squeezed its strokes to a sixth of their length: 0.8 model units of radius with
+    distances stretched at most 4x there)."""
+    from tamgen.render.surface import surface_map
+
+    smap = surface_map(model, use_cache=False)
+    gu, gv = _chart_stretch(smap)
+    for g in (gu, gv):
+        lo, hi = np.quantile(g, [0.01, 0.99])
+        assert lo > 0.75 and hi < 1.35, (lo, hi)
