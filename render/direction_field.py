@@ -290,8 +290,8 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     typical = float(np.median(kmax[used])) if used.any() else 0.0
     noise = max(_NOISE_FLOOR, 0.25 * typical)
     reliability = np.where(used & np.isfinite(aniso), aniso**2 / (aniso**2 + noise**2), 0.0)
-    estimated = bool(np.any(reliability > _RELIABLE))
-    if not estimated:
+    if not used.any():
+        # Every face degenerate: no surface to estimate anything on.
         return DirectionField(fallback.astype(np.float32), reliability.astype(np.float32),
                               np.nan_to_num(kmax).astype(np.float32), False)
 
@@ -308,7 +308,7 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     fill_w = eps * areas * (1.0 - reliability)
     matrix = (sp.diags(data_w + fill_w + 1e-12) + mu * lap).tocsr()
     curv_c = cross_tensors(d, np.cross(nrm, d))
-    default_c = cross_tensors(fallback, np.cross(nrm, fallback))
+    default_c = default_crosses(nrm, t1, t2, fallback, _unreliable_pieces(reliability, edges))
     rhs = data_w[:, None] * curv_c + fill_w[:, None] * default_c
     x0 = reliability[:, None] * curv_c + (1 - reliability)[:, None] * default_c
     precondition = Multigrid(matrix, pos, mean_edge_length(pos, edges))
@@ -321,6 +321,52 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     lines = comb_cross(cross, nrm, pos, t1, t2, d, data_w, edges)
     return DirectionField(lines.astype(np.float32), reliability.astype(np.float32),
                           np.nan_to_num(kmax).astype(np.float32), True, symmetry=4)
+
+
+def default_crosses(normals: np.ndarray, t1: np.ndarray, t2: np.ndarray,
+                    vertical: np.ndarray, cubic: np.ndarray) -> np.ndarray:
+    """The cross field that fills what the curvature leaves unsaid (n, 9).
+
+    On a piece of the mesh whose curvature is reliable somewhere (``cubic``
+    False): the vertical projected onto each tangent plane (the cross of that
+    direction and its perpendicular), as before: beyond the reach of the
+    curvature a wall is hatched vertically, and a shallow cone facing up (a
+    goblet's foot) radially, in step with the rings its rim says.
+
+    On a piece whose curvature says nothing anywhere (``cubic`` True: a sphere,
+    a box, a plane): the model's axes as one cubic frame (the quartic
+    ``x^4 + y^4 + z^4``, the same nine coefficients everywhere).  On a plane
+    facing along an axis it is that plane's two axes (a box's faces: vertical
+    and horizontal on the sides, the two horizontals on top, where the
+    projected vertical is no direction at all), and since it is one constant,
+    smoothing costs it nothing: on a sphere it is the smoothest cross field
+    there is, with eight quarter-turn singularities where a cube's corners are,
+    rather than the projected vertical's two full turns at the poles, where
+    every stroke converged.  A plane facing a cube corner, (1, 1, 1), cuts that
+    frame into a three-fold star with no cross in it; there the vertical takes
+    over.
+    """
+    eye = np.eye(3)
+    cube = (harmonics4(eye[:1]) + harmonics4(eye[1:2]) + harmonics4(eye[2:])).reshape(1, 9)
+    cube_c = np.repeat(cube, len(normals), axis=0)
+    vertical_c = cross_tensors(vertical, np.cross(normals, vertical))
+    _, strength = cross_angle(cube_c, t1, t2)
+    _, full = cross_angle(cube_c[:1], np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    w = np.clip(strength / max(float(full[0]), 1e-30) / 0.5, 0.0, 1.0) ** 2
+    w = np.where(cubic, w, 0.0)
+    return w[:, None] * cube_c + (1.0 - w)[:, None] * vertical_c
+
+
+def _unreliable_pieces(reliability: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Per vertex: whether its connected piece of the mesh has no reliable vertex."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(reliability)
+    graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    _, piece = connected_components(graph, directed=False)
+    reliable = np.bincount(piece, weights=(reliability > _RELIABLE).astype(float)) > 0
+    return ~reliable[piece]
 
 
 def harmonics4(u: np.ndarray) -> np.ndarray:

@@ -61,6 +61,9 @@ _SPLOTCH = 0.12           # amplitude of the border's wobble, in patch radii
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
 LAYERS = 3                # patches blended per face (three meet at a patch corner)
 _TURN_COST = 2.0          # patch radii of distance per right angle the field turns
+_CREASE_COST = 4.0        # patch radii of distance to cross a crease
+_CREASE_COS = float(np.cos(np.radians(30.0)))  # normals turning more: a crease (30 deg,
+                                               # the previewer's default smooth angle)
 _AGREE_POWER = 2.0        # face weight in the fit: (corner agreement) ** this
 _SPREAD = 2.0            # later seeds: one per cell of twice the spacing the first ones cover
 _COVER = 1.5             # every vertex is within this many radii of a seed (stretched metric)
@@ -99,7 +102,7 @@ def curve_stretch(radius: float = PATCH_RADIUS) -> float:
 
 def _vertex_graph(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
                   stretch: np.ndarray, directions: np.ndarray, turn_cost: float,
-                  edges: np.ndarray | None = None):
+                  edges: np.ndarray | None = None, crease_cost: float = 0.0):
     """The mesh's edge graph, lengths stretched where the surface curves strongly and
     lengthened by ``turn_cost`` per right angle the direction field turns along an edge.
 
@@ -120,6 +123,10 @@ def _vertex_graph(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
     norm = np.linalg.norm(directions[i], axis=1) * np.linalg.norm(d_j, axis=1)
     cos = np.abs(np.einsum("ij,ij->i", directions[i], d_j)) / np.maximum(norm, 1e-30)
     length = length + turn_cost * np.arccos(np.clip(cos, 0.0, 1.0)) / (0.5 * np.pi)
+    # A crease (the normals turn by more than the smooth angle along the edge) is a
+    # wall: a patch folded over a box's edge, or around its corner, has no flat chart.
+    crease = np.einsum("ij,ij->i", normals[i], normals[j]) < _CREASE_COS
+    length = length + np.where(crease, crease_cost, 0.0)
     # csgraph drops explicit zeros: zero-length edges still connect.
     length = np.maximum(length, 1e-9)
     n = len(positions)
@@ -267,7 +274,7 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     # A patch should not span a large turn of the field: its one chart cannot
     # follow it without distorting the texture.
     graph, edges = _vertex_graph(pos, nrm, fcs, stretch, np.asarray(directions, np.float64),
-                                 _TURN_COST * radius, edges)
+                                 _TURN_COST * radius, edges, _CREASE_COST * radius)
     seeds = _grow_seeds(graph, pos, varea, rng, radius, used)
     n_patches = len(seeds)
     tick(1)
@@ -319,6 +326,7 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     from .surface_kernels import face_layer_scores
 
     q, r_q, score = face_layer_scores(rel, cand_p, fcs, BLEND_WIDTH)   # (F, C), (F, 3, C)
+    _crease_layers(rel, cand_p, fcs, _own_fan(nrm, fcs, fnormal), q, r_q, score)
     n_layers = min(LAYERS, n_colours)
     chosen = np.argsort(-score, axis=1, kind="stable")[:, :n_layers]     # (F, L)
     rows = np.arange(n_face)[:, None]
@@ -346,6 +354,48 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     tick(1)
     return LappedCoordinates(uv=uv.astype(np.float32), distance=layer_rel.astype(np.float32),
                              patch=layer_patch.astype(np.int32), n_patches=n_patches)
+
+
+def _own_fan(normals: np.ndarray, faces: np.ndarray, face_normals: np.ndarray) -> np.ndarray:
+    """Per face corner (F, 3): whether the corner's normal is from the face's own side of
+    any crease through it (see render.surface.field_normals)."""
+    return np.einsum("fki,fi->fk", normals[faces], face_normals) > _CREASE_COS
+
+
+def _crease_layers(rel: np.ndarray, cand_p: np.ndarray, faces: np.ndarray, own: np.ndarray,
+                   q: np.ndarray, r_q: np.ndarray, score: np.ndarray) -> None:
+    """Redo, in place, the layers of faces with a corner on a crease from their own corners.
+
+    A vertex on a crease belongs to the patches of the side its normal is from; a
+    face on the other side would otherwise show those patches over half its area
+    (a box's top patch spilled over the side faces' top rows, strokes along the
+    edge beside the side's vertical ones).  Such a face takes its patches from its
+    own corners, and gives its crease corners its own corners' nearest distances:
+    the crease itself is the border.
+    """
+    bad = np.flatnonzero(~own.all(axis=1) & own.any(axis=1))
+    if len(bad) == 0:
+        return
+    blend2 = 2.0 * BLEND_WIDTH
+    corners = faces[bad]                                  # (B, 3)
+    mine = own[bad]                                       # (B, 3)
+    r = rel[corners]                                      # (B, 3, C)
+    p = cand_p[corners]                                   # (B, 3, C)
+    r_own = np.where(mine[..., None], r, np.inf)
+    best = np.argmin(r_own, axis=1)                       # (B, C) the nearest own corner
+    rows = np.arange(len(bad))[:, None]
+    cols = np.arange(r.shape[2])[None, :]
+    patch = p[rows, best, cols]                           # (B, C)
+    r_best = r_own[rows, best, cols]
+    same = (p == patch[:, None, :]) & mine[..., None]
+    corner_r = np.where(same, r, np.inf)
+    # A crease corner takes the least distance its face's own corners give the patch.
+    least = corner_r.min(axis=1)
+    corner_r = np.where(mine[..., None], corner_r, least[:, None, :])
+    hats = np.clip(1.0 - corner_r / blend2, 0.0, 1.0).sum(axis=1)
+    q[bad] = np.where(np.isfinite(r_best), patch, q[bad])
+    r_q[bad] = np.where(np.isfinite(r_best)[:, None, :], corner_r, r_q[bad])
+    score[bad] = np.where(np.isfinite(r_best), hats - 1e-6 * np.minimum(least, 1e3), score[bad])
 
 
 def _path_turns(pred: np.ndarray, directions: np.ndarray, perpendicular: np.ndarray,
@@ -401,7 +451,12 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     corner_d = d[fcs]                                            # (F, 3, 3)
     x = np.einsum("fki,fi->fk", corner_d, t1)
     y = np.einsum("fki,fi->fk", corner_d, t2)
-    power = (x + 1j * y) ** symmetry
+    # A corner on a crease carries the field of the fan its normal is from: it
+    # says nothing about the faces on the crease's other side (a box's side faces
+    # took the top's direction along their top edge and bent into chevrons there).
+    facing = np.clip(np.einsum("fki,fi->fk", nrm[fcs], fnormal), 0.0, 1.0)
+    corner_weight = np.where(facing > _CREASE_COS, 1.0, 0.0)
+    power = (x + 1j * y) ** symmetry * np.maximum(corner_weight, 1e-3)
     mean = power.sum(axis=1)
     phi = np.angle(mean) / symmetry
     fdir = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
@@ -458,7 +513,8 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
 
     rows, cols, vals, rhs_uv, mass = fit_terms(
         pair_face, pair_patch, fcs, unk_index, n_unk, fdir, np.cross(fnormal, fdir), grad,
-        face_gu, face_gv, weight, farea, orientation, d, np.cross(nrm, d), s_dir, symmetry)
+        face_gu, face_gv, weight, farea, orientation, d, np.cross(nrm, d), s_dir, symmetry,
+        corner_weight)
     mass = np.maximum(mass, 1e-12)
     rel = pos[unk_vert] - s_pos[unk_patch]
     guess = np.stack([np.sum(rel * s_dir[unk_patch], axis=1),

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "11"
+SURFACE_VERSION = "18"
 # Longest edge the patches work on; longer ones are split (render/refine.py).
 # 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
 # and 0.1 on curved ones): a face still meets at most the three patches it
@@ -224,14 +224,54 @@ def crease_normals(data: MeshData) -> np.ndarray:
     return split.normals[split.faces]
 
 
+def field_normals(faces: np.ndarray, corner_normals: np.ndarray, normals: np.ndarray
+                  ) -> np.ndarray:
+    """One normal per (welded) vertex that respects creases (V, 3): the corner normal
+    of its largest fan of faces (the faces a crease does not cut it from).
+
+    Inside a flat face of a box that is the face's own normal, while the file's
+    averaged vertex normals (an STL's), interpolated over the face by refinement,
+    tilt across all of it: projected onto those tilted planes, a direction fans
+    out from the face's centre.  Where no crease passes, it is the vertex's
+    normal.  ``normals`` (V, 3) fills vertices no face uses.
+    """
+    n_vert = len(normals)
+    p_faces = np.asarray(faces, np.int64)
+    cn = np.asarray(corner_normals, np.float64).reshape(-1, 3)
+    vert = p_faces.reshape(-1)
+    # Corners of one fan share their normal: group corners by (vertex, normal).
+    bits = np.round(cn * 1024.0).astype(np.int64)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0], vert))
+    key = np.column_stack([vert[order], bits[order]])
+    start = np.ones(len(order), bool)
+    start[1:] = np.any(key[1:] != key[:-1], axis=1)
+    group = np.cumsum(start) - 1
+    count = np.bincount(group)
+    first = order[start]
+    g_vert = vert[first]
+    # Per vertex the fan with the most corners (the first such group: a fixed order).
+    best = np.full(n_vert, -1, np.int64)
+    rank = np.lexsort((np.arange(len(count)), -count, g_vert))
+    keep = np.ones(len(rank), bool)
+    keep[1:] = g_vert[rank[1:]] != g_vert[rank[:-1]]
+    best[g_vert[rank[keep]]] = rank[keep]
+    out = np.asarray(normals, np.float64).copy()
+    has = best >= 0
+    chosen = cn[first[best[has]]]
+    length = np.linalg.norm(chosen, axis=1, keepdims=True)
+    out[has] = np.where(length > 1e-12, chosen / np.maximum(length, 1e-30), out[has])
+    return out
+
+
 def _compute(data: MeshData, spec: Any, seed: int,
              tick: Callable[[int], None]) -> dict[str, np.ndarray]:
     fine = refine(data, MAX_EDGE)
     pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
     edges = edge_list(faces)
-    field = direction_field(pos, nrm, faces, spec, edges=edges,
-                            corner_normals=crease_normals(fine))
+    corners = crease_normals(fine)
+    nrm = field_normals(faces, corners, nrm)
+    field = direction_field(pos, nrm, faces, spec, edges=edges, corner_normals=corners)
     tick(1)
     lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
                                 seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges,

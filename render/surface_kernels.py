@@ -177,7 +177,7 @@ def _layer_scores(rel, cand_p, faces, blend2, q_out, r_out, score_out):
 
 def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, fperp, face_gu, face_gv, grad,
                weight, cand_p, cand_turn, colour, directions, perpendicular, seed_dir,
-               symmetry, rows, cols, vals, rhs, mass, area):
+               symmetry, rows, cols, vals, rhs, mass, area, corner_weight):
     """Every (face, patch) pair's share of its patch's normal equations."""
     for p in range(pair_face.shape[0]):
         f = pair_face[p]
@@ -188,7 +188,7 @@ def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, fperp, face_gu, fa
         across = 0.0
         for k in range(3):
             v = faces[f, k]
-            if cand_p[v, c] == q:
+            if cand_p[v, c] == q and corner_weight[f, k] > 0.0:
                 t = cand_turn[v, c]
                 cos_t = 1.0 if t == 0 else (-1.0 if t == 2 else 0.0)
                 sin_t = 1.0 if t == 1 else (-1.0 if t == 3 else 0.0)
@@ -239,7 +239,7 @@ _KERNELS = {
                                 f"float64[::1], int64[:, ::1], {_I2}, int64[::1], {_F2}, "
                                 f"{_F2}, {_F2}, int64, "
                                 "int64[::1], int64[::1], float64[::1], float64[:, ::1], "
-                                "float64[::1], float64[::1])"),
+                                f"float64[::1], float64[::1], {_F2})"),
     "_layer_kernel": (_layer_scores, f"void({_F2}, {_I2}, {_I2}, float64, {_I2}, "
                                      f"float64[:, :, ::1], {_F2})"),
 }
@@ -322,7 +322,8 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
               unk_index: np.ndarray, n_unk: int, fdir: np.ndarray, fperp: np.ndarray,
               grad: np.ndarray, face_gu: np.ndarray, face_gv: np.ndarray, weight: np.ndarray,
               area: np.ndarray, orientation: tuple, directions: np.ndarray,
-              perpendicular: np.ndarray, seed_dir: np.ndarray, symmetry: int = 2
+              perpendicular: np.ndarray, seed_dir: np.ndarray, symmetry: int = 2,
+              corner_weight: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The patch fit's normal equations, pair by pair (see :func:`render.lapped._fit_patches`).
 
@@ -354,6 +355,9 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
         The field at each patch's seed (the arm where no corner has a path).
     symmetry : int
         2: the face's field is only flipped; 4: it may be turned a quarter turn.
+    corner_weight : ndarray (F, 3), optional
+        0 for a corner whose field says nothing about its face (a crease corner
+        whose normal is from the fan on the crease's other side), else 1.
 
     Returns
     -------
@@ -372,6 +376,8 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
     vals = np.empty(9 * n_pair)
     rhs = np.zeros((n_unk, 2))
     mass = np.zeros(n_unk)
+    if corner_weight is None:
+        corner_weight = np.ones((len(faces), 3))
     _fit_kernel(_input(pair_face, np.int64), _input(pair_patch, np.int64),  # noqa: F821
                 _input(faces, np.int64), _input(unk_index, np.int64), _input(fdir, np.float64),
                 _input(fperp, np.float64), _input(face_gu, np.float64),
@@ -380,7 +386,8 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
                 _input(cand_turn, np.int64), _input(colour, np.int64),
                 _input(directions, np.float64), _input(perpendicular, np.float64),
                 _input(seed_dir, np.float64), int(symmetry),
-                rows, cols, vals, rhs, mass, _input(area, np.float64))
+                rows, cols, vals, rhs, mass, _input(area, np.float64),
+                _input(corner_weight, np.float64))
     return rows, cols, vals, rhs, mass
 
 

@@ -92,14 +92,25 @@ def test_fixed_direction_is_projected_onto_the_tangent_planes():
     assert np.abs(np.sum(expect * field.directions[ok], axis=1)).min() > 0.999
 
 
-def test_a_sphere_is_umbilic_and_takes_the_default_direction():
+def test_a_sphere_gets_a_smooth_field_with_quarter_turn_singularities():
+    """An icosphere is umbilic (no curvature direction anywhere) and still gets a field:
+    the smoothest cross field, the model's axes as one cubic frame, whose singularities
+    are eight quarter turns where a cube's corners are.  Before, it printed "cannot be
+    estimated" and took the vertical projected onto the sphere: two full turns at the
+    poles, where every stroke converged."""
     import trimesh
-    from tamgen.render.direction_field import direction_field
+    from tamgen.render.direction_field import direction_field, face_indices
 
     s = trimesh.creation.icosphere(subdivisions=4)
     field = direction_field(s.vertices, s.vertex_normals, s.faces)
     assert field.reliability.max() < 0.5
-    assert not field.estimated
+    assert field.estimated
+    index = face_indices(s.vertices, s.faces, field.directions, 4)
+    singular = index[index != 0]
+    assert sorted(singular.tolist()) == [0.25] * 8
+    corners = s.vertices[s.faces[index != 0]].mean(axis=1)
+    corners /= np.linalg.norm(corners, axis=1, keepdims=True)
+    assert np.all(np.abs(corners) > 0.45)            # off the axes: near (+-1, +-1, +-1)
 
 
 @pytest.mark.parametrize("bad", ["0,0,0", "a,b,c", "1,2", "1,2,3,4", "nan,0,1", ""])
@@ -165,12 +176,21 @@ def test_coordinates_cover_awkward_meshes(which):
 
 @pytest.mark.parametrize("model", ["goblet", "cross"])
 def test_neighbouring_faces_agree_on_patch_weights(model):
-    """No seams: at a shared vertex every face gives each patch (almost) the same weight."""
-    from tamgen.render.surface import surface_map, weld
+    """No seams: at a shared vertex every face gives each patch (almost) the same weight.
+    Creases are the exception: there the border is meant to be (a patch folded over
+    a sharp edge has no flat chart), and each side keeps its own patches."""
+    from tamgen.render.surface import crease_normals, surface_map, weld
 
     smap = surface_map(model, use_cache=False)
     mesh = smap.mesh
     _, faces, _, _ = weld(mesh.positions, mesh.faces, mesh.normals)
+    cn = crease_normals(mesh).reshape(-1, 3)
+    n_vert = faces.max() + 1
+    lo_n = np.full((n_vert, 3), np.inf)
+    hi_n = np.full((n_vert, 3), -np.inf)
+    np.minimum.at(lo_n, faces.reshape(-1), cn)
+    np.maximum.at(hi_n, faces.reshape(-1), cn)
+    smooth = np.all(hi_n - lo_n < 1e-4, axis=1)               # no crease through the vertex
     w = smap.layer_weights()                                   # (F, 3, L)
     n_patch = smap.n_patches
     corner = faces.reshape(-1)
@@ -181,7 +201,7 @@ def test_neighbouring_faces_agree_on_patch_weights(model):
     hi = np.full((faces.max() + 1, n_patch), -np.inf)
     np.minimum.at(lo, corner, per_corner)
     np.maximum.at(hi, corner, per_corner)
-    spread = (hi - lo)[hi > 0]                                 # patches seen at a vertex
+    spread = (hi - lo)[(hi > 0) & smooth[:, None]]             # patches seen at a vertex
     assert np.mean(spread > 0.1) < 0.05
     assert np.mean(spread > 0.5) < 0.02
 
@@ -330,7 +350,10 @@ def test_surface_render_is_deterministic_and_differs_from_screen(scene):
     assert np.abs(a.astype(int) - c.astype(int)).mean() > 5
 
 
-def test_cli_degenerate_mesh_renders_with_a_note(tmp_path, capsys):
+def test_cli_flat_or_degenerate_meshes_render_without_a_note(tmp_path, capsys):
+    """A triangle beside a degenerate face is a plane: it is hatched along the vertical,
+    the field a plane gets, and nothing is wrong to note (it printed "curvature cannot
+    be estimated" before, as for a sphere)."""
     from tamgen.cli import main
 
     obj = tmp_path / "tri.obj"
@@ -339,10 +362,19 @@ def test_cli_degenerate_mesh_renders_with_a_note(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["render", str(obj), "--uv", "surface", "--size", "160x120", "-o", str(out)])
     assert exit_.value.code == 0
-    err = capsys.readouterr().err
-    assert "note: the curvature of tri.obj cannot be estimated" in err
-    assert "fixed direction 0,1,0" in err
+    assert "cannot be estimated" not in capsys.readouterr().err
     assert out.is_file()
+
+
+def test_a_mesh_of_degenerate_faces_alone_is_not_estimated():
+    """The fixed direction is taken, and the scene's note printed, only where there is no
+    surface to estimate anything on: every face degenerate."""
+    from tamgen.render.direction_field import DEFAULT_DIRECTION, direction_field
+
+    pos = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0]])
+    field = direction_field(pos, np.tile([0.0, 0.0, 1.0], (4, 1)), np.array([[0, 1, 2], [1, 2, 3]]))
+    assert not field.estimated
+    assert np.allclose(np.abs(field.directions @ np.array(DEFAULT_DIRECTION)), 1.0)
 
 
 @pytest.mark.parametrize("bad", ["0,0,0", "up", "1,2"])

@@ -142,3 +142,36 @@ def test_a_disc_facing_up_is_hatched_in_rings_or_spokes_not_quadrants():
     ring = np.mean(off > np.radians(75.0))
     spokes = np.mean(off < np.radians(15.0))
     assert max(ring, spokes) > 0.9, (ring, spokes)
+
+
+def _flat_face_angles(smap, axis: int, sign: float) -> np.ndarray:
+    """Stroke angles (radians) on the faces of ``smap`` whose normal is +-``axis``, in
+    the plane's other two axes, of each face's nearest layer."""
+    mesh = smap.mesh
+    p = mesh.positions[mesh.faces].astype(float)
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    faces = np.flatnonzero(sign * n[:, axis] > 0.99)
+    others = [k for k in range(3) if k != axis]
+    return _stroke_angles(smap, faces, others)
+
+
+@pytest.mark.parametrize("axis,sign", [(1, 1.0), (2, 1.0), (0, -1.0)], ids=["top", "front", "left"])
+def test_every_face_of_a_box_from_an_stl_is_hatched_one_way(tmp_path, axis, sign):
+    """A 12-triangle box read from an STL (its 8 corners share averaged normals) gets one
+    stroke direction per face.  Its curvature is zero everywhere, and the vertical
+    projected onto the refined faces' tilted, interpolated normals fanned out from the
+    top face's centre (a starburst); patches folded over the box's edges bent their
+    strokes into arcs and chevrons."""
+    import trimesh
+    from tamgen.render.surface import surface_map
+
+    path = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(1.0, 1.0, 1.0)).export(path)
+    smap = surface_map(str(path), use_cache=False)
+    assert smap.estimated
+    theta = _flat_face_angles(smap, axis, sign)
+    assert len(theta) > 100
+    mean_line = 0.5 * np.angle(np.exp(2j * theta).sum())
+    off = np.abs((theta - mean_line + 0.5 * np.pi) % np.pi - 0.5 * np.pi)
+    assert np.mean(off < np.radians(15.0)) > 0.95, np.degrees(np.quantile(off, [0.5, 0.9]))
