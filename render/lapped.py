@@ -87,12 +87,23 @@ class LappedCoordinates:
     patch : ndarray, int32 (F, L)
         The patch of each layer (an unused layer repeats layer 0's).
     n_patches : int
+    unknown_key : ndarray, int64 (U,)
+        The fit's unknowns, sorted: ``patch * V + vertex`` (one per patch and vertex
+        it covers; ``uv`` and ``distance`` hold their values at every face corner).
+    unknown_uv : ndarray, float32 (U, 2)
+    unknown_distance : ndarray, float32 (U,)
+        The patch's distance at the vertex beyond the vertex's nearest patch (capped
+        as ``distance``); a layer that repeats another's patch, or a face corner on a
+        crease, may hold another value (see :mod:`render.surface_store`).
     """
 
     uv: np.ndarray
     distance: np.ndarray
     patch: np.ndarray
     n_patches: int
+    unknown_key: np.ndarray | None = None
+    unknown_uv: np.ndarray | None = None
+    unknown_distance: np.ndarray | None = None
 
 
 def curve_stretch(radius: float = PATCH_RADIUS) -> float:
@@ -349,11 +360,19 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
         layer_rel = np.concatenate([layer_rel, np.full((n_face, 3, pad), far)], 2)
     tick(1)
 
-    uv = _fit_patches(pos, nrm, fcs, fnormal, farea, directions, seeds, layer_patch, rng,
-                      (cand_p, cand_turn, colour), mean_edge_length(pos, edges), symmetry)
+    uv, unknown_key, unknown_uv = _fit_patches(
+        pos, nrm, fcs, fnormal, farea, directions, seeds, layer_patch, rng,
+        (cand_p, cand_turn, colour), mean_edge_length(pos, edges), symmetry)
+    # Each unknown's distance: its patch's at its vertex, beyond the vertex's nearest.
+    u_patch, u_vert = unknown_key // n_vert, unknown_key % n_vert
+    u_colour = colour[u_patch]
+    mine = cand_p[u_vert, u_colour] == u_patch
+    unknown_distance = np.where(mine, np.minimum(rel[u_vert, u_colour], far), far)
     tick(1)
     return LappedCoordinates(uv=uv.astype(np.float32), distance=layer_rel.astype(np.float32),
-                             patch=layer_patch.astype(np.int32), n_patches=n_patches)
+                             patch=layer_patch.astype(np.int32), n_patches=n_patches,
+                             unknown_key=unknown_key, unknown_uv=unknown_uv.astype(np.float32),
+                             unknown_distance=unknown_distance.astype(np.float32))
 
 
 def _own_fan(normals: np.ndarray, faces: np.ndarray, face_normals: np.ndarray) -> np.ndarray:
@@ -436,8 +455,12 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
                  farea: np.ndarray, directions: np.ndarray, seeds: np.ndarray,
                  layers: np.ndarray, rng: np.random.Generator,
                  orientation: tuple[np.ndarray, np.ndarray, np.ndarray],
-                 spacing: float, symmetry: int = 2) -> np.ndarray:
-    """Least-squares field-aligned (u, v) of every patch on its faces: (F, 3, L, 2)."""
+                 spacing: float, symmetry: int = 2
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Least-squares field-aligned (u, v) of every patch on its faces.
+
+    Returns (uv (F, 3, L, 2), the unknowns' keys ``patch * V + vertex`` (U,) sorted,
+    their (u, v) (U, 2))."""
     import scipy.sparse as sp
 
     n_vert, n_face = len(pos), len(fcs)
@@ -531,7 +554,7 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     uv = np.empty((n_face, 3, n_layers, 2))
     for layer in range(n_layers):
         uv[:, :, layer, :] = sol[unk_index[pair_of[:, layer]]]
-    return uv
+    return uv, unk, sol
 
 
 __all__ = ["BLEND_WIDTH", "LAYERS", "MIN_PATCH_RADIUS", "PATCH_RADIUS", "LappedCoordinates",

@@ -71,11 +71,15 @@ class SurfaceMap:
     patch : ndarray, int32 (F, 3)
         Patch of each face's layers (an unused layer repeats layer 0's).
     estimated : bool
-        False when the curvature could not be estimated and the fixed default
-        direction was used instead.
+        False when there was no surface to estimate a field on (every face
+        degenerate) and the fixed default direction was used instead.
     direction : "curvature" or (x, y, z)
     blend_width : float
     from_cache : bool
+    drawn : tuple or None
+        ``(distance, frayed, order, count)``: what :meth:`drawn_layers` gives, kept
+        with the ``distance`` it was made from (a map made by ``dataclasses.replace``
+        with other distances makes its own).
     """
 
     mesh: MeshData
@@ -88,6 +92,19 @@ class SurfaceMap:
     direction: Any
     blend_width: float = BLEND_WIDTH
     from_cache: bool = False
+    drawn: Any = dataclasses.field(default=None, compare=False, repr=False)
+
+    def drawn_layers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What the previewer draws: the frayed distances (F, 3, 3) it compares per pixel,
+        and each face's layers reordered so those that can show come first (F, 3),
+        with their count (F,) (see :mod:`render.surface_layers`)."""
+        from .surface_layers import fray, visible_layers
+
+        if self.drawn is not None and self.drawn[0] is self.distance:
+            return self.drawn[1], self.drawn[2], self.drawn[3]
+        frayed = fray(self.distance, self.patch, self.mesh.positions[self.mesh.faces])
+        order, count = visible_layers(frayed, self.patch)
+        return frayed, order, count
 
     @property
     def n_patches(self) -> int:
@@ -264,7 +281,11 @@ def field_normals(faces: np.ndarray, corner_normals: np.ndarray, normals: np.nda
 
 
 def _compute(data: MeshData, spec: Any, seed: int,
-             tick: Callable[[int], None]) -> dict[str, np.ndarray]:
+             tick: Callable[[int], None]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(the map's arrays, its compact cache entry: render/surface_store.py)."""
+    from . import surface_store
+    from .surface_layers import visible_layers
+
     fine = refine(data, MAX_EDGE)
     pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
@@ -278,7 +299,7 @@ def _compute(data: MeshData, spec: Any, seed: int,
                                 symmetry=field.symmetry)
     mesh = {f"mesh_{k}": getattr(fine, k) for k in _MESH_ARRAYS
             if fine is not data and getattr(fine, k) is not None}
-    return {
+    full = {
         **mesh,
         "directions": field.directions[inverse],
         "reliability": field.reliability[inverse],
@@ -287,6 +308,15 @@ def _compute(data: MeshData, spec: Any, seed: int,
         "patch": lapped.patch,
         "estimated": np.array(field.estimated),
     }
+    entry = surface_store.pack(full, fine.faces, lapped.unknown_key, lapped.unknown_uv,
+                               lapped.unknown_distance, 3.0 * BLEND_WIDTH, inverse, pos)
+    # The drawn arrays as a cache hit rebuilds them, so a first render and a later one
+    # draw the same bits.
+    arrays = surface_store.unpack(entry, fine.faces)
+    order, count = visible_layers(arrays["drawn"], arrays["patch"])
+    surface_store.set_layers(entry, order, count)
+    arrays.update(order=order, count=count)
+    return arrays, entry
 
 
 def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, seed: int = 0,
@@ -322,19 +352,39 @@ def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, se
     key = cache.cache_key("surface", SURFACE_VERSION,
                           {"positions": data.positions, "faces": data.faces,
                            "normals": data.normals}, params)
-    arrays = cache.load(key) if use_cache else None
-    hit = arrays is not None and _valid(arrays, data)
-    if not hit:
-        arrays = _compute(data, spec, int(seed), tick)
+    arrays = _load(key, data) if use_cache else None
+    hit = arrays is not None
+    if arrays is None:
+        arrays, entry = _compute(data, spec, int(seed), tick)
         if use_cache:
-            cache.store(key, arrays)
+            cache.store(key, entry)
     else:
         tick(STAGES)
-    assert arrays is not None
+    distance = arrays["distance"]
     return SurfaceMap(mesh=_mesh_of(arrays, data), directions=arrays["directions"],
                       reliability=arrays["reliability"],
-                      uv=arrays["uv"], distance=arrays["distance"], patch=arrays["patch"],
-                      estimated=bool(arrays["estimated"]), direction=spec, from_cache=hit)
+                      uv=arrays["uv"], distance=distance, patch=arrays["patch"],
+                      estimated=bool(arrays["estimated"]), direction=spec, from_cache=hit,
+                      drawn=(distance, arrays["drawn"], arrays["order"], arrays["count"]))
+
+
+def _load(key: str, data: MeshData) -> dict[str, np.ndarray] | None:
+    """The map's arrays from the cache entry ``key``, or None (absent, corrupt, foreign)."""
+    from tamgen import cache
+
+    from . import surface_store
+
+    entry = cache.load(key)
+    if entry is None:
+        return None
+    try:
+        if str(entry["format"]) != surface_store.FORMAT:
+            return None
+        mesh = _mesh_of(entry, data)
+        arrays = surface_store.unpack(entry, mesh.faces)
+    except (KeyError, ValueError, TypeError, IndexError):
+        return None
+    return arrays if _valid(arrays, data) else None
 
 
 def _mesh_of(arrays: dict[str, np.ndarray], data: MeshData) -> MeshData:
@@ -356,12 +406,50 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
                              or int(mesh.faces.max(initial=0)) >= n_v):
         return False
     shapes = {"directions": (n_v, 3), "reliability": (n_v,), "uv": (n_f, 3, LAYERS, 2),
-              "distance": (n_f, 3, LAYERS), "patch": (n_f, LAYERS), "estimated": ()}
+              "distance": (n_f, 3, LAYERS), "drawn": (n_f, 3, LAYERS), "patch": (n_f, LAYERS),
+              "order": (n_f, LAYERS), "count": (n_f,), "estimated": ()}
     try:
         return all(arrays[k].shape == s for k, s in shapes.items()) and \
-            bool(np.isfinite(arrays["uv"]).all()) and bool(np.isfinite(arrays["distance"]).all())
+            bool(np.isfinite(arrays["uv"]).all()) and \
+            bool(np.isfinite(arrays["drawn"]).all()) and \
+            bool(((arrays["count"] >= 1) & (arrays["count"] <= LAYERS)).all()) and \
+            bool((np.sort(arrays["order"], axis=1) == np.arange(LAYERS)).all())
     except KeyError:
         return False
+
+
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
+
+
+def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a float32 (n, k) array and each row's index among them.
+
+    As ``np.unique(rows, axis=0, return_inverse=True)`` up to the order of the
+    distinct rows (first appearance within equal hashes, a fixed order): rows are
+    grouped by a 64-bit hash of their bits, sorted as one integer column, and the
+    grouping is checked row by row (np.unique sorts the rows themselves: 36 s for a
+    million-face mesh's 3M corners against about 2 s).  -0.0 and 0.0 are one value.
+    """
+    data = np.ascontiguousarray(rows, np.float32) + np.float32(0.0)   # -0 is 0
+    bits = data.view(np.uint32)
+    h = np.zeros(len(data), np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(bits.shape[1]):
+            h ^= bits[:, j].astype(np.uint64)
+            h *= _HASH_MULTIPLIER
+            h ^= h >> np.uint64(29)
+    order = np.argsort(h, kind="stable")
+    sorted_h = h[order]
+    first = np.ones(len(data), bool)
+    first[1:] = sorted_h[1:] != sorted_h[:-1]
+    group = np.cumsum(first) - 1
+    rep = order[first]
+    if not np.array_equal(bits[order], bits[rep][group]):   # a collision: sort the rows
+        unique, inverse = np.unique(data, axis=0, return_inverse=True)
+        return unique, inverse.reshape(-1)
+    inverse = np.empty(len(data), np.int64)
+    inverse[order] = group
+    return data[rep], inverse
 
 
 class SurfaceDraw:
@@ -388,17 +476,14 @@ class SurfaceDraw:
 
     def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
                  corner_normals: np.ndarray | None = None) -> None:
-        from .surface_layers import fray, visible_layers
-
         self.ctx = ctx
         self.map = smap
         data = smap.mesh
-        distance = fray(smap.distance, smap.patch, data.positions[data.faces])
+        distance, visible_order, visible_count = smap.drawn_layers()
         if corner_normals is None:  # else the shading normals of every corner, split or not
             corner_normals = data.normals[data.faces.reshape(-1)]
         self.corner_normals = np.asarray(corner_normals).reshape(-1, 3)
-        face, bary, layer_order, counts = self.triangles(distance,
-                                                         *visible_layers(distance, smap.patch))
+        face, bary, layer_order, counts = self.triangles(distance, visible_order, visible_count)
         order = np.argsort(counts, kind="stable")
         face, layer_order, counts = face[order], layer_order[order], counts[order]
         bary = None if bary is None else bary[order]
@@ -432,7 +517,7 @@ class SurfaceDraw:
         }
         rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
                                for a, _ in columns.values()], axis=1)
-        unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+        unique, inverse = unique_rows(rows)
         widths = np.cumsum([0] + [int(fmt[0]) for _, fmt in columns.values()])
         self._buffers = {
             name: (ctx.buffer(np.ascontiguousarray(unique[:, a:b]).tobytes()), fmt)

@@ -17,7 +17,6 @@ import numpy as np
 
 from . import camera
 from .programs import build_program
-from .surface_layers import fray
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -52,7 +51,7 @@ def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarr
     corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1)
     pos = ctx.buffer(np.ascontiguousarray(mesh.positions[corners], np.float32).tobytes())
     # The frayed distances the sketch shader compares (render/surface_layers.py).
-    frayed = fray(smap.distance, smap.patch, mesh.positions[mesh.faces])
+    frayed = smap.drawn_layers()[0]
     distance = ctx.buffer(np.ascontiguousarray(frayed.reshape(-1, 3), np.float32).tobytes())
     face_of = ctx.buffer(np.repeat(np.arange(len(mesh.faces), dtype=np.float32), 3).tobytes())
     color = ctx.texture((w, h), 4, dtype="f4")

@@ -61,15 +61,52 @@ def fray(distance: np.ndarray, patch: np.ndarray, corners: np.ndarray,
     ndarray float64 (F, 3, L)
     """
     n_patch = int(patch.max()) + 1 if patch.size else 0
+    waves, phases = _fray_waves(n_patch, wavelength)
+    p = np.asarray(corners, dtype=np.float64)                           # (F, 3, 3)
+    out = np.array(distance, dtype=np.float64)                          # a copy
+    for layer in range(patch.shape[1]):
+        out[:, :, layer] += amplitude * _fray_noise(p, patch[:, layer], waves, phases)
+    return out
+
+
+def fray_unknowns(unknown_key: np.ndarray, positions: np.ndarray, n_patch: int,
+                  amplitude: float = FRAY_AMPLITUDE, wavelength: float = FRAY_WAVELENGTH
+                  ) -> np.ndarray:
+    """:func:`fray`'s shift (float32 (U,)) of every patch at every vertex it covers.
+
+    ``unknown_key`` is ``patch * V + vertex`` (see :class:`render.lapped.LappedCoordinates`),
+    ``positions`` the V vertices, ``n_patch`` the map's patch count (the noise of a
+    patch depends on it).  Added to a corner's distance, it is what :func:`fray` gives
+    there, to float32's precision.
+    """
+    key = np.asarray(unknown_key, np.int64)
+    n_vert = len(positions)
+    waves, phases = _fray_waves(int(n_patch), wavelength)
+    p = np.asarray(positions, np.float64)[key % n_vert][:, None, :]     # (U, 1, 3)
+    noise = _fray_noise(p, key // n_vert, waves, phases)[:, 0]
+    return (amplitude * noise).astype(np.float32)
+
+
+def _fray_waves(n_patch: int, wavelength: float) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(_FRAY_SEED)
     waves = rng.normal(size=(n_patch, _FRAY_WAVES, 3))
     waves *= (2.0 * np.pi / wavelength) / np.linalg.norm(waves, axis=2, keepdims=True)
     phases = rng.uniform(0.0, 2.0 * np.pi, size=(n_patch, _FRAY_WAVES))
-    p = np.asarray(corners, dtype=np.float64)                           # (F, 3, 3)
-    w = waves[patch]                                                    # (F, L, K, 3)
-    arg = np.einsum("fci,flki->fclk", p, w) + phases[patch][:, None]    # (F, 3, L, K)
+    return waves, phases
+
+
+def _fray_noise(p: np.ndarray, patch: np.ndarray, waves: np.ndarray, phases: np.ndarray
+                ) -> np.ndarray:
+    """The clipped noise (N, C) of patch ``patch`` (N,) at the points ``p`` (N, C, 3).
+
+    The three coordinates' products summed by hand: an einsum over (F, 3, L, K, 3)
+    took 6 of a 1M-face mesh's 10 s here."""
+    w = waves[patch]                                                    # (N, K, 3)
+    arg = phases[patch][:, None, :] + p[:, :, 0, None] * w[:, None, :, 0]
+    arg += p[:, :, 1, None] * w[:, None, :, 1]
+    arg += p[:, :, 2, None] * w[:, None, :, 2]                          # (N, C, K)
     noise = np.sin(arg).sum(axis=-1) / np.sqrt(0.5 * _FRAY_WAVES)      # about unit spread
-    return np.asarray(distance, dtype=np.float64) + amplitude * np.clip(noise, -2.0, 2.0)
+    return np.clip(noise, -2.0, 2.0)
 
 
 def _least_excess(d: np.ndarray, k: int, others: list[int]) -> np.ndarray:
@@ -146,4 +183,4 @@ def visible_layers(distance: np.ndarray, patch: np.ndarray,
 
 
 __all__ = ["BORDER_SOFT", "FRAY_AMPLITUDE", "FRAY_WAVELENGTH", "LAYER_MARGIN", "fray",
-           "visible_layers"]
+           "fray_unknowns", "visible_layers"]
