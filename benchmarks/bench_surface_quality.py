@@ -263,7 +263,7 @@ def plane_mesh(facing: str = "front"):
 def visible_groups(scene) -> np.ndarray:
     """Per pixel, which flat face of the model shows (faces grouped by their normal;
     -1 off the model), from the surface mesh's visible face ids."""
-    from tamgen.render.surface_buffers import dominant_patch
+    from tamgen.render.svg.patch_buffers import dominant_patch
 
     smap = scene.surface_map()
     face, _ = dominant_patch(scene, smap)
@@ -312,7 +312,7 @@ def flat_row(scene, label: str, mesh, pack: str, rotation=(20.0, 15.0),
 
 def sphere_row(scene) -> dict:
     import trimesh
-    from tamgen.render.direction_field import singularities
+    from tamgen.render.surface.direction_field import singularities
 
     mesh = trimesh.creation.icosphere(subdivisions=4)
     scene.set_mesh(mesh)
@@ -347,7 +347,7 @@ def grazing_row(scene, pack: str) -> dict:
     smap = scene.surface_map()
     mesh = smap.mesh
     # The top face: its pixels show faces whose normal is +y.
-    from tamgen.render.surface_buffers import dominant_patch
+    from tamgen.render.svg.patch_buffers import dominant_patch
 
     face, _ = dominant_patch(scene, smap)
     p = mesh.positions[mesh.faces].astype(np.float64)

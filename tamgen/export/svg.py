@@ -5,7 +5,7 @@ stroke outlines (opacity = the stroke's ink), with the pieces of strokes that
 wrap across the tile's edge clipped to the tile, so each file tiles
 seamlessly; ``layers_mip{m}.svg`` holds level m with one Inkscape layer per
 tone (the strokes that tone introduced). Units are the level's pixels.
-See tamgen/svg/tiles.py.
+See tamgen/vector/tiles.py.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ LAYERS_NAME = "layers_mip{m}.svg"
 
 def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
     """Write the tiles, the layered sheets and the manifest into the (empty) ``folder``."""
-    from ..svg.hatching import pack_strokes
-    from ..svg.tiles import layers_tile, level_pieces, tone_tile
+    from ..vector.hatching import pack_strokes
+    from ..vector.tiles import layers_tile, level_pieces, tone_tile
 
     strokes = pack_strokes(pack)
     tiles = [[""] * pack.n_levels for _ in range(pack.n_tones)]

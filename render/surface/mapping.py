@@ -1,0 +1,629 @@
+"""Surface coordinates for hatching: the direction field plus lapped patches, cached.
+
+:func:`surface_map` is the public entry point: it returns a mesh's line
+field and its lapped-texture coordinates (two layers per face corner),
+computing them once per mesh and parameters and caching them on disk (see
+:mod:`tamgen.cache`).  :class:`SurfaceDraw` holds the GPU buffers the
+sketch shader's ``SURFACE_UV`` path reads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import camera
+from ..gl.program_set import ProgramSet
+from ..mesh.data import MeshData
+from ..mesh.meshes import resolve_mesh
+from ..mesh.refine import refine
+from .direction_field import direction_field, edge_list, parse_direction
+from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
+
+if TYPE_CHECKING:
+    import moderngl
+
+# Bump when the field or the patches change, so cached entries are recomputed.
+SURFACE_VERSION = "18"
+# Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
+# 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
+# and 0.1 on curved ones): a face still meets at most the three patches it
+# carries (faces wanting a fourth were as few as at a quarter on the goblet,
+# cc-cube, vw and x29), a frayed border still bends every face or two, and
+# meshes whose edges are already that short are drawn as they are (a quarter
+# split the goblet's 2944 faces into 4352, and every face costs llvmpipe its
+# setup and its partly covered pixel blocks: about 0.08x of a Lambert frame).
+MAX_EDGE = 0.4 / 3.0
+REFERENCE_FRAME = (1024, 768)
+# The footprint along the strokes may be this many times the footprint across them
+# before the level of detail follows it (shaders/surface_sampling.glsl).
+MAX_ANISOTROPY = 4.0
+TONE_UNIT = 12  # texture unit of the tone slices (render/surface/tone.py)
+STAGES = 6  # progress steps reported by surface_map
+
+
+@dataclass(frozen=True)
+class SurfaceMap:
+    """A mesh's hatching direction field and lapped-texture surface coordinates.
+
+    Attributes
+    ----------
+    mesh : MeshData
+        The mesh the arrays refer to: the given one, or a refinement of it
+        when some of its edges were long against the patches (see
+        :mod:`tamgen.render.mesh.refine`; an exporter writes this mesh).
+    directions : ndarray, float32 (V, 3)
+        Unit tangent line field per vertex of ``mesh`` (sign meaningless).
+    reliability : ndarray, float32 (V,)
+        How much each vertex's curvature estimate was trusted (0..1).
+    uv : ndarray, float32 (F, 3, 3, 2)
+        ``uv[face, corner, layer]`` in model units: u along the field, v
+        across it.  Each face carries the three patches it may show (most
+        weight first); the previewer shows, per pixel, the nearest one
+        (see :mod:`tamgen.render.surface.layers`).
+    distance : ndarray, float32 (F, 3, 3)
+        Per corner and layer, the distance beyond the corner's nearest patch
+        (model units, capped at ``3 * blend_width``).
+    patch : ndarray, int32 (F, 3)
+        Patch of each face's layers (an unused layer repeats layer 0's).
+    estimated : bool
+        False when there was no surface to estimate a field on (every face
+        degenerate) and the fixed default direction was used instead.
+    direction : "curvature" or (x, y, z)
+    blend_width : float
+    from_cache : bool
+    drawn : tuple or None
+        ``(distance, frayed, order, count)``: what :meth:`drawn_layers` gives, kept
+        with the ``distance`` it was made from (a map made by ``dataclasses.replace``
+        with other distances makes its own).
+    """
+
+    mesh: MeshData
+    directions: np.ndarray
+    reliability: np.ndarray
+    uv: np.ndarray
+    distance: np.ndarray
+    patch: np.ndarray
+    estimated: bool
+    direction: Any
+    blend_width: float = BLEND_WIDTH
+    from_cache: bool = False
+    drawn: Any = dataclasses.field(default=None, compare=False, repr=False)
+
+    def drawn_layers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What the previewer draws: the frayed distances (F, 3, 3) it compares per pixel,
+        and each face's layers reordered so those that can show come first (F, 3),
+        with their count (F,) (see :mod:`render.surface.layers`)."""
+        from .layers import fray, visible_layers
+
+        if self.drawn is not None and self.drawn[0] is self.distance:
+            return self.drawn[1], self.drawn[2], self.drawn[3]
+        frayed = fray(self.distance, self.patch, self.mesh.positions[self.mesh.faces])
+        order, count = visible_layers(frayed, self.patch)
+        return frayed, order, count
+
+    @property
+    def n_patches(self) -> int:
+        return int(self.patch.max()) + 1 if self.patch.size else 0
+
+    def layer_weights(self) -> np.ndarray:
+        """Per-corner weights (F, 3, 3) of the layers, summing to 1: a soft blend
+        falling to 0 at ``2 * blend_width`` beyond the nearest patch, for an
+        exporter that cross-fades the layers.  (The previewer does not: it shows
+        each pixel's nearest patch, with hard frayed borders that keep strokes
+        crisp; see :mod:`tamgen.render.surface.layers`.)"""
+        r = self.distance - self.distance.min(axis=-1, keepdims=True)
+        t = np.clip(1.0 - r / (2.0 * self.blend_width), 0.0, 1.0)
+        w = t * t * (3.0 - 2.0 * t)
+        return w / w.sum(axis=-1, keepdims=True)
+
+    def tile_uv(self, tiles: float, hatch_angle: float = 0.0) -> np.ndarray:
+        """Texture coordinates (F, 3, 2, 2) in TAM tiles, as the previewer samples them.
+
+        Parameters
+        ----------
+        tiles : float
+            TAM tiles across the model's bounding-sphere diameter (2 model units).
+        hatch_angle : float
+            The pack's first hatch angle in degrees (counter-clockwise from +x,
+            y down in the tile image); the field maps onto it.
+        """
+        rot = hatch_rotation(hatch_angle)
+        return (0.5 * float(tiles)) * np.einsum("ij,...j->...i", rot, self.uv)
+
+
+def hatch_rotation(angle_deg: float) -> np.ndarray:
+    """The 2x2 map from (field, perpendicular) to GL texture axes for a hatch angle.
+
+    A stroke at ``angle`` runs along ``(cos a, sin a)`` in image pixels with y
+    down; GL's t axis points up the image, so that is ``(cos a, -sin a)`` in
+    (s, t).  The field axis goes there, the perpendicular 90 degrees further.
+    """
+    a = math.radians(float(angle_deg))
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, s], [-s, c]])
+
+
+def first_hatch_angle(pack: Any) -> float:
+    """The angle of a pack's first hatching layer (0 for hand-made packs without one)."""
+    params = getattr(pack, "manifest", {}).get("params", {}) if pack is not None else {}
+    try:
+        return float(params["hatching"][0]["angles"][0])
+    except (KeyError, IndexError, TypeError, ValueError):
+        return 0.0
+
+
+def default_tiles(tile_px: int) -> float:
+    """Tiles across the model that make one texel about one pixel at zoom 1 and 1024x768."""
+    w, h = REFERENCE_FRAME
+    d = camera.camera_distance(w, h, 1.0)
+    f = 1.0 / math.tan(math.radians(camera.FOV_Y_DEG) / 2.0)
+    px_per_unit = 0.5 * h * f / d  # at the model's centre, facing the viewer
+    return 2.0 * px_per_unit / float(tile_px)
+
+
+_SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
+
+
+def surface_anisotropy(ctx: Any) -> float:
+    """Anisotropic filtering for surface coordinates: 16x where the driver offers it.
+
+    Software rasterisers are the exception: llvmpipe offers the extension, but
+    its anisotropic sampler costs minutes per frame for the three-layer
+    sketch shader (measured: 16x, 4x and 2x all time out at 512x384), so
+    there the trilinear filter over the pack's own levels does it alone.
+    """
+    info = ctx.info
+    renderer = str(info.get("GL_RENDERER", "")).lower()
+    if any(name in renderer for name in _SOFTWARE_RENDERERS):
+        return 1.0
+    return float(min(16.0, info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+
+
+def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
+         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One vertex per position: (positions, faces, normals, original -> welded index)."""
+    pos = np.ascontiguousarray(positions, dtype=np.float32) + np.float32(0.0)  # -0 is 0
+    # Equal positions have equal bits: sort the rows' bit patterns (5x faster than
+    # np.unique(axis=0)); the order is the bits', a fixed one.
+    bits = pos.view(np.uint32)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))
+    sorted_bits = bits[order]
+    first = np.ones(len(pos), dtype=bool)
+    first[1:] = np.any(sorted_bits[1:] != sorted_bits[:-1], axis=1)
+    inverse = np.empty(len(pos), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    uniq = pos[order[first]]
+    n = len(uniq)
+    acc = np.zeros((n, 3))
+    for k in range(3):
+        acc[:, k] = np.bincount(inverse, weights=normals[:, k], minlength=n)
+    length = np.linalg.norm(acc, axis=1, keepdims=True)
+    welded_faces = inverse[np.asarray(faces, dtype=np.int64)]
+    fallback = np.zeros((n, 3))
+    p = uniq.astype(np.float64)
+    fn = np.cross(p[welded_faces[:, 1]] - p[welded_faces[:, 0]],
+                  p[welded_faces[:, 2]] - p[welded_faces[:, 0]])
+    for k in range(3):
+        fallback[:, k] = np.bincount(welded_faces.ravel(), weights=np.repeat(fn[:, k], 3),
+                                     minlength=n)
+    use_fb = length[:, 0] < 1e-6
+    acc[use_fb] = fallback[use_fb]
+    length = np.linalg.norm(acc, axis=1, keepdims=True)
+    nrm = np.divide(acc, length, out=np.tile([0.0, 0.0, 1.0], (n, 1)), where=length > 1e-20)
+    return p, welded_faces, nrm, inverse
+
+
+_MESH_ARRAYS = ("positions", "normals", "faces", "uv", "colors", "normals_given")
+
+
+def crease_normals(data: MeshData) -> np.ndarray:
+    """Each face's corner normals (F, 3, 3) with the vertices split along creases.
+
+    Creases are edges sharper than the previewer's default smooth angle; the
+    normals are the faces' angle-weighted ones around each fan of faces, or
+    a file's own where it gives them.  The curvature fit uses these so that a
+    crease (a box's edge, a scan's sharp rim) does not read as a tight
+    cylinder whose direction then spreads over the flat faces around it: on a
+    cube whose 8 corners share averaged normals (an STL), those normals, and
+    the ones refinement interpolates from them, bend across every face.
+    """
+    from ..mesh.normals import DEFAULT_SMOOTH_ANGLE, build_topology, split_normals
+
+    topo = data.topology if data.topology is not None else \
+        build_topology(data.positions, data.faces)
+    split = split_normals(data.faces, topo, DEFAULT_SMOOTH_ANGLE, data.normals,
+                          getattr(data, "normals_given", None))
+    return split.normals[split.faces]
+
+
+def field_normals(faces: np.ndarray, corner_normals: np.ndarray, normals: np.ndarray
+                  ) -> np.ndarray:
+    """One normal per (welded) vertex that respects creases (V, 3): the corner normal
+    of its largest fan of faces (the faces a crease does not cut it from).
+
+    Inside a flat face of a box that is the face's own normal, while the file's
+    averaged vertex normals (an STL's), interpolated over the face by refinement,
+    tilt across all of it: projected onto those tilted planes, a direction fans
+    out from the face's centre.  Where no crease passes, it is the vertex's
+    normal.  ``normals`` (V, 3) fills vertices no face uses.
+    """
+    n_vert = len(normals)
+    p_faces = np.asarray(faces, np.int64)
+    cn = np.asarray(corner_normals, np.float64).reshape(-1, 3)
+    vert = p_faces.reshape(-1)
+    # Corners of one fan share their normal: group corners by (vertex, normal).
+    bits = np.round(cn * 1024.0).astype(np.int64)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0], vert))
+    key = np.column_stack([vert[order], bits[order]])
+    start = np.ones(len(order), bool)
+    start[1:] = np.any(key[1:] != key[:-1], axis=1)
+    group = np.cumsum(start) - 1
+    count = np.bincount(group)
+    first = order[start]
+    g_vert = vert[first]
+    # Per vertex the fan with the most corners (the first such group: a fixed order).
+    best = np.full(n_vert, -1, np.int64)
+    rank = np.lexsort((np.arange(len(count)), -count, g_vert))
+    keep = np.ones(len(rank), bool)
+    keep[1:] = g_vert[rank[1:]] != g_vert[rank[:-1]]
+    best[g_vert[rank[keep]]] = rank[keep]
+    out = np.asarray(normals, np.float64).copy()
+    has = best >= 0
+    chosen = cn[first[best[has]]]
+    length = np.linalg.norm(chosen, axis=1, keepdims=True)
+    out[has] = np.where(length > 1e-12, chosen / np.maximum(length, 1e-30), out[has])
+    return out
+
+
+def _compute(data: MeshData, spec: Any, seed: int,
+             tick: Callable[[int], None]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(the map's arrays, its compact cache entry: render/surface/store.py)."""
+    from . import store as surface_store
+    from .layers import visible_layers
+
+    fine = refine(data, MAX_EDGE)
+    pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
+    tick(1)
+    edges = edge_list(faces)
+    corners = crease_normals(fine)
+    nrm = field_normals(faces, corners, nrm)
+    field = direction_field(pos, nrm, faces, spec, edges=edges, corner_normals=corners)
+    tick(1)
+    lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
+                                seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges,
+                                symmetry=field.symmetry)
+    mesh = {f"mesh_{k}": getattr(fine, k) for k in _MESH_ARRAYS
+            if fine is not data and getattr(fine, k) is not None}
+    full = {
+        **mesh,
+        "directions": field.directions[inverse],
+        "reliability": field.reliability[inverse],
+        "uv": lapped.uv,
+        "distance": lapped.distance,
+        "patch": lapped.patch,
+        "estimated": np.array(field.estimated),
+    }
+    entry = surface_store.pack(full, fine.faces, lapped.unknown_key, lapped.unknown_uv,
+                               lapped.unknown_distance, 3.0 * BLEND_WIDTH, inverse, pos)
+    # The drawn arrays as a cache hit rebuilds them, so a first render and a later one
+    # draw the same bits.
+    arrays = surface_store.unpack(entry, fine.faces)
+    order, count = visible_layers(arrays["drawn"], arrays["patch"])
+    surface_store.set_layers(entry, order, count)
+    arrays.update(order=order, count=count)
+    return arrays, entry
+
+
+def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, seed: int = 0,
+                use_cache: bool = True,
+                progress: Callable[[int], None] | None = None) -> SurfaceMap:
+    """A mesh's hatching direction field and lapped-texture surface coordinates.
+
+    Parameters
+    ----------
+    mesh : MeshData, trimesh.Trimesh, path or model name
+        As :meth:`Scene.set_mesh` takes; not modified.  Arrays refer to the
+        prepared (centred, unit-sphere) mesh's vertices and faces.
+    direction : "curvature" or (x, y, z) or "X,Y,Z"
+        Principal curvature directions, or a fixed model-space direction.
+    seed : int
+        Seed of the random patch placement.
+    use_cache : bool
+        Read and write the on-disk cache (``$XDG_CACHE_HOME/tamgen``).
+    progress : callable, optional
+        Called with a step count; :data:`STAGES` steps in all.
+
+    Returns
+    -------
+    SurfaceMap
+    """
+    from tamgen import cache
+
+    data = mesh if isinstance(mesh, MeshData) else resolve_mesh(mesh)
+    spec = parse_direction(direction)
+    tick = progress or (lambda n: None)
+    params = {"direction": spec if spec == "curvature" else list(spec), "seed": int(seed),
+              "radius": PATCH_RADIUS, "blend": BLEND_WIDTH, "max_edge": MAX_EDGE}
+    key = cache.cache_key("surface", SURFACE_VERSION,
+                          {"positions": data.positions, "faces": data.faces,
+                           "normals": data.normals}, params)
+    arrays = _load(key, data) if use_cache else None
+    hit = arrays is not None
+    if arrays is None:
+        arrays, entry = _compute(data, spec, int(seed), tick)
+        if use_cache:
+            cache.store(key, entry)
+    else:
+        tick(STAGES)
+    distance = arrays["distance"]
+    return SurfaceMap(mesh=_mesh_of(arrays, data), directions=arrays["directions"],
+                      reliability=arrays["reliability"],
+                      uv=arrays["uv"], distance=distance, patch=arrays["patch"],
+                      estimated=bool(arrays["estimated"]), direction=spec, from_cache=hit,
+                      drawn=(distance, arrays["drawn"], arrays["order"], arrays["count"]))
+
+
+def _load(key: str, data: MeshData) -> dict[str, np.ndarray] | None:
+    """The map's arrays from the cache entry ``key``, or None (absent, corrupt, foreign)."""
+    from tamgen import cache
+
+    from . import store as surface_store
+
+    entry = cache.load(key)
+    if entry is None:
+        return None
+    try:
+        if str(entry["format"]) != surface_store.FORMAT:
+            return None
+        mesh = _mesh_of(entry, data)
+        arrays = surface_store.unpack(entry, mesh.faces)
+    except (KeyError, ValueError, TypeError, IndexError):
+        return None
+    return arrays if _valid(arrays, data) else None
+
+
+def _mesh_of(arrays: dict[str, np.ndarray], data: MeshData) -> MeshData:
+    """The (refined) mesh an entry's arrays refer to."""
+    if "mesh_faces" not in arrays:
+        return data
+    return dataclasses.replace(data, topology=None,
+                               **{k: arrays.get(f"mesh_{k}") for k in _MESH_ARRAYS})
+
+
+def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
+    """An entry that has every array in the right shape and finite values."""
+    try:
+        mesh = _mesh_of(arrays, data)
+    except TypeError:
+        return False
+    n_v, n_f = len(mesh.positions), len(mesh.faces)
+    if mesh is not data and (mesh.normals.shape != (n_v, 3) or mesh.faces.shape != (n_f, 3)
+                             or int(mesh.faces.max(initial=0)) >= n_v):
+        return False
+    shapes = {"directions": (n_v, 3), "reliability": (n_v,), "uv": (n_f, 3, LAYERS, 2),
+              "distance": (n_f, 3, LAYERS), "drawn": (n_f, 3, LAYERS), "patch": (n_f, LAYERS),
+              "order": (n_f, LAYERS), "count": (n_f,), "estimated": ()}
+    try:
+        return all(arrays[k].shape == s for k, s in shapes.items()) and \
+            bool(np.isfinite(arrays["uv"]).all()) and \
+            bool(np.isfinite(arrays["drawn"]).all()) and \
+            bool(((arrays["count"] >= 1) & (arrays["count"] <= LAYERS)).all()) and \
+            bool((np.sort(arrays["order"], axis=1) == np.arange(LAYERS)).all())
+    except KeyError:
+        return False
+
+
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
+
+
+def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a float32 (n, k) array and each row's index among them.
+
+    As ``np.unique(rows, axis=0, return_inverse=True)`` up to the order of the
+    distinct rows (first appearance within equal hashes, a fixed order): rows are
+    grouped by a 64-bit hash of their bits, sorted as one integer column, and the
+    grouping is checked row by row (np.unique sorts the rows themselves: 36 s for a
+    million-face mesh's 3M corners against about 2 s).  -0.0 and 0.0 are one value.
+    """
+    data = np.ascontiguousarray(rows, np.float32) + np.float32(0.0)   # -0 is 0
+    bits = data.view(np.uint32)
+    h = np.zeros(len(data), np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(bits.shape[1]):
+            h ^= bits[:, j].astype(np.uint64)
+            h *= _HASH_MULTIPLIER
+            h ^= h >> np.uint64(29)
+    order = np.argsort(h, kind="stable")
+    sorted_h = h[order]
+    first = np.ones(len(data), bool)
+    first[1:] = sorted_h[1:] != sorted_h[:-1]
+    group = np.cumsum(first) - 1
+    rep = order[first]
+    if not np.array_equal(bits[order], bits[rep][group]):   # a collision: sort the rows
+        unique, inverse = np.unique(data, axis=0, return_inverse=True)
+        return unique, inverse.reshape(-1)
+    inverse = np.empty(len(data), np.int64)
+    inverse[order] = group
+    return data[rep], inverse
+
+
+class SurfaceDraw:
+    """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner).
+
+    Each face is drawn once.  Its layers are reordered so that those which
+    can show on it come first (:func:`tamgen.render.surface.layers.visible_layers`),
+    and faces are stored grouped by that count: one draw call per group, with
+    the sketch program compiled for that many layers, each pixel showing the
+    nearest patch with a 1.5 px handover (shaders/surface_sampling.glsl).  A
+    face inside one patch costs one TAM fetch per pixel, a face a border
+    crosses one per layer; there is no second pass over the same pixels.
+
+    Attributes
+    ----------
+    groups : list of (layers, first index, index count)
+        The draw calls, fewest layers first.
+    corner_normals : ndarray (3 F, 3)
+        The shading normal of every face corner, in the mesh's face order.
+    n_vertices : int
+        Vertices in the buffers: corners that agree on every attribute their
+        program reads share one.
+    """
+
+    def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
+                 corner_normals: np.ndarray | None = None) -> None:
+        self.ctx = ctx
+        self.map = smap
+        data = smap.mesh
+        distance, visible_order, visible_count = smap.drawn_layers()
+        if corner_normals is None:  # else the shading normals of every corner, split or not
+            corner_normals = data.normals[data.faces.reshape(-1)]
+        self.corner_normals = np.asarray(corner_normals).reshape(-1, 3)
+        face, bary, layer_order, counts = self.triangles(distance, visible_order, visible_count)
+        order = np.argsort(counts, kind="stable")
+        face, layer_order, counts = face[order], layer_order[order], counts[order]
+        bary = None if bary is None else bary[order]
+        n = 3 * len(face)
+
+        def drawn(at_face_corners: np.ndarray) -> np.ndarray:
+            """Values at each drawn triangle's face corners (T, 3, ...), at its corners (n, ...)."""
+            if bary is not None:
+                at_face_corners = np.einsum("tvc,tc...->tv...", bary, at_face_corners)
+            return at_face_corners.reshape(n, *at_face_corners.shape[2:])
+
+        corners = data.faces[face]                                          # (T, 3)
+        uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
+        colors = data.colors if data.colors is not None else \
+            np.ones((len(data.positions), 3), np.float32)
+        corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (T, 3, L)
+        layer_uv = drawn(np.take_along_axis(smap.uv[face], corner_layers[..., None], axis=2))
+        layer_distance = drawn(np.take_along_axis(distance[face], corner_layers, axis=2))
+        # Layers a triangle's program never reads are zeroed, so that corners which
+        # agree on everything read can share one vertex (fewer vertices shaded).
+        unused = np.repeat(np.arange(LAYERS) >= counts[:, None], 3, axis=0)   # (n, L)
+        layer_uv = np.where(unused[..., None], 0.0, layer_uv)
+        layer_distance = np.where(unused, 0.0, layer_distance)
+        columns = {
+            "in_position": (drawn(data.positions[corners]), "3f"),
+            "in_normal": (drawn(self.corner_normals.reshape(-1, 3, 3)[face]), "3f"),
+            "in_uv": (drawn(uv[corners]), "2f"),          # base-colour texture modulation
+            "in_color": (drawn(colors[corners]), "3f"),
+            **{f"in_uv{k}": (layer_uv[:, k, :], "2f") for k in range(LAYERS)},
+            "in_distance": (layer_distance, "3f"),
+        }
+        rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
+                               for a, _ in columns.values()], axis=1)
+        unique, inverse = unique_rows(rows)
+        widths = np.cumsum([0] + [int(fmt[0]) for _, fmt in columns.values()])
+        self._buffers = {
+            name: (ctx.buffer(np.ascontiguousarray(unique[:, a:b]).tobytes()), fmt)
+            for (name, (_, fmt)), a, b in zip(columns.items(), widths[:-1], widths[1:],
+                                              strict=True)}
+        self._index = ctx.buffer(inverse.reshape(-1).astype(np.int32).tobytes())
+        self.n_vertices = len(unique)
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+        ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
+        starts = np.concatenate([[0], ends[:-1]])
+        self.groups = [(k + 1, 3 * int(a), 3 * int(b - a))
+                       for k, (a, b) in enumerate(zip(starts, ends, strict=True)) if b > a]
+
+    def triangles(self, distance: np.ndarray, layer_order: np.ndarray, counts: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+        """The triangles drawn: one per face, with the layers that can show on it.
+
+        Parameters
+        ----------
+        distance : ndarray (F, 3, L)
+            The frayed distances the shader compares.
+        layer_order, counts : ndarray (F, L), (F,)
+            From :func:`tamgen.render.surface.layers.visible_layers`.
+
+        Returns
+        -------
+        face : ndarray int (T,)
+            The face each triangle lies in.
+        bary : ndarray (T, 3, 3) or None
+            Each triangle corner's barycentric coordinates in its face (None: the
+            face's own corners); every attribute is interpolated with them.
+        layer_order, counts : ndarray (T, L), (T,)
+            The layers each triangle's program reads, and how many.
+
+        Cutting border faces along their borders, so that a thin strip alone
+        pays for two layers, measured slower on llvmpipe: the extra triangles'
+        setup and partly covered pixel blocks cost more than the fetches saved
+        (``benchmarks/bench_surface_split.py`` cuts them through this method).
+        """
+        return np.arange(len(counts)), None, layer_order, counts
+
+    def render(self, programs: ProgramSet, tone: Any = None) -> None:
+        """Draw every face once: one call per layer count, with that count's program.
+
+        Parameters
+        ----------
+        programs : ProgramSet
+            ``programs.programs[k]`` is the sketch program compiled with
+            ``SURFACE_LAYERS = k + 1`` (see :func:`surface_programs`), its
+            uniforms set.
+
+        Faces go in layer-count order, not front to back: on a closed mesh
+        the scene culls back faces (Scene.draw), or about half the hidden
+        side would be shaded, one TAM fetch per pixel, before the near side
+        covers it.
+        """
+        import moderngl
+
+        from .layers import BORDER_SOFT
+
+        if "u_border_soft" in programs:
+            programs["u_border_soft"].value = BORDER_SOFT
+        if "u_max_anisotropy" in programs:
+            programs["u_max_anisotropy"].value = MAX_ANISOTROPY
+        if "u_stroke_across" in programs and "u_hatch_axis" in programs:
+            # The field runs along the first hatch angle, (cos a, -sin a) in GL's
+            # tile axes (surface_uv.glsl); across it is (sin a, cos a).
+            c, s = programs["u_hatch_axis"].value
+            programs["u_stroke_across"].value = (s, c)
+        if tone is not None:
+            tone.use(programs, TONE_UNIT)
+        for layers, first, count in self.groups:
+            prog = programs.programs[layers - 1]
+            vao = self._vaos.get(prog.glo)
+            if vao is None:
+                content = [(buf, fmt, name) for name, (buf, fmt) in self._buffers.items()
+                           if name in prog]
+                vao = self.ctx.vertex_array(prog, content, index_buffer=self._index,
+                                            index_element_size=4)
+                self._vaos[prog.glo] = vao
+            vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for buf, _ in self._buffers.values():
+            buf.release()
+        self._buffers = {}
+        self._index.release()
+
+
+def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *, slices: bool = False,
+                     quality: int = 1) -> ProgramSet:
+    """The sketch program compiled for faces blending 1, 2 and 3 patch layers.
+
+    ``slices``: the threshold tone comes from tone slices (render/surface/tone.py);
+    ``quality`` 0 reads the nearest slice, 1 blends the two around the darkness.
+    """
+    from ..gl.programs import build_program
+
+    extra = {"SURFACE_SLICES": int(bool(slices)), "SURFACE_QUALITY": int(quality)}
+    return ProgramSet([build_program(ctx, "sketch", {**defines, **extra, "SURFACE_LAYERS": k})
+                       for k in range(1, LAYERS + 1)])
+
+
+__all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "default_tiles", "first_hatch_angle",
+           "hatch_rotation", "surface_anisotropy", "surface_map", "surface_programs"]
