@@ -66,10 +66,15 @@ CASES = {
     "surface-threshold+silhouettes": ("sketch", True, False, "threshold", 1.0, "surface"),
     "surface-blend+silhouettes": ("sketch", True, False, "blend", 1.0, "surface"),
     "surface-threshold": ("sketch", False, False, "threshold", 1.0, "surface"),
+    # The surface quality setting (anisotropic filtering, the tone blended between
+    # steps) against the default on this renderer (SketchMaterial.surface_quality).
+    "surface-threshold+silhouettes+quality": ("sketch", True, False, "threshold", 1.0,
+                                              "surface"),
     # Toon lit per pixel (shadow edges follow smooth curves, not the triangles).
     "toon+silhouettes+per-pixel": ("toon", True, False, None, 1.0, "screen"),
 }
 PER_PIXEL_CASES = {"toon+silhouettes+per-pixel"}
+QUALITY_CASES = {"surface-threshold+silhouettes+quality"}
 
 
 def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
@@ -88,6 +93,7 @@ def time_cases(scene, frames: int) -> dict[str, tuple[float, float]]:
         if tone is not None:
             scene.tone = tone
         sketch = scene.sketch
+        sketch.surface_quality = "quality" if name in QUALITY_CASES else "auto"
         sketch.__dict__.pop("tam_filter", None)
         if trilinear:
             # Minification trilinear; magnification as the material picks it.

@@ -164,7 +164,7 @@ def light_for(scene, wanted: float, darkest: float) -> None:
 
 
 def quad_rows(scene, pack: str, tone: str) -> dict:
-    from tamgen.render.tone_map import measured_tones
+    from tamgen.tone_map import measured_tones
 
     scene.set_mesh(face_on_quad())
     scene.set_pack(pack)
@@ -334,7 +334,7 @@ def sphere_row(scene) -> dict:
 def grazing_row(scene, pack: str) -> dict:
     """The rounded cube's top face at a grazing angle: tone and pieces on it."""
     from scipy import ndimage as ndi
-    from tamgen.render.tone_map import ToneMap
+    from tamgen.tone_map import ToneMap
 
     scene.set_mesh("cc-cube")
     scene.set_pack(pack)
@@ -402,7 +402,7 @@ def main() -> None:
         return only is None or kind in only
 
     from tamgen.render import Scene
-    from tamgen.render.context import offscreen_context
+    from tamgen.render.gl.context import offscreen_context
 
     ctx = offscreen_context()
     print(json.dumps({"case": "machine", "cpus": os.cpu_count(),

@@ -28,53 +28,70 @@ uniform vec3 u_ink;
 
 #if SURFACE_UV
 #include "surface_sampling.glsl"
-in vec2 v_uv0;
-#if SURFACE_LAYERS > 1
-in vec2 v_uv1;
-in SURFACE_LEAD v_lead;
-#endif
-#if SURFACE_LAYERS > 2
-in vec2 v_uv2;
-#define SURFACE_BLEND(fetch) dot(surfaceLayerWeights(v_lead), \
-                                 vec3(fetch(v_uv0), fetch(v_uv1), fetch(v_uv2)))
-#elif SURFACE_LAYERS > 1
-#define SURFACE_BLEND(fetch) mix(fetch(v_uv0), fetch(v_uv1), surfaceLayerWeight1(v_lead))
-#else
-#define SURFACE_BLEND(fetch) fetch(v_uv0)
-#endif
-// One layer's TAM value at its coordinates, at the level surfaceGradients() chooses.
+// One layer's TAM value at its coordinates and the derivatives surfaceGradients() gives.
 #if TONE_THRESHOLD
+#define SURFACE_TONE_ARG float centre
 #if SURFACE_SLICES
-float surfaceFetch(float centre, vec2 uv) {
-    vec2 dx, dy;
-    surfaceGradients(dFdx(uv), dFdy(uv), dx, dy);
-    return surfaceThresholdTone(surfaceDarkness(centre), uv, dx, dy);
-}
+#define SURFACE_SAMPLE(uv, dx, dy) surfaceThresholdTone(surfaceDarkness(centre), uv, dx, dy)
 #else
-float surfaceFetch(float centre, vec2 uv) {
-    vec2 dx, dy;
-    surfaceGradients(dFdx(uv), dFdy(uv), dx, dy);
-    return tamThresholdPaper(textureGrad(u_thresholds, uv, dx, dy).rg, centre);
-}
+#define SURFACE_SAMPLE(uv, dx, dy) \
+    tamThresholdPaper(textureGrad(u_thresholds, uv, dx, dy).rg, centre)
 #endif
-float surfaceThreshold(float centre) {
-#define SURFACE_FETCH(uv) surfaceFetch(centre, uv)
-    return SURFACE_BLEND(SURFACE_FETCH);
-#undef SURFACE_FETCH
-}
-#define TAM_SAMPLE_THRESHOLD(c) surfaceThreshold(c)
 #else
-float surfaceFetch(vec3 w[TAM_TEXTURES], vec2 uv) {
-    vec2 dx, dy;
-    surfaceGradients(dFdx(uv), dFdy(uv), dx, dy);
-    return surfaceTamSampleGrad(u_tam, w, uv, dx, dy);
+#define SURFACE_TONE_ARG vec3 w[TAM_TEXTURES]
+#define SURFACE_SAMPLE(uv, dx, dy) surfaceTamSampleGrad(u_tam, w, uv, dx, dy)
+#endif
+// The TAM value of a pixel from its face's patch layers.
+float surfaceSample(SURFACE_TONE_ARG) {
+    vec2 dx0, dy0;
+    surfaceGradients(dFdx(v_uv0), dFdy(v_uv0), dx0, dy0);
+#if SURFACE_LAYERS == 1
+    return SURFACE_SAMPLE(v_uv0, dx0, dy0);
+#else
+    vec2 dx1, dy1;
+    surfaceGradients(dFdx(v_uv1), dFdy(v_uv1), dx1, dy1);
+#if SURFACE_LAYERS > 2
+    vec2 dx2, dy2;
+    surfaceGradients(dFdx(v_uv2), dFdy(v_uv2), dx2, dy2);
+#endif
+#if SURFACE_QUALITY
+    // Every layer, blended across the narrow handover.
+#if SURFACE_LAYERS > 2
+    return dot(surfaceLayerWeights(v_lead), vec3(SURFACE_SAMPLE(v_uv0, dx0, dy0),
+                                                 SURFACE_SAMPLE(v_uv1, dx1, dy1),
+                                                 SURFACE_SAMPLE(v_uv2, dx2, dy2)));
+#else
+    return mix(SURFACE_SAMPLE(v_uv0, dx0, dy0), SURFACE_SAMPLE(v_uv1, dx1, dy1),
+               surfaceLayerWeight1(v_lead));
+#endif
+#else
+    // The nearest layer alone: one fetch per pixel (a software rasteriser would
+    // pay every layer's fetch on the whole face a border crosses).
+    vec2 uv = v_uv0;
+    vec2 dx = dx0;
+    vec2 dy = dy0;
+#if SURFACE_LAYERS > 2
+    float best = max(0.0, max(v_lead.x, v_lead.y));
+    bool one = v_lead.x >= best;
+    bool two = !one && v_lead.y >= best && v_lead.y > 0.0;
+    one = one && v_lead.x > 0.0;
+    uv = one ? v_uv1 : (two ? v_uv2 : uv);
+    dx = one ? dx1 : (two ? dx2 : dx);
+    dy = one ? dy1 : (two ? dy2 : dy);
+#else
+    bool one = v_lead > 0.0;
+    uv = one ? v_uv1 : uv;
+    dx = one ? dx1 : dx;
+    dy = one ? dy1 : dy;
+#endif
+    return SURFACE_SAMPLE(uv, dx, dy);
+#endif
+#endif
 }
-float surfaceTam(vec3 w[TAM_TEXTURES]) {
-#define SURFACE_FETCH(uv) surfaceFetch(w, uv)
-    return SURFACE_BLEND(SURFACE_FETCH);
-#undef SURFACE_FETCH
-}
-#define TAM_SAMPLE(w) surfaceTam(w)
+#if TONE_THRESHOLD
+#define TAM_SAMPLE_THRESHOLD(c) surfaceSample(c)
+#else
+#define TAM_SAMPLE(w) surfaceSample(w)
 #endif
 #else
 #define TAM_SAMPLE(w) tamSample(u_tam, w, v_uv)

@@ -18,15 +18,23 @@
 // a hatcher's overlapping passes do.  The narrow ramp keeps those ends from
 // stepping pixel by pixel when the model turns.
 //
-// The level of detail (surfaceGradients) follows the pixel's footprint
-// across the strokes, not GL's longer axis: a surface seen at a grazing angle
-// along its strokes keeps them thin instead of reading a coarser level whose
-// strokes, magnified across, turn into dark dashes.  The footprint along the
-// strokes may be up to u_max_anisotropy times longer than across; past that
-// the level follows it (the cross-hatching's strokes, which run across, would
-// break up).  GPUs then filter the rest anisotropically (the TAM textures'
-// anisotropy); llvmpipe point-samples it along the strokes, which a stroke,
-// continuous along its length, survives.
+// Grazing angles: with GL's isotropic level of detail (the longer axis of the
+// pixel's footprint), a surface seen at a grazing angle along its strokes
+// reads a coarse level whose strokes, magnified across, turn into dark
+// dashes.  SURFACE_ANISOTROPIC (GPUs, the quality setting) filters
+// anisotropically (16x): the level follows the footprint's shorter axis and
+// the filter averages along the longer.  Without it (llvmpipe: its
+// anisotropic sampler costs a hundred frames) the level follows the
+// footprint *across the strokes* and the footprint along them is
+// point-sampled, which a stroke, continuous along its length, survives, up
+// to u_max_anisotropy times longer; past that the level follows the longer
+// axis (the cross-hatching's strokes, which run across, would break up).
+// Strokes thin instead of thickening.
+//
+// SURFACE_QUALITY 0 (the speed setting, llvmpipe's default) reads the nearer
+// tone slice and each pixel's nearest layer alone, one fetch per pixel, and
+// the material samples the nearest mip level bilinearly: trilinear filtering
+// reads twice the texels, which on llvmpipe is most of a surface frame's cost.
 //
 // The threshold tone (TONE_THRESHOLD) is read from the tone slices
 // (SURFACE_SLICES, render/surface/tone.py: the tone drawn ahead at a ladder
@@ -41,24 +49,35 @@
 #define SURFACE_SLICES 0   // 1: the threshold tone comes from u_tone_slices
 #endif
 #ifndef SURFACE_QUALITY
-#define SURFACE_QUALITY 1  // 0: the nearest tone slice; 1: the two around the darkness
+#define SURFACE_QUALITY 1  // 1: the two tone slices around the darkness, layers blended
+#endif                     // across a narrow handover; 0: the nearest slice and layer
+#ifndef SURFACE_ANISOTROPIC
+#define SURFACE_ANISOTROPIC 0  // 1: the textures are filtered anisotropically
 #endif
 
 uniform vec2 u_stroke_across;     // unit vector across the pack's first hatching (tile space)
 uniform float u_max_anisotropy;   // footprint along / across the strokes read at one level
 
-// The derivatives (tiles per pixel) a layer's TAM fetch takes for uv's true ones.
+// The derivatives (tiles per pixel) a layer's TAM fetch takes for uv's true ones:
+// those (SURFACE_ANISOTROPIC: the anisotropic filter reads the footprint along
+// the strokes at the level the footprint across them asks for), or scaled to
+// the footprint across the strokes.
 void surfaceGradients(vec2 dx_true, vec2 dy_true, out vec2 dx, out vec2 dy) {
+#if SURFACE_ANISOTROPIC
+    dx = dx_true;
+    dy = dy_true;
+#else
     vec2 a = u_stroke_across;
     vec2 b = vec2(-a.y, a.x);
     float across = length(vec2(dot(dx_true, a), dot(dy_true, a)));
     float along = length(vec2(dot(dx_true, b), dot(dy_true, b)));
     float footprint = max(across, along / u_max_anisotropy);
     // GL's isotropic level is log2 of the longer derivative: scale both so that it
-    // is the chosen footprint (their ratio, which an anisotropic filter reads, stays).
+    // is the chosen footprint.
     float s = footprint / max(max(length(dx_true), length(dy_true)), 1e-20);
     dx = dx_true * s;
     dy = dy_true * s;
+#endif
 }
 
 #if TONE_THRESHOLD && SURFACE_SLICES
@@ -137,7 +156,17 @@ float surfaceTamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], ve
 #define SURFACE_LEAD float
 #endif
 
+in vec2 v_uv0;
 #if SURFACE_LAYERS > 1
+in vec2 v_uv1;
+// How much nearer layers 1 (and 2) are than layer 0, interpolated.
+in SURFACE_LEAD v_lead;
+#endif
+#if SURFACE_LAYERS > 2
+in vec2 v_uv2;
+#endif
+
+#if SURFACE_LAYERS > 1 && SURFACE_QUALITY
 uniform float u_border_soft;  // widest handover between two layers, in distance (model units)
 
 // The layers' weights (summing to 1) from ``lead``: how much nearer layers 1

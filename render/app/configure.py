@@ -42,6 +42,7 @@ def configure(scene: Any, opts: dict[str, Any]) -> None:
     sketch.uv = opts["uv"]
     sketch.direction = opts["direction"]
     sketch.tiles = opts["tiles"]
+    sketch.surface_quality = opts.get("surface_quality", "auto")
     sketch.stroke_scale = opts["stroke_scale"]
     toon = scene.material_of("toon")
     toon.per_pixel = opts["per_pixel"]

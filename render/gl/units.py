@@ -8,3 +8,4 @@ TAM_UNIT0 = 0
 BASE_COLOR_UNIT = 9
 RAMP_UNIT = 10
 DEPTH_UNIT = 11
+TONE_SLICES_UNIT = 12  # surface coordinates: the threshold tone drawn ahead (surface/tone.py)

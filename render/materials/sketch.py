@@ -23,6 +23,7 @@ from ..errors import RenderError
 from ..gl.programs import build_program, set_uniform
 from ..gl.units import BASE_COLOR_UNIT, TAM_UNIT0
 from ..surface.direction_field import direction_setting
+from ..surface.mapping import SURFACE_QUALITIES
 from .base import Frame, Material, unit_rgb
 from .textures import PackTextures, upload_pack, upload_thresholds
 
@@ -36,6 +37,7 @@ if TYPE_CHECKING:
     from ..gl.program_set import ProgramSet
     from ..mesh.data import MeshData
     from ..surface.mapping import SurfaceDraw, SurfaceMap
+    from ..surface.tone import SliceTexture
 
 UV_MODES = ("screen", "mesh", "surface")
 
@@ -73,6 +75,14 @@ class SketchMaterial(Material):
     tiles : float or None
         Surface UVs: TAM tiles across the model's bounding-sphere diameter;
         None makes one texel about one pixel at zoom 1 and 1024x768.
+    surface_quality : {"auto", "speed", "quality"}
+        Surface UVs: ``quality`` filters surfaces seen at a grazing angle
+        anisotropically (16x) and blends the two nearest steps of the threshold
+        tone; ``speed`` reads the level the strokes' width asks for, point-sampled
+        along them, and the nearer step.  ``auto`` (the default) is ``quality``
+        on a GPU and ``speed`` on a software rasteriser such as llvmpipe, where
+        ``quality`` costs about twice the frame (see
+        :func:`tamgen.render.surface.mapping.resolve_quality`).
     """
 
     name = "sketch"
@@ -86,11 +96,13 @@ class SketchMaterial(Material):
     uv_repeat = settings.number(0.0, low_open=True)
     direction = settings.Checked(direction_setting)
     tiles = settings.number(0.0, low_open=True, optional=True)
+    surface_quality = settings.choice(SURFACE_QUALITIES)
 
     def __init__(self, pack: Pack | str | os.PathLike | None = None, *, uv: str = "screen",
                  tone: str = DEFAULT_TONE, contrast: float = 1.0, texture_tone: bool = True,
                  per_pixel: bool = False, stroke_scale: float = 1.0, uv_repeat: float = 4.0,
-                 direction: Any = "curvature", tiles: float | None = None) -> None:
+                 direction: Any = "curvature", tiles: float | None = None,
+                 surface_quality: str = "auto") -> None:
         self.uv = uv
         self.tone = tone
         self.contrast = contrast
@@ -100,10 +112,12 @@ class SketchMaterial(Material):
         self.uv_repeat = uv_repeat
         self.direction = direction
         self.tiles = tiles
+        self.surface_quality = surface_quality
         self._pack: Pack | None = None
         self._tones: tuple[float, ...] = ()
         self._textures: PackTextures | None = None
         self._thresholds: moderngl.Texture | None = None
+        self._slices: SliceTexture | None = None
         self._surface: SurfaceDraw | None = None
         if pack is not None:
             self.set_pack(pack)
@@ -156,6 +170,19 @@ class SketchMaterial(Material):
             self._thresholds = upload_thresholds(ctx, cached_threshold(self._pack))
         return self._thresholds
 
+    def _slice_texture(self, ctx: moderngl.Context) -> SliceTexture:
+        """The threshold tone drawn ahead for surface coordinates (surface/tone.py)."""
+        if self._slices is None:
+            from tamgen.threshold import cached_threshold
+
+            from ..surface.tone import SliceTexture, slice_count, tone_slices
+
+            assert self._pack is not None
+            tmap = cached_threshold(self._pack)
+            max_size = int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384) or 16384)
+            n = slice_count(tmap.sizes[0], max_size)
+            self._slices = SliceTexture(ctx, tone_slices(tmap, self._tones[-1], n, DEFAULT_RAMP))
+        return self._slices
     # ----------------------------------------------------------------- surface UVs
 
     def surface_map(self, mesh: MeshData, ctx: moderngl.Context,
@@ -205,17 +232,21 @@ class SketchMaterial(Material):
         two_sided = frame.two_sided
         exact = self.threshold_reads_one_texel(frame.width, frame.height, frame.zoom)
         n_tones = self._textures.n_tones
+        quality = self._surface_quality(frame.ctx) if surface_uv else None
         key = ("sketch", n_tones, bool(self.per_pixel), mesh_uv, self.tone, modulate,
-               surface_uv, two_sided, exact)
+               surface_uv, two_sided, exact, quality)
         if key not in frame.programs:
             defines = {"TAM_TONES": n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
                        "MESH_UV": int(mesh_uv), "TONE_THRESHOLD": int(self.tone == "threshold"),
                        "MODULATE": modulate, "SURFACE_UV": int(surface_uv),
                        "TWO_SIDED": int(two_sided), "THRESHOLD_EXACT": int(exact)}
             if surface_uv:
-                from ..surface.mapping import surface_programs
+                from ..surface.mapping import surface_anisotropy, surface_programs
 
-                frame.programs[key] = surface_programs(frame.ctx, defines)
+                aniso = surface_anisotropy(frame.ctx, self.surface_quality) > 1.0
+                frame.programs[key] = surface_programs(
+                    frame.ctx, defines, slices=self.tone == "threshold", quality=quality,
+                    anisotropic=aniso)
             else:
                 frame.programs[key] = build_program(frame.ctx, "sketch", defines)
         return frame.programs[key]
@@ -227,8 +258,13 @@ class SketchMaterial(Material):
         assert tex is not None
         scale = float(self.stroke_scale) * self.depth_scale(frame.zoom)
         filt = self.tam_filter(scale, frame.width, frame.height)
-        # Surfaces seen at a grazing angle are sampled anisotropically.
-        aniso = surface_anisotropy(frame.ctx) if self.uv == "surface" else 1.0
+        if self.uv == "surface":
+            from ..surface.mapping import surface_filter
+
+            filt = surface_filter(self.surface_quality, frame.ctx)
+        # Surfaces seen at a grazing angle are sampled anisotropically (in the quality setting).
+        aniso = surface_anisotropy(frame.ctx, self.surface_quality) \
+            if self.uv == "surface" else 1.0
         tone_map = ToneMap(self._tones, float(self.contrast))
         for name, value in tone_map.uniforms().items():
             set_uniform(program, name, value)
@@ -269,11 +305,27 @@ class SketchMaterial(Material):
         set_uniform(program, "u_ink", unit_rgb(frame.ink))
 
     def draw(self, program: Any, frame: Frame) -> None:
+        from ..surface.mapping import surface_anisotropy, surface_filter
+
         if self.uv != "surface":
             super().draw(program, frame)
             return
         assert self._surface is not None, "the scene makes the surface map before drawing"
-        self._surface.render(program)
+        tone = None
+        if self.tone == "threshold":
+            tone = self._slice_texture(frame.ctx)
+            aniso = surface_anisotropy(frame.ctx, self.surface_quality)
+            if tone.anisotropy != aniso:
+                tone.anisotropy = aniso
+            filt = surface_filter(self.surface_quality, frame.ctx)
+            if tone.texture.filter != filt:
+                tone.texture.filter = filt
+        self._surface.render(program, tone)
+
+    def _surface_quality(self, ctx: moderngl.Context) -> str:
+        from ..surface.mapping import resolve_quality
+
+        return resolve_quality(self.surface_quality, ctx)
 
     def _surface_uniforms(self, program: Any, tile_px: int) -> None:
         from ..surface.lapped import BLEND_WIDTH
@@ -368,6 +420,9 @@ class SketchMaterial(Material):
         if self._thresholds is not None:
             self._thresholds.release()
             self._thresholds = None
+        if self._slices is not None:
+            self._slices.release()
+            self._slices = None
 
     def release(self) -> None:
         self._release_surface()

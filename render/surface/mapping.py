@@ -28,6 +28,8 @@ from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 if TYPE_CHECKING:
     import moderngl
 
+    from .tone import SliceTexture
+
 # Bump when the field or the patches change, so cached entries are recomputed.
 SURFACE_VERSION = "18"
 # Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
@@ -43,7 +45,6 @@ REFERENCE_FRAME = (1024, 768)
 # The footprint along the strokes may be this many times the footprint across them
 # before the level of detail follows it (shaders/surface_sampling.glsl).
 MAX_ANISOTROPY = 4.0
-TONE_UNIT = 12  # texture unit of the tone slices (render/surface/tone.py)
 STAGES = 6  # progress steps reported by surface_map
 
 
@@ -168,21 +169,55 @@ def default_tiles(tile_px: int) -> float:
 
 
 _SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
+# Surface sampling settings (SketchMaterial.surface_quality).
+SURFACE_QUALITIES = ("auto", "speed", "quality")
 
 
-def surface_anisotropy(ctx: Any) -> float:
-    """Anisotropic filtering for surface coordinates: 16x where the driver offers it.
+def software_renderer(ctx: Any) -> bool:
+    """Whether ``ctx`` rasterises on the CPU (llvmpipe and its kin)."""
+    renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
+    return any(name in renderer for name in _SOFTWARE_RENDERERS)
 
-    Software rasterisers are the exception: llvmpipe offers the extension, but
-    its anisotropic sampler costs minutes per frame for the three-layer
-    sketch shader (measured: 16x, 4x and 2x all time out at 512x384), so
-    there the trilinear filter over the pack's own levels does it alone.
+
+def resolve_quality(quality: str, ctx: Any) -> str:
+    """``auto``: ``quality`` on a GPU, ``speed`` on a software rasteriser.
+
+    ``quality`` filters trilinearly over the pack's levels, anisotropically (16x)
+    where the GPU offers it, blends the two steps of the threshold tone around
+    the darkness and a face's patch layers across a 1.5 px handover.  ``speed``
+    samples the nearest level bilinearly and reads, per pixel, one step and one
+    layer: one texture fetch of four texels per pixel.  On a GPU both cost next
+    to nothing.  On llvmpipe, ``quality`` costs about 1.8x a Lambert frame
+    against ``speed``'s 1.6x on the goblet (trilinear filtering reads twice the
+    texels; llvmpipe's anisotropic sampler would cost a hundred frames, so it
+    stays off there), for a difference in the pictures confined to level
+    changes and patch borders (``benchmarks/bench_surface_quality.py``), so
+    ``auto`` takes ``speed`` there.
     """
-    info = ctx.info
-    renderer = str(info.get("GL_RENDERER", "")).lower()
-    if any(name in renderer for name in _SOFTWARE_RENDERERS):
+    if quality not in SURFACE_QUALITIES:
+        raise ValueError(f"surface quality {quality!r}: choose {', '.join(SURFACE_QUALITIES)}")
+    if quality != "auto":
+        return quality
+    return "speed" if software_renderer(ctx) else "quality"
+
+
+def surface_anisotropy(ctx: Any, quality: str = "auto") -> float:
+    """Anisotropic filtering for surface coordinates: 16x (or the driver's most) in the
+    ``quality`` setting on a GPU; none in ``speed``, nor on a software rasteriser, whose
+    anisotropic sampler costs minutes per frame (llvmpipe: 9.4 s for the goblet at
+    1024x768, 141 Lambert frames)."""
+    if resolve_quality(quality, ctx) != "quality" or software_renderer(ctx):
         return 1.0
-    return float(min(16.0, info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+    return float(min(16.0, ctx.info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+
+
+def surface_filter(quality: str, ctx: Any) -> tuple[int, int]:
+    """The minification and magnification filters of surface textures for ``quality``."""
+    import moderngl
+
+    if resolve_quality(quality, ctx) == "speed":
+        return (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
+    return (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
 
 
 def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
@@ -560,7 +595,7 @@ class SurfaceDraw:
         """
         return np.arange(len(counts)), None, layer_order, counts
 
-    def render(self, programs: ProgramSet, tone: Any = None) -> None:
+    def render(self, programs: ProgramSet, tone: SliceTexture | None = None) -> None:
         """Draw every face once: one call per layer count, with that count's program.
 
         Parameters
@@ -569,6 +604,9 @@ class SurfaceDraw:
             ``programs.programs[k]`` is the sketch program compiled with
             ``SURFACE_LAYERS = k + 1`` (see :func:`surface_programs`), its
             uniforms set.
+        tone : SliceTexture, optional
+            The threshold tone drawn ahead (render/surface/tone.py), for programs
+            compiled with tone slices.
 
         Faces go in layer-count order, not front to back: on a closed mesh
         the scene culls back faces (Scene.draw), or about half the hidden
@@ -589,7 +627,9 @@ class SurfaceDraw:
             c, s = programs["u_hatch_axis"].value
             programs["u_stroke_across"].value = (s, c)
         if tone is not None:
-            tone.use(programs, TONE_UNIT)
+            from ..gl.units import TONE_SLICES_UNIT
+
+            tone.use(programs, TONE_SLICES_UNIT)
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)
@@ -612,18 +652,24 @@ class SurfaceDraw:
 
 
 def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *, slices: bool = False,
-                     quality: int = 1) -> ProgramSet:
+                     quality: str = "quality", anisotropic: bool = False) -> ProgramSet:
     """The sketch program compiled for faces blending 1, 2 and 3 patch layers.
 
     ``slices``: the threshold tone comes from tone slices (render/surface/tone.py);
-    ``quality`` 0 reads the nearest slice, 1 blends the two around the darkness.
+    ``quality`` (see :func:`resolve_quality`): ``speed`` reads the nearer slice and
+    each pixel's nearest layer, ``quality`` blends the two slices around the
+    darkness and the layers across a narrow handover; ``anisotropic``: the
+    textures are filtered anisotropically, so the level follows GL's own footprint.
     """
     from ..gl.programs import build_program
 
-    extra = {"SURFACE_SLICES": int(bool(slices)), "SURFACE_QUALITY": int(quality)}
+    extra = {"SURFACE_SLICES": int(bool(slices)), "SURFACE_QUALITY": int(quality == "quality"),
+             "SURFACE_ANISOTROPIC": int(bool(anisotropic))}
     return ProgramSet([build_program(ctx, "sketch", {**defines, **extra, "SURFACE_LAYERS": k})
                        for k in range(1, LAYERS + 1)])
 
 
-__all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "default_tiles", "first_hatch_angle",
-           "hatch_rotation", "surface_anisotropy", "surface_map", "surface_programs"]
+__all__ = ["STAGES", "SURFACE_QUALITIES", "SurfaceDraw", "SurfaceMap", "default_tiles",
+           "first_hatch_angle", "hatch_rotation", "resolve_quality", "software_renderer",
+           "surface_anisotropy", "surface_filter", "surface_map", "surface_programs",
+           "unique_rows"]

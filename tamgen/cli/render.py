@@ -207,6 +207,14 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
                      metavar="N", help="Sketch, --uv surface: TAM tiles across the model "
                      "[default: one texel about one pixel at zoom 1 and 1024x768]."),
+        click.option("--surface-quality", type=click.Choice(["auto", "speed", "quality"]),
+                     default="auto", show_default=True,
+                     help="Sketch, --uv surface: quality = anisotropic filtering at grazing "
+                          "angles and the threshold tone blended between its steps; speed = "
+                          "the level the strokes' width asks for, point-sampled along them "
+                          "(strokes thin instead of thickening); auto = quality on a GPU, "
+                          "speed on a software rasteriser (llvmpipe), where quality costs "
+                          "about twice the frame."),
         click.option("--stroke-scale", type=click.FloatRange(min=0.01, max=100.0),
                      default=1.0, show_default=True,
                      help="Sketch, screen UVs: screen pixels per texel of the pack."),
