@@ -334,6 +334,7 @@ def sphere_row(scene) -> dict:
 def grazing_row(scene, pack: str) -> dict:
     """The rounded cube's top face at a grazing angle: tone and pieces on it."""
     from scipy import ndimage as ndi
+
     from tamgen.tone_map import ToneMap
 
     scene.set_mesh("cc-cube")

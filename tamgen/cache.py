@@ -14,6 +14,12 @@ recomputed, never trusted.
 Only the few lines of XDG logic that Linux needs are here (no platformdirs):
 other platforms get the same ``~/.cache/tamgen`` unless ``XDG_CACHE_HOME``
 says otherwise.
+
+The entries' total size is limited (:func:`size_limit`: 2 GB unless
+``$TAMGEN_CACHE_LIMIT`` says otherwise, e.g. ``500MB``, ``4G`` or ``0`` for
+none): every store evicts the least recently used entries beyond it (a hit
+marks its entry used).  Compiled kernels are not entries: they are never
+evicted, only cleared.
 """
 
 from __future__ import annotations
@@ -32,6 +38,12 @@ import numpy as np
 
 SUFFIX = ".npz"
 _KEY_FIELD = "__cache_key__"
+# 2 GB: sixty surface maps of a million faces (about 31 MB each), or thousands of
+# smaller ones and packs' threshold maps (about 1 MB at 256 px, 13 MB at 1024 px).
+DEFAULT_LIMIT = 2 * 1024**3
+LIMIT_VARIABLE = "TAMGEN_CACHE_LIMIT"
+_UNITS = {"": 1, "B": 1, "K": 1024, "KB": 1024, "M": 1024**2, "MB": 1024**2,
+          "G": 1024**3, "GB": 1024**3, "T": 1024**4, "TB": 1024**4}
 
 
 def cache_dir() -> Path:
@@ -87,7 +99,9 @@ def load(key: str) -> dict[str, np.ndarray] | None:
         with np.load(path, allow_pickle=False) as data:
             if _KEY_FIELD not in data.files or str(data[_KEY_FIELD]) != key:
                 raise ValueError("key mismatch")
-            return {name: data[name] for name in data.files if name != _KEY_FIELD}
+            arrays = {name: data[name] for name in data.files if name != _KEY_FIELD}
+        touch(path)
+        return arrays
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         with contextlib.suppress(OSError):
             path.unlink()
@@ -108,12 +122,120 @@ def store(key: str, arrays: Mapping[str, np.ndarray]) -> Path | None:
             np.savez(fh, **{_KEY_FIELD: np.array(key)}, **arrays)
         path = entry_path(key)
         os.replace(tmp, path)
-        return path
     except OSError:
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
         return None
+    evict(keep=path)
+    return path if path.exists() else None
+
+
+def touch(path: Path) -> None:
+    """Mark an entry used now (its modification time is its last use)."""
+    with contextlib.suppress(OSError):
+        os.utime(path)
+
+
+def parse_size(text: str) -> int:
+    """Bytes from ``text`` such as ``2G``, ``500MB``, ``1.5GB`` or ``0``.
+
+    Raises
+    ------
+    ValueError
+        With the expected form in the message.
+    """
+    raw = str(text).strip().upper().replace(" ", "")
+    number = raw.rstrip("KMGTB")
+    unit = raw[len(number):]
+    try:
+        value = float(number)
+    except ValueError:
+        value = -1.0
+    if unit not in _UNITS or not value >= 0.0 or value != value:
+        raise ValueError(f"cache size {text!r} is not a size like 500MB, 2G or 0 (no limit)")
+    return int(value * _UNITS[unit])
+
+
+def size_limit() -> int | None:
+    """The entries' size limit in bytes: ``$TAMGEN_CACHE_LIMIT`` or :data:`DEFAULT_LIMIT`;
+    None for no limit (``0``).  A value that is not a size is ignored with the default."""
+    text = os.environ.get(LIMIT_VARIABLE, "")
+    try:
+        limit = parse_size(text) if text.strip() else DEFAULT_LIMIT
+    except ValueError:
+        limit = DEFAULT_LIMIT
+    return limit or None
+
+
+def data_entries() -> list[Path]:
+    """The cache's entries (``*.npz`` files in its folder; not the compiled kernels)."""
+    folder = cache_dir()
+    if not folder.is_dir():
+        return []
+    return sorted(p for p in folder.iterdir() if p.is_file() and p.name.endswith(SUFFIX)
+                  and not p.name.startswith("."))
+
+
+def evict(limit: int | None = None, keep: Path | None = None) -> list[Path]:
+    """Delete the least recently used entries until the entries fit ``limit``.
+
+    Parameters
+    ----------
+    limit : int, optional
+        Bytes; :func:`size_limit` when omitted (None there: nothing is evicted).
+    keep : Path, optional
+        An entry to evict last (the one just stored).
+
+    Returns
+    -------
+    list of Path
+        The entries deleted.
+    """
+    limit = size_limit() if limit is None else limit
+    if not limit:
+        return []
+    sized = []
+    for path in data_entries():
+        with contextlib.suppress(OSError):
+            st = path.stat()
+            sized.append((path != keep, st.st_mtime_ns, path.name, path, st.st_size))
+    total = sum(item[4] for item in sized)
+    removed = []
+    # Oldest use first; the entry just stored last of all.
+    for _, _, _, path, size in sorted(sized, key=lambda item: (not item[0], item[1], item[2])):
+        if total <= limit:
+            break
+        with contextlib.suppress(OSError):
+            path.unlink()
+            removed.append(path)
+            total -= size
+    return removed
+
+
+def listing() -> list[dict[str, Any]]:
+    """Every entry, most recently used first: ``kind`` (``surface``, ``threshold``, ...),
+    ``key``, ``bytes``, ``used`` (seconds since the epoch) and ``path``."""
+    rows = []
+    for path in data_entries():
+        with contextlib.suppress(OSError):
+            st = path.stat()
+            key = path.name[:-len(SUFFIX)]
+            rows.append({"kind": key.split("-", 1)[0], "key": key, "bytes": st.st_size,
+                         "used": st.st_mtime, "path": str(path)})
+    return sorted(rows, key=lambda r: (-r["used"], r["key"]))
+
+
+def kernels_bytes() -> int:
+    """The compiled kernels' size on disk."""
+    kernels = kernels_dir()
+    total = 0
+    if kernels.is_dir():
+        for p in kernels.rglob("*"):
+            with contextlib.suppress(OSError):
+                if p.is_file():
+                    total += p.stat().st_size
+    return total
 
 
 def entries() -> list[Path]:
@@ -153,13 +275,31 @@ def clear() -> tuple[int, int]:
 
 
 def info() -> dict[str, Any]:
-    """Where the cache is, how many entries it holds and their total size in bytes."""
+    """Where the cache is, what it holds and its size.
+
+    Returns
+    -------
+    dict
+        ``path``; ``entries`` and ``bytes``: every file tamgen wrote (entries and
+        compiled kernels); ``kinds``: per kind of entry its ``entries`` and ``bytes``
+        (``kernels`` for the compiled kernels); ``limit``: the entries' size limit in
+        bytes (None: none).
+    """
     files = entries()
     total = 0
     for p in files:
         with contextlib.suppress(OSError):
             total += p.stat().st_size
-    return {"path": str(cache_dir()), "entries": len(files), "bytes": total}
+    kinds: dict[str, dict[str, int]] = {}
+    for row in listing():
+        kind = kinds.setdefault(row["kind"], {"entries": 0, "bytes": 0})
+        kind["entries"] += 1
+        kind["bytes"] += row["bytes"]
+    kernel_files = len(files) - sum(k["entries"] for k in kinds.values())
+    if kernel_files > 0:
+        kinds["kernels"] = {"entries": kernel_files, "bytes": kernels_bytes()}
+    return {"path": str(cache_dir()), "entries": len(files), "bytes": total, "kinds": kinds,
+            "limit": size_limit()}
 
 
 def human_size(n: int) -> str:
@@ -170,5 +310,6 @@ def human_size(n: int) -> str:
     return f"{n:.1f} GB"
 
 
-__all__ = ["cache_dir", "cache_key", "clear", "entries", "info", "kernels_dir", "load",
-           "store"]
+__all__ = ["DEFAULT_LIMIT", "LIMIT_VARIABLE", "cache_dir", "cache_key", "clear",
+           "data_entries", "entries", "evict", "info", "kernels_dir", "listing", "load",
+           "parse_size", "size_limit", "store", "touch"]
