@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from .tone import SliceTexture
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "18"
+SURFACE_VERSION = "19"
 # Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
 # 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
 # and 0.1 on curved ones): a face still meets at most the three patches it
@@ -348,7 +348,7 @@ def _compute(data: MeshData, spec: Any, seed: int,
                                lapped.unknown_distance, 3.0 * BLEND_WIDTH, inverse, pos)
     # The drawn arrays as a cache hit rebuilds them, so a first render and a later one
     # draw the same bits.
-    arrays = surface_store.unpack(entry, fine.faces)
+    arrays = surface_store.unpack(entry, fine.faces, fine.positions)
     order, count = visible_layers(arrays["drawn"], arrays["patch"])
     surface_store.set_layers(entry, order, count)
     arrays.update(order=order, count=count)
@@ -417,7 +417,7 @@ def _load(key: str, data: MeshData) -> dict[str, np.ndarray] | None:
         if str(entry["format"]) != surface_store.FORMAT:
             return None
         mesh = _mesh_of(entry, data)
-        arrays = surface_store.unpack(entry, mesh.faces)
+        arrays = surface_store.unpack(entry, mesh.faces, mesh.positions)
     except (KeyError, ValueError, TypeError, IndexError):
         return None
     return arrays if _valid(arrays, data) else None

@@ -13,9 +13,11 @@ holds the distance cap.
 
 Bytes per face, for F faces, V ~ F / 2 welded vertices and U ~ 0.65 F unknowns:
 layer patches 6 (int16; 12 past 32767 patches), shown layers 1, unknowns
-U / F x 20 (key 8, (u, v) 8, distance 4) and their fraying 4, the field
-V / F x 16, the weld V / F x 4: about 35 (a million faces: 35 MB), against
-about 130 for the corner arrays (a 1.3M-face mesh's entry was 168 MB).
+U / F x 20 (key 8, (u, v) 8, distance 4), the field V / F x 16, the weld
+V / F x 4: about 30 (a million-face torus: 29 MB; the goblet, whose patches
+overlap more, 1.1 unknowns per face: 42), against about 130 for the corner
+arrays (a 1.3M-face mesh's entry was 168 MB).  The fraying is recomputed from
+the vertices' positions.  A refined mesh (render/mesh/refine.py) is kept too.
 """
 
 from __future__ import annotations
@@ -70,9 +72,8 @@ def pack(full: dict[str, np.ndarray], faces: np.ndarray, unknown_key: np.ndarray
         "unknown_key": np.asarray(unknown_key, np.int64),
         "unknown_uv": np.asarray(unknown_uv, np.float32),
         "unknown_distance": np.asarray(unknown_distance, np.float32),
-        "unknown_noise": fray_unknowns(unknown_key, positions, n_patch),
     })
-    rebuilt = _gather(entry, faces)
+    rebuilt = _gather(entry, faces, positions)
     if not np.array_equal(rebuilt["uv"], full["uv"]):
         raise ValueError("surface map: texture coordinates are not per patch and vertex")
     want = np.asarray(full["distance"], np.float32).reshape(-1)
@@ -91,17 +92,20 @@ def set_layers(entry: dict[str, np.ndarray], order: np.ndarray, count: np.ndarra
     entry["layers"] = code
 
 
-def unpack(entry: dict[str, np.ndarray], faces: np.ndarray) -> dict[str, np.ndarray]:
-    """A cache entry's arrays for the map's mesh ``faces``: the corner arrays ``uv``,
-    ``distance``, ``drawn`` (with the fraying), ``patch``, and ``order`` and ``count``
-    when the entry has them, with the per-vertex arrays as stored.
+def unpack(entry: dict[str, np.ndarray], faces: np.ndarray, positions: np.ndarray
+           ) -> dict[str, np.ndarray]:
+    """A cache entry's arrays for the map's mesh (``faces``, ``positions``): the corner
+    arrays ``uv``, ``distance``, ``drawn`` (with the fraying), ``patch``, and ``order``
+    and ``count`` when the entry has them, with the per-vertex arrays as stored.
 
     Raises
     ------
     ValueError, KeyError
         For an entry that does not fit ``faces`` (a corrupt or foreign one).
     """
-    out = _gather(entry, faces)
+    welded = np.zeros((int(entry["n_welded"]), 3))
+    welded[entry["weld_inverse"]] = positions
+    out = _gather(entry, faces, welded)
     flat = out["distance"].reshape(-1)
     flat[entry["distance_fix_at"]] = entry["distance_fix"]
     out["drawn"] = out["distance"] + out.pop("noise")
@@ -115,8 +119,10 @@ def unpack(entry: dict[str, np.ndarray], faces: np.ndarray) -> dict[str, np.ndar
     return out
 
 
-def _gather(entry: dict[str, Any], faces: np.ndarray) -> dict[str, np.ndarray]:
-    """Every face corner's values from its (patch, welded vertex) unknown."""
+def _gather(entry: dict[str, Any], faces: np.ndarray, welded_positions: np.ndarray
+            ) -> dict[str, np.ndarray]:
+    """Every face corner's values from its (patch, welded vertex) unknown; the fraying
+    is computed from the welded vertices' positions (a function of them)."""
     patch = entry["patch"].astype(np.int64)
     welded = entry["weld_inverse"].astype(np.int64)[np.asarray(faces, np.int64)]   # (F, 3)
     keys = (patch[:, None, :] * int(entry["n_welded"]) + welded[:, :, None]).reshape(-1)
@@ -132,8 +138,10 @@ def _gather(entry: dict[str, Any], faces: np.ndarray) -> dict[str, np.ndarray]:
     for k in range(1, patch.shape[1]):
         dup = (patch[:, :k] == patch[:, k:k + 1]).any(axis=1)
         distance[dup, :, k] = entry["cap"]
+    n_patch = int(patch.max()) + 1 if patch.size else 0
+    noise = fray_unknowns(table, welded_positions, n_patch)
     return {"uv": entry["unknown_uv"][at], "distance": distance,
-            "noise": entry["unknown_noise"][at], "patch": patch.astype(np.int32)}
+            "noise": noise[at], "patch": patch.astype(np.int32)}
 
 
 __all__ = ["FORMAT", "pack", "set_layers", "unpack"]

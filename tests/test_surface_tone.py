@@ -1,0 +1,144 @@
+"""Surface hatching at the pack's tone: tone slices, the quality setting, the compact cache."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+FRAME = (1024, 768)   # the default tiles put one texel on about one pixel here
+
+
+def _quad():
+    import trimesh
+
+    verts = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+    return trimesh.Trimesh(vertices=verts, faces=[[0, 1, 2], [0, 2, 3]], process=False)
+
+
+@pytest.fixture(scope="module")
+def quad_scene():
+    from tamgen.render import Scene
+
+    s = Scene(*FRAME)
+    s.set_mesh(_quad())
+    s.rotation, s.zoom, s.ambient = (0.0, 0.0), 1.0, 0.0
+    s.silhouettes = False
+    s.uv = "surface"
+    yield s
+    s.release()
+
+
+def _darkness_at(scene, wanted: float, darkest: float) -> float:
+    intensity = 1.0 - wanted / darkest
+    scene.light = (0.0, math.degrees(math.acos(intensity)))
+    img = scene.render()
+    h, w = img.shape[:2]
+    crop = img[h // 2 - 200:h // 2 + 200, w // 2 - 200:w // 2 + 200, 0]
+    return float(1.0 - crop.mean() / 255.0)
+
+
+@pytest.mark.parametrize("quality", ["speed", "quality"])
+@pytest.mark.parametrize("pack", ["ink", "pencil"])
+def test_the_surface_quad_is_drawn_at_every_tone_of_the_pack(quad_scene, pack, quality):
+    """A face-on quad with surface coordinates shows each measured tone within 0.03.
+    The threshold map filtered before thresholding drew it 0.18 dark for a wanted
+    0.24 (ink, tone 1), and 0.05 for 0.10; the tone slices filter after."""
+    from tamgen.tone_map import measured_tones
+
+    quad_scene.set_pack(pack)
+    quad_scene.tone = "threshold"
+    quad_scene.sketch.surface_quality = quality
+    tones = measured_tones(quad_scene.pack)
+    for wanted in tones:
+        got = _darkness_at(quad_scene, float(wanted), float(tones[-1]))
+        assert abs(got - wanted) < 0.03, (pack, quality, wanted, got)
+
+
+def test_tone_slices_are_the_construction_thresholded_at_their_darkness():
+    from tamgen.render.surface.tone import slice_count, tone_slices
+
+    import tamgen
+    from tamgen.bundled import resolve_pack
+    from tamgen.threshold import DEFAULT_RAMP, cached_threshold, render_level
+
+    pack = tamgen.load_pack(resolve_pack("ink"))
+    tmap = cached_threshold(pack)
+    n = slice_count(tmap.sizes[0])
+    assert n == 64 and slice_count(1024) == 16
+    slices = tone_slices(tmap, 0.8, n, DEFAULT_RAMP)
+    assert np.allclose(slices.darkness, np.linspace(0.8 / n, 0.8, n))
+    for m in (0, 3):
+        size = tmap.sizes[m]
+        stack = slices.levels[m]
+        assert stack.shape == (n * size, size) and stack.dtype == np.uint8
+        for j in (0, n // 2, n - 1):
+            want = 1.0 - render_level(tmap.levels[m], tmap.ink[m], slices.darkness[j],
+                                      DEFAULT_RAMP)
+            got = stack[j * size:(j + 1) * size][::-1] / 255.0     # GL rows: bottom first
+            assert np.abs(got - want).max() <= 0.5 / 255.0 + 1e-9
+
+
+def test_the_quality_setting_resolves_by_renderer_and_is_checked():
+    from tamgen.render.surface.mapping import resolve_quality, software_renderer, surface_anisotropy
+
+    class Ctx:
+        def __init__(self, renderer):
+            self.info = {"GL_RENDERER": renderer, "GL_MAX_TEXTURE_MAX_ANISOTROPY": 16.0}
+
+    cpu, gpu = Ctx("llvmpipe (LLVM 15.0.6, 256 bits)"), Ctx("NVIDIA GeForce RTX 3060")
+    assert software_renderer(cpu) and not software_renderer(gpu)
+    assert resolve_quality("auto", cpu) == "speed" and resolve_quality("auto", gpu) == "quality"
+    assert resolve_quality("quality", cpu) == "quality"
+    # llvmpipe's anisotropic sampler costs minutes per frame: never on a CPU.
+    assert surface_anisotropy(cpu, "quality") == 1.0
+    assert surface_anisotropy(gpu, "auto") == 16.0 and surface_anisotropy(gpu, "speed") == 1.0
+    with pytest.raises(ValueError, match="choose auto, speed, quality"):
+        resolve_quality("best", gpu)
+    from tamgen.render.materials.sketch import SketchMaterial
+
+    with pytest.raises(ValueError, match="surface_quality"):
+        SketchMaterial(surface_quality="best")
+
+
+def test_cli_surface_quality_option(tmp_path, capsys):
+    from tamgen.cli import main
+
+    out = tmp_path / "q.png"
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", "cc-cube", "--uv", "surface", "--surface-quality", "quality",
+              "--size", "256x192", "-q", "-o", str(out)])
+    assert exit_.value.code == 0 and out.is_file()
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", "cc-cube", "--uv", "surface", "--surface-quality", "best",
+              "-o", str(tmp_path / "x.png")])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "surface-quality" in err[-1] and not (tmp_path / "x.png").exists()
+
+
+def test_a_cache_entry_is_compact_and_gives_back_the_same_map(tmp_path, monkeypatch):
+    """An entry holds each patch's values per vertex once: a few tens of bytes per face
+    (the corner arrays took about 130), and a hit rebuilds exactly what was drawn.  The
+    goblet is drawn with its own faces; the spring's are refined, and the entry keeps
+    the refined mesh too."""
+    from tamgen.render.surface.mapping import surface_map
+
+    from tamgen import cache
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    goblet = surface_map("goblet")
+    assert goblet.mesh.n_faces == 2944
+    (entry,) = cache.data_entries()
+    assert entry.stat().st_size / goblet.mesh.n_faces < 45
+    first = surface_map("spring")
+    entry = max(cache.data_entries(), key=lambda p: p.stat().st_mtime_ns)
+    assert entry.stat().st_size / first.mesh.n_faces < 70
+    again = surface_map("spring")
+    assert again.from_cache
+    for a, b in zip(first.drawn_layers(), again.drawn_layers(), strict=True):
+        assert a.tobytes() == b.tobytes()
+    assert first.uv.tobytes() == again.uv.tobytes()
+    assert first.distance.tobytes() == again.distance.tobytes()
+    assert first.patch.tobytes() == again.patch.tobytes()
