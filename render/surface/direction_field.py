@@ -346,10 +346,12 @@ def default_crosses(normals: np.ndarray, t1: np.ndarray, t2: np.ndarray,
     frame into a three-fold star with no cross in it; there the vertical takes
     over.
     """
+    vertical_c = cross_tensors(vertical, np.cross(normals, vertical))
+    if not np.any(cubic):
+        return vertical_c
     eye = np.eye(3)
     cube = (harmonics4(eye[:1]) + harmonics4(eye[1:2]) + harmonics4(eye[2:])).reshape(1, 9)
     cube_c = np.repeat(cube, len(normals), axis=0)
-    vertical_c = cross_tensors(vertical, np.cross(normals, vertical))
     _, strength = cross_angle(cube_c, t1, t2)
     _, full = cross_angle(cube_c[:1], np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
     w = np.clip(strength / max(float(full[0]), 1e-30) / 0.5, 0.0, 1.0) ** 2

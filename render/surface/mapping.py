@@ -344,11 +344,11 @@ def _compute(data: MeshData, spec: Any, seed: int,
         "patch": lapped.patch,
         "estimated": np.array(field.estimated),
     }
-    entry = surface_store.pack(full, fine.faces, lapped.unknown_key, lapped.unknown_uv,
-                               lapped.unknown_distance, 3.0 * BLEND_WIDTH, inverse, pos)
     # The drawn arrays as a cache hit rebuilds them, so a first render and a later one
     # draw the same bits.
-    arrays = surface_store.unpack(entry, fine.faces, fine.positions)
+    entry, arrays = surface_store.pack(full, fine.faces, lapped.unknown_key,
+                                       lapped.unknown_uv, lapped.unknown_distance,
+                                       3.0 * BLEND_WIDTH, inverse, pos)
     order, count = visible_layers(arrays["drawn"], arrays["patch"])
     surface_store.set_layers(entry, order, count)
     arrays.update(order=order, count=count)

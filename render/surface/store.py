@@ -34,8 +34,11 @@ _KEPT = ("directions", "reliability", "estimated")
 
 def pack(full: dict[str, np.ndarray], faces: np.ndarray, unknown_key: np.ndarray,
          unknown_uv: np.ndarray, unknown_distance: np.ndarray, cap: float,
-         weld_inverse: np.ndarray, positions: np.ndarray) -> dict[str, np.ndarray]:
-    """The cache entry of a computed map (without its shown layers: :func:`set_layers`).
+         weld_inverse: np.ndarray, positions: np.ndarray
+         ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The cache entry of a computed map (without its shown layers: :func:`set_layers`),
+    and the arrays :func:`unpack` gives back from it (so a first use and a cache hit
+    draw the same bits).
 
     Parameters
     ----------
@@ -80,7 +83,7 @@ def pack(full: dict[str, np.ndarray], faces: np.ndarray, unknown_key: np.ndarray
     fix = np.flatnonzero(rebuilt["distance"].reshape(-1) != want)
     entry["distance_fix_at"] = fix.astype(np.int64)
     entry["distance_fix"] = want[fix]
-    return entry
+    return entry, _finish(entry, rebuilt)
 
 
 def set_layers(entry: dict[str, np.ndarray], order: np.ndarray, count: np.ndarray) -> None:
@@ -105,7 +108,11 @@ def unpack(entry: dict[str, np.ndarray], faces: np.ndarray, positions: np.ndarra
     """
     welded = np.zeros((int(entry["n_welded"]), 3))
     welded[entry["weld_inverse"]] = positions
-    out = _gather(entry, faces, welded)
+    return _finish(entry, _gather(entry, faces, welded))
+
+
+def _finish(entry: dict[str, np.ndarray], out: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The gathered corner arrays with the exceptions, the fraying and the shown layers."""
     flat = out["distance"].reshape(-1)
     flat[entry["distance_fix_at"]] = entry["distance_fix"]
     out["drawn"] = out["distance"] + out.pop("noise")
