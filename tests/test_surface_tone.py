@@ -66,7 +66,7 @@ def test_tone_slices_are_the_construction_thresholded_at_their_darkness():
     pack = tamgen.load_pack(resolve_pack("ink"))
     tmap = cached_threshold(pack)
     n = slice_count(tmap.sizes[0])
-    assert n == 64 and slice_count(1024) == 16
+    assert n == 32 and slice_count(1024) == 8 and slice_count(256, 4096) == 16
     slices = tone_slices(tmap, 0.8, n, DEFAULT_RAMP)
     assert np.allclose(slices.darkness, np.linspace(0.8 / n, 0.8, n))
     for m in (0, 3):

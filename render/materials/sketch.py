@@ -179,7 +179,7 @@ class SketchMaterial(Material):
 
             assert self._pack is not None
             tmap = cached_threshold(self._pack)
-            max_size = int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384) or 16384)
+            max_size = int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192) or 8192)
             n = slice_count(tmap.sizes[0], max_size)
             self._slices = SliceTexture(ctx, tone_slices(tmap, self._tones[-1], n, DEFAULT_RAMP))
         return self._slices
@@ -258,10 +258,6 @@ class SketchMaterial(Material):
         assert tex is not None
         scale = float(self.stroke_scale) * self.depth_scale(frame.zoom)
         filt = self.tam_filter(scale, frame.width, frame.height)
-        if self.uv == "surface":
-            from ..surface.mapping import surface_filter
-
-            filt = surface_filter(self.surface_quality, frame.ctx)
         # Surfaces seen at a grazing angle are sampled anisotropically (in the quality setting).
         aniso = surface_anisotropy(frame.ctx, self.surface_quality) \
             if self.uv == "surface" else 1.0

@@ -212,7 +212,8 @@ def surface_anisotropy(ctx: Any, quality: str = "auto") -> float:
 
 
 def surface_filter(quality: str, ctx: Any) -> tuple[int, int]:
-    """The minification and magnification filters of surface textures for ``quality``."""
+    """The minification and magnification filters of the tone slices for ``quality``
+    (the blend tone's textures stay trilinear)."""
     import moderngl
 
     if resolve_quality(quality, ctx) == "speed":

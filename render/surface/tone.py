@@ -22,8 +22,10 @@ the nearer (the fast setting: one fetch) or blends the two (two fetches).
 Neighbouring slices differ by a few strokes, so the filter's reach across a
 slice's top or bottom row into the next slice changes nothing visible.
 
-A texture edge is limited (16384 texels on most drivers), so a 1024 px pack
-gets 16 slices rather than 64.
+A texture edge is limited, so the stack is at most :data:`MAX_EDGE` texels
+tall: a 256 px pack gets 32 slices, a 1024 px pack 8.  That edge is what
+SwiftShader's and many phones' WebGL2 offer (desktop GL gives 16384), so the
+previewer, the web viewer and three.js draw the same ladder.
 """
 
 from __future__ import annotations
@@ -38,8 +40,9 @@ if TYPE_CHECKING:
 
     from tamgen.threshold import ThresholdMap
 
-SLICES = 64              # darkness ladder for a 256 px pack (a step of 1/80 at darkest 0.8)
+SLICES = 64              # most slices (a step of 1/80 at darkest 0.8)
 MIN_SLICES = 8
+MAX_EDGE = 8192          # tallest stack, on every renderer (see the module docstring)
 
 
 @dataclass(frozen=True)
@@ -63,9 +66,11 @@ class ToneSlices:
         return len(self.darkness)
 
 
-def slice_count(size0: int, max_texture: int = 16384) -> int:
-    """How many slices a pack of ``size0`` px gets under a texture edge of ``max_texture``."""
-    return max(MIN_SLICES, min(SLICES, max_texture // max(int(size0), 1)))
+def slice_count(size0: int, max_texture: int = MAX_EDGE) -> int:
+    """How many slices a pack of ``size0`` px gets (a texture edge of at most
+    ``max_texture``, never more than :data:`MAX_EDGE`)."""
+    edge = min(int(max_texture), MAX_EDGE)
+    return max(MIN_SLICES, min(SLICES, edge // max(int(size0), 1)))
 
 
 def tone_slices(tmap: ThresholdMap, darkest: float, n: int, ramp: float) -> ToneSlices:
@@ -142,5 +147,5 @@ class SliceTexture:
         self.texture.release()
 
 
-__all__ = ["SLICES", "SliceTexture", "ToneSlices", "slice_count", "tone_slices",
+__all__ = ["MAX_EDGE", "SLICES", "SliceTexture", "ToneSlices", "slice_count", "tone_slices",
            "upload_slices"]

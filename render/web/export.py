@@ -268,7 +268,8 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     from tamgen.threshold import DEFAULT_RAMP
 
     data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP,
-            "border_soft": _border_soft(), "uv": content.uv if content.surface else "screen"}
+            "border_soft": _border_soft(), "surface_max_anisotropy": _max_anisotropy(),
+            "tone_slices": _tone_slices(), "uv": content.uv if content.surface else "screen"}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
@@ -283,7 +284,9 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     material = asset_text("tam-material.js").replace(
         "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1)).replace(
         "/*TAMGEN:RAMP*/0.03", repr(DEFAULT_RAMP)).replace(
-        "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft()))
+        "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft())).replace(
+        "/*TAMGEN:MAX_ANISOTROPY*/4", repr(_max_anisotropy())).replace(
+        "/*TAMGEN:SLICES*/null", json.dumps(_tone_slices()))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
     for name in STATIC_FILES + (GLTF_FILES if content.surface else ()):
         target = folder / name
@@ -317,6 +320,18 @@ def _border_soft() -> float:
     from tamgen.render.surface.layers import BORDER_SOFT
 
     return float(BORDER_SOFT)
+
+
+def _max_anisotropy() -> float:
+    from tamgen.render.surface.mapping import MAX_ANISOTROPY
+
+    return float(MAX_ANISOTROPY)
+
+
+def _tone_slices() -> dict[str, int]:
+    from tamgen.render.surface.tone import MAX_EDGE, MIN_SLICES, SLICES
+
+    return {"most": int(SLICES), "least": int(MIN_SLICES), "edge": int(MAX_EDGE)}
 
 
 def export_web(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike,

@@ -91,6 +91,8 @@ export class TamGLTFPlugin {
           surfaceAttributes: {uv0: names[0], uv1: names[1], uv2: names[2],
                               distance: threeAttribute(ext.surface.distance)},
           uvScale: 1, hatchAngle: 0,  // the asset's coordinates are in tiles already
+          // ... turned onto the first hatching, with v = -t: the strokes' angle mirrors
+          strokeAngle: -(ext.options.hatch_angle || 0),
           borderSoft: ext.surface.border_soft
         });
       }

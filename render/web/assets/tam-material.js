@@ -19,14 +19,75 @@
 // r160, r170 (shipped in three/) and r187; needs WebGL2.
 
 import { ClampToEdgeWrapping, DataTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType,
-         LinearFilter, LinearMipmapLinearFilter, NearestFilter, NoColorSpace, RawShaderMaterial,
-         RGBAFormat, RGFormat, RepeatWrapping, Texture, UnsignedByteType, Vector2,
-         Vector3 } from "three";
+         LinearFilter, LinearMipmapLinearFilter, LinearMipmapNearestFilter, NearestFilter,
+         NoColorSpace, RawShaderMaterial, RedFormat, RGBAFormat, RGFormat, RepeatWrapping, Texture,
+         UnsignedByteType, Vector2, Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
 const THRESHOLD_RAMP = /*TAMGEN:RAMP*/0.03;
-// render/surface_layers.py BORDER_SOFT: widest handover between two patch layers.
+// render/surface/layers.py BORDER_SOFT: widest handover between two patch layers.
 const BORDER_SOFT = /*TAMGEN:BORDER_SOFT*/0.006;
+// render/surface/mapping.py MAX_ANISOTROPY: how much longer along the strokes than
+// across them a pixel's footprint may be at one level (surface UVs, no anisotropic filter).
+const MAX_ANISOTROPY = /*TAMGEN:MAX_ANISOTROPY*/4;
+// render/surface/tone.py SLICES, MIN_SLICES, MAX_EDGE: the tone slices' ladder.
+const TONE_SLICES = /*TAMGEN:SLICES*/null || {most: 64, least: 8, edge: 8192};
+
+// What this browser's WebGL2 offers: whether it rasterises on the CPU (SwiftShader,
+// llvmpipe: the previewer's rule for its surface quality setting,
+// render/surface/mapping.py resolve_quality) and its largest texture edge (the tone
+// slices' stack is limited by it, as render/surface/tone.py slice_count says).
+let webgl = null;
+function webglInfo() {
+  if (webgl === null) {
+    const gl = new OffscreenCanvas(1, 1).getContext("webgl2");
+    const info = gl && gl.getExtension("WEBGL_debug_renderer_info");
+    const name = gl ? String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER)) : "";
+    webgl = {software: /swiftshader|llvmpipe|softpipe|swrast|lavapipe/i.test(name),
+             maxTextureSize: gl ? gl.getParameter(gl.MAX_TEXTURE_SIZE) : 4096};
+  }
+  return webgl;
+}
+export function softwareRenderer() {
+  return webglInfo().software;
+}
+
+// render/surface/tone.py slice_count.
+function sliceCount(size0) {
+  const edge = Math.min(webglInfo().maxTextureSize, TONE_SLICES.edge);
+  return Math.max(TONE_SLICES.least, Math.min(TONE_SLICES.most, Math.floor(edge / size0)));
+}
+
+/** The threshold tone drawn ahead for surface UVs (render/surface/tone.py): per level,
+ *  the map thresholded at n darknesses up to the darkest tone, stacked along t, slice j
+ *  in rows j * size; thresholds and ink values as the threshold texture has them. */
+export function toneSlices(levels, sizes, darkest, ramp, n) {
+  const mipmaps = levels.map(({threshold, ink}, m) => {
+    const size = sizes[m], count = size * size, data = new Uint8Array(n * count);
+    for (let j = 0; j < n; j++) {
+      const d = darkest * (j + 1) / n;
+      const centre = d < 0.5 * ramp ? Math.sqrt(2 * ramp * Math.max(d, 0)) : d + 0.5 * ramp;
+      const base = j * count;
+      for (let i = 0; i < count; i++) {
+        const on = Math.min(Math.max((centre - threshold[i]) / ramp, 0), 1);
+        data[base + i] = roundHalfEven(255 * (1 - on * ink[i]));
+      }
+    }
+    return {data, width: size, height: n * size};
+  });
+  const tex = new DataTexture(mipmaps[0].data, sizes[0], n * sizes[0], RedFormat,
+                              UnsignedByteType);
+  tex.mipmaps = mipmaps;
+  tex.generateMipmaps = false;
+  tex.colorSpace = NoColorSpace;
+  tex.minFilter = LinearMipmapLinearFilter;
+  tex.magFilter = LinearFilter;
+  tex.wrapS = RepeatWrapping;
+  tex.wrapT = ClampToEdgeWrapping;
+  tex.unpackAlignment = 1;
+  tex.needsUpdate = true;
+  return {texture: tex, n, darkest: darkest};
+}
 
 // three.js's names for what tamgen's shaders call their inputs.
 const THREE_NAMES = {
@@ -83,7 +144,7 @@ export async function loadTamPack(source) {
 // half floats: R the threshold (16 bits in tamgen-data.js), G the ink value,
 // the darkness of the pack's darkest tone (read from its own decoded levels),
 // the pack's levels as its mipmaps.
-function thresholdTexture(rec) {
+function thresholdTexture(rec, values) {
   const darkest = rec.tones - 1, channel = darkest % 3;
   const mipmaps = rec.thresholds.map((b64, m) => {
     const size = rec.sizes[m], raw = thresholdValues(b64), n = raw.length;
@@ -93,11 +154,15 @@ function thresholdTexture(rec) {
     ctx.drawImage(rec.levels[Math.floor(darkest / 3)][m], 0, 0);
     const ink = ctx.getImageData(0, 0, size, size).data;
     const data = new Uint16Array(2 * n);
+    const level = {threshold: new Float64Array(n), ink: new Float64Array(n)};
     for (let i = 0; i < n; i++) {
       const threshold = raw[i] / 65535;
+      level.threshold[i] = threshold;
+      level.ink[i] = (255 - ink[4 * i + channel]) / 255;
       data[2 * i] = DataUtils.toHalfFloat(threshold);
-      data[2 * i + 1] = DataUtils.toHalfFloat((255 - ink[4 * i + channel]) / 255);
+      data[2 * i + 1] = DataUtils.toHalfFloat(level.ink[i]);
     }
+    if (values) values.push(level);
     return {data, width: size, height: size};
   });
   // Rows bottom first, as tamgen uploads them.
@@ -126,8 +191,13 @@ export function makeTamPack(rec) {
     tex.premultiplyAlpha = false;
     return tex;
   });
+  const values = [];
+  const thresholds = rec.thresholds ? thresholdTexture(rec, values) : null;
+  const n = sliceCount(rec.sizes[0]);
+  const slices = thresholds ? toneSlices(values, rec.sizes, rec.measured[rec.tones - 1],
+                                         THRESHOLD_RAMP, n) : null;
   return {name: rec.name, tones: rec.tones, sizes: rec.sizes, textures,
-          measured: rec.measured, thresholds: rec.thresholds ? thresholdTexture(rec) : null};
+          measured: rec.measured, thresholds, slices};
 }
 
 // A texture whose mipmaps are the pack's own levels, uploaded one by one and never
@@ -172,7 +242,11 @@ function toneMap(measured) {
  *     distances: {uv0, uv1, uv2, distance} (tam-gltf.js fills them in)
  *   uvScale: tiles per coordinate unit (1: a glTF asset's coordinates are in tiles);
  *     hatchAngle: degrees the coordinates are turned by (0); borderSoft: widest handover
- *     between two layers, in distance units (tamgen's 0.006)
+ *     between two layers, in distance units (tamgen's 0.006); strokeAngle: the pack's
+ *     first hatch angle in the coordinates' tile axes, across which the level of detail
+ *     is chosen (hatchAngle by default; a glTF asset's coordinates are turned already)
+ *   surfaceQuality: "auto" (quality on a GPU, speed where WebGL rasterises on the CPU),
+ *     "speed" or "quality", as tamgen render --surface-quality
  */
 export class TamMaterial extends RawShaderMaterial {
   constructor(pack, options = {}) {
@@ -189,7 +263,7 @@ export class TamMaterial extends RawShaderMaterial {
       SURFACE_UV: uv === "surface" ? 1 : 0,
       // Back faces get their own tone only when they are drawn (side: DoubleSide).
       TWO_SIDED: options.side === DoubleSide ? 1 : 0
-    }, uv === "surface" ? surfaceDefines(options) : {});
+    }, uv === "surface" ? surfaceDefines(options, tone === "threshold" && !!pack.slices) : {});
     super({
       glslVersion: GLSL3,
       side: options.side !== undefined ? options.side : FrontSide,
@@ -212,9 +286,22 @@ export class TamMaterial extends RawShaderMaterial {
         u_uv_repeat: {value: options.uvRepeat !== undefined ? options.uvRepeat : 4},
         u_uv_scale: {value: options.uvScale !== undefined ? options.uvScale : 1},
         u_hatch_axis: {value: hatchAxis(options.hatchAngle || 0)},
-        u_border_soft: {value: options.borderSoft !== undefined ? options.borderSoft : BORDER_SOFT}
+        u_border_soft: {value: options.borderSoft !== undefined ? options.borderSoft : BORDER_SOFT},
+        // Surface UVs: the footprint across the strokes sets the level (surface_sampling.glsl).
+        u_stroke_across: {value: strokeAcross(options.strokeAngle !== undefined
+                                                ? options.strokeAngle : options.hatchAngle || 0)},
+        u_max_anisotropy: {value: MAX_ANISOTROPY},
+        u_tone_slices: {value: pack.slices ? pack.slices.texture : null},
+        u_slices: {value: pack.slices ? pack.slices.n : 1},
+        u_slice_darkness: {value: pack.slices ? pack.slices.darkest : 1}
       }
     });
+    if (uv === "surface" && pack.slices) {
+      // The previewer's surface quality: anisotropic and trilinear, or the nearest level.
+      const quality = this.defines.SURFACE_QUALITY === 1;
+      pack.slices.texture.minFilter = quality ? LinearMipmapLinearFilter : LinearMipmapNearestFilter;
+      pack.slices.texture.anisotropy = this.defines.SURFACE_ANISOTROPIC ? 16 : 1;
+    }
     this.pack = pack;
     this.options = Object.assign({}, options);
     this.uvMode = uv;
@@ -263,14 +350,29 @@ function hatchAxis(degrees) {
   return new Vector2(Math.cos(a), Math.sin(a));
 }
 
-// The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names.
-function surfaceDefines(options) {
+// (sin, cos): across the first hatch angle in GL's tile axes (surface_sampling.glsl).
+function strokeAcross(degrees) {
+  const a = degrees * Math.PI / 180;
+  return new Vector2(Math.sin(a), Math.cos(a));
+}
+
+// The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names,
+// and the previewer's surface quality setting (options.surfaceQuality: "auto" = quality on
+// a GPU, speed where WebGL rasterises on the CPU; render/surface/mapping.py).
+function surfaceDefines(options, slices) {
   const layers = options.surfaceLayers || 3;
   if (!(layers >= 1 && layers <= 3)) throw new Error("surfaceLayers must be 1, 2 or 3");
+  const asked = options.surfaceQuality || "auto";
+  if (!["auto", "speed", "quality"].includes(asked))
+    throw new Error(`surfaceQuality must be "auto", "speed" or "quality"`);
+  const quality = asked === "auto" ? !softwareRenderer() : asked === "quality";
   const names = Object.assign({uv0: "tamUV0", uv1: "tamUV1", uv2: "tamUV2",
                                distance: "tamDistance"}, options.surfaceAttributes || {});
   return {SURFACE_LAYERS: layers, in_uv0: names.uv0, in_uv1: names.uv1, in_uv2: names.uv2,
-          in_distance: names.distance};
+          in_distance: names.distance, SURFACE_SLICES: slices ? 1 : 0,
+          SURFACE_QUALITY: quality ? 1 : 0,
+          // llvmpipe's and SwiftShader's anisotropic samplers cost minutes per frame.
+          SURFACE_ANISOTROPIC: quality && !softwareRenderer() ? 1 : 0};
 }
 
 /**

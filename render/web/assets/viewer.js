@@ -338,10 +338,13 @@
           return tex;
         });
         delete rec.bitmaps;
-        var thresholds = rec.thresholds ? uploadThresholds(rec, textures) : null;
+        var values = [];
+        var thresholds = rec.thresholds ? uploadThresholds(rec, textures, values) : null;
+        var slices = thresholds ? uploadSlices(rec, values) : null;
         if (api.timings.pack === undefined) api.timings.pack = performance.now();
         packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
-                           tile: rec.sizes[0], levels: levels, measured: rec.measured};
+                           tile: rec.sizes[0], levels: levels, measured: rec.measured,
+                           slices: slices};
         return packTextures[i];
       });
     }
@@ -370,7 +373,7 @@
       gl.deleteFramebuffer(fb);
       return px;
     }
-    function uploadThresholds(rec, textures) {
+    function uploadThresholds(rec, textures, slices) {
       var darkest = rec.tones - 1, source = textures[Math.floor(darkest / 3)];
       var channel = darkest % 3, levels = rec.sizes.length, tex = gl.createTexture();
       var fmt = norm16 ? norm16.RG16_EXT : floatLinear ? gl.RG32F : gl.RG16F;
@@ -380,6 +383,7 @@
       gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
       for (var m = 0; m < levels; m++) {
         var raw = typed(rec.thresholds[m], "u16"), size = rec.sizes[m], n = raw.length;
+        slices.push({threshold: raw, ink: inks[m], channel: channel});
         var ink = inks[m], data, type = norm16 ? gl.UNSIGNED_SHORT : floatLinear ? gl.FLOAT
           : gl.HALF_FLOAT;
         data = floatLinear && !norm16 ? new Float32Array(2 * n) : new Uint16Array(2 * n);
@@ -394,6 +398,58 @@
       mipChainSampling(levels);
       return tex;
     }
+
+    // The threshold tone drawn ahead for surface coordinates, as the previewer draws
+    // it (render/surface/tone.py): every level thresholded at n darknesses up to the
+    // darkest tone, stacked along t (slice j in rows j * size), one R8 texture whose
+    // mip chain is the pack's levels.
+    function roundHalfEven(x) {
+      var r = Math.round(x);
+      return (Math.abs(x % 1) === 0.5 && r % 2 !== 0) ? r - 1 : r;
+    }
+    function uploadSlices(rec, values) {
+      var size0 = rec.sizes[0], levels = rec.sizes.length, ramp = data.threshold_ramp;
+      // render/surface/tone.py slice_count.
+      var ladder = data.tone_slices, edge = Math.min(gl.getParameter(gl.MAX_TEXTURE_SIZE),
+                                                     ladder.edge);
+      var n = Math.max(ladder.least, Math.min(ladder.most, Math.floor(edge / size0)));
+      var darkest = rec.measured[rec.tones - 1], tex = gl.createTexture();
+      gl.bindTexture(gl.TEXTURE_2D, tex);
+      gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R8, size0, n * size0);
+      gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+      for (var m = 0; m < levels; m++) {
+        var v = values[m], size = rec.sizes[m], count = size * size;
+        var out = new Uint8Array(n * count);
+        for (var j = 0; j < n; j++) {
+          var d = darkest * (j + 1) / n;
+          var centre = d < 0.5 * ramp ? Math.sqrt(2 * ramp * Math.max(d, 0)) : d + 0.5 * ramp;
+          for (var i = 0; i < count; i++) {
+            var on = Math.min(Math.max((centre - v.threshold[i] / 65535) / ramp, 0), 1);
+            var ink = (255 - v.ink[4 * i + v.channel]) / 255;
+            out[j * count + i] = roundHalfEven(255 * (1 - on * ink));
+          }
+        }
+        gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, n * size, gl.RED, gl.UNSIGNED_BYTE, out);
+      }
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+      return {tex: tex, n: n, darkest: darkest};
+    }
+
+    // The previewer's surface quality setting (render/surface/mapping.py): quality
+    // (anisotropic, trilinear, two tone steps, the layers' handover) on a GPU, speed
+    // where WebGL rasterises on the CPU (SwiftShader, llvmpipe).
+    var anisoExt = gl.getExtension("EXT_texture_filter_anisotropic");
+    var softwareGl = (function () {
+      var info = gl.getExtension("WEBGL_debug_renderer_info");
+      var name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+      return /swiftshader|llvmpipe|softpipe|swrast|lavapipe/i.test(name);
+    })();
+    var surfaceQuality = !softwareGl;
+    api.surfaceQuality = surfaceQuality ? "quality" : "speed";
 
     function ensureTargets(w, h) {
       if (targets && targets.w === w && targets.h === h) return targets;
@@ -483,6 +539,10 @@
       out.SURFACE_UV = 1;
       out.MESH_UV = 0;
       out.SURFACE_LAYERS = mesh.surface.groups[k][0];
+      var pack = packTextures[state.pack];
+      out.SURFACE_SLICES = defines.TONE_THRESHOLD && pack && pack.slices ? 1 : 0;
+      out.SURFACE_QUALITY = surfaceQuality ? 1 : 0;
+      out.SURFACE_ANISOTROPIC = surfaceQuality && anisoExt ? 1 : 0;
       return out;
     }
 
@@ -576,6 +636,23 @@
       if (u.u_uv_scale) gl.uniform1f(u.u_uv_scale, 0.5 * rec.surface_tiles);
       if (u.u_hatch_axis) gl.uniform2f(u.u_hatch_axis, Math.cos(a), Math.sin(a));
       if (u.u_border_soft) gl.uniform1f(u.u_border_soft, data.border_soft);
+      if (u.u_stroke_across) gl.uniform2f(u.u_stroke_across, Math.sin(a), Math.cos(a));
+      if (u.u_max_anisotropy) gl.uniform1f(u.u_max_anisotropy, data.surface_max_anisotropy || 4);
+      var pack = packTextures[state.pack];
+      if (pack && pack.slices && u.u_tone_slices) {
+        gl.activeTexture(gl.TEXTURE12);
+        gl.bindTexture(gl.TEXTURE_2D, pack.slices.tex);
+        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER,
+                         surfaceQuality ? gl.LINEAR_MIPMAP_LINEAR : gl.LINEAR_MIPMAP_NEAREST);
+        if (anisoExt) {
+          gl.texParameterf(gl.TEXTURE_2D, anisoExt.TEXTURE_MAX_ANISOTROPY_EXT,
+                           surfaceQuality ? Math.min(16, gl.getParameter(
+                             anisoExt.MAX_TEXTURE_MAX_ANISOTROPY_EXT)) : 1);
+        }
+        gl.uniform1i(u.u_tone_slices, 12);
+        if (u.u_slices) gl.uniform1f(u.u_slices, pack.slices.n);
+        if (u.u_slice_darkness) gl.uniform1f(u.u_slice_darkness, pack.slices.darkest);
+      }
     }
 
     // SurfaceDraw.render: each face once, one draw call per layer count with that
