@@ -268,8 +268,7 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     from tamgen.threshold import DEFAULT_RAMP
 
     data = {"packs": records, "meshes": meshes, "threshold_ramp": DEFAULT_RAMP,
-            "border_soft": _border_soft(), "surface_max_anisotropy": _max_anisotropy(),
-            "tone_slices": _tone_slices(), "uv": content.uv if content.surface else "screen"}
+            **surface_constants(), "uv": content.uv if content.surface else "screen"}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
     shaders = shader_sources()
@@ -320,6 +319,15 @@ def _border_soft() -> float:
     from tamgen.render.surface.layers import BORDER_SOFT
 
     return float(BORDER_SOFT)
+
+
+def surface_constants() -> dict[str, Any]:
+    """What the viewer's surface mode reads from its data besides the meshes and packs:
+    the layers' handover (``border_soft``), the footprint ratio the level of detail
+    allows along the strokes (``surface_max_anisotropy``) and the tone slices' ladder
+    (``tone_slices``), the previewer's own values."""
+    return {"border_soft": _border_soft(), "surface_max_anisotropy": _max_anisotropy(),
+            "tone_slices": _tone_slices()}
 
 
 def _max_anisotropy() -> float:

@@ -23,7 +23,7 @@ from tamgen.render.web.export import write_viewer
 
 from ..atomic import atomic_dir, check_target
 from ..bundled import BUNDLED_PACKS, bundled_pack_path
-from ..messages import say, warn
+from ..messages import say, waited, warn
 from ..pack import load_pack, write_pack
 from ..progress import progress_bar
 from .options import force_option, quiet_option
@@ -243,8 +243,7 @@ def demo_cmd(output, size, force, quiet):
     each shading), the packs' contact sheets, a turntable GIF, index.html and
     one overview.png.
     """
-    start = time.perf_counter()
     paths = build_gallery(output, force=force, quiet=quiet, size=size)
-    lines = [f"wrote {output} in {time.perf_counter() - start:.0f} s:"]
+    lines = [f"wrote {output} in {waited():.0f} s:"]
     lines += [f"  {key:<9} {paths[key]}" for key in ("index", "overview", "turntable")]
     say("\n".join(lines), quiet)
