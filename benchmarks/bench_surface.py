@@ -13,6 +13,12 @@ Prints one JSON object per line.
   baseline of hashing the mesh's arrays for its key.  ``us_per_face`` and
   ``per_face_growth`` (against the previous, 10x smaller mesh) show how the
   cost grows: 1.0 is linear.  Every row carries the 1-minute load average.
+* ``render/torus-1m`` (``--render``): the whole ``tamgen render MESH`` command a
+  user waits for, on a million-face torus read from a PLY file, cold and warm,
+  with ``--uv surface`` against ``--uv screen`` (the baseline) in the same run:
+  wall and CPU time (the child process's, llvmpipe's threads included), the
+  warm surface render over the warm screen one, and the surface cache entry's
+  bytes per face.  Warm runs alternate, the fastest of each kept.
 * ``swimming/<mesh>``: frames t and t+1 of the model turning 2 degrees; every
   pixel of frame t+1 is reprojected into frame t with the known motion (its
   depth, unprojected with frame t+1's camera, projected with frame t's) and
@@ -20,7 +26,7 @@ Prints one JSON object per line.
   matches (only the light's change of tone remains); screen-space hatching
   does not (the shower door).  Mean absolute difference in 0..1.
 
-    python benchmarks/bench_surface.py [--quick]
+    python benchmarks/bench_surface.py [--quick] [--preprocess-only] [--render]
 """
 
 from __future__ import annotations
@@ -78,6 +84,57 @@ def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
             "baseline_hash_mesh_s": round(hashing, 3),
             "reuse_over_hash": round(reuse / max(hashing, 1e-9), 2),
             "us_per_face": round(1e6 * compute / data.n_faces, 2), "load_avg_1min": _load()}
+
+
+def _command(args: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """(wall s, CPU s) of one ``tamgen`` command in its own process."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "tamgen", *args], check=True, env=env,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def bench_render_command(n_major: int = 1000, n_minor: int = 500, warm_runs: int = 2) -> dict:
+    """``tamgen render torus.ply --uv surface`` cold and warm against ``--uv screen``."""
+    from tamgen.render.mesh.shapes import torus
+
+    folder = Path(tempfile.mkdtemp(prefix="tamgen-bench-render-"))
+    mesh = folder / "torus.ply"
+    torus(n_major, n_minor).export(mesh)
+    env = dict(os.environ, XDG_CACHE_HOME=str(folder / "cache"))
+    row: dict = {"case": f"render/torus-{2 * n_major * n_minor // 1000}k",
+                 "faces": 2 * n_major * n_minor, "load_avg_1min_start": _load()}
+
+    def run(uv: str) -> tuple[float, float]:
+        return _command(["render", str(mesh), "--uv", uv, "-q", "-o",
+                         str(folder / f"{uv}.png")], env)
+
+    for uv in ("screen", "surface"):  # cold: the first of each (the mesh's caches too)
+        wall, cpu = run(uv)
+        row[f"cold_{uv}_s"], row[f"cold_{uv}_cpu_s"] = round(wall, 2), round(cpu, 2)
+    warm: dict[str, list[tuple[float, float]]] = {"screen": [], "surface": []}
+    for _ in range(warm_runs):
+        for uv in ("screen", "surface"):
+            warm[uv].append(run(uv))
+    for uv, runs in warm.items():
+        wall, cpu = min(runs)
+        row[f"warm_{uv}_s"], row[f"warm_{uv}_cpu_s"] = round(wall, 2), round(cpu, 2)
+    row["warm_surface_over_screen"] = round(row["warm_surface_s"] / row["warm_screen_s"], 2)
+    row["warm_surface_over_screen_cpu"] = round(
+        row["warm_surface_cpu_s"] / row["warm_screen_cpu_s"], 2)
+    entries = [p for p in (folder / "cache").rglob("*") if p.is_file() and "surface" in p.name]
+    if entries:
+        size = max(p.stat().st_size for p in entries)
+        row["surface_entry_mb"] = round(size / 1e6, 1)
+        row["surface_entry_bytes_per_face"] = round(size / row["faces"], 1)
+    row["load_avg_1min_end"] = _load()
+    return row
 
 
 def bench_kernels() -> dict:
@@ -146,7 +203,14 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="skip the 1M-face mesh")
     parser.add_argument("--preprocess-only", action="store_true",
                         help="skip the swimming measurement (no GL context)")
+    parser.add_argument("--render", action="store_true",
+                        help="only the whole tamgen render command on a 1M-face mesh")
     args = parser.parse_args()
+    if args.render:
+        print(json.dumps({"case": "machine", "cpus": os.cpu_count(),
+                          "load_avg_1min": _load()}), flush=True)
+        print(json.dumps(bench_render_command()), flush=True)
+        return
     os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="tamgen-bench-cache-")
 
     kernels = bench_kernels()  # first: nothing has imported numba yet
