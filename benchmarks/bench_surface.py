@@ -92,8 +92,10 @@ def _command(args: list[str], env: dict[str, str]) -> tuple[float, float]:
 
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "tamgen", *args], check=True, env=env,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    tamgen = str(Path(sys.executable).with_name("tamgen"))   # the installed command
+    done = subprocess.run([tamgen, *args], env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"tamgen {' '.join(args)} failed: {done.stderr.strip()[-500:]}")
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -112,7 +114,7 @@ def bench_render_command(n_major: int = 1000, n_minor: int = 500, warm_runs: int
                  "faces": 2 * n_major * n_minor, "load_avg_1min_start": _load()}
 
     def run(uv: str) -> tuple[float, float]:
-        return _command(["render", str(mesh), "--uv", uv, "-q", "-o",
+        return _command(["render", str(mesh), "--uv", uv, "-q", "--force", "-o",
                          str(folder / f"{uv}.png")], env)
 
     for uv in ("screen", "surface"):  # cold: the first of each (the mesh's caches too)
