@@ -19,7 +19,7 @@
 #endif
 
 #if TONE_THRESHOLD
-uniform sampler2D u_thresholds;
+uniform sampler2DArray u_thresholds;  // tamgen.threshold.tone_layers, see tam_threshold.glsl
 #else
 uniform sampler2D u_tam[TAM_TEXTURES];
 #endif
@@ -30,13 +30,9 @@ uniform vec3 u_ink;
 #include "surface_sampling.glsl"
 // One layer's TAM value at its coordinates and the derivatives surfaceGradients() gives.
 #if TONE_THRESHOLD
-#define SURFACE_TONE_ARG float centre
-#if SURFACE_SLICES
-#define SURFACE_SAMPLE(uv, dx, dy) surfaceThresholdTone(surfaceDarkness(centre), uv, dx, dy)
-#else
-#define SURFACE_SAMPLE(uv, dx, dy) \
-    tamThresholdPaper(textureGrad(u_thresholds, uv, dx, dy).rg, centre)
-#endif
+// The threshold construction itself (tam_threshold.glsl), one filtered fetch.
+#define SURFACE_TONE_ARG float tone
+#define SURFACE_SAMPLE(uv, dx, dy) surfaceToneGrad(u_thresholds, tone, uv, dx, dy)
 #else
 #define SURFACE_TONE_ARG vec3 w[TAM_TEXTURES]
 #define SURFACE_SAMPLE(uv, dx, dy) surfaceTamSampleGrad(u_tam, w, uv, dx, dy)
@@ -99,11 +95,12 @@ float surfaceSample(SURFACE_TONE_ARG) {
 #define THRESHOLD_EXACT 0
 #endif
 #if THRESHOLD_EXACT
-// One texel per pixel at its centre: one fetch is exact (see Scene.tam_mag_filter).
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThreshold(u_thresholds, c, v_uv)
+// One texel per pixel at its centre: one unfiltered fetch is exact (see
+// Scene.tam_mag_filter).
+#define TAM_SAMPLE_THRESHOLD(tone) tamSampleToneTexel(u_thresholds, tone, v_uv)
 #else
 uniform float u_tam_max_level;  // the pack's coarsest level
-#define TAM_SAMPLE_THRESHOLD(c) tamSampleThresholdFiltered(u_thresholds, c, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
+#define TAM_SAMPLE_THRESHOLD(tone) tamSampleToneFiltered(u_thresholds, tone, v_uv, dFdx(v_uv), dFdy(v_uv), u_tam_max_level)
 #endif
 #endif
 #if MESH_UV
@@ -127,9 +124,9 @@ in float v_intensity;
 in float v_intensity_back;
 #endif
 #elif TONE_THRESHOLD
-in float v_ramp_centre;
+in float v_tone;
 #if TWO_SIDED
-in float v_ramp_centre_back;
+in float v_tone_back;
 #endif
 #else
 in vec3 v_w[TAM_TEXTURES];
@@ -152,7 +149,7 @@ void main() {
 #endif
     intensity *= surfaceLightness();
 #if TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(tamRampCentre(tamDarkness(intensity)));
+    float paper = TAM_SAMPLE_THRESHOLD(tamToneIndex(tamDarkness(intensity)));
 #else
     vec3 w[TAM_TEXTURES];
     float tone = tamTone(intensity);
@@ -162,7 +159,7 @@ void main() {
     float paper = TAM_SAMPLE(w);
 #endif
 #elif TONE_THRESHOLD
-    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_ramp_centre, v_ramp_centre_back));
+    float paper = TAM_SAMPLE_THRESHOLD(VIEWER_SIDE(v_tone, v_tone_back));
 #elif TWO_SIDED
     vec3 w[TAM_TEXTURES];
     for (int k = 0; k < TAM_TEXTURES; ++k) {

@@ -31,26 +31,27 @@
 // axis (the cross-hatching's strokes, which run across, would break up).
 // Strokes thin instead of thickening.
 //
-// SURFACE_QUALITY 0 (the speed setting, llvmpipe's default) reads the nearer
-// tone slice and each pixel's nearest layer alone, one fetch per pixel, and
-// the material samples the nearest mip level bilinearly: trilinear filtering
-// reads twice the texels, which on llvmpipe is most of a surface frame's cost.
+// SURFACE_QUALITY 0 (the speed setting, llvmpipe's default) reads each
+// pixel's nearest layer alone, one fetch per pixel, and the material samples
+// the nearest mip level bilinearly: trilinear filtering reads twice the
+// texels, which on llvmpipe is most of a surface frame's cost.
 //
-// The threshold tone (TONE_THRESHOLD) is read from the tone slices
-// (SURFACE_SLICES, render/surface/tone.py: the tone drawn ahead at a ladder
-// of darknesses and filtered by GL after thresholding: exact, one or two
-// fetches); without them, from the threshold map filtered before
-// thresholding, which shifts the tone.
+// The threshold tone (TONE_THRESHOLD) is the threshold construction itself
+// (tam_threshold.glsl: per interval the lighter and darker tone images and
+// each texel's stroke span), read with one filtered fetch at the derivatives
+// above.  Filtering before the switch is what the construction is made for:
+// at every tone of the pack the lighter and darker images filter exactly
+// (the frame is that tone's image, filtered), and a texel beside a stroke
+// carries that stroke's span, so a stroke's edge switches with its core
+// instead of turning on late (the previous threshold map, filtered, drew the
+// face-on quad at 0.18 for a wanted 0.24, its strokes broken into speckle).
 //
 // Include in the fragment stage of a program compiled with SURFACE_UV, after
 // the tone sampling (tam_threshold.glsl or tam_sampling.glsl).
 
-#ifndef SURFACE_SLICES
-#define SURFACE_SLICES 0   // 1: the threshold tone comes from u_tone_slices
-#endif
 #ifndef SURFACE_QUALITY
-#define SURFACE_QUALITY 1  // 1: the two tone slices around the darkness, layers blended
-#endif                     // across a narrow handover; 0: the nearest slice and layer
+#define SURFACE_QUALITY 1  // 1: layers blended across a narrow handover; 0: the nearest layer
+#endif
 #ifndef SURFACE_ANISOTROPIC
 #define SURFACE_ANISOTROPIC 0  // 1: the textures are filtered anisotropically
 #endif
@@ -80,35 +81,11 @@ void surfaceGradients(vec2 dx_true, vec2 dy_true, out vec2 dx, out vec2 dy) {
 #endif
 }
 
-#if TONE_THRESHOLD && SURFACE_SLICES
-uniform sampler2D u_tone_slices;  // render/surface/tone.py: n slices stacked along t
-uniform float u_slices;           // n
-uniform float u_slice_darkness;   // the darkness of the last slice (the darkest tone's)
-
-// The darkness a ramp centre (tamRampCentre) stands for.
-float surfaceDarkness(float centre) {
-    float w = u_tam_ramp;
-    return centre < w ? centre * centre / (2.0 * w) : centre - 0.5 * w;
-}
-
-// Slice j (0 .. n-1; slice -1 is paper) at uv, filtered at the derivatives dx, dy.
-float surfaceSlice(vec2 uv, vec2 dx, vec2 dy, float j) {
-    vec2 st = vec2(uv.x, (clamp(j, 0.0, u_slices - 1.0) + fract(uv.y)) / u_slices);
-    vec2 scale = vec2(1.0, 1.0 / u_slices);
-    float paper = textureGrad(u_tone_slices, st, dx * scale, dy * scale).r;
-    return j < 0.0 ? 1.0 : paper;
-}
-
-// The threshold tone at darkness d.  SURFACE_QUALITY 0: the nearest slice (one
-// fetch); 1: the two slices around d blended (two fetches).
-float surfaceThresholdTone(float d, vec2 uv, vec2 dx, vec2 dy) {
-    float j = d / u_slice_darkness * u_slices - 1.0;
-#if SURFACE_QUALITY
-    float lo = floor(j);
-    return mix(surfaceSlice(uv, dx, dy, lo), surfaceSlice(uv, dx, dy, lo + 1.0), j - lo);
-#else
-    return surfaceSlice(uv, dx, dy, floor(j + 0.5));
-#endif
+#if TONE_THRESHOLD
+// tamSampleTone() (tam_threshold.glsl) at explicit derivatives.
+float surfaceToneGrad(sampler2DArray layers, float tone, vec2 uv, vec2 dx, vec2 dy) {
+    vec2 lf = tamToneLayer(tone);
+    return tamToneTexel(textureGrad(layers, vec3(uv, lf.x), dx, dy), lf.y, fwidth(tone));
 }
 #endif
 

@@ -135,9 +135,18 @@ def test_asset_holds_what_the_previewer_draws(pencil, tmp_path):
             png = view_bytes(doc, binary, doc["images"][image]["bufferView"])
             assert np.array_equal(np.asarray(Image.open(io.BytesIO(png))), pack_level(pencil, k, m))
     tmap = cached_threshold(pencil)
-    for m, view in enumerate(rec["thresholds"]):
-        got = np.frombuffer(view_bytes(doc, binary, view), "<u2").reshape(tmap.levels[m].shape)
-        assert np.abs(got / 65535.0 - tmap.levels[m]).max() <= 0.5 / 65535 + 1e-7
+    assert len(rec["thresholds"]) == pencil.n_levels
+    for m, intervals in enumerate(rec["thresholds"]):
+        assert len(intervals) == pencil.n_tones
+        for k, iv in enumerate(intervals):
+            png = view_bytes(doc, binary, doc["images"][iv["index"]]["bufferView"])
+            ids = np.asarray(Image.open(io.BytesIO(png))).astype(np.int64)
+            index = ids[..., 0] * 256 + ids[..., 1]
+            start = np.frombuffer(view_bytes(doc, binary, iv["start"]), "<u2")
+            end = np.frombuffer(view_bytes(doc, binary, iv["end"]), "<u2")
+            # Every texel's span, bit for bit: what the previewer samples.
+            assert np.array_equal(start[index], tmap.spans[m][k, ..., 0])
+            assert np.array_equal(end[index], tmap.spans[m][k, ..., 1])
     assert len(rec["measured"]) == pencil.n_tones and rec["tone_map"] == sorted(rec["tone_map"])
 
 

@@ -1,10 +1,10 @@
-"""Surface hatching at the pack's tone: tone slices, the quality setting, the compact cache."""
+"""Surface hatching at the pack's tone (the threshold construction, filtered), the quality
+setting, the compact cache."""
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 FRAME = (1024, 768)   # the default tiles put one texel on about one pixel here
@@ -42,42 +42,21 @@ def _darkness_at(scene, wanted: float, darkest: float) -> float:
 @pytest.mark.parametrize("quality", ["speed", "quality"])
 @pytest.mark.parametrize("pack", ["ink", "pencil"])
 def test_the_surface_quad_is_drawn_at_every_tone_of_the_pack(quad_scene, pack, quality):
-    """A face-on quad with surface coordinates shows each measured tone within 0.03.
-    The threshold map filtered before thresholding drew it 0.18 dark for a wanted
-    0.24 (ink, tone 1), and 0.05 for 0.10; the tone slices filter after."""
+    """A face-on quad with surface coordinates shows each measured tone, and the
+    midpoint between two tones, within 0.03.  The previous threshold map filtered
+    before thresholding drew it 0.18 dark for a wanted 0.24 (ink, tone 1), and
+    0.05 for 0.10; the construction of lighter and darker tone images with
+    stroke spans filters exactly at the pack's tones."""
     from tamgen.tone_map import measured_tones
 
     quad_scene.set_pack(pack)
     quad_scene.tone = "threshold"
     quad_scene.sketch.surface_quality = quality
-    tones = measured_tones(quad_scene.pack)
-    for wanted in tones:
-        got = _darkness_at(quad_scene, float(wanted), float(tones[-1]))
+    tones = [float(t) for t in measured_tones(quad_scene.pack)]
+    midpoints = [0.5 * (a + b) for a, b in zip([0.0, *tones[:-1]], tones, strict=True)]
+    for wanted in tones + midpoints:
+        got = _darkness_at(quad_scene, wanted, tones[-1])
         assert abs(got - wanted) < 0.03, (pack, quality, wanted, got)
-
-
-def test_tone_slices_are_the_construction_thresholded_at_their_darkness():
-    from tamgen.render.surface.tone import slice_count, tone_slices
-
-    import tamgen
-    from tamgen.bundled import resolve_pack
-    from tamgen.threshold import DEFAULT_RAMP, cached_threshold, render_level
-
-    pack = tamgen.load_pack(resolve_pack("ink"))
-    tmap = cached_threshold(pack)
-    n = slice_count(tmap.sizes[0])
-    assert n == 32 and slice_count(1024) == 8 and slice_count(256, 4096) == 16
-    slices = tone_slices(tmap, 0.8, n, DEFAULT_RAMP)
-    assert np.allclose(slices.darkness, np.linspace(0.8 / n, 0.8, n))
-    for m in (0, 3):
-        size = tmap.sizes[m]
-        stack = slices.levels[m]
-        assert stack.shape == (n * size, size) and stack.dtype == np.uint8
-        for j in (0, n // 2, n - 1):
-            want = 1.0 - render_level(tmap.levels[m], tmap.ink[m], slices.darkness[j],
-                                      DEFAULT_RAMP)
-            got = stack[j * size:(j + 1) * size][::-1] / 255.0     # GL rows: bottom first
-            assert np.abs(got - want).max() <= 0.5 / 255.0 + 1e-9
 
 
 def test_the_quality_setting_resolves_by_renderer_and_is_checked():
@@ -118,10 +97,6 @@ def test_cli_surface_quality_option(tmp_path, capsys):
     assert "surface-quality" in err[-1] and not (tmp_path / "x.png").exists()
 
 
-def surface_entries(cache):
-    return [p for p in cache.data_entries() if p.name.startswith("surface-")]
-
-
 def test_a_cache_entry_is_compact_and_gives_back_the_same_map(tmp_path, monkeypatch):
     """An entry holds each patch's values per vertex once: a few tens of bytes per face
     (the corner arrays took about 130), and a hit rebuilds exactly what was drawn.  The
@@ -134,10 +109,10 @@ def test_a_cache_entry_is_compact_and_gives_back_the_same_map(tmp_path, monkeypa
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     goblet = surface_map("goblet")
     assert goblet.mesh.n_faces == 2944
-    (entry,) = surface_entries(cache)     # (the bundled model's own entry aside)
+    (entry,) = cache.data_entries()
     assert entry.stat().st_size / goblet.mesh.n_faces < 45
     first = surface_map("spring")
-    entry = max(surface_entries(cache), key=lambda p: p.stat().st_mtime_ns)
+    entry = max(cache.data_entries(), key=lambda p: p.stat().st_mtime_ns)
     assert entry.stat().st_size / first.mesh.n_faces < 70
     again = surface_map("spring")
     assert again.from_cache

@@ -15,7 +15,6 @@ import math
 import os
 from typing import TYPE_CHECKING, Any
 
-from tamgen.threshold import DEFAULT_RAMP
 from tamgen.tone_map import DEFAULT_TONE, TONE_MODES, ToneMap, measured_tones
 
 from .. import settings
@@ -37,7 +36,6 @@ if TYPE_CHECKING:
     from ..gl.program_set import ProgramSet
     from ..mesh.data import MeshData
     from ..surface.mapping import SurfaceDraw, SurfaceMap
-    from ..surface.tone import SliceTexture
 
 UV_MODES = ("screen", "mesh", "surface")
 
@@ -117,7 +115,6 @@ class SketchMaterial(Material):
         self._tones: tuple[float, ...] = ()
         self._textures: PackTextures | None = None
         self._thresholds: moderngl.Texture | None = None
-        self._slices: SliceTexture | None = None
         self._surface: SurfaceDraw | None = None
         if pack is not None:
             self.set_pack(pack)
@@ -170,19 +167,6 @@ class SketchMaterial(Material):
             self._thresholds = upload_thresholds(ctx, cached_threshold(self._pack))
         return self._thresholds
 
-    def _slice_texture(self, ctx: moderngl.Context) -> SliceTexture:
-        """The threshold tone drawn ahead for surface coordinates (surface/tone.py)."""
-        if self._slices is None:
-            from tamgen.threshold import cached_threshold
-
-            from ..surface.tone import SliceTexture, slice_count, tone_slices
-
-            assert self._pack is not None
-            tmap = cached_threshold(self._pack)
-            max_size = int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192) or 8192)
-            n = slice_count(tmap.sizes[0], max_size)
-            self._slices = SliceTexture(ctx, tone_slices(tmap, self._tones[-1], n, DEFAULT_RAMP))
-        return self._slices
     # ----------------------------------------------------------------- surface UVs
 
     def surface_map(self, mesh: MeshData, ctx: moderngl.Context,
@@ -245,7 +229,7 @@ class SketchMaterial(Material):
 
                 aniso = surface_anisotropy(frame.ctx, self.surface_quality) > 1.0
                 frame.programs[key] = surface_programs(
-                    frame.ctx, defines, slices=self.tone == "threshold", quality=quality,
+                    frame.ctx, defines, quality=quality,
                     anisotropic=aniso)
             else:
                 frame.programs[key] = build_program(frame.ctx, "sketch", defines)
@@ -269,13 +253,20 @@ class SketchMaterial(Material):
             set_uniform(program, "u_base_color", BASE_COLOR_UNIT)
         if self.tone == "threshold":
             thresholds = self._threshold_texture(frame.ctx)
-            if thresholds.filter != filt:
-                thresholds.filter = filt
+            if self.uv == "surface":
+                # The quality setting: trilinear, or the nearest level (speed); the blend
+                # tone's textures stay trilinear (its fetches are per tone texture anyway).
+                from ..surface.mapping import surface_filter
+
+                tfilt = surface_filter(self.surface_quality, frame.ctx)
+            else:
+                tfilt = filt
+            if thresholds.filter != tfilt:
+                thresholds.filter = tfilt
             if thresholds.anisotropy != aniso:
                 thresholds.anisotropy = aniso
             thresholds.use(location=TAM_UNIT0)
             set_uniform(program, "u_thresholds", TAM_UNIT0)
-            set_uniform(program, "u_tam_ramp", DEFAULT_RAMP)
             set_uniform(program, "u_tam_max_level", float(tex.n_levels - 1))
         for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
             if t.filter != filt:
@@ -301,22 +292,11 @@ class SketchMaterial(Material):
         set_uniform(program, "u_ink", unit_rgb(frame.ink))
 
     def draw(self, program: Any, frame: Frame) -> None:
-        from ..surface.mapping import surface_anisotropy, surface_filter
-
         if self.uv != "surface":
             super().draw(program, frame)
             return
         assert self._surface is not None, "the scene makes the surface map before drawing"
-        tone = None
-        if self.tone == "threshold":
-            tone = self._slice_texture(frame.ctx)
-            aniso = surface_anisotropy(frame.ctx, self.surface_quality)
-            if tone.anisotropy != aniso:
-                tone.anisotropy = aniso
-            filt = surface_filter(self.surface_quality, frame.ctx)
-            if tone.texture.filter != filt:
-                tone.texture.filter = filt
-        self._surface.render(program, tone)
+        self._surface.render(program)
 
     def _surface_quality(self, ctx: moderngl.Context) -> str:
         from ..surface.mapping import resolve_quality
@@ -416,9 +396,6 @@ class SketchMaterial(Material):
         if self._thresholds is not None:
             self._thresholds.release()
             self._thresholds = None
-        if self._slices is not None:
-            self._slices.release()
-            self._slices = None
 
     def release(self) -> None:
         self._release_surface()

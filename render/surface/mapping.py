@@ -28,8 +28,6 @@ from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 if TYPE_CHECKING:
     import moderngl
 
-    from .tone import SliceTexture
-
 # Bump when the field or the patches change, so cached entries are recomputed.
 SURFACE_VERSION = "19"
 # Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
@@ -183,11 +181,10 @@ def resolve_quality(quality: str, ctx: Any) -> str:
     """``auto``: ``quality`` on a GPU, ``speed`` on a software rasteriser.
 
     ``quality`` filters trilinearly over the pack's levels, anisotropically (16x)
-    where the GPU offers it, blends the two steps of the threshold tone around
-    the darkness and a face's patch layers across a 1.5 px handover.  ``speed``
-    samples the nearest level bilinearly and reads, per pixel, one step and one
-    layer: one texture fetch of four texels per pixel.  On a GPU both cost next
-    to nothing.  On llvmpipe, ``quality`` costs about 1.8x a Lambert frame
+    where the GPU offers it, and blends a face's patch layers across a 1.5 px
+    handover.  ``speed`` samples the threshold map's nearest level bilinearly and
+    reads, per pixel, one layer: one texture fetch of four texels per pixel.  On a
+    GPU both cost next to nothing.  On llvmpipe, ``quality`` costs about 1.8x a Lambert frame
     against ``speed``'s 1.6x on the goblet (trilinear filtering reads twice the
     texels; llvmpipe's anisotropic sampler would cost a hundred frames, so it
     stays off there), for a difference in the pictures confined to level
@@ -212,8 +209,8 @@ def surface_anisotropy(ctx: Any, quality: str = "auto") -> float:
 
 
 def surface_filter(quality: str, ctx: Any) -> tuple[int, int]:
-    """The minification and magnification filters of the tone slices for ``quality``
-    (the blend tone's textures stay trilinear)."""
+    """The minification and magnification filters of the threshold map on surface
+    coordinates for ``quality`` (the blend tone's textures stay trilinear)."""
     import moderngl
 
     if resolve_quality(quality, ctx) == "speed":
@@ -668,7 +665,7 @@ class SurfaceDraw:
         """
         return np.arange(len(counts)), None, layer_order, counts
 
-    def render(self, programs: ProgramSet, tone: SliceTexture | None = None) -> None:
+    def render(self, programs: ProgramSet) -> None:
         """Draw every face once: one call per layer count, with that count's program.
 
         Parameters
@@ -677,9 +674,6 @@ class SurfaceDraw:
             ``programs.programs[k]`` is the sketch program compiled with
             ``SURFACE_LAYERS = k + 1`` (see :func:`surface_programs`), its
             uniforms set.
-        tone : SliceTexture, optional
-            The threshold tone drawn ahead (render/surface/tone.py), for programs
-            compiled with tone slices.
 
         Faces go in layer-count order, not front to back: on a closed mesh
         the scene culls back faces (Scene.draw), or about half the hidden
@@ -699,10 +693,6 @@ class SurfaceDraw:
             # tile axes (surface_uv.glsl); across it is (sin a, cos a).
             c, s = programs["u_hatch_axis"].value
             programs["u_stroke_across"].value = (s, c)
-        if tone is not None:
-            from ..gl.units import TONE_SLICES_UNIT
-
-            tone.use(programs, TONE_SLICES_UNIT)
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)
@@ -724,19 +714,17 @@ class SurfaceDraw:
         self._index.release()
 
 
-def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *, slices: bool = False,
+def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *,
                      quality: str = "quality", anisotropic: bool = False) -> ProgramSet:
     """The sketch program compiled for faces blending 1, 2 and 3 patch layers.
 
-    ``slices``: the threshold tone comes from tone slices (render/surface/tone.py);
-    ``quality`` (see :func:`resolve_quality`): ``speed`` reads the nearer slice and
-    each pixel's nearest layer, ``quality`` blends the two slices around the
-    darkness and the layers across a narrow handover; ``anisotropic``: the
-    textures are filtered anisotropically, so the level follows GL's own footprint.
+    ``quality`` (see :func:`resolve_quality`): ``speed`` reads each pixel's nearest
+    layer, ``quality`` blends the layers across a narrow handover; ``anisotropic``:
+    the textures are filtered anisotropically, so the level follows GL's own footprint.
     """
     from ..gl.programs import build_program
 
-    extra = {"SURFACE_SLICES": int(bool(slices)), "SURFACE_QUALITY": int(quality == "quality"),
+    extra = {"SURFACE_QUALITY": int(quality == "quality"),
              "SURFACE_ANISOTROPIC": int(bool(anisotropic))}
     return ProgramSet([build_program(ctx, "sketch", {**defines, **extra, "SURFACE_LAYERS": k})
                        for k in range(1, LAYERS + 1)])

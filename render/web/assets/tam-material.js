@@ -10,7 +10,8 @@
 // tam_sampling.glsl and lighting.glsl), translated to GLSL ES 3.00 when this
 // file was exported, as a RawShaderMaterial (a ShaderMaterial that adds no
 // code of its own): per-vertex tone -> floor/ceiling weights blended per
-// fragment (or the threshold map's continuous tone), the pack's levels as the
+// fragment (or the threshold map: the pack's own tones, its strokes turning on
+// one by one between them), the pack's levels as the
 // textures' own mip chain (never regenerated), screen-space or mesh UVs, the
 // light as a uniform; screen-space, mesh or lapped surface UVs (the
 // attributes of a `tamgen export --format gltf` asset, see tam-gltf.js);
@@ -18,75 +19,29 @@
 // previewer's (u_light, u_tam_tones, u_uv_scale, ...).  Tested with three.js
 // r160, r170 (shipped in three/) and r187; needs WebGL2.
 
-import { ClampToEdgeWrapping, DataTexture, DataUtils, DoubleSide, FrontSide, GLSL3, HalfFloatType,
-         LinearFilter, LinearMipmapLinearFilter, LinearMipmapNearestFilter, NearestFilter,
-         NoColorSpace, RawShaderMaterial, RedFormat, RGBAFormat, RGFormat, RepeatWrapping, Texture,
+import { ClampToEdgeWrapping, DataArrayTexture, DataTexture, DataUtils, DoubleSide, FrontSide,
+         GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter, LinearMipmapNearestFilter,
+         NearestFilter, NoColorSpace, RawShaderMaterial, RGBAFormat, RepeatWrapping, Texture,
          UnsignedByteType, Vector2, Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
-const THRESHOLD_RAMP = /*TAMGEN:RAMP*/0.03;
 // render/surface/layers.py BORDER_SOFT: widest handover between two patch layers.
 const BORDER_SOFT = /*TAMGEN:BORDER_SOFT*/0.006;
 // render/surface/mapping.py MAX_ANISOTROPY: how much longer along the strokes than
 // across them a pixel's footprint may be at one level (surface UVs, no anisotropic filter).
 const MAX_ANISOTROPY = /*TAMGEN:MAX_ANISOTROPY*/4;
-// render/surface/tone.py SLICES, MIN_SLICES, MAX_EDGE: the tone slices' ladder.
-const TONE_SLICES = /*TAMGEN:SLICES*/null || {most: 64, least: 8, edge: 8192};
-
-// What this browser's WebGL2 offers: whether it rasterises on the CPU (SwiftShader,
-// llvmpipe: the previewer's rule for its surface quality setting,
-// render/surface/mapping.py resolve_quality) and its largest texture edge (the tone
-// slices' stack is limited by it, as render/surface/tone.py slice_count says).
-let webgl = null;
-function webglInfo() {
-  if (webgl === null) {
+// Whether this browser's WebGL2 rasterises on the CPU (SwiftShader, llvmpipe): the
+// previewer's rule for its surface quality setting (render/surface/mapping.py
+// resolve_quality).
+let software = null;
+export function softwareRenderer() {
+  if (software === null) {
     const gl = new OffscreenCanvas(1, 1).getContext("webgl2");
     const info = gl && gl.getExtension("WEBGL_debug_renderer_info");
     const name = gl ? String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER)) : "";
-    webgl = {software: /swiftshader|llvmpipe|softpipe|swrast|lavapipe/i.test(name),
-             maxTextureSize: gl ? gl.getParameter(gl.MAX_TEXTURE_SIZE) : 4096};
+    software = /swiftshader|llvmpipe|softpipe|swrast|lavapipe/i.test(name);
   }
-  return webgl;
-}
-export function softwareRenderer() {
-  return webglInfo().software;
-}
-
-// render/surface/tone.py slice_count.
-function sliceCount(size0) {
-  const edge = Math.min(webglInfo().maxTextureSize, TONE_SLICES.edge);
-  return Math.max(TONE_SLICES.least, Math.min(TONE_SLICES.most, Math.floor(edge / size0)));
-}
-
-/** The threshold tone drawn ahead for surface UVs (render/surface/tone.py): per level,
- *  the map thresholded at n darknesses up to the darkest tone, stacked along t, slice j
- *  in rows j * size; thresholds and ink values as the threshold texture has them. */
-export function toneSlices(levels, sizes, darkest, ramp, n) {
-  const mipmaps = levels.map(({threshold, ink}, m) => {
-    const size = sizes[m], count = size * size, data = new Uint8Array(n * count);
-    for (let j = 0; j < n; j++) {
-      const d = darkest * (j + 1) / n;
-      const centre = d < 0.5 * ramp ? Math.sqrt(2 * ramp * Math.max(d, 0)) : d + 0.5 * ramp;
-      const base = j * count;
-      for (let i = 0; i < count; i++) {
-        const on = Math.min(Math.max((centre - threshold[i]) / ramp, 0), 1);
-        data[base + i] = roundHalfEven(255 * (1 - on * ink[i]));
-      }
-    }
-    return {data, width: size, height: n * size};
-  });
-  const tex = new DataTexture(mipmaps[0].data, sizes[0], n * sizes[0], RedFormat,
-                              UnsignedByteType);
-  tex.mipmaps = mipmaps;
-  tex.generateMipmaps = false;
-  tex.colorSpace = NoColorSpace;
-  tex.minFilter = LinearMipmapLinearFilter;
-  tex.magFilter = LinearFilter;
-  tex.wrapS = RepeatWrapping;
-  tex.wrapT = ClampToEdgeWrapping;
-  tex.unpackAlignment = 1;
-  tex.needsUpdate = true;
-  return {texture: tex, n, darkest: darkest};
+  return software;
 }
 
 // three.js's names for what tamgen's shaders call their inputs.
@@ -134,43 +89,74 @@ export async function loadTamPack(source) {
   } else {
     const levels = await Promise.all(source.images.map((imgs) =>
       Promise.all(imgs.map((b64) => bitmap(base64Blob(b64))))));
+    const index = source.thresholds ? await Promise.all(source.thresholds.map((level) =>
+      Promise.all(level.map((interval) => bitmap(base64Blob(interval.index)))))) : null;
     rec = {name: source.name, tones: source.tones, sizes: source.sizes, levels,
-           measured: source.measured, thresholds: source.thresholds};
+           measured: source.measured, thresholds: source.thresholds, index};
   }
   return makeTamPack(rec);  // flipped by createImageBitmap: rows bottom first
 }
 
-// The threshold map (Webb et al. 2002) as tamgen's previewer uploads it, in
-// half floats: R the threshold (16 bits in tamgen-data.js), G the ink value,
-// the darkness of the pack's darkest tone (read from its own decoded levels),
-// the pack's levels as its mipmaps.
-function thresholdTexture(rec, values) {
-  const darkest = rec.tones - 1, channel = darkest % 3;
-  const mipmaps = rec.thresholds.map((b64, m) => {
-    const size = rec.sizes[m], raw = thresholdValues(b64), n = raw.length;
-    const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
-    // Rows in the order of the thresholds' (bottom first from tamgen-data.js with
-    // flipped images, top first from a glTF asset's views and unflipped images).
-    ctx.drawImage(rec.levels[Math.floor(darkest / 3)][m], 0, 0);
-    const ink = ctx.getImageData(0, 0, size, size).data;
-    const data = new Uint16Array(2 * n);
-    const level = {threshold: new Float64Array(n), ink: new Float64Array(n)};
-    for (let i = 0; i < n; i++) {
-      const threshold = raw[i] / 65535;
-      level.threshold[i] = threshold;
-      level.ink[i] = (255 - ink[4 * i + channel]) / 255;
-      data[2 * i] = DataUtils.toHalfFloat(threshold);
-      data[2 * i + 1] = DataUtils.toHalfFloat(level.ink[i]);
-    }
-    if (values) values.push(level);
-    return {data, width: size, height: size};
-  });
-  // Rows bottom first, as tamgen uploads them.
-  return withMipChain(new DataTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], RGFormat,
-                                      HalfFloatType), mipmaps);
+function pixels(image, size) {  // RGBA bytes of a decoded (flipped) image: rows bottom first
+  const canvas = new OffscreenCanvas(size, size), ctx = canvas.getContext("2d");
+  ctx.drawImage(image, 0, 0);
+  return ctx.getImageData(0, 0, size, size).data;
 }
 
-// 16-bit thresholds: base64 little-endian (tamgen-data.js) or a Uint16Array (a glTF view).
+// The threshold map as tamgen's previewer uploads it (tamgen.threshold.tone_layers),
+// in half floats: a 2D array texture, layer k = the interval from tone k-1 (paper for
+// k = 0) to tone k, RGBA = (lighter tone, darker tone, start and end of the texel's
+// stroke span), the pack's levels as its mip chain.  The tones come from the pack's
+// own decoded levels, the spans from each texel's stroke number (a PNG) and the
+// strokes' span tables in tamgen-data.js.  three.js uploads only level 0 of an array
+// texture; TamMaterial uploads the others on first use (userData.tamLevels).
+function thresholdTexture(rec) {
+  const n = rec.tones;
+  const mipmaps = rec.sizes.map((size, m) => {
+    const texels = size * size, data = new Uint16Array(4 * n * texels);
+    const tones = rec.levels.map((lv) => pixels(lv[m], size));
+    for (let k = 0; k < n; k++) {
+      const ids = pixels(rec.index[m][k], size);
+      const start = thresholdValues(rec.thresholds[m][k].start);
+      const end = thresholdValues(rec.thresholds[m][k].end);
+      const dark = tones[Math.floor(k / 3)], dc = k % 3;
+      const light = k ? tones[Math.floor((k - 1) / 3)] : null, lc = (k - 1) % 3;
+      for (let i = 0; i < texels; i++) {
+        const j = ids[4 * i] * 256 + ids[4 * i + 1], o = 4 * (k * texels + i);
+        data[o] = DataUtils.toHalfFloat(light ? light[4 * i + lc] / 255 : 1);
+        data[o + 1] = DataUtils.toHalfFloat(dark[4 * i + dc] / 255);
+        data[o + 2] = DataUtils.toHalfFloat(start[j] / 65535);
+        data[o + 3] = DataUtils.toHalfFloat(end[j] / 65535);
+      }
+    }
+    return {data, width: size, height: size, depth: n};
+  });
+  const tex = new DataArrayTexture(mipmaps[0].data, rec.sizes[0], rec.sizes[0], n);
+  tex.format = RGBAFormat;
+  tex.type = HalfFloatType;
+  tex.userData.tamLevels = mipmaps;
+  return withMipChain(tex, mipmaps);  // rows bottom first, as tamgen uploads them
+}
+
+// The coarser levels of a threshold map (see thresholdTexture), once.
+function uploadLevels(renderer, tex) {
+  const levels = tex.userData.tamLevels;
+  if (!levels) return;
+  renderer.initTexture(tex);
+  const gl = renderer.getContext(), glTexture = renderer.properties.get(tex).__webglTexture;
+  renderer.state.bindTexture(gl.TEXTURE_2D_ARRAY, glTexture);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+  gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+  for (let m = 1; m < levels.length; m++) {
+    const lv = levels[m];
+    gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, m, 0, 0, 0, lv.width, lv.height, lv.depth, gl.RGBA,
+                     gl.HALF_FLOAT, lv.data);
+  }
+  delete tex.userData.tamLevels;
+}
+
+// 16-bit span tables: base64 little-endian (tamgen-data.js) or a Uint16Array (a glTF view).
 function thresholdValues(source) {
   if (typeof source !== "string") return source;
   const bin = atob(source), out = new Uint16Array(bin.length / 2);
@@ -181,7 +167,8 @@ function thresholdValues(source) {
 /**
  * A pack from decoded parts (what loadTamPack and tam-gltf.js build):
  * {name, tones, sizes, measured, levels: levels[k][m] ImageBitmaps of the RGB images,
- *  thresholds: per level a Uint16Array (or base64) or null}.  The bitmaps' row order
+ *  thresholds: per level and interval {start, end} span tables (Uint16Array or base64)
+ *  with index: index[m][k] ImageBitmaps of each texel's stroke number, or null}.  The bitmaps' row order
  * is the texture's: rows bottom first for tamgen's GL coordinates, top first for glTF's.
  */
 export function makeTamPack(rec) {
@@ -191,13 +178,8 @@ export function makeTamPack(rec) {
     tex.premultiplyAlpha = false;
     return tex;
   });
-  const values = [];
-  const thresholds = rec.thresholds ? thresholdTexture(rec, values) : null;
-  const n = sliceCount(rec.sizes[0]);
-  const slices = thresholds ? toneSlices(values, rec.sizes, rec.measured[rec.tones - 1],
-                                         THRESHOLD_RAMP, n) : null;
   return {name: rec.name, tones: rec.tones, sizes: rec.sizes, textures,
-          measured: rec.measured, thresholds, slices};
+          measured: rec.measured, thresholds: rec.thresholds ? thresholdTexture(rec) : null};
 }
 
 // A texture whose mipmaps are the pack's own levels, uploaded one by one and never
@@ -263,7 +245,7 @@ export class TamMaterial extends RawShaderMaterial {
       SURFACE_UV: uv === "surface" ? 1 : 0,
       // Back faces get their own tone only when they are drawn (side: DoubleSide).
       TWO_SIDED: options.side === DoubleSide ? 1 : 0
-    }, uv === "surface" ? surfaceDefines(options, tone === "threshold" && !!pack.slices) : {});
+    }, uv === "surface" ? surfaceDefines(options) : {});
     super({
       glslVersion: GLSL3,
       side: options.side !== undefined ? options.side : FrontSide,
@@ -273,7 +255,6 @@ export class TamMaterial extends RawShaderMaterial {
       uniforms: {
         u_tam: {value: pack.textures},
         u_thresholds: {value: pack.thresholds},
-        u_tam_ramp: {value: THRESHOLD_RAMP},
         u_tam_max_level: {value: pack.sizes.length - 1},
         u_tam_tones: {value: toneMap(pack.measured)},
         u_tam_contrast: {value: options.contrast || 1},
@@ -290,17 +271,16 @@ export class TamMaterial extends RawShaderMaterial {
         // Surface UVs: the footprint across the strokes sets the level (surface_sampling.glsl).
         u_stroke_across: {value: strokeAcross(options.strokeAngle !== undefined
                                                 ? options.strokeAngle : options.hatchAngle || 0)},
-        u_max_anisotropy: {value: MAX_ANISOTROPY},
-        u_tone_slices: {value: pack.slices ? pack.slices.texture : null},
-        u_slices: {value: pack.slices ? pack.slices.n : 1},
-        u_slice_darkness: {value: pack.slices ? pack.slices.darkest : 1}
+        u_max_anisotropy: {value: MAX_ANISOTROPY}
       }
     });
-    if (uv === "surface" && pack.slices) {
-      // The previewer's surface quality: anisotropic and trilinear, or the nearest level.
+    if (uv === "surface" && tone === "threshold") {
+      // The previewer's surface quality: trilinear (anisotropic on a GPU) or the nearest
+      // level, set on the pack's threshold map before its first upload (a pack drawn
+      // both with surface and other coordinates takes the surface setting).
       const quality = this.defines.SURFACE_QUALITY === 1;
-      pack.slices.texture.minFilter = quality ? LinearMipmapLinearFilter : LinearMipmapNearestFilter;
-      pack.slices.texture.anisotropy = this.defines.SURFACE_ANISOTROPIC ? 16 : 1;
+      pack.thresholds.minFilter = quality ? LinearMipmapLinearFilter : LinearMipmapNearestFilter;
+      if (this.defines.SURFACE_ANISOTROPIC) pack.thresholds.anisotropy = 16;
     }
     this.pack = pack;
     this.options = Object.assign({}, options);
@@ -330,6 +310,7 @@ export class TamMaterial extends RawShaderMaterial {
   // Screen UVs are centred on the object's screen position and scaled with
   // the pixel ratio (and, with referenceDistance, with the object's distance).
   onBeforeRender(renderer, scene, camera, geometry, object) {
+    if (this.tone === "threshold") uploadLevels(renderer, this.pack.thresholds);
     if (this.uvMode !== "screen") return;
     const size = renderer.getDrawingBufferSize(new Vector2());
     const centre = new Vector3().setFromMatrixPosition(object.matrixWorld);
@@ -359,7 +340,7 @@ function strokeAcross(degrees) {
 // The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names,
 // and the previewer's surface quality setting (options.surfaceQuality: "auto" = quality on
 // a GPU, speed where WebGL rasterises on the CPU; render/surface/mapping.py).
-function surfaceDefines(options, slices) {
+function surfaceDefines(options) {
   const layers = options.surfaceLayers || 3;
   if (!(layers >= 1 && layers <= 3)) throw new Error("surfaceLayers must be 1, 2 or 3");
   const asked = options.surfaceQuality || "auto";
@@ -369,8 +350,7 @@ function surfaceDefines(options, slices) {
   const names = Object.assign({uv0: "tamUV0", uv1: "tamUV1", uv2: "tamUV2",
                                distance: "tamDistance"}, options.surfaceAttributes || {});
   return {SURFACE_LAYERS: layers, in_uv0: names.uv0, in_uv1: names.uv1, in_uv2: names.uv2,
-          in_distance: names.distance, SURFACE_SLICES: slices ? 1 : 0,
-          SURFACE_QUALITY: quality ? 1 : 0,
+          in_distance: names.distance, SURFACE_QUALITY: quality ? 1 : 0,
           // llvmpipe's and SwiftShader's anisotropic samplers cost minutes per frame.
           SURFACE_ANISOTROPIC: quality && !softwareRenderer() ? 1 : 0};
 }

@@ -143,18 +143,26 @@
 
   // PNG decoding runs off the main thread; it starts before the GL context
   // exists (creating one can take the GPU process a second).
+  // flipY: row 0 of the texture is the PNG's last row, as the previewer uploads it.
+  function pngBitmap(b64) {
+    return createImageBitmap(new Blob([bytes(b64)], {type: "image/png"}),
+      {premultiplyAlpha: "none", colorSpaceConversion: "none", imageOrientation: "flipY"});
+  }
+
+  // {images: [k][m], index: [m][k] or null}: the pack's RGB images and the threshold
+  // map's stroke-number images, decoded.
   function decodePack(rec) {
     if (!rec.bitmaps) {
       api.timings.packStart = api.timings.packStart || performance.now();
-      rec.bitmaps = Promise.all(rec.images.map(function (imgs) {
-        return Promise.all(imgs.map(function (b64) {
-          // flipY: row 0 of the texture is the PNG's last row, as the previewer uploads it.
-          return createImageBitmap(new Blob([bytes(b64)], {type: "image/png"}),
-            {premultiplyAlpha: "none", colorSpaceConversion: "none", imageOrientation: "flipY"});
-        }));
-      })).then(function (bitmaps) {
+      var images = Promise.all(rec.images.map(function (imgs) {
+        return Promise.all(imgs.map(pngBitmap));
+      }));
+      var index = rec.thresholds ? Promise.all(rec.thresholds.map(function (level) {
+        return Promise.all(level.map(function (interval) { return pngBitmap(interval.index); }));
+      })) : Promise.resolve(null);
+      rec.bitmaps = Promise.all([images, index]).then(function (both) {
         api.timings.decoded = api.timings.decoded || performance.now();
-        return bitmaps;
+        return {images: both[0], index: both[1]};
       });
     }
     return rec.bitmaps;
@@ -326,7 +334,7 @@
       if (rec.live) return Promise.resolve(uploadLivePack(i, rec));
       return decodePack(rec).then(function (bitmaps) {
         api.timings.decoded = api.timings.decoded || performance.now();
-        var textures = bitmaps.map(function (lv) {
+        var textures = bitmaps.images.map(function (lv) {
           var tex = gl.createTexture();
           gl.bindTexture(gl.TEXTURE_2D, tex);
           gl.texStorage2D(gl.TEXTURE_2D, levels, gl.RGB8, rec.sizes[0], rec.sizes[0]);
@@ -339,26 +347,26 @@
           return tex;
         });
         delete rec.bitmaps;
-        var values = [];
-        var thresholds = rec.thresholds ? uploadThresholds(rec, textures, values) : null;
-        var slices = thresholds ? uploadSlices(rec, values) : null;
+        var thresholds = rec.thresholds ? uploadThresholds(rec, textures, bitmaps.index) : null;
         if (api.timings.pack === undefined) api.timings.pack = performance.now();
         packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
-                           tile: rec.sizes[0], levels: levels, measured: rec.measured,
-                           slices: slices};
+                           tile: rec.sizes[0], levels: levels, measured: rec.measured};
         return packTextures[i];
       });
     }
 
-    // The threshold map (Webb et al.) as the previewer uploads it: a two-channel
-    // texture, R the threshold (16 bits, shipped in tamgen-data.js), G the ink
-    // value, which is the darkness of the pack's darkest tone (read back here
-    // from its own uploaded texture, bit for bit), the pack's levels as mip
-    // chain.  Exact where EXT_texture_norm16 exists, else as 32-bit floats
-    // (filterable with OES_texture_float_linear) or half floats.
+    // The threshold map as the previewer uploads it (tamgen.threshold.tone_layers,
+    // render/textures.upload_thresholds): a 2D array texture, layer k = the interval
+    // from tone k-1 (paper for k = 0) to tone k, RGBA = (lighter tone, darker tone,
+    // start and end of the texel's stroke span), the pack's levels as mip chain.  The
+    // tones are read back from the pack's own uploaded textures (bit for bit); the
+    // spans come as each texel's stroke number (a PNG, high byte in R, low in G) and
+    // a table of the strokes' spans (16 bits, in tamgen-data.js).  Exact where
+    // EXT_texture_norm16 exists, else 32-bit floats (filterable with
+    // OES_texture_float_linear) or half floats.
     var norm16 = gl.getExtension("EXT_texture_norm16");
     var floatLinear = gl.getExtension("OES_texture_float_linear");
-    api.thresholdFormat = norm16 ? "RG16" : floatLinear ? "RG32F" : "RG16F";
+    api.thresholdFormat = norm16 ? "RGBA16" : floatLinear ? "RGBA32F" : "RGBA16F";
     function halfBits(v) {  // v in [0, 1]
       if (v < 6.104e-5) return Math.round(v / 5.96046e-8);
       var e = Math.floor(Math.log2(v)), m = Math.round((v / Math.pow(2, e) - 1) * 1024);
@@ -374,79 +382,77 @@
       gl.deleteFramebuffer(fb);
       return px;
     }
-    function uploadThresholds(rec, textures, slices) {
-      var darkest = rec.tones - 1, source = textures[Math.floor(darkest / 3)];
-      var channel = darkest % 3, levels = rec.sizes.length, tex = gl.createTexture();
-      var fmt = norm16 ? norm16.RG16_EXT : floatLinear ? gl.RG32F : gl.RG16F;
-      // The darkest tone's texels: read back from the GPU, or (a live pack) from its
-      // own RGB levels, which are exactly what was uploaded.
+    function readBitmap(bitmap, size, scratch) {  // an RGB PNG's bytes, rows bottom first
+      gl.bindTexture(gl.TEXTURE_2D, scratch);
+      gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, size, size, 0, gl.RGBA, gl.UNSIGNED_BYTE, bitmap);
+      bitmap.close();
+      return readTexture(scratch, 0, size);
+    }
+    // Each texel's (start, end) of interval k at level m, as two Uint16Arrays: from a
+    // live pack's raw spans (rec.spans[m]: tones x texels x 2, rows bottom first), or
+    // from the export's stroke numbers (index[m][k], a PNG) and span tables.
+    function intervalSpans(rec, index, m, k, texels, scratch) {
+      var start = new Uint16Array(texels), end = new Uint16Array(texels), i;
+      if (rec.spans) {
+        var sp = rec.spans[m], o = 2 * k * texels;
+        for (i = 0; i < texels; i++) { start[i] = sp[o + 2 * i]; end[i] = sp[o + 2 * i + 1]; }
+        return [start, end];
+      }
+      var ids = readBitmap(index[m][k], rec.sizes[m], scratch);
+      var s0 = typed(rec.thresholds[m][k].start, "u16"), e0 = typed(rec.thresholds[m][k].end, "u16");
+      for (i = 0; i < texels; i++) {
+        var j = ids[4 * i] * 256 + ids[4 * i + 1];
+        start[i] = s0[j]; end[i] = e0[j];
+      }
+      return [start, end];
+    }
+    function uploadThresholds(rec, textures, index) {
+      var n = rec.tones, levels = rec.sizes.length, tex = gl.createTexture();
+      var fmt = norm16 ? norm16.RGBA16_EXT : floatLinear ? gl.RGBA32F : gl.RGBA16F;
+      var type = norm16 ? gl.UNSIGNED_SHORT : floatLinear ? gl.FLOAT : gl.HALF_FLOAT;
+      var scratch = gl.createTexture();
+      // The tones' texels: read back from the GPU, or (a live pack) from its own RGB
+      // levels, which are exactly what was uploaded.
       var stride = rec.rgb ? 3 : 4;
-      var inks = rec.rgb ? rec.rgb[Math.floor(darkest / 3)]
-        : rec.sizes.map(function (size, m) { return readTexture(source, m, size); });
-      gl.bindTexture(gl.TEXTURE_2D, tex);
-      gl.texStorage2D(gl.TEXTURE_2D, levels, fmt, rec.sizes[0], rec.sizes[0]);
+      gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
+      gl.texStorage3D(gl.TEXTURE_2D_ARRAY, levels, fmt, rec.sizes[0], rec.sizes[0], n);
       gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
       for (var m = 0; m < levels; m++) {
-        var raw = typeof rec.thresholds[m] === "string" ? typed(rec.thresholds[m], "u16")
-          : rec.thresholds[m], size = rec.sizes[m], n = raw.length;
-        if (slices) slices.push({threshold: raw, ink: inks[m], channel: channel, stride: stride});
-        var ink = inks[m], data, type = norm16 ? gl.UNSIGNED_SHORT : floatLinear ? gl.FLOAT
-          : gl.HALF_FLOAT;
-        data = floatLinear && !norm16 ? new Float32Array(2 * n) : new Uint16Array(2 * n);
-        for (var i = 0; i < n; i++) {
-          var v = 255 - ink[stride * i + channel];  // darkness in the darkest tone, 0..255
-          if (norm16) { data[2 * i] = raw[i]; data[2 * i + 1] = v * 257; }
-          else if (floatLinear) { data[2 * i] = raw[i] / 65535; data[2 * i + 1] = v / 255; }
-          else { data[2 * i] = halfBits(raw[i] / 65535); data[2 * i + 1] = halfBits(v / 255); }
+        var size = rec.sizes[m], texels = size * size;
+        var tones = rec.rgb ? rec.rgb.map(function (lv) { return lv[m]; })
+          : textures.map(function (t) { return readTexture(t, m, size); });
+        var out = floatLinear && !norm16 ? new Float32Array(4 * n * texels)
+          : new Uint16Array(4 * n * texels);
+        for (var k = 0; k < n; k++) {
+          var spans = intervalSpans(rec, index, m, k, texels, scratch);
+          var start = spans[0], end = spans[1];
+          var dark = tones[Math.floor(k / 3)], dc = k % 3;
+          var light = k ? tones[Math.floor((k - 1) / 3)] : null, lc = (k - 1) % 3;
+          for (var i = 0; i < texels; i++) {
+            var o = 4 * (k * texels + i);
+            var v = [257 * (light ? light[stride * i + lc] : 255), 257 * dark[stride * i + dc],
+                     start[i], end[i]];
+            for (var c = 0; c < 4; c++) {
+              out[o + c] = norm16 ? v[c] : floatLinear ? v[c] / 65535 : halfBits(v[c] / 65535);
+            }
+          }
         }
-        gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, size, gl.RG, type, data);
+        gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
+        gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, m, 0, 0, 0, size, size, n, gl.RGBA, type, out);
       }
-      mipChainSampling(levels);
+      gl.deleteTexture(scratch);
+      gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_BASE_LEVEL, 0);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAX_LEVEL, levels - 1);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_WRAP_S, gl.REPEAT);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_WRAP_T, gl.REPEAT);
       return tex;
     }
 
-    // The threshold tone drawn ahead for surface coordinates, as the previewer draws
-    // it (render/surface/tone.py): every level thresholded at n darknesses up to the
-    // darkest tone, stacked along t (slice j in rows j * size), one R8 texture whose
-    // mip chain is the pack's levels.
-    function roundHalfEven(x) {
-      var r = Math.round(x);
-      return (Math.abs(x % 1) === 0.5 && r % 2 !== 0) ? r - 1 : r;
-    }
-    function uploadSlices(rec, values) {
-      var size0 = rec.sizes[0], levels = rec.sizes.length, ramp = data.threshold_ramp;
-      // render/surface/tone.py slice_count.
-      var ladder = data.tone_slices, edge = Math.min(gl.getParameter(gl.MAX_TEXTURE_SIZE),
-                                                     ladder.edge);
-      var n = Math.max(ladder.least, Math.min(ladder.most, Math.floor(edge / size0)));
-      var darkest = rec.measured[rec.tones - 1], tex = gl.createTexture();
-      gl.bindTexture(gl.TEXTURE_2D, tex);
-      gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R8, size0, n * size0);
-      gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-      for (var m = 0; m < levels; m++) {
-        var v = values[m], size = rec.sizes[m], count = size * size;
-        var out = new Uint8Array(n * count);
-        for (var j = 0; j < n; j++) {
-          var d = darkest * (j + 1) / n;
-          var centre = d < 0.5 * ramp ? Math.sqrt(2 * ramp * Math.max(d, 0)) : d + 0.5 * ramp;
-          for (var i = 0; i < count; i++) {
-            var on = Math.min(Math.max((centre - v.threshold[i] / 65535) / ramp, 0), 1);
-            var ink = (255 - v.ink[v.stride * i + v.channel]) / 255;
-            out[j * count + i] = roundHalfEven(255 * (1 - on * ink));
-          }
-        }
-        gl.texSubImage2D(gl.TEXTURE_2D, m, 0, 0, size, n * size, gl.RED, gl.UNSIGNED_BYTE, out);
-      }
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels - 1);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
-      return {tex: tex, n: n, darkest: darkest};
-    }
-
     // The previewer's surface quality setting (render/surface/mapping.py): quality
-    // (anisotropic, trilinear, two tone steps, the layers' handover) on a GPU, speed
+    // (anisotropic, trilinear, the layers' handover) on a GPU, speed
     // where WebGL rasterises on the CPU (SwiftShader, llvmpipe).
     var anisoExt = gl.getExtension("EXT_texture_filter_anisotropic");
     var softwareGl = (function () {
@@ -539,13 +545,12 @@
     }
 
     // The sketch program of group k's layer count (k < 0: not surface coordinates).
-    function surfaceDefines(defines, mesh, k, pack) {
+    function surfaceDefines(defines, mesh, k) {
       if (k < 0) return defines;
       var out = Object.assign({}, defines);
       out.SURFACE_UV = 1;
       out.MESH_UV = 0;
       out.SURFACE_LAYERS = mesh.surface.groups[k][0];
-      out.SURFACE_SLICES = defines.TONE_THRESHOLD && pack && pack.slices ? 1 : 0;
       out.SURFACE_QUALITY = surfaceQuality ? 1 : 0;
       out.SURFACE_ANISOTROPIC = surfaceQuality && anisoExt ? 1 : 0;
       return out;
@@ -636,27 +641,13 @@
 
     // Scene._surface_uniforms: TAM tiles per model unit (the model's diameter is 2)
     // and the pack's first hatch angle; the layers' handover width.
-    function surfaceUniforms(info, rec, pack) {
+    function surfaceUniforms(info, rec) {
       var u = info.uniforms, a = (rec.hatch_angle || 0) * RAD;
       if (u.u_uv_scale) gl.uniform1f(u.u_uv_scale, 0.5 * rec.surface_tiles);
       if (u.u_hatch_axis) gl.uniform2f(u.u_hatch_axis, Math.cos(a), Math.sin(a));
       if (u.u_border_soft) gl.uniform1f(u.u_border_soft, data.border_soft);
       if (u.u_stroke_across) gl.uniform2f(u.u_stroke_across, Math.sin(a), Math.cos(a));
       if (u.u_max_anisotropy) gl.uniform1f(u.u_max_anisotropy, data.surface_max_anisotropy || 4);
-      if (pack && pack.slices && u.u_tone_slices) {
-        gl.activeTexture(gl.TEXTURE12);
-        gl.bindTexture(gl.TEXTURE_2D, pack.slices.tex);
-        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER,
-                         surfaceQuality ? gl.LINEAR_MIPMAP_LINEAR : gl.LINEAR_MIPMAP_NEAREST);
-        if (anisoExt) {
-          gl.texParameterf(gl.TEXTURE_2D, anisoExt.TEXTURE_MAX_ANISOTROPY_EXT,
-                           surfaceQuality ? Math.min(16, gl.getParameter(
-                             anisoExt.MAX_TEXTURE_MAX_ANISOTROPY_EXT)) : 1);
-        }
-        gl.uniform1i(u.u_tone_slices, 12);
-        if (u.u_slices) gl.uniform1f(u.u_slices, pack.slices.n);
-        if (u.u_slice_darkness) gl.uniform1f(u.u_slice_darkness, pack.slices.darkest);
-      }
     }
 
     // SurfaceDraw.render: each face once, one draw call per layer count with that
@@ -665,9 +656,9 @@
       var gs = uploadSurface(mesh), rec = data.packs[state.pack];
       var base = sketchDefines(pack, mesh, false, threshold);
       if (mesh.closed) { gl.enable(gl.CULL_FACE); gl.cullFace(gl.BACK); gl.frontFace(gl.CCW); }
-      surfaceUniforms(first, rec, pack);
+      surfaceUniforms(first, rec);
       mesh.surface.groups.forEach(function (group, k) {
-        var info = k === 0 ? first : compile("sketch", surfaceDefines(base, mesh, k, pack));
+        var info = k === 0 ? first : compile("sketch", surfaceDefines(base, mesh, k));
         if (info !== first) copyUniforms(first, info);
         gl.useProgram(info.prog);
         gl.bindVertexArray(surfaceVao(info, gs));
@@ -757,7 +748,7 @@
       var threshold = state.tone === "threshold" && !!pack && !!pack.thresholds;
       if (state.mode === "sketch") {
         info = compile("sketch", surfaceDefines(sketchDefines(pack, mesh, meshUV, threshold),
-                                                mesh, surface ? 0 : -1, pack));
+                                                mesh, surface ? 0 : -1));
       } else {
         info = compile("toon", {PER_PIXEL: state.perPixel ? 1 : 0});
       }
@@ -774,16 +765,26 @@
         var scale = state.strokeScale * (screen ? Math.min(1, state.zoom) : 1);
         // Scene._tam_filter: at scale >= 1 GL samples level 0 everywhere anyway.
         var minFilter = (screen && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
-        var units = [];
+        // The surface quality setting (SketchMaterial.draw): the threshold map on surface
+        // coordinates is read at the nearest level (speed) or trilinearly (quality; the
+        // blend tone's textures always), anisotropically where the GPU offers it.
+        var surfaceThreshold = surface && threshold;
+        if (surfaceThreshold && !surfaceQuality) minFilter = gl.LINEAR_MIPMAP_NEAREST;
+        var units = [], target = threshold ? gl.TEXTURE_2D_ARRAY : gl.TEXTURE_2D;
         (threshold ? [pack.thresholds] : pack.textures).forEach(function (tex, k) {
           gl.activeTexture(gl.TEXTURE0 + k);
-          gl.bindTexture(gl.TEXTURE_2D, tex);
-          gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, minFilter);
+          gl.bindTexture(target, tex);
+          gl.texParameteri(target, gl.TEXTURE_MIN_FILTER, minFilter);
+          if (anisoExt) {
+            gl.texParameterf(target, anisoExt.TEXTURE_MAX_ANISOTROPY_EXT,
+                             surface && surfaceQuality ? Math.min(16, gl.getParameter(
+                               anisoExt.MAX_TEXTURE_MAX_ANISOTROPY_EXT)) : 1);
+          }
           units.push(k);
         });
         if (u.u_tam) gl.uniform1iv(u.u_tam, units);
         if (u.u_thresholds) gl.uniform1i(u.u_thresholds, 0);
-        if (u.u_tam_ramp) gl.uniform1f(u.u_tam_ramp, data.threshold_ramp);
+        if (u.u_tam_max_level) gl.uniform1f(u.u_tam_max_level, pack.levels - 1);
         // tamgen/tone_map.py: the measured tones, made non-decreasing.
         if (u.u_tam_tones) gl.uniform1fv(u.u_tam_tones, toneMap(pack.measured));
         if (u.u_tam_contrast) gl.uniform1f(u.u_tam_contrast, state.contrast);
@@ -966,8 +967,10 @@
     // ------------------------------------------------------------ live content
     // tamgen author hands the page new packs and meshes while it is open.  A live
     // pack record carries its levels as raw arrays instead of PNGs: rec.live.rgb[k][m]
-    // (RGB bytes, rows bottom first) and rec.live.thresholds[m] (16-bit, rows bottom
-    // first) or null; rec.thresholds is truthy when the threshold map is there.
+    // (RGB bytes, rows bottom first) and rec.live.thresholds[m] (the threshold map's
+    // spans, tamgen.threshold.ThresholdMap.spans: 16-bit, tones x rows x columns x
+    // (start, end), rows bottom first) or null; rec.thresholds is truthy when the
+    // threshold map is there.
 
     function uploadLivePack(i, rec) {
       var levels = rec.sizes.length;
@@ -982,13 +985,12 @@
         mipChainSampling(levels);
         return tex;
       });
-      var values = [], live = {tones: rec.tones, sizes: rec.sizes, measured: rec.measured,
-                               thresholds: rec.live.thresholds, rgb: rec.live.rgb};
-      var thresholds = rec.live.thresholds ? uploadThresholds(live, textures, values) : null;
+      var thresholds = rec.live.thresholds ? uploadThresholds(
+        {tones: rec.tones, sizes: rec.sizes, spans: rec.live.thresholds, rgb: rec.live.rgb},
+        textures, null) : null;
       packTextures[i] = {textures: textures, thresholds: thresholds, tones: rec.tones,
                          tile: rec.sizes[0], levels: levels, measured: rec.measured,
-                         surface: rec.surface || null,
-                         slices: thresholds ? uploadSlices(live, values) : null};
+                         surface: rec.surface || null};
       return packTextures[i];
     }
 
@@ -997,7 +999,6 @@
       if (!p) return;
       p.textures.forEach(function (tex) { gl.deleteTexture(tex); });
       if (p.thresholds) gl.deleteTexture(p.thresholds);
-      if (p.slices) gl.deleteTexture(p.slices.tex);
       delete packTextures[i];
     }
 

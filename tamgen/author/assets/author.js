@@ -651,9 +651,8 @@
 
   function startViewer(rec) {
     window.TAMGEN_DATA = {packs: [rec], meshes: [author.firstMesh],
-                          threshold_ramp: schema.threshold_ramp, border_soft: schema.border_soft,
-                          surface_max_anisotropy: schema.surface_max_anisotropy,
-                          tone_slices: schema.tone_slices};
+                          border_soft: schema.border_soft,
+                          surface_max_anisotropy: schema.surface_max_anisotropy};
     var s = document.createElement("script");
     s.src = "asset?name=viewer.js";
     s.onload = function () {
