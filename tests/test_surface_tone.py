@@ -97,6 +97,10 @@ def test_cli_surface_quality_option(tmp_path, capsys):
     assert "surface-quality" in err[-1] and not (tmp_path / "x.png").exists()
 
 
+def surface_entries(cache):
+    return [p for p in cache.data_entries() if p.name.startswith("surface-")]
+
+
 def test_a_cache_entry_is_compact_and_gives_back_the_same_map(tmp_path, monkeypatch):
     """An entry holds each patch's values per vertex once: a few tens of bytes per face
     (the corner arrays took about 130), and a hit rebuilds exactly what was drawn.  The
@@ -109,10 +113,10 @@ def test_a_cache_entry_is_compact_and_gives_back_the_same_map(tmp_path, monkeypa
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     goblet = surface_map("goblet")
     assert goblet.mesh.n_faces == 2944
-    (entry,) = cache.data_entries()
+    (entry,) = surface_entries(cache)     # (the bundled model's own entry aside)
     assert entry.stat().st_size / goblet.mesh.n_faces < 45
     first = surface_map("spring")
-    entry = max(cache.data_entries(), key=lambda p: p.stat().st_mtime_ns)
+    entry = max(surface_entries(cache), key=lambda p: p.stat().st_mtime_ns)
     assert entry.stat().st_size / first.mesh.n_faces < 70
     again = surface_map("spring")
     assert again.from_cache
