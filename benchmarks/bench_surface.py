@@ -6,7 +6,8 @@ Prints one JSON object per line.
   the surface preprocessing's compiled kernels from their cache (compiling
   them first when the cache is empty), timed before any preprocessing.
 * ``preprocess/<mesh>``: direction field + lapped patches (``surface_map``
-  with the cache off) on tori of 10k, 100k and 1M triangles, against the
+  with the cache off; wall and CPU time, the CPU time being what a loaded
+  machine does not stretch) on tori of 10k, 100k and 1M triangles, against the
   baseline of preparing the same mesh for drawing (centring, normals, the
   silhouette edge table) in the same run; ``cache_reuse_s`` is the same call
   answered from the on-disk cache (a private XDG_CACHE_HOME), against the
@@ -64,9 +65,9 @@ def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
     data = resolve_mesh(mesh)
     build_edge_table(data.positions, data.faces)
     baseline = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     smap = surface_map(data, use_cache=False)
-    compute = time.perf_counter() - t0
+    compute, compute_cpu = time.perf_counter() - t0, time.process_time() - c0
     surface_map(data)  # writes the cache entry
     t0 = time.perf_counter()
     again = surface_map(data)
@@ -79,6 +80,7 @@ def bench_preprocess(label: str, n_major: int, n_minor: int) -> dict:
     return {"case": f"preprocess/{label}", "faces": data.n_faces,
             "refined_faces": int(len(smap.mesh.faces)),
             "patches": smap.n_patches, "preprocess_s": round(compute, 3),
+            "preprocess_cpu_s": round(compute_cpu, 3),
             "cache_reuse_s": round(reuse, 3), "baseline_prepare_mesh_s": round(baseline, 3),
             "ratio": round(compute / baseline, 2),
             "baseline_hash_mesh_s": round(hashing, 3),

@@ -215,13 +215,15 @@ def test_bad_input_is_one_line(tmp_path, capsys):
     assert code == 2 and "--tiles" in err
 
 
-def test_flat_mesh_is_exported_with_a_note(tmp_path, capsys):
+def test_flat_mesh_is_exported_without_a_note(tmp_path, capsys):
+    """A plane's curvature says nothing, but it is a surface: its field is the model's
+    axes (one smooth field, issue 23), not the 'cannot be estimated' fallback."""
     flat = tmp_path / "plane.obj"
     plane().export(flat)
     out = tmp_path / "plane.glb"
     code, _, err = run(["export", "pencil", "-f", "gltf", "--mesh", flat, "-o", out], capsys)
     assert code == 0, err
-    assert "cannot be estimated" in err and "fixed direction" in err
+    assert "cannot be estimated" not in err
     doc, _ = read_glb(out.read_bytes())
-    assert doc["extensions"][EXTENSION]["surface"]["estimated"] is False
+    assert doc["extensions"][EXTENSION]["surface"]["estimated"] is True
     json.dumps(doc)  # plain JSON all through

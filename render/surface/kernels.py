@@ -9,6 +9,10 @@ or (F, 3, C) temporaries for what is a few dozen flops per face:
 * :func:`face_layer_scores`: every face's candidate patch per colour and its
   weight there (about 4 s at 1M faces in numpy).
 
+And one of the draw's: :func:`dedup_rows`, the corners that share a vertex
+(hashed rows in one pass; numpy's hash, sort and row check took 9 s of a
+million-face mesh's warm render).
+
 Compiled for fixed signatures on first import and cached under
 ``$XDG_CACHE_HOME/tamgen/kernels`` by :mod:`tamgen.jit`; sequential loops in
 a fixed order and no fastmath, so the same mesh gives the same bits.
@@ -228,6 +232,43 @@ def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, fperp, face_gu, fa
                             + grad[f, k, 2] * grad[f, m, 2]) * w
 
 
+def _dedup_rows(bits, inverse, first):
+    """Distinct rows of ``bits`` (n, k) in order of first appearance: ``first[:m]`` the
+    row standing for each, ``inverse`` every row's index among them; returns m.
+    Open addressing on a 64-bit FNV-1a hash of the row, rows compared word by word."""
+    n, k = bits.shape
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    mask = np.uint64(size - 1)
+    table = np.full(size, -1, np.int64)
+    count = 0
+    for i in range(n):
+        h = np.uint64(14695981039346656037)
+        for j in range(k):
+            h = (h ^ np.uint64(bits[i, j])) * np.uint64(1099511628211)
+        slot = np.int64(h & mask)
+        while True:
+            r = table[slot]
+            if r < 0:
+                table[slot] = count
+                first[count] = i
+                inverse[i] = count
+                count += 1
+                break
+            row = first[r]
+            same = True
+            for j in range(k):
+                if bits[row, j] != bits[i, j]:
+                    same = False
+                    break
+            if same:
+                inverse[i] = r
+                break
+            slot = (slot + 1) & (size - 1)
+    return count
+
+
 _F2 = "float64[:, ::1]"
 _I2 = "int64[:, ::1]"
 _F3 = "float64[:, :, ::1]"
@@ -240,6 +281,7 @@ _KERNELS = {
                                 f"{_F2}, {_F2}, int64, "
                                 "int64[::1], int64[::1], float64[::1], float64[:, ::1], "
                                 f"float64[::1], float64[::1], {_F2})"),
+    "_dedup_kernel": (_dedup_rows, "int64(uint32[:, ::1], int64[::1], int64[::1])"),
     "_layer_kernel": (_layer_scores, f"void({_F2}, {_I2}, {_I2}, float64, {_I2}, "
                                      f"float64[:, :, ::1], {_F2})"),
 }
@@ -391,4 +433,14 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
     return rows, cols, vals, rhs, mass
 
 
-__all__ = ["curvature_tensors", "face_layer_scores", "fit_terms"]
+def dedup_rows(bits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a uint32 (n, k) array, in order of first appearance: (the
+    index of the row standing for each (m,), every row's index among them (n,))."""
+    b = _input(bits, np.uint32)
+    inverse = np.empty(len(b), np.int64)
+    first = np.empty(len(b), np.int64)
+    m = _dedup_kernel(b, inverse, first)  # noqa: F821 (compiled by _load)
+    return first[:m].copy(), inverse
+
+
+__all__ = ["curvature_tensors", "dedup_rows", "face_layer_scores", "fit_terms"]

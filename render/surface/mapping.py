@@ -455,17 +455,29 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
 _HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
 
 
+# Rows from which the compiled pass is worth loading numba for (about a second).
+_COMPILED_DEDUP_ROWS = 300_000
+
+
 def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The distinct rows of a float32 (n, k) array and each row's index among them.
 
     As ``np.unique(rows, axis=0, return_inverse=True)`` up to the order of the
-    distinct rows (first appearance within equal hashes, a fixed order): rows are
-    grouped by a 64-bit hash of their bits, sorted as one integer column, and the
-    grouping is checked row by row (np.unique sorts the rows themselves: 36 s for a
-    million-face mesh's 3M corners against about 2 s).  -0.0 and 0.0 are one value.
+    distinct rows (a fixed order: first appearance for big arrays, within equal
+    hashes for small ones); -0.0 and 0.0 are one value.  Big arrays (a million-face
+    mesh's 3M corners) go through one compiled hashing pass
+    (:func:`tamgen.render.surface.kernels.dedup_rows`: under a second, against 9 s
+    for the numpy hash, sort and row check below, and 36 s for np.unique, which
+    sorts the rows themselves); small ones stay in numpy, so that a warm render of
+    a small mesh does not load numba.
     """
     data = np.ascontiguousarray(rows, np.float32) + np.float32(0.0)   # -0 is 0
     bits = data.view(np.uint32)
+    if len(data) >= _COMPILED_DEDUP_ROWS:
+        from .kernels import dedup_rows
+
+        first, inverse = dedup_rows(bits)
+        return data[first], inverse
     h = np.zeros(len(data), np.uint64)
     with np.errstate(over="ignore"):
         for j in range(bits.shape[1]):
