@@ -311,3 +311,21 @@ def test_no_pinholes_in_a_closed_surface_frame(scene, model, monkeypatch):
     finally:
         scene.background = None
         scene.rotation = (20.0, 15.0)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_shared_corners_are_found_exactly_on_both_paths(compiled, monkeypatch):
+    """unique_rows (the draw's shared vertices): every row maps back to itself bit for bit
+    (with -0.0 and 0.0 one value), and the distinct rows are exactly np.unique's, on the
+    numpy path and on the compiled one big meshes take."""
+    from tamgen.render.surface import mapping
+
+    rng = np.random.default_rng(3)
+    base = rng.standard_normal((5000, 7)).astype(np.float32)
+    rows = base[rng.integers(0, len(base), 20000)]
+    rows[:50, 0], rows[50:100, 0] = -0.0, 0.0
+    monkeypatch.setattr(mapping, "_COMPILED_DEDUP_ROWS", 1 if compiled else 10**9)
+    unique, inverse = mapping.unique_rows(rows)
+    same = rows + np.float32(0.0)
+    assert unique[inverse].view(np.uint32).tobytes() == same.view(np.uint32).tobytes()
+    assert len(unique) == len(np.unique(same, axis=0))
