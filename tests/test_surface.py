@@ -152,6 +152,34 @@ def test_plane_coordinates_follow_the_direction_at_unit_scale():
     assert smap.n_patches > 3                                   # lapped, not one chart
 
 
+def border_mismatch(smap) -> np.ndarray:
+    """At face corners on a border between two patches (both within 0.01 of the
+    nearest), how far apart the two patches' charts put the corner (model units)."""
+    uv, patch, dist = smap.uv, smap.patch, smap.distance
+    both = (patch[:, 0] != patch[:, 1])[:, None] & (dist[:, :, 0] < 0.01) & \
+        (dist[:, :, 1] < 0.01)
+    return np.linalg.norm(uv[:, :, 0] - uv[:, :, 1], axis=-1)[both]
+
+
+@pytest.mark.parametrize("model", ["plane", "goblet"])
+def test_strokes_run_on_across_patch_borders(model):
+    """A border cuts no stroke where the charts can agree: on a plane the two charts
+    meeting at a border give every corner there the same coordinates (they were
+    offset at random, and every stroke stopped and restarted shifted there); on the
+    goblet, whose charts differ by their distortion, most border corners are within
+    a pixel (about 0.003 model units at zoom 1)."""
+    from tamgen.render.surface.mapping import surface_map
+
+    smap = surface_map(plane(40) if model == "plane" else model, use_cache=False)
+    off = border_mismatch(smap)
+    assert len(off) > 10
+    if model == "plane":
+        assert off.max() < 1e-3, off.max()
+    else:
+        assert np.median(off) < 0.02 and np.mean(off < 0.003) > 0.15, \
+            (np.median(off), np.mean(off < 0.003))
+
+
 @pytest.mark.parametrize("which", ["two faces", "messy scan", "spring"])
 def test_coordinates_cover_awkward_meshes(which):
     import trimesh

@@ -368,11 +368,87 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     u_colour = colour[u_patch]
     mine = cand_p[u_vert, u_colour] == u_patch
     unknown_distance = np.where(mine, np.minimum(rel[u_vert, u_colour], far), far)
+    sign, shift = _align_patches(u_patch, u_vert, unknown_uv, unknown_distance, n_patches)
+    unknown_uv = sign[u_patch, None] * unknown_uv + shift[u_patch]
+    uv = sign[layer_patch][:, None, :, None] * uv + shift[layer_patch][:, None, :, :]
     tick(1)
     return LappedCoordinates(uv=uv.astype(np.float32), distance=layer_rel.astype(np.float32),
                              patch=layer_patch.astype(np.int32), n_patches=n_patches,
                              unknown_key=unknown_key, unknown_uv=unknown_uv.astype(np.float32),
                              unknown_distance=unknown_distance.astype(np.float32))
+
+
+def _align_patches(u_patch: np.ndarray, u_vert: np.ndarray, u_uv: np.ndarray,
+                   u_distance: np.ndarray, n_patches: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per patch a sign (P,) and a shift (P, 2) that line its chart up with its neighbours'.
+
+    A border between two patches whose charts are offset at random cuts every
+    stroke it crosses: the strokes stop and restart shifted, a jagged line
+    across the hatching (the face-on quad's strokes were cut into pieces 0.77x
+    as long as screen hatching's).  Where two patches overlap their charts
+    differ by little more than a translation (and, the field having no sign,
+    perhaps a half turn), so each patch takes the half turn and the shift that
+    make its chart equal its neighbour's along their border (the overlap's
+    vertices, weighted towards where the two are equally near), patch after
+    patch along a spanning tree of the heaviest borders: strokes run on across
+    them.  A border off the tree (around a loop of patches) keeps a mismatch,
+    as a cylinder's chart must somewhere.  The first patch of each connected
+    piece keeps its random offset.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+
+    sign = np.ones(n_patches)
+    shift = np.zeros((n_patches, 2))
+    order = np.argsort(u_vert, kind="stable")
+    pairs_a, pairs_b = [], []
+    for step in range(1, int(np.bincount(u_vert).max(initial=1))):
+        i, j = order[:-step], order[step:]
+        same = u_vert[i] == u_vert[j]
+        pairs_a.append(i[same])
+        pairs_b.append(j[same])
+    if not pairs_a or sum(len(a) for a in pairs_a) == 0:
+        return sign, shift
+    ia, ib = np.concatenate(pairs_a), np.concatenate(pairs_b)
+    swap = u_patch[ia] > u_patch[ib]
+    ia, ib = np.where(swap, ib, ia), np.where(swap, ia, ib)
+    pa, pb = u_patch[ia], u_patch[ib]
+    w = np.exp(-(u_distance[ia] + u_distance[ib]) / BLEND_WIDTH).astype(np.float64)
+    edge, inverse = np.unique(pa * n_patches + pb, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    ea, eb = edge // n_patches, edge % n_patches
+    total = np.bincount(inverse, weights=w, minlength=len(edge))
+    ua, ub = u_uv[ia].astype(np.float64), u_uv[ib].astype(np.float64)
+    mean_a = np.stack([np.bincount(inverse, weights=w * ua[:, k], minlength=len(edge))
+                       for k in range(2)], axis=1) / total[:, None]
+    mean_b = np.stack([np.bincount(inverse, weights=w * ub[:, k], minlength=len(edge))
+                       for k in range(2)], axis=1) / total[:, None]
+    corr = np.bincount(inverse, weights=w * np.einsum("ij,ij->i", ua, ub),
+                       minlength=len(edge)) - total * np.einsum("ij,ij->i", mean_a, mean_b)
+    count = np.bincount(inverse, minlength=len(edge))
+    # A half turn only where the overlap spans enough vertices to say so.
+    flip = (corr < 0.0) & (count >= 3)
+    # The heaviest borders first: a minimum spanning tree of 1 / weight.
+    graph = coo_matrix((1.0 / np.maximum(total, 1e-300), (ea, eb)),
+                       shape=(n_patches, n_patches)).tocsr()
+    tree = minimum_spanning_tree(graph)
+    tree = (tree + tree.T).tocsr()
+    lookup = {int(k): e for e, k in enumerate(edge.tolist())}
+    seen = np.zeros(n_patches, bool)
+    for root in range(n_patches):
+        if seen[root]:
+            continue
+        visit, parent = breadth_first_order(tree, root, directed=False,
+                                            return_predecessors=True)
+        seen[visit] = True
+        for b in visit[1:].tolist():
+            a = int(parent[b])
+            e = lookup[min(a, b) * n_patches + max(a, b)]
+            own, other = (mean_b[e], mean_a[e]) if b == eb[e] else (mean_a[e], mean_b[e])
+            sign[b] = -sign[a] if flip[e] else sign[a]
+            # sign[b] * own + shift[b] = sign[a] * other + shift[a]
+            shift[b] = sign[a] * other + shift[a] - sign[b] * own
+    return sign, shift
 
 
 def _own_fan(normals: np.ndarray, faces: np.ndarray, face_normals: np.ndarray) -> np.ndarray:

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "19"
+SURFACE_VERSION = "20"
 # Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
 # 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
 # and 0.1 on curved ones): a face still meets at most the three patches it
