@@ -18,8 +18,8 @@ tangent plane, at one uniform scale (one unit of uv = one model unit), i.e.
 ``sum_f w_f area_f (|grad u - d_f|^2 + |grad v - n_f x d_f|^2)`` is minimised
 (``w_f`` how much the face's corners agree on the field's direction),
 lightly pinned to the seed's tangent-plane projection so each patch keeps
-its place.  Every patch gets a random offset, so the tile's repeats never
-line up into a lattice.
+its place.  Each chart is then turned and shifted to equal its neighbours'
+along their borders (:func:`_align_patches`), so strokes run on across them.
 
 Patches overlap where they meet: every face carries three layers (three
 patches meet at a patch corner), with each one's distance at each corner
