@@ -22,6 +22,7 @@ from ..errors import RenderError
 from ..gl.programs import build_program, set_uniform
 from ..gl.units import BASE_COLOR_UNIT, TAM_UNIT0
 from ..surface.direction_field import direction_setting
+from ..surface.mapping import SURFACE_QUALITIES
 from .base import Frame, Material, unit_rgb
 from .textures import PackTextures, upload_pack, upload_thresholds
 
@@ -72,6 +73,14 @@ class SketchMaterial(Material):
     tiles : float or None
         Surface UVs: TAM tiles across the model's bounding-sphere diameter;
         None makes one texel about one pixel at zoom 1 and 1024x768.
+    surface_quality : {"auto", "speed", "quality"}
+        Surface UVs: ``quality`` filters surfaces seen at a grazing angle
+        anisotropically (16x) and blends the two nearest steps of the threshold
+        tone; ``speed`` reads the level the strokes' width asks for, point-sampled
+        along them, and the nearer step.  ``auto`` (the default) is ``quality``
+        on a GPU and ``speed`` on a software rasteriser such as llvmpipe, where
+        ``quality`` costs about twice the frame (see
+        :func:`tamgen.render.surface.mapping.resolve_quality`).
     """
 
     name = "sketch"
@@ -85,11 +94,13 @@ class SketchMaterial(Material):
     uv_repeat = settings.number(0.0, low_open=True)
     direction = settings.Checked(direction_setting)
     tiles = settings.number(0.0, low_open=True, optional=True)
+    surface_quality = settings.choice(SURFACE_QUALITIES)
 
     def __init__(self, pack: Pack | str | os.PathLike | None = None, *, uv: str = "screen",
                  tone: str = DEFAULT_TONE, contrast: float = 1.0, texture_tone: bool = True,
                  per_pixel: bool = False, stroke_scale: float = 1.0, uv_repeat: float = 4.0,
-                 direction: Any = "curvature", tiles: float | None = None) -> None:
+                 direction: Any = "curvature", tiles: float | None = None,
+                 surface_quality: str = "auto") -> None:
         self.uv = uv
         self.tone = tone
         self.contrast = contrast
@@ -99,6 +110,7 @@ class SketchMaterial(Material):
         self.uv_repeat = uv_repeat
         self.direction = direction
         self.tiles = tiles
+        self.surface_quality = surface_quality
         self._pack: Pack | None = None
         self._tones: tuple[float, ...] = ()
         self._textures: PackTextures | None = None
@@ -205,17 +217,21 @@ class SketchMaterial(Material):
         two_sided = frame.two_sided
         exact = self.threshold_reads_one_texel(frame.width, frame.height, frame.zoom)
         n_tones = self._textures.n_tones
+        quality = self._surface_quality(frame.ctx) if surface_uv else None
         key = ("sketch", n_tones, bool(self.per_pixel), mesh_uv, self.tone, modulate,
-               surface_uv, two_sided, exact)
+               surface_uv, two_sided, exact, quality)
         if key not in frame.programs:
             defines = {"TAM_TONES": n_tones, "PER_PIXEL": int(bool(self.per_pixel)),
                        "MESH_UV": int(mesh_uv), "TONE_THRESHOLD": int(self.tone == "threshold"),
                        "MODULATE": modulate, "SURFACE_UV": int(surface_uv),
                        "TWO_SIDED": int(two_sided), "THRESHOLD_EXACT": int(exact)}
             if surface_uv:
-                from ..surface.mapping import surface_programs
+                from ..surface.mapping import surface_anisotropy, surface_programs
 
-                frame.programs[key] = surface_programs(frame.ctx, defines)
+                aniso = surface_anisotropy(frame.ctx, self.surface_quality) > 1.0
+                frame.programs[key] = surface_programs(
+                    frame.ctx, defines, quality=quality,
+                    anisotropic=aniso)
             else:
                 frame.programs[key] = build_program(frame.ctx, "sketch", defines)
         return frame.programs[key]
@@ -227,8 +243,9 @@ class SketchMaterial(Material):
         assert tex is not None
         scale = float(self.stroke_scale) * self.depth_scale(frame.zoom)
         filt = self.tam_filter(scale, frame.width, frame.height)
-        # Surfaces seen at a grazing angle are sampled anisotropically.
-        aniso = surface_anisotropy(frame.ctx) if self.uv == "surface" else 1.0
+        # Surfaces seen at a grazing angle are sampled anisotropically (in the quality setting).
+        aniso = surface_anisotropy(frame.ctx, self.surface_quality) \
+            if self.uv == "surface" else 1.0
         tone_map = ToneMap(self._tones, float(self.contrast))
         for name, value in tone_map.uniforms().items():
             set_uniform(program, name, value)
@@ -237,8 +254,16 @@ class SketchMaterial(Material):
             set_uniform(program, "u_base_color", BASE_COLOR_UNIT)
         if self.tone == "threshold":
             thresholds = self._threshold_texture(frame.ctx)
-            if thresholds.filter != filt:
-                thresholds.filter = filt
+            if self.uv == "surface":
+                # The quality setting: trilinear, or the nearest level (speed); the blend
+                # tone's textures stay trilinear (its fetches are per tone texture anyway).
+                from ..surface.mapping import surface_filter
+
+                tfilt = surface_filter(self.surface_quality, frame.ctx)
+            else:
+                tfilt = filt
+            if thresholds.filter != tfilt:
+                thresholds.filter = tfilt
             if thresholds.anisotropy != aniso:
                 thresholds.anisotropy = aniso
             thresholds.use(location=TAM_UNIT0)
@@ -273,6 +298,11 @@ class SketchMaterial(Material):
             return
         assert self._surface is not None, "the scene makes the surface map before drawing"
         self._surface.render(program)
+
+    def _surface_quality(self, ctx: moderngl.Context) -> str:
+        from ..surface.mapping import resolve_quality
+
+        return resolve_quality(self.surface_quality, ctx)
 
     def _surface_uniforms(self, program: Any, tile_px: int) -> None:
         from ..surface.lapped import BLEND_WIDTH

@@ -4,9 +4,11 @@ A mesh's direction field (:mod:`.direction_field`: curvature directions
 smoothed as a cross field, or a fixed direction) and its lapped-texture
 patches (:mod:`.lapped`), computed once per mesh and parameters and cached on
 disk (:mod:`.mapping`, ``surface_map``); the sparse solves both use
-(:mod:`.sparse_solve`), the compiled per-face loops (:mod:`.kernels`) and the
-patch borders' fray (:mod:`.layers`).  :class:`~.mapping.SurfaceDraw` holds
-the GPU buffers the sketch shader's surface path reads.
+(:mod:`.sparse_solve`), the compiled per-face loops (:mod:`.kernels`), the
+patch borders' fray (:mod:`.layers`) and the cache entry's compact form
+(:mod:`.store`).  :class:`~.mapping.SurfaceDraw` holds the GPU buffers the
+sketch shader's surface path reads, and :mod:`.tone` the threshold tone drawn
+ahead for it.
 
 ::
 

@@ -9,6 +9,10 @@ or (F, 3, C) temporaries for what is a few dozen flops per face:
 * :func:`face_layer_scores`: every face's candidate patch per colour and its
   weight there (about 4 s at 1M faces in numpy).
 
+And one of the draw's: :func:`dedup_rows`, the corners that share a vertex
+(hashed rows in one pass; numpy's hash, sort and row check took 9 s of a
+million-face mesh's warm render).
+
 Compiled for fixed signatures on first import and cached under
 ``$XDG_CACHE_HOME/tamgen/kernels`` by :mod:`tamgen.jit`; sequential loops in
 a fixed order and no fastmath, so the same mesh gives the same bits.
@@ -177,7 +181,7 @@ def _layer_scores(rel, cand_p, faces, blend2, q_out, r_out, score_out):
 
 def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, fperp, face_gu, face_gv, grad,
                weight, cand_p, cand_turn, colour, directions, perpendicular, seed_dir,
-               symmetry, rows, cols, vals, rhs, mass, area):
+               symmetry, rows, cols, vals, rhs, mass, area, corner_weight):
     """Every (face, patch) pair's share of its patch's normal equations."""
     for p in range(pair_face.shape[0]):
         f = pair_face[p]
@@ -188,7 +192,7 @@ def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, fperp, face_gu, fa
         across = 0.0
         for k in range(3):
             v = faces[f, k]
-            if cand_p[v, c] == q:
+            if cand_p[v, c] == q and corner_weight[f, k] > 0.0:
                 t = cand_turn[v, c]
                 cos_t = 1.0 if t == 0 else (-1.0 if t == 2 else 0.0)
                 sin_t = 1.0 if t == 1 else (-1.0 if t == 3 else 0.0)
@@ -228,6 +232,43 @@ def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, fperp, face_gu, fa
                             + grad[f, k, 2] * grad[f, m, 2]) * w
 
 
+def _dedup_rows(bits, inverse, first):
+    """Distinct rows of ``bits`` (n, k) in order of first appearance: ``first[:m]`` the
+    row standing for each, ``inverse`` every row's index among them; returns m.
+    Open addressing on a 64-bit FNV-1a hash of the row, rows compared word by word."""
+    n, k = bits.shape
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    mask = np.uint64(size - 1)
+    table = np.full(size, -1, np.int64)
+    count = 0
+    for i in range(n):
+        h = np.uint64(14695981039346656037)
+        for j in range(k):
+            h = (h ^ np.uint64(bits[i, j])) * np.uint64(1099511628211)
+        slot = np.int64(h & mask)
+        while True:
+            r = table[slot]
+            if r < 0:
+                table[slot] = count
+                first[count] = i
+                inverse[i] = count
+                count += 1
+                break
+            row = first[r]
+            same = True
+            for j in range(k):
+                if bits[row, j] != bits[i, j]:
+                    same = False
+                    break
+            if same:
+                inverse[i] = r
+                break
+            slot = (slot + 1) & (size - 1)
+    return count
+
+
 _F2 = "float64[:, ::1]"
 _I2 = "int64[:, ::1]"
 _F3 = "float64[:, :, ::1]"
@@ -239,7 +280,8 @@ _KERNELS = {
                                 f"float64[::1], int64[:, ::1], {_I2}, int64[::1], {_F2}, "
                                 f"{_F2}, {_F2}, int64, "
                                 "int64[::1], int64[::1], float64[::1], float64[:, ::1], "
-                                "float64[::1], float64[::1])"),
+                                f"float64[::1], float64[::1], {_F2})"),
+    "_dedup_kernel": (_dedup_rows, "int64(uint32[:, ::1], int64[::1], int64[::1])"),
     "_layer_kernel": (_layer_scores, f"void({_F2}, {_I2}, {_I2}, float64, {_I2}, "
                                      f"float64[:, :, ::1], {_F2})"),
 }
@@ -322,7 +364,8 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
               unk_index: np.ndarray, n_unk: int, fdir: np.ndarray, fperp: np.ndarray,
               grad: np.ndarray, face_gu: np.ndarray, face_gv: np.ndarray, weight: np.ndarray,
               area: np.ndarray, orientation: tuple, directions: np.ndarray,
-              perpendicular: np.ndarray, seed_dir: np.ndarray, symmetry: int = 2
+              perpendicular: np.ndarray, seed_dir: np.ndarray, symmetry: int = 2,
+              corner_weight: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The patch fit's normal equations, pair by pair (see :func:`.lapped._fit_patches`).
 
@@ -354,6 +397,9 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
         The field at each patch's seed (the arm where no corner has a path).
     symmetry : int
         2: the face's field is only flipped; 4: it may be turned a quarter turn.
+    corner_weight : ndarray (F, 3), optional
+        0 for a corner whose field says nothing about its face (a crease corner
+        whose normal is from the fan on the crease's other side), else 1.
 
     Returns
     -------
@@ -372,6 +418,8 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
     vals = np.empty(9 * n_pair)
     rhs = np.zeros((n_unk, 2))
     mass = np.zeros(n_unk)
+    if corner_weight is None:
+        corner_weight = np.ones((len(faces), 3))
     _fit_kernel(_input(pair_face, np.int64), _input(pair_patch, np.int64),  # noqa: F821
                 _input(faces, np.int64), _input(unk_index, np.int64), _input(fdir, np.float64),
                 _input(fperp, np.float64), _input(face_gu, np.float64),
@@ -380,8 +428,19 @@ def fit_terms(pair_face: np.ndarray, pair_patch: np.ndarray, faces: np.ndarray,
                 _input(cand_turn, np.int64), _input(colour, np.int64),
                 _input(directions, np.float64), _input(perpendicular, np.float64),
                 _input(seed_dir, np.float64), int(symmetry),
-                rows, cols, vals, rhs, mass, _input(area, np.float64))
+                rows, cols, vals, rhs, mass, _input(area, np.float64),
+                _input(corner_weight, np.float64))
     return rows, cols, vals, rhs, mass
 
 
-__all__ = ["curvature_tensors", "face_layer_scores", "fit_terms"]
+def dedup_rows(bits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a uint32 (n, k) array, in order of first appearance: (the
+    index of the row standing for each (m,), every row's index among them (n,))."""
+    b = _input(bits, np.uint32)
+    inverse = np.empty(len(b), np.int64)
+    first = np.empty(len(b), np.int64)
+    m = _dedup_kernel(b, inverse, first)  # noqa: F821 (compiled by _load)
+    return first[:m].copy(), inverse
+
+
+__all__ = ["curvature_tensors", "dedup_rows", "face_layer_scores", "fit_terms"]

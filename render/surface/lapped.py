@@ -18,8 +18,8 @@ tangent plane, at one uniform scale (one unit of uv = one model unit), i.e.
 ``sum_f w_f area_f (|grad u - d_f|^2 + |grad v - n_f x d_f|^2)`` is minimised
 (``w_f`` how much the face's corners agree on the field's direction),
 lightly pinned to the seed's tangent-plane projection so each patch keeps
-its place.  Every patch gets a random offset, so the tile's repeats never
-line up into a lattice.
+its place.  Each chart is then turned and shifted to equal its neighbours'
+along their borders (:func:`_align_patches`), so strokes run on across them.
 
 Patches overlap where they meet: every face carries three layers (three
 patches meet at a patch corner), with each one's distance at each corner
@@ -45,13 +45,25 @@ import numpy as np
 from .direction_field import edge_list, face_geometry, mean_edge_length
 from .sparse_solve import Multigrid, conjugate_gradient
 
-PATCH_RADIUS = 0.4       # model units (the mesh fills the unit sphere)
+# Patch radius on flat and gently curved parts, model units (the mesh fills the
+# unit sphere).  A patch's chart is exact where the surface is flat and the field
+# constant, and a patch border cuts every stroke it crosses, so patches are as
+# large as the charts allow: 0.8 cut the face-on quad's strokes half as often as
+# 0.4 (mean skeleton piece 0.62x -> 0.97x of screen-space hatching's, blend tone).
+PATCH_RADIUS = 0.8
+# Patch radius where the surface curves strongly (distances are stretched by
+# 1 + PATCH_RADIUS * curvature, at most PATCH_RADIUS / MIN_PATCH_RADIUS): small
+# enough that a patch never wraps around a thin tube (the spring's), whose
+# chart would fold.
+MIN_PATCH_RADIUS = 0.1
 BLEND_WIDTH = 0.025       # half-width of the soft border, model units
 _SPLOTCH = 0.12           # amplitude of the border's wobble, in patch radii
-_CURVE_STRETCH = 4.0      # most a curved region's distances are stretched
 _PIN = 1.0                # weight of the pin to the seed frame (1 / model units^2)
 LAYERS = 3                # patches blended per face (three meet at a patch corner)
 _TURN_COST = 2.0          # patch radii of distance per right angle the field turns
+_CREASE_COST = 4.0        # patch radii of distance to cross a crease
+_CREASE_COS = float(np.cos(np.radians(30.0)))  # normals turning more: a crease (30 deg,
+                                               # the previewer's default smooth angle)
 _AGREE_POWER = 2.0        # face weight in the fit: (corner agreement) ** this
 _SPREAD = 2.0            # later seeds: one per cell of twice the spacing the first ones cover
 _COVER = 1.5             # every vertex is within this many radii of a seed (stretched metric)
@@ -75,17 +87,33 @@ class LappedCoordinates:
     patch : ndarray, int32 (F, L)
         The patch of each layer (an unused layer repeats layer 0's).
     n_patches : int
+    unknown_key : ndarray, int64 (U,)
+        The fit's unknowns, sorted: ``patch * V + vertex`` (one per patch and vertex
+        it covers; ``uv`` and ``distance`` hold their values at every face corner).
+    unknown_uv : ndarray, float32 (U, 2)
+    unknown_distance : ndarray, float32 (U,)
+        The patch's distance at the vertex beyond the vertex's nearest patch (capped
+        as ``distance``); a layer that repeats another's patch, or a face corner on a
+        crease, may hold another value (see :mod:`render.surface.store`).
     """
 
     uv: np.ndarray
     distance: np.ndarray
     patch: np.ndarray
     n_patches: int
+    unknown_key: np.ndarray | None = None
+    unknown_uv: np.ndarray | None = None
+    unknown_distance: np.ndarray | None = None
+
+
+def curve_stretch(radius: float = PATCH_RADIUS) -> float:
+    """The most a curved region's distances are stretched, for patches of ``radius``."""
+    return max(1.0, float(radius) / MIN_PATCH_RADIUS)
 
 
 def _vertex_graph(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
                   stretch: np.ndarray, directions: np.ndarray, turn_cost: float,
-                  edges: np.ndarray | None = None):
+                  edges: np.ndarray | None = None, crease_cost: float = 0.0):
     """The mesh's edge graph, lengths stretched where the surface curves strongly and
     lengthened by ``turn_cost`` per right angle the direction field turns along an edge.
 
@@ -106,6 +134,10 @@ def _vertex_graph(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
     norm = np.linalg.norm(directions[i], axis=1) * np.linalg.norm(d_j, axis=1)
     cos = np.abs(np.einsum("ij,ij->i", directions[i], d_j)) / np.maximum(norm, 1e-30)
     length = length + turn_cost * np.arccos(np.clip(cos, 0.0, 1.0)) / (0.5 * np.pi)
+    # A crease (the normals turn by more than the smooth angle along the edge) is a
+    # wall: a patch folded over a box's edge, or around its corner, has no flat chart.
+    crease = np.einsum("ij,ij->i", normals[i], normals[j]) < _CREASE_COS
+    length = length + np.where(crease, crease_cost, 0.0)
     # csgraph drops explicit zeros: zero-length edges still connect.
     length = np.maximum(length, 1e-9)
     n = len(positions)
@@ -249,11 +281,11 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     used = np.zeros(n_vert, dtype=bool)
     used[fcs.ravel()] = True
     kappa = np.where(np.isfinite(curvature), curvature, 0.0)
-    stretch = np.minimum(1.0 + radius * kappa, _CURVE_STRETCH)
+    stretch = np.minimum(1.0 + radius * kappa, curve_stretch(radius))
     # A patch should not span a large turn of the field: its one chart cannot
     # follow it without distorting the texture.
     graph, edges = _vertex_graph(pos, nrm, fcs, stretch, np.asarray(directions, np.float64),
-                                 _TURN_COST * radius, edges)
+                                 _TURN_COST * radius, edges, _CREASE_COST * radius)
     seeds = _grow_seeds(graph, pos, varea, rng, radius, used)
     n_patches = len(seeds)
     tick(1)
@@ -305,6 +337,7 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
     from .kernels import face_layer_scores
 
     q, r_q, score = face_layer_scores(rel, cand_p, fcs, BLEND_WIDTH)   # (F, C), (F, 3, C)
+    _crease_layers(rel, cand_p, fcs, _own_fan(nrm, fcs, fnormal), q, r_q, score)
     n_layers = min(LAYERS, n_colours)
     chosen = np.argsort(-score, axis=1, kind="stable")[:, :n_layers]     # (F, L)
     rows = np.arange(n_face)[:, None]
@@ -327,11 +360,137 @@ def lapped_coordinates(positions: np.ndarray, normals: np.ndarray, faces: np.nda
         layer_rel = np.concatenate([layer_rel, np.full((n_face, 3, pad), far)], 2)
     tick(1)
 
-    uv = _fit_patches(pos, nrm, fcs, fnormal, farea, directions, seeds, layer_patch, rng,
-                      (cand_p, cand_turn, colour), mean_edge_length(pos, edges), symmetry)
+    uv, unknown_key, unknown_uv = _fit_patches(
+        pos, nrm, fcs, fnormal, farea, directions, seeds, layer_patch, rng,
+        (cand_p, cand_turn, colour), mean_edge_length(pos, edges), symmetry)
+    # Each unknown's distance: its patch's at its vertex, beyond the vertex's nearest.
+    u_patch, u_vert = unknown_key // n_vert, unknown_key % n_vert
+    u_colour = colour[u_patch]
+    mine = cand_p[u_vert, u_colour] == u_patch
+    unknown_distance = np.where(mine, np.minimum(rel[u_vert, u_colour], far), far)
+    sign, shift = _align_patches(u_patch, u_vert, unknown_uv, unknown_distance, n_patches)
+    unknown_uv = sign[u_patch, None] * unknown_uv + shift[u_patch]
+    uv = sign[layer_patch][:, None, :, None] * uv + shift[layer_patch][:, None, :, :]
     tick(1)
     return LappedCoordinates(uv=uv.astype(np.float32), distance=layer_rel.astype(np.float32),
-                             patch=layer_patch.astype(np.int32), n_patches=n_patches)
+                             patch=layer_patch.astype(np.int32), n_patches=n_patches,
+                             unknown_key=unknown_key, unknown_uv=unknown_uv.astype(np.float32),
+                             unknown_distance=unknown_distance.astype(np.float32))
+
+
+def _align_patches(u_patch: np.ndarray, u_vert: np.ndarray, u_uv: np.ndarray,
+                   u_distance: np.ndarray, n_patches: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per patch a sign (P,) and a shift (P, 2) that line its chart up with its neighbours'.
+
+    A border between two patches whose charts are offset at random cuts every
+    stroke it crosses: the strokes stop and restart shifted, a jagged line
+    across the hatching (the face-on quad's strokes were cut into pieces 0.77x
+    as long as screen hatching's).  Where two patches overlap their charts
+    differ by little more than a translation (and, the field having no sign,
+    perhaps a half turn), so each patch takes the half turn and the shift that
+    make its chart equal its neighbour's along their border (the overlap's
+    vertices, weighted towards where the two are equally near), patch after
+    patch along a spanning tree of the heaviest borders: strokes run on across
+    them.  A border off the tree (around a loop of patches) keeps a mismatch,
+    as a cylinder's chart must somewhere.  The first patch of each connected
+    piece keeps its random offset.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+
+    sign = np.ones(n_patches)
+    shift = np.zeros((n_patches, 2))
+    order = np.argsort(u_vert, kind="stable")
+    pairs_a, pairs_b = [], []
+    for step in range(1, int(np.bincount(u_vert).max(initial=1))):
+        i, j = order[:-step], order[step:]
+        same = u_vert[i] == u_vert[j]
+        pairs_a.append(i[same])
+        pairs_b.append(j[same])
+    if not pairs_a or sum(len(a) for a in pairs_a) == 0:
+        return sign, shift
+    ia, ib = np.concatenate(pairs_a), np.concatenate(pairs_b)
+    swap = u_patch[ia] > u_patch[ib]
+    ia, ib = np.where(swap, ib, ia), np.where(swap, ia, ib)
+    pa, pb = u_patch[ia], u_patch[ib]
+    w = np.exp(-(u_distance[ia] + u_distance[ib]) / BLEND_WIDTH).astype(np.float64)
+    edge, inverse = np.unique(pa * n_patches + pb, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    ea, eb = edge // n_patches, edge % n_patches
+    total = np.bincount(inverse, weights=w, minlength=len(edge))
+    ua, ub = u_uv[ia].astype(np.float64), u_uv[ib].astype(np.float64)
+    mean_a = np.stack([np.bincount(inverse, weights=w * ua[:, k], minlength=len(edge))
+                       for k in range(2)], axis=1) / total[:, None]
+    mean_b = np.stack([np.bincount(inverse, weights=w * ub[:, k], minlength=len(edge))
+                       for k in range(2)], axis=1) / total[:, None]
+    corr = np.bincount(inverse, weights=w * np.einsum("ij,ij->i", ua, ub),
+                       minlength=len(edge)) - total * np.einsum("ij,ij->i", mean_a, mean_b)
+    count = np.bincount(inverse, minlength=len(edge))
+    # A half turn only where the overlap spans enough vertices to say so.
+    flip = (corr < 0.0) & (count >= 3)
+    # The heaviest borders first: a minimum spanning tree of 1 / weight.
+    graph = coo_matrix((1.0 / np.maximum(total, 1e-300), (ea, eb)),
+                       shape=(n_patches, n_patches)).tocsr()
+    tree = minimum_spanning_tree(graph)
+    tree = (tree + tree.T).tocsr()
+    lookup = {int(k): e for e, k in enumerate(edge.tolist())}
+    seen = np.zeros(n_patches, bool)
+    for root in range(n_patches):
+        if seen[root]:
+            continue
+        visit, parent = breadth_first_order(tree, root, directed=False,
+                                            return_predecessors=True)
+        seen[visit] = True
+        for b in visit[1:].tolist():
+            a = int(parent[b])
+            e = lookup[min(a, b) * n_patches + max(a, b)]
+            own, other = (mean_b[e], mean_a[e]) if b == eb[e] else (mean_a[e], mean_b[e])
+            sign[b] = -sign[a] if flip[e] else sign[a]
+            # sign[b] * own + shift[b] = sign[a] * other + shift[a]
+            shift[b] = sign[a] * other + shift[a] - sign[b] * own
+    return sign, shift
+
+
+def _own_fan(normals: np.ndarray, faces: np.ndarray, face_normals: np.ndarray) -> np.ndarray:
+    """Per face corner (F, 3): whether the corner's normal is from the face's own side of
+    any crease through it (see render.surface.field_normals)."""
+    return np.einsum("fki,fi->fk", normals[faces], face_normals) > _CREASE_COS
+
+
+def _crease_layers(rel: np.ndarray, cand_p: np.ndarray, faces: np.ndarray, own: np.ndarray,
+                   q: np.ndarray, r_q: np.ndarray, score: np.ndarray) -> None:
+    """Redo, in place, the layers of faces with a corner on a crease from their own corners.
+
+    A vertex on a crease belongs to the patches of the side its normal is from; a
+    face on the other side would otherwise show those patches over half its area
+    (a box's top patch spilled over the side faces' top rows, strokes along the
+    edge beside the side's vertical ones).  Such a face takes its patches from its
+    own corners, and gives its crease corners its own corners' nearest distances:
+    the crease itself is the border.
+    """
+    bad = np.flatnonzero(~own.all(axis=1) & own.any(axis=1))
+    if len(bad) == 0:
+        return
+    blend2 = 2.0 * BLEND_WIDTH
+    corners = faces[bad]                                  # (B, 3)
+    mine = own[bad]                                       # (B, 3)
+    r = rel[corners]                                      # (B, 3, C)
+    p = cand_p[corners]                                   # (B, 3, C)
+    r_own = np.where(mine[..., None], r, np.inf)
+    best = np.argmin(r_own, axis=1)                       # (B, C) the nearest own corner
+    rows = np.arange(len(bad))[:, None]
+    cols = np.arange(r.shape[2])[None, :]
+    patch = p[rows, best, cols]                           # (B, C)
+    r_best = r_own[rows, best, cols]
+    same = (p == patch[:, None, :]) & mine[..., None]
+    corner_r = np.where(same, r, np.inf)
+    # A crease corner takes the least distance its face's own corners give the patch.
+    least = corner_r.min(axis=1)
+    corner_r = np.where(mine[..., None], corner_r, least[:, None, :])
+    hats = np.clip(1.0 - corner_r / blend2, 0.0, 1.0).sum(axis=1)
+    q[bad] = np.where(np.isfinite(r_best), patch, q[bad])
+    r_q[bad] = np.where(np.isfinite(r_best)[:, None, :], corner_r, r_q[bad])
+    score[bad] = np.where(np.isfinite(r_best), hats - 1e-6 * np.minimum(least, 1e3), score[bad])
 
 
 def _path_turns(pred: np.ndarray, directions: np.ndarray, perpendicular: np.ndarray,
@@ -372,8 +531,12 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
                  farea: np.ndarray, directions: np.ndarray, seeds: np.ndarray,
                  layers: np.ndarray, rng: np.random.Generator,
                  orientation: tuple[np.ndarray, np.ndarray, np.ndarray],
-                 spacing: float, symmetry: int = 2) -> np.ndarray:
-    """Least-squares field-aligned (u, v) of every patch on its faces: (F, 3, L, 2)."""
+                 spacing: float, symmetry: int = 2
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Least-squares field-aligned (u, v) of every patch on its faces.
+
+    Returns (uv (F, 3, L, 2), the unknowns' keys ``patch * V + vertex`` (U,) sorted,
+    their (u, v) (U, 2))."""
     import scipy.sparse as sp
 
     n_vert, n_face = len(pos), len(fcs)
@@ -387,7 +550,12 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     corner_d = d[fcs]                                            # (F, 3, 3)
     x = np.einsum("fki,fi->fk", corner_d, t1)
     y = np.einsum("fki,fi->fk", corner_d, t2)
-    power = (x + 1j * y) ** symmetry
+    # A corner on a crease carries the field of the fan its normal is from: it
+    # says nothing about the faces on the crease's other side (a box's side faces
+    # took the top's direction along their top edge and bent into chevrons there).
+    facing = np.clip(np.einsum("fki,fi->fk", nrm[fcs], fnormal), 0.0, 1.0)
+    corner_weight = np.where(facing > _CREASE_COS, 1.0, 0.0)
+    power = (x + 1j * y) ** symmetry * np.maximum(corner_weight, 1e-3)
     mean = power.sum(axis=1)
     phi = np.angle(mean) / symmetry
     fdir = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
@@ -444,7 +612,8 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
 
     rows, cols, vals, rhs_uv, mass = fit_terms(
         pair_face, pair_patch, fcs, unk_index, n_unk, fdir, np.cross(fnormal, fdir), grad,
-        face_gu, face_gv, weight, farea, orientation, d, np.cross(nrm, d), s_dir, symmetry)
+        face_gu, face_gv, weight, farea, orientation, d, np.cross(nrm, d), s_dir, symmetry,
+        corner_weight)
     mass = np.maximum(mass, 1e-12)
     rel = pos[unk_vert] - s_pos[unk_patch]
     guess = np.stack([np.sum(rel * s_dir[unk_patch], axis=1),
@@ -461,7 +630,8 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     uv = np.empty((n_face, 3, n_layers, 2))
     for layer in range(n_layers):
         uv[:, :, layer, :] = sol[unk_index[pair_of[:, layer]]]
-    return uv
+    return uv, unk, sol
 
 
-__all__ = ["BLEND_WIDTH", "LAYERS", "PATCH_RADIUS", "LappedCoordinates", "lapped_coordinates"]
+__all__ = ["BLEND_WIDTH", "LAYERS", "MIN_PATCH_RADIUS", "PATCH_RADIUS", "LappedCoordinates",
+           "curve_stretch", "lapped_coordinates"]

@@ -29,16 +29,20 @@ if TYPE_CHECKING:
     import moderngl
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "10"
+SURFACE_VERSION = "20"
 # Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
-# A third of a patch radius: a face still meets at most the three patches it
+# 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
+# and 0.1 on curved ones): a face still meets at most the three patches it
 # carries (faces wanting a fourth were as few as at a quarter on the goblet,
 # cc-cube, vw and x29), a frayed border still bends every face or two, and
 # meshes whose edges are already that short are drawn as they are (a quarter
 # split the goblet's 2944 faces into 4352, and every face costs llvmpipe its
 # setup and its partly covered pixel blocks: about 0.08x of a Lambert frame).
-MAX_EDGE = PATCH_RADIUS / 3.0
+MAX_EDGE = 0.4 / 3.0
 REFERENCE_FRAME = (1024, 768)
+# The footprint along the strokes may be this many times the footprint across them
+# before the level of detail follows it (shaders/surface_sampling.glsl).
+MAX_ANISOTROPY = 4.0
 STAGES = 6  # progress steps reported by surface_map
 
 
@@ -67,11 +71,15 @@ class SurfaceMap:
     patch : ndarray, int32 (F, 3)
         Patch of each face's layers (an unused layer repeats layer 0's).
     estimated : bool
-        False when the curvature could not be estimated and the fixed default
-        direction was used instead.
+        False when there was no surface to estimate a field on (every face
+        degenerate) and the fixed default direction was used instead.
     direction : "curvature" or (x, y, z)
     blend_width : float
     from_cache : bool
+    drawn : tuple or None
+        ``(distance, frayed, order, count)``: what :meth:`drawn_layers` gives, kept
+        with the ``distance`` it was made from (a map made by ``dataclasses.replace``
+        with other distances makes its own).
     """
 
     mesh: MeshData
@@ -84,6 +92,19 @@ class SurfaceMap:
     direction: Any
     blend_width: float = BLEND_WIDTH
     from_cache: bool = False
+    drawn: Any = dataclasses.field(default=None, compare=False, repr=False)
+
+    def drawn_layers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What the previewer draws: the frayed distances (F, 3, 3) it compares per pixel,
+        and each face's layers reordered so those that can show come first (F, 3),
+        with their count (F,) (see :mod:`render.surface.layers`)."""
+        from .layers import fray, visible_layers
+
+        if self.drawn is not None and self.drawn[0] is self.distance:
+            return self.drawn[1], self.drawn[2], self.drawn[3]
+        frayed = fray(self.distance, self.patch, self.mesh.positions[self.mesh.faces])
+        order, count = visible_layers(frayed, self.patch)
+        return frayed, order, count
 
     @property
     def n_patches(self) -> int:
@@ -146,21 +167,55 @@ def default_tiles(tile_px: int) -> float:
 
 
 _SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
+# Surface sampling settings (SketchMaterial.surface_quality).
+SURFACE_QUALITIES = ("auto", "speed", "quality")
 
 
-def surface_anisotropy(ctx: Any) -> float:
-    """Anisotropic filtering for surface coordinates: 16x where the driver offers it.
+def software_renderer(ctx: Any) -> bool:
+    """Whether ``ctx`` rasterises on the CPU (llvmpipe and its kin)."""
+    renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
+    return any(name in renderer for name in _SOFTWARE_RENDERERS)
 
-    Software rasterisers are the exception: llvmpipe offers the extension, but
-    its anisotropic sampler costs minutes per frame for the three-layer
-    sketch shader (measured: 16x, 4x and 2x all time out at 512x384), so
-    there the trilinear filter over the pack's own levels does it alone.
+
+def resolve_quality(quality: str, ctx: Any) -> str:
+    """``auto``: ``quality`` on a GPU, ``speed`` on a software rasteriser.
+
+    ``quality`` filters trilinearly over the pack's levels, anisotropically (16x)
+    where the GPU offers it, and blends a face's patch layers across a 1.5 px
+    handover.  ``speed`` samples the threshold map's nearest level bilinearly and
+    reads, per pixel, one layer: one texture fetch of four texels per pixel.  On a
+    GPU both cost next to nothing.  On llvmpipe, ``quality`` costs about 1.8x a Lambert frame
+    against ``speed``'s 1.6x on the goblet (trilinear filtering reads twice the
+    texels; llvmpipe's anisotropic sampler would cost a hundred frames, so it
+    stays off there), for a difference in the pictures confined to level
+    changes and patch borders (``benchmarks/bench_surface_quality.py``), so
+    ``auto`` takes ``speed`` there.
     """
-    info = ctx.info
-    renderer = str(info.get("GL_RENDERER", "")).lower()
-    if any(name in renderer for name in _SOFTWARE_RENDERERS):
+    if quality not in SURFACE_QUALITIES:
+        raise ValueError(f"surface quality {quality!r}: choose {', '.join(SURFACE_QUALITIES)}")
+    if quality != "auto":
+        return quality
+    return "speed" if software_renderer(ctx) else "quality"
+
+
+def surface_anisotropy(ctx: Any, quality: str = "auto") -> float:
+    """Anisotropic filtering for surface coordinates: 16x (or the driver's most) in the
+    ``quality`` setting on a GPU; none in ``speed``, nor on a software rasteriser, whose
+    anisotropic sampler costs minutes per frame (llvmpipe: 9.4 s for the goblet at
+    1024x768, 141 Lambert frames)."""
+    if resolve_quality(quality, ctx) != "quality" or software_renderer(ctx):
         return 1.0
-    return float(min(16.0, info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+    return float(min(16.0, ctx.info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+
+
+def surface_filter(quality: str, ctx: Any) -> tuple[int, int]:
+    """The minification and magnification filters of the threshold map on surface
+    coordinates for ``quality`` (the blend tone's textures stay trilinear)."""
+    import moderngl
+
+    if resolve_quality(quality, ctx) == "speed":
+        return (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
+    return (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
 
 
 def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray
@@ -220,6 +275,45 @@ def crease_normals(data: MeshData) -> np.ndarray:
     return split.normals[split.faces]
 
 
+def field_normals(faces: np.ndarray, corner_normals: np.ndarray, normals: np.ndarray
+                  ) -> np.ndarray:
+    """One normal per (welded) vertex that respects creases (V, 3): the corner normal
+    of its largest fan of faces (the faces a crease does not cut it from).
+
+    Inside a flat face of a box that is the face's own normal, while the file's
+    averaged vertex normals (an STL's), interpolated over the face by refinement,
+    tilt across all of it: projected onto those tilted planes, a direction fans
+    out from the face's centre.  Where no crease passes, it is the vertex's
+    normal.  ``normals`` (V, 3) fills vertices no face uses.
+    """
+    n_vert = len(normals)
+    p_faces = np.asarray(faces, np.int64)
+    cn = np.asarray(corner_normals, np.float64).reshape(-1, 3)
+    vert = p_faces.reshape(-1)
+    # Corners of one fan share their normal: group corners by (vertex, normal).
+    bits = np.round(cn * 1024.0).astype(np.int64)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0], vert))
+    key = np.column_stack([vert[order], bits[order]])
+    start = np.ones(len(order), bool)
+    start[1:] = np.any(key[1:] != key[:-1], axis=1)
+    group = np.cumsum(start) - 1
+    count = np.bincount(group)
+    first = order[start]
+    g_vert = vert[first]
+    # Per vertex the fan with the most corners (the first such group: a fixed order).
+    best = np.full(n_vert, -1, np.int64)
+    rank = np.lexsort((np.arange(len(count)), -count, g_vert))
+    keep = np.ones(len(rank), bool)
+    keep[1:] = g_vert[rank[1:]] != g_vert[rank[:-1]]
+    best[g_vert[rank[keep]]] = rank[keep]
+    out = np.asarray(normals, np.float64).copy()
+    has = best >= 0
+    chosen = cn[first[best[has]]]
+    length = np.linalg.norm(chosen, axis=1, keepdims=True)
+    out[has] = np.where(length > 1e-12, chosen / np.maximum(length, 1e-30), out[has])
+    return out
+
+
 # Peak memory of surface coordinates per face of the refined mesh: the growth of
 # `tamgen render --uv surface`'s peak RSS from 100k to 400k faces (2.3-2.5 KB a face,
 # the coordinates, their draw arrays and their upload); 5.24M faces took 12.3 GB.
@@ -227,8 +321,12 @@ SURFACE_BYTES_PER_FACE = 2600
 
 
 def _compute(data: MeshData, spec: Any, seed: int,
-             tick: Callable[[int], None]) -> dict[str, np.ndarray]:
+             tick: Callable[[int], None]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(the map's arrays, its compact cache entry: render/surface/store.py)."""
     from tamgen.memory import check_memory
+
+    from . import store as surface_store
+    from .layers import visible_layers
 
     def check(n_faces: int) -> None:
         check_memory(f"surface coordinates for {n_faces:,} faces",
@@ -241,15 +339,16 @@ def _compute(data: MeshData, spec: Any, seed: int,
     pos, faces, nrm, inverse = weld(fine.positions, fine.faces, fine.normals)
     tick(1)
     edges = edge_list(faces)
-    field = direction_field(pos, nrm, faces, spec, edges=edges,
-                            corner_normals=crease_normals(fine))
+    corners = crease_normals(fine)
+    nrm = field_normals(faces, corners, nrm)
+    field = direction_field(pos, nrm, faces, spec, edges=edges, corner_normals=corners)
     tick(1)
     lapped = lapped_coordinates(pos, nrm, faces, field.directions, field.curvature,
                                 seed=seed, radius=PATCH_RADIUS, progress=tick, edges=edges,
                                 symmetry=field.symmetry)
     mesh = {f"mesh_{k}": getattr(fine, k) for k in _MESH_ARRAYS
             if fine is not data and getattr(fine, k) is not None}
-    return {
+    full = {
         **mesh,
         "directions": field.directions[inverse],
         "reliability": field.reliability[inverse],
@@ -258,6 +357,15 @@ def _compute(data: MeshData, spec: Any, seed: int,
         "patch": lapped.patch,
         "estimated": np.array(field.estimated),
     }
+    # The drawn arrays as a cache hit rebuilds them, so a first render and a later one
+    # draw the same bits.
+    entry, arrays = surface_store.pack(full, fine.faces, lapped.unknown_key,
+                                       lapped.unknown_uv, lapped.unknown_distance,
+                                       3.0 * BLEND_WIDTH, inverse, pos)
+    order, count = visible_layers(arrays["drawn"], arrays["patch"])
+    surface_store.set_layers(entry, order, count)
+    arrays.update(order=order, count=count)
+    return arrays, entry
 
 
 def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, seed: int = 0,
@@ -293,19 +401,39 @@ def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, se
     key = cache.cache_key("surface", SURFACE_VERSION,
                           {"positions": data.positions, "faces": data.faces,
                            "normals": data.normals}, params)
-    arrays = cache.load(key) if use_cache else None
-    hit = arrays is not None and _valid(arrays, data)
-    if not hit:
-        arrays = _compute(data, spec, int(seed), tick)
+    arrays = _load(key, data) if use_cache else None
+    hit = arrays is not None
+    if arrays is None:
+        arrays, entry = _compute(data, spec, int(seed), tick)
         if use_cache:
-            cache.store(key, arrays)
+            cache.store(key, entry)
     else:
         tick(STAGES)
-    assert arrays is not None
+    distance = arrays["distance"]
     return SurfaceMap(mesh=_mesh_of(arrays, data), directions=arrays["directions"],
                       reliability=arrays["reliability"],
-                      uv=arrays["uv"], distance=arrays["distance"], patch=arrays["patch"],
-                      estimated=bool(arrays["estimated"]), direction=spec, from_cache=hit)
+                      uv=arrays["uv"], distance=distance, patch=arrays["patch"],
+                      estimated=bool(arrays["estimated"]), direction=spec, from_cache=hit,
+                      drawn=(distance, arrays["drawn"], arrays["order"], arrays["count"]))
+
+
+def _load(key: str, data: MeshData) -> dict[str, np.ndarray] | None:
+    """The map's arrays from the cache entry ``key``, or None (absent, corrupt, foreign)."""
+    from tamgen import cache
+
+    from . import store as surface_store
+
+    entry = cache.load(key)
+    if entry is None:
+        return None
+    try:
+        if str(entry["format"]) != surface_store.FORMAT:
+            return None
+        mesh = _mesh_of(entry, data)
+        arrays = surface_store.unpack(entry, mesh.faces, mesh.positions)
+    except (KeyError, ValueError, TypeError, IndexError):
+        return None
+    return arrays if _valid(arrays, data) else None
 
 
 def _mesh_of(arrays: dict[str, np.ndarray], data: MeshData) -> MeshData:
@@ -327,12 +455,62 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
                              or int(mesh.faces.max(initial=0)) >= n_v):
         return False
     shapes = {"directions": (n_v, 3), "reliability": (n_v,), "uv": (n_f, 3, LAYERS, 2),
-              "distance": (n_f, 3, LAYERS), "patch": (n_f, LAYERS), "estimated": ()}
+              "distance": (n_f, 3, LAYERS), "drawn": (n_f, 3, LAYERS), "patch": (n_f, LAYERS),
+              "order": (n_f, LAYERS), "count": (n_f,), "estimated": ()}
     try:
         return all(arrays[k].shape == s for k, s in shapes.items()) and \
-            bool(np.isfinite(arrays["uv"]).all()) and bool(np.isfinite(arrays["distance"]).all())
+            bool(np.isfinite(arrays["uv"]).all()) and \
+            bool(np.isfinite(arrays["drawn"]).all()) and \
+            bool(((arrays["count"] >= 1) & (arrays["count"] <= LAYERS)).all()) and \
+            bool((np.sort(arrays["order"], axis=1) == np.arange(LAYERS)).all())
     except KeyError:
         return False
+
+
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
+
+
+# Rows from which the compiled pass is worth loading numba for (about a second).
+_COMPILED_DEDUP_ROWS = 300_000
+
+
+def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a float32 (n, k) array and each row's index among them.
+
+    As ``np.unique(rows, axis=0, return_inverse=True)`` up to the order of the
+    distinct rows (a fixed order: first appearance for big arrays, within equal
+    hashes for small ones); -0.0 and 0.0 are one value.  Big arrays (a million-face
+    mesh's 3M corners) go through one compiled hashing pass
+    (:func:`tamgen.render.surface.kernels.dedup_rows`: under a second, against 9 s
+    for the numpy hash, sort and row check below, and 36 s for np.unique, which
+    sorts the rows themselves); small ones stay in numpy, so that a warm render of
+    a small mesh does not load numba.
+    """
+    data = np.ascontiguousarray(rows, np.float32) + np.float32(0.0)   # -0 is 0
+    bits = data.view(np.uint32)
+    if len(data) >= _COMPILED_DEDUP_ROWS:
+        from .kernels import dedup_rows
+
+        first, inverse = dedup_rows(bits)
+        return data[first], inverse
+    h = np.zeros(len(data), np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(bits.shape[1]):
+            h ^= bits[:, j].astype(np.uint64)
+            h *= _HASH_MULTIPLIER
+            h ^= h >> np.uint64(29)
+    order = np.argsort(h, kind="stable")
+    sorted_h = h[order]
+    first = np.ones(len(data), bool)
+    first[1:] = sorted_h[1:] != sorted_h[:-1]
+    group = np.cumsum(first) - 1
+    rep = order[first]
+    if not np.array_equal(bits[order], bits[rep][group]):   # a collision: sort the rows
+        unique, inverse = np.unique(data, axis=0, return_inverse=True)
+        return unique, inverse.reshape(-1)
+    inverse = np.empty(len(data), np.int64)
+    inverse[order] = group
+    return data[rep], inverse
 
 
 @dataclass(frozen=True)
@@ -392,14 +570,11 @@ def surface_vertices(smap: SurfaceMap, corner_normals: np.ndarray | None = None,
     triangles : callable, optional
         :meth:`SurfaceDraw.triangles`'s signature: how faces become triangles.
     """
-    from .layers import fray, visible_layers
-
     data = smap.mesh
-    distance = fray(smap.distance, smap.patch, data.positions[data.faces])
+    distance, order_, counts_ = smap.drawn_layers()
     if corner_normals is None:  # else the shading normals of every corner, split or not
         corner_normals = data.normals[data.faces.reshape(-1)]
     corner_normals = np.asarray(corner_normals).reshape(-1, 3)
-    order_, counts_ = visible_layers(distance, smap.patch)
     if triangles is None:
         face, bary, layer_order, counts = np.arange(len(counts_)), None, order_, counts_
     else:
@@ -439,7 +614,7 @@ def surface_vertices(smap: SurfaceMap, corner_normals: np.ndarray | None = None,
         columns.update(extra(face, layer_order, counts))
     rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
                            for a in columns.values()], axis=1)
-    unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+    unique, inverse = unique_rows(rows)
     widths = np.cumsum([0] + [int(np.asarray(a).reshape(n, -1).shape[1])
                               for a in columns.values()])
     shared = {name: np.ascontiguousarray(unique[:, a:b])
@@ -538,6 +713,13 @@ class SurfaceDraw:
 
         if "u_border_soft" in programs:
             programs["u_border_soft"].value = BORDER_SOFT
+        if "u_max_anisotropy" in programs:
+            programs["u_max_anisotropy"].value = MAX_ANISOTROPY
+        if "u_stroke_across" in programs and "u_hatch_axis" in programs:
+            # The field runs along the first hatch angle, (cos a, -sin a) in GL's
+            # tile axes (surface_uv.glsl); across it is (sin a, cos a).
+            c, s = programs["u_hatch_axis"].value
+            programs["u_stroke_across"].value = (s, c)
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
             vao = self._vaos.get(prog.glo)
@@ -559,14 +741,23 @@ class SurfaceDraw:
         self._index.release()
 
 
-def surface_programs(ctx: moderngl.Context, defines: dict[str, Any]) -> ProgramSet:
-    """The sketch program compiled for faces blending 1, 2 and 3 patch layers."""
+def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *,
+                     quality: str = "quality", anisotropic: bool = False) -> ProgramSet:
+    """The sketch program compiled for faces blending 1, 2 and 3 patch layers.
+
+    ``quality`` (see :func:`resolve_quality`): ``speed`` reads each pixel's nearest
+    layer, ``quality`` blends the layers across a narrow handover; ``anisotropic``:
+    the textures are filtered anisotropically, so the level follows GL's own footprint.
+    """
     from ..gl.programs import build_program
 
-    return ProgramSet([build_program(ctx, "sketch", {**defines, "SURFACE_LAYERS": k})
+    extra = {"SURFACE_QUALITY": int(quality == "quality"),
+             "SURFACE_ANISOTROPIC": int(bool(anisotropic))}
+    return ProgramSet([build_program(ctx, "sketch", {**defines, **extra, "SURFACE_LAYERS": k})
                        for k in range(1, LAYERS + 1)])
 
 
-__all__ = ["STAGES", "SurfaceDraw", "SurfaceMap", "SurfaceVertices", "default_tiles",
-           "first_hatch_angle", "hatch_rotation", "surface_anisotropy", "surface_map",
-           "surface_programs", "surface_vertices"]
+__all__ = ["STAGES", "SURFACE_QUALITIES", "SurfaceDraw", "SurfaceMap", "SurfaceVertices",
+           "default_tiles", "first_hatch_angle", "hatch_rotation", "resolve_quality",
+           "software_renderer", "surface_anisotropy", "surface_filter", "surface_map",
+           "surface_programs", "surface_vertices", "unique_rows"]

@@ -17,7 +17,6 @@ import numpy as np
 
 from .. import camera
 from ..gl.programs import build_program
-from ..surface.layers import fray
 from .frame_buffers import TILE, tiles
 
 if TYPE_CHECKING:
@@ -53,7 +52,7 @@ def dominant_patch(scene: Scene, smap: SurfaceMap) -> tuple[np.ndarray, np.ndarr
     corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1)
     pos = ctx.buffer(np.ascontiguousarray(mesh.positions[corners], np.float32).tobytes())
     # The frayed distances the sketch shader compares (render/surface/layers.py).
-    frayed = fray(smap.distance, smap.patch, mesh.positions[mesh.faces])
+    frayed = smap.drawn_layers()[0]
     distance = ctx.buffer(np.ascontiguousarray(frayed.reshape(-1, 3), np.float32).tobytes())
     face_of = ctx.buffer(np.repeat(np.arange(len(mesh.faces), dtype=np.float32), 3).tobytes())
     face = np.empty((h, w), dtype=np.int32)

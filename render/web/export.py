@@ -323,7 +323,7 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
     if content.surface:
         for rec, m in zip(meshes, content.meshes, strict=True):
             rec["surface"] = surface_record(m, content.direction)
-    data = {"packs": records, "meshes": meshes, "border_soft": _border_soft(),
+    data = {"packs": records, "meshes": meshes, **surface_constants(),
             "uv": content.uv if content.surface else "screen"}
     (folder / "tamgen-data.js").write_text(_script("TAMGEN_DATA", data), encoding="utf-8",
                                            newline="\n")
@@ -338,7 +338,8 @@ def write_into(pack: Pack, folder: Path, progress: Progress,
                         for name in ("sketch", "toon") for stage in glsl_es.STAGES}
     material = asset_text("tam-material.js").replace(
         "/*TAMGEN:SHADERS*/null", json.dumps(material_shaders, indent=1)).replace(
-        "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft()))
+        "/*TAMGEN:BORDER_SOFT*/0.006", repr(_border_soft())).replace(
+        "/*TAMGEN:MAX_ANISOTROPY*/4", repr(_max_anisotropy()))
     (folder / "tam-material.js").write_text(material, encoding="utf-8", newline="\n")
     for name in STATIC_FILES + (GLTF_FILES if content.surface else ()):
         target = folder / name
@@ -372,6 +373,19 @@ def _border_soft() -> float:
     from tamgen.render.surface.layers import BORDER_SOFT
 
     return float(BORDER_SOFT)
+
+
+def surface_constants() -> dict[str, Any]:
+    """What the viewer's surface mode reads from its data besides the meshes and packs:
+    the layers' handover (``border_soft``) and the footprint ratio the level of detail
+    allows along the strokes (``surface_max_anisotropy``), the previewer's own values."""
+    return {"border_soft": _border_soft(), "surface_max_anisotropy": _max_anisotropy()}
+
+
+def _max_anisotropy() -> float:
+    from tamgen.render.surface.mapping import MAX_ANISOTROPY
+
+    return float(MAX_ANISOTROPY)
 
 
 def export_web(pack_or_path: Pack | str | os.PathLike, out: str | os.PathLike,

@@ -247,13 +247,13 @@ def schema(h: Handler) -> None:
     from tamgen.render.mesh.models import describe_model, list_models
 
     from ..export import FORMATS, SCENE_FORMATS
-    from .surface import border_soft
+    from .surface import surface_constants
 
     out = controls.schema()
     out["models"] = [{"id": f"model-{m}", "name": m, "about": describe_model(m)}
                      for m in list_models()]
     out["formats"] = [*FORMATS, *SCENE_FORMATS]
-    out["border_soft"] = border_soft()
+    out.update(surface_constants())
     out["save_dir"] = None if h.server.session.save_dir is None else \
         str(h.server.session.save_dir)
     out["start"] = h.server.start

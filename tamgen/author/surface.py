@@ -25,8 +25,8 @@ def surface_fields(pack: Any) -> dict[str, Any]:
     return {"surface_tiles": default_tiles(pack.sizes[0]), "hatch_angle": first_hatch_angle(pack)}
 
 
-def border_soft() -> float:
-    """The layers' handover width the page's data carries (``border_soft``)."""
-    from tamgen.render.surface.layers import BORDER_SOFT
+def surface_constants() -> dict[str, Any]:
+    """The viewer's surface-mode constants the page's data carries (as the web export's)."""
+    from tamgen.render.web.export import surface_constants as constants
 
-    return float(BORDER_SOFT)
+    return constants()

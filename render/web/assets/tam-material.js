@@ -20,13 +20,29 @@
 // r160, r170 (shipped in three/) and r187; needs WebGL2.
 
 import { ClampToEdgeWrapping, DataArrayTexture, DataTexture, DataUtils, DoubleSide, FrontSide,
-         GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter, NearestFilter,
-         NoColorSpace, RawShaderMaterial, RGBAFormat, RepeatWrapping, Texture,
+         GLSL3, HalfFloatType, LinearFilter, LinearMipmapLinearFilter, LinearMipmapNearestFilter,
+         NearestFilter, NoColorSpace, RawShaderMaterial, RGBAFormat, RepeatWrapping, Texture,
          UnsignedByteType, Vector2, Vector3 } from "three";
 
 const SHADERS = /*TAMGEN:SHADERS*/null;
-// render/surface_layers.py BORDER_SOFT: widest handover between two patch layers.
+// render/surface/layers.py BORDER_SOFT: widest handover between two patch layers.
 const BORDER_SOFT = /*TAMGEN:BORDER_SOFT*/0.006;
+// render/surface/mapping.py MAX_ANISOTROPY: how much longer along the strokes than
+// across them a pixel's footprint may be at one level (surface UVs, no anisotropic filter).
+const MAX_ANISOTROPY = /*TAMGEN:MAX_ANISOTROPY*/4;
+// Whether this browser's WebGL2 rasterises on the CPU (SwiftShader, llvmpipe): the
+// previewer's rule for its surface quality setting (render/surface/mapping.py
+// resolve_quality).
+let software = null;
+export function softwareRenderer() {
+  if (software === null) {
+    const gl = new OffscreenCanvas(1, 1).getContext("webgl2");
+    const info = gl && gl.getExtension("WEBGL_debug_renderer_info");
+    const name = gl ? String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER)) : "";
+    software = /swiftshader|llvmpipe|softpipe|swrast|lavapipe/i.test(name);
+  }
+  return software;
+}
 
 // three.js's names for what tamgen's shaders call their inputs.
 const THREE_NAMES = {
@@ -208,7 +224,11 @@ function toneMap(measured) {
  *     distances: {uv0, uv1, uv2, distance} (tam-gltf.js fills them in)
  *   uvScale: tiles per coordinate unit (1: a glTF asset's coordinates are in tiles);
  *     hatchAngle: degrees the coordinates are turned by (0); borderSoft: widest handover
- *     between two layers, in distance units (tamgen's 0.006)
+ *     between two layers, in distance units (tamgen's 0.006); strokeAngle: the pack's
+ *     first hatch angle in the coordinates' tile axes, across which the level of detail
+ *     is chosen (hatchAngle by default; a glTF asset's coordinates are turned already)
+ *   surfaceQuality: "auto" (quality on a GPU, speed where WebGL rasterises on the CPU),
+ *     "speed" or "quality", as tamgen render --surface-quality
  */
 export class TamMaterial extends RawShaderMaterial {
   constructor(pack, options = {}) {
@@ -247,9 +267,21 @@ export class TamMaterial extends RawShaderMaterial {
         u_uv_repeat: {value: options.uvRepeat !== undefined ? options.uvRepeat : 4},
         u_uv_scale: {value: options.uvScale !== undefined ? options.uvScale : 1},
         u_hatch_axis: {value: hatchAxis(options.hatchAngle || 0)},
-        u_border_soft: {value: options.borderSoft !== undefined ? options.borderSoft : BORDER_SOFT}
+        u_border_soft: {value: options.borderSoft !== undefined ? options.borderSoft : BORDER_SOFT},
+        // Surface UVs: the footprint across the strokes sets the level (surface_sampling.glsl).
+        u_stroke_across: {value: strokeAcross(options.strokeAngle !== undefined
+                                                ? options.strokeAngle : options.hatchAngle || 0)},
+        u_max_anisotropy: {value: MAX_ANISOTROPY}
       }
     });
+    if (uv === "surface" && tone === "threshold") {
+      // The previewer's surface quality: trilinear (anisotropic on a GPU) or the nearest
+      // level, set on the pack's threshold map before its first upload (a pack drawn
+      // both with surface and other coordinates takes the surface setting).
+      const quality = this.defines.SURFACE_QUALITY === 1;
+      pack.thresholds.minFilter = quality ? LinearMipmapLinearFilter : LinearMipmapNearestFilter;
+      if (this.defines.SURFACE_ANISOTROPIC) pack.thresholds.anisotropy = 16;
+    }
     this.pack = pack;
     this.options = Object.assign({}, options);
     this.uvMode = uv;
@@ -299,14 +331,28 @@ function hatchAxis(degrees) {
   return new Vector2(Math.cos(a), Math.sin(a));
 }
 
-// The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names.
+// (sin, cos): across the first hatch angle in GL's tile axes (surface_sampling.glsl).
+function strokeAcross(degrees) {
+  const a = degrees * Math.PI / 180;
+  return new Vector2(Math.sin(a), Math.cos(a));
+}
+
+// The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names,
+// and the previewer's surface quality setting (options.surfaceQuality: "auto" = quality on
+// a GPU, speed where WebGL rasterises on the CPU; render/surface/mapping.py).
 function surfaceDefines(options) {
   const layers = options.surfaceLayers || 3;
   if (!(layers >= 1 && layers <= 3)) throw new Error("surfaceLayers must be 1, 2 or 3");
+  const asked = options.surfaceQuality || "auto";
+  if (!["auto", "speed", "quality"].includes(asked))
+    throw new Error(`surfaceQuality must be "auto", "speed" or "quality"`);
+  const quality = asked === "auto" ? !softwareRenderer() : asked === "quality";
   const names = Object.assign({uv0: "tamUV0", uv1: "tamUV1", uv2: "tamUV2",
                                distance: "tamDistance"}, options.surfaceAttributes || {});
   return {SURFACE_LAYERS: layers, in_uv0: names.uv0, in_uv1: names.uv1, in_uv2: names.uv2,
-          in_distance: names.distance};
+          in_distance: names.distance, SURFACE_QUALITY: quality ? 1 : 0,
+          // llvmpipe's and SwiftShader's anisotropic samplers cost minutes per frame.
+          SURFACE_ANISOTROPIC: quality && !softwareRenderer() ? 1 : 0};
 }
 
 /**

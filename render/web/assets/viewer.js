@@ -453,6 +453,18 @@
       return tex;
     }
 
+    // The previewer's surface quality setting (render/surface/mapping.py): quality
+    // (anisotropic, trilinear, the layers' handover) on a GPU, speed
+    // where WebGL rasterises on the CPU (SwiftShader, llvmpipe).
+    var anisoExt = gl.getExtension("EXT_texture_filter_anisotropic");
+    var softwareGl = (function () {
+      var info = gl.getExtension("WEBGL_debug_renderer_info");
+      var name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+      return /swiftshader|llvmpipe|softpipe|swrast|lavapipe/i.test(name);
+    })();
+    var surfaceQuality = !softwareGl;
+    api.surfaceQuality = surfaceQuality ? "quality" : "speed";
+
     function ensureTargets(w, h) {
       if (targets && targets.w === w && targets.h === h) return targets;
       if (targets) {
@@ -541,6 +553,8 @@
       out.SURFACE_UV = 1;
       out.MESH_UV = 0;
       out.SURFACE_LAYERS = mesh.surface.groups[k][0];
+      out.SURFACE_QUALITY = surfaceQuality ? 1 : 0;
+      out.SURFACE_ANISOTROPIC = surfaceQuality && anisoExt ? 1 : 0;
       return out;
     }
 
@@ -634,6 +648,8 @@
       if (u.u_uv_scale) gl.uniform1f(u.u_uv_scale, 0.5 * rec.surface_tiles);
       if (u.u_hatch_axis) gl.uniform2f(u.u_hatch_axis, Math.cos(a), Math.sin(a));
       if (u.u_border_soft) gl.uniform1f(u.u_border_soft, data.border_soft);
+      if (u.u_stroke_across) gl.uniform2f(u.u_stroke_across, Math.sin(a), Math.cos(a));
+      if (u.u_max_anisotropy) gl.uniform1f(u.u_max_anisotropy, data.surface_max_anisotropy || 4);
     }
 
     // SurfaceDraw.render: each face once, one draw call per layer count with that
@@ -751,11 +767,21 @@
         var scale = state.strokeScale * (screen ? Math.min(1, state.zoom) : 1);
         // Scene._tam_filter: at scale >= 1 GL samples level 0 everywhere anyway.
         var minFilter = (screen && scale >= 1) ? gl.LINEAR : gl.LINEAR_MIPMAP_LINEAR;
+        // The surface quality setting (SketchMaterial.draw): the threshold map on surface
+        // coordinates is read at the nearest level (speed) or trilinearly (quality; the
+        // blend tone's textures always), anisotropically where the GPU offers it.
+        var surfaceThreshold = surface && threshold;
+        if (surfaceThreshold && !surfaceQuality) minFilter = gl.LINEAR_MIPMAP_NEAREST;
         var units = [], target = threshold ? gl.TEXTURE_2D_ARRAY : gl.TEXTURE_2D;
         (threshold ? [pack.thresholds] : pack.textures).forEach(function (tex, k) {
           gl.activeTexture(gl.TEXTURE0 + k);
           gl.bindTexture(target, tex);
           gl.texParameteri(target, gl.TEXTURE_MIN_FILTER, minFilter);
+          if (anisoExt) {
+            gl.texParameterf(target, anisoExt.TEXTURE_MAX_ANISOTROPY_EXT,
+                             surface && surfaceQuality ? Math.min(16, gl.getParameter(
+                               anisoExt.MAX_TEXTURE_MAX_ANISOTROPY_EXT)) : 1);
+          }
           units.push(k);
         });
         if (u.u_tam) gl.uniform1iv(u.u_tam, units);

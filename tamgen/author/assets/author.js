@@ -651,7 +651,8 @@
 
   function startViewer(rec) {
     window.TAMGEN_DATA = {packs: [rec], meshes: [author.firstMesh],
-                          border_soft: schema.border_soft};
+                          border_soft: schema.border_soft,
+                          surface_max_anisotropy: schema.surface_max_anisotropy};
     var s = document.createElement("script");
     s.src = "asset?name=viewer.js";
     s.onload = function () {
