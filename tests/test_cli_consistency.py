@@ -103,6 +103,31 @@ def test_help_and_models_import_no_heavy_package(tmp_path, argv, allowed):
     assert result.stdout.strip().splitlines()[-1] == f"IMPORTED={allowed}"
 
 
+_PNG_RENDER_IMPORTS = """
+import sys
+from tamgen.cli import main
+try:
+    main(sys.argv[1:])
+except SystemExit as exc:
+    assert exc.code == 0, exc.code
+print("IMPORTED=" + ",".join(sorted(m for m in (
+    "urllib.request", "xml.sax.saxutils", "tamgen.render.surface.mapping", "numba",
+    "skimage") if m in sys.modules)))
+"""
+
+
+def test_a_png_render_imports_no_svg_or_surface_machinery(tmp_path):
+    # A PNG render loads what it draws with: not the SVG writer's XML escaping (which
+    # brings urllib's HTTP client), not the --uv surface mapping, no compiler: 0.1 s
+    # or more of every warm render.  (A first render also prepares the bundled model
+    # with trimesh and scipy; with this session's cache it may or may not be the first.)
+    argv = ["render", "goblet", "--size", "64x48", "-q", "-o", str(tmp_path / "r.png")]
+    result = subprocess.run([sys.executable, "-c", _PNG_RENDER_IMPORTS, *argv],
+                            capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.strip().splitlines()[-1] == "IMPORTED="
+
+
 def test_quiet_prints_nothing_for_every_writer(capsys, tmp_path, pack_dir):
     runs = [
         ["generate", *SMALL, "-q", "-o", tmp_path / "g"],

@@ -220,14 +220,16 @@ class SketchMaterial(Material):
         return frame.programs[key]
 
     def apply(self, program: Any, frame: Frame) -> None:
-        from ..surface.mapping import surface_anisotropy
-
         tex = self._textures
         assert tex is not None
         scale = float(self.stroke_scale) * self.depth_scale(frame.zoom)
         filt = self.tam_filter(scale, frame.width, frame.height)
         # Surfaces seen at a grazing angle are sampled anisotropically.
-        aniso = surface_anisotropy(frame.ctx) if self.uv == "surface" else 1.0
+        aniso = 1.0
+        if self.uv == "surface":
+            from ..surface.mapping import surface_anisotropy
+
+            aniso = surface_anisotropy(frame.ctx)
         tone_map = ToneMap(self._tones, float(self.contrast))
         for name, value in tone_map.uniforms().items():
             set_uniform(program, name, value)

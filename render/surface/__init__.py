@@ -19,6 +19,19 @@ It imports the mesh package and GL plumbing, never the materials or the scene.
 
 from __future__ import annotations
 
-from .mapping import STAGES, SurfaceMap, surface_map
+from typing import TYPE_CHECKING
 
 __all__ = ["STAGES", "SurfaceMap", "surface_map"]
+
+if TYPE_CHECKING:
+    from .mapping import STAGES, SurfaceMap, surface_map
+
+
+def __getattr__(name: str):
+    # Loaded on first use: every sketch render parses --direction (.direction_field),
+    # and only a --uv surface one needs the mapping and what it imports.
+    if name in __all__:
+        from . import mapping
+
+        return getattr(mapping, name)
+    raise AttributeError(f"module 'tamgen.render.surface' has no attribute {name!r}")

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -189,6 +188,10 @@ def write_document(layers: list[Layer], width: float, height: float, unit: str,
     title : str
         The document's ``<title>``.
     """
+    # Here, not at the top: xml.sax.saxutils imports urllib's HTTP client (60 ms), and
+    # every render command imports this module for is_paper_size.
+    from xml.sax.saxutils import quoteattr
+
     vw, vh = round(width * SUBUNITS), round(height * SUBUNITS)
     out = ['<?xml version="1.0" encoding="UTF-8" standalone="no"?>',
            XML_SIGNATURE,  # lets --force tell tamgen's drawing from a user's file
