@@ -387,17 +387,22 @@ def write_pack(pack: Pack, out: str | os.PathLike, force: bool = False) -> Path:
     manifest["contact_sheet"] = "contact.png"
     manifest.setdefault("colour_space", "linear coverage (not sRGB): 255 = paper, 0 = full ink")
     with atomic_dir(out, force=force, kind="pack") as tmp:
-        images = [(pack.images[t][m], tmp / image_name(t, m))
-                  for t in range(pack.n_tones) for m in range(pack.n_levels)]
-        images.append((contact_sheet(pack), tmp / "contact.png"))
+        # The contact sheet goes first: it is the one large image (at 256 px about as
+        # much zlib as all the tones), so one core compresses it while the other
+        # takes the tones and this thread the JSON, instead of it running alone last.
+        images = [(contact_sheet(pack), tmp / "contact.png")]
+        images += [(pack.images[t][m], tmp / image_name(t, m))
+                   for t in range(pack.n_tones) for m in range(pack.n_levels)]
         # zlib releases the GIL: both cores compress.  Each file is the same either way.
         with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
-            for _ in pool.map(lambda job: _write_png(*job), images):
+            written = pool.map(lambda job: _write_png(*job), images)
+            write_json(manifest, tmp / "manifest.json")
+            if pack.strokes is not None:
+                write_json({"format": FORMAT_NAME + "-strokes",
+                            "format_version": FORMAT_VERSION, "strokes": pack.strokes},
+                           tmp / "strokes.json")
+            for _ in written:
                 pass
-        write_json(manifest, tmp / "manifest.json")
-        if pack.strokes is not None:
-            write_json({"format": FORMAT_NAME + "-strokes", "format_version": FORMAT_VERSION,
-                        "strokes": pack.strokes}, tmp / "strokes.json")
         for name, data in sorted(pack.attachments.items()):
             # Only a plain name: tmp / "/abs" would be /abs.
             (tmp / plain_file_name(name, "attachment", str(out))).write_bytes(data)
