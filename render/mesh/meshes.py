@@ -345,8 +345,6 @@ def bundled_model(name: str) -> MeshData:
     MeshError
         For an unknown name, listing the known ones.
     """
-    from importlib import metadata
-
     from tamgen import cache
 
     from . import models
@@ -359,7 +357,7 @@ def bundled_model(name: str) -> MeshData:
     for source in sorted(Path(__file__).parent.glob("*.py")):
         digest.update(source.read_bytes())
     key = cache.cache_key("model", "1", {}, {"name": name, "code": digest.hexdigest(),
-                                             "trimesh": metadata.version("trimesh")})
+                                             "trimesh": installed_version("trimesh")})
     stored = cache.load(key)
     if stored is not None:
         with contextlib.suppress(KeyError, ValueError, TypeError):
@@ -367,6 +365,30 @@ def bundled_model(name: str) -> MeshData:
     mesh = prepare(models.load_model(name), name=name)
     cache.store(key, _to_arrays(mesh))
     return mesh
+
+
+def installed_version(package: str) -> str:
+    """``importlib.metadata.version(package)``, read without importing importlib.metadata.
+
+    That import (email, csv and more) costs 20-100 ms, more than reading a cached
+    model: the version is the ``Version:`` header of the one dist-info folder beside
+    the package.  Anything else (no such folder, several) asks importlib.metadata.
+    """
+    import importlib.util
+
+    spec = importlib.util.find_spec(package)
+    if spec is not None and spec.origin:
+        infos = list(Path(spec.origin).parent.parent.glob(f"{package}-*.dist-info"))
+        if len(infos) == 1:
+            with contextlib.suppress(OSError, UnicodeDecodeError):
+                for line in (infos[0] / "METADATA").read_text(encoding="utf-8").splitlines():
+                    if not line:
+                        break  # the headers end at the first blank line
+                    if line.startswith("Version:"):
+                        return line.partition(":")[2].strip()
+    from importlib import metadata
+
+    return metadata.version(package)
 
 
 def _to_arrays(mesh: MeshData) -> dict[str, np.ndarray]:
