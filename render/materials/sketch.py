@@ -21,8 +21,8 @@ from .. import settings
 from ..errors import RenderError
 from ..gl.programs import build_program, set_uniform
 from ..gl.units import BASE_COLOR_UNIT, TAM_UNIT0
+from ..surface import SURFACE_QUALITIES
 from ..surface.direction_field import direction_setting
-from ..surface.mapping import SURFACE_QUALITIES
 from .base import Frame, Material, unit_rgb
 from .textures import PackTextures, upload_pack, upload_thresholds
 
@@ -237,15 +237,16 @@ class SketchMaterial(Material):
         return frame.programs[key]
 
     def apply(self, program: Any, frame: Frame) -> None:
-        from ..surface.mapping import surface_anisotropy
-
         tex = self._textures
         assert tex is not None
         scale = float(self.stroke_scale) * self.depth_scale(frame.zoom)
         filt = self.tam_filter(scale, frame.width, frame.height)
         # Surfaces seen at a grazing angle are sampled anisotropically (in the quality setting).
-        aniso = surface_anisotropy(frame.ctx, self.surface_quality) \
-            if self.uv == "surface" else 1.0
+        aniso = 1.0
+        if self.uv == "surface":
+            from ..surface.mapping import surface_anisotropy
+
+            aniso = surface_anisotropy(frame.ctx, self.surface_quality)
         tone_map = ToneMap(self._tones, float(self.contrast))
         for name, value in tone_map.uniforms().items():
             set_uniform(program, name, value)

@@ -22,6 +22,7 @@ from ..gl.program_set import ProgramSet
 from ..mesh.data import MeshData
 from ..mesh.meshes import resolve_mesh
 from ..mesh.refine import refine
+from . import SURFACE_QUALITIES
 from .direction_field import direction_field, edge_list, parse_direction
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 
@@ -167,8 +168,6 @@ def default_tiles(tile_px: int) -> float:
 
 
 _SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
-# Surface sampling settings (SketchMaterial.surface_quality).
-SURFACE_QUALITIES = ("auto", "speed", "quality")
 
 
 def software_renderer(ctx: Any) -> bool:
