@@ -19,7 +19,7 @@ import numpy as np
 from .errors import PackError, ParameterError
 from .levels import LevelStack, to_uint8
 from .pack import STROKE_IMAGE_NAME, Pack, load_pack
-from .params import Params, params_from_json
+from .params import Params, params_from_json, size_problem
 from .strokes import STYLES, Stroke, load_stroke_image
 
 
@@ -114,17 +114,23 @@ def bake(pack: Pack | str | Path, size: int | None = None,
     Pack
         A new pack; the input is not modified.
     """
+    from .resize import MODES
+
+    # The arguments first: a mistyped size needs no pack read.
+    if size is not None:
+        if (isinstance(size, (int, float, np.integer, np.floating)) and not isinstance(size, bool)
+                and float(size).is_integer()):
+            size = int(size)  # 512.0 or numpy's 512 is 512
+        why = size_problem(size)
+        if why is not None:
+            raise ParameterError(f"size: {why}")
+    if mode not in MODES:
+        raise ParameterError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
     if not isinstance(pack, Pack):
         pack = load_pack(pack)
     params = pack_params(pack)
     own = params.size
-    size = own if size is None else int(size)
-    from .resize import MODES
-
-    if size < 1 or size & (size - 1) or not 32 <= size <= 2048:
-        raise ParameterError(f"size: {size} is not a power of two from 32 to 2048")
-    if mode not in MODES:
-        raise ParameterError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
+    size = own if size is None else size
     image = _stroke_image(pack, params)
     n_tones = int(pack.manifest.get("tones", pack.n_tones))
     strokes = load_strokes(pack, n_tones, len(params.level_sizes()))

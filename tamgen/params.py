@@ -150,12 +150,9 @@ class Params:
         if self.style == "image" and not self.stroke_image:
             bad("style", "the image style needs a stroke image: set stroke_image to its path "
                 "(--stroke PATH on the command line)")
-        if not _is_pow2(self.size):
-            bad("size", f"{_shown(self.size)} is not a power of two; use a power of two from "
-                f"{MIN_SIZE} to {MAX_SIZE} (try 256)")
-        if not MIN_SIZE <= self.size <= MAX_SIZE:
-            bad("size", f"{self.size} is out of range; use a power of two from {MIN_SIZE} to "
-                f"{MAX_SIZE} (try 256)")
+        why = size_problem(self.size)
+        if why is not None:
+            bad("size", why)
         if not _is_pow2(self.min_size) or not 1 <= self.min_size <= self.size:
             bad("min_size", f"{_shown(self.min_size)} must be a power of two from 1 to the size "
                 f"({self.size}); try 8")
@@ -240,6 +237,21 @@ _BOUNDED = (("pressure", 1.0, ""), ("grain", 1.0, ""), ("bend", 1.0, " of a stro
             ("overshoot", 0.5, ""), ("pyramid_weight", 100.0, ""))
 _MAX_HATCHING_STEPS = 64
 _MAX_ANGLES = 16
+
+
+def size_problem(size: Any) -> str | None:
+    """What is wrong with ``size`` as the finest level's edge, or None when it is fine.
+
+    Shared by generation and :func:`tamgen.bake`, so that both say "not a power of
+    two" only of a number that is not one (4096 is one, but out of range).
+    """
+    if not _is_pow2(size):
+        return (f"{_shown(size)} is not a power of two; use a power of two from {MIN_SIZE} to "
+                f"{MAX_SIZE} (try 256)")
+    if not MIN_SIZE <= size <= MAX_SIZE:
+        return (f"{size} is out of range; use a power of two from {MIN_SIZE} to {MAX_SIZE} "
+                "(try 256)")
+    return None
 
 
 def _is_number(value: Any) -> bool:

@@ -12,9 +12,9 @@ from ..bundled import resolve_pack
 from ..errors import ParameterError, TamgenError
 from ..messages import say, waited, warn
 from ..pack import load_pack, write_pack
-from ..params import PRESETS, load_preset, make_params, parse_set
+from ..params import PRESETS, load_preset, make_params, parse_set, size_problem
 from ..progress import progress_bar
-from .options import force_option, quiet_option
+from .options import force_option, quiet_option, unicode_text
 
 
 def _preset_default(key: str) -> str:
@@ -67,9 +67,10 @@ def _summary(pack, seconds: float | None = None) -> str:
               help="Random seed: the same seed and parameters give a byte-identical pack.")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override any preset field; VALUE is JSON (e.g. width=2.0). Repeatable.")
-@click.option("--name", help="The pack's name, kept in its manifest (not taken from the folder, "
-                             "so the bytes do not depend on where it is written).  "
-                             "[default: the preset's name]")
+@click.option("--name", callback=unicode_text,
+              help="The pack's name, kept in its manifest (not taken from the folder, "
+                   "so the bytes do not depend on where it is written).  "
+                   "[default: the preset's name]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
 @force_option()
@@ -145,8 +146,9 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
               help="At another size keep the strokes' width in px (the pack's levels of the "
                    "new sizes stay as they are) instead of scaling the whole tile; best "
                    "for shrinking.")
-@click.option("--name", help="The baked pack's name, kept in its manifest.  "
-                             "[default: the source pack's name]")
+@click.option("--name", callback=unicode_text,
+              help="The baked pack's name, kept in its manifest.  "
+                   "[default: the source pack's name]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
 @force_option()
@@ -161,6 +163,9 @@ def bake_cmd(pack, size, keep_width, name, output, force, quiet):
     """
     from ..baking import bake
 
+    if size is not None and size_problem(size) is not None:
+        # Before the pack is read: a usage mistake, whatever the pack.
+        raise click.BadParameter(size_problem(size), param_hint="'--size'")
     source = load_pack(resolve_pack(pack))
     check_target(output, force, folder=True)
     with progress_bar(source.n_tones, "baking", quiet) as bar:
