@@ -113,7 +113,11 @@ class Pack:
     def name(self) -> str:
         if self.manifest.get("name"):
             return str(self.manifest["name"])
-        return self.path.name if self.path is not None else "pack"
+        if self.path is None:
+            return "pack"
+        from .documents import readable_name
+
+        return readable_name(self.path.name)  # it goes into pages and manifests
 
 
 def plain_file_name(name: Any, what: str, where: str) -> str:
@@ -349,7 +353,9 @@ def load_pack(path: str | os.PathLike) -> Pack:
 
     manifest: dict[str, Any] = {}
     if os.path.lexists(path / "manifest.json"):
-        manifest = _check_manifest(_read_json(path / "manifest.json", _MANIFEST_BYTES), path)
+        # Like every file of the pack, read only when it is the pack's own, not a link out.
+        member = pack_member(path, "manifest.json", "manifest")
+        manifest = _check_manifest(_read_json(member, _MANIFEST_BYTES), path)
 
     if manifest:
         n_tones = manifest["tones"]
@@ -382,7 +388,7 @@ def load_pack(path: str | os.PathLike) -> Pack:
 
     strokes = None
     if os.path.lexists(path / "strokes.json"):
-        data = _read_json(path / "strokes.json", _STROKES_BYTES)
+        data = _read_json(pack_member(path, "strokes.json", "stroke list"), _STROKES_BYTES)
         strokes = data.get("strokes") if isinstance(data, dict) else None
         if not isinstance(strokes, list) or not all(isinstance(s, dict) for s in strokes):
             raise PackError(f"{path / 'strokes.json'} has no stroke list; regenerate the pack")

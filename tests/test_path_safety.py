@@ -118,6 +118,19 @@ def test_a_tone_image_that_links_out_of_the_pack_is_refused(small_pack_dir, tmp_
         tamgen.load_pack(small_pack_dir)
 
 
+@pytest.mark.parametrize("name", ["manifest.json", "strokes.json"])
+def test_a_pack_document_that_links_out_of_the_pack_is_not_read(small_pack_dir, tmp_path,
+                                                                capsys, name):
+    # The images were checked, the manifest and the stroke list were read through any link.
+    outside = tmp_path / f"elsewhere-{name}"
+    shutil.move(small_pack_dir / name, outside)
+    os.symlink(outside, small_pack_dir / name)
+    with pytest.raises(PackError, match="outside the pack"):
+        tamgen.load_pack(small_pack_dir)
+    code, _, err = run(["inspect", small_pack_dir], capsys)
+    assert code == 1 and f"{name} is a link to" in one_line(err)
+
+
 def test_a_link_inside_the_pack_to_its_own_file_still_loads(small_pack_dir):
     os.replace(small_pack_dir / "tone0_mip1.png", small_pack_dir / "real.png")
     os.symlink("real.png", small_pack_dir / "tone0_mip1.png")
