@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 import sys
 from pathlib import Path
@@ -60,15 +61,49 @@ def _bounded(value: Any) -> Any:
     return value
 
 
+# A JSON escape of a UTF-16 surrogate: the only way a lone one gets into parsed text.
+_SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F]")
+
+
+def _lone_surrogate(value: Any) -> str | None:
+    """The first string (or key) in ``value`` that UTF-8 cannot hold, or None."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, dict):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+        elif isinstance(item, str):
+            try:
+                item.encode("utf-8")
+            except UnicodeEncodeError:
+                return item
+    return None
+
+
 def parse_json(text: str) -> Any:
-    """``text`` as JSON, refused when malformed or nested too deeply."""
+    """``text`` as JSON, refused when malformed, nested too deeply or not Unicode text.
+
+    JSON may escape half of a UTF-16 surrogate pair on its own (``"\\ud800"``); such a
+    string can be neither written as UTF-8 nor printed, so a name carrying one would
+    fail every later write of the document (a traceback).  It is refused here.
+    """
     try:
-        return _bounded(json.loads(text))
+        value = _bounded(json.loads(text))
     except RecursionError:
         raise DocumentError(f"nests lists or tables more than {MAX_DEPTH} deep; tamgen writes "
                             "nothing like it") from None
     except json.JSONDecodeError as exc:
         raise DocumentError(f"is not valid JSON ({exc})") from None
+    if _SURROGATE_ESCAPE.search(text):  # a pair is fine: only then is the walk needed
+        lone = _lone_surrogate(value)
+        if lone is not None:
+            shown = lone.encode("utf-8", "backslashreplace").decode("ascii", "replace")[:40]
+            raise DocumentError(f'holds text that is not valid Unicode ("{shown}" has half '
+                                "of a UTF-16 surrogate pair on its own)")
+    return value
 
 
 def parse_toml(text: str) -> Any:
@@ -110,6 +145,21 @@ def read_text(path: str | os.PathLike, limit: int) -> str:
         raise DocumentError(f"is not UTF-8 text ({exc})") from None
 
 
+def readable_name(name: str) -> str:
+    """A file or folder name as text that any file can hold and any terminal print.
+
+    A name's bytes that are not UTF-8 come in as lone surrogates (Python's
+    ``surrogateescape``), which no UTF-8 file can hold: a mesh or pack named so
+    broke every page, manifest or drawing its name went into.  They are shown as
+    ``\\xNN`` instead; a UTF-8 name comes back unchanged.
+    """
+    try:
+        name.encode("utf-8")
+        return name
+    except UnicodeEncodeError:
+        return name.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+
+
 def png_header_size(head: bytes) -> tuple[int, int]:
     """Width and height a PNG's first 24 bytes state, without decoding (0, 0 for no PNG)."""
     if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
@@ -123,4 +173,4 @@ def read_json(path: str | os.PathLike, limit: int) -> Any:
 
 
 __all__ = ["MAX_DEPTH", "DocumentError", "depth", "parse_json", "parse_toml", "png_header_size",
-           "read_json", "read_text"]
+           "read_json", "read_text", "readable_name"]

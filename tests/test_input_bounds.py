@@ -22,7 +22,7 @@ from conftest import SMALL
 from PIL import Image
 
 import tamgen
-from tamgen.errors import PackError
+from tamgen.errors import PackError, ParameterError
 
 TINY = ["--size", "32", "--min-size", "8", "--candidates", "4", "-q"]
 DEEP = 100_000
@@ -212,6 +212,55 @@ def test_the_size_message_is_right_for_a_power_of_two(tmp_path, capsys):
     assert "300 is not a power of two" in one_line(err)
 
 
+def test_bakes_size_message_is_right_for_a_power_of_two(pack_dir, tmp_path, capsys):
+    # bake said "size: 4096 is not a power of two from 32 to 2048".
+    code, _, err = run(["bake", pack_dir, "--size", "4096", "-q", "-o", tmp_path / "b"], capsys)
+    assert code == 2
+    line = one_line(err)
+    assert "4096 is out of range" in line and "not a power of two" not in line
+    assert "'--size'" in line
+    code, _, err = run(["bake", pack_dir, "--size", "300", "-q", "-o", tmp_path / "b"], capsys)
+    assert code == 2 and "300 is not a power of two" in one_line(err)
+    assert not (tmp_path / "b").exists()
+    with pytest.raises(ParameterError, match="size: 4096 is out of range"):
+        tamgen.bake(pack_dir, size=4096)
+    assert tamgen.bake(pack_dir, size=64.0).sizes[0] == 64  # a whole float is still a size
+
+
+def _with_text(data: dict, document: str, text: str) -> dict:
+    """``data`` carrying ``text`` where tamgen writes it back: the pack's name, a stroke's
+    extra data."""
+    if document == "manifest.json":
+        return {**data, "name": text}
+    strokes = [dict(s) for s in data["strokes"]]
+    strokes[0]["extra"] = {"note": text}
+    return {**data, "strokes": strokes}
+
+
+@pytest.mark.parametrize("document", ["manifest.json", "strokes.json"])
+def test_half_a_surrogate_pair_in_a_pack_document_is_one_line(pack_dir, tmp_path, capsys,
+                                                              document):
+    # JSON may escape half a UTF-16 pair on its own ("\ud800"): such a name loaded,
+    # and every write of the pack after it (bake, export) ended in a UnicodeEncodeError
+    # traceback.
+    crafted = tmp_path / "crafted"
+    shutil.copytree(pack_dir, crafted)
+    (crafted / ".tamgen-written.json").unlink()
+    data = json.loads((crafted / document).read_text())
+    (crafted / document).write_text(json.dumps(_with_text(data, document, "mine\ud800")))
+    assert "mine\\ud800" in (crafted / document).read_text()
+    for argv in (["inspect", crafted], ["bake", crafted, "-q", "-o", tmp_path / "b"],
+                 ["export", crafted, "-f", "zip", "-q", "-o", tmp_path / "z.zip"]):
+        code, _, err = run(argv, capsys)
+        assert code == 1, argv
+        line = one_line(err)
+        assert document in line and "not valid Unicode" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["crafted"]
+    # A whole pair is a character like any other.
+    (crafted / document).write_text(json.dumps(_with_text(data, document, "mine \U0001f58b")))
+    assert run(["bake", crafted, "-q", "-o", tmp_path / "b"], capsys)[0] == 0
+
+
 @pytest.mark.parametrize("suffix", [".json", ".toml"])
 def test_a_deeply_nested_batch_spec_is_refused(tmp_path, capsys, suffix):
     spec = tmp_path / f"spec{suffix}"
@@ -269,6 +318,30 @@ def test_control_characters_never_make_an_svg_malformed(tmp_path, capsys):
     code, _, err = run(["render", mesh, "--size", "48x36", "-q", "-o", out], capsys)
     assert code == 0, err
     xml.dom.minidom.parseString(out.read_bytes())  # well-formed
+
+
+def test_names_that_are_not_utf8_never_break_a_write(tmp_path, capsys):
+    # A command line's or a file name's bytes that are not UTF-8 come in as lone
+    # surrogates: `generate --name` failed on the manifest after the whole pack was
+    # made, and a web export's page of such a mesh or hand-made pack in a traceback.
+    bad = os.fsdecode(b"bad\xffname")
+    code, _, err = run(["generate", *TINY, "--name", bad, "-o", tmp_path / "p"], capsys)
+    assert code == 2
+    line = one_line(err)
+    assert "'--name'" in line and "not UTF-8 text" in line and "bad\\xffname" in line
+    assert not (tmp_path / "p").exists()
+    mesh = tmp_path / f"{bad}.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    hand = tmp_path / bad
+    hand.mkdir()
+    for image in tamgen.bundled_pack_path("pencil").glob("tone*_mip*.png"):
+        shutil.copy(image, hand / image.name)
+    for pack, argv in (("pencil", ["--mesh", mesh]), (hand, [])):
+        out = tmp_path / "web"
+        code, _, err = run(["export", pack, "-f", "web", *argv, "-q", "-o", out], capsys)
+        assert code == 0, err
+        assert "bad\\xffname" in (out / "index.html").read_text(encoding="utf-8")
+        shutil.rmtree(out)
 
 
 _ONE_PACK = '[[packs]]\nname = "{name}"\nset = {{ size = 32, min_size = 8, candidates = 4 }}\n'

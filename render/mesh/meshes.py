@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from tamgen.documents import readable_name
 from tamgen.signals import import_holding_interrupts
 
 from ..errors import MeshError, MeshWarning
@@ -337,7 +338,7 @@ def resolve_mesh(spec: object) -> MeshData:
             and "/" not in spec
         if bare and not path.exists():
             return bundled_model(spec)
-        return prepare(read_mesh_file(path), name=path.name)
+        return prepare(read_mesh_file(path), name=readable_name(path.name))
     # A trimesh object comes from a caller who imported trimesh already.
     trimesh = sys.modules.get("trimesh")
     if trimesh is not None and isinstance(spec, trimesh.Scene | trimesh.Trimesh):

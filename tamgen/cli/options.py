@@ -30,3 +30,19 @@ def _record_quiet(ctx: click.Context, param: click.Parameter, value: bool) -> bo
 def force_option() -> Callable[[Any], Any]:
     """``--force``: replace an output only if tamgen wrote it (see tamgen.ownership)."""
     return click.option("--force", is_flag=True, help=FORCE_HELP)
+
+
+def unicode_text(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    """A text option kept in a file (``--name``): refused when it is not Unicode text.
+
+    Bytes of a command line that are not UTF-8 come in as lone surrogates, which
+    no UTF-8 file can hold: the manifest's write failed after the whole pack was made.
+    """
+    if value is not None:
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:
+            shown = value.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+            raise click.BadParameter(f'"{shown}" is not UTF-8 text; give the name in UTF-8',
+                                     ctx=ctx, param=param) from None
+    return value
