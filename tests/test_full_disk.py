@@ -45,6 +45,7 @@ def _writers(pack: Path, spec: Path) -> dict[str, list]:
     }
     for fmt in ("packed-rgb", "array", "dds", "zip", "threshold", "svg", "web"):
         out[f"export {fmt}"] = ["export", str(pack), "-f", fmt, "-q", "-o", "OUT/e"]
+    out["export gltf"] = ["export", str(pack), "-f", "gltf", "-q", "-o", "OUT/e.glb"]
     return out
 
 
