@@ -177,9 +177,10 @@ def check_target(target: str | os.PathLike, force: bool, folder: bool | None = N
                                     "replace it with --force (force=True in Python)")
         reason = not_owned_reason(target)
         if reason is not None:
+            fix = ("move those files out" if target.is_dir() and not target.is_symlink()
+                   else "move it aside")
             raise NotOwnedError(f"{target} {reason}; --force (force=True) replaces only tamgen's "
-                                "own output, "
-                                "so move those files out or choose another output")
+                                f"own output, so {fix} or choose another output")
     parent = Path(os.path.abspath(target)).parent
     if not parent.is_dir():
         shown = target.parent if str(target.parent) not in ("", ".") else parent

@@ -74,7 +74,9 @@ def test_an_unchanged_file_is_replaced_and_an_edited_one_is_not(tmp_path, capsys
     before = out.read_bytes()
     code, _, err = _write(kind, out, pack_dir, capsys, force=True)
     assert code == 1
-    assert "changed since tamgen wrote it" in one_line(err)
+    line = one_line(err)
+    assert "changed since tamgen wrote it" in line and "move it aside" in line
+    assert "those files" not in line  # (a folder's words)
     assert out.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == [out.name]
 
