@@ -441,6 +441,11 @@ def _pool_context():
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             forkserver.ensure_running()
+        except OSError:
+            # The fork server listens on a socket in the temp folder, and a socket's
+            # path holds about 107 bytes: under a long TMPDIR it cannot be bound
+            # ("AF_UNIX path too long", a traceback).  Spawned workers need no socket.
+            return multiprocessing.get_context("spawn")
         finally:
             signal.signal(signal.SIGINT, previous)
     return context

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 from pathlib import Path
@@ -89,9 +91,10 @@ def test_a_leftover_of_a_run_still_going_is_left_alone(tmp_path):
     assert busy.exists() and not stale.exists()
 
 
-def _start(argv, tmp_path, **kwargs):
-    env = dict(os.environ, TMPDIR=str(tmp_path / "systmp"))
-    (tmp_path / "systmp").mkdir(exist_ok=True)
+def _start(argv, tmp_path, systmp=None, **kwargs):
+    systmp = systmp or tmp_path / "systmp"
+    env = dict(os.environ, TMPDIR=str(systmp))
+    systmp.mkdir(exist_ok=True)
     return subprocess.Popen([*TAMGEN, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=env, start_new_session=True, **kwargs)
 
@@ -131,10 +134,12 @@ def test_a_ctrl_c_inside_a_compiled_kernel_exits_130_in_one_line(tmp_path, capsy
         try:
             raise KeyboardInterrupt
         except KeyboardInterrupt as exc:
-            raise SystemError("CPUDispatcher(<function _stroke_labels>) returned a result "
+            raise SystemError("CPUDispatcher(<function _stamp_label>) returned a result "
                               "with an exception set") from exc
 
-    monkeypatch.setattr(threshold_kernels, "stroke_labels", interrupted)
+    # The derivation labels texels from the pack's strokes, or from its images alone.
+    for kernel in ("stamp_label", "interval_labels"):
+        monkeypatch.setattr(threshold_kernels, kernel, interrupted)
     pack = tamgen.write_pack(tamgen.generate("ink", seed=1, overrides={"size": 32,
                                                                        "candidates": 4}),
                              tmp_path / "pack")
@@ -149,6 +154,9 @@ def test_a_ctrl_c_during_trimeshs_optional_imports_is_not_lost(tmp_path):
     # trimesh imports its optional parts under `except BaseException`: a Ctrl-C that
     # landed there (0.6-0.9 s into render) was swallowed and the render exited 0.
     # The Ctrl-C arrives as trimesh imports its path loaders, inside such a block.
+    # A mesh file: a bundled model is drawn without importing trimesh at all.
+    mesh = tmp_path / "tetra.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
     out = tmp_path / "frame.png"
     script = textwrap.dedent(f"""
         import os, signal, sys
@@ -160,13 +168,13 @@ def test_a_ctrl_c_during_trimeshs_optional_imports_is_not_lost(tmp_path):
                 return None
         sys.meta_path.insert(0, CtrlC())
         from tamgen.cli import main
-        main(["render", "goblet", "--size", "48x48", "-q", "-o", {str(out)!r}])
+        main(["render", {str(mesh)!r}, "--size", "48x48", "-q", "-o", {str(out)!r}])
     """)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 130, done.stderr
     assert [line for line in done.stderr.splitlines() if line.strip()] == ["tamgen: interrupted"]
-    assert list(tmp_path.iterdir()) == []
+    assert list(tmp_path.iterdir()) == [mesh]
 
 
 def _descendants(pid: int) -> set[int]:
@@ -185,12 +193,16 @@ def _descendants(pid: int) -> set[int]:
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table from /proc")
-def test_batch_workers_exit_when_the_batch_is_killed(tmp_path):
+def test_batch_workers_exit_when_the_batch_is_killed(tmp_path, request):
     spec = tmp_path / "spec.toml"
     spec.write_text('[defaults]\nset = { size = 512, candidates = 8, tones = 3 }\n'
                     '[[packs]]\nname = "p"\nseed = { from = 1, to = 4 }\n')
     out = tmp_path / "out"
-    proc = _start(["batch", str(spec), "-o", str(out), "-j", "2", "-q"], tmp_path)
+    # A short temp folder: pytest's is too long for the fork server's socket (then the
+    # batch spawns its workers instead of forking them from the server).
+    systmp = Path(tempfile.mkdtemp(prefix="tg-", dir="/tmp"))
+    request.addfinalizer(lambda: shutil.rmtree(systmp, ignore_errors=True))
+    proc = _start(["batch", str(spec), "-o", str(out), "-j", "2", "-q"], tmp_path, systmp)
     _wait_for_temp(out if out.exists() else tmp_path, proc, timeout=300)
     # Until a worker writes a pack (not just the batch's own index.json, written
     # through a temporary name before any worker is up).
@@ -212,3 +224,20 @@ def test_batch_workers_exit_when_the_batch_is_killed(tmp_path):
     assert done.returncode == 0, done.stderr
     assert leftovers(out) == []
     assert json.loads((out / "index.json").read_text())["ok"] == 4
+
+
+def test_a_batch_under_a_temp_folder_too_long_for_a_socket_still_runs(tmp_path):
+    # The fork server's socket lives in the temp folder: under a long TMPDIR it
+    # could not be bound, and `batch -j 2` ended in "OSError: AF_UNIX path too long".
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[defaults]\nset = { size = 32, min_size = 8, candidates = 4 }\n'
+                    '[[packs]]\nname = "p"\nseed = { from = 1, to = 2 }\n')
+    systmp = tmp_path / ("t" * 120)
+    systmp.mkdir()
+    out = tmp_path / "out"
+    done = subprocess.run([*TAMGEN, "batch", str(spec), "-o", str(out), "-j", "2", "-q"],
+                          capture_output=True, text=True, timeout=600,
+                          env=dict(os.environ, TMPDIR=str(systmp)))
+    assert done.returncode == 0, done.stderr
+    assert json.loads((out / "index.json").read_text())["ok"] == 2
+    assert list(systmp.iterdir()) == []
