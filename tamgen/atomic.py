@@ -32,7 +32,7 @@ import os
 import re
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from .errors import NotOwnedError, OutputExistsError, ParameterError, TamgenError
@@ -234,10 +234,8 @@ def atomic_dir(target: str | os.PathLike, force: bool = False,
     """
     target = check_target(target, force, folder=True)
     parent = Path(os.path.abspath(target)).parent
-    try:
-        tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(target, "tmp"), dir=parent))
-    except OSError as exc:
-        raise write_failure(exc, target) from None
+    tmp = _created(lambda: Path(tempfile.mkdtemp(prefix=temp_prefix(target, "tmp"), dir=parent)),
+                   target)
     try:
         yield tmp
         write_record(tmp, kind)
@@ -264,13 +262,14 @@ def atomic_file(target: str | os.PathLike, force: bool = False) -> Iterator[Path
     """
     target = check_target(target, force, folder=False)
     parent = Path(os.path.abspath(target)).parent
-    try:
+
+    def create() -> Path:
         fd, name = tempfile.mkstemp(prefix=temp_prefix(target, "tmp"), suffix=target.suffix,
                                     dir=parent)
-    except OSError as exc:
-        raise write_failure(exc, target) from None
-    os.close(fd)
-    tmp = Path(name)
+        os.close(fd)
+        return Path(name)
+
+    tmp = _created(create, target)
     try:
         yield tmp
         seal_file(tmp)
@@ -287,6 +286,29 @@ def atomic_file(target: str | os.PathLike, force: bool = False) -> Iterator[Path
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def _created(create: Callable[[], Path], target: Path) -> Path:
+    """The temporary sibling ``create`` makes, with no moment at which a signal leaves it.
+
+    A Ctrl-C, SIGTERM or SIGHUP that landed after the folder existed but before the
+    writer's clean-up was in place left it behind (the kill tests caught it): the
+    signal is held while it is made, and if one came, the new sibling is removed
+    before the interrupt goes on.
+    """
+    from .signals import interrupts_held
+
+    made: list[Path] = []
+    try:
+        with interrupts_held():
+            made.append(create())
+    except OSError as exc:
+        raise write_failure(exc, target) from None
+    except BaseException:
+        for path in made:
+            _remove(path)
+        raise
+    return made[0]
 
 
 def _is_write_failure(exc: OSError, tmp: Path) -> bool:

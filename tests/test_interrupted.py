@@ -241,3 +241,30 @@ def test_a_batch_under_a_temp_folder_too_long_for_a_socket_still_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "index.json").read_text())["ok"] == 2
     assert list(systmp.iterdir()) == []
+
+
+@pytest.mark.parametrize("writer", ["folder", "file"])
+def test_a_signal_as_the_temporary_output_is_made_leaves_nothing(tmp_path, capsys,
+                                                                 monkeypatch, writer):
+    # SIGTERM right after the temporary sibling exists, before the writer's clean-up is
+    # in place: the sibling was left behind (seen as a flaky SIGHUP test above).
+    name = "mkdtemp" if writer == "folder" else "mkstemp"
+    real = getattr(tempfile, name)
+    fired = []
+
+    def made_then_terminated(*args, **kwargs):
+        made = real(*args, **kwargs)
+        if not fired and Path(kwargs.get("dir", "")) == tmp_path:  # the output's, not a cache's
+            fired.append(made)
+            os.kill(os.getpid(), signal.SIGTERM)
+        return made
+
+    monkeypatch.setattr(tempfile, name, made_then_terminated)
+    if writer == "folder":
+        argv = ["generate", *TINY, "-o", tmp_path / "pack"]
+    else:
+        argv = ["render", "goblet", "--size", "32x24", "-q", "-o", tmp_path / "frame.png"]
+    code, _, err = run(argv, capsys)
+    assert fired and code == 143, err
+    assert [line for line in err.splitlines() if line.strip()] == ["tamgen: terminated (SIGTERM)"]
+    assert list(tmp_path.iterdir()) == []
