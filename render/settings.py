@@ -10,6 +10,7 @@ scene's shorthand, ``SketchMaterial.tone`` on the material itself).
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -113,6 +114,26 @@ def number(low: float | None = None, high: float | None = None, *, low_open: boo
     return Checked(check)
 
 
+def integer(low: int, high: int) -> Checked:
+    """A whole number within ``low``..``high``, kept as an int."""
+    def check(name: str, value: Any) -> int:
+        if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+                or not low <= value <= high or value != int(value)):
+            raise SettingError(f"{name} must be a whole number from {low} to {high}, "
+                               f"not {value!r}")
+        return int(value)
+    return Checked(check)
+
+
+def instance(kind: type) -> Checked:
+    """An instance of ``kind`` (a part of the scene: its camera, lighting or lines)."""
+    def check(name: str, value: Any) -> Any:
+        if not isinstance(value, kind):
+            raise SettingError(f"{name} must be a {kind.__name__}, not {value!r}")
+        return value
+    return Checked(check)
+
+
 def color(optional: bool = False) -> Checked:
     """A colour (``#RRGGBB``, a CSS name or an (r, g, b) triple), or None if ``optional``."""
     def check(name: str, value: Any) -> Any:
@@ -123,6 +144,21 @@ def color(optional: bool = False) -> Checked:
         except RenderError as exc:
             raise SettingError(f"{name}: {exc}") from None
         return value
+    return Checked(check)
+
+
+def background() -> Checked:
+    """A colour, ``"transparent"`` (a frame with alpha) or None (the paper colour)."""
+    colour = color(optional=True).check
+
+    def check(name: str, value: Any) -> Any:
+        if isinstance(value, str) and value.strip().lower() == "transparent":
+            return "transparent"
+        try:
+            return colour(name, value)
+        except SettingError:
+            raise SettingError(f"{name} must be a colour (#RRGGBB or a CSS name), "
+                               f"'transparent' or None, not {value!r}") from None
     return Checked(check)
 
 

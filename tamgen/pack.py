@@ -29,7 +29,7 @@ import numpy as np
 from PIL import Image
 
 from .atomic import atomic_dir
-from .errors import PackError
+from .errors import PackError, PackNotFoundError
 
 FORMAT_NAME = "tamgen-pack"
 FORMAT_VERSION = 1
@@ -111,13 +111,32 @@ class Pack:
 
     @property
     def name(self) -> str:
-        if self.manifest.get("name"):
-            return str(self.manifest["name"])
-        if self.path is None:
-            return "pack"
-        from .documents import readable_name
+        """What the pack is called: the name given to it (``generate --name``), else its folder's.
 
-        return readable_name(self.path.name)  # it goes into pages and manifests
+        ``generate`` without ``--name`` keeps the preset's name in the manifest
+        (so a pack's bytes never depend on where it was written); a name that
+        is only the preset's is not one the user gave, and the folder's name
+        says which of several pencil packs this is.
+        """
+        given = self.given_name
+        if given is not None:
+            return given
+        if self.path is not None:
+            from .documents import readable_name
+
+            # It goes into pages and manifests: bytes that are not UTF-8 shown as \\xNN.
+            return readable_name(self.path.resolve().name or str(self.path))
+        return str(self.manifest.get("name") or "pack")
+
+    @property
+    def given_name(self) -> str | None:
+        """The name the pack was given (``--name``), None where it holds only its preset's."""
+        name = self.manifest.get("name")
+        if not name or not isinstance(name, str):
+            return None
+        if name == self.manifest.get("preset") and self.path is not None:
+            return None
+        return name
 
 
 def plain_file_name(name: Any, what: str, where: str) -> str:
@@ -325,11 +344,9 @@ def load_pack(path: str | os.PathLike) -> Pack:
 
     path = resolve_pack(os.fspath(path))
     if not path.exists():
-        raise PackError(f"pack {path} does not exist; make one with `tamgen generate -o {path}` "
-                        "(or tamgen.write_pack)")
+        raise PackNotFoundError(_not_found(path))
     if not path.is_dir():
-        raise PackError(f"pack {path} is not a folder; a pack is a folder of "
-                        "tone{t}_mip{m}.png images")
+        raise PackError(_not_a_pack(path))
     found: dict[tuple[int, int], Path] = {}
     beyond: list[str] = []
     try:
@@ -348,8 +365,7 @@ def load_pack(path: str | os.PathLike) -> Pack:
         raise PackError(f"pack {path} holds {sorted(beyond)[0]}, but a pack has at most "
                         f"{MAX_TONES} tones and {MAX_LEVELS} levels; remove it")
     if not found:
-        raise PackError(f"pack {path} holds no tone{{t}}_mip{{m}}.png images; "
-                        "generate one with `tamgen generate`")
+        raise PackError(_not_a_pack(path))
 
     manifest: dict[str, Any] = {}
     if os.path.lexists(path / "manifest.json"):
@@ -401,6 +417,47 @@ def load_pack(path: str | os.PathLike) -> Pack:
                     "hand_made": True}
     return Pack(images=images, manifest=manifest, strokes=strokes, path=path,
                 attachments=attachments)
+
+
+def _not_found(path: Path) -> str:
+    """A missing pack: how to make it (a preset's name makes that preset's pack)."""
+    from .bundled import BUNDLED_PACKS
+    from .params import PRESETS
+
+    name = str(path)
+    if name in PRESETS:
+        return (f"pack {name} does not exist: {name} is a preset, not a bundled pack (bundled: "
+                f"{', '.join(BUNDLED_PACKS)}); make it with `tamgen generate --preset {name} "
+                f"-o {name}`")
+    return (f"pack {name} does not exist; make one with `tamgen generate -o {name}` "
+            f"(or tamgen.write_pack), or use a bundled pack: {', '.join(BUNDLED_PACKS)}")
+
+
+def _not_a_pack(path: Path) -> str:
+    """What a file or folder given as a pack is instead, and what to give."""
+    if path.is_file():
+        if path.suffix.lower() == ".zip":
+            return (f"{path} is a zip archive, not a pack folder; unzip it and give the folder "
+                    "it holds")
+        return (f"pack {path} is a file, not a folder; a pack is a folder of "
+                "tone{t}_mip{m}.png images")
+    manifest = path / "manifest.json"
+    if manifest.is_file():
+        try:
+            data = json.loads(manifest.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+            data = None
+        if isinstance(data, dict) and data.get("format") == "tamgen-export":
+            return (f"{path} is a pack exported as {data.get('export', 'an engine format')}, "
+                    "not a pack folder; give the pack it was exported from")
+    packs = sorted(p.name for p in path.iterdir()
+                   if p.is_dir() and any(p.glob("tone*_mip*.png")))
+    if packs:
+        shown = ", ".join(packs[:4]) + (", ..." if len(packs) > 4 else "")
+        return (f"{path} holds packs ({shown}), not a pack's images; give one of them, e.g. "
+                f"{path / packs[0]}")
+    return (f"pack {path} holds no tone{{t}}_mip{{m}}.png images; give a pack folder, or "
+            "generate one with `tamgen generate`")
 
 
 def _read_attachments(folder: Path, manifest: dict[str, Any]) -> dict[str, bytes]:

@@ -15,6 +15,8 @@ import numpy as np
 from .errors import ParameterError
 from .strokes import STYLES
 
+MIN_WIDTH, MAX_WIDTH = 0.1, 32.0  # stroke width in px (BOUNDS["width"])
+
 
 def _default_hatching() -> list[dict[str, Any]]:
     return [{"from_tone": 0, "angles": [40.0]},
@@ -289,7 +291,7 @@ def _check_hatching(hatching: Any, bad) -> None:
 BOUNDS: dict[str, tuple[Any, Any]] = {
     "tones": (1, MAX_TONES), "size": (MIN_SIZE, MAX_SIZE), "min_size": (1, MAX_SIZE),
     "candidates": (1, MAX_CANDIDATES), "candidates_dark": (1, MAX_CANDIDATES),
-    "width": (0.1, 32.0), "pyramid_min": (1, None),
+    "width": (MIN_WIDTH, MAX_WIDTH), "pyramid_min": (1, None),
     **{name: (0.0, top) for name, top, _ in _BOUNDED},
     "targets": (0.0, 1.0), "tone_range": (0.0, 1.0), "length_range": (MIN_LENGTH, 1.0),
     "darkness_range": (0.0, 1.0), "taper_range": (0.0, 1.0),
@@ -378,10 +380,14 @@ def width_from_stroke_image(path: str, length_range: list[float], size: int) -> 
     """
     from .strokes import load_stroke_image
 
-    cover = load_stroke_image(path)
+    width = stroke_image_width(load_stroke_image(path), length_range, size)
+    return float(min(MAX_WIDTH, max(MIN_WIDTH, round(width, 3))))
+
+
+def stroke_image_width(cover: np.ndarray, length_range: list[float], size: int) -> float:
+    """The width (px, unclamped) that keeps the cleaned stroke image's aspect ratio."""
     rows, cols = cover.shape
-    width = rows / cols * 0.5 * (length_range[0] + length_range[1]) * size
-    return float(min(32.0, max(0.1, round(width, 3))))
+    return rows / cols * 0.5 * (length_range[0] + length_range[1]) * size
 
 
 def _coerce(params: Params) -> None:

@@ -13,21 +13,14 @@ overlap costs what it costs on paper.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import math
-import os
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
 
 STYLES = ("pencil", "ink", "image")
-# A scanned stroke, even a long one at 600 dpi, is far smaller than this; a
-# larger image is a mistake or a decompression bomb (a 30000 x 30000 PNG fits
-# in 1 MB and decodes to gigabytes).
-MAX_STROKE_SIDE = 16384
-MAX_STROKE_PIXELS = 16_000_000
 
 
 @dataclass
@@ -213,68 +206,15 @@ def paper_tooth(seed: int, size: int) -> np.ndarray:
     return np.clip(0.5 + 0.3 * noise, 0.0, 1.0)
 
 
-def _header_size(path, data: bytes | None) -> tuple[int, int]:
-    """The size a PNG's header states (0 x 0 for another format)."""
-    from .documents import png_header_size
+def load_stroke_image(path, data: bytes | None = None,
+                      threshold: float | None = None) -> np.ndarray:
+    """Coverage of a user's stroke image (a dark stroke on paper), cleaned and cropped.
 
-    if data is None:
-        with open(path, "rb") as fh:
-            data = fh.read(24)
-    return png_header_size(data[:24])
-
-
-def load_stroke_image(path, data: bytes | None = None) -> np.ndarray:
-    """Coverage of a user's stroke image (a dark stroke on white), cropped to its ink.
-
-    The stroke is expected to run left to right; a taller-than-wide image is
-    turned so that it does.  With ``data``, the image is decoded from those
-    bytes and ``path`` only names it in messages.
+    The paper is levelled to white, its grain and specks dropped, the image
+    cropped to its ink, and a taller-than-wide image turned to run left to
+    right (:mod:`tamgen.stroke_image`).  With ``data``, the image is decoded
+    from those bytes and ``path`` only names it in messages.
     """
-    import io
+    from .stroke_image import read_stroke_image
 
-    from PIL import Image, UnidentifiedImageError
-
-    from .errors import TamgenError
-
-    if data is None and os.path.exists(path) and not os.path.isfile(path):
-        # A FIFO or a device would block the read, or feed it forever.
-        raise TamgenError(f"stroke image {path} is not a regular file; give a PNG or JPEG "
-                          "of a dark stroke on white")
-    try:
-        try:
-            im = Image.open(path if data is None else io.BytesIO(data))
-        except Image.DecompressionBombError:
-            im = None  # PIL's own limit: far past ours
-        with im or contextlib.nullcontext() as im:
-            # The header states the size: refuse a bomb before decoding a pixel of it.
-            w, h = im.size if im is not None else _header_size(path, data)
-            if im is None or w * h > MAX_STROKE_PIXELS or max(w, h) > MAX_STROKE_SIDE:
-                raise TamgenError(f"stroke image {path} is {w}x{h} pixels, more than a "
-                                  f"stroke needs (at most {MAX_STROKE_SIDE} px long and "
-                                  f"{MAX_STROKE_PIXELS // 1_000_000} megapixels); crop it to "
-                                  "the stroke or scale it down")
-            im.load()
-            if im.mode in ("RGBA", "LA") or (im.mode == "P" and "transparency" in im.info):
-                rgba = im.convert("RGBA")
-                white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
-                im = Image.alpha_composite(white, rgba)
-            grey = np.asarray(im.convert("L"), dtype=np.float64)
-    except FileNotFoundError:
-        raise TamgenError(f"stroke image {path} does not exist; give a PNG or JPEG of a "
-                          "dark stroke on white") from None
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError,
-            Image.DecompressionBombError) as exc:
-        raise TamgenError(f"stroke image {path} cannot be read ({exc}); give a PNG or JPEG "
-                          "of a dark stroke on white") from None
-    cover = 1.0 - grey / 255.0
-    cover[cover < 0.02] = 0.0
-    rows = np.flatnonzero(cover.max(axis=1) > 0)
-    cols = np.flatnonzero(cover.max(axis=0) > 0)
-    if len(rows) == 0:
-        raise TamgenError(f"stroke image {path} is blank; draw a dark stroke on white")
-    cover = cover[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
-    if cover.shape[0] > cover.shape[1]:
-        cover = cover.T.copy()
-    if min(cover.shape) < 2:
-        cover = np.pad(cover, 1)
-    return cover
+    return read_stroke_image(path, data, threshold).cover

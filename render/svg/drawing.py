@@ -15,6 +15,7 @@ and each layer's paths are ordered to cut pen-up travel.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -26,7 +27,9 @@ from tamgen.render.errors import RenderError
 from tamgen.render.svg.frame_buffers import FrameBuffers, read_frame_buffers
 
 from tamgen.vector import hatching
+from tamgen.vector.brush import pack_brush
 from tamgen.vector.document import (
+    PX_MM,
     Layer,
     Page,
     layout,
@@ -41,6 +44,7 @@ if TYPE_CHECKING:
     from tamgen.render.scene import Scene
 
 LINE_SETS = ("silhouettes", "creases", "boundaries")
+MAX_BATCH = 5000  # placed strokes clipped at once (their samples: ~20 MB per 1000 strokes)
 
 
 @dataclass(frozen=True)
@@ -79,7 +83,7 @@ def mip_level(scale: float, n_levels: int) -> int:
 
 
 def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None = None,
-               plotter: bool = False) -> Drawing:
+               plotter: bool = False, pixel_mm: float = PX_MM) -> Drawing:
     """Draw ``scene``'s frame as SVG.
 
     Parameters
@@ -92,20 +96,23 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
         Blank border in mm (default 10 on paper, 0 without).
     plotter : bool
         Centrelines only, no fills, every path at the line width.
+    pixel_mm : float
+        Without paper: millimetres per frame pixel (default 96 px per inch; a
+        frame drawn at a resolution scale S takes ``PX_MM / S``).
 
     Returns
     -------
     Drawing
     """
     check_scene(scene)
-    page = layout(scene.width, scene.height, paper, margin_mm)
+    page = layout(scene.width, scene.height, paper, margin_mm, pixel_mm)
     if scene.mesh is None:
         scene.set_mesh("goblet")
     if scene.pack is None:
         scene.set_pack("pencil")
-    scene.draw()  # the PNG's own frame: its line runs are the drawing's lines
-    line_runs = scene.last_line_runs
     frame = read_frame_buffers(scene)
+    line_runs = frame_line_runs(scene, frame)
+    frame = dataclasses.replace(frame, depth=None)  # a print-sized frame's depth is large
     ink = _hex(parse_color(scene.ink))
     pen_mm = float(scene.line_width) * page.scale
     layers: list[Layer] = []
@@ -114,13 +121,25 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
 
     level, tones = _hatching(scene, frame, plotter)
     stats["level"] = level
-    for t, polys in enumerate(tones):
-        paths, alphas = polys
+    pen_px = float(scene.line_width)
+    for t, drawn in enumerate(tones):
+        if plotter:
+            # One pen at the line width lays the PNG's ink: strokes thinner than the pen
+            # are dropped (evenly), a brush wider than it is filled with side-by-side lines.
+            costs = [hatching.pen_ink(hatching.pen_passes(o, 1), pen_px) for o in drawn.shapes]
+            most = [hatching.pen_fit(o, pen_px) for o in drawn.shapes]
+            passes = hatching.plotter_passes(drawn.ink, costs, most)
+            drawn = hatching.ToneShapes(
+                [hatching.pen_passes(drawn.shapes[i], int(passes[i]))
+                 for i in np.flatnonzero(passes).tolist()])
+        paths, alphas = drawn.shapes, drawn.alphas
         if plotter:
             style = {"fill": "none", "stroke": ink, "stroke-width": width_attr(pen_mm),
                      "stroke-linecap": "round", "stroke-linejoin": "round"}
         else:
             style = {"fill": ink, "stroke": "none"}
+            if pack_brush(scene.pack) is not None:  # traced contours of several loops
+                style["fill-rule"] = "evenodd"
         layer = _layer(f"tone {t}", style, paths, {} if plotter else {"fill-opacity": alphas},
                        page, closed=not plotter,
                        stats=stats)
@@ -149,12 +168,42 @@ def render_svg(scene: Scene, paper: str | None = None, margin_mm: float | None =
 
     unit = "mm"
     svg = write_document(layers, page.width_mm, page.height_mm, unit,
-                         f"{scene.mesh.name} drawn with {scene.pack.name} by tamgen")
+                         _title(scene, plotter, [layer.name for layer in layers[len(tones):]]))
     stats["paths"] = stats["hatching_paths"] + stats["line_paths"]
     stats["travel_before_mm"] = round(stats["travel_before_mm"], 1)
     stats["travel_after_mm"] = round(stats["travel_after_mm"], 1)
-    stats["bytes"] = len(svg.encode("utf-8"))
+    stats["bytes"] = len(svg) if svg.isascii() else len(svg.encode("utf-8"))
     return Drawing(svg=svg, stats=stats)
+
+
+def frame_line_runs(scene: Scene, frame: FrameBuffers) -> dict[str, list[Any]]:
+    """The frame's lines as the line pass draws them: chained, cut to what the depth
+    shows, cleaned of hooks (render/lines/chains.py), in frame pixels.
+
+    Tested against the frame's depth array rather than drawn, so a print-sized
+    frame needs no multisampled framebuffer of its size.
+    """
+    from tamgen.render.lines import chains
+
+    edges = scene.edges
+    if edges is None:
+        return {}
+    sets = scene.line_sets(frame.eye)
+    if not sum(len(ids) for ids in sets.values()):
+        return {}
+    return chains.frame_lines(edges.points, edges.edges, sets, frame.mv, frame.proj,
+                              frame.depth, float(scene.line_width)).runs
+
+
+def _title(scene: Scene, plotter: bool, line_sets: list[str]) -> str:
+    """What the drawing is and holds: ``goblet drawn with mybrush by tamgen: ...``."""
+    assert scene.mesh is not None and scene.pack is not None
+    kind = "centrelines" if plotter else "filled outlines"
+    if not plotter and pack_brush(scene.pack) is not None:
+        kind = "the stroke image's traced contours"
+    lines = f", and {', '.join(line_sets)}" if line_sets else ""
+    return (f"{scene.mesh.name} drawn with {scene.pack.name} by tamgen: hatching as {kind}, "
+            f"one layer per tone of {scene.pack.n_tones} ({scene.uv} coordinates){lines}")
 
 
 def _hex(rgb: tuple[int, int, int]) -> str:
@@ -196,8 +245,8 @@ def _layer(name: str, style: dict[str, str], polylines: list[np.ndarray],
 
 
 def _hatching(scene: Scene, frame: FrameBuffers,
-              plotter: bool) -> tuple[int, list[tuple[list[np.ndarray], list[float]]]]:
-    """The mip level drawn and, per tone, its pieces (outlines or centrelines) and opacities."""
+              plotter: bool) -> tuple[int, list[hatching.ToneShapes]]:
+    """The mip level drawn and, per tone, its pieces (outlines or centrelines), opacities, ink."""
     if scene.uv == "surface":
         from .surface_hatching import surface_hatching
 
@@ -207,7 +256,7 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     strokes = hatching.pack_strokes(pack)
     scale = float(scene.stroke_scale) * scene.sketch.depth_scale(scene.zoom)
     level = mip_level(scale, pack.n_levels)
-    out: list[tuple[list[np.ndarray], list[float]]] = [([], []) for _ in range(pack.n_tones)]
+    out = [hatching.ToneShapes() for _ in range(pack.n_tones)]
     covered = np.isfinite(frame.tone)
     if not covered.any():
         return level, out
@@ -225,19 +274,51 @@ def _hatching(scene: Scene, frame: FrameBuffers,
     j0 = math.floor((rows[0] - origin[1] - reach) / tile_px)
     j1 = math.ceil((rows[-1] + 1 - origin[1] + reach) / tile_px)
     offsets = np.array([(i, j) for j in range(j0, j1 + 1) for i in range(i0, i1 + 1)])
-    batch = hatching.place(chosen, pack.sizes[level], tile_px, origin, offsets,
-                           hatching.ink_factor(pack, level), opaque=scene.tone == "threshold")
-    r = hatching.reach(batch)
-    near = ((batch.cx + r >= cols[0]) & (batch.cx - r <= cols[-1] + 1)
-            & (batch.cy + r >= rows[0]) & (batch.cy - r <= rows[-1] + 1)
-            & (batch.tone <= max_tone))
-    batch = batch.take(np.flatnonzero(near))
-    pieces = hatching.clip_to_tone(batch, frame.tone)
-    shapes = (hatching.centrelines(batch, pieces) if plotter
-              else hatching.outlines(batch, pieces))
-    for k, shape in enumerate(shapes):
-        row = pieces.row[k]
-        t = int(batch.tone[row])
-        out[t][0].append(shape)
-        out[t][1].append(float(batch.alpha[row]))
+    ink = hatching.ink_factor(pack, level)
+    k = tile_px / pack.sizes[level]  # drawing pixels per level pixel
+    brush = pack_brush(pack, max(s.length for s in chosen) * tile_px,
+                       max(s.width for s in chosen) * k)
+    # A print-sized frame holds many repeats of the tile: they are placed, clipped and
+    # outlined a few at a time, so the samples along the strokes never all exist at once.
+    # Both tone modes draw every stroke at its own ink: the threshold map shows the
+    # pack's own images, whole strokes turning on in the generator's order (as cut here).
+    per_chunk = max(1, MAX_BATCH // len(chosen))
+    for first in range(0, len(offsets), per_chunk):
+        batch = hatching.place(chosen, pack.sizes[level], tile_px, origin,
+                               offsets[first:first + per_chunk], ink)
+        r = hatching.reach(batch)
+        near = ((batch.cx + r >= cols[0]) & (batch.cx - r <= cols[-1] + 1)
+                & (batch.cy + r >= rows[0]) & (batch.cy - r <= rows[-1] + 1)
+                & (batch.tone <= max_tone))
+        if not near.any():
+            continue
+        batch = batch.take(np.flatnonzero(near))
+        pieces = hatching.clip_to_tone(batch, frame.tone)
+        if plotter:
+            # Outlines, each with the ink the raster lays for its piece: render_svg
+            # draws the pen lines along them that lay as much.
+            fill = hatching.outline_ink(batch, pieces.row, brush)
+            for j, outline in enumerate(hatching.outlines(batch, pieces)):
+                row = pieces.row[j]
+                out[int(batch.tone[row])].add(outline, float(batch.alpha[row]),
+                                              hatching.polygon_area(outline) * fill[j])
+            continue
+        shapes = hatching.filled_shapes(batch, pieces, brush)
+        # A wide stroke's sides reach past the silhouette where its centreline was cut:
+        # drawn in onto the model, where the PNG draws them.
+        cx, cy = batch.axis(np.repeat(pieces.row[shapes.piece], shapes.counts), shapes.u)
+        xy = hatching.pull_inside(shapes.xy, np.stack([cx, cy], axis=1),
+                                  lambda pts, _: _on_model(frame.tone, pts))
+        for poly, j, alpha in zip(shapes.polygons(xy), shapes.piece.tolist(),
+                                  shapes.alpha.tolist()):
+            out[int(batch.tone[pieces.row[j]])].add(poly, alpha)
     return level, out
+
+
+def _on_model(tone: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Whether frame points ``pts`` fall on the model (its tone is NaN off it)."""
+    h, w = tone.shape
+    ix, iy = np.floor(pts[:, 0]).astype(np.int64), np.floor(pts[:, 1]).astype(np.int64)
+    on = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    on[on] = np.isfinite(tone[iy[on], ix[on]])
+    return on

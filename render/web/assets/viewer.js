@@ -216,6 +216,11 @@
     var first = parseState(data);
     if (window.createImageBitmap && !data.packs[first.pack].live) decodePack(data.packs[first.pack]);
     var canvas = document.getElementById("view");
+    // The drawing buffer gets its size before the context exists: resizing it after
+    // makes SwiftShader allocate it twice (0.5-0.7 s of a 3 s first frame).
+    var dpr0 = window.devicePixelRatio || 1;
+    canvas.width = Math.max(1, Math.round(canvas.clientWidth * dpr0));
+    canvas.height = Math.max(1, Math.round(canvas.clientHeight * dpr0));
     var gl = canvas.getContext("webgl2", {antialias: false, depth: false, alpha: false,
                                           preserveDrawingBuffer: true});
     api.timings.context = performance.now();
@@ -1017,9 +1022,14 @@
       document.querySelectorAll("input[name=mode]").forEach(function (r) {
         r.checked = r.value === state.mode;
       });
+      // A pack whose tones do not nest has no threshold map: it is drawn with blend, and
+      // the panel says so (blend selected, threshold unavailable and why).
+      var nested = !!data.packs[state.pack].thresholds;
       document.querySelectorAll("input[name=tone]").forEach(function (r) {
-        r.checked = r.value === state.tone;
-        r.disabled = !data.packs[state.pack].thresholds;
+        r.checked = r.value === (nested ? state.tone : "blend");
+        r.disabled = r.value === "threshold" && !nested;
+        r.parentNode.title = r.disabled ? "this pack's tones do not nest, so it has no " +
+          "threshold map: regenerate it with tamgen generate" : "";
       });
       el("silhouettes").checked = state.silhouettes;
       el("perpixel").checked = state.perPixel;
