@@ -32,7 +32,7 @@ import os
 import re
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from .errors import (
@@ -183,9 +183,10 @@ def check_target(target: str | os.PathLike, force: bool, folder: bool | None = N
                                     "replace it with --force (force=True in Python)")
         reason = not_owned_reason(target)
         if reason is not None:
+            fix = ("move those files out" if target.is_dir() and not target.is_symlink()
+                   else "move it aside")
             raise NotOwnedError(f"{target} {reason}; --force (force=True) replaces only tamgen's "
-                                "own output, "
-                                "so move those files out or choose another output")
+                                f"own output, so {fix} or choose another output")
     parent = Path(os.path.abspath(target)).parent
     if not parent.is_dir():
         shown = target.parent if str(target.parent) not in ("", ".") else parent
@@ -239,10 +240,8 @@ def atomic_dir(target: str | os.PathLike, force: bool = False,
     """
     target = check_target(target, force, folder=True)
     parent = Path(os.path.abspath(target)).parent
-    try:
-        tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(target, "tmp"), dir=parent))
-    except OSError as exc:
-        raise write_failure(exc, target) from None
+    tmp = _created(lambda: Path(tempfile.mkdtemp(prefix=temp_prefix(target, "tmp"), dir=parent)),
+                   target)
     try:
         yield tmp
         write_record(tmp, kind)
@@ -269,13 +268,14 @@ def atomic_file(target: str | os.PathLike, force: bool = False) -> Iterator[Path
     """
     target = check_target(target, force, folder=False)
     parent = Path(os.path.abspath(target)).parent
-    try:
+
+    def create() -> Path:
         fd, name = tempfile.mkstemp(prefix=temp_prefix(target, "tmp"), suffix=target.suffix,
                                     dir=parent)
-    except OSError as exc:
-        raise write_failure(exc, target) from None
-    os.close(fd)
-    tmp = Path(name)
+        os.close(fd)
+        return Path(name)
+
+    tmp = _created(create, target)
     try:
         yield tmp
         seal_file(tmp)
@@ -292,6 +292,29 @@ def atomic_file(target: str | os.PathLike, force: bool = False) -> Iterator[Path
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def _created(create: Callable[[], Path], target: Path) -> Path:
+    """The temporary sibling ``create`` makes, with no moment at which a signal leaves it.
+
+    A Ctrl-C, SIGTERM or SIGHUP that landed after the folder existed but before the
+    writer's clean-up was in place left it behind (the kill tests caught it): the
+    signal is held while it is made, and if one came, the new sibling is removed
+    before the interrupt goes on.
+    """
+    from .signals import interrupts_held
+
+    made: list[Path] = []
+    try:
+        with interrupts_held():
+            made.append(create())
+    except OSError as exc:
+        raise write_failure(exc, target) from None
+    except BaseException:
+        for path in made:
+            _remove(path)
+        raise
+    return made[0]
 
 
 def _is_write_failure(exc: OSError, tmp: Path) -> bool:

@@ -122,7 +122,10 @@ class Pack:
         if given is not None:
             return given
         if self.path is not None:
-            return self.path.resolve().name or str(self.path)
+            from .documents import readable_name
+
+            # It goes into pages and manifests: bytes that are not UTF-8 shown as \\xNN.
+            return readable_name(self.path.resolve().name or str(self.path))
         return str(self.manifest.get("name") or "pack")
 
     @property
@@ -366,7 +369,9 @@ def load_pack(path: str | os.PathLike) -> Pack:
 
     manifest: dict[str, Any] = {}
     if os.path.lexists(path / "manifest.json"):
-        manifest = _check_manifest(_read_json(path / "manifest.json", _MANIFEST_BYTES), path)
+        # Like every file of the pack, read only when it is the pack's own, not a link out.
+        member = pack_member(path, "manifest.json", "manifest")
+        manifest = _check_manifest(_read_json(member, _MANIFEST_BYTES), path)
 
     if manifest:
         n_tones = manifest["tones"]
@@ -399,7 +404,7 @@ def load_pack(path: str | os.PathLike) -> Pack:
 
     strokes = None
     if os.path.lexists(path / "strokes.json"):
-        data = _read_json(path / "strokes.json", _STROKES_BYTES)
+        data = _read_json(pack_member(path, "strokes.json", "stroke list"), _STROKES_BYTES)
         strokes = data.get("strokes") if isinstance(data, dict) else None
         if not isinstance(strokes, list) or not all(isinstance(s, dict) for s in strokes):
             raise PackError(f"{path / 'strokes.json'} has no stroke list; regenerate the pack")

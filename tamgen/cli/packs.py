@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import tempfile
 from pathlib import Path
@@ -13,9 +14,9 @@ from ..bundled import resolve_pack
 from ..errors import ParameterError, TamgenError
 from ..messages import say, waited, warn
 from ..pack import load_pack, write_pack
-from ..params import PRESETS, load_preset, make_params, parse_set
+from ..params import PRESETS, load_preset, make_params, parse_set, size_problem
 from ..progress import progress_bar
-from .options import force_option, quiet_option
+from .options import force_option, quiet_option, unicode_text
 
 
 def _preset_default(key: str) -> str:
@@ -75,9 +76,10 @@ def _summary(pack, seconds: float | None = None) -> str:
               help="Random seed: the same seed and parameters give a byte-identical pack.")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override any preset field; VALUE is JSON (e.g. width=2.0). Repeatable.")
-@click.option("--name", help="The pack's name, kept in its manifest.  [default: the "
-                             "folder's name is shown; the manifest keeps the preset's, so the "
-                             "bytes do not depend on where the pack is written]")
+@click.option("--name", callback=unicode_text,
+              help="The pack's name, kept in its manifest.  [default: the folder's name is "
+                   "shown; the manifest keeps the preset's, so the bytes do not depend on "
+                   "where the pack is written]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
 @force_option()
@@ -102,7 +104,11 @@ def generate_cmd(preset, tones, targets, size, min_size, candidates, stroke_path
     if stroke_threshold is not None and stroke_path is None:
         raise click.UsageError("--stroke-threshold only applies to a stroke image; add "
                                "--stroke PATH or drop --stroke-threshold")
-    with tempfile.TemporaryDirectory(prefix="tamgen-stroke-") as tmp:
+    # Only a --stroke needs a folder (for its cleaned image): one made for every run was
+    # left in the system temp folder by a killed generate.
+    staging = (tempfile.TemporaryDirectory(prefix="tamgen-stroke-") if stroke_path is not None
+               else contextlib.nullcontext(None))
+    with staging as tmp:
         scan = None
         if stroke_path is not None:
             scan = _read_stroke(stroke_path, stroke_threshold, quiet)
@@ -223,8 +229,9 @@ def inspect_cmd(pack, as_json, tolerance, quiet):
               help="At another size keep the strokes' width in px (the pack's levels of the "
                    "new sizes stay as they are) instead of scaling the whole tile; best "
                    "for shrinking.")
-@click.option("--name", help="The baked pack's name, kept in its manifest.  "
-                             "[default: the source pack's given name, else the folder's]")
+@click.option("--name", callback=unicode_text,
+              help="The baked pack's name, kept in its manifest.  "
+                   "[default: the source pack's given name, else the folder's]")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Pack folder to write.")
 @force_option()
@@ -239,6 +246,9 @@ def bake_cmd(pack, size, keep_width, name, output, force, quiet):
     """
     from ..baking import bake
 
+    if size is not None and size_problem(size) is not None:
+        # Before the pack is read: a usage mistake, whatever the pack.
+        raise click.BadParameter(size_problem(size), param_hint="'--size'")
     source = load_pack(resolve_pack(pack))
     check_target(output, force, folder=True)
     with progress_bar(source.n_tones, "baking", quiet) as bar:
