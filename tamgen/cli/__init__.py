@@ -47,7 +47,8 @@ COMMANDS = {
     "demo": ("tamgen.cli.demo:demo_cmd",
              "Render the demo gallery: every bundled model in sketch and cartoon shading."),
     "cache": ("tamgen.cli.cache:cache_cmd",
-              "The on-disk cache ($XDG_CACHE_HOME/tamgen): surface fields, compiled kernels."),
+              ("The on-disk cache ($XDG_CACHE_HOME/tamgen): surface maps, threshold maps, "
+               "compiled kernels.")),
     "batch": ("tamgen.cli.batch:batch_cmd",
               "Generate every pack listed in SPEC (TOML or JSON) into OUTPUT."),
     "author": ("tamgen.cli.author:author_cmd",
