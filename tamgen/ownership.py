@@ -247,17 +247,10 @@ def _digest_span(path: Path, size: int) -> tuple[int, int, str] | None:
                 return None
             return chunk[0] + match.start(1), 64, match.group(1).decode()
         if head.startswith(_PNG_MAGIC):
-            at = 8
-            while at + 8 <= len(head):
-                length, kind = struct.unpack(">I4s", head[at:at + 8])
-                if kind in (b"IDAT", b"IEND"):
-                    return None
-                data = head[at + 8:at + 8 + length]
-                prefix = b"Software\x00"
-                match = _SEAL_RE.fullmatch(data, len(prefix)) if kind == b"tEXt" else None
-                if match and data.startswith(prefix):
-                    return at + 8 + match.start(1), _PNG_SKIP, match.group(1).decode()
-                at += 12 + length
+            for at, text in _png_software(head):
+                match = _SEAL_RE.fullmatch(text)
+                if match:
+                    return at + match.start(1), _PNG_SKIP, match.group(1).decode()
             return None
         if head.startswith(b"PK"):
             fh.seek(max(0, size - len(SIGNATURE)))
@@ -346,18 +339,24 @@ def signed_by_older_tamgen(path: str | os.PathLike) -> bool:
     return path.is_file() and not path.is_symlink() and _legacy_signed(path)
 
 
-def _png_text(head: bytes) -> bytes | None:
-    """The ``Software`` text of a PNG's leading chunks."""
+def _png_software(head: bytes) -> Iterator[tuple[int, bytes]]:
+    """Each ``Software`` text among a PNG's chunks before its image data, with the
+    offset in the file where the text starts."""
+    prefix = b"Software\x00"
     at = 8
     while at + 8 <= len(head):
         length, kind = struct.unpack(">I4s", head[at:at + 8])
         if kind in (b"IDAT", b"IEND"):
-            return None
+            return
         data = head[at + 8:at + 8 + length]
-        if kind == b"tEXt" and data.startswith(b"Software\x00"):
-            return data[len(b"Software\x00"):]
+        if kind == b"tEXt" and data.startswith(prefix):
+            yield at + 8 + len(prefix), data[len(prefix):]
         at += 12 + length
-    return None
+
+
+def _png_text(head: bytes) -> bytes | None:
+    """The first ``Software`` text of a PNG's leading chunks."""
+    return next((text for _, text in _png_software(head)), None)
 
 
 def _file_reason(path: Path) -> str | None:
