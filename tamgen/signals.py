@@ -86,6 +86,24 @@ def process_alive(pid: int) -> bool:
         return True  # no /proc here: kill's answer stands
 
 
+def _install(handler, signums, keep_ignored: bool = False) -> dict:
+    """Set ``handler`` for ``signums`` (those that can be set here); the handlers it
+    replaced, for :func:`_restore`.  With ``keep_ignored``, an ignored signal stays so."""
+    previous = {}
+    for signum in signums:
+        with contextlib.suppress(OSError, ValueError, TypeError):
+            if keep_ignored and signal.getsignal(signum) in (signal.SIG_IGN, None):
+                continue
+            previous[signum] = signal.signal(signum, handler)
+    return previous
+
+
+def _restore(previous: dict) -> None:
+    for signum, old in previous.items():
+        with contextlib.suppress(OSError, ValueError, TypeError):
+            signal.signal(signum, old)
+
+
 @contextlib.contextmanager
 def interrupts_from_signals() -> Iterator[None]:
     """Within the block, SIGTERM and SIGHUP raise :class:`Interrupted` (main thread only).
@@ -103,16 +121,11 @@ def interrupts_from_signals() -> Iterator[None]:
             raised.append(signum)
             raise Interrupted(signum)
 
-    previous = {}
-    for signum in ENDING:
-        with contextlib.suppress(OSError, ValueError):
-            previous[signum] = signal.signal(signum, handler)
+    previous = _install(handler, ENDING)
     try:
         yield
     finally:
-        for signum, old in previous.items():
-            with contextlib.suppress(OSError, ValueError, TypeError):
-                signal.signal(signum, old)
+        _restore(previous)
 
 
 @contextlib.contextmanager
@@ -135,17 +148,11 @@ def interrupts_held() -> Iterator[None]:
     def hold(signum, frame):
         pending.append(signum)
 
-    previous = {}
-    for signum in (signal.SIGINT, *ENDING):
-        with contextlib.suppress(OSError, ValueError, TypeError):
-            if signal.getsignal(signum) not in (signal.SIG_IGN, None):
-                previous[signum] = signal.signal(signum, hold)
+    previous = _install(hold, (signal.SIGINT, *ENDING), keep_ignored=True)
     try:
         yield
     finally:
-        for signum, old in previous.items():
-            with contextlib.suppress(OSError, ValueError, TypeError):
-                signal.signal(signum, old)
+        _restore(previous)
         if pending:
             signal.raise_signal(pending[0])
 
