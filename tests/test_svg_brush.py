@@ -32,19 +32,25 @@ def lens_brush(path, width: int = 480, height: int = 48) -> None:
     Image.fromarray(np.rint(255 * (1 - ink)).astype(np.uint8)).save(path)
 
 
-@pytest.fixture(scope="module")
-def brush_pack(tmp_path_factory):
-    """A pack drawn with the brush (folder ``mybrush``, no --name) and its SVG tiles."""
+def brush_pack_and_tiles(tmp, draw_brush=lens_brush):
+    """(folder, SVG tiles folder): a 128 px pack drawn with the brush ``draw_brush``
+    paints (folder ``mybrush``, no --name) and its ``export --format svg``."""
     from tamgen.export import export_pack
 
-    tmp = tmp_path_factory.mktemp("brush")
-    lens_brush(tmp / "brush.png")
+    draw_brush(tmp / "brush.png")
     pack = tamgen.generate(preset="pencil", seed=3, overrides={
         "style": "image", "stroke_image": str(tmp / "brush.png"), "size": 128,
         "min_size": 32})
     folder = tamgen.write_pack(pack, tmp / "mybrush")
     out = tmp / "tiles"
     export_pack(folder, out, "svg")
+    return folder, out
+
+
+@pytest.fixture(scope="module")
+def brush_pack(tmp_path_factory):
+    """A pack drawn with the brush and its SVG tiles."""
+    folder, out = brush_pack_and_tiles(tmp_path_factory.mktemp("brush"))
     return tamgen.load_pack(folder), out
 
 

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image
 from test_svg import SVG_NS, grey, rasterise  # skips without resvg-py
+from test_svg_brush import brush_pack_and_tiles
 
 import tamgen
 
@@ -30,18 +31,8 @@ def lens_brush(path, width: int = 400, height: int = 48) -> None:
 
 @pytest.fixture(scope="module")
 def lens_pack(tmp_path_factory):
-    """A pack drawn with the brush (folder ``mybrush``, no --name) and its SVG tiles."""
-    from tamgen.export import export_pack
-
-    tmp = tmp_path_factory.mktemp("lens")
-    lens_brush(tmp / "brush.png")
-    pack = tamgen.generate(preset="pencil", seed=3, overrides={
-        "style": "image", "stroke_image": str(tmp / "brush.png"), "size": 128,
-        "min_size": 32})
-    folder = tamgen.write_pack(pack, tmp / "mybrush")
-    out = tmp / "tiles"
-    export_pack(folder, out, "svg")
-    return folder, out
+    """A pack drawn with this file's brush (folder ``mybrush``) and its SVG tiles."""
+    return brush_pack_and_tiles(tmp_path_factory.mktemp("lens"), lens_brush)
 
 
 def outline_points(d: str) -> np.ndarray:
