@@ -42,8 +42,33 @@ def pack_params(pack: Pack) -> Params:
                         "regenerate it") from None
 
 
-def load_strokes(pack: Pack, n_tones: int, n_levels: int) -> list[Stroke]:
-    """The pack's strokes in drawing order, checked."""
+def load_strokes(pack: Pack, n_tones: int, n_levels: int, sizes: list[int] | None = None,
+                 width_scale: float = 1.0) -> list[Stroke]:
+    """The pack's strokes in drawing order, checked.
+
+    Parameters
+    ----------
+    pack : Pack
+        A pack with a ``strokes.json``.
+    n_tones, n_levels : int
+        The tones and levels the strokes must fit.
+    sizes : list of int, optional
+        Edge of every level they will be drawn into, finest first (the pack's
+        own by default), and ``width_scale`` the factor on their width there:
+        the drawing work this takes is checked against the limit
+        (:mod:`tamgen.work`) before anything is drawn.
+    width_scale : float
+        See ``sizes``.
+
+    Raises
+    ------
+    PackError
+        A stroke that is malformed, cannot be drawn or does not fit the pack.
+    WorkLimitError
+        Drawing them would take more work than the limit allows.
+    """
+    from .work import check_work, stroke_work
+
     try:
         strokes = [Stroke.from_json(s) for s in pack.strokes or []]
     except (TypeError, KeyError, ValueError) as exc:
@@ -62,6 +87,11 @@ def load_strokes(pack: Pack, n_tones: int, n_levels: int) -> list[Stroke]:
             raise PackError(f"pack {pack.name}: stroke {s.id} (tone {s.tone}, level {s.level}) "
                             "does not fit the pack; regenerate it")
         last_tone = s.tone
+    if sizes is None:
+        sizes = pack.sizes[:n_levels]
+    check_work(f"redrawing the {len(strokes)} strokes of pack {pack.name} at "
+               f"{max(sizes, default=0)} px", stroke_work(strokes, sizes, width_scale),
+               "regenerate the pack with `tamgen generate`")
     return strokes
 
 
@@ -139,7 +169,13 @@ def bake(pack: Pack | str | Path, size: int | None = None,
     size = own if size is None else size
     image = _stroke_image(pack, params)
     n_tones = int(pack.manifest.get("tones", pack.n_tones))
-    strokes = load_strokes(pack, n_tones, len(params.level_sizes()))
+    if size == own:
+        sizes, width_scale = params.level_sizes(), 1.0
+    else:
+        # rebake_at_size draws the strokes at the new size, wider in scale mode.
+        sizes = params.level_sizes(size)
+        width_scale = size / own if mode == "scale" else 1.0
+    strokes = load_strokes(pack, n_tones, len(params.level_sizes()), sizes, width_scale)
     if size != own:
         from .resize import rebake_at_size
 
@@ -181,7 +217,7 @@ def replay_columns(pack: Pack) -> list[list[np.ndarray]]:
     params = pack_params(pack)
     image = _stroke_image(pack, params)
     n_tones = int(pack.manifest.get("tones", pack.n_tones))
-    strokes = load_strokes(pack, n_tones, len(params.level_sizes()))
+    strokes = load_strokes(pack, n_tones, len(params.level_sizes()), params.level_sizes())
     return _draw_columns(pack, params, strokes, n_tones, image, None)
 
 

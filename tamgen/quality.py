@@ -85,9 +85,12 @@ def level_nesting(pack: Pack) -> dict[str, Any]:
                 "reason": "no strokes.json (hand-made pack): nesting across levels not checked"}
     from .baking import replay_columns
     from .generator import GENERATOR_VERSION
+    from .work import WorkLimitError
 
     try:
         columns = replay_columns(pack)
+    except WorkLimitError:
+        raise  # too much work to check is no verdict on the pack: the command ends there
     except TamgenError as exc:
         return {"checked": True, "ok": False, "reason": str(exc), "mismatched": []}
     mismatched = [[t, m] for t in range(pack.n_tones) for m in range(pack.n_levels)
