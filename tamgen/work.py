@@ -18,13 +18,15 @@ checks the total with :func:`check_work` before the first stroke is drawn.
 The limit is :data:`DEFAULT_LIMIT` work units, or ``TAMGEN_WORK_LIMIT`` when set:
 a number such as ``5e10`` or ``50G`` (decimal units), or ``off`` for no check.
 
-Measured (the figures are in the issue's closing note), at a load of 3-5 on
-this 2-core machine: ``bake`` redraws about 1.5e8 units a second, a threshold
-export or ``inspect`` about 1e8 and ``export -f svg`` about 5e7.  The bundled
-packs generated at 2048 px estimate at most about 1.3e10 units (pencil); the
-default limit of 1e11 keeps every pack tamgen generates and refuses work of more
-than about half an hour of ``bake`` at once (the crafted pack above: 6.7e10
-units per 2000 strokes).
+Measured at a load of 5-6 on this 2-core machine (all figures in the issue's
+closing note): ``bake`` and ``inspect`` draw about 1e7 units a second
+(1.3e7 for the 2000-stroke crafted pack, 1.2e7 for a light-stroke 64 px pack),
+the threshold export about 1.7e7 and ``export -f svg`` about 4e6.  The default
+limit of 1e9 units is some 100 s of ``bake`` at that load.  Every pack tamgen
+generates stays well under it: the bundled presets generated at 2048 px
+estimate at most 1.2e8 units and a light-stroke pack (``darkness_range`` 0.01,
+64 px, 19,000 strokes) 1.5e8, while the crafted pack's 2000 strokes, as wide as
+the tile and two tiles long, estimate 1.6e9 and are refused in about 10 ms.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ ENV = "TAMGEN_WORK_LIMIT"
 #: Work units (rasteriser pixels) allowed without ``TAMGEN_WORK_LIMIT``.
 DEFAULT_LIMIT = 1_000_000_000
 #: Work of one stamp besides its pixels (the call, the composite), in pixel units.
-STAMP_OVERHEAD = 800
+STAMP_OVERHEAD = 4000
 _UNITS = {"": 1, "K": 10**3, "M": 10**6, "G": 10**9, "T": 10**12}
 
 

@@ -21,7 +21,7 @@ import tamgen
 from tamgen.baking import load_strokes, pack_params
 from tamgen.bundled import bundled_pack_path
 from tamgen.strokes import Stroke, rasterize
-from tamgen.work import DEFAULT_LIMIT, ENV, WorkLimitError, stroke_work
+from tamgen.work import DEFAULT_LIMIT, ENV, STAMP_OVERHEAD, WorkLimitError, stroke_work
 
 
 def _crafted(tmp_path, n, width=256.0, length=2.0):
@@ -130,6 +130,6 @@ def test_the_estimate_is_the_rasterisers_window(angle, bend, wobble, width):
     stroke = Stroke(id=0, tone=0, level=0, x=0.4, y=0.6, angle=angle, length=0.5,
                     width=width, bend=bend, wobble=(wobble, 1.5, 0.3), taper=0.0)
     flat, _ = rasterize(stroke, 256)
-    window = stroke_work([stroke], [256]) - 800
+    window = stroke_work([stroke], [256]) - STAMP_OVERHEAD
     assert len(flat) <= window <= 4 * (0.5 * 256 + 4) * (width + 4) * (1 + 4 * abs(bend) * 16
                                                                          + 2 * wobble)
