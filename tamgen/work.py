@@ -14,14 +14,19 @@ at every level that draws it (its own and each finer one), the window
 formulas), plus :data:`STAMP_OVERHEAD` for the call itself.  Every command that
 redraws strokes reads them through :func:`tamgen.baking.load_strokes`, which
 checks the total with :func:`check_work` before the first stroke is drawn.
+The SVG export also writes every stroke of tones 0..t into tile (t, m), work
+that grows with the tones and not with pixels: :func:`svg_tile_work` counts it
+against the same limit before the first tile is written.
 
 The limit is :data:`DEFAULT_LIMIT` work units, or ``TAMGEN_WORK_LIMIT`` when set:
 a number such as ``5e10`` or ``50G`` (decimal units), or ``off`` for no check.
 
 Measured at a load of 5-6 on this 2-core machine (all figures in the issue's
 closing note): ``bake`` and ``inspect`` draw about 1e7 units a second
-(1.3e7 for the 2000-stroke crafted pack, 1.2e7 for a light-stroke 64 px pack),
-the threshold export about 1.7e7 and ``export -f svg`` about 4e6.  The default
+(1.3e7 for the 2000-stroke crafted pack, 1.2e7-2.2e7 for a light-stroke 64 px pack),
+the threshold export about 1.7e7 and ``export -f svg`` about 4e6 (its tile
+writing, counted by :func:`svg_tile_work`, about 1e6 a second: a light-stroke
+64 px pack estimates 2.0e8 units of tiles and took 199 s).  The default
 limit of 1e9 units is some 100 s of ``bake`` at that load.  Every pack tamgen
 generates stays well under it: the bundled presets generated at 2048 px
 estimate at most 1.2e8 units and a light-stroke pack (``darkness_range`` 0.01,
@@ -45,6 +50,9 @@ ENV = "TAMGEN_WORK_LIMIT"
 DEFAULT_LIMIT = 1_000_000_000
 #: Work of one stamp besides its pixels (the call, the composite), in pixel units.
 STAMP_OVERHEAD = 4000
+#: Work of writing one stroke into one SVG tile, in the same units (the SVG export writes
+#: every stroke of tones 0..t into tile (t, m): 0.7-1.5 ms a stroke and tile at load 3-6).
+SVG_TILE_COST = 1500
 _UNITS = {"": 1, "K": 10**3, "M": 10**6, "G": 10**9, "T": 10**12}
 
 
@@ -123,6 +131,21 @@ def stroke_work(strokes: Sequence, sizes: Sequence[int], width_scale: float = 1.
     return int(total)
 
 
+def svg_tile_work(strokes: Sequence, n_levels: int, n_tones: int) -> int:
+    """Work of writing ``strokes`` into a pack's SVG tiles and layer sheets.
+
+    A stroke of tone T introduced at level L is written into the tiles of tones
+    T..n_tones-1 and one layer sheet, at each of levels 0..L:
+    :data:`SVG_TILE_COST` units each.
+    """
+    if not strokes or n_levels <= 0:
+        return 0
+    tone = np.array([s.tone for s in strokes], dtype=np.float64)
+    level = np.array([s.level for s in strokes], dtype=np.float64)
+    writes = (np.minimum(level, n_levels - 1) + 1.0) * (n_tones - tone + 1.0)
+    return int(SVG_TILE_COST * float(np.sum(writes)))
+
+
 def format_work(n: float) -> str:
     """``6.7e10``: work units, to two figures."""
     return f"{n:.1e}".replace("e+0", "e").replace("e+", "e")
@@ -158,5 +181,5 @@ def _round_up(n: int) -> str:
     return f"{-(-n // 10**9)}G"
 
 
-__all__ = ["DEFAULT_LIMIT", "ENV", "STAMP_OVERHEAD", "WorkLimitError", "check_work",
-           "format_work", "parse_work", "stroke_work", "work_limit"]
+__all__ = ["DEFAULT_LIMIT", "ENV", "STAMP_OVERHEAD", "SVG_TILE_COST", "WorkLimitError",
+           "check_work", "format_work", "parse_work", "stroke_work", "svg_tile_work", "work_limit"]

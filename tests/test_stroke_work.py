@@ -133,3 +133,19 @@ def test_the_estimate_is_the_rasterisers_window(angle, bend, wobble, width):
     window = stroke_work([stroke], [256]) - STAMP_OVERHEAD
     assert len(flat) <= window <= 4 * (0.5 * 256 + 4) * (width + 4) * (1 + 4 * abs(bend) * 16
                                                                          + 2 * wobble)
+
+
+def test_an_svg_export_counts_the_tiles_it_writes(tmp_path, capsys, monkeypatch):
+    # Tile (t, m) holds every stroke of tones 0..t: bundled pencil's strokes are 7.5e6
+    # units to draw and 9.3e6 to write as SVG tiles, so a limit between the two lets
+    # bake through and stops the SVG export before its first file.
+    source = bundled_pack_path("pencil")
+    monkeypatch.setenv(ENV, "8M")
+    code, _, err = run(["bake", source, "-o", tmp_path / "baked", "-q"], capsys)
+    assert code == 0, err
+    out = tmp_path / "svg"
+    code, _, err = run(["export", source, "-f", "svg", "-o", out, "-q"], capsys)
+    assert code == 1
+    line = one_line(err)
+    assert "SVG tiles" in line and f"{ENV}=" in line
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["baked"]

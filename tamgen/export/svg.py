@@ -26,8 +26,14 @@ def write_into(pack: Pack, folder: Path, progress: Progress) -> dict[str, Any]:
     """Write the tiles, the layered sheets and the manifest into the (empty) ``folder``."""
     from ..vector.hatching import pack_strokes
     from ..vector.tiles import layers_tile, level_pieces, tone_tile
+    from ..work import check_work, svg_tile_work
 
     strokes = pack_strokes(pack)
+    # Drawing them was checked as they were read; writing them per tile is its own work.
+    check_work(f"writing the {len(strokes)} strokes of pack {pack.name} into "
+               f"{(pack.n_tones + 1) * pack.n_levels} SVG tiles",
+               svg_tile_work(strokes, pack.n_levels, pack.n_tones),
+               "use fewer tones or levels, or export the raster formats")
     tiles = [[""] * pack.n_levels for _ in range(pack.n_tones)]
     layers = []
     for m in range(pack.n_levels):
