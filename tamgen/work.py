@@ -25,8 +25,9 @@ Measured at a load of 5-6 on this 2-core machine (all figures in the issue's
 closing note): ``bake`` and ``inspect`` draw about 1e7 units a second
 (1.3e7 for the 2000-stroke crafted pack, 1.2e7-2.2e7 for a light-stroke 64 px pack),
 the threshold export about 1.7e7 and ``export -f svg`` about 4e6 (its tile
-writing, counted by :func:`svg_tile_work`, about 1e6 a second: a light-stroke
-64 px pack estimates 2.0e8 units of tiles and took 199 s).  The default
+writing, counted by :func:`svg_tile_work`, 2.5e5-1.7e6 a second: a light-stroke
+64 px pack estimates 2.0e8 units of tiles and took 199 s, the pencil preset at
+2048 px 7.8e7 and 308 s).  The default
 limit of 1e9 units is some 100 s of ``bake`` at that load.  Every pack tamgen
 generates stays well under it: the bundled presets generated at 2048 px
 estimate at most 1.2e8 units and a light-stroke pack (``darkness_range`` 0.01,
