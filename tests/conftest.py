@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import tempfile
 
 import pytest
@@ -28,6 +29,12 @@ def pytest_configure(config):
     it), and a module-level pack or mesh may reach the data cache.  Each xdist
     worker configures its own.
     """
+    # A shell without job control starts a background job (`make test &` in a script)
+    # with Ctrl-C ignored, and every process the tests start inherits that: the tests
+    # that press Ctrl-C on a tamgen command would find it ignored, as tamgen rightly
+    # leaves an ignored SIGINT ignored.  The tests press Ctrl-C, so it must reach them.
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     config._tamgen_saved_xdg = os.environ.get("XDG_CACHE_HOME")
     config._tamgen_xdg = tempfile.mkdtemp(prefix="pytest-xdg-cache-")
     os.environ["XDG_CACHE_HOME"] = config._tamgen_xdg

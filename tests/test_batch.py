@@ -248,7 +248,9 @@ def test_ctrl_c_stops_the_workers_and_leaves_no_half_written_pack(tmp_path):
     import time
 
     spec = tmp_path / "spec.toml"
-    spec.write_text('[[packs]]\nname = "p{seed}"\nseed = { from = 1, to = 6 }\n'
+    # More packs than two workers draw in the seconds before the Ctrl-C, on any machine
+    # (six finished within them on a fast one, and the batch exited 0).
+    spec.write_text('[[packs]]\nname = "p{seed}"\nseed = { from = 1, to = 60 }\n'
                     'set = { size = 512 }\n')
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "tamgen.cli", "batch", str(spec), "-o",
