@@ -19,7 +19,7 @@ import os
 import shutil
 import sys
 import types
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 from setuptools import Extension, setup
@@ -99,53 +99,72 @@ class BuildKernels(build_ext):
             self._fallback(len(todo), len(todo))
             self._keep_built(set())
             return
-        compiled = self._compile(recipe, todo)
-        for ext in todo:
-            if ext.name not in compiled:
-                continue
-            objects, link = compiled[ext.name]
-            for key, value in link.items():
-                setattr(ext, key, value)
-            ext.extra_objects = objects
-            ext.depends = [*ext.depends, *objects]  # else distutils thinks it up to date
-            try:
-                self.build_extension(ext)
-            except Exception as exc:
-                _note(f"could not build {ext.name} ({_one_line(exc)})")
-                compiled.pop(ext.name)
-        self._fallback(len(todo) - len(compiled), len(todo))
-        self._keep_built(set(compiled))
+        built = self._compile_and_link(recipe, todo)
+        self._fallback(len(todo) - len(built), len(todo))
+        self._keep_built(built)
 
     def _keep_built(self, built: set[str]) -> None:
         """Forget what was not built: setuptools would copy it into the tree or the wheel."""
         self.extensions = [ext for ext in self.extensions
                            if ext.name in built or Path(self.get_ext_fullpath(ext.name)).is_file()]
 
-    def _compile(self, recipe, todo: list[Extension]) -> dict[str, tuple[list[str], dict]]:
-        """Each extension's object file (LLVM), in parallel where the platform forks."""
+    def _link(self, ext: Extension, objects: list[str], link: dict) -> None:
+        """Compile the extension's C runtime and link it with its kernels' object file."""
+        for key, value in link.items():
+            setattr(ext, key, value)
+        ext.extra_objects = objects
+        ext.depends = [*ext.depends, *objects]  # else distutils thinks it up to date
+        self.build_extension(ext)
+
+    def _compile_and_link(self, recipe, todo: list[Extension]) -> set[str]:
+        """Build ``todo``; the names of the extensions built.
+
+        The kernels' LLVM work runs in worker processes, a kernel module each, where the
+        platform forks.  Each extension is linked on a thread as soon as its object file
+        is ready, while the other modules still compile: the C runtime's compiles and the
+        link are compiler processes, about 2 s an extension, which one after another
+        added 10 s to an install.  setuptools' own parallel build links on threads too.
+        """
         names = {ext.name: _kernel_module(ext.name) for ext in todo}
         for module in names.values():
             recipe.kernel_spec(module)  # read before forking, so each worker has them
         temp = {name: os.path.join(self.build_temp, name) for name in names}
-        compiled: dict[str, tuple[list[str], dict]] = {}
         workers = min(len(todo), os.cpu_count() or 1)
+        built: set[str] = set()
+
+        def link(ext: Extension, compiled) -> None:
+            try:
+                self._link(ext, *compiled)
+            except Exception as exc:
+                _note(f"could not build {ext.name} ({_one_line(exc)})")
+            else:
+                built.add(ext.name)
+
         if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
             pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
-            with pool:
-                jobs = {name: pool.submit(recipe.compile_objects, module, temp[name])
-                        for name, module in names.items()}
-                for name, job in jobs.items():
+            with pool, ThreadPoolExecutor(workers) as linkers:
+                jobs = {pool.submit(recipe.compile_objects, names[ext.name], temp[ext.name]): ext
+                        for ext in todo}
+                links = []
+                for job in as_completed(jobs):
+                    ext = jobs[job]
                     try:
-                        compiled[name] = job.result()
+                        compiled = job.result()
                     except Exception as exc:
-                        _note(f"could not compile {name} ({_one_line(exc)})")
-            return compiled
-        for name, module in names.items():
+                        _note(f"could not compile {ext.name} ({_one_line(exc)})")
+                        continue
+                    links.append(linkers.submit(link, ext, compiled))
+                for job in links:
+                    job.result()
+            return built
+        for ext in todo:
             try:
-                compiled[name] = recipe.compile_objects(module, temp[name])
+                compiled = recipe.compile_objects(names[ext.name], temp[ext.name])
             except Exception as exc:
-                _note(f"could not compile {name} ({_one_line(exc)})")
-        return compiled
+                _note(f"could not compile {ext.name} ({_one_line(exc)})")
+                continue
+            link(ext, compiled)
+        return built
 
     def _compilers_missing(self) -> str | None:
         """"C" or "C++" if that compiler cannot build a trivial file (the extensions' C
