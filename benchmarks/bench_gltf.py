@@ -56,8 +56,15 @@ def main() -> None:
             data = (tmp / f"warm-{out}").read_bytes()
             doc, _ = read_glb(data)
             ext = doc["extensions"]["TAMGEN_hatching"]
-            views = [doc["images"][i]["bufferView"] for row_ in ext["pack"]["images"]
-                     for i in row_] + (ext["pack"]["thresholds"] or [])
+            # The pack's bytes: its level images, and per level and tone interval the
+            # threshold map's stroke-number image and its two span tables.
+            images = [i for row_ in ext["pack"]["images"] for i in row_]
+            spans = []
+            for level in ext["pack"]["thresholds"] or []:
+                for interval in level:
+                    images.append(interval["index"])
+                    spans += [interval["start"], interval["end"]]
+            views = [doc["images"][i]["bufferView"] for i in images] + spans
             pack_bytes = sum(doc["bufferViews"][v]["byteLength"] for v in views)
             mesh = ext["mesh"]
             row.update({"faces": mesh["source_faces"], "triangles": mesh["faces"],
