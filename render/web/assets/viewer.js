@@ -267,22 +267,26 @@
       return info;
     }
 
+    // A buffer of static data, for the mesh's and the surface's vertex columns.
+    function buffer(target, arr) {
+      var b = gl.createBuffer();
+      gl.bindBuffer(target, b);
+      gl.bufferData(target, arr, gl.STATIC_DRAW);
+      return b;
+    }
+    // Vertex colours as bytes -> floats in 0..1 (null where the mesh has none).
+    function unitColors(rgb8) {
+      if (!rgb8) return null;
+      var colors = new Float32Array(rgb8.length);
+      for (var i = 0; i < colors.length; i++) colors[i] = rgb8[i] / 255;
+      return colors;
+    }
     function uploadMesh(m) {
       if (gpuMesh && gpuMesh.mesh === m) return gpuMesh;
       if (gpuMesh) ["position", "normal", "uv", "color", "index"].forEach(function (k) {
         if (gpuMesh[k]) gl.deleteBuffer(gpuMesh[k]);
       });
-      function buffer(target, arr) {
-        var b = gl.createBuffer();
-        gl.bindBuffer(target, b);
-        gl.bufferData(target, arr, gl.STATIC_DRAW);
-        return b;
-      }
-      var colors = null;
-      if (m.color) {
-        colors = new Float32Array(m.color.length);
-        for (var i = 0; i < colors.length; i++) colors[i] = m.color[i] / 255;
-      }
+      var colors = unitColors(m.color);
       gpuMesh = {
         mesh: m, id: Math.random(),
         position: buffer(gl.ARRAY_BUFFER, m.position), normal: buffer(gl.ARRAY_BUFFER, m.normal),
@@ -565,17 +569,7 @@
       if (gpuSurface) Object.keys(gpuSurface.buffers).forEach(function (k) {
         gl.deleteBuffer(gpuSurface.buffers[k]);
       });
-      function buffer(target, arr) {
-        var b = gl.createBuffer();
-        gl.bindBuffer(target, b);
-        gl.bufferData(target, arr, gl.STATIC_DRAW);
-        return b;
-      }
-      var colors = null;
-      if (sf.color) {
-        colors = new Float32Array(sf.color.length);
-        for (var i = 0; i < colors.length; i++) colors[i] = sf.color[i] / 255;
-      }
+      var colors = unitColors(sf.color);
       var buffers = {in_position: buffer(gl.ARRAY_BUFFER, sf.position),
                      in_normal: buffer(gl.ARRAY_BUFFER, sf.normal),
                      in_uv0: buffer(gl.ARRAY_BUFFER, sf.uv0), in_uv1: buffer(gl.ARRAY_BUFFER, sf.uv1),
