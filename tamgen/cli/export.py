@@ -11,23 +11,12 @@ from ..errors import TamgenError
 from ..export import FORMATS, SCENE_FORMATS, describe, export_pack, n_steps, output_path, resolve
 from ..messages import say, warn
 from ..progress import progress_bar
-from .options import force_option, quiet_option
+from .options import force_option, parse_smooth_angle, quiet_option
 
 # Written by the previewer's glTF writer (tamgen.render.gltf), not by tamgen.export.
 GLTF = "gltf"
 # Options that only a mesh export reads, and the formats that read them.
 MESH_OPTIONS = ("uv", "direction", "tiles", "smooth_angle", "up")
-
-
-def _smooth_angle(ctx: click.Context, param: click.Parameter, value: str | None) -> Any:
-    if value is None:
-        return None
-    from tamgen.render.mesh.normals import check_smooth_angle
-
-    try:
-        return check_smooth_angle(value)
-    except ValueError as exc:
-        raise click.BadParameter(str(exc)) from None
 
 
 def _direction(ctx: click.Context, param: click.Parameter, value: str | None) -> Any:
@@ -73,7 +62,7 @@ def _direction(ctx: click.Context, param: click.Parameter, value: str | None) ->
 @click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
               metavar="N", help="gltf --uv surface: TAM tiles across the model [default: one "
                                 "texel about one pixel at 1024x768].")
-@click.option("--smooth-angle", "smooth_angle", callback=_smooth_angle, default=None,
+@click.option("--smooth-angle", "smooth_angle", callback=parse_smooth_angle, default=None,
               metavar="DEG", help="gltf: split normals at edges sharper than DEG "
                                   "[default: the file's own normals, else 30].")
 @click.option("--up", type=click.Choice(["y", "z", "x", "-y", "-z", "-x"]), default="y",

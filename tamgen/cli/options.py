@@ -46,3 +46,16 @@ def unicode_text(ctx: click.Context, param: click.Parameter, value: str | None) 
             raise click.BadParameter(f'"{shown}" is not UTF-8 text; give the name in UTF-8',
                                      ctx=ctx, param=param) from None
     return value
+
+
+def parse_smooth_angle(ctx: click.Context, param: click.Parameter,
+                       value: str | None) -> float | None:
+    """``--smooth-angle DEG`` (render, view, export): degrees 0..180, or None for the default."""
+    if value is None:
+        return None
+    from tamgen.render.mesh.normals import check_smooth_angle
+
+    try:
+        return check_smooth_angle(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc)) from None

@@ -13,7 +13,7 @@ from typing import Any
 
 import click
 
-from tamgen.cli.options import force_option, quiet_option
+from tamgen.cli.options import force_option, parse_smooth_angle, quiet_option
 from tamgen.errors import TamgenError
 from tamgen.messages import say
 from tamgen.tone_map import DEFAULT_TONE, TONE_MODES
@@ -62,17 +62,6 @@ def parse_light(ctx: click.Context, param: click.Parameter, value: str | None):
 
 def parse_rotate(ctx: click.Context, param: click.Parameter, value: str | None):
     return _pair(value, "YAW,PITCH")
-
-
-def parse_smooth_angle(ctx: click.Context, param: click.Parameter, value: str | None):
-    if value is None:
-        return None
-    from tamgen.render.mesh.normals import check_smooth_angle
-
-    try:
-        return check_smooth_angle(value)
-    except ValueError as exc:
-        raise click.BadParameter(str(exc)) from None
 
 
 def parse_size(ctx: click.Context, param: click.Parameter, value: str | None):
