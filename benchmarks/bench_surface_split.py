@@ -75,8 +75,8 @@ def _pieces(g: np.ndarray, margin: float) -> tuple[list, list, list]:
 
 def cut_draw(same_layers: bool):
     """A SurfaceDraw subclass whose two-layer faces are drawn as strip and sides."""
+    from tamgen.render.surface.draw import SurfaceDraw
     from tamgen.render.surface.layers import LAYER_MARGIN
-    from tamgen.render.surface.mapping import SurfaceDraw
 
     class CutDraw(SurfaceDraw):
         def triangles(self, distance, layer_order, counts):

@@ -5,7 +5,7 @@
 // fraying, so borders wander like the edges of splotches), handing over to
 // the next one across a ramp about 1.5 px wide.  The scene draws each face
 // once, in a draw call that groups the faces on which the same number of
-// layers can show (render/surface/mapping.py, render/surface/layers.py), with this
+// layers can show (render/surface/draw.py, render/surface/layers.py), with this
 // file compiled for that many (SURFACE_LAYERS: a software rasteriser runs
 // both sides of every branch, even on a uniform).  So a pixel inside one
 // patch costs one TAM fetch, as screen-space hatching does, a pixel on a face

@@ -85,7 +85,8 @@ def test_real_meshes_and_mesh_uvs_validate(pencil, tmp_path, request):
 def test_asset_holds_what_the_previewer_draws(pencil, tmp_path):
     from tamgen.render.mesh.meshes import orient, resolve_mesh
     from tamgen.render.mesh.normals import shading_mesh
-    from tamgen.render.surface.mapping import default_tiles, surface_map, surface_vertices
+    from tamgen.render.surface.draw import surface_vertices
+    from tamgen.render.surface.mapping import default_tiles, surface_map
 
     from tamgen.export.packed_rgb import pack_level
     from tamgen.threshold import cached_threshold

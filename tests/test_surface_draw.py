@@ -64,7 +64,7 @@ def _one_layer_frames(scene) -> list[np.ndarray]:
     """The frame drawn with every face showing its k-th layer only, k = 0, 1, 2."""
     import dataclasses
 
-    from tamgen.render.surface.mapping import SurfaceDraw
+    from tamgen.render.surface.draw import SurfaceDraw
 
     drawn = scene.sketch._surface
     frames = []
@@ -318,14 +318,14 @@ def test_shared_corners_are_found_exactly_on_both_paths(compiled, monkeypatch):
     """unique_rows (the draw's shared vertices): every row maps back to itself bit for bit
     (with -0.0 and 0.0 one value), and the distinct rows are exactly np.unique's, on the
     numpy path and on the compiled one big meshes take."""
-    from tamgen.render.surface import mapping
+    from tamgen.render.surface import draw
 
     rng = np.random.default_rng(3)
     base = rng.standard_normal((5000, 7)).astype(np.float32)
     rows = base[rng.integers(0, len(base), 20000)]
     rows[:50, 0], rows[50:100, 0] = -0.0, 0.0
-    monkeypatch.setattr(mapping, "_COMPILED_DEDUP_ROWS", 1 if compiled else 10**9)
-    unique, inverse = mapping.unique_rows(rows)
+    monkeypatch.setattr(draw, "_COMPILED_DEDUP_ROWS", 1 if compiled else 10**9)
+    unique, inverse = draw.unique_rows(rows)
     same = rows + np.float32(0.0)
     assert unique[inverse].view(np.uint32).tobytes() == same.view(np.uint32).tobytes()
     assert len(unique) == len(np.unique(same, axis=0))

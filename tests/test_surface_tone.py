@@ -60,7 +60,7 @@ def test_the_surface_quad_is_drawn_at_every_tone_of_the_pack(quad_scene, pack, q
 
 
 def test_the_quality_setting_resolves_by_renderer_and_is_checked():
-    from tamgen.render.surface.mapping import resolve_quality, software_renderer, surface_anisotropy
+    from tamgen.render.surface.draw import resolve_quality, software_renderer, surface_anisotropy
 
     class Ctx:
         def __init__(self, renderer):

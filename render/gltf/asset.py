@@ -8,7 +8,7 @@ fallback material and ignores the rest):
   sphere, ``--up`` turned to +Y, as glTF has it), one primitive per number
   of patch layers that can show on its faces (1, 2, 3), each with its own
   material (``extensions.TAMGEN_hatching.surface_layers``): the triangles
-  and vertices :func:`tamgen.render.surface.mapping.surface_vertices` gives the
+  and vertices :func:`tamgen.render.surface.draw.surface_vertices` gives the
   previewer, normals split by the smoothing angle;
 * per vertex: ``POSITION``, ``NORMAL``, the mesh's own UVs as ``TEXCOORD_0``
   (when it has them), ``COLOR_0`` (when it has colours), each layer's
@@ -298,15 +298,10 @@ def _surface_primitives(b: GlbBuilder, pack: Pack, mesh: MeshData, options: Gltf
                         tick: Any) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:
     from ..mesh.normals import shading_mesh
     from ..surface.direction_field import DEFAULT_DIRECTION, parse_direction
+    from ..surface.draw import surface_vertices
     from ..surface.lapped import LAYERS
     from ..surface.layers import BORDER_SOFT
-    from ..surface.mapping import (
-        default_tiles,
-        first_hatch_angle,
-        hatch_rotation,
-        surface_map,
-        surface_vertices,
-    )
+    from ..surface.mapping import default_tiles, first_hatch_angle, hatch_rotation, surface_map
 
     notes = []
     spec = parse_direction(options.direction)

@@ -35,7 +35,8 @@ if TYPE_CHECKING:
 
     from ..gl.program_set import ProgramSet
     from ..mesh.data import MeshData
-    from ..surface.mapping import SurfaceDraw, SurfaceMap
+    from ..surface.draw import SurfaceDraw
+    from ..surface.mapping import SurfaceMap
 
 UV_MODES = ("screen", "mesh", "surface")
 
@@ -80,7 +81,7 @@ class SketchMaterial(Material):
         along them, and the nearer step.  ``auto`` (the default) is ``quality``
         on a GPU and ``speed`` on a software rasteriser such as llvmpipe, where
         ``quality`` costs about twice the frame (see
-        :func:`tamgen.render.surface.mapping.resolve_quality`).
+        :func:`tamgen.render.surface.draw.resolve_quality`).
     """
 
     name = "sketch"
@@ -180,7 +181,8 @@ class SketchMaterial(Material):
         other modes draw them, per face corner.
         """
         from ..surface.direction_field import DEFAULT_DIRECTION, parse_direction
-        from ..surface.mapping import SurfaceDraw, surface_map
+        from ..surface.draw import SurfaceDraw
+        from ..surface.mapping import surface_map
 
         spec = parse_direction(self.direction)
         if self._surface is None or self._surface.map.direction != spec:
@@ -226,7 +228,7 @@ class SketchMaterial(Material):
                        "MODULATE": modulate, "SURFACE_UV": int(surface_uv),
                        "TWO_SIDED": int(two_sided), "THRESHOLD_EXACT": int(exact)}
             if surface_uv:
-                from ..surface.mapping import surface_anisotropy, surface_programs
+                from ..surface.draw import surface_anisotropy, surface_programs
 
                 aniso = surface_anisotropy(frame.ctx, self.surface_quality) > 1.0
                 frame.programs[key] = surface_programs(
@@ -244,7 +246,7 @@ class SketchMaterial(Material):
         # Surfaces seen at a grazing angle are sampled anisotropically (in the quality setting).
         aniso = 1.0
         if self.uv == "surface":
-            from ..surface.mapping import surface_anisotropy
+            from ..surface.draw import surface_anisotropy
 
             aniso = surface_anisotropy(frame.ctx, self.surface_quality)
         tone_map = ToneMap(self._tones, float(self.contrast))
@@ -258,7 +260,7 @@ class SketchMaterial(Material):
             if self.uv == "surface":
                 # The quality setting: trilinear, or the nearest level (speed); the blend
                 # tone's textures stay trilinear (its fetches are per tone texture anyway).
-                from ..surface.mapping import surface_filter
+                from ..surface.draw import surface_filter
 
                 tfilt = surface_filter(self.surface_quality, frame.ctx)
             else:
@@ -301,7 +303,7 @@ class SketchMaterial(Material):
         self._surface.render(program)
 
     def _surface_quality(self, ctx: moderngl.Context) -> str:
-        from ..surface.mapping import resolve_quality
+        from ..surface.draw import resolve_quality
 
         return resolve_quality(self.surface_quality, ctx)
 

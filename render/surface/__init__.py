@@ -6,9 +6,9 @@ patches (:mod:`.lapped`), computed once per mesh and parameters and cached on
 disk (:mod:`.mapping`, ``surface_map``); the sparse solves both use
 (:mod:`.sparse_solve`), the compiled per-face loops (:mod:`.kernels`), the
 patch borders' fray (:mod:`.layers`) and the cache entry's compact form
-(:mod:`.store`).  :class:`~.mapping.SurfaceDraw` holds the GPU buffers the
-sketch shader's surface path reads, and :mod:`.tone` the threshold tone drawn
-ahead for it.
+(:mod:`.store`).  :mod:`.draw` lays a map out as the sketch shader's surface
+path reads it (:class:`~.draw.SurfaceDraw`, its GPU buffers; the vertex columns
+that the glTF asset and the web export write) and chooses its sampling.
 
 ::
 
@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 
 __all__ = ["STAGES", "SURFACE_QUALITIES", "SurfaceMap", "surface_map"]
 
-# The surface sampling's settings (SketchMaterial.surface_quality, mapping.resolve_quality),
+# The surface sampling's settings (SketchMaterial.surface_quality, draw.resolve_quality),
 # here so that a material can name them without importing the mapping.
 SURFACE_QUALITIES = ("auto", "speed", "quality")
 

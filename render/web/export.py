@@ -159,13 +159,14 @@ def surface_record(mesh: MeshData, direction: Any = "curvature") -> dict[str, An
     """A mesh's surface coordinates as the page draws them (the previewer's own arrays).
 
     The vertices, layers and draw groups of
-    :func:`tamgen.render.surface.mapping.surface_vertices`: per vertex the refined
+    :func:`tamgen.render.surface.draw.surface_vertices`: per vertex the refined
     mesh's position, its normal split at the default smoothing angle, colour,
     each layer's coordinates (model units) and frayed distance; the triangles
     grouped by the number of layers that can show on them.
     """
     from tamgen.render.mesh.normals import shading_mesh
-    from tamgen.render.surface.mapping import surface_map, surface_vertices
+    from tamgen.render.surface.draw import surface_vertices
+    from tamgen.render.surface.mapping import surface_map
 
     smap = surface_map(mesh, direction)
     shaded = shading_mesh(smap.mesh)
@@ -383,7 +384,7 @@ def surface_constants() -> dict[str, Any]:
 
 
 def _max_anisotropy() -> float:
-    from tamgen.render.surface.mapping import MAX_ANISOTROPY
+    from tamgen.render.surface.draw import MAX_ANISOTROPY
 
     return float(MAX_ANISOTROPY)
 

@@ -27,11 +27,11 @@ import { ClampToEdgeWrapping, DataArrayTexture, DataTexture, DataUtils, DoubleSi
 const SHADERS = /*TAMGEN:SHADERS*/null;
 // render/surface/layers.py BORDER_SOFT: widest handover between two patch layers.
 const BORDER_SOFT = /*TAMGEN:BORDER_SOFT*/0.006;
-// render/surface/mapping.py MAX_ANISOTROPY: how much longer along the strokes than
+// render/surface/draw.py MAX_ANISOTROPY: how much longer along the strokes than
 // across them a pixel's footprint may be at one level (surface UVs, no anisotropic filter).
 const MAX_ANISOTROPY = /*TAMGEN:MAX_ANISOTROPY*/4;
 // Whether this browser's WebGL2 rasterises on the CPU (SwiftShader, llvmpipe): the
-// previewer's rule for its surface quality setting (render/surface/mapping.py
+// previewer's rule for its surface quality setting (render/surface/draw.py
 // resolve_quality).
 let software = null;
 export function softwareRenderer() {
@@ -339,7 +339,7 @@ function strokeAcross(degrees) {
 
 // The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names,
 // and the previewer's surface quality setting (options.surfaceQuality: "auto" = quality on
-// a GPU, speed where WebGL rasterises on the CPU; render/surface/mapping.py).
+// a GPU, speed where WebGL rasterises on the CPU; render/surface/draw.py).
 function surfaceDefines(options) {
   const layers = options.surfaceLayers || 3;
   if (!(layers >= 1 && layers <= 3)) throw new Error("surfaceLayers must be 1, 2 or 3");

@@ -107,7 +107,7 @@
     };
   }
 
-  // Lapped surface coordinates (render/surface.py surface_vertices): one vertex per
+  // Lapped surface coordinates (render/surface/draw.py surface_vertices): one vertex per
   // corner that differs, each layer's coordinates and frayed distance, and the
   // triangles grouped by how many layers can show on them ([layers, first, count]).
   function decodeSurface(rec) {
@@ -457,7 +457,7 @@
       return tex;
     }
 
-    // The previewer's surface quality setting (render/surface/mapping.py): quality
+    // The previewer's surface quality setting (render/surface/draw.py): quality
     // (anisotropic, trilinear, the layers' handover) on a GPU, speed
     // where WebGL rasterises on the CPU (SwiftShader, llvmpipe).
     var anisoExt = gl.getExtension("EXT_texture_filter_anisotropic");

@@ -1,0 +1,374 @@
+"""Drawing a surface map: its vertex columns, GPU buffers and programs, and how it is sampled.
+
+:func:`surface_vertices` lays a :class:`~.mapping.SurfaceMap` out as the sketch
+shader's ``SURFACE_UV`` path reads it, on the CPU: what :class:`SurfaceDraw`
+uploads and what the glTF asset and the web export write, so that they draw the
+same vertices.  :func:`surface_programs` compiles the sketch program for each
+layer count; :func:`resolve_quality`, :func:`surface_filter` and
+:func:`surface_anisotropy` choose the sampling for a GL context.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..gl.program_set import ProgramSet
+from . import SURFACE_QUALITIES
+from .lapped import LAYERS
+
+if TYPE_CHECKING:
+    import moderngl
+
+    from .mapping import SurfaceMap
+
+# The footprint along the strokes may be this many times the footprint across them
+# before the level of detail follows it (shaders/surface_sampling.glsl).
+MAX_ANISOTROPY = 4.0
+
+_SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
+
+
+def software_renderer(ctx: Any) -> bool:
+    """Whether ``ctx`` rasterises on the CPU (llvmpipe and its kin)."""
+    renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
+    return any(name in renderer for name in _SOFTWARE_RENDERERS)
+
+
+def resolve_quality(quality: str, ctx: Any) -> str:
+    """``auto``: ``quality`` on a GPU, ``speed`` on a software rasteriser.
+
+    ``quality`` filters trilinearly over the pack's levels, anisotropically (16x)
+    where the GPU offers it, and blends a face's patch layers across a 1.5 px
+    handover.  ``speed`` samples the threshold map's nearest level bilinearly and
+    reads, per pixel, one layer: one texture fetch of four texels per pixel.  On a
+    GPU both cost next to nothing.  On llvmpipe, ``quality`` costs about 1.8x a Lambert frame
+    against ``speed``'s 1.6x on the goblet (trilinear filtering reads twice the
+    texels; llvmpipe's anisotropic sampler would cost a hundred frames, so it
+    stays off there), for a difference in the pictures confined to level
+    changes and patch borders (``benchmarks/bench_surface_quality.py``), so
+    ``auto`` takes ``speed`` there.
+    """
+    if quality not in SURFACE_QUALITIES:
+        raise ValueError(f"surface quality {quality!r}: choose {', '.join(SURFACE_QUALITIES)}")
+    if quality != "auto":
+        return quality
+    return "speed" if software_renderer(ctx) else "quality"
+
+
+def surface_anisotropy(ctx: Any, quality: str = "auto") -> float:
+    """Anisotropic filtering for surface coordinates: 16x (or the driver's most) in the
+    ``quality`` setting on a GPU; none in ``speed``, nor on a software rasteriser, whose
+    anisotropic sampler costs minutes per frame (llvmpipe: 9.4 s for the goblet at
+    1024x768, 141 Lambert frames)."""
+    if resolve_quality(quality, ctx) != "quality" or software_renderer(ctx):
+        return 1.0
+    return float(min(16.0, ctx.info.get("GL_MAX_TEXTURE_MAX_ANISOTROPY", 16.0) or 16.0))
+
+
+def surface_filter(quality: str, ctx: Any) -> tuple[int, int]:
+    """The minification and magnification filters of the threshold map on surface
+    coordinates for ``quality`` (the blend tone's textures stay trilinear)."""
+    import moderngl
+
+    if resolve_quality(quality, ctx) == "speed":
+        return (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
+    return (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+
+
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
+
+
+# Rows from which the compiled pass is worth loading numba for (about a second).
+_COMPILED_DEDUP_ROWS = 300_000
+
+
+def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a float32 (n, k) array and each row's index among them.
+
+    As ``np.unique(rows, axis=0, return_inverse=True)`` up to the order of the
+    distinct rows (a fixed order: first appearance for big arrays, within equal
+    hashes for small ones); -0.0 and 0.0 are one value.  Big arrays (a million-face
+    mesh's 3M corners) go through one compiled hashing pass
+    (:func:`tamgen.render.surface.kernels.dedup_rows`: under a second, against 9 s
+    for the numpy hash, sort and row check below, and 36 s for np.unique, which
+    sorts the rows themselves); small ones stay in numpy, so that a warm render of
+    a small mesh does not load numba.
+    """
+    data = np.ascontiguousarray(rows, np.float32) + np.float32(0.0)   # -0 is 0
+    bits = data.view(np.uint32)
+    if len(data) >= _COMPILED_DEDUP_ROWS:
+        from .kernels import dedup_rows
+
+        first, inverse = dedup_rows(bits)
+        return data[first], inverse
+    h = np.zeros(len(data), np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(bits.shape[1]):
+            h ^= bits[:, j].astype(np.uint64)
+            h *= _HASH_MULTIPLIER
+            h ^= h >> np.uint64(29)
+    order = np.argsort(h, kind="stable")
+    sorted_h = h[order]
+    first = np.ones(len(data), bool)
+    first[1:] = sorted_h[1:] != sorted_h[:-1]
+    group = np.cumsum(first) - 1
+    rep = order[first]
+    if not np.array_equal(bits[order], bits[rep][group]):   # a collision: sort the rows
+        unique, inverse = np.unique(data, axis=0, return_inverse=True)
+        return unique, inverse.reshape(-1)
+    inverse = np.empty(len(data), np.int64)
+    inverse[order] = group
+    return data[rep], inverse
+
+
+@dataclass(frozen=True)
+class SurfaceVertices:
+    """A surface map as the sketch shader's ``SURFACE_UV`` path reads it, on the CPU.
+
+    What :class:`SurfaceDraw` uploads and what an exporter writes (the glTF
+    asset): one triangle per face, its layers reordered so that those which
+    can show come first, faces grouped by that count.
+
+    Attributes
+    ----------
+    columns : dict of str to ndarray float32 (n_vertices, k)
+        ``in_position``, ``in_normal``, ``in_uv``, ``in_color``, ``in_uv0`` ..
+        ``in_uv2`` (model units), ``in_distance`` (the frayed distances the
+        shader compares), plus any extra columns asked for.  Layers a
+        triangle's program never reads are zero.
+    index : ndarray int64 (3 T,)
+        The triangles, in group order.
+    groups : list of (layers, first index, index count)
+    corner_normals : ndarray (3 F, 3)
+        The shading normal of every face corner, in the mesh's face order.
+    face : ndarray int64 (T,)
+        The face of every triangle, in group order.
+    layer_order : ndarray int64 (T, L)
+        Each triangle's layers, those that can show first.
+    """
+
+    columns: dict[str, np.ndarray]
+    index: np.ndarray
+    groups: list[tuple[int, int, int]]
+    corner_normals: np.ndarray
+    face: np.ndarray
+    layer_order: np.ndarray
+
+    @property
+    def n_vertices(self) -> int:
+        return len(next(iter(self.columns.values())))
+
+
+def surface_vertices(smap: SurfaceMap, corner_normals: np.ndarray | None = None,
+                     extra: Callable[[np.ndarray, np.ndarray, np.ndarray], dict[str, np.ndarray]]
+                     | None = None, triangles: Callable[..., Any] | None = None
+                     ) -> SurfaceVertices:
+    """The vertex columns, index and draw groups of a surface map (see :class:`SurfaceVertices`).
+
+    Parameters
+    ----------
+    smap : SurfaceMap
+    corner_normals : ndarray (3 F, 3), optional
+        The shading normals of every face corner (split by a smoothing angle);
+        the mesh's vertex normals by default.
+    extra : callable, optional
+        ``extra(face, layer_order, counts)`` -> more per-corner columns
+        ``{name: (3 T, k)}`` for triangles in draw order (an exporter's own);
+        they take part in the sharing of vertices.
+    triangles : callable, optional
+        :meth:`SurfaceDraw.triangles`'s signature: how faces become triangles.
+    """
+    data = smap.mesh
+    distance, order_, counts_ = smap.drawn_layers()
+    if corner_normals is None:  # else the shading normals of every corner, split or not
+        corner_normals = data.normals[data.faces.reshape(-1)]
+    corner_normals = np.asarray(corner_normals).reshape(-1, 3)
+    if triangles is None:
+        face, bary, layer_order, counts = np.arange(len(counts_)), None, order_, counts_
+    else:
+        face, bary, layer_order, counts = triangles(distance, order_, counts_)
+    order = np.argsort(counts, kind="stable")
+    face, layer_order, counts = face[order], layer_order[order], counts[order]
+    bary = None if bary is None else bary[order]
+    n = 3 * len(face)
+
+    def drawn(at_face_corners: np.ndarray) -> np.ndarray:
+        """Values at each drawn triangle's face corners (T, 3, ...), at its corners (n, ...)."""
+        if bary is not None:
+            at_face_corners = np.einsum("tvc,tc...->tv...", bary, at_face_corners)
+        return at_face_corners.reshape(n, *at_face_corners.shape[2:])
+
+    corners = data.faces[face]                                          # (T, 3)
+    uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
+    colors = data.colors if data.colors is not None else \
+        np.ones((len(data.positions), 3), np.float32)
+    corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (T, 3, L)
+    layer_uv = drawn(np.take_along_axis(smap.uv[face], corner_layers[..., None], axis=2))
+    layer_distance = drawn(np.take_along_axis(distance[face], corner_layers, axis=2))
+    # Layers a triangle's program never reads are zeroed, so that corners which
+    # agree on everything read can share one vertex (fewer vertices shaded).
+    unused = np.repeat(np.arange(LAYERS) >= counts[:, None], 3, axis=0)   # (n, L)
+    layer_uv = np.where(unused[..., None], 0.0, layer_uv)
+    layer_distance = np.where(unused, 0.0, layer_distance)
+    columns = {
+        "in_position": drawn(data.positions[corners]),
+        "in_normal": drawn(corner_normals.reshape(-1, 3, 3)[face]),
+        "in_uv": drawn(uv[corners]),          # base-colour texture modulation
+        "in_color": drawn(colors[corners]),
+        **{f"in_uv{k}": layer_uv[:, k, :] for k in range(LAYERS)},
+        "in_distance": layer_distance,
+    }
+    if extra is not None:
+        columns.update(extra(face, layer_order, counts))
+    rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
+                           for a in columns.values()], axis=1)
+    unique, inverse = unique_rows(rows)
+    widths = np.cumsum([0] + [int(np.asarray(a).reshape(n, -1).shape[1])
+                              for a in columns.values()])
+    shared = {name: np.ascontiguousarray(unique[:, a:b])
+              for name, a, b in zip(columns, widths[:-1], widths[1:], strict=True)}
+    ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
+    starts = np.concatenate([[0], ends[:-1]])
+    groups = [(k + 1, 3 * int(a), 3 * int(b - a))
+              for k, (a, b) in enumerate(zip(starts, ends, strict=True)) if b > a]
+    return SurfaceVertices(columns=shared, index=inverse.reshape(-1).astype(np.int64),
+                           groups=groups, corner_normals=corner_normals, face=face,
+                           layer_order=layer_order)
+
+
+class SurfaceDraw:
+    """GPU vertex buffers of a mesh drawn with surface coordinates (one vertex per corner).
+
+    Each face is drawn once.  Its layers are reordered so that those which
+    can show on it come first (:func:`tamgen.render.surface.layers.visible_layers`),
+    and faces are stored grouped by that count: one draw call per group, with
+    the sketch program compiled for that many layers, each pixel showing the
+    nearest patch with a 1.5 px handover (shaders/surface_sampling.glsl).  A
+    face inside one patch costs one TAM fetch per pixel, a face a border
+    crosses one per layer; there is no second pass over the same pixels.
+
+    Attributes
+    ----------
+    groups : list of (layers, first index, index count)
+        The draw calls, fewest layers first.
+    corner_normals : ndarray (3 F, 3)
+        The shading normal of every face corner, in the mesh's face order.
+    n_vertices : int
+        Vertices in the buffers: corners that agree on every attribute their
+        program reads share one.
+    """
+
+    def __init__(self, ctx: moderngl.Context, smap: SurfaceMap,
+                 corner_normals: np.ndarray | None = None) -> None:
+        self.ctx = ctx
+        self.map = smap
+        verts = surface_vertices(smap, corner_normals, triangles=self.triangles)
+        self.corner_normals = verts.corner_normals
+        self._buffers = {
+            name: (ctx.buffer(np.ascontiguousarray(column).tobytes()), f"{column.shape[1]}f")
+            for name, column in verts.columns.items()}
+        self._index = ctx.buffer(verts.index.astype(np.int32).tobytes())
+        self.n_vertices = verts.n_vertices
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+        self.groups = verts.groups
+
+    def triangles(self, distance: np.ndarray, layer_order: np.ndarray, counts: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+        """The triangles drawn: one per face, with the layers that can show on it.
+
+        Parameters
+        ----------
+        distance : ndarray (F, 3, L)
+            The frayed distances the shader compares.
+        layer_order, counts : ndarray (F, L), (F,)
+            From :func:`tamgen.render.surface.layers.visible_layers`.
+
+        Returns
+        -------
+        face : ndarray int (T,)
+            The face each triangle lies in.
+        bary : ndarray (T, 3, 3) or None
+            Each triangle corner's barycentric coordinates in its face (None: the
+            face's own corners); every attribute is interpolated with them.
+        layer_order, counts : ndarray (T, L), (T,)
+            The layers each triangle's program reads, and how many.
+
+        Cutting border faces along their borders, so that a thin strip alone
+        pays for two layers, measured slower on llvmpipe: the extra triangles'
+        setup and partly covered pixel blocks cost more than the fetches saved
+        (``benchmarks/bench_surface_split.py`` cuts them through this method).
+        """
+        return np.arange(len(counts)), None, layer_order, counts
+
+    def render(self, programs: ProgramSet) -> None:
+        """Draw every face once: one call per layer count, with that count's program.
+
+        Parameters
+        ----------
+        programs : ProgramSet
+            ``programs.programs[k]`` is the sketch program compiled with
+            ``SURFACE_LAYERS = k + 1`` (see :func:`surface_programs`), its
+            uniforms set.
+
+        Faces go in layer-count order, not front to back: on a closed mesh
+        the scene culls back faces (Scene.draw), or about half the hidden
+        side would be shaded, one TAM fetch per pixel, before the near side
+        covers it.
+        """
+        import moderngl
+
+        from .layers import BORDER_SOFT
+
+        if "u_border_soft" in programs:
+            programs["u_border_soft"].value = BORDER_SOFT
+        if "u_max_anisotropy" in programs:
+            programs["u_max_anisotropy"].value = MAX_ANISOTROPY
+        if "u_stroke_across" in programs and "u_hatch_axis" in programs:
+            # The field runs along the first hatch angle, (cos a, -sin a) in GL's
+            # tile axes (surface_uv.glsl); across it is (sin a, cos a).
+            c, s = programs["u_hatch_axis"].value
+            programs["u_stroke_across"].value = (s, c)
+        for layers, first, count in self.groups:
+            prog = programs.programs[layers - 1]
+            vao = self._vaos.get(prog.glo)
+            if vao is None:
+                content = [(buf, fmt, name) for name, (buf, fmt) in self._buffers.items()
+                           if name in prog]
+                vao = self.ctx.vertex_array(prog, content, index_buffer=self._index,
+                                            index_element_size=4)
+                self._vaos[prog.glo] = vao
+            vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for buf, _ in self._buffers.values():
+            buf.release()
+        self._buffers = {}
+        self._index.release()
+
+
+def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *,
+                     quality: str = "quality", anisotropic: bool = False) -> ProgramSet:
+    """The sketch program compiled for faces blending 1, 2 and 3 patch layers.
+
+    ``quality`` (see :func:`resolve_quality`): ``speed`` reads each pixel's nearest
+    layer, ``quality`` blends the layers across a narrow handover; ``anisotropic``:
+    the textures are filtered anisotropically, so the level follows GL's own footprint.
+    """
+    from ..gl.programs import build_program
+
+    extra = {"SURFACE_QUALITY": int(quality == "quality"),
+             "SURFACE_ANISOTROPIC": int(bool(anisotropic))}
+    return ProgramSet([build_program(ctx, "sketch", {**defines, **extra, "SURFACE_LAYERS": k})
+                       for k in range(1, LAYERS + 1)])
+
+
+__all__ = ["MAX_ANISOTROPY", "SurfaceDraw", "SurfaceVertices", "resolve_quality",
+           "software_renderer", "surface_anisotropy", "surface_filter", "surface_programs",
+           "surface_vertices", "unique_rows"]
