@@ -96,9 +96,15 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     (:func:`tamgen.render.surface.kernels.dedup_rows`: under a second, against 9 s
     for the numpy hash, sort and row check below, and 36 s for np.unique, which
     sorts the rows themselves); small ones stay in numpy, so that a warm render of
-    a small mesh does not load numba.
+    a small mesh does not load numba.  ``rows`` is not modified.
     """
-    data = np.ascontiguousarray(rows, np.float32) + np.float32(0.0)   # -0 is 0
+    return _unique_rows_of_own(np.array(rows, np.float32, order="C"))
+
+
+def _unique_rows_of_own(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`unique_rows` of a C-contiguous float32 array the caller gives up: its -0.0
+    become 0.0 in place (no second copy of a big mesh's rows)."""
+    data += np.float32(0.0)   # -0 is 0
     bits = data.view(np.uint32)
     if len(data) >= _COMPILED_DEDUP_ROWS:
         from .kernels import dedup_rows
@@ -206,14 +212,18 @@ def surface_vertices(smap: SurfaceMap, corner_normals: np.ndarray | None = None,
     uv = data.uv if data.uv is not None else np.zeros((len(data.positions), 2), np.float32)
     colors = data.colors if data.colors is not None else \
         np.ones((len(data.positions), 3), np.float32)
-    corner_layers = np.repeat(layer_order[:, None, :], 3, axis=1)       # (T, 3, L)
-    layer_uv = drawn(np.take_along_axis(smap.uv[face], corner_layers[..., None], axis=2))
-    layer_distance = drawn(np.take_along_axis(distance[face], corner_layers, axis=2))
+    # Each drawn triangle's layers at its three corners, gathered in one step
+    # (broadcast indices: no repeated copy of the layer order, no copy of the
+    # map's rows before picking from them).  A big mesh's corners are millions
+    # of rows, and every array allocated here costs its page faults once more.
+    at = (face[:, None, None], np.arange(3)[None, :, None], layer_order[:, None, :])
+    layer_uv = drawn(smap.uv[at])                                       # (n, L, 2)
+    layer_distance = drawn(distance[at])                                # (n, L)
     # Layers a triangle's program never reads are zeroed, so that corners which
     # agree on everything read can share one vertex (fewer vertices shaded).
     unused = np.repeat(np.arange(LAYERS) >= counts[:, None], 3, axis=0)   # (n, L)
-    layer_uv = np.where(unused[..., None], 0.0, layer_uv)
-    layer_distance = np.where(unused, 0.0, layer_distance)
+    layer_uv[unused] = 0.0
+    layer_distance[unused] = 0.0
     columns = {
         "in_position": drawn(data.positions[corners]),
         "in_normal": drawn(corner_normals.reshape(-1, 3, 3)[face]),
@@ -224,13 +234,18 @@ def surface_vertices(smap: SurfaceMap, corner_normals: np.ndarray | None = None,
     }
     if extra is not None:
         columns.update(extra(face, layer_order, counts))
-    rows = np.concatenate([np.asarray(a, np.float32).reshape(n, -1)
-                           for a in columns.values()], axis=1)
-    unique, inverse = unique_rows(rows)
     widths = np.cumsum([0] + [int(np.asarray(a).reshape(n, -1).shape[1])
                               for a in columns.values()])
+    # One row of every column a corner carries, written in place: the rows are
+    # this function's own, so the sharing pass may normalise them where they are.
+    rows = np.empty((n, int(widths[-1])), np.float32)
+    for a, lo, hi in zip(columns.values(), widths[:-1], widths[1:], strict=True):
+        rows[:, lo:hi] = np.asarray(a).reshape(n, -1)
+    names = list(columns)
+    del columns, layer_uv, layer_distance
+    unique, inverse = _unique_rows_of_own(rows)
     shared = {name: np.ascontiguousarray(unique[:, a:b])
-              for name, a, b in zip(columns, widths[:-1], widths[1:], strict=True)}
+              for name, a, b in zip(names, widths[:-1], widths[1:], strict=True)}
     ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
     starts = np.concatenate([[0], ends[:-1]])
     groups = [(k + 1, 3 * int(a), 3 * int(b - a))
