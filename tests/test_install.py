@@ -8,8 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from source_copy import source_copy
 
 
 @pytest.fixture(scope="module")
@@ -18,8 +17,9 @@ def installed(tmp_path_factory):
     # The dependencies are already in this interpreter; install only tamgen itself,
     # as a built wheel, so nothing can be found through the source tree.
     build = tmp_path_factory.mktemp("build")
+    source = source_copy(tmp_path_factory.mktemp("source"))
     cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-           "--no-build-isolation", "--target", str(target), str(ROOT)]
+           "--no-build-isolation", "--target", str(target), str(source)]
     env = dict(os.environ, PIP_NO_INPUT="1", TMPDIR=str(build))
     result = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=build)
     assert result.returncode == 0, result.stderr[-2000:]

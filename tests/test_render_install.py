@@ -5,16 +5,16 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from source_copy import source_copy
 
 
 def test_installed_package_renders_every_mode(tmp_path):
     target, build = tmp_path / "site", tmp_path / "build"
     build.mkdir()
+    source = source_copy(tmp_path / "source")
     cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-           "--no-build-isolation", "--target", str(target), str(ROOT)]
+           "--no-build-isolation", "--target", str(target), str(source)]
     env = dict(os.environ, PIP_NO_INPUT="1", TMPDIR=str(build))
     result = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=build)
     assert result.returncode == 0, result.stderr[-2000:]
