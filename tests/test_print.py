@@ -201,8 +201,8 @@ def test_turntable_as_a_png_sequence(capsys, tmp_path):
     assert (out / "notes.txt").exists()
 
 
-@pytest.mark.parametrize("uv", ["screen", "surface"])
-def test_plotter_keeps_the_pngs_tone(uv):
+def plotter_and_png_darkness(pack, uv: str) -> tuple[float, float]:
+    """The goblet's mean darkness over the model in the PNG and in its --plotter SVG."""
     from tamgen.render import Scene
     from tamgen.render.svg import render_svg
     from tamgen.render.svg.frame_buffers import read_frame_buffers
@@ -210,13 +210,18 @@ def test_plotter_keeps_the_pngs_tone(uv):
 
     with Scene(512, 384) as scene:
         scene.set_mesh("goblet")
-        scene.set_pack("pencil")
+        scene.set_pack(pack)
         scene.uv = uv
         png = scene.render().mean(axis=2) / 255
         model = np.isfinite(read_frame_buffers(scene).tone)
         drawing = render_svg(scene, plotter=True)
     svg = rasterise(drawing.svg, 512, 384)
-    dark_png, dark_svg = 1 - png[model].mean(), 1 - svg[model].mean()
+    return 1 - png[model].mean(), 1 - svg[model].mean()
+
+
+@pytest.mark.parametrize("uv", ["screen", "surface"])
+def test_plotter_keeps_the_pngs_tone(uv):
+    dark_png, dark_svg = plotter_and_png_darkness("pencil", uv)
     assert dark_png > 0.2
     assert abs(dark_png - dark_svg) < 0.05, (dark_png, dark_svg)  # 0.25 darker before
 
@@ -227,10 +232,6 @@ def test_plotter_keeps_the_pngs_tone_with_a_users_brush(tmp_path, uv):
     one 2 px pen line per stroke laid 0.30 against the PNG's 0.40, however many strokes
     it kept; a brush wider than the pen is filled with lines side by side, as many as
     the ink the raster lays over the stroke (the image's mean coverage) asks for."""
-    from tamgen.render import Scene
-    from tamgen.render.svg import render_svg
-    from tamgen.render.svg.frame_buffers import read_frame_buffers
-    from test_svg import rasterise
     from test_svg_brush import lens_brush
 
     import tamgen
@@ -239,15 +240,8 @@ def test_plotter_keeps_the_pngs_tone_with_a_users_brush(tmp_path, uv):
     pack = tamgen.generate(preset="pencil", seed=3, overrides={
         "style": "image", "stroke_image": str(tmp_path / "brush.png"), "size": 128,
         "min_size": 32})
-    with Scene(512, 384) as scene:
-        scene.set_mesh("goblet")
-        scene.set_pack(tamgen.write_pack(pack, tmp_path / "mybrush"))
-        scene.uv = uv
-        png = scene.render().mean(axis=2) / 255
-        model = np.isfinite(read_frame_buffers(scene).tone)
-        drawing = render_svg(scene, plotter=True)
-    svg = rasterise(drawing.svg, 512, 384)
-    dark_png, dark_svg = 1 - png[model].mean(), 1 - svg[model].mean()
+    dark_png, dark_svg = plotter_and_png_darkness(
+        tamgen.write_pack(pack, tmp_path / "mybrush"), uv)
     assert dark_png > 0.2
     assert abs(dark_png - dark_svg) < 0.05, (dark_png, dark_svg)
 
