@@ -19,11 +19,12 @@ PACKAGE_FOLDERS = ("tamgen", "render", "shaders", "tams")
 BUILD_FILES = ("setup.py", "pyproject.toml", "README.md")
 
 
-def source_copy(dest: Path) -> Path:
-    """Copy the package's sources (with their built kernels) to ``dest``; ``dest``."""
+def source_copy(dest: Path, built_kernels: bool = True) -> Path:
+    """Copy the package's sources to ``dest``; ``dest``.  ``built_kernels=False`` leaves
+    out the kernels built in place, for a build that must compile (or fail to)."""
+    skip = ["__pycache__", "*.egg-info"] + ([] if built_kernels else ["*.so", "*.pyd"])
     for name in PACKAGE_FOLDERS:
-        shutil.copytree(ROOT / name, dest / name,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns(*skip))
     for name in BUILD_FILES:
         shutil.copy(ROOT / name, dest / name)
     return dest

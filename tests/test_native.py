@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 import sys
 import types
@@ -14,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from native_modules import ROOT, built_kernel_modules
+from source_copy import source_copy
 
 from tamgen import kernels, native
 
@@ -110,12 +110,7 @@ def test_array_arguments_are_read_from_the_signature():
 
 
 def test_a_machine_without_a_c_compiler_gets_a_note_and_a_working_build(tmp_path):
-    tree = tmp_path / "tree"
-    for name in ("tamgen", "render"):
-        shutil.copytree(ROOT / name, tree / name,
-                        ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
-    for name in ("setup.py", "pyproject.toml", "README.md"):
-        shutil.copy(ROOT / name, tree / name)
+    tree = source_copy(tmp_path / "tree", built_kernels=False)
     env = {**os.environ, "CC": "false", "CXX": "false"}
     result = subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--inplace"],
                             cwd=tree, capture_output=True, text=True, env=env)
