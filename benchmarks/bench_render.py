@@ -331,6 +331,9 @@ def main() -> None:
             "gl_version": ctx.info.get("GL_VERSION"), "samples": None,
             "load": [round(v, 2) for v in os.getloadavg()]}
     scene = Scene(width=WIDTH, height=HEIGHT)
+    # Frames a person waits on, one after another: tamgen view's (the auto surface
+    # quality is speed on a software rasteriser there; a still image takes quality).
+    scene.interactive = True
     info["samples"] = scene._ensure_targets()["samples"]
     print(json.dumps(info), flush=True)
     scene.set_pack("pencil")

@@ -95,6 +95,12 @@ class Scene:
         The frame's background; None means the paper colour; ``"transparent"``
         leaves it clear (``render(alpha=True)`` gives its alpha; the RGB
         shows the paper there).
+    interactive : bool
+        Frames are drawn one after another for a person waiting on each
+        (``tamgen view``'s window sets it).  On a software rasteriser the
+        materials' ``auto`` settings then choose speed over quality (see
+        :class:`~tamgen.render.materials.SketchMaterial`'s ``surface_quality``);
+        default False: still images.
     last_line_count : int
         Read only: edges in the line sets of the last frame drawn.
     last_line_runs : dict of str to list of chains.Run
@@ -168,6 +174,7 @@ class Scene:
         self.paper: ColorLike = "#ffffff"
         self.ink: ColorLike = "#000000"
         self.smooth_angle: float | None = None
+        self.interactive = False
 
     # ----------------------------------------------------------------- the parts
 
@@ -435,7 +442,8 @@ class Scene:
                      zoom=float(self.camera.zoom), mesh=self._mesh, shaded=shaded,
                      smooth_angle=self._gpu_angle, paper=parse_color(self.paper),
                      ink=parse_color(self.ink), base_texture=self._base_tex,
-                     programs=self._programs, vao=self._vao, notes=self.notes)
+                     programs=self._programs, vao=self._vao, notes=self.notes,
+                     interactive=bool(self.interactive))
 
     def draw(self, screen: moderngl.Framebuffer | None = None) -> dict[str, Any]:
         """Draw one frame into the scene's multisampled framebuffer.

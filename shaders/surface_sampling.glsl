@@ -81,11 +81,125 @@ void surfaceGradients(vec2 dx_true, vec2 dy_true, out vec2 dx, out vec2 dy) {
 #endif
 }
 
+#ifndef SURFACE_SHARP
+#define SURFACE_SHARP SURFACE_QUALITY  // 1: each fetch reconstructs the pack's texels with a cubic
+#endif
+
+#if SURFACE_SHARP
+// Sharp reconstruction (the quality setting).  A chart maps the pack at about one
+// texel per pixel, turned and shifted by fractions of a texel; a bilinear fetch
+// there averages two texels a side wherever a pixel falls between them, so a
+// 2 px stroke becomes a 3 px grey band and a pencil stroke's grain goes to mush
+// (the contrast of the pencil pack's lightest tone, the std of its darkness,
+// falls by an eighth, its pixels darker than 50 % by a third).  Keys' cubic
+// interpolates the texels instead of averaging them: it keeps the grain and the
+// stroke's width and, its weights summing to one, the tone.  a = -3/4 (OpenCV's
+// and Photoshop's bicubic) rather than Catmull-Rom's -1/2: measured on the
+// face-on quad (benchmarks/bench_surface_quality.py), the pencil pack's darkness
+// then has the std and the share above 50 % of the pack's own images at every
+// tone (Catmull-Rom: 4 % and 8 % short at the lightest).  Its 4x4 texels fold into 3x3
+// bilinear fetches (the middle two texels of each row and column read by one
+// fetch between them); the four corner fetches, whose weights are at most 0.012,
+// are dropped and the rest renormalised: five fetches.  Each fetch is the
+// hardware's own (textureGrad at the layer's derivatives: level, trilinear and
+// anisotropic filtering as without this), placed on the texel grid of the level
+// the filter reads (the finer of two where it blends levels).
+uniform float u_tam_max_level;  // the pack's coarsest level
+
+struct SurfaceTaps {
+    vec2 p0;  // fetch positions (tiles) per axis: the texel before,
+    vec2 p1;  // between the middle two,
+    vec2 p2;  // and after
+    vec2 w0;  // their weights per axis
+    vec2 w1;
+    vec2 w2;
+};
+
+// The taps for uv on a level `size` texels wide.
+SurfaceTaps surfaceTaps(vec2 uv, vec2 size) {
+    vec2 p = uv * size;
+    vec2 t1 = floor(p - 0.5) + 0.5;  // centre of the texel before p (in x and in y)
+    vec2 f = p - t1;
+    const float a = -0.75;
+    vec2 g = 1.0 - f;
+    vec2 w2 = 1.0 + g * g * ((a + 2.0) * g - (a + 3.0));
+    SurfaceTaps t;
+    t.w0 = a * f * g * g;
+    t.w1 = 1.0 + f * f * ((a + 2.0) * f - (a + 3.0)) + w2;
+    t.w2 = a * g * f * f;
+    t.p0 = (t1 - 1.0) / size;
+    t.p1 = (t1 + w2 / t.w1) / size;
+    t.p2 = (t1 + 2.0) / size;
+    return t;
+}
+
+// The size of the level whose texel grid the taps follow: GL's level of detail
+// for the derivatives (anisotropic: the footprint's shorter axis, at most 16x as
+// draw.py surface_anisotropy asks), its nearest level (SURFACE_QUALITY 0: the
+// nearest-mipmap filter) or the finer of the two the trilinear filter blends.
+vec2 surfaceTapSize(vec2 size0, vec2 dx, vec2 dy) {
+    float a = length(dx * size0);
+    float b = length(dy * size0);
+#if SURFACE_ANISOTROPIC
+    float rho = max(min(a, b), max(a, b) / 16.0);
+#else
+    float rho = max(a, b);
+#endif
+    float lod = log2(max(rho, 1e-8));
+#if SURFACE_QUALITY
+    float level = clamp(floor(lod), 0.0, u_tam_max_level);
+#else
+    float level = clamp(floor(lod + 0.5), 0.0, u_tam_max_level);
+#endif
+    return max(floor(size0 / exp2(level)), vec2(1.0));
+}
+
+// The five weights' sum (the dropped corners' weight renormalised away).
+float surfaceTapsTotal(SurfaceTaps t) {
+    return t.w1.x * (t.w0.y + t.w1.y + t.w2.y) + t.w1.y * (t.w0.x + t.w2.x);
+}
+
+// The reconstruction of a layer of the threshold map.  Its tone images (R, G)
+// clamped to 0..1: the cubic's overshoot beside a stroke is paper or ink.  Its
+// stroke spans (B, A) are labels, not an image: a cubic's overshoot would invent a
+// span that starts earlier or ends later than any stroke's there (a stroke turning
+// on at the faintest tone), so they stay within the span the taps read.
+vec4 surfaceSharpLayer(sampler2DArray tex, float layer, vec2 uv, vec2 dx, vec2 dy) {
+    SurfaceTaps t = surfaceTaps(uv, surfaceTapSize(vec2(textureSize(tex, 0).xy), dx, dy));
+    vec4 a = textureGrad(tex, vec3(t.p1.x, t.p0.y, layer), dx, dy);
+    vec4 b = textureGrad(tex, vec3(t.p0.x, t.p1.y, layer), dx, dy);
+    vec4 c = textureGrad(tex, vec3(t.p1, layer), dx, dy);
+    vec4 d = textureGrad(tex, vec3(t.p2.x, t.p1.y, layer), dx, dy);
+    vec4 e = textureGrad(tex, vec3(t.p1.x, t.p2.y, layer), dx, dy);
+    vec4 sum = (a * (t.w1.x * t.w0.y) + b * (t.w0.x * t.w1.y) + c * (t.w1.x * t.w1.y)
+                + d * (t.w2.x * t.w1.y) + e * (t.w1.x * t.w2.y)) / surfaceTapsTotal(t);
+    vec4 lo = vec4(0.0, 0.0, min(min(min(a.ba, b.ba), min(c.ba, d.ba)), e.ba));
+    vec4 hi = vec4(1.0, 1.0, max(max(max(a.ba, b.ba), max(c.ba, d.ba)), e.ba));
+    return clamp(sum, lo, hi);
+}
+
+// The same for a 2D texture (a blend tone texture: three tones, RGB), unclamped:
+// its tones are summed first (surfaceTamSampleGrad).
+vec3 surfaceSharp2D(sampler2D tex, SurfaceTaps t, vec2 dx, vec2 dy) {
+    vec4 sum = textureGrad(tex, vec2(t.p1.x, t.p0.y), dx, dy) * (t.w1.x * t.w0.y)
+             + textureGrad(tex, vec2(t.p0.x, t.p1.y), dx, dy) * (t.w0.x * t.w1.y)
+             + textureGrad(tex, t.p1, dx, dy) * (t.w1.x * t.w1.y)
+             + textureGrad(tex, vec2(t.p2.x, t.p1.y), dx, dy) * (t.w2.x * t.w1.y)
+             + textureGrad(tex, vec2(t.p1.x, t.p2.y), dx, dy) * (t.w1.x * t.w2.y);
+    return sum.rgb / surfaceTapsTotal(t);
+}
+#endif
+
 #if TONE_THRESHOLD
 // tamSampleTone() (tam_threshold.glsl) at explicit derivatives.
 float surfaceToneGrad(sampler2DArray layers, float tone, vec2 uv, vec2 dx, vec2 dy) {
     vec2 lf = tamToneLayer(tone);
-    return tamToneTexel(textureGrad(layers, vec3(uv, lf.x), dx, dy), lf.y, fwidth(tone));
+#if SURFACE_SHARP
+    vec4 texel = surfaceSharpLayer(layers, lf.x, uv, dx, dy);
+#else
+    vec4 texel = textureGrad(layers, vec3(uv, lf.x), dx, dy);
+#endif
+    return tamToneTexel(texel, lf.y, fwidth(tone));
 }
 #endif
 
@@ -97,29 +211,42 @@ float surfaceTamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], ve
     for (int k = 0; k < TAM_TEXTURES; ++k) {
         paper -= w[k].x + w[k].y + w[k].z;
     }
-    float v = paper + dot(textureGrad(tam[0], uv, dx, dy).rgb, w[0]);
+#if SURFACE_SHARP
+    // Every tone texture has the pack's tile size.
+    SurfaceTaps t = surfaceTaps(uv, surfaceTapSize(vec2(textureSize(tam[0], 0)), dx, dy));
+#define SURFACE_TAM(k) surfaceSharp2D(tam[k], t, dx, dy)
+#else
+#define SURFACE_TAM(k) textureGrad(tam[k], uv, dx, dy).rgb
+#endif
+    float v = paper + dot(SURFACE_TAM(0), w[0]);
 #if TAM_TEXTURES > 1
-    v += dot(textureGrad(tam[1], uv, dx, dy).rgb, w[1]);
+    v += dot(SURFACE_TAM(1), w[1]);
 #endif
 #if TAM_TEXTURES > 2
-    v += dot(textureGrad(tam[2], uv, dx, dy).rgb, w[2]);
+    v += dot(SURFACE_TAM(2), w[2]);
 #endif
 #if TAM_TEXTURES > 3
-    v += dot(textureGrad(tam[3], uv, dx, dy).rgb, w[3]);
+    v += dot(SURFACE_TAM(3), w[3]);
 #endif
 #if TAM_TEXTURES > 4
-    v += dot(textureGrad(tam[4], uv, dx, dy).rgb, w[4]);
+    v += dot(SURFACE_TAM(4), w[4]);
 #endif
 #if TAM_TEXTURES > 5
-    v += dot(textureGrad(tam[5], uv, dx, dy).rgb, w[5]);
+    v += dot(SURFACE_TAM(5), w[5]);
 #endif
 #if TAM_TEXTURES > 6
-    v += dot(textureGrad(tam[6], uv, dx, dy).rgb, w[6]);
+    v += dot(SURFACE_TAM(6), w[6]);
 #endif
 #if TAM_TEXTURES > 7
-    v += dot(textureGrad(tam[7], uv, dx, dy).rgb, w[7]);
+    v += dot(SURFACE_TAM(7), w[7]);
 #endif
+#undef SURFACE_TAM
+#if SURFACE_SHARP
+    // The cubic's overshoot beside a stroke is paper, not whiter than paper.
+    return clamp(v, 0.0, 1.0);
+#else
     return v;
+#endif
 }
 #endif
 

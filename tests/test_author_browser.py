@@ -357,6 +357,7 @@ def test_surface_uvs_draw_what_the_previewer_draws(server):
             page.wait_for(f"tamViewer.drawn.tone === '{tone}'")
             shot = settle(page)[:, left:left + 640]
             scene = Scene(width=640, height=480)
+            scene.interactive = True  # the page's auto quality: a viewer a person turns
             scene.set_mesh("goblet")
             scene.set_pack(pack)
             scene.mode, scene.uv, scene.tone = "sketch", "surface", tone

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from headless_chromium import Browser, find_chromium
 from npm_packages import npm_package
-from tamgen.render import web
+from tamgen.render import Scene, web
 from test_web_browser import _Quiet
 
 import tamgen
@@ -97,6 +97,7 @@ def previewer(model: str, **settings) -> np.ndarray:
     from tamgen.render import Scene
 
     with Scene(W, H) as scene:
+        scene.interactive = True  # the page's auto quality: a viewer a person turns
         scene.set_mesh(model)
         scene.set_pack("pencil")
         scene.uv, scene.light, scene.rotation, scene.silhouettes = \
@@ -142,6 +143,34 @@ def test_plugin_draws_what_the_previewer_draws(browser, assets, tmp_path, reques
         assert (np.abs(moved.astype(int) - shot.astype(int)).max(axis=2) > 64).mean() > 0.02
         assert page.console_errors() == [] or all("favicon" in e or "404" in e
                                                   for e in page.console_errors())
+
+
+def test_the_quality_setting_draws_what_the_previewers_still_image_draws(browser, assets,
+                                                                         tmp_path, request):
+    """surfaceQuality "quality" (the cubic reconstruction, trilinear, layers blended) in
+    GLSL ES against ``tamgen render``'s still frame, which takes quality everywhere."""
+    site = site_with_three(assets, tmp_path, request, NEWEST)
+    with _Quiet(site) as server:
+        page = open_page(browser, f"{server.url}gltf-example.html?glb=goblet.glb&ui=0"
+                                  f"&quality=quality&light={LIGHT[0]},{LIGHT[1]}"
+                                  f"&rotate={ROTATE[0]},{ROTATE[1]}")
+        assert set(page.evaluate("tamGltf.materials.map(m => m.defines.SURFACE_QUALITY)")) == {1}
+        shot = settle(page)
+        with Scene(W, H) as scene:
+            scene.set_mesh("goblet")
+            scene.set_pack("pencil")
+            scene.uv, scene.light, scene.rotation, scene.silhouettes = \
+                "surface", LIGHT, ROTATE, False
+            assert scene.sketch.surface_quality == "auto" and not scene.interactive
+            still = scene.render()
+            scene.sketch.surface_quality = "speed"
+            speed = scene.render()
+        mean, off = figures(shot, still)
+        print(f"goblet quality: mean grey difference {mean:.4f}, pixels off by > 32: "
+              f"{off:.4%}; against speed {figures(shot, speed)[0]:.4f}")
+        assert mean <= MAX_MEAN and off <= MAX_OFF, ("quality", mean, off)
+        # The two settings differ by more than the two rasterisers do.
+        assert figures(shot, speed)[0] > 2 * mean, (figures(shot, speed), mean)
 
 
 def test_blend_tone_and_toon_match_the_previewer(browser, assets, tmp_path, request):

@@ -59,6 +59,40 @@ def test_the_surface_quad_is_drawn_at_every_tone_of_the_pack(quad_scene, pack, q
         assert abs(got - wanted) < 0.03, (pack, quality, wanted, got)
 
 
+def _grain(img) -> tuple[float, float]:
+    """(std of darkness, share of pixels darker than 50 %) in the 400 px centre crop."""
+    h, w = img.shape[:2]
+    dark = 1.0 - img[h // 2 - 200:h // 2 + 200, w // 2 - 200:w // 2 + 200, :3].mean(axis=2) / 255.0
+    return float(dark.std()), float((dark > 0.5).mean())
+
+
+def test_quality_keeps_the_grain_and_width_of_the_packs_strokes(quad_scene):
+    """Charts map the pack turned and shifted by fractions of a texel: a bilinear
+    fetch averages neighbouring texels there, and the pencil's strokes lose their
+    grain and contrast (std of darkness 0.179 against the pack's 0.205 at its
+    lightest tone; pixels darker than 50 %: 6.3 % against 9.2 %).  The quality
+    setting's cubic keeps them: both within 5 % of the screen-space render, which
+    shows the pack's texels as they are."""
+    from tamgen.tone_map import measured_tones
+
+    quad_scene.set_pack("pencil")
+    quad_scene.tone = "threshold"
+    tones = [float(t) for t in measured_tones(quad_scene.pack)]
+    for k in (0, 1):
+        intensity = 1.0 - tones[k] / tones[-1]
+        quad_scene.light = (0.0, math.degrees(math.acos(intensity)))
+        figures = {}
+        for uv, quality in (("screen", "auto"), ("surface", "speed"), ("surface", "quality")):
+            quad_scene.uv, quad_scene.sketch.surface_quality = uv, quality
+            figures[uv, quality] = _grain(quad_scene.render())
+        quad_scene.uv = "surface"
+        (std, dark), (std_speed, dark_speed), (std_quality, dark_quality) = figures.values()
+        assert abs(std_quality / std - 1.0) < 0.05, (k, figures)
+        assert abs(dark_quality / dark - 1.0) < 0.05, (k, figures)
+        # What the speed setting's bilinear fetch loses (so that the test can fail).
+        assert std_speed < 0.92 * std and dark_speed < 0.85 * dark, (k, figures)
+
+
 def test_the_quality_setting_resolves_by_renderer_and_is_checked():
     from tamgen.render.surface.draw import resolve_quality, software_renderer, surface_anisotropy
 
@@ -68,8 +102,13 @@ def test_the_quality_setting_resolves_by_renderer_and_is_checked():
 
     cpu, gpu = Ctx("llvmpipe (LLVM 15.0.6, 256 bits)"), Ctx("NVIDIA GeForce RTX 3060")
     assert software_renderer(cpu) and not software_renderer(gpu)
-    assert resolve_quality("auto", cpu) == "speed" and resolve_quality("auto", gpu) == "quality"
-    assert resolve_quality("quality", cpu) == "quality"
+    # A still image: quality everywhere (a frame's cost is nothing beside the process's).
+    assert resolve_quality("auto", cpu) == "quality" and resolve_quality("auto", gpu) == "quality"
+    # A window turning the model on a CPU: speed.
+    assert resolve_quality("auto", cpu, interactive=True) == "speed"
+    assert resolve_quality("auto", gpu, interactive=True) == "quality"
+    assert resolve_quality("quality", cpu, interactive=True) == "quality"
+    assert resolve_quality("speed", gpu) == "speed"
     # llvmpipe's anisotropic sampler costs minutes per frame: never on a CPU.
     assert surface_anisotropy(cpu, "quality") == 1.0
     assert surface_anisotropy(gpu, "auto") == 16.0 and surface_anisotropy(gpu, "speed") == 1.0

@@ -52,6 +52,7 @@ def previewer(model: str, uv: str) -> np.ndarray:
     from tamgen.render import Scene
 
     with Scene(W, H) as scene:
+        scene.interactive = True  # the page's auto quality: a viewer a person turns
         scene.set_mesh(model)
         scene.set_pack("pencil")
         scene.uv, scene.light, scene.rotation = uv, LIGHT, ROTATE

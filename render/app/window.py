@@ -129,6 +129,7 @@ def run_viewer(opts: dict[str, Any]) -> None:
     try:
         fb_w, fb_h = glfw.get_framebuffer_size(window)
         scene = Scene(width=fb_w, height=fb_h, ctx=ctx)
+        scene.interactive = True
         scene.set_mesh(mesh)
         configure(scene, opts)
         if opts["uv"] == "surface":

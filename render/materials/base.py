@@ -52,6 +52,8 @@ class Frame:
         The scene mesh's vertex array for a program.
     notes : list of str
         Things the user should know (a fallback taken), collected by the scene.
+    interactive : bool
+        The frame is one of many a person waits on (:attr:`tamgen.render.Scene.interactive`).
     """
 
     ctx: moderngl.Context
@@ -67,6 +69,7 @@ class Frame:
     programs: dict[tuple, Any]
     vao: Callable[[moderngl.Program], moderngl.VertexArray]
     notes: list[str] = field(default_factory=list)
+    interactive: bool = False
 
     @property
     def two_sided(self) -> bool:

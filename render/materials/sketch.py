@@ -75,12 +75,14 @@ class SketchMaterial(Material):
         Surface UVs: TAM tiles across the model's bounding-sphere diameter;
         None makes one texel about one pixel at zoom 1 and 1024x768.
     surface_quality : {"auto", "speed", "quality"}
-        Surface UVs: ``quality`` filters surfaces seen at a grazing angle
-        anisotropically (16x) and blends the two nearest steps of the threshold
-        tone; ``speed`` reads the level the strokes' width asks for, point-sampled
-        along them, and the nearer step.  ``auto`` (the default) is ``quality``
-        on a GPU and ``speed`` on a software rasteriser such as llvmpipe, where
-        ``quality`` costs about twice the frame (see
+        Surface UVs: ``quality`` reconstructs the pack's texels with a cubic
+        (strokes keep their width and grain), filters surfaces seen at a grazing
+        angle anisotropically (16x) and blends patch layers across their borders;
+        ``speed`` reads the level the strokes' width asks for bilinearly,
+        point-sampled along them, one layer per pixel.  ``auto`` (the default) is
+        ``quality``, except ``speed`` for an interactive scene
+        (:attr:`tamgen.render.Scene.interactive`) on a software rasteriser such
+        as llvmpipe, where ``quality`` costs about twice the frame (see
         :func:`tamgen.render.surface.draw.resolve_quality`).
     """
 
@@ -219,7 +221,7 @@ class SketchMaterial(Material):
         two_sided = frame.two_sided
         exact = self.threshold_reads_one_texel(frame.width, frame.height, frame.zoom)
         n_tones = self._textures.n_tones
-        quality = self._surface_quality(frame.ctx) if surface_uv else None
+        quality = self._surface_quality(frame) if surface_uv else None
         key = ("sketch", n_tones, bool(self.per_pixel), mesh_uv, self.tone, modulate,
                surface_uv, two_sided, exact, quality)
         if key not in frame.programs:
@@ -230,7 +232,7 @@ class SketchMaterial(Material):
             if surface_uv:
                 from ..surface.draw import surface_anisotropy, surface_programs
 
-                aniso = surface_anisotropy(frame.ctx, self.surface_quality) > 1.0
+                aniso = surface_anisotropy(frame.ctx, quality) > 1.0
                 frame.programs[key] = surface_programs(
                     frame.ctx, defines, quality=quality,
                     anisotropic=aniso)
@@ -248,7 +250,7 @@ class SketchMaterial(Material):
         if self.uv == "surface":
             from ..surface.draw import surface_anisotropy
 
-            aniso = surface_anisotropy(frame.ctx, self.surface_quality)
+            aniso = surface_anisotropy(frame.ctx, self._surface_quality(frame))
         tone_map = ToneMap(self._tones, float(self.contrast))
         for name, value in tone_map.uniforms().items():
             set_uniform(program, name, value)
@@ -262,7 +264,7 @@ class SketchMaterial(Material):
                 # tone's textures stay trilinear (its fetches are per tone texture anyway).
                 from ..surface.draw import surface_filter
 
-                tfilt = surface_filter(self.surface_quality, frame.ctx)
+                tfilt = surface_filter(self._surface_quality(frame), frame.ctx)
             else:
                 tfilt = filt
             if thresholds.filter != tfilt:
@@ -271,7 +273,7 @@ class SketchMaterial(Material):
                 thresholds.anisotropy = aniso
             thresholds.use(location=TAM_UNIT0)
             set_uniform(program, "u_thresholds", TAM_UNIT0)
-            set_uniform(program, "u_tam_max_level", float(tex.n_levels - 1))
+        set_uniform(program, "u_tam_max_level", float(tex.n_levels - 1))
         for k, t in enumerate(tex.textures if self.tone == "blend" else ()):
             if t.filter != filt:
                 t.filter = filt
@@ -302,10 +304,10 @@ class SketchMaterial(Material):
         assert self._surface is not None, "the scene makes the surface map before drawing"
         self._surface.render(program)
 
-    def _surface_quality(self, ctx: moderngl.Context) -> str:
+    def _surface_quality(self, frame: Frame) -> str:
         from ..surface.draw import resolve_quality
 
-        return resolve_quality(self.surface_quality, ctx)
+        return resolve_quality(self.surface_quality, frame.ctx, frame.interactive)
 
     def _surface_uniforms(self, program: Any, tile_px: int) -> None:
         from ..surface.lapped import BLEND_WIDTH

@@ -38,25 +38,25 @@ def software_renderer(ctx: Any) -> bool:
     return any(name in renderer for name in _SOFTWARE_RENDERERS)
 
 
-def resolve_quality(quality: str, ctx: Any) -> str:
-    """``auto``: ``quality`` on a GPU, ``speed`` on a software rasteriser.
+def resolve_quality(quality: str, ctx: Any, interactive: bool = False) -> str:
+    """``auto``: ``quality``, except ``speed`` for interactive frames on a software rasteriser.
 
     ``quality`` filters trilinearly over the pack's levels, anisotropically (16x)
-    where the GPU offers it, and blends a face's patch layers across a 1.5 px
-    handover.  ``speed`` samples the threshold map's nearest level bilinearly and
+    where the GPU offers it, reconstructs each level's texels with a cubic (five
+    fetches where one is bilinear: strokes keep their width and their grain,
+    shaders/surface_sampling.glsl SURFACE_SHARP), and blends a face's patch layers
+    across a 1.5 px handover.  ``speed`` samples the nearest level bilinearly and
     reads, per pixel, one layer: one texture fetch of four texels per pixel.  On a
-    GPU both cost next to nothing.  On llvmpipe, ``quality`` costs about 1.8x a Lambert frame
-    against ``speed``'s 1.6x on the goblet (trilinear filtering reads twice the
-    texels; llvmpipe's anisotropic sampler would cost a hundred frames, so it
-    stays off there), for a difference in the pictures confined to level
-    changes and patch borders (``benchmarks/bench_surface_quality.py``), so
-    ``auto`` takes ``speed`` there.
+    GPU both cost next to nothing.  On llvmpipe a ``quality`` frame of the goblet
+    costs about twice a ``speed`` one (``benchmarks/bench_render.py``): nothing
+    beside a still image's process, too much for a window that turns the model
+    (``interactive``: ``tamgen view``), where ``auto`` takes ``speed``.
     """
     if quality not in SURFACE_QUALITIES:
         raise ValueError(f"surface quality {quality!r}: choose {', '.join(SURFACE_QUALITIES)}")
     if quality != "auto":
         return quality
-    return "speed" if software_renderer(ctx) else "quality"
+    return "speed" if interactive and software_renderer(ctx) else "quality"
 
 
 def surface_anisotropy(ctx: Any, quality: str = "auto") -> float:
@@ -373,7 +373,8 @@ def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *,
     """The sketch program compiled for faces blending 1, 2 and 3 patch layers.
 
     ``quality`` (see :func:`resolve_quality`): ``speed`` reads each pixel's nearest
-    layer, ``quality`` blends the layers across a narrow handover; ``anisotropic``:
+    layer bilinearly, ``quality`` reconstructs it with a cubic and blends the layers
+    across a narrow handover; ``anisotropic``:
     the textures are filtered anisotropically, so the level follows GL's own footprint.
     """
     from ..gl.programs import build_program

@@ -223,12 +223,13 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      "[default: one texel about one pixel at zoom 1 and 1024x768]."),
         click.option("--surface-quality", type=click.Choice(["auto", "speed", "quality"]),
                      default="auto", show_default=True,
-                     help="Sketch, --uv surface: quality = anisotropic filtering at grazing "
-                          "angles and the threshold tone blended between its steps; speed = "
-                          "the level the strokes' width asks for, point-sampled along them "
-                          "(strokes thin instead of thickening); auto = quality on a GPU, "
-                          "speed on a software rasteriser (llvmpipe), where quality costs "
-                          "about twice the frame."),
+                     help="Sketch, --uv surface: quality = the pack's texels reconstructed "
+                          "with a cubic (strokes keep their width and grain), anisotropic "
+                          "filtering at grazing angles, patch borders blended; speed = one "
+                          "bilinear fetch at the level the strokes' width asks for, "
+                          "point-sampled along them; auto = quality, except speed in "
+                          "tamgen view on a software rasteriser (llvmpipe), where quality "
+                          "costs about twice the frame."),
         click.option("--stroke-scale", type=click.FloatRange(min=0.01, max=100.0),
                      default=1.0, show_default=True,
                      help="Sketch, screen UVs: screen pixels per texel of the pack."),

@@ -42,8 +42,10 @@ async function main() {
 
   let light = pair("light", [30, 30]), [yaw, pitch] = pair("rotate", [0, 15]);
   const tone = params.get("tone") || undefined;  // threshold (when the pack has one) or blend
+  // Surface coordinates: auto, speed or quality (tam-material.js surfaceQuality).
+  const surfaceQuality = params.get("quality") || undefined;
   const loader = new GLTFLoader();
-  loader.register((parser) => new TamGLTFPlugin(parser, {light, tone}));
+  loader.register((parser) => new TamGLTFPlugin(parser, {light, tone, surfaceQuality}));
   const gltf = await loader.loadAsync(params.get("glb") || "model.glb");
   const model = gltf.scene;
   scene.add(model);

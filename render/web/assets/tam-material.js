@@ -31,8 +31,8 @@ const BORDER_SOFT = /*TAMGEN:BORDER_SOFT*/0.006;
 // across them a pixel's footprint may be at one level (surface UVs, no anisotropic filter).
 const MAX_ANISOTROPY = /*TAMGEN:MAX_ANISOTROPY*/4;
 // Whether this browser's WebGL2 rasterises on the CPU (SwiftShader, llvmpipe): the
-// previewer's rule for its surface quality setting (render/surface/draw.py
-// resolve_quality).
+// previewer's rule for its surface quality setting in a window that turns the model
+// (render/surface/draw.py resolve_quality, interactive).
 let software = null;
 export function softwareRenderer() {
   if (software === null) {
@@ -339,7 +339,9 @@ function strokeAcross(degrees) {
 
 // The sketch shader's surface inputs (in_uv0.., in_distance) under the geometry's names,
 // and the previewer's surface quality setting (options.surfaceQuality: "auto" = quality on
-// a GPU, speed where WebGL rasterises on the CPU; render/surface/draw.py).
+// a GPU, speed where WebGL rasterises on the CPU, as the previewer's window chooses;
+// render/surface/draw.py).  Quality reconstructs the pack's texels with a cubic
+// (shaders/surface_sampling.glsl SURFACE_SHARP): five fetches where speed takes one.
 function surfaceDefines(options) {
   const layers = options.surfaceLayers || 3;
   if (!(layers >= 1 && layers <= 3)) throw new Error("surfaceLayers must be 1, 2 or 3");
