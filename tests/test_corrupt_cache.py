@@ -13,12 +13,15 @@ the built kernels runs), and the data entries of a threshold export and a
 ``render --uv surface``.  The tests flip random bytes in every one of those
 files (index, machine code, digest and data entry alike) and check that the
 next runs succeed with the same bytes out, and that a folder in place of a cache
-file is repaired.  ``make test`` corrupts every kernel's machine code (inside an
-intact file: the case that crashed, rc 139 without the digests) and every data
-entry at once;
+file is repaired.  ``make test`` corrupts the generator kernels' machine code
+(inside an intact file: the case that crashed, rc 139 without the digests), puts
+a file that is no numba cache at all in place of each of the threshold kernels'
+files, and corrupts every data entry, at once;
 ``TAMGEN_FUZZ_SCALE=N`` (N > 1) also compiles the previewer's kernels (surface
 coordinates, lines) with numba, corrupts index and digest files too, and each file
-on its own.
+on its own.  The same cache, compiled once, is what the JIT's own checks read:
+its kernels' bytes against the committed checksum, and their machine code for
+fused multiply-adds (they were test_determinism.py's, each compiling afresh).
 """
 
 from __future__ import annotations
@@ -120,17 +123,22 @@ def _flip(path: Path, rng: random.Random, n: int = 32) -> None:
     path.write_bytes(bytes(data))
 
 
-def _machine_code(data: bytes) -> list[int]:
-    """Offsets of the machine code inside a numba ``.nbc`` file.
-
-    The file is a pickle holding the kernel's ELF object file; its executable
-    sections (``SHF_EXECINSTR``) are the instructions numba links and runs as
-    they are.
-    """
+def _elf(data: bytes) -> tuple[int, int, int, int]:
+    """(start, section header offset, entry size, count) of the ELF object file in a
+    numba ``.nbc`` file: a pickle holding the kernel's object file as it is."""
     elf = data.find(b"\x7fELF")
     assert elf >= 0 and data[elf + 4] == 2 and data[elf + 5] == 1  # 64-bit, little-endian
     (shoff,) = struct.unpack_from("<Q", data, elf + 0x28)
     entsize, count = struct.unpack_from("<HH", data, elf + 0x3A)
+    return elf, shoff, entsize, count
+
+
+def _machine_code(data: bytes) -> list[int]:
+    """Offsets of the machine code inside a numba ``.nbc`` file: the ELF object's
+    executable sections (``SHF_EXECINSTR``), the instructions numba links and runs
+    as they are.
+    """
+    elf, shoff, entsize, count = _elf(data)
     offsets: list[int] = []
     for k in range(count):
         _, _, flags, _, start, size = struct.unpack_from("<IIQQQQ", data,
@@ -171,11 +179,16 @@ def _check_whole_again(xdg: Path) -> None:
 
 def test_flipped_bytes_in_compiled_kernels_and_data_entries_never_crash_a_later_run(
         warm_cache, tmp_path):
-    # Every kernel's machine code and every data entry corrupt at once.
+    # Every kernel's files and every data entry corrupt at once: the generator's
+    # kernels' machine code flipped (inside intact files: what crashed), the
+    # threshold derivation's files each replaced by something that is no numba
+    # cache at all.  One later run compiles both afresh.
     xdg = _copy(warm_cache, tmp_path)
     rng = random.Random(25)
     for path in _kernel_files(xdg):
-        if path.suffix == ".nbc":
+        if path.name.startswith("threshold_kernels."):
+            path.write_bytes(b"not a numba cache")
+        elif path.suffix == ".nbc":
             _flip_machine_code(path, rng)
     for path in _data_files(xdg):
         _flip(path, rng)
@@ -217,3 +230,48 @@ def test_a_folder_in_place_of_a_cache_file_is_repaired(warm_cache, tmp_path):
     assert _run_all(xdg, warm_cache["pack"], tmp_path) == warm_cache["outputs"]
     assert all(p.is_file() for p in (index, *entries))  # repaired, not recomputed every run
     _check_whole_again(xdg)
+
+
+# ------------------------------------------------------------- the JIT's kernels
+
+
+def test_the_jits_kernels_give_the_bytes_of_the_built_ones(warm_cache, tmp_path):
+    """What a machine runs that could not build the kernels at installation (no C
+    compiler), and what TAMGEN_JIT=1 asks for: numba's kernels, compiled into
+    $XDG_CACHE_HOME/tamgen/kernels (the fixture's first run, from an empty cache),
+    give the committed checksum's bytes, the built kernels' bytes."""
+    from test_determinism import _WRITE, CHECKSUMS, pack_checksum
+
+    from tamgen.generator import GENERATOR_VERSION
+
+    xdg = _copy(warm_cache, tmp_path)
+    out = tmp_path / "pack"
+    env = dict(os.environ, XDG_CACHE_HOME=str(xdg), TAMGEN_JIT="1")
+    subprocess.run([sys.executable, "-c", _WRITE, str(out)], check=True, env=env,
+                   timeout=1800)
+    assert pack_checksum(out) == CHECKSUMS[GENERATOR_VERSION]["pencil"]
+    # Nothing is compiled into the installed package.
+    assert not list(Path(jit.__file__).parent.rglob("*.nbi"))
+
+
+@pytest.mark.skipif(shutil.which("objdump") is None, reason="needs objdump (binutils)")
+def test_the_jits_kernels_fuse_no_multiply_adds(warm_cache, tmp_path):
+    """A fused multiply-add rounds once where a multiply and an add round twice: a
+    kernel compiled with one (fastmath) would place strokes differently on CPUs with
+    and without FMA.  The machine code numba compiled for this CPU, as its cache
+    holds it (the object file inside each ``.nbc``), disassembled."""
+    from test_determinism import _FMA
+
+    checked = set()
+    for path in _kernel_files(warm_cache["xdg"]):
+        if path.suffix != ".nbc":
+            continue
+        data = path.read_bytes()
+        elf, shoff, entsize, count = _elf(data)
+        obj = tmp_path / (path.name + ".o")
+        obj.write_bytes(data[elf:elf + shoff + entsize * count])
+        asm = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(obj)],
+                             capture_output=True, text=True, check=True).stdout
+        assert "ret" in asm and not _FMA.search(asm), path.name
+        checked.add(path.name.split(".")[0])
+    assert checked >= {"kernels", "threshold_kernels"}, checked

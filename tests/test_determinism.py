@@ -18,7 +18,7 @@ import tamgen.render
 from native_modules import built_kernel_modules
 
 import tamgen
-from tamgen import detmath, jit, kernels
+from tamgen import detmath, kernels
 from tamgen.generator import GENERATOR_VERSION
 from tamgen.strokes import Stroke, _fold, rasterize
 
@@ -81,38 +81,11 @@ def test_two_processes_write_identical_bytes(tmp_path):
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
 
 
-def test_kernels_are_cached_under_xdg_and_a_corrupt_cache_is_rebuilt(tmp_path):
-    # The JIT's cache: what a machine that could not build the kernels at installation
-    # (no C compiler) uses, and what TAMGEN_JIT=1 asks for.
-    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "xdg"), "TAMGEN_JIT": "1"}
-    out = [tmp_path / "a", tmp_path / "b"]
-    subprocess.run([sys.executable, "-c", _WRITE, str(out[0])], check=True, env=env)
-    cached = [p for p in (tmp_path / "xdg" / "tamgen" / "kernels").rglob("*") if p.is_file()]
-    assert any(p.suffix == ".nbi" for p in cached) and any(p.suffix == ".nbc" for p in cached)
-    for path in cached:
-        path.write_bytes(b"not a numba cache")
-    run = subprocess.run([sys.executable, "-c", _WRITE, str(out[1])], env=env,
-                         capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
-    assert pack_checksum(out[0]) == pack_checksum(out[1])
-    # The JIT's kernels give the bytes the built ones give (the committed checksum).
-    assert pack_checksum(out[0]) == CHECKSUMS[GENERATOR_VERSION]["pencil"]
-    # Nothing is compiled into the installed package.
-    package = Path(kernels.__file__).parent
-    assert not list(package.rglob("*.nbi"))
-
-
 _FMA = re.compile(r"\bv?f(n?)m(add|sub)\w*")
 
 
-def test_kernels_fuse_no_multiply_adds():
-    # A fused multiply-add rounds once where a multiply and an add round twice: a
-    # kernel compiled with one (fastmath) would place strokes differently on CPUs with
-    # and without FMA.  The JIT (a machine that could not build the kernels): compile
-    # afresh (cached code cannot be inspected) and look.
-    for name, fresh in jit.compile_uncached("tamgen.kernels").items():
-        asm = "".join(fresh.inspect_asm().values())
-        assert asm and not _FMA.search(asm), name
+# The JIT's kernels (a machine that could not build them): their bytes and their
+# machine code are checked on the cache test_corrupt_cache.py compiles once.
 
 
 @pytest.mark.skipif(shutil.which("objdump") is None, reason="needs objdump (binutils)")
