@@ -31,10 +31,11 @@ demo: $(NATIVE)
 	@echo "tamgen is installed in $(VENV), not on your PATH: run $(BIN)/tamgen --help, or activate it with . $(BIN)/activate"
 
 # Tests run on every core (pytest-xdist), a test file per worker at a time, so that a
-# file's shared fixtures are made once.
+# file's shared fixtures are made once; the slowest files first (tests/conftest.py
+# SLOW_FILES), not xdist's order by test count, so that the workers end together.
 test: $(NATIVE)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n auto --dist loadfile
+	$(BIN)/python -m pytest -q -n auto --dist loadfile --no-loadscope-reorder
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

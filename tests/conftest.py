@@ -40,6 +40,22 @@ def pytest_configure(config):
     os.environ["XDG_CACHE_HOME"] = config._tamgen_xdg
 
 
+# The test files that keep a worker longest (seconds of one worker in a 2-core run:
+# 33, 27, 22, 14, 11, 7, 7, 6, 6), in that order, first.  pytest-xdist hands each
+# worker a file at a time as it runs dry (make test: --dist loadfile, whose own
+# ordering by test count is turned off); started last, the 33 s file ran on one
+# worker while the other had finished.
+SLOW_FILES = ("test_corrupt_cache.py", "test_author_browser.py", "test_web_browser.py",
+              "test_fuzz.py", "test_gltf_browser.py", "test_render_tone.py",
+              "test_web_surface.py", "test_interrupted.py", "test_svg.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The slow files first (SLOW_FILES), the rest as collected."""
+    rank = {name: i for i, name in enumerate(SLOW_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 def pytest_unconfigure(config):
     folder = getattr(config, "_tamgen_xdg", None)
     if folder is None:
