@@ -14,13 +14,11 @@ SEED ?= 1
 .PHONY: demo test lint bench packs docs readme clean
 
 # PYTHONWARNINGS: setuptools prints an "Editable installation" notice even with --quiet.
-# The install compiles the kernels (about 20 s on 2 cores, once).  --no-compile: pip
-# would byte-compile every module of every dependency (6 of a fresh install's 9 s
-# after the kernels); Python compiles what is imported, as it is imported.
+# The install compiles the kernels (a minute or two on 2 cores, once).
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/python -m pip install --quiet --no-compile -e '.[dev]'
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
 # An edited kernel is compiled again (the package would otherwise fall back to the JIT).
