@@ -14,11 +14,18 @@ SEED ?= 1
 .PHONY: demo test lint bench packs docs readme clean
 
 # PYTHONWARNINGS: setuptools prints an "Editable installation" notice even with --quiet.
-# The install compiles the kernels (a minute or two on 2 cores, once).
+# The kernels (about 18 s of LLVM on 2 cores, once) compile while pip installs the rest
+# of the dependencies (about 12 s): the build's own requirements first (pyproject.toml's
+# [build-system] requires), then both at once; pip's editable build leaves the kernels
+# to this step (TAMGEN_BUILD_KERNELS=0, setup.py).
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet 'setuptools>=77' 'numba>=0.60' 'numpy>=1.24'
+	$(BIN)/python setup.py --quiet build_ext --inplace & kernels=$$!; \
+	PYTHONWARNINGS="ignore:Editable installation" TAMGEN_BUILD_KERNELS=0 \
+	  $(BIN)/python -m pip install --quiet --no-build-isolation -e '.[dev]'; deps=$$?; \
+	wait $$kernels && test $$deps -eq 0
 	touch $(STAMP)
 
 # An edited kernel is compiled again (the package would otherwise fall back to the JIT).

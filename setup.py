@@ -83,6 +83,10 @@ class BuildKernels(build_ext):
     """Compile the kernels; what fails to build is left to compile on first use."""
 
     def build_extensions(self) -> None:
+        if os.environ.get("TAMGEN_BUILD_KERNELS") == "0":
+            # Another step builds them: the Makefile, while pip installs the dependencies.
+            self._keep_built(set())
+            return
         try:
             recipe = _recipe()
             todo = [ext for ext in self.extensions if not self._up_to_date(recipe, ext)]
