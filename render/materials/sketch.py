@@ -247,10 +247,11 @@ class SketchMaterial(Material):
         filt = self.tam_filter(scale, frame.width, frame.height)
         # Surfaces seen at a grazing angle are sampled anisotropically (in the quality setting).
         aniso = 1.0
-        if self.uv == "surface":
+        quality = self._surface_quality(frame) if self.uv == "surface" else None
+        if quality is not None:
             from ..surface.draw import surface_anisotropy
 
-            aniso = surface_anisotropy(frame.ctx, self._surface_quality(frame))
+            aniso = surface_anisotropy(frame.ctx, quality)
         tone_map = ToneMap(self._tones, float(self.contrast))
         for name, value in tone_map.uniforms().items():
             set_uniform(program, name, value)
@@ -259,12 +260,12 @@ class SketchMaterial(Material):
             set_uniform(program, "u_base_color", BASE_COLOR_UNIT)
         if self.tone == "threshold":
             thresholds = self._threshold_texture(frame.ctx)
-            if self.uv == "surface":
+            if quality is not None:
                 # The quality setting: trilinear, or the nearest level (speed); the blend
                 # tone's textures stay trilinear (its fetches are per tone texture anyway).
                 from ..surface.draw import surface_filter
 
-                tfilt = surface_filter(self._surface_quality(frame), frame.ctx)
+                tfilt = surface_filter(quality, frame.ctx)
             else:
                 tfilt = filt
             if thresholds.filter != tfilt:
