@@ -203,13 +203,14 @@ def test_undo_restores_the_earlier_pack_byte_for_byte(browser, server, tmp_path)
     set_control(page, "c-grain", 0.9)
     second = wait_drawn(page, first["key"])
     assert texture_digests(page, textures, levels) != original
-    page.evaluate("tamAuthor.undo()")
+    # (.then: the promise's value is the whole pack, which the browser would serialise)
+    page.evaluate("tamAuthor.undo().then(() => true)")
     back = wait_drawn(page, second["key"])
     assert back["key"] == first["key"]
     assert texture_digests(page, textures, levels) == original
     # ... and they are the very pack the copied command line makes.
     assert digests_of(cli_pack(first["command"], tmp_path / "cli")) == original
-    page.evaluate("tamAuthor.redo()")
+    page.evaluate("tamAuthor.redo().then(() => true)")
     assert wait_drawn(page, first["key"])["key"] == second["key"]
     assert page.console_errors() == []
 
