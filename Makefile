@@ -26,7 +26,7 @@ $(STAMP): pyproject.toml
 	PYTHONWARNINGS="ignore:Editable installation" TAMGEN_BUILD_KERNELS=0 \
 	  $(BIN)/python -m pip install --quiet --no-build-isolation -e '.[dev]'; deps=$$?; \
 	wait $$kernels && test $$deps -eq 0
-	touch $(STAMP)
+	touch $(STAMP) $(NATIVE)  # the kernels were just built: $(NATIVE) need not build them again
 
 # An edited kernel is compiled again (the package would otherwise fall back to the JIT).
 $(NATIVE): $(STAMP) $(KERNEL_SOURCES)
