@@ -22,13 +22,15 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet 'setuptools>=77' 'numba>=0.60' 'numpy>=1.24'
-	$(BIN)/python setup.py --quiet build_ext --inplace & kernels=$$!; \
+	$(BIN)/python setup.py --quiet build_ext --inplace 2> $(VENV)/kernels.log & kernels=$$!; \
 	PYTHONWARNINGS="ignore:Editable installation" TAMGEN_BUILD_KERNELS=0 \
 	  $(BIN)/python -m pip install --quiet --no-build-isolation -e '.[dev]'; deps=$$?; \
-	wait $$kernels && test $$deps -eq 0
-	touch $(STAMP) $(NATIVE)  # the kernels were just built: $(NATIVE) need not build them again
+	wait $$kernels || { cat $(VENV)/kernels.log >&2; exit 1; }; test $$deps -eq 0
+	touch $(STAMP)
 
 # An edited kernel is compiled again (the package would otherwise fall back to the JIT).
+# After a fresh install this finds them built, or says once why they could not be
+# (the install's own build wrote its notes to .venv/kernels.log).
 $(NATIVE): $(STAMP) $(KERNEL_SOURCES)
 	$(BIN)/python setup.py --quiet build_ext --inplace
 	touch $(NATIVE)
