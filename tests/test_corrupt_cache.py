@@ -87,9 +87,9 @@ def warm_cache(tmp_path_factory):
     """A cache of its own, filled by the runs; what they wrote."""
     root = tmp_path_factory.mktemp("warm")
     xdg = root / "xdg"
-    pack = root / "pack"
-    done = _tamgen([*GENERATE, "-o", pack], xdg, compiled=True)
-    assert done.returncode == 0, done.stderr
+    # The runs' first, generate, writes the pack the next ones read (and compiles the
+    # generator's kernels into the empty cache).
+    pack = root / "pack.out"
     reference = _run_all(xdg, pack, root)
     kernels = _kernel_files(xdg)
     # The generator's kernels and the threshold derivation's, each with its digest.
