@@ -80,7 +80,7 @@ def main() -> None:
         server = start_in_thread(session, start=start)
         t_cold = time.perf_counter()
         try:
-            with Browser(WIDTH, HEIGHT) as browser:
+            with Browser(WIDTH, HEIGHT, gpu_compositing=True) as browser:
                 page = browser.new_page()
                 page.goto(server.url)
                 page.wait_for("window.tamAuthor && tamAuthor.ready && tamAuthor.figures",

@@ -42,7 +42,7 @@ window.firstFrameMs = performance.now();
 def first_frame(url: str, expression: str) -> float:
     from headless_chromium import Browser
 
-    with Browser(WIDTH, HEIGHT) as browser:
+    with Browser(WIDTH, HEIGHT, gpu_compositing=True) as browser:
         page = browser.new_page()
         page.goto(url)
         value = page.wait_for(expression, timeout=120)

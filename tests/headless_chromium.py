@@ -30,6 +30,12 @@ FLAGS = (
     "--disable-component-update", "--disable-sync", "--disable-extensions",
     "--disable-default-apps", "--mute-audio", "--hide-scrollbars",
 )
+# The tests' browsers: the pages' WebGL still renders in SwiftShader; only the page's
+# composite (what a screenshot reads) is drawn by Skia on the CPU rather than in a
+# second SwiftShader pass.  The four browser test files: 75.7 -> 53.0 s of CPU, the
+# same 40 passes.  The benchmarks (benchmarks/bench_web.py) keep GPU compositing, as a
+# browser has it, so that their figures compare with earlier runs.
+SOFTWARE_COMPOSITING = ("--disable-gpu-compositing",)
 
 
 def find_chromium() -> str | None:
@@ -49,7 +55,7 @@ class Browser:
     """One headless Chromium with a fresh profile; close it (or use ``with``)."""
 
     def __init__(self, width: int = 1024, height: int = 768, extra_args: tuple[str, ...] = (),
-                 executable: str | None = None) -> None:
+                 executable: str | None = None, gpu_compositing: bool = False) -> None:
         exe = executable or find_chromium()
         if exe is None:
             raise BrowserError("no chromium executable found")
@@ -64,7 +70,8 @@ class Browser:
             os.dup2(a, 3)
             os.dup2(b, 4)
 
-        args = [exe, *FLAGS, *extra_args, f"--user-data-dir={self._profile}",
+        compositing = () if gpu_compositing else SOFTWARE_COMPOSITING
+        args = [exe, *FLAGS, *compositing, *extra_args, f"--user-data-dir={self._profile}",
                 f"--window-size={width},{height}", "--remote-debugging-pipe", "about:blank"]
         self._proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL, preexec_fn=remap,
