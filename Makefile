@@ -15,13 +15,16 @@ SEED ?= 1
 
 # PYTHONWARNINGS: setuptools prints an "Editable installation" notice even with --quiet.
 # The kernels (about 18 s of LLVM on 2 cores, once) compile while pip installs the rest
-# of the dependencies (about 12 s): the build's own requirements first (pyproject.toml's
-# [build-system] requires), then both at once; pip's editable build leaves the kernels
-# to this step (TAMGEN_BUILD_KERNELS=0, setup.py).
+# of the dependencies (about 12 s): the build's own requirements first (read from
+# pyproject.toml's [build-system] requires line), then both at once; pip's editable
+# build leaves the kernels to this step (TAMGEN_BUILD_KERNELS=0, setup.py).  The
+# project's dependencies ask for the same numba and numpy, so pip leaves them in place
+# under the running build.
+BUILD_REQUIRES = $(shell sed -n 's/^requires = \[\(.*\)\]$$/\1/p' pyproject.toml | tr -d ',')
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet 'setuptools>=77' 'numba>=0.60' 'numpy>=1.24'
+	$(BIN)/python -m pip install --quiet $(BUILD_REQUIRES)
 	$(BIN)/python setup.py --quiet build_ext --inplace 2> $(VENV)/kernels.log & kernels=$$!; \
 	PYTHONWARNINGS="ignore:Editable installation" TAMGEN_BUILD_KERNELS=0 \
 	  $(BIN)/python -m pip install --quiet --no-build-isolation -e '.[dev]'; deps=$$?; \
