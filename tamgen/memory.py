@@ -14,10 +14,10 @@ The limit is the memory the system says is available now (``MemAvailable`` in
 
 from __future__ import annotations
 
-import os
 import re
 
 from .errors import TamgenError
+from .limits import env_limit
 
 ENV = "TAMGEN_MEMORY_LIMIT"
 _UNITS = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
@@ -49,12 +49,8 @@ def available_memory() -> int | None:
 
 def memory_limit() -> tuple[int | None, str]:
     """The limit in bytes (None: no check) and where it comes from, for the message."""
-    setting = os.environ.get(ENV, "").strip()
-    if setting.lower() in ("off", "none", "0"):
-        return None, f"{ENV}=off"
-    if setting:
-        return parse_size(setting), f"{ENV}={setting}"
-    return available_memory(), "the memory available on this machine"
+    return env_limit(ENV, parse_size,
+                     lambda: (available_memory(), "the memory available on this machine"))
 
 
 def format_size(n: float) -> str:

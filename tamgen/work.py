@@ -38,13 +38,13 @@ the tile and two tiles long, estimate 1.6e9 and are refused in about 10 ms.
 from __future__ import annotations
 
 import math
-import os
 import re
 from collections.abc import Sequence
 
 import numpy as np
 
 from .errors import TamgenError
+from .limits import env_limit
 
 ENV = "TAMGEN_WORK_LIMIT"
 #: Work units (rasteriser pixels) allowed without ``TAMGEN_WORK_LIMIT``.
@@ -72,12 +72,7 @@ def parse_work(text: str) -> int:
 
 def work_limit() -> tuple[int | None, str]:
     """The limit in work units (None: no check) and where it comes from, for the message."""
-    setting = os.environ.get(ENV, "").strip()
-    if setting.lower() in ("off", "none", "0"):
-        return None, f"{ENV}=off"
-    if setting:
-        return parse_work(setting), f"{ENV}={setting}"
-    return DEFAULT_LIMIT, "the default limit"
+    return env_limit(ENV, parse_work, lambda: (DEFAULT_LIMIT, "the default limit"))
 
 
 def stroke_work(strokes: Sequence, sizes: Sequence[int], width_scale: float = 1.0) -> int:
