@@ -271,6 +271,47 @@ def test_cache_is_reused_keyed_by_content_and_recomputed_when_corrupt(tmp_path, 
     assert surface_map(data).from_cache
 
 
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_cache_entry_gives_back_every_corner_on_both_paths_and_refuses_a_gap(compiled,
+                                                                             monkeypatch):
+    """A cache hit rebuilds the corner arrays the computation gave, bit for bit, through
+    numpy's binary search of the unknowns and through the compiled lookup big meshes
+    take; an entry missing one unknown a corner needs is refused (recomputed), not
+    read out of place."""
+    from tamgen.render.mesh.meshes import resolve_mesh
+    from tamgen.render.surface import mapping, store
+
+    data = resolve_mesh("goblet")
+    monkeypatch.setattr(store, "_COMPILED_LOOKUP_KEYS", 1 if compiled else 10**12)
+    arrays, entry = mapping._compute(data, "curvature", 0, lambda n: None)
+    fine = mapping.refine(data, mapping.MAX_EDGE)
+    back = store.unpack(entry, fine.faces, fine.positions)
+    for name in ("uv", "distance", "drawn", "patch", "order", "count"):
+        assert back[name].tobytes() == arrays[name].tobytes(), name
+    gap = dict(entry)
+    keep = np.ones(len(entry["unknown_key"]), bool)
+    keep[len(keep) // 2] = False
+    for name in ("unknown_key", "unknown_uv", "unknown_distance"):
+        gap[name] = entry[name][keep]
+    with pytest.raises(ValueError, match="has no unknown"):
+        store.unpack(gap, fine.faces, fine.positions)
+
+
+def test_lookup_keys_finds_each_key_and_counts_the_absent():
+    from tamgen.render.surface.kernels import lookup_keys
+
+    rng = np.random.default_rng(5)
+    table = np.unique(rng.integers(0, 10**12, 5000))
+    keys = table[rng.integers(0, len(table), 40000)].reshape(200, 200)
+    keys[3, ::7] += 1                       # absent (the table is spaced far apart)
+    before = keys.copy()
+    at, missing = lookup_keys(table, keys)
+    assert at.shape == keys.shape and np.array_equal(keys, before)
+    absent = ~np.isin(keys, table)
+    assert missing == int(absent.sum()) > 0
+    assert np.all(at[absent] == -1) and np.array_equal(table[at[~absent]], keys[~absent])
+
+
 def test_cache_clear_and_info_commands(tmp_path, monkeypatch, capsys):
     from tamgen.render.mesh.meshes import resolve_mesh
     from tamgen.render.surface.mapping import surface_map

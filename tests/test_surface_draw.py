@@ -329,3 +329,28 @@ def test_shared_corners_are_found_exactly_on_both_paths(compiled, monkeypatch):
     same = rows + np.float32(0.0)
     assert unique[inverse].view(np.uint32).tobytes() == same.view(np.uint32).tobytes()
     assert len(unique) == len(np.unique(same, axis=0))
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_corners_alike_in_all_they_carry_share_one_vertex(compiled, monkeypatch):
+    """surface_vertices: two triangle corners share a vertex exactly when every column
+    they carry is alike, also where the mesh repeats a vertex (an STL's triangles each
+    have their own three), on the numpy path and on the compiled one big meshes take."""
+    import trimesh
+    from tamgen.render.surface import draw
+    from tamgen.render.surface.mapping import surface_map
+
+    box = trimesh.creation.box()
+    box.unmerge_vertices()                               # 36 vertices for 12 triangles
+    smap = surface_map(trimesh.Trimesh(box.vertices, box.faces, process=False),
+                       use_cache=False)
+    positions = smap.mesh.positions
+    assert len(np.unique(positions, axis=0)) < len(positions)    # the repeats survive
+    monkeypatch.setattr(draw, "_COMPILED_DEDUP_ROWS", 1 if compiled else 10**9)
+    verts = draw.surface_vertices(smap)
+    corner_rows = np.hstack([verts.columns[k][verts.index] for k in verts.columns])
+    assert list(verts.columns)[:4] == ["in_position", "in_normal", "in_uv", "in_color"]
+    assert len(np.unique(corner_rows.view(np.uint32), axis=0)) == verts.n_vertices
+    corners = smap.mesh.faces[verts.face].reshape(-1)
+    assert verts.columns["in_position"][verts.index].tobytes() == \
+        (positions[corners].astype(np.float32) + np.float32(0.0)).tobytes()

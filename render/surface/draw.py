@@ -105,13 +105,19 @@ def _unique_rows_of_own(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`unique_rows` of a C-contiguous float32 array the caller gives up: its -0.0
     become 0.0 in place (no second copy of a big mesh's rows)."""
     data += np.float32(0.0)   # -0 is 0
-    bits = data.view(np.uint32)
-    if len(data) >= _COMPILED_DEDUP_ROWS:
+    first, inverse = _distinct_rows(data.view(np.uint32))
+    return data[first], inverse
+
+
+def _distinct_rows(bits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a C-contiguous uint32 (n, k) array: (the row standing for
+    each (m,), every row's index among them (n,)), in the fixed order of
+    :func:`unique_rows`."""
+    if len(bits) >= _COMPILED_DEDUP_ROWS:
         from .kernels import dedup_rows
 
-        first, inverse = dedup_rows(bits)
-        return data[first], inverse
-    h = np.zeros(len(data), np.uint64)
+        return dedup_rows(bits)
+    h = np.zeros(len(bits), np.uint64)
     with np.errstate(over="ignore"):
         for j in range(bits.shape[1]):
             h ^= bits[:, j].astype(np.uint64)
@@ -119,16 +125,26 @@ def _unique_rows_of_own(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             h ^= h >> np.uint64(29)
     order = np.argsort(h, kind="stable")
     sorted_h = h[order]
-    first = np.ones(len(data), bool)
+    first = np.ones(len(bits), bool)
     first[1:] = sorted_h[1:] != sorted_h[:-1]
     group = np.cumsum(first) - 1
     rep = order[first]
     if not np.array_equal(bits[order], bits[rep][group]):   # a collision: sort the rows
-        unique, inverse = np.unique(data, axis=0, return_inverse=True)
-        return unique, inverse.reshape(-1)
-    inverse = np.empty(len(data), np.int64)
+        _, rep, inverse = np.unique(bits, axis=0, return_index=True, return_inverse=True)
+        return rep, inverse.reshape(-1)
+    inverse = np.empty(len(bits), np.int64)
     inverse[order] = group
-    return data[rep], inverse
+    return rep, inverse
+
+
+def _vertex_classes(*per_vertex: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Vertices alike in every one of ``per_vertex`` (V, k) arrays (a mesh may repeat a
+    vertex): (each vertex's class (V,), the vertex standing for each class, the arrays
+    as float32 with -0.0 as 0.0, so that their bits are what the classes compare)."""
+    values = [np.asarray(a, np.float32).reshape(len(per_vertex[0]), -1) + np.float32(0.0)
+              for a in per_vertex]
+    first, inverse = _distinct_rows(np.ascontiguousarray(np.hstack(values)).view(np.uint32))
+    return inverse, first, values
 
 
 @dataclass(frozen=True)
@@ -224,28 +240,48 @@ def surface_vertices(smap: SurfaceMap, corner_normals: np.ndarray | None = None,
     unused = np.repeat(np.arange(LAYERS) >= counts[:, None], 3, axis=0)   # (n, L)
     layer_uv[unused] = 0.0
     layer_distance[unused] = 0.0
-    columns = {
-        "in_position": drawn(data.positions[corners]),
+    per_corner = {
         "in_normal": drawn(corner_normals.reshape(-1, 3, 3)[face]),
-        "in_uv": drawn(uv[corners]),          # base-colour texture modulation
-        "in_color": drawn(colors[corners]),
         **{f"in_uv{k}": layer_uv[:, k, :] for k in range(LAYERS)},
         "in_distance": layer_distance,
     }
     if extra is not None:
-        columns.update(extra(face, layer_order, counts))
+        per_corner.update(extra(face, layer_order, counts))
+    # What a corner takes from its vertex alone (position, base-colour uv, colour)
+    # enters the rows compared as one word, the vertex's class (vertices alike in
+    # all three share one): a face corner's own row is then 13 words, not 20.
+    # Interpolated corners (``bary``) carry their own values instead.
+    per_vertex = {"in_position": data.positions, "in_uv": uv, "in_color": colors}
+    if bary is None:
+        vertex_class, vertex_rep, vertex_values = _vertex_classes(*per_vertex.values())
+        key_columns = {"class": vertex_class[corners].reshape(n, 1)}
+    else:
+        key_columns = {name: drawn(a[corners]) for name, a in per_vertex.items()}
+    columns = {**key_columns, **per_corner}
     widths = np.cumsum([0] + [int(np.asarray(a).reshape(n, -1).shape[1])
                               for a in columns.values()])
     # One row of every column a corner carries, written in place: the rows are
     # this function's own, so the sharing pass may normalise them where they are.
     rows = np.empty((n, int(widths[-1])), np.float32)
-    for a, lo, hi in zip(columns.values(), widths[:-1], widths[1:], strict=True):
-        rows[:, lo:hi] = np.asarray(a).reshape(n, -1)
+    bits = rows.view(np.uint32)
+    for (name, a), lo, hi in zip(columns.items(), widths[:-1], widths[1:], strict=True):
+        if name == "class":
+            bits[:, lo] = a[:, 0]
+        else:
+            rows[:, lo:hi] = np.asarray(a).reshape(n, -1)
+            rows[:, lo:hi] += np.float32(0.0)   # -0 is 0
     names = list(columns)
-    del columns, layer_uv, layer_distance
-    unique, inverse = _unique_rows_of_own(rows)
+    del columns, key_columns, per_corner, layer_uv, layer_distance
+    first, inverse = _distinct_rows(bits)
+    unique = rows[first]
     shared = {name: np.ascontiguousarray(unique[:, a:b])
               for name, a, b in zip(names, widths[:-1], widths[1:], strict=True)}
+    if bary is None:
+        rep = vertex_rep[shared.pop("class").view(np.uint32)[:, 0]]
+        shared.update({name: values[rep] for name, values in zip(per_vertex, vertex_values,
+                                                                 strict=True)})
+    first_names = ("in_position", "in_normal", "in_uv", "in_color")
+    shared = {**{name: shared.pop(name) for name in first_names}, **shared}
     ends = np.searchsorted(counts, np.arange(1, LAYERS + 1), side="right")
     starts = np.concatenate([[0], ends[:-1]])
     groups = [(k + 1, 3 * int(a), 3 * int(b - a))

@@ -9,9 +9,11 @@ or (F, 3, C) temporaries for what is a few dozen flops per face:
 * :func:`face_layer_scores`: every face's candidate patch per colour and its
   weight there (about 4 s at 1M faces in numpy).
 
-And one of the draw's: :func:`dedup_rows`, the corners that share a vertex
+And two of a warm render's: :func:`dedup_rows`, the corners that share a vertex
 (hashed rows in one pass; numpy's hash, sort and row check took 9 s of a
-million-face mesh's warm render).
+million-face mesh's warm render), and :func:`lookup_keys`, every face corner's
+unknown in the cache entry's sorted table (a hash table built once: numpy's
+binary search of 9M corner keys took 0.36 s of the same render).
 
 Compiled for fixed signatures on first import and cached under
 ``$XDG_CACHE_HOME/tamgen/kernels`` by :mod:`tamgen.jit`; sequential loops in
@@ -269,6 +271,43 @@ def _dedup_rows(bits, inverse, first):
     return count
 
 
+def _lookup_keys(table, keys, out):
+    """``out[i]``: the index of ``keys[i]`` in ``table`` (distinct non-negative int64s), or
+    -1 where it is absent; returns how many are absent.  Open addressing with
+    Fibonacci hashing (a table of at least twice ``table``'s length)."""
+    n = table.shape[0]
+    bits = 1
+    while (1 << bits) < 2 * n:
+        bits += 1
+    size = 1 << bits
+    mask = size - 1
+    shift = np.uint64(64 - bits)
+    mult = np.uint64(11400714819323198485)
+    slots = np.full(size, -1, np.int64)
+    for i in range(n):
+        s = np.int64((np.uint64(table[i]) * mult) >> shift)
+        while slots[s] >= 0:
+            s = (s + 1) & mask
+        slots[s] = i
+    missing = 0
+    for i in range(keys.shape[0]):
+        key = keys[i]
+        s = np.int64((np.uint64(key) * mult) >> shift)
+        found = -1
+        while True:
+            j = slots[s]
+            if j < 0:
+                break
+            if table[j] == key:
+                found = j
+                break
+            s = (s + 1) & mask
+        out[i] = found
+        if found < 0:
+            missing += 1
+    return missing
+
+
 _F2 = "float64[:, ::1]"
 _I2 = "int64[:, ::1]"
 _F3 = "float64[:, :, ::1]"
@@ -282,6 +321,7 @@ _KERNELS = {
                                 "int64[::1], int64[::1], float64[::1], float64[:, ::1], "
                                 f"float64[::1], float64[::1], {_F2})"),
     "_dedup_kernel": (_dedup_rows, "int64(uint32[:, ::1], int64[::1], int64[::1])"),
+    "_lookup_kernel": (_lookup_keys, "int64(int64[::1], int64[::1], int64[::1])"),
     "_layer_kernel": (_layer_scores, f"void({_F2}, {_I2}, {_I2}, float64, {_I2}, "
                                      f"float64[:, :, ::1], {_F2})"),
 }
@@ -443,4 +483,15 @@ def dedup_rows(bits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first[:m].copy(), inverse
 
 
-__all__ = ["curvature_tensors", "dedup_rows", "face_layer_scores", "fit_terms"]
+def lookup_keys(table: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, int]:
+    """Where each of ``keys`` is in ``table`` (distinct non-negative int64s): (the index
+    in ``table`` of every key, -1 where absent (same shape as ``keys``), how many are
+    absent).  Neither array is modified."""
+    k = np.asarray(keys)
+    out = np.empty(k.size, np.int64)
+    missing = _lookup_kernel(_input(table, np.int64), _input(k.reshape(-1), np.int64),  # noqa: F821
+                             out)
+    return out.reshape(k.shape), int(missing)
+
+
+__all__ = ["curvature_tensors", "dedup_rows", "face_layer_scores", "fit_terms", "lookup_keys"]

@@ -5,8 +5,8 @@ texture coordinates, distances), but every value belongs to one patch at one
 vertex: each face corner repeats its vertex's.  So the entry holds each
 (patch, vertex) once, the fit's unknowns, and per face only the patches of its
 layers and which of them can show; the corner arrays are gathered back from
-the unknowns when the entry is read (a million faces: about a second).  A
-corner value that is not its unknown's (a face beside a crease gives its
+the unknowns when the entry is read (a million faces: 0.3 s, the unknowns found
+by a compiled lookup).  A corner value that is not its unknown's (a face beside a crease gives its
 crease corners its own corners' distances, :func:`render.lapped._crease_layers`)
 is kept as an exception; a layer repeating another's patch shows nothing and
 holds the distance cap.
@@ -29,6 +29,9 @@ import numpy as np
 from .layers import fray_unknowns
 
 FORMAT = "compact-1"
+# Corner keys from which the compiled lookup is worth loading the kernels for (a
+# 100k-face mesh's 900k); below, numpy's binary search of the sorted table.
+_COMPILED_LOOKUP_KEYS = 900_000
 _KEPT = ("directions", "reliability", "estimated")
 
 
@@ -136,8 +139,14 @@ def _gather(entry: dict[str, Any], faces: np.ndarray, welded_positions: np.ndarr
     table = entry["unknown_key"]
     if len(table) == 0:
         raise ValueError("surface cache entry: no unknowns")
-    at = np.minimum(np.searchsorted(table, keys), len(table) - 1)
-    if not np.array_equal(table[at], keys):
+    if len(keys) >= _COMPILED_LOOKUP_KEYS:
+        from .kernels import lookup_keys
+
+        at, missing = lookup_keys(table, keys)
+    else:
+        at = np.minimum(np.searchsorted(table, keys), len(table) - 1)
+        missing = int(np.count_nonzero(table[at] != keys))
+    if missing:
         raise ValueError("surface cache entry: a face corner has no unknown")
     at = at.reshape(len(patch), 3, patch.shape[1])
     distance = entry["unknown_distance"][at]
