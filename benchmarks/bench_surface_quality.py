@@ -23,6 +23,16 @@ same scene as the baseline in the same run, for the ink and pencil packs:
 * ``grazing/cc-cube``: the rounded cube's top face seen at a grazing angle:
   darkness against the wanted one and piece lengths on that face, with the
   frame's time.
+* ``bound/spring/<pack>/<direction>``: what any chart layout could reach on the
+  spring: ``model/spring``'s scene drawn through the same surface pipeline with
+  one seamless chart instead of the lapped patches (u around the wire, or
+  along it: the wire's own arc lengths, exact on its tube), so no patch border
+  anywhere; its piece ratio against the same screen baseline.
+* ``window/goblet/<pack>``: where the goblet's strokes are shorter, at one
+  uniform tone (light from behind, ambient only, so no stroke ends at a tone
+  boundary): piece lengths in three windows, the bowl facing the viewer, its
+  left side (the strokes, running around, turn away) and below its middle
+  (the surface tilts away across the strokes, the pack's levels blend).
 
     python benchmarks/bench_surface_quality.py [--quick] [--save DIR]
 
@@ -331,6 +341,107 @@ def sphere_row(scene) -> dict:
             "notes": notes, "singularities": sing, "load_avg_1min": _load()}
 
 
+SPRING = {"turns": 5.0, "radius": 1.0, "wire": 0.22, "pitch": 0.12}  # render/mesh/shapes.py
+
+
+def _seamless_spring_chart(smap, to_raw, scale: float, along: bool):
+    """``smap`` with one chart on every face layer: the spring wire's arc lengths (u
+    around the wire, v along its centre line; swapped when ``along``), model units."""
+    import dataclasses
+
+    from scipy.spatial import cKDTree
+
+    turns, big_r, tube_r, pitch = (SPRING[k] for k in ("turns", "radius", "wire", "pitch"))
+    t = np.linspace(0.0, 2.0 * np.pi * turns, 200_001)
+    centre = np.stack([big_r * np.cos(t), pitch * t - pitch * t[-1] / 2, big_r * np.sin(t)], -1)
+    tangent = np.stack([-big_r * np.sin(t), np.full_like(t, pitch), big_r * np.cos(t)], -1)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    inward = np.stack([-np.cos(t), np.zeros_like(t), -np.sin(t)], -1)
+    binormal = np.cross(tangent, inward)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(centre, axis=0), axis=1))])
+    raw = to_raw(smap.mesh.positions.astype(np.float64))
+    _, i = cKDTree(centre).query(raw)
+    d = raw - centre[i]
+    phi = np.arctan2(np.einsum("ij,ij->i", d, binormal[i]), np.einsum("ij,ij->i", d, inward[i]))
+    faces = smap.mesh.faces
+    corner_phi = phi[faces]
+    corner_phi = corner_phi[:, :1] + np.angle(np.exp(1j * (corner_phi - corner_phi[:, :1])))
+    u, v = tube_r * corner_phi * scale, arc[i][faces] * scale
+    uv = np.stack([v, u] if along else [u, v], -1)
+    uv = np.repeat(uv[:, :, None, :], smap.uv.shape[2], axis=2).astype(np.float32)
+    return dataclasses.replace(smap, uv=uv, patch=np.zeros_like(smap.patch),
+                               distance=np.zeros_like(smap.distance), drawn=None)
+
+
+def spring_bound_row(scene, pack: str, along: bool) -> dict:
+    """model/spring's piece ratio with one seamless chart in place of the patches."""
+    from scipy import ndimage as ndi
+    from tamgen.render.mesh.shapes import spring
+    from tamgen.render.surface import mapping
+
+    raw = spring()
+    prepared = scene.set_mesh(raw)   # the raw mesh centred and scaled, its vertices in order
+    scene.set_pack(pack)
+    scene.tone = "threshold"
+    scene.rotation, scene.zoom, scene.ambient = (20.0, 15.0), 1.0, 0.1
+    scene.light = (30.0, 30.0)
+    given = np.hstack([np.asarray(raw.vertices, np.float64), np.ones((len(raw.vertices), 1))])
+    fit, *_ = np.linalg.lstsq(given, prepared.positions.astype(np.float64), rcond=None)
+    linear, offset = fit[:3], fit[3]
+    scale = float(np.cbrt(np.linalg.det(linear)))
+    inverse = np.linalg.inv(linear)
+    mask = ndi.binary_erosion(model_mask(scene), iterations=3)
+    row: dict = {"case": f"bound/spring/{pack}/{'along' if along else 'around'}"}
+    computed = mapping.surface_map
+    for label in ("screen", "surface", "seamless"):
+        scene.uv = "screen" if label == "screen" else "surface"
+        if label == "seamless":
+            mapping.surface_map = lambda *a, **k: _seamless_spring_chart(
+                computed(*a, **k), lambda p: (p - offset) @ inverse, scale, along)
+            scene.sketch._release_surface()
+        try:
+            img = scene.render()
+        finally:
+            mapping.surface_map = computed
+        _save(f"bound-spring-{pack}-{row['case'].rsplit('/', 1)[1]}-{label}", img)
+        row[f"{label}_piece_mean_px"] = piece_stats(darkness(img), mask)["piece_mean_px"]
+    scene.sketch._release_surface()
+    for label in ("surface", "seamless"):
+        row[f"{label}_piece_ratio"] = round(row[f"{label}_piece_mean_px"]
+                                            / max(row["screen_piece_mean_px"], 1e-9), 2)
+    row["load_avg_1min"] = _load()
+    return row
+
+
+GOBLET_WINDOWS = {"facing": (450, 600, 130, 280), "side": (360, 450, 130, 280),
+                  "below": (450, 600, 280, 380)}   # x0, x1, y0, y1 in the 1024x768 frame
+
+
+def goblet_window_row(scene, pack: str) -> dict:
+    """Piece lengths at one uniform tone in three windows of the goblet's bowl."""
+    scene.set_mesh("goblet")
+    scene.set_pack(pack)
+    scene.tone = "threshold"
+    scene.rotation, scene.zoom, scene.ambient = (20.0, 15.0), 1.0, 0.85
+    scene.light = (180.0, 0.0)   # from behind: every visible face lit by the ambient alone
+    row: dict = {"case": f"window/goblet/{pack}"}
+    for uv in ("screen", "surface"):
+        scene.uv = uv
+        img = scene.render()
+        _save(f"window-goblet-{pack}-{uv}", img)
+        dark = darkness(img)
+        for name, (x0, x1, y0, y1) in GOBLET_WINDOWS.items():
+            window = np.zeros(dark.shape, bool)
+            window[y0:y1, x0:x1] = True
+            row[f"{name}_{uv}_piece_mean_px"] = piece_stats(dark, window)["piece_mean_px"]
+    for name in GOBLET_WINDOWS:
+        row[f"{name}_piece_ratio"] = round(row[f"{name}_surface_piece_mean_px"]
+                                           / max(row[f"{name}_screen_piece_mean_px"], 1e-9), 2)
+    scene.ambient, scene.light = 0.1, (30.0, 30.0)
+    row["load_avg_1min"] = _load()
+    return row
+
+
 def grazing_row(scene, pack: str) -> dict:
     """The rounded cube's top face at a grazing angle: tone and pieces on it."""
     from scipy import ndimage as ndi
@@ -393,7 +504,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="ink only, threshold only")
     parser.add_argument("--save", type=Path, default=None, help="write every render here")
     parser.add_argument("--only", default=None,
-                        help="comma-separated case prefixes (quad, model, flat, sphere, grazing)")
+                        help="comma-separated case prefixes (quad, model, flat, sphere, grazing, "
+                             "bound, window)")
     args = parser.parse_args()
     SAVE = args.save
     os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="tamgen-bench-cache-"))
@@ -436,6 +548,13 @@ def main() -> None:
     if wanted("grazing"):
         for pack in packs:
             print(json.dumps(grazing_row(scene, pack)), flush=True)
+    if wanted("bound"):
+        for pack in packs:
+            for along in (False, True):
+                print(json.dumps(spring_bound_row(scene, pack, along)), flush=True)
+    if wanted("window"):
+        for pack in packs:
+            print(json.dumps(goblet_window_row(scene, pack)), flush=True)
     scene.release()
 
 
