@@ -36,14 +36,14 @@ from typing import Any
 
 import numpy as np
 
+from .limits import OFF, parse_bytes
+
 SUFFIX = ".npz"
 _KEY_FIELD = "__cache_key__"
 # 2 GB: sixty surface maps of a million faces (about 31 MB each), or thousands of
 # smaller ones and packs' threshold maps (about 1 MB at 256 px, 13 MB at 1024 px).
 DEFAULT_LIMIT = 2 * 1024**3
 LIMIT_VARIABLE = "TAMGEN_CACHE_LIMIT"
-_UNITS = {"": 1, "B": 1, "K": 1024, "KB": 1024, "M": 1024**2, "MB": 1024**2,
-          "G": 1024**3, "GB": 1024**3, "T": 1024**4, "TB": 1024**4}
 
 
 def cache_dir() -> Path:
@@ -140,28 +140,27 @@ def touch(path: Path) -> None:
 
 
 def parse_size(text: str) -> int:
-    """Bytes from ``text`` such as ``2G``, ``500MB``, ``1.5GB`` or ``0``.
+    """Bytes from ``text`` such as ``2G``, ``500MB``, ``1.5GB`` or ``2GiB``
+    (:func:`tamgen.limits.parse_bytes`); 0 for ``0``, ``off`` or ``none`` (no limit).
 
     Raises
     ------
     ValueError
         With the expected form in the message.
     """
-    raw = str(text).strip().upper().replace(" ", "")
-    number = raw.rstrip("KMGTB")
-    unit = raw[len(number):]
+    if str(text).strip().lower() in OFF:
+        return 0
     try:
-        value = float(number)
+        return parse_bytes(text)
     except ValueError:
-        value = -1.0
-    if unit not in _UNITS or not value >= 0.0 or value != value:
-        raise ValueError(f"cache size {text!r} is not a size like 500MB, 2G or 0 (no limit)")
-    return int(value * _UNITS[unit])
+        raise ValueError(f"cache size {text!r} is not a size like 500MB, 2G or off "
+                         "(no limit)") from None
 
 
 def size_limit() -> int | None:
     """The entries' size limit in bytes: ``$TAMGEN_CACHE_LIMIT`` or :data:`DEFAULT_LIMIT`;
-    None for no limit (``0``).  A value that is not a size is ignored with the default."""
+    None for no limit (``0``, ``off``).  A value that is not a size is ignored with the
+    default (``tamgen cache info`` says so): a render never fails on its cache."""
     text = os.environ.get(LIMIT_VARIABLE, "")
     try:
         limit = parse_size(text) if text.strip() else DEFAULT_LIMIT

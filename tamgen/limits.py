@@ -1,14 +1,17 @@
 """The rule for a limit a user sets in an environment variable.
 
-``TAMGEN_MEMORY_LIMIT`` (:mod:`tamgen.memory`) and ``TAMGEN_WORK_LIMIT``
-(:mod:`tamgen.work`) read alike: unset, the limit's own default; ``off``,
-``none`` or ``0``, no check; anything else, an amount in that limit's units.
-Each module keeps its units, its parser and its message.
+``TAMGEN_MEMORY_LIMIT`` (:mod:`tamgen.memory`), ``TAMGEN_WORK_LIMIT``
+(:mod:`tamgen.work`) and ``TAMGEN_CACHE_LIMIT`` (:mod:`tamgen.cache`) read
+alike: unset, the limit's own default; ``off``, ``none`` or ``0``, no limit;
+anything else, an amount in that limit's units.  The two sizes (memory, cache)
+are read by one rule, :func:`parse_bytes`.  Each module keeps its units and its
+message.
 """
 
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable
 
 #: Values that turn a limit off.
@@ -37,4 +40,23 @@ def env_limit(env: str, parse: Callable[[str], int],
     return default()
 
 
-__all__ = ["OFF", "env_limit"]
+_BINARY = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
+_SIZE = re.compile(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)(?:I?B)?\s*", re.IGNORECASE)
+
+
+def parse_bytes(text: str) -> int:
+    """Bytes of ``16G``, ``1500M``, ``500MB``, ``2GiB``, ``1.5g`` or ``123456``: binary
+    units (K = 1024), the ``B`` and ``iB`` optional, case ignored.
+
+    Raises
+    ------
+    ValueError
+        If ``text`` is not such a size (the caller names the setting and the form).
+    """
+    match = _SIZE.fullmatch(str(text))
+    if match is None:
+        raise ValueError(f"{text!r} is not a size")
+    return int(float(match.group(1)) * _BINARY[match.group(2).upper()])
+
+
+__all__ = ["OFF", "env_limit", "parse_bytes"]

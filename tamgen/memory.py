@@ -14,13 +14,10 @@ The limit is the memory the system says is available now (``MemAvailable`` in
 
 from __future__ import annotations
 
-import re
-
 from .errors import TamgenError
-from .limits import env_limit
+from .limits import env_limit, parse_bytes
 
 ENV = "TAMGEN_MEMORY_LIMIT"
-_UNITS = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
 
 
 class MemoryLimitError(TamgenError):
@@ -28,11 +25,11 @@ class MemoryLimitError(TamgenError):
 
 
 def parse_size(text: str) -> int:
-    """Bytes of ``16G``, ``1500M``, ``512k`` or ``123456`` (binary units, ``B`` optional)."""
-    match = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)(?:I?B)?\s*", text, re.IGNORECASE)
-    if match is None:
-        raise TamgenError(f"{ENV}={text!r} is not a size; give e.g. 16G, 1500M or off")
-    return int(float(match.group(1)) * _UNITS[match.group(2).upper()])
+    """Bytes of ``16G``, ``1500M``, ``512k`` or ``123456`` (:func:`tamgen.limits.parse_bytes`)."""
+    try:
+        return parse_bytes(text)
+    except ValueError:
+        raise TamgenError(f"{ENV}={text!r} is not a size; give e.g. 16G, 1500M or off") from None
 
 
 def available_memory() -> int | None:

@@ -51,6 +51,11 @@ def test_the_default_limit_and_sizes(monkeypatch):
     assert cache.size_limit() == cache.DEFAULT_LIMIT == 2 * 1024**3
     assert cache.parse_size("500MB") == 500 * 1024**2
     assert cache.parse_size("1.5g") == int(1.5 * 1024**3)
+    # The rule TAMGEN_MEMORY_LIMIT reads sizes by, and its words for none.
+    assert cache.parse_size("2GiB") == 2 * 1024**3 and cache.parse_size("4 G") == 4 * 1024**3
+    for off in ("0", "off", "None"):
+        monkeypatch.setenv(cache.LIMIT_VARIABLE, off)
+        assert cache.parse_size(off) == 0 and cache.size_limit() is None
     for bad in ("lots", "-1G", "5XB", "nan"):
         with pytest.raises(ValueError, match="500MB"):
             cache.parse_size(bad)
