@@ -341,23 +341,16 @@ def sphere_row(scene) -> dict:
             "notes": notes, "singularities": sing, "load_avg_1min": _load()}
 
 
-SPRING = {"turns": 5.0, "radius": 1.0, "wire": 0.22, "pitch": 0.12}  # render/mesh/shapes.py
-
-
 def _seamless_spring_chart(smap, to_raw, scale: float, along: bool):
     """``smap`` with one chart on every face layer: the spring wire's arc lengths (u
     around the wire, v along its centre line; swapped when ``along``), model units."""
     import dataclasses
 
     from scipy.spatial import cKDTree
+    from tamgen.render.mesh.shapes import SPRING_TURNS, SPRING_WIRE, spring_frame
 
-    turns, big_r, tube_r, pitch = (SPRING[k] for k in ("turns", "radius", "wire", "pitch"))
-    t = np.linspace(0.0, 2.0 * np.pi * turns, 200_001)
-    centre = np.stack([big_r * np.cos(t), pitch * t - pitch * t[-1] / 2, big_r * np.sin(t)], -1)
-    tangent = np.stack([-big_r * np.sin(t), np.full_like(t, pitch), big_r * np.cos(t)], -1)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    inward = np.stack([-np.cos(t), np.zeros_like(t), -np.sin(t)], -1)
-    binormal = np.cross(tangent, inward)
+    t = np.linspace(0.0, 2.0 * np.pi * SPRING_TURNS, 200_001)
+    centre, _, inward, binormal = spring_frame(t)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(centre, axis=0), axis=1))])
     raw = to_raw(smap.mesh.positions.astype(np.float64))
     _, i = cKDTree(centre).query(raw)
@@ -366,7 +359,7 @@ def _seamless_spring_chart(smap, to_raw, scale: float, along: bool):
     faces = smap.mesh.faces
     corner_phi = phi[faces]
     corner_phi = corner_phi[:, :1] + np.angle(np.exp(1j * (corner_phi - corner_phi[:, :1])))
-    u, v = tube_r * corner_phi * scale, arc[i][faces] * scale
+    u, v = SPRING_WIRE * corner_phi * scale, arc[i][faces] * scale
     uv = np.stack([v, u] if along else [u, v], -1)
     uv = np.repeat(uv[:, :, None, :], smap.uv.shape[2], axis=2).astype(np.float32)
     return dataclasses.replace(smap, uv=uv, patch=np.zeros_like(smap.patch),

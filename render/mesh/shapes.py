@@ -90,15 +90,26 @@ def goblet() -> trimesh.Trimesh:
     return _mesh(verts, faces)
 
 
-def spring() -> trimesh.Trimesh:
-    turns, n_along, n_around = 5.0, 240, 12
-    big_r, tube_r, pitch = 1.0, 0.22, 0.12
-    t = np.linspace(0.0, 2.0 * np.pi * turns, n_along)
-    centre = np.stack([big_r * np.cos(t), pitch * t - pitch * t[-1] / 2, big_r * np.sin(t)], -1)
+# The spring's helix: turns, radius of the coil, radius of the wire, rise per radian.
+SPRING_TURNS, SPRING_RADIUS, SPRING_WIRE, SPRING_PITCH = 5.0, 1.0, 0.22, 0.12
+
+
+def spring_frame(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The spring wire's centre line at angles ``t`` (0 .. 2 pi turns) and its frame there:
+    (centre, unit tangent, unit inward (towards the coil's axis), binormal), each (n, 3)."""
+    big_r, pitch = SPRING_RADIUS, SPRING_PITCH
+    rise = pitch * (2.0 * np.pi * SPRING_TURNS)   # as pitch * t at the last t
+    centre = np.stack([big_r * np.cos(t), pitch * t - rise / 2, big_r * np.sin(t)], -1)
     tangent = np.stack([-big_r * np.sin(t), np.full_like(t, pitch), big_r * np.cos(t)], -1)
     tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
     inward = np.stack([-np.cos(t), np.zeros_like(t), -np.sin(t)], -1)
-    binormal = np.cross(tangent, inward)
+    return centre, tangent, inward, np.cross(tangent, inward)
+
+
+def spring() -> trimesh.Trimesh:
+    n_along, n_around, tube_r = 240, 12, SPRING_WIRE
+    t = np.linspace(0.0, 2.0 * np.pi * SPRING_TURNS, n_along)
+    centre, _, inward, binormal = spring_frame(t)
     phi = np.linspace(0.0, 2.0 * np.pi, n_around, endpoint=False)
     ring = (np.cos(phi)[None, :, None] * inward[:, None, :]
             + np.sin(phi)[None, :, None] * binormal[:, None, :])
