@@ -33,12 +33,23 @@ uniform vec3 u_ink;
 // The threshold construction itself (tam_threshold.glsl), one filtered fetch.
 #define SURFACE_TONE_ARG float tone
 #define SURFACE_SAMPLE(uv, dx, dy) surfaceToneGrad(u_thresholds, tone, uv, dx, dy)
+#define SURFACE_SAMPLE_BIAS(uv, bias) surfaceToneBias(u_thresholds, tone, uv, bias)
 #else
 #define SURFACE_TONE_ARG vec3 w[TAM_TEXTURES]
 #define SURFACE_SAMPLE(uv, dx, dy) surfaceTamSampleGrad(u_tam, w, uv, dx, dy)
+#define SURFACE_SAMPLE_BIAS(uv, bias) surfaceTamSampleBias(u_tam, w, uv, bias)
+#endif
+#ifndef SURFACE_VERTEX_LOD
+#define SURFACE_VERTEX_LOD 0
+#endif
+#if SURFACE_VERTEX_LOD && SURFACE_LAYERS == 1
+in float v_lod_bias;  // log2 of surfaceGradients()'s scale, from the vertex stage
 #endif
 // The TAM value of a pixel from its face's patch layers.
 float surfaceSample(SURFACE_TONE_ARG) {
+#if SURFACE_VERTEX_LOD && SURFACE_LAYERS == 1
+    return SURFACE_SAMPLE_BIAS(v_uv0, v_lod_bias);
+#else
     vec2 dx0, dy0;
     surfaceGradients(dFdx(v_uv0), dFdy(v_uv0), dx0, dy0);
 #if SURFACE_LAYERS == 1
@@ -81,6 +92,7 @@ float surfaceSample(SURFACE_TONE_ARG) {
     dy = one ? dy1 : dy;
 #endif
     return SURFACE_SAMPLE(uv, dx, dy);
+#endif
 #endif
 #endif
 }

@@ -39,6 +39,10 @@ out vec2 v_uv;
 #endif
 in vec2 in_uv0;
 out vec2 v_uv0;
+#if SURFACE_VERTEX_LOD && SURFACE_LAYERS == 1
+in vec3 in_du0;          // the chart's tangent along u at the vertex (render/surface/draw.py)
+out float v_lod_bias;
+#endif
 #if SURFACE_LAYERS > 1
 in vec2 in_uv1;
 in vec3 in_distance;
@@ -88,6 +92,9 @@ void main() {
 #endif
 #if SURFACE_UV
     v_uv0 = surfaceTileUV(in_uv0);
+#if SURFACE_VERTEX_LOD && SURFACE_LAYERS == 1
+    v_lod_bias = surfaceVertexLodBias(in_position, in_normal, in_du0);
+#endif
 #if SURFACE_LAYERS > 1
     v_uv1 = surfaceTileUV(in_uv1);
     v_lead = SURFACE_LEAD(in_distance.x) - SURFACE_LEAD(in_distance.yz);

@@ -34,7 +34,10 @@
 // SURFACE_QUALITY 0 (the speed setting, llvmpipe's default) reads each
 // pixel's nearest layer alone, one fetch per pixel, and the material samples
 // the nearest mip level bilinearly: trilinear filtering reads twice the
-// texels, which on llvmpipe is most of a surface frame's cost.
+// texels, which on llvmpipe is most of a surface frame's cost.  With
+// SURFACE_VERTEX_LOD (the speed setting's programs), faces of one layer take
+// the level's scale from the vertex stage (surface_uv.glsl) and fetch at
+// implicit derivatives with that bias.
 //
 // The threshold tone (TONE_THRESHOLD) is the threshold construction itself
 // (tam_threshold.glsl: per interval the lighter and darker tone images and
@@ -201,9 +204,47 @@ float surfaceToneGrad(sampler2DArray layers, float tone, vec2 uv, vec2 dx, vec2 
 #endif
     return tamToneTexel(texel, lf.y, fwidth(tone));
 }
+
+// The same at implicit derivatives, the level moved by ``bias`` (SURFACE_VERTEX_LOD).
+float surfaceToneBias(sampler2DArray layers, float tone, vec2 uv, float bias) {
+    vec2 lf = tamToneLayer(tone);
+    return tamToneTexel(texture(layers, vec3(uv, lf.x), bias), lf.y, fwidth(tone));
+}
 #endif
 
 #if !TONE_THRESHOLD
+// tamSample() at implicit derivatives, the level moved by ``bias`` (SURFACE_VERTEX_LOD).
+float surfaceTamSampleBias(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
+                           float bias) {
+    float paper = 1.0;
+    for (int k = 0; k < TAM_TEXTURES; ++k) {
+        paper -= w[k].x + w[k].y + w[k].z;
+    }
+    float v = paper + dot(texture(tam[0], uv, bias).rgb, w[0]);
+#if TAM_TEXTURES > 1
+    v += dot(texture(tam[1], uv, bias).rgb, w[1]);
+#endif
+#if TAM_TEXTURES > 2
+    v += dot(texture(tam[2], uv, bias).rgb, w[2]);
+#endif
+#if TAM_TEXTURES > 3
+    v += dot(texture(tam[3], uv, bias).rgb, w[3]);
+#endif
+#if TAM_TEXTURES > 4
+    v += dot(texture(tam[4], uv, bias).rgb, w[4]);
+#endif
+#if TAM_TEXTURES > 5
+    v += dot(texture(tam[5], uv, bias).rgb, w[5]);
+#endif
+#if TAM_TEXTURES > 6
+    v += dot(texture(tam[6], uv, bias).rgb, w[6]);
+#endif
+#if TAM_TEXTURES > 7
+    v += dot(texture(tam[7], uv, bias).rgb, w[7]);
+#endif
+    return v;
+}
+
 // tamSample() at explicit derivatives.
 float surfaceTamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
                            vec2 dx, vec2 dy) {

@@ -354,3 +354,34 @@ def test_corners_alike_in_all_they_carry_share_one_vertex(compiled, monkeypatch)
     corners = smap.mesh.faces[verts.face].reshape(-1)
     assert verts.columns["in_position"][verts.index].tobytes() == \
         (positions[corners].astype(np.float32) + np.float32(0.0)).tobytes()
+
+
+def test_the_speed_settings_vertex_stage_level_is_the_per_pixel_one(monkeypatch):
+    """Interactive frames on llvmpipe (the speed setting) take the level across the
+    strokes from the vertex stage for faces of one layer (SURFACE_VERTEX_LOD).  At a
+    grazing angle, where that level matters (the rounded cube's top face, seen along
+    its strokes), it draws what the per-pixel level draws, far closer than the frame
+    drawn at GL's own isotropic level (the footprint along the strokes not discounted),
+    and at the same tone."""
+    from tamgen.render import Scene
+    from tamgen.render.surface import draw
+
+    def frame(vertex_lod: bool, max_anisotropy: float) -> np.ndarray:
+        monkeypatch.setattr(draw, "VERTEX_LOD", vertex_lod)
+        monkeypatch.setattr(draw, "MAX_ANISOTROPY", max_anisotropy)
+        with Scene(512, 384) as scene:
+            scene.interactive, scene.silhouettes = True, False
+            scene.set_mesh("cc-cube")
+            scene.set_pack("ink")
+            scene.tone, scene.uv = "threshold", "surface"
+            scene.rotation, scene.ambient, scene.light = (30.0, 12.0), 0.0, (0.0, 27.0)
+            return scene.render().astype(np.float64) / 255.0
+
+    vertex, pixel = frame(True, draw.MAX_ANISOTROPY), frame(False, draw.MAX_ANISOTROPY)
+    isotropic = frame(True, 1.0)
+
+    def mean_difference(a: np.ndarray, b: np.ndarray) -> float:
+        return float(np.abs(a - b).max(axis=2).mean())
+
+    assert mean_difference(vertex, pixel) < 0.25 * mean_difference(vertex, isotropic)
+    assert abs(vertex.mean() - pixel.mean()) < 0.002

@@ -28,6 +28,11 @@ if TYPE_CHECKING:
 # The footprint along the strokes may be this many times the footprint across them
 # before the level of detail follows it (shaders/surface_sampling.glsl).
 MAX_ANISOTROPY = 4.0
+# The speed setting's one-layer faces (most of a mesh) take that level's scale from
+# the vertex stage and fetch at implicit derivatives (shaders/surface_uv.glsl
+# SURFACE_VERTEX_LOD): on llvmpipe 3 ms less of a 100k-face frame than the same
+# level found per pixel and fetched at explicit derivatives.
+VERTEX_LOD = True
 
 _SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
 
@@ -323,6 +328,9 @@ class SurfaceDraw:
             name: (ctx.buffer(np.ascontiguousarray(column).tobytes()), f"{column.shape[1]}f")
             for name, column in verts.columns.items()}
         self._index = ctx.buffer(verts.index.astype(np.int32).tobytes())
+        # What the speed setting's chart tangents are made from, on its first use.
+        self._tangent_source: tuple[np.ndarray, ...] | None = (
+            verts.columns["in_position"], verts.columns["in_uv0"], verts.index)
         self.n_vertices = verts.n_vertices
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.groups = verts.groups
@@ -385,6 +393,8 @@ class SurfaceDraw:
             programs["u_stroke_across"].value = (s, c)
         for layers, first, count in self.groups:
             prog = programs.programs[layers - 1]
+            if "in_du0" in prog and "in_du0" not in self._buffers:
+                self._upload_tangents()
             vao = self._vaos.get(prog.glo)
             if vao is None:
                 content = [(buf, fmt, name) for name, (buf, fmt) in self._buffers.items()
@@ -394,6 +404,14 @@ class SurfaceDraw:
                 self._vaos[prog.glo] = vao
             vao.render(moderngl.TRIANGLES, vertices=count, first=first)
 
+    def _upload_tangents(self) -> None:
+        """The ``in_du0`` buffer (:func:`chart_tangents` of layer 0) the speed setting's
+        one-layer faces read (shaders/surface_uv.glsl SURFACE_VERTEX_LOD)."""
+        assert self._tangent_source is not None
+        du = chart_tangents(*self._tangent_source)
+        self._buffers["in_du0"] = (self.ctx.buffer(du.tobytes()), "3f")
+        self._tangent_source = None
+
     def release(self) -> None:
         for vao in self._vaos.values():
             vao.release()
@@ -402,6 +420,37 @@ class SurfaceDraw:
             buf.release()
         self._buffers = {}
         self._index.release()
+
+
+def chart_tangents(positions: np.ndarray, uv: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """Per vertex, the tangent along u of its chart: dp/du in model units, float32 (V, 3).
+
+    Each triangle (``index``, three vertices a triangle) maps its chart's (u, v)
+    linearly onto its plane; its dp/du is averaged into its corners weighted by
+    its area.  Corners share a vertex only where their coordinates agree
+    (:func:`surface_vertices`), so a vertex averages the triangles of one chart.
+    Degenerate triangles (no area, or no extent in uv) add nothing; a vertex with
+    none has the zero vector.  Inputs are not modified.
+    """
+    tri = np.asarray(index, np.int64).reshape(-1, 3)
+    p = np.asarray(positions, np.float64)[tri]                  # (T, 3, 3)
+    t = np.asarray(uv, np.float64)[tri]                         # (T, 3, 2)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    a, b = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    det = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    area = 0.5 * np.linalg.norm(np.cross(e1, e2), axis=1)
+    ok = (np.abs(det) > 1e-20) & (area > 0.0)
+    # p - p0 = [e1 e2] [a b]^-1 (uv - uv0): the first column of the inverse is
+    # (b_v, -a_v) / det.
+    du = (e1 * b[:, 1:2] - e2 * a[:, 1:2]) / np.where(ok, det, 1.0)[:, None]
+    weighted = np.where(ok, area, 0.0)[:, None] * du
+    total = np.zeros((len(positions), 3))
+    weight = np.bincount(tri.reshape(-1), weights=np.repeat(np.where(ok, area, 0.0), 3),
+                         minlength=len(positions))
+    for k in range(3):
+        total[:, k] = np.bincount(tri.reshape(-1), weights=np.repeat(weighted[:, k], 3),
+                                  minlength=len(positions))
+    return (total / np.where(weight > 0.0, weight, 1.0)[:, None]).astype(np.float32)
 
 
 def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *,
@@ -415,12 +464,14 @@ def surface_programs(ctx: moderngl.Context, defines: dict[str, Any], *,
     """
     from ..gl.programs import build_program
 
+    speed = quality != "quality" and not anisotropic and VERTEX_LOD
     extra = {"SURFACE_QUALITY": int(quality == "quality"),
-             "SURFACE_ANISOTROPIC": int(bool(anisotropic))}
+             "SURFACE_ANISOTROPIC": int(bool(anisotropic)),
+             "SURFACE_VERTEX_LOD": int(speed)}
     return ProgramSet([build_program(ctx, "sketch", {**defines, **extra, "SURFACE_LAYERS": k})
                        for k in range(1, LAYERS + 1)])
 
 
-__all__ = ["MAX_ANISOTROPY", "SurfaceDraw", "SurfaceVertices", "resolve_quality",
+__all__ = ["MAX_ANISOTROPY", "SurfaceDraw", "SurfaceVertices", "chart_tangents", "resolve_quality",
            "software_renderer", "surface_anisotropy", "surface_filter", "surface_programs",
            "surface_vertices", "unique_rows"]
