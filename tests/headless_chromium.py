@@ -10,6 +10,7 @@ tests and by ``benchmarks/bench_web.py``.
 from __future__ import annotations
 
 import base64
+import contextlib
 import io
 import json
 import os
@@ -36,6 +37,21 @@ FLAGS = (
 # same 40 passes.  The benchmarks (benchmarks/bench_web.py) keep GPU compositing, as a
 # browser has it, so that their figures compare with earlier runs.
 SOFTWARE_COMPOSITING = ("--disable-gpu-compositing",)
+
+
+@contextlib.contextmanager
+def pages_programs():
+    """The previewer draws with the programs a web page runs: its speed setting finds
+    the level across the strokes per pixel (render/surface/draw.py ``VERTEX_LOD`` off;
+    the previewer's own window takes it from the vertex stage, which
+    test_surface_draw holds to the per-pixel one)."""
+    from tamgen.render.surface import draw
+
+    kept, draw.VERTEX_LOD = draw.VERTEX_LOD, False
+    try:
+        yield
+    finally:
+        draw.VERTEX_LOD = kept
 
 
 def find_chromium() -> str | None:

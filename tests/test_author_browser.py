@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from headless_chromium import Browser, find_chromium
+from headless_chromium import Browser, find_chromium, pages_programs
 
 import tamgen
 from tamgen.author.server import start_in_thread
@@ -344,7 +344,8 @@ def test_save_writes_a_pack_inspect_passes_and_export_writes_every_format(browse
 
 def test_surface_uvs_draw_what_the_previewer_draws(server):
     """Sketch on the surface (lapped patches along the goblet's curvature), threshold
-    and blend tone: the page's frame against ``tamgen render --uv surface``'s."""
+    and blend tone: the page's frame against ``tamgen render --uv surface``'s, drawn
+    with the page's programs (headless_chromium.pages_programs)."""
     from tamgen.render import Scene
 
     left, right = 290, 330  # the two panels: the canvas is 640 x 480
@@ -363,7 +364,8 @@ def test_surface_uvs_draw_what_the_previewer_draws(server):
             scene.set_pack(pack)
             scene.mode, scene.uv, scene.tone = "sketch", "surface", tone
             scene.light, scene.rotation = (30.0, 30.0), (0.0, 15.0)
-            ref = scene.render()
+            with pages_programs():
+                ref = scene.render()
             scene.release()
             diff = np.abs(shot.astype(int) - ref.astype(int)).max(axis=2)
             assert diff.mean() < 0.5, (tone, diff.mean())

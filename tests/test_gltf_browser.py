@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from headless_chromium import Browser, find_chromium
+from headless_chromium import Browser, find_chromium, pages_programs
 from npm_packages import npm_package
 from tamgen.render import Scene, web
 from test_web_browser import _Quiet
@@ -104,7 +104,8 @@ def previewer(model: str, **settings) -> np.ndarray:
             "surface", LIGHT, ROTATE, False
         for key, value in settings.items():
             setattr(scene, key, value)
-        return scene.render()
+        with pages_programs():
+            return scene.render()
 
 
 def figures(shot: np.ndarray, ref: np.ndarray) -> tuple[float, float]:

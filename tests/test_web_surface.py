@@ -14,7 +14,7 @@ import json
 import numpy as np
 import pytest
 from cli_run import run
-from headless_chromium import Browser, find_chromium
+from headless_chromium import Browser, find_chromium, pages_programs
 from tamgen.render import web
 from test_gltf_browser import MAX_MEAN, MAX_OFF, figures
 
@@ -56,7 +56,8 @@ def previewer(model: str, uv: str) -> np.ndarray:
         scene.set_mesh(model)
         scene.set_pack("pencil")
         scene.uv, scene.light, scene.rotation = uv, LIGHT, ROTATE
-        return scene.render()
+        with pages_programs():
+            return scene.render()
 
 
 @pytest.mark.parametrize("model", ["goblet", "spring"])
