@@ -44,7 +44,10 @@ def pages_programs():
     """The previewer draws with the programs a web page runs: its speed setting finds
     the level across the strokes per pixel (render/surface/draw.py ``VERTEX_LOD`` off;
     the previewer's own window takes it from the vertex stage, which
-    test_surface_draw holds to the per-pixel one)."""
+    test_surface_draw holds to the per-pixel one).  The pages keep the per-pixel
+    level because SwiftShader's level at implicit derivatives is not llvmpipe's: the
+    author page's goblet, both fetching with texture() at bias 0, differed by 2.6/255
+    (2.9 % of pixels by more than 32), against 0.21/255 at explicit derivatives."""
     from tamgen.render.surface import draw
 
     kept, draw.VERTEX_LOD = draw.VERTEX_LOD, False
