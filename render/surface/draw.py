@@ -327,10 +327,11 @@ class SurfaceDraw:
         self._buffers = {
             name: (ctx.buffer(np.ascontiguousarray(column).tobytes()), f"{column.shape[1]}f")
             for name, column in verts.columns.items()}
-        self._index = ctx.buffer(verts.index.astype(np.int32).tobytes())
+        index = verts.index.astype(np.int32)
+        self._index = ctx.buffer(index.tobytes())
         # What the speed setting's chart tangents are made from, on its first use.
         self._tangent_source: tuple[np.ndarray, ...] | None = (
-            verts.columns["in_position"], verts.columns["in_uv0"], verts.index)
+            verts.columns["in_position"], verts.columns["in_uv0"], index)
         self.n_vertices = verts.n_vertices
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.groups = verts.groups
