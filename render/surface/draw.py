@@ -5,7 +5,9 @@ shader's ``SURFACE_UV`` path reads it, on the CPU: what :class:`SurfaceDraw`
 uploads and what the glTF asset and the web export write, so that they draw the
 same vertices.  :func:`surface_programs` compiles the sketch program for each
 layer count; :func:`resolve_quality`, :func:`surface_filter` and
-:func:`surface_anisotropy` choose the sampling for a GL context.
+:func:`surface_anisotropy` choose the sampling for a GL context;
+:func:`chart_tangents` gives the speed setting's vertex stage the charts'
+tangents it finds the level from (``VERTEX_LOD``).
 """
 
 from __future__ import annotations
