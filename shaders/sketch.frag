@@ -32,23 +32,19 @@ uniform vec3 u_ink;
 #if TONE_THRESHOLD
 // The threshold construction itself (tam_threshold.glsl), one filtered fetch.
 #define SURFACE_TONE_ARG float tone
-#define SURFACE_SAMPLE(uv, dx, dy) surfaceToneGrad(u_thresholds, tone, uv, dx, dy)
-#define SURFACE_SAMPLE_BIAS(uv, bias) surfaceToneBias(u_thresholds, tone, uv, bias)
+#define SURFACE_SAMPLE_AT(uv, dx, dy, bias) surfaceToneAt(u_thresholds, tone, uv, dx, dy, bias)
 #else
 #define SURFACE_TONE_ARG vec3 w[TAM_TEXTURES]
-#define SURFACE_SAMPLE(uv, dx, dy) surfaceTamSampleGrad(u_tam, w, uv, dx, dy)
-#define SURFACE_SAMPLE_BIAS(uv, bias) surfaceTamSampleBias(u_tam, w, uv, bias)
+#define SURFACE_SAMPLE_AT(uv, dx, dy, bias) surfaceTamSampleAt(u_tam, w, uv, dx, dy, bias)
 #endif
-#ifndef SURFACE_VERTEX_LOD
-#define SURFACE_VERTEX_LOD 0
-#endif
-#if SURFACE_VERTEX_LOD && SURFACE_LAYERS == 1
+#define SURFACE_SAMPLE(uv, dx, dy) SURFACE_SAMPLE_AT(uv, dx, dy, 0.0)
+#if SURFACE_BIASED
 in float v_lod_bias;  // log2 of surfaceGradients()'s scale, from the vertex stage
 #endif
 // The TAM value of a pixel from its face's patch layers.
 float surfaceSample(SURFACE_TONE_ARG) {
-#if SURFACE_VERTEX_LOD && SURFACE_LAYERS == 1
-    return SURFACE_SAMPLE_BIAS(v_uv0, v_lod_bias);
+#if SURFACE_BIASED
+    return SURFACE_SAMPLE_AT(v_uv0, vec2(0.0), vec2(0.0), v_lod_bias);
 #else
     vec2 dx0, dy0;
     surfaceGradients(dFdx(v_uv0), dFdy(v_uv0), dx0, dy0);

@@ -55,6 +55,19 @@
 #ifndef SURFACE_QUALITY
 #define SURFACE_QUALITY 1  // 1: layers blended across a narrow handover; 0: the nearest layer
 #endif
+#ifndef SURFACE_LAYERS
+#define SURFACE_LAYERS 3  // layers the faces of this draw need (1, 2 or 3)
+#endif
+#ifndef SURFACE_VERTEX_LOD
+#define SURFACE_VERTEX_LOD 0  // 1: faces of one layer take the level's scale from the vertex stage
+#endif
+// This program's fetches are at implicit derivatives, the level moved by a bias
+// from the vertex stage (surface_uv.glsl), instead of at explicit derivatives.
+#if SURFACE_VERTEX_LOD && SURFACE_LAYERS == 1
+#define SURFACE_BIASED 1
+#else
+#define SURFACE_BIASED 0
+#endif
 #ifndef SURFACE_ANISOTROPIC
 #define SURFACE_ANISOTROPIC 0  // 1: the textures are filtered anisotropically
 #endif
@@ -182,7 +195,7 @@ vec4 surfaceSharpLayer(sampler2DArray tex, float layer, vec2 uv, vec2 dx, vec2 d
 }
 
 // The same for a 2D texture (a blend tone texture: three tones, RGB), unclamped:
-// its tones are summed first (surfaceTamSampleGrad).
+// its tones are summed first (surfaceTamSampleAt).
 vec3 surfaceSharp2D(sampler2D tex, SurfaceTaps t, vec2 dx, vec2 dy) {
     vec4 sum = textureGrad(tex, vec2(t.p1.x, t.p0.y), dx, dy) * (t.w1.x * t.w0.y)
              + textureGrad(tex, vec2(t.p0.x, t.p1.y), dx, dy) * (t.w0.x * t.w1.y)
@@ -194,65 +207,34 @@ vec3 surfaceSharp2D(sampler2D tex, SurfaceTaps t, vec2 dx, vec2 dy) {
 #endif
 
 #if TONE_THRESHOLD
-// tamSampleTone() (tam_threshold.glsl) at explicit derivatives.
-float surfaceToneGrad(sampler2DArray layers, float tone, vec2 uv, vec2 dx, vec2 dy) {
+// tamSampleTone() (tam_threshold.glsl) at explicit derivatives ``dx``, ``dy``, or
+// (SURFACE_BIASED) at implicit ones with the level moved by ``bias``.
+float surfaceToneAt(sampler2DArray layers, float tone, vec2 uv, vec2 dx, vec2 dy,
+                    float bias) {
     vec2 lf = tamToneLayer(tone);
-#if SURFACE_SHARP
+#if SURFACE_BIASED
+    vec4 texel = texture(layers, vec3(uv, lf.x), bias);
+#elif SURFACE_SHARP
     vec4 texel = surfaceSharpLayer(layers, lf.x, uv, dx, dy);
 #else
     vec4 texel = textureGrad(layers, vec3(uv, lf.x), dx, dy);
 #endif
     return tamToneTexel(texel, lf.y, fwidth(tone));
 }
-
-// The same at implicit derivatives, the level moved by ``bias`` (SURFACE_VERTEX_LOD).
-float surfaceToneBias(sampler2DArray layers, float tone, vec2 uv, float bias) {
-    vec2 lf = tamToneLayer(tone);
-    return tamToneTexel(texture(layers, vec3(uv, lf.x), bias), lf.y, fwidth(tone));
-}
 #endif
 
 #if !TONE_THRESHOLD
-// tamSample() at implicit derivatives, the level moved by ``bias`` (SURFACE_VERTEX_LOD).
-float surfaceTamSampleBias(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
-                           float bias) {
+// tamSample() at explicit derivatives ``dx``, ``dy``, or (SURFACE_BIASED) at implicit
+// ones with the level moved by ``bias``.
+float surfaceTamSampleAt(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
+                         vec2 dx, vec2 dy, float bias) {
     float paper = 1.0;
     for (int k = 0; k < TAM_TEXTURES; ++k) {
         paper -= w[k].x + w[k].y + w[k].z;
     }
-    float v = paper + dot(texture(tam[0], uv, bias).rgb, w[0]);
-#if TAM_TEXTURES > 1
-    v += dot(texture(tam[1], uv, bias).rgb, w[1]);
-#endif
-#if TAM_TEXTURES > 2
-    v += dot(texture(tam[2], uv, bias).rgb, w[2]);
-#endif
-#if TAM_TEXTURES > 3
-    v += dot(texture(tam[3], uv, bias).rgb, w[3]);
-#endif
-#if TAM_TEXTURES > 4
-    v += dot(texture(tam[4], uv, bias).rgb, w[4]);
-#endif
-#if TAM_TEXTURES > 5
-    v += dot(texture(tam[5], uv, bias).rgb, w[5]);
-#endif
-#if TAM_TEXTURES > 6
-    v += dot(texture(tam[6], uv, bias).rgb, w[6]);
-#endif
-#if TAM_TEXTURES > 7
-    v += dot(texture(tam[7], uv, bias).rgb, w[7]);
-#endif
-    return v;
-}
-
-// tamSample() at explicit derivatives.
-float surfaceTamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2 uv,
-                           vec2 dx, vec2 dy) {
-    float paper = 1.0;
-    for (int k = 0; k < TAM_TEXTURES; ++k) {
-        paper -= w[k].x + w[k].y + w[k].z;
-    }
-#if SURFACE_SHARP
+#if SURFACE_BIASED
+#define SURFACE_TAM(k) texture(tam[k], uv, bias).rgb
+#elif SURFACE_SHARP
     // Every tone texture has the pack's tile size.
     SurfaceTaps t = surfaceTaps(uv, surfaceTapSize(vec2(textureSize(tam[0], 0)), dx, dy));
 #define SURFACE_TAM(k) surfaceSharp2D(tam[k], t, dx, dy)
@@ -289,10 +271,6 @@ float surfaceTamSampleGrad(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], ve
     return v;
 #endif
 }
-#endif
-
-#ifndef SURFACE_LAYERS
-#define SURFACE_LAYERS 3  // layers the faces of this draw need (1, 2 or 3)
 #endif
 
 #if SURFACE_LAYERS > 2
