@@ -446,7 +446,8 @@ def grazing_row(scene, pack: str) -> dict:
     scene.tone = "threshold"
     pitch = 12.0
     scene.rotation, scene.zoom, scene.ambient = (30.0, pitch), 1.0, 0.0
-    # The top face lit to about 0.3 darkness: intensity sin(elevation + pitch).
+    # The top face lit to about 0.2 darkness (at its centre 0.3: intensity
+    # sin(elevation + pitch); its rounded sides are lit more).
     scene.light = (0.0, 27.0)
     scene.uv = "surface"
     smap = scene.surface_map()
@@ -461,15 +462,15 @@ def grazing_row(scene, pack: str) -> dict:
     top_face = n[:, 1] > 0.95
     top = (face >= 0) & top_face[np.maximum(face, 0)]
     top = ndi.binary_erosion(top, iterations=3)
-    # The wanted darkness on the top face: its normal (0, 1, 0) under this light.
-    from tamgen.render import camera
-
-    mv, _, _, _ = camera.view_setup(WIDTH, HEIGHT, *scene.rotation, 1.0)
-    normal_eye = mv[:3, :3] @ np.array([0.0, 1.0, 0.0])
-    normal_eye /= np.linalg.norm(normal_eye)
-    light = np.asarray(camera.light_direction(*scene.light))
-    intensity = max(float(normal_eye @ light), 0.0)
-    wanted = float(ToneMap.from_pack(scene.pack).darkness(intensity))
+    # The wanted darkness on the top face, pixel by pixel: the tone map of the light
+    # intensity a Lambert frame of the same view shows there (its grey is the
+    # intensity; the rounded cube's top is not one flat normal, so the face's
+    # central (0, 1, 0) asked for 0.08 more darkness than its pixels are lit for).
+    mode, background = scene.mode, scene.background
+    scene.mode, scene.background = "lambert", "white"
+    intensity = 1.0 - darkness(scene.render())
+    scene.mode, scene.background = mode, background
+    wanted = float(ToneMap.from_pack(scene.pack).darkness(intensity[top]).mean())
     row: dict = {"case": f"grazing/cc-cube/{pack}", "top_pixels": int(top.sum()),
                  "wanted": round(wanted, 4)}
     scene.render()
