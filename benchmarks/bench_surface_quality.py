@@ -28,6 +28,11 @@ same scene as the baseline in the same run, for the ink and pencil packs:
   one seamless chart instead of the lapped patches (u around the wire, or
   along it: the wire's own arc lengths, exact on its tube), so no patch border
   anywhere; its piece ratio against the same screen baseline.
+* ``charts/<model>``: the seven bundled models' patches, measured on the mesh
+  (no render): over the faces whose field is their own (every corner from the
+  face's side of any crease, the corners agreeing), the share of their area
+  whose shown chart turns more than 10 degrees off the field (where strokes
+  bend or kink into the next patch's), and its 99th percentile.
 * ``window/goblet/<pack>``: where the goblet's strokes are shorter, at one
   uniform tone (light from behind, ambient only, so no stroke ends at a tone
   boundary): piece lengths in three windows, the bowl facing the viewer, its
@@ -492,6 +497,23 @@ def grazing_row(scene, pack: str) -> dict:
     return row
 
 
+def charts_row(model: str) -> dict:
+    """How far the patches' charts turn off the field on a model's own-field faces."""
+    from tamgen.render.surface.mapping import chart_turn, surface_map
+
+    smap = surface_map(model)
+    turn, trusted, _ = chart_turn(smap)
+    p = smap.mesh.positions[smap.mesh.faces].astype(np.float64)
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    w, t = area[trusted], turn[trusted]
+    order = np.argsort(t)
+    p99 = float(t[order][np.searchsorted(np.cumsum(w[order]) / w.sum(), 0.99)])
+    return {"case": f"charts/{model}", "faces": int(len(turn)),
+            "trusted_area_share": round(float(w.sum() / area.sum()), 3),
+            "turned_over_10deg_share": round(float(w[t > 10.0].sum() / w.sum()), 4),
+            "turn_p99_deg": round(p99, 1), "load_avg_1min": _load()}
+
+
 def main() -> None:
     global SAVE
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -499,7 +521,7 @@ def main() -> None:
     parser.add_argument("--save", type=Path, default=None, help="write every render here")
     parser.add_argument("--only", default=None,
                         help="comma-separated case prefixes (quad, model, flat, sphere, grazing, "
-                             "bound, window)")
+                             "bound, window, charts)")
     args = parser.parse_args()
     SAVE = args.save
     os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="tamgen-bench-cache-"))
@@ -549,6 +571,9 @@ def main() -> None:
     if wanted("window"):
         for pack in packs:
             print(json.dumps(goblet_window_row(scene, pack)), flush=True)
+    if wanted("charts"):
+        for model in ("goblet", "x29", "fractal", "cc-cube", "cross", "vw", "spring"):
+            print(json.dumps(charts_row(model)), flush=True)
     scene.release()
 
 

@@ -180,6 +180,32 @@ def test_strokes_run_on_across_patch_borders(model):
             (np.median(off), np.mean(off < 0.003))
 
 
+def test_charts_follow_the_field_beside_creases():
+    """Where creases pass, a patch's chart still follows the field.
+
+    The cross's faces along its edges have one or two corners from their own fan;
+    trusted as fully as the rest, they turned the charts over them, and 0.21 of the
+    area of the faces whose field is their own was drawn more than 10 degrees off it
+    (strokes swirling beside the edges).  The 31 faces of the goblet's rim whose
+    corners are all from fans across creases took the chart's arm from their patch's
+    far seed, a quarter turn away, and turned up to 36 degrees off the field, bending
+    the wall's strokes below the rim into kinks.
+    """
+    from tamgen.render.surface.mapping import chart_turn, surface_map
+
+    smap = surface_map("cross", use_cache=False)
+    turn, trusted, _ = chart_turn(smap)
+    p = smap.mesh.positions[smap.mesh.faces].astype(np.float64)
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    assert trusted.mean() > 0.5
+    off = area[trusted & (turn > 10.0)].sum() / area[trusted].sum()
+    assert off < 0.1, off
+
+    turn, _, own = chart_turn(surface_map("goblet", use_cache=False))
+    assert (own == 0).sum() > 10
+    assert turn[own == 0].max() < 10.0, turn[own == 0].max()
+
+
 @pytest.mark.parametrize("which", ["two faces", "messy scan", "spring"])
 def test_coordinates_cover_awkward_meshes(which):
     import trimesh

@@ -189,19 +189,27 @@ def _fit_terms(pair_face, pair_patch, faces, unk_index, fdir, fperp, face_gu, fa
         f = pair_face[p]
         q = pair_patch[p]
         c = colour[q]
-        # The field's arm in this patch: the corners' path-oriented field, or the seed's.
+        # The field's arm in this patch: the path-oriented field of the corners that
+        # speak for the face, else of any corner with a path (a face whose corners all
+        # lie across creases: a rim's strip, a wall between two creased edges), else the
+        # seed's.  The seed's field, far from the seed on a curved patch, may lie nearer
+        # the other arm: such a face asked for the chart a quarter turn away and bent it
+        # (the goblet's wall, up to 10 degrees below the rim).
         along = 0.0
         across = 0.0
-        for k in range(3):
-            v = faces[f, k]
-            if cand_p[v, c] == q and corner_weight[f, k] > 0.0:
-                t = cand_turn[v, c]
-                cos_t = 1.0 if t == 0 else (-1.0 if t == 2 else 0.0)
-                sin_t = 1.0 if t == 1 else (-1.0 if t == 3 else 0.0)
-                for i in range(3):
-                    o = cos_t * directions[v, i] + sin_t * perpendicular[v, i]
-                    along += fdir[f, i] * o
-                    across += fperp[f, i] * o
+        for own in range(2):
+            for k in range(3):
+                v = faces[f, k]
+                if cand_p[v, c] == q and (corner_weight[f, k] > 0.0 or own == 1):
+                    t = cand_turn[v, c]
+                    cos_t = 1.0 if t == 0 else (-1.0 if t == 2 else 0.0)
+                    sin_t = 1.0 if t == 1 else (-1.0 if t == 3 else 0.0)
+                    for i in range(3):
+                        o = cos_t * directions[v, i] + sin_t * perpendicular[v, i]
+                        along += fdir[f, i] * o
+                        across += fperp[f, i] * o
+            if abs(along) + abs(across) > 1e-6:
+                break
         if not abs(along) + abs(across) > 1e-6:
             along = (fdir[f, 0] * seed_dir[q, 0] + fdir[f, 1] * seed_dir[q, 1]
                      + fdir[f, 2] * seed_dir[q, 2])

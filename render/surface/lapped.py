@@ -565,7 +565,16 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
     # trusting them fully bent every patch's chart into a zig-zag there (the wavy
     # band below the goblet's rim).
     agree = np.abs(mean) / np.maximum(np.abs(power).sum(axis=1), 1e-30)
-    face_weight = agree ** _AGREE_POWER
+    # A face with one or two corners from its own fan rests on those alone, and weighs
+    # their share: trusted fully, such faces (every face along a box's edges) turned
+    # the charts over them, and the cross's flat faces swirled beside their edges
+    # (0.21 of the area of the faces whose field is their own was drawn more than
+    # 10 degrees off it; 0.04 so).  A face with none (a rim's strip, or the fractal's
+    # walls, all of whose vertices are on creases) has only the corners across the
+    # creases to go by, and keeps its weight: weighed by its share, nothing held the
+    # fractal's walls and their charts shrank into smears along the bottom edge.
+    own = corner_weight.sum(axis=1)
+    face_weight = agree ** _AGREE_POWER * np.where(own > 0.0, own / 3.0, 1.0)
     # Gradients of the hat functions on each face, grad phi_i = n x e_i / (2 A),
     # along the face's field and across it.
     p = pos[fcs]

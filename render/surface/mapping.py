@@ -25,7 +25,7 @@ from .direction_field import direction_field, edge_list, parse_direction
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "20"
+SURFACE_VERSION = "21"
 # Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
 # 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
 # and 0.1 on curved ones): a face still meets at most the three patches it
@@ -255,6 +255,59 @@ def field_normals(faces: np.ndarray, corner_normals: np.ndarray, normals: np.nda
     return out
 
 
+def chart_turn(smap: SurfaceMap, symmetry: int = 4
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """How far each face's shown chart turns from the field: a measure of the patches.
+
+    Parameters
+    ----------
+    smap : SurfaceMap
+    symmetry : int
+        The field's: 4 (a cross field, the default direction's) folds turns to
+        0..45 degrees, 2 (a line field) to 0..90.
+
+    Returns
+    -------
+    turn : ndarray float64 (F,)
+        Per face of ``smap.mesh``, the degrees between the u axis of the layer the
+        previewer shows most of the face (its first drawn layer) and the face's
+        field (its corners' mean, as the patch fit takes it).
+    trusted : ndarray bool (F,)
+        Faces whose field is their own: every corner from the face's side of any
+        crease, the corners agreeing (to 0.9) and the face not degenerate.  Elsewhere
+        the field says less and a chart may rightly leave it.
+    own : ndarray int (F,)
+        How many of each face's corners are from its side of any crease (0..3).
+    """
+    from .lapped import _own_fan
+
+    data = smap.mesh
+    pos, faces, nrm, _ = weld(data.positions, data.faces, data.normals)
+    nrm = field_normals(faces, crease_normals(data), nrm)
+    p = pos[faces].astype(np.float64)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    cross = np.cross(e1, e2)
+    double_area = np.linalg.norm(cross, axis=1)
+    normal = cross / np.maximum(double_area, 1e-30)[:, None]
+    t1 = e1 / np.maximum(np.linalg.norm(e1, axis=1), 1e-30)[:, None]
+    t2 = np.cross(normal, t1)
+    corner_dir = np.asarray(smap.directions, np.float64)[data.faces]
+    power = (np.einsum("fki,fi->fk", corner_dir, t1)
+             + 1j * np.einsum("fki,fi->fk", corner_dir, t2)) ** symmetry
+    field = power.sum(axis=1)
+    agree = np.abs(field) / np.maximum(np.abs(power).sum(axis=1), 1e-30)
+    _, order, _ = smap.drawn_layers()
+    uv = np.asarray(smap.uv, np.float64)[np.arange(len(faces)), :, order[:, 0], 0]
+    grad_u = ((uv[:, 1] - uv[:, 0])[:, None] * np.cross(e2, normal)
+              + (uv[:, 2] - uv[:, 0])[:, None] * np.cross(normal, e1)) \
+        / np.maximum(double_area, 1e-30)[:, None]
+    chart = (np.einsum("fi,fi->f", grad_u, t1) + 1j * np.einsum("fi,fi->f", grad_u, t2)) ** symmetry
+    turn = np.degrees(np.abs(np.angle(chart * np.conj(field)))) / symmetry
+    own = _own_fan(nrm, faces, normal).sum(axis=1)
+    trusted = (own == 3) & (agree > 0.9) & (double_area > 1e-12)
+    return turn, trusted, own
+
+
 # Peak memory of surface coordinates per face of the refined mesh: the growth of
 # `tamgen render --uv surface`'s peak RSS from 100k to 400k faces (2.3-2.5 KB a face,
 # the coordinates, their draw arrays and their upload); 5.24M faces took 12.3 GB.
@@ -408,5 +461,5 @@ def _valid(arrays: dict[str, np.ndarray], data: MeshData) -> bool:
         return False
 
 
-__all__ = ["MAX_EDGE", "STAGES", "SurfaceMap", "crease_normals", "default_tiles",
+__all__ = ["MAX_EDGE", "STAGES", "SurfaceMap", "chart_turn", "crease_normals", "default_tiles",
            "field_normals", "first_hatch_angle", "hatch_rotation", "surface_map", "weld"]
