@@ -140,7 +140,7 @@ def touch(path: Path) -> None:
 
 
 def parse_size(text: str) -> int:
-    """Bytes from ``text`` such as ``2G``, ``500MB``, ``1.5GB`` or ``2GiB``
+    """Bytes from ``text`` such as ``2G``, ``500MB``, ``1.5GB``, ``2GiB`` or ``1e9``
     (:func:`tamgen.limits.parse_bytes`); 0 for ``0``, ``off`` or ``none`` (no limit).
 
     Raises

@@ -10,6 +10,7 @@ message.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from collections.abc import Callable
@@ -41,12 +42,14 @@ def env_limit(env: str, parse: Callable[[str], int],
 
 
 _BINARY = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
-_SIZE = re.compile(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)(?:I?B)?\s*", re.IGNORECASE)
+# A plain or decimal number, with an exponent (1e9, as Python and the shell's tools
+# print sizes) or a unit, not both.
+_SIZE = re.compile(r"\s*((?:\d+\.?\d*|\.\d+)(?:e\d+)?)\s*([KMGT]?)(?:I?B)?\s*", re.IGNORECASE)
 
 
 def parse_bytes(text: str) -> int:
-    """Bytes of ``16G``, ``1500M``, ``500MB``, ``2GiB``, ``1.5g`` or ``123456``: binary
-    units (K = 1024), the ``B`` and ``iB`` optional, case ignored.
+    """Bytes of ``16G``, ``1500M``, ``500MB``, ``2GiB``, ``1.5g``, ``.5G``, ``123456`` or
+    ``1e9``: binary units (K = 1024), the ``B`` and ``iB`` optional, case ignored.
 
     Raises
     ------
@@ -54,9 +57,12 @@ def parse_bytes(text: str) -> int:
         If ``text`` is not such a size (the caller names the setting and the form).
     """
     match = _SIZE.fullmatch(str(text))
-    if match is None:
+    if match is None or ("e" in match.group(1).lower() and match.group(2)):
         raise ValueError(f"{text!r} is not a size")
-    return int(float(match.group(1)) * _BINARY[match.group(2).upper()])
+    value = float(match.group(1)) * _BINARY[match.group(2).upper()]
+    if not math.isfinite(value):
+        raise ValueError(f"{text!r} is not a size")
+    return int(value)
 
 
 __all__ = ["OFF", "env_limit", "parse_bytes"]

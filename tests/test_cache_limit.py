@@ -53,10 +53,12 @@ def test_the_default_limit_and_sizes(monkeypatch):
     assert cache.parse_size("1.5g") == int(1.5 * 1024**3)
     # The rule TAMGEN_MEMORY_LIMIT reads sizes by, and its words for none.
     assert cache.parse_size("2GiB") == 2 * 1024**3 and cache.parse_size("4 G") == 4 * 1024**3
+    # The forms the cache's own parser took before the rule was shared.
+    assert cache.parse_size("1e9") == 10**9 and cache.parse_size(".5G") == 512 * 1024**2
     for off in ("0", "off", "None"):
         monkeypatch.setenv(cache.LIMIT_VARIABLE, off)
         assert cache.parse_size(off) == 0 and cache.size_limit() is None
-    for bad in ("lots", "-1G", "5XB", "nan"):
+    for bad in ("lots", "-1G", "5XB", "nan", "1e9G", "1e999", "1e-3", "."):
         with pytest.raises(ValueError, match="500MB"):
             cache.parse_size(bad)
     monkeypatch.setenv(cache.LIMIT_VARIABLE, "lots")
