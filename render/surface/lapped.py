@@ -527,6 +527,53 @@ def _path_turns(pred: np.ndarray, directions: np.ndarray, perpendicular: np.ndar
     return turn
 
 
+def face_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray,
+               face_normals: np.ndarray, directions: np.ndarray, symmetry: int = 2
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The field per face as the patch fit takes it.
+
+    Parameters
+    ----------
+    positions, normals, directions : ndarray (V, 3)
+        The welded mesh's vertices, their crease-respecting normals
+        (render.surface.field_normals) and the field.
+    faces : ndarray (F, 3) of int
+    face_normals : ndarray (F, 3)
+        Unit normals of the faces.
+    symmetry : int
+        2 for a line field, 4 for a cross field.
+
+    Returns
+    -------
+    fdir : ndarray (F, 3)
+        The mean of the face's corners' lines (symmetry 2: doubled angles) or
+        crosses (4: quadrupled angles) in its plane, its own corners counting
+        (a corner whose normal is from a fan across a crease says next to nothing).
+    agree : ndarray (F,)
+        How much the corners agree on that axis (1: one line or cross, 0: crossed
+        lines or crosses at 45 degrees).
+    own : ndarray bool (F, 3)
+        Whether each corner is from the face's own side of any crease.
+    """
+    d = np.asarray(directions, dtype=np.float64)
+    e0 = positions[faces[:, 1]] - positions[faces[:, 0]]
+    t1 = e0 / np.maximum(np.linalg.norm(e0, axis=1, keepdims=True), 1e-30)
+    t2 = np.cross(face_normals, t1)
+    corner_d = d[faces]                                          # (F, 3, 3)
+    x = np.einsum("fki,fi->fk", corner_d, t1)
+    y = np.einsum("fki,fi->fk", corner_d, t2)
+    # A corner on a crease carries the field of the fan its normal is from: it
+    # says nothing about the faces on the crease's other side (a box's side faces
+    # took the top's direction along their top edge and bent into chevrons there).
+    own = _own_fan(normals, faces, face_normals)
+    power = (x + 1j * y) ** symmetry * np.where(own, 1.0, 1e-3)
+    mean = power.sum(axis=1)
+    phi = np.angle(mean) / symmetry
+    fdir = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
+    agree = np.abs(mean) / np.maximum(np.abs(power).sum(axis=1), 1e-30)
+    return fdir, agree, own
+
+
 def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.ndarray,
                  farea: np.ndarray, directions: np.ndarray, seeds: np.ndarray,
                  layers: np.ndarray, rng: np.random.Generator,
@@ -541,30 +588,13 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
 
     n_vert, n_face = len(pos), len(fcs)
     n_patches = len(seeds)
-    # The field per face: the mean of its corners' lines (symmetry 2: doubled
-    # angles) or crosses (4: quadrupled angles) in the face's frame (t1, t2).
+    fdir, agree, own_corner = face_field(pos, nrm, fcs, fnormal, directions, symmetry)
+    corner_weight = own_corner.astype(np.float64)
     d = np.asarray(directions, dtype=np.float64)
-    e0 = pos[fcs[:, 1]] - pos[fcs[:, 0]]
-    t1 = e0 / np.maximum(np.linalg.norm(e0, axis=1, keepdims=True), 1e-30)
-    t2 = np.cross(fnormal, t1)
-    corner_d = d[fcs]                                            # (F, 3, 3)
-    x = np.einsum("fki,fi->fk", corner_d, t1)
-    y = np.einsum("fki,fi->fk", corner_d, t2)
-    # A corner on a crease carries the field of the fan its normal is from: it
-    # says nothing about the faces on the crease's other side (a box's side faces
-    # took the top's direction along their top edge and bent into chevrons there).
-    facing = np.clip(np.einsum("fki,fi->fk", nrm[fcs], fnormal), 0.0, 1.0)
-    corner_weight = np.where(facing > _CREASE_COS, 1.0, 0.0)
-    power = (x + 1j * y) ** symmetry * np.maximum(corner_weight, 1e-3)
-    mean = power.sum(axis=1)
-    phi = np.angle(mean) / symmetry
-    fdir = np.cos(phi)[:, None] * t1 + np.sin(phi)[:, None] * t2
-    # How much the corners agree on that axis (1: one line or cross, 0: crossed
-    # lines or crosses at 45 degrees).  Where the field turns a right angle within
-    # one face the faces around the turn alternate between the two directions;
-    # trusting them fully bent every patch's chart into a zig-zag there (the wavy
-    # band below the goblet's rim).
-    agree = np.abs(mean) / np.maximum(np.abs(power).sum(axis=1), 1e-30)
+    # Where the field turns a right angle within one face the faces around the turn
+    # alternate between the two directions; trusting them fully bent every patch's
+    # chart into a zig-zag there (the wavy band below the goblet's rim): a face
+    # weighs its corners' agreement.
     # A face with one or two corners from its own fan rests on those alone, and weighs
     # their share: trusted fully, such faces (every face along a box's edges) turned
     # the charts over them, and the cross's flat faces swirled beside their edges
@@ -643,4 +673,4 @@ def _fit_patches(pos: np.ndarray, nrm: np.ndarray, fcs: np.ndarray, fnormal: np.
 
 
 __all__ = ["BLEND_WIDTH", "LAYERS", "MIN_PATCH_RADIUS", "PATCH_RADIUS", "LappedCoordinates",
-           "curve_stretch", "lapped_coordinates"]
+           "curve_stretch", "face_field", "lapped_coordinates"]

@@ -271,7 +271,7 @@ def chart_turn(smap: SurfaceMap, symmetry: int = 4
     turn : ndarray float64 (F,)
         Per face of ``smap.mesh``, the degrees between the u axis of the layer the
         previewer shows most of the face (its first drawn layer) and the face's
-        field (its corners' mean, as the patch fit takes it).
+        field as the patch fit takes it (:func:`.lapped.face_field`).
     trusted : ndarray bool (F,)
         Faces whose field is their own: every corner from the face's side of any
         crease, the corners agreeing (to 0.9) and the face not degenerate.  Elsewhere
@@ -279,7 +279,7 @@ def chart_turn(smap: SurfaceMap, symmetry: int = 4
     own : ndarray int (F,)
         How many of each face's corners are from its side of any crease (0..3).
     """
-    from .lapped import _own_fan
+    from .lapped import face_field
 
     data = smap.mesh
     pos, faces, nrm, _ = weld(data.positions, data.faces, data.normals)
@@ -289,21 +289,20 @@ def chart_turn(smap: SurfaceMap, symmetry: int = 4
     cross = np.cross(e1, e2)
     double_area = np.linalg.norm(cross, axis=1)
     normal = cross / np.maximum(double_area, 1e-30)[:, None]
-    t1 = e1 / np.maximum(np.linalg.norm(e1, axis=1), 1e-30)[:, None]
-    t2 = np.cross(normal, t1)
-    corner_dir = np.asarray(smap.directions, np.float64)[data.faces]
-    power = (np.einsum("fki,fi->fk", corner_dir, t1)
-             + 1j * np.einsum("fki,fi->fk", corner_dir, t2)) ** symmetry
-    field = power.sum(axis=1)
-    agree = np.abs(field) / np.maximum(np.abs(power).sum(axis=1), 1e-30)
+    # smap.directions is the welded field gathered back to the mesh's vertices.
+    field_dir = np.zeros((len(pos), 3))
+    field_dir[faces.reshape(-1)] = np.asarray(smap.directions, np.float64)[data.faces.reshape(-1)]
+    fdir, agree, own_corner = face_field(pos, nrm, faces, normal, field_dir, symmetry)
     _, order, _ = smap.drawn_layers()
     uv = np.asarray(smap.uv, np.float64)[np.arange(len(faces)), :, order[:, 0], 0]
     grad_u = ((uv[:, 1] - uv[:, 0])[:, None] * np.cross(e2, normal)
               + (uv[:, 2] - uv[:, 0])[:, None] * np.cross(normal, e1)) \
         / np.maximum(double_area, 1e-30)[:, None]
-    chart = (np.einsum("fi,fi->f", grad_u, t1) + 1j * np.einsum("fi,fi->f", grad_u, t2)) ** symmetry
-    turn = np.degrees(np.abs(np.angle(chart * np.conj(field)))) / symmetry
-    own = _own_fan(nrm, faces, normal).sum(axis=1)
+    across = np.cross(normal, fdir)
+    angle = np.arctan2(np.einsum("fi,fi->f", grad_u, across), np.einsum("fi,fi->f", grad_u, fdir))
+    period = 2.0 * np.pi / symmetry
+    turn = np.degrees(np.abs((angle + 0.5 * period) % period - 0.5 * period))
+    own = own_corner.sum(axis=1)
     trusted = (own == 3) & (agree > 0.9) & (double_area > 1e-12)
     return turn, trusted, own
 
