@@ -117,9 +117,9 @@ void surfaceGradients(vec2 dx_true, vec2 dy_true, out vec2 dx, out vec2 dy) {
 // bilinear fetches (the middle two texels of each row and column read by one
 // fetch between them); the four corner fetches, whose weights are at most 0.012,
 // are dropped and the rest renormalised: five fetches.  Each fetch is the
-// hardware's own (textureGrad at the layer's derivatives: level, trilinear and
-// anisotropic filtering as without this), placed on the texel grid of the level
-// the filter reads (the finer of two where it blends levels).
+// hardware's own (with anisotropic filtering, textureGrad at the layer's
+// derivatives; else at the level surfaceSharpTaps picks), placed on the texel
+// grid of the level the filter reads (the finer of two where it blends levels).
 uniform float u_tam_max_level;  // the pack's coarsest level
 
 struct SurfaceTaps {
@@ -129,6 +129,7 @@ struct SurfaceTaps {
     vec2 w0;  // their weights per axis
     vec2 w1;
     vec2 w2;
+    float lod;  // the level of detail the fetches take (SURFACE_ANISOTROPIC 0)
 };
 
 // The taps for uv on a level `size` texels wide.
@@ -146,29 +147,64 @@ SurfaceTaps surfaceTaps(vec2 uv, vec2 size) {
     t.p0 = (t1 - 1.0) / size;
     t.p1 = (t1 + w2 / t.w1) / size;
     t.p2 = (t1 + 2.0) / size;
+    t.lod = 0.0;
     return t;
 }
 
-// The size of the level whose texel grid the taps follow: GL's level of detail
-// for the derivatives (anisotropic: the footprint's shorter axis, at most 16x as
-// draw.py surface_anisotropy asks), its nearest level (SURFACE_QUALITY 0: the
-// nearest-mipmap filter) or the finer of the two the trilinear filter blends.
-vec2 surfaceTapSize(vec2 size0, vec2 dx, vec2 dy) {
+#ifndef SURFACE_LEVEL_BLEND
+#define SURFACE_LEVEL_BLEND 0.25  // half the share of an octave over which two levels blend
+#endif
+
+// The taps for uv at the derivatives, on the texel grid of the level the fetches
+// read: the finer of the two they blend.
+//
+// SURFACE_ANISOTROPIC: GL's level of detail for the derivatives (the footprint's
+// shorter axis, at most 16x as draw.py surface_anisotropy asks), the fetches
+// textureGrad's own.
+//
+// Otherwise the fetches take an explicit level that blends two levels across the
+// middle half of each octave only (SURFACE_LEVEL_BLEND) and reads one level
+// elsewhere.  The pack's levels hold the same tone, the finer with more strokes
+// at the one width; trilinear filtering fades the strokes the coarser level lacks
+// through every shade of grey over the whole octave, so wherever the surface is
+// seen at a slant it was covered with ghosted strokes, grey and beaded, that break
+// into specks (the goblet's foot and lower bowl; in the window below the bowl's
+// middle the mean stroke piece was 0.45 of screen hatching's, 0.58 blending over
+// the middle half).  Tone is the same at every blend, and the narrower handover
+// did not add to the strokes' swimming in motion (benchmarks/bench_surface.py).
+// With the nearest-mipmap filter (SURFACE_QUALITY 0) that level rounds as GL's
+// own would.
+SurfaceTaps surfaceSharpTaps(vec2 uv, vec2 size0, vec2 dx, vec2 dy) {
     float a = length(dx * size0);
     float b = length(dy * size0);
 #if SURFACE_ANISOTROPIC
-    float rho = max(min(a, b), max(a, b) / 16.0);
-#else
-    float rho = max(a, b);
-#endif
-    float lod = log2(max(rho, 1e-8));
+    float lod = log2(max(max(min(a, b), max(a, b) / 16.0), 1e-8));
 #if SURFACE_QUALITY
     float level = clamp(floor(lod), 0.0, u_tam_max_level);
 #else
     float level = clamp(floor(lod + 0.5), 0.0, u_tam_max_level);
 #endif
-    return max(floor(size0 / exp2(level)), vec2(1.0));
+    return surfaceTaps(uv, max(floor(size0 / exp2(level)), vec2(1.0)));
+#else
+    float lod = clamp(log2(max(max(a, b), 1e-8)), 0.0, u_tam_max_level);
+    float base = floor(lod);
+    lod = base + smoothstep(0.5 - SURFACE_LEVEL_BLEND, 0.5 + SURFACE_LEVEL_BLEND, lod - base);
+#if SURFACE_QUALITY
+    float level = floor(lod);
+#else
+    float level = floor(lod + 0.5);
+#endif
+    SurfaceTaps t = surfaceTaps(uv, max(floor(size0 / exp2(level)), vec2(1.0)));
+    t.lod = lod;
+    return t;
+#endif
 }
+
+#if SURFACE_ANISOTROPIC
+#define SURFACE_SHARP_FETCH(tex, p, t, dx, dy) textureGrad(tex, p, dx, dy)
+#else
+#define SURFACE_SHARP_FETCH(tex, p, t, dx, dy) textureLod(tex, p, t.lod)
+#endif
 
 // The five weights' sum (the dropped corners' weight renormalised away).
 float surfaceTapsTotal(SurfaceTaps t) {
@@ -181,12 +217,12 @@ float surfaceTapsTotal(SurfaceTaps t) {
 // span that starts earlier or ends later than any stroke's there (a stroke turning
 // on at the faintest tone), so they stay within the span the taps read.
 vec4 surfaceSharpLayer(sampler2DArray tex, float layer, vec2 uv, vec2 dx, vec2 dy) {
-    SurfaceTaps t = surfaceTaps(uv, surfaceTapSize(vec2(textureSize(tex, 0).xy), dx, dy));
-    vec4 a = textureGrad(tex, vec3(t.p1.x, t.p0.y, layer), dx, dy);
-    vec4 b = textureGrad(tex, vec3(t.p0.x, t.p1.y, layer), dx, dy);
-    vec4 c = textureGrad(tex, vec3(t.p1, layer), dx, dy);
-    vec4 d = textureGrad(tex, vec3(t.p2.x, t.p1.y, layer), dx, dy);
-    vec4 e = textureGrad(tex, vec3(t.p1.x, t.p2.y, layer), dx, dy);
+    SurfaceTaps t = surfaceSharpTaps(uv, vec2(textureSize(tex, 0).xy), dx, dy);
+    vec4 a = SURFACE_SHARP_FETCH(tex, vec3(t.p1.x, t.p0.y, layer), t, dx, dy);
+    vec4 b = SURFACE_SHARP_FETCH(tex, vec3(t.p0.x, t.p1.y, layer), t, dx, dy);
+    vec4 c = SURFACE_SHARP_FETCH(tex, vec3(t.p1, layer), t, dx, dy);
+    vec4 d = SURFACE_SHARP_FETCH(tex, vec3(t.p2.x, t.p1.y, layer), t, dx, dy);
+    vec4 e = SURFACE_SHARP_FETCH(tex, vec3(t.p1.x, t.p2.y, layer), t, dx, dy);
     vec4 sum = (a * (t.w1.x * t.w0.y) + b * (t.w0.x * t.w1.y) + c * (t.w1.x * t.w1.y)
                 + d * (t.w2.x * t.w1.y) + e * (t.w1.x * t.w2.y)) / surfaceTapsTotal(t);
     vec4 lo = vec4(0.0, 0.0, min(min(min(a.ba, b.ba), min(c.ba, d.ba)), e.ba));
@@ -197,11 +233,11 @@ vec4 surfaceSharpLayer(sampler2DArray tex, float layer, vec2 uv, vec2 dx, vec2 d
 // The same for a 2D texture (a blend tone texture: three tones, RGB), unclamped:
 // its tones are summed first (surfaceTamSampleAt).
 vec3 surfaceSharp2D(sampler2D tex, SurfaceTaps t, vec2 dx, vec2 dy) {
-    vec4 sum = textureGrad(tex, vec2(t.p1.x, t.p0.y), dx, dy) * (t.w1.x * t.w0.y)
-             + textureGrad(tex, vec2(t.p0.x, t.p1.y), dx, dy) * (t.w0.x * t.w1.y)
-             + textureGrad(tex, t.p1, dx, dy) * (t.w1.x * t.w1.y)
-             + textureGrad(tex, vec2(t.p2.x, t.p1.y), dx, dy) * (t.w2.x * t.w1.y)
-             + textureGrad(tex, vec2(t.p1.x, t.p2.y), dx, dy) * (t.w1.x * t.w2.y);
+    vec4 sum = SURFACE_SHARP_FETCH(tex, vec2(t.p1.x, t.p0.y), t, dx, dy) * (t.w1.x * t.w0.y)
+             + SURFACE_SHARP_FETCH(tex, vec2(t.p0.x, t.p1.y), t, dx, dy) * (t.w0.x * t.w1.y)
+             + SURFACE_SHARP_FETCH(tex, t.p1, t, dx, dy) * (t.w1.x * t.w1.y)
+             + SURFACE_SHARP_FETCH(tex, vec2(t.p2.x, t.p1.y), t, dx, dy) * (t.w2.x * t.w1.y)
+             + SURFACE_SHARP_FETCH(tex, vec2(t.p1.x, t.p2.y), t, dx, dy) * (t.w1.x * t.w2.y);
     return sum.rgb / surfaceTapsTotal(t);
 }
 #endif
@@ -236,7 +272,7 @@ float surfaceTamSampleAt(sampler2D tam[TAM_TEXTURES], vec3 w[TAM_TEXTURES], vec2
 #define SURFACE_TAM(k) texture(tam[k], uv, bias).rgb
 #elif SURFACE_SHARP
     // Every tone texture has the pack's tile size.
-    SurfaceTaps t = surfaceTaps(uv, surfaceTapSize(vec2(textureSize(tam[0], 0)), dx, dy));
+    SurfaceTaps t = surfaceSharpTaps(uv, vec2(textureSize(tam[0], 0)), dx, dy);
 #define SURFACE_TAM(k) surfaceSharp2D(tam[k], t, dx, dy)
 #else
 #define SURFACE_TAM(k) textureGrad(tam[k], uv, dx, dy).rgb

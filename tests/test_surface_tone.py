@@ -93,6 +93,35 @@ def test_quality_keeps_the_grain_and_width_of_the_packs_strokes(quad_scene):
         assert std_speed < 0.92 * std and dark_speed < 0.85 * dark, (k, figures)
 
 
+def test_a_surface_between_two_levels_shows_strokes_not_their_ghosts(quad_scene):
+    """Seen at 1.74 pixels a texel (level of detail 0.8), trilinear filtering showed
+    the ink pack's level 0 at a fifth of its weight over level 1: the strokes level 1
+    lacks stood as grey ghosts over the quad (36 % of its pixels faint, darkness
+    0.08 to 0.45, against 21 % at level 0 or 1 alone).  Blending two levels over the
+    middle half of each octave only shows level 1 there, at the pack's tone."""
+    from tamgen.tone_map import measured_tones
+
+    quad_scene.set_pack("ink")
+    quad_scene.tone = "threshold"
+    quad_scene.sketch.surface_quality = "quality"
+    wanted = float(measured_tones(quad_scene.pack)[1])
+    darkest = float(measured_tones(quad_scene.pack)[-1])
+    quad_scene.light = (0.0, math.degrees(math.acos(1.0 - wanted / darkest)))
+    faint = {}
+    try:
+        for zoom in (0.5, 1.0 / 1.74):
+            quad_scene.zoom = zoom
+            img = quad_scene.render()
+            h, w = img.shape[:2]
+            # 200 px inside the quad (343 px wide at zoom 0.5).
+            dark = 1.0 - img[h // 2 - 100:h // 2 + 100, w // 2 - 100:w // 2 + 100, 0] / 255.0
+            assert abs(dark.mean() - wanted) < 0.03, (zoom, dark.mean(), wanted)
+            faint[zoom] = float(((dark > 0.08) & (dark < 0.45)).mean())
+    finally:
+        quad_scene.zoom = 1.0
+    assert faint[1.0 / 1.74] < 1.2 * faint[0.5], faint
+
+
 def test_the_quality_setting_resolves_by_renderer_and_is_checked():
     from tamgen.render.surface.draw import resolve_quality, software_renderer, surface_anisotropy
 

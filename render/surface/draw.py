@@ -48,16 +48,17 @@ def software_renderer(ctx: Any) -> bool:
 def resolve_quality(quality: str, ctx: Any, interactive: bool = False) -> str:
     """``auto``: ``quality``, except ``speed`` for interactive frames on a software rasteriser.
 
-    ``quality`` filters trilinearly over the pack's levels, anisotropically (16x)
-    where the GPU offers it, reconstructs each level's texels with a cubic (five
-    fetches where one is bilinear: strokes keep their width and their grain,
-    shaders/surface_sampling.glsl SURFACE_SHARP), and blends a face's patch layers
-    across a 1.5 px handover.  ``speed`` samples the nearest level bilinearly and
-    reads, per pixel, one layer: one texture fetch of four texels per pixel.  On a
-    GPU both cost next to nothing.  On llvmpipe a ``quality`` frame of the goblet
-    costs about twice a ``speed`` one (``benchmarks/bench_render.py``): nothing
-    beside a still image's process, too much for a window that turns the model
-    (``interactive``: ``tamgen view``), where ``auto`` takes ``speed``.
+    ``quality`` filters anisotropically (16x) where the GPU offers it, else blends two
+    of the pack's levels over the middle half of each octave only
+    (shaders/surface_sampling.glsl surfaceSharpTaps), reconstructs each level's texels
+    with a cubic (five fetches where one is bilinear: strokes keep their width and their
+    grain, shaders/surface_sampling.glsl SURFACE_SHARP), and blends a face's patch
+    layers across a 1.5 px handover.  ``speed`` samples the nearest level bilinearly and
+    reads, per pixel, one layer: one texture fetch of four texels per pixel.  On a GPU
+    both cost next to nothing.  On llvmpipe a ``quality`` frame of the goblet costs about
+    twice a ``speed`` one (``benchmarks/bench_render.py``): nothing beside a still
+    image's process, too much for a window that turns the model (``interactive``:
+    ``tamgen view``), where ``auto`` takes ``speed``.
     """
     if quality not in SURFACE_QUALITIES:
         raise ValueError(f"surface quality {quality!r}: choose {', '.join(SURFACE_QUALITIES)}")
