@@ -12,6 +12,7 @@
 #include "lighting.glsl"
 // Included here, outside the #if: #include expands every file once, textually.
 #include "tone_map.glsl"
+#include "tam_levels.glsl"
 #if TONE_THRESHOLD
 #include "tam_threshold.glsl"
 #else

@@ -151,9 +151,7 @@ SurfaceTaps surfaceTaps(vec2 uv, vec2 size) {
     return t;
 }
 
-#ifndef SURFACE_LEVEL_BLEND
-#define SURFACE_LEVEL_BLEND 0.25  // half the share of an octave over which two levels blend
-#endif
+#include "tam_levels.glsl"
 
 // The taps for uv at the derivatives, on the texel grid of the level the fetches
 // read: the finer of the two they blend.
@@ -162,18 +160,12 @@ SurfaceTaps surfaceTaps(vec2 uv, vec2 size) {
 // shorter axis, at most 16x as draw.py surface_anisotropy asks), the fetches
 // textureGrad's own.
 //
-// Otherwise the fetches take an explicit level that blends two levels across the
-// middle half of each octave only (SURFACE_LEVEL_BLEND) and reads one level
-// elsewhere.  The pack's levels hold the same tone, the finer with more strokes
-// at the one width; trilinear filtering fades the strokes the coarser level lacks
-// through every shade of grey over the whole octave, so wherever the surface is
-// seen at a slant it was covered with ghosted strokes, grey and beaded, that break
-// into specks (the goblet's foot and lower bowl; in the window below the bowl's
-// middle the mean stroke piece was 0.45 of screen hatching's, 0.58 blending over
-// the middle half).  Tone is the same at every blend, and the narrower handover
-// did not add to the strokes' swimming in motion (benchmarks/bench_surface.py).
-// With the nearest-mipmap filter (SURFACE_QUALITY 0) that level rounds as GL's
-// own would.
+// Otherwise the fetches take an explicit level that blends two levels over the
+// middle half of each octave only (tam_levels.glsl) and reads one level elsewhere:
+// trilinear filtering covered every surface seen at a slant with ghosted strokes
+// (the goblet's foot and lower bowl; in the window below the bowl's middle the mean
+// stroke piece was 0.45 of screen hatching's, 0.58 so).  With the nearest-mipmap
+// filter (SURFACE_QUALITY 0) that level rounds as GL's own would.
 SurfaceTaps surfaceSharpTaps(vec2 uv, vec2 size0, vec2 dx, vec2 dy) {
     float a = length(dx * size0);
     float b = length(dy * size0);
@@ -186,9 +178,7 @@ SurfaceTaps surfaceSharpTaps(vec2 uv, vec2 size0, vec2 dx, vec2 dy) {
 #endif
     return surfaceTaps(uv, max(floor(size0 / exp2(level)), vec2(1.0)));
 #else
-    float lod = clamp(log2(max(max(a, b), 1e-8)), 0.0, u_tam_max_level);
-    float base = floor(lod);
-    lod = base + smoothstep(0.5 - SURFACE_LEVEL_BLEND, 0.5 + SURFACE_LEVEL_BLEND, lod - base);
+    float lod = tamLevelBlend(clamp(log2(max(max(a, b), 1e-8)), 0.0, u_tam_max_level));
 #if SURFACE_QUALITY
     float level = floor(lod);
 #else

@@ -137,16 +137,28 @@ float tamSampleToneGrad(Texture2DArray layers, SamplerState s, float tone, float
     return tamToneTexel(layers.SampleGrad(s, float3(uv, lf.x), dx, dy), lf.y, fwidth(tone));
 }
 
+// The level of detail a fetch takes for the filter's `lod` (>= 0): two of the pack's
+// levels blend over the middle half of each octave only, one is read elsewhere
+// (as shaders/tam_levels.glsl: blended over the whole octave, the strokes the
+// coarser level lacks fade through grey and read as ghosted strokes).
+#ifndef TAM_LEVEL_BLEND
+#define TAM_LEVEL_BLEND 0.25
+#endif
+float tamLevelBlend(float lod) {
+    float base = floor(lod);
+    return base + smoothstep(0.5 - TAM_LEVEL_BLEND, 0.5 + TAM_LEVEL_BLEND, lod - base);
+}
+
 // The switch evaluated per level, the two levels then blended (where strokes are
 // drawn smaller than the pack's finest level): the level of detail from dx, dy as
-// the trilinear filter picks it, over the pack's levels 0..maxLevel.
+// the filter picks it, over the pack's levels 0..maxLevel, blended by tamLevelBlend.
 float tamSampleToneFiltered(Texture2DArray layers, SamplerState s, float tone, float2 uv,
                             float2 dx, float2 dy, float maxLevel) {
     uint w, h, n, levels;
     layers.GetDimensions(0, w, h, n, levels);
     float2 size = float2(w, h);
     float rho = max(length(dx * size), length(dy * size));
-    float lod = clamp(log2(max(rho, 1e-8)), 0.0, maxLevel);
+    float lod = tamLevelBlend(clamp(log2(max(rho, 1e-8)), 0.0, maxLevel));
     float lo = floor(lod);
     float2 lf = tamToneLayer(tone);
     float soft = fwidth(tone);

@@ -27,6 +27,7 @@
 #define TAM_TONES 6
 #endif
 #include "tone_map.glsl"
+#include "tam_levels.glsl"
 
 // (layer, fraction): the interval a tone index in [-1, TAM_TONES-1] falls in and
 // how far into it; a tone of the pack is the end of its own interval.
@@ -72,13 +73,14 @@ float tamSampleToneTexel(sampler2DArray layers, float tone, vec2 uv) {
 }
 
 // The switch evaluated per level, the two levels then blended: the level of
-// detail from the derivatives of uv (pass dFdx(uv), dFdy(uv)), as GL's trilinear
-// filter picks it, over the pack's levels 0..maxLevel.
+// detail from the derivatives of uv (pass dFdx(uv), dFdy(uv)), as GL's filter
+// picks it, over the pack's levels 0..maxLevel, the two levels blended over the
+// middle of each octave only (tam_levels.glsl).
 float tamSampleToneFiltered(sampler2DArray layers, float tone, vec2 uv,
                             vec2 duvdx, vec2 duvdy, float maxLevel) {
     vec2 size = vec2(textureSize(layers, 0).xy);
     float rho = max(length(duvdx * size), length(duvdy * size));
-    float lod = clamp(log2(max(rho, 1e-8)), 0.0, maxLevel);
+    float lod = tamLevelBlend(clamp(log2(max(rho, 1e-8)), 0.0, maxLevel));
     float lo = floor(lod);
     vec2 lf = tamToneLayer(tone);
     float soft = fwidth(tone);

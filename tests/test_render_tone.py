@@ -419,3 +419,28 @@ def test_threshold_tone_holds_between_levels_and_magnified(stroke_scale):
         lum = lit(scene, intensity)[16:-16, 16:-16].astype(np.float64).mean(axis=2) / 255.0
         assert abs((1.0 - lum.mean()) - (1.0 - intensity) * darkest) <= 0.03, intensity
     scene.release()
+
+
+def test_hatching_drawn_smaller_than_the_pack_shows_strokes_not_their_ghosts():
+    """Screen UVs at 0.575 pixels a texel (level of detail 0.8) read the ink pack's
+    levels 0 and 1 in a filtered threshold fetch, blended over the whole octave: the
+    strokes level 1 lacks stood as faint grey ghosts between its strokes (38 % of the
+    pixels faint, darkness 0.08 to 0.45, against 13 % with level 1 at 0.5 pixels a
+    texel).  Blending over the middle half of each octave only shows level 1 there
+    (23 %: its texels magnified 1.15 times by the bilinear fetch), at the same tone
+    (shaders/tam_levels.glsl)."""
+    from tamgen.tone_map import measured_tones
+
+    pack = load_bundled("ink")
+    scene = quad_scene(pack, "threshold")
+    wanted = float(measured_tones(pack)[1])
+    intensity = 1.0 - wanted / darkest_tone(pack)
+    faint = {}
+    for scale in (0.5, 0.575):
+        scene.sketch.stroke_scale = scale
+        dark = 1.0 - lit(scene, intensity).astype(np.float64).mean(axis=2) / 255.0
+        middle = dark[FRAME // 2 - 100:FRAME // 2 + 100, FRAME // 2 - 100:FRAME // 2 + 100]
+        assert abs(middle.mean() - wanted) < 0.03, (scale, middle.mean(), wanted)
+        faint[scale] = float(((middle > 0.08) & (middle < 0.45)).mean())
+    scene.release()
+    assert faint[0.575] < 2.0 * faint[0.5], faint
