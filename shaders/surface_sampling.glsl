@@ -50,7 +50,8 @@
 // face-on quad at 0.18 for a wanted 0.24, its strokes broken into speckle).
 //
 // Include in the fragment stage of a program compiled with SURFACE_UV, after
-// the tone sampling (tam_threshold.glsl or tam_sampling.glsl).
+// the tone sampling (tam_threshold.glsl or tam_sampling.glsl) and tam_levels.glsl,
+// both included outside any #if (an include expands once, where it first stands).
 
 #ifndef SURFACE_QUALITY
 #define SURFACE_QUALITY 1  // 1: layers blended across a narrow handover; 0: the nearest layer
@@ -150,8 +151,6 @@ SurfaceTaps surfaceTaps(vec2 uv, vec2 size) {
     t.lod = 0.0;
     return t;
 }
-
-#include "tam_levels.glsl"
 
 // The taps for uv at the derivatives, on the texel grid of the level the fetches
 // read: the finer of the two they blend.
