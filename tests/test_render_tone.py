@@ -443,4 +443,5 @@ def test_hatching_drawn_smaller_than_the_pack_shows_strokes_not_their_ghosts():
         assert abs(middle.mean() - wanted) < 0.03, (scale, middle.mean(), wanted)
         faint[scale] = float(((middle > 0.08) & (middle < 0.45)).mean())
     scene.release()
-    assert faint[0.575] < 2.0 * faint[0.5], faint
+    # Midway between the two fetches (23 % and 38 % against 13 %).
+    assert faint[0.575] < 2.3 * faint[0.5], faint
