@@ -499,12 +499,12 @@ def grazing_row(scene, pack: str) -> dict:
 
 def charts_row(model: str) -> dict:
     """How far the patches' charts turn off the field on a model's own-field faces."""
+    from tamgen.render.surface.direction_field import face_geometry
     from tamgen.render.surface.mapping import chart_turn, surface_map
 
     smap = surface_map(model)
     turn, trusted, _ = chart_turn(smap)
-    p = smap.mesh.positions[smap.mesh.faces].astype(np.float64)
-    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    _, area = face_geometry(smap.mesh.positions.astype(np.float64), smap.mesh.faces)
     w, t = area[trusted], turn[trusted]
     order = np.argsort(t)
     p99 = float(t[order][np.searchsorted(np.cumsum(w[order]) / w.sum(), 0.99)])

@@ -191,12 +191,12 @@ def test_charts_follow_the_field_beside_creases():
     far seed, a quarter turn away, and turned up to 36 degrees off the field, bending
     the wall's strokes below the rim into kinks.
     """
+    from tamgen.render.surface.direction_field import face_geometry
     from tamgen.render.surface.mapping import chart_turn, surface_map
 
     smap = surface_map("cross", use_cache=False)
     turn, trusted, _ = chart_turn(smap)
-    p = smap.mesh.positions[smap.mesh.faces].astype(np.float64)
-    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    _, area = face_geometry(smap.mesh.positions.astype(np.float64), smap.mesh.faces)
     assert trusted.mean() > 0.5
     off = area[trusted & (turn > 10.0)].sum() / area[trusted].sum()
     assert off < 0.1, off

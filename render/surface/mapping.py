@@ -21,7 +21,7 @@ from .. import camera
 from ..mesh.data import MeshData
 from ..mesh.meshes import resolve_mesh
 from ..mesh.refine import refine
-from .direction_field import direction_field, edge_list, parse_direction
+from .direction_field import direction_field, edge_list, face_geometry, parse_direction
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 
 # Bump when the field or the patches change, so cached entries are recomputed.
@@ -286,9 +286,7 @@ def chart_turn(smap: SurfaceMap, symmetry: int = 4
     nrm = field_normals(faces, crease_normals(data), nrm)
     p = pos[faces].astype(np.float64)
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    cross = np.cross(e1, e2)
-    double_area = np.linalg.norm(cross, axis=1)
-    normal = cross / np.maximum(double_area, 1e-30)[:, None]
+    normal, area = face_geometry(np.asarray(pos, np.float64), faces)
     # smap.directions is the welded field gathered back to the mesh's vertices.
     field_dir = np.zeros((len(pos), 3))
     field_dir[faces.reshape(-1)] = np.asarray(smap.directions, np.float64)[data.faces.reshape(-1)]
@@ -297,13 +295,13 @@ def chart_turn(smap: SurfaceMap, symmetry: int = 4
     uv = np.asarray(smap.uv, np.float64)[np.arange(len(faces)), :, order[:, 0], 0]
     grad_u = ((uv[:, 1] - uv[:, 0])[:, None] * np.cross(e2, normal)
               + (uv[:, 2] - uv[:, 0])[:, None] * np.cross(normal, e1)) \
-        / np.maximum(double_area, 1e-30)[:, None]
+        / np.maximum(2.0 * area, 1e-30)[:, None]
     across = np.cross(normal, fdir)
     angle = np.arctan2(np.einsum("fi,fi->f", grad_u, across), np.einsum("fi,fi->f", grad_u, fdir))
     period = 2.0 * np.pi / symmetry
     turn = np.degrees(np.abs((angle + 0.5 * period) % period - 0.5 * period))
     own = own_corner.sum(axis=1)
-    trusted = (own == 3) & (agree > 0.9) & (double_area > 1e-12)
+    trusted = (own == 3) & (agree > 0.9) & (area > 0.5e-12)
     return turn, trusted, own
 
 
