@@ -144,6 +144,30 @@ def test_a_disc_facing_up_is_hatched_in_rings_or_spokes_not_quadrants():
     assert max(ring, spokes) > 0.9, (ring, spokes)
 
 
+def test_the_vw_running_boards_are_hatched_along_their_length():
+    """Each running board's top is a flat strip facing up.  The combing takes the radial
+    direction from each facing area's centre there, which vanishes at the centre
+    vertex; that one vertex kept the other arm, a patch seeded on it took the arm, and
+    the middle of a board was hatched across, a quarter turn from the rest.  Every
+    face of both boards now runs within 15 degrees of the board's length."""
+    from tamgen.render.surface.mapping import surface_map
+
+    smap = surface_map("vw", use_cache=False)
+    mesh = smap.mesh
+    p = mesh.positions[mesh.faces].astype(float)
+    centre = p.mean(axis=1)
+    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    board = ((normal[:, 1] > 0.98) & (np.abs(centre[:, 1] + 0.196) < 0.01)
+             & (np.abs(centre[:, 0]) < 0.3))
+    for side in (-1.0, 1.0):
+        faces = np.flatnonzero(board & (side * centre[:, 2] > 0.15))
+        assert len(faces) > 30
+        theta = _stroke_angles(smap, faces, [0, 2])
+        off = np.degrees(np.abs((theta + 0.5 * np.pi) % np.pi - 0.5 * np.pi))  # 0: along x
+        assert off.max() < 15.0, (side, np.sort(off)[-5:].round(1))
+
+
 def _flat_face_angles(smap, axis: int, sign: float) -> np.ndarray:
     """Stroke angles (radians) on the faces of ``smap`` whose normal is +-``axis``, in
     the plane's other two axes, of each face's nearest layer."""

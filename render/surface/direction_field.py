@@ -67,6 +67,9 @@ _NOISE_FLOOR = 0.05       # curvature noise floor (unit-sphere units: a unit sph
 _SMOOTH_LENGTH = 0.1      # how far reliable directions are averaged (model units)
 _FILL_LENGTH = 0.15       # how far they reach into unreliable regions before the default
 _RELIABLE = 0.5           # reliability above which a vertex counts as estimated
+# Rounds of turning the combing's islands (_fold_islands): each turns the islands
+# with no island beside them; a second takes those that waited.
+_ISLAND_ROUNDS = 3
 _FACING = 0.25            # sin^2 of the normal's angle to the default below which
                           # the combing takes a horizontal arm (30 degrees)
 
@@ -318,7 +321,7 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     cross = np.where((strength > 1e-9)[:, None], cross, fallback)
     # Comb the cross into the strokes' line (see comb_cross): the patches start
     # from it at their seeds and avoid crossing its switches.
-    lines = comb_cross(cross, nrm, pos, t1, t2, d, data_w, edges)
+    lines = comb_cross(cross, nrm, pos, t1, t2, d, data_w, edges, areas)
     return DirectionField(lines.astype(np.float32), reliability.astype(np.float32),
                           np.nan_to_num(kmax).astype(np.float32), True, symmetry=4)
 
@@ -432,7 +435,7 @@ def cross_angle(tensors: np.ndarray, t1: np.ndarray, t2: np.ndarray
 
 def comb_cross(cross: np.ndarray, normals: np.ndarray, positions: np.ndarray,
                t1: np.ndarray, t2: np.ndarray, curvature_dir: np.ndarray,
-               weight: np.ndarray, edges: np.ndarray) -> np.ndarray:
+               weight: np.ndarray, edges: np.ndarray, areas: np.ndarray) -> np.ndarray:
     """One arm of the cross per vertex: the line the strokes take (a global combing).
 
     A cross field has no preferred arm; the strokes need one.  First every
@@ -465,6 +468,9 @@ def comb_cross(cross: np.ndarray, normals: np.ndarray, positions: np.ndarray,
     weight : ndarray (V,)
         How much each vertex's curvature counts (area times reliability).
     edges : ndarray (E, 2)
+    areas : ndarray (V,)
+        Each vertex's share of the surface: regions smaller than the field's own
+        scale then take their neighbours' arm (:func:`_fold_islands`).
     """
     import scipy.sparse as sp
     from scipy.sparse.csgraph import connected_components
@@ -488,7 +494,51 @@ def comb_cross(cross: np.ndarray, normals: np.ndarray, positions: np.ndarray,
     vote = weight * (np.einsum("ij,ij->i", lines, curvature_dir) ** 2
                      - np.einsum("ij,ij->i", other, curvature_dir) ** 2)
     turn = np.bincount(region, weights=vote) < 0.0
-    return np.where(turn[region][:, None], other, lines)
+    lines = np.where(turn[region][:, None], other, lines)
+    return _fold_islands(lines, normals, areas, i, j)
+
+
+def _fold_islands(lines: np.ndarray, normals: np.ndarray, areas: np.ndarray, i: np.ndarray,
+                  j: np.ndarray) -> np.ndarray:
+    """Turn to their other arm the combed regions smaller than the field's own scale.
+
+    A region of a vertex or two, ringed by switches, is no hatching direction of its
+    own but a vertex the combing could not decide: the centre of a polar combing
+    (:func:`_comb_facing_polar`: the radial direction vanishes there), or a cross
+    that lies exactly between the default's arms.  A patch seeded on it takes its
+    arm, so one such vertex in the middle of the vw's running board turned a whole
+    patch of the flat board a quarter turn.  A region whose area is below a disc of
+    radius :data:`_SMOOTH_LENGTH` (how far the field is averaged: anything smaller is
+    below its resolution) and whose every neighbouring region is larger turns: its
+    switches all go, and none is added (every edge leaving a region is a switch).
+    Islands beside islands (a rough terrain's) are left as they are, so that two
+    neighbours never turn at once and swap their switch.
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(lines)
+    least = np.pi * _SMOOTH_LENGTH**2
+    for _ in range(_ISLAND_ROUNDS):
+        other = np.cross(normals, lines)
+        same = _same_arm(lines, other, i, j)
+        if same.all():
+            break
+        graph = sp.coo_matrix((np.ones(int(same.sum())), (i[same], j[same])), shape=(n, n))
+        count, region = connected_components(graph, directed=False)
+        small = np.bincount(region, weights=areas, minlength=count) < least
+        ri, rj = region[i[~same]], region[j[~same]]
+        # A small region beside another small one waits.
+        waits = np.zeros(count, bool)
+        np.logical_or.at(waits, ri, small[rj])
+        np.logical_or.at(waits, rj, small[ri])
+        bordered = np.zeros(count, bool)
+        bordered[ri] = bordered[rj] = True
+        fold = small & bordered & ~waits
+        if not fold.any():
+            break
+        lines = np.where(fold[region][:, None], other, lines)
+    return lines
 
 
 def _same_arm(lines: np.ndarray, other: np.ndarray, i: np.ndarray, j: np.ndarray

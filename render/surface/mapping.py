@@ -25,7 +25,7 @@ from .direction_field import direction_field, edge_list, face_geometry, parse_di
 from .lapped import BLEND_WIDTH, LAYERS, PATCH_RADIUS, lapped_coordinates
 
 # Bump when the field or the patches change, so cached entries are recomputed.
-SURFACE_VERSION = "21"
+SURFACE_VERSION = "22"
 # Longest edge the patches work on; longer ones are split (render/mesh/refine.py).
 # 0.4 / 3 (the patch radius this was tuned at; patches are larger on flat parts
 # and 0.1 on curved ones): a face still meets at most the three patches it
