@@ -122,6 +122,9 @@ void surfaceGradients(vec2 dx_true, vec2 dy_true, out vec2 dx, out vec2 dy) {
 // derivatives; else at the level surfaceSharpTaps picks), placed on the texel
 // grid of the level the filter reads (the finer of two where it blends levels).
 uniform float u_tam_max_level;  // the pack's coarsest level
+#if SURFACE_ANISOTROPIC
+uniform float u_anisotropy;     // the textures' anisotropic filtering (GL_TEXTURE_MAX_ANISOTROPY)
+#endif
 
 struct SurfaceTaps {
     vec2 p0;  // fetch positions (tiles) per axis: the texel before,
@@ -131,6 +134,10 @@ struct SurfaceTaps {
     vec2 w1;
     vec2 w2;
     float lod;  // the level of detail the fetches take (SURFACE_ANISOTROPIC 0)
+#if SURFACE_ANISOTROPIC
+    vec2 dx;    // the derivatives the fetches take (tiles per pixel, SURFACE_ANISOTROPIC)
+    vec2 dy;
+#endif
 };
 
 // The taps for uv on a level `size` texels wide.
@@ -155,9 +162,9 @@ SurfaceTaps surfaceTaps(vec2 uv, vec2 size) {
 // The taps for uv at the derivatives, on the texel grid of the level the fetches
 // read: the finer of the two they blend.
 //
-// SURFACE_ANISOTROPIC: GL's level of detail for the derivatives (the footprint's
-// shorter axis, at most 16x as draw.py surface_anisotropy asks), the fetches
-// textureGrad's own.
+// SURFACE_ANISOTROPIC: the fetches are textureGrad's, at derivatives made so that
+// GL's anisotropic level (about the footprint's shorter axis, at most 16x as
+// draw.py surface_anisotropy asks) is the blended one below.
 //
 // Otherwise the fetches take an explicit level that blends two levels over the
 // middle half of each octave only (tam_levels.glsl) and reads one level elsewhere:
@@ -166,17 +173,45 @@ SurfaceTaps surfaceTaps(vec2 uv, vec2 size) {
 // stroke piece was 0.45 of screen hatching's, 0.58 so).  With the nearest-mipmap
 // filter (SURFACE_QUALITY 0) that level rounds as GL's own would.
 SurfaceTaps surfaceSharpTaps(vec2 uv, vec2 size0, vec2 dx, vec2 dy) {
+#if SURFACE_ANISOTROPIC
+    // The footprint's axes in texels (the singular values and vectors of the 2x2
+    // matrix (dx dy), from the eigen-decomposition of its Gram matrix): ``major``
+    // along ``axis``, ``minor`` across it.
+    vec2 ta = dx * size0;
+    vec2 tb = dy * size0;
+    float gxx = dot(vec2(ta.x, tb.x), vec2(ta.x, tb.x));
+    float gyy = dot(vec2(ta.y, tb.y), vec2(ta.y, tb.y));
+    float gxy = dot(vec2(ta.x, tb.x), vec2(ta.y, tb.y));
+    float mid = 0.5 * (gxx + gyy);
+    float gap = sqrt(max(0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy, 0.0));
+    float major = sqrt(max(mid + gap, 1e-16));
+    float minor = sqrt(max(mid - gap, 0.0));
+    vec2 axis = abs(gxy) > 1e-12 * (gxx + gyy) ? normalize(vec2(gxy, mid + gap - gxx))
+              : (gxx >= gyy ? vec2(1.0, 0.0) : vec2(0.0, 1.0));
+    // GL's anisotropic level is log2(major / N), N = min(ceil(major / minor), the
+    // texture's anisotropy) samples along the major axis (EXT_texture_filter_anisotropic;
+    // implementations may take N unrounded, so the level's fraction would be theirs).
+    // The fetches are given the axes themselves, the minor one set to major / N for
+    // that N, whole: every implementation then reads the level log2(major / N), and
+    // both axes, scaled together, move it to the level blended over the middle half
+    // of each octave only (tam_levels.glsl), N unchanged.  GL's own trilinear blend
+    // over the whole octave covered every surface at a slant with ghosted strokes.
+    float n = clamp(ceil(major / max(minor, 1e-6 * major) - 1e-3), 1.0, max(u_anisotropy, 1.0));
+    float footprint_lod = clamp(log2(major / n), 0.0, u_tam_max_level);
+    float lod = tamLevelBlend(footprint_lod);
+    float scale = exp2(lod - footprint_lod);
+#if SURFACE_QUALITY
+    float level = floor(lod);
+#else
+    float level = floor(lod + 0.5);
+#endif
+    SurfaceTaps t = surfaceTaps(uv, max(floor(size0 / exp2(level)), vec2(1.0)));
+    t.dx = axis * (major * scale) / size0;
+    t.dy = vec2(-axis.y, axis.x) * (major / n * scale) / size0;
+    return t;
+#else
     float a = length(dx * size0);
     float b = length(dy * size0);
-#if SURFACE_ANISOTROPIC
-    float lod = log2(max(max(min(a, b), max(a, b) / 16.0), 1e-8));
-#if SURFACE_QUALITY
-    float level = clamp(floor(lod), 0.0, u_tam_max_level);
-#else
-    float level = clamp(floor(lod + 0.5), 0.0, u_tam_max_level);
-#endif
-    return surfaceTaps(uv, max(floor(size0 / exp2(level)), vec2(1.0)));
-#else
     float lod = tamLevelBlend(clamp(log2(max(max(a, b), 1e-8)), 0.0, u_tam_max_level));
 #if SURFACE_QUALITY
     float level = floor(lod);
@@ -190,7 +225,7 @@ SurfaceTaps surfaceSharpTaps(vec2 uv, vec2 size0, vec2 dx, vec2 dy) {
 }
 
 #if SURFACE_ANISOTROPIC
-#define SURFACE_SHARP_FETCH(tex, p, t, dx, dy) textureGrad(tex, p, dx, dy)
+#define SURFACE_SHARP_FETCH(tex, p, t, dx, dy) textureGrad(tex, p, t.dx, t.dy)
 #else
 #define SURFACE_SHARP_FETCH(tex, p, t, dx, dy) textureLod(tex, p, t.lod)
 #endif

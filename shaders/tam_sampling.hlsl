@@ -240,3 +240,67 @@ float tamSampleSurfaceThreshold(Texture2DArray layers, SamplerState s, float ton
          + lw.y * tamSampleToneGrad(layers, s, tone, uv1, ddx(uv1), ddy(uv1))
          + lw.z * tamSampleToneGrad(layers, s, tone, uv2, ddx(uv2), ddy(uv2));
 }
+
+// Derivatives for SampleGrad on surface coordinates that make the sampler read two
+// of the pack's levels blended over the middle half of each octave only
+// (tamLevelBlend), as the previewer's quality setting does on a GPU
+// (shaders/surface_sampling.glsl surfaceSharpTaps): trilinear filtering over the
+// whole octave ghosts the strokes a coarser level lacks wherever a surface is seen
+// at a slant.  dx, dy: the coordinates' ddx, ddy; size: level 0's texels;
+// anisotropy: the sampler's MaxAnisotropy (1 for a trilinear sampler).  The outputs
+// are the footprint's axes, the shorter one set to the longer over the whole
+// number of samples N the sampler takes along it, so that its level is
+// log2(longer / N) on any implementation, both scaled to the blended level.
+void tamSurfaceGrad(float2 dx, float2 dy, float2 size, float maxLevel, float anisotropy,
+                    out float2 gx, out float2 gy) {
+    float2 ta = dx * size;
+    float2 tb = dy * size;
+    float gxx = ta.x * ta.x + tb.x * tb.x;
+    float gyy = ta.y * ta.y + tb.y * tb.y;
+    float gxy = ta.x * ta.y + tb.x * tb.y;
+    float mid = 0.5 * (gxx + gyy);
+    float gap = sqrt(max(0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy, 0.0));
+    float major = sqrt(max(mid + gap, 1e-16));
+    float minor = sqrt(max(mid - gap, 0.0));
+    float2 axis = abs(gxy) > 1e-12 * (gxx + gyy) ? normalize(float2(gxy, mid + gap - gxx))
+                : (gxx >= gyy ? float2(1.0, 0.0) : float2(0.0, 1.0));
+    float n = clamp(ceil(major / max(minor, 1e-6 * major) - 1e-3), 1.0, max(anisotropy, 1.0));
+    float lod = clamp(log2(major / n), 0.0, maxLevel);
+    float scale = exp2(tamLevelBlend(lod) - lod);
+    gx = axis * (major * scale) / size;
+    gy = float2(-axis.y, axis.x) * (major / n * scale) / size;
+}
+
+// The two surface samplers at the blended level (tamSurfaceGrad): maxLevel, the
+// pack's coarsest level; anisotropy, the sampler's MaxAnisotropy.
+float tamSampleSurfaceThreshold(Texture2DArray layers, SamplerState s, float tone,
+                                float2 uv0, float2 uv1, float2 uv2, float2 lead,
+                                float borderSoft, float maxLevel, float anisotropy) {
+    uint w, h, n, levels;
+    layers.GetDimensions(0, w, h, n, levels);
+    float2 size = float2(w, h);
+    float3 lw = tamSurfaceLayerWeights(lead, borderSoft);
+    float2 gx0, gy0, gx1, gy1, gx2, gy2;
+    tamSurfaceGrad(ddx(uv0), ddy(uv0), size, maxLevel, anisotropy, gx0, gy0);
+    tamSurfaceGrad(ddx(uv1), ddy(uv1), size, maxLevel, anisotropy, gx1, gy1);
+    tamSurfaceGrad(ddx(uv2), ddy(uv2), size, maxLevel, anisotropy, gx2, gy2);
+    return lw.x * tamSampleToneGrad(layers, s, tone, uv0, gx0, gy0)
+         + lw.y * tamSampleToneGrad(layers, s, tone, uv1, gx1, gy1)
+         + lw.z * tamSampleToneGrad(layers, s, tone, uv2, gx2, gy2);
+}
+
+float tamSampleSurfaceRGB(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[TAM_TEXTURES],
+                          float2 uv0, float2 uv1, float2 uv2, float2 lead, float borderSoft,
+                          float maxLevel, float anisotropy) {
+    uint tw, th, levels;
+    tam[0].GetDimensions(0, tw, th, levels);
+    float2 size = float2(tw, th);
+    float3 lw = tamSurfaceLayerWeights(lead, borderSoft);
+    float2 gx0, gy0, gx1, gy1, gx2, gy2;
+    tamSurfaceGrad(ddx(uv0), ddy(uv0), size, maxLevel, anisotropy, gx0, gy0);
+    tamSurfaceGrad(ddx(uv1), ddy(uv1), size, maxLevel, anisotropy, gx1, gy1);
+    tamSurfaceGrad(ddx(uv2), ddy(uv2), size, maxLevel, anisotropy, gx2, gy2);
+    return lw.x * tamSampleRGBGrad(tam, s, w, uv0, gx0, gy0)
+         + lw.y * tamSampleRGBGrad(tam, s, w, uv1, gx1, gy1)
+         + lw.z * tamSampleRGBGrad(tam, s, w, uv2, gx2, gy2);
+}

@@ -46,6 +46,10 @@ float4 main(PSIn i) : SV_Target {
         + tamSampleSurfaceRGB(tam, trilinear, w, i.uv0, i.uv1, i.uv2, i.lead, borderSoft)
         + tamSampleSurfaceThreshold(thresholdLayers, trilinear, i.tone, i.uv0, i.uv1, i.uv2,
                                     i.lead, borderSoft)
+        + tamSampleSurfaceRGB(tam, trilinear, w, i.uv0, i.uv1, i.uv2, i.lead, borderSoft,
+                              maxLevel, 16.0)
+        + tamSampleSurfaceThreshold(thresholdLayers, trilinear, i.tone, i.uv0, i.uv1, i.uv2,
+                                    i.lead, borderSoft, maxLevel, 16.0)
         + lerp(tamSampleTone(thresholdLayers, trilinear, i.tone, i.uv0),
                tamSampleTone(thresholdLayers, trilinear, i.tone, i.uv1),
                tamSurfaceLayerWeight1(i.lead.x, borderSoft))

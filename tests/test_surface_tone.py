@@ -122,6 +122,54 @@ def test_a_surface_between_two_levels_shows_strokes_not_their_ghosts(quad_scene)
     assert faint[1.0 / 1.74] < 1.2 * faint[0.5], faint
 
 
+def test_the_anisotropic_programs_read_the_blended_level_too(monkeypatch):
+    """On a GPU the quality setting filters anisotropically (textureGrad), and GL's
+    level was trilinear over the whole octave: ghosted strokes at every slant.  The
+    fetches now take the footprint's axes, the minor one lengthened to the major over
+    a whole number of samples N, scaled so that GL's level log2(major / N) is the
+    blended one.  llvmpipe's anisotropic sampler does not follow textureGrad's
+    derivatives, so the programs run here with isotropic textures: at a face-on
+    footprint (N = 1) a GPU's filter reads what that reads.  At 1.74 pixels a texel
+    the old programs drew 36 % of the quad faint (darkness 0.08 to 0.45), against
+    22 % at the pack's level 1 alone."""
+    from tamgen.render import Scene
+    from tamgen.render.surface import draw
+
+    from tamgen.tone_map import measured_tones
+
+    real = draw.surface_programs
+    built = []
+
+    def anisotropic_programs(ctx, defines, **kw):
+        built.append(defines)
+        return real(ctx, defines, **{**kw, "anisotropic": True})
+
+    monkeypatch.setattr(draw, "surface_programs", anisotropic_programs)
+    scene = Scene(*FRAME)
+    try:
+        scene.set_mesh(_quad())
+        scene.rotation, scene.ambient = (0.0, 0.0), 0.0
+        scene.silhouettes = False
+        scene.uv, scene.tone = "surface", "threshold"
+        scene.set_pack("ink")
+        scene.sketch.surface_quality = "quality"
+        wanted = float(measured_tones(scene.pack)[1])
+        darkest = float(measured_tones(scene.pack)[-1])
+        scene.light = (0.0, math.degrees(math.acos(1.0 - wanted / darkest)))
+        faint = {}
+        for zoom in (0.5, 1.0 / 1.74):
+            scene.zoom = zoom
+            img = scene.render()
+            h, w = img.shape[:2]
+            dark = 1.0 - img[h // 2 - 100:h // 2 + 100, w // 2 - 100:w // 2 + 100, 0] / 255.0
+            assert abs(dark.mean() - wanted) < 0.03, (zoom, dark.mean(), wanted)
+            faint[zoom] = float(((dark > 0.08) & (dark < 0.45)).mean())
+    finally:
+        scene.release()
+    assert built, "the scene did not build its surface programs through surface_programs"
+    assert faint[1.0 / 1.74] < 1.2 * faint[0.5], faint
+
+
 def test_the_quality_setting_resolves_by_renderer_and_is_checked():
     from tamgen.render.surface.draw import resolve_quality, software_renderer, surface_anisotropy
 

@@ -252,6 +252,9 @@ class SketchMaterial(Material):
             from ..surface.draw import surface_anisotropy
 
             aniso = surface_anisotropy(frame.ctx, quality)
+        # The anisotropic programs choose their level for the textures' own filter
+        # (shaders/surface_sampling.glsl surfaceSharpTaps).
+        set_uniform(program, "u_anisotropy", aniso)
         tone_map = ToneMap(self._tones, float(self.contrast))
         for name, value in tone_map.uniforms().items():
             set_uniform(program, name, value)

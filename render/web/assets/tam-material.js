@@ -271,7 +271,9 @@ export class TamMaterial extends RawShaderMaterial {
         // Surface UVs: the footprint across the strokes sets the level (surface_sampling.glsl).
         u_stroke_across: {value: strokeAcross(options.strokeAngle !== undefined
                                                 ? options.strokeAngle : options.hatchAngle || 0)},
-        u_max_anisotropy: {value: MAX_ANISOTROPY}
+        u_max_anisotropy: {value: MAX_ANISOTROPY},
+        // The sampled textures' anisotropic filtering, as three.js applies it (onBeforeRender).
+        u_anisotropy: {value: 1}
       }
     });
     if (uv === "surface" && tone === "threshold") {
@@ -311,6 +313,13 @@ export class TamMaterial extends RawShaderMaterial {
   // the pixel ratio (and, with referenceDistance, with the object's distance).
   onBeforeRender(renderer, scene, camera, geometry, object) {
     if (this.tone === "threshold") uploadLevels(renderer, this.pack.thresholds);
+    if (this.defines.SURFACE_ANISOTROPIC) {
+      // The anisotropic programs choose their level for the textures' own filter
+      // (surface_sampling.glsl surfaceSharpTaps); three.js clamps to the device's most.
+      const tex = this.tone === "threshold" ? this.pack.thresholds : this.pack.textures[0];
+      this.uniforms.u_anisotropy.value = Math.max(1, Math.min(
+        tex.anisotropy || 1, renderer.capabilities.getMaxAnisotropy()));
+    }
     if (this.uvMode !== "screen") return;
     const size = renderer.getDrawingBufferSize(new Vector2());
     const centre = new Vector3().setFromMatrixPosition(object.matrixWorld);

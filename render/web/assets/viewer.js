@@ -468,6 +468,10 @@
     })();
     var surfaceQuality = !softwareGl;
     api.surfaceQuality = surfaceQuality ? "quality" : "speed";
+    // The textures' anisotropic filtering on surface coordinates (draw.py
+    // surface_anisotropy); the anisotropic programs choose their level for it.
+    var surfaceAnisotropy = surfaceQuality && anisoExt
+      ? Math.min(16, gl.getParameter(anisoExt.MAX_TEXTURE_MAX_ANISOTROPY_EXT)) : 1;
 
     function ensureTargets(w, h) {
       if (targets && targets.w === w && targets.h === h) return targets;
@@ -644,6 +648,7 @@
       if (u.u_border_soft) gl.uniform1f(u.u_border_soft, data.border_soft);
       if (u.u_stroke_across) gl.uniform2f(u.u_stroke_across, Math.sin(a), Math.cos(a));
       if (u.u_max_anisotropy) gl.uniform1f(u.u_max_anisotropy, data.surface_max_anisotropy || 4);
+      if (u.u_anisotropy) gl.uniform1f(u.u_anisotropy, surfaceAnisotropy);
     }
 
     // SurfaceDraw.render: each face once, one draw call per layer count with that
@@ -773,8 +778,7 @@
           gl.texParameteri(target, gl.TEXTURE_MIN_FILTER, minFilter);
           if (anisoExt) {
             gl.texParameterf(target, anisoExt.TEXTURE_MAX_ANISOTROPY_EXT,
-                             surface && surfaceQuality ? Math.min(16, gl.getParameter(
-                               anisoExt.MAX_TEXTURE_MAX_ANISOTROPY_EXT)) : 1);
+                             surface ? surfaceAnisotropy : 1);
           }
           units.push(k);
         });
