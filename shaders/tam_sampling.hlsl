@@ -271,6 +271,18 @@ void tamSurfaceGrad(float2 dx, float2 dy, float2 size, float maxLevel, float ani
     gy = float2(-axis.y, axis.x) * (major / n * scale) / size;
 }
 
+// The three layers' derivatives by tamSurfaceGrad, taken outside any branch.
+struct TamSurfaceGrads { float2 x0, y0, x1, y1, x2, y2; };
+
+TamSurfaceGrads tamSurfaceGrads(float2 uv0, float2 uv1, float2 uv2, float2 size,
+                                float maxLevel, float anisotropy) {
+    TamSurfaceGrads g;
+    tamSurfaceGrad(ddx(uv0), ddy(uv0), size, maxLevel, anisotropy, g.x0, g.y0);
+    tamSurfaceGrad(ddx(uv1), ddy(uv1), size, maxLevel, anisotropy, g.x1, g.y1);
+    tamSurfaceGrad(ddx(uv2), ddy(uv2), size, maxLevel, anisotropy, g.x2, g.y2);
+    return g;
+}
+
 // The two surface samplers at the blended level (tamSurfaceGrad): maxLevel, the
 // pack's coarsest level; anisotropy, the sampler's MaxAnisotropy.
 float tamSampleSurfaceThreshold(Texture2DArray layers, SamplerState s, float tone,
@@ -278,15 +290,11 @@ float tamSampleSurfaceThreshold(Texture2DArray layers, SamplerState s, float ton
                                 float borderSoft, float maxLevel, float anisotropy) {
     uint w, h, n, levels;
     layers.GetDimensions(0, w, h, n, levels);
-    float2 size = float2(w, h);
+    TamSurfaceGrads g = tamSurfaceGrads(uv0, uv1, uv2, float2(w, h), maxLevel, anisotropy);
     float3 lw = tamSurfaceLayerWeights(lead, borderSoft);
-    float2 gx0, gy0, gx1, gy1, gx2, gy2;
-    tamSurfaceGrad(ddx(uv0), ddy(uv0), size, maxLevel, anisotropy, gx0, gy0);
-    tamSurfaceGrad(ddx(uv1), ddy(uv1), size, maxLevel, anisotropy, gx1, gy1);
-    tamSurfaceGrad(ddx(uv2), ddy(uv2), size, maxLevel, anisotropy, gx2, gy2);
-    return lw.x * tamSampleToneGrad(layers, s, tone, uv0, gx0, gy0)
-         + lw.y * tamSampleToneGrad(layers, s, tone, uv1, gx1, gy1)
-         + lw.z * tamSampleToneGrad(layers, s, tone, uv2, gx2, gy2);
+    return lw.x * tamSampleToneGrad(layers, s, tone, uv0, g.x0, g.y0)
+         + lw.y * tamSampleToneGrad(layers, s, tone, uv1, g.x1, g.y1)
+         + lw.z * tamSampleToneGrad(layers, s, tone, uv2, g.x2, g.y2);
 }
 
 float tamSampleSurfaceRGB(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[TAM_TEXTURES],
@@ -294,13 +302,9 @@ float tamSampleSurfaceRGB(Texture2D tam[TAM_TEXTURES], SamplerState s, float3 w[
                           float maxLevel, float anisotropy) {
     uint tw, th, levels;
     tam[0].GetDimensions(0, tw, th, levels);
-    float2 size = float2(tw, th);
+    TamSurfaceGrads g = tamSurfaceGrads(uv0, uv1, uv2, float2(tw, th), maxLevel, anisotropy);
     float3 lw = tamSurfaceLayerWeights(lead, borderSoft);
-    float2 gx0, gy0, gx1, gy1, gx2, gy2;
-    tamSurfaceGrad(ddx(uv0), ddy(uv0), size, maxLevel, anisotropy, gx0, gy0);
-    tamSurfaceGrad(ddx(uv1), ddy(uv1), size, maxLevel, anisotropy, gx1, gy1);
-    tamSurfaceGrad(ddx(uv2), ddy(uv2), size, maxLevel, anisotropy, gx2, gy2);
-    return lw.x * tamSampleRGBGrad(tam, s, w, uv0, gx0, gy0)
-         + lw.y * tamSampleRGBGrad(tam, s, w, uv1, gx1, gy1)
-         + lw.z * tamSampleRGBGrad(tam, s, w, uv2, gx2, gy2);
+    return lw.x * tamSampleRGBGrad(tam, s, w, uv0, g.x0, g.y0)
+         + lw.y * tamSampleRGBGrad(tam, s, w, uv1, g.x1, g.y1)
+         + lw.z * tamSampleRGBGrad(tam, s, w, uv2, g.x2, g.y2);
 }

@@ -120,6 +120,13 @@ def test_rendered_front_face_of_a_rounded_cube_is_hatched_one_way():
     assert off.max() <= 15.0, off.round(1)
 
 
+def _face_centres_and_normals(smap) -> tuple[np.ndarray, np.ndarray]:
+    """Each face's centre and unit normal, of the map's mesh."""
+    p = smap.mesh.positions[smap.mesh.faces].astype(float)
+    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    return p.mean(axis=1), normal / np.linalg.norm(normal, axis=1, keepdims=True)
+
+
 def test_a_disc_facing_up_is_hatched_in_rings_or_spokes_not_quadrants():
     """The goblet's foot faces up, along the default direction: its crosses are polar
     (rings and spokes).  Combed by one fixed horizontal it fell into four quadrants,
@@ -127,11 +134,7 @@ def test_a_disc_facing_up_is_hatched_in_rings_or_spokes_not_quadrants():
     from tamgen.render.surface.mapping import surface_map
 
     smap = surface_map("goblet", use_cache=False)
-    mesh = smap.mesh
-    p = mesh.positions[mesh.faces].astype(float)
-    centre = p.mean(axis=1)
-    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    centre, normal = _face_centres_and_normals(smap)
     radius = np.hypot(centre[:, 0], centre[:, 2])
     foot = (normal[:, 1] > 0.95) & (centre[:, 1] < -0.6) & (radius > 0.25) & (radius < 0.5)
     faces = np.flatnonzero(foot)
@@ -153,11 +156,7 @@ def test_the_vw_running_boards_are_hatched_along_their_length():
     from tamgen.render.surface.mapping import surface_map
 
     smap = surface_map("vw", use_cache=False)
-    mesh = smap.mesh
-    p = mesh.positions[mesh.faces].astype(float)
-    centre = p.mean(axis=1)
-    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    centre, normal = _face_centres_and_normals(smap)
     board = ((normal[:, 1] > 0.98) & (np.abs(centre[:, 1] + 0.196) < 0.01)
              & (np.abs(centre[:, 0]) < 0.3))
     for side in (-1.0, 1.0):
@@ -171,10 +170,7 @@ def test_the_vw_running_boards_are_hatched_along_their_length():
 def _flat_face_angles(smap, axis: int, sign: float) -> np.ndarray:
     """Stroke angles (radians) on the faces of ``smap`` whose normal is +-``axis``, in
     the plane's other two axes, of each face's nearest layer."""
-    mesh = smap.mesh
-    p = mesh.positions[mesh.faces].astype(float)
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    _, n = _face_centres_and_normals(smap)
     faces = np.flatnonzero(sign * n[:, axis] > 0.99)
     others = [k for k in range(3) if k != axis]
     return _stroke_angles(smap, faces, others)

@@ -93,40 +93,48 @@ def test_quality_keeps_the_grain_and_width_of_the_packs_strokes(quad_scene):
         assert std_speed < 0.92 * std and dark_speed < 0.85 * dark, (k, figures)
 
 
-def test_a_surface_between_two_levels_shows_strokes_not_their_ghosts(quad_scene):
-    """Seen at 1.74 pixels a texel (level of detail 0.8), trilinear filtering showed
-    the ink pack's level 0 at a fifth of its weight over level 1: the strokes level 1
-    lacks stood as grey ghosts over the quad (36 % of its pixels faint, darkness
-    0.08 to 0.45, against 21 % at level 0 or 1 alone).  Blending two levels over the
-    middle half of each octave only shows level 1 there, at the pack's tone."""
+def _faint_between_levels(scene) -> dict[float, float]:
+    """The ink pack at its tone 1 on the face-on quad, at level of detail 1 (zoom 0.5)
+    and 0.8 (1.74 pixels a texel): per zoom, the share of the quad's middle pixels
+    that are faint (darkness 0.08 to 0.45)."""
     from tamgen.tone_map import measured_tones
 
-    quad_scene.set_pack("ink")
-    quad_scene.tone = "threshold"
-    quad_scene.sketch.surface_quality = "quality"
-    wanted = float(measured_tones(quad_scene.pack)[1])
-    darkest = float(measured_tones(quad_scene.pack)[-1])
-    quad_scene.light = (0.0, math.degrees(math.acos(1.0 - wanted / darkest)))
+    scene.set_pack("ink")
+    scene.tone = "threshold"
+    scene.sketch.surface_quality = "quality"
+    wanted = float(measured_tones(scene.pack)[1])
+    darkest = float(measured_tones(scene.pack)[-1])
+    scene.light = (0.0, math.degrees(math.acos(1.0 - wanted / darkest)))
     faint = {}
     try:
         for zoom in (0.5, 1.0 / 1.74):
-            quad_scene.zoom = zoom
-            img = quad_scene.render()
+            scene.zoom = zoom
+            img = scene.render()
             h, w = img.shape[:2]
             # 200 px inside the quad (343 px wide at zoom 0.5).
             dark = 1.0 - img[h // 2 - 100:h // 2 + 100, w // 2 - 100:w // 2 + 100, 0] / 255.0
             assert abs(dark.mean() - wanted) < 0.03, (zoom, dark.mean(), wanted)
             faint[zoom] = float(((dark > 0.08) & (dark < 0.45)).mean())
     finally:
-        quad_scene.zoom = 1.0
+        scene.zoom = 1.0
+    return faint
+
+
+def test_a_surface_between_two_levels_shows_strokes_not_their_ghosts(quad_scene):
+    """Seen at 1.74 pixels a texel (level of detail 0.8), trilinear filtering showed
+    the ink pack's level 0 at a fifth of its weight over level 1: the strokes level 1
+    lacks stood as grey ghosts over the quad (36 % of its pixels faint, darkness
+    0.08 to 0.45, against 21 % at level 0 or 1 alone).  Blending two levels over the
+    middle half of each octave only shows level 1 there, at the pack's tone."""
+    faint = _faint_between_levels(quad_scene)
     assert faint[1.0 / 1.74] < 1.2 * faint[0.5], faint
 
 
 def test_the_anisotropic_programs_read_the_blended_level_too(monkeypatch):
     """On a GPU the quality setting filters anisotropically (textureGrad), and GL's
     level was trilinear over the whole octave: ghosted strokes at every slant.  The
-    fetches now take the footprint's axes, the minor one lengthened to the major over
-    a whole number of samples N, scaled so that GL's level log2(major / N) is the
+    fetches now take the footprint's axes, the minor one set to the major over a
+    whole number of samples N, scaled so that GL's level log2(major / N) is the
     blended one.  llvmpipe's anisotropic sampler does not follow textureGrad's
     derivatives, so the programs run here with isotropic textures: at a face-on
     footprint (N = 1) a GPU's filter reads what that reads.  At 1.74 pixels a texel
@@ -134,8 +142,6 @@ def test_the_anisotropic_programs_read_the_blended_level_too(monkeypatch):
     22 % at the pack's level 1 alone."""
     from tamgen.render import Scene
     from tamgen.render.surface import draw
-
-    from tamgen.tone_map import measured_tones
 
     real = draw.surface_programs
     built = []
@@ -150,20 +156,8 @@ def test_the_anisotropic_programs_read_the_blended_level_too(monkeypatch):
         scene.set_mesh(_quad())
         scene.rotation, scene.ambient = (0.0, 0.0), 0.0
         scene.silhouettes = False
-        scene.uv, scene.tone = "surface", "threshold"
-        scene.set_pack("ink")
-        scene.sketch.surface_quality = "quality"
-        wanted = float(measured_tones(scene.pack)[1])
-        darkest = float(measured_tones(scene.pack)[-1])
-        scene.light = (0.0, math.degrees(math.acos(1.0 - wanted / darkest)))
-        faint = {}
-        for zoom in (0.5, 1.0 / 1.74):
-            scene.zoom = zoom
-            img = scene.render()
-            h, w = img.shape[:2]
-            dark = 1.0 - img[h // 2 - 100:h // 2 + 100, w // 2 - 100:w // 2 + 100, 0] / 255.0
-            assert abs(dark.mean() - wanted) < 0.03, (zoom, dark.mean(), wanted)
-            faint[zoom] = float(((dark > 0.08) & (dark < 0.45)).mean())
+        scene.uv = "surface"
+        faint = _faint_between_levels(scene)
     finally:
         scene.release()
     assert built, "the scene did not build its surface programs through surface_programs"
