@@ -435,6 +435,35 @@ def test_zooming_out_keeps_stroke_width_and_tone(scene):
     scene.zoom = 1.0
 
 
+def test_a_larger_frame_keeps_the_strokes_at_the_packs_pixel_width():
+    """By default one texel is about one pixel at zoom 1 in the frame drawn, as screen
+    hatching's strokes are: a frame twice as large gets twice the tiles.  With the
+    tiles of a 1024x768 frame everywhere, a 2048x1536 render magnified the pack into
+    blurred bands twice as wide."""
+    from tamgen.render import Scene
+    from tamgen.render.mesh.meshes import prepare
+
+    results = []
+    for size in ((1024, 768), (2048, 1536)):
+        s = Scene(*size)
+        try:
+            s.set_pack("pencil")
+            s.silhouettes = False
+            s.set_mesh(prepare(plane(), name="plane"))
+            s.uv, s.direction = "surface", (0, 1, 0)
+            s.rotation, s.light, s.zoom = (0.0, 0.0), (0.0, 55.0), 1.0
+            img = s.render()[..., 0].astype(float) / 255.0
+        finally:
+            s.release()
+        half = int(0.5 * 0.7 * 343.4 * 1.414 * size[1] / 768)  # 70% of the plane
+        cy, cx = img.shape[0] // 2, img.shape[1] // 2
+        window = img[cy - half:cy + half, cx - half:cx + half]
+        results.append((float(np.median(run_widths(window < 0.5))), float(window.mean())))
+    (w_small, t_small), (w_large, t_large) = results
+    assert abs(w_small - w_large) <= 0.5, results
+    assert abs(t_small - t_large) <= 0.03, results
+
+
 def test_surface_render_is_deterministic_and_differs_from_screen(scene):
     scene.set_mesh("spring")
     scene.rotation, scene.light = (20.0, 15.0), (35.0, 30.0)

@@ -48,10 +48,10 @@ def settle(page) -> np.ndarray:
     return page.screenshot()
 
 
-def previewer(model: str, uv: str) -> np.ndarray:
+def previewer(model: str, uv: str, size: tuple[int, int] = (W, H)) -> np.ndarray:
     from tamgen.render import Scene
 
-    with Scene(W, H) as scene:
+    with Scene(*size) as scene:
         scene.interactive = True  # the page's auto quality: a viewer a person turns
         scene.set_mesh(model)
         scene.set_pack("pencil")
@@ -86,6 +86,28 @@ def test_surface_mode_matches_the_previewer(browser, tmp_path, capsys, model):
     page.evaluate("document.querySelector('input[name=uv][value=surface]').click()")
     page.wait_for("tamViewer.drawn.uv === 'surface'")
     assert page.console_errors() == []
+
+
+def test_a_larger_canvas_takes_the_previewers_tiles_for_its_frame(tmp_path, capsys):
+    """The previewer puts one texel on about one pixel of the frame it draws, so a
+    larger frame gets more tiles; the page scales the record's tiles (for 1024x768)
+    to its canvas the same way.  With the record's tiles as they were, a 1280x960
+    canvas drew the strokes magnified 1.25x, and the two pictures parted."""
+    out = tmp_path / "web"
+    code, _, err = run(["export", "pencil", "-f", "web", "--uv", "surface", "--mesh",
+                        "goblet", "-o", out], capsys)
+    assert code == 0, err
+    size = (1280, 960)
+    with Browser(*size) as big:
+        page = open_viewer(big, out, f"light={LIGHT[0]},{LIGHT[1]}&rotate={ROTATE[0]},"
+                                     f"{ROTATE[1]}")
+        assert page.evaluate("tamViewer.drawn.uv") == "surface"
+        shot = settle(page)
+        assert page.console_errors() == []
+    mean, off = figures(shot, previewer("goblet", "surface", size))
+    print(f"web viewer surface goblet at {size}: mean grey difference {mean:.4f}, "
+          f"pixels off by > 32: {off:.4%}")
+    assert mean <= MAX_MEAN and off <= MAX_OFF, (mean, off)
 
 
 def test_without_surface_coordinates_the_switch_is_off(browser, tmp_path):

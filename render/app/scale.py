@@ -130,5 +130,6 @@ def apply_scale(scene: Any, opts: dict[str, Any], scale: float, quiet: bool) -> 
     if uv == "screen":
         sketch.stroke_scale = stroke_scale * scale / grown
     elif uv == "surface" and opts.get("tiles") is None:
-        # The same tiles across the model as the 1x frame (default_tiles follows the pack's size).
-        sketch.tiles = default_tiles(own)
+        # The same tiles across the model as the 1x drawing's (default_tiles follows the
+        # pack's size and the frame's).
+        sketch.tiles = default_tiles(own, (scene.width / scale, scene.height / scale))

@@ -150,9 +150,21 @@ def first_hatch_angle(pack: Any) -> float:
         return 0.0
 
 
-def default_tiles(tile_px: int) -> float:
-    """Tiles across the model that make one texel about one pixel at zoom 1 and 1024x768."""
-    w, h = REFERENCE_FRAME
+def default_tiles(tile_px: int, frame: tuple[float, float] | None = None) -> float:
+    """Tiles across the model that make one texel about one pixel at zoom 1 in ``frame``.
+
+    Parameters
+    ----------
+    tile_px : int
+        The pack's finest level, in texels.
+    frame : (width, height), optional
+        The frame drawn, in pixels (:data:`REFERENCE_FRAME`, 1024x768, by default:
+        an asset's coordinates, whose frame is the engine's).  A larger frame gets
+        more tiles, so its strokes keep the pack's width in pixels, as screen
+        hatching's do, instead of being magnified into blurred bands; zooming keeps
+        the tiles (the strokes stay on the surface).
+    """
+    w, h = REFERENCE_FRAME if frame is None else frame
     d = camera.camera_distance(w, h, 1.0)
     f = 1.0 / math.tan(math.radians(camera.FOV_Y_DEG) / 2.0)
     px_per_unit = 0.5 * h * f / d  # at the model's centre, facing the viewer

@@ -214,7 +214,8 @@ def pack_record(pack: Pack) -> dict[str, Any]:
         "name": pack.name,
         "tones": pack.n_tones,
         "sizes": list(pack.sizes),
-        # Surface coordinates: the previewer's default tiles and the first hatch angle.
+        # Surface coordinates: the previewer's default tiles (for surface_constants'
+        # surface_tiles_frame; the page scales them to its canvas) and the first hatch angle.
         "surface_tiles": default_tiles(pack.sizes[0]),
         "hatch_angle": first_hatch_angle(pack),
         "measured": [float(v) for v in measured_tones(pack)],
@@ -378,9 +379,14 @@ def _border_soft() -> float:
 
 def surface_constants() -> dict[str, Any]:
     """What the viewer's surface mode reads from its data besides the meshes and packs:
-    the layers' handover (``border_soft``) and the footprint ratio the level of detail
-    allows along the strokes (``surface_max_anisotropy``), the previewer's own values."""
-    return {"border_soft": _border_soft(), "surface_max_anisotropy": _max_anisotropy()}
+    the layers' handover (``border_soft``), the footprint ratio the level of detail
+    allows along the strokes (``surface_max_anisotropy``), the previewer's own values,
+    and the frame a pack record's ``surface_tiles`` are for (``surface_tiles_frame``:
+    the page scales them to its canvas, as the previewer does to its frame)."""
+    from tamgen.render.surface.mapping import REFERENCE_FRAME
+
+    return {"border_soft": _border_soft(), "surface_max_anisotropy": _max_anisotropy(),
+            "surface_tiles_frame": list(REFERENCE_FRAME)}
 
 
 def _max_anisotropy() -> float:

@@ -639,11 +639,20 @@
       }
     }
 
-    // Scene._surface_uniforms: TAM tiles per model unit (the model's diameter is 2)
-    // and the pack's first hatch angle; the layers' handover width.
-    function surfaceUniforms(info, rec) {
+    // Pixels per model unit at the model's centre, facing the viewer, at zoom 1.
+    function pixelsPerUnit(w, h) {
+      return 0.5 * h / Math.tan(FOV_Y_DEG * RAD / 2) / cameraDistance(w, h, 1);
+    }
+
+    // Scene._surface_uniforms: TAM tiles per model unit (the model's diameter is 2),
+    // one texel about one pixel at zoom 1 in this canvas (mapping.default_tiles: the
+    // record's tiles are for data.surface_tiles_frame), and the pack's first hatch
+    // angle; the layers' handover width.
+    function surfaceUniforms(info, rec, w, h) {
       var u = info.uniforms, a = (rec.hatch_angle || 0) * RAD;
-      if (u.u_uv_scale) gl.uniform1f(u.u_uv_scale, 0.5 * rec.surface_tiles);
+      var ref = data.surface_tiles_frame || [1024, 768];
+      var tiles = rec.surface_tiles * pixelsPerUnit(w, h) / pixelsPerUnit(ref[0], ref[1]);
+      if (u.u_uv_scale) gl.uniform1f(u.u_uv_scale, 0.5 * tiles);
       if (u.u_hatch_axis) gl.uniform2f(u.u_hatch_axis, Math.cos(a), Math.sin(a));
       if (u.u_border_soft) gl.uniform1f(u.u_border_soft, data.border_soft);
       if (u.u_stroke_across) gl.uniform2f(u.u_stroke_across, Math.sin(a), Math.cos(a));
@@ -657,7 +666,7 @@
       var gs = uploadSurface(mesh), rec = data.packs[state.pack];
       var base = sketchDefines(pack, mesh, false, threshold);
       if (mesh.closed) { gl.enable(gl.CULL_FACE); gl.cullFace(gl.BACK); gl.frontFace(gl.CCW); }
-      surfaceUniforms(first, rec);
+      surfaceUniforms(first, rec, targets.w, targets.h);
       mesh.surface.groups.forEach(function (group, k) {
         var info = k === 0 ? first : compile("sketch", surfaceDefines(base, mesh, k));
         if (info !== first) copyUniforms(first, info);
