@@ -464,6 +464,34 @@ def test_a_larger_frame_keeps_the_strokes_at_the_packs_pixel_width():
     assert abs(t_small - t_large) <= 0.03, results
 
 
+def test_a_still_close_up_keeps_the_strokes_width_and_a_zoom_in_the_window_stays_glued(
+        scene):
+    """A still at zoom 2 gets twice the tiles, so its strokes keep the pack's pixel
+    width (magnified, they were twice as wide and blurred); frames a person zooms
+    through (``Scene.interactive``, ``tamgen view``) keep their tiles, so the strokes
+    stay on the surface and grow with it."""
+    from tamgen.render.mesh.meshes import prepare
+
+    scene.set_mesh(prepare(plane(), name="plane"))
+    scene.uv, scene.direction = "surface", (0, 1, 0)
+    scene.rotation, scene.light = (0.0, 0.0), (0.0, 55.0)
+    widths = {}
+    try:
+        for interactive, zoom in ((False, 1.0), (False, 2.0), (True, 2.0)):
+            scene.interactive, scene.zoom = interactive, zoom
+            img = scene.render()[..., 0].astype(float) / 255.0
+            half = int(0.5 * 0.7 * 343.4 * scene.height / 768)   # inside the plane
+            cy, cx = img.shape[0] // 2, img.shape[1] // 2
+            window = img[cy - half:cy + half, cx - half:cx + half]
+            widths[interactive, zoom] = (float(np.median(run_widths(window < 0.5))),
+                                         float(window.mean()))
+    finally:
+        scene.interactive, scene.zoom = False, 1.0
+    (w1, t1), (w2, t2) = widths[False, 1.0], widths[False, 2.0]
+    assert abs(w1 - w2) <= 0.5 and abs(t1 - t2) <= 0.03, widths
+    assert widths[True, 2.0][0] >= 1.5 * w1, widths
+
+
 def test_surface_render_is_deterministic_and_differs_from_screen(scene):
     scene.set_mesh("spring")
     scene.rotation, scene.light = (20.0, 15.0), (35.0, 30.0)

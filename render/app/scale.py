@@ -132,4 +132,5 @@ def apply_scale(scene: Any, opts: dict[str, Any], scale: float, quiet: bool) -> 
     elif uv == "surface" and opts.get("tiles") is None:
         # The same tiles across the model as the 1x drawing's (default_tiles follows the
         # pack's size and the frame's).
-        sketch.tiles = default_tiles(own, (scene.width / scale, scene.height / scale))
+        sketch.tiles = default_tiles(own, (scene.width / scale, scene.height / scale),
+                                     float(scene.zoom))

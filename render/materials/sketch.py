@@ -73,8 +73,11 @@ class SketchMaterial(Material):
         curvature, or a fixed model-space direction (``(0, 1, 0)`` = vertical).
     tiles : float or None
         Surface UVs: TAM tiles across the model's bounding-sphere diameter;
-        None makes one texel about one pixel at zoom 1 in the frame drawn (a
-        larger frame, more tiles: strokes keep the pack's pixel width).
+        None makes one texel about one pixel in the frame drawn (a larger frame,
+        more tiles: strokes keep the pack's pixel width), at zoom 1 and, in a
+        still (not :attr:`Scene.interactive`), at a zoom above 1 too.  Frames of
+        an animation that zooms in take fixed tiles, so that the strokes stay
+        on the surface.
     surface_quality : {"auto", "speed", "quality"}
         Surface UVs: ``quality`` reconstructs the pack's texels with a cubic
         (strokes keep their width and grain), filters surfaces seen at a grazing
@@ -298,7 +301,10 @@ class SketchMaterial(Material):
         set_uniform(program, "u_uv_origin", (0.5 * frame.width, 0.5 * frame.height))
         set_uniform(program, "u_uv_repeat", float(self.uv_repeat))
         if self.uv == "surface":
-            self._surface_uniforms(program, tex.tile_px, (frame.width, frame.height))
+            # A still's close-up keeps the pack's pixel width; frames a person zooms
+            # through keep their tiles, so the strokes stay on the surface.
+            zoom = 1.0 if frame.interactive else float(frame.zoom)
+            self._surface_uniforms(program, tex.tile_px, (frame.width, frame.height), zoom)
         set_uniform(program, "u_paper", unit_rgb(frame.paper))
         set_uniform(program, "u_ink", unit_rgb(frame.ink))
 
@@ -314,11 +320,12 @@ class SketchMaterial(Material):
 
         return resolve_quality(self.surface_quality, frame.ctx, frame.interactive)
 
-    def _surface_uniforms(self, program: Any, tile_px: int, frame: tuple[int, int]) -> None:
+    def _surface_uniforms(self, program: Any, tile_px: int, frame: tuple[int, int],
+                          zoom: float) -> None:
         from ..surface.lapped import BLEND_WIDTH
         from ..surface.mapping import default_tiles, first_hatch_angle
 
-        tiles = default_tiles(tile_px, frame) if self.tiles is None else float(self.tiles)
+        tiles = default_tiles(tile_px, frame, zoom) if self.tiles is None else float(self.tiles)
         angle = math.radians(first_hatch_angle(self._pack))
         set_uniform(program, "u_uv_scale", 0.5 * tiles)  # the model's diameter is 2 units
         set_uniform(program, "u_hatch_axis", (math.cos(angle), math.sin(angle)))

@@ -150,8 +150,9 @@ def first_hatch_angle(pack: Any) -> float:
         return 0.0
 
 
-def default_tiles(tile_px: int, frame: tuple[float, float] | None = None) -> float:
-    """Tiles across the model that make one texel about one pixel at zoom 1 in ``frame``.
+def default_tiles(tile_px: int, frame: tuple[float, float] | None = None,
+                  zoom: float = 1.0) -> float:
+    """Tiles across the model that make one texel about one pixel in ``frame`` at ``zoom``.
 
     Parameters
     ----------
@@ -161,14 +162,19 @@ def default_tiles(tile_px: int, frame: tuple[float, float] | None = None) -> flo
         The frame drawn, in pixels (:data:`REFERENCE_FRAME`, 1024x768, by default:
         an asset's coordinates, whose frame is the engine's).  A larger frame gets
         more tiles, so its strokes keep the pack's width in pixels, as screen
-        hatching's do, instead of being magnified into blurred bands; zooming keeps
-        the tiles (the strokes stay on the surface).
+        hatching's do, instead of being magnified into blurred bands.
+    zoom : float, optional
+        A still's camera zoom: above 1 the tiles grow with it, so that a close-up
+        keeps the pack's pixel width too (magnified, the finest level turned into
+        blurred bands and grey blocks); below 1 they stay and the pack's coarser
+        levels take over, as its mip chain is made for.  Frames a person zooms
+        through pass 1, so that the strokes stay on the surface as it zooms.
     """
     w, h = REFERENCE_FRAME if frame is None else frame
     d = camera.camera_distance(w, h, 1.0)
     f = 1.0 / math.tan(math.radians(camera.FOV_Y_DEG) / 2.0)
-    px_per_unit = 0.5 * h * f / d  # at the model's centre, facing the viewer
-    return 2.0 * px_per_unit / float(tile_px)
+    px_per_unit = 0.5 * h * f / d  # at the model's centre, facing the viewer, at zoom 1
+    return 2.0 * px_per_unit * max(1.0, float(zoom)) / float(tile_px)
 
 
 def weld(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray

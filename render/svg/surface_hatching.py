@@ -181,8 +181,8 @@ def surface_hatching(scene: Scene, frame: FrameBuffers, plotter: bool
     if not covered.any():
         return 0, out
     size0 = pack.sizes[0]
-    tiles = default_tiles(size0, (frame.width, frame.height)) if scene.tiles is None \
-        else float(scene.tiles)
+    tiles = default_tiles(size0, (frame.width, frame.height), float(scene.zoom)) \
+        if scene.tiles is None else float(scene.tiles)
     tex = smap.tile_uv(tiles, first_hatch_angle(pack)).astype(np.float64)
     tex[..., 1] *= -1.0  # GL's t runs up the tile image; strokes are laid out y down
     screen = camera.to_window(mesh.positions, frame.mv, frame.proj, frame.width,
