@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 FRAME = (1024, 768)   # the default tiles put one texel on about one pixel here
@@ -162,6 +163,98 @@ def test_the_anisotropic_programs_read_the_blended_level_too(monkeypatch):
         scene.release()
     assert built, "the scene did not build its surface programs through surface_programs"
     assert faint[1.0 / 1.74] < 1.2 * faint[0.5], faint
+
+
+_FOOTPRINT_PROBE = """
+#version 330 core
+#define TAM_TONES 6
+#define TONE_THRESHOLD 1
+#define SURFACE_UV 1
+#define SURFACE_QUALITY 1
+#define SURFACE_ANISOTROPIC 1
+#define SURFACE_LAYERS 1
+#include "tone_map.glsl"
+#include "tam_levels.glsl"
+#include "tam_threshold.glsl"
+#include "surface_sampling.glsl"
+uniform sampler2D u_footprints;  // per pixel: dx, dy (tiles per pixel)
+out vec4 frag;
+void main() {
+    vec4 d = texelFetch(u_footprints, ivec2(gl_FragCoord.xy), 0);
+    SurfaceTaps t = surfaceSharpTaps(vec2(0.3, 0.7), vec2(256.0), d.xy, d.zw);
+    frag = vec4(t.dx, t.dy);
+}
+"""
+
+
+@pytest.mark.parametrize("anisotropy", [4.0, 16.0])
+def test_the_anisotropic_derivatives_put_gl_on_the_blended_level(anisotropy):
+    """The footprints of a 64x64 grid of random Jacobians (minification up to 30x,
+    anisotropy up to 20x) through surfaceSharpTaps' anisotropic path, read back: GL's
+    anisotropic level for the derivatives it hands textureGrad (EXT_texture_filter_
+    anisotropic: log2(longer / N), N = min(ceil(longer / shorter), the anisotropy)) is
+    the level tamLevelBlend makes of the footprint's own, wherever that lies among the
+    pack's levels.  llvmpipe's sampler does not follow these derivatives, so this reads
+    the shader's arithmetic, with the extension's formula as the judge."""
+    import moderngl
+    from tamgen.render.gl.context import offscreen_context
+    from tamgen.shaders import preprocess
+
+    rng = np.random.default_rng(5)
+    n = 64
+    angle = rng.uniform(0.0, np.pi, n * n)
+    major = np.exp(rng.uniform(np.log(0.5), np.log(30.0), n * n))
+    minor = major / np.exp(rng.uniform(0.0, np.log(20.0), n * n))
+    skew = rng.uniform(-1.0, 1.0, n * n)
+    # A Jacobian with those singular values: rotate, scale, then shear the screen axes.
+    u = np.stack([np.cos(angle), np.sin(angle)], 1)
+    v = np.stack([-u[:, 1], u[:, 0]], 1)
+    c, s_ = np.cos(skew), np.sin(skew)
+    dx = (u * (major * c)[:, None] - v * (minor * s_)[:, None]) / 256.0
+    dy = (u * (major * s_)[:, None] + v * (minor * c)[:, None]) / 256.0
+    footprints = np.concatenate([dx, dy], 1).astype("f4").reshape(n, n, 4)
+
+    ctx = offscreen_context()
+    vs = "#version 330 core\nin vec2 p;\nvoid main() { gl_Position = vec4(p, 0.0, 1.0); }\n"
+    prog = ctx.program(vertex_shader=vs, fragment_shader=preprocess(_FOOTPRINT_PROBE))
+    prog["u_anisotropy"].value = anisotropy
+    prog["u_tam_max_level"].value = 5.0
+    prog["u_footprints"].value = 0
+    tex = ctx.texture((n, n), 4, footprints.tobytes(), dtype="f4")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    tex.use(0)
+    quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
+    vao = ctx.vertex_array(prog, [(quad, "2f", "p")])
+    fbo = ctx.simple_framebuffer((n, n), components=4, dtype="f4")
+    try:
+        fbo.use()
+        ctx.enable_only(0)
+        vao.render(mode=5)
+        out = np.frombuffer(fbo.read(components=4, dtype="f4"), "f4").reshape(n * n, 4)
+    finally:
+        for obj in (vao, quad, fbo, tex, prog):
+            obj.release()
+
+    jac = np.stack([footprints.reshape(-1, 4)[:, :2], footprints.reshape(-1, 4)[:, 2:]], 2)
+    sv = np.linalg.svd(jac.astype(np.float64) * 256.0, compute_uv=False)
+    ratio = np.minimum(np.ceil(sv[:, 0] / sv[:, 1] - 1e-3), anisotropy)
+    wanted = np.clip(np.log2(sv[:, 0] / ratio), 0.0, 5.0)
+    base = np.floor(wanted)
+    t = np.clip((wanted - base - 0.25) / 0.5, 0.0, 1.0)
+    blended = base + t * t * (3.0 - 2.0 * t)
+    px = np.linalg.norm(out[:, :2].astype(np.float64) * 256.0, axis=1)
+    py = np.linalg.norm(out[:, 2:].astype(np.float64) * 256.0, axis=1)
+    longer, shorter = np.maximum(px, py), np.minimum(px, py)
+    samples = np.minimum(np.ceil(longer / shorter - 1e-3), anisotropy)
+    gl_level = np.log2(longer / samples)
+    inside = (np.log2(sv[:, 0] / ratio) > 0.0) & (np.log2(sv[:, 0] / ratio) < 5.0)
+    assert inside.mean() > 0.3
+    assert np.array_equal(samples, ratio)                    # the same N samples
+    # ... and a whole number of them: an implementation taking N unrounded agrees.
+    assert np.allclose(longer / shorter, samples, rtol=1e-3)
+    assert np.abs(gl_level - blended)[inside].max() < 1e-3, np.abs(gl_level - blended).max()
+    # The longer axis is the footprint's own, scaled with the level.
+    assert np.allclose(longer / sv[:, 0], np.exp2(blended - wanted), rtol=1e-3)
 
 
 def test_the_quality_setting_resolves_by_renderer_and_is_checked():
