@@ -59,6 +59,23 @@ def test_turntable_gif(capsys, tmp_path, pack_dir):
     assert np.abs(frames[0] - frames[2]).mean() > 1.0  # the light really moved
 
 
+def test_a_blank_frame_is_written_with_a_warning(capsys, tmp_path, pack_dir):
+    """At --zoom 50 the camera is inside the goblet and nothing shows: the PNG is
+    written (it is what was asked for), and one line says why it is blank; a frame
+    with the model in it says nothing of the kind."""
+    out = tmp_path / "inside.png"
+    code, _, err = run(capsys, "render", "--tam", str(pack_dir), "--size", "96x64",
+                       "--zoom", "50", "-o", str(out), "-q")
+    assert code == 0, err
+    assert (np.asarray(Image.open(out)) == 255).all()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "nothing of goblet is in the frame at --zoom 50" in lines[0]
+    assert "smaller --zoom" in lines[0]
+    code, _, err = run(capsys, "render", "--tam", str(pack_dir), "--size", "96x64",
+                       "-o", str(tmp_path / "seen.png"), "-q")
+    assert code == 0 and "nothing of" not in err, err
+
+
 def test_models_lists_every_model(capsys):
     code, out, _ = run(capsys, "models")
     assert code == 0

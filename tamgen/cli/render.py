@@ -332,8 +332,9 @@ def render_cmd(**opts: Any) -> None:
     scene = make_scene(opts, frame.size, scale=frame.scale, pack=opts["passes"])
     alpha = opts["background"] == "transparent"
     if opts["turntable"] is None:
-        write_png(_paged(scene.render(alpha=alpha), frame, opts), out, opts["force"],
-                  dpi=frame.dpi)
+        image = scene.render(alpha=alpha)
+        _warn_if_blank(image, alpha, opts)
+        write_png(_paged(image, frame, opts), out, opts["force"], dpi=frame.dpi)
         wrote = [str(out)]
         if opts["passes"]:
             from tamgen.render.app.passes import pass_paths, render_passes
@@ -356,6 +357,19 @@ def render_cmd(**opts: Any) -> None:
         return
     write_gif(frames, out, opts["fps"], opts["force"])
     say(f"wrote {out} ({len(frames)} frames)", opts["quiet"])
+
+
+def _warn_if_blank(image: Any, alpha: bool, opts: dict[str, Any]) -> None:
+    """Say so when nothing of the model is in the frame (written all the same)."""
+    import numpy as np
+
+    pixels = np.asarray(image)
+    blank = not pixels[..., 3].any() if alpha else bool((pixels == pixels[0, 0]).all())
+    if blank:
+        from tamgen.messages import warn
+
+        warn(f"nothing of {opts['mesh']} is in the frame at --zoom {opts['zoom']:g} (the "
+             "camera is inside the model or past it): use a smaller --zoom")
 
 
 # Options that only change some outputs: (option, applies?, where it applies).  Given where
