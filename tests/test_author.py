@@ -68,7 +68,9 @@ def test_only_loopback_and_the_token(server):
     assert request(server, "GET", "/")[0] == 200
     status, _, body = request(server, "GET", "/", token=False)
     assert status == 403 and b"token" in body
-    assert request(server, "GET", "/x" + server.token[1:] + "/api/schema", token=False)[0] == 403
+    # A token one character off (never the token itself, whatever its first character).
+    wrong = ("y" if server.token[0] == "x" else "x") + server.token[1:]
+    assert request(server, "GET", "/" + wrong + "/api/schema", token=False)[0] == 403
     # Every route needs it, the API as much as the page.
     for path in ("/api/schema", "/asset?name=viewer.js", "/api/progress"):
         assert request(server, "GET", path, token=False)[0] == 403
