@@ -220,7 +220,8 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                           "curvature, or a fixed model-space direction (0,1,0 = vertical)."),
         click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
                      metavar="N", help="Sketch, --uv surface: TAM tiles across the model "
-                     "[default: one texel about one pixel in the frame, zoomed in or not]."),
+                     "[default: one texel about one pixel in the frame; a still's --zoom above 1 "
+                     "grows them]."),
         click.option("--surface-quality", type=click.Choice(["auto", "speed", "quality"]),
                      default="auto", show_default=True,
                      help="Sketch, --uv surface: quality = the pack's texels reconstructed "
