@@ -74,6 +74,10 @@ def test_a_blank_frame_is_written_with_a_warning(capsys, tmp_path, pack_dir):
     code, _, err = run(capsys, "render", "--tam", str(pack_dir), "--size", "96x64",
                        "-o", str(tmp_path / "seen.png"), "-q")
     assert code == 0 and "nothing of" not in err, err
+    # A turntable every frame of which is blank says so once.
+    code, _, err = run(capsys, "render", "--tam", str(pack_dir), "--size", "96x64",
+                       "--zoom", "50", "--turntable", "2", "-o", str(tmp_path / "t.gif"), "-q")
+    assert code == 0 and err.count("nothing of goblet is in the frame") == 1, err
 
 
 def test_models_lists_every_model(capsys):

@@ -350,6 +350,8 @@ def render_cmd(**opts: Any) -> None:
         return
     frames = render_turntable(scene, opts["turntable"], opts["orbit"], opts["quiet"],
                               alpha=alpha)
+    if all(_blank(f, alpha) for f in frames):
+        _warn_blank(opts)
     if sequence:
         write_sequence([_paged(f, frame, opts) for f in frames], out, opts["force"],
                        dpi=frame.dpi)
@@ -360,17 +362,25 @@ def render_cmd(**opts: Any) -> None:
     say(f"wrote {out} ({len(frames)} frames)", opts["quiet"])
 
 
-def _warn_if_blank(image: Any, alpha: bool, opts: dict[str, Any]) -> None:
-    """Say so when nothing of the model is in the frame (written all the same)."""
+def _blank(image: Any, alpha: bool) -> bool:
+    """Whether nothing of the model is in the frame: every pixel the background."""
     import numpy as np
 
     pixels = np.asarray(image)
-    blank = not pixels[..., 3].any() if alpha else bool((pixels == pixels[0, 0]).all())
-    if blank:
-        from tamgen.messages import warn
+    return not pixels[..., 3].any() if alpha else bool((pixels == pixels[0, 0]).all())
 
-        warn(f"nothing of {opts['mesh']} is in the frame at --zoom {opts['zoom']:g} (the "
-             "camera is inside the model or past it): use a smaller --zoom")
+
+def _warn_if_blank(image: Any, alpha: bool, opts: dict[str, Any]) -> None:
+    """Say so when nothing of the model is in the frame (written all the same)."""
+    if _blank(image, alpha):
+        _warn_blank(opts)
+
+
+def _warn_blank(opts: dict[str, Any]) -> None:
+    from tamgen.messages import warn
+
+    warn(f"nothing of {opts['mesh']} is in the frame at --zoom {opts['zoom']:g} (the "
+         "camera is inside the model or past it): use a smaller --zoom")
 
 
 # Options that only change some outputs: (option, applies?, where it applies).  Given where
