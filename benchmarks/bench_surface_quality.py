@@ -33,6 +33,13 @@ same scene as the baseline in the same run, for the ink and pencil packs:
   face's side of any crease, the corners agreeing), the share of their area
   whose shown chart turns more than 10 degrees off the field (where strokes
   bend or kink into the next patch's), and its 99th percentile.
+* ``borders/<model>``: what the patch borders cost, at one uniform tone (light
+  from behind, ambient only), ink, over four yaws: skeleton ends (strokes
+  stopping) per 1000 pixels within 2 px of a border between two patches (from
+  the patch the shader draws per pixel) against the same elsewhere.  Aligned
+  borders would show the same density on both sides; a border whose two charts
+  are offset or turned cuts the strokes crossing it.  Creases count among the
+  borders (no patch crosses one), where strokes end with the form.
 * ``window/goblet/<pack>``: where the goblet's strokes are shorter, at one
   uniform tone (light from behind, ambient only, so no stroke ends at a tone
   boundary): piece lengths in three windows, the bowl facing the viewer, its
@@ -497,6 +504,45 @@ def grazing_row(scene, pack: str) -> dict:
     return row
 
 
+def borders_row(scene, model: str) -> dict:
+    """Stroke ends near patch borders against elsewhere, at one uniform tone, four yaws."""
+    from scipy import ndimage as ndi
+    from skimage.morphology import skeletonize
+    from tamgen.render.svg.patch_buffers import dominant_patch
+
+    scene.set_mesh(model)
+    scene.set_pack("ink")
+    scene.tone, scene.uv = "threshold", "surface"
+    scene.zoom, scene.light, scene.ambient = 1.0, (0.0, -89.0), 0.75
+    counts = {"near_ends": 0, "near_px": 0, "far_ends": 0, "far_px": 0}
+    for yaw in (20.0, 110.0, 200.0, 290.0):
+        scene.rotation = (yaw, 15.0)
+        img = scene.render()
+        mask = ndi.binary_erosion(model_mask(scene), iterations=4)
+        skel = skeletonize((darkness(img) > 0.5) & mask)
+        neighbours = ndi.convolve(skel.astype(np.int32), np.ones((3, 3), np.int32),
+                                  mode="constant") - 1
+        ends = skel & (neighbours == 1)
+        _, patch = dominant_patch(scene, scene.surface_map())
+        border = np.zeros_like(mask)
+        border[:, 1:] |= patch[:, 1:] != patch[:, :-1]
+        border[1:, :] |= patch[1:, :] != patch[:-1, :]
+        near = ndi.binary_dilation(border & (patch >= 0) & mask, iterations=2) & mask
+        _save(f"borders-{model}-{int(yaw)}", img)
+        counts["near_ends"] += int((ends & near).sum())
+        counts["near_px"] += int(near.sum())
+        counts["far_ends"] += int((ends & mask & ~near).sum())
+        counts["far_px"] += int((mask & ~near).sum())
+    near = 1000.0 * counts["near_ends"] / max(counts["near_px"], 1)
+    far = 1000.0 * counts["far_ends"] / max(counts["far_px"], 1)
+    return {"case": f"borders/{model}", "ends_per_1000px_near_borders": round(near, 2),
+            "ends_per_1000px_elsewhere": round(far, 2),
+            "near_over_elsewhere": round(near / max(far, 1e-9), 2),
+            "near_border_share": round(counts["near_px"] / max(counts["near_px"]
+                                                                + counts["far_px"], 1), 3),
+            "load_avg_1min": _load()}
+
+
 def charts_row(model: str) -> dict:
     """How far the patches' charts turn off the field on a model's own-field faces."""
     from tamgen.render.surface.direction_field import face_geometry
@@ -521,7 +567,7 @@ def main() -> None:
     parser.add_argument("--save", type=Path, default=None, help="write every render here")
     parser.add_argument("--only", default=None,
                         help="comma-separated case prefixes (quad, model, flat, sphere, grazing, "
-                             "bound, window, charts)")
+                             "bound, window, charts, borders)")
     args = parser.parse_args()
     SAVE = args.save
     os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="tamgen-bench-cache-"))
@@ -574,6 +620,9 @@ def main() -> None:
     if wanted("charts"):
         for model in ("goblet", "x29", "fractal", "cc-cube", "cross", "vw", "spring"):
             print(json.dumps(charts_row(model)), flush=True)
+    if wanted("borders"):
+        for model in ("goblet", "x29", "fractal", "cc-cube", "cross", "vw", "spring"):
+            print(json.dumps(borders_row(scene, model)), flush=True)
     scene.release()
 
 
