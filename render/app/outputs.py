@@ -59,6 +59,20 @@ def write_svg(opts: dict[str, Any], make_scene: Callable[[dict[str, Any], tuple[
                    f" -> {plain_mm(st['travel_after_mm'])} after ordering)", err=True)
 
 
+def is_blank(image: Any, alpha: bool) -> bool:
+    """Whether nothing of the model is in a rendered frame: every pixel the background."""
+    pixels = np.asarray(image)
+    return not pixels[..., 3].any() if alpha else bool((pixels == pixels[0, 0]).all())
+
+
+def warn_blank(opts: dict[str, Any]) -> None:
+    """One line on stderr (whatever ``--quiet``) for an output with nothing of the model in it."""
+    from tamgen.messages import warn
+
+    warn(f"nothing of {opts['mesh']} is in the frame at --zoom {opts['zoom']:g} (the "
+         "camera is inside the model or past it): use a smaller --zoom")
+
+
 def plain_mm(value: float) -> str:
     """A length in mm as people write it: ``3716910 mm``, ``38.5 mm`` (never ``3.7e+06``)."""
     return f"{value:.0f} mm" if abs(value) >= 100 else f"{value:.1f} mm"

@@ -327,14 +327,15 @@ def render_cmd(**opts: Any) -> None:
             check_target(path, opts["force"], folder=False)
 
     from tamgen.render.app.configure import make_scene, render_turntable
-    from tamgen.render.app.outputs import write_gif, write_png, write_sequence
+    from tamgen.render.app.outputs import is_blank, warn_blank, write_gif, write_png, write_sequence
 
     frame = opts["print_frame"]
     scene = make_scene(opts, frame.size, scale=frame.scale, pack=opts["passes"])
     alpha = opts["background"] == "transparent"
     if opts["turntable"] is None:
         image = scene.render(alpha=alpha)
-        _warn_if_blank(image, alpha, opts)
+        if is_blank(image, alpha):
+            warn_blank(opts)  # written all the same: it is what was asked for
         write_png(_paged(image, frame, opts), out, opts["force"], dpi=frame.dpi)
         wrote = [str(out)]
         if opts["passes"]:
@@ -350,8 +351,8 @@ def render_cmd(**opts: Any) -> None:
         return
     frames = render_turntable(scene, opts["turntable"], opts["orbit"], opts["quiet"],
                               alpha=alpha)
-    if all(_blank(f, alpha) for f in frames):
-        _warn_blank(opts)
+    if all(is_blank(f, alpha) for f in frames):
+        warn_blank(opts)
     if sequence:
         write_sequence([_paged(f, frame, opts) for f in frames], out, opts["force"],
                        dpi=frame.dpi)
@@ -360,27 +361,6 @@ def render_cmd(**opts: Any) -> None:
         return
     write_gif(frames, out, opts["fps"], opts["force"])
     say(f"wrote {out} ({len(frames)} frames)", opts["quiet"])
-
-
-def _blank(image: Any, alpha: bool) -> bool:
-    """Whether nothing of the model is in the frame: every pixel the background."""
-    import numpy as np
-
-    pixels = np.asarray(image)
-    return not pixels[..., 3].any() if alpha else bool((pixels == pixels[0, 0]).all())
-
-
-def _warn_if_blank(image: Any, alpha: bool, opts: dict[str, Any]) -> None:
-    """Say so when nothing of the model is in the frame (written all the same)."""
-    if _blank(image, alpha):
-        _warn_blank(opts)
-
-
-def _warn_blank(opts: dict[str, Any]) -> None:
-    from tamgen.messages import warn
-
-    warn(f"nothing of {opts['mesh']} is in the frame at --zoom {opts['zoom']:g} (the "
-         "camera is inside the model or past it): use a smaller --zoom")
 
 
 # Options that only change some outputs: (option, applies?, where it applies).  Given where
