@@ -23,6 +23,10 @@ same scene as the baseline in the same run, for the ink and pencil packs:
 * ``grazing/cc-cube``: the rounded cube's top face seen at a grazing angle:
   darkness against the wanted one and piece lengths on that face, with the
   frame's time.
+* ``layouts/<model>/ink``: ``model/<model>/ink``'s piece ratio for six patch
+  layouts (the lapped patches' random placement, seeds 0-5; 0 is the previewer's):
+  each seed's, their mean, least and greatest, so a single layout's figure can be
+  read against the spread the placement alone gives.
 * ``bound/spring/<pack>/<direction>``: what any chart layout could reach on the
   spring: ``model/spring``'s scene drawn through the same surface pipeline with
   one seamless chart instead of the lapped patches (u around the wire, or
@@ -257,6 +261,30 @@ def model_row(scene, model: str, pack: str, tone: str = "threshold") -> dict:
                                                                   1e-9), 2)
     row["load_avg_1min"] = _load()
     return row
+
+
+LAYOUT_SEEDS = tuple(range(6))
+
+
+def layouts_row(scene, model: str, pack: str = "ink") -> dict:
+    """model_row's piece ratio over several patch layouts (the placement's seed)."""
+    import functools
+
+    from tamgen.render.surface import mapping
+
+    computed = mapping.surface_map
+    ratios = []
+    try:
+        for seed in LAYOUT_SEEDS:
+            mapping.surface_map = functools.partial(computed, seed=seed)
+            scene.sketch._release_surface()
+            ratios.append(model_row(scene, model, pack)["piece_ratio"])
+    finally:
+        mapping.surface_map = computed
+        scene.sketch._release_surface()
+    return {"case": f"layouts/{model}/{pack}", "seeds": list(LAYOUT_SEEDS),
+            "piece_ratios": ratios, "mean": round(float(np.mean(ratios)), 3),
+            "least": min(ratios), "greatest": max(ratios), "load_avg_1min": _load()}
 
 
 def box_stl(folder: Path) -> Path:
@@ -567,7 +595,7 @@ def main() -> None:
     parser.add_argument("--save", type=Path, default=None, help="write every render here")
     parser.add_argument("--only", default=None,
                         help="comma-separated case prefixes (quad, model, flat, sphere, grazing, "
-                             "bound, window, charts, borders)")
+                             "layouts, bound, window, charts, borders)")
     args = parser.parse_args()
     SAVE = args.save
     os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="tamgen-bench-cache-"))
@@ -594,6 +622,9 @@ def main() -> None:
         for model in ("goblet", "spring"):
             for pack in packs:
                 print(json.dumps(model_row(scene, model, pack)), flush=True)
+    if wanted("layouts"):
+        for model in ("goblet", "spring"):
+            print(json.dumps(layouts_row(scene, model)), flush=True)
     if wanted("flat"):
         with tempfile.TemporaryDirectory() as tmp:
             stl = box_stl(Path(tmp))
