@@ -541,7 +541,7 @@ def borders_row(scene, model: str) -> dict:
     scene.set_mesh(model)
     scene.set_pack("ink")
     scene.tone, scene.uv = "threshold", "surface"
-    scene.zoom, scene.light, scene.ambient = 1.0, (0.0, -89.0), 0.75
+    scene.zoom, scene.light, scene.ambient = 1.0, (180.0, 0.0), 0.75
     counts = {"near_ends": 0, "near_px": 0, "far_ends": 0, "far_px": 0}
     for yaw in (20.0, 110.0, 200.0, 290.0):
         scene.rotation = (yaw, 15.0)
