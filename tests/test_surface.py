@@ -79,6 +79,27 @@ def test_curvature_field_runs_around_a_cylinder():
     assert tangency.max() < 1e-4
 
 
+def test_along_runs_along_a_cylinder_on_the_same_cross():
+    """``direction="along"`` takes the cross's other arm, the direction of least
+    curvature: along the axis, at every vertex a quarter turn from "curvature"'s."""
+    from tamgen.render.surface.direction_field import direction_field
+
+    m = cylinder()
+    across = direction_field(m.vertices, m.vertex_normals, m.faces)
+    along = direction_field(m.vertices, m.vertex_normals, m.faces, "along")
+    assert along.estimated and along.symmetry == 4
+    assert np.abs(along.directions[:, 1]).min() > 0.95  # along the axis
+    assert np.abs(np.sum(along.directions * across.directions, axis=1)).max() < 0.05
+    np.testing.assert_array_equal(along.curvature, across.curvature)  # same patch sizes
+
+
+@pytest.mark.parametrize("given", ["along", " Along ", "ALONG"])
+def test_along_is_a_direction_setting(given):
+    from tamgen.render.surface.direction_field import parse_direction
+
+    assert parse_direction(given) == "along"
+
+
 def test_fixed_direction_is_projected_onto_the_tangent_planes():
     import trimesh
     from tamgen.render.surface.direction_field import direction_field
@@ -402,7 +423,8 @@ def test_hatching_moves_with_a_turning_cylinder(scene):
 
 
 @pytest.mark.parametrize(("direction", "expect"), [("curvature", (0.0, 90.0)),
-                                                   ((0, 1, 0), (90.0,))])
+                                                   ((0, 1, 0), (90.0,)),
+                                                   ("along", (90.0,))])
 def test_strokes_follow_the_direction_field(scene, direction, expect):
     from tamgen.render.mesh.meshes import prepare
 
@@ -541,7 +563,30 @@ def test_cli_bad_direction_is_one_line_exit_2(tmp_path, capsys, bad):
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--direction" in err
+    assert "'along'" in err  # the message names every choice
     assert not (tmp_path / "x.png").exists()
+
+
+def test_cli_direction_along_hatches_the_spring_along_its_wire(tmp_path):
+    """--direction along: the coil's front, where the wire runs across the frame, is
+    hatched across the frame (along the wire); by default, around the wire."""
+    from PIL import Image
+
+    from tamgen.cli import main
+
+    angles = {}
+    for direction in ("curvature", "along"):
+        out = tmp_path / f"{direction}.png"
+        with pytest.raises(SystemExit) as exit_:
+            main(["render", "spring", "--uv", "surface", "--direction", direction,
+                  "--rotate", "0,0", "--light", "180,0", "--ambient", "0.7",
+                  "--no-silhouettes", "--tam", "ink", "-q", "-o", str(out)])
+        assert exit_.value.code == 0
+        gray = np.asarray(Image.open(out).convert("L"), float)
+        # The front of the middle coil, inside the wire.
+        angles[direction] = stroke_angle(gray[392:416, 452:572])
+    assert angle_off(angles["along"], 0.0) <= 20.0, angles
+    assert angle_off(angles["curvature"], 90.0) <= 20.0, angles
 
 
 def test_cli_surface_with_tiles(tmp_path, capsys):

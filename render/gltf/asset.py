@@ -61,7 +61,7 @@ class GltfOptions:
     Attributes
     ----------
     uv : {"surface", "mesh"}
-    direction : "curvature" or (x, y, z)
+    direction : "curvature", "along" or (x, y, z)
     tiles : float or None
         TAM tiles across the model's diameter; None: one texel about one
         pixel at zoom 1 and 1024x768 (the previewer's default).

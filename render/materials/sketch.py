@@ -68,9 +68,11 @@ class SketchMaterial(Material):
         Screen UVs: on-screen pixels per texel of the pack's finest level.
     uv_repeat : float
         Mesh UVs: tile repeats per unit of UV.
-    direction : "curvature" or (x, y, z)
+    direction : "curvature", "along" or (x, y, z)
         Surface UVs: strokes follow the principal direction of largest
-        curvature, or a fixed model-space direction (``(0, 1, 0)`` = vertical).
+        curvature (across the form: around a tube), of least (``"along"``: along
+        a tube, a cable, a stem), or a fixed model-space direction
+        (``(0, 1, 0)`` = vertical).
     tiles : float or None
         Surface UVs: TAM tiles across the model's bounding-sphere diameter;
         None makes one texel about one pixel in the frame drawn (a larger frame,

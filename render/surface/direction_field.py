@@ -104,8 +104,14 @@ class DirectionField:
     symmetry: int = 2
 
 
+# The direction settings that follow the surface's curvature: across the form (the
+# direction of largest curvature, around a tube) or along it (of least curvature).
+CURVATURE_DIRECTIONS = ("curvature", "along")
+
+
 def parse_direction(value: str | Sequence[float] | None) -> str | tuple[float, float, float]:
-    """``"curvature"`` or a non-zero 3-vector from a string like ``0,1,0`` or a sequence.
+    """``"curvature"``, ``"along"`` or a non-zero 3-vector from a string like ``0,1,0`` or
+    a sequence.
 
     Raises
     ------
@@ -116,8 +122,8 @@ def parse_direction(value: str | Sequence[float] | None) -> str | tuple[float, f
         return "curvature"
     if isinstance(value, str):
         text = value.strip().lower()
-        if text == "curvature":
-            return "curvature"
+        if text in CURVATURE_DIRECTIONS:
+            return text
         parts = text.replace(" ", "").split(",")
     else:
         parts = list(value)
@@ -126,11 +132,11 @@ def parse_direction(value: str | Sequence[float] | None) -> str | tuple[float, f
     except (TypeError, ValueError):
         vec = ()
     if len(vec) != 3 or not all(np.isfinite(vec)):
-        raise RenderError(f"direction {value!r} is not 'curvature' or three numbers X,Y,Z "
-                          "(e.g. 0,1,0 for vertical)")
+        raise RenderError(f"direction {value!r} is not 'curvature', 'along' or three numbers "
+                          "X,Y,Z (e.g. 0,1,0 for vertical)")
     if float(np.linalg.norm(vec)) < 1e-9:
         raise RenderError("direction 0,0,0 has no direction; give a non-zero X,Y,Z "
-                          "(e.g. 0,1,0) or 'curvature'")
+                          "(e.g. 0,1,0), 'curvature' or 'along'")
     return vec  # type: ignore[return-value]
 
 
@@ -243,9 +249,11 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     positions, normals : ndarray (V, 3)
         Vertex positions and unit normals; not modified.
     faces : ndarray (F, 3) of int
-    direction : "curvature" or (x, y, z)
-        Principal curvature directions (smoothed), or a fixed model-space
-        direction projected onto the tangent planes.
+    direction : "curvature", "along" or (x, y, z)
+        Principal curvature directions (smoothed), the strokes' line combed onto the
+        direction of largest curvature (across the form: around a tube) or of least
+        (along it: along a tube, a cable, a stem); or a fixed model-space direction
+        projected onto the tangent planes.
     edges : ndarray (E, 2), optional
         The mesh's unique edges (:func:`edge_list`), when the caller has them.
     corner_normals : ndarray (F, 3, 3), optional
@@ -256,8 +264,7 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     -------
     DirectionField
     """
-    spec = parse_direction(direction) if not isinstance(direction, str) or \
-        direction != "curvature" else "curvature"
+    spec = parse_direction(direction)
     pos = np.asarray(positions, dtype=np.float64)
     nrm = np.asarray(normals, dtype=np.float64)
     fcs = np.asarray(faces, dtype=np.int64)
@@ -273,7 +280,7 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     c = np.einsum("ni,nij,nj->n", t2, shape_op, t2)
     mean, half_gap = 0.5 * (a + c), 0.5 * np.hypot(a - c, 2.0 * b)
     k1, k2 = mean + half_gap, mean - half_gap
-    if spec != "curvature":
+    if spec not in CURVATURE_DIRECTIONS:
         # The curvature still sizes the patches (small on thin stems and tubes, see
         # render/surface/lapped.py), whatever direction the strokes take.
         axis, _ = principal_axis(_default_tensors(nrm, np.asarray(spec, float)), t1, t2)
@@ -320,8 +327,10 @@ def direction_field(positions: np.ndarray, normals: np.ndarray, faces: np.ndarra
     cross = np.cos(angle)[:, None] * t1 + np.sin(angle)[:, None] * t2
     cross = np.where((strength > 1e-9)[:, None], cross, fallback)
     # Comb the cross into the strokes' line (see comb_cross): the patches start
-    # from it at their seeds and avoid crossing its switches.
-    lines = comb_cross(cross, nrm, pos, t1, t2, d, data_w, edges, areas)
+    # from it at their seeds and avoid crossing its switches.  "along" combs it onto
+    # the other principal direction: the same cross, the other arm.
+    prefer = d if spec == "curvature" else np.cross(nrm, d)
+    lines = comb_cross(cross, nrm, pos, t1, t2, prefer, data_w, edges, areas)
     return DirectionField(lines.astype(np.float32), reliability.astype(np.float32),
                           np.nan_to_num(kmax).astype(np.float32), True, symmetry=4)
 
@@ -464,7 +473,8 @@ def comb_cross(cross: np.ndarray, normals: np.ndarray, positions: np.ndarray,
     normals, positions, t1, t2 : ndarray (V, 3)
         Unit normals, positions and tangent frames.
     curvature_dir : ndarray (V, 3)
-        The direction of largest curvature.
+        The principal direction the strokes take where the curvature is reliable:
+        of largest curvature (across the form), or of least (``direction="along"``).
     weight : ndarray (V,)
         How much each vertex's curvature counts (area times reliability).
     edges : ndarray (E, 2)
@@ -642,5 +652,5 @@ def singularities(smap: Any) -> dict[str, Any]:
             "positions": [[round(float(c), 3) for c in p] for p in centres[:16]]}
 
 
-__all__ = ["DEFAULT_DIRECTION", "DirectionField", "direction_field", "face_indices",
-           "parse_direction", "singularities"]
+__all__ = ["CURVATURE_DIRECTIONS", "DEFAULT_DIRECTION", "DirectionField", "direction_field",
+           "face_indices", "parse_direction", "singularities"]

@@ -66,7 +66,7 @@ class SurfaceMap:
     estimated : bool
         False when there was no surface to estimate a field on (every face
         degenerate) and the fixed default direction was used instead.
-    direction : "curvature" or (x, y, z)
+    direction : "curvature", "along" or (x, y, z)
     blend_width : float
     from_cache : bool
     drawn : tuple or None
@@ -387,8 +387,9 @@ def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, se
     mesh : MeshData, trimesh.Trimesh, path or model name
         As :meth:`Scene.set_mesh` takes; not modified.  Arrays refer to the
         prepared (centred, unit-sphere) mesh's vertices and faces.
-    direction : "curvature" or (x, y, z) or "X,Y,Z"
-        Principal curvature directions, or a fixed model-space direction.
+    direction : "curvature", "along", (x, y, z) or "X,Y,Z"
+        The principal curvature directions, strokes across the form (around a tube)
+        or along it, or a fixed model-space direction.
     seed : int
         Seed of the random patch placement.
     use_cache : bool
@@ -405,7 +406,7 @@ def surface_map(mesh: Any, direction: str | Sequence[float] = "curvature", *, se
     data = mesh if isinstance(mesh, MeshData) else resolve_mesh(mesh)
     spec = parse_direction(direction)
     tick = progress or (lambda n: None)
-    params = {"direction": spec if spec == "curvature" else list(spec), "seed": int(seed),
+    params = {"direction": spec if isinstance(spec, str) else list(spec), "seed": int(seed),
               "radius": PATCH_RADIUS, "blend": BLEND_WIDTH, "max_edge": MAX_EDGE}
     key = cache.cache_key("surface", SURFACE_VERSION,
                           {"positions": data.positions, "faces": data.faces,

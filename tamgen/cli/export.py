@@ -55,10 +55,12 @@ def _direction(ctx: click.Context, param: click.Parameter, value: str | None) ->
                    "direction field, the default) or mesh (the mesh's own UVs); web: "
                    "surface also carries the surface coordinates and opens in that mode "
                    "[default: screen].")
-@click.option("--direction", callback=_direction, default=None, metavar="curvature|X,Y,Z",
+@click.option("--direction", callback=_direction, default=None,
+              metavar="curvature|along|X,Y,Z",
               help="gltf, web --uv surface: strokes follow the direction of largest "
-                   "curvature, or a fixed model-space direction (0,1,0 = vertical) "
-                   "[default: curvature].")
+                   "curvature (across the form: around a tube), of least (along: along a "
+                   "tube, a cable, a stem), or a fixed model-space direction (0,1,0 = "
+                   "vertical) [default: curvature].")
 @click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
               metavar="N", help="gltf --uv surface: TAM tiles across the model [default: one "
                                 "texel about one pixel at 1024x768].")

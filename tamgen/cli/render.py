@@ -215,9 +215,11 @@ def look_options(func: Callable[..., Any]) -> Callable[..., Any]:
                           "surface coordinates along a direction field (lapped patches, "
                           "cached in $XDG_CACHE_HOME/tamgen)."),
         click.option("--direction", callback=parse_direction_option, default="curvature",
-                     show_default=True, metavar="curvature|X,Y,Z",
+                     show_default=True, metavar="curvature|along|X,Y,Z",
                      help="Sketch, --uv surface: strokes follow the direction of largest "
-                          "curvature, or a fixed model-space direction (0,1,0 = vertical)."),
+                          "curvature (across the form: around a tube), of least (along: "
+                          "along a tube, a cable, a stem), or a fixed model-space direction "
+                          "(0,1,0 = vertical)."),
         click.option("--tiles", type=click.FloatRange(min=0.01, max=1000.0), default=None,
                      metavar="N", help="Sketch, --uv surface: TAM tiles across the model "
                      "[default: one texel about one pixel in the frame; a still's --zoom above 1 "
