@@ -120,6 +120,8 @@ def test_asset_holds_what_the_previewer_draws(pencil, tmp_path):
     assert np.array_equal(corners("_TAMGEN_DISTANCE"), previewer("in_distance"))
     tiles = default_tiles(pencil.sizes[0])
     assert ext["options"]["tiles"] == pytest.approx(tiles)
+    # The frame those default tiles are for, which a viewer scales them from.
+    assert ext["options"]["tiles_frame"] == [1024, 768]
     assert ext["options"]["direction"] == "curvature" and ext["options"]["up"] == "y"
     a = np.radians(ext["options"]["hatch_angle"])
     rot = 0.5 * tiles * np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
@@ -173,6 +175,7 @@ def test_command_line(tmp_path, capsys):
     doc, _ = read_glb(out.read_bytes())
     opts = doc["extensions"][EXTENSION]["options"]
     assert opts["direction"] == [0.0, 1.0, 0.0] and opts["tiles"] == 3.0
+    assert "tiles_frame" not in opts  # given tiles are kept at any canvas
     assert opts["smooth_angle"] == 40.0
     # An existing output is refused, and --force replaces only tamgen's own.
     before = out.read_bytes()

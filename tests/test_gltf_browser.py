@@ -93,10 +93,10 @@ def settle(page) -> np.ndarray:
     return page.screenshot()
 
 
-def previewer(model: str, **settings) -> np.ndarray:
+def previewer(model: str, size: tuple[int, int] = (W, H), **settings) -> np.ndarray:
     from tamgen.render import Scene
 
-    with Scene(W, H) as scene:
+    with Scene(*size) as scene:
         scene.interactive = True  # the page's auto quality: a viewer a person turns
         scene.set_mesh(model)
         scene.set_pack("pencil")
@@ -172,6 +172,35 @@ def test_the_quality_setting_draws_what_the_previewers_still_image_draws(browser
         assert mean <= MAX_MEAN and off <= MAX_OFF, ("quality", mean, off)
         # The two settings differ by more than the two rasterisers do.
         assert figures(shot, speed)[0] > 2 * mean, (figures(shot, speed), mean)
+
+
+def test_a_larger_canvas_scales_the_assets_default_tiles(assets, tmp_path, request):
+    """An asset's default tiles put one texel on about one pixel of a 1024x768 frame.  On
+    a 1280x960 canvas tam-gltf.js scales them by the canvas's height, as the previewer
+    gives its larger frame more tiles, so the page draws what ``tamgen render`` draws at
+    that size; with the asset's tiles as they are, the strokes are magnified 1.25x."""
+    size = (1280, 960)
+    site = site_with_three(assets, tmp_path, request, NEWEST)
+    with Browser(*size) as big, _Quiet(site) as server:
+        page = open_page(big, f"{server.url}gltf-example.html?glb=goblet.glb&ui=0"
+                              f"&light={LIGHT[0]},{LIGHT[1]}&rotate={ROTATE[0]},{ROTATE[1]}")
+        shot = settle(page)
+        scales = page.evaluate("tamGltf.materials.map(m => m.uniforms.u_uv_scale.value)")
+        # The same page with the asset's tiles unscaled.
+        page.evaluate("tamGltf.materials.forEach(m => { m.tilesFrame = null; "
+                      "m.uniforms.u_uv_scale.value = 1; })")
+        page.evaluate(f"tamGltf.setLight({LIGHT[0]}, {LIGHT[1]})")
+        unscaled = settle(page)
+        assert page.console_errors() == [] or all("favicon" in e or "404" in e
+                                                  for e in page.console_errors())
+    assert scales and all(abs(s - 960 / 768) < 1e-6 for s in scales), scales
+    ref = previewer("goblet", size)
+    mean, off = figures(shot, ref)
+    unscaled_mean, unscaled_off = figures(unscaled, ref)
+    print(f"goblet glTF at {size}: mean grey difference {mean:.4f}, pixels off by > 32: "
+          f"{off:.4%}; unscaled {unscaled_mean:.4f}, {unscaled_off:.4%}")
+    assert mean <= MAX_MEAN and off <= MAX_OFF, (mean, off)
+    assert unscaled_off > 4 * off, (unscaled_off, off)
 
 
 def test_blend_tone_and_toon_match_the_previewer(browser, assets, tmp_path, request):

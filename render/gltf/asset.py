@@ -226,6 +226,12 @@ def build_asset(pack: Pack, mesh: MeshData, options: GltfOptions, *,
         opts.update(direction=_direction_json(surface.pop("direction")),
                     tiles=surface["tiles"], tiles_default=options.tiles is None,
                     hatch_angle=surface["hatch_angle"], seed=0)
+        if options.tiles is None:
+            from ..surface.mapping import REFERENCE_FRAME
+
+            # The frame the default tiles put one texel on about one pixel of: a viewer
+            # scales them to its own (tam-gltf.js), as the previewer does.
+            opts["tiles_frame"] = list(REFERENCE_FRAME)
         n_vertices, n_faces, source = surface.pop("n_vertices"), surface.pop("n_faces"), \
             mesh.n_faces
     else:

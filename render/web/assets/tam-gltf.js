@@ -98,6 +98,10 @@ export class TamGLTFPlugin {
           surfaceAttributes: {uv0: names[0], uv1: names[1], uv2: names[2],
                               distance: threeAttribute(ext.surface.distance)},
           uvScale: 1, hatchAngle: 0,  // the asset's coordinates are in tiles already
+          // ... for this frame, when they are tamgen's default (one texel a pixel there):
+          // a larger canvas scales them up, as the previewer's larger frame does.
+          tilesFrame: o.tilesFrame !== undefined ? o.tilesFrame
+            : ext.options.tiles_default ? (ext.options.tiles_frame || [1024, 768]) : null,
           // ... turned onto the first hatching, with v = -t: the strokes' angle mirrors
           strokeAngle: -(ext.options.hatch_angle || 0),
           borderSoft: ext.surface.border_soft

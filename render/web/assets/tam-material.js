@@ -223,6 +223,11 @@ function toneMap(measured) {
  *   surfaceAttributes: the geometry's attribute names of the layers' coordinates and
  *     distances: {uv0, uv1, uv2, distance} (tam-gltf.js fills them in)
  *   uvScale: tiles per coordinate unit (1: a glTF asset's coordinates are in tiles);
+ *     tilesFrame: [width, height], the frame those tiles were made for (a glTF asset's
+ *     default tiles: tamgen's 1024x768), scaled by the drawing buffer's height over
+ *     that height, as tamgen's previewer gives a larger frame more tiles (one texel
+ *     about one pixel: the strokes keep the pack's pixel width on any canvas); null
+ *     (the default) keeps uvScale as given;
  *     hatchAngle: degrees the coordinates are turned by (0); borderSoft: widest handover
  *     between two layers, in distance units (tamgen's 0.006); strokeAngle: the pack's
  *     first hatch angle in the coordinates' tile axes, across which the level of detail
@@ -290,6 +295,7 @@ export class TamMaterial extends RawShaderMaterial {
     this.tone = tone;
     this.strokeScale = options.strokeScale || 1;
     this.referenceDistance = options.referenceDistance || null;
+    this.tilesFrame = uv === "surface" && options.tilesFrame ? options.tilesFrame : null;
     this.setLight(options.light || [30, 30]);
   }
 
@@ -319,6 +325,13 @@ export class TamMaterial extends RawShaderMaterial {
       const tex = this.tone === "threshold" ? this.pack.thresholds : this.pack.textures[0];
       this.uniforms.u_anisotropy.value = Math.max(1, Math.min(
         tex.anisotropy || 1, renderer.capabilities.getMaxAnisotropy()));
+    }
+    if (this.tilesFrame) {
+      // mapping.default_tiles: the tiles grow with the frame's height (its zoom, which a
+      // person turns, leaves them be, so the strokes stay on the surface).
+      const height = renderer.getDrawingBufferSize(new Vector2()).y;
+      const given = this.options.uvScale !== undefined ? this.options.uvScale : 1;
+      this.uniforms.u_uv_scale.value = given * height / this.tilesFrame[1];
     }
     if (this.uvMode !== "screen") return;
     const size = renderer.getDrawingBufferSize(new Vector2());
